@@ -1,0 +1,35 @@
+# The two commands a new user needs: `make demo` and `make test`. Each builds .venv when missing.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+SHARED := ../shared
+
+.PHONY: demo test bench lint clean
+
+$(BIN)/ontogeny: pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(BIN)/ontogeny
+
+demo: $(BIN)/ontogeny
+	$(BIN)/ontogeny demo --out out
+
+lint: $(BIN)/ontogeny
+	$(BIN)/ruff check .
+
+test: $(BIN)/ontogeny lint
+	@if [ -f $(SHARED)/tools/check_layers.py ]; then \
+		$(BIN)/python $(SHARED)/tools/check_layers.py; \
+	else \
+		echo "note: $(SHARED)/tools/check_layers.py is absent; layering check skipped"; \
+	fi
+	$(BIN)/python -m pytest -q
+
+bench: $(BIN)/ontogeny
+	$(BIN)/python bench/sim.py
+	$(BIN)/python bench/perception.py
+	$(BIN)/python bench/kb.py
+
+clean:
+	rm -rf $(VENV) out ontogeny.db ontogeny.db-* .pytest_cache .ruff_cache

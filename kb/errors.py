@@ -1,0 +1,68 @@
+"""The project's errors: one root, each subclass also the builtin it resembles.
+
+Every message says which rule was broken and which value broke it.
+"""
+
+from __future__ import annotations
+
+
+class OntogenyError(Exception):
+    """Raised for any error of Ontogeny above the simulator; the command line prints it and exits 2."""
+
+
+class KnowledgeBaseError(OntogenyError, ValueError):
+    """Raised when a record asserted into the knowledge base breaks a rule of the ontology."""
+
+
+class UnknownNameError(OntogenyError, LookupError):
+    """Raised when a name (label, place, tracker, concept) is not known to the knowledge base."""
+
+
+class SchemaVersionError(KnowledgeBaseError):
+    """Raised when a knowledge base was written with another schema version than this code's."""
+
+
+class ReadOnlyError(KnowledgeBaseError, PermissionError):
+    """Raised when user SQL, which runs on a read-only connection, tries to write."""
+
+
+class PerceptionError(OntogenyError, ValueError):
+    """Raised when the sensor stream breaks what the perceiver was built for (beam count, field of view)."""
+
+
+class GoalSyntaxError(OntogenyError, SyntaxError):
+    """Raised when a goal sentence does not follow the goal language's grammar.
+
+    Carries ``line`` and ``column`` (1-based) and ``context``, the offending line with a caret.
+    """
+
+    def __init__(self, message: str, *, line: int, column: int, context: str = "") -> None:
+        self.message = message
+        self.line = line
+        self.column = column
+        self.context = context
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = f"line {self.line}, column {self.column}: {self.message}"
+        return f"{where}\n{self.context.rstrip()}" if self.context else where
+
+
+class GoalError(OntogenyError, ValueError):
+    """Raised when a goal parses but means nothing valid (zero tolerance, a point outside the room).
+
+    Carries ``line`` and ``column`` (1-based) of the offending word.
+    """
+
+    def __init__(self, message: str, *, line: int = 0, column: int = 0, context: str = "") -> None:
+        self.message = message
+        self.line = line
+        self.column = column
+        self.context = context
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = (
+            f"line {self.line}, column {self.column}: {self.message}" if self.line else self.message
+        )
+        return f"{where}\n{self.context.rstrip()}" if self.context else where

@@ -1,0 +1,54 @@
+"""The ``ontogeny`` command line: one typer app, each command in a module of ``ontogeny.commands``.
+
+Every error of ours (an ``OntogenyError``, or the simulator's ``ScenarioError``/``LogFormatError``)
+becomes one line on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from kb.errors import OntogenyError
+from ontogeny.commands import COMMANDS
+
+app = typer.Typer(
+    name="ontogeny",
+    help="A robot learns a grounded object ontology from its own experience, then plans with it.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+@app.callback()
+def _root() -> None:
+    """A robot learns a grounded object ontology from its own experience, then plans with it."""
+
+
+for register in COMMANDS:
+    register(app)
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """The exception classes that mean bad input, not a bug: shown as one line, exit 2."""
+    from sim.errors import SimError
+
+    return (OntogenyError, SimError)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return (and, as a script, exit with) its status."""
+    try:
+        app(args=argv, prog_name="ontogeny")  # standalone: usage errors print and exit 2 themselves
+    except SystemExit as done:
+        return done.code if isinstance(done.code, int) else (0 if done.code is None else 1)
+    except user_errors() as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,15 @@
+"""The simulator's errors (``sim`` imports nothing of ours, so it has its own root)."""
+
+from __future__ import annotations
+
+
+class SimError(ValueError):
+    """Raised when input to the simulator (a scenario, a log, a command) breaks a rule."""
+
+
+class ScenarioError(SimError):
+    """Raised when a scenario file or definition is invalid; names the file, the key and the rule."""
+
+
+class LogFormatError(SimError):
+    """Raised when a recorded log has a line that does not parse; names the file and line number."""
