@@ -1,0 +1,351 @@
+"""The planar laser: a numba ray caster over segments and circles, with range noise and dropouts.
+
+The world is reduced, once per tick, to two arrays of primitives (``shape_geometry``): segments
+(walls, polygon edges) and circles. ``cast_rays`` finds each beam's nearest hit in closed form;
+``Lidar.scan`` turns the true ranges into what a laser reports.
+
+What a beam reads (the documented rules):
+
+- the distance to the nearest primitive along the beam, plus Gaussian noise of ``noise_sigma``,
+  clipped to ``[range_min, range_max]``;
+- ``range_max`` when it hits nothing within ``range_max``;
+- ``range_max`` when the nearest surface is closer than ``range_min``: a real laser gets no
+  return from a surface inside its minimum range, and that surface blocks everything behind it;
+- ``range_max`` with probability ``dropout_prob`` (a lost return).
+
+Wherever the scan reads ``range_max``, the beam's hit index is -1: the hit array says what the
+laser *saw*, so evaluation agrees with the scan.
+
+The laser's origin must be inside no primitive. The robot never sees itself because the world
+leaves the robot's own shape out of the geometry; a beam starting inside a circle would not see
+that circle at all, and one starting inside a polygon would see the polygon's far side.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+import pymunk
+
+from sim.sensors import (
+    ANGLE_INCREMENT,
+    ANGLE_MIN,
+    N_BEAMS,
+    RANGE_MAX,
+    RANGE_MIN,
+    LaserScan,
+    Pose,
+)
+
+_NO_SEGMENTS = np.zeros((0, 4), dtype=np.float64)
+_NO_CIRCLES = np.zeros((0, 3), dtype=np.float64)
+_NO_OWNERS = np.zeros(0, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """The laser's geometry and its error model.
+
+    Args:
+        n_beams: number of beams.
+        angle_min: bearing of beam 0 about the heading, rad (the robot's right).
+        angle_increment: angle between neighbouring beams, rad.
+        range_min: nearest surface that gives a return, m.
+        range_max: the reading of a beam with no return, m.
+        noise_sigma: standard deviation of the Gaussian noise on every hit, m (0 for none).
+        dropout_prob: probability that a beam loses its return and reads ``range_max`` (0 for none).
+    """
+
+    n_beams: int = N_BEAMS
+    angle_min: float = ANGLE_MIN
+    angle_increment: float = ANGLE_INCREMENT
+    range_min: float = RANGE_MIN
+    range_max: float = RANGE_MAX
+    noise_sigma: float = 0.01
+    dropout_prob: float = 0.002
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_beams, int) or self.n_beams < 1:
+            raise ValueError(f"n_beams must be a positive integer, actual value: {self.n_beams!r}")
+        for name in ("angle_min", "angle_increment", "range_min", "range_max"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, actual value: {getattr(self, name)!r}")
+        if self.angle_increment <= 0:
+            raise ValueError(
+                f"angle_increment must be positive, actual value: {self.angle_increment!r}"
+            )
+        if not (self.range_max > self.range_min >= 0):
+            raise ValueError(
+                f"the laser needs range_max > range_min >= 0, actual values: "
+                f"range_min={self.range_min!r}, range_max={self.range_max!r}"
+            )
+        if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
+            raise ValueError(
+                f"noise_sigma must be finite and >= 0, actual value: {self.noise_sigma!r}"
+            )
+        if not (0 <= self.dropout_prob < 1):
+            raise ValueError(f"dropout_prob must be in [0, 1), actual value: {self.dropout_prob!r}")
+
+    def bearings(self) -> np.ndarray:
+        """Each beam's bearing about the heading, rad (float64[n_beams])."""
+        return self.angle_min + self.angle_increment * np.arange(self.n_beams, dtype=np.float64)
+
+
+@numba.njit(cache=True)
+def cast_rays(
+    ox: float,
+    oy: float,
+    heading: float,
+    bearings: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    range_max: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Casts one ray per bearing from ``(ox, oy)`` and returns the nearest hits, noise-free.
+
+    Args:
+        ox, oy: the rays' origin in the world frame, m; it must lie inside no primitive.
+        heading: the laser's heading, rad; ray ``i`` points at ``heading + bearings[i]``.
+        bearings: float64[n], rad.
+        segments: float64 (N, 4), rows ``x1, y1, x2, y2``, m.
+        circles: float64 (M, 3), rows ``cx, cy, r``, m.
+        range_max: rays are cut at this length, m.
+
+    Returns:
+        ``(ranges, hit)``: float64[n] distances to the nearest hit (``range_max`` where none), and
+        int64[n] the index of the primitive hit: ``0..N-1`` a segment, ``N..N+M-1`` a circle, -1
+        nothing.
+    """
+    n = bearings.shape[0]
+    n_seg = segments.shape[0]
+    n_circ = circles.shape[0]
+    ranges = np.empty(n, dtype=np.float64)
+    hit = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        angle = heading + bearings[i]
+        dx = math.cos(angle)
+        dy = math.sin(angle)
+        best = range_max
+        best_k = -1
+        for k in range(n_seg):
+            ax = segments[k, 0] - ox
+            ay = segments[k, 1] - oy
+            ex = segments[k, 2] - segments[k, 0]
+            ey = segments[k, 3] - segments[k, 1]
+            # Solve O + t D = A + u E by Cramer's rule; a ray parallel to the segment misses it
+            # (grazing along an edge is a set of measure zero, and the next edge catches it).
+            denom = dx * ey - dy * ex
+            if denom == 0.0:
+                continue
+            t = (ax * ey - ay * ex) / denom
+            if t < 0.0 or t >= best:
+                continue
+            u = (ax * dy - ay * dx) / denom
+            if u < 0.0 or u > 1.0:
+                continue
+            best = t
+            best_k = k
+        for k in range(n_circ):
+            fx = ox - circles[k, 0]
+            fy = oy - circles[k, 1]
+            r = circles[k, 2]
+            b = fx * dx + fy * dy
+            if b >= 0.0:
+                continue  # the circle's centre is behind the origin: with the origin outside, no hit
+            c = fx * fx + fy * fy - r * r
+            disc = b * b - c
+            if disc < 0.0:
+                continue
+            # The entry point, written so that it does not cancel catastrophically when b^2 >> c.
+            t = c / (-b + math.sqrt(disc))
+            if t < 0.0 or t >= best:
+                continue
+            best = t
+            best_k = n_seg + k
+        ranges[i] = best
+        hit[i] = best_k
+    return ranges, hit
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """What the laser can see: segments and circles, each owned by a shape.
+
+    Attributes:
+        segments: float64 (N, 4), rows ``x1, y1, x2, y2``, world frame, m.
+        circles: float64 (M, 3), rows ``cx, cy, r``, m.
+        owners: int64[N + M], for each primitive (segments first, then circles) the index of the
+            shape it came from in the list given to ``shape_geometry``.
+        n_shapes: the length of that list (so that ``concat`` can number the shapes of both).
+    """
+
+    segments: np.ndarray = field(default_factory=lambda: _NO_SEGMENTS)
+    circles: np.ndarray = field(default_factory=lambda: _NO_CIRCLES)
+    owners: np.ndarray = field(default_factory=lambda: _NO_OWNERS)
+    n_shapes: int = 0
+
+    def __post_init__(self) -> None:
+        segments = np.ascontiguousarray(self.segments, dtype=np.float64).reshape(-1, 4)
+        circles = np.ascontiguousarray(self.circles, dtype=np.float64).reshape(-1, 3)
+        owners = np.ascontiguousarray(self.owners, dtype=np.int64).reshape(-1)
+        if owners.size != segments.shape[0] + circles.shape[0]:
+            raise ValueError(
+                f"a geometry needs one owner per primitive, actual values: {owners.size} owners for "
+                f"{segments.shape[0]} segments and {circles.shape[0]} circles"
+            )
+        if circles.size and not np.all(circles[:, 2] > 0):
+            raise ValueError(
+                f"circle radii must be positive, actual values: {circles[circles[:, 2] <= 0, 2]}"
+            )
+        for array in (segments, circles, owners):
+            array.flags.writeable = False
+        object.__setattr__(self, "segments", segments)
+        object.__setattr__(self, "circles", circles)
+        object.__setattr__(self, "owners", owners)
+
+    @property
+    def n_primitives(self) -> int:
+        return int(self.owners.size)
+
+    def owner_of(self, hit: int | np.ndarray) -> int | np.ndarray:
+        """The shape index each hit index came from (-1 for -1); an int or an int64 array."""
+        if isinstance(hit, (int, np.integer)):
+            return int(self.owners[hit]) if hit >= 0 else -1
+        hit = np.asarray(hit, dtype=np.int64)
+        return np.where(hit >= 0, self.owners[np.maximum(hit, 0)] if self.owners.size else -1, -1)
+
+    @staticmethod
+    def concat(a: Geometry, b: Geometry) -> Geometry:
+        """The union of two geometries; ``b``'s shapes are numbered after ``a``'s.
+
+        Hit indices follow ``cast_rays``: the segments of ``a`` then of ``b``, then the circles of
+        ``a`` then of ``b``.
+        """
+        n_seg_a = a.segments.shape[0]
+        n_seg_b = b.segments.shape[0]
+        b_owners = b.owners + a.n_shapes
+        owners = np.concatenate(
+            (a.owners[:n_seg_a], b_owners[:n_seg_b], a.owners[n_seg_a:], b_owners[n_seg_b:])
+        )
+        return Geometry(
+            np.concatenate((a.segments, b.segments)),
+            np.concatenate((a.circles, b.circles)),
+            owners,
+            a.n_shapes + b.n_shapes,
+        )
+
+
+def shape_geometry(shapes: Sequence[pymunk.Shape]) -> Geometry:
+    """The laser's view of pymunk shapes at their bodies' current poses.
+
+    A ``Segment`` becomes one segment (its radius is ignored), a ``Poly`` its edges (its rounding
+    radius is ignored), a ``Circle`` a circle. Leave out the robot's own shape.
+
+    Raises:
+        ValueError: a shape without a body, or of another kind.
+    """
+    segments: list[tuple[float, float, float, float]] = []
+    circles: list[tuple[float, float, float]] = []
+    seg_owners: list[int] = []
+    circ_owners: list[int] = []
+    for index, shape in enumerate(shapes):
+        body = shape.body
+        if body is None:
+            raise ValueError(f"shape {index} has no body, so it has no pose: {shape!r}")
+        if isinstance(shape, pymunk.Poly):
+            points = [body.local_to_world(v) for v in shape.get_vertices()]
+            for j, p in enumerate(points):
+                q = points[(j + 1) % len(points)]
+                segments.append((p[0], p[1], q[0], q[1]))
+                seg_owners.append(index)
+        elif isinstance(shape, pymunk.Segment):
+            a = body.local_to_world(shape.a)
+            b = body.local_to_world(shape.b)
+            segments.append((a[0], a[1], b[0], b[1]))
+            seg_owners.append(index)
+        elif isinstance(shape, pymunk.Circle):
+            c = body.local_to_world(shape.offset)
+            circles.append((c[0], c[1], shape.radius))
+            circ_owners.append(index)
+        else:
+            raise ValueError(
+                f"shape {index} must be a pymunk Poly, Segment or Circle, actual type: "
+                f"{type(shape).__name__}"
+            )
+    return Geometry(
+        np.array(segments, dtype=np.float64).reshape(-1, 4),
+        np.array(circles, dtype=np.float64).reshape(-1, 3),
+        np.array(seg_owners + circ_owners, dtype=np.int64),
+        len(shapes),
+    )
+
+
+class Lidar:
+    """A laser with ``config``'s geometry and error model.
+
+    >>> lidar = Lidar(LidarConfig(noise_sigma=0.0, dropout_prob=0.0))
+    >>> room = Geometry(segments=[[2.0, -9.0, 2.0, 9.0]], owners=[0], n_shapes=1)
+    >>> scan, hit = lidar.scan(0.0, Pose(0.0, 0.0, 0.0), room, np.random.default_rng(0))
+    >>> float(scan.ranges[90]), int(hit[90])
+    (2.0, 0)
+    """
+
+    def __init__(self, config: LidarConfig | None = None) -> None:
+        self.config = config if config is not None else LidarConfig()
+        self._bearings = self.config.bearings()
+        self._bearings.flags.writeable = False
+
+    @property
+    def bearings(self) -> np.ndarray:
+        """Each beam's bearing about the heading, rad (float64[n_beams], read-only)."""
+        return self._bearings
+
+    def scan(
+        self, t: float, pose: Pose, geometry: Geometry, rng: np.random.Generator
+    ) -> tuple[LaserScan, np.ndarray]:
+        """One sweep from ``pose`` over ``geometry``.
+
+        Every call draws, in this order, ``n_beams`` standard normals (noise) and then
+        ``n_beams`` uniforms (dropouts) from ``rng``, whatever the config, so the generator's
+        stream does not depend on the noise settings or on what the beams hit.
+
+        Args:
+            t: time of the sweep, s.
+            pose: the laser's pose (the robot's centre and heading), world frame.
+            geometry: what there is to see (see ``shape_geometry``).
+            rng: the source of noise and dropouts.
+
+        Returns:
+            ``(scan, hit)``: the LaserScan, and int64[n_beams] the primitive each beam saw
+            (``-1`` wherever the scan reads ``range_max``).
+        """
+        cfg = self.config
+        true_ranges, hit = cast_rays(
+            float(pose.x),
+            float(pose.y),
+            float(pose.theta),
+            self._bearings,
+            geometry.segments,
+            geometry.circles,
+            cfg.range_max,
+        )
+        noise = rng.standard_normal(cfg.n_beams)
+        lost = rng.random(cfg.n_beams) < cfg.dropout_prob
+        no_return = (hit < 0) | (true_ranges < cfg.range_min) | lost
+        ranges = np.clip(true_ranges + cfg.noise_sigma * noise, cfg.range_min, cfg.range_max)
+        ranges[no_return] = cfg.range_max
+        # A hit whose noise carries it past the maximum reads as no return, and is reported so.
+        hit[no_return | (ranges >= cfg.range_max)] = -1
+        laser_scan = LaserScan(
+            t,
+            ranges,
+            angle_min=cfg.angle_min,
+            angle_increment=cfg.angle_increment,
+            range_min=cfg.range_min,
+            range_max=cfg.range_max,
+        )
+        return laser_scan, hit
