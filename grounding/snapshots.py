@@ -1,0 +1,320 @@
+"""Snapshots: readings that violate the static map, clustered, each with its minimum enclosing circle.
+
+A reading is *dynamic* when its endpoint falls where the map has been clear with high confidence
+(the paper's "ever-clear" cells). A wall seen from a slightly wrong pose puts its endpoints in the
+cell in front of it, which was ever clear; so a dynamic endpoint must also have no occupied cell
+within ``margin_cells`` cells of it. Dynamic readings are then clustered in scan order (consecutive
+dynamic beams whose endpoints are within a gap that widens with range, as beams spread), and
+clusters whose points come within ``merge`` metres are joined (an object seen through a gap, or with
+a beam lost). Each cluster is a ``kb.ontology.Snapshot``: its support (beam indices) and the
+smallest circle enclosing its endpoints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numba
+import numpy as np
+
+from kb.ontology import Snapshot
+from sim.sensors import Pose
+
+
+class StaticMap(Protocol):
+    """What snapshots need of the map (``grounding.occupancy.OccupancyGrid`` provides it)."""
+
+    def ever_clear_at(self, xy: np.ndarray) -> np.ndarray: ...
+
+    def occupied_at(self, xy: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class SnapshotConfig:
+    """How dynamic readings are found and grouped.
+
+    Args:
+        gap: metres; consecutive dynamic endpoints closer than this belong to one cluster.
+        gap_beams: the gap also grows with range: ``gap_beams * range * angle_increment`` (so
+            that a missed beam on a far object does not split it).
+        merge: metres; clusters whose closest points are within this are joined.
+        margin_cells: an endpoint with an occupied cell within this many cells is static.
+        cell: metres; the map's cell size, the step of the margin test.
+        min_points: clusters with fewer readings are not snapshots.
+    """
+
+    gap: float = 0.1
+    gap_beams: float = 2.5
+    merge: float = 0.1
+    margin_cells: int = 1
+    cell: float = 0.05
+    min_points: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("gap", "merge", "cell"):
+            value = getattr(self, name)
+            if not value > 0:
+                raise ValueError(f"{name} must be positive, actual value: {value}")
+        if self.margin_cells < 0:
+            raise ValueError(f"margin_cells must be >= 0, actual value: {self.margin_cells}")
+        if self.min_points < 1:
+            raise ValueError(f"min_points must be >= 1, actual value: {self.min_points}")
+
+
+def endpoints(pose: Pose, ranges: np.ndarray, bearings: np.ndarray) -> np.ndarray:
+    """The readings' endpoints in the room frame, float64 (n, 2), m."""
+    x, y, theta = pose
+    angles = theta + bearings
+    return np.column_stack((x + ranges * np.cos(angles), y + ranges * np.sin(angles)))
+
+
+def dynamic_readings(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    grid: StaticMap,
+    config: SnapshotConfig = SnapshotConfig(),  # noqa: B008 (frozen, shared default is safe)
+) -> np.ndarray:
+    """Which readings violate the static map: bool[n].
+
+    A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
+    and no cell within ``config.margin_cells`` of it is occupied.
+    """
+    dynamic = ranges < range_max
+    candidates = np.flatnonzero(dynamic)
+    if candidates.size:
+        clear = grid.ever_clear_at(points[candidates])
+        candidates = candidates[clear]
+    if candidates.size and config.margin_cells:
+        near = points[candidates]
+        m = config.margin_cells
+        if hasattr(grid, "near_occupied_at"):
+            blocked = grid.near_occupied_at(near, m)
+        else:
+            blocked = np.zeros(candidates.size, dtype=bool)
+            for dx in range(-m, m + 1):
+                for dy in range(-m, m + 1):
+                    offset = np.array((dx * config.cell, dy * config.cell))
+                    blocked |= grid.occupied_at(near + offset)
+        candidates = candidates[~blocked]
+    out = np.zeros(ranges.shape[0], dtype=bool)
+    out[candidates] = True
+    return out
+
+
+@numba.njit(cache=True)
+def _cluster(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    dynamic: np.ndarray,
+    gap: float,
+    spread: float,
+    merge: float,
+) -> np.ndarray:
+    n = points.shape[0]
+    labels = np.full(n, -1, dtype=np.int64)
+    count = 0
+    prev = -1
+    for i in range(n):
+        if not dynamic[i]:
+            continue
+        if prev >= 0:
+            limit = max(gap, spread * max(ranges[i], ranges[prev]))
+            dx = points[i, 0] - points[prev, 0]
+            dy = points[i, 1] - points[prev, 1]
+            if dx * dx + dy * dy <= limit * limit:
+                labels[i] = labels[prev]
+                prev = i
+                continue
+        labels[i] = count
+        count += 1
+        prev = i
+    if count < 2:
+        return labels
+    # Join clusters whose closest points are within `merge` (union-find over cluster labels).
+    parent = np.arange(count)
+    idx = np.flatnonzero(labels >= 0)
+    m2 = merge * merge
+    for a in range(idx.size):
+        i = idx[a]
+        for b in range(a + 1, idx.size):
+            j = idx[b]
+            if labels[i] == labels[j]:
+                continue
+            ri = labels[i]
+            while parent[ri] != ri:
+                ri = parent[ri]
+            rj = labels[j]
+            while parent[rj] != rj:
+                rj = parent[rj]
+            if ri == rj:
+                continue
+            dx = points[i, 0] - points[j, 0]
+            dy = points[i, 1] - points[j, 1]
+            if dx * dx + dy * dy <= m2:
+                parent[max(ri, rj)] = min(ri, rj)
+    # Relabel to roots, numbered in order of their first beam.
+    root_label = np.full(count, -1, dtype=np.int64)
+    next_label = 0
+    for k in range(idx.size):
+        i = idx[k]
+        r = labels[i]
+        while parent[r] != r:
+            r = parent[r]
+        if root_label[r] < 0:
+            root_label[r] = next_label
+            next_label += 1
+        labels[i] = root_label[r]
+    return labels
+
+
+def cluster(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    dynamic: np.ndarray,
+    config: SnapshotConfig = SnapshotConfig(),  # noqa: B008
+    angle_increment: float = math.pi / 180,
+) -> list[np.ndarray]:
+    """Group the dynamic readings into clusters: a list of ascending beam-index arrays.
+
+    Clusters are ordered by their first beam.
+    """
+    labels = _cluster(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        np.ascontiguousarray(dynamic, dtype=np.bool_),
+        float(config.gap),
+        float(config.gap_beams * angle_increment),
+        float(config.merge),
+    )
+    k = int(labels.max()) + 1 if labels.size else 0
+    if k == 0:
+        return []
+    order = np.argsort(labels, kind="stable")
+    counts = np.bincount(labels[labels >= 0], minlength=k)
+    start = int(np.count_nonzero(labels < 0))
+    out = []
+    for c in range(k):
+        out.append(order[start : start + counts[c]])
+        start += counts[c]
+    return out
+
+
+@numba.njit(cache=True)
+def _circle2(ax: float, ay: float, bx: float, by: float) -> tuple[float, float, float]:
+    cx = 0.5 * (ax + bx)
+    cy = 0.5 * (ay + by)
+    return cx, cy, math.hypot(ax - cx, ay - cy)
+
+
+@numba.njit(cache=True)
+def _circle3(
+    ax: float, ay: float, bx: float, by: float, cx: float, cy: float
+) -> tuple[float, float, float]:
+    bxa = bx - ax
+    bya = by - ay
+    cxa = cx - ax
+    cya = cy - ay
+    d = 2.0 * (bxa * cya - bya * cxa)
+    scale = max(bxa * bxa + bya * bya, cxa * cxa + cya * cya)
+    if abs(d) <= 1e-12 * scale:
+        # Collinear: the circle on the farthest pair encloses the third point.
+        best = _circle2(ax, ay, bx, by)
+        other = _circle2(ax, ay, cx, cy)
+        if other[2] > best[2]:
+            best = other
+        other = _circle2(bx, by, cx, cy)
+        if other[2] > best[2]:
+            best = other
+        return best
+    b2 = bxa * bxa + bya * bya
+    c2 = cxa * cxa + cya * cya
+    ux = (cya * b2 - bya * c2) / d
+    uy = (bxa * c2 - cxa * b2) / d
+    return ax + ux, ay + uy, math.hypot(ux, uy)
+
+
+@numba.njit(cache=True)
+def _inside(x: float, y: float, cx: float, cy: float, r: float) -> bool:
+    return math.hypot(x - cx, y - cy) <= r + 1e-9 + 1e-9 * r
+
+
+@numba.njit(cache=True)
+def _min_enclosing_circle(points: np.ndarray) -> tuple[float, float, float]:
+    n = points.shape[0]
+    # A fixed pseudo-random order keeps Welzl's expected linear time on scan-ordered arcs
+    # (its worst case), and the result deterministic.
+    order = np.arange(n)
+    state = np.uint64(88172645463325252)
+    for i in range(n - 1, 0, -1):
+        state ^= state << np.uint64(13)
+        state ^= state >> np.uint64(7)
+        state ^= state << np.uint64(17)
+        j = int(state % np.uint64(i + 1))
+        order[i], order[j] = order[j], order[i]
+    p = points[order]
+    cx, cy, r = p[0, 0], p[0, 1], 0.0
+    for i in range(1, n):
+        if _inside(p[i, 0], p[i, 1], cx, cy, r):
+            continue
+        cx, cy, r = p[i, 0], p[i, 1], 0.0
+        for j in range(i):
+            if _inside(p[j, 0], p[j, 1], cx, cy, r):
+                continue
+            cx, cy, r = _circle2(p[i, 0], p[i, 1], p[j, 0], p[j, 1])
+            for k in range(j):
+                if _inside(p[k, 0], p[k, 1], cx, cy, r):
+                    continue
+                cx, cy, r = _circle3(p[i, 0], p[i, 1], p[j, 0], p[j, 1], p[k, 0], p[k, 1])
+    return cx, cy, r
+
+
+def min_enclosing_circle(points: np.ndarray) -> tuple[float, float, float]:
+    """The smallest circle containing all ``points`` (k, 2): ``(cx, cy, r)`` (Welzl's algorithm).
+
+    >>> min_enclosing_circle(np.array([[0.0, 0.0], [2.0, 0.0], [1.0, 0.5]]))
+    (1.0, 0.0, 1.0)
+    """
+    pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    if pts.shape[0] == 0:
+        raise ValueError("a minimum enclosing circle needs at least one point, actual count: 0")
+    cx, cy, r = _min_enclosing_circle(pts)
+    return float(cx), float(cy), float(r)
+
+
+def find_snapshots(
+    t: float,
+    pose: Pose,
+    ranges: np.ndarray,
+    bearings: np.ndarray,
+    range_max: float,
+    grid: StaticMap,
+    config: SnapshotConfig = SnapshotConfig(),  # noqa: B008
+) -> tuple[tuple[Snapshot, ...], np.ndarray]:
+    """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
+
+    Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
+    """
+    points = endpoints(pose, ranges, bearings)
+    dynamic = dynamic_readings(points, ranges, range_max, grid, config)
+    if not dynamic.any():
+        return (), dynamic
+    increment = float(bearings[1] - bearings[0]) if bearings.size > 1 else math.pi / 180
+    snapshots = []
+    for support in cluster(points, ranges, dynamic, config, increment):
+        if support.size < config.min_points:
+            continue
+        pts = points[support]
+        cx, cy, r = min_enclosing_circle(pts)
+        snapshots.append(
+            Snapshot(
+                t=t,
+                support=tuple(support.tolist()),
+                center=(cx, cy),
+                radius=r,
+                points=tuple(map(tuple, pts.tolist())),
+            )
+        )
+    return tuple(snapshots), dynamic

@@ -1,0 +1,165 @@
+"""Trackers: snapshots associated over time by their circles; a tracker ends without a clear successor.
+
+A live tracker's last circle (centre c, radius r) *claims* a new snapshot (c', r') when
+``|c - c'| <= max(r, r') + margin * (1 + missed)``: the new centre lies within the old circle, or
+the old within the new, give or take how far an object moves in a tick (the margin widens with
+each tick the tracker went unseen). Then, per tick:
+
+- a tracker claiming exactly one snapshot that no other tracker claims continues with it;
+- a tracker claiming several snapshots ends (``EndReason.SPLIT``): which one it is, is ambiguous;
+- trackers that claim one snapshot together end (``EndReason.MERGE``);
+- a tracker claiming nothing is *unseen*; after ``grace_ticks`` unseen ticks in a row it ends
+  (``EndReason.NO_SUCCESSOR``). The grace keeps an id through one lost scan (an object at the
+  edge of view, a reading near a wall taken as static) and costs nothing in detection latency.
+  An ended tracker's ``ended`` is the time it was last seen;
+- a snapshot that no continuing tracker took starts a new tracker when it has at least
+  ``min_birth_points`` readings (single stray readings do not make objects).
+
+Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from kb.ontology import EndReason, Snapshot, Tracker
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """How snapshots are associated.
+
+    Args:
+        margin: metres an object may move between two ticks beyond the circles' radii.
+        grace_ticks: ticks a tracker may go unseen before it ends with no successor.
+        min_birth_points: readings a snapshot needs to start a tracker.
+    """
+
+    margin: float = 0.15
+    grace_ticks: int = 1
+    min_birth_points: int = 2
+
+    def __post_init__(self) -> None:
+        if not self.margin >= 0:
+            raise ValueError(f"margin must be >= 0, actual value: {self.margin}")
+        if self.grace_ticks < 0:
+            raise ValueError(f"grace_ticks must be >= 0, actual value: {self.grace_ticks}")
+        if self.min_birth_points < 1:
+            raise ValueError(
+                f"min_birth_points must be >= 1, actual value: {self.min_birth_points}"
+            )
+
+
+@dataclass(frozen=True)
+class TrackerUpdate:
+    """What one tick did to the trackers.
+
+    Args:
+        snapshots: this tick's snapshots, each with ``tracker`` set (None when it started none).
+        alive: the trackers alive after this tick, seen or within their grace, by id.
+        seen: the ids of the live trackers that have a snapshot this tick.
+        ended: the trackers that ended at this tick, with their reason.
+        started: the trackers born at this tick.
+    """
+
+    snapshots: tuple[Snapshot, ...]
+    alive: tuple[Tracker, ...]
+    seen: tuple[int, ...]
+    ended: tuple[Tracker, ...]
+    started: tuple[Tracker, ...]
+
+
+@dataclass
+class _Track:
+    tracker: Tracker
+    last: Snapshot
+    missed: int = 0
+
+
+class Trackers:
+    """The set of trackers of one run; ``update`` once per tick with that tick's snapshots."""
+
+    def __init__(self, config: TrackerConfig | None = None) -> None:
+        self.config = config or TrackerConfig()
+        self._live: dict[int, _Track] = {}
+        self._next_id = 1
+        self.history: list[Tracker] = []
+        """Every tracker that ended, in the order they ended."""
+
+    @property
+    def alive(self) -> tuple[Tracker, ...]:
+        return tuple(track.tracker for track in self._live.values())
+
+    def last_snapshot(self, tracker_id: int) -> Snapshot:
+        """The most recent snapshot of a live tracker."""
+        return self._live[tracker_id].last
+
+    def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
+        (ax, ay), (bx, by) = track.last.center, snapshot.center
+        reach = max(track.last.radius, snapshot.radius) + self.config.margin * (1 + track.missed)
+        return math.hypot(ax - bx, ay - by) <= reach
+
+    def _end(self, track: _Track, reason: EndReason) -> Tracker:
+        done = replace(track.tracker, ended=track.last.t, end_reason=reason)
+        self.history.append(done)
+        return done
+
+    def update(self, t: float, snapshots: tuple[Snapshot, ...]) -> TrackerUpdate:
+        """Associate this tick's snapshots (taken at time ``t``) with the live trackers."""
+        ids = list(self._live)
+        claims = {
+            i: [k for k, s in enumerate(snapshots) if self._claims(self._live[i], s)] for i in ids
+        }
+        claimants: dict[int, list[int]] = {k: [] for k in range(len(snapshots))}
+        for i in ids:
+            for k in claims[i]:
+                claimants[k].append(i)
+
+        ended: list[Tracker] = []
+        assigned: dict[int, int] = {}  # snapshot index -> tracker id
+        for i in ids:
+            track = self._live[i]
+            mine = claims[i]
+            if len(mine) > 1:
+                ended.append(self._end(track, EndReason.SPLIT))
+                del self._live[i]
+            elif len(mine) == 1 and len(claimants[mine[0]]) > 1:
+                ended.append(self._end(track, EndReason.MERGE))
+                del self._live[i]
+            elif len(mine) == 1:
+                assigned[mine[0]] = i
+                track.last = snapshots[mine[0]]
+                track.missed = 0
+            else:
+                track.missed += 1
+                if track.missed > self.config.grace_ticks:
+                    ended.append(self._end(track, EndReason.NO_SUCCESSOR))
+                    del self._live[i]
+
+        started: list[Tracker] = []
+        out: list[Snapshot] = []
+        for k, snapshot in enumerate(snapshots):
+            tid = assigned.get(k)
+            if tid is None and len(snapshot.support) >= self.config.min_birth_points:
+                tid = self._next_id
+                self._next_id += 1
+                tracker = Tracker(id=tid, started=t)
+                self._live[tid] = _Track(tracker, replace(snapshot, tracker=tid))
+                started.append(tracker)
+            tagged = replace(snapshot, tracker=tid)
+            if tid is not None:
+                self._live[tid].last = tagged
+            out.append(tagged)
+        seen = tuple(sorted(s.tracker for s in out if s.tracker is not None))
+        return TrackerUpdate(tuple(out), self.alive, seen, tuple(ended), tuple(started))
+
+    def finish(self, t: float) -> tuple[Tracker, ...]:
+        """End every live tracker with ``EndReason.END_OF_RUN`` at time ``t``; return them."""
+        done = []
+        for track in self._live.values():
+            tracker = replace(track.tracker, ended=t, end_reason=EndReason.END_OF_RUN)
+            self.history.append(tracker)
+            done.append(tracker)
+        self._live.clear()
+        return tuple(done)

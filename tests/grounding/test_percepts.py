@@ -1,0 +1,34 @@
+"""Percepts of Eq 6 and 7 and the robot's loc and head."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grounding.percepts import angle_of, dist_of, robot_percepts, tracker_percepts
+from kb.ontology import ROBOT
+from sim.sensors import Pose
+
+
+def test_angle_is_the_mean_support_index_and_dist_the_least_range() -> None:
+    ranges = np.linspace(1.0, 3.0, 181)
+    ranges[95] = 0.7
+    support = (90, 91, 95, 99)
+    assert angle_of(support) == pytest.approx(93.75)
+    assert dist_of(support, ranges) == 0.7
+    supp, angle, dist = tracker_percepts(4.2, 7, support, ranges)
+    assert (supp.subject, supp.t, supp.name, supp.value) == (7, 4.2, "supp", support)
+    assert (angle.name, angle.value) == ("angle", 93.75)
+    assert (dist.name, dist.value) == ("dist", 0.7)
+    assert isinstance(dist.value, float) and isinstance(angle.value, float)
+
+
+def test_robot_percepts() -> None:
+    loc, head = robot_percepts(1.0, Pose(3.0, 2.0, -0.5))
+    assert (loc.subject, loc.name, loc.value) == (ROBOT, "loc", (3.0, 2.0))
+    assert (head.subject, head.name, head.value) == (ROBOT, "head", -0.5)
+
+
+def test_empty_support_is_an_error() -> None:
+    with pytest.raises(ValueError, match="non-empty support"):
+        angle_of(())

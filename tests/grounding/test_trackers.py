@@ -1,0 +1,108 @@
+"""Tracker association, birth and the three ways a tracker ends, on hand-made snapshots."""
+
+from __future__ import annotations
+
+import pytest
+
+from grounding.trackers import TrackerConfig, Trackers
+from kb.ontology import EndReason, Snapshot
+
+
+def snap(
+    t: float, x: float, y: float = 0.0, r: float = 0.2, n: int = 5, first: int = 80
+) -> Snapshot:
+    return Snapshot(t=t, support=tuple(range(first, first + n)), center=(x, y), radius=r)
+
+
+def test_a_moving_object_keeps_its_id_and_a_new_one_gets_the_next() -> None:
+    trackers = Trackers()
+    out = trackers.update(0.0, (snap(0.0, 1.0),))
+    assert [s.tracker for s in out.snapshots] == [1]
+    assert [t.id for t in out.started] == [1]
+    for k in range(1, 20):  # 0.5 m/s, 5 cm per tick
+        out = trackers.update(k * 0.1, (snap(k * 0.1, 1.0 + 0.05 * k),))
+        assert [s.tracker for s in out.snapshots] == [1]
+        assert not out.started and not out.ended
+    out = trackers.update(2.0, (snap(2.0, 1.95), snap(2.0, -2.0, first=10)))
+    assert [s.tracker for s in out.snapshots] == [1, 2]
+    assert [t.id for t in out.alive] == [1, 2] and out.seen == (1, 2)
+    assert trackers.last_snapshot(2).center == (-2.0, 0.0)
+
+
+def test_no_successor_after_the_grace() -> None:
+    trackers = Trackers(TrackerConfig(grace_ticks=1))
+    trackers.update(0.0, (snap(0.0, 1.0),))
+    trackers.update(0.1, (snap(0.1, 1.0),))
+    out = trackers.update(0.2, ())  # unseen once: still alive
+    assert [t.id for t in out.alive] == [1] and out.seen == () and not out.ended
+    out = trackers.update(0.3, ())
+    assert [(t.id, t.ended, t.end_reason) for t in out.ended] == [(1, 0.1, EndReason.NO_SUCCESSOR)]
+    assert out.alive == ()
+    assert trackers.history == list(out.ended)
+
+
+def test_grace_bridges_one_lost_scan() -> None:
+    trackers = Trackers()
+    trackers.update(0.0, (snap(0.0, 1.0),))
+    trackers.update(0.1, ())
+    out = trackers.update(0.2, (snap(0.2, 1.1),))  # moved 10 cm over two ticks
+    assert [s.tracker for s in out.snapshots] == [1]
+
+
+def test_without_grace_a_lost_scan_ends_the_tracker() -> None:
+    trackers = Trackers(TrackerConfig(grace_ticks=0))
+    trackers.update(0.0, (snap(0.0, 1.0),))
+    out = trackers.update(0.1, ())
+    assert [t.end_reason for t in out.ended] == [EndReason.NO_SUCCESSOR]
+
+
+def test_a_jump_beyond_the_margin_is_a_new_tracker() -> None:
+    trackers = Trackers(TrackerConfig(margin=0.1, grace_ticks=0))
+    trackers.update(0.0, (snap(0.0, 1.0, r=0.1),))
+    out = trackers.update(0.1, (snap(0.1, 1.25, r=0.1),))  # 0.25 > 0.1 + 0.1
+    assert [t.end_reason for t in out.ended] == [EndReason.NO_SUCCESSOR]
+    assert [s.tracker for s in out.snapshots] == [2]
+
+
+def test_split_ends_the_tracker_and_both_parts_are_new() -> None:
+    trackers = Trackers()
+    trackers.update(0.0, (snap(0.0, 1.0, r=0.4),))
+    out = trackers.update(0.1, (snap(0.1, 0.8, r=0.1, first=60), snap(0.1, 1.2, r=0.1, first=100)))
+    assert [(t.id, t.end_reason) for t in out.ended] == [(1, EndReason.SPLIT)]
+    assert [s.tracker for s in out.snapshots] == [2, 3]
+
+
+def test_merge_ends_both_and_the_union_is_new() -> None:
+    trackers = Trackers()
+    trackers.update(0.0, (snap(0.0, 0.8, r=0.1, first=60), snap(0.0, 1.2, r=0.1, first=100)))
+    out = trackers.update(0.1, (snap(0.1, 1.0, r=0.35, n=40, first=60),))
+    assert sorted((t.id, t.end_reason) for t in out.ended) == [
+        (1, EndReason.MERGE),
+        (2, EndReason.MERGE),
+    ]
+    assert [s.tracker for s in out.snapshots] == [3]
+
+
+def test_tiny_snapshots_start_nothing_but_continue_a_tracker() -> None:
+    trackers = Trackers(TrackerConfig(min_birth_points=2))
+    out = trackers.update(0.0, (snap(0.0, 1.0, r=0.0, n=1),))
+    assert out.snapshots[0].tracker is None and out.alive == ()
+    trackers.update(0.1, (snap(0.1, 1.0),))
+    out = trackers.update(0.2, (snap(0.2, 1.0, r=0.0, n=1),))
+    assert out.snapshots[0].tracker == 1  # the first tracker ever born
+
+
+def test_finish_ends_the_live_ones() -> None:
+    trackers = Trackers()
+    trackers.update(0.0, (snap(0.0, 1.0), snap(0.0, 3.0, first=10)))
+    done = trackers.finish(7.5)
+    assert [(t.id, t.ended, t.end_reason) for t in done] == [
+        (1, 7.5, EndReason.END_OF_RUN),
+        (2, 7.5, EndReason.END_OF_RUN),
+    ]
+    assert trackers.alive == ()
+
+
+def test_config_rules() -> None:
+    with pytest.raises(ValueError, match="grace_ticks must be >= 0, actual value: -1"):
+        TrackerConfig(grace_ticks=-1)
