@@ -1,0 +1,239 @@
+"""A recorded laser-and-odometry log played back as a ``Body`` (DP-SLAM and CARMEN formats).
+
+Two text formats are read, one record a line:
+
+- DP-SLAM (``../shared/data/loop5.log``): ``Odometry x y theta`` then ``Laser n r0 ... r(n-1)``,
+  in pairs; one frame per pair. The format has no times: frame ``k`` is at ``t = k * TICK``.
+- CARMEN: ``FLASER n r0 ... r(n-1) x y theta odom_x odom_y odom_theta timestamp host
+  logger_timestamp``, one frame per ``FLASER`` line with the odometry it carries (the wheels' pose
+  at the scan's time) and ``t = timestamp`` minus the first frame's. ``ODOM x y theta tv rv accel
+  timestamp host logger_timestamp`` lines are checked and otherwise unused; other CARMEN records
+  (upper-case names: ``PARAM``, ``SYNC``, ``TRUEPOS``...) are skipped.
+
+In both, blank lines and lines starting with ``#`` are ignored, and a scan covers 180 degrees:
+beam ``i`` of ``n`` has bearing ``-pi/2 + i * pi / (n - 1)`` (1 degree apart for 181 beams).
+Ranges are kept exactly as logged, NaN and readings past ``range_max`` included: cleaning them is
+the perceiver's job. Any other line is a ``LogFormatError`` naming the file, the line and what
+was wrong.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+
+from sim.errors import LogFormatError
+from sim.sensors import STOP, TICK, LaserScan, MotorCommand, Odometry, SensorFrame
+
+LOG_RANGE_MAX = 8.183
+"""The reading of a beam with no return in the SICK logs we know (loop5 saturates at 8.183 m)."""
+
+_FLASER_TAIL = "x y theta odom_x odom_y odom_theta timestamp host logger_timestamp"
+_ODOM_FIELDS = "x y theta tv rv accel timestamp host logger_timestamp"
+
+
+@dataclass
+class _Reader:
+    """The state of one pass over a log file: where we are, for the error messages."""
+
+    path: Path
+    lineno: int = 0
+
+    def fail(self, what: str, lineno: int | None = None) -> LogFormatError:
+        return LogFormatError(f"{self.path}: line {lineno or self.lineno}: {what}")
+
+    def number(self, token: str, what: str) -> float:
+        try:
+            return float(token)
+        except ValueError:
+            raise self.fail(f"{what} is not a number: {token!r}") from None
+
+    def finite(self, token: str, what: str) -> float:
+        value = self.number(token, what)
+        if not math.isfinite(value):
+            raise self.fail(f"{what} must be finite, actual value: {token!r}")
+        return value
+
+    def count(self, tokens: list[str]) -> int:
+        keyword = tokens[0]
+        if len(tokens) < 2:
+            raise self.fail(f"expected a beam count after {keyword!r}, found nothing")
+        try:
+            n = int(tokens[1])
+        except ValueError:
+            n = 0
+        if n < 2:
+            raise self.fail(
+                f"the beam count after {keyword!r} must be an integer >= 2, found {tokens[1]!r}"
+            )
+        return n
+
+    def ranges(self, tokens: list[str]) -> np.ndarray:
+        # NaN and inf parse: a log may hold them, and the perceiver cleans them
+        return np.array([self.number(tok, f"range {i}") for i, tok in enumerate(tokens)])
+
+
+def _scan(t: float, ranges: np.ndarray, range_max: float) -> LaserScan:
+    n = ranges.size
+    return LaserScan(
+        t,
+        ranges.astype(np.float32),
+        angle_min=-math.pi / 2,
+        angle_increment=math.pi / (n - 1),
+        range_max=range_max,
+    )
+
+
+def read_log(path: str | PathLike[str], *, range_max: float = LOG_RANGE_MAX) -> list[SensorFrame]:
+    """Reads a DP-SLAM or CARMEN log (see the module's docstring) into frames.
+
+    Args:
+        path: the log file.
+        range_max: the range a beam with no return reads in this log, m.
+
+    Raises:
+        LogFormatError: the file cannot be read, holds no frame, or has a malformed line.
+    """
+    reader = _Reader(Path(path))
+    try:
+        text = reader.path.read_text(encoding="utf-8", errors="replace")
+    except OSError as error:
+        raise LogFormatError(f"cannot read the log {reader.path}: {error.strerror}") from None
+    frames: list[SensorFrame] = []
+    log_format: tuple[str, int] | None = None  # ("dpslam" | "carmen", line of the first record)
+    pending: tuple[Odometry, int] | None = None  # a DP-SLAM Odometry waiting for its Laser
+    t0: float | None = None
+    for reader.lineno, line in enumerate(text.splitlines(), start=1):
+        tokens = line.split()
+        if not tokens or tokens[0].startswith("#"):
+            continue
+        keyword = tokens[0]
+        if keyword in ("Odometry", "Laser"):
+            kind = "dpslam"
+        elif keyword.isupper():
+            kind = "carmen"
+        else:
+            raise reader.fail(
+                f"unknown record {keyword!r} (expected DP-SLAM 'Odometry' or 'Laser', or a "
+                f"CARMEN record such as 'FLASER' or 'ODOM')"
+            )
+        if log_format is None:
+            log_format = (kind, reader.lineno)
+        elif kind != log_format[0]:
+            names = {"dpslam": "DP-SLAM", "carmen": "CARMEN"}
+            raise reader.fail(
+                f"a {names[kind]} record {keyword!r} in a {names[log_format[0]]} log "
+                f"(its first record is on line {log_format[1]})"
+            )
+
+        if keyword == "Odometry":
+            if pending is not None:
+                raise reader.fail(
+                    f"'Odometry' follows the 'Odometry' of line {pending[1]} without a 'Laser' "
+                    f"between them"
+                )
+            if len(tokens) != 4:
+                raise reader.fail(
+                    f"expected 3 numbers after 'Odometry' (x y theta), found {len(tokens) - 1}"
+                )
+            x, y, theta = (
+                reader.finite(tok, name)
+                for tok, name in zip(tokens[1:], ("x", "y", "theta"), strict=True)
+            )
+            pending = (Odometry(len(frames) * TICK, x, y, theta), reader.lineno)
+        elif keyword == "Laser":
+            n = reader.count(tokens)
+            if len(tokens) - 2 != n:
+                raise reader.fail(
+                    f"expected {n} ranges after 'Laser {tokens[1]}', found {len(tokens) - 2}"
+                )
+            if pending is None:
+                raise reader.fail("'Laser' without an 'Odometry' line before it")
+            t = len(frames) * TICK
+            frames.append(
+                SensorFrame(t, _scan(t, reader.ranges(tokens[2:]), range_max), pending[0])
+            )
+            pending = None
+        elif keyword == "FLASER":
+            n = reader.count(tokens)
+            if len(tokens) - 2 != n + 9:
+                raise reader.fail(
+                    f"expected {n} ranges and 9 fields ({_FLASER_TAIL}) after 'FLASER {tokens[1]}', "
+                    f"that is {n + 9} values, found {len(tokens) - 2}"
+                )
+            ranges = reader.ranges(tokens[2 : 2 + n])
+            tail = tokens[2 + n :]
+            for tok, name in zip(tail[:6], _FLASER_TAIL.split()[:6], strict=True):
+                reader.finite(tok, name)
+            odom_x, odom_y, odom_theta = (float(tok) for tok in tail[3:6])
+            stamp = reader.finite(tail[6], "timestamp")
+            reader.finite(tail[8], "logger_timestamp")
+            if t0 is None:
+                t0 = stamp
+            t = stamp - t0
+            frames.append(
+                SensorFrame(t, _scan(t, ranges, range_max), Odometry(t, odom_x, odom_y, odom_theta))
+            )
+        elif keyword == "ODOM":
+            if len(tokens) != 10:
+                raise reader.fail(
+                    f"expected 9 fields after 'ODOM' ({_ODOM_FIELDS}), found {len(tokens) - 1}"
+                )
+            for i, (tok, name) in enumerate(zip(tokens[1:], _ODOM_FIELDS.split(), strict=True)):
+                if i != 7:  # the host is a name
+                    reader.finite(tok, name)
+        # any other CARMEN record is skipped
+    if pending is not None:
+        raise reader.fail("'Odometry' has no 'Laser' after it (the file ends)", pending[1])
+    if not frames:
+        raise LogFormatError(
+            f"{reader.path}: no frames (expected DP-SLAM 'Odometry'/'Laser' pairs or CARMEN "
+            f"'FLASER' lines)"
+        )
+    return frames
+
+
+class Replay:
+    """A ``Body`` that plays a recorded log back, one frame a step; commands are ignored.
+
+    Every frame carries ``STOP`` as its command: the log does not say what the robot was told.
+
+    Args:
+        path: a DP-SLAM or CARMEN log (see the module's docstring).
+        range_max: the range a beam with no return reads in this log, m.
+
+    Raises:
+        LogFormatError: the file cannot be read, holds no frame, or has a malformed line.
+    """
+
+    def __init__(self, path: str | PathLike[str], *, range_max: float = LOG_RANGE_MAX) -> None:
+        self.path = Path(path)
+        self.frames: tuple[SensorFrame, ...] = tuple(read_log(self.path, range_max=range_max))
+        self._next = 0
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def reset(self, *, seed: int | None = None) -> SensorFrame:
+        """Rewinds to the start and returns frame 0 (a log has no randomness: ``seed`` is unused)."""
+        self._next = 1
+        return self.frames[0]
+
+    def step(self, command: MotorCommand = STOP) -> SensorFrame:
+        """Returns the next frame; ``command`` is ignored.
+
+        Raises:
+            RuntimeError: ``reset`` was never called.
+            EOFError: the log has no more frames.
+        """
+        if self._next == 0:
+            raise RuntimeError("call reset() before step() on a Replay")
+        if self._next >= len(self.frames):
+            raise EOFError(f"{self.path}: the log ends after {len(self.frames)} frames")
+        frame = self.frames[self._next]
+        self._next += 1
+        return frame
