@@ -171,6 +171,37 @@ def cast_rays(
     return ranges, hit
 
 
+@numba.njit(cache=True)
+def _observe(
+    true_ranges: np.ndarray,
+    hit: np.ndarray,
+    noise: np.ndarray,
+    uniform: np.ndarray,
+    sigma: float,
+    dropout_prob: float,
+    range_min: float,
+    range_max: float,
+) -> np.ndarray:
+    """What the laser reports for true ranges (the rules in the module's docstring); sets ``hit``
+    to -1 in place wherever the reading is ``range_max``."""
+    n = true_ranges.shape[0]
+    ranges = np.empty(n, dtype=np.float32)
+    for i in range(n):
+        r = true_ranges[i]
+        if hit[i] < 0 or r < range_min or uniform[i] < dropout_prob:
+            ranges[i] = range_max
+            hit[i] = -1
+            continue
+        r += sigma * noise[i]
+        if r >= range_max:
+            # a hit whose noise carries it past the maximum reads as no return, and says so
+            ranges[i] = range_max
+            hit[i] = -1
+        else:
+            ranges[i] = max(r, range_min)
+    return ranges
+
+
 @dataclass(frozen=True, eq=False)
 class Geometry:
     """What the laser can see: segments and circles, each owned by a shape.
@@ -334,12 +365,17 @@ class Lidar:
             cfg.range_max,
         )
         noise = rng.standard_normal(cfg.n_beams)
-        lost = rng.random(cfg.n_beams) < cfg.dropout_prob
-        no_return = (hit < 0) | (true_ranges < cfg.range_min) | lost
-        ranges = np.clip(true_ranges + cfg.noise_sigma * noise, cfg.range_min, cfg.range_max)
-        ranges[no_return] = cfg.range_max
-        # A hit whose noise carries it past the maximum reads as no return, and is reported so.
-        hit[no_return | (ranges >= cfg.range_max)] = -1
+        uniform = rng.random(cfg.n_beams)
+        ranges = _observe(
+            true_ranges,
+            hit,
+            noise,
+            uniform,
+            cfg.noise_sigma,
+            cfg.dropout_prob,
+            cfg.range_min,
+            cfg.range_max,
+        )
         laser_scan = LaserScan(
             t,
             ranges,
