@@ -66,3 +66,35 @@ class GoalError(OntogenyError, ValueError):
             f"line {self.line}, column {self.column}: {self.message}" if self.line else self.message
         )
         return f"{where}\n{self.context.rstrip()}" if self.context else where
+
+
+class GoalNameError(UnknownNameError):
+    """Raised when a goal sentence names a label, place or concept that is not known where it is used.
+
+    Carries ``line``, ``column`` (1-based), ``context`` (the line with a caret), ``name`` and
+    ``suggestions`` (the closest known names), like ``GoalError``.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        line: int = 0,
+        column: int = 0,
+        context: str = "",
+        name: str = "",
+        suggestions: tuple[str, ...] = (),
+    ) -> None:
+        self.message = message
+        self.line = line
+        self.column = column
+        self.context = context
+        self.name = name
+        self.suggestions = suggestions
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = (
+            f"line {self.line}, column {self.column}: {self.message}" if self.line else self.message
+        )
+        return f"{where}\n{self.context.rstrip()}" if self.context else where
