@@ -1,0 +1,353 @@
+"""Localization: the robot's loc(rho) and head(rho), by matching each scan against the map.
+
+The robot starts knowing its pose in the room frame (as a robot given its start on a map). Each tick
+the pose is predicted from the odometry delta since the last frame, carried into the estimate's
+frame, and refined by Gauss-Newton on the map's likelihood field (the distance from each reading's
+endpoint to the nearest occupied cell) with Cauchy weights, so that readings the map does not
+explain (objects, people) barely pull. A weak prior towards the prediction keeps the estimate
+where the scan says nothing (a long corridor). When the refined fit is poor (odometry slipped a
+lot, the view changed), a correlative search around the prediction finds the basin first.
+
+Only the sensor stream is used: scans, odometry and the map built from them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from grounding.occupancy import OccupancyGrid
+from sim.sensors import Odometry, Pose
+
+__all__ = ["Localizer", "LocalizerConfig", "compose_delta", "match_scan", "odometry_delta"]
+
+
+@dataclass(frozen=True)
+class LocalizerConfig:
+    """How scans are matched against the map.
+
+    Args:
+        iterations: at most this many Gauss-Newton steps per scan.
+        tolerance: stop when a step moves less than this (m, and rad times 1 m).
+        robust_scale: the Cauchy weight's scale, m: a reading this far from the map counts half.
+        range_sigma: the spread of a reading about the map, m (sets the scan's weight against
+            the odometry prior).
+        prior_sigma_xy: the odometry prediction's spread per tick, m.
+        prior_sigma_theta: the odometry prediction's spread per tick, rad.
+        min_points: with fewer readings near the map, the prediction is kept as is.
+        good_fit: a fit is good when this share of the readings near the map lie within
+            ``inlier_dist``; otherwise the correlative search runs.
+        inlier_dist: see ``good_fit``, m.
+        search_xy: the correlative search's half-width in x and y, m.
+        search_theta: its half-width in heading, rad.
+        search_steps: poses per half-width and axis (the grid has (2 n + 1)^3 poses).
+    """
+
+    iterations: int = 10
+    tolerance: float = 1e-5
+    robust_scale: float = 0.05
+    range_sigma: float = 0.03
+    prior_sigma_xy: float = 0.1
+    prior_sigma_theta: float = 0.1
+    min_points: int = 10
+    good_fit: float = 0.5
+    inlier_dist: float = 0.05
+    search_xy: float = 0.3
+    search_theta: float = 0.3
+    search_steps: int = 6
+
+    def __post_init__(self) -> None:
+        for name in (
+            "tolerance",
+            "robust_scale",
+            "range_sigma",
+            "prior_sigma_xy",
+            "prior_sigma_theta",
+            "inlier_dist",
+            "search_xy",
+            "search_theta",
+        ):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"{name} must be positive, actual value: {value}")
+        for name in ("iterations", "min_points", "search_steps"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 0):
+                raise ValueError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not 0.0 <= self.good_fit <= 1.0:
+            raise ValueError(f"good_fit must be within [0, 1], actual value: {self.good_fit}")
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def odometry_delta(before: Odometry | Pose, after: Odometry | Pose) -> Pose:
+    """The motion from ``before`` to ``after`` in ``before``'s own frame (dx ahead, dy left, dtheta)."""
+    x0, y0, t0 = before.x, before.y, before.theta
+    dx, dy = after.x - x0, after.y - y0
+    c, s = math.cos(t0), math.sin(t0)
+    return Pose(c * dx + s * dy, -s * dx + c * dy, _wrap(after.theta - t0))
+
+
+def compose_delta(pose: Pose, delta: Pose) -> Pose:
+    """``pose`` moved by ``delta`` given in its own frame."""
+    c, s = math.cos(pose.theta), math.sin(pose.theta)
+    return Pose(
+        pose.x + c * delta.x - s * delta.y,
+        pose.y + s * delta.x + c * delta.y,
+        _wrap(pose.theta + delta.theta),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Hot loops
+
+
+@numba.njit(cache=True)
+def _field_at(field, xmin, ymin, res, dmax, qx, qy):
+    """Bilinear distance at a point (cell-centre samples) and its gradient; dmax, 0, 0 outside."""
+    u = (qx - xmin) / res - 0.5
+    v = (qy - ymin) / res - 0.5
+    i = int(math.floor(u))
+    j = int(math.floor(v))
+    if i < 0 or j < 0 or i + 1 >= field.shape[0] or j + 1 >= field.shape[1]:
+        return dmax, 0.0, 0.0
+    fu = u - i
+    fv = v - j
+    f00 = field[i, j]
+    f10 = field[i + 1, j]
+    f01 = field[i, j + 1]
+    f11 = field[i + 1, j + 1]
+    d = (1 - fu) * (1 - fv) * f00 + fu * (1 - fv) * f10 + (1 - fu) * fv * f01 + fu * fv * f11
+    gu = (1 - fv) * (f10 - f00) + fv * (f11 - f01)
+    gv = (1 - fu) * (f01 - f00) + fu * (f11 - f10)
+    return d, gu / res, gv / res
+
+
+@numba.njit(cache=True)
+def _cost(field, xmin, ymin, res, dmax, px, py, x, y, th, scale):
+    """Sum of Cauchy losses of the points at a pose, and how many lie near the map."""
+    c = math.cos(th)
+    s = math.sin(th)
+    total = 0.0
+    near = 0
+    k2 = scale * scale
+    for n in range(px.shape[0]):
+        qx = x + c * px[n] - s * py[n]
+        qy = y + s * px[n] + c * py[n]
+        d, _, _ = _field_at(field, xmin, ymin, res, dmax, qx, qy)
+        total += 0.5 * k2 * math.log1p(d * d / k2)
+        if d < dmax:
+            near += 1
+    return total, near
+
+
+@numba.njit(cache=True)
+def match_scan(
+    field,
+    xmin,
+    ymin,
+    res,
+    dmax,
+    px,
+    py,
+    x0,
+    y0,
+    th0,
+    scale,
+    range_sigma,
+    w_xy,
+    w_th,
+    iterations,
+    tolerance,
+    inlier_dist,
+):
+    """Gauss-Newton on the likelihood field from the prediction (x0, y0, th0), with a prior on it.
+
+    Returns (x, y, theta, near, inliers): the refined pose, how many points lie where the field
+    is informative (closer than ``dmax`` to the map), and how many within ``inlier_dist``.
+    """
+    x = x0
+    y = y0
+    th = th0
+    k2 = scale * scale
+    inv_r2 = 1.0 / (range_sigma * range_sigma)
+    n = px.shape[0]
+    for _ in range(iterations):
+        c = math.cos(th)
+        s = math.sin(th)
+        h00 = h01 = h02 = h11 = h12 = h22 = 0.0
+        g0 = g1 = g2 = 0.0
+        for m in range(n):
+            rx = c * px[m] - s * py[m]
+            ry = s * px[m] + c * py[m]
+            d, gx, gy = _field_at(field, xmin, ymin, res, dmax, x + rx, y + ry)
+            if d >= dmax:
+                continue
+            w = inv_r2 / (1.0 + d * d / k2)
+            j2 = -gx * ry + gy * rx
+            h00 += w * gx * gx
+            h01 += w * gx * gy
+            h02 += w * gx * j2
+            h11 += w * gy * gy
+            h12 += w * gy * j2
+            h22 += w * j2 * j2
+            g0 += w * gx * d
+            g1 += w * gy * d
+            g2 += w * j2 * d
+        # the prior pulls towards the prediction
+        h00 += w_xy
+        h11 += w_xy
+        h22 += w_th
+        g0 += w_xy * (x - x0)
+        g1 += w_xy * (y - y0)
+        g2 += w_th * (th - th0)
+        # solve H delta = -g (3 x 3, symmetric, positive definite thanks to the prior)
+        a00 = h11 * h22 - h12 * h12
+        a01 = h02 * h12 - h01 * h22
+        a02 = h01 * h12 - h02 * h11
+        det = h00 * a00 + h01 * a01 + h02 * a02
+        if det <= 0.0:
+            break
+        a11 = h00 * h22 - h02 * h02
+        a12 = h01 * h02 - h00 * h12
+        a22 = h00 * h11 - h01 * h01
+        dx = -(a00 * g0 + a01 * g1 + a02 * g2) / det
+        dy = -(a01 * g0 + a11 * g1 + a12 * g2) / det
+        dth = -(a02 * g0 + a12 * g1 + a22 * g2) / det
+        x += dx
+        y += dy
+        th += dth
+        if math.sqrt(dx * dx + dy * dy + dth * dth) < tolerance:
+            break
+    c = math.cos(th)
+    s = math.sin(th)
+    near = 0
+    inliers = 0
+    for m in range(n):
+        d, _, _ = _field_at(
+            field, xmin, ymin, res, dmax, x + c * px[m] - s * py[m], y + s * px[m] + c * py[m]
+        )
+        if d < dmax:
+            near += 1
+            if d < inlier_dist:
+                inliers += 1
+    return x, y, th, near, inliers
+
+
+@numba.njit(cache=True)
+def _correlative_search(field, xmin, ymin, res, dmax, px, py, x0, y0, th0, hxy, hth, steps, scale):
+    """The pose of least Cauchy cost on a (2 steps + 1)^3 grid around (x0, y0, th0)."""
+    best = 1e300
+    bx = x0
+    by = y0
+    bth = th0
+    for a in range(-steps, steps + 1):
+        th = th0 + hth * a / steps if steps > 0 else th0
+        for b in range(-steps, steps + 1):
+            x = x0 + hxy * b / steps if steps > 0 else x0
+            for e in range(-steps, steps + 1):
+                y = y0 + hxy * e / steps if steps > 0 else y0
+                cost, _ = _cost(field, xmin, ymin, res, dmax, px, py, x, y, th, scale)
+                # ties go to the pose nearest the prediction
+                cost += 1e-9 * (a * a + b * b + e * e)
+                if cost < best:
+                    best = cost
+                    bx = x
+                    by = y
+                    bth = th
+    return bx, by, bth
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+class Localizer:
+    """Tracks the robot's pose in the map frame from odometry and scan matching.
+
+    Args:
+        initial_pose: the robot's pose at the first frame, in the map (room) frame.
+        config: how scans are matched.
+    """
+
+    def __init__(self, initial_pose: Pose, config: LocalizerConfig | None = None) -> None:
+        self.config = config if config is not None else LocalizerConfig()
+        self.pose = Pose(float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2]))
+        self._last_odometry: Odometry | None = None
+        self.prediction = self.pose
+        """The last odometry-only prediction (before matching)."""
+        self.matched = False
+        """Whether the last update matched the scan (False: the prediction was kept)."""
+        self.searched = False
+        """Whether the last update needed the correlative search."""
+        self.inlier_share = 0.0
+        """Share of the last scan's readings near the map that lie within ``inlier_dist``."""
+
+    def update(
+        self,
+        odometry: Odometry,
+        ranges: np.ndarray,
+        bearings: np.ndarray,
+        range_max: float,
+        grid: OccupancyGrid,
+    ) -> Pose:
+        """Predicts the pose from odometry, then matches the scan against the map; returns it.
+
+        Args:
+            odometry: this frame's odometry (only its change since the last frame is used).
+            ranges: float64[n] cleaned ranges, m; readings at ``range_max`` are no-returns.
+            bearings: float64[n] bearings about the heading, rad.
+            range_max: the scan's no-return reading, m.
+            grid: the map built so far (not yet holding this scan).
+        """
+        if self._last_odometry is not None:
+            self.pose = compose_delta(self.pose, odometry_delta(self._last_odometry, odometry))
+        self._last_odometry = odometry
+        self.prediction = self.pose
+        self.matched = self.searched = False
+        ranges = np.asarray(ranges, dtype=np.float64)
+        bearings = np.asarray(bearings, dtype=np.float64)
+        ok = (ranges < range_max) & (ranges > 0) & np.isfinite(ranges)
+        if ok.sum() < max(1, self.config.min_points):
+            return self.pose
+        px = ranges[ok] * np.cos(bearings[ok])
+        py = ranges[ok] * np.sin(bearings[ok])
+        self.pose = self._match(grid, px, py, self.pose)
+        return self.pose
+
+    def _match(self, grid: OccupancyGrid, px: np.ndarray, py: np.ndarray, pred: Pose) -> Pose:
+        cfg = self.config
+        field = grid.likelihood_field()
+        xmin, ymin = grid.origin
+        res = grid.resolution
+        dmax = float(grid.config.field_max_dist)
+        w_xy = 1.0 / cfg.prior_sigma_xy**2
+        w_th = 1.0 / cfg.prior_sigma_theta**2
+        args = (field, xmin, ymin, res, dmax, px, py)
+        x, y, th, near, inliers = match_scan(
+            *args, pred.x, pred.y, pred.theta, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
+            cfg.iterations, cfg.tolerance, cfg.inlier_dist,
+        )  # fmt: skip
+        if near < cfg.min_points:
+            return pred
+        if inliers < cfg.good_fit * near and cfg.search_steps > 0:
+            sx, sy, sth = _correlative_search(
+                *args, pred.x, pred.y, pred.theta, cfg.search_xy, cfg.search_theta,
+                cfg.search_steps, cfg.robust_scale,
+            )  # fmt: skip
+            # the search's winner is a new seed: the prior stays on the prediction's spread,
+            # but centred on the seed, so that the refinement may settle in the new basin
+            x2, y2, th2, near2, inliers2 = match_scan(
+                *args, sx, sy, sth, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
+                cfg.iterations, cfg.tolerance, cfg.inlier_dist,
+            )  # fmt: skip
+            self.searched = True
+            if near2 >= cfg.min_points and inliers2 * near > inliers * near2:
+                x, y, th, near, inliers = x2, y2, th2, near2, inliers2
+        self.matched = True
+        self.inlier_share = inliers / near if near else 0.0
+        return Pose(float(x), float(y), _wrap(float(th)))
