@@ -1,0 +1,1 @@
+"""Experiments: runs of the system scored against the simulator's ground truth (evaluation only)."""

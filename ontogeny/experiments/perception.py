@@ -1,0 +1,407 @@
+"""Scoring a perception run against the simulator's ground truth (evaluation only: it reads truth).
+
+Per tick, ``PerceptionScorer.record`` takes what perception made of the frame (``Percepts``) and
+what the simulator knows (``World.truth()``, whose ``beam_object`` names the object each beam hit).
+The figures (``PerceptionScore``):
+
+- a snapshot *belongs* to the object that more than half of its support beams hit (else to none);
+  an object *has a tracker* at a tick when a tracked snapshot belongs to it, and its tracker is the
+  one whose snapshot holds most of its beams;
+- ``detection_recall``: over (object, tick) pairs with at least ``min_beams`` beams on the object,
+  the share that have a tracker. Only objects the experimenter placed during the run count: an
+  object already there at the start is part of the static world the robot maps (the paper's
+  premise: an object is noticed when it moves into space once seen clear);
+- placements: an object that appears (absent or not present, then present) with at least
+  ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
+- ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object;
+- ``id_switches``: changes of an object's tracker between consecutive ticks on which it has one,
+  within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick);
+- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean of
+  the beam indices truth says hit the object, ``dist`` against the least noise-free range to the
+  object over those beams (cast against the object's own outline from the true robot pose);
+- localization: distance and heading error of the pose estimate against the true robot pose.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter, defaultdict
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from os import PathLike
+from typing import Any
+
+import numpy as np
+
+from grounding.babbling import Babbler
+from grounding.pipeline import Perception, PerceptionConfig, Percepts
+from kb.ontology import Tracker
+from sim.sensors import TICK
+
+MIN_BEAMS = 3
+
+
+@dataclass(frozen=True)
+class PerceptionScore:
+    """The accuracy figures of one run (see the module's docstring for their definitions)."""
+
+    ticks: int
+    detection_pairs: int
+    detection_recall: float
+    placements: int
+    placement_latency_max_ticks: float
+    trackers_total: int
+    spurious_trackers: int
+    spurious_trackers_per_10k_scans: float
+    id_switches: int
+    angle_within_1deg_share: float
+    dist_within_2cm_share: float
+    angle_err_median_deg: float
+    dist_err_median_m: float
+    loc_err_median_m: float
+    loc_err_max_m: float
+    head_err_median_deg: float
+    head_err_max_deg: float
+
+    def as_dict(self) -> dict[str, float | int | None]:
+        """The figures as a JSON-ready dict (NaN, for "nothing to measure", becomes None)."""
+        out: dict[str, float | int | None] = {}
+        for key, value in asdict(self).items():
+            out[key] = None if isinstance(value, float) and not math.isfinite(value) else value
+        return out
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def _median(values: list[float]) -> float:
+    return float(np.median(values)) if values else math.nan
+
+
+def _share(values: list[bool]) -> float:
+    return float(np.mean(values)) if values else math.nan
+
+
+def object_ranges(
+    kind: str,
+    pose: tuple[float, float, float],
+    robot: tuple[float, float, float],
+    bearings: np.ndarray,
+) -> np.ndarray:
+    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss)."""
+    from sim.lidar import cast_rays
+    from sim.objects import CATALOGUE
+
+    k = CATALOGUE[kind]
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+
+    def room(x: float, y: float) -> tuple[float, float]:
+        return pose[0] + c * x - s * y, pose[1] + s * x + c * y
+
+    segments = []
+    for poly in k.polygons:
+        pts = [room(x, y) for x, y in poly]
+        for a, b in zip(pts, pts[1:] + pts[:1], strict=True):
+            segments.append((*a, *b))
+    circles = [(*room(cx, cy), r) for cx, cy, r in k.circles]
+    far = 1e3
+    ranges, hit = cast_rays(
+        float(robot[0]),
+        float(robot[1]),
+        float(robot[2]),
+        np.ascontiguousarray(bearings, dtype=np.float64),
+        np.array(segments, dtype=np.float64).reshape(-1, 4),
+        np.array(circles, dtype=np.float64).reshape(-1, 3),
+        far,
+    )
+    return np.where(hit >= 0, ranges, np.inf)
+
+
+@dataclass
+class _ObjectTick:
+    beams: tuple[int, ...]
+    tracker: int | None
+
+
+class PerceptionScorer:
+    """Accumulates a run's ticks and scores them; ``record`` once per tick, then ``score``.
+
+    Args:
+        min_beams: an object counts as in view at a tick with at least this many beams on it.
+    """
+
+    def __init__(self, min_beams: int = MIN_BEAMS) -> None:
+        self.min_beams = min_beams
+        self.ticks = 0
+        self._initial: set[str] = set()  # objects there from the start: part of the static world
+        self._present: dict[str, bool] = {}
+        self._history: dict[str, list[tuple[int, _ObjectTick]]] = defaultdict(list)
+        self._tracker_objects: dict[int, Counter[str]] = defaultdict(Counter)
+        self._trackers_seen: set[int] = set()
+        self._pending: dict[str, int] = {}  # name -> tick of its placement, until detected
+        self.latencies: list[int] = []
+        self.missed_placements: list[tuple[str, int]] = []
+        self.ended: dict[int, Tracker] = {}
+        self._angle_err: list[float] = []
+        self._dist_err: list[float] = []
+        self._loc_err: list[float] = []
+        self._head_err: list[float] = []
+        self.true_dist: list[float] = []
+        self.object_trackers: dict[str, list[int]] = defaultdict(list)
+        """Each object's trackers in order of first association."""
+
+    def record(self, percepts: Percepts, truth: Any) -> None:
+        """Score one tick: perception's output and the simulator's truth at the same time."""
+        k = self.ticks
+        self.ticks += 1
+        robot = truth.robot
+        est = percepts.pose
+        self._loc_err.append(math.hypot(est[0] - robot[0], est[1] - robot[1]))
+        self._head_err.append(abs(math.degrees(_wrap(est[2] - robot[2]))))
+        for tracker in percepts.ended:
+            self.ended[tracker.id] = tracker
+
+        beam_object = truth.beam_object
+        beams_of: dict[str, list[int]] = defaultdict(list)
+        for i, name in enumerate(beam_object):
+            if name is not None:
+                beams_of[name].append(i)
+
+        # Which object each tracked snapshot belongs to.
+        best: dict[str, tuple[int, int]] = {}  # object -> (overlap, tracker)
+        for snap in percepts.snapshots:
+            if snap.tracker is None:
+                continue
+            self._trackers_seen.add(snap.tracker)
+            names = Counter(beam_object[i] for i in snap.support)
+            name, count = names.most_common(1)[0]
+            if name is None or 2 * count <= len(snap.support):
+                continue
+            self._tracker_objects[snap.tracker][name] += 1
+            if name not in best or count > best[name][0]:
+                best[name] = (count, snap.tracker)
+
+        values: dict[int, dict[str, object]] = defaultdict(dict)
+        for p in percepts.percepts:
+            if p.subject is not None:
+                values[p.subject][p.name] = p.value
+
+        for name, obj in truth.objects.items():
+            present = bool(obj.present)
+            placed_now = present and not self._present.get(name, False) and k > 0
+            self._present[name] = present
+            if k == 0 and present:
+                self._initial.add(name)
+            if not present:
+                self._initial.discard(name)  # once taken away, its next placement counts
+                self._pending.pop(name, None)
+                continue
+            if name in self._initial:
+                continue
+            beams = tuple(beams_of.get(name, ()))
+            tracker = best[name][1] if name in best else None
+            if placed_now and len(beams) >= self.min_beams:
+                self._pending[name] = k
+            if name in self._pending and tracker is not None:
+                self.latencies.append(k - self._pending.pop(name))
+            elif name in self._pending and k - self._pending[name] > 10:
+                self.missed_placements.append((name, self._pending.pop(name)))
+            self._history[name].append((k, _ObjectTick(beams, tracker)))
+            if tracker is not None and tracker not in self.object_trackers[name]:
+                self.object_trackers[name].append(tracker)
+            if tracker is not None and len(beams) >= self.min_beams:
+                v = values[tracker]
+                self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
+                true_r = object_ranges(
+                    obj.kind,
+                    tuple(obj.pose),
+                    tuple(robot),
+                    _bearings(len(beam_object))[list(beams)],
+                )
+                self.true_dist.append(float(np.min(true_r)))
+                self._dist_err.append(abs(float(v["dist"]) - float(np.min(true_r))))
+
+    def score(self) -> PerceptionScore:
+        """The run's figures so far."""
+        pairs = detected = switches = 0
+        for ticks in self._history.values():
+            prev_k, prev_tracker = None, None
+            for k, ot in ticks:
+                in_view = len(ot.beams) >= self.min_beams
+                if in_view:
+                    pairs += 1
+                    detected += ot.tracker is not None
+                if not in_view or prev_k is None or k != prev_k + 1:
+                    prev_tracker = None
+                if in_view and ot.tracker is not None:
+                    if prev_tracker is not None and ot.tracker != prev_tracker:
+                        switches += 1
+                    prev_tracker = ot.tracker
+                prev_k = k if in_view else None
+        spurious = sum(1 for t in self._trackers_seen if not self._tracker_objects.get(t))
+        total = len(self._trackers_seen)
+        latency = (
+            math.inf
+            if self.missed_placements
+            else (float(max(self.latencies)) if self.latencies else math.nan)
+        )
+        return PerceptionScore(
+            ticks=self.ticks,
+            detection_pairs=pairs,
+            detection_recall=detected / pairs if pairs else math.nan,
+            placements=len(self.latencies) + len(self.missed_placements),
+            placement_latency_max_ticks=latency,
+            trackers_total=total,
+            spurious_trackers=spurious,
+            spurious_trackers_per_10k_scans=1e4 * spurious / self.ticks if self.ticks else math.nan,
+            id_switches=switches,
+            angle_within_1deg_share=_share([e <= 1.0 for e in self._angle_err]),
+            dist_within_2cm_share=_share([e <= 0.02 for e in self._dist_err]),
+            angle_err_median_deg=_median(self._angle_err),
+            dist_err_median_m=_median(self._dist_err),
+            loc_err_median_m=_median(self._loc_err),
+            loc_err_max_m=max(self._loc_err) if self._loc_err else math.nan,
+            head_err_median_deg=_median(self._head_err),
+            head_err_max_deg=max(self._head_err) if self._head_err else math.nan,
+        )
+
+
+_BEARINGS: dict[int, np.ndarray] = {}
+
+
+def _bearings(n: int) -> np.ndarray:
+    # Beam i has bearing (i - (n - 1) / 2) degrees: the simulator's layout.
+    if n not in _BEARINGS:
+        _BEARINGS[n] = np.radians(np.arange(n, dtype=np.float64) - (n - 1) / 2)
+    return _BEARINGS[n]
+
+
+@dataclass
+class PerceptionRun:
+    """A run of the perception pipeline (babbling in the simulator, or a log), with its score.
+
+    ``score`` is None for a log (no truth); ``true`` is then empty (0, 3).
+    """
+
+    source: str
+    score: PerceptionScore | None
+    trackers: tuple[Tracker, ...]
+    estimated: np.ndarray
+    true: np.ndarray
+    odometry: np.ndarray
+    last: Percepts
+    perception: Perception
+    scorer: PerceptionScorer | None
+    seconds_wall: float
+    frames: list[Percepts] = field(default_factory=list)
+    dynamic_readings: int = 0
+    returned_readings: int = 0
+
+    @property
+    def ticks(self) -> int:
+        return int(self.estimated.shape[0])
+
+    @property
+    def dynamic_share(self) -> float:
+        """The share of returned readings (not no-returns) that were classified dynamic."""
+        return self.dynamic_readings / self.returned_readings if self.returned_readings else 0.0
+
+
+def run_perception(
+    scenario: str = "recycle-bin",
+    seconds: float | None = 60.0,
+    *,
+    seed: int | None = 0,
+    babble_seed: int | None = None,
+    config: PerceptionConfig | None = None,
+    on_tick: Callable[[int, Percepts, Any], None] | None = None,
+    keep_frames: bool = False,
+    world_options: Mapping[str, Any] | None = None,
+    log: str | PathLike[str] | None = None,
+) -> PerceptionRun:
+    """Babble the robot in a scenario for ``seconds``, perceive every tick and score it.
+
+    The robot is given its true start pose (a robot put down at a known place on its map); from
+    then on only the sensor stream reaches the pipeline. ``babble_seed`` defaults to ``seed``.
+    With ``log``, the frames come from a recorded log instead (``sim.replay.Replay``, to its end
+    or for ``seconds``), the map frame is the log's first odometry pose, and nothing is scored.
+
+    Args:
+        scenario: a scenario name (``sim.scenario.SCENARIO_NAMES``) or path.
+        seconds: simulated time, s (None: 60 s for a scenario, the whole log for a log).
+        seed: the world's seed.
+        babble_seed: the babbler's seed.
+        config: the pipeline's settings.
+        on_tick: called after each tick with (tick index, percepts, truth or None).
+        keep_frames: keep every tick's ``Percepts`` in ``frames`` (memory: ~5 kB per tick).
+        world_options: more keyword arguments for ``sim.world.World``.
+        log: a recorded log to perceive instead of the simulator.
+    """
+    world: Any
+    if log is not None:
+        from sim.replay import Replay
+
+        world = Replay(log)
+        frame = world.reset()
+        truth = None
+        start_pose = frame.odometry.pose
+        n = len(world) - 1
+        if seconds is not None:
+            n = min(n, max(0, round(seconds / TICK)))
+        source = str(log)
+    else:
+        from sim.world import World
+
+        world = World(scenario, seed=seed, **dict(world_options or {}))
+        frame = world.reset(seed=seed)
+        truth = world.truth()
+        start_pose = truth.robot
+        n = max(0, round((60.0 if seconds is None else seconds) / TICK))
+        source = scenario
+    perception = Perception(start_pose, config)
+    babbler = Babbler(seed if babble_seed is None else babble_seed)
+    scorer = PerceptionScorer() if truth is not None else None
+    est = np.zeros((n + 1, 3))
+    tru = np.zeros((n + 1, 3) if truth is not None else (0, 3))
+    odo = np.zeros((n + 1, 3))
+    frames: list[Percepts] = []
+    dynamic = returned = 0
+    start = time.perf_counter()
+    for k in range(n + 1):
+        if k:
+            frame = world.step(babbler.command(frame.t))
+            if scorer is not None:
+                truth = world.truth()
+        percepts = perception.update(frame)
+        if scorer is not None:
+            scorer.record(percepts, truth)
+            tru[k] = tuple(truth.robot)
+        est[k] = percepts.pose
+        odo[k] = frame.odometry.pose
+        dynamic += int(np.count_nonzero(percepts.dynamic))
+        returned += int(np.count_nonzero(percepts.ranges < frame.scan.range_max))
+        if keep_frames:
+            frames.append(percepts)
+        if on_tick is not None:
+            on_tick(k, percepts, truth)
+    wall = time.perf_counter() - start
+    for tracker in perception.finish():
+        if scorer is not None:
+            scorer.ended[tracker.id] = tracker
+    return PerceptionRun(
+        source=source,
+        score=scorer.score() if scorer is not None else None,
+        trackers=tuple(perception.trackers.history),
+        estimated=est,
+        true=tru,
+        odometry=odo,
+        last=percepts,
+        perception=perception,
+        scorer=scorer,
+        seconds_wall=wall,
+        frames=frames,
+        dynamic_readings=dynamic,
+        returned_readings=returned,
+    )
