@@ -95,6 +95,66 @@ class LidarConfig:
         return self.angle_min + self.angle_increment * np.arange(self.n_beams, dtype=np.float64)
 
 
+@numba.njit(cache=True, inline="always")
+def _segment_t(dx, dy, ax, ay, ex, ey, a_cross_e, best):
+    """Distance along the unit ray D to the segment A + u E (A relative to the origin), or inf.
+
+    Solves O + t D = A + u E by Cramer's rule, t = cross(A, E) / cross(D, E) and u = cross(A, D)
+    / cross(D, E), comparing numerators so that only a hit nearer than ``best`` divides. A ray
+    parallel to the segment misses it (grazing along an edge is a set of measure zero, and the
+    next edge catches it).
+    """
+    denom = dx * ey - dy * ex
+    if denom > 0.0:
+        if a_cross_e < 0.0 or a_cross_e >= best * denom:
+            return math.inf
+        u_num = ax * dy - ay * dx
+        if u_num < 0.0 or u_num > denom:
+            return math.inf
+    elif denom < 0.0:
+        if a_cross_e > 0.0 or a_cross_e <= best * denom:
+            return math.inf
+        u_num = ax * dy - ay * dx
+        if u_num > 0.0 or u_num < denom:
+            return math.inf
+    else:
+        return math.inf
+    return a_cross_e / denom
+
+
+@numba.njit(cache=True, inline="always")
+def _circle_t(dx, dy, fx, fy, c):
+    """Distance along the unit ray D to where it enters the circle, or inf.
+
+    F = O - C and c = |F|^2 - r^2; the entry is the smaller root of t^2 + 2 (F.D) t + c = 0.
+    From inside the circle (c <= 0, against the rule) it is never seen.
+    """
+    if c <= 0.0:
+        return math.inf
+    b = fx * dx + fy * dy
+    if b >= 0.0:
+        return math.inf  # the centre is behind the origin: with the origin outside, no hit
+    disc = b * b - c
+    if disc < 0.0:
+        return math.inf
+    # c / (-b + sqrt(disc)) is the smaller root, without the cancellation of -b - sqrt(disc)
+    return c / (-b + math.sqrt(disc))
+
+
+@numba.njit(cache=True)
+def _beam_span(phi_lo, span, angle0, increment, n, out):
+    """Writes into ``out`` the index ranges of the beams (at ``angle0 + i * increment``) whose
+    direction may fall in the arc ``[phi_lo, phi_lo + span]``: two ranges, for the arc and for
+    it one turn on, each widened by a beam either side so that rounding never loses a hit (the
+    exact test rejects the extra beams)."""
+    two_pi = 2.0 * math.pi
+    rel = (phi_lo - angle0) % two_pi
+    for j in range(2):
+        lo = rel - j * two_pi
+        out[2 * j] = max(0, int(math.floor(lo / increment)) - 1)
+        out[2 * j + 1] = min(n - 1, int(math.floor((lo + span) / increment)) + 1)
+
+
 @numba.njit(cache=True)
 def cast_rays(
     ox: float,
@@ -106,6 +166,11 @@ def cast_rays(
     range_max: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Casts one ray per bearing from ``(ox, oy)`` and returns the nearest hits, noise-free.
+
+    With evenly spaced, increasing bearings over less than a turn (a laser's fan) each
+    primitive is tested only against the beams within its angular extent as seen from the
+    origin, and primitives out of reach are skipped; other bearings test every primitive on
+    every ray. Both give the same result.
 
     Args:
         ox, oy: the rays' origin in the world frame, m; it must lie inside no primitive.
@@ -123,51 +188,98 @@ def cast_rays(
     n = bearings.shape[0]
     n_seg = segments.shape[0]
     n_circ = circles.shape[0]
-    ranges = np.empty(n, dtype=np.float64)
-    hit = np.empty(n, dtype=np.int64)
+    ranges = np.full(n, range_max)
+    hit = np.full(n, -1, dtype=np.int64)
+    if n == 0:
+        return ranges, hit
+    dxs = np.empty(n)
+    dys = np.empty(n)
     for i in range(n):
-        angle = heading + bearings[i]
-        dx = math.cos(angle)
-        dy = math.sin(angle)
-        best = range_max
-        best_k = -1
-        for k in range(n_seg):
-            ax = segments[k, 0] - ox
-            ay = segments[k, 1] - oy
-            ex = segments[k, 2] - segments[k, 0]
-            ey = segments[k, 3] - segments[k, 1]
-            # Solve O + t D = A + u E by Cramer's rule; a ray parallel to the segment misses it
-            # (grazing along an edge is a set of measure zero, and the next edge catches it).
-            denom = dx * ey - dy * ex
-            if denom == 0.0:
-                continue
-            t = (ax * ey - ay * ex) / denom
-            if t < 0.0 or t >= best:
-                continue
-            u = (ax * dy - ay * dx) / denom
-            if u < 0.0 or u > 1.0:
-                continue
-            best = t
-            best_k = k
-        for k in range(n_circ):
-            fx = ox - circles[k, 0]
-            fy = oy - circles[k, 1]
-            r = circles[k, 2]
-            b = fx * dx + fy * dy
-            if b >= 0.0:
-                continue  # the circle's centre is behind the origin: with the origin outside, no hit
-            c = fx * fx + fy * fy - r * r
-            disc = b * b - c
-            if disc < 0.0:
-                continue
-            # The entry point, written so that it does not cancel catastrophically when b^2 >> c.
-            t = c / (-b + math.sqrt(disc))
-            if t < 0.0 or t >= best:
-                continue
-            best = t
-            best_k = n_seg + k
-        ranges[i] = best
-        hit[i] = best_k
+        dxs[i] = math.cos(heading + bearings[i])
+        dys[i] = math.sin(heading + bearings[i])
+    # What does not depend on the ray is computed once a scan: each segment's start A relative
+    # to the origin, its direction E and cross(A, E); each circle's F = O - C and |F|^2 - r^2.
+    ax = np.empty(n_seg)
+    ay = np.empty(n_seg)
+    ex = np.empty(n_seg)
+    ey = np.empty(n_seg)
+    a_cross_e = np.empty(n_seg)
+    for k in range(n_seg):
+        ax[k] = segments[k, 0] - ox
+        ay[k] = segments[k, 1] - oy
+        ex[k] = segments[k, 2] - segments[k, 0]
+        ey[k] = segments[k, 3] - segments[k, 1]
+        a_cross_e[k] = ax[k] * ey[k] - ay[k] * ex[k]
+    fx = np.empty(n_circ)
+    fy = np.empty(n_circ)
+    cc = np.empty(n_circ)
+    for k in range(n_circ):
+        fx[k] = ox - circles[k, 0]
+        fy[k] = oy - circles[k, 1]
+        cc[k] = fx[k] * fx[k] + fy[k] * fy[k] - circles[k, 2] * circles[k, 2]
+
+    increment = (bearings[n - 1] - bearings[0]) / (n - 1) if n > 1 else 1.0
+    fan = increment > 0.0 and increment * (n - 1) < 2.0 * math.pi
+    for i in range(n):
+        if abs(bearings[i] - (bearings[0] + i * increment)) > 1e-9:
+            fan = False
+            break
+
+    if not fan:
+        for i in range(n):
+            best = range_max
+            best_k = -1
+            for k in range(n_seg):
+                t = _segment_t(dxs[i], dys[i], ax[k], ay[k], ex[k], ey[k], a_cross_e[k], best)
+                if t < best:
+                    best = t
+                    best_k = k
+            for k in range(n_circ):
+                t = _circle_t(dxs[i], dys[i], fx[k], fy[k], cc[k])
+                if t < best:
+                    best = t
+                    best_k = n_seg + k
+            ranges[i] = best
+            hit[i] = best_k
+        return ranges, hit
+
+    # Primitive by primitive, over the beams it spans: the same tests in the same order per
+    # beam (segments by index, then circles), so the same nearest hit and the same index.
+    angle0 = heading + bearings[0]
+    span_idx = np.empty(4, dtype=np.int64)
+    for k in range(n_seg):
+        bx = ax[k] + ex[k]
+        by = ay[k] + ey[k]
+        # the segment is out of reach if its nearest point is beyond range_max
+        ee = ex[k] * ex[k] + ey[k] * ey[k]
+        u = 0.0 if ee == 0.0 else min(1.0, max(0.0, -(ax[k] * ex[k] + ay[k] * ey[k]) / ee))
+        px = ax[k] + u * ex[k]
+        py = ay[k] + u * ey[k]
+        if px * px + py * py >= range_max * range_max:
+            continue
+        phi_a = math.atan2(ay[k], ax[k])
+        phi_b = math.atan2(by, bx)
+        d = (phi_b - phi_a + math.pi) % (2.0 * math.pi) - math.pi
+        _beam_span(phi_a + min(d, 0.0), abs(d), angle0, increment, n, span_idx)
+        for j in range(2):
+            for i in range(span_idx[2 * j], span_idx[2 * j + 1] + 1):
+                t = _segment_t(dxs[i], dys[i], ax[k], ay[k], ex[k], ey[k], a_cross_e[k], ranges[i])
+                if t < ranges[i]:
+                    ranges[i] = t
+                    hit[i] = k
+    for k in range(n_circ):
+        dist = math.sqrt(fx[k] * fx[k] + fy[k] * fy[k])
+        r = circles[k, 2]
+        if dist - r >= range_max or dist <= r:
+            continue  # out of reach, or (against the rule) around the origin: never seen
+        half = math.asin(r / dist)
+        _beam_span(math.atan2(-fy[k], -fx[k]) - half, 2.0 * half, angle0, increment, n, span_idx)
+        for j in range(2):
+            for i in range(span_idx[2 * j], span_idx[2 * j + 1] + 1):
+                t = _circle_t(dxs[i], dys[i], fx[k], fy[k], cc[k])
+                if t < ranges[i]:
+                    ranges[i] = t
+                    hit[i] = n_seg + k
     return ranges, hit
 
 

@@ -88,32 +88,56 @@ def test_cast_rays_agrees_with_pymunk_segment_query_on_10000_random_rays():
     rng = np.random.default_rng(20240502)
     range_max = 8.0
     n_rays = hits_seen = 0
-    worst = 0.0
-    for _ in range(50):
+    for _ in range(40):
         space, shapes, room = random_space(rng)
         geometry = shape_geometry(shapes)
         for _ in range(2):
             ox, oy = free_origin(rng, space, room)
-            bearings = rng.uniform(-math.pi, math.pi, 100)
-            ranges, hit = cast_rays(
-                ox, oy, 0.0, bearings, geometry.segments, geometry.circles, range_max
-            )
-            for i, bearing in enumerate(bearings):
-                end = (ox + range_max * math.cos(bearing), oy + range_max * math.sin(bearing))
-                q = space.segment_query_first((ox, oy), end, 0.0, pymunk.ShapeFilter())
-                if q is None:
-                    assert hit[i] == -1
-                    assert ranges[i] == range_max
-                else:
-                    expected = q.alpha * range_max
-                    worst = max(worst, abs(ranges[i] - expected))
-                    assert abs(ranges[i] - expected) < 1e-6, (i, ranges[i], expected)
-                    assert geometry.owner_of(int(hit[i])) == shapes.index(q.shape)
-                    hits_seen += 1
-                n_rays += 1
+            heading = float(rng.uniform(-math.pi, math.pi))
+            # a laser's fan of random width and resolution (the caster's fast path), and rays in
+            # random directions (its general path)
+            n_fan = int(rng.integers(2, 200))
+            fan = float(rng.uniform(-math.pi, 0)) + np.arange(n_fan) * rng.uniform(0.001, 0.03)
+            for bearings in (fan, rng.uniform(-math.pi, math.pi, 40)):
+                ranges, hit = cast_rays(
+                    ox, oy, heading, bearings, geometry.segments, geometry.circles, range_max
+                )
+                for i, bearing in enumerate(bearings):
+                    a = heading + bearing
+                    end = (ox + range_max * math.cos(a), oy + range_max * math.sin(a))
+                    q = space.segment_query_first((ox, oy), end, 0.0, pymunk.ShapeFilter())
+                    if q is None:
+                        assert hit[i] == -1
+                        assert ranges[i] == range_max
+                    else:
+                        expected = q.alpha * range_max
+                        assert abs(ranges[i] - expected) < 1e-6, (i, ranges[i], expected)
+                        assert geometry.owner_of(int(hit[i])) == shapes.index(q.shape)
+                        hits_seen += 1
+                    n_rays += 1
     assert n_rays >= 10_000
     # the rooms are small enough that nearly every ray hits something
     assert hits_seen > 0.9 * n_rays
+
+
+def test_the_fan_and_the_general_path_agree_exactly():
+    rng = np.random.default_rng(9)
+    bearings = LidarConfig().bearings()
+    for range_max in (8.0, 1.5):
+        for _ in range(20):
+            space, shapes, room = random_space(rng, n_objects=10)
+            geometry = shape_geometry(shapes)
+            ox, oy = free_origin(rng, space, room)
+            heading = float(rng.uniform(-4.0, 4.0))
+            order = rng.permutation(bearings.size)  # no longer a fan
+            fan = cast_rays(
+                ox, oy, heading, bearings, geometry.segments, geometry.circles, range_max
+            )
+            general = cast_rays(
+                ox, oy, heading, bearings[order], geometry.segments, geometry.circles, range_max
+            )
+            assert np.array_equal(fan[0][order], general[0])
+            assert np.array_equal(fan[1][order], general[1])
 
 
 def test_cast_rays_agrees_with_plain_python_reference():
