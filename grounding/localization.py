@@ -22,7 +22,14 @@ import numpy as np
 from grounding.occupancy import OccupancyGrid
 from sim.sensors import Odometry, Pose
 
-__all__ = ["Localizer", "LocalizerConfig", "compose_delta", "match_scan", "odometry_delta"]
+__all__ = [
+    "Localizer",
+    "LocalizerConfig",
+    "compose_delta",
+    "match_scan",
+    "odometry_delta",
+    "refine_scan",
+]
 
 
 @dataclass(frozen=True)
@@ -44,6 +51,12 @@ class LocalizerConfig:
         search_xy: the correlative search's half-width in x and y, m.
         search_theta: its half-width in heading, rad.
         search_steps: poses per half-width and axis (the grid has (2 n + 1)^3 poses).
+        refine_iterations: Gauss-Newton steps of the sub-cell refinement (0: none).
+        refine_scale: the refinement's Cauchy scale, m.
+        refine_gate: a reading farther than this from the map's nearest surface point is left
+            out of the refinement, m.
+        planar: a surface patch is a line when its endpoints' smaller spread (eigenvalue) is
+            below this share of the larger; then the residual is the distance to that line.
     """
 
     iterations: int = 10
@@ -58,6 +71,10 @@ class LocalizerConfig:
     search_xy: float = 0.3
     search_theta: float = 0.3
     search_steps: int = 6
+    refine_iterations: int = 5
+    refine_scale: float = 0.02
+    refine_gate: float = 0.1
+    planar: float = 0.2
 
     def __post_init__(self) -> None:
         for name in (
@@ -69,11 +86,14 @@ class LocalizerConfig:
             "inlier_dist",
             "search_xy",
             "search_theta",
+            "refine_scale",
+            "refine_gate",
+            "planar",
         ):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be positive, actual value: {value}")
-        for name in ("iterations", "min_points", "search_steps"):
+        for name in ("iterations", "min_points", "search_steps", "refine_iterations"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ValueError(f"{name} must be an integer >= 0, actual value: {value!r}")
@@ -240,6 +260,177 @@ def match_scan(
 
 
 @numba.njit(cache=True)
+def _surface_near(log_odds, moments, occ_thr, xmin, ymin, res, qx, qy, gate2, planar):
+    """The local surface nearest a point: (found, mean x, mean y, normal x, normal y, is_line).
+
+    The nearest occupied cell (by its endpoints' mean) among the 3 x 3 around the point's cell,
+    within ``sqrt(gate2)``; then the endpoints pooled over the 3 x 3 around that cell give the
+    surface's mean and, when they spread along a line (eigenvalue ratio below ``planar``), its
+    normal.
+    """
+    nx = log_odds.shape[0]
+    ny = log_odds.shape[1]
+    ci = int(math.floor((qx - xmin) / res))
+    cj = int(math.floor((qy - ymin) / res))
+    best = gate2
+    bi = -1
+    bj = -1
+    for i in range(ci - 1, ci + 2):
+        if i < 0 or i >= nx:
+            continue
+        for j in range(cj - 1, cj + 2):
+            if j < 0 or j >= ny:
+                continue
+            cnt = moments[i, j, 0]
+            if cnt <= 0.0 or log_odds[i, j] <= occ_thr:
+                continue
+            mx = xmin + i * res + moments[i, j, 1] / cnt
+            my = ymin + j * res + moments[i, j, 2] / cnt
+            d2 = (qx - mx) ** 2 + (qy - my) ** 2
+            if d2 < best:
+                best = d2
+                bi = i
+                bj = j
+    if bi < 0:
+        return False, 0.0, 0.0, 0.0, 0.0, False
+    # pool the neighbourhood, in coordinates relative to the best cell's corner
+    n = 0.0
+    su = sv = suu = suv = svv = 0.0
+    for i in range(bi - 1, bi + 2):
+        if i < 0 or i >= nx:
+            continue
+        for j in range(bj - 1, bj + 2):
+            if j < 0 or j >= ny:
+                continue
+            c = moments[i, j, 0]
+            if c <= 0.0 or log_odds[i, j] <= occ_thr:
+                continue
+            ou = (i - bi) * res
+            ov = (j - bj) * res
+            u1 = moments[i, j, 1]
+            v1 = moments[i, j, 2]
+            n += c
+            su += u1 + c * ou
+            sv += v1 + c * ov
+            suu += moments[i, j, 3] + 2.0 * ou * u1 + c * ou * ou
+            suv += moments[i, j, 4] + ou * v1 + ov * u1 + c * ou * ov
+            svv += moments[i, j, 5] + 2.0 * ov * v1 + c * ov * ov
+    mu = su / n
+    mv = sv / n
+    cuu = suu / n - mu * mu
+    cuv = suv / n - mu * mv
+    cvv = svv / n - mv * mv
+    mx = xmin + bi * res + mu
+    my = ymin + bj * res + mv
+    tr = cuu + cvv
+    disc = math.sqrt(max(0.0, 0.25 * (cuu - cvv) ** 2 + cuv * cuv))
+    lmax = 0.5 * tr + disc
+    lmin = 0.5 * tr - disc
+    if n >= 3.0 and lmax > 1e-6 and lmin < planar * lmax:
+        phi = 0.5 * math.atan2(2.0 * cuv, cuu - cvv)
+        return True, mx, my, -math.sin(phi), math.cos(phi), True
+    return True, mx, my, 0.0, 0.0, False
+
+
+@numba.njit(cache=True)
+def refine_scan(
+    log_odds,
+    moments,
+    occ_thr,
+    xmin,
+    ymin,
+    res,
+    px,
+    py,
+    x0,
+    y0,
+    th0,
+    xp,
+    yp,
+    thp,
+    scale,
+    range_sigma,
+    w_xy,
+    w_th,
+    gate,
+    planar,
+    iterations,
+    tolerance,
+):
+    """Gauss-Newton point-to-line (or point-to-point) on the map's sub-cell surfaces.
+
+    Starts at (x0, y0, th0); the prior is on the prediction (xp, yp, thp). Returns (x, y, theta,
+    matched points).
+    """
+    x = x0
+    y = y0
+    th = th0
+    k2 = scale * scale
+    inv_r2 = 1.0 / (range_sigma * range_sigma)
+    gate2 = gate * gate
+    used = 0
+    for _ in range(iterations):
+        c = math.cos(th)
+        s = math.sin(th)
+        h00 = h01 = h02 = h11 = h12 = h22 = 0.0
+        g0 = g1 = g2 = 0.0
+        used = 0
+        for m in range(px.shape[0]):
+            rx = c * px[m] - s * py[m]
+            ry = s * px[m] + c * py[m]
+            qx = x + rx
+            qy = y + ry
+            found, mx, my, nx_, ny_, line = _surface_near(
+                log_odds, moments, occ_thr, xmin, ymin, res, qx, qy, gate2, planar
+            )
+            if not found:
+                continue
+            if not line:
+                dd = math.hypot(qx - mx, qy - my)
+                if dd < 1e-9:
+                    continue
+                nx_ = (qx - mx) / dd
+                ny_ = (qy - my) / dd
+            r = nx_ * (qx - mx) + ny_ * (qy - my)
+            w = inv_r2 / (1.0 + r * r / k2)
+            j2 = -nx_ * ry + ny_ * rx
+            h00 += w * nx_ * nx_
+            h01 += w * nx_ * ny_
+            h02 += w * nx_ * j2
+            h11 += w * ny_ * ny_
+            h12 += w * ny_ * j2
+            h22 += w * j2 * j2
+            g0 += w * nx_ * r
+            g1 += w * ny_ * r
+            g2 += w * j2 * r
+            used += 1
+        h00 += w_xy
+        h11 += w_xy
+        h22 += w_th
+        g0 += w_xy * (x - xp)
+        g1 += w_xy * (y - yp)
+        g2 += w_th * (th - thp)
+        a00 = h11 * h22 - h12 * h12
+        a01 = h02 * h12 - h01 * h22
+        a02 = h01 * h12 - h02 * h11
+        det = h00 * a00 + h01 * a01 + h02 * a02
+        if det <= 0.0:
+            break
+        a11 = h00 * h22 - h02 * h02
+        a12 = h01 * h02 - h00 * h12
+        a22 = h00 * h11 - h01 * h01
+        dx = -(a00 * g0 + a01 * g1 + a02 * g2) / det
+        dy = -(a01 * g0 + a11 * g1 + a12 * g2) / det
+        dth = -(a02 * g0 + a12 * g1 + a22 * g2) / det
+        x += dx
+        y += dy
+        th += dth
+        if math.sqrt(dx * dx + dy * dy + dth * dth) < tolerance:
+            break
+    return x, y, th, used
+
+
+@numba.njit(cache=True)
 def _correlative_search(field, xmin, ymin, res, dmax, px, py, x0, y0, th0, hxy, hth, steps, scale):
     """The pose of least Cauchy cost on a (2 steps + 1)^3 grid around (x0, y0, th0)."""
     best = 1e300
@@ -348,6 +539,14 @@ class Localizer:
             self.searched = True
             if near2 >= cfg.min_points and inliers2 * near > inliers * near2:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
+        if cfg.refine_iterations > 0:
+            xr, yr, thr, used = refine_scan(
+                grid.log_odds, grid.moments, grid.config.occupied_threshold, xmin, ymin, res,
+                px, py, x, y, th, pred.x, pred.y, pred.theta, cfg.refine_scale, cfg.range_sigma,
+                w_xy, w_th, cfg.refine_gate, cfg.planar, cfg.refine_iterations, cfg.tolerance,
+            )  # fmt: skip
+            if used >= cfg.min_points:
+                x, y, th = xr, yr, thr
         self.matched = True
         self.inlier_share = inliers / near if near else 0.0
         return Pose(float(x), float(y), _wrap(float(th)))

@@ -13,9 +13,9 @@ Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 
 Extent and memory: by default the grid starts as ``initial_size`` metres around ``center`` and grows
 (by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; it costs about
-13 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, a bool), so the
-sim's room (16 x 16 m first grid) takes 0.1 M cells (1.3 MB) and a 60 x 40 m building ~1 M cells
-(13 MB). ``max_cells`` bounds it.
+37 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, a bool, and six
+float32 endpoint moments), so the sim's room (16 x 16 m first grid) takes 0.1 M cells (4 MB) and
+loop5's 39 x 37 m building 0.6 M cells (21 MB). ``max_cells`` bounds it.
 A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
 Beams that read ``range_max`` or more are no-returns: they neither clear nor mark (a dropout in
@@ -69,6 +69,8 @@ class GridConfig:
         max_cells: the grid refuses to grow beyond this many cells.
         field_max_dist: the likelihood field is the distance to the nearest occupied cell,
             truncated at this, m.
+        max_count: a cell's endpoint moments are halved when their count reaches this, so
+            the surface's position follows recent evidence.
     """
 
     resolution: float = 0.05
@@ -87,6 +89,7 @@ class GridConfig:
     extent: tuple[float, float, float, float] | None = None
     max_cells: int = 40_000_000
     field_max_dist: float = 0.5
+    max_count: float = 256.0
 
     def __post_init__(self) -> None:
         if not (self.resolution > 0 and math.isfinite(self.resolution)):
@@ -185,6 +188,8 @@ def integrate_scan(
     log_odds,
     ever_clear,
     hit_stamp,
+    moments,
+    max_count,
     stamp,
     xmin,
     ymin,
@@ -244,6 +249,19 @@ def integrate_scan(
             je = int(math.floor((ey[b] - ymin) / res))
             if 0 <= ie < nx and 0 <= je < ny:
                 hit_stamp[ie, je] = stamp
+                # where in the cell the surface lies, for sub-cell matching
+                u = ex[b] - (xmin + ie * res)
+                v = ey[b] - (ymin + je * res)
+                mo = moments[ie, je]
+                if mo[0] >= max_count:
+                    for q in range(6):
+                        mo[q] *= 0.5
+                mo[0] += 1.0
+                mo[1] += u
+                mo[2] += v
+                mo[3] += u * u
+                mo[4] += u * v
+                mo[5] += v * v
                 nflip = _bump(
                     log_odds, ever_clear, ie, je, l_occ, l_min, l_max, occ_thr, clear_thr,
                     flips, nflip,
@@ -285,6 +303,9 @@ def integrate_scan(
                     if after < clear_thr:
                         ever_clear[i, j] = True
                     if before > occ_thr and after <= occ_thr:
+                        # the surface is gone: forget where it was
+                        for q in range(6):
+                            moments[i, j, q] = 0.0
                         if nflip < cap:
                             flips[nflip, 0] = i
                             flips[nflip, 1] = j
@@ -355,10 +376,21 @@ class OccupancyGrid:
         self.log_odds = np.zeros((nx, ny), dtype=np.float32)
         self.ever_clear = np.zeros((nx, ny), dtype=np.bool_)
         self._hit_stamp = np.zeros((nx, ny), dtype=np.int32)
+        self.moments = np.zeros((nx, ny, 6), dtype=np.float32)
+        """Per cell: count, sums of u, v, u^2, uv, v^2 of its static endpoints (u, v: offsets
+        from the cell's lower-left corner, m); where in the cell the surface lies."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
         self._flips = np.zeros((4096, 2), dtype=np.int64)
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
         self.n_updates = 0
+
+    def copy(self) -> OccupancyGrid:
+        """An independent copy (the map as it is now, e.g. to score the next scan against)."""
+        new = object.__new__(OccupancyGrid)
+        new.__dict__.update(self.__dict__)
+        for name in ("log_odds", "ever_clear", "_hit_stamp", "moments", "_field", "_flips"):
+            setattr(new, name, getattr(self, name).copy())
+        return new
 
     # -- geometry --------------------------------------------------------------------------
 
@@ -460,9 +492,14 @@ class OccupancyGrid:
         nx, ny = i1 - i0, j1 - j0
         self._check_size(nx, ny)
         di, dj = self._i0 - i0, self._j0 - j0
-        for name, fill in (("log_odds", 0.0), ("ever_clear", False), ("_hit_stamp", 0)):
+        for name, fill in (
+            ("log_odds", 0.0),
+            ("ever_clear", False),
+            ("_hit_stamp", 0),
+            ("moments", 0.0),
+        ):
             old = getattr(self, name)
-            new = np.full((nx, ny), fill, dtype=old.dtype)
+            new = np.full((nx, ny, *old.shape[2:]), fill, dtype=old.dtype)
             new[di : di + nx_old, dj : dj + ny_old] = old
             setattr(self, name, new)
         old = self._field
@@ -517,7 +554,8 @@ class OccupancyGrid:
         xmin, ymin = self.origin
         self.n_updates += 1
         nflip = integrate_scan(
-            self.log_odds, self.ever_clear, self._hit_stamp, self.n_updates, xmin, ymin,
+            self.log_odds, self.ever_clear, self._hit_stamp, self.moments, c.max_count,
+            self.n_updates, xmin, ymin,
             c.resolution, x, y, th, ranges, bearings, float(range_max), static, c.l_occ,
             c.l_free, c.l_min, c.l_max, c.occupied_threshold, c.clear_threshold, c.hit_margin,
             c.grazing_cells, c.max_margin, c.dynamic_margin, self._flips,
