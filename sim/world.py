@@ -1,0 +1,361 @@
+"""The simulated world: a pymunk space with walls, furniture, objects and the robot, as a ``Body``.
+
+Each tick (``TICK`` = 0.1 s) the world fires the experimenter's due events, holds the motor
+command for six physics substeps of 1/60 s, integrates the wheels into odometry and sweeps the
+laser. The world owns its random generator (odometry noise, then laser noise, in that order each
+tick), seeded in ``reset``: the same seed gives the same frames, bit for bit.
+
+Speed matters (thousands of trials): walls and furniture are turned into laser primitives once per
+reset; each tick only the objects' primitives are moved to their bodies' poses, by a small numba
+function over arrays kept from the last event.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import pymunk
+
+from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
+from sim.objects import CATALOGUE, ObjectKind
+from sim.odometry import OdometryNoise, WheelOdometry, wrap_angle
+from sim.robot import Robot
+from sim.scenario import Event, Scenario, load_scenario, wall_polygons
+from sim.sensors import TICK, MotorCommand, Pose, SensorFrame
+
+SUBSTEPS = 6
+"""Physics substeps per tick."""
+DT = TICK / SUBSTEPS
+"""One physics substep, s (1/60)."""
+COLLISION_SLOP = 0.001
+"""How far shapes may overlap before pymunk pushes them apart, m (its default, 0.1, is for pixels)."""
+WALL_FRICTION = 0.5
+
+
+@dataclass(frozen=True)
+class ObjectTruth:
+    """Where an object really is (evaluation only).
+
+    Attributes:
+        name: the scenario's name for it.
+        kind: its catalogue kind.
+        pose: its centroid and orientation, world frame (where it was last, when absent).
+        present: whether it is in the room now.
+        radius: its bounding radius about the centroid, m.
+    """
+
+    name: str
+    kind: str
+    pose: Pose
+    present: bool
+    radius: float
+
+
+@dataclass(frozen=True)
+class Truth:
+    """The world as it really is at time ``t``: for evaluation and tests, never for the robot.
+
+    Attributes:
+        t: s.
+        robot: the robot's true pose (heading wrapped to [-pi, pi)).
+        objects: every object of the scenario by name, present or not.
+        beam_object: for each beam of the last scan, the name of the object it hit, or None
+            (a wall, furniture, or no return).
+    """
+
+    t: float
+    robot: Pose
+    objects: dict[str, ObjectTruth]
+    beam_object: tuple[str | None, ...]
+
+
+@numba.njit(cache=True)
+def place_primitives(
+    seg_local: np.ndarray,
+    seg_body: np.ndarray,
+    circ_local: np.ndarray,
+    circ_body: np.ndarray,
+    poses: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+) -> None:
+    """Move bodies' primitives to the bodies' poses, writing the world-frame primitives in place.
+
+    Args:
+        seg_local: float64 (K, 4), segments in their bodies' frames.
+        seg_body: int64[K], the row of ``poses`` each segment belongs to.
+        circ_local: float64 (L, 3), circles ``cx, cy, r`` in their bodies' frames.
+        circ_body: int64[L].
+        poses: float64 (P, 3), rows ``x, y, theta``.
+        segments: float64 (S + K, 4), out: rows ``S..S+K-1`` are written (the first ``S``, the
+            static segments, are left as they are).
+        circles: float64 (L, 3), out.
+    """
+    n_static = segments.shape[0] - seg_local.shape[0]
+    for k in range(seg_local.shape[0]):
+        b = seg_body[k]
+        x, y, theta = poses[b, 0], poses[b, 1], poses[b, 2]
+        c, s = np.cos(theta), np.sin(theta)
+        for j in (0, 2):
+            u, v = seg_local[k, j], seg_local[k, j + 1]
+            segments[n_static + k, j] = x + c * u - s * v
+            segments[n_static + k, j + 1] = y + s * u + c * v
+    for k in range(circ_local.shape[0]):
+        b = circ_body[k]
+        x, y, theta = poses[b, 0], poses[b, 1], poses[b, 2]
+        c, s = np.cos(theta), np.sin(theta)
+        u, v = circ_local[k, 0], circ_local[k, 1]
+        circles[k, 0] = x + c * u - s * v
+        circles[k, 1] = y + s * u + c * v
+        circles[k, 2] = circ_local[k, 2]
+
+
+class _Thing:
+    """An object of the scenario in the space: body, shapes, floor joints, laser primitives."""
+
+    def __init__(self, name: str, kind: ObjectKind, pose: Pose, static: pymunk.Body) -> None:
+        self.name = name
+        self.kind = kind
+        self.body, self.shapes = kind.build(pose)
+        self.joints = kind.floor_joints(static, self.body)
+        self.present = False
+        self.last_pose = pose
+        # The laser's view in the body frame: polygon edges as segments, circles as circles.
+        segments = []
+        for poly in kind.polygons:
+            for j, (x1, y1) in enumerate(poly):
+                x2, y2 = poly[(j + 1) % len(poly)]
+                segments.append((x1, y1, x2, y2))
+        self.seg_local = np.array(segments, dtype=np.float64).reshape(-1, 4)
+        self.circ_local = np.array(kind.circles, dtype=np.float64).reshape(-1, 3)
+
+    def pose(self) -> Pose:
+        if not self.present:
+            return self.last_pose
+        position = self.body.position
+        return Pose(float(position[0]), float(position[1]), float(self.body.angle))
+
+
+class World:
+    """The simulator, a ``Body``: ``reset`` it, then ``step`` it one tick at a time.
+
+    Args:
+        scenario: a ``Scenario``, or a name or path for ``load_scenario``.
+        lidar: the laser's configuration (the default: 181 beams, sigma 0.01 m, rare dropouts).
+        odometry: the odometry's noise (the default ``OdometryNoise()``).
+        seed: the seed ``reset`` uses when it is given none (None: fresh entropy).
+
+    The world is reset on construction, so ``World().step(command)`` works at once.
+
+    >>> world = World("empty-room", seed=1)
+    >>> frame = world.step(MotorCommand(0.2, 0.0))
+    >>> frame.t, frame.scan.n
+    (0.1, 181)
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario | str = "recycle-bin",
+        *,
+        lidar: LidarConfig | None = None,
+        odometry: OdometryNoise | None = None,
+        seed: int | None = None,
+    ) -> None:
+        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        self.lidar = Lidar(lidar)
+        self.odometry_noise = odometry if odometry is not None else OdometryNoise()
+        self._seed = seed
+        self._rng: np.random.Generator | None = None
+        self.frame = self.reset(seed=seed)
+
+    # --- the Body protocol --------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None) -> SensorFrame:
+        """Put everything back to the scenario's start and return the first frame (t = 0).
+
+        Args:
+            seed: seeds the world's generator; None keeps the generator going (on the first
+                reset: the constructor's seed).
+        """
+        if seed is not None or self._rng is None:
+            self._rng = np.random.default_rng(seed if seed is not None else self._seed)
+        sc = self.scenario
+        self._tick = 0
+        self.t = 0.0
+        self.space = space = pymunk.Space()
+        space.collision_slop = COLLISION_SLOP
+        static = space.static_body
+        walls = [pymunk.Poly(static, poly) for poly in wall_polygons(sc.width, sc.height)]
+        walls += [pymunk.Poly(static, piece.polygon()) for piece in sc.furniture]
+        for wall in walls:
+            wall.friction = WALL_FRICTION
+            wall.elasticity = 0.0
+        space.add(*walls)
+        self._static_segments = np.ascontiguousarray(shape_geometry(walls).segments)
+
+        self.robot = Robot(space, sc.robot)
+        self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
+        self._things = {
+            o.name: _Thing(o.name, CATALOGUE[o.kind], o.pose, static) for o in sc.objects
+        }
+        for o in sc.objects:
+            if o.present:
+                self._place(self._things[o.name], o.pose)
+        self._pending = list(sc.events)
+        self._fire_events(0.0)
+        self._refresh_layout()
+        self._command = MotorCommand()
+        self.frame = self._sense()
+        return self.frame
+
+    def step(self, command: MotorCommand) -> SensorFrame:
+        """Hold ``command`` for one tick and return what the robot senses at its end."""
+        if not isinstance(command, MotorCommand):
+            raise TypeError(
+                f"command must be a MotorCommand, actual type: {type(command).__name__}"
+            )
+        tick = self._tick + 1
+        t = round(tick * TICK, 9)
+        if self._pending and self._pending[0].t <= t + 1e-9:
+            self._fire_events(t)
+            self._refresh_layout()
+        robot = self.robot
+        robot.command(command)
+        robot.before_tick(TICK)
+        step = self.space.step
+        for _ in range(SUBSTEPS):
+            step(DT)
+        self._tick = tick
+        self.t = t
+        self._command = command
+        self.wheels.advance(command.drive * TICK, command.turn * TICK, self._rng)
+        self.frame = self._sense()
+        return self.frame
+
+    # --- ground truth -------------------------------------------------------------------------
+
+    @property
+    def room(self) -> tuple[float, float]:
+        """The room's (width, height), m."""
+        return self.scenario.room
+
+    def truth(self) -> Truth:
+        """Where everything really is now. For evaluation and tests only: the robot's mind
+        must never read it."""
+        pose = self.robot.pose
+        objects = {
+            name: ObjectTruth(name, th.kind.name, th.pose(), th.present, th.kind.radius)
+            for name, th in self._things.items()
+        }
+        owners = self._geometry.owner_of(self._hit)
+        names = self._owner_names
+        beam_object = tuple(names[o] if o >= 0 else None for o in owners.tolist())
+        return Truth(self.t, Pose(pose.x, pose.y, wrap_angle(pose.theta)), objects, beam_object)
+
+    @property
+    def geometry(self) -> Geometry:
+        """What the laser saw on the last sweep (walls, furniture, present objects).
+
+        The world rewrites its arrays in place on the next step: copy them to keep them.
+        """
+        return self._geometry
+
+    # --- internals ----------------------------------------------------------------------------
+
+    def _place(self, thing: _Thing, pose: Pose) -> None:
+        body = thing.body
+        body.position = (pose.x, pose.y)
+        body.angle = pose.theta
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        if not thing.present:
+            self.space.add(body, *thing.shapes, *thing.joints)
+            thing.present = True
+        else:
+            self.space.reindex_shapes_for_body(body)
+
+    def _fire_events(self, t: float) -> None:
+        pending = self._pending
+        while pending and pending[0].t <= t + 1e-9:
+            self._apply(pending.pop(0))
+
+    def _apply(self, event: Event) -> None:
+        thing = self._things[event.object]
+        if event.action == "remove":
+            if thing.present:
+                thing.last_pose = thing.pose()
+                self.space.remove(thing.body, *thing.shapes, *thing.joints)
+                thing.present = False
+        else:
+            assert event.pose is not None  # the scenario gives every place and move a pose
+            self._place(thing, event.pose)
+
+    def _refresh_layout(self) -> None:
+        """Rebuild the arrays of the present objects' laser primitives (after an event)."""
+        present = [th for th in self._things.values() if th.present]
+        self._present = present
+        self._poses = np.zeros((len(present), 3), dtype=np.float64)
+        empty4 = np.zeros((0, 4))
+        empty3 = np.zeros((0, 3))
+        self._seg_local = np.concatenate([th.seg_local for th in present] or [empty4])
+        self._circ_local = np.concatenate([th.circ_local for th in present] or [empty3])
+        self._seg_body = np.concatenate(
+            [np.full(len(th.seg_local), i, dtype=np.int64) for i, th in enumerate(present)]
+            or [np.zeros(0, dtype=np.int64)]
+        )
+        self._circ_body = np.concatenate(
+            [np.full(len(th.circ_local), i, dtype=np.int64) for i, th in enumerate(present)]
+            or [np.zeros(0, dtype=np.int64)]
+        )
+        # Owner 0 is the room (walls, furniture); owner 1 + i the i-th present object.
+        self._owners = np.concatenate(
+            (
+                np.zeros(len(self._static_segments), dtype=np.int64),
+                self._seg_body + 1,
+                self._circ_body + 1,
+            )
+        )
+        self._owner_names: list[str | None] = [None] + [th.name for th in present]
+        # One Geometry per layout, its arrays rewritten in place each tick: a per-tick Geometry
+        # would cost more than the physics substeps do.
+        n_static = len(self._static_segments)
+        self._segments = np.empty((n_static + len(self._seg_local), 4), dtype=np.float64)
+        self._segments[:n_static] = self._static_segments
+        self._circles = self._circ_local.copy()
+        self._move_primitives()
+        self._geometry = Geometry(
+            self._segments, self._circles, self._owners, len(self._owner_names)
+        )
+
+    def _move_primitives(self) -> None:
+        poses = self._poses
+        for i, thing in enumerate(self._present):
+            body = thing.body
+            position = body.position
+            poses[i, 0] = position[0]
+            poses[i, 1] = position[1]
+            poses[i, 2] = body.angle
+        segments, circles = self._segments, self._circles
+        # Geometry marks its arrays read-only (views of ours, today); ours must stay writable.
+        if not (segments.flags.writeable and circles.flags.writeable):
+            segments.flags.writeable = circles.flags.writeable = True
+        place_primitives(
+            self._seg_local,
+            self._seg_body,
+            self._circ_local,
+            self._circ_body,
+            poses,
+            segments,
+            circles,
+        )
+
+    def _sense(self) -> SensorFrame:
+        if self._present:
+            self._move_primitives()
+        body = self.robot.body
+        position = body.position
+        pose = Pose(position[0], position[1], body.angle)
+        scan, self._hit = self.lidar.scan(self.t, pose, self._geometry, self._rng)
+        return SensorFrame(self.t, scan, self.wheels.reading(self.t), self._command)
