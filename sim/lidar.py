@@ -324,6 +324,10 @@ class Geometry:
         owners: int64[N + M], for each primitive (segments first, then circles) the index of the
             shape it came from in the list given to ``shape_geometry``.
         n_shapes: the length of that list (so that ``concat`` can number the shapes of both).
+
+    Arrays that already have the right dtype, shape and C order are held as given, not copied,
+    so a world may rewrite them in place between scans (the circles' radii are checked only
+    here, on construction).
     """
 
     segments: np.ndarray = field(default_factory=lambda: _NO_SEGMENTS)
@@ -344,8 +348,6 @@ class Geometry:
             raise ValueError(
                 f"circle radii must be positive, actual values: {circles[circles[:, 2] <= 0, 2]}"
             )
-        for array in (segments, circles, owners):
-            array.flags.writeable = False
         object.__setattr__(self, "segments", segments)
         object.__setattr__(self, "circles", circles)
         object.__setattr__(self, "owners", owners)

@@ -380,3 +380,13 @@ def test_geometry_refuses_mismatched_owners():
         "a geometry needs one owner per primitive, actual values: 0 owners for 1 segments and "
         "0 circles"
     )
+
+
+def test_geometry_holds_its_arrays_so_a_world_can_move_them_in_place():
+    segments = np.array([[2.0, -9.0, 2.0, 9.0]])
+    geometry = Geometry(segments, owners=np.array([0]), n_shapes=1)
+    lidar = Lidar(EXACT)
+    assert lidar.scan(0.0, Pose(0, 0, 0), geometry, np.random.default_rng(0))[0].ranges[90] == 2.0
+    segments[0, [0, 2]] = 3.0  # the wall moves
+    assert segments.flags.writeable
+    assert lidar.scan(0.0, Pose(0, 0, 0), geometry, np.random.default_rng(0))[0].ranges[90] == 3.0
