@@ -65,9 +65,26 @@ class SnapshotConfig:
 
 def endpoints(pose: Pose, ranges: np.ndarray, bearings: np.ndarray) -> np.ndarray:
     """The readings' endpoints in the room frame, float64 (n, 2), m."""
-    x, y, theta = pose
-    angles = theta + bearings
-    return np.column_stack((x + ranges * np.cos(angles), y + ranges * np.sin(angles)))
+    return _endpoints(
+        float(pose[0]),
+        float(pose[1]),
+        float(pose[2]),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        np.ascontiguousarray(bearings, dtype=np.float64),
+    )
+
+
+@numba.njit(cache=True)
+def _endpoints(
+    x: float, y: float, theta: float, ranges: np.ndarray, bearings: np.ndarray
+) -> np.ndarray:
+    n = ranges.shape[0]
+    out = np.empty((n, 2))
+    for i in range(n):
+        a = theta + bearings[i]
+        out[i, 0] = x + ranges[i] * math.cos(a)
+        out[i, 1] = y + ranges[i] * math.sin(a)
+    return out
 
 
 def dynamic_readings(
@@ -80,8 +97,25 @@ def dynamic_readings(
     """Which readings violate the static map: bool[n].
 
     A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
-    and no cell within ``config.margin_cells`` of it is occupied.
+    and no cell within ``config.margin_cells`` of it is occupied. With a
+    ``grounding.occupancy.OccupancyGrid`` this runs in one compiled pass over the beams;
+    any other map is asked through ``ever_clear_at`` and ``occupied_at``.
     """
+    arrays = _grid_arrays(grid)
+    if arrays is not None:
+        ever_clear, log_odds, threshold, xmin, ymin, res = arrays
+        return _dynamic(
+            np.ascontiguousarray(points, dtype=np.float64),
+            np.ascontiguousarray(ranges, dtype=np.float64),
+            float(range_max),
+            ever_clear,
+            log_odds,
+            threshold,
+            xmin,
+            ymin,
+            res,
+            int(config.margin_cells),
+        )
     dynamic = ranges < range_max
     candidates = np.flatnonzero(dynamic)
     if candidates.size:
@@ -90,17 +124,61 @@ def dynamic_readings(
     if candidates.size and config.margin_cells:
         near = points[candidates]
         m = config.margin_cells
-        if hasattr(grid, "near_occupied_at"):
-            blocked = grid.near_occupied_at(near, m)
-        else:
-            blocked = np.zeros(candidates.size, dtype=bool)
-            for dx in range(-m, m + 1):
-                for dy in range(-m, m + 1):
-                    offset = np.array((dx * config.cell, dy * config.cell))
-                    blocked |= grid.occupied_at(near + offset)
+        blocked = np.zeros(candidates.size, dtype=bool)
+        for dx in range(-m, m + 1):
+            for dy in range(-m, m + 1):
+                offset = np.array((dx * config.cell, dy * config.cell))
+                blocked |= grid.occupied_at(near + offset)
         candidates = candidates[~blocked]
     out = np.zeros(ranges.shape[0], dtype=bool)
     out[candidates] = True
+    return out
+
+
+def _grid_arrays(grid: object) -> tuple[np.ndarray, np.ndarray, float, float, float, float] | None:
+    """The arrays of an ``OccupancyGrid`` for the compiled test, or None for another map."""
+    try:
+        ever_clear = grid.ever_clear  # type: ignore[attr-defined]
+        log_odds = grid.log_odds  # type: ignore[attr-defined]
+        threshold = float(grid.config.occupied_threshold)  # type: ignore[attr-defined]
+        xmin, ymin = grid.origin  # type: ignore[attr-defined]
+        res = float(grid.resolution)  # type: ignore[attr-defined]
+    except AttributeError:
+        return None
+    if not (isinstance(ever_clear, np.ndarray) and isinstance(log_odds, np.ndarray)):
+        return None
+    return ever_clear, log_odds, threshold, float(xmin), float(ymin), res
+
+
+@numba.njit(cache=True)
+def _dynamic(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    ever_clear: np.ndarray,
+    log_odds: np.ndarray,
+    threshold: float,
+    xmin: float,
+    ymin: float,
+    res: float,
+    margin: int,
+) -> np.ndarray:
+    n = ranges.shape[0]
+    nx, ny = ever_clear.shape
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        if not ranges[b] < range_max:
+            continue
+        i = int(math.floor((points[b, 0] - xmin) / res))
+        j = int(math.floor((points[b, 1] - ymin) / res))
+        if i < 0 or j < 0 or i >= nx or j >= ny or not ever_clear[i, j]:
+            continue
+        blocked = False
+        for ii in range(max(0, i - margin), min(nx, i + margin + 1)):
+            for jj in range(max(0, j - margin), min(ny, j + margin + 1)):
+                if log_odds[ii, jj] > threshold:
+                    blocked = True
+        out[b] = not blocked
     return out
 
 
@@ -190,16 +268,7 @@ def cluster(
         float(config.merge),
     )
     k = int(labels.max()) + 1 if labels.size else 0
-    if k == 0:
-        return []
-    order = np.argsort(labels, kind="stable")
-    counts = np.bincount(labels[labels >= 0], minlength=k)
-    start = int(np.count_nonzero(labels < 0))
-    out = []
-    for c in range(k):
-        out.append(order[start : start + counts[c]])
-        start += counts[c]
-    return out
+    return [np.flatnonzero(labels == c) for c in range(k)]
 
 
 @numba.njit(cache=True)

@@ -6,7 +6,11 @@ the old within the new, give or take how far an object moves in a tick (the marg
 each tick the tracker went unseen). Then, per tick:
 
 - a tracker claiming exactly one snapshot that no other tracker claims continues with it;
-- a tracker claiming several snapshots ends (``EndReason.SPLIT``): which one it is, is ambiguous;
+- a tracker claiming several snapshots that nothing else claims, which together still fit its
+  circle (grown by the margin), sees one object in fragments (a face seen at a grazing angle, a
+  lost beam): they are joined into one snapshot;
+- otherwise a tracker claiming several snapshots ends (``EndReason.SPLIT``): which one it is, is
+  ambiguous;
 - trackers that claim one snapshot together end (``EndReason.MERGE``);
 - a tracker claiming nothing is *unseen*; after ``grace_ticks`` unseen ticks in a row it ends
   (``EndReason.NO_SUCCESSOR``). The grace keeps an id through one lost scan (an object at the
@@ -22,6 +26,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+
+import numpy as np
 
 from kb.ontology import EndReason, Snapshot, Tracker
 
@@ -105,9 +111,9 @@ class Trackers:
         self.history.append(done)
         return done
 
-    def update(self, t: float, snapshots: tuple[Snapshot, ...]) -> TrackerUpdate:
-        """Associate this tick's snapshots (taken at time ``t``) with the live trackers."""
-        ids = list(self._live)
+    def _claims_of(
+        self, ids: list[int], snapshots: tuple[Snapshot, ...]
+    ) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
         claims = {
             i: [k for k, s in enumerate(snapshots) if self._claims(self._live[i], s)] for i in ids
         }
@@ -115,6 +121,39 @@ class Trackers:
         for i in ids:
             for k in claims[i]:
                 claimants[k].append(i)
+        return claims, claimants
+
+    def _fuse(self, ids: list[int], snapshots: tuple[Snapshot, ...]) -> tuple[Snapshot, ...] | None:
+        """Join the fragments of one object: snapshots that only one tracker claims and that
+        together still fit its circle (grown by the margin). None when there is nothing to join."""
+        claims, claimants = self._claims_of(ids, snapshots)
+        groups = []
+        for i in ids:
+            mine = claims[i]
+            if len(mine) < 2 or any(len(claimants[k]) > 1 for k in mine):
+                continue
+            track = self._live[i]
+            fused = fuse_snapshots([snapshots[k] for k in mine])
+            if fused.radius <= track.last.radius + self.config.margin * (1 + track.missed):
+                groups.append((set(mine), fused))
+        if not groups:
+            return None
+        consumed = set().union(*(g for g, _ in groups))
+        out = [s for k, s in enumerate(snapshots) if k not in consumed]
+        out += [fused for _, fused in groups]
+        return tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1))
+
+    def update(self, t: float, snapshots: tuple[Snapshot, ...]) -> TrackerUpdate:
+        """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
+
+        The snapshots returned are this tick's, except that the fragments of one tracker's
+        object are joined into one snapshot (see ``fuse_snapshots``).
+        """
+        ids = list(self._live)
+        fused = self._fuse(ids, snapshots)
+        if fused is not None:
+            snapshots = fused
+        claims, claimants = self._claims_of(ids, snapshots)
 
         ended: list[Tracker] = []
         assigned: dict[int, int] = {}  # snapshot index -> tracker id
@@ -145,9 +184,9 @@ class Trackers:
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
-                self._live[tid] = _Track(tracker, replace(snapshot, tracker=tid))
+                self._live[tid] = _Track(tracker, snapshot)
                 started.append(tracker)
-            tagged = replace(snapshot, tracker=tid)
+            tagged = _tagged(snapshot, tid)
             if tid is not None:
                 self._live[tid].last = tagged
             out.append(tagged)
@@ -163,3 +202,41 @@ class Trackers:
             done.append(tracker)
         self._live.clear()
         return tuple(done)
+
+
+def fuse_snapshots(parts: list[Snapshot]) -> Snapshot:
+    """One snapshot from several of the same time: the union support, its enclosing circle.
+
+    Points come from the parts' ``points``; a part without points contributes the four
+    extreme points of its circle.
+    """
+    from grounding.snapshots import min_enclosing_circle
+
+    order = sorted(parts, key=lambda s: s.support[0] if s.support else -1)
+    support: list[int] = []
+    points: list[tuple[float, float]] = []
+    for part in order:
+        support.extend(part.support)
+        if part.points:
+            points.extend(part.points)
+        else:
+            (x, y), r = part.center, part.radius
+            points.extend(((x - r, y), (x + r, y), (x, y - r), (x, y + r)))
+    cx, cy, r = min_enclosing_circle(np.array(points, dtype=np.float64))
+    keyed = sorted(zip(support, points, strict=False)) if len(support) == len(points) else None
+    return Snapshot(
+        t=order[0].t,
+        support=tuple(sorted(support)),
+        center=(cx, cy),
+        radius=r,
+        points=tuple(p for _, p in keyed) if keyed else (),
+    )
+
+
+def _tagged(snapshot: Snapshot, tracker: int | None) -> Snapshot:
+    # dataclasses.replace costs several microseconds a call; this is on the per-tick path.
+    if snapshot.tracker == tracker:
+        return snapshot
+    return Snapshot(
+        snapshot.t, snapshot.support, snapshot.center, snapshot.radius, snapshot.points, tracker
+    )

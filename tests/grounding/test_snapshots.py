@@ -209,3 +209,34 @@ def test_config_rules() -> None:
         SnapshotConfig(gap=0)
     with pytest.raises(ValueError, match="min_points must be >= 1, actual value: 0"):
         SnapshotConfig(min_points=0)
+
+
+class ProtocolOnly:
+    """An occupancy grid seen only through the two queries of the ``StaticMap`` protocol."""
+
+    def __init__(self, grid) -> None:
+        self.grid = grid
+
+    def ever_clear_at(self, xy):
+        return self.grid.ever_clear_at(xy)
+
+    def occupied_at(self, xy):
+        return self.grid.occupied_at(xy)
+
+
+def test_compiled_dynamic_test_agrees_with_the_protocol_queries() -> None:
+    from grounding.occupancy import OccupancyGrid
+
+    grid = OccupancyGrid(center=(0.0, 0.0))
+    rng = np.random.default_rng(5)
+    pose = Pose(0.0, 0.0, 0.0)
+    for _ in range(20):
+        ranges = wall_scan(2.01, pose) + rng.normal(0, 0.01, 181)
+        grid.update(pose, np.minimum(ranges, 8.0), BEARINGS, 8.0)
+    for _ in range(20):
+        ranges = np.where(rng.random(181) < 0.1, 8.0, rng.uniform(0.1, 3.0, 181))
+        pts = endpoints(pose, ranges, BEARINGS)
+        fast = dynamic_readings(pts, ranges, 8.0, grid)
+        slow = dynamic_readings(pts, ranges, 8.0, ProtocolOnly(grid))
+        assert np.array_equal(fast, slow)
+        assert 0 < fast.sum() < 181

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from grounding.trackers import TrackerConfig, Trackers
@@ -66,10 +68,26 @@ def test_a_jump_beyond_the_margin_is_a_new_tracker() -> None:
 
 def test_split_ends_the_tracker_and_both_parts_are_new() -> None:
     trackers = Trackers()
-    trackers.update(0.0, (snap(0.0, 1.0, r=0.4),))
-    out = trackers.update(0.1, (snap(0.1, 0.8, r=0.1, first=60), snap(0.1, 1.2, r=0.1, first=100)))
+    trackers.update(0.0, (snap(0.0, 1.0, r=0.2),))
+    # Both parts are within reach of the old circle, but together too big for it.
+    out = trackers.update(0.1, (snap(0.1, 0.7, r=0.1, first=60), snap(0.1, 1.3, r=0.1, first=100)))
     assert [(t.id, t.end_reason) for t in out.ended] == [(1, EndReason.SPLIT)]
     assert [s.tracker for s in out.snapshots] == [2, 3]
+
+
+def test_fragments_of_one_object_are_joined() -> None:
+    trackers = Trackers()
+    whole = Snapshot(0.0, (40, 41, 42), (2.0, 0.0), 0.15, ((2.0, -0.15), (2.0, 0.0), (2.0, 0.15)))
+    trackers.update(0.0, (whole,))
+    face = Snapshot(0.1, (40, 41, 42), (2.0, 0.0), 0.15, ((2.0, -0.15), (2.0, 0.0), (2.0, 0.15)))
+    graze = Snapshot(0.1, (44,), (2.2, 0.15), 0.0, ((2.2, 0.15),))
+    out = trackers.update(0.1, (face, graze))
+    assert not out.ended and not out.started
+    assert len(out.snapshots) == 1
+    joined = out.snapshots[0]
+    assert joined.tracker == 1 and joined.support == (40, 41, 42, 44)
+    assert joined.points[-1] == (2.2, 0.15)
+    assert joined.radius == pytest.approx(0.5 * math.dist((2.0, -0.15), (2.2, 0.15)))
 
 
 def test_merge_ends_both_and_the_union_is_new() -> None:
