@@ -168,7 +168,7 @@ def compile_goals(script: Script | str, names: Names | None = None) -> list[Perc
     return [goal for sentence in compile_sentences(script, names) for goal in sentence]
 
 
-compile = compile_goals  # noqa: A001 - the issue's name for it
+compile = compile_goals  # the name for it (shadows the builtin inside dsl only)
 
 
 class _Compiler:
@@ -209,7 +209,9 @@ class _Compiler:
         close = tuple(difflib.get_close_matches(name, known, n=3, cutoff=0.6))
         if close:
             message += "; did you mean " + " or ".join(f"'{c}'" for c in close) + "?"
-        elif known:
+        elif not known:
+            message += "; none are known yet"
+        else:
             shown = ", ".join(f"'{k}'" for k in known[:8]) + (", ..." if len(known) > 8 else "")
             message += f"; the known ones are {shown}"
         return GoalNameError(

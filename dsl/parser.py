@@ -3,7 +3,7 @@
 ``parse(text) -> Script`` uses the LALR grammar ``goals.lark`` (contextual lexer, positions kept).
 A syntax error becomes a ``GoalSyntaxError`` with the line, the column, the line with a caret, and
 what was expected in the language's own words; typical mistakes are recognised with lark's
-``match_examples`` and typo'd keywords get a "did you mean" from ``difflib``.
+``match_examples`` (its algorithm) and typo'd keywords get a "did you mean" from ``difflib``.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
 from lark.tree import Meta
 
 from dsl.ast import (
+    KEYWORDS,
     Approach,
     Center,
     ConceptRef,
@@ -172,7 +173,7 @@ _PLACE = "a place, such as 'center' or '(3, 2)'"
 _DISTANCE = "a distance, such as '0.5' or '50 cm'"
 _END = "'then', ';' or the end of the line"
 
-# Typical mistakes, matched by parser state with lark's match_examples; the message is formatted
+# Typical mistakes, matched by parser state as lark's match_examples does; the message is formatted
 # with {prev} (the word before the error) and {got} (the word at it).
 _EXAMPLES: dict[str, list[str]] = {
     "expected 'within' before the distance, as in 'within {got}'": [
@@ -225,8 +226,44 @@ _EXAMPLES: dict[str, list[str]] = {
 
 
 @cache
-def _examples() -> list[tuple[str, list[str]]]:
-    return list(_EXAMPLES.items())
+def _example_errors() -> tuple[tuple[str, UnexpectedInput], ...]:
+    """Each typical mistake's message with the error lark raises for it (parsed once)."""
+    errors = []
+    for message, texts in _EXAMPLES.items():
+        for text in texts:
+            try:
+                grammar().parse(text)
+            except UnexpectedInput as error:
+                errors.append((message, error))
+            else:  # pragma: no cover - an example that parses is a mistake in this table
+                raise AssertionError(f"the mistake example {text!r} parses")
+    return tuple(errors)
+
+
+def _match_examples(error: UnexpectedInput) -> str | None:
+    """lark's ``UnexpectedInput.match_examples`` with ``use_accepts=True``, over cached errors.
+
+    Written out because lark 1.3.1's own formats a debug line with ``%d`` of a ``ParserState``
+    and raises TypeError when two examples share a state but not their accepted tokens.
+    """
+    candidate = None
+    accepts = getattr(error, "accepts", None)
+    for message, example in _example_errors():
+        if example.state != error.state:
+            continue
+        both_tokens = isinstance(error, UnexpectedToken) and isinstance(example, UnexpectedToken)
+        if both_tokens and example.accepts != accepts:
+            continue
+        tokens = (UnexpectedToken, UnexpectedEOF)
+        if (
+            isinstance(error, tokens)
+            and isinstance(example, tokens)
+            and example.token == error.token
+        ):
+            return message  # the very same word in the same state: the best match
+        if candidate is None:
+            candidate = message
+    return candidate
 
 
 _WORD = re.compile(r"[A-Za-z_][\w-]*|[+-]?[0-9.]+(?:[eE][+-]?[0-9]+)?|\S")
@@ -243,7 +280,7 @@ def _syntax_error(text: str, error: UnexpectedInput) -> GoalSyntaxError:
     try:
         message = _message(text, error, got, prev, expected)
     except Exception:  # the error message must never itself fail: fall back to the plain form
-        message = _generic(got, prev, expected)
+        message = _generic(got, prev, expected, isinstance(error, UnexpectedCharacters))
     return GoalSyntaxError(message, line=line, column=column, context=context)
 
 
@@ -343,11 +380,11 @@ def _message(text: str, error: UnexpectedInput, got: str, prev: str, expected: s
             if close:
                 return f"unknown command '{got}'; did you mean '{close[0]}'?"
             return f"unknown command '{got}'; a goal begins with {_quoted(commands)}"
-    if is_word:
+    if is_word and word not in KEYWORDS:  # a keyword in the wrong place is no typo
         close = _close_keywords(word, {_KEYWORD_OF[n] for n in expected if n in _KEYWORD_OF})
         if close:
             return f"unknown word '{got}'; did you mean {_quoted(close)}?"
-    if {"AT", "TO", "IN"} <= expected and is_word and prev:
+    if {"AT", "TO", "IN"} <= expected and is_word and word not in KEYWORDS and prev:
         after = _WORD.findall(text[error.pos_in_stream + len(got) :].split("\n", 1)[0])
         if after and after[0].lower() in ("at", "to", "in"):
             return (
@@ -355,10 +392,10 @@ def _message(text: str, error: UnexpectedInput, got: str, prev: str, expected: s
                 f"such as '{prev}-{got}', not '{prev} {got}'"
             )
     if isinstance(error, UnexpectedToken | UnexpectedEOF) and error.state is not None:
-        label = error.match_examples(grammar().parse, _examples(), use_accepts=True)
+        label = _match_examples(error)
         if label is not None:
             return label.format(prev=prev, got=got)
-    return _generic(got, prev, expected)
+    return _generic(got, prev, expected, isinstance(error, UnexpectedCharacters))
 
 
 def _close_keywords(word: str, keywords: set[str]) -> list[str]:
@@ -380,7 +417,7 @@ def _quoted(words: tuple[str, ...] | list[str]) -> str:
     return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
-def _generic(got: str, prev: str, expected: set[str]) -> str:
+def _generic(got: str, prev: str, expected: set[str], stray: bool = False) -> str:
     """'expected <what> after '<prev>'' in the language's words, from the acceptable terminals."""
     if "DEFINE" in expected:
         what = "a command: " + _quoted(COMMANDS)
@@ -428,6 +465,6 @@ def _generic(got: str, prev: str, expected: set[str]) -> str:
         message = f"expected {head}{after}" + (f", such as {example}" if example else "")
     else:
         message = f"expected {what}{after}"
-    if got and not re.fullmatch(r"[\w.+-]+", got):
+    if stray:
         message = f"unexpected character '{got}'; {message}"
     return message

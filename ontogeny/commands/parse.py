@@ -1,9 +1,83 @@
-"""(filled in by its issue)"""
+"""``ontogeny parse``: parse goal sentences, print their syntax tree and the percept goals they compile to."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
+from pathlib import Path
+from typing import Annotated
+
 import typer
+
+from dsl import Names
+from kb.ontology import PerceptGoal
+
+
+def goal_to_json(goal: PerceptGoal) -> dict[str, object]:
+    """A goal as the JSON object ``--json`` prints (a point target as [x, y])."""
+    target = list(goal.target) if isinstance(goal.target, tuple) else goal.target
+    return {
+        "subject": goal.subject,
+        "subject_kind": goal.subject_kind,
+        "percept": goal.percept,
+        "relation": goal.relation,
+        "target": target,
+        "tolerance": goal.tolerance,
+    }
+
+
+def names_from_db(url: str) -> Names:
+    """The labels, places and concept ids a knowledge base knows (it must exist)."""
+    from kb.store import KnowledgeBase
+
+    with KnowledgeBase.open(url, create=False) as kb:
+        names = Names.from_records(kb.labels(), kb.places())
+        return dataclasses.replace(names, concepts=frozenset(c.id for c in kb.concepts()))
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to ``app``."""
+
+    @app.command("parse")
+    def parse_command(
+        text: Annotated[
+            str | None, typer.Argument(help="Goal sentences, e.g. 'place recycle-bin at center'.")
+        ] = None,
+        file: Annotated[
+            Path | None,
+            typer.Option(
+                "-f", "--file", help="Read the sentences from a file.", exists=True, dir_okay=False
+            ),
+        ] = None,
+        db: Annotated[
+            str | None,
+            typer.Option("--db", help="Check names against this knowledge base (SQLAlchemy URL)."),
+        ] = None,
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print only the goals, as a JSON list.")
+        ] = False,
+    ) -> None:
+        """Parse goal sentences; print the syntax tree and the compiled percept goals."""
+        from dsl import compile_sentences, format_tree, parse
+
+        if (text is None) == (file is None):
+            raise typer.BadParameter("give the sentences as TEXT or with -f FILE (one of them)")
+        source = text if text is not None else file.read_text(encoding="utf-8")  # type: ignore[union-attr]
+        script = parse(source)
+        names = names_from_db(db) if db is not None else None
+        sentences = compile_sentences(script, names)
+        if as_json:
+            goals = [goal_to_json(g) for sentence in sentences for g in sentence]
+            typer.echo(json.dumps(goals, indent=2))
+            return
+        typer.echo(format_tree(script))
+        typer.echo("")
+        typer.echo(
+            "percept goals" + ("" if names is None else f" (names checked against {db})") + ":"
+        )
+        if not any(sentences):
+            typer.echo("  (none)")
+        for i, sentence in enumerate(sentences, start=1):
+            for j, goal in enumerate(sentence):
+                lead = f"{i}." if j == 0 else " " * len(str(i)) + "  then"
+                typer.echo(f"  {lead} {goal}")
