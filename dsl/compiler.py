@@ -17,6 +17,7 @@ import difflib
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from dsl.ast import (
     Approach,
@@ -40,7 +41,7 @@ from dsl.ast import (
 )
 from dsl.parser import parse
 from kb.errors import GoalError, GoalNameError
-from kb.ontology import Label, PerceptGoal
+from kb.ontology import Concept, Label, PerceptGoal
 from kb.ontology import Place as PlaceRecord
 from kb.ontology import Point as XY
 
@@ -65,6 +66,14 @@ PLACE_TOLERANCE = 0.15
 """m: ``place X at P`` without ``within`` (the paper's)."""
 DEFAULT_ROOM = (0.0, 0.0, 6.0, 4.0)
 """(xmin, ymin, xmax, ymax) of the default 6 m x 4 m room, m; its centre is (3, 2)."""
+
+
+class _KnowsNames(Protocol):
+    """The part of ``kb.store.KnowledgeBase`` that names come from (dsl does not import the store)."""
+
+    def labels(self) -> Iterable[Label]: ...
+    def places(self) -> Iterable[PlaceRecord]: ...
+    def concepts(self) -> Iterable[Concept]: ...
 
 
 def _room(room: Iterable[float]) -> tuple[float, float, float, float]:
@@ -125,6 +134,17 @@ class Names:
             room=room,
             center=by_name.get("center"),
         )
+
+    @classmethod
+    def from_knowledge_base(
+        cls, kb: _KnowsNames, *, room: tuple[float, ...] = DEFAULT_ROOM
+    ) -> Names:
+        """What an open ``kb.store.KnowledgeBase`` knows: its labels, places and concept ids."""
+        names = cls.from_records(kb.labels(), kb.places(), room=room)
+        object.__setattr__(
+            names, "concepts", frozenset(c.id for c in kb.concepts() if c.id is not None)
+        )
+        return names
 
     @property
     def room_center(self) -> XY:

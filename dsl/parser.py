@@ -384,6 +384,10 @@ def _message(text: str, error: UnexpectedInput, got: str, prev: str, expected: s
         close = _close_keywords(word, {_KEYWORD_OF[n] for n in expected if n in _KEYWORD_OF})
         if close:
             return f"unknown word '{got}'; did you mean {_quoted(close)}?"
+    if re.fullmatch(r"[0-9]+", got) and prev.lower() not in KEYWORDS:
+        close = _close_keywords(prev.lower(), {"tracker", "concept"})
+        if close:  # 'face trakcer 7' read 'trakcer' as a label, then met the number
+            return f"unknown word '{prev}'; did you mean {_quoted(close)}?"
     if {"AT", "TO", "IN"} <= expected and is_word and word not in KEYWORDS and prev:
         after = _WORD.findall(text[error.pos_in_stream + len(got) :].split("\n", 1)[0])
         if after and after[0].lower() in ("at", "to", "in"):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 from typing import Annotated
@@ -31,8 +30,7 @@ def names_from_db(url: str) -> Names:
     from kb.store import KnowledgeBase
 
     with KnowledgeBase.open(url, create=False) as kb:
-        names = Names.from_records(kb.labels(), kb.places())
-        return dataclasses.replace(names, concepts=frozenset(c.id for c in kb.concepts()))
+        return Names.from_knowledge_base(kb)
 
 
 def register(app: typer.Typer) -> None:

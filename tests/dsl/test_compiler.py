@@ -233,3 +233,26 @@ def test_bad_rooms_are_refused() -> None:
         Names(room=(1.0, 2.0, 3.0))
     with pytest.raises(ValueError, match="room must have a positive, finite extent"):
         Names(room=(0.0, 4.0))
+
+
+def test_names_from_a_knowledge_base_include_its_concept_ids() -> None:
+    from kb.ontology import Concept
+
+    class FakeKB:
+        def labels(self) -> list[Label]:
+            return [Label("box", 4)]
+
+        def places(self) -> list[PlaceRecord]:
+            return [PlaceRecord("dock", 1.0, 1.0)]
+
+        def concepts(self) -> list[Concept]:
+            return [Concept("shape", 1, id=4), Concept("shape", 2, id=5)]
+
+    names = Names.from_knowledge_base(FakeKB())
+    assert names.concepts == frozenset({4, 5})
+    assert compile("face concept 5; place box at dock", names) == [
+        facing(5, "concept"),
+        loc("box", (1.0, 1.0)),
+    ]
+    with pytest.raises(GoalNameError, match="no concept has the id 3; the known ones are '4', '5'"):
+        compile("face concept 3", names)

@@ -141,6 +141,7 @@ SYNTAX_ERRORS = [
         "expected an object after 'face', such as 'recycle-bin', 'tracker 7' or 'concept 3'",
     ),
     ("place bin", 1, 10, "expected 'at', 'to' or 'in' and a place after 'bin'"),
+    ("face trakcer 7", 1, 14, "unknown word 'trakcer'; did you mean 'tracker'?"),
     ("place bin ta center", 1, 11, "unknown word 'ta'; did you mean 'at' or 'to'?"),
     (
         "face bin\nplace bin at center withn 0.5",

@@ -23,7 +23,7 @@ from dsl import (
     parse,
 )
 from dsl.ast import KEYWORDS, PREPS, VERBS
-from kb.errors import GoalError, GoalSyntaxError
+from kb.errors import GoalSyntaxError
 
 names = st.from_regex(r"\A[A-Za-z_][A-Za-z0-9_]{0,6}(-[A-Za-z0-9_]{1,3}){0,2}\Z").filter(
     lambda n: n.lower() not in KEYWORDS
@@ -76,7 +76,6 @@ def _parses_or_syntax_error(text: str) -> None:
     except GoalSyntaxError as error:
         assert error.line >= 1 and error.column >= 1
         assert error.message and "^" in error.context
-        assert not isinstance(error, GoalError)
     else:
         assert parse(format_script(script)) == script  # what parses also prints back
 
