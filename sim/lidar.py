@@ -156,6 +156,117 @@ def _beam_span(phi_lo, span, angle0, increment, n, out):
 
 
 @numba.njit(cache=True)
+def _is_fan(bearings: np.ndarray) -> bool:
+    """Whether the bearings are evenly spaced, increasing and span less than a turn."""
+    n = bearings.shape[0]
+    if n < 2:
+        return False
+    increment = (bearings[n - 1] - bearings[0]) / (n - 1)
+    if not (increment > 0.0 and increment * (n - 1) < 2.0 * math.pi):
+        return False
+    return np.max(np.abs(bearings - (bearings[0] + np.arange(n) * increment))) <= 1e-9
+
+
+@numba.njit(cache=True)
+def _cast_into(
+    ox, oy, heading, bearings, cos_b, sin_b, fan, segments, circles, range_max, ranges, hit
+):
+    """``cast_rays`` into given arrays, with the bearings' cosines and sines computed once."""
+    n = bearings.shape[0]
+    n_seg = segments.shape[0]
+    n_circ = circles.shape[0]
+    ranges[:] = range_max
+    hit[:] = -1
+    if n == 0:
+        return
+    ch = math.cos(heading)
+    sh = math.sin(heading)
+    dirs = np.empty((n, 2))
+    for i in range(n):
+        dirs[i, 0] = ch * cos_b[i] - sh * sin_b[i]
+        dirs[i, 1] = sh * cos_b[i] + ch * sin_b[i]
+    # What does not depend on the ray is computed once a scan: each segment's start A relative
+    # to the origin, its direction E and cross(A, E); each circle's F = O - C and |F|^2 - r^2.
+    seg = np.empty((n_seg, 5))
+    for k in range(n_seg):
+        ax = segments[k, 0] - ox
+        ay = segments[k, 1] - oy
+        ex = segments[k, 2] - segments[k, 0]
+        ey = segments[k, 3] - segments[k, 1]
+        seg[k, 0] = ax
+        seg[k, 1] = ay
+        seg[k, 2] = ex
+        seg[k, 3] = ey
+        seg[k, 4] = ax * ey - ay * ex
+    circ = np.empty((n_circ, 3))
+    for k in range(n_circ):
+        fx = ox - circles[k, 0]
+        fy = oy - circles[k, 1]
+        circ[k, 0] = fx
+        circ[k, 1] = fy
+        circ[k, 2] = fx * fx + fy * fy - circles[k, 2] * circles[k, 2]
+
+    if not fan:
+        for i in range(n):
+            dx = dirs[i, 0]
+            dy = dirs[i, 1]
+            best = range_max
+            best_k = -1
+            for k in range(n_seg):
+                t = _segment_t(dx, dy, seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4], best)
+                if t < best:
+                    best = t
+                    best_k = k
+            for k in range(n_circ):
+                t = _circle_t(dx, dy, circ[k, 0], circ[k, 1], circ[k, 2])
+                if t < best:
+                    best = t
+                    best_k = n_seg + k
+            ranges[i] = best
+            hit[i] = best_k
+        return
+
+    # Primitive by primitive, over the beams it spans: the same tests in the same order per
+    # beam (segments by index, then circles), so the same nearest hit and the same index.
+    increment = (bearings[n - 1] - bearings[0]) / (n - 1)
+    angle0 = heading + bearings[0]
+    span_idx = np.empty(4, dtype=np.int64)
+    for k in range(n_seg):
+        ax, ay, ex, ey, a_cross_e = seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4]
+        # the segment is out of reach if its nearest point is beyond range_max
+        ee = ex * ex + ey * ey
+        u = 0.0 if ee == 0.0 else min(1.0, max(0.0, -(ax * ex + ay * ey) / ee))
+        px = ax + u * ex
+        py = ay + u * ey
+        if px * px + py * py >= range_max * range_max:
+            continue
+        phi_a = math.atan2(ay, ax)
+        phi_b = math.atan2(ay + ey, ax + ex)
+        d = (phi_b - phi_a + math.pi) % (2.0 * math.pi) - math.pi
+        _beam_span(phi_a + min(d, 0.0), abs(d), angle0, increment, n, span_idx)
+        for j in range(2):
+            for i in range(span_idx[2 * j], span_idx[2 * j + 1] + 1):
+                t = _segment_t(dirs[i, 0], dirs[i, 1], ax, ay, ex, ey, a_cross_e, ranges[i])
+                if t < ranges[i]:
+                    ranges[i] = t
+                    hit[i] = k
+    for k in range(n_circ):
+        fx, fy, c = circ[k, 0], circ[k, 1], circ[k, 2]
+        dist = math.sqrt(fx * fx + fy * fy)
+        r = circles[k, 2]
+        if dist - r >= range_max or dist <= r:
+            continue  # out of reach, or (against the rule) around the origin: never seen
+        half = math.asin(r / dist)
+        _beam_span(math.atan2(-fy, -fx) - half, 2.0 * half, angle0, increment, n, span_idx)
+        for j in range(2):
+            for i in range(span_idx[2 * j], span_idx[2 * j + 1] + 1):
+                t = _circle_t(dirs[i, 0], dirs[i, 1], fx, fy, c)
+                if t < ranges[i]:
+                    ranges[i] = t
+                    hit[i] = n_seg + k
+
+
+@numba.njit(cache=True)
 def cast_rays(
     ox: float,
     oy: float,
@@ -186,117 +297,63 @@ def cast_rays(
         nothing.
     """
     n = bearings.shape[0]
-    n_seg = segments.shape[0]
-    n_circ = circles.shape[0]
-    ranges = np.full(n, range_max)
-    hit = np.full(n, -1, dtype=np.int64)
-    if n == 0:
-        return ranges, hit
-    dxs = np.empty(n)
-    dys = np.empty(n)
-    for i in range(n):
-        dxs[i] = math.cos(heading + bearings[i])
-        dys[i] = math.sin(heading + bearings[i])
-    # What does not depend on the ray is computed once a scan: each segment's start A relative
-    # to the origin, its direction E and cross(A, E); each circle's F = O - C and |F|^2 - r^2.
-    ax = np.empty(n_seg)
-    ay = np.empty(n_seg)
-    ex = np.empty(n_seg)
-    ey = np.empty(n_seg)
-    a_cross_e = np.empty(n_seg)
-    for k in range(n_seg):
-        ax[k] = segments[k, 0] - ox
-        ay[k] = segments[k, 1] - oy
-        ex[k] = segments[k, 2] - segments[k, 0]
-        ey[k] = segments[k, 3] - segments[k, 1]
-        a_cross_e[k] = ax[k] * ey[k] - ay[k] * ex[k]
-    fx = np.empty(n_circ)
-    fy = np.empty(n_circ)
-    cc = np.empty(n_circ)
-    for k in range(n_circ):
-        fx[k] = ox - circles[k, 0]
-        fy[k] = oy - circles[k, 1]
-        cc[k] = fx[k] * fx[k] + fy[k] * fy[k] - circles[k, 2] * circles[k, 2]
-
-    increment = (bearings[n - 1] - bearings[0]) / (n - 1) if n > 1 else 1.0
-    fan = increment > 0.0 and increment * (n - 1) < 2.0 * math.pi
-    for i in range(n):
-        if abs(bearings[i] - (bearings[0] + i * increment)) > 1e-9:
-            fan = False
-            break
-
-    if not fan:
-        for i in range(n):
-            best = range_max
-            best_k = -1
-            for k in range(n_seg):
-                t = _segment_t(dxs[i], dys[i], ax[k], ay[k], ex[k], ey[k], a_cross_e[k], best)
-                if t < best:
-                    best = t
-                    best_k = k
-            for k in range(n_circ):
-                t = _circle_t(dxs[i], dys[i], fx[k], fy[k], cc[k])
-                if t < best:
-                    best = t
-                    best_k = n_seg + k
-            ranges[i] = best
-            hit[i] = best_k
-        return ranges, hit
-
-    # Primitive by primitive, over the beams it spans: the same tests in the same order per
-    # beam (segments by index, then circles), so the same nearest hit and the same index.
-    angle0 = heading + bearings[0]
-    span_idx = np.empty(4, dtype=np.int64)
-    for k in range(n_seg):
-        bx = ax[k] + ex[k]
-        by = ay[k] + ey[k]
-        # the segment is out of reach if its nearest point is beyond range_max
-        ee = ex[k] * ex[k] + ey[k] * ey[k]
-        u = 0.0 if ee == 0.0 else min(1.0, max(0.0, -(ax[k] * ex[k] + ay[k] * ey[k]) / ee))
-        px = ax[k] + u * ex[k]
-        py = ay[k] + u * ey[k]
-        if px * px + py * py >= range_max * range_max:
-            continue
-        phi_a = math.atan2(ay[k], ax[k])
-        phi_b = math.atan2(by, bx)
-        d = (phi_b - phi_a + math.pi) % (2.0 * math.pi) - math.pi
-        _beam_span(phi_a + min(d, 0.0), abs(d), angle0, increment, n, span_idx)
-        for j in range(2):
-            for i in range(span_idx[2 * j], span_idx[2 * j + 1] + 1):
-                t = _segment_t(dxs[i], dys[i], ax[k], ay[k], ex[k], ey[k], a_cross_e[k], ranges[i])
-                if t < ranges[i]:
-                    ranges[i] = t
-                    hit[i] = k
-    for k in range(n_circ):
-        dist = math.sqrt(fx[k] * fx[k] + fy[k] * fy[k])
-        r = circles[k, 2]
-        if dist - r >= range_max or dist <= r:
-            continue  # out of reach, or (against the rule) around the origin: never seen
-        half = math.asin(r / dist)
-        _beam_span(math.atan2(-fy[k], -fx[k]) - half, 2.0 * half, angle0, increment, n, span_idx)
-        for j in range(2):
-            for i in range(span_idx[2 * j], span_idx[2 * j + 1] + 1):
-                t = _circle_t(dxs[i], dys[i], fx[k], fy[k], cc[k])
-                if t < ranges[i]:
-                    ranges[i] = t
-                    hit[i] = n_seg + k
+    ranges = np.empty(n)
+    hit = np.empty(n, dtype=np.int64)
+    _cast_into(
+        ox,
+        oy,
+        heading,
+        bearings,
+        np.cos(bearings),
+        np.sin(bearings),
+        _is_fan(bearings),
+        segments,
+        circles,
+        range_max,
+        ranges,
+        hit,
+    )
     return ranges, hit
 
 
 @numba.njit(cache=True)
-def _observe(
-    true_ranges: np.ndarray,
-    hit: np.ndarray,
-    noise: np.ndarray,
-    uniform: np.ndarray,
-    sigma: float,
-    dropout_prob: float,
-    range_min: float,
-    range_max: float,
-) -> np.ndarray:
-    """What the laser reports for true ranges (the rules in the module's docstring); sets ``hit``
-    to -1 in place wherever the reading is ``range_max``."""
-    n = true_ranges.shape[0]
+def _scan(
+    ox,
+    oy,
+    heading,
+    bearings,
+    cos_b,
+    sin_b,
+    fan,
+    segments,
+    circles,
+    noise,
+    uniform,
+    sigma,
+    dropout_prob,
+    range_min,
+    range_max,
+):
+    """One sweep: the true ranges, then what the laser reports of them (the rules in the
+    module's docstring). Returns float32 ranges and the hit indices, -1 wherever the reading
+    is ``range_max``."""
+    n = bearings.shape[0]
+    true_ranges = np.empty(n)
+    hit = np.empty(n, dtype=np.int64)
+    _cast_into(
+        ox,
+        oy,
+        heading,
+        bearings,
+        cos_b,
+        sin_b,
+        fan,
+        segments,
+        circles,
+        range_max,
+        true_ranges,
+        hit,
+    )
     ranges = np.empty(n, dtype=np.float32)
     for i in range(n):
         r = true_ranges[i]
@@ -311,7 +368,7 @@ def _observe(
             hit[i] = -1
         else:
             ranges[i] = max(r, range_min)
-    return ranges
+    return ranges, hit
 
 
 @dataclass(frozen=True, eq=False)
@@ -443,6 +500,9 @@ class Lidar:
         self.config = config if config is not None else LidarConfig()
         self._bearings = self.config.bearings()
         self._bearings.flags.writeable = False
+        self._cos = np.cos(self._bearings)
+        self._sin = np.sin(self._bearings)
+        self._fan = bool(_is_fan(self._bearings))
 
     @property
     def bearings(self) -> np.ndarray:
@@ -469,22 +529,18 @@ class Lidar:
             (``-1`` wherever the scan reads ``range_max``).
         """
         cfg = self.config
-        true_ranges, hit = cast_rays(
+        ranges, hit = _scan(
             float(pose.x),
             float(pose.y),
             float(pose.theta),
             self._bearings,
+            self._cos,
+            self._sin,
+            self._fan,
             geometry.segments,
             geometry.circles,
-            cfg.range_max,
-        )
-        noise = rng.standard_normal(cfg.n_beams)
-        uniform = rng.random(cfg.n_beams)
-        ranges = _observe(
-            true_ranges,
-            hit,
-            noise,
-            uniform,
+            rng.standard_normal(cfg.n_beams),
+            rng.random(cfg.n_beams),
             cfg.noise_sigma,
             cfg.dropout_prob,
             cfg.range_min,
