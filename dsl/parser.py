@@ -67,14 +67,6 @@ def _at(meta: Meta) -> dict[str, int]:
     return {"line": meta.line, "column": meta.column}
 
 
-def _tok_at(token: Token) -> dict[str, int]:
-    return {"line": token.line or 0, "column": token.column or 0}
-
-
-def _words(children: list[object]) -> list[Token]:
-    return [c for c in children if isinstance(c, Token)]
-
-
 @v_args(meta=True)
 class _ToAst(Transformer):
     """Lark tree -> dataclass nodes; each method is named after its rule."""
