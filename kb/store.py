@@ -666,6 +666,8 @@ class KnowledgeBase:
                         f"record {index} of the batch, {p}: a percept's name must be one of "
                         f"{PERCEPT_NAMES}, actual value: {name!r}"
                     )
+            except KnowledgeBaseError:
+                raise
             except (TypeError, ValueError) as error:
                 what = (
                     error.args[0]
@@ -1417,7 +1419,8 @@ class KnowledgeBase:
             in_memory = database in ("", ":memory:") or engine.url.query.get("mode") == "memory"
             if in_memory:  # one shared connection: lock it for the statement's duration
                 with engine.connect() as conn:
-                    conn.exec_driver_sql("PRAGMA query_only = ON")
+                    raw = conn.connection.driver_connection
+                    raw.execute("PRAGMA query_only = ON")  # outside SQLAlchemy's transaction
                     try:
                         tx = conn.begin()
                         try:
@@ -1426,7 +1429,7 @@ class KnowledgeBase:
                             with suppress(SQLAlchemyError):
                                 tx.rollback()
                     finally:
-                        conn.exec_driver_sql("PRAGMA query_only = OFF")
+                        raw.execute("PRAGMA query_only = OFF")
                 return
             if self._readonly is None:
                 path = Path(database).resolve()
