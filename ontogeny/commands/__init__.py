@@ -6,11 +6,12 @@ from collections.abc import Callable
 
 import typer
 
-from ontogeny.commands import demo, kb_cmds, parse, perceive, simulate
+from ontogeny.commands import demo, kb_cmds, learn, parse, perceive, simulate
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,
     perceive.register,
+    learn.register,
     kb_cmds.register,
     parse.register,
     demo.register,

@@ -1,0 +1,112 @@
+"""The robot's autonomous experience: a body driven by babbling, perceived tick by tick.
+
+This is the wiring of DESIGN.md's loop, shared by ``perceive``, ``learn`` and the demo. The body is
+the simulator or a recorded log; perception sees only its sensor frames. The simulator's truth,
+when there is one, is handed out beside each tick for evaluation and never reaches perception.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from grounding.babbling import Babbler
+from grounding.pipeline import Perception, PerceptionConfig, Percepts
+from sim.replay import Replay
+from sim.scenario import Scenario, load_scenario
+from sim.sensors import TICK, Body, Pose, SensorFrame
+from sim.world import Truth, World
+
+DEFAULT_SECONDS = 60.0
+"""How long a run in the simulator lasts when nobody says."""
+
+
+@dataclass
+class Experience:
+    """A body, the perceiver of its stream, and the babbler that drives it.
+
+    Build one with ``Experience.in_world`` or ``Experience.from_log``.
+    """
+
+    body: Body
+    perception: Perception
+    babbler: Babbler
+    source: str
+    seed: int | None
+    first: SensorFrame
+    scenario: Scenario | None = None
+
+    @classmethod
+    def in_world(
+        cls, scenario: str | Scenario, *, seed: int = 0, config: PerceptionConfig | None = None
+    ) -> Experience:
+        """Babble in a simulated scenario; the robot is given its start pose, as on a known map."""
+        scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        world = World(scenario, seed=seed)
+        first = world.reset(seed=seed)
+        perception = Perception(scenario.robot, config)
+        # The babbler's stream is independent of the world's noise, both fixed by the seed.
+        babbler = Babbler(seed + 1)
+        return cls(world, perception, babbler, scenario.name, seed, first, scenario)
+
+    @classmethod
+    def from_log(cls, path: str | Path, *, config: PerceptionConfig | None = None) -> Experience:
+        """Replay a recorded log; its map frame is the first odometry pose."""
+        replay = Replay(path)
+        first = replay.reset()
+        odometry = first.odometry
+        perception = Perception(Pose(odometry.x, odometry.y, odometry.theta), config)
+        return cls(replay, perception, Babbler(0), str(path), None, first)
+
+    @property
+    def world(self) -> World | None:
+        """The simulator, when the body is one (for evaluation and pictures only)."""
+        return self.body if isinstance(self.body, World) else None
+
+    def ticks(self, seconds: float | None = None) -> int:
+        """How many ticks a run of ``seconds`` takes (a log: all its frames when None)."""
+        if isinstance(self.body, Replay):
+            frames = len(self.body)
+            return frames if seconds is None else min(frames, round(seconds / TICK) + 1)
+        return round((seconds if seconds is not None else DEFAULT_SECONDS) / TICK) + 1
+
+    def run(
+        self, seconds: float | None = None
+    ) -> Iterator[tuple[SensorFrame, Percepts, Truth | None]]:
+        """Perceive the first frame, then babble for ``seconds``; yield every tick.
+
+        Each item is (the frame, what perception made of it, the simulator's truth at that tick
+        or None on a log). The truth is for the caller's evaluation: perception never sees it.
+        """
+        world = self.world
+        frame = self.first
+        for index in range(self.ticks(seconds)):
+            if index:
+                try:
+                    frame = self.body.step(self.babbler.command(frame.t))
+                except EOFError:
+                    return
+            yield frame, self.perception.update(frame), world.truth() if world else None
+
+    def finish(self, t: float) -> Percepts | None:
+        """End the live trackers (EndReason.END_OF_RUN); return them as a last empty tick."""
+        ended = self.perception.finish(t)
+        if not ended:
+            return None
+        return Percepts(t, self.perception.pose, (), (), ended, (), _EMPTY, _EMPTY)
+
+
+def free_space_center(perception: Perception) -> tuple[float, float] | None:
+    """The centroid of the cells the robot ever believed clear: where "center" is for this map."""
+    grid = perception.grid
+    cells = np.argwhere(grid.ever_clear)
+    if not len(cells):
+        return None
+    x, y = grid.cell_centers(cells).mean(axis=0)
+    return (round(float(x), 3), round(float(y), 3))
+
+
+_EMPTY = np.zeros(0)
