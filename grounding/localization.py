@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from grounding.occupancy import OccupancyGrid
+from grounding.occupancy import OccupancyGrid, surface_of
 from sim.sensors import Odometry, Pose
 
 __all__ = [
@@ -55,12 +55,10 @@ class LocalizerConfig:
         refine_scale: the refinement's Cauchy scale, m.
         refine_gate: a reading farther than this from the map's nearest surface point is left
             out of the refinement, m.
-        planar: a surface patch is a line when its endpoints' smaller spread (eigenvalue) is
-            below this share of the larger; then the residual is the distance to that line.
     """
 
-    iterations: int = 10
-    tolerance: float = 1e-5
+    iterations: int = 5
+    tolerance: float = 1e-4
     robust_scale: float = 0.05
     range_sigma: float = 0.03
     prior_sigma_xy: float = 0.1
@@ -71,10 +69,9 @@ class LocalizerConfig:
     search_xy: float = 0.3
     search_theta: float = 0.3
     search_steps: int = 6
-    refine_iterations: int = 5
+    refine_iterations: int = 3
     refine_scale: float = 0.02
     refine_gate: float = 0.1
-    planar: float = 0.2
 
     def __post_init__(self) -> None:
         for name in (
@@ -88,7 +85,6 @@ class LocalizerConfig:
             "search_theta",
             "refine_scale",
             "refine_gate",
-            "planar",
         ):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
@@ -260,13 +256,13 @@ def match_scan(
 
 
 @numba.njit(cache=True)
-def _surface_near(log_odds, moments, occ_thr, xmin, ymin, res, qx, qy, gate2, planar):
-    """The local surface nearest a point: (found, mean x, mean y, normal x, normal y, is_line).
+def _surface_near(
+    log_odds, moments, surfaces, dirty, occ_thr, planar, xmin, ymin, res, qx, qy, gate2
+):
+    """The map's surface patch nearest a point: (found, mean x, mean y, normal x, normal y).
 
     The nearest occupied cell (by its endpoints' mean) among the 3 x 3 around the point's cell,
-    within ``sqrt(gate2)``; then the endpoints pooled over the 3 x 3 around that cell give the
-    surface's mean and, when they spread along a line (eigenvalue ratio below ``planar``), its
-    normal.
+    within ``sqrt(gate2)``, and that cell's fitted patch (a zero normal: point-like).
     """
     nx = log_odds.shape[0]
     ny = log_odds.shape[1]
@@ -292,51 +288,19 @@ def _surface_near(log_odds, moments, occ_thr, xmin, ymin, res, qx, qy, gate2, pl
                 bi = i
                 bj = j
     if bi < 0:
-        return False, 0.0, 0.0, 0.0, 0.0, False
-    # pool the neighbourhood, in coordinates relative to the best cell's corner
-    n = 0.0
-    su = sv = suu = suv = svv = 0.0
-    for i in range(bi - 1, bi + 2):
-        if i < 0 or i >= nx:
-            continue
-        for j in range(bj - 1, bj + 2):
-            if j < 0 or j >= ny:
-                continue
-            c = moments[i, j, 0]
-            if c <= 0.0 or log_odds[i, j] <= occ_thr:
-                continue
-            ou = (i - bi) * res
-            ov = (j - bj) * res
-            u1 = moments[i, j, 1]
-            v1 = moments[i, j, 2]
-            n += c
-            su += u1 + c * ou
-            sv += v1 + c * ov
-            suu += moments[i, j, 3] + 2.0 * ou * u1 + c * ou * ou
-            suv += moments[i, j, 4] + ou * v1 + ov * u1 + c * ou * ov
-            svv += moments[i, j, 5] + 2.0 * ov * v1 + c * ov * ov
-    mu = su / n
-    mv = sv / n
-    cuu = suu / n - mu * mu
-    cuv = suv / n - mu * mv
-    cvv = svv / n - mv * mv
-    mx = xmin + bi * res + mu
-    my = ymin + bj * res + mv
-    tr = cuu + cvv
-    disc = math.sqrt(max(0.0, 0.25 * (cuu - cvv) ** 2 + cuv * cuv))
-    lmax = 0.5 * tr + disc
-    lmin = 0.5 * tr - disc
-    if n >= 3.0 and lmax > 1e-6 and lmin < planar * lmax:
-        phi = 0.5 * math.atan2(2.0 * cuv, cuu - cvv)
-        return True, mx, my, -math.sin(phi), math.cos(phi), True
-    return True, mx, my, 0.0, 0.0, False
+        return False, 0.0, 0.0, 0.0, 0.0
+    mu, mv, nx_, ny_ = surface_of(log_odds, moments, surfaces, dirty, occ_thr, res, planar, bi, bj)
+    return True, xmin + bi * res + mu, ymin + bj * res + mv, nx_, ny_
 
 
 @numba.njit(cache=True)
 def refine_scan(
     log_odds,
     moments,
+    surfaces,
+    dirty,
     occ_thr,
+    planar,
     xmin,
     ymin,
     res,
@@ -353,7 +317,6 @@ def refine_scan(
     w_xy,
     w_th,
     gate,
-    planar,
     iterations,
     tolerance,
 ):
@@ -380,12 +343,12 @@ def refine_scan(
             ry = s * px[m] + c * py[m]
             qx = x + rx
             qy = y + ry
-            found, mx, my, nx_, ny_, line = _surface_near(
-                log_odds, moments, occ_thr, xmin, ymin, res, qx, qy, gate2, planar
+            found, mx, my, nx_, ny_ = _surface_near(
+                log_odds, moments, surfaces, dirty, occ_thr, planar, xmin, ymin, res, qx, qy, gate2
             )
             if not found:
                 continue
-            if not line:
+            if nx_ == 0.0 and ny_ == 0.0:
                 dd = math.hypot(qx - mx, qy - my)
                 if dd < 1e-9:
                     continue
@@ -541,9 +504,10 @@ class Localizer:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
         if cfg.refine_iterations > 0:
             xr, yr, thr, used = refine_scan(
-                grid.log_odds, grid.moments, grid.config.occupied_threshold, xmin, ymin, res,
-                px, py, x, y, th, pred.x, pred.y, pred.theta, cfg.refine_scale, cfg.range_sigma,
-                w_xy, w_th, cfg.refine_gate, cfg.planar, cfg.refine_iterations, cfg.tolerance,
+                grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
+                grid.config.occupied_threshold, grid.config.planar, xmin, ymin, res, px, py, x, y, th, pred.x, pred.y, pred.theta, cfg.refine_scale,
+                cfg.range_sigma, w_xy, w_th, cfg.refine_gate, cfg.refine_iterations,
+                cfg.tolerance,
             )  # fmt: skip
             if used >= cfg.min_points:
                 x, y, th = xr, yr, thr

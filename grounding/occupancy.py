@@ -13,9 +13,9 @@ Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 
 Extent and memory: by default the grid starts as ``initial_size`` metres around ``center`` and grows
 (by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; it costs about
-37 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, a bool, and six
-float32 endpoint moments), so the sim's room (16 x 16 m first grid) takes 0.1 M cells (4 MB) and
-loop5's 39 x 37 m building 0.6 M cells (21 MB). ``max_cells`` bounds it.
+54 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, two bools, six
+float32 endpoint moments and a four-float32 surface patch), so the sim's room (16 x 16 m first
+grid) takes 0.1 M cells (5.4 MB) and loop5's 39 x 37 m building 0.6 M cells (31 MB). ``max_cells`` bounds it.
 A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
 Beams that read ``range_max`` or more are no-returns: they neither clear nor mark (a dropout in
@@ -38,7 +38,9 @@ from sim.sensors import Pose
 __all__ = [
     "GridConfig",
     "OccupancyGrid",
+    "fit_surface",
     "integrate_scan",
+    "surface_of",
     "scan_consistency",
 ]
 
@@ -71,6 +73,8 @@ class GridConfig:
             truncated at this, m.
         max_count: a cell's endpoint moments are halved when their count reaches this, so
             the surface's position follows recent evidence.
+        planar: a cell's surface patch is a line (with a normal, for point-to-line matching)
+            when its endpoints' smaller spread is below this share of the larger.
     """
 
     resolution: float = 0.05
@@ -90,6 +94,7 @@ class GridConfig:
     max_cells: int = 40_000_000
     field_max_dist: float = 0.5
     max_count: float = 256.0
+    planar: float = 0.2
 
     def __post_init__(self) -> None:
         if not (self.resolution > 0 and math.isfinite(self.resolution)):
@@ -127,7 +132,9 @@ class GridConfig:
 
 
 @numba.njit(cache=True)
-def _bump(log_odds, ever_clear, i, j, delta, l_min, l_max, occ_thr, clear_thr, flips, nflip):
+def _bump(
+    log_odds, ever_clear, surface_dirty, i, j, delta, l_min, l_max, occ_thr, clear_thr, flips, nflip
+):
     """Adds ``delta`` to one cell, clamps, marks ever-clear, records an occupied-state flip."""
     before = log_odds[i, j]
     after = before + delta
@@ -139,11 +146,20 @@ def _bump(log_odds, ever_clear, i, j, delta, l_min, l_max, occ_thr, clear_thr, f
     if after < clear_thr:
         ever_clear[i, j] = True
     if (before > occ_thr) != (after > occ_thr):
+        _flag_around(surface_dirty, i, j)
         if nflip < flips.shape[0]:
             flips[nflip, 0] = i
             flips[nflip, 1] = j
         nflip += 1
     return nflip
+
+
+@numba.njit(cache=True, inline="always")
+def _flag_around(flags, ci, cj):
+    """Sets the flags of the 3 x 3 cells around (ci, cj)."""
+    for i in range(max(ci - 1, 0), min(ci + 2, flags.shape[0])):
+        for j in range(max(cj - 1, 0), min(cj + 2, flags.shape[1])):
+            flags[i, j] = True
 
 
 @numba.njit(cache=True)
@@ -189,6 +205,7 @@ def integrate_scan(
     ever_clear,
     hit_stamp,
     moments,
+    surface_dirty,
     max_count,
     stamp,
     xmin,
@@ -212,18 +229,22 @@ def integrate_scan(
     max_margin,
     dynamic_margin,
     flips,
+    hits,
 ):
     """Integrates one scan into the grid in place (Amanatides-Woo traversal); returns the flip count.
 
     Static endpoints are marked first and stamped with ``stamp`` in ``hit_stamp``; a cell hit by
     this scan is not cleared by this scan's other beams. ``flips`` (int64 (cap, 2)) receives the
     cells whose occupied state changed (possibly twice); a return value above its capacity means
-    some were not recorded.
+    some were not recorded. ``hits`` (int64 (n, 2)) receives the static endpoints' cells, the
+    function returning (flip count, hit count). The surface patches near every hit cell and
+    every flipped cell are flagged in ``surface_dirty`` for refitting.
     """
     nx = log_odds.shape[0]
     ny = log_odds.shape[1]
     n = ranges.shape[0]
     nflip = 0
+    nhit = 0
     cap = flips.shape[0]
     gx0 = (ox - xmin) / res
     gy0 = (oy - ymin) / res
@@ -249,6 +270,10 @@ def integrate_scan(
             je = int(math.floor((ey[b] - ymin) / res))
             if 0 <= ie < nx and 0 <= je < ny:
                 hit_stamp[ie, je] = stamp
+                hits[nhit, 0] = ie
+                hits[nhit, 1] = je
+                nhit += 1
+                _flag_around(surface_dirty, ie, je)
                 # where in the cell the surface lies, for sub-cell matching
                 u = ex[b] - (xmin + ie * res)
                 v = ey[b] - (ymin + je * res)
@@ -263,7 +288,7 @@ def integrate_scan(
                 mo[4] += u * v
                 mo[5] += v * v
                 nflip = _bump(
-                    log_odds, ever_clear, ie, je, l_occ, l_min, l_max, occ_thr, clear_thr,
+                    log_odds, ever_clear, surface_dirty, ie, je, l_occ, l_min, l_max, occ_thr, clear_thr,
                     flips, nflip,
                 )  # fmt: skip
     for b in range(n):
@@ -306,6 +331,7 @@ def integrate_scan(
                         # the surface is gone: forget where it was
                         for q in range(6):
                             moments[i, j, q] = 0.0
+                        _flag_around(surface_dirty, i, j)
                         if nflip < cap:
                             flips[nflip, 0] = i
                             flips[nflip, 1] = j
@@ -316,7 +342,84 @@ def integrate_scan(
             else:
                 t_max_y += t_dy
                 j += step_j
-    return nflip
+    return nflip, nhit
+
+
+@numba.njit(cache=True)
+def _scan_box(x, y, th, ranges, bearings, range_max):
+    """The box (xlo, xhi, ylo, yhi) holding the laser and every endpoint with a return."""
+    xlo = xhi = x
+    ylo = yhi = y
+    for b in range(ranges.shape[0]):
+        r = ranges[b]
+        if r < range_max and r > 0.0:
+            ex = x + r * math.cos(th + bearings[b])
+            ey = y + r * math.sin(th + bearings[b])
+            xlo = min(xlo, ex)
+            xhi = max(xhi, ex)
+            ylo = min(ylo, ey)
+            yhi = max(yhi, ey)
+    return xlo, xhi, ylo, yhi
+
+
+@numba.njit(cache=True)
+def fit_surface(log_odds, moments, occ_thr, res, bi, bj, planar):
+    """The surface patch around cell (bi, bj) from the endpoints of the occupied 3 x 3 around it.
+
+    Returns (count, mean u, mean v, normal x, normal y): the mean relative to the cell's corner,
+    and the unit normal when the endpoints spread along a line (smaller eigenvalue below
+    ``planar`` times the larger, at least 3 endpoints), else a zero normal (a point-like patch).
+    """
+    nx = log_odds.shape[0]
+    ny = log_odds.shape[1]
+    n = 0.0
+    su = sv = suu = suv = svv = 0.0
+    for i in range(bi - 1, bi + 2):
+        if i < 0 or i >= nx:
+            continue
+        for j in range(bj - 1, bj + 2):
+            if j < 0 or j >= ny:
+                continue
+            c = moments[i, j, 0]
+            if c <= 0.0 or log_odds[i, j] <= occ_thr:
+                continue
+            ou = (i - bi) * res
+            ov = (j - bj) * res
+            u1 = moments[i, j, 1]
+            v1 = moments[i, j, 2]
+            n += c
+            su += u1 + c * ou
+            sv += v1 + c * ov
+            suu += moments[i, j, 3] + 2.0 * ou * u1 + c * ou * ou
+            suv += moments[i, j, 4] + ou * v1 + ov * u1 + c * ou * ov
+            svv += moments[i, j, 5] + 2.0 * ov * v1 + c * ov * ov
+    if n <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    mu = su / n
+    mv = sv / n
+    cuu = suu / n - mu * mu
+    cuv = suv / n - mu * mv
+    cvv = svv / n - mv * mv
+    disc = math.sqrt(max(0.0, 0.25 * (cuu - cvv) ** 2 + cuv * cuv))
+    lmax = 0.5 * (cuu + cvv) + disc
+    lmin = 0.5 * (cuu + cvv) - disc
+    if n >= 3.0 and lmax > 1e-6 and lmin < planar * lmax:
+        phi = 0.5 * math.atan2(2.0 * cuv, cuu - cvv)
+        return n, mu, mv, -math.sin(phi), math.cos(phi)
+    return n, mu, mv, 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def surface_of(log_odds, moments, surfaces, surface_dirty, occ_thr, res, planar, i, j):
+    """Cell (i, j)'s surface patch (mean u, mean v, normal x, normal y), refitted if flagged."""
+    if surface_dirty[i, j]:
+        cnt, mu, mv, nxx, nyy = fit_surface(log_odds, moments, occ_thr, res, i, j, planar)
+        surfaces[i, j, 0] = mu
+        surfaces[i, j, 1] = mv
+        surfaces[i, j, 2] = nxx
+        surfaces[i, j, 3] = nyy
+        surface_dirty[i, j] = False
+    return surfaces[i, j, 0], surfaces[i, j, 1], surfaces[i, j, 2], surfaces[i, j, 3]
 
 
 @numba.njit(cache=True)
@@ -377,6 +480,12 @@ class OccupancyGrid:
         self.ever_clear = np.zeros((nx, ny), dtype=np.bool_)
         self._hit_stamp = np.zeros((nx, ny), dtype=np.int32)
         self.moments = np.zeros((nx, ny, 6), dtype=np.float32)
+        self.surfaces = np.zeros((nx, ny, 4), dtype=np.float32)
+        """Per cell: the surface patch fitted to the endpoints of the occupied 3 x 3 around it,
+        (mean u, mean v, normal x, normal y); a zero normal is a point-like patch (see
+        ``fit_surface``). Refitted lazily: read it through ``surface_of``."""
+        self.surface_dirty = np.zeros((nx, ny), dtype=np.bool_)
+        self._hits = np.zeros((0, 2), dtype=np.int64)
         """Per cell: count, sums of u, v, u^2, uv, v^2 of its static endpoints (u, v: offsets
         from the cell's lower-left corner, m); where in the cell the surface lies."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
@@ -388,7 +497,16 @@ class OccupancyGrid:
         """An independent copy (the map as it is now, e.g. to score the next scan against)."""
         new = object.__new__(OccupancyGrid)
         new.__dict__.update(self.__dict__)
-        for name in ("log_odds", "ever_clear", "_hit_stamp", "moments", "_field", "_flips"):
+        for name in (
+            "log_odds",
+            "ever_clear",
+            "_hit_stamp",
+            "moments",
+            "surfaces",
+            "_field",
+            "_flips",
+            "_hits",
+        ):
             setattr(new, name, getattr(self, name).copy())
         return new
 
@@ -497,6 +615,8 @@ class OccupancyGrid:
             ("ever_clear", False),
             ("_hit_stamp", 0),
             ("moments", 0.0),
+            ("surfaces", 0.0),
+            ("surface_dirty", False),
         ):
             old = getattr(self, name)
             new = np.full((nx, ny, *old.shape[2:]), fill, dtype=old.dtype)
@@ -544,24 +664,24 @@ class OccupancyGrid:
                     f"{static.shape}"
                 )
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        ok = (ranges < range_max) & (ranges > 0)
-        if ok.any():
-            r = ranges[ok]
-            ex = x + r * np.cos(th + bearings[ok])
-            ey = y + r * np.sin(th + bearings[ok])
-            self._ensure(min(x, ex.min()), max(x, ex.max()), min(y, ey.min()), max(y, ey.max()))
+        range_max = float(range_max)
+        self._ensure(*_scan_box(x, y, th, ranges, bearings, range_max))
         c = self.config
         xmin, ymin = self.origin
         self.n_updates += 1
-        nflip = integrate_scan(
-            self.log_odds, self.ever_clear, self._hit_stamp, self.moments, c.max_count,
-            self.n_updates, xmin, ymin,
-            c.resolution, x, y, th, ranges, bearings, float(range_max), static, c.l_occ,
-            c.l_free, c.l_min, c.l_max, c.occupied_threshold, c.clear_threshold, c.hit_margin,
-            c.grazing_cells, c.max_margin, c.dynamic_margin, self._flips,
+        if self._hits.shape[0] < ranges.size:
+            self._hits = np.zeros((ranges.size, 2), dtype=np.int64)
+        nflip, nhit = integrate_scan(
+            self.log_odds, self.ever_clear, self._hit_stamp, self.moments, self.surface_dirty,
+            c.max_count,
+            self.n_updates, xmin, ymin, c.resolution, x, y, th, ranges, bearings, range_max,
+            static, c.l_occ, c.l_free, c.l_min, c.l_max, c.occupied_threshold,
+            c.clear_threshold, c.hit_margin, c.grazing_cells, c.max_margin, c.dynamic_margin,
+            self._flips, self._hits,
         )  # fmt: skip
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
+            self.surface_dirty[:] = True
         elif nflip:
             self._apply_flips(self._flips[:nflip])
 
