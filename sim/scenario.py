@@ -401,8 +401,7 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
     # The timeline in time order; simultaneous events keep the file's order.
     order = sorted(range(len(events)), key=lambda k: events[k].t)
 
-    _check_robot(r, layout, robot, width, height)
-    _check_timeline(r, layout, objects, events, order, width, height)
+    _check_timeline(r, layout, robot, objects, events, order, width, height)
     stem = Path(source).stem if name is None else name
     return Scenario(
         stem,
@@ -438,13 +437,15 @@ def _check_robot(r: _Reader, layout: _Layout, robot: Pose, width: float, height:
 def _check_timeline(
     r: _Reader,
     layout: _Layout,
+    robot: Pose,
     objects: list[ObjectSpec],
     events: list[Event],
     order: list[int],
     width: float,
     height: float,
 ) -> None:
-    """Play the experimenter's timeline on the declared poses: nothing may overlap, ever."""
+    """Play the experimenter's timeline on the declared poses: nothing may overlap, ever, and
+    the robot must start clear of everything."""
     here: dict[str, tuple[pymunk.Body, tuple[pymunk.Shape, ...]]] = {}
 
     def put(name: str, kind: str, pose: Pose, where: str, key: str, when: float) -> None:
@@ -469,6 +470,7 @@ def _check_timeline(
     for i, o in enumerate(objects):
         if o.present:
             put(o.name, o.kind, o.pose, labels[o.name], f"objects[{i}]", 0.0)
+    _check_robot(r, layout, robot, width, height)
     for k in order:
         event = events[k]
         key = f"events[{k}]"

@@ -1,0 +1,244 @@
+"""The simulated world: determinism, pushing and stalling, walls, events, ground truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.lidar import LidarConfig, shape_geometry
+from sim.objects import CATALOGUE
+from sim.odometry import OdometryNoise
+from sim.robot import ROBOT_RADIUS
+from sim.scenario import scenario_from_dict
+from sim.sensors import MAX_DRIVE, MAX_TURN, TICK, Body, MotorCommand
+from sim.world import DT, World
+
+EXACT = LidarConfig(noise_sigma=0.0, dropout_prob=0.0)
+
+
+def room_with(*objects: dict, robot: dict | None = None, events: list | None = None):
+    data = {
+        "room": {"width": 6.0, "height": 4.0},
+        "robot": robot or {"x": 1.0, "y": 2.0, "theta": 0.0},
+        "objects": list(objects),
+        "events": events or [],
+    }
+    return scenario_from_dict(data, "test")
+
+
+def babble(seed: int, ticks: int) -> list[MotorCommand]:
+    rng = np.random.default_rng(seed)
+    drives, turns = (-0.2, 0.0, 0.2), (-0.4, 0.0, 0.4)
+    out: list[MotorCommand] = []
+    while len(out) < ticks:
+        out += [MotorCommand(drives[rng.integers(3)], turns[rng.integers(3)])] * 10
+    return out[:ticks]
+
+
+def run(world: World, commands: list[MotorCommand]) -> list:
+    return [world.step(c) for c in commands]
+
+
+def test_world_is_a_body_and_starts_at_the_scenario() -> None:
+    world = World("recycle-bin", seed=0)
+    assert isinstance(world, Body)
+    assert world.room == (6.0, 4.0)
+    frame = world.reset(seed=0)
+    assert frame.t == 0.0
+    truth = world.truth()
+    assert truth.robot == (1.0, 2.0, 0.0)
+    assert (frame.odometry.x, frame.odometry.y, frame.odometry.theta) == (1.0, 2.0, 0.0)
+    assert not truth.objects["recycle-bin"].present
+    assert frame.scan.n == 181
+
+
+def test_same_seed_gives_identical_frames_and_a_different_seed_differs() -> None:
+    commands = babble(3, 150)
+    a = run(World("clutter", seed=11), commands)
+    b = run(World("clutter", seed=11), commands)
+    c = run(World("clutter", seed=12), commands)
+    assert all(fa == fb for fa, fb in zip(a, b, strict=True))  # scans compared bit for bit
+    assert all(
+        fa.scan.ranges.tobytes() == fb.scan.ranges.tobytes() for fa, fb in zip(a, b, strict=True)
+    )
+    assert any(fa.scan != fc.scan for fa, fc in zip(a, c, strict=True))
+    assert a[-1].odometry != c[-1].odometry
+
+
+def test_reset_with_the_seed_replays_the_run() -> None:
+    commands = babble(4, 60)
+    world = World("clutter", seed=5)
+    first = run(world, commands)
+    truth = world.truth()
+    world.reset(seed=5)
+    again = run(world, commands)
+    assert first == again
+    assert world.truth() == truth
+
+
+def test_the_robot_follows_its_commands_in_free_space() -> None:
+    world = World(room_with(robot={"x": 2.0, "y": 2.0, "theta": 0.0}), seed=0)
+    run(world, [MotorCommand(0.2, 0.0)] * 20)  # 2 s
+    pose = world.truth().robot
+    assert pose.x == pytest.approx(2.4, abs=0.005)
+    assert pose.y == pytest.approx(2.0, abs=1e-6)
+    run(world, [MotorCommand(0.0, 0.4)] * 20)
+    assert world.truth().robot.theta == pytest.approx(0.8, abs=0.01)
+    assert world.truth().robot.x == pytest.approx(2.4, abs=0.005)
+
+
+def test_noise_free_odometry_agrees_with_the_truth_while_nothing_blocks_the_robot() -> None:
+    world = World(
+        room_with(robot={"x": 3.0, "y": 2.0, "theta": 0.0}), odometry=OdometryNoise.none(), seed=0
+    )
+    frames = run(world, [MotorCommand(0.2, 0.4)] * 50)  # a 0.5 m radius circle, 10 s
+    truth = world.truth().robot
+    odo = frames[-1].odometry
+    assert math.hypot(odo.x - truth.x, odo.y - truth.y) < 0.01
+    assert abs(odo.theta - truth.theta) < 0.01
+
+
+def test_pushing_a_light_box_moves_it_and_it_stops_when_the_robot_stops() -> None:
+    world = World(room_with({"name": "box", "kind": "box-medium", "x": 2.0, "y": 2.0}), seed=0)
+    run(world, [MotorCommand(0.2, 0.0)] * 80)  # 8 s at 0.2 m/s: contact after ~2.9 s
+    pushed = world.truth().objects["box"].pose
+    assert pushed.x > 2.8  # about 1 m further on
+    assert abs(pushed.y - 2.0) < 0.05
+    run(world, [MotorCommand(0.0, 0.0)] * 30)
+    rest = world.truth().objects["box"].pose
+    assert math.hypot(rest.x - pushed.x, rest.y - pushed.y) < 0.03  # no ice
+    run(world, [MotorCommand(0.0, 0.0)] * 30)
+    assert world.truth().objects["box"].pose == rest
+
+
+@pytest.mark.parametrize("kind", ["crate", "filing-cabinet"])
+def test_a_heavy_object_does_not_move_the_robot_stalls_and_odometry_drifts(kind: str) -> None:
+    assert not CATALOGUE[kind].pushable
+    world = World(room_with({"name": "heavy", "kind": kind, "x": 2.2, "y": 2.0}), seed=0)
+    run(world, [MotorCommand(0.3, 0.0)] * 50)  # contact after ~3 s
+    bumped = world.truth().objects["heavy"].pose
+    frames = run(world, [MotorCommand(0.3, 0.0)] * 50)  # 5 s more, pushing all along
+    truth = world.truth()
+    assert bumped == pytest.approx((2.2, 2.0, 0.0), abs=3e-3)  # the impact may nudge it
+    assert truth.objects["heavy"].pose == pytest.approx(bumped, abs=1e-6)  # pushing does not
+    face = 2.2 - min(abs(x) for poly in CATALOGUE[kind].polygons for x, _ in poly)
+    assert truth.robot.x == pytest.approx(face - ROBOT_RADIUS, abs=0.01)  # stalled at the face
+    odo = frames[-1].odometry
+    assert odo.x - truth.robot.x > 1.5  # the wheels turned all along: odometry over-reports
+
+
+def test_the_robot_never_passes_into_a_wall_at_full_speed() -> None:
+    # Full speed into each wall, straight and at an angle, then spinning at full rate against it.
+    worst_first_contact = MAX_DRIVE * DT + 1e-3  # pymunk finds contacts after one substep
+    for theta in (0.0, 0.3, math.pi / 2, 2.5, -math.pi / 2, math.pi):
+        world = World(room_with(robot={"x": 3.0, "y": 2.0, "theta": theta}), seed=0)
+        clear = []
+        for i in range(400):
+            world.step(MotorCommand(MAX_DRIVE, 0.0 if i < 250 else MAX_TURN))
+            r = world.truth().robot
+            clear.append(min(r.x, 6.0 - r.x, r.y, 4.0 - r.y) - ROBOT_RADIUS)
+        assert min(clear) > -worst_first_contact, theta
+        assert min(clear[-50:]) > -2e-3, theta  # settled against the wall: it holds
+        assert min(clear[:-200]) < 0.01  # it did reach the wall
+
+
+def test_backing_into_a_wall_at_full_speed_stays_outside_too() -> None:
+    world = World(room_with(robot={"x": 1.0, "y": 2.0, "theta": 0.2}), seed=0)
+    for _ in range(200):
+        world.step(MotorCommand(-MAX_DRIVE, 0.0))
+        r = world.truth().robot
+        assert r.x > ROBOT_RADIUS - MAX_DRIVE * DT - 1e-3
+
+
+def test_the_experimenter_places_the_bin_in_view_at_ten_seconds() -> None:
+    world = World("recycle-bin", lidar=EXACT, seed=0)
+    frames = run(world, [MotorCommand()] * 100)
+    assert frames[98].t == pytest.approx(9.9)
+    assert frames[99].t == pytest.approx(10.0)
+    before, after = frames[98], frames[99]
+    assert before.scan.ranges[90] == pytest.approx(5.0, abs=1e-5)  # the far wall
+    # The bin (0.38 m deep along x, centred at 2.5) faces the robot at 1.0: 1.31 m ahead.
+    assert after.scan.ranges[90] == pytest.approx(2.5 - 0.19 - 1.0, abs=1e-5)
+    truth = world.truth()
+    assert truth.objects["recycle-bin"].present
+    assert truth.beam_object[90] == "recycle-bin"
+    assert truth.beam_object[0] is None and truth.beam_object[180] is None
+
+
+def test_beam_object_names_exactly_the_beams_that_hit_objects() -> None:
+    world = World("clutter", lidar=EXACT, seed=0)
+    frame = world.step(MotorCommand(0.0, 0.3))
+    truth = world.truth()
+    bearings = frame.scan.bearings()
+    pose = truth.robot
+    for i, name in enumerate(truth.beam_object):
+        r = float(frame.scan.ranges[i])
+        x = pose.x + r * math.cos(pose.theta + bearings[i])
+        y = pose.y + r * math.sin(pose.theta + bearings[i])
+        inside = {
+            o.name
+            for o in truth.objects.values()
+            if math.hypot(x - o.pose.x, y - o.pose.y) <= o.radius + 1e-6
+        }
+        if name is None:
+            assert not inside  # a wall or the desk
+        else:
+            assert inside == {name}
+    assert len(set(truth.beam_object) - {None}) >= 3
+
+
+def test_events_remove_and_move_objects() -> None:
+    scenario = room_with(
+        {"name": "box", "kind": "box-small", "x": 3.0, "y": 2.0},
+        events=[
+            {"t": 0.5, "action": "remove", "object": "box"},
+            {"t": 1.0, "action": "place", "object": "box", "x": 4.0, "y": 1.0},
+            {"t": 1.5, "action": "move", "object": "box", "x": 2.0, "y": 3.0, "theta": 0.5},
+        ],
+    )
+    world = World(scenario, lidar=EXACT, seed=0)
+    hits = []
+    for _ in range(20):
+        world.step(MotorCommand())
+        truth = world.truth()
+        hits.append("box" in truth.beam_object)
+        box = truth.objects["box"]
+        if truth.t < 0.5 - 1e-9:
+            assert box.present and box.pose[:2] == pytest.approx((3.0, 2.0))
+        elif truth.t < 1.0 - 1e-9:
+            assert not box.present
+        elif truth.t < 1.5 - 1e-9:
+            assert box.present and box.pose[:2] == pytest.approx((4.0, 1.0))
+        else:
+            assert box.pose == pytest.approx((2.0, 3.0, 0.5))
+    assert hits[:4] == [True] * 4 and not any(hits[4:9]) and all(hits[9:])
+
+
+def test_the_lasers_geometry_is_the_shapes_at_their_poses() -> None:
+    # The world moves cached primitives with numba; shape_geometry reads pymunk: they must agree.
+    world = World("clutter", lidar=EXACT, seed=0)
+    for command in babble(9, 120):
+        world.step(command)
+    reference = shape_geometry(
+        [s for s in world.space.shapes if s.body is not world.robot.body]  # walls and objects
+    )
+    ours = world.geometry
+    key = lambda rows: sorted(map(tuple, np.round(rows, 9)))  # noqa: E731
+    assert key(ours.segments) == key(reference.segments)
+    assert key(ours.circles) == key(reference.circles)
+
+
+def test_step_refuses_what_is_not_a_motor_command() -> None:
+    world = World("empty-room", seed=0)
+    with pytest.raises(TypeError, match="^command must be a MotorCommand, actual type: tuple$"):
+        world.step((0.2, 0.0))  # type: ignore[arg-type]
+
+
+def test_time_advances_one_tick_per_step_without_drift() -> None:
+    world = World("empty-room", seed=0)
+    frames = run(world, [MotorCommand()] * 1000)
+    assert [f.t for f in frames[:3]] == [0.1, 0.2, 0.3]
+    assert frames[-1].t == 100.0
+    assert world.t == 1000 * TICK
