@@ -2,6 +2,12 @@
 
 ``angle`` is the mean support index (beam-index degrees, 90 straight ahead); ``dist`` is the least
 range over the support, in metres. The robot's own percepts have subject ``kb.ontology.ROBOT``.
+
+Eq 7 takes the least of noisy readings, which reads short by about two noise deviations on an
+object many beams see at nearly the same range (a round bin up close: with 1 cm noise, one tick
+in fifteen reads more than 2 cm short). So ``dist`` is by default the least of the readings
+averaged over ``window`` = 3 neighbouring support beams (noise / sqrt 3; a corner's apex reads
+about 1 cm long at 1 m); ``window=1`` is Eq 7 exactly.
 """
 
 from __future__ import annotations
@@ -25,11 +31,31 @@ def angle_of(support: Sequence[int]) -> float:
     return float(sum(support)) / len(support)
 
 
-def dist_of(support: Sequence[int], ranges: np.ndarray) -> float:
-    """Eq 7: the least range over the support, m."""
+DIST_WINDOW = 3
+"""Support beams averaged before the minimum of Eq 7 (1: Eq 7 exactly)."""
+
+
+def dist_of(support: Sequence[int], ranges: np.ndarray, window: int = DIST_WINDOW) -> float:
+    """Eq 7: the least range over the support, m, after a running mean over ``window`` beams.
+
+    The mean runs over consecutive support beams in support order; a support shorter than the
+    window is averaged whole.
+
+    >>> dist_of((10, 11, 12, 13), np.array([0.0] * 10 + [1.0, 1.3, 1.6, 1.9]), window=1)
+    1.0
+    >>> round(dist_of((10, 11, 12, 13), np.array([0.0] * 10 + [1.0, 1.3, 1.6, 1.9])), 6)
+    1.3
+    """
     if not support:
         raise ValueError("a percept needs a non-empty support, actual support: ()")
-    return float(np.min(ranges[np.asarray(support, dtype=np.int64)]))
+    if window < 1:
+        raise ValueError(f"window must be >= 1, actual value: {window}")
+    r = ranges[np.asarray(support, dtype=np.int64)]
+    w = min(window, r.size)
+    if w == 1:
+        return float(r.min())
+    sums = np.cumsum(np.concatenate(((0.0,), r)))
+    return float((sums[w:] - sums[:-w]).min() / w)
 
 
 def robot_percepts(t: float, pose: Pose) -> tuple[Percept, Percept]:
@@ -41,7 +67,7 @@ def robot_percepts(t: float, pose: Pose) -> tuple[Percept, Percept]:
 
 
 def tracker_percepts(
-    t: float, tracker: int, support: Sequence[int], ranges: np.ndarray
+    t: float, tracker: int, support: Sequence[int], ranges: np.ndarray, window: int = DIST_WINDOW
 ) -> tuple[Percept, Percept, Percept]:
     """supp_t(tau), angle_t(tau) and dist_t(tau) of tracker ``tracker`` at time ``t``.
 
@@ -52,5 +78,5 @@ def tracker_percepts(
     return (
         Percept(tracker, t, "supp", supp),
         Percept(tracker, t, "angle", angle_of(supp)),
-        Percept(tracker, t, "dist", dist_of(supp, ranges)),
+        Percept(tracker, t, "dist", dist_of(supp, ranges, window)),
     )

@@ -17,7 +17,7 @@ import numpy as np
 
 from grounding.localization import Localizer, LocalizerConfig
 from grounding.occupancy import GridConfig, OccupancyGrid
-from grounding.percepts import robot_percepts, tracker_percepts
+from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers
@@ -40,6 +40,8 @@ class PerceptionConfig:
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     snapshots: SnapshotConfig = field(default_factory=SnapshotConfig)
     trackers: TrackerConfig = field(default_factory=TrackerConfig)
+    dist_window: int = DIST_WINDOW
+    """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,7 +131,11 @@ class Perception:
         for snapshot in sorted(
             (s for s in tracked.snapshots if s.tracker is not None), key=lambda s: s.tracker
         ):
-            percepts.extend(tracker_percepts(frame.t, snapshot.tracker, snapshot.support, ranges))
+            percepts.extend(
+                tracker_percepts(
+                    frame.t, snapshot.tracker, snapshot.support, ranges, self.config.dist_window
+                )
+            )
         t5 = clock()
         self.grid.update(pose, ranges, bearings, range_max, ~dynamic)
         t6 = clock()

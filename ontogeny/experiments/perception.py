@@ -15,7 +15,8 @@ The figures (``PerceptionScore``):
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
 - ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object;
 - ``id_switches``: changes of an object's tracker between consecutive ticks on which it has one,
-  within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick);
+  within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick)
+  and is not moved by the experimenter (a jump of more than ``TELEPORT`` in a tick);
 - percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean of
   the beam indices truth says hit the object, ``dist`` against the least noise-free range to the
   object over those beams (cast against the object's own outline from the true robot pose);
@@ -40,6 +41,8 @@ from kb.ontology import Tracker
 from sim.sensors import TICK
 
 MIN_BEAMS = 3
+TELEPORT = 0.3
+"""m in one tick: faster than anything the robot pushes; the experimenter moved the object."""
 
 
 @dataclass(frozen=True)
@@ -123,6 +126,8 @@ def object_ranges(
 class _ObjectTick:
     beams: tuple[int, ...]
     tracker: int | None
+    x: float
+    y: float
 
 
 class PerceptionScorer:
@@ -149,6 +154,7 @@ class PerceptionScorer:
         self._loc_err: list[float] = []
         self._head_err: list[float] = []
         self.true_dist: list[float] = []
+        self.dist_signed: list[tuple[float, int, str, int]] = []
         self.object_trackers: dict[str, list[int]] = defaultdict(list)
         """Each object's trackers in order of first association."""
 
@@ -208,7 +214,7 @@ class PerceptionScorer:
                 self.latencies.append(k - self._pending.pop(name))
             elif name in self._pending and k - self._pending[name] > 10:
                 self.missed_placements.append((name, self._pending.pop(name)))
-            self._history[name].append((k, _ObjectTick(beams, tracker)))
+            self._history[name].append((k, _ObjectTick(beams, tracker, obj.pose[0], obj.pose[1])))
             if tracker is not None and tracker not in self.object_trackers[name]:
                 self.object_trackers[name].append(tracker)
             if tracker is not None and len(beams) >= self.min_beams:
@@ -222,18 +228,23 @@ class PerceptionScorer:
                 )
                 self.true_dist.append(float(np.min(true_r)))
                 self._dist_err.append(abs(float(v["dist"]) - float(np.min(true_r))))
+                self.dist_signed.append(
+                    (float(v["dist"]) - float(np.min(true_r)), len(beams), name, k)
+                )
 
     def score(self) -> PerceptionScore:
         """The run's figures so far."""
         pairs = detected = switches = 0
         for ticks in self._history.values():
-            prev_k, prev_tracker = None, None
+            prev_k, prev_tracker, prev_xy = None, None, None
             for k, ot in ticks:
                 in_view = len(ot.beams) >= self.min_beams
                 if in_view:
                     pairs += 1
                     detected += ot.tracker is not None
-                if not in_view or prev_k is None or k != prev_k + 1:
+                jumped = prev_xy is not None and math.dist(prev_xy, (ot.x, ot.y)) > TELEPORT
+                prev_xy = (ot.x, ot.y)
+                if not in_view or prev_k is None or k != prev_k + 1 or jumped:
                     prev_tracker = None
                 if in_view and ot.tracker is not None:
                     if prev_tracker is not None and ot.tracker != prev_tracker:
@@ -310,7 +321,7 @@ class PerceptionRun:
 
 
 def run_perception(
-    scenario: str = "recycle-bin",
+    scenario: Any = "recycle-bin",
     seconds: float | None = 60.0,
     *,
     seed: int | None = 0,
@@ -329,7 +340,7 @@ def run_perception(
     or for ``seconds``), the map frame is the log's first odometry pose, and nothing is scored.
 
     Args:
-        scenario: a scenario name (``sim.scenario.SCENARIO_NAMES``) or path.
+        scenario: a scenario name (``sim.scenario.SCENARIO_NAMES``), path or ``Scenario``.
         seconds: simulated time, s (None: 60 s for a scenario, the whole log for a log).
         seed: the world's seed.
         babble_seed: the babbler's seed.
@@ -359,7 +370,7 @@ def run_perception(
         truth = world.truth()
         start_pose = truth.robot
         n = max(0, round((60.0 if seconds is None else seconds) / TICK))
-        source = scenario
+        source = scenario if isinstance(scenario, str) else str(getattr(scenario, "name", scenario))
     perception = Perception(start_pose, config)
     babbler = Babbler(seed if babble_seed is None else babble_seed)
     scorer = PerceptionScorer() if truth is not None else None

@@ -1,0 +1,132 @@
+"""Perception against the simulator's ground truth: detection, identity, percepts (issue 3).
+
+Default noise and seeds. The runs are shared by module-scoped fixtures so that each scenario is
+simulated once.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from kb.ontology import EndReason
+from ontogeny.experiments.perception import MIN_BEAMS, run_perception
+from sim.scenario import scenario_from_dict
+
+# The experimenter at work: objects placed, removed and moved around the robot while it babbles.
+EXPERIMENTER = {
+    "description": "objects placed, removed and moved near the babbling robot",
+    "room": {"width": 6.0, "height": 4.0},
+    "robot": {"x": 1.5, "y": 2.0, "theta": 0.0},
+    "objects": [
+        {"name": "bin", "kind": "recycle-bin", "x": 3.0, "y": 2.0, "theta": 0.0, "present": False},
+        {"name": "can", "kind": "trash-can", "x": 2.7, "y": 3.1, "theta": 0.0, "present": False},
+        {"name": "box", "kind": "box-small", "x": 2.8, "y": 0.9, "theta": 0.5, "present": False},
+        {"name": "tri", "kind": "triangle", "x": 0.5, "y": 1.0, "theta": 0.0, "present": False},
+    ],
+    "events": [
+        {"t": 6.0, "action": "place", "object": "bin"},
+        {"t": 9.0, "action": "place", "object": "can"},
+        {"t": 12.0, "action": "place", "object": "box"},
+        {"t": 20.0, "action": "remove", "object": "bin"},
+        {"t": 24.0, "action": "move", "object": "can", "x": 3.3, "y": 2.2, "theta": 0.0},
+        {"t": 30.0, "action": "place", "object": "bin", "x": 2.4, "y": 1.5, "theta": 1.0},
+        {"t": 36.0, "action": "remove", "object": "box"},
+        {"t": 40.0, "action": "place", "object": "tri"},
+        {"t": 46.0, "action": "remove", "object": "can"},
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def recycle_bin():
+    return run_perception("recycle-bin", 120.0)
+
+
+@pytest.fixture(scope="module")
+def experimenter():
+    truths: list[tuple[dict[str, bool], dict[str, int]]] = []
+
+    def on_tick(k, percepts, truth):
+        counts: dict[str, int] = {}
+        for name in truth.beam_object:
+            if name is not None:
+                counts[name] = counts.get(name, 0) + 1
+        truths.append(({n: o.present for n, o in truth.objects.items()}, counts))
+
+    scenario = scenario_from_dict(EXPERIMENTER, "experimenter")
+    run = run_perception(scenario, 60.0, keep_frames=True, on_tick=on_tick)
+    return run, truths
+
+
+def test_recycle_bin_detection_identity_and_percepts(recycle_bin) -> None:
+    score = recycle_bin.score
+    assert score.placements == 1
+    assert score.placement_latency_max_ticks <= 2
+    assert score.detection_pairs > 100  # the bin is in view for many ticks: not vacuous
+    assert score.detection_recall >= 0.99
+    assert score.id_switches == 0
+    assert score.spurious_trackers == 0
+    assert score.angle_within_1deg_share >= 0.95
+    assert score.dist_within_2cm_share >= 0.95
+
+
+def test_experimenter_placements_are_found_within_two_ticks(experimenter) -> None:
+    run, _ = experimenter
+    score = run.score
+    assert score.placements >= 3, "the scenario must place objects in view to test anything"
+    assert run.scorer.missed_placements == []
+    assert max(run.scorer.latencies) <= 2
+    assert score.detection_recall >= 0.99
+    assert score.spurious_trackers == 0
+    assert score.id_switches == 0
+    assert score.angle_within_1deg_share >= 0.95
+    assert score.dist_within_2cm_share >= 0.95
+
+
+def test_trackers_end_when_their_object_leaves_view_or_is_removed(experimenter) -> None:
+    run, truths = experimenter
+    owner = {t: name for name, ts in run.scorer.object_trackers.items() for t in ts}
+    moved = {
+        (e["object"], round(e["t"] / 0.1) + d)
+        for e in EXPERIMENTER["events"]
+        if e["action"] == "move"
+        for d in range(3)
+    }
+    ended = 0
+    for k, percepts in enumerate(run.frames):
+        for tracker in percepts.ended:
+            name = owner.get(tracker.id)
+            if name is None:
+                continue
+            ended += 1
+            assert tracker.end_reason is EndReason.NO_SUCCESSOR, tracker
+            if (name, k) in moved:
+                continue  # the experimenter moved it elsewhere: its old circle has no successor
+            # Its object is gone from view now, and was at the tick before (the grace).
+            for j in (k - 1, k):
+                present, counts = truths[j]
+                assert not present[name] or counts.get(name, 0) < MIN_BEAMS, (tracker, j)
+    assert ended >= 3
+    # Each removal of a tracked object ended its tracker within the grace (two ticks).
+    removals = [e for e in EXPERIMENTER["events"] if e["action"] in ("remove", "move")]
+    checked = 0
+    for event in removals:
+        k = round(event["t"] / 0.1)
+        name = event["object"]
+        before = run.frames[k - 1]
+        mine = [s.tracker for s in before.snapshots if owner.get(s.tracker) == name]
+        if not mine:
+            continue  # not in view when removed
+        ends = {t.id for p in run.frames[k : k + 3] for t in p.ended}
+        assert set(mine) <= ends, event
+        checked += 1
+    assert checked >= 2
+
+
+@pytest.mark.slow
+def test_empty_room_has_no_spurious_trackers() -> None:
+    run = run_perception("empty-room", 1000.0)
+    assert run.score.ticks >= 10_000
+    # Under 1 per 10,000 scans: over 10,000 scans that is none at all.
+    assert run.score.trackers_total == 0
+    assert run.dynamic_readings == 0
