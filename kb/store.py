@@ -159,6 +159,8 @@ def _sqlite_connect(dbapi_connection: sqlite3.Connection, _record: object) -> No
         raise KnowledgeBaseError(f"the SQLite journal must be in WAL mode, actual mode: {mode}")
     # NORMAL loses nothing committed when the process dies (only on power loss); FULL fsyncs every batch.
     cursor.execute("PRAGMA synchronous = NORMAL")
+    # The percept index of a long run outgrows SQLite's 2 MiB default; re-reading it costs CPU.
+    cursor.execute("PRAGMA cache_size = -65536")
     cursor.close()
 
 
