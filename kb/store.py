@@ -326,7 +326,10 @@ class KnowledgeBase:
             SchemaVersionError: the database was written with another schema version.
             KnowledgeBaseError: it is not a knowledge base, or cannot be opened.
         """
-        parsed = make_url(url)
+        try:
+            parsed = make_url(url)
+        except SQLAlchemyError as error:
+            raise KnowledgeBaseError(f"not a database URL: {url!r} ({_one_line(error)})") from None
         shown = parsed.render_as_string(hide_password=True)
         if parsed.get_backend_name() == "sqlite":
             database = parsed.database or ""
@@ -343,7 +346,13 @@ class KnowledgeBase:
             event.listen(engine, "connect", _sqlite_connect)
             event.listen(engine, "begin", _sqlite_begin)
         else:
-            engine = create_engine(parsed)
+            try:
+                engine = create_engine(parsed)
+            except (ImportError, SQLAlchemyError) as error:
+                raise KnowledgeBaseError(
+                    f"cannot open the knowledge base at {shown}: {_one_line(error)} "
+                    f"(for PostgreSQL: pip install 'ontogeny[postgres]')"
+                ) from None
         kb = cls(engine, shown)
         try:
             kb._prepare(create)
@@ -537,7 +546,7 @@ class KnowledgeBase:
         """Insert ticks of the raw sensorimotor trace."""
         self.record_batch(run_id, frames=frames)
 
-    def writer(self, run_id: int, *, every: int = 50) -> RunWriter:
+    def writer(self, run_id: int, *, every: int = 100) -> RunWriter:
         """A ``RunWriter`` for run ``run_id`` that commits every ``every`` ticks."""
         return RunWriter(self, run_id, every=every)
 
@@ -1474,7 +1483,7 @@ class RunWriter:
     (3, 25)
     """
 
-    def __init__(self, kb: KnowledgeBase, run_id: int, *, every: int = 50) -> None:
+    def __init__(self, kb: KnowledgeBase, run_id: int, *, every: int = 100) -> None:
         if every < 1:
             raise KnowledgeBaseError(
                 f"a writer's batch size (ticks) must be positive, actual value: {every}"

@@ -458,3 +458,18 @@ def test_in_memory_knowledge_base_works_and_stays_read_only() -> None:
         assert kb.query("SELECT COUNT(*) FROM percepts")[1] == [(10,)]
         kb.assert_places([Place("center", 1.0, 1.0)])  # writable again after the query
         assert kb.place("center") == Place("center", 1.0, 1.0)
+
+
+def test_bad_urls_are_one_clear_error() -> None:
+    with pytest.raises(KnowledgeBaseError, match="not a database URL: 'no url'"):
+        KnowledgeBase.open("no url")
+    with pytest.raises(KnowledgeBaseError, match="cannot open the knowledge base at nosuchdb://"):
+        KnowledgeBase.open("nosuchdb://somewhere/x")
+
+
+def test_docstring_examples_run() -> None:
+    import doctest
+
+    import kb.store
+
+    assert doctest.testmod(kb.store).failed == 0
