@@ -88,7 +88,7 @@ def test_cast_rays_agrees_with_pymunk_segment_query_on_10000_random_rays():
     rng = np.random.default_rng(20240502)
     range_max = 8.0
     n_rays = hits_seen = 0
-    for _ in range(40):
+    for _ in range(50):
         space, shapes, room = random_space(rng)
         geometry = shape_geometry(shapes)
         for _ in range(2):
