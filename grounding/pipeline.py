@@ -22,7 +22,7 @@ from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers
 from kb.ontology import Percept, Snapshot, Tracker
-from sim.sensors import Pose, SensorFrame
+from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 """The pipeline's stages, in order; the keys of ``Perception.timings``."""
@@ -99,6 +99,8 @@ class Perception:
         """Cumulative seconds spent in each stage."""
         self.frames = 0
         self.last_t: float | None = None
+        self.last_range_max: float = float(RANGE_MAX)
+        """The last scan's range_max, m (its no-return reading)."""
 
     @property
     def pose(self) -> Pose:
@@ -147,6 +149,7 @@ class Perception:
         timings["map"] += t6 - t5
         self.frames += 1
         self.last_t = frame.t
+        self.last_range_max = range_max
         dynamic.flags.writeable = False
         ranges.flags.writeable = False
         return Percepts(

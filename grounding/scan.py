@@ -5,7 +5,8 @@ The cleaning rule (a recorded log or a real sensor may send anything):
 - NaN and +/-inf are "no return": the beam reads ``range_max``;
 - a negative reading, or one below ``range_min``, is "no return" too (the sensor saw nothing it
   can measure), so it reads ``range_max``;
-- a reading above ``range_max`` is saturated to ``range_max``.
+- a reading above ``range_max`` is saturated to ``range_max``; so is one within float32 rounding
+  of it (scans hold float32: 8.183 reads 8.1829996, which must still mean "no return").
 
 Every later stage treats a reading equal to ``range_max`` as "nothing there": it clears the cells
 along its ray but is never an obstacle, never dynamic.
@@ -21,6 +22,8 @@ import numpy as np
 from kb.errors import PerceptionError
 from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, N_BEAMS, LaserScan
 
+_FLOAT32_EPS = 4.0 * float(np.finfo(np.float32).eps)
+"""Relative: a reading this close below range_max is range_max rounded to float32."""
 _ANGLE_TOLERANCE = 1e-6
 """Radians: two fields of view within this are the same (logs print angles with few digits)."""
 
@@ -90,9 +93,8 @@ def clean_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> np.n
     [8.0, 8.0, 8.0, 1.5, 8.0, 8.0]
     """
     out = np.asarray(ranges, dtype=np.float64).copy()
-    no_return = ~np.isfinite(out) | (out < range_min)
+    no_return = ~np.isfinite(out) | (out < range_min) | (out >= range_max * (1.0 - _FLOAT32_EPS))
     out[no_return] = range_max
-    np.minimum(out, range_max, out=out)
     return out
 
 

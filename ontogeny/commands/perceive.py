@@ -1,9 +1,235 @@
-"""(filled in by its issue)"""
+"""``ontogeny perceive``: babble the robot, run the perception pipeline, summarise and draw it.
+
+On a scenario the robot is driven by motor babbling (``grounding.babbling.Babbler``) and the
+run is scored against the simulator's truth (``ontogeny.experiments.perception``); on a recorded
+log (``--log``) the same pipeline runs over the log's frames and nothing is scored. Pictures: the
+map with its ever-clear cells and the paths, and one tick drawn like the paper's Figure 1 (the
+tick with the largest tracked snapshot).
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
 import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from kb.errors import PerceptionError
+from sim.sensors import TICK
+
+
+def _stem(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-") or "run"
+
+
+def _spread(values: list[float]) -> dict[str, float] | None:
+    if not values:
+        return None
+    a = np.asarray(values)
+    return {"min": float(a.min()), "median": float(np.median(a)), "max": float(a.max())}
+
+
+def perceive_run(
+    scenario: str = "recycle-bin",
+    seconds: float | None = None,
+    seed: int = 0,
+    log: Path | None = None,
+    out: Path = Path("out"),
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run perception as the command does; write the pictures; return the summary (JSON-ready)."""
+    from ontogeny.experiments.perception import run_perception
+    from ontogeny.pictures.perception import save_frame, save_map
+
+    if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
+        raise PerceptionError(f"--seconds must be positive, actual value: {seconds:g}")
+    if log is not None:
+        from sim.replay import Replay
+
+        total = len(Replay(log)) - 1
+        if seconds is not None:
+            total = min(total, round(seconds / TICK))
+    else:
+        total = round((60.0 if seconds is None else seconds) / TICK)
+
+    angles: list[float] = []
+    dists: list[float] = []
+    best: dict[str, Any] = {"size": -1, "percepts": None}
+    console = Console(stderr=True)
+    bar = Progress(
+        TextColumn("perceiving"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} scans"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+        disable=not progress,
+    )
+
+    def on_tick(k: int, percepts: Any, truth: Any) -> None:
+        for p in percepts.percepts:
+            if p.name == "angle":
+                angles.append(float(p.value))
+            elif p.name == "dist":
+                dists.append(float(p.value))
+        size = max((len(s.support) for s in percepts.snapshots if s.tracker is not None), default=0)
+        if size >= best["size"] and size > 0 or best["percepts"] is None:
+            best.update(size=size, percepts=percepts)
+        if k % 50 == 0:
+            bar.update(task, completed=k)
+
+    with bar:
+        task = bar.add_task("perceive", total=total)
+        run = run_perception(
+            scenario, seconds, seed=seed, log=log, on_tick=on_tick, world_options=None
+        )
+        bar.update(task, completed=total)
+
+    perception = run.perception
+    stem = _stem(Path(run.source).stem if log is not None else run.source)
+    out.mkdir(parents=True, exist_ok=True)
+    map_png = save_map(
+        out / f"perceive-{stem}-map.png",
+        perception.grid,
+        run.estimated,
+        run.true if run.score is not None else None,
+        title=f"perceive {run.source}",
+    )
+    frame = best["percepts"] or run.last
+    frame_png = save_frame(
+        out / f"perceive-{stem}-frame.png",
+        frame,
+        perception.config.scan.bearings(),
+        float(perception.last_range_max),
+        perception.grid,
+        title=f"perceive {run.source}: t = {frame.t:g} s (like the paper's Figure 1)",
+    )
+
+    trackers = run.trackers
+    reasons: dict[str, int] = {}
+    for t in trackers:
+        reasons[str(t.end_reason)] = reasons.get(str(t.end_reason), 0) + 1
+    stage_s = sum(perception.timings.values())
+    summary: dict[str, Any] = {
+        "source": run.source,
+        "seed": seed if log is None else None,
+        "scans": run.ticks,
+        "simulated_s": round(float(run.last.t), 6),
+        "wall_s": run.seconds_wall,
+        "pipeline_scans_per_s": run.ticks / stage_s if stage_s > 0 else None,
+        "stage_us_per_scan": {
+            k: 1e6 * v / run.ticks for k, v in perception.timings.items() if run.ticks
+        },
+        "trackers": len(trackers),
+        "trackers_by_end_reason": reasons,
+        "tracker_lifetime_s": _spread([float(t.ended - t.started) for t in trackers]),
+        "angle_range": _spread(angles),
+        "dist_range_m": _spread(dists),
+        "dynamic_share": run.dynamic_share,
+        # A log's map frame is its first odometry pose, so the two share a frame.
+        "odometry_vs_estimate_final_m": (
+            float(math.dist(run.odometry[-1, :2], run.estimated[-1, :2]))
+            if log is not None
+            else None
+        ),
+        "pictures": [str(map_png), str(frame_png)],
+    }
+    if run.score is not None:
+        summary.update(run.score.as_dict())
+    return summary
+
+
+def _print(summary: dict[str, Any]) -> None:
+    console = Console()
+    table = Table(title=f"ontogeny perceive: {summary['source']}", show_header=False)
+
+    def spread(d: dict[str, float] | None, unit: str, fmt: str = ".2f") -> str:
+        if d is None:
+            return "none"
+        return f"{d['min']:{fmt}} .. {d['max']:{fmt}} {unit} (median {d['median']:{fmt}})"
+
+    table.add_row("scans", f"{summary['scans']} ({summary['simulated_s']:g} s)")
+    rate = summary["pipeline_scans_per_s"]
+    table.add_row("pipeline", f"{rate:,.0f} scans/s" if rate else "-")
+    stages = ", ".join(f"{k} {v:.0f}" for k, v in summary["stage_us_per_scan"].items())
+    table.add_row("stages (us/scan)", stages)
+    reasons = ", ".join(f"{k} {v}" for k, v in summary["trackers_by_end_reason"].items())
+    table.add_row("trackers", f"{summary['trackers']}" + (f" ({reasons})" if reasons else ""))
+    table.add_row("lifetimes", spread(summary["tracker_lifetime_s"], "s", ".1f"))
+    table.add_row("angle percepts", spread(summary["angle_range"], "(90 = ahead)", ".1f"))
+    table.add_row("dist percepts", spread(summary["dist_range_m"], "m"))
+    table.add_row("dynamic readings", f"{100 * summary['dynamic_share']:.2f} %")
+    if "loc_err_median_m" in summary:
+        table.add_row(
+            "localization error",
+            f"median {100 * summary['loc_err_median_m']:.1f} cm, max "
+            f"{100 * summary['loc_err_max_m']:.1f} cm; heading median "
+            f"{summary['head_err_median_deg']:.2f} deg, max {summary['head_err_max_deg']:.2f} deg",
+        )
+
+        def share(key: str) -> str:
+            v = summary.get(key)
+            return "-" if v is None else f"{100 * v:.1f} %"
+
+        table.add_row(
+            "detection",
+            f"recall {share('detection_recall')} over {summary['detection_pairs']} "
+            f"(object, tick) pairs; {summary['placements']} placements, latency max "
+            f"{summary['placement_latency_max_ticks']} ticks",
+        )
+        table.add_row(
+            "identity",
+            f"{summary['id_switches']} id switches, {summary['spurious_trackers']} spurious trackers",
+        )
+        table.add_row(
+            "percepts",
+            f"angle within 1 deg {share('angle_within_1deg_share')}, "
+            f"dist within 2 cm {share('dist_within_2cm_share')}",
+        )
+    elif summary.get("odometry_vs_estimate_final_m") is not None:
+        table.add_row(
+            "estimate vs odometry",
+            f"{summary['odometry_vs_estimate_final_m']:.2f} m apart at the end",
+        )
+    table.add_row("pictures", "\n".join(summary["pictures"]))
+    console.print(table)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to ``app``."""
+    """Add ``perceive`` to ``app``."""
+
+    @app.command()
+    def perceive(
+        scenario: Annotated[
+            str,
+            typer.Option(
+                help="A built-in scenario (empty-room, recycle-bin, clutter, push), "
+                "random(SEED), or a TOML file."
+            ),
+        ] = "recycle-bin",
+        seconds: Annotated[
+            float | None,
+            typer.Option(help="Simulated time, s (default 60; a log: the whole log)."),
+        ] = None,
+        seed: Annotated[int, typer.Option(help="Seeds the world and the babbling.")] = 0,
+        log: Annotated[
+            Path | None, typer.Option(help="Perceive a recorded log instead (DP-SLAM or CARMEN).")
+        ] = None,
+        out: Annotated[Path, typer.Option(help="Folder for the pictures.")] = Path("out"),
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print the summary as one JSON object.")
+        ] = False,
+    ) -> None:
+        """Babble the robot, map, localize, track; print a summary and write PNGs."""
+        summary = perceive_run(scenario, seconds, seed, log, out, progress=not as_json)
+        if as_json:
+            typer.echo(json.dumps(summary))
+        else:
+            _print(summary)

@@ -26,6 +26,15 @@ def test_clean_scan_uses_the_scans_own_limits() -> None:
     assert out.tolist() == pytest.approx([8.183, 8.1, 3.0])
 
 
+def test_range_max_rounded_to_float32_is_still_no_return() -> None:
+    # The log's saturated 8.183 becomes 8.1829996 in a float32 scan.
+    scan = LaserScan(0.0, np.array([8.183, 8.183001, 8.165, 8.18]), 0.0, 0.1, range_max=8.183)
+    assert float(scan.ranges[0]) < 8.183
+    out = clean_scan(scan, ScanSpec(4, 0.0, 0.1))
+    assert out.tolist() == [8.183, 8.183, pytest.approx(8.165), pytest.approx(8.18)]
+    assert (out < 8.183).tolist() == [False, False, True, True]
+
+
 def test_default_spec_accepts_the_default_scan() -> None:
     ScanSpec().check(LaserScan(0.0, np.ones(181)))
 
