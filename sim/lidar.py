@@ -355,19 +355,18 @@ def _scan(
         hit,
     )
     ranges = np.empty(n, dtype=np.float32)
+    max_32 = np.float32(range_max)
     for i in range(n):
         r = true_ranges[i]
         if hit[i] < 0 or r < range_min or uniform[i] < dropout_prob:
             ranges[i] = range_max
             hit[i] = -1
             continue
-        r += sigma * noise[i]
-        if r >= range_max:
-            # a hit whose noise carries it past the maximum reads as no return, and says so
+        ranges[i] = max(r + sigma * noise[i], range_min)
+        if ranges[i] >= max_32:
+            # a hit whose noise carries it to the maximum (in float32) reads as no return
             ranges[i] = range_max
             hit[i] = -1
-        else:
-            ranges[i] = max(r, range_min)
     return ranges, hit
 
 
