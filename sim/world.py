@@ -29,6 +29,10 @@ SUBSTEPS = 6
 """Physics substeps per tick."""
 DT = TICK / SUBSTEPS
 """One physics substep, s (1/60)."""
+SLEEP_TIME = 0.5
+"""An object idle this long (s) falls asleep: pymunk stops simulating it until it is touched."""
+IDLE_SPEED = 0.005
+"""Below this speed (m/s) a body counts as idle."""
 COLLISION_SLOP = 0.001
 """How far shapes may overlap before pymunk pushes them apart, m (its default, 0.1, is for pixels)."""
 WALL_FRICTION = 0.5
@@ -112,6 +116,34 @@ def place_primitives(
         circles[k, 2] = circ_local[k, 2]
 
 
+class _PoseReader:
+    """Reads the poses of some bodies into a (k, 3) array ``x, y, theta``, skipping sleepers.
+
+    A body pymunk has put to sleep has not moved since it fell asleep, so its row is still
+    right: at rest, an object costs one call a tick instead of three.
+    """
+
+    def __init__(self, bodies: list[pymunk.Body]) -> None:
+        self.bodies = bodies
+        self.out = np.zeros((len(bodies), 3), dtype=np.float64)
+        for i, body in enumerate(bodies):
+            self._read(i, body)
+
+    def _read(self, i: int, body: pymunk.Body) -> None:
+        position = body.position
+        out = self.out
+        out[i, 0] = position[0]
+        out[i, 1] = position[1]
+        out[i, 2] = body.angle
+
+    def read(self) -> np.ndarray:
+        """The bodies' current poses (the same array each time, rewritten)."""
+        for i, body in enumerate(self.bodies):
+            if not body.is_sleeping:
+                self._read(i, body)
+        return self.out
+
+
 class _Thing:
     """An object of the scenario in the space: body, shapes, floor joints, laser primitives."""
 
@@ -186,6 +218,11 @@ class World:
         self.t = 0.0
         self.space = space = pymunk.Space()
         space.collision_slop = COLLISION_SLOP
+        # Objects at rest sleep (most of them, most of the time), which halves the physics'
+        # cost in a cluttered room; a contact wakes them, and the robot, joined to its
+        # kinematic control body, never sleeps.
+        space.sleep_time_threshold = SLEEP_TIME
+        space.idle_speed_threshold = IDLE_SPEED
         static = space.static_body
         walls = [pymunk.Poly(static, poly) for poly in wall_polygons(sc.width, sc.height)]
         walls += [pymunk.Poly(static, piece.polygon()) for piece in sc.furniture]
@@ -274,6 +311,7 @@ class World:
             self.space.add(body, *thing.shapes, *thing.joints)
             thing.present = True
         else:
+            body.activate()  # moved by the experimenter: simulate it again
             self.space.reindex_shapes_for_body(body)
 
     def _fire_events(self, t: float) -> None:
@@ -296,25 +334,26 @@ class World:
         """Rebuild the arrays of the present objects' laser primitives (after an event)."""
         present = [th for th in self._things.values() if th.present]
         self._present = present
-        self._poses = np.zeros((len(present), 3), dtype=np.float64)
+        # Row 0 is the robot, row 1 + i the i-th present object.
+        self._reader = _PoseReader([self.robot.body] + [th.body for th in present])
         empty4 = np.zeros((0, 4))
         empty3 = np.zeros((0, 3))
         self._seg_local = np.concatenate([th.seg_local for th in present] or [empty4])
         self._circ_local = np.concatenate([th.circ_local for th in present] or [empty3])
         self._seg_body = np.concatenate(
-            [np.full(len(th.seg_local), i, dtype=np.int64) for i, th in enumerate(present)]
+            [np.full(len(th.seg_local), 1 + i, dtype=np.int64) for i, th in enumerate(present)]
             or [np.zeros(0, dtype=np.int64)]
         )
         self._circ_body = np.concatenate(
-            [np.full(len(th.circ_local), i, dtype=np.int64) for i, th in enumerate(present)]
+            [np.full(len(th.circ_local), 1 + i, dtype=np.int64) for i, th in enumerate(present)]
             or [np.zeros(0, dtype=np.int64)]
         )
         # Owner 0 is the room (walls, furniture); owner 1 + i the i-th present object.
         self._owners = np.concatenate(
             (
                 np.zeros(len(self._static_segments), dtype=np.int64),
-                self._seg_body + 1,
-                self._circ_body + 1,
+                self._seg_body,
+                self._circ_body,
             )
         )
         self._owner_names: list[str | None] = [None] + [th.name for th in present]
@@ -324,19 +363,13 @@ class World:
         self._segments = np.empty((n_static + len(self._seg_local), 4), dtype=np.float64)
         self._segments[:n_static] = self._static_segments
         self._circles = self._circ_local.copy()
-        self._move_primitives()
+        self._move_primitives(self._reader.read())
         self._geometry = Geometry(
             self._segments, self._circles, self._owners, len(self._owner_names)
         )
 
-    def _move_primitives(self) -> None:
-        poses = self._poses
-        for i, thing in enumerate(self._present):
-            body = thing.body
-            position = body.position
-            poses[i, 0] = position[0]
-            poses[i, 1] = position[1]
-            poses[i, 2] = body.angle
+    def _move_primitives(self, poses: np.ndarray) -> None:
+        """Move the present objects' primitives to ``poses`` (row 1 + i: the i-th object)."""
         segments, circles = self._segments, self._circles
         # Geometry marks its arrays read-only (views of ours, today); ours must stay writable.
         if not (segments.flags.writeable and circles.flags.writeable):
@@ -352,10 +385,9 @@ class World:
         )
 
     def _sense(self) -> SensorFrame:
+        poses = self._reader.read()
         if self._present:
-            self._move_primitives()
-        body = self.robot.body
-        position = body.position
-        pose = Pose(position[0], position[1], body.angle)
+            self._move_primitives(poses)
+        pose = Pose(poses[0, 0], poses[0, 1], poses[0, 2])
         scan, self._hit = self.lidar.scan(self.t, pose, self._geometry, self._rng)
         return SensorFrame(self.t, scan, self.wheels.reading(self.t), self._command)

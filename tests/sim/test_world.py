@@ -242,3 +242,16 @@ def test_time_advances_one_tick_per_step_without_drift() -> None:
     assert [f.t for f in frames[:3]] == [0.1, 0.2, 0.3]
     assert frames[-1].t == 100.0
     assert world.t == 1000 * TICK
+
+
+def test_after_a_long_rest_the_robot_and_what_it_pushes_wake_up() -> None:
+    # Resting bodies fall asleep in pymunk; the robot must not, and a contact must wake objects.
+    world = World(room_with({"name": "box", "kind": "box-small", "x": 1.6, "y": 2.0}), seed=0)
+    run(world, [MotorCommand()] * 50)  # 5 s at rest: the box sleeps
+    assert world.truth().robot == pytest.approx((1.0, 2.0, 0.0), abs=1e-9)
+    run(world, [MotorCommand(0.2, 0.0)] * 30)
+    truth = world.truth()
+    assert truth.robot.x == pytest.approx(1.6, abs=0.01)
+    assert truth.objects["box"].pose.x == pytest.approx(
+        truth.robot.x + ROBOT_RADIUS + 0.125, abs=0.01
+    )
