@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from kb.errors import PerceptionError
@@ -92,9 +93,17 @@ def clean_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> np.n
     >>> clean_ranges(np.array([np.nan, -1.0, 0.01, 1.5, 9.0, np.inf]), 0.02, 8.0).tolist()
     [8.0, 8.0, 8.0, 1.5, 8.0, 8.0]
     """
-    out = np.asarray(ranges, dtype=np.float64).copy()
-    no_return = ~np.isfinite(out) | (out < range_min) | (out >= range_max * (1.0 - _FLOAT32_EPS))
-    out[no_return] = range_max
+    return _clean(np.ascontiguousarray(ranges), float(range_min), float(range_max), _FLOAT32_EPS)
+
+
+@numba.njit(cache=True)
+def _clean(ranges: np.ndarray, range_min: float, range_max: float, eps: float) -> np.ndarray:
+    out = np.empty(ranges.shape[0], dtype=np.float64)
+    saturated = range_max * (1.0 - eps)
+    for i in range(ranges.shape[0]):
+        r = float(ranges[i])
+        # NaN fails every comparison, so it lands in the no-return branch.
+        out[i] = r if (range_min <= r < saturated) else range_max
     return out
 
 

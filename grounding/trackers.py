@@ -76,6 +76,9 @@ class TrackerUpdate:
     started: tuple[Tracker, ...]
 
 
+_NOTHING = TrackerUpdate((), (), (), (), ())
+
+
 @dataclass
 class _Track:
     tracker: Tracker
@@ -149,6 +152,8 @@ class Trackers:
         The snapshots returned are this tick's, except that the fragments of one tracker's
         object are joined into one snapshot (see ``fuse_snapshots``).
         """
+        if not snapshots and not self._live:
+            return _NOTHING
         ids = list(self._live)
         fused = self._fuse(ids, snapshots)
         if fused is not None:
