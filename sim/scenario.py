@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -172,6 +173,15 @@ def _box_corners(pose: Pose, width: float, depth: float) -> tuple[Point, ...]:
 # --- geometric checks -------------------------------------------------------------------------
 
 
+def overlaps_deeply(points: Sequence[pymunk.ContactPoint], tolerance: float) -> bool:
+    """Whether a pymunk shape query's contact means a real overlap, not a graze.
+
+    pymunk reports a circle whose centre lies inside a polygon with distance 0 (no separating
+    direction): only contacts that are all shallow (-tolerance <= d < 0) are a graze.
+    """
+    return not points or any(not (-tolerance <= p.distance < 0.0) for p in points)
+
+
 class _Layout:
     """A scratch pymunk space for checking that the scene's shapes do not overlap."""
 
@@ -211,8 +221,7 @@ class _Layout:
                 label = self.labels.get(info.shape)
                 if label is None or label in found:
                     continue
-                points = info.contact_point_set.points
-                if points and min(p.distance for p in points) < -tolerance:
+                if overlaps_deeply(info.contact_point_set.points, tolerance):
                     found.append(label)
         return found
 

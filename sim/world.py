@@ -22,7 +22,14 @@ from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
 from sim.objects import CATALOGUE, ObjectKind
 from sim.odometry import OdometryNoise, WheelOdometry, wrap_angle
 from sim.robot import Robot
-from sim.scenario import Event, Scenario, load_scenario, wall_polygons
+from sim.scenario import (
+    OVERLAP_TOLERANCE,
+    Event,
+    Scenario,
+    load_scenario,
+    overlaps_deeply,
+    wall_polygons,
+)
 from sim.sensors import TICK, MotorCommand, Pose, SensorFrame
 
 SUBSTEPS = 6
@@ -256,8 +263,10 @@ class World:
         tick = self._tick + 1
         t = round(tick * TICK, 9)
         if self._pending and self._pending[0].t <= t + 1e-9:
+            before = len(self._pending)
             self._fire_events(t)
-            self._refresh_layout()
+            if len(self._pending) != before:
+                self._refresh_layout()
         robot = self.robot
         robot.command(command)
         robot.before_tick(TICK)
@@ -315,9 +324,30 @@ class World:
             self.space.reindex_shapes_for_body(body)
 
     def _fire_events(self, t: float) -> None:
+        """Apply the events due by ``t``, in order. A place or move waits while its spot is
+        taken (by the robot, or by an object pushed there), as an experimenter would, and the
+        events after it wait with it."""
         pending = self._pending
         while pending and pending[0].t <= t + 1e-9:
+            if not self._spot_is_free(pending[0]):
+                return
             self._apply(pending.pop(0))
+
+    def _spot_is_free(self, event: Event) -> bool:
+        if event.pose is None:
+            return True
+        thing = self._things[event.object]
+        static = self.space.static_body
+        _, probes = thing.kind.build(event.pose, pymunk.Body.KINEMATIC)
+        for probe in probes:
+            probe.cache_bb()
+            for hit in self.space.shape_query(probe):
+                body = hit.shape.body
+                if body is thing.body or body is static:  # itself; walls checked by the scenario
+                    continue
+                if overlaps_deeply(hit.contact_point_set.points, OVERLAP_TOLERANCE):
+                    return False
+        return True
 
     def _apply(self, event: Event) -> None:
         thing = self._things[event.object]

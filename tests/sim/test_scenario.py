@@ -269,3 +269,9 @@ def as_dict(scenario) -> dict:
         ],
         "description": scenario.description,
     }
+
+
+def test_a_robot_in_the_middle_of_an_object_is_refused(tmp_path: Path) -> None:
+    # pymunk gives a circle centred inside a polygon no penetration depth: still an overlap.
+    path = write(tmp_path, ROOM + '[[objects]]\nkind = "crate"\nx = 1.0\ny = 2.0\n')
+    refused(path, "robot: the robot at (1, 2) overlaps objects[0] ('crate') at t = 0 s")

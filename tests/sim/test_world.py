@@ -255,3 +255,25 @@ def test_after_a_long_rest_the_robot_and_what_it_pushes_wake_up() -> None:
     assert truth.objects["box"].pose.x == pytest.approx(
         truth.robot.x + ROBOT_RADIUS + 0.125, abs=0.01
     )
+
+
+def test_the_experimenter_waits_until_the_robot_is_off_the_spot() -> None:
+    # The bin is due at 10 s where the robot stands; it comes once the robot has moved away.
+    scenario = room_with(
+        {"name": "bin", "kind": "recycle-bin", "x": 2.5, "y": 2.0, "present": False},
+        robot={"x": 2.5, "y": 2.0, "theta": 0.0},
+        events=[{"t": 1.0, "action": "place", "object": "bin"}],
+    )
+    world = World(scenario, seed=0)
+    run(world, [MotorCommand()] * 20)
+    assert not world.truth().objects["bin"].present  # overdue, the robot is in the way
+    placed_at = None
+    for _ in range(40):
+        x_before = world.truth().robot.x  # the experimenter looks at the start of the tick
+        world.step(MotorCommand(-0.3, 0.0))
+        if world.truth().objects["bin"].present and placed_at is None:
+            placed_at = x_before
+    assert placed_at is not None
+    # Clear of the bin's half length (0.19) and the robot's radius, by at most a tick's travel.
+    assert 0.0 <= 2.5 - placed_at - (0.19 + ROBOT_RADIUS) <= 0.03 + 1e-6
+    assert world.truth().objects["bin"].pose == pytest.approx((2.5, 2.0, 0.0))
