@@ -174,10 +174,9 @@ class PerceptRow(Base):
     __tablename__ = "percepts"
     __table_args__ = (
         # A tracker's (or rho's) series of one percept, in time order, straight off the index.
+        # No CHECK on name: the store validates every batch, and SQLite's per-row CHECK would
+        # cost a third of the bulk insertion rate.
         Index("ix_percepts_series", "run_id", "tracker_id", "name", "t"),
-        CheckConstraint(
-            "name IN ('supp', 'angle', 'dist', 'loc', 'head')", name="ck_percepts_name"
-        ),
     )
 
     id: Mapped[int] = mapped_column(BigKey, primary_key=True)

@@ -340,7 +340,11 @@ class KnowledgeBase:
                 )
             engine = create_engine(
                 parsed,
-                connect_args={"timeout": BUSY_TIMEOUT_S, "check_same_thread": False},
+                connect_args={
+                    "timeout": BUSY_TIMEOUT_S,
+                    "check_same_thread": False,
+                    "cached_statements": 256,
+                },
                 **({"poolclass": StaticPool} if in_memory else {}),
             )
             event.listen(engine, "connect", _sqlite_connect)
@@ -716,10 +720,17 @@ class KnowledgeBase:
                     layout.sql(run_id, _ROWS_PER_STATEMENT),
                     [tuple(flat[i : i + step]) for i in range(0, full, step)],
                 )
-            if full < len(flat):
+            # The rest in power-of-two pieces, so that every statement text recurs (and stays
+            # prepared in the connection's cache) instead of a new one per batch.
+            rest = (len(flat) - full) // width
+            start = full
+            while rest:
+                size = 1 << (rest.bit_length() - 1)
                 conn.exec_driver_sql(
-                    layout.sql(run_id, (len(flat) - full) // width), tuple(flat[full:])
+                    layout.sql(run_id, size), tuple(flat[start : start + size * width])
                 )
+                start += size * width
+                rest -= size
 
     def _snapshot_rows(
         self, run_id: int, snapshots: Iterable[Snapshot], keys: dict[int, int]
