@@ -65,8 +65,9 @@ class Robot:
     def command(self, command: MotorCommand) -> None:
         """Hold ``command`` (already clipped to the robot's limits) until the next one."""
         self.drive = command.drive
+        if command.turn != self.turn:
+            self.control.angular_velocity = command.turn
         self.turn = command.turn
-        self.control.angular_velocity = command.turn
 
     def before_tick(self, duration: float) -> None:
         """Set the control body's velocity for the coming tick of ``duration`` seconds.

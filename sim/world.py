@@ -7,7 +7,11 @@ tick), seeded in ``reset``: the same seed gives the same frames, bit for bit.
 
 Speed matters (thousands of trials): walls and furniture are turned into laser primitives once per
 reset; each tick only the objects' primitives are moved to their bodies' poses, by a small numba
-function over arrays kept from the last event.
+function over arrays kept from the last event, into one ``Geometry`` rewritten in place. Objects
+at rest fall asleep in pymunk (a contact wakes them), so a still object costs next to nothing.
+
+The experimenter's place and move events wait while the spot is taken (by the robot, or by an
+object pushed there), and the events after them wait too.
 """
 
 from __future__ import annotations

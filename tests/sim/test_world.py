@@ -277,3 +277,42 @@ def test_the_experimenter_waits_until_the_robot_is_off_the_spot() -> None:
     # Clear of the bin's half length (0.19) and the robot's radius, by at most a tick's travel.
     assert 0.0 <= 2.5 - placed_at - (0.19 + ROBOT_RADIUS) <= 0.03 + 1e-6
     assert world.truth().objects["bin"].pose == pytest.approx((2.5, 2.0, 0.0))
+
+
+@pytest.mark.parametrize("kind", ["tube", "box-long", "chair"])
+def test_an_object_pushed_into_a_wall_at_full_speed_stays_in_the_room(kind: str) -> None:
+    world = World(room_with({"name": "it", "kind": kind, "x": 4.5, "y": 2.0, "theta": 0.3}), seed=0)
+    run(world, [MotorCommand(MAX_DRIVE, 0.0)] * 150)  # reaches the wall after ~10 s
+    for _ in range(60):  # then grinds against it, turning both ways
+        world.step(MotorCommand(MAX_DRIVE, 0.5))
+        truth = world.truth()
+        obj = truth.objects["it"]
+        segments = world.geometry.segments[
+            world.geometry.owners[: len(world.geometry.segments)] == 1
+        ]
+        circles = world.geometry.circles
+        xs = np.concatenate((segments[:, [0, 2]].ravel(), circles[:, 0] + circles[:, 2]))
+        assert xs.max() < 6.0 + 0.01  # no part of it more than a centimetre into the wall
+        assert truth.robot.x < 6.0 - ROBOT_RADIUS + 0.01
+    assert obj.pose.x > 5.4  # it was pushed all the way
+
+
+def test_the_robot_cannot_drive_between_a_chairs_legs() -> None:
+    world = World(room_with({"name": "chair", "kind": "chair", "x": 3.0, "y": 2.0}), seed=0)
+    run(world, [MotorCommand(0.3, 0.0)] * 100)
+    truth = world.truth()
+    # Pushed along in front of the robot, not passed under.
+    assert truth.objects["chair"].pose.x - truth.robot.x > ROBOT_RADIUS
+    assert truth.objects["chair"].pose.x > 3.5
+
+
+def test_random_scenarios_run_and_keep_everything_in_the_room() -> None:
+    for seed in range(12):
+        world = World(f"random({seed})", seed=seed)
+        run(world, babble(seed, 200))
+        truth = world.truth()
+        w, h = world.room
+        assert ROBOT_RADIUS - 0.01 < truth.robot.x < w - ROBOT_RADIUS + 0.01
+        assert ROBOT_RADIUS - 0.01 < truth.robot.y < h - ROBOT_RADIUS + 0.01
+        for obj in truth.objects.values():
+            assert 0.0 < obj.pose.x < w and 0.0 < obj.pose.y < h
