@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sqlalchemy import create_engine, text
 
 from kb.errors import KnowledgeBaseError, ReadOnlyError, SchemaVersionError, UnknownNameError
@@ -473,3 +475,37 @@ def test_docstring_examples_run() -> None:
     import kb.store
 
     assert doctest.testmod(kb.store).failed == 0
+
+
+_finite_floats = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
+
+
+@st.composite
+def _series_sets(draw: st.DrawFn) -> list[Percept]:
+    out = []
+    for subject in (None, 1, 2):
+        for name in ("angle", "dist", "head", "loc", "supp"):
+            for i in range(draw(st.integers(0, 6))):
+                if name == "loc":
+                    value = (draw(_finite_floats), draw(_finite_floats))
+                elif name == "supp":
+                    value = tuple(draw(st.lists(st.integers(0, 180), max_size=8)))
+                else:
+                    value = draw(_finite_floats)
+                out.append(Percept(subject, draw(st.floats(0, 1e3)) + 2e3 * i, name, value))
+    return draw(st.permutations(out))
+
+
+@settings(max_examples=25, deadline=None)
+@given(stream=_series_sets())
+def test_any_stream_comes_back_series_by_series(stream: list[Percept]) -> None:
+    with KnowledgeBase.open("sqlite://") as kb:
+        run = kb.begin_run(Run("a"))
+        kb.record_batch(run, trackers=[Tracker(1, 0.0), Tracker(2, 0.0)], percepts=stream)
+        for subject in (None, 1, 2):
+            for name in ("angle", "dist", "head", "loc", "supp"):
+                expected = sorted(
+                    (p for p in stream if p.subject == subject and p.name == name),
+                    key=lambda p: p.t,
+                )
+                assert list(kb.percept_series(run, subject, name).percepts()) == expected
