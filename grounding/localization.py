@@ -37,6 +37,10 @@ class LocalizerConfig:
     """How scans are matched against the map.
 
     Args:
+        near_range: readings closer than this count only ``near_weight`` in the match, m: what
+            touches the robot may be what it is pushing, which moves with the robot and would
+            hold the estimate still.
+        near_weight: see ``near_range``.
         iterations: at most this many Gauss-Newton steps per scan.
         tolerance: stop when a step moves less than this (m, and rad times 1 m).
         robust_scale: the Cauchy weight's scale, m: a reading this far from the map counts half.
@@ -57,6 +61,8 @@ class LocalizerConfig:
             out of the refinement, m.
     """
 
+    near_range: float = 0.7
+    near_weight: float = 0.005
     iterations: int = 5
     tolerance: float = 1e-4
     robust_scale: float = 0.05
@@ -74,6 +80,10 @@ class LocalizerConfig:
     refine_gate: float = 0.1
 
     def __post_init__(self) -> None:
+        if not (self.near_range >= 0 and math.isfinite(self.near_range)):
+            raise ValueError(f"near_range must be >= 0, actual value: {self.near_range}")
+        if not 0.0 <= self.near_weight <= 1.0:
+            raise ValueError(f"near_weight must be within [0, 1], actual value: {self.near_weight}")
         for name in (
             "tolerance",
             "robust_scale",
@@ -145,7 +155,7 @@ def _field_at(field, xmin, ymin, res, dmax, qx, qy):
 
 
 @numba.njit(cache=True)
-def _cost(field, xmin, ymin, res, dmax, px, py, x, y, th, scale):
+def _cost(field, xmin, ymin, res, dmax, px, py, pw, x, y, th, scale):
     """Sum of Cauchy losses of the points at a pose, and how many lie near the map."""
     c = math.cos(th)
     s = math.sin(th)
@@ -156,7 +166,7 @@ def _cost(field, xmin, ymin, res, dmax, px, py, x, y, th, scale):
         qx = x + c * px[n] - s * py[n]
         qy = y + s * px[n] + c * py[n]
         d, _, _ = _field_at(field, xmin, ymin, res, dmax, qx, qy)
-        total += 0.5 * k2 * math.log1p(d * d / k2)
+        total += pw[n] * 0.5 * k2 * math.log1p(d * d / k2)
         if d < dmax:
             near += 1
     return total, near
@@ -171,6 +181,7 @@ def match_scan(
     dmax,
     px,
     py,
+    pw,
     x0,
     y0,
     th0,
@@ -204,7 +215,7 @@ def match_scan(
             d, gx, gy = _field_at(field, xmin, ymin, res, dmax, x + rx, y + ry)
             if d >= dmax:
                 continue
-            w = inv_r2 / (1.0 + d * d / k2)
+            w = pw[m] * inv_r2 / (1.0 + d * d / k2)
             j2 = -gx * ry + gy * rx
             h00 += w * gx * gx
             h01 += w * gx * gy
@@ -306,6 +317,7 @@ def refine_scan(
     res,
     px,
     py,
+    pw,
     x0,
     y0,
     th0,
@@ -355,7 +367,7 @@ def refine_scan(
                 nx_ = (qx - mx) / dd
                 ny_ = (qy - my) / dd
             r = nx_ * (qx - mx) + ny_ * (qy - my)
-            w = inv_r2 / (1.0 + r * r / k2)
+            w = pw[m] * inv_r2 / (1.0 + r * r / k2)
             j2 = -nx_ * ry + ny_ * rx
             h00 += w * nx_ * nx_
             h01 += w * nx_ * ny_
@@ -394,7 +406,9 @@ def refine_scan(
 
 
 @numba.njit(cache=True)
-def _correlative_search(field, xmin, ymin, res, dmax, px, py, x0, y0, th0, hxy, hth, steps, scale):
+def _correlative_search(
+    field, xmin, ymin, res, dmax, px, py, pw, x0, y0, th0, hxy, hth, steps, scale
+):
     """The pose of least Cauchy cost on a (2 steps + 1)^3 grid around (x0, y0, th0)."""
     best = 1e300
     bx = x0
@@ -406,7 +420,7 @@ def _correlative_search(field, xmin, ymin, res, dmax, px, py, x0, y0, th0, hxy, 
             x = x0 + hxy * b / steps if steps > 0 else x0
             for e in range(-steps, steps + 1):
                 y = y0 + hxy * e / steps if steps > 0 else y0
-                cost, _ = _cost(field, xmin, ymin, res, dmax, px, py, x, y, th, scale)
+                cost, _ = _cost(field, xmin, ymin, res, dmax, px, py, pw, x, y, th, scale)
                 # ties go to the pose nearest the prediction
                 cost += 1e-9 * (a * a + b * b + e * e)
                 if cost < best:
@@ -470,10 +484,13 @@ class Localizer:
             return self.pose
         px = ranges[ok] * np.cos(bearings[ok])
         py = ranges[ok] * np.sin(bearings[ok])
-        self.pose = self._match(grid, px, py, self.pose)
+        pw = np.where(ranges[ok] < self.config.near_range, self.config.near_weight, 1.0)
+        self.pose = self._match(grid, px, py, pw, self.pose)
         return self.pose
 
-    def _match(self, grid: OccupancyGrid, px: np.ndarray, py: np.ndarray, pred: Pose) -> Pose:
+    def _match(
+        self, grid: OccupancyGrid, px: np.ndarray, py: np.ndarray, pw: np.ndarray, pred: Pose
+    ) -> Pose:
         cfg = self.config
         field = grid.likelihood_field()
         xmin, ymin = grid.origin
@@ -481,7 +498,7 @@ class Localizer:
         dmax = float(grid.config.field_max_dist)
         w_xy = 1.0 / cfg.prior_sigma_xy**2
         w_th = 1.0 / cfg.prior_sigma_theta**2
-        args = (field, xmin, ymin, res, dmax, px, py)
+        args = (field, xmin, ymin, res, dmax, px, py, pw)
         x, y, th, near, inliers = match_scan(
             *args, pred.x, pred.y, pred.theta, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
             cfg.iterations, cfg.tolerance, cfg.inlier_dist,
@@ -505,8 +522,8 @@ class Localizer:
         if cfg.refine_iterations > 0:
             xr, yr, thr, used = refine_scan(
                 grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
-                grid.config.occupied_threshold, grid.config.planar, xmin, ymin, res, px, py, x, y, th, pred.x, pred.y, pred.theta, cfg.refine_scale,
-                cfg.range_sigma, w_xy, w_th, cfg.refine_gate, cfg.refine_iterations,
+                grid.config.occupied_threshold, grid.config.planar, xmin, ymin, res, px, py, pw,
+                x, y, th, pred.x, pred.y, pred.theta, cfg.refine_scale, cfg.range_sigma, w_xy, w_th, cfg.refine_gate, cfg.refine_iterations,
                 cfg.tolerance,
             )  # fmt: skip
             if used >= cfg.min_points:
