@@ -17,6 +17,7 @@ object pushed there), and the events after them wait too.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -200,7 +201,7 @@ class World:
 
     def __init__(
         self,
-        scenario: Scenario | str = "recycle-bin",
+        scenario: Scenario | str | Path = "recycle-bin",
         *,
         lidar: LidarConfig | None = None,
         odometry: OdometryNoise | None = None,
