@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import pymunk
 
@@ -78,19 +79,19 @@ class ObjectKind:
         object.__setattr__(self, "circles", circles)
         object.__setattr__(self, "areas", tuple(a for a, _, _ in parts))
 
-    @property
+    @cached_property
     def area(self) -> float:
         """The cross-section's area, m^2."""
         return sum(self.areas)
 
-    @property
+    @cached_property
     def radius(self) -> float:
         """The bounding radius about the centroid, m."""
         far = [math.hypot(x, y) for p in self.polygons for x, y in p]
         far += [math.hypot(cx, cy) + r for cx, cy, r in self.circles]
         return max(far)
 
-    @property
+    @cached_property
     def size(self) -> float:
         """The largest extent of the cross-section (the diameter of its outline), m."""
         points = [(x, y) for p in self.polygons for x, y in p]
@@ -98,7 +99,7 @@ class ObjectKind:
             points += [(cx + r * math.cos(a), cy + r * math.sin(a)) for a in _SAMPLE_ANGLES]
         return max(math.dist(a, b) for a in points for b in points)
 
-    @property
+    @cached_property
     def moment(self) -> float:
         """The moment of inertia about the centroid, kg m^2 (mass spread over the parts by area)."""
         total = self.area
