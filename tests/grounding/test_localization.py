@@ -1,0 +1,264 @@
+"""Tests of localization: the matcher against plain Python, and the pose against the simulator's truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from grounding.localization import (
+    Localizer,
+    LocalizerConfig,
+    compose_delta,
+    match_scan,
+    odometry_delta,
+)
+from grounding.occupancy import OccupancyGrid
+from sim.lidar import cast_rays
+from sim.sensors import MotorCommand, Odometry, Pose
+
+BEARINGS = -math.pi / 2 + math.pi / 180 * np.arange(181)
+# a room with an alcove, so that every direction is pinned by some wall
+ROOM = np.array(
+    [[0, 0, 6, 0], [6, 0, 6, 4], [6, 4, 0, 4], [0, 4, 0, 0], [4, 3, 4.5, 3.5], [1, 0, 1, 0.6]],
+    dtype=np.float64,
+)
+NO_CIRCLES = np.zeros((0, 3))
+
+
+def scan_at(pose: Pose, rng, circles=NO_CIRCLES):
+    ranges, hit = cast_rays(pose.x, pose.y, pose.theta, BEARINGS, ROOM, circles, 8.0)
+    return np.where(ranges < 8.0, ranges + rng.normal(0.0, 0.01, ranges.size), 8.0), hit
+
+
+def mapped_room(seed=0, n=60):
+    """A map built from scans at known poses around the room."""
+    rng = np.random.default_rng(seed)
+    grid = OccupancyGrid(center=(3.0, 2.0))
+    for _ in range(n):
+        pose = Pose(1.5 + 3 * rng.random(), 1.0 + 2 * rng.random(), rng.uniform(-math.pi, math.pi))
+        grid.update(pose, scan_at(pose, rng)[0], BEARINGS, 8.0)
+    return grid
+
+
+def pose_error(a: Pose, b: Pose) -> tuple[float, float]:
+    dth = (a.theta - b.theta + math.pi) % (2 * math.pi) - math.pi
+    return math.hypot(a.x - b.x, a.y - b.y), abs(math.degrees(dth))
+
+
+def localize_once(grid, truth: Pose, guess: Pose, rng, circles=NO_CIRCLES, config=None):
+    """One update whose odometry carries the robot from ``guess``'s frame by nothing."""
+    loc = Localizer(guess, config)
+    odo = Odometry(0.0, 0.0, 0.0, 0.0)
+    ranges, _ = scan_at(truth, rng, circles)
+    return loc, loc.update(odo, ranges, BEARINGS, 8.0, grid)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def test_odometry_deltas_compose_back():
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        a = Pose(*rng.normal(0, 3, 2), rng.uniform(-math.pi, math.pi))
+        b = Pose(*rng.normal(0, 3, 2), rng.uniform(-math.pi, math.pi))
+        c = compose_delta(a, odometry_delta(a, b))
+        assert pose_error(c, b)[0] < 1e-9 and pose_error(c, b)[1] < 1e-7
+    # the delta is in the earlier pose's frame: facing +y, moving +y is straight ahead
+    d = odometry_delta(Pose(1.0, 1.0, math.pi / 2), Pose(1.0, 1.5, math.pi / 2))
+    assert d == pytest.approx((0.5, 0.0, 0.0), abs=1e-12)
+
+
+def field_at_reference(field, xmin, ymin, res, dmax, qx, qy):
+    u, v = (qx - xmin) / res - 0.5, (qy - ymin) / res - 0.5
+    i, j = math.floor(u), math.floor(v)
+    if i < 0 or j < 0 or i + 1 >= field.shape[0] or j + 1 >= field.shape[1]:
+        return dmax
+    fu, fv = u - i, v - j
+    return (
+        (1 - fu) * (1 - fv) * field[i, j]
+        + fu * (1 - fv) * field[i + 1, j]
+        + (1 - fu) * fv * field[i, j + 1]
+        + fu * fv * field[i + 1, j + 1]
+    )
+
+
+def test_the_field_match_agrees_with_a_plain_python_gauss_newton():
+    grid = mapped_room()
+    field = grid.likelihood_field().astype(np.float64)
+    xmin, ymin = grid.origin
+    rng = np.random.default_rng(1)
+    truth = Pose(2.2, 1.7, 0.3)
+    ranges, _ = scan_at(truth, rng)
+    ok = ranges < 8
+    px, py = ranges[ok] * np.cos(BEARINGS[ok]), ranges[ok] * np.sin(BEARINGS[ok])
+    pw = np.ones(px.size)
+    start = np.array([2.25, 1.66, 0.33])
+    got = match_scan(
+        field, xmin, ymin, 0.05, 0.5, px, py, pw, *start, 0.05, 0.03, 100.0, 100.0, 4, 0.0, 0.05
+    )
+
+    # the same Gauss-Newton with numerical gradients of the plain-Python field
+    def residuals(p):
+        c, s = math.cos(p[2]), math.sin(p[2])
+        return np.array(
+            [
+                field_at_reference(
+                    field, xmin, ymin, 0.05, 0.5, p[0] + c * a - s * b, p[1] + s * a + c * b
+                )
+                for a, b in zip(px, py, strict=True)
+            ]
+        )
+
+    p = start.copy()
+    for _ in range(4):
+        r0 = residuals(p)
+        jac = np.empty((r0.size, 3))
+        for k, h in enumerate((1e-6, 1e-6, 1e-7)):
+            q = p.copy()
+            q[k] += h
+            jac[:, k] = (residuals(q) - r0) / h
+        live = r0 < 0.5
+        w = 1111.11 / (1 + (r0 / 0.05) ** 2) * live
+        hess = (jac * w[:, None]).T @ jac + np.diag([100.0, 100.0, 100.0])
+        grad = (jac * w[:, None]).T @ r0 + np.array([100.0, 100.0, 100.0]) * (p - start)
+        p = p - np.linalg.solve(hess, grad)
+    assert got[:3] == pytest.approx(tuple(p), abs=2e-4)
+    assert pose_error(Pose(*got[:3]), truth)[0] < 0.02
+
+
+@pytest.mark.parametrize(
+    "offset",
+    [(0.04, -0.03, math.radians(2)), (-0.06, 0.05, math.radians(-4)), (0.0, 0.0, 0.0)],
+)
+def test_a_scan_is_matched_back_to_the_true_pose(offset):
+    grid = mapped_room()
+    rng = np.random.default_rng(2)
+    truth = Pose(3.1, 2.4, 2.0)
+    guess = Pose(truth.x + offset[0], truth.y + offset[1], truth.theta + offset[2])
+    loc, pose = localize_once(grid, truth, guess, rng)
+    err, herr = pose_error(pose, truth)
+    assert loc.matched
+    assert err < 0.005 and herr < 0.2
+
+
+def test_an_object_that_is_not_in_the_map_does_not_pull_the_estimate():
+    grid = mapped_room()
+    rng = np.random.default_rng(3)
+    truth = Pose(2.0, 2.0, 0.0)
+    # a crate-sized post 0.8 m ahead covers about a fifth of the view
+    post = np.array([[2.9, 2.0, 0.3]])
+    _, hit = scan_at(truth, rng, post)
+    assert (hit == len(ROOM)).sum() > 30
+    _, pose = localize_once(grid, truth, Pose(2.03, 1.98, 0.03), rng, post)
+    err, herr = pose_error(pose, truth)
+    assert err < 0.01 and herr < 0.3
+
+
+def test_the_correlative_search_recovers_from_a_large_slip():
+    grid = mapped_room()
+    rng = np.random.default_rng(4)
+    truth = Pose(2.5, 1.5, 1.0)
+    guess = Pose(2.5, 1.5, 1.28)  # the wheels turned 16 degrees more than the robot
+    loc, pose = localize_once(grid, truth, guess, rng)
+    assert loc.searched
+    err, herr = pose_error(pose, truth)
+    assert err < 0.01 and herr < 0.2
+    rng = np.random.default_rng(4)
+    no_search = LocalizerConfig(search_steps=0)
+    _, pose2 = localize_once(grid, truth, guess, rng, config=no_search)
+    assert pose_error(pose2, truth)[1] > 1.0  # without it the slip is not undone
+
+
+def test_with_an_empty_map_the_prediction_is_kept():
+    grid = OccupancyGrid(center=(3.0, 2.0))
+    start = Pose(1.0, 2.0, 0.5)
+    loc = Localizer(start)
+    rng = np.random.default_rng(5)
+    ranges, _ = scan_at(start, rng)
+    pose = loc.update(Odometry(0.0, 10.0, -3.0, 1.0), ranges, BEARINGS, 8.0, grid)
+    assert pose == start and not loc.matched
+    # the odometry frame is arbitrary: only its change moves the estimate
+    pose = loc.update(Odometry(0.1, 10.0, -2.9, 1.0), ranges, BEARINGS, 8.0, grid)
+    expected = compose_delta(start, odometry_delta(Pose(10.0, -3.0, 1.0), Pose(10.0, -2.9, 1.0)))
+    assert pose == pytest.approx(expected)
+
+
+def test_bad_configuration_is_a_clear_error():
+    with pytest.raises(ValueError, match=r"^robust_scale must be positive, actual value: 0.0$"):
+        LocalizerConfig(robust_scale=0.0)
+    with pytest.raises(ValueError, match=r"^near_weight must be within \[0, 1\], actual value: 2$"):
+        LocalizerConfig(near_weight=2)
+    with pytest.raises(ValueError, match="iterations must be an integer >= 0, actual value: 1.5"):
+        LocalizerConfig(iterations=1.5)
+
+
+# ---------------------------------------------------------------------------------------------
+# Against the simulator's truth
+
+
+def run_world(scenario, commands, ticks, seed=0):
+    """Drive the pipeline in the simulator; returns estimate errors, odometry-only errors."""
+    from grounding.pipeline import Perception
+    from sim.world import World
+
+    world = World(scenario, seed=seed)
+    frame = world.reset(seed=seed)
+    start = world.truth().robot
+    perception = Perception(start)
+    dead_reckoning, last = start, frame.odometry
+    est, odo, head = [], [], []
+    for k in range(ticks):
+        pose = perception.update(frame).pose
+        truth = world.truth().robot
+        dead_reckoning = compose_delta(dead_reckoning, odometry_delta(last, frame.odometry))
+        last = frame.odometry
+        e, h = pose_error(pose, truth)
+        est.append(e)
+        head.append(h)
+        odo.append(pose_error(dead_reckoning, truth)[0])
+        frame = world.step(commands(world, k, frame))
+    return np.array(est), np.array(head), np.array(odo)
+
+
+@pytest.mark.slow
+def test_ten_minutes_of_babbling_in_recycle_bin_meet_the_goals():
+    from grounding.babbling import Babbler
+
+    babbler = Babbler(0)
+    est, head, odo = run_world("recycle-bin", lambda w, k, f: babbler.command(f.t), 6000)
+    assert np.median(est) < 0.02
+    assert np.median(head) < 0.5
+    assert est.max() < 0.10
+    assert np.median(odo) > 10 * np.median(est)  # the odometry alone drifts away
+
+
+def test_blocked_against_a_wall_the_estimate_stays_while_odometry_runs_on():
+    # full speed ahead: the far wall is reached after ~10 s, then the wheels spin for ~10 s
+    est, _, odo = run_world("empty-room", lambda w, k, f: MotorCommand(0.5, 0.0), 200)
+    assert odo[-1] > 3.0
+    assert est.max() < 0.05
+
+
+def test_blocked_by_the_heavy_crate_the_estimate_stays_while_odometry_runs_on():
+    est, _, odo = run_world("clutter", lambda w, k, f: MotorCommand(0.3, 0.0), 200)
+    assert odo[-1] > 1.5
+    assert est.max() < 0.05
+
+
+def test_pushing_the_bin_into_a_corner_the_estimate_beats_odometry_widely():
+    def steer_to_bin(world, k, frame):
+        # the test may read truth to script the drive; the pipeline never does
+        truth = world.truth()
+        robot, target = truth.robot, truth.objects["recycle-bin"].pose
+        if k >= 60:
+            return MotorCommand(0.2, 0.0)
+        error = math.atan2(target.y - robot.y, target.x - robot.x) - robot.theta
+        error = (error + math.pi) % (2 * math.pi) - math.pi
+        return MotorCommand(0.2 if abs(error) < 0.2 else 0.0, max(-0.4, min(0.4, 2 * error)))
+
+    est, _, odo = run_world("push", steer_to_bin, 300)
+    assert odo[-1] > 1.0
+    assert est.max() < 0.1
+    assert est[-1] < odo[-1] / 10
