@@ -1,1 +1,41 @@
-"""sim."""
+"""The world: pymunk physics, the robot, its laser and odometry, objects, scenarios, log replay.
+
+Public names are re-exported lazily, so ``import sim.sensors`` (all that grounding and the
+planner may use) stays light and does not load the physics.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+_EXPORTS = {
+    "sim.sensors": (
+        "Body",
+        "LaserScan",
+        "MotorCommand",
+        "Odometry",
+        "Pose",
+        "SensorFrame",
+        "STOP",
+        "TICK",
+        "MAX_DRIVE",
+        "MAX_TURN",
+        "N_BEAMS",
+    ),
+    "sim.errors": ("SimError", "ScenarioError", "LogFormatError"),
+    "sim.world": ("World", "Truth", "ObjectTruth"),
+    "sim.scenario": ("Scenario", "load_scenario", "random_scenario", "SCENARIO_NAMES"),
+    "sim.objects": ("CATALOGUE", "ObjectKind"),
+    "sim.odometry": ("OdometryNoise",),
+    "sim.lidar": ("Lidar", "LidarConfig", "Geometry", "cast_rays", "shape_geometry"),
+    "sim.replay": ("Replay", "read_log", "LOG_RANGE_MAX"),
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'sim' has no attribute {name!r}")
+    return getattr(import_module(_WHERE[name]), name)
