@@ -13,27 +13,16 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from grounding.babbling import Babbler
 from sim.errors import SimError
 from sim.sensors import MAX_DRIVE, MAX_TURN, TICK, MotorCommand, SensorFrame
 from sim.world import Truth, World
 
-DRIVES = (-0.2, 0.0, 0.2)
-"""The paper's babbling drive speeds, m/s."""
-TURNS = (-0.4, 0.0, 0.4)
-"""The paper's babbling turn rates, rad/s."""
-HOLD = 1.0
-"""How long the random walk holds each command, s."""
-
 
 def random_walk(seed: int, ticks: int) -> list[MotorCommand]:
-    """A seeded random walk over the paper's command set, each command held for ``HOLD`` s."""
-    rng = np.random.default_rng(seed)
-    per_hold = round(HOLD / TICK)
-    commands: list[MotorCommand] = []
-    while len(commands) < ticks:
-        command = MotorCommand(DRIVES[rng.integers(3)], TURNS[rng.integers(3)])
-        commands.extend([command] * per_hold)
-    return commands[:ticks]
+    """The paper's motor babbling (``grounding.babbling.Babbler``), seeded, for ``ticks`` ticks."""
+    babbler = Babbler(seed)
+    return [babbler.command(k * TICK) for k in range(ticks)]
 
 
 def _finite(name: str, value: float | None) -> None:

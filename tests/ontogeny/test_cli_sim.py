@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
+from grounding.babbling import DRIVES, TURNS
 from ontogeny.cli import main
-from ontogeny.commands.simulate import DRIVES, TURNS, random_walk
+from ontogeny.commands.simulate import random_walk
 
 
 def test_sim_runs_the_default_scenario_and_draws_it(
