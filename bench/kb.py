@@ -63,13 +63,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--alive", type=int, default=5)
     parser.add_argument("--life", type=int, default=600)
     parser.add_argument("--repeats", type=int, default=51)
+    parser.add_argument(
+        "--url", help="an empty database to use instead of a fresh SQLite file (e.g. PostgreSQL)"
+    )
     args = parser.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {0})
 
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "bench.db"
-        kb = KnowledgeBase.open(f"sqlite:///{path}")
+        kb = KnowledgeBase.open(args.url or f"sqlite:///{path}")
         run = kb.begin_run(Run("bench", seed=0))
         wall = cpu = 0.0
         rows = batches = 0
@@ -89,9 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         w0 = time.perf_counter()
         rho = kb.percept_series(run, None, "loc")
         rho_ms = (time.perf_counter() - w0) * 1e3
-        size = path.stat().st_size + (
-            Path(f"{path}-wal").stat().st_size if Path(f"{path}-wal").exists() else 0
-        )
+        size = sum(p.stat().st_size for p in Path(folder).iterdir())
         kb.close()
 
     figures = {
@@ -104,7 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         "series_rows": len(series),
         "rho_loc_fetch_ms": round(rho_ms, 1),
         "rho_loc_rows": len(rho),
-        "db_bytes": size,
+        "db_bytes": size if not args.url else None,
+        "backend": kb.engine.dialect.name,
     }
     if args.json:
         print(json.dumps(figures))

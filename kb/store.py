@@ -701,6 +701,18 @@ class KnowledgeBase:
             if not flat:
                 continue
             width = len(layout.columns)
+            if conn.dialect.name == "postgresql" and conn.dialect.driver == "psycopg":
+                # COPY: PostgreSQL's bulk path, in the same transaction as the rest of the batch.
+                names = ", ".join(("run_id", *layout.columns, *layout.constants))
+                constants = tuple(layout.constants.values())
+                raw = conn.connection.driver_connection
+                with (
+                    raw.cursor() as cursor,
+                    cursor.copy(f"COPY percepts ({names}) FROM STDIN") as copy,
+                ):
+                    for row in zip(*[iter(flat)] * width, strict=True):
+                        copy.write_row((run_id, *row, *constants))
+                continue
             if conn.dialect.name != "sqlite":
                 rows = [
                     {
