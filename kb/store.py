@@ -706,12 +706,17 @@ class KnowledgeBase:
                 names = ", ".join(("run_id", *layout.columns, *layout.constants))
                 constants = tuple(layout.constants.values())
                 raw = conn.connection.driver_connection
-                with (
-                    raw.cursor() as cursor,
-                    cursor.copy(f"COPY percepts ({names}) FROM STDIN") as copy,
-                ):
-                    for row in zip(*[iter(flat)] * width, strict=True):
-                        copy.write_row((run_id, *row, *constants))
+                try:
+                    with (
+                        raw.cursor() as cursor,
+                        cursor.copy(f"COPY percepts ({names}) FROM STDIN") as copy,
+                    ):
+                        for row in zip(*[iter(flat)] * width, strict=True):
+                            copy.write_row((run_id, *row, *constants))
+                except conn.dialect.loaded_dbapi.Error as error:  # the driver's own, unwrapped
+                    raise KnowledgeBaseError(
+                        f"the knowledge base refused a batch of run {run_id}: {_one_line(error)}"
+                    ) from None
                 continue
             if conn.dialect.name != "sqlite":
                 rows = [
