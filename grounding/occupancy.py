@@ -36,6 +36,7 @@ from scipy import ndimage
 from sim.sensors import Pose
 
 __all__ = [
+    "ConsistencyMeter",
     "GridConfig",
     "OccupancyGrid",
     "fit_surface",
@@ -765,3 +766,61 @@ def scan_consistency(
     a = pose[2] + bearings[ok]
     xy = np.column_stack((pose[0] + ranges[ok] * np.cos(a), pose[1] + ranges[ok] * np.sin(a)))
     return int(grid.near_occupied_at(xy, cells).sum()), n
+
+
+class ConsistencyMeter:
+    """Scores a run's map against its own scans, without truth: how static is the static map?
+
+    Attached to a grid, it sees every scan just before the grid integrates it (it wraps the
+    grid's ``update``), and counts with ``scan_consistency`` against the map *as it was before
+    that scan*; the first scan (an empty map) is skipped. It also counts the readings with a
+    return and those the caller flagged dynamic.
+
+    >>> grid = OccupancyGrid()
+    >>> meter = ConsistencyMeter(grid)
+    >>> meter.consistency, meter.dynamic_share
+    (0.0, 0.0)
+    """
+
+    def __init__(self, grid: OccupancyGrid, cells: int = 1) -> None:
+        self.grid = grid
+        self.cells = cells
+        self.scans = 0
+        self.consistent = 0
+        self.counted = 0
+        self.returned = 0
+        self.dynamic = 0
+        self._update = grid.update
+        grid.update = self._measured_update  # type: ignore[method-assign]
+
+    def _measured_update(
+        self,
+        pose: Pose,
+        ranges: np.ndarray,
+        bearings: np.ndarray,
+        range_max: float,
+        static: np.ndarray | None = None,
+    ) -> None:
+        r = np.asarray(ranges, dtype=np.float64)
+        returned = (r < range_max) & (r > 0)
+        self.returned += int(returned.sum())
+        if static is not None:
+            self.dynamic += int((returned & ~np.asarray(static, dtype=np.bool_)).sum())
+        if self.scans > 0:
+            good, n = scan_consistency(
+                self.grid, pose, ranges, bearings, range_max, static, self.cells
+            )
+            self.consistent += good
+            self.counted += n
+        self.scans += 1
+        self._update(pose, ranges, bearings, range_max, static)
+
+    @property
+    def consistency(self) -> float:
+        """Share of static endpoints (scans 2..N) within ``cells`` of the map's occupied cells."""
+        return self.consistent / self.counted if self.counted else 0.0
+
+    @property
+    def dynamic_share(self) -> float:
+        """Share of readings with a return that were flagged dynamic."""
+        return self.dynamic / self.returned if self.returned else 0.0
