@@ -1,0 +1,193 @@
+"""Benchmark of grounded perception: pipeline speed per stage, the closed loop, accuracy, loop5.
+
+On one core:
+
+- pipeline speed: ``--ticks`` frames of babbling in ``recycle-bin`` are recorded first, then fed to a
+  fresh ``grounding.pipeline.Perception`` (the simulator's cost excluded); scans per second of the
+  whole pipeline and of each stage (clean, localize, snapshots, trackers, percepts, map);
+- the closed loop: ``sim.world.World`` plus ``Perception``, laser at 10 Hz: simulated seconds per
+  wall second (the real-time factor);
+- accuracy against the simulator's truth (``ontogeny.experiments.perception``, the TRACKING
+  engineer's scorer): a ``--seconds`` babbling run in ``recycle-bin`` (localization, detection,
+  identity, percepts) and one in ``empty-room`` (spurious trackers per 10,000 scans);
+- real data: the pipeline on ``../shared/data/loop5.log`` through ``sim.replay.Replay``, with
+  ``grounding.occupancy.ConsistencyMeter``: the map's consistency (static endpoints within one cell
+  of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings.
+
+    python bench/perception.py            # figures as text
+    python bench/perception.py --json     # one JSON object
+    python bench/perception.py --figures out/   # also the loop5 map as a PNG
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from grounding.babbling import Babbler  # noqa: E402
+from grounding.occupancy import ConsistencyMeter  # noqa: E402
+from grounding.pipeline import STAGES, Perception  # noqa: E402
+from sim.replay import Replay  # noqa: E402
+from sim.world import World  # noqa: E402
+
+LOOP5 = ROOT.parent / "shared" / "data" / "loop5.log"
+
+
+def _pin() -> None:
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {0})
+
+
+def _record(ticks: int, seed: int):
+    world = World("recycle-bin", seed=seed)
+    frame = world.reset(seed=seed)
+    start = world.truth().robot
+    babbler = Babbler(seed)
+    frames = [frame]
+    for _ in range(ticks - 1):
+        frame = world.step(babbler.command(frame.t))
+        frames.append(frame)
+    return start, frames
+
+
+def pipeline_speed(ticks: int, seed: int) -> dict[str, float]:
+    start, frames = _record(ticks, seed)
+    warm = Perception(start)  # compile / load the numba caches outside the timing
+    for frame in frames[:50]:
+        warm.update(frame)
+    perception = Perception(start)
+    t0 = time.perf_counter()
+    for frame in frames:
+        perception.update(frame)
+    wall = time.perf_counter() - t0
+    out = {"pipeline_scans_per_s": len(frames) / wall}
+    for stage in STAGES:
+        spent = perception.timings[stage]
+        out[f"stage_{stage}_scans_per_s"] = len(frames) / spent if spent > 0 else float("inf")
+        out[f"stage_{stage}_us"] = 1e6 * spent / len(frames)
+    return out
+
+
+def closed_loop(ticks: int, seed: int) -> dict[str, float]:
+    world = World("recycle-bin", seed=seed)
+    frame = world.reset(seed=seed)
+    perception = Perception(world.truth().robot)
+    babbler = Babbler(seed)
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        perception.update(frame)
+        frame = world.step(babbler.command(frame.t))
+    wall = time.perf_counter() - t0
+    return {"closed_loop_realtime_factor": ticks * 0.1 / wall, "closed_loop_ticks": ticks}
+
+
+def accuracy(seconds: float, seed: int) -> dict[str, float | int | None]:
+    from ontogeny.experiments.perception import run_perception
+
+    run = run_perception("recycle-bin", seconds, seed=seed)
+    score = run.score.as_dict()
+    keys = (
+        "loc_err_median_m",
+        "loc_err_max_m",
+        "head_err_median_deg",
+        "head_err_max_deg",
+        "detection_recall",
+        "placement_latency_max_ticks",
+        "id_switches",
+        "angle_within_1deg_share",
+        "dist_within_2cm_share",
+    )
+    out = {k: score[k] for k in keys}
+    empty = run_perception("empty-room", seconds, seed=seed).score.as_dict()
+    out["spurious_trackers_per_10k_scans"] = empty["spurious_trackers_per_10k_scans"]
+    out["empty_room_ticks"] = empty["ticks"]
+    return out
+
+
+def loop5(figures: Path | None) -> dict[str, float | int | None]:
+    if not LOOP5.is_file():
+        return {"loop5_consistency": None, "loop5_dynamic_share": None}
+    replay = Replay(LOOP5)
+    frame = replay.reset()
+    perception = Perception(frame.odometry.pose)
+    meter = ConsistencyMeter(perception.grid)
+    path = []
+    t0 = time.perf_counter()
+    while True:
+        path.append(perception.update(frame).pose)
+        try:
+            frame = replay.step()
+        except EOFError:
+            break
+    wall = time.perf_counter() - t0
+    if figures is not None:
+        _loop5_figure(perception, path, figures / "loop5_map.png")
+    return {
+        "loop5_consistency": meter.consistency,
+        "loop5_dynamic_share": meter.dynamic_share,
+        "loop5_scans": meter.scans,
+        "loop5_scans_per_s": meter.scans / wall,
+        "loop5_grid_cells": int(perception.grid.log_odds.size),
+    }
+
+
+def _loop5_figure(perception: Perception, path, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    grid = perception.grid
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(9, 9))
+    p = 1.0 / (1.0 + np.exp(-grid.log_odds.T))
+    ax.imshow(p, origin="lower", extent=grid.extent, cmap="gray_r", vmin=0, vmax=1)
+    clear = np.ma.masked_where(~grid.ever_clear.T, grid.ever_clear.T)
+    ax.imshow(clear, origin="lower", extent=grid.extent, cmap="Blues", alpha=0.15, vmin=0, vmax=1)
+    xy = np.array(path)
+    ax.plot(xy[:, 0], xy[:, 1], "r-", lw=1, label="estimated path")
+    ax.set_title("loop5: occupancy (grey), ever-clear (blue), scan-matched path (red)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper right")
+    fig.savefig(out, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--ticks", type=int, default=3000, help="frames for the speed figures")
+    parser.add_argument("--seconds", type=float, default=600.0, help="accuracy runs, s")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--figures", type=Path, default=None, help="write PNGs here")
+    args = parser.parse_args(argv)
+    _pin()
+    out: dict[str, object] = {}
+    out.update(pipeline_speed(args.ticks, args.seed))
+    out.update(closed_loop(args.ticks, args.seed))
+    out.update(accuracy(args.seconds, args.seed))
+    out.update(loop5(args.figures))
+    if args.json:
+        print(json.dumps(out))
+    else:
+        width = max(map(len, out))
+        for key, value in out.items():
+            text = f"{value:.4g}" if isinstance(value, float) else str(value)
+            print(f"{key:<{width}}  {text}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
