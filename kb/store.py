@@ -867,22 +867,36 @@ class KnowledgeBase:
             if key is None:
                 raise UnknownNameError(f"no tracker {tracker} in run {run_id}")
         columns = {"loc": "x, y", "supp": "supp"}.get(name, "value")
-        who = "tracker_id IS NULL" if key is None else "tracker_id = :key"
-        sql = text(
-            f"SELECT t, {columns} FROM percepts WHERE run_id = :run AND {who} AND name = :name ORDER BY t"
-        )
-        with self._engine.connect() as conn:
-            rows = conn.execute(sql, {"run": run_id, "key": key, "name": name}).all()
-        t = np.fromiter((r[0] for r in rows), dtype=np.float64, count=len(rows))
-        if name == "loc":
-            values = np.array([(r[1], r[2]) for r in rows], dtype=np.float64).reshape(-1, 2)
-        elif name == "supp":
+        rows = self._series_rows(run_id, key, name, columns)
+        if name == "supp":
+            t = np.array([r[0] for r in rows], dtype=np.float64)
             values = np.empty(len(rows), dtype=object)
             for i, r in enumerate(rows):
                 values[i] = tuple(json.loads(r[1]))
         else:
-            values = np.fromiter((r[1] for r in rows), dtype=np.float64, count=len(rows))
+            width = 3 if name == "loc" else 2
+            table = np.array(rows, dtype=np.float64).reshape(-1, width)
+            t = np.ascontiguousarray(table[:, 0])
+            values = np.ascontiguousarray(table[:, 1:] if name == "loc" else table[:, 1])
         return PerceptSeries(run_id, tracker, name, t, values)
+
+    def _series_rows(self, run_id: int, key: int | None, name: str, columns: str) -> list[Any]:
+        """The rows (t, columns...) of one series, in time order, off the series index."""
+        who = "tracker_id IS NULL" if key is None else "tracker_id = {mark}"
+        sql = f"SELECT t, {columns} FROM percepts WHERE run_id = {{mark}} AND {who} AND name = {{mark}} ORDER BY t"
+        params = (run_id, name) if key is None else (run_id, key, name)
+        style = self._engine.dialect.paramstyle
+        with self._engine.connect() as conn:
+            if style not in ("qmark", "format", "pyformat"):
+                named = sql.replace("{mark}", ":p{}").format(*range(len(params)))
+                return list(conn.execute(text(named), {f"p{i}": v for i, v in enumerate(params)}))
+            # The driver's cursor: SQLAlchemy's rows cost as much as the query for long series.
+            cursor = conn.connection.dbapi_connection.cursor()  # type: ignore[union-attr]
+            try:
+                cursor.execute(sql.format(mark="?" if style == "qmark" else "%s"), params)
+                return cursor.fetchall()
+            finally:
+                cursor.close()
 
     def frames(self, run_id: int) -> tuple[FrameRecord, ...]:
         """A run's raw trace in time order (``ranges`` as little-endian float32 bytes)."""
