@@ -367,30 +367,28 @@ class KnowledgeBase:
 
     def _prepare(self, create: bool) -> None:
         try:
-            with self._write() as conn:
-                names = set(inspect(conn).get_table_names())
-                if "meta" not in names:
-                    if names:
-                        raise KnowledgeBaseError(
-                            f"{self.url} holds tables ({', '.join(sorted(names)[:5])}) but no meta "
-                            f"table: it is not an ontogeny knowledge base"
-                        )
-                    if not create:
-                        raise KnowledgeBaseError(
-                            f"no knowledge base at {self.url} (the database is empty)"
-                        )
-                    Base.metadata.create_all(conn)
-                    for ddl in view_ddl(conn.dialect.name).values():
-                        conn.exec_driver_sql(ddl)
-                    conn.execute(
-                        insert(Meta.__table__),
-                        [
-                            {"key": "schema_version", "value": str(SCHEMA_VERSION)},
-                            {"key": "created", "value": datetime.now(UTC).isoformat()},
-                        ],
+            # Look first under a read lock only: opening must not stall a writer at work.
+            with self._engine.connect() as conn, conn.begin():
+                version = self._version(conn)
+            if version is None:
+                if not create:
+                    raise KnowledgeBaseError(
+                        f"no knowledge base at {self.url} (the database is empty)"
                     )
-                    return
-                version = conn.scalar(select(Meta.value).where(Meta.key == "schema_version"))
+                with self._write() as conn:
+                    version = self._version(conn)  # another process may have been quicker
+                    if version is None:
+                        Base.metadata.create_all(conn)
+                        for ddl in view_ddl(conn.dialect.name).values():
+                            conn.exec_driver_sql(ddl)
+                        conn.execute(
+                            insert(Meta.__table__),
+                            [
+                                {"key": "schema_version", "value": str(SCHEMA_VERSION)},
+                                {"key": "created", "value": datetime.now(UTC).isoformat()},
+                            ],
+                        )
+                        version = str(SCHEMA_VERSION)
         except SQLAlchemyError as error:
             raise KnowledgeBaseError(
                 f"cannot open the knowledge base at {self.url}: {_one_line(error)}"
@@ -401,6 +399,19 @@ class KnowledgeBase:
                 f"version {SCHEMA_VERSION}; it is never migrated silently: open another file or "
                 f"rebuild it with this version"
             )
+
+    def _version(self, conn: Connection) -> str | None:
+        """The recorded schema version; None for an empty database; an error for a foreign one."""
+        names = set(inspect(conn).get_table_names())
+        if "meta" in names:
+            found = conn.scalar(select(Meta.value).where(Meta.key == "schema_version"))
+            return "(none)" if found is None else found
+        if names:
+            raise KnowledgeBaseError(
+                f"{self.url} holds tables ({', '.join(sorted(names)[:5])}) but no meta "
+                f"table: it is not an ontogeny knowledge base"
+            )
+        return None
 
     def close(self) -> None:
         """Release every connection."""
