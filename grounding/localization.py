@@ -56,6 +56,9 @@ class LocalizerConfig:
         search_theta: its half-width in heading, rad.
         search_steps: poses per half-width and axis (the grid has (2 n + 1)^3 poses).
         refine_iterations: Gauss-Newton steps of the sub-cell refinement (0: none).
+        quick_share: the refinement runs first, from the prediction; when it matches at least
+            this share of the readings, that is the estimate, else the likelihood-field match
+            (and the search) find the basin and the refinement runs again from there.
         refine_scale: the refinement's Cauchy scale, m.
         refine_gate: a reading farther than this from the map's nearest surface point is left
             out of the refinement, m.
@@ -76,6 +79,7 @@ class LocalizerConfig:
     search_theta: float = 0.3
     search_steps: int = 6
     refine_iterations: int = 3
+    quick_share: float = 0.6
     refine_scale: float = 0.02
     refine_gate: float = 0.1
 
@@ -103,6 +107,8 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ValueError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not 0.0 <= self.quick_share <= 1.0:
+            raise ValueError(f"quick_share must be within [0, 1], actual value: {self.quick_share}")
         if not 0.0 <= self.good_fit <= 1.0:
             raise ValueError(f"good_fit must be within [0, 1], actual value: {self.good_fit}")
 
@@ -131,6 +137,27 @@ def compose_delta(pose: Pose, delta: Pose) -> Pose:
 
 # ---------------------------------------------------------------------------------------------
 # Hot loops
+
+
+@numba.njit(cache=True)
+def _points(ranges, bearings, range_max, near_range, near_weight):
+    """The readings with a return in the robot's frame, and each one's weight in the match."""
+    n = 0
+    for b in range(ranges.shape[0]):
+        if ranges[b] < range_max and ranges[b] > 0.0:
+            n += 1
+    px = np.empty(n)
+    py = np.empty(n)
+    pw = np.empty(n)
+    k = 0
+    for b in range(ranges.shape[0]):
+        r = ranges[b]
+        if r < range_max and r > 0.0:
+            px[k] = r * math.cos(bearings[b])
+            py[k] = r * math.sin(bearings[b])
+            pw[k] = near_weight if r < near_range else 1.0
+            k += 1
+    return px, py, pw
 
 
 @numba.njit(cache=True)
@@ -270,38 +297,24 @@ def match_scan(
 def _surface_near(
     log_odds, moments, surfaces, dirty, occ_thr, planar, xmin, ymin, res, qx, qy, gate2
 ):
-    """The map's surface patch nearest a point: (found, mean x, mean y, normal x, normal y).
+    """The map's surface patch at a point: (found, mean x, mean y, normal x, normal y).
 
-    The nearest occupied cell (by its endpoints' mean) among the 3 x 3 around the point's cell,
-    within ``sqrt(gate2)``, and that cell's fitted patch (a zero normal: point-like).
+    The patch of the point's own cell, which pools the occupied cells around it (one cell is
+    read: the matcher's cost is memory, not arithmetic); not found when there is none or its
+    mean lies farther than ``sqrt(gate2)``.
     """
-    nx = log_odds.shape[0]
-    ny = log_odds.shape[1]
-    ci = int(math.floor((qx - xmin) / res))
-    cj = int(math.floor((qy - ymin) / res))
-    best = gate2
-    bi = -1
-    bj = -1
-    for i in range(ci - 1, ci + 2):
-        if i < 0 or i >= nx:
-            continue
-        for j in range(cj - 1, cj + 2):
-            if j < 0 or j >= ny:
-                continue
-            cnt = moments[i, j, 0]
-            if cnt <= 0.0 or log_odds[i, j] <= occ_thr:
-                continue
-            mx = xmin + i * res + moments[i, j, 1] / cnt
-            my = ymin + j * res + moments[i, j, 2] / cnt
-            d2 = (qx - mx) ** 2 + (qy - my) ** 2
-            if d2 < best:
-                best = d2
-                bi = i
-                bj = j
-    if bi < 0:
+    i = int(math.floor((qx - xmin) / res))
+    j = int(math.floor((qy - ymin) / res))
+    if i < 0 or j < 0 or i >= log_odds.shape[0] or j >= log_odds.shape[1]:
         return False, 0.0, 0.0, 0.0, 0.0
-    mu, mv, nx_, ny_ = surface_of(log_odds, moments, surfaces, dirty, occ_thr, res, planar, bi, bj)
-    return True, xmin + bi * res + mu, ymin + bj * res + mv, nx_, ny_
+    mu, mv, nx_, ny_ = surface_of(log_odds, moments, surfaces, dirty, occ_thr, res, planar, i, j)
+    if math.isnan(mu):
+        return False, 0.0, 0.0, 0.0, 0.0
+    mx = xmin + i * res + mu
+    my = ymin + j * res + mv
+    if (qx - mx) ** 2 + (qy - my) ** 2 > gate2:
+        return False, 0.0, 0.0, 0.0, 0.0
+    return True, mx, my, nx_, ny_
 
 
 @numba.njit(cache=True)
@@ -453,7 +466,7 @@ class Localizer:
         self.searched = False
         """Whether the last update needed the correlative search."""
         self.inlier_share = 0.0
-        """Share of the last scan's readings near the map that lie within ``inlier_dist``."""
+        """Share of the last scan's readings that the match explained."""
 
     def update(
         self,
@@ -477,14 +490,15 @@ class Localizer:
         self._last_odometry = odometry
         self.prediction = self.pose
         self.matched = self.searched = False
-        ranges = np.asarray(ranges, dtype=np.float64)
-        bearings = np.asarray(bearings, dtype=np.float64)
-        ok = (ranges < range_max) & (ranges > 0) & np.isfinite(ranges)
-        if ok.sum() < max(1, self.config.min_points):
+        px, py, pw = _points(
+            np.asarray(ranges, dtype=np.float64),
+            np.asarray(bearings, dtype=np.float64),
+            float(range_max),
+            self.config.near_range,
+            self.config.near_weight,
+        )
+        if px.size < max(1, self.config.min_points):
             return self.pose
-        px = ranges[ok] * np.cos(bearings[ok])
-        py = ranges[ok] * np.sin(bearings[ok])
-        pw = np.where(ranges[ok] < self.config.near_range, self.config.near_weight, 1.0)
         self.pose = self._match(grid, px, py, pw, self.pose)
         return self.pose
 
@@ -498,6 +512,23 @@ class Localizer:
         dmax = float(grid.config.field_max_dist)
         w_xy = 1.0 / cfg.prior_sigma_xy**2
         w_th = 1.0 / cfg.prior_sigma_theta**2
+        surfaces = (
+            grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
+            grid.config.occupied_threshold, grid.config.planar, xmin, ymin, res, px, py, pw,
+        )  # fmt: skip
+        tail = (cfg.refine_scale, cfg.range_sigma, w_xy, w_th, cfg.refine_gate)
+        n = px.size
+        if cfg.refine_iterations > 0:
+            # the usual case: odometry was nearly right, and the sub-cell refinement alone
+            # settles the pose from the prediction
+            x, y, th, used = refine_scan(
+                *surfaces, pred.x, pred.y, pred.theta, pred.x, pred.y, pred.theta, *tail,
+                cfg.refine_iterations, cfg.tolerance,
+            )  # fmt: skip
+            if used >= max(cfg.min_points, cfg.quick_share * n):
+                self.matched = True
+                self.inlier_share = used / n
+                return Pose(float(x), float(y), _wrap(float(th)))
         args = (field, xmin, ymin, res, dmax, px, py, pw)
         x, y, th, near, inliers = match_scan(
             *args, pred.x, pred.y, pred.theta, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
@@ -510,8 +541,8 @@ class Localizer:
                 *args, pred.x, pred.y, pred.theta, cfg.search_xy, cfg.search_theta,
                 cfg.search_steps, cfg.robust_scale,
             )  # fmt: skip
-            # the search's winner is a new seed: the prior stays on the prediction's spread,
-            # but centred on the seed, so that the refinement may settle in the new basin
+            # the search's winner is a new seed, and the prior moves with it, so that the
+            # refinement may settle in the new basin
             x2, y2, th2, near2, inliers2 = match_scan(
                 *args, sx, sy, sth, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
                 cfg.iterations, cfg.tolerance, cfg.inlier_dist,
@@ -521,13 +552,10 @@ class Localizer:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
         if cfg.refine_iterations > 0:
             xr, yr, thr, used = refine_scan(
-                grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
-                grid.config.occupied_threshold, grid.config.planar, xmin, ymin, res, px, py, pw,
-                x, y, th, pred.x, pred.y, pred.theta, cfg.refine_scale, cfg.range_sigma, w_xy, w_th, cfg.refine_gate, cfg.refine_iterations,
-                cfg.tolerance,
-            )  # fmt: skip
+                *surfaces, x, y, th, x, y, th, *tail, cfg.refine_iterations, cfg.tolerance
+            )
             if used >= cfg.min_points:
                 x, y, th = xr, yr, thr
         self.matched = True
-        self.inlier_share = inliers / near if near else 0.0
+        self.inlier_share = inliers / n
         return Pose(float(x), float(y), _wrap(float(th)))

@@ -412,9 +412,15 @@ def fit_surface(log_odds, moments, occ_thr, res, bi, bj, planar):
 
 @numba.njit(cache=True)
 def surface_of(log_odds, moments, surfaces, surface_dirty, occ_thr, res, planar, i, j):
-    """Cell (i, j)'s surface patch (mean u, mean v, normal x, normal y), refitted if flagged."""
+    """Cell (i, j)'s surface patch (mean u, mean v, normal x, normal y), refitted if flagged.
+
+    The patch pools the occupied 3 x 3 around the cell, which need not be occupied itself; a
+    NaN mean says no occupied cell is near.
+    """
     if surface_dirty[i, j]:
         cnt, mu, mv, nxx, nyy = fit_surface(log_odds, moments, occ_thr, res, i, j, planar)
+        if cnt <= 0.0:
+            mu = np.nan
         surfaces[i, j, 0] = mu
         surfaces[i, j, 1] = mv
         surfaces[i, j, 2] = nxx
@@ -481,10 +487,10 @@ class OccupancyGrid:
         self.ever_clear = np.zeros((nx, ny), dtype=np.bool_)
         self._hit_stamp = np.zeros((nx, ny), dtype=np.int32)
         self.moments = np.zeros((nx, ny, 6), dtype=np.float32)
-        self.surfaces = np.zeros((nx, ny, 4), dtype=np.float32)
-        """Per cell: the surface patch fitted to the endpoints of the occupied 3 x 3 around it,
+        self.surfaces = np.full((nx, ny, 4), np.nan, dtype=np.float32)
+        """Per cell: the surface patch fitted to the endpoints of the occupied 3 x 3 around it
         (mean u, mean v, normal x, normal y); a zero normal is a point-like patch (see
-        ``fit_surface``). Refitted lazily: read it through ``surface_of``."""
+        ``fit_surface``), a NaN mean no patch. Refitted lazily: read it through ``surface_of``."""
         self.surface_dirty = np.zeros((nx, ny), dtype=np.bool_)
         self._hits = np.zeros((0, 2), dtype=np.int64)
         """Per cell: count, sums of u, v, u^2, uv, v^2 of its static endpoints (u, v: offsets
@@ -616,7 +622,7 @@ class OccupancyGrid:
             ("ever_clear", False),
             ("_hit_stamp", 0),
             ("moments", 0.0),
-            ("surfaces", 0.0),
+            ("surfaces", np.nan),
             ("surface_dirty", False),
         ):
             old = getattr(self, name)
