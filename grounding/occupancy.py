@@ -15,13 +15,21 @@ Extent and memory: by default the grid starts as ``initial_size`` metres around 
 (by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; it costs about
 54 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, two bools, six
 float32 endpoint moments and a four-float32 surface patch), so the sim's room (16 x 16 m first
-grid) takes 0.1 M cells (5.4 MB) and loop5's 39 x 37 m building 0.6 M cells (31 MB). ``max_cells`` bounds it.
-A fixed ``extent`` turns growth off; readings beyond it are then ignored.
+grid) takes 0.1 M cells (5.5 MB) and loop5's 39 x 39 m building 0.6 M cells (33 MB).
+``max_cells`` bounds it. A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
 Beams that read ``range_max`` or more are no-returns: they neither clear nor mark (a dropout in
 front of a wall must not clear the wall). Dynamic readings clear their ray up to
 ``dynamic_margin`` short of the endpoint and never mark it occupied, so an object never enters the
-static map. Static readings clear up to ``hit_margin`` short of the endpoint and mark its cell.
+static map. Static readings mark their endpoint's cell and clear their ray up to a margin short of
+it that grows as the beam meets the surface more obliquely (see ``GridConfig.hit_margin``): a
+grazing beam runs inside the wall's cells for a long way and would otherwise erase the wall, whose
+cells would then be ever-clear and its readings dynamic. A cell hit by a scan is not cleared by
+that scan's other beams.
+
+For matching below the cell size, each cell keeps the moments of the static endpoints that fell in
+it, and a surface patch (mean and, along a wall, the normal) fitted over its 3 x 3 neighbourhood:
+the localizer matches readings to these lines, not to cell centres.
 """
 
 from __future__ import annotations
@@ -321,22 +329,22 @@ def integrate_scan(
             t_dy = abs(1.0 / ddy)
         n_steps = abs(i_end - i) + abs(j_end - j)
         for _ in range(n_steps + 1):
-            if 0 <= i < nx and 0 <= j < ny and hit_stamp[i, j] != stamp:
+            # most cells a beam crosses are clear already: test the clamp before the stamp
+            if 0 <= i < nx and 0 <= j < ny and log_odds[i, j] > l_min and hit_stamp[i, j] != stamp:
                 before = log_odds[i, j]
-                if before > l_min:
-                    after = max(before + l_free, l_min)
-                    log_odds[i, j] = after
-                    if after < clear_thr:
-                        ever_clear[i, j] = True
-                    if before > occ_thr and after <= occ_thr:
-                        # the surface is gone: forget where it was
-                        for q in range(6):
-                            moments[i, j, q] = 0.0
-                        _flag_around(surface_dirty, i, j)
-                        if nflip < cap:
-                            flips[nflip, 0] = i
-                            flips[nflip, 1] = j
-                        nflip += 1
+                after = max(before + l_free, l_min)
+                log_odds[i, j] = after
+                if after < clear_thr:
+                    ever_clear[i, j] = True
+                if before > occ_thr and after <= occ_thr:
+                    # the surface is gone: forget where it was
+                    for q in range(6):
+                        moments[i, j, q] = 0.0
+                    _flag_around(surface_dirty, i, j)
+                    if nflip < cap:
+                        flips[nflip, 0] = i
+                        flips[nflip, 1] = j
+                    nflip += 1
             if t_max_x < t_max_y:
                 t_max_x += t_dx
                 i += step_i
