@@ -33,7 +33,7 @@ def learn_run(
     seconds: float | None,
     *,
     frames: bool = False,
-    every: int = 50,
+    every: int = 100,
     console: Console | None = None,
 ) -> dict[str, object]:
     """Record one run of experience in ``kb``; return its summary.
@@ -109,7 +109,7 @@ def register(app: typer.Typer) -> None:
         frames: Annotated[
             bool, typer.Option(help="Also store the raw sensorimotor trace (frames).")
         ] = False,
-        every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 50,
+        every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
     ) -> None:
         """Babble in a scenario (or replay a log), perceive, and record the run in the KB."""
         if seconds is not None and seconds <= 0:
