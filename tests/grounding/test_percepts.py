@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -34,22 +36,61 @@ def test_empty_support_is_an_error() -> None:
         angle_of(())
 
 
-def test_default_dist_averages_three_support_beams_against_noise() -> None:
+def test_default_dist_resists_noise_and_keeps_corners() -> None:
     rng = np.random.default_rng(0)
-    # A flat face 1 m ahead seen by 30 beams, 1 cm noise: Eq 7 reads short, the window less so.
+    # A flat face 1 m ahead seen by 30 beams, 1 cm noise: Eq 7 reads short, the fit much less.
     bearings = np.radians(np.arange(75, 105) - 90.0)
     true = 1.0 / np.cos(bearings)
     support = tuple(range(75, 105))
-    plain, smooth = [], []
+    plain, fitted = [], []
     for _ in range(400):
         ranges = np.zeros(181)
         ranges[75:105] = true + rng.normal(0, 0.01, true.size)
         plain.append(dist_of(support, ranges, window=1) - 1.0)
-        smooth.append(dist_of(support, ranges) - 1.0)
+        fitted.append(dist_of(support, ranges) - 1.0)
     assert np.mean(np.abs(plain) <= 0.02) < 0.95
-    assert np.mean(np.abs(smooth) <= 0.02) > 0.99
-    assert abs(np.mean(smooth)) < abs(np.mean(plain)) / 2
-    # Short supports are averaged whole.
-    assert dist_of((3, 4), np.array([0, 0, 0, 1.0, 2.0])) == 1.5
+    assert np.mean(np.abs(fitted) <= 0.02) > 0.97
+    assert abs(np.mean(fitted)) < abs(np.mean(plain)) / 2
+    # A box's corner 2 m away, faces at 45 degrees: each beam off the apex reads ~3.5 cm longer.
+    # The fit follows a face to the apex; a running mean would read it 2.3 cm long.
+    apex = 2.0 + 0.035 * np.abs(np.arange(-6, 7))
+    errors = [dist_of(range(13), apex + rng.normal(0, 0.01, 13)) - 2.0 for _ in range(400)]
+    assert np.mean(np.abs(errors) <= 0.02) > 0.97
+    assert dist_of(range(13), apex) == pytest.approx(2.0, abs=1e-12)
+
+
+def test_dist_reference_fit_agrees_with_plain_python() -> None:
+    def reference(r: list[float], window: int) -> float:
+        n, w = len(r), window - 1
+        best = math.inf
+        for i in range(n):
+            fits = []
+            for lo, hi, centred in (
+                (i - w, i, False),
+                (i, i + w, False),
+                (i - w // 2, i + w - w // 2, True),
+            ):
+                lo, hi = max(lo, 0), min(hi, n - 1)
+                if hi - lo < 2:
+                    continue
+                xs = [k - i for k in range(lo, hi + 1)]
+                ys = r[lo : hi + 1]
+                b, a = np.polyfit(xs, ys, 1)
+                var = sum((a + b * x - y) ** 2 for x, y in zip(xs, ys, strict=True)) / (len(xs) - 2)
+                fits.append((var / 4.0 if centred else var, a))  # the centred line preferred
+            if fits:
+                best = min(best, min(fits)[1])
+        return best
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        n = int(rng.integers(3, 30))
+        r = rng.uniform(0.5, 3.0, n)
+        for window in (3, 5, 7):
+            assert dist_of(range(n), r, window) == pytest.approx(
+                reference(list(r), window), abs=1e-9
+            )
+    # Short supports take Eq 7's minimum.
+    assert dist_of((3, 4), np.array([0, 0, 0, 1.0, 2.0])) == 1.0
     with pytest.raises(ValueError, match="window must be >= 1, actual value: 0"):
         dist_of((3,), np.ones(5), window=0)
