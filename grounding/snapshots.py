@@ -39,6 +39,9 @@ class SnapshotConfig:
         gap: metres; consecutive dynamic endpoints closer than this belong to one cluster.
         gap_beams: the gap also grows with range: ``gap_beams * range * angle_increment`` (so
             that a missed beam on a far object does not split it).
+        adjacent_gap: metres; the gap allowed between neighbouring beams (no beam between them):
+            a face seen at a grazing angle spreads its readings far apart, and neighbouring
+            beams that both hit something in once-clear space are likely one object.
         merge: metres; clusters whose closest points are within this are joined.
         margin_cells: an endpoint with an occupied cell within this many cells is static.
         cell: metres; the map's cell size, the step of the margin test.
@@ -47,6 +50,7 @@ class SnapshotConfig:
 
     gap: float = 0.1
     gap_beams: float = 2.5
+    adjacent_gap: float = 0.25
     merge: float = 0.1
     margin_cells: int = 1
     cell: float = 0.05
@@ -189,6 +193,7 @@ def _cluster(
     dynamic: np.ndarray,
     gap: float,
     spread: float,
+    adjacent: float,
     merge: float,
 ) -> np.ndarray:
     n = points.shape[0]
@@ -200,6 +205,8 @@ def _cluster(
             continue
         if prev >= 0:
             limit = max(gap, spread * max(ranges[i], ranges[prev]))
+            if i == prev + 1:
+                limit = max(limit, adjacent)
             dx = points[i, 0] - points[prev, 0]
             dy = points[i, 1] - points[prev, 1]
             if dx * dx + dy * dy <= limit * limit:
@@ -265,6 +272,7 @@ def cluster(
         np.ascontiguousarray(dynamic, dtype=np.bool_),
         float(config.gap),
         float(config.gap_beams * angle_increment),
+        float(config.adjacent_gap),
         float(config.merge),
     )
     k = int(labels.max()) + 1 if labels.size else 0

@@ -76,7 +76,7 @@ def test_a_reading_in_open_space_is_dynamic_and_no_returns_never_are() -> None:
     assert np.flatnonzero(dyn).tolist() == list(range(85, 96))
 
 
-def reference_cluster(points, ranges, dynamic, gap, spread, merge):
+def reference_cluster(points, ranges, dynamic, gap, spread, merge, adjacent=0.25):
     """Plain-Python version of the clustering rule."""
     groups: list[list[int]] = []
     prev = None
@@ -84,6 +84,8 @@ def reference_cluster(points, ranges, dynamic, gap, spread, merge):
         if not dynamic[i]:
             continue
         limit = max(gap, spread * max(ranges[i], ranges[prev])) if prev is not None else 0
+        if prev is not None and i == prev + 1:
+            limit = max(limit, adjacent)
         if prev is not None and math.dist(points[i], points[prev]) <= limit:
             groups[-1].append(i)
         else:
@@ -109,9 +111,9 @@ def test_clustering_agrees_with_the_plain_reference(seed: int) -> None:
     points = rng.uniform(0, 1.0, (n, 2))
     ranges = rng.uniform(0.5, 6.0, n)
     dynamic = rng.random(n) < 0.6
-    config = SnapshotConfig(gap=0.15, merge=0.08, gap_beams=2.5)
+    config = SnapshotConfig(gap=0.15, merge=0.08, gap_beams=2.5, adjacent_gap=0.3)
     fast = [c.tolist() for c in cluster(points, ranges, dynamic, config)]
-    slow = reference_cluster(points, ranges, dynamic, 0.15, 2.5 * math.pi / 180, 0.08)
+    slow = reference_cluster(points, ranges, dynamic, 0.15, 2.5 * math.pi / 180, 0.08, 0.3)
     assert fast == slow
 
 
@@ -124,6 +126,19 @@ def test_two_objects_apart_are_two_clusters_and_a_lost_beam_does_not_split_one()
     dynamic = ranges < 8.0
     groups = [c.tolist() for c in cluster(pts, ranges, dynamic)]
     assert groups == [list(range(40, 50)), [i for i in range(100, 112) if i != 105]]
+
+
+def test_a_face_at_a_grazing_angle_stays_one_cluster() -> None:
+    # A face along y = 0.3, seen from the origin almost edge-on: readings 5 to 15 cm apart.
+    bearings = np.radians(np.arange(181) - 90.0)
+    ranges = np.full(181, 8.0)
+    idx = np.arange(99, 106)
+    ranges[idx] = 0.3 / np.sin(bearings[idx])
+    pts = endpoints(Pose(0.0, 0.0, 0.0), ranges, bearings)
+    steps = np.hypot(*np.diff(pts[idx], axis=0).T)
+    assert steps.max() > 0.15  # beyond the ordinary gap
+    groups = cluster(pts, ranges, ranges < 8.0)
+    assert [g.tolist() for g in groups] == [idx.tolist()]
 
 
 def test_depth_step_splits_adjacent_beams() -> None:
