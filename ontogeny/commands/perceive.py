@@ -146,8 +146,9 @@ def perceive_run(
     return summary
 
 
-def _print(summary: dict[str, Any]) -> None:
-    console = Console()
+def print_summary(summary: dict[str, Any], console: Console | None = None) -> None:
+    """Print the summary of ``perceive_run`` as a table (on ``console``, default stdout)."""
+    console = console or Console()
     table = Table(title=f"ontogeny perceive: {summary['source']}", show_header=False)
 
     def spread(d: dict[str, float] | None, unit: str, fmt: str = ".2f") -> str:
@@ -232,4 +233,4 @@ def register(app: typer.Typer) -> None:
         if as_json:
             typer.echo(json.dumps(summary))
         else:
-            _print(summary)
+            print_summary(summary)
