@@ -78,7 +78,7 @@ class LocalizerConfig:
     search_xy: float = 0.3
     search_theta: float = 0.3
     search_steps: int = 6
-    refine_iterations: int = 3
+    refine_iterations: int = 2
     quick_share: float = 0.6
     refine_scale: float = 0.02
     refine_gate: float = 0.1
