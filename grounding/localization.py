@@ -67,7 +67,7 @@ class LocalizerConfig:
     near_range: float = 0.7
     near_weight: float = 0.005
     iterations: int = 5
-    tolerance: float = 1e-4
+    tolerance: float = 3e-4
     robust_scale: float = 0.05
     range_sigma: float = 0.03
     prior_sigma_xy: float = 0.1
@@ -78,7 +78,7 @@ class LocalizerConfig:
     search_xy: float = 0.3
     search_theta: float = 0.3
     search_steps: int = 6
-    refine_iterations: int = 2
+    refine_iterations: int = 5
     quick_share: float = 0.6
     refine_scale: float = 0.02
     refine_gate: float = 0.1

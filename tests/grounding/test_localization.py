@@ -160,7 +160,7 @@ def test_the_correlative_search_recovers_from_a_large_slip():
     grid = mapped_room()
     rng = np.random.default_rng(4)
     truth = Pose(2.5, 1.5, 1.0)
-    guess = Pose(2.5, 1.5, 1.28)  # the wheels turned 16 degrees more than the robot
+    guess = Pose(2.5, 1.5, 0.7)  # the wheels turned 17 degrees more than the robot
     loc, pose = localize_once(grid, truth, guess, rng)
     assert loc.searched
     err, herr = pose_error(pose, truth)
