@@ -13,6 +13,7 @@ from grounding.localization import (
     compose_delta,
     match_scan,
     odometry_delta,
+    refine_scan,
 )
 from grounding.occupancy import OccupancyGrid
 from sim.lidar import cast_rays
@@ -126,6 +127,67 @@ def test_the_field_match_agrees_with_a_plain_python_gauss_newton():
         p = p - np.linalg.solve(hess, grad)
     assert got[:3] == pytest.approx(tuple(p), abs=2e-4)
     assert pose_error(Pose(*got[:3]), truth)[0] < 0.02
+
+
+def patch_reference(grid, i, j, planar=0.2):
+    """A cell's surface patch from the endpoints of the occupied 3 x 3 around it, with numpy."""
+    w, s1, s2 = 0.0, np.zeros(2), np.zeros((2, 2))
+    for a in range(i - 1, i + 2):
+        for b in range(j - 1, j + 2):
+            m = grid.moments[a, b].astype(np.float64)
+            if m[0] > 0 and grid.log_odds[a, b] > 0:
+                o = np.array([(a - i) * 0.05, (b - j) * 0.05])
+                w += m[0]
+                s1 += m[1:3] + m[0] * o
+                s2 += np.array([[m[3], m[4]], [m[4], m[5]]]) + np.outer(m[1:3], o)
+                s2 += np.outer(o, m[1:3]) + m[0] * np.outer(o, o)
+    if w == 0:
+        return None
+    mean = s1 / w
+    evals, evecs = np.linalg.eigh(s2 / w - np.outer(mean, mean))
+    line = w >= 3 and evals[1] > 1e-6 and evals[0] < planar * evals[1]
+    corner = np.array(grid.origin) + np.array([i, j]) * 0.05
+    return corner + mean, (evecs[:, 0] if line else None)
+
+
+def test_the_sub_cell_refinement_agrees_with_a_plain_python_step():
+    grid = mapped_room()
+    xmin, ymin = grid.origin
+    rng = np.random.default_rng(6)
+    truth = Pose(3.6, 1.4, -0.7)
+    ranges, _ = scan_at(truth, rng)
+    ok = ranges < 8
+    px, py = ranges[ok] * np.cos(BEARINGS[ok]), ranges[ok] * np.sin(BEARINGS[ok])
+    pw = np.where(ranges[ok] < 0.7, 0.005, 1.0)
+    start = np.array([3.615, 1.39, -0.69])
+    prior = start + (0.002, -0.001, 0.001)
+    got = refine_scan(
+        grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty, 0.0, 0.2, xmin, ymin,
+        0.05, px, py, pw, *start, *prior, 0.02, 0.03, 100.0, 100.0, 0.1, 1, 0.0,
+    )  # fmt: skip
+    # one Gauss-Newton step, point-to-line (or point-to-point) on each reading's cell's patch
+    c, s = math.cos(start[2]), math.sin(start[2])
+    hess, grad, used = np.diag([100.0, 100.0, 100.0]), 100.0 * (start - prior), 0
+    for a, b, w0 in zip(px, py, pw, strict=True):
+        r = np.array([c * a - s * b, s * a + c * b])
+        q = start[:2] + r
+        i, j = np.floor((q - (xmin, ymin)) / 0.05).astype(int)
+        patch = patch_reference(grid, i, j)
+        if patch is None or np.linalg.norm(q - patch[0]) > 0.1:
+            continue
+        mean, normal = patch
+        if normal is None:
+            normal = (q - mean) / np.linalg.norm(q - mean)
+        res = normal @ (q - mean)
+        jac = np.array([normal[0], normal[1], -normal[0] * r[1] + normal[1] * r[0]])
+        w = w0 / 0.03**2 / (1 + (res / 0.02) ** 2)
+        hess += w * np.outer(jac, jac)
+        grad += w * jac * res
+        used += 1
+    expected = start - np.linalg.solve(hess, grad)
+    assert got[3] == used > 150
+    assert got[:3] == pytest.approx(tuple(expected), abs=1e-6)
+    assert pose_error(Pose(*got[:3]), truth)[0] < 0.005
 
 
 @pytest.mark.parametrize(
