@@ -123,7 +123,6 @@ def test_trackers_end_when_their_object_leaves_view_or_is_removed(experimenter) 
     assert checked >= 2
 
 
-@pytest.mark.slow
 def test_empty_room_has_no_spurious_trackers() -> None:
     run = run_perception("empty-room", 1000.0)
     assert run.score.ticks >= 10_000

@@ -57,7 +57,8 @@ def test_perceive_runs_on_the_real_log(
     summary = json.loads(capsys.readouterr().out)
     assert summary["scans"] == 201 and summary["seed"] is None
     assert "loc_err_median_m" not in summary  # no truth on a log
-    assert summary["dynamic_share"] < 0.01
+    # A sanity bound: the 1% goal on the whole log is tests/grounding/test_loop5.py's.
+    assert summary["dynamic_share"] < 0.05
     assert (tmp_path / "perceive-loop5-map.png").read_bytes()[:8] == PNG
 
 
