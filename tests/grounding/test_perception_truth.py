@@ -129,3 +129,13 @@ def test_empty_room_has_no_spurious_trackers() -> None:
     # Under 1 per 10,000 scans: over 10,000 scans that is none at all.
     assert run.score.trackers_total == 0
     assert run.dynamic_readings == 0
+
+
+def test_same_seed_same_run_bit_for_bit() -> None:
+    a = run_perception("recycle-bin", 15.0, seed=4, keep_frames=True)
+    b = run_perception("recycle-bin", 15.0, seed=4, keep_frames=True)
+    assert a.estimated.tobytes() == b.estimated.tobytes()
+    assert a.trackers == b.trackers and len(a.trackers) >= 1
+    assert [p.percepts for p in a.frames] == [p.percepts for p in b.frames]
+    c = run_perception("recycle-bin", 15.0, seed=5)
+    assert c.estimated.tobytes() != a.estimated.tobytes()
