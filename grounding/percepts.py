@@ -57,10 +57,10 @@ def dist_of(support: Sequence[int], ranges: np.ndarray, window: int = DIST_WINDO
         raise ValueError("a percept needs a non-empty support, actual support: ()")
     if window < 1:
         raise ValueError(f"window must be >= 1, actual value: {window}")
-    r = np.ascontiguousarray(ranges[np.asarray(support, dtype=np.int64)], dtype=np.float64)
+    r = np.asarray(ranges, dtype=np.float64)[np.asarray(support, dtype=np.int64)]
     if window < 3 or r.size < 3:
         return float(r.min())
-    return float(_fitted_min(r, window))
+    return float(_fitted_min(r, window, CENTRAL_PREFERENCE))
 
 
 CENTRAL_PREFERENCE = 4.0
@@ -91,7 +91,7 @@ def _line_at(r: np.ndarray, lo: int, hi: int, i: int) -> tuple[float, float]:
 
 
 @numba.njit(cache=True)
-def _fitted_min(r: np.ndarray, window: int, prefer: float = CENTRAL_PREFERENCE) -> float:
+def _fitted_min(r: np.ndarray, window: int, prefer: float) -> float:
     n = r.shape[0]
     w = window - 1
     h = w // 2
@@ -137,7 +137,8 @@ def tracker_percepts(
     >>> [str(p) for p in tracker_percepts(1.5, 3, (89, 90, 91), np.full(181, 2.0))]
     ['supp_1.5(tau3) = (89, 90, 91)', 'angle_1.5(tau3) = 90', 'dist_1.5(tau3) = 2']
     """
-    supp = tuple(int(i) for i in support)
+    # Snapshots already hold a tuple of ints; converting again costs more than the percepts.
+    supp = support if type(support) is tuple else tuple(int(i) for i in support)
     return (
         Percept(tracker, t, "supp", supp),
         Percept(tracker, t, "angle", angle_of(supp)),
