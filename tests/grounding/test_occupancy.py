@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from grounding.occupancy import GridConfig, OccupancyGrid, fit_surface, scan_consistency
+from grounding.occupancy import (
+    ConsistencyMeter,
+    GridConfig,
+    OccupancyGrid,
+    fit_surface,
+    scan_consistency,
+)
 from sim.lidar import cast_rays
 from sim.sensors import Pose
 
@@ -310,6 +316,31 @@ def test_scan_consistency_counts_static_endpoints_near_the_map():
     static = np.ones(181, bool)
     static[10:30] = False
     assert scan_consistency(grid, pose, ranges, BEARINGS, 8.0, static)[1] == 156
+
+
+def test_the_consistency_meter_scores_each_scan_against_the_map_before_it():
+    rng = np.random.default_rng(8)
+    grid = OccupancyGrid(center=(3.0, 2.0))
+    meter = ConsistencyMeter(grid)
+    shadow = OccupancyGrid(center=(3.0, 2.0))
+    expected_good = expected_n = returned = dynamic = 0
+    for k in range(30):
+        pose = random_pose(rng)
+        ranges, _ = room_scan(pose, NO_CIRCLES, rng)
+        ranges[rng.random(181) < 0.05] = 8.0
+        static = rng.random(181) > 0.1
+        if k:
+            good, n = scan_consistency(shadow, pose, ranges, BEARINGS, 8.0, static)
+            expected_good, expected_n = expected_good + good, expected_n + n
+        returned += int((ranges < 8.0).sum())
+        dynamic += int(((ranges < 8.0) & ~static).sum())
+        shadow.update(pose, ranges, BEARINGS, 8.0, static)
+        grid.update(pose, ranges, BEARINGS, 8.0, static)
+    assert meter.scans == 30
+    assert (meter.consistent, meter.counted) == (expected_good, expected_n)
+    assert meter.consistency == expected_good / expected_n > 0.9
+    assert meter.dynamic_share == dynamic / returned
+    np.testing.assert_array_equal(grid.log_odds, shadow.log_odds)  # it only watches
 
 
 def test_bad_configuration_and_input_are_clear_errors():
