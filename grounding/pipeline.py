@@ -96,7 +96,9 @@ class Perception:
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
         self._bearings = self.config.scan.bearings()
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
-        """Cumulative seconds spent in each stage."""
+        """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
+        pays for loading the compiled code: about half a second)."""
+        self.timed = 0
         self.frames = 0
         self.last_t: float | None = None
         self.last_range_max: float = float(RANGE_MAX)
@@ -109,7 +111,6 @@ class Perception:
 
     def update(self, frame: SensorFrame) -> Percepts:
         """Perceive one frame."""
-        timings = self.timings
         clock = time.perf_counter
         t0 = clock()
         scan = frame.scan
@@ -141,12 +142,8 @@ class Perception:
         t5 = clock()
         self.grid.update(pose, ranges, bearings, range_max, ~dynamic)
         t6 = clock()
-        timings["clean"] += t1 - t0
-        timings["localize"] += t2 - t1
-        timings["snapshots"] += t3 - t2
-        timings["trackers"] += t4 - t3
-        timings["percepts"] += t5 - t4
-        timings["map"] += t6 - t5
+        if self.frames:
+            self._time(t0, t1, t2, t3, t4, t5, t6)
         self.frames += 1
         self.last_t = frame.t
         self.last_range_max = range_max
@@ -162,6 +159,12 @@ class Perception:
             dynamic=dynamic,
             ranges=ranges,
         )
+
+    def _time(self, *marks: float) -> None:
+        timings = self.timings
+        for stage, start, end in zip(STAGES, marks, marks[1:], strict=False):
+            timings[stage] += end - start
+        self.timed += 1
 
     def finish(self, t: float | None = None) -> tuple[Tracker, ...]:
         """End the live trackers with ``EndReason.END_OF_RUN`` (at ``t``, default the last frame's)."""

@@ -88,7 +88,12 @@ def perceive_run(
     with bar:
         task = bar.add_task("perceive", total=total)
         run = run_perception(
-            scenario, seconds, seed=seed, log=log, on_tick=on_tick, world_options=None
+            scenario,
+            seconds,
+            seed=seed,
+            log=log,
+            on_tick=on_tick,
+            measure_consistency=log is not None,
         )
         bar.update(task, completed=total)
 
@@ -123,9 +128,10 @@ def perceive_run(
         "scans": run.ticks,
         "simulated_s": round(float(run.last.t), 6),
         "wall_s": run.seconds_wall,
-        "pipeline_scans_per_s": run.ticks / stage_s if stage_s > 0 else None,
+        # The timings leave out the first frame (it loads the compiled code).
+        "pipeline_scans_per_s": perception.timed / stage_s if stage_s > 0 else None,
         "stage_us_per_scan": {
-            k: 1e6 * v / run.ticks for k, v in perception.timings.items() if run.ticks
+            k: 1e6 * v / perception.timed for k, v in perception.timings.items() if perception.timed
         },
         "trackers": len(trackers),
         "trackers_by_end_reason": reasons,
@@ -133,6 +139,7 @@ def perceive_run(
         "angle_range": _spread(angles),
         "dist_range_m": _spread(dists),
         "dynamic_share": run.dynamic_share,
+        "map_consistency": run.consistency,
         # A log's map frame is its first odometry pose, so the two share a frame.
         "odometry_vs_estimate_final_m": (
             float(math.dist(run.odometry[-1, :2], run.estimated[-1, :2]))
@@ -195,6 +202,12 @@ def print_summary(summary: dict[str, Any], console: Console | None = None) -> No
             f"dist within 2 cm {share('dist_within_2cm_share')}",
         )
     elif summary.get("odometry_vs_estimate_final_m") is not None:
+        if summary.get("map_consistency") is not None:
+            table.add_row(
+                "map consistency",
+                f"{100 * summary['map_consistency']:.2f} % of static readings within one cell of "
+                "the map's occupied cells",
+            )
         table.add_row(
             "estimate vs odometry",
             f"{summary['odometry_vs_estimate_final_m']:.2f} m apart at the end",

@@ -309,6 +309,9 @@ class PerceptionRun:
     frames: list[Percepts] = field(default_factory=list)
     dynamic_readings: int = 0
     returned_readings: int = 0
+    consistency: float | None = None
+    """The share of static readings within one cell of an occupied cell of the map as it was
+    before their scan (``grounding.occupancy.ConsistencyMeter``), when measured."""
 
     @property
     def ticks(self) -> int:
@@ -331,6 +334,7 @@ def run_perception(
     keep_frames: bool = False,
     world_options: Mapping[str, Any] | None = None,
     log: str | PathLike[str] | None = None,
+    measure_consistency: bool = False,
 ) -> PerceptionRun:
     """Babble the robot in a scenario for ``seconds``, perceive every tick and score it.
 
@@ -349,6 +353,8 @@ def run_perception(
         keep_frames: keep every tick's ``Percepts`` in ``frames`` (memory: ~5 kB per tick).
         world_options: more keyword arguments for ``sim.world.World``.
         log: a recorded log to perceive instead of the simulator.
+        measure_consistency: score the map against its own scans (costs time in the "map"
+            stage's timing).
     """
     world: Any
     if log is not None:
@@ -372,6 +378,11 @@ def run_perception(
         n = max(0, round((60.0 if seconds is None else seconds) / TICK))
         source = scenario if isinstance(scenario, str) else str(getattr(scenario, "name", scenario))
     perception = Perception(start_pose, config)
+    meter = None
+    if measure_consistency:
+        from grounding.occupancy import ConsistencyMeter
+
+        meter = ConsistencyMeter(perception.grid)
     babbler = Babbler(seed if babble_seed is None else babble_seed)
     scorer = PerceptionScorer() if truth is not None else None
     est = np.zeros((n + 1, 3))
@@ -415,4 +426,5 @@ def run_perception(
         frames=frames,
         dynamic_readings=dynamic,
         returned_readings=returned,
+        consistency=meter.consistency if meter is not None else None,
     )

@@ -59,6 +59,7 @@ def test_perceive_runs_on_the_real_log(
     assert "loc_err_median_m" not in summary  # no truth on a log
     # A sanity bound: the 1% goal on the whole log is tests/grounding/test_loop5.py's.
     assert summary["dynamic_share"] < 0.05
+    assert 0.5 < summary["map_consistency"] <= 1.0
     assert (tmp_path / "perceive-loop5-map.png").read_bytes()[:8] == PNG
 
 
