@@ -20,6 +20,7 @@ import numba
 import numpy as np
 
 from grounding.occupancy import OccupancyGrid, surface_of
+from kb.errors import PerceptionError
 from sim.sensors import Odometry, Pose
 
 __all__ = [
@@ -484,7 +485,19 @@ class Localizer:
             bearings: float64[n] bearings about the heading, rad.
             range_max: the scan's no-return reading, m.
             grid: the map built so far (not yet holding this scan).
+
+        Raises:
+            PerceptionError: the odometry is not finite.
         """
+        if not (
+            math.isfinite(odometry.x)
+            and math.isfinite(odometry.y)
+            and math.isfinite(odometry.theta)
+        ):
+            raise PerceptionError(
+                "odometry must be finite, actual value: "
+                f"({odometry.x}, {odometry.y}, {odometry.theta}) at t={odometry.t}"
+            )
         if self._last_odometry is not None:
             self.pose = compose_delta(self.pose, odometry_delta(self._last_odometry, odometry))
         self._last_odometry = odometry

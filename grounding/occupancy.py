@@ -657,7 +657,8 @@ class OccupancyGrid:
 
         Args:
             pose: the laser's pose in the map frame (the localizer's estimate).
-            ranges: float64[n], m (cleaned: no-returns read ``range_max`` or more).
+            ranges: float64[n], m; a reading that is not finite, <= 0 or >= ``range_max`` is a
+                no-return.
             bearings: float64[n], rad about the heading.
             range_max: readings at or above it are no-returns, m.
             static: bool[n], False for readings classified dynamic; all static when None.
@@ -679,6 +680,8 @@ class OccupancyGrid:
                     f"{static.shape}"
                 )
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
+            raise ValueError(f"pose must be finite, actual value: {tuple(pose)}")
         range_max = float(range_max)
         self._ensure(*_scan_box(x, y, th, ranges, bearings, range_max))
         c = self.config

@@ -16,6 +16,7 @@ from grounding.localization import (
     refine_scan,
 )
 from grounding.occupancy import OccupancyGrid
+from kb.errors import PerceptionError
 from sim.lidar import cast_rays
 from sim.sensors import MotorCommand, Odometry, Pose
 
@@ -254,6 +255,25 @@ def test_bad_configuration_is_a_clear_error():
         LocalizerConfig(near_weight=2)
     with pytest.raises(ValueError, match="iterations must be an integer >= 0, actual value: 1.5"):
         LocalizerConfig(iterations=1.5)
+    loc = Localizer(Pose(1.0, 2.0, 0.0))
+    with pytest.raises(
+        PerceptionError,
+        match=r"^odometry must be finite, actual value: \(nan, 0.0, 0.0\) at t=0.5$",
+    ):
+        loc.update(Odometry(0.5, math.nan, 0.0, 0.0), np.ones(181), BEARINGS, 8.0, OccupancyGrid())
+
+
+def test_the_same_seed_gives_the_same_estimates_bit_for_bit():
+    from grounding.babbling import Babbler
+
+    runs = []
+    for _ in range(2):
+        babbler = Babbler(3)
+        runs.append(
+            run_world("recycle-bin", lambda w, k, f, b=babbler: b.command(f.t), 150, seed=3)
+        )
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 # ---------------------------------------------------------------------------------------------

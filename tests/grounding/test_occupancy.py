@@ -355,3 +355,13 @@ def test_bad_configuration_and_input_are_clear_errors():
         grid.update(Pose(0, 0, 0), np.ones(181), BEARINGS, 8.0, np.ones(3, bool))
     with pytest.raises(ValueError, match="ranges and bearings must be 1-D of the same length"):
         grid.update(Pose(0, 0, 0), np.ones(180), BEARINGS, 8.0)
+    with pytest.raises(ValueError, match=r"^pose must be finite, actual value: \(0.0, nan, 0.0\)$"):
+        grid.update(Pose(0.0, math.nan, 0.0), np.ones(181), BEARINGS, 8.0)
+
+
+def test_unusable_readings_are_no_returns():
+    grid = build_room_map(50)
+    before = grid.log_odds.copy()
+    bad = np.array([np.nan, np.inf, -np.inf, -1.0, 0.0, 8.0, 9.0] * 26)[:181]
+    grid.update(Pose(3.0, 2.0, 0.0), bad, BEARINGS, 8.0)
+    np.testing.assert_array_equal(grid.log_odds, before)
