@@ -335,6 +335,7 @@ def run_perception(
     world_options: Mapping[str, Any] | None = None,
     log: str | PathLike[str] | None = None,
     measure_consistency: bool = False,
+    driver: Any = None,
 ) -> PerceptionRun:
     """Babble the robot in a scenario for ``seconds``, perceive every tick and score it.
 
@@ -355,6 +356,8 @@ def run_perception(
         log: a recorded log to perceive instead of the simulator.
         measure_consistency: score the map against its own scans (costs time in the "map"
             stage's timing).
+        driver: anything with ``command(t) -> MotorCommand`` to drive the robot instead of
+            the babbler (a fixed command, a controller).
     """
     world: Any
     if log is not None:
@@ -383,7 +386,9 @@ def run_perception(
         from grounding.occupancy import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
-    babbler = Babbler(seed if babble_seed is None else babble_seed)
+    babbler = (
+        driver if driver is not None else Babbler(seed if babble_seed is None else babble_seed)
+    )
     scorer = PerceptionScorer() if truth is not None else None
     est = np.zeros((n + 1, 3))
     tru = np.zeros((n + 1, 3) if truth is not None else (0, 3))
