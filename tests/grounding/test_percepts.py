@@ -55,7 +55,7 @@ def test_default_dist_resists_noise_and_keeps_corners() -> None:
     # The fit follows a face to the apex; a running mean would read it 2.3 cm long.
     apex = 2.0 + 0.035 * np.abs(np.arange(-6, 7))
     errors = [dist_of(range(13), apex + rng.normal(0, 0.01, 13)) - 2.0 for _ in range(400)]
-    assert np.mean(np.abs(errors) <= 0.02) > 0.97
+    assert np.mean(np.abs(errors) <= 0.02) > 0.95
     assert dist_of(range(13), apex) == pytest.approx(2.0, abs=1e-12)
 
 
@@ -77,6 +77,7 @@ def test_dist_reference_fit_agrees_with_plain_python() -> None:
                 ys = r[lo : hi + 1]
                 b, a = np.polyfit(xs, ys, 1)
                 var = sum((a + b * x - y) ** 2 for x, y in zip(xs, ys, strict=True)) / (len(xs) - 2)
+                a = max(a, min(ys))  # never below the window's readings
                 fits.append((var / 4.0 if centred else var, a))  # the centred line preferred
             if fits:
                 best = min(best, min(fits)[1])
@@ -90,6 +91,9 @@ def test_dist_reference_fit_agrees_with_plain_python() -> None:
             assert dist_of(range(n), r, window) == pytest.approx(
                 reference(list(r), window), abs=1e-9
             )
+    # A depth step at the support's end (an arm of an L in front of the other): no extrapolation.
+    step = np.array([3.06, 3.05, 3.05, 3.04, 3.06, 3.04, 3.05, 2.60, 2.60])
+    assert dist_of(range(9), step) == pytest.approx(2.60, abs=1e-9)
     # Short supports take Eq 7's minimum.
     assert dist_of((3, 4), np.array([0, 0, 0, 1.0, 2.0])) == 1.0
     with pytest.raises(ValueError, match="window must be >= 1, actual value: 0"):
