@@ -3,7 +3,9 @@
 A live tracker's last circle (centre c, radius r) *claims* a new snapshot (c', r') when
 ``|c - c'| <= max(r, r') + margin * (1 + missed)``: the new centre lies within the old circle, or
 the old within the new, give or take how far an object moves in a tick (the margin widens with
-each tick the tracker went unseen). Then, per tick:
+each tick the tracker went unseen). A cross claim is explained away: a tracker's claim on a
+snapshot is dropped when the tracker has a nearer snapshot and the snapshot a nearer tracker
+(centre distances). Then, per tick:
 
 - a tracker claiming exactly one snapshot that no other tracker claims continues with it;
 - a tracker claiming several snapshots that nothing else claims, which together still fit its
@@ -124,6 +126,24 @@ class Trackers:
         for i in ids:
             for k in claims[i]:
                 claimants[k].append(i)
+
+        # A cross claim is explained away: tracker i's claim on snapshot k is dropped when i
+        # has a nearer snapshot and k a nearer tracker (two objects side by side, each circle
+        # reaching the other's snapshot, are not a split and a merge).
+        def d(i: int, k: int) -> float:
+            (ax, ay), (bx, by) = self._live[i].last.center, snapshots[k].center
+            return math.hypot(ax - bx, ay - by)
+
+        dropped = [
+            (i, k)
+            for i in ids
+            for k in claims[i]
+            if any(d(i, k2) < d(i, k) for k2 in claims[i] if k2 != k)
+            and any(d(i2, k) < d(i, k) for i2 in claimants[k] if i2 != i)
+        ]
+        for i, k in dropped:
+            claims[i].remove(k)
+            claimants[k].remove(i)
         return claims, claimants
 
     def _fuse(self, ids: list[int], snapshots: tuple[Snapshot, ...]) -> tuple[Snapshot, ...] | None:

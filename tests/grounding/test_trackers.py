@@ -90,6 +90,19 @@ def test_fragments_of_one_object_are_joined() -> None:
     assert joined.radius == pytest.approx(0.5 * math.dist((2.0, -0.15), (2.2, 0.15)))
 
 
+def test_cross_claims_of_neighbours_are_explained_away() -> None:
+    # Two objects side by side: the small one's circle reaches the big one's snapshot too.
+    trackers = Trackers()
+    trackers.update(
+        0.0, (snap(0.0, 3.13, 1.83, r=0.07, first=0), snap(0.0, 3.34, 2.16, r=0.2, first=5))
+    )
+    out = trackers.update(
+        0.1, (snap(0.1, 3.07, 1.81, r=0.1, first=0), snap(0.1, 3.34, 2.11, r=0.24, first=6))
+    )
+    assert out.ended == () and out.started == ()
+    assert [s.tracker for s in out.snapshots] == [1, 2]
+
+
 def test_merge_ends_both_and_the_union_is_new() -> None:
     trackers = Trackers()
     trackers.update(0.0, (snap(0.0, 0.8, r=0.1, first=60), snap(0.0, 1.2, r=0.1, first=100)))
