@@ -97,8 +97,8 @@ def test_a_reader_sees_whole_batches_and_does_not_block_the_writer(tmp_path: Pat
         reader = sqlite3.connect(f"file:{db}?mode=ro", uri=True, isolation_level=None)
         reader.execute("BEGIN")
         held = reader.execute("SELECT COUNT(*) FROM percepts").fetchone()[0]
-        seen = len(writer.committed)
-        writer.wait_for(seen + 3)  # the writer goes on while the reader holds its snapshot
+        # Reports may lag in the pipe: count from the batches the snapshot holds, not those read.
+        writer.wait_for(held // ROWS_PER_BATCH + 3)  # the writer goes on under the snapshot
         assert reader.execute("SELECT COUNT(*) FROM percepts").fetchone()[0] == held
         reader.execute("COMMIT")
         assert reader.execute("SELECT COUNT(*) FROM percepts").fetchone()[0] > held
