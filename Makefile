@@ -6,6 +6,9 @@ SHARED := ../shared
 
 .PHONY: demo test bench lint clean
 
+# make test runs the knowledge-base suite on PostgreSQL too, on a throwaway server on loopback
+# (tools/with-postgres) where this machine has one; elsewhere that half skips, saying so.
+
 $(BIN)/ontogeny: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
@@ -24,7 +27,7 @@ test: $(BIN)/ontogeny lint
 	else \
 		echo "note: $(SHARED)/tools/check_layers.py is absent; layering check skipped"; \
 	fi
-	$(BIN)/python -m pytest -q
+	tools/with-postgres $(BIN)/python -m pytest -q
 
 bench: $(BIN)/ontogeny
 	$(BIN)/python bench/sim.py

@@ -7,9 +7,10 @@ when there is one, is handed out beside each tick for evaluation and never reach
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -17,11 +18,17 @@ from grounding.babbling import Babbler
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from sim.replay import Replay
 from sim.scenario import Scenario, load_scenario
-from sim.sensors import TICK, Body, Pose, SensorFrame
+from sim.sensors import TICK, Body, MotorCommand, Pose, SensorFrame
 from sim.world import Truth, World
 
 DEFAULT_SECONDS = 60.0
 """How long a run in the simulator lasts when nobody says."""
+
+
+class Driver(Protocol):
+    """What drives the robot: the babbler, a fixed command, later a control law."""
+
+    def command(self, t: float) -> MotorCommand: ...
 
 
 @dataclass
@@ -33,7 +40,7 @@ class Experience:
 
     body: Body
     perception: Perception
-    babbler: Babbler
+    babbler: Driver
     source: str
     seed: int | None
     first: SensorFrame
@@ -41,15 +48,31 @@ class Experience:
 
     @classmethod
     def in_world(
-        cls, scenario: str | Scenario, *, seed: int = 0, config: PerceptionConfig | None = None
+        cls,
+        scenario: str | Scenario,
+        *,
+        seed: int | None = 0,
+        babble_seed: int | None = None,
+        config: PerceptionConfig | None = None,
+        driver: Driver | None = None,
+        world_options: Mapping[str, Any] | None = None,
     ) -> Experience:
-        """Babble in a simulated scenario; the robot is given its start pose, as on a known map."""
+        """Babble in a simulated scenario; the robot is given its start pose, as on a known map.
+
+        Args:
+            scenario: a name or path for ``sim.scenario.load_scenario``, or a ``Scenario``.
+            seed: seeds the world's noise (and the babbling, unless ``babble_seed`` is given).
+            babble_seed: seeds the babbler.
+            config: the perception pipeline's settings.
+            driver: anything with ``command(t) -> MotorCommand`` to drive the robot instead of
+                the babbler (a fixed command, a controller).
+            world_options: more keyword arguments for ``sim.world.World``.
+        """
         scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-        world = World(scenario, seed=seed)
-        first = world.reset(seed=seed)
+        world = World(scenario, seed=seed, **dict(world_options or {}))
+        first = world.frame  # the world resets itself, with this seed, when it is built
         perception = Perception(scenario.robot, config)
-        # The babbler's stream is independent of the world's noise, both fixed by the seed.
-        babbler = Babbler(seed + 1)
+        babbler = driver or Babbler(seed if babble_seed is None else babble_seed)
         return cls(world, perception, babbler, scenario.name, seed, first, scenario)
 
     @classmethod

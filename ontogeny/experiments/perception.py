@@ -35,10 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from grounding.babbling import Babbler
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from kb.ontology import Tracker
-from sim.sensors import TICK
 
 MIN_BEAMS = 3
 TELEPORT = 0.3
@@ -359,49 +357,35 @@ def run_perception(
         driver: anything with ``command(t) -> MotorCommand`` to drive the robot instead of
             the babbler (a fixed command, a controller).
     """
-    world: Any
+    from ontogeny.experience import Experience
+
     if log is not None:
-        from sim.replay import Replay
-
-        world = Replay(log)
-        frame = world.reset()
-        truth = None
-        start_pose = frame.odometry.pose
-        n = len(world) - 1
-        if seconds is not None:
-            n = min(n, max(0, round(seconds / TICK)))
-        source = str(log)
+        experience = Experience.from_log(log, config=config)
     else:
-        from sim.world import World
-
-        world = World(scenario, seed=seed, **dict(world_options or {}))
-        frame = world.reset(seed=seed)
-        truth = world.truth()
-        start_pose = truth.robot
-        n = max(0, round((60.0 if seconds is None else seconds) / TICK))
-        source = scenario if isinstance(scenario, str) else str(getattr(scenario, "name", scenario))
-    perception = Perception(start_pose, config)
+        experience = Experience.in_world(
+            scenario,
+            seed=seed,
+            babble_seed=babble_seed,
+            config=config,
+            driver=driver,
+            world_options=world_options,
+        )
+    source = experience.source
+    n = experience.ticks(seconds) - 1
+    perception = experience.perception
     meter = None
     if measure_consistency:
         from grounding.occupancy import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
-    babbler = (
-        driver if driver is not None else Babbler(seed if babble_seed is None else babble_seed)
-    )
-    scorer = PerceptionScorer() if truth is not None else None
+    scorer = PerceptionScorer() if experience.world is not None else None
     est = np.zeros((n + 1, 3))
-    tru = np.zeros((n + 1, 3) if truth is not None else (0, 3))
+    tru = np.zeros((n + 1, 3) if scorer is not None else (0, 3))
     odo = np.zeros((n + 1, 3))
     frames: list[Percepts] = []
     dynamic = returned = 0
     start = time.perf_counter()
-    for k in range(n + 1):
-        if k:
-            frame = world.step(babbler.command(frame.t))
-            if scorer is not None:
-                truth = world.truth()
-        percepts = perception.update(frame)
+    for k, (frame, percepts, truth) in enumerate(experience.run(seconds)):
         if scorer is not None:
             scorer.record(percepts, truth)
             tru[k] = tuple(truth.robot)
