@@ -30,29 +30,9 @@ class PerceptionError(OntogenyError, ValueError):
     """Raised when the sensor stream breaks what the perceiver was built for (beam count, field of view)."""
 
 
-class GoalSyntaxError(OntogenyError, SyntaxError):
-    """Raised when a goal sentence does not follow the goal language's grammar.
-
-    Carries ``line`` and ``column`` (1-based) and ``context``, the offending line with a caret.
-    """
-
-    def __init__(self, message: str, *, line: int, column: int, context: str = "") -> None:
-        self.message = message
-        self.line = line
-        self.column = column
-        self.context = context
-        super().__init__(self.__str__())
-
-    def __str__(self) -> str:
-        where = f"line {self.line}, column {self.column}: {self.message}"
-        return f"{where}\n{self.context.rstrip()}" if self.context else where
-
-
-class GoalError(OntogenyError, ValueError):
-    """Raised when a goal parses but means nothing valid (zero tolerance, a point outside the room).
-
-    Carries ``line`` and ``column`` (1-based) of the offending word.
-    """
+class _Positioned(OntogenyError):
+    """An error at a place in a goal text: ``line`` and ``column`` (1-based; 0 when unknown)
+    and ``context``, the line with a caret under the place."""
 
     def __init__(self, message: str, *, line: int = 0, column: int = 0, context: str = "") -> None:
         self.message = message
@@ -68,7 +48,24 @@ class GoalError(OntogenyError, ValueError):
         return f"{where}\n{self.context.rstrip()}" if self.context else where
 
 
-class GoalNameError(UnknownNameError):
+class GoalSyntaxError(_Positioned, SyntaxError):
+    """Raised when a goal sentence does not follow the goal language's grammar.
+
+    Carries ``line`` and ``column`` (1-based) and ``context``, the offending line with a caret.
+    """
+
+    def __init__(self, message: str, *, line: int, column: int, context: str = "") -> None:
+        super().__init__(message, line=line, column=column, context=context)
+
+
+class GoalError(_Positioned, ValueError):
+    """Raised when a goal parses but means nothing valid (zero tolerance, a point outside the room).
+
+    Carries ``line`` and ``column`` (1-based) of the offending word.
+    """
+
+
+class GoalNameError(_Positioned, UnknownNameError):
     """Raised when a goal sentence names a label, place or concept that is not known where it is used.
 
     Carries ``line``, ``column`` (1-based), ``context`` (the line with a caret), ``name`` and
@@ -85,16 +82,6 @@ class GoalNameError(UnknownNameError):
         name: str = "",
         suggestions: tuple[str, ...] = (),
     ) -> None:
-        self.message = message
-        self.line = line
-        self.column = column
-        self.context = context
         self.name = name
         self.suggestions = suggestions
-        super().__init__(self.__str__())
-
-    def __str__(self) -> str:
-        where = (
-            f"line {self.line}, column {self.column}: {self.message}" if self.line else self.message
-        )
-        return f"{where}\n{self.context.rstrip()}" if self.context else where
+        super().__init__(message, line=line, column=column, context=context)
