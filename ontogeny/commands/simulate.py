@@ -54,7 +54,7 @@ def register(app: typer.Typer) -> None:
             typer.Option(help=f"Turn at this constant rate, rad/s (clipped to +-{MAX_TURN:g})."),
         ] = None,
     ) -> None:
-        """Run a scenario: the robot random-walks (or drives constantly), then a PNG and a summary."""
+        """Run a scenario: the robot babbles (or drives constantly), then a PNG and a summary."""
         _finite("--seconds", seconds)
         if seconds <= 0:
             raise SimError(f"--seconds must be positive, actual value: {seconds:g}")
@@ -64,7 +64,7 @@ def register(app: typer.Typer) -> None:
         ticks = max(1, round(seconds / TICK))
         if drive is None and turn is None:
             commands = random_walk(seed, ticks)
-            how = f"random walk over the paper's commands, seed {seed}"
+            how = f"motor babbling over the paper's commands, seed {seed}"
         else:
             command = MotorCommand(drive or 0.0, turn or 0.0)
             commands = [command] * ticks
