@@ -40,8 +40,14 @@ class LocalizerConfig:
     Args:
         near_range: readings closer than this count only ``near_weight`` in the match, m: what
             touches the robot may be what it is pushing, which moves with the robot and would
-            hold the estimate still.
-        near_weight: see ``near_range``.
+            hold the estimate still (even at a small weight per reading, a pushed box's hundred
+            readings outweigh the odometry prior along the push, where the far walls are
+            parallel to the motion or hidden behind the box, and the estimate stalls with it).
+        near_weight: see ``near_range``; 0 leaves near readings out.
+        min_far_points: with fewer far readings than this (the robot in a corner, its view
+            filled by what it touches), every reading is matched at full weight: nothing
+            farther can tell, and a robot blocked there is more likely than one pushing the
+            walls along.
         iterations: at most this many Gauss-Newton steps per scan.
         tolerance: stop when a step moves less than this (m, and rad times 1 m).
         robust_scale: the Cauchy weight's scale, m: a reading this far from the map counts half.
@@ -66,12 +72,16 @@ class LocalizerConfig:
     """
 
     near_range: float = 0.7
-    near_weight: float = 0.005
+    near_weight: float = 0.1
+    min_far_points: int = 20
+    motion_share: float = 0.3
+    stall_min: float = 0.005
+    stall_penalty: float = 20.0
     iterations: int = 5
     tolerance: float = 3e-4
     robust_scale: float = 0.05
     range_sigma: float = 0.03
-    prior_sigma_xy: float = 0.1
+    prior_sigma_xy: float = 0.02
     prior_sigma_theta: float = 0.1
     min_points: int = 10
     good_fit: float = 0.5
@@ -104,7 +114,13 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be positive, actual value: {value}")
-        for name in ("iterations", "min_points", "search_steps", "refine_iterations"):
+        for name in (
+            "iterations",
+            "min_points",
+            "min_far_points",
+            "search_steps",
+            "refine_iterations",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ValueError(f"{name} must be an integer >= 0, actual value: {value!r}")
@@ -141,24 +157,39 @@ def compose_delta(pose: Pose, delta: Pose) -> Pose:
 
 
 @numba.njit(cache=True)
-def _points(ranges, bearings, range_max, near_range, near_weight):
-    """The readings with a return in the robot's frame, and each one's weight in the match."""
-    n = 0
+def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
+    """The readings the match uses, in the robot's frame, and each one's weight.
+
+    Far readings (at ``near_range`` or more) weigh 1 and near ones ``near_weight``; near
+    readings of weight 0 are left out. With fewer than ``min_far`` far readings, every reading
+    is used at weight 1 (nothing else is left to match). Returns (px, py, pw, far count).
+    """
+    nfar = 0
+    nall = 0
     for b in range(ranges.shape[0]):
-        if ranges[b] < range_max and ranges[b] > 0.0:
-            n += 1
+        r = ranges[b]
+        if r < range_max and r > 0.0:
+            nall += 1
+            if r >= near_range:
+                nfar += 1
+    fallback = nfar < min_far
+    n = nall if (fallback or near_weight > 0.0) else nfar
     px = np.empty(n)
     py = np.empty(n)
     pw = np.empty(n)
     k = 0
     for b in range(ranges.shape[0]):
         r = ranges[b]
-        if r < range_max and r > 0.0:
-            px[k] = r * math.cos(bearings[b])
-            py[k] = r * math.sin(bearings[b])
-            pw[k] = near_weight if r < near_range else 1.0
-            k += 1
-    return px, py, pw
+        if not (r < range_max and r > 0.0):
+            continue
+        w = 1.0 if (fallback or r >= near_range) else near_weight
+        if w <= 0.0:
+            continue
+        px[k] = r * math.cos(bearings[b])
+        py[k] = r * math.sin(bearings[b])
+        pw[k] = w
+        k += 1
+    return px, py, pw, nfar
 
 
 @numba.njit(cache=True)
@@ -220,8 +251,14 @@ def match_scan(
     iterations,
     tolerance,
     inlier_dist,
+    ux=0.0,
+    uy=0.0,
 ):
     """Gauss-Newton on the likelihood field from the prediction (x0, y0, th0), with a prior on it.
+
+    Points of weight below 1 (near readings) are taken as possibly carried along the unit
+    direction (ux, uy) (the push, in the map frame): that part of their gradient is dropped, so
+    they pin the pose only across it. (0, 0): no push.
 
     Returns (x, y, theta, near, inliers): the refined pose, how many points lie where the field
     is informative (closer than ``dmax`` to the map), and how many within ``inlier_dist``.
@@ -245,6 +282,10 @@ def match_scan(
                 continue
             w = pw[m] * inv_r2 / (1.0 + d * d / k2)
             j2 = -gx * ry + gy * rx
+            if pw[m] < 1.0:
+                along = gx * ux + gy * uy
+                gx -= along * ux
+                gy -= along * uy
             h00 += w * gx * gx
             h01 += w * gx * gy
             h02 += w * gx * j2
@@ -345,10 +386,13 @@ def refine_scan(
     gate,
     iterations,
     tolerance,
+    ux=0.0,
+    uy=0.0,
 ):
     """Gauss-Newton point-to-line (or point-to-point) on the map's sub-cell surfaces.
 
-    Starts at (x0, y0, th0); the prior is on the prediction (xp, yp, thp). Returns (x, y, theta,
+    Starts at (x0, y0, th0); the prior is on the prediction (xp, yp, thp). Points of weight
+    below 1 pin the pose only across the push direction (ux, uy), as in ``match_scan``. Returns (x, y, theta,
     matched points).
     """
     x = x0
@@ -383,6 +427,10 @@ def refine_scan(
             r = nx_ * (qx - mx) + ny_ * (qy - my)
             w = pw[m] * inv_r2 / (1.0 + r * r / k2)
             j2 = -nx_ * ry + ny_ * rx
+            if pw[m] < 1.0:
+                along = nx_ * ux + ny_ * uy
+                nx_ -= along * ux
+                ny_ -= along * uy
             h00 += w * nx_ * nx_
             h01 += w * nx_ * ny_
             h02 += w * nx_ * j2
@@ -417,6 +465,57 @@ def refine_scan(
         if math.sqrt(dx * dx + dy * dy + dth * dth) < tolerance:
             break
     return x, y, th, used
+
+
+@numba.njit(cache=True)
+def surface_cost(
+    log_odds,
+    moments,
+    surfaces,
+    dirty,
+    occ_thr,
+    planar,
+    xmin,
+    ymin,
+    res,
+    px,
+    py,
+    pw,
+    x,
+    y,
+    th,
+    scale,
+    range_sigma,
+    gate,
+):
+    """The refinement's robust cost of the points of full weight at a pose, in units of squared
+    ``range_sigma`` (a reading with no surface within ``gate`` costs as much as one at the gate;
+    near readings, which may move with the robot, are left out)."""
+    k2 = scale * scale
+    gate2 = gate * gate
+    inv_r2 = 1.0 / (range_sigma * range_sigma)
+    far = k2 * math.log1p(gate2 / k2)
+    c = math.cos(th)
+    s = math.sin(th)
+    total = 0.0
+    for m in range(px.shape[0]):
+        if pw[m] < 1.0:
+            continue
+        qx = x + c * px[m] - s * py[m]
+        qy = y + s * px[m] + c * py[m]
+        found, mx, my, nx_, ny_ = _surface_near(
+            log_odds, moments, surfaces, dirty, occ_thr, planar, xmin, ymin, res, qx, qy, gate2
+        )
+        if not found:
+            total += far
+            continue
+        if nx_ == 0.0 and ny_ == 0.0:
+            r2 = (qx - mx) ** 2 + (qy - my) ** 2
+        else:
+            r = nx_ * (qx - mx) + ny_ * (qy - my)
+            r2 = r * r
+        total += k2 * math.log1p(r2 / k2)
+    return total * inv_r2
 
 
 @numba.njit(cache=True)
@@ -468,6 +567,13 @@ class Localizer:
         """Whether the last update needed the correlative search."""
         self.inlier_share = 0.0
         """Share of the last scan's readings that the match explained."""
+        self.near_fallback = False
+        """Whether the last scan had too few far readings, so that the near ones were matched."""
+        self.stalled = False
+        """Whether the last update found the robot stalled (odometry moved, the robot did not)."""
+        self.costs = (0.0, 0.0)
+        self._push = (0.0, 0.0)
+        """The last robust costs of the gripping and the stalled hypotheses (when both ran)."""
 
     def update(
         self,
@@ -498,32 +604,94 @@ class Localizer:
                 "odometry must be finite, actual value: "
                 f"({odometry.x}, {odometry.y}, {odometry.theta}) at t={odometry.t}"
             )
+        last = self.pose
+        delta = Pose(0.0, 0.0, 0.0)
         if self._last_odometry is not None:
-            self.pose = compose_delta(self.pose, odometry_delta(self._last_odometry, odometry))
+            delta = odometry_delta(self._last_odometry, odometry)
+            self.pose = compose_delta(self.pose, delta)
         self._last_odometry = odometry
         self.prediction = self.pose
-        self.matched = self.searched = False
-        px, py, pw = _points(
+        self.matched = self.searched = self.stalled = False
+        px, py, pw, nfar = _points(
             np.asarray(ranges, dtype=np.float64),
             np.asarray(bearings, dtype=np.float64),
             float(range_max),
             self.config.near_range,
             self.config.near_weight,
+            self.config.min_far_points,
         )
+        self.near_fallback = nfar < self.config.min_far_points
         if px.size < max(1, self.config.min_points):
             return self.pose
-        self.pose = self._match(grid, px, py, pw, self.pose)
+        cfg = self.config
+        moved = math.hypot(delta.x, delta.y)
+        sigma = cfg.prior_sigma_xy + cfg.motion_share * moved
+        w_xy = 1.0 / sigma**2
+        # moving forward, the robot may push what it touches: near readings then pin the pose
+        # only across the motion (in the map frame)
+        push = (0.0, 0.0)
+        if delta.x >= cfg.stall_min:
+            a = last.theta + math.atan2(delta.y, delta.x)
+            push = (math.cos(a), math.sin(a))
+        self._push = push
+        grip = self._match(grid, px, py, pw, self.pose, w_xy)
+        self.pose = grip
+        if moved >= cfg.stall_min and self.matched:
+            # the wheels may have slipped (blocked, or pushing something heavy): the
+            # hypothesis that the robot stood still (turning as odometry says) competes, and
+            # wins only when the scan fits it clearly better
+            stall_pred = compose_delta(last, Pose(0.0, 0.0, delta.theta))
+            flags = (self.matched, self.searched, self.inlier_share)
+            stall = self._match(grid, px, py, pw, stall_pred, w_xy)
+            c_grip = self._cost(grid, px, py, pw, grip, self.prediction, w_xy)
+            c_stall = self._cost(grid, px, py, pw, stall, stall_pred, w_xy)
+            self.costs = (c_grip, c_stall)
+            if self.matched and c_stall + cfg.stall_penalty < c_grip:
+                self.pose = stall
+                self.stalled = True
+            else:
+                self.matched, self.searched, self.inlier_share = flags
         return self.pose
 
+    def _cost(
+        self,
+        grid: OccupancyGrid,
+        px: np.ndarray,
+        py: np.ndarray,
+        pw: np.ndarray,
+        pose: Pose,
+        prior: Pose,
+        w_xy: float,
+    ) -> float:
+        cfg = self.config
+        xmin, ymin = grid.origin
+        fit = surface_cost(
+            grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
+            grid.config.occupied_threshold, grid.config.planar, xmin, ymin, grid.resolution,
+            px, py, pw, pose.x, pose.y, pose.theta, cfg.refine_scale, cfg.range_sigma,
+            cfg.refine_gate,
+        )  # fmt: skip
+        dth = _wrap(pose.theta - prior.theta)
+        return float(
+            fit
+            + w_xy * ((pose.x - prior.x) ** 2 + (pose.y - prior.y) ** 2)
+            + dth**2 / cfg.prior_sigma_theta**2
+        )
+
     def _match(
-        self, grid: OccupancyGrid, px: np.ndarray, py: np.ndarray, pw: np.ndarray, pred: Pose
+        self,
+        grid: OccupancyGrid,
+        px: np.ndarray,
+        py: np.ndarray,
+        pw: np.ndarray,
+        pred: Pose,
+        w_xy: float,
     ) -> Pose:
         cfg = self.config
         field = grid.likelihood_field()
         xmin, ymin = grid.origin
         res = grid.resolution
         dmax = float(grid.config.field_max_dist)
-        w_xy = 1.0 / cfg.prior_sigma_xy**2
         w_th = 1.0 / cfg.prior_sigma_theta**2
         surfaces = (
             grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
@@ -536,7 +704,7 @@ class Localizer:
             # settles the pose from the prediction
             x, y, th, used = refine_scan(
                 *surfaces, pred.x, pred.y, pred.theta, pred.x, pred.y, pred.theta, *tail,
-                cfg.refine_iterations, cfg.tolerance,
+                cfg.refine_iterations, cfg.tolerance, *self._push,
             )  # fmt: skip
             if used >= max(cfg.min_points, cfg.quick_share * n):
                 self.matched = True
@@ -545,7 +713,7 @@ class Localizer:
         args = (field, xmin, ymin, res, dmax, px, py, pw)
         x, y, th, near, inliers = match_scan(
             *args, pred.x, pred.y, pred.theta, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
-            cfg.iterations, cfg.tolerance, cfg.inlier_dist,
+            cfg.iterations, cfg.tolerance, cfg.inlier_dist, *self._push,
         )  # fmt: skip
         if near < cfg.min_points:
             return pred
@@ -558,14 +726,24 @@ class Localizer:
             # refinement may settle in the new basin
             x2, y2, th2, near2, inliers2 = match_scan(
                 *args, sx, sy, sth, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
-                cfg.iterations, cfg.tolerance, cfg.inlier_dist,
+                cfg.iterations, cfg.tolerance, cfg.inlier_dist, *self._push,
             )  # fmt: skip
             self.searched = True
             if near2 >= cfg.min_points and inliers2 * near > inliers * near2:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
         if cfg.refine_iterations > 0:
             xr, yr, thr, used = refine_scan(
-                *surfaces, x, y, th, x, y, th, *tail, cfg.refine_iterations, cfg.tolerance
+                *surfaces,
+                x,
+                y,
+                th,
+                x,
+                y,
+                th,
+                *tail,
+                cfg.refine_iterations,
+                cfg.tolerance,
+                *self._push,
             )
             if used >= cfg.min_points:
                 x, y, th = xr, yr, thr
