@@ -8,6 +8,13 @@ explain (objects, people) barely pull. A weak prior towards the prediction keeps
 where the scan says nothing (a long corridor). When the refined fit is poor (odometry slipped a
 lot, the view changed), a correlative search around the prediction finds the basin first.
 
+Pushing and being blocked: the odometry prior's spread grows with the tick's motion, so odometry
+holds where the scan is silent. What the robot pushes moves with it: while odometry says the robot
+moves ahead, readings within ``near_range`` pin the pose only across that motion (a pushed box's
+face says nothing true about the motion along the push; a wall the robot slides along still pins
+the robot to it). When nearly all readings are near (a corner), they are all matched at full
+weight: a blocked robot is then the likelier story, and the far structure cannot tell.
+
 Only the sensor stream is used: scans, odometry and the map built from them.
 """
 
@@ -38,22 +45,28 @@ class LocalizerConfig:
     """How scans are matched against the map.
 
     Args:
-        near_range: readings closer than this count only ``near_weight`` in the match, m: what
-            touches the robot may be what it is pushing, which moves with the robot and would
-            hold the estimate still (even at a small weight per reading, a pushed box's hundred
-            readings outweigh the odometry prior along the push, where the far walls are
-            parallel to the motion or hidden behind the box, and the estimate stalls with it).
-        near_weight: see ``near_range``; 0 leaves near readings out.
+        near_range: readings closer than this are near, m: what touches the robot may be
+            what it is pushing, which moves with it. While odometry says the robot moves ahead
+            (at least ``push_min`` this tick), a near reading pins the pose only across that
+            motion (its gradient along the push is dropped): a pushed box's hundred readings
+            would otherwise hold the estimate still wherever the far walls run parallel to the
+            push or hide behind the box, while a wall the robot slides along still pins it.
+        near_weight: a near reading's weight in the match (below 1; 0 leaves them out).
         min_far_points: with fewer far readings than this (the robot in a corner, its view
-            filled by what it touches), every reading is matched at full weight: nothing
-            farther can tell, and a robot blocked there is more likely than one pushing the
-            walls along.
+            filled by what it touches), every reading is matched at full weight and without
+            the push rule: nothing farther can tell, and a robot blocked there is likelier
+            than one pushing the walls along.
+        push_min: see ``near_range``, m per tick.
+        motion_share: the odometry prior's spread grows by this share of the tick's motion
+            (the wheels' error grows with it; a tight prior keeps odometry where the scan
+            says little, as along a corridor).
         iterations: at most this many Gauss-Newton steps per scan.
         tolerance: stop when a step moves less than this (m, and rad times 1 m).
         robust_scale: the Cauchy weight's scale, m: a reading this far from the map counts half.
         range_sigma: the spread of a reading about the map, m (sets the scan's weight against
             the odometry prior).
-        prior_sigma_xy: the odometry prediction's spread per tick, m.
+        prior_sigma_xy: the odometry prediction's spread per tick when still, m (plus
+            ``motion_share`` of the motion).
         prior_sigma_theta: the odometry prediction's spread per tick, rad.
         min_points: with fewer readings near the map, the prediction is kept as is.
         good_fit: a fit is good when this share of the readings near the map lie within
@@ -74,14 +87,13 @@ class LocalizerConfig:
     near_range: float = 0.7
     near_weight: float = 0.1
     min_far_points: int = 20
+    push_min: float = 0.005
     motion_share: float = 0.3
-    stall_min: float = 0.005
-    stall_penalty: float = 20.0
     iterations: int = 5
     tolerance: float = 3e-4
     robust_scale: float = 0.05
     range_sigma: float = 0.03
-    prior_sigma_xy: float = 0.02
+    prior_sigma_xy: float = 0.03
     prior_sigma_theta: float = 0.1
     min_points: int = 10
     good_fit: float = 0.5
@@ -106,6 +118,7 @@ class LocalizerConfig:
             "prior_sigma_xy",
             "prior_sigma_theta",
             "inlier_dist",
+            "push_min",
             "search_xy",
             "search_theta",
             "refine_scale",
@@ -124,6 +137,8 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ValueError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not (self.motion_share >= 0 and math.isfinite(self.motion_share)):
+            raise ValueError(f"motion_share must be >= 0, actual value: {self.motion_share}")
         if not 0.0 <= self.quick_share <= 1.0:
             raise ValueError(f"quick_share must be within [0, 1], actual value: {self.quick_share}")
         if not 0.0 <= self.good_fit <= 1.0:
@@ -468,57 +483,6 @@ def refine_scan(
 
 
 @numba.njit(cache=True)
-def surface_cost(
-    log_odds,
-    moments,
-    surfaces,
-    dirty,
-    occ_thr,
-    planar,
-    xmin,
-    ymin,
-    res,
-    px,
-    py,
-    pw,
-    x,
-    y,
-    th,
-    scale,
-    range_sigma,
-    gate,
-):
-    """The refinement's robust cost of the points of full weight at a pose, in units of squared
-    ``range_sigma`` (a reading with no surface within ``gate`` costs as much as one at the gate;
-    near readings, which may move with the robot, are left out)."""
-    k2 = scale * scale
-    gate2 = gate * gate
-    inv_r2 = 1.0 / (range_sigma * range_sigma)
-    far = k2 * math.log1p(gate2 / k2)
-    c = math.cos(th)
-    s = math.sin(th)
-    total = 0.0
-    for m in range(px.shape[0]):
-        if pw[m] < 1.0:
-            continue
-        qx = x + c * px[m] - s * py[m]
-        qy = y + s * px[m] + c * py[m]
-        found, mx, my, nx_, ny_ = _surface_near(
-            log_odds, moments, surfaces, dirty, occ_thr, planar, xmin, ymin, res, qx, qy, gate2
-        )
-        if not found:
-            total += far
-            continue
-        if nx_ == 0.0 and ny_ == 0.0:
-            r2 = (qx - mx) ** 2 + (qy - my) ** 2
-        else:
-            r = nx_ * (qx - mx) + ny_ * (qy - my)
-            r2 = r * r
-        total += k2 * math.log1p(r2 / k2)
-    return total * inv_r2
-
-
-@numba.njit(cache=True)
 def _correlative_search(
     field, xmin, ymin, res, dmax, px, py, pw, x0, y0, th0, hxy, hth, steps, scale
 ):
@@ -569,11 +533,8 @@ class Localizer:
         """Share of the last scan's readings that the match explained."""
         self.near_fallback = False
         """Whether the last scan had too few far readings, so that the near ones were matched."""
-        self.stalled = False
-        """Whether the last update found the robot stalled (odometry moved, the robot did not)."""
-        self.costs = (0.0, 0.0)
-        self._push = (0.0, 0.0)
-        """The last robust costs of the gripping and the stalled hypotheses (when both ran)."""
+        self.push = (0.0, 0.0)
+        """The last update's push direction (unit, map frame), (0, 0) when not moving ahead."""
 
     def update(
         self,
@@ -611,7 +572,7 @@ class Localizer:
             self.pose = compose_delta(self.pose, delta)
         self._last_odometry = odometry
         self.prediction = self.pose
-        self.matched = self.searched = self.stalled = False
+        self.matched = self.searched = False
         px, py, pw, nfar = _points(
             np.asarray(ranges, dtype=np.float64),
             np.asarray(bearings, dtype=np.float64),
@@ -629,54 +590,12 @@ class Localizer:
         w_xy = 1.0 / sigma**2
         # moving forward, the robot may push what it touches: near readings then pin the pose
         # only across the motion (in the map frame)
-        push = (0.0, 0.0)
-        if delta.x >= cfg.stall_min:
+        self.push = (0.0, 0.0)
+        if delta.x >= cfg.push_min:
             a = last.theta + math.atan2(delta.y, delta.x)
-            push = (math.cos(a), math.sin(a))
-        self._push = push
-        grip = self._match(grid, px, py, pw, self.pose, w_xy)
-        self.pose = grip
-        if moved >= cfg.stall_min and self.matched:
-            # the wheels may have slipped (blocked, or pushing something heavy): the
-            # hypothesis that the robot stood still (turning as odometry says) competes, and
-            # wins only when the scan fits it clearly better
-            stall_pred = compose_delta(last, Pose(0.0, 0.0, delta.theta))
-            flags = (self.matched, self.searched, self.inlier_share)
-            stall = self._match(grid, px, py, pw, stall_pred, w_xy)
-            c_grip = self._cost(grid, px, py, pw, grip, self.prediction, w_xy)
-            c_stall = self._cost(grid, px, py, pw, stall, stall_pred, w_xy)
-            self.costs = (c_grip, c_stall)
-            if self.matched and c_stall + cfg.stall_penalty < c_grip:
-                self.pose = stall
-                self.stalled = True
-            else:
-                self.matched, self.searched, self.inlier_share = flags
+            self.push = (math.cos(a), math.sin(a))
+        self.pose = self._match(grid, px, py, pw, self.pose, w_xy)
         return self.pose
-
-    def _cost(
-        self,
-        grid: OccupancyGrid,
-        px: np.ndarray,
-        py: np.ndarray,
-        pw: np.ndarray,
-        pose: Pose,
-        prior: Pose,
-        w_xy: float,
-    ) -> float:
-        cfg = self.config
-        xmin, ymin = grid.origin
-        fit = surface_cost(
-            grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty,
-            grid.config.occupied_threshold, grid.config.planar, xmin, ymin, grid.resolution,
-            px, py, pw, pose.x, pose.y, pose.theta, cfg.refine_scale, cfg.range_sigma,
-            cfg.refine_gate,
-        )  # fmt: skip
-        dth = _wrap(pose.theta - prior.theta)
-        return float(
-            fit
-            + w_xy * ((pose.x - prior.x) ** 2 + (pose.y - prior.y) ** 2)
-            + dth**2 / cfg.prior_sigma_theta**2
-        )
 
     def _match(
         self,
@@ -704,7 +623,7 @@ class Localizer:
             # settles the pose from the prediction
             x, y, th, used = refine_scan(
                 *surfaces, pred.x, pred.y, pred.theta, pred.x, pred.y, pred.theta, *tail,
-                cfg.refine_iterations, cfg.tolerance, *self._push,
+                cfg.refine_iterations, cfg.tolerance, *self.push,
             )  # fmt: skip
             if used >= max(cfg.min_points, cfg.quick_share * n):
                 self.matched = True
@@ -713,7 +632,7 @@ class Localizer:
         args = (field, xmin, ymin, res, dmax, px, py, pw)
         x, y, th, near, inliers = match_scan(
             *args, pred.x, pred.y, pred.theta, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
-            cfg.iterations, cfg.tolerance, cfg.inlier_dist, *self._push,
+            cfg.iterations, cfg.tolerance, cfg.inlier_dist, *self.push,
         )  # fmt: skip
         if near < cfg.min_points:
             return pred
@@ -726,7 +645,7 @@ class Localizer:
             # refinement may settle in the new basin
             x2, y2, th2, near2, inliers2 = match_scan(
                 *args, sx, sy, sth, cfg.robust_scale, cfg.range_sigma, w_xy, w_th,
-                cfg.iterations, cfg.tolerance, cfg.inlier_dist, *self._push,
+                cfg.iterations, cfg.tolerance, cfg.inlier_dist, *self.push,
             )  # fmt: skip
             self.searched = True
             if near2 >= cfg.min_points and inliers2 * near > inliers * near2:
@@ -743,7 +662,7 @@ class Localizer:
                 *tail,
                 cfg.refine_iterations,
                 cfg.tolerance,
-                *self._push,
+                *self.push,
             )
             if used >= cfg.min_points:
                 x, y, th = xr, yr, thr

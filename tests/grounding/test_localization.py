@@ -151,7 +151,8 @@ def patch_reference(grid, i, j, planar=0.2):
     return corner + mean, (evecs[:, 0] if line else None)
 
 
-def test_the_sub_cell_refinement_agrees_with_a_plain_python_step():
+@pytest.mark.parametrize("push", [(0.0, 0.0), (math.cos(-0.4), math.sin(-0.4))])
+def test_the_sub_cell_refinement_agrees_with_a_plain_python_step(push):
     grid = mapped_room()
     xmin, ymin = grid.origin
     rng = np.random.default_rng(6)
@@ -159,12 +160,12 @@ def test_the_sub_cell_refinement_agrees_with_a_plain_python_step():
     ranges, _ = scan_at(truth, rng)
     ok = ranges < 8
     px, py = ranges[ok] * np.cos(BEARINGS[ok]), ranges[ok] * np.sin(BEARINGS[ok])
-    pw = np.where(ranges[ok] < 0.7, 0.005, 1.0)
+    pw = np.where(ranges[ok] < 1.5, 0.3, 1.0)  # some readings near, so the push rule applies
     start = np.array([3.615, 1.39, -0.69])
     prior = start + (0.002, -0.001, 0.001)
     got = refine_scan(
         grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty, 0.0, 0.2, xmin, ymin,
-        0.05, px, py, pw, *start, *prior, 0.02, 0.03, 100.0, 100.0, 0.1, 1, 0.0,
+        0.05, px, py, pw, *start, *prior, 0.02, 0.03, 100.0, 100.0, 0.1, 1, 0.0, *push,
     )  # fmt: skip
     # one Gauss-Newton step, point-to-line (or point-to-point) on each reading's cell's patch
     c, s = math.cos(start[2]), math.sin(start[2])
@@ -181,6 +182,8 @@ def test_the_sub_cell_refinement_agrees_with_a_plain_python_step():
             normal = (q - mean) / np.linalg.norm(q - mean)
         res = normal @ (q - mean)
         jac = np.array([normal[0], normal[1], -normal[0] * r[1] + normal[1] * r[0]])
+        if w0 < 1:  # a near reading pins the pose only across the push
+            jac[:2] -= (normal @ push) * np.array(push)
         w = w0 / 0.03**2 / (1 + (res / 0.02) ** 2)
         hess += w * np.outer(jac, jac)
         grad += w * jac * res
@@ -343,6 +346,7 @@ def test_pushing_the_bin_into_a_corner_the_estimate_beats_odometry_widely():
     est, _, odo = run_world("push", steer_to_bin, 300)
     assert odo[-1] > 1.0
     # the bin, in the map from the start, is pushed into space never seen clear (behind it), so
-    # its readings stay static and smear the map: a few centimetres of error (0.08 m measured)
-    assert est.max() < 0.15
+    # its readings stay static; near readings pin the pose only across the push, so the bin
+    # does not hold the estimate back (0.079 m before that rule, 0.053 m with it)
+    assert est.max() < 0.10
     assert est[-1] < odo[-1] / 10
