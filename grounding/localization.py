@@ -246,6 +246,32 @@ def _cost(field, xmin, ymin, res, dmax, px, py, pw, x, y, th, scale):
     return total, near
 
 
+@numba.njit(cache=True, inline="always")
+def _prior_step(h00, h01, h02, h11, h12, h22, g0, g1, g2, w_xy, w_th, ex, ey, eth):
+    """One Gauss-Newton step: add the prior (weights w_xy, w_th on the offsets ex, ey, eth from
+    the prediction) to H and g, then solve H delta = -g by the 3 x 3 adjugate (H is symmetric,
+    positive definite thanks to the prior). Returns (ok, dx, dy, dth); not ok if H is singular."""
+    h00 += w_xy
+    h11 += w_xy
+    h22 += w_th
+    g0 += w_xy * ex
+    g1 += w_xy * ey
+    g2 += w_th * eth
+    a00 = h11 * h22 - h12 * h12
+    a01 = h02 * h12 - h01 * h22
+    a02 = h01 * h12 - h02 * h11
+    det = h00 * a00 + h01 * a01 + h02 * a02
+    if det <= 0.0:
+        return False, 0.0, 0.0, 0.0
+    a11 = h00 * h22 - h02 * h02
+    a12 = h01 * h02 - h00 * h12
+    a22 = h00 * h11 - h01 * h01
+    dx = -(a00 * g0 + a01 * g1 + a02 * g2) / det
+    dy = -(a01 * g0 + a11 * g1 + a12 * g2) / det
+    dth = -(a02 * g0 + a12 * g1 + a22 * g2) / det
+    return True, dx, dy, dth
+
+
 @numba.njit(cache=True)
 def match_scan(
     field,
@@ -310,26 +336,11 @@ def match_scan(
             g0 += w * gx * d
             g1 += w * gy * d
             g2 += w * j2 * d
-        # the prior pulls towards the prediction
-        h00 += w_xy
-        h11 += w_xy
-        h22 += w_th
-        g0 += w_xy * (x - x0)
-        g1 += w_xy * (y - y0)
-        g2 += w_th * (th - th0)
-        # solve H delta = -g (3 x 3, symmetric, positive definite thanks to the prior)
-        a00 = h11 * h22 - h12 * h12
-        a01 = h02 * h12 - h01 * h22
-        a02 = h01 * h12 - h02 * h11
-        det = h00 * a00 + h01 * a01 + h02 * a02
-        if det <= 0.0:
+        ok, dx, dy, dth = _prior_step(
+            h00, h01, h02, h11, h12, h22, g0, g1, g2, w_xy, w_th, x - x0, y - y0, th - th0
+        )
+        if not ok:
             break
-        a11 = h00 * h22 - h02 * h02
-        a12 = h01 * h02 - h00 * h12
-        a22 = h00 * h11 - h01 * h01
-        dx = -(a00 * g0 + a01 * g1 + a02 * g2) / det
-        dy = -(a01 * g0 + a11 * g1 + a12 * g2) / det
-        dth = -(a02 * g0 + a12 * g1 + a22 * g2) / det
         x += dx
         y += dy
         th += dth
@@ -456,24 +467,11 @@ def refine_scan(
             g1 += w * ny_ * r
             g2 += w * j2 * r
             used += 1
-        h00 += w_xy
-        h11 += w_xy
-        h22 += w_th
-        g0 += w_xy * (x - xp)
-        g1 += w_xy * (y - yp)
-        g2 += w_th * (th - thp)
-        a00 = h11 * h22 - h12 * h12
-        a01 = h02 * h12 - h01 * h22
-        a02 = h01 * h12 - h02 * h11
-        det = h00 * a00 + h01 * a01 + h02 * a02
-        if det <= 0.0:
+        ok, dx, dy, dth = _prior_step(
+            h00, h01, h02, h11, h12, h22, g0, g1, g2, w_xy, w_th, x - xp, y - yp, th - thp
+        )
+        if not ok:
             break
-        a11 = h00 * h22 - h02 * h02
-        a12 = h01 * h02 - h00 * h12
-        a22 = h00 * h11 - h01 * h01
-        dx = -(a00 * g0 + a01 * g1 + a02 * g2) / det
-        dy = -(a01 * g0 + a11 * g1 + a12 * g2) / det
-        dth = -(a02 * g0 + a12 * g1 + a22 * g2) / det
         x += dx
         y += dy
         th += dth
