@@ -156,8 +156,12 @@ class PerceptionScorer:
         self.object_trackers: dict[str, list[int]] = defaultdict(list)
         """Each object's trackers in order of first association."""
 
-    def record(self, percepts: Percepts, truth: Any) -> None:
-        """Score one tick: perception's output and the simulator's truth at the same time."""
+    def record(self, percepts: Percepts, truth: Any, bearings: np.ndarray | None = None) -> None:
+        """Score one tick: perception's output and the simulator's truth at the same time.
+
+        ``bearings`` are the beams' bearings about the heading (rad), from the frame's scan
+        (``LaserScan.bearings()``); None means the default laser layout (``sim.sensors``).
+        """
         k = self.ticks
         self.ticks += 1
         robot = truth.robot
@@ -222,7 +226,7 @@ class PerceptionScorer:
                     obj.kind,
                     tuple(obj.pose),
                     tuple(robot),
-                    _bearings(len(beam_object))[list(beams)],
+                    _bearings(len(beam_object), bearings)[list(beams)],
                 )
                 self.true_dist.append(float(np.min(true_r)))
                 self._dist_err.append(abs(float(v["dist"]) - float(np.min(true_r))))
@@ -277,14 +281,18 @@ class PerceptionScorer:
         )
 
 
-_BEARINGS: dict[int, np.ndarray] = {}
+def _bearings(n: int, bearings: np.ndarray | None) -> np.ndarray:
+    """The scan's bearings, checked against the truth's beam count; the default layout if None."""
+    if bearings is None:
+        from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN
 
-
-def _bearings(n: int) -> np.ndarray:
-    # Beam i has bearing (i - (n - 1) / 2) degrees: the simulator's layout.
-    if n not in _BEARINGS:
-        _BEARINGS[n] = np.radians(np.arange(n, dtype=np.float64) - (n - 1) / 2)
-    return _BEARINGS[n]
+        bearings = ANGLE_MIN + ANGLE_INCREMENT * np.arange(n, dtype=np.float64)
+    if len(bearings) != n:
+        raise ValueError(
+            f"bearings must have one entry per beam of the truth ({n}), actual count: "
+            f"{len(bearings)}"
+        )
+    return np.asarray(bearings, dtype=np.float64)
 
 
 @dataclass
@@ -387,7 +395,7 @@ def run_perception(
     start = time.perf_counter()
     for k, (frame, percepts, truth) in enumerate(experience.run(seconds)):
         if scorer is not None:
-            scorer.record(percepts, truth)
+            scorer.record(percepts, truth, frame.scan.bearings())
             tru[k] = tuple(truth.robot)
         est[k] = percepts.pose
         odo[k] = frame.odometry.pose
