@@ -1,6 +1,6 @@
 """The perception pipeline: one sensor frame in, the tick's pose, snapshots, trackers and percepts out.
 
-Per tick, in this order (``/work/notes/interfaces.md``): clean the scan (``grounding.scan``);
+Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
 localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
 readings and their snapshots (``grounding.snapshots``); associate them with trackers
 (``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into

@@ -8,8 +8,9 @@ The cleaning rule (a recorded log or a real sensor may send anything):
 - a reading above ``range_max`` is saturated to ``range_max``; so is one within float32 rounding
   of it (scans hold float32: 8.183 reads 8.1829996, which must still mean "no return").
 
-Every later stage treats a reading equal to ``range_max`` as "nothing there": it clears the cells
-along its ray but is never an obstacle, never dynamic.
+Every later stage treats a reading equal to ``range_max`` as "nothing there": it is never an
+obstacle and never dynamic, and the map neither clears nor marks cells along it (a no-return
+says nothing about how far the beam went).
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ from grounding.babbling import Babbler
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from sim.replay import Replay
 from sim.scenario import Scenario, load_scenario
-from sim.sensors import TICK, Body, MotorCommand, Pose, SensorFrame
+from sim.sensors import STOP, TICK, Body, MotorCommand, Pose, SensorFrame
 from sim.world import Truth, World
 
 DEFAULT_SECONDS = 60.0
@@ -29,6 +29,16 @@ class Driver(Protocol):
     """What drives the robot: the babbler, a fixed command, later a control law."""
 
     def command(self, t: float) -> MotorCommand: ...
+
+
+@dataclass(frozen=True)
+class Hold:
+    """A driver that holds one command."""
+
+    held: MotorCommand
+
+    def command(self, t: float) -> MotorCommand:
+        return self.held
 
 
 @dataclass
@@ -82,7 +92,7 @@ class Experience:
         first = replay.reset()
         odometry = first.odometry
         perception = Perception(Pose(odometry.x, odometry.y, odometry.theta), config)
-        return cls(replay, perception, Babbler(0), str(path), None, first)
+        return cls(replay, perception, Hold(STOP), str(path), None, first)  # a log obeys nobody
 
     @property
     def world(self) -> World | None:
