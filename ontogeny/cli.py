@@ -1,7 +1,8 @@
 """The ``ontogeny`` command line: one typer app, each command in a module of ``ontogeny.commands``.
 
-Every error of ours (an ``OntogenyError``, or the simulator's ``ScenarioError``/``LogFormatError``)
-becomes one line on stderr and exit status 2, never a traceback.
+Every error of ours (an ``OntogenyError``, or the simulator's ``ScenarioError``/``LogFormatError``),
+and an ``OSError`` on a file the user named, becomes one line on stderr and exit status 2, never a
+traceback.
 """
 
 from __future__ import annotations
@@ -45,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as done:
         return done.code if isinstance(done.code, int) else (0 if done.code is None else 1)
     except user_errors() as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:  # the machine refused a file the user named: bad input, not a bug
         print(f"error: {error}", file=sys.stderr)
         return 2
     return 0

@@ -22,6 +22,7 @@ from kb.store import KnowledgeBase
 from ontogeny.commands.learn import learn_run
 from ontogeny.commands.perceive import perceive_run, print_summary
 from ontogeny.experience import Experience
+from ontogeny.options import check_seconds, check_seed, out_dir
 from ontogeny.pictures.world import save_world
 
 SCENARIO = "recycle-bin"
@@ -37,13 +38,15 @@ ORDER BY p.t
 """
 
 
-def run_demo(out: Path, seconds: float, seed: int, console: Console) -> dict[str, object]:
-    """Run the demo, writing pictures and the knowledge base into ``out``; return what it found."""
-    out.mkdir(parents=True, exist_ok=True)
-    db = out / "ontogeny.db"
-    for stale in out.glob("ontogeny.db*"):
-        stale.unlink()
-    url = f"sqlite:///{db}"
+def run_demo(
+    out: Path, seconds: float, seed: int, console: Console, db: str | None = None
+) -> dict[str, object]:
+    """Run the demo: pictures into ``out``, a new run into the knowledge base ``db`` (default
+    ``out/demo.db``; an existing one keeps what it holds); return what it found."""
+    check_seconds(seconds)
+    check_seed(seed)
+    out_dir(out)
+    url = db or f"sqlite:///{out / 'demo.db'}"
 
     console.rule(f"1. perceive: {seconds:g} s of motor babbling in '{SCENARIO}' (seed {seed})")
     summary = perceive_run(SCENARIO, seconds, seed, None, out)
@@ -60,7 +63,7 @@ def run_demo(out: Path, seconds: float, seed: int, console: Console) -> dict[str
         )
         console.print(
             f"run {learned['run']}: {learned['ticks']} ticks, {learned['trackers']} trackers, "
-            f"{learned['percept_rows']} percept rows in {learned['batches']} batches -> {db}"
+            f"{learned['percept_rows']} percept rows in {learned['batches']} batches -> {url}"
         )
         console.print(f"the world at the end: {picture}")
 
@@ -89,7 +92,7 @@ def run_demo(out: Path, seconds: float, seed: int, console: Console) -> dict[str
         for goal in goals:
             console.print(f"  -> {goal}")
     console.rule("done")
-    console.print(f"pictures in {out}/, knowledge base {db}: try")
+    console.print(f"pictures in {out}/, knowledge base {url}: try")
     console.print(f'  ontogeny sql --db {url} "SELECT * FROM v_trackers"')
     return {"perceive": summary, "learn": learned, "goals": [str(g) for g in goals], "rows": rows}
 
@@ -104,6 +107,10 @@ def register(app: typer.Typer) -> None:
         ),
         seconds: Annotated[float, typer.Option(help="Seconds of babbling.")] = 60.0,
         seed: Annotated[int, typer.Option(help="Seeds the world and the babbling.")] = 0,
+        db: Annotated[
+            str | None,
+            typer.Option(help="The knowledge base (any SQLAlchemy URL) [default: OUT/demo.db]."),
+        ] = None,
     ) -> None:
         """Run every stage that exists on the default scenario and show what it learned."""
-        run_demo(out, seconds, seed, Console())
+        run_demo(out, seconds, seed, Console(), db)

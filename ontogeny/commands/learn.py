@@ -9,10 +9,10 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from kb.errors import OntogenyError
 from kb.ontology import FrameRecord, Place, Run
 from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.experience import Experience, free_space_center
+from ontogeny.options import OptionError, check_seconds, check_seed
 
 
 def _frame_record(frame, percepts) -> FrameRecord:  # noqa: ANN001 - a SensorFrame, a Percepts
@@ -112,8 +112,10 @@ def register(app: typer.Typer) -> None:
         every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
     ) -> None:
         """Babble in a scenario (or replay a log), perceive, and record the run in the KB."""
-        if seconds is not None and seconds <= 0:
-            raise OntogenyError(f"--seconds must be positive, actual value: {seconds}")
+        check_seconds(seconds)
+        check_seed(seed)
+        if every < 1:
+            raise OptionError(f"--every must be a positive number of ticks, actual value: {every}")
         experience = (
             Experience.from_log(log)
             if log is not None

@@ -21,7 +21,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from kb.errors import PerceptionError
+from ontogeny.options import check_seconds, check_seed, out_dir
 from sim.sensors import TICK
 
 
@@ -48,8 +48,9 @@ def perceive_run(
     from ontogeny.experiments.perception import run_perception
     from ontogeny.pictures.perception import save_frame, save_map
 
-    if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
-        raise PerceptionError(f"--seconds must be positive, actual value: {seconds:g}")
+    check_seconds(seconds)
+    check_seed(seed)
+    out_dir(out)
     if log is not None:
         from sim.replay import Replay
 

@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from grounding.babbling import Babbler
-from sim.errors import SimError
+from ontogeny.options import check_finite, check_seconds, check_seed, out_dir
 from sim.sensors import MAX_DRIVE, MAX_TURN, TICK, MotorCommand, SensorFrame
 from sim.world import Truth, World
 
@@ -23,11 +23,6 @@ def random_walk(seed: int, ticks: int) -> list[MotorCommand]:
     """The paper's motor babbling (``grounding.babbling.Babbler``), seeded, for ``ticks`` ticks."""
     babbler = Babbler(seed)
     return [babbler.command(k * TICK) for k in range(ticks)]
-
-
-def _finite(name: str, value: float | None) -> None:
-    if value is not None and not math.isfinite(value):
-        raise SimError(f"{name} must be a finite number, actual value: {value}")
 
 
 def register(app: typer.Typer) -> None:
@@ -55,11 +50,11 @@ def register(app: typer.Typer) -> None:
         ] = None,
     ) -> None:
         """Run a scenario: the robot babbles (or drives constantly), then a PNG and a summary."""
-        _finite("--seconds", seconds)
-        if seconds <= 0:
-            raise SimError(f"--seconds must be positive, actual value: {seconds:g}")
-        _finite("--drive", drive)
-        _finite("--turn", turn)
+        check_seconds(seconds)
+        check_seed(seed)
+        check_finite(drive, "--drive")
+        check_finite(turn, "--turn")
+        out_dir(out)
         world = World(scenario, seed=seed)
         ticks = max(1, round(seconds / TICK))
         if drive is None and turn is None:

@@ -67,7 +67,10 @@ def test_bad_input_is_one_line_and_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     assert main(["perceive", "--seconds", "0", "--out", str(tmp_path)]) == 2
-    assert capsys.readouterr().err == "error: --seconds must be positive, actual value: 0\n"
+    assert (
+        capsys.readouterr().err
+        == "error: --seconds must be a positive number of seconds up to 1e+06, actual value: 0\n"
+    )
     bad = tmp_path / "bad.log"
     bad.write_text("Odometry 0 0 0\nLaser 181 1 2 x\n")
     assert main(["perceive", "--log", str(bad), "--out", str(tmp_path)]) == 2

@@ -58,8 +58,14 @@ def test_sim_takes_a_random_scenario_and_names_the_picture_safely(tmp_path: Path
             "error: nowhere: no such scenario: not a built-in name (empty-room, recycle-bin, "
             "clutter, push), nor random(SEED), nor a file",
         ),
-        (["--seconds", "0"], "error: --seconds must be positive, actual value: 0"),
-        (["--seconds", "-3"], "error: --seconds must be positive, actual value: -3"),
+        (
+            ["--seconds", "0"],
+            "error: --seconds must be a positive number of seconds up to 1e+06, actual value: 0",
+        ),
+        (
+            ["--seconds", "-3"],
+            "error: --seconds must be a positive number of seconds up to 1e+06, actual value: -3",
+        ),
         (["--drive", "nan"], "error: --drive must be a finite number, actual value: nan"),
     ],
 )

@@ -47,7 +47,13 @@ def test_learn_prints_a_summary_and_refuses_bad_input(tmp_path: Path, capsys):
     assert main(["learn", "--scenario", "no-such-room", "--db", url]) == 2
     assert "no-such-room: no such scenario" in capsys.readouterr().err
     assert main(["learn", "--seconds", "0", "--db", url]) == 2
-    assert capsys.readouterr().err.strip() == "error: --seconds must be positive, actual value: 0.0"
+    message = "error: --seconds must be a positive number of seconds up to 1e+06, actual value: 0"
+    assert capsys.readouterr().err.strip() == message
+    for bad in (["--seconds", "nan"], ["--seed", "-1"], ["--every", "0"]):
+        assert main(["learn", *bad, "--db", url]) == 2
+        assert capsys.readouterr().err.startswith(f"error: {bad[0]} must be")
+    with KnowledgeBase.open(url, create=False) as kb:
+        assert len(kb.runs()) == 1, "bad options are refused before a run is begun"
 
 
 @pytest.mark.slow

@@ -1,0 +1,71 @@
+"""The command line's shared options and the rules their values must keep, checked before any work.
+
+Each check raises ``OptionError`` (an ``OntogenyError``) naming the option, the rule and the value,
+so every command refuses bad input the same way, before it writes anything.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kb.errors import OntogenyError
+from kb.store import DEFAULT_URL
+
+MAX_SECONDS = 1_000_000.0
+"""The longest run a command accepts, s (about 11.6 days of experience)."""
+MAX_SEED = 2**63 - 1
+
+DbOption = Annotated[str, typer.Option("--db", help="The knowledge base: any SQLAlchemy URL.")]
+OutOption = Annotated[Path, typer.Option(help="Folder for the pictures.")]
+SeedOption = Annotated[int, typer.Option(help="Seeds the world's noise and the babbling.")]
+DEFAULT_DB = DEFAULT_URL
+
+
+class OptionError(OntogenyError, ValueError):
+    """Raised when a command-line option's value breaks its rule."""
+
+
+def check_seconds(value: float | None, option: str = "--seconds") -> float | None:
+    """A duration: None (the command's default) or finite, positive and at most MAX_SECONDS."""
+    if value is None:
+        return None
+    if not math.isfinite(value) or value <= 0 or value > MAX_SECONDS:
+        raise OptionError(
+            f"{option} must be a positive number of seconds up to {MAX_SECONDS:g}, "
+            f"actual value: {value:g}"
+        )
+    return float(value)
+
+
+def check_seed(value: int, option: str = "--seed") -> int:
+    """A seed: a whole number from 0 to 2**63 - 1 (numpy's and SQL's integers)."""
+    if not 0 <= value <= MAX_SEED:
+        raise OptionError(
+            f"{option} must be a whole number from 0 to 2**63 - 1, actual value: {value}"
+        )
+    return value
+
+
+def check_finite(value: float | None, option: str) -> float | None:
+    """A number that must be finite when given."""
+    if value is not None and not math.isfinite(value):
+        raise OptionError(f"{option} must be a finite number, actual value: {value}")
+    return value
+
+
+def out_dir(path: Path, option: str = "--out") -> Path:
+    """The folder for a command's pictures: made if missing; anything else there is an error."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OptionError(
+            f"{option} must name a folder that can be made or written, actual value: {str(path)!r} "
+            f"({error.strerror or error})"
+        ) from None
+    if not path.is_dir():
+        raise OptionError(f"{option} must name a folder, actual value: {str(path)!r} (a file)")
+    return path

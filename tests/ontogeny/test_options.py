@@ -1,0 +1,69 @@
+"""Every command refuses bad options the same way: one line naming the rule, exit 2, nothing written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ontogeny.cli import main
+
+COMMANDS = ("sim", "perceive", "learn", "demo")
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (
+            ["--seconds", "nan"],
+            "--seconds must be a positive number of seconds up to 1e+06, actual value: nan",
+        ),
+        (
+            ["--seconds", "1e308"],
+            "--seconds must be a positive number of seconds up to 1e+06, actual value: 1e+308",
+        ),
+        (["--seed", "-1"], "--seed must be a whole number from 0 to 2**63 - 1, actual value: -1"),
+        (
+            ["--seed", "99999999999999999999999"],
+            "--seed must be a whole number from 0 to 2**63 - 1, actual value: 99999999999999999999999",
+        ),
+    ],
+)
+def test_bad_numbers_are_refused_before_any_work(command, option, message, tmp_path: Path, capsys):
+    db = tmp_path / "kb.db"
+    extra = ["--db", f"sqlite:///{db}"] if command in ("learn", "demo") else []
+    out = [] if command == "learn" else ["--out", str(tmp_path / "out")]
+    assert main([command, *option, *extra, *out]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {message}\n"
+    assert not db.exists() and not (tmp_path / "out").exists(), "nothing is written"
+
+
+@pytest.mark.parametrize("command", ("sim", "perceive", "demo"))
+def test_an_out_that_is_a_file_is_refused(command, tmp_path: Path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("keep me")
+    assert main([command, "--seconds", "1", "--out", str(afile)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(
+        f"error: --out must name a folder that can be made or written, actual value: '{afile}'"
+    )
+    assert afile.read_text() == "keep me"
+
+
+def test_the_demo_adds_to_a_knowledge_base_and_deletes_nothing(tmp_path: Path, capsys):
+    url = f"sqlite:///{tmp_path / 'kb.db'}"
+    assert main(["learn", "--scenario", "empty-room", "--seconds", "1", "--db", url]) == 0
+    assert main(["demo", "--seconds", "12", "--out", str(tmp_path / "out"), "--db", url]) == 0
+    out = capsys.readouterr().out
+    assert "3. ask" in out and "4. tell" in out
+    assert main(["sql", "--json", "--db", url, "SELECT source FROM runs ORDER BY id"]) == 0
+    assert '"empty-room"' in capsys.readouterr().out, (
+        "the run learned before the demo is still there"
+    )
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == [
+        "demo-world.png",
+        "perceive-recycle-bin-frame.png",
+        "perceive-recycle-bin-map.png",
+    ]
