@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import difflib
 import re
+from copy import copy
 from functools import cache
 from importlib import resources
 
-from lark import Lark, Token, Transformer, UnexpectedInput, v_args
+from lark import Lark, Token, Transformer, Tree, UnexpectedInput, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
 from lark.tree import Meta
 
@@ -268,11 +269,13 @@ def _syntax_error(text: str, error: UnexpectedInput) -> GoalSyntaxError:
     before = text[:pos].rsplit("\n", 1)[-1]
     before_words = _WORD.findall(before.split("#", 1)[0])
     prev = before_words[-1] if before_words else ""
-    expected = _expected(error)
     try:
+        expected = _expected(error)
         message = _message(text, error, got, prev, expected)
     except Exception:  # the error message must never itself fail: fall back to the plain form
-        message = _generic(got, prev, expected, isinstance(error, UnexpectedCharacters))
+        message = _generic(
+            got, prev, _lark_expected(error), isinstance(error, UnexpectedCharacters)
+        )
     return GoalSyntaxError(message, line=line, column=column, context=context)
 
 
@@ -323,6 +326,60 @@ def _got(text: str, error: UnexpectedInput, pos: int) -> str:
 
 
 def _expected(error: UnexpectedInput) -> set[str]:
+    """The terminals that could come next, as the parser state says (not the lexer's guess)."""
+    if isinstance(error, UnexpectedCharacters) and error.state is not None:
+        # The contextual lexer allows what the merged LALR state might take ('face box' shares its
+        # state with 'place box', so 'at' would be allowed); only feeding each terminal to the
+        # parser tells what this sentence can take next.
+        return _accepts(error.state) - {"WS", "COMMENT"}
+    return _lark_expected(error)
+
+
+def _accepts(state: object) -> set[str]:
+    """The terminals the parser ``state`` would shift (after its reductions), as lark's ``accepts``."""
+    conf = copy(state.parse_conf)  # type: ignore[attr-defined]
+    conf.callbacks = {}  # no tree building while trying
+    accepted = set()
+    for name in conf.parse_table.states[state.position]:  # type: ignore[attr-defined]
+        if not name.isupper():
+            continue
+        trial = state.copy(deepcopy_values=False)  # type: ignore[attr-defined]
+        trial.parse_conf = conf
+        try:
+            trial.feed_token(Token(name, ""), is_end=name == "$END")
+        except UnexpectedInput:
+            continue
+        accepted.add(name)
+    return accepted
+
+
+def _goal_verb(error: UnexpectedInput) -> str | None:
+    """The command that begins the goal the error is in ('face', 'place', 'define', ...), if any.
+
+    The goal starts after the last ';', line break or 'then' on the parser's value stack, and its
+    first value is the command's token (or the ``verb`` rule's tree for place/put/move/push).
+    """
+    state = getattr(error, "state", None)
+    stack = getattr(state, "value_stack", None)
+    if not stack:
+        return None
+    start = 0
+    for i in range(len(stack) - 1, -1, -1):
+        value = stack[i]
+        if isinstance(value, Token) and value.type in ("_SEP", "_THEN"):
+            start = i + 1
+            break
+    if start >= len(stack):
+        return None
+    head = stack[start]
+    if isinstance(head, Tree) and head.data == "verb" and head.children:
+        head = head.children[0]
+    if isinstance(head, Token) and str(head).lower() in COMMANDS:
+        return str(head).lower()
+    return None
+
+
+def _lark_expected(error: UnexpectedInput) -> set[str]:
     if isinstance(error, UnexpectedToken):
         names = set(error.accepts or error.expected)
     elif isinstance(error, UnexpectedCharacters):
@@ -387,11 +444,26 @@ def _message(text: str, error: UnexpectedInput, got: str, prev: str, expected: s
                 "names of several words are joined by hyphens, "
                 f"such as '{prev}-{got}', not '{prev} {got}'"
             )
+    verb = _goal_verb(error)
+    is_token = isinstance(error, UnexpectedToken)
+    if is_token and verb in _TAKES and error.token.type in ("AT", "TO", "IN"):
+        # Without this, 'face box at center' would match the state of 'face bin within 5'.
+        return _TAKES[verb]
     if isinstance(error, UnexpectedToken | UnexpectedEOF) and error.state is not None:
         label = _match_examples(error)
         if label is not None:
             return label.format(prev=prev, got=got)
     return _generic(got, prev, expected, isinstance(error, UnexpectedCharacters))
+
+
+# What a goal that takes no place takes, said when it is given one ('face box at center').
+_TAKES = {
+    "face": "'face' takes an object only, such as 'face recycle-bin'",
+    "approach": (
+        "'approach' takes an object and a distance only, such as "
+        "'approach recycle-bin within 50 cm'"
+    ),
+}
 
 
 def _close_keywords(word: str, keywords: set[str]) -> list[str]:
@@ -433,8 +505,10 @@ def _generic(got: str, prev: str, expected: set[str], stray: bool = False) -> st
         what = "a unit ('m', 'cm' or 'mm') or " + _END
     elif "_WITHIN" in expected:
         what = "'within' and a distance, or " + _END
-    elif "_THEN" in expected or "$END" in expected:
+    elif "_THEN" in expected:
         what = _END
+    elif "$END" in expected or "_SEP" in expected:  # after a 'define', which 'then' cannot follow
+        what = "';' or the end of the line"
     elif "NUMBER" in expected and "NAME" in expected:
         what = "a number for the coordinate"
     elif "NUMBER" in expected:

@@ -112,6 +112,11 @@ def test_distances_convert_to_metres() -> None:
 
 # --- syntax errors ------------------------------------------------------------------------------
 
+FACE_ONLY = "'face' takes an object only, such as 'face recycle-bin'"
+APPROACH_ONLY = (
+    "'approach' takes an object and a distance only, such as 'approach recycle-bin within 50 cm'"
+)
+
 SYNTAX_ERRORS = [
     ("plase recycle-bin at center", 1, 1, "unknown command 'plase'; did you mean 'place'?"),
     ("PLASE recycle-bin at center", 1, 1, "unknown command 'PLASE'; did you mean 'place'?"),
@@ -200,6 +205,49 @@ SYNTAX_ERRORS = [
     ),
     ("face bin bin", 1, 10, "expected 'then', ';' or the end of the line after 'bin'"),
     ("place bin at center of the", 1, 27, "expected 'room' after 'the'"),
+    # The verb decides: 'face box' shares its LALR state with 'place box', which takes a place.
+    ("face box at center", 1, 10, "'face' takes an object only, such as 'face recycle-bin'"),
+    ("face the tracker 7 to (1, 2)", 1, 20, FACE_ONLY),
+    ("approach box in dock", 1, 14, APPROACH_ONLY),
+    ("approach box within 5 at dock", 1, 23, APPROACH_ONLY),
+    ("face a then approach b at c", 1, 24, APPROACH_ONLY),
+    (
+        "face box $",
+        1,
+        10,
+        "unexpected character '$'; expected 'then', ';' or the end of the line after 'box'",
+    ),
+    (
+        "face a;\nface box %",
+        2,
+        10,
+        "unexpected character '%'; expected 'then', ';' or the end of the line after 'box'",
+    ),
+    (
+        "approach box $",
+        1,
+        14,
+        "unexpected character '$'; expected 'within' and a distance, or 'then', ';' or the end of "
+        "the line after 'box'",
+    ),
+    (
+        "place box $",
+        1,
+        11,
+        "unexpected character '$'; expected 'at', 'to' or 'in' and a place after 'box'",
+    ),
+    (
+        "define place dock at (1, 2) $",
+        1,
+        29,
+        "unexpected character '$'; expected ';' or the end of the line after ')'",
+    ),
+    (
+        "define place dock at (1, 2) then face x",
+        1,
+        29,
+        "expected ';' or the end of the line after ')'",
+    ),
 ]
 
 
