@@ -9,7 +9,29 @@ from typing import Annotated
 import typer
 
 from dsl import Names
+from kb.errors import OntogenyError
 from kb.ontology import PerceptGoal
+
+
+def read_goals_file(path: Path) -> str:
+    """The text of a goals file, which must exist and be UTF-8.
+
+    Raises:
+        OntogenyError: the file cannot be read, or a byte of it is not UTF-8 (its offset and line).
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise OntogenyError(f"cannot read the goals file {path}: {reason}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        raise OntogenyError(
+            f"the goals file {path} is not UTF-8 text: byte 0x{data[error.start]:02x} at offset "
+            f"{error.start} (line {line}) cannot be decoded; save it as UTF-8"
+        ) from None
 
 
 def goal_to_json(goal: PerceptGoal) -> dict[str, object]:
@@ -43,9 +65,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
         file: Annotated[
             Path | None,
-            typer.Option(
-                "-f", "--file", help="Read the sentences from a file.", exists=True, dir_okay=False
-            ),
+            typer.Option("-f", "--file", help="Read the sentences from a file (UTF-8)."),
         ] = None,
         db: Annotated[
             str | None,
@@ -60,7 +80,7 @@ def register(app: typer.Typer) -> None:
 
         if (text is None) == (file is None):
             raise typer.BadParameter("give the sentences as TEXT or with -f FILE (one of them)")
-        source = text if text is not None else file.read_text(encoding="utf-8")  # type: ignore[union-attr]
+        source = text if file is None else read_goals_file(file)
         script = parse(source)
         names = names_from_db(db) if db is not None else None
         sentences = compile_sentences(script, names)

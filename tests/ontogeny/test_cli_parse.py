@@ -126,3 +126,28 @@ def test_a_missing_knowledge_base_is_exit_2(
     code, _, err = run(capsys, "--db", f"sqlite:///{missing}", "face x")
     assert code == 2 and err.startswith("error: no knowledge base at")
     assert not missing.exists()
+
+
+def test_a_file_that_is_not_utf8_is_one_message_naming_the_byte(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = tmp_path / "latin1.goals"
+    path.write_bytes("face bin\nplace caf\u00e9 at center\n".encode("latin-1"))
+    code, out, err = run(capsys, "-f", str(path))
+    assert (code, out) == (2, "")
+    assert err == (
+        f"error: the goals file {path} is not UTF-8 text: byte 0xe9 at offset 18 (line 2) "
+        "cannot be decoded; save it as UTF-8\n"
+    )
+
+
+def test_a_missing_or_unreadable_file_is_one_message(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    missing = tmp_path / "none.goals"
+    code, out, err = run(capsys, "-f", str(missing))
+    assert (code, out) == (2, "")
+    assert err == f"error: cannot read the goals file {missing}: No such file or directory\n"
+    code, _, err = run(capsys, "-f", str(tmp_path))
+    assert code == 2
+    assert err == f"error: cannot read the goals file {tmp_path}: Is a directory\n"
