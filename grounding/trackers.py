@@ -1,15 +1,20 @@
 """Trackers: snapshots associated over time by their circles; a tracker ends without a clear successor.
 
-A live tracker's last circle (centre c, radius r) *claims* a new snapshot (c', r') when
-``|c - c'| <= max(r, r') + margin * (1 + missed)``: the new centre lies within the old circle, or
-the old within the new, give or take how far an object moves in a tick (the margin widens with
-each tick the tracker went unseen). A cross claim is explained away: a tracker's claim on a
-snapshot is dropped when the tracker has a nearer snapshot and the snapshot a nearer tracker
-(centre distances). Then, per tick:
+A live tracker *claims* a new snapshot (c', r') when ``|c - c'| <= max(R, r') + margin * (1 +
+missed)``, with c its last snapshot's centre and R its *size*, the largest radius any of its
+snapshots had: the new centre lies within the tracker's circle, or the old within the new, give or
+take how far an object moves in a tick (the margin widens with each tick the tracker went unseen).
+The size, not the last radius, because a snapshot's circle encloses only the part of the object in
+view: when part of it leaves view (the edge of the field of view sweeping over it, a face seen
+end-on as the robot turns beside it) the visible part shrinks and its centre jumps along the
+object, by up to the object's size, while the object itself has not moved.
+
+A cross claim is explained away: a tracker's claim on a snapshot is dropped when the tracker has
+a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, per tick:
 
 - a tracker claiming exactly one snapshot that no other tracker claims continues with it;
 - a tracker claiming several snapshots that nothing else claims, which together still fit its
-  circle (grown by the margin), sees one object in fragments (a face seen at a grazing angle, a
+  size (grown by the margin), sees one object in fragments (a face seen at a grazing angle, a
   lost beam): they are joined into one snapshot;
 - otherwise a tracker claiming several snapshots ends (``EndReason.SPLIT``): which one it is, is
   ambiguous;
@@ -86,6 +91,7 @@ class _Track:
     tracker: Tracker
     last: Snapshot
     missed: int = 0
+    size: float = 0.0  # the largest radius of its snapshots: a lower bound of the object's
 
 
 class Trackers:
@@ -108,7 +114,7 @@ class Trackers:
 
     def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
         (ax, ay), (bx, by) = track.last.center, snapshot.center
-        reach = max(track.last.radius, snapshot.radius) + self.config.margin * (1 + track.missed)
+        reach = max(track.size, snapshot.radius) + self.config.margin * (1 + track.missed)
         return math.hypot(ax - bx, ay - by) <= reach
 
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
@@ -148,7 +154,7 @@ class Trackers:
 
     def _fuse(self, ids: list[int], snapshots: tuple[Snapshot, ...]) -> tuple[Snapshot, ...] | None:
         """Join the fragments of one object: snapshots that only one tracker claims and that
-        together still fit its circle (grown by the margin). None when there is nothing to join."""
+        together still fit its size (grown by the margin). None when there is nothing to join."""
         claims, claimants = self._claims_of(ids, snapshots)
         groups = []
         for i in ids:
@@ -157,7 +163,7 @@ class Trackers:
                 continue
             track = self._live[i]
             fused = fuse_snapshots([snapshots[k] for k in mine])
-            if fused.radius <= track.last.radius + self.config.margin * (1 + track.missed):
+            if fused.radius <= track.size + self.config.margin * (1 + track.missed):
                 groups.append((set(mine), fused))
         if not groups:
             return None
@@ -195,6 +201,7 @@ class Trackers:
                 assigned[mine[0]] = i
                 track.last = snapshots[mine[0]]
                 track.missed = 0
+                track.size = max(track.size, track.last.radius)
             else:
                 track.missed += 1
                 if track.missed > self.config.grace_ticks:
@@ -209,7 +216,7 @@ class Trackers:
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
-                self._live[tid] = _Track(tracker, snapshot)
+                self._live[tid] = _Track(tracker, snapshot, size=snapshot.radius)
                 started.append(tracker)
             tagged = _tagged(snapshot, tid)
             if tid is not None:

@@ -6,10 +6,15 @@ simulated once.
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
+from grounding.pipeline import PerceptionConfig
+from grounding.scan import ScanSpec
 from kb.ontology import EndReason
 from ontogeny.experiments.perception import MIN_BEAMS, run_perception
+from sim.lidar import LidarConfig
 from sim.scenario import scenario_from_dict
 
 # The experimenter at work: objects placed, removed and moved around the robot while it babbles.
@@ -68,6 +73,23 @@ def test_recycle_bin_detection_identity_and_percepts(recycle_bin) -> None:
     assert score.spurious_trackers == 0
     assert score.angle_within_1deg_share >= 0.95
     assert score.dist_within_2cm_share >= 0.95
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6])
+def test_one_bin_one_tracker_per_view_over_ten_minutes(seed: int) -> None:
+    # Ten minutes of babbling around the bin, the robot often touching it and turning beside it
+    # at the edge of its view (seed 5 at 533 s: the part in view jumped along the bin).
+    run = run_perception("recycle-bin", 600.0, seed=seed)
+    score = run.score
+    assert score.detection_pairs > 1000
+    assert score.detection_recall >= 0.99
+    assert score.placements == 0 or score.placement_latency_max_ticks <= 2
+    assert score.spurious_trackers == 0
+    assert score.id_switches == 0
+    # One object: a tracker of it never ends in a split or a merge.
+    reasons = {t.end_reason for t in run.trackers}
+    assert reasons <= {EndReason.NO_SUCCESSOR, EndReason.END_OF_RUN}, reasons
 
 
 def test_experimenter_placements_are_found_within_two_ticks(experimenter) -> None:
@@ -139,3 +161,21 @@ def test_same_seed_same_run_bit_for_bit() -> None:
     assert [p.percepts for p in a.frames] == [p.percepts for p in b.frames]
     c = run_perception("recycle-bin", 15.0, seed=5)
     assert c.estimated.tobytes() != a.estimated.tobytes()
+
+
+def test_percepts_are_scored_along_the_scans_own_bearings() -> None:
+    # Another laser layout than the default 181 one-degree beams: 241 beams, 0.75 degrees apart.
+    # The true dist is cast along the frame's bearings; an assumed layout would cast past the bin.
+    n, step = 241, math.radians(0.75)
+    layout = {"n_beams": n, "angle_min": -step * (n - 1) / 2, "angle_increment": step}
+    run = run_perception(
+        "recycle-bin",
+        30.0,
+        config=PerceptionConfig(scan=ScanSpec(**layout)),
+        world_options={"lidar": LidarConfig(**layout)},
+    )
+    score = run.score
+    assert score.detection_pairs > 100
+    assert score.detection_recall >= 0.99
+    assert score.dist_within_2cm_share >= 0.95
+    assert score.angle_within_1deg_share >= 0.95
