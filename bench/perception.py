@@ -12,7 +12,8 @@ On one core:
   identity, percepts) and one in ``empty-room`` (spurious trackers per 10,000 scans);
 - real data: the pipeline on ``../shared/data/loop5.log`` through ``sim.replay.Replay``, with
   ``grounding.occupancy.ConsistencyMeter``: the map's consistency (static endpoints within one cell
-  of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings.
+  of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings;
+  ``loop5_scans_per_s`` is the pipeline's alone, the meter's time per scan is ``loop5_meter_us``.
 
     python bench/perception.py            # figures as text
     python bench/perception.py --json     # one JSON object
@@ -132,11 +133,13 @@ def loop5(figures: Path | None) -> dict[str, float | int | None]:
     wall = time.perf_counter() - t0
     if figures is not None:
         _loop5_figure(perception, path, figures / "loop5_map.png")
+    # the meter's own time is not the pipeline's
     return {
         "loop5_consistency": meter.consistency,
         "loop5_dynamic_share": meter.dynamic_share,
         "loop5_scans": meter.scans,
-        "loop5_scans_per_s": meter.scans / wall,
+        "loop5_scans_per_s": meter.scans / (wall - meter.seconds),
+        "loop5_meter_us": 1e6 * meter.seconds / meter.scans,
         "loop5_grid_cells": int(perception.grid.log_odds.size),
     }
 

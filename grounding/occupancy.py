@@ -6,6 +6,25 @@ the paper's mark (Modayil & Kuipers, "Formation of Trackers"): a boolean per cel
 cell's log-odds falls below a strong threshold and never reset. A reading whose endpoint lands in
 such a cell violates the static world and is dynamic.
 
+Log-odds assume a cell is wholly full or empty and its beams independent. A 2 cm chair leg fills
+part of a 5 cm cell, beams passing beside it drive its log-odds down while others keep ending on
+it, and at 3 m a leg can fall between two beams; a face seen edge-on hides along the beams that
+graze it. Once such a cell was ever-clear, the readings on it were dynamic, never again integrated
+as hits, and the leg became a tracker for good (13 to 64 trackers in 300 s of ``clutter``, where
+nothing moves). So the mark asks for more than low log-odds:
+
+- no cell of its 3 x 3 reflects: at most ``max_reflection`` of the beams that recently observed
+  each ended in it (Thrun et al.'s reflection rate, with forgetting, so the cells of an object
+  taken away do become ever-clear once beams cross them);
+- beyond ``dense_range`` (4 m), where beams lie 7 cm apart or more, it was seen free along two
+  lines at least ``min_spread`` apart (not only edge-on, not only between the same two beams);
+  nearer, one line suffices, so a robot standing still sees the space around it clear.
+
+From one spot, a cell crossed beside a thin leg between two beams is no different from clear
+floor, and the experimenter may put an object on floor seen so (``push`` needs such cells up to
+about 3.5 m away): between 2.3 m (where 1-degree beams lie 4 cm apart) and ``dense_range`` a leg
+can still turn ever-clear when the robot stands still at the start.
+
 Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 [ymin + j*res, ymin + (j+1)*res)``; arrays are indexed ``[i, j]`` (x first), so draw them with
 ``imshow(a.T, origin="lower", extent=grid.extent)``. Cell boundaries lie on the global lattice
@@ -13,9 +32,10 @@ Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 
 Extent and memory: by default the grid starts as ``initial_size`` metres around ``center`` and grows
 (by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; it costs about
-54 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, two bools, six
-float32 endpoint moments and a four-float32 surface patch), so the sim's room (16 x 16 m first
-grid) takes 0.1 M cells (5.5 MB) and loop5's 39 x 39 m building 0.6 M cells (33 MB).
+62 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, two bools, six
+float32 endpoint moments, a four-float32 surface patch and two float32 reflection counts), so the
+sim's room (16 x 16 m first grid) takes 0.1 M cells (6.4 MB) and loop5's 39 x 39 m building 0.6 M
+cells (38 MB).
 ``max_cells`` bounds it. A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
 Beams that read ``range_max`` or more are no-returns: they neither clear nor mark (a dropout in
@@ -35,6 +55,7 @@ the localizer matches readings to these lines, not to cell centres.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numba
@@ -67,6 +88,22 @@ class GridConfig:
         occupied_threshold: a cell is occupied when its log-odds exceeds this.
         clear_threshold: a cell is marked ever-clear when its log-odds falls below this
             (the paper's "believed clear with high confidence"; -3 is p < 0.05).
+        max_reflection: a cell is marked ever-clear only while at most this share of the beams
+            that recently observed it ended in it (see ``reflection_memory``). The log-odds
+            treat a cell as wholly full or empty, but a chair leg (2 cm) fills a fraction of a
+            5 cm cell: the beams passing beside it drive its log-odds down although it keeps
+            reflecting, and once ever-clear its readings would be dynamic, never again integrated
+            as hits. A cell of free space reflects nothing. 1 turns the test off.
+        reflection_memory: the reflection counts forget with factor ``1 - 1 / reflection_memory``
+            per observation of the cell (about that many recent beams count), so the cells of an
+            object taken away do become ever-clear once enough beams have crossed them.
+        min_spread: a cell farther than ``dense_range`` from the laser is marked ever-clear only
+            once beams crossed it along two lines at least this far apart in direction, rad:
+            there the beams lie far apart (7 cm at 4 m for 1-degree beams), and a leg between
+            two of them, or a face seen edge-on, may hide in a cell they cross.
+            0 turns it off.
+        dense_range: see ``min_spread``, m. Nearer, one line suffices (so a robot standing still
+            still sees the space around it clear).
         hit_margin: a static beam clears its ray up to this far short of its endpoint, m,
             plus ``grazing_cells * resolution / sin(incidence)`` (at most ``max_margin``), where
             the incidence is the angle between the beam and the surface through its
@@ -93,6 +130,10 @@ class GridConfig:
     l_max: float = 4.0
     occupied_threshold: float = 0.0
     clear_threshold: float = -3.0
+    max_reflection: float = 0.05
+    reflection_memory: float = 20.0
+    min_spread: float = 0.1
+    dense_range: float = 4.0
     hit_margin: float = 0.05
     grazing_cells: float = 1.5
     max_margin: float = 1.0
@@ -118,6 +159,14 @@ class GridConfig:
                 f"< l_max, actual values: {self.l_min}, {self.clear_threshold}, "
                 f"{self.occupied_threshold}, {self.l_max}"
             )
+        if not 0.0 <= self.max_reflection <= 1.0:
+            raise ValueError(
+                f"max_reflection must be in [0, 1], actual value: {self.max_reflection}"
+            )
+        if not self.reflection_memory >= 1.0:
+            raise ValueError(
+                f"reflection_memory must be >= 1, actual value: {self.reflection_memory}"
+            )
         if self.hit_margin < 0 or self.dynamic_margin < 0:
             raise ValueError(
                 "hit_margin and dynamic_margin must be >= 0, actual values: "
@@ -141,10 +190,11 @@ class GridConfig:
 
 
 @numba.njit(cache=True)
-def _bump(
-    log_odds, ever_clear, surface_dirty, i, j, delta, l_min, l_max, occ_thr, clear_thr, flips, nflip
-):
-    """Adds ``delta`` to one cell, clamps, marks ever-clear, records an occupied-state flip."""
+def _bump(log_odds, surface_dirty, i, j, delta, l_min, l_max, occ_thr, flips, nflip):
+    """Adds ``delta`` to one hit cell, clamps, records an occupied-state flip.
+
+    A hit never marks a cell ever-clear: it has just reflected a beam.
+    """
     before = log_odds[i, j]
     after = before + delta
     if after < l_min:
@@ -152,8 +202,6 @@ def _bump(
     elif after > l_max:
         after = l_max
     log_odds[i, j] = after
-    if after < clear_thr:
-        ever_clear[i, j] = True
     if (before > occ_thr) != (after > occ_thr):
         _flag_around(surface_dirty, i, j)
         if nflip < flips.shape[0]:
@@ -169,6 +217,17 @@ def _flag_around(flags, ci, cj):
     for i in range(max(ci - 1, 0), min(ci + 2, flags.shape[0])):
         for j in range(max(cj - 1, 0), min(cj + 2, flags.shape[1])):
             flags[i, j] = True
+
+
+@numba.njit(cache=True, inline="always")
+def _quiet(reflect, ci, cj, max_reflection):
+    """Whether no cell of the 3 x 3 around (ci, cj) recently reflected more than
+    ``max_reflection`` of the beams that observed it."""
+    for i in range(max(ci - 1, 0), min(ci + 2, reflect.shape[0])):
+        for j in range(max(cj - 1, 0), min(cj + 2, reflect.shape[1])):
+            if reflect[i, j, 0] > max_reflection * reflect[i, j, 1]:
+                return False
+    return True
 
 
 @numba.njit(cache=True)
@@ -215,6 +274,7 @@ def integrate_scan(
     hit_stamp,
     moments,
     surface_dirty,
+    reflect,
     max_count,
     stamp,
     xmin,
@@ -233,27 +293,34 @@ def integrate_scan(
     l_max,
     occ_thr,
     clear_thr,
+    decay,
+    max_reflection,
+    min_spread,
+    dense_range,
     hit_margin,
     grazing_cells,
     max_margin,
     dynamic_margin,
     flips,
-    hits,
 ):
     """Integrates one scan into the grid in place (Amanatides-Woo traversal); returns the flip count.
 
     Static endpoints are marked first and stamped with ``stamp`` in ``hit_stamp``; a cell hit by
-    this scan is not cleared by this scan's other beams. ``flips`` (int64 (cap, 2)) receives the
-    cells whose occupied state changed (possibly twice); a return value above its capacity means
-    some were not recorded. ``hits`` (int64 (n, 2)) receives the static endpoints' cells, the
-    function returning (flip count, hit count). The surface patches near every hit cell and
-    every flipped cell are flagged in ``surface_dirty`` for refitting.
+    this scan is not cleared by this scan's other beams. ``reflect`` (float32 (nx, ny, 3), see
+    ``OccupancyGrid.reflections``) holds each cell's forgetting counts of reflections and of beams
+    (hits plus passes), each multiplied by ``decay`` whenever the cell is observed, and the lines
+    it was crossed along. A crossed cell becomes ever-clear when its log-odds is below
+    ``clear_thr``, it was crossed within ``dense_range`` of the laser or along lines at least
+    ``min_spread`` apart, and no cell of its 3 x 3 reflected more than ``max_reflection`` of its
+    beams. ``flips``
+    (int64 (cap, 2)) receives the cells whose occupied state changed (possibly twice); a return
+    value above its capacity means some were not recorded. The surface patches near every hit cell
+    and every flipped cell are flagged in ``surface_dirty`` for refitting.
     """
     nx = log_odds.shape[0]
     ny = log_odds.shape[1]
     n = ranges.shape[0]
     nflip = 0
-    nhit = 0
     cap = flips.shape[0]
     gx0 = (ox - xmin) / res
     gy0 = (oy - ymin) / res
@@ -272,6 +339,10 @@ def integrate_scan(
         ex[b] = ox + dx[b] * r
         ey[b] = oy + dy[b] * r
         hit_ok[b] = valid[b] and static[b]
+    dense2 = (dense_range / res) ** 2
+    orient = np.empty(n)
+    for b in range(n):
+        orient[b] = (heading + bearings[b]) % math.pi
     margins = _free_margins(ex, ey, hit_ok, dx, dy, hit_margin, res, grazing_cells, max_margin, 0.3)
     for b in range(n):
         if hit_ok[b]:
@@ -279,9 +350,6 @@ def integrate_scan(
             je = int(math.floor((ey[b] - ymin) / res))
             if 0 <= ie < nx and 0 <= je < ny:
                 hit_stamp[ie, je] = stamp
-                hits[nhit, 0] = ie
-                hits[nhit, 1] = je
-                nhit += 1
                 _flag_around(surface_dirty, ie, je)
                 # where in the cell the surface lies, for sub-cell matching
                 u = ex[b] - (xmin + ie * res)
@@ -296,10 +364,12 @@ def integrate_scan(
                 mo[3] += u * u
                 mo[4] += u * v
                 mo[5] += v * v
+                # the cell reflected: its (forgetting) share of reflected beams rises
+                reflect[ie, je, 0] = decay * reflect[ie, je, 0] + 1.0
+                reflect[ie, je, 1] = decay * reflect[ie, je, 1] + 1.0
                 nflip = _bump(
-                    log_odds, ever_clear, surface_dirty, ie, je, l_occ, l_min, l_max, occ_thr, clear_thr,
-                    flips, nflip,
-                )  # fmt: skip
+                    log_odds, surface_dirty, ie, je, l_occ, l_min, l_max, occ_thr, flips, nflip
+                )
     for b in range(n):
         if not valid[b]:
             continue
@@ -329,12 +399,40 @@ def integrate_scan(
             t_dy = abs(1.0 / ddy)
         n_steps = abs(i_end - i) + abs(j_end - j)
         for _ in range(n_steps + 1):
-            # most cells a beam crosses are clear already: test the clamp before the stamp
-            if 0 <= i < nx and 0 <= j < ny and log_odds[i, j] > l_min and hit_stamp[i, j] != stamp:
+            # most cells a beam crosses are ever-clear at the clamp already and quiet, with
+            # nothing left to learn: test that before the stamp (a loud one must keep forgetting,
+            # or it would keep its neighbours from the mark for good)
+            if (
+                0 <= i < nx
+                and 0 <= j < ny
+                and (
+                    log_odds[i, j] > l_min
+                    or not ever_clear[i, j]
+                    or reflect[i, j, 0] > max_reflection * reflect[i, j, 1]
+                )
+                and hit_stamp[i, j] != stamp
+            ):
                 before = log_odds[i, j]
                 after = max(before + l_free, l_min)
                 log_odds[i, j] = after
-                if after < clear_thr:
+                reflect[i, j, 0] *= decay
+                reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
+                seen = reflect[i, j, 2]
+                ci = i + 0.5 - gx0
+                cj = j + 0.5 - gy0
+                if ci * ci + cj * cj <= dense2:
+                    reflect[i, j, 2] = -1.0  # seen from near, where beams lie densely
+                elif seen == 0.0:
+                    reflect[i, j, 2] = orient[b] + 1.0  # the first line it was seen free along
+                elif seen > 0.0:
+                    d = abs(orient[b] + 1.0 - seen)
+                    if min(d, math.pi - d) > min_spread:
+                        reflect[i, j, 2] = -1.0  # seen free along two different lines
+                if (
+                    after < clear_thr
+                    and reflect[i, j, 2] < 0.0
+                    and _quiet(reflect, i, j, max_reflection)
+                ):
                     ever_clear[i, j] = True
                 if before > occ_thr and after <= occ_thr:
                     # the surface is gone: forget where it was
@@ -351,7 +449,7 @@ def integrate_scan(
             else:
                 t_max_y += t_dy
                 j += step_j
-    return nflip, nhit
+    return nflip
 
 
 @numba.njit(cache=True)
@@ -459,6 +557,23 @@ def _stamp_occupied(field, cells, n, res, max_dist):
                     field[i, j] = d if d < max_dist else max_dist
 
 
+@numba.njit(cache=True)
+def _near_occupied(xy, log_odds, occ_thr, xmin, ymin, res, cells):
+    """Per point: is a cell within ``cells`` (Chebyshev) of its cell occupied? Only the blocks
+    around the points are read (the whole grid is 0.6 M cells on loop5)."""
+    nx = log_odds.shape[0]
+    ny = log_odds.shape[1]
+    out = np.zeros(xy.shape[0], dtype=np.bool_)
+    for k in range(xy.shape[0]):
+        ci = int(math.floor((xy[k, 0] - xmin) / res))
+        cj = int(math.floor((xy[k, 1] - ymin) / res))
+        for i in range(max(ci - cells, 0), min(ci + cells + 1, nx)):
+            for j in range(max(cj - cells, 0), min(cj + cells + 1, ny)):
+                if log_odds[i, j] > occ_thr:
+                    out[k] = True
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 
 
@@ -495,35 +610,23 @@ class OccupancyGrid:
         self.ever_clear = np.zeros((nx, ny), dtype=np.bool_)
         self._hit_stamp = np.zeros((nx, ny), dtype=np.int32)
         self.moments = np.zeros((nx, ny, 6), dtype=np.float32)
+        """Per cell: count, sums of u, v, u^2, uv, v^2 of its static endpoints (u, v: offsets
+        from the cell's lower-left corner, m); where in the cell the surface lies."""
         self.surfaces = np.full((nx, ny, 4), np.nan, dtype=np.float32)
         """Per cell: the surface patch fitted to the endpoints of the occupied 3 x 3 around it
         (mean u, mean v, normal x, normal y); a zero normal is a point-like patch (see
         ``fit_surface``), a NaN mean no patch. Refitted lazily: read it through ``surface_of``."""
         self.surface_dirty = np.zeros((nx, ny), dtype=np.bool_)
-        self._hits = np.zeros((0, 2), dtype=np.int64)
-        """Per cell: count, sums of u, v, u^2, uv, v^2 of its static endpoints (u, v: offsets
-        from the cell's lower-left corner, m); where in the cell the surface lies."""
+        self.reflections = np.zeros((nx, ny, 3), dtype=np.float32)
+        """Per cell: the forgetting counts of the static endpoints in it and of all beams that
+        observed it (endpoints plus passes), each multiplied by ``1 - 1 / reflection_memory`` at
+        every observation (their ratio is the cell's recent reflection rate); and the lines it
+        was seen free along: 0 none yet, 1 + the first line's direction (mod pi, rad), or -1
+        once a second line at least ``min_spread`` away crossed it."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
         self._flips = np.zeros((4096, 2), dtype=np.int64)
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
         self.n_updates = 0
-
-    def copy(self) -> OccupancyGrid:
-        """An independent copy (the map as it is now, e.g. to score the next scan against)."""
-        new = object.__new__(OccupancyGrid)
-        new.__dict__.update(self.__dict__)
-        for name in (
-            "log_odds",
-            "ever_clear",
-            "_hit_stamp",
-            "moments",
-            "surfaces",
-            "_field",
-            "_flips",
-            "_hits",
-        ):
-            setattr(new, name, getattr(self, name).copy())
-        return new
 
     # -- geometry --------------------------------------------------------------------------
 
@@ -581,16 +684,11 @@ class OccupancyGrid:
 
     def near_occupied_at(self, xy: np.ndarray, cells: int = 1) -> np.ndarray:
         """Whether an occupied cell lies within ``cells`` cells (Chebyshev) of each point's cell."""
-        base = self.world_to_cell(xy)
-        occ = self.occupied()
-        nx, ny = occ.shape
-        out = np.zeros(len(base), dtype=np.bool_)
-        for di in range(-cells, cells + 1):
-            for dj in range(-cells, cells + 1):
-                c = base + (di, dj)
-                inside = (c[:, 0] >= 0) & (c[:, 0] < nx) & (c[:, 1] >= 0) & (c[:, 1] < ny)
-                out[inside] |= occ[c[inside, 0], c[inside, 1]]
-        return out
+        xy = np.ascontiguousarray(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
+        xmin, ymin = self.origin
+        return _near_occupied(
+            xy, self.log_odds, self.config.occupied_threshold, xmin, ymin, self.resolution, cells
+        )
 
     # -- updating --------------------------------------------------------------------------
 
@@ -632,6 +730,7 @@ class OccupancyGrid:
             ("moments", 0.0),
             ("surfaces", np.nan),
             ("surface_dirty", False),
+            ("reflections", 0.0),
         ):
             old = getattr(self, name)
             new = np.full((nx, ny, *old.shape[2:]), fill, dtype=old.dtype)
@@ -687,15 +786,14 @@ class OccupancyGrid:
         c = self.config
         xmin, ymin = self.origin
         self.n_updates += 1
-        if self._hits.shape[0] < ranges.size:
-            self._hits = np.zeros((ranges.size, 2), dtype=np.int64)
-        nflip, nhit = integrate_scan(
+        nflip = integrate_scan(
             self.log_odds, self.ever_clear, self._hit_stamp, self.moments, self.surface_dirty,
-            c.max_count,
+            self.reflections, c.max_count,
             self.n_updates, xmin, ymin, c.resolution, x, y, th, ranges, bearings, range_max,
             static, c.l_occ, c.l_free, c.l_min, c.l_max, c.occupied_threshold,
-            c.clear_threshold, c.hit_margin, c.grazing_cells, c.max_margin, c.dynamic_margin,
-            self._flips, self._hits,
+            c.clear_threshold, 1.0 - 1.0 / c.reflection_memory, c.max_reflection,
+            c.min_spread, c.dense_range, c.hit_margin, c.grazing_cells, c.max_margin,
+            c.dynamic_margin, self._flips,
         )  # fmt: skip
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
@@ -807,6 +905,8 @@ class ConsistencyMeter:
         self.counted = 0
         self.returned = 0
         self.dynamic = 0
+        self.seconds = 0.0
+        """Wall time spent measuring (not in the grid's update), s: to time the pipeline alone."""
         self._update = grid.update
         grid.update = self._measured_update  # type: ignore[method-assign]
 
@@ -818,6 +918,7 @@ class ConsistencyMeter:
         range_max: float,
         static: np.ndarray | None = None,
     ) -> None:
+        start = time.perf_counter()
         r = np.asarray(ranges, dtype=np.float64)
         returned = (r < range_max) & (r > 0)
         self.returned += int(returned.sum())
@@ -830,6 +931,7 @@ class ConsistencyMeter:
             self.consistent += good
             self.counted += n
         self.scans += 1
+        self.seconds += time.perf_counter() - start
         self._update(pose, ranges, bearings, range_max, static)
 
     @property

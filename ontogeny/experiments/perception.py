@@ -13,7 +13,10 @@ The figures (``PerceptionScore``):
   premise: an object is noticed when it moves into space once seen clear);
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
-- ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object;
+- ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object that had
+  moved: an object there from the start that has not moved since (by more than ``MOVED``) is part
+  of the static world, and a tracker on it is a false detection against the static map just
+  like one on a wall (an object placed by the experimenter has moved into view);
 - ``id_switches``: changes of an object's tracker between consecutive ticks on which it has one,
   within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick)
   and is not moved by the experimenter (a jump of more than ``TELEPORT`` in a tick);
@@ -41,6 +44,9 @@ from kb.ontology import Tracker
 MIN_BEAMS = 3
 TELEPORT = 0.3
 """m in one tick: faster than anything the robot pushes; the experimenter moved the object."""
+MOVED = 0.02
+"""m, or rad of turn: an object there from the start that has strayed this far from its first
+pose has moved (pushed, or moved by the experimenter); until then it is part of the static world."""
 
 
 @dataclass(frozen=True)
@@ -139,6 +145,7 @@ class PerceptionScorer:
         self.min_beams = min_beams
         self.ticks = 0
         self._initial: set[str] = set()  # objects there from the start: part of the static world
+        self._at_rest: dict[str, tuple[float, float, float]] = {}  # ... and never moved: pose
         self._present: dict[str, bool] = {}
         self._history: dict[str, list[tuple[int, _ObjectTick]]] = defaultdict(list)
         self._tracker_objects: dict[int, Counter[str]] = defaultdict(Counter)
@@ -155,6 +162,8 @@ class PerceptionScorer:
         self.dist_signed: list[tuple[float, int, str, int]] = []
         self.object_trackers: dict[str, list[int]] = defaultdict(list)
         """Each object's trackers in order of first association."""
+        self.static_detections: dict[int, Counter[str]] = defaultdict(Counter)
+        """Per tracker, its snapshots on objects at rest since the start (by object)."""
 
     def record(self, percepts: Percepts, truth: Any, bearings: np.ndarray | None = None) -> None:
         """Score one tick: perception's output and the simulator's truth at the same time.
@@ -170,6 +179,17 @@ class PerceptionScorer:
         self._head_err.append(abs(math.degrees(_wrap(est[2] - robot[2]))))
         for tracker in percepts.ended:
             self.ended[tracker.id] = tracker
+
+        for name, obj in truth.objects.items():
+            rest = self._at_rest.get(name)
+            if k == 0 and obj.present:
+                self._at_rest[name] = (obj.pose[0], obj.pose[1], obj.pose[2])
+            elif rest is not None and (
+                not obj.present
+                or math.hypot(obj.pose[0] - rest[0], obj.pose[1] - rest[1]) > MOVED
+                or abs(_wrap(obj.pose[2] - rest[2])) > MOVED
+            ):
+                del self._at_rest[name]  # moved or taken away: no longer the static world
 
         beam_object = truth.beam_object
         beams_of: dict[str, list[int]] = defaultdict(list)
@@ -187,6 +207,9 @@ class PerceptionScorer:
             name, count = names.most_common(1)[0]
             if name is None or 2 * count <= len(snap.support):
                 continue
+            if name in self._at_rest:
+                self.static_detections[snap.tracker][name] += 1
+                continue  # a false detection against the static world, as on a wall
             self._tracker_objects[snap.tracker][name] += 1
             if name not in best or count > best[name][0]:
                 best[name] = (count, snap.tracker)

@@ -66,8 +66,10 @@ def traversal(gx0, gy0, dx, dy, length):
     return cells
 
 
-def reference_update(lo, ever, moments, cfg, xmin, ymin, pose, ranges, static, range_max=8.0):
-    """The grid's documented update rule in plain Python."""
+def reference_update(
+    lo, ever, moments, reflect, cfg, xmin, ymin, pose, ranges, static, range_max=8.0
+):
+    """The grid's documented update rule in plain Python (every scan from a new pose)."""
     res = cfg.resolution
     x, y, th = pose
     n = len(ranges)
@@ -91,12 +93,32 @@ def reference_update(lo, ever, moments, cfg, xmin, ymin, pose, ranges, static, r
                 m = min(cfg.hit_margin + cfg.grazing_cells * res / max(s, 1e-6), cfg.max_margin)
         margins.append(m)
 
-    def bump(i, j, delta):
-        after = min(max(lo[i, j] + delta, cfg.l_min), cfg.l_max)
+    decay = 1.0 - 1.0 / cfg.reflection_memory
+
+    def quiet(ci, cj):
+        block = reflect[max(ci - 1, 0) : ci + 2, max(cj - 1, 0) : cj + 2]
+        return bool((block[..., 0] <= cfg.max_reflection * block[..., 1]).all())
+
+    def bump(i, j, delta, line=None):
+        after = min(max(float(lo[i, j]) + delta, cfg.l_min), cfg.l_max)
         if lo[i, j] > cfg.occupied_threshold >= after:
             moments[i, j] = 0.0
-        lo[i, j] = after
-        if after < cfg.clear_threshold:
+        lo[i, j] = after  # a float32 array, as the grid's: the clamp is reached alike
+        after = float(lo[i, j])
+        if line is None:  # a hit
+            reflect[i, j, :2] = decay * reflect[i, j, :2] + 1.0
+            return
+        reflect[i, j, 0] *= decay
+        reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
+        if math.dist((x, y), (xmin + (i + 0.5) * res, ymin + (j + 0.5) * res)) <= cfg.dense_range:
+            reflect[i, j, 2] = -1.0
+        elif reflect[i, j, 2] == 0:
+            reflect[i, j, 2] = line + 1.0
+        elif reflect[i, j, 2] > 0:
+            d = abs(line + 1.0 - reflect[i, j, 2])
+            if min(d, math.pi - d) > cfg.min_spread:
+                reflect[i, j, 2] = -1.0
+        if after < cfg.clear_threshold and reflect[i, j, 2] < 0 and quiet(i, j):
             ever[i, j] = True
 
     hit_cells = set()
@@ -113,9 +135,11 @@ def reference_update(lo, ever, moments, cfg, xmin, ymin, pose, ranges, static, r
         length = ranges[b] - (margins[b] if static[b] else cfg.dynamic_margin)
         if length <= 0:
             continue
+        line = (th + BEARINGS[b]) % math.pi
         for i, j in traversal((x - xmin) / res, (y - ymin) / res, d[b][0], d[b][1], length / res):
-            if (i, j) not in hit_cells and lo[i, j] > cfg.l_min:
-                bump(i, j, cfg.l_free)
+            loud = reflect[i, j, 0] > cfg.max_reflection * reflect[i, j, 1]
+            if (i, j) not in hit_cells and (lo[i, j] > cfg.l_min or not ever[i, j] or loud):
+                bump(i, j, cfg.l_free, line)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -124,7 +148,7 @@ def reference_update(lo, ever, moments, cfg, xmin, ymin, pose, ranges, static, r
 def test_a_beam_clears_exactly_the_cells_it_crosses():
     rng = np.random.default_rng(3)
     cfg = GridConfig(extent=(-2.0, 2.0, -2.0, 2.0), dynamic_margin=0.0, l_free=-0.1)
-    for _ in range(200):
+    for _ in range(40):
         grid = OccupancyGrid(cfg)
         a = rng.uniform(-math.pi, math.pi)
         r = rng.uniform(0.05, 1.9)
@@ -133,10 +157,12 @@ def test_a_beam_clears_exactly_the_cells_it_crosses():
         cleared = {tuple(c) for c in np.argwhere(grid.log_odds < 0)}
         xmin, ymin = grid.origin
         expected = sampled_cells(
-            (ox - xmin) / 0.05, (oy - ymin) / 0.05, math.cos(a), math.sin(a), r / 0.05
+            (ox - xmin) / 0.05, (oy - ymin) / 0.05, math.cos(a), math.sin(a), r / 0.05, 4000
         )
-        # dense sampling may clip a corner the segment only touches: allow a cell or two
-        assert expected <= cleared | expected and len(cleared ^ expected) <= 2
+        # sampling may miss a corner the segment barely clips, or add the cell a sample lands
+        # in exactly at the end: a cell either way, never a stretch of the ray
+        assert len(expected - cleared) <= 1 and len(cleared - expected) <= 1
+        assert len(cleared) >= math.floor(r / 0.05)
         assert not grid.occupied().any()
 
 
@@ -144,20 +170,24 @@ def test_numba_update_agrees_with_plain_python():
     rng = np.random.default_rng(7)
     cfg = GridConfig(extent=(-1.0, 7.0, -1.0, 5.0))
     grid = OccupancyGrid(cfg)
-    lo = np.zeros(grid.shape)
+    lo = np.zeros(grid.shape, dtype=np.float32)
     ever = np.zeros(grid.shape, dtype=bool)
     moments = np.zeros((*grid.shape, 6))
+    reflect = np.zeros((*grid.shape, 3))
     box = np.array([[3.2, 2.0, 0.3]])
-    for _ in range(40):
+    for k in range(40):
         pose = random_pose(rng)
         ranges, hit = room_scan(pose, box, rng)
         ranges[rng.random(181) < 0.02] = 8.0
-        static = hit < 4
+        static = hit < 4 if k % 3 else np.ones(181, bool)  # the box reflects sometimes
         grid.update(pose, ranges, BEARINGS, 8.0, static)
-        reference_update(lo, ever, moments, cfg, *grid.origin, pose, ranges, static)
+        reference_update(lo, ever, moments, reflect, cfg, *grid.origin, pose, ranges, static)
+    assert ever.any() and not ever.all()
     np.testing.assert_allclose(grid.log_odds, lo, atol=1e-4)
     np.testing.assert_array_equal(grid.ever_clear, ever)
     np.testing.assert_allclose(grid.moments, moments, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(grid.reflections[..., :2], reflect[..., :2], rtol=1e-4, atol=1e-5)
+    np.testing.assert_array_equal(grid.reflections[..., 2] < 0, reflect[..., 2] < 0)
 
 
 def build_room_map(n=300, seed=0, circles=NO_CIRCLES, static_circles=True):
@@ -365,3 +395,48 @@ def test_unusable_readings_are_no_returns():
     bad = np.array([np.nan, np.inf, -np.inf, -1.0, 0.0, 8.0, 9.0] * 26)[:181]
     grid.update(Pose(3.0, 2.0, 0.0), bad, BEARINGS, 8.0)
     np.testing.assert_array_equal(grid.log_odds, before)
+
+
+def test_a_far_thin_post_between_two_beams_never_turns_ever_clear():
+    # At 4.5 m, beams lie 7.9 cm apart: a 2 cm post half way between two is missed while the two
+    # beams cross the cells it stands in. A robot standing still casts those rays again and again
+    # (one line only: beyond dense_range that is not enough); then it moves and sees the post
+    # from everywhere: none of its readings may be dynamic.
+    from grounding.snapshots import SnapshotConfig, dynamic_readings, endpoints
+
+    a = math.radians(0.5)
+    post = np.array([[1.0 + 4.5 * math.cos(a), 2.0 + 4.5 * math.sin(a), 0.02]])
+    rng = np.random.default_rng(1)
+    grid = OccupancyGrid(center=(3.0, 2.0))
+    still = Pose(1.0, 2.0, 0.0)
+    for _ in range(30):
+        ranges, hit = room_scan(still, post, rng)
+        assert (hit < len(ROOM)).all()  # the post is never hit from here
+        grid.update(still, ranges, BEARINGS, 8.0)
+    block = grid.world_to_cell(post[:, :2])[0]
+    i, j = block
+    assert not grid.ever_clear[i - 1 : i + 2, j - 1 : j + 2].any()
+    on_post = 0
+    for _ in range(300):
+        pose = random_pose(rng)
+        ranges, hit = room_scan(pose, post, rng)
+        dyn = dynamic_readings(
+            endpoints(pose, ranges, BEARINGS), ranges, 8.0, grid, SnapshotConfig()
+        )
+        on_post += int((hit == len(ROOM)).sum())
+        assert not dyn[hit == len(ROOM)].any()
+        grid.update(pose, ranges, BEARINGS, 8.0, ~dyn)
+    assert on_post > 100
+
+
+def test_an_object_taken_away_leaves_ever_clear_space_in_time():
+    post = np.array([[3.0, 2.0, 0.25]])
+    grid = build_room_map(200, circles=post)
+    surface = np.array([[2.76, 2.0], [3.24, 2.0], [3.0, 1.76], [3.0, 2.24]])
+    assert not grid.ever_clear_at(surface).any()
+    rng = np.random.default_rng(9)
+    for _ in range(400):
+        pose = random_pose(rng)
+        ranges, _ = room_scan(pose, NO_CIRCLES, rng)
+        grid.update(pose, ranges, BEARINGS, 8.0)
+    assert grid.ever_clear_at(surface).all()

@@ -1,0 +1,41 @@
+"""The static map in `clutter` (issue 3): objects that never move must not become trackers.
+
+Chair legs (2 cm in 5 cm cells) and edge-on faces once wore their cells down to ever-clear; their
+readings then turned dynamic for good (13 trackers in 300 s for seed 0, 64 for seed 1). The
+scorer counts a tracker on an object at rest since the start as spurious, like one on a wall.
+The goal is under 1 per 10,000 scans, as in ``empty-room``; seed 1 does not reach it (below).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from grounding.occupancy import GridConfig
+from grounding.pipeline import PerceptionConfig
+from ontogeny.experiments.perception import run_perception
+
+SECONDS = 180.0
+
+
+# Seed 1 keeps some: the robot stands still from t = 0 and one leg, 3.2 m away, falls between two
+# beams whose rays clear its cells; seen from one spot that is no different from the clear floor
+# the experimenter may put an object on (``push`` needs such cells up to ~3.5 m), so the map marks
+# them and the leg's readings are dynamic once it is seen (32 such trackers under the old rule).
+@pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 15)])
+def test_objects_at_rest_get_few_trackers(seed: int, most: int) -> None:
+    run = run_perception("clutter", SECONDS, seed=seed)
+    score = run.score
+    assert score.ticks >= round(SECONDS / 0.1)
+    assert score.spurious_trackers <= most, run.scorer.static_detections
+    assert run.dynamic_share < 0.01
+
+
+def test_the_scorer_counts_trackers_on_objects_at_rest_as_spurious() -> None:
+    # The map's old rule (ever-clear on log-odds alone) lets the
+    # chair's legs become trackers: the scorer must see them.
+    old = GridConfig(max_reflection=1.0, min_spread=0.0)
+    run = run_perception("clutter", SECONDS, seed=1, config=PerceptionConfig(grid=old))
+    score = run.score
+    assert score.spurious_trackers >= 25
+    assert "chair" in {n for c in run.scorer.static_detections.values() for n in c}
+    assert score.spurious_trackers_per_10k_scans == 1e4 * score.spurious_trackers / score.ticks
