@@ -36,7 +36,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 """The version of this schema; a knowledge base written with another one is refused, never migrated."""
 
 # INTEGER PRIMARY KEY is SQLite's rowid (free); elsewhere a 64-bit key for the long tables.
@@ -418,6 +418,7 @@ class PlanStepRow(Base):
         ),
         # A plan's steps in order: the children of each node by their order among siblings.
         Index("ix_plan_steps_tree", "plan_id", "parent", "order"),
+        CheckConstraint('"order" >= 0 AND position >= 0', name="ck_plan_steps_order"),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
@@ -448,19 +449,25 @@ def view_ddl(dialect: str) -> dict[str, str]:
     """The ``CREATE VIEW`` statements of the readable views, for a dialect name (``sqlite``, ...).
 
     Only the string aggregate and the zero-padding of the trace's sort path differ by dialect.
+
+    ``v_trackers.lifetime`` is ``ended - started``: NULL while the tracker is alive (its end is
+    not known yet; a live tracker's last percept is ``MAX(t)`` of ``v_percepts``).
+    ``v_plan_trace.path`` sorts a plan's steps depth first, siblings by ``order``: each level is
+    ``order.position``, both zero-padded to 10 digits, which holds every value the store accepts
+    (0 <= order, position < 2**31).
     """
     if dialect == "sqlite":
         agg = "group_concat({col}, ', ')"
-        pad = "printf('%06d', {col})"
+        pad = "printf('%010d', {col})"
     else:  # PostgreSQL and the standard
         agg = "string_agg({col}, ', ')"
-        pad = "lpad(CAST({col} AS VARCHAR(12)), 6, '0')"
+        pad = "lpad(CAST({col} AS VARCHAR(12)), 10, '0')"
     labels = agg.format(col="l.name")
     return {
         "v_trackers": """
 CREATE VIEW v_trackers AS
 SELECT t.run_id, t.number AS tracker, t.id AS tracker_id, t.started, t.ended,
-       t.end_reason, COALESCE(t.ended, t.started) - t.started AS lifetime,
+       t.end_reason, t.ended - t.started AS lifetime,
        (SELECT COUNT(*) FROM snapshots s WHERE s.tracker_id = t.id) AS snapshots,
        (SELECT COUNT(*) FROM shapes h WHERE h.tracker_id = t.id) AS shapes,
        (SELECT l.name FROM shapes h JOIN memberships m ON m.shape_id = h.id

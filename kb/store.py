@@ -2,9 +2,9 @@
 
 ``KnowledgeBase.open(url)`` creates the schema of ``kb.schema`` in an empty database, refuses one of
 another schema version, and on SQLite turns on WAL, foreign keys and a busy timeout. Every write is
-one transaction: a batch is validated and written whole or not at all. ``query`` runs a user's SQL on
-a read-only connection. ``RunWriter`` buffers the perception stream of a run, tick by tick, into
-such batches.
+one transaction: a batch is validated and written whole or not at all. ``query`` runs ONE statement
+of a user's SQL on a read-only connection. ``RunWriter`` buffers the perception stream of a run,
+tick by tick, into such batches.
 
 >>> from kb.ontology import Percept, Run, Tracker
 >>> with KnowledgeBase.open("sqlite://") as kb:
@@ -22,7 +22,10 @@ import dataclasses
 import difflib
 import json
 import math
+import operator
+import re
 import sqlite3
+import threading
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
@@ -46,13 +49,14 @@ from sqlalchemy import (
     update,
 )
 from sqlalchemy.engine import URL, make_url
-from sqlalchemy.exc import DBAPIError, SQLAlchemyError, StatementError
+from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 from sqlalchemy.pool import StaticPool
 
 from kb.errors import KnowledgeBaseError, ReadOnlyError, SchemaVersionError, UnknownNameError
 from kb.ontology import (
     OPERATORS,
     PERCEPT_NAMES,
+    SCALAR_PERCEPTS,
     Action,
     Behaviour,
     Concept,
@@ -105,12 +109,13 @@ BUSY_TIMEOUT_S = 30.0
 """How long a SQLite connection waits for another's write lock before giving up, s."""
 
 _isfinite = math.isfinite
-_SCALARS = frozenset(("angle", "dist", "head"))
+_SCALARS = frozenset(SCALAR_PERCEPTS)
 
 _T = TrackerRow.__table__
 _P = PerceptRow.__table__
 _S = SnapshotRow.__table__
 _F = FrameRow.__table__
+_MAX_ORDER = 2**31 - 1  # a step's order: a 32-bit INTEGER on every backend; 10 digits in the trace
 _ROWS_PER_STATEMENT = 200  # x 4 columns stays far below SQLite's 32766 bound variables
 
 
@@ -168,8 +173,61 @@ def _sqlite_connect_readonly(dbapi_connection: sqlite3.Connection, _record: obje
     dbapi_connection.isolation_level = None
     cursor = dbapi_connection.cursor()
     cursor.execute(f"PRAGMA busy_timeout = {int(BUSY_TIMEOUT_S * 1000)}")
-    cursor.execute("PRAGMA query_only = ON")  # a second lock besides mode=ro (ATTACH, temp tables)
+    cursor.execute("PRAGMA query_only = ON")  # a second lock besides mode=ro (temp tables)
     cursor.close()
+    # mode=ro and query_only guard the database, not the connection: ATTACH (and VACUUM INTO)
+    # would create files anywhere, and a PRAGMA could switch query_only off for good.
+    dbapi_connection.set_authorizer(_authorize_read_only)
+
+
+READ_PRAGMAS = frozenset(
+    (
+        "collation_list", "compile_options", "database_list", "foreign_key_check",
+        "foreign_key_list", "function_list", "index_info", "index_list", "index_xinfo",
+        "integrity_check", "module_list", "pragma_list", "quick_check", "table_info",
+        "table_list", "table_xinfo",
+    )
+)  # fmt: skip
+"""PRAGMAs user SQL may run with an argument: it names a table or index, or bounds a check."""
+
+READ_ONLY_WITHOUT_ARGUMENT = frozenset(
+    (
+        "application_id", "auto_vacuum", "busy_timeout", "cache_size", "data_version",
+        "encoding", "foreign_keys", "freelist_count", "journal_mode", "page_count",
+        "page_size", "query_only", "read_uncommitted", "schema_version", "synchronous",
+        "user_version",
+    )
+)  # fmt: skip
+"""PRAGMAs user SQL may read (no argument) but not set."""
+
+_denied = threading.local()
+
+
+def _authorize_read_only(
+    action: int, arg1: str | None, arg2: str | None, _db: str | None, _trigger: str | None
+) -> int:
+    """sqlite3's authorizer of the read-only connection: no ATTACH, DETACH or setting PRAGMA."""
+    if action == sqlite3.SQLITE_ATTACH:
+        _denied.what = f"ATTACH (or VACUUM INTO) of {arg1!r}"
+    elif action == sqlite3.SQLITE_DETACH:
+        _denied.what = f"DETACH of {arg1!r}"
+    elif action == sqlite3.SQLITE_PRAGMA:
+        name = (arg1 or "").lower()
+        if name in READ_PRAGMAS or (name in READ_ONLY_WITHOUT_ARGUMENT and arg2 is None):
+            return sqlite3.SQLITE_OK
+        _denied.what = f"PRAGMA {arg1}" + ("" if arg2 is None else f" = {arg2}")
+    else:
+        return sqlite3.SQLITE_OK
+    return sqlite3.SQLITE_DENY
+
+
+def _postgresql_connect_readonly(dbapi_connection: Any, _record: object) -> None:
+    # The session's default, besides SET TRANSACTION READ ONLY in each transaction: a statement
+    # that ends our transaction (COMMIT) leaves the next one read-only too.
+    cursor = dbapi_connection.cursor()
+    cursor.execute("SET SESSION CHARACTERISTICS AS TRANSACTION READ ONLY")
+    cursor.close()
+    dbapi_connection.commit()
 
 
 def _sqlite_begin(conn: Connection) -> None:
@@ -187,12 +245,112 @@ def _one_line(error: BaseException) -> str:
     return lines[0] if lines else type(orig).__name__
 
 
-def _is_read_only_violation(error: DBAPIError) -> bool:
-    orig = error.orig
+def _is_read_only_violation(orig: BaseException) -> bool:
     if getattr(orig, "sqlstate", None) == "25006":  # PostgreSQL: read_only_sql_transaction
         return True
     message = str(orig).lower()
     return "readonly" in message or "read-only" in message or "read only" in message
+
+
+def _is_several_statements(orig: BaseException) -> bool:
+    """The driver's or server's refusal of several statements in one call."""
+    message = str(orig)
+    return (
+        "You can only execute one statement at a time" in message  # sqlite3
+        or "cannot insert multiple commands into a prepared statement" in message  # PostgreSQL
+    )
+
+
+def _statement_count(sql: str, dialect: str) -> int:
+    """How many statements ``sql`` holds: the ``;`` outside strings, quoted names and comments.
+
+    A plain lexer, not a parser, in front of the drivers' own one-statement rule (sqlite3's
+    ``execute``, PostgreSQL's prepared statements) so the refusal reads the same everywhere.
+    PostgreSQL's dollar quotes, E'' strings and nested comments are recognised there only.
+    """
+    postgres = dialect == "postgresql"
+    count = 0
+    pending = False  # text since the last ';' that is not blank or a comment
+    i, n = 0, len(sql)
+    while i < n:
+        c = sql[i]
+        if c == ";":
+            count += pending
+            pending = False
+            i += 1
+        elif c.isspace():
+            i += 1
+        elif sql.startswith("--", i):
+            end = sql.find("\n", i)
+            i = n if end < 0 else end + 1
+        elif sql.startswith("/*", i):
+            depth, i = 1, i + 2
+            while i < n and depth:
+                if postgres and sql.startswith("/*", i):
+                    depth, i = depth + 1, i + 2
+                elif sql.startswith("*/", i):
+                    depth, i = depth - 1, i + 2
+                else:
+                    i += 1
+        else:
+            pending = True
+            if c in "'\"`" or (c == "[" and not postgres):
+                close = "]" if c == "[" else c
+                escaped = (
+                    postgres and c == "'" and i > 0 and sql[i - 1] in "eE"
+                    and (i == 1 or not (sql[i - 2].isalnum() or sql[i - 2] == "_"))
+                )  # fmt: skip
+                i += 1
+                while i < n:
+                    if escaped and sql[i] == "\\":
+                        i += 2
+                    elif sql[i] == close:
+                        if sql.startswith(close * 2, i) and close != "]":
+                            i += 2
+                        else:
+                            i += 1
+                            break
+                    else:
+                        i += 1
+            elif postgres and c == "$":
+                tag = re.match(r"\$(?:[A-Za-z_][A-Za-z_0-9]*)?\$", sql[i:])
+                if tag and not (i > 0 and (sql[i - 1].isalnum() or sql[i - 1] == "_")):
+                    end = sql.find(tag.group(), i + len(tag.group()))
+                    i = n if end < 0 else end + len(tag.group())
+                else:
+                    i += 1
+            else:
+                i += 1
+    return count + pending
+
+
+def _refuse_foreign(tables: Iterable[str], url: str) -> None:
+    names = sorted(tables)
+    if names:
+        raise KnowledgeBaseError(
+            f"{url} holds tables ({', '.join(names[:5])}) but no meta "
+            f"table: it is not an ontogeny knowledge base"
+        )
+
+
+def _look_read_only(path: Path, url: str) -> None:
+    """Refuse a SQLite file that is not a knowledge base, reading it only (``mode=ro``)."""
+    try:
+        conn = sqlite3.connect(f"file:{quote(str(path.resolve()))}?mode=ro", uri=True)
+    except sqlite3.Error as error:
+        raise KnowledgeBaseError(f"cannot open the knowledge base at {url}: {error}") from None
+    try:
+        tables = [
+            name for (name,) in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+        ]
+    except sqlite3.Error as error:
+        raise KnowledgeBaseError(f"cannot open the knowledge base at {url}: {error}") from None
+    finally:
+        conn.close()
+    if not tables:
+        raise KnowledgeBaseError(f"no knowledge base at {url} (the database is empty)")
+    if "meta" not in tables:
+        _refuse_foreign(tables, url)
 
 
 # --- read results ---------------------------------------------------------------------------
@@ -246,28 +404,122 @@ class PerceptsLike(Protocol):
 
 def _finite(value: object, what: str, record: object) -> float:
     try:
+        if isinstance(value, str | bytes | bytearray | bool):
+            raise TypeError(value)
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise KnowledgeBaseError(
             f"{what} must be a number, actual value: {value!r} in {record}"
         ) from None
+    except OverflowError:
+        number = math.inf  # an integer beyond float: not finite either
     if not _isfinite(number):
         raise KnowledgeBaseError(f"{what} must be finite, actual value: {value!r} in {record}")
     return number
+
+
+class _BadValue(Exception):
+    """A percept's part that is not a finite number: what it is, and the value to show."""
+
+    def __init__(self, what: str, value: object) -> None:
+        super().__init__(what)
+        self.what = what
+        self.value = value
+
+
+def _number(value: object, what: str, shown: object = None) -> float:
+    """``value`` as a float; ``_BadValue`` for text, booleans, None and numbers beyond float."""
+    if isinstance(value, str | bytes | bytearray | bool) or value is None:
+        raise _BadValue(what, value if shown is None else shown)
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        raise _BadValue(what, value if shown is None else shown) from None
+
+
+def _index(value: object) -> int:
+    """A beam index: an integer (numpy's too), never a float or a boolean."""
+    if value.__class__ is bool:
+        raise TypeError("a boolean is not a beam index")
+    return operator.index(value)  # type: ignore[arg-type]
+
+
+def _tracker_number(value: object, record: str) -> int:
+    """A tracker's number in its run: an integer, not a boolean or a float that equals one."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise KnowledgeBaseError(
+            f"a tracker's id must be an integer, actual value: {value!r} in {record}"
+        )
+    return int(value)
+
+
+def _shown(record: object) -> str:
+    """A record as an error message names it: its ``__str__``, or its repr if that fails."""
+    try:
+        return str(record)
+    except Exception:  # a bad field (a string time) must not hide the error being reported
+        return repr(record)
+
+
+MAX_BEAMS = 10_000
+"""The bound of beam indices where the record gives none: a run without ``n_beams`` in its params."""
+
+
+@dataclass(frozen=True)
+class _Beams:
+    """The beam count beam indices of a record must stay below, and where it comes from."""
+
+    count: int
+    source: str
+
+    def rule(self, what: str) -> str:
+        return f"{what} must be in 0..{self.count - 1} ({self.source})"
+
+
+def _json(data: Any, what: str) -> Any:
+    """``data`` as stored JSON (a copy); NaN and infinity are refused, naming where they are."""
+    try:
+        return json.loads(json.dumps(data, allow_nan=False))
+    except ValueError:
+        where = _non_finite(data, "")
+        raise KnowledgeBaseError(
+            f"{what} must be JSON without NaN or infinity, actual value: {where or repr(data)}"
+        ) from None
+    except TypeError as error:
+        raise KnowledgeBaseError(f"{what} must be JSON, {error}: {data!r}") from None
+
+
+def _non_finite(data: Any, path: str) -> str | None:
+    """The first place in ``data`` that holds a NaN or an infinity, as ``['key'][0] = nan``."""
+    if isinstance(data, float) and not math.isfinite(data):
+        return f"{path or 'the value'} = {data!r}"
+    if isinstance(data, Mapping):
+        items: Iterable[tuple[Any, Any]] = data.items()
+    elif isinstance(data, list | tuple):
+        items = enumerate(data)
+    else:
+        return None
+    for key, item in items:
+        found = _non_finite(item, f"{path}[{key!r}]")
+        if found:
+            return found
+    return None
 
 
 def _optional_finite(value: object, what: str, record: object) -> float | None:
     return None if value is None else _finite(value, what, record)
 
 
-def _indices_json(values: Iterable[object], what: str, record: object) -> str:
+def _indices(values: Iterable[object], what: str, record: object, beams: _Beams) -> list[int]:
     try:
-        indices = [int(v) for v in values]  # type: ignore[call-overload]
+        indices = [_index(v) for v in values]
     except (TypeError, ValueError):
         raise KnowledgeBaseError(
             f"{what} must be integer beam indices, actual value: {values!r} in {record}"
         ) from None
-    return "[" + ",".join(map(str, indices)) + "]"
+    if indices and (min(indices) < 0 or max(indices) >= beams.count):
+        raise KnowledgeBaseError(f"{beams.rule(what)}, actual value: {values!r} in {record}")
+    return indices
 
 
 def _blob(values: Iterable[float] | bytes) -> bytes:
@@ -309,6 +561,7 @@ class KnowledgeBase:
         # run -> tracker number (the perceiver's id) -> key; and the last state written of each.
         self._keys: dict[int, dict[int, int]] = {}
         self._written: dict[int, dict[int, tuple[float, float | None, str | None]]] = {}
+        self._beams: dict[int, _Beams] = {}  # run -> the bound of its beam indices
 
     # -- opening ------------------------------------------------------------------------------
 
@@ -334,10 +587,17 @@ class KnowledgeBase:
         if parsed.get_backend_name() == "sqlite":
             database = parsed.database or ""
             in_memory = database in ("", ":memory:") or parsed.query.get("mode") == "memory"
-            if not in_memory and not create and not Path(database).is_file():
+            if not in_memory and Path(database).is_dir():
                 raise KnowledgeBaseError(
-                    f"no knowledge base at {database} (the file does not exist)"
+                    f"no knowledge base at {database} (it is a directory, not a file)"
                 )
+            if not in_memory and not create:
+                if not Path(database).is_file():
+                    raise KnowledgeBaseError(
+                        f"no knowledge base at {database} (the file does not exist)"
+                    )
+                # Before the writable engine, which turns on WAL: reading writes no foreign file.
+                _look_read_only(Path(database), shown)
             engine = create_engine(
                 parsed,
                 connect_args={
@@ -353,9 +613,13 @@ class KnowledgeBase:
             try:
                 engine = create_engine(parsed)
             except (ImportError, SQLAlchemyError) as error:
+                hint = (
+                    " (for PostgreSQL: pip install 'ontogeny[postgres]')"
+                    if parsed.get_backend_name() == "postgresql"
+                    else ""
+                )
                 raise KnowledgeBaseError(
-                    f"cannot open the knowledge base at {shown}: {_one_line(error)} "
-                    f"(for PostgreSQL: pip install 'ontogeny[postgres]')"
+                    f"cannot open the knowledge base at {shown}: {_one_line(error)}{hint}"
                 ) from None
         kb = cls(engine, shown)
         try:
@@ -406,11 +670,7 @@ class KnowledgeBase:
         if "meta" in names:
             found = conn.scalar(select(Meta.value).where(Meta.key == "schema_version"))
             return "(none)" if found is None else found
-        if names:
-            raise KnowledgeBaseError(
-                f"{self.url} holds tables ({', '.join(sorted(names)[:5])}) but no meta "
-                f"table: it is not an ontogeny knowledge base"
-            )
+        _refuse_foreign(names, self.url)
         return None
 
     def close(self) -> None:
@@ -466,12 +726,14 @@ class KnowledgeBase:
             raise KnowledgeBaseError(
                 f"a run's source must not be empty, actual value: {run.source!r}"
             )
-        try:
-            params = json.loads(json.dumps(dict(run.params)))
-        except (TypeError, ValueError) as error:
+        params = _json(dict(run.params), "a run's params")
+        beams = params.get("n_beams")
+        if beams is not None and (
+            isinstance(beams, bool) or not isinstance(beams, int) or beams < 1
+        ):
             raise KnowledgeBaseError(
-                f"a run's params must be JSON, {error}: {run.params!r}"
-            ) from None
+                f"a run's n_beams must be a positive integer, actual value: {beams!r}"
+            )
         with self._writing("the run") as conn:
             row = {
                 "source": run.source,
@@ -484,6 +746,7 @@ class KnowledgeBase:
             run_id = int(conn.execute(insert(RunRow.__table__), row).inserted_primary_key[0])
         self._keys[run_id] = {}
         self._written[run_id] = {}
+        self._beams[run_id] = self._beams_of(params)
         return run_id
 
     def end_run(self, run_id: int) -> None:
@@ -565,6 +828,24 @@ class KnowledgeBase:
         """A ``RunWriter`` for run ``run_id`` that commits every ``every`` ticks."""
         return RunWriter(self, run_id, every=every)
 
+    @staticmethod
+    def _beams_of(params: Mapping[str, Any] | None) -> _Beams:
+        beams = (params or {}).get("n_beams")
+        if isinstance(beams, int) and not isinstance(beams, bool) and beams > 0:
+            return _Beams(beams, f"the run's n_beams is {beams}")
+        return _Beams(
+            MAX_BEAMS, f"the run's params give no n_beams: the store's bound, {MAX_BEAMS}"
+        )
+
+    def _beam_bound(self, run_id: int) -> _Beams:
+        """The beam count of a run's laser: its params' ``n_beams``, else ``MAX_BEAMS``."""
+        beams = self._beams.get(run_id)
+        if beams is None:
+            with self._engine.connect() as conn:
+                params = conn.scalar(select(RunRow.params).where(RunRow.id == run_id))
+            beams = self._beams[run_id] = self._beams_of(params)
+        return beams
+
     def _tracker_keys(self, run_id: int) -> dict[int, int]:
         keys = self._keys.get(run_id)
         if keys is None:
@@ -594,11 +875,8 @@ class KnowledgeBase:
         written: dict[int, tuple[float, float | None, str | None]],
     ) -> None:
         for tracker in trackers:
-            record = f"tracker {tracker!s} of run {run_id}"
-            if not isinstance(tracker.id, int) or isinstance(tracker.id, bool):
-                raise KnowledgeBaseError(
-                    f"a tracker's id must be an integer, actual value: {tracker.id!r} in {record}"
-                )
+            record = f"tracker {_shown(tracker)} of run {run_id}"
+            number = _tracker_number(tracker.id, record)
             started = _finite(tracker.started, "a tracker's start", record)
             ended = _optional_finite(tracker.ended, "a tracker's end", record)
             reason = None if tracker.end_reason is None else str(tracker.end_reason)
@@ -615,28 +893,28 @@ class KnowledgeBase:
                     f"a tracker has an end reason only once it has ended, actual value: {reason!r} in {record}"
                 )
             state = (started, ended, reason)
-            if written.get(tracker.id) == state:
+            if written.get(number) == state:
                 continue
-            key = keys.get(tracker.id)
+            key = keys.get(number)
             if key is None:
                 result = conn.execute(
                     insert(_T),
                     {
                         "run_id": run_id,
-                        "number": tracker.id,
+                        "number": number,
                         "started": started,
                         "ended": ended,
                         "end_reason": reason,
                     },
                 )
-                keys[tracker.id] = int(result.inserted_primary_key[0])
+                keys[number] = int(result.inserted_primary_key[0])
             else:
                 conn.execute(
                     update(_T)
                     .where(_T.c.id == key)
                     .values(started=started, ended=ended, end_reason=reason)
                 )
-            written[tracker.id] = state
+            written[number] = state
 
     @staticmethod
     def _unknown_tracker(
@@ -660,12 +938,17 @@ class KnowledgeBase:
         supps: list[Any] = []  # key, t, supp
         add_scalar, add_loc, add_supp = scalars.extend, locs.extend, supps.extend
         get = keys.get
+        as_index = operator.index
+        beams = self._beam_bound(run_id)
+        limit = beams.count
         index = -1
         for index, p in enumerate(percepts):  # noqa: B007 (index names the bad record)
             subject = p.subject
             if subject is None:
                 key = None
             else:
+                if subject.__class__ is not int:  # True would find tracker 1, 1.0 too
+                    subject = _tracker_number(subject, f"record {index} of the batch, {_shown(p)}")
                 key = get(subject)
                 if key is None:
                     raise self._unknown_tracker(run_id, index, p, subject)
@@ -673,37 +956,53 @@ class KnowledgeBase:
             name = p.name
             value = p.value
             try:
+                if t.__class__ is not float:
+                    t = _number(t, "its time")
                 if not _isfinite(t):
-                    raise ValueError("its time")
+                    raise _BadValue("its time", t)
                 if name in _SCALARS:
-                    value = float(value)
+                    if value.__class__ is not float:
+                        value = _number(value, "its value")
                     if not _isfinite(value):
-                        raise ValueError("its value")
+                        raise _BadValue("its value", value)
                     add_scalar((key, t, name, value))
                 elif name == "loc":
                     x, y = value
+                    if x.__class__ is not float:
+                        x = _number(x, "its point", value)
+                    if y.__class__ is not float:
+                        y = _number(y, "its point", value)
                     if not (_isfinite(x) and _isfinite(y)):
-                        raise ValueError("its point")
-                    add_loc((key, t, float(x), float(y)))
+                        raise _BadValue("its point", value)
+                    add_loc((key, t, x, y))
                 elif name == "supp":
-                    add_supp((key, t, "[" + ",".join([str(int(b)) for b in value]) + "]"))
+                    indices = list(map(as_index, value))  # C speed; True passes as 1
+                    if indices and (min(indices) < 0 or max(indices) >= limit):
+                        raise KnowledgeBaseError(
+                            f"record {index} of the batch, {_shown(p)}: {beams.rule('its beam indices')}, "
+                            f"actual value: {value!r}"
+                        )
+                    add_supp((key, t, "[" + ",".join(map(str, indices)) + "]"))
                 else:
                     raise KnowledgeBaseError(
-                        f"record {index} of the batch, {p}: a percept's name must be one of "
+                        f"record {index} of the batch, {_shown(p)}: a percept's name must be one of "
                         f"{PERCEPT_NAMES}, actual value: {name!r}"
                     )
             except KnowledgeBaseError:
                 raise
-            except (TypeError, ValueError) as error:
-                what = (
-                    error.args[0]
-                    if error.args and str(error.args[0]).startswith("its ")
-                    else "its value"
-                )
-                shown = t if what == "its time" else value
+            except _BadValue as error:
                 raise KnowledgeBaseError(
-                    f"record {index} of the batch, {p}: {what} must be finite numbers "
-                    f"(no NaN where a value is required), actual value: {shown!r}"
+                    f"record {index} of the batch, {_shown(p)}: {error.what} must be finite numbers "
+                    f"(no NaN where a value is required), actual value: {error.value!r}"
+                ) from None
+            except (TypeError, ValueError, OverflowError):
+                rule = (
+                    "its beam indices must be integers"
+                    if name == "supp"
+                    else "its value must be finite numbers (no NaN where a value is required)"
+                )
+                raise KnowledgeBaseError(
+                    f"record {index} of the batch, {_shown(p)}: {rule}, actual value: {value!r}"
                 ) from None
         return _PerceptGroups(scalars, locs, supps, index + 1)
 
@@ -764,13 +1063,15 @@ class KnowledgeBase:
         self, run_id: int, snapshots: Iterable[Snapshot], keys: dict[int, int]
     ) -> list[dict]:
         rows = []
+        beams = self._beam_bound(run_id)
         for index, s in enumerate(snapshots):
-            record = f"snapshot at t={s.t} ({index} of the batch)"
+            record = f"snapshot at t={s.t!r} ({index} of the batch)"
             key = None
             if s.tracker is not None:
-                key = keys.get(s.tracker)
+                number = _tracker_number(s.tracker, record)
+                key = keys.get(number)
                 if key is None:
-                    raise self._unknown_tracker(run_id, index, record, s.tracker)
+                    raise self._unknown_tracker(run_id, index, record, number)
             cx, cy = (_finite(c, "a snapshot's center", record) for c in s.center)
             radius = _finite(s.radius, "a snapshot's radius", record)
             if radius < 0:
@@ -785,7 +1086,7 @@ class KnowledgeBase:
                     "cx": cx,
                     "cy": cy,
                     "radius": radius,
-                    "support": json.loads(_indices_json(s.support, "a snapshot's support", record)),
+                    "support": _indices(s.support, "a snapshot's support", record, beams),
                     "points": [
                         [_finite(x, "a point", record), _finite(y, "a point", record)]
                         for x, y in s.points
@@ -797,7 +1098,7 @@ class KnowledgeBase:
     def _frame_rows(self, run_id: int, frames: Iterable[FrameRecord]) -> list[dict]:
         rows = []
         for index, f in enumerate(frames):
-            record = f"frame at t={f.t} ({index} of the batch)"
+            record = f"frame at t={f.t!r} ({index} of the batch)"
             ranges = _blob(f.ranges)
             if len(ranges) % 4:
                 raise KnowledgeBaseError(
@@ -942,10 +1243,11 @@ class KnowledgeBase:
         ids = []
         with self._writing("the shapes") as conn:
             for index, shape in enumerate(shapes):
-                record = f"shape {index} of the batch (tracker {shape.tracker})"
-                key = keys.get(shape.tracker)
+                record = f"shape {index} of the batch (tracker {shape.tracker!r})"
+                number = _tracker_number(shape.tracker, record)
+                key = keys.get(number)
                 if key is None:
-                    raise self._unknown_tracker(run_id, index, record, shape.tracker)
+                    raise self._unknown_tracker(run_id, index, record, number)
                 mu = _finite(shape.inconsistency, "a shape's inconsistency", record)
                 if mu < 0:
                     raise KnowledgeBaseError(
@@ -958,11 +1260,17 @@ class KnowledgeBase:
                 )
                 views = []
                 for view in shape.views:
-                    if view.tracker != shape.tracker:
+                    if _tracker_number(view.tracker, f"a view of {record}") != number:
                         raise KnowledgeBaseError(
                             f"a shape's views must be of its own tracker, actual value: tracker {view.tracker} in {record}"
                         )
                     ranges = np.asarray(view.ranges, dtype=np.float64)
+                    # A view's support indexes its own scan.
+                    view_beams = (
+                        _Beams(len(ranges), f"the view's scan has {len(ranges)} beams")
+                        if len(ranges)
+                        else self._beam_bound(run_id)
+                    )
                     if not np.isfinite(ranges).all():
                         raise KnowledgeBaseError(
                             f"a situated view's ranges must be finite, in {record} at t={view.t}"
@@ -975,8 +1283,8 @@ class KnowledgeBase:
                             "x": _finite(view.loc[0], "a view's loc", record),
                             "y": _finite(view.loc[1], "a view's loc", record),
                             "head": _finite(view.head, "a view's head", record),
-                            "support": json.loads(
-                                _indices_json(view.support, "a view's support", record)
+                            "support": _indices(
+                                view.support, "a view's support", record, view_beams
                             ),
                             "ranges": _blob(ranges),
                         }
@@ -1188,6 +1496,10 @@ class KnowledgeBase:
                 raise KnowledgeBaseError(
                     f"a constraint's operator must be one of {OPERATORS}, actual value: {c.op!r} in constraint {position} of {record}"
                 )
+            if c.percept not in SCALAR_PERCEPTS:  # a context bounds scalar percepts (Eq 18)
+                raise KnowledgeBaseError(
+                    f"a constraint's percept must be a scalar percept, one of {SCALAR_PERCEPTS}, actual value: {c.percept!r} in constraint {position} of {record}"
+                )
             constraints.append(
                 {
                     "position": position,
@@ -1272,12 +1584,7 @@ class KnowledgeBase:
             and all(isinstance(g, PerceptGoal) for g in compiled)
         ):
             compiled = [_percept_goal_json(g) for g in compiled]
-        try:
-            compiled = json.loads(json.dumps(compiled))
-        except (TypeError, ValueError) as error:
-            raise KnowledgeBaseError(
-                f"a goal's compiled form must be JSON, {error}: {compiled!r}"
-            ) from None
+        compiled = _json(compiled, "a goal's compiled form")
         with self._writing("the goal") as conn:
             return int(
                 conn.execute(
@@ -1372,18 +1679,21 @@ class KnowledgeBase:
                 )
             if not step.kind:
                 raise KnowledgeBaseError(f"a step's kind must not be empty in {record}")
+            data = _json(dict(step.data), f"the data of {record}")
             try:
-                data = json.loads(json.dumps(dict(step.data)))
-            except (TypeError, ValueError) as error:
+                order = _index(step.order)
+            except TypeError:
+                order = -1
+            if not 0 <= order <= _MAX_ORDER:
                 raise KnowledgeBaseError(
-                    f"a step's data must be JSON, {error}, in {record}"
-                ) from None
+                    f"a step's order must be an integer in 0..{_MAX_ORDER}, actual value: {step.order!r} in {record}"
+                )
             rows.append(
                 {
                     "plan_id": plan_id,
                     "position": position,
                     "parent": step.parent,
-                    "order": int(step.order),
+                    "order": order,
                     "kind": step.kind,
                     "summary": step.summary,
                     "data": data,
@@ -1448,17 +1758,31 @@ class KnowledgeBase:
     ) -> tuple[list[str], list[tuple]]:
         """Run a user's SQL read-only; return its column names and rows.
 
-        ``params`` binds ``:name`` placeholders. The statement sees one consistent snapshot and
-        never blocks a writer.
+        ``sql`` is ONE statement (a trailing ``;`` is fine); ``params`` binds ``:name``
+        placeholders. The statement sees one consistent snapshot and never blocks a writer. It
+        runs on a connection that cannot write: on SQLite a ``mode=ro`` file with ``query_only``
+        on, and an authorizer that refuses ATTACH, DETACH and PRAGMAs that set something (those
+        of ``READ_PRAGMAS``, and those of ``READ_ONLY_WITHOUT_ARGUMENT`` without an argument, may
+        be read); on PostgreSQL a session whose transactions are read-only by default, in a
+        ``READ ONLY`` transaction, the statement prepared on the server (which takes one only).
 
         Raises:
             ReadOnlyError: the statement tries to write; nothing is changed.
-            KnowledgeBaseError: the SQL is not valid (the database's message, on one line).
+            KnowledgeBaseError: the SQL is not valid (the database's message, on one line), or
+                holds several statements.
         """
         if not sql or not sql.strip():
             raise KnowledgeBaseError("the SQL must not be empty")
+        count = _statement_count(sql, self._engine.dialect.name)
+        if count != 1:
+            raise KnowledgeBaseError(
+                f"user SQL must be one statement, actual value: {count} statements"
+            )
+        _denied.what = None
         try:
             with self._read_only() as conn:
+                if conn.dialect.name == "postgresql" and conn.dialect.driver == "psycopg":
+                    return self._query_prepared(conn, sql, params)
                 result = (
                     conn.execute(text(sql), dict(params)) if params else conn.exec_driver_sql(sql)
                 )
@@ -1466,13 +1790,53 @@ class KnowledgeBase:
                     return [], []
                 return list(result.keys()), [tuple(row) for row in result.all()]
         except DBAPIError as error:
-            if _is_read_only_violation(error):
-                raise ReadOnlyError(
-                    f"user SQL is read-only, and this statement writes: {_one_line(error)}"
-                ) from None
+            raise self._query_error(error.orig) from None
+        except _DriverError as error:
+            raise self._query_error(error.orig) from None
+        except SQLAlchemyError as error:  # a missing parameter, ...
             raise KnowledgeBaseError(f"invalid SQL: {_one_line(error)}") from None
-        except StatementError as error:
-            raise KnowledgeBaseError(f"invalid SQL: {_one_line(error)}") from None
+
+    @staticmethod
+    def _query_error(orig: BaseException) -> KnowledgeBaseError:
+        denied = getattr(_denied, "what", None)
+        _denied.what = None
+        if denied is not None and "not authorized" in str(orig):
+            return ReadOnlyError(
+                f"user SQL is read-only, and this statement would change the connection: "
+                f"{denied} is refused"
+            )
+        if _is_read_only_violation(orig):
+            return ReadOnlyError(
+                f"user SQL is read-only, and this statement writes: {_one_line(orig)}"
+            )
+        if _is_several_statements(orig):
+            return KnowledgeBaseError(
+                f"user SQL must be one statement, and the database refused several: {_one_line(orig)}"
+            )
+        return KnowledgeBaseError(f"invalid SQL: {_one_line(orig)}")
+
+    @staticmethod
+    def _query_prepared(
+        conn: Connection, sql: str, params: Mapping[str, Any] | None
+    ) -> tuple[list[str], list[tuple]]:
+        """psycopg: the statement prepared on the server, which refuses several in one.
+
+        Without ``prepare`` and without parameters psycopg sends the simple query protocol,
+        which runs any number of statements (``COMMIT; DELETE ...``).
+        """
+        statement, bound = sql, None
+        if params:
+            compiled = text(sql).compile(dialect=conn.dialect)
+            statement, bound = str(compiled), compiled.construct_params(dict(params))
+        raw = conn.connection.driver_connection
+        try:
+            with raw.cursor() as cursor:  # type: ignore[union-attr]
+                cursor.execute(statement, bound, prepare=True)
+                if cursor.description is None:
+                    return [], []
+                return [d.name for d in cursor.description], [tuple(r) for r in cursor.fetchall()]
+        except conn.dialect.loaded_dbapi.Error as error:  # the driver's own, unwrapped
+            raise _DriverError(error) from None
 
     @contextmanager
     def _read_only(self) -> Iterator[Connection]:
@@ -1485,6 +1849,7 @@ class KnowledgeBase:
                 with engine.connect() as conn:
                     raw = conn.connection.driver_connection
                     raw.execute("PRAGMA query_only = ON")  # outside SQLAlchemy's transaction
+                    raw.set_authorizer(_authorize_read_only)
                     try:
                         tx = conn.begin()
                         try:
@@ -1493,6 +1858,7 @@ class KnowledgeBase:
                             with suppress(SQLAlchemyError):
                                 tx.rollback()
                     finally:
+                        raw.set_authorizer(None)
                         raw.execute("PRAGMA query_only = OFF")
                 return
             if self._readonly is None:
@@ -1508,6 +1874,11 @@ class KnowledgeBase:
                 event.listen(self._readonly, "connect", _sqlite_connect_readonly)
                 event.listen(self._readonly, "begin", _sqlite_begin)
             engine = self._readonly
+        elif engine.dialect.name == "postgresql":
+            if self._readonly is None:
+                self._readonly = create_engine(engine.url)
+                event.listen(self._readonly, "connect", _postgresql_connect_readonly)
+            engine = self._readonly
         with engine.connect() as conn:
             tx = conn.begin()
             try:
@@ -1517,6 +1888,14 @@ class KnowledgeBase:
             finally:
                 with suppress(SQLAlchemyError):
                     tx.rollback()
+
+
+class _DriverError(Exception):
+    """A driver's error raised past SQLAlchemy (the raw psycopg cursor), carried as ``orig``."""
+
+    def __init__(self, orig: BaseException) -> None:
+        super().__init__(str(orig))
+        self.orig = orig
 
 
 class RunWriter:

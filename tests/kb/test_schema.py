@@ -48,7 +48,7 @@ def test_orm_navigates_what_the_store_wrote(tmp_path: Path) -> None:
     with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
         run = kb.begin_run(Run("recycle-bin"))
         kb.assert_trackers(run, [Tracker(1, 0.0), Tracker(2, 0.0)])
-        view = SituatedView(2, 0.5, (1.0, 1.0), 0.0, (4, 5), (1.0, 2.0))
+        view = SituatedView(2, 0.5, (1.0, 1.0), 0.0, (4, 5), (1.0,) * 4 + (1.0, 2.0))
         (shape_id,) = kb.assert_shapes(run, [Shape(2, (view,), 0.01)])
         kb.assert_concepts([Concept("shape", shape_id)])
         action = Action(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -102,7 +103,7 @@ def test_trackers_end_with_reason(kb: KnowledgeBase) -> None:
     kb.assert_trackers(run, [Tracker(1, 0.0, 3.0, EndReason.SPLIT)])
     assert kb.trackers(run) == (Tracker(1, 0.0, 3.0, EndReason.SPLIT), Tracker(2, 0.5))
     _, rows = kb.query("SELECT tracker, end_reason, lifetime FROM v_trackers ORDER BY tracker")
-    assert rows == [(1, "split", 3.0), (2, None, 0.0)]
+    assert rows == [(1, "split", 3.0), (2, None, None)]  # alive: no lifetime yet
 
 
 def _counts_of_stream(kb: KnowledgeBase) -> tuple[int, int]:
@@ -159,6 +160,149 @@ def test_bad_percept_fails_the_whole_batch(kb: KnowledgeBase, bad: Percept, mess
         kb.assert_percepts(run, [*good, bad, *good])
     assert str(error.value) == message
     assert kb.counts()["percepts"] == 0
+
+
+_DEFAULT_BEAMS = "(the run's params give no n_beams: the store's bound, 10000)"
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        (
+            Percept(1, 0.2, "dist", 10**400),
+            f"record 2 of the batch, {Percept(1, 0.2, 'dist', 10**400)!r}: its value must be "
+            f"finite numbers (no NaN where a value is required), actual value: {10**400!r}",
+        ),
+        (
+            Percept(None, 0.2, "loc", (1.0, 10**400)),
+            f"record 2 of the batch, {Percept(None, 0.2, 'loc', (1.0, 10**400))!r}: its point "
+            f"must be finite numbers (no NaN where a value is required), actual value: "
+            f"{(1.0, 10**400)!r}",
+        ),
+        (
+            Percept(1, "0.1", "dist", 1.0),  # type: ignore[arg-type]
+            "record 2 of the batch, Percept(subject=1, t='0.1', name='dist', value=1.0): its time "
+            "must be finite numbers (no NaN where a value is required), actual value: '0.1'",
+        ),
+        (
+            Percept(1, 0.2, "dist", "1.5"),  # type: ignore[arg-type]
+            "record 2 of the batch, Percept(subject=1, t=0.2, name='dist', value='1.5'): its value "
+            "must be finite numbers (no NaN where a value is required), actual value: '1.5'",
+        ),
+        (
+            Percept(True, 0.2, "dist", 1.0),  # type: ignore[arg-type]
+            "a tracker's id must be an integer, actual value: True in record 2 of the batch, "
+            "dist_0.2(tauTrue) = 1",
+        ),
+        (
+            Percept(1, 0.2, "supp", (-5, 3)),
+            "record 2 of the batch, supp_0.2(tau1) = (-5, 3): its beam indices must be in "
+            f"0..9999 {_DEFAULT_BEAMS}, actual value: (-5, 3)",
+        ),
+        (
+            Percept(1, 0.2, "supp", (3, 10_000)),
+            "record 2 of the batch, supp_0.2(tau1) = (3, 10000): its beam indices must be in "
+            f"0..9999 {_DEFAULT_BEAMS}, actual value: (3, 10000)",
+        ),
+        (
+            Percept(1, 0.2, "supp", (3, 4.5)),
+            "record 2 of the batch, supp_0.2(tau1) = (3, 4.5): its beam indices must be integers, "
+            "actual value: (3, 4.5)",
+        ),
+    ],
+)
+def test_values_beyond_the_rules_are_knowledge_base_errors(
+    kb: KnowledgeBase, bad: Percept, message: str
+) -> None:
+    run = kb.begin_run(Run("a"))
+    kb.assert_trackers(run, [Tracker(1, 0.0)])
+    good = [Percept(1, 0.0, "dist", 1.0), Percept(None, 0.1, "loc", (0.0, 0.0))]
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_percepts(run, [*good, bad, *good])
+    assert str(error.value) == message
+    assert kb.counts()["percepts"] == 0
+
+
+def test_numbers_of_other_types_are_stored_as_floats(kb: KnowledgeBase) -> None:
+    run = kb.begin_run(Run("a"))
+    kb.assert_trackers(run, [Tracker(np.int64(1), 0.0)])  # type: ignore[arg-type]
+    kb.assert_percepts(
+        run,
+        [
+            Percept(1, 10**30, "dist", 1),  # an integer time beyond SQLite's 64-bit INTEGER
+            Percept(np.int64(1), np.float32(2.5), "angle", np.float64(90.0)),  # type: ignore[arg-type]
+            Percept(1, 3, "supp", (np.int64(0), 179)),
+        ],
+    )
+    dist = kb.percept_series(run, 1, "dist")
+    assert (dist.t.tolist(), dist.values.tolist()) == ([1e30], [1.0])
+    assert kb.percept_series(run, 1, "angle").t.tolist() == [2.5]
+    assert kb.percept_series(run, 1, "supp").values.tolist() == [(0, 179)]
+
+
+def test_beam_indices_are_bounded_by_the_runs_laser(kb: KnowledgeBase) -> None:
+    run = kb.begin_run(Run("a", params={"n_beams": 181}))
+    kb.assert_trackers(run, [Tracker(1, 0.0)])
+    kb.assert_percepts(run, [Percept(1, 0.0, "supp", (0, 180))])
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_percepts(run, [Percept(1, 0.1, "supp", (180, 181))])
+    assert str(error.value) == (
+        "record 0 of the batch, supp_0.1(tau1) = (180, 181): its beam indices must be in 0..180 "
+        "(the run's n_beams is 181), actual value: (180, 181)"
+    )
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_snapshots(run, [Snapshot(0.1, (-5, 999), (1.0, 1.0), 0.2)])
+    assert str(error.value) == (
+        "a snapshot's support must be in 0..180 (the run's n_beams is 181), actual value: "
+        "(-5, 999) in snapshot at t=0.1 (0 of the batch)"
+    )
+    view = SituatedView(1, 0.0, (0.0, 0.0), 0.0, (2, 3), (1.0, 1.0, 1.0))  # a 3-beam scan
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_shapes(run, [Shape(1, (view,), 0.01)])
+    assert str(error.value) == (
+        "a view's support must be in 0..2 (the view's scan has 3 beams), actual value: (2, 3) "
+        "in shape 0 of the batch (tracker 1)"
+    )
+    reopened = KnowledgeBase.open(kb.engine.url)  # the bound is read back from the run
+    try:
+        with pytest.raises(KnowledgeBaseError, match=r"must be in 0\.\.180 \(the run's n_beams"):
+            reopened.assert_percepts(run, [Percept(1, 0.2, "supp", (181,))])
+    finally:
+        reopened.close()
+    assert (kb.counts()["percepts"], kb.counts()["snapshots"], kb.counts()["shapes"]) == (1, 0, 0)
+    with pytest.raises(
+        KnowledgeBaseError, match="n_beams must be a positive integer, actual value: 0"
+    ):
+        kb.begin_run(Run("b", params={"n_beams": 0}))
+
+
+def test_a_boolean_is_not_a_tracker(kb: KnowledgeBase) -> None:
+    run = kb.begin_run(Run("a"))
+    kb.assert_trackers(run, [Tracker(1, 0.0)])
+    with pytest.raises(
+        KnowledgeBaseError, match="a tracker's id must be an integer, actual value: True"
+    ):
+        kb.assert_trackers(run, [Tracker(True, 0.0)])  # type: ignore[arg-type]
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_snapshots(run, [Snapshot(0.0, (1,), (0.0, 0.0), 0.1, (), True)])  # type: ignore[arg-type]
+    assert str(error.value) == (
+        "a tracker's id must be an integer, actual value: True in snapshot at t=0.0 (0 of the batch)"
+    )
+    with pytest.raises(
+        KnowledgeBaseError, match="a tracker's id must be an integer, actual value: True"
+    ):
+        kb.assert_shapes(run, [Shape(True, (), 0.1)])  # type: ignore[arg-type]
+    with pytest.raises(
+        KnowledgeBaseError, match="a tracker's id must be an integer, actual value: 1.0"
+    ):
+        kb.assert_percepts(run, [Percept(1.0, 0.0, "dist", 1.0)])  # type: ignore[arg-type]
+    counts = kb.counts()
+    assert (counts["trackers"], counts["snapshots"], counts["shapes"], counts["percepts"]) == (
+        1,
+        0,
+        0,
+        0,
+    )
 
 
 def test_runwriter_batches_the_stream(kb: KnowledgeBase) -> None:
@@ -244,12 +388,27 @@ def test_constraint_with_unknown_operator_writes_no_action(kb: KnowledgeBase) ->
     assert kb.counts()["actions"] == 0 and kb.counts()["constraints"] == 0
 
 
+@pytest.mark.parametrize("percept", ["nonsense", "loc", "supp"])
+def test_a_context_constrains_scalar_percepts_only(kb: KnowledgeBase, percept: str) -> None:
+    bad = Action(
+        Description("dist", Behaviour.DOWN, 0.19),
+        Context((Constraint("dist", ">=", 0.43), Constraint(percept, "<=", 1.0))),
+        ControlLaw(0.2, 0.0),
+    )
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_actions([_action(), bad])
+    assert str(error.value) == (
+        "a constraint's percept must be a scalar percept, one of ('angle', 'dist', 'head'), "
+        f"actual value: {percept!r} in constraint 1 of action 1 of the batch (dist down)"
+    )
+    assert kb.counts()["actions"] == 0 and kb.counts()["constraints"] == 0
+
+
 def _shape_world(kb: KnowledgeBase) -> tuple[int, tuple[int, ...], int]:
     run = kb.begin_run(Run("recycle-bin"))
     kb.assert_trackers(run, [Tracker(1, 0.0, 5.0, EndReason.END_OF_RUN), Tracker(2, 1.0)])
     views = tuple(
-        SituatedView(1, 0.1 * i, (1.0, 2.0 + i), 0.5, (10, 11, 12), (1.5, 2.5, 8.0))
-        for i in range(3)
+        SituatedView(1, 0.1 * i, (1.0, 2.0 + i), 0.5, (0, 1, 2), (1.5, 2.5, 8.0)) for i in range(3)
     )
     shape_ids = kb.assert_shapes(run, [Shape(1, views, 0.01), Shape(2, (), 0.2)])
     (concept,) = kb.assert_concepts([Concept("shape", shape_ids[0], 0.02)])
@@ -260,9 +419,7 @@ def test_shapes_concepts_labels(kb: KnowledgeBase) -> None:
     run, shape_ids, concept = _shape_world(kb)
     shapes = kb.shapes(run)
     assert [s.id for s in shapes] == list(shape_ids)
-    assert shapes[0].views[2] == SituatedView(
-        1, 0.2, (1.0, 4.0), 0.5, (10, 11, 12), (1.5, 2.5, 8.0)
-    )
+    assert shapes[0].views[2] == SituatedView(1, 0.2, (1.0, 4.0), 0.5, (0, 1, 2), (1.5, 2.5, 8.0))
     assert kb.concepts() == (Concept("shape", shape_ids[0], 0.02, id=concept),)
     kb.assert_memberships(
         [Membership(shape_ids[0], concept, 0.0), Membership(shape_ids[1], concept, 0.015)]
@@ -362,6 +519,28 @@ def test_plans_are_trees_in_order(kb: KnowledgeBase) -> None:
         kb.assert_plan(Plan("g", PlanStatus.FAILED, (PlanStep("a", "x", parent=0),)))
     with pytest.raises(UnknownNameError, match="no plan 999"):
         kb.plan(999)
+
+
+def test_plan_trace_sorts_any_order(kb: KnowledgeBase) -> None:
+    orders = (1_000_000, 999_999, 5, 2**31 - 1, 0)
+    steps = (PlanStep("goal", "g"), *(PlanStep("try", str(o), parent=0, order=o) for o in orders))
+    plan_id = kb.assert_plan(Plan("g", PlanStatus.RUNNING, steps))
+    _, rows = kb.query(
+        "SELECT summary FROM v_plan_trace WHERE plan_id = :p AND depth = 1 ORDER BY path",
+        {"p": plan_id},
+    )
+    assert [int(summary) for (summary,) in rows] == sorted(orders)
+    for order in (-1, 2**31, 1.5):
+        with pytest.raises(KnowledgeBaseError) as error:
+            kb.assert_plan(Plan("h", PlanStatus.RUNNING, (PlanStep("goal", "h", order=order),)))  # type: ignore[arg-type]
+        assert re.fullmatch(
+            f"a step's order must be an integer in 0\\.\\.2147483647, actual value: {order!r} "
+            r"in step 0 of plan \d+ \(goal: h\)",  # PostgreSQL's ids are not rolled back
+            str(error.value),
+        )
+    with pytest.raises(KnowledgeBaseError, match="a step's order must be an integer"):
+        kb.update_plan(plan_id, steps=[PlanStep("try", "x", parent=0, order=-3)])
+    assert len(kb.plan(plan_id).steps) == len(steps) and len(kb.plans()) == 1
 
 
 def test_query_is_read_only(kb: KnowledgeBase) -> None:
@@ -465,8 +644,41 @@ def test_in_memory_knowledge_base_works_and_stays_read_only() -> None:
 def test_bad_urls_are_one_clear_error() -> None:
     with pytest.raises(KnowledgeBaseError, match="not a database URL: 'no url'"):
         KnowledgeBase.open("no url")
-    with pytest.raises(KnowledgeBaseError, match="cannot open the knowledge base at nosuchdb://"):
+    with pytest.raises(KnowledgeBaseError) as error:
         KnowledgeBase.open("nosuchdb://somewhere/x")
+    assert str(error.value) == (
+        "cannot open the knowledge base at nosuchdb://somewhere/x: "
+        "Can't load plugin: sqlalchemy.dialects:nosuchdb"
+    )
+    with pytest.raises(KnowledgeBaseError) as error:
+        KnowledgeBase.open("mysql+nosuchdriver://u@h/x")
+    assert "PostgreSQL" not in str(error.value)
+    with pytest.raises(KnowledgeBaseError) as error:
+        KnowledgeBase.open("postgresql+nosuchdriver://u@h/x")
+    assert str(error.value) == (
+        "cannot open the knowledge base at postgresql+nosuchdriver://u@h/x: Can't load plugin: "
+        "sqlalchemy.dialects:postgresql.nosuchdriver (for PostgreSQL: pip install 'ontogeny[postgres]')"
+    )
+
+
+def test_json_refuses_nan_naming_the_key(kb: KnowledgeBase) -> None:
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.begin_run(Run("a", params={"seconds": 10, "noise": {"sigma": [0.1, math.nan]}}))
+    assert str(error.value) == (
+        "a run's params must be JSON without NaN or infinity, actual value: "
+        "['noise']['sigma'][1] = nan"
+    )
+    with pytest.raises(KnowledgeBaseError) as error:
+        kb.assert_plan(
+            Plan("g", PlanStatus.RUNNING, (PlanStep("goal", "g", data={"cost": math.inf}),))
+        )
+    assert str(error.value) == (
+        "the data of step 0 of plan 1 (goal: g) must be JSON without NaN or infinity, "
+        "actual value: ['cost'] = inf"
+    )
+    with pytest.raises(KnowledgeBaseError, match="must be JSON, Object of type set"):
+        kb.begin_run(Run("a", params={"s": {1}}))
+    assert kb.counts()["runs"] == 0 and kb.counts()["plans"] == 0
 
 
 def test_docstring_examples_run() -> None:

@@ -71,6 +71,15 @@ def test_sql_json_and_csv(db: str, capsys: pytest.CaptureFixture[str]) -> None:
             "error: user SQL is read-only, and this statement writes: attempt to write a readonly database\n",
         ),
         ("SELEC 1", 'error: invalid SQL: near "SELEC": syntax error\n'),
+        (
+            "COMMIT; DELETE FROM percepts",
+            "error: user SQL must be one statement, actual value: 2 statements\n",
+        ),
+        (
+            "PRAGMA query_only = OFF",
+            "error: user SQL is read-only, and this statement would change the connection: "
+            "PRAGMA query_only = OFF is refused\n",
+        ),
     ],
 )
 def test_bad_sql_is_one_line_and_exit_2(
@@ -107,6 +116,11 @@ def test_missing_or_foreign_version_kb_is_exit_2(
         == f"error: no knowledge base at {missing} (the file does not exist)\n"
     )
     assert not missing.exists()
+    assert main(["kb", "info", "--db", f"sqlite:///{tmp_path}"]) == 2
+    assert (
+        capsys.readouterr().err
+        == f"error: no knowledge base at {tmp_path} (it is a directory, not a file)\n"
+    )
     engine = create_engine(db)
     with engine.begin() as conn:
         conn.execute(text("UPDATE meta SET value = '0' WHERE key = 'schema_version'"))
