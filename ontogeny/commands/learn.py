@@ -42,7 +42,11 @@ def learn_run(
     transaction, so a run killed part way keeps every batch committed before the kill.
     """
     run_id = kb.begin_run(
-        Run(experience.source, experience.seed, {"seconds": seconds, "frames": frames})
+        Run(
+            experience.source,
+            experience.seed,
+            {"seconds": seconds, "frames": frames, "n_beams": experience.first.scan.n},
+        )
     )
     total = experience.ticks(seconds)
     ticks = 0
