@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from kb.errors import KnowledgeBaseError
 from kb.store import KnowledgeBase
 from ontogeny.cli import main
 from ontogeny.commands.learn import learn_run
@@ -83,11 +84,13 @@ def test_a_run_killed_mid_way_keeps_every_committed_batch(tmp_path: Path):
         committed = 0
         while committed < 5 * every and time.monotonic() < deadline:
             time.sleep(0.5)
-            if db.exists():
+            try:
                 with KnowledgeBase.open(url, create=False) as reader:  # reads while it writes
                     committed = reader.query(
                         "SELECT count(*) FROM percepts WHERE tracker_id IS NULL AND name = 'head'"
                     )[1][0][0]
+            except KnowledgeBaseError:  # not there yet, or its schema is being created
+                continue
         assert committed >= 5 * every, "the writer committed batches while the reader read"
         os.kill(writer.pid, signal.SIGKILL)
     finally:
