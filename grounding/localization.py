@@ -247,16 +247,42 @@ def _cost(field, xmin, ymin, res, dmax, px, py, pw, x, y, th, scale):
 
 
 @numba.njit(cache=True, inline="always")
-def _prior_step(h00, h01, h02, h11, h12, h22, g0, g1, g2, w_xy, w_th, ex, ey, eth):
+def _accumulate(acc, w, gx, gy, j2, r, carried, ux, uy):
+    """Add one point's term w * J^T J and w * J^T r to ``acc`` (H's upper triangle, then g), with
+    J = (gx, gy, j2) the residual's gradient in (x, y, theta).
+
+    A point possibly ``carried`` along the push (ux, uy) says nothing about motion along it:
+    that part of its gradient is dropped, so it pins the pose only across the push."""
+    if carried:
+        along = gx * ux + gy * uy
+        gx -= along * ux
+        gy -= along * uy
+    acc[0] += w * gx * gx
+    acc[1] += w * gx * gy
+    acc[2] += w * gx * j2
+    acc[3] += w * gy * gy
+    acc[4] += w * gy * j2
+    acc[5] += w * j2 * j2
+    acc[6] += w * gx * r
+    acc[7] += w * gy * r
+    acc[8] += w * j2 * r
+
+
+@numba.njit(cache=True, inline="always")
+def _prior_step(acc, w_xy, w_th, ex, ey, eth):
     """One Gauss-Newton step: add the prior (weights w_xy, w_th on the offsets ex, ey, eth from
-    the prediction) to H and g, then solve H delta = -g by the 3 x 3 adjugate (H is symmetric,
-    positive definite thanks to the prior). Returns (ok, dx, dy, dth); not ok if H is singular."""
-    h00 += w_xy
-    h11 += w_xy
-    h22 += w_th
-    g0 += w_xy * ex
-    g1 += w_xy * ey
-    g2 += w_th * eth
+    the prediction) to H and g of ``acc``, then solve H delta = -g by the 3 x 3 adjugate (H is
+    symmetric, positive definite thanks to the prior). Returns (ok, dx, dy, dth); not ok if H
+    is singular."""
+    h00 = acc[0] + w_xy
+    h01 = acc[1]
+    h02 = acc[2]
+    h11 = acc[3] + w_xy
+    h12 = acc[4]
+    h22 = acc[5] + w_th
+    g0 = acc[6] + w_xy * ex
+    g1 = acc[7] + w_xy * ey
+    g2 = acc[8] + w_th * eth
     a00 = h11 * h22 - h12 * h12
     a01 = h02 * h12 - h01 * h22
     a02 = h01 * h12 - h02 * h11
@@ -310,11 +336,11 @@ def match_scan(
     k2 = scale * scale
     inv_r2 = 1.0 / (range_sigma * range_sigma)
     n = px.shape[0]
+    acc = np.zeros(9)  # H's upper triangle (h00 h01 h02 h11 h12 h22), then g (g0 g1 g2)
     for _ in range(iterations):
         c = math.cos(th)
         s = math.sin(th)
-        h00 = h01 = h02 = h11 = h12 = h22 = 0.0
-        g0 = g1 = g2 = 0.0
+        acc[:] = 0.0
         for m in range(n):
             rx = c * px[m] - s * py[m]
             ry = s * px[m] + c * py[m]
@@ -322,23 +348,8 @@ def match_scan(
             if d >= dmax:
                 continue
             w = pw[m] * inv_r2 / (1.0 + d * d / k2)
-            j2 = -gx * ry + gy * rx
-            if pw[m] < 1.0:
-                along = gx * ux + gy * uy
-                gx -= along * ux
-                gy -= along * uy
-            h00 += w * gx * gx
-            h01 += w * gx * gy
-            h02 += w * gx * j2
-            h11 += w * gy * gy
-            h12 += w * gy * j2
-            h22 += w * j2 * j2
-            g0 += w * gx * d
-            g1 += w * gy * d
-            g2 += w * j2 * d
-        ok, dx, dy, dth = _prior_step(
-            h00, h01, h02, h11, h12, h22, g0, g1, g2, w_xy, w_th, x - x0, y - y0, th - th0
-        )
+            _accumulate(acc, w, gx, gy, -gx * ry + gy * rx, d, pw[m] < 1.0, ux, uy)
+        ok, dx, dy, dth = _prior_step(acc, w_xy, w_th, x - x0, y - y0, th - th0)
         if not ok:
             break
         x += dx
@@ -428,11 +439,11 @@ def refine_scan(
     inv_r2 = 1.0 / (range_sigma * range_sigma)
     gate2 = gate * gate
     used = 0
+    acc = np.zeros(9)
     for _ in range(iterations):
         c = math.cos(th)
         s = math.sin(th)
-        h00 = h01 = h02 = h11 = h12 = h22 = 0.0
-        g0 = g1 = g2 = 0.0
+        acc[:] = 0.0
         used = 0
         for m in range(px.shape[0]):
             rx = c * px[m] - s * py[m]
@@ -452,24 +463,9 @@ def refine_scan(
                 ny_ = (qy - my) / dd
             r = nx_ * (qx - mx) + ny_ * (qy - my)
             w = pw[m] * inv_r2 / (1.0 + r * r / k2)
-            j2 = -nx_ * ry + ny_ * rx
-            if pw[m] < 1.0:
-                along = nx_ * ux + ny_ * uy
-                nx_ -= along * ux
-                ny_ -= along * uy
-            h00 += w * nx_ * nx_
-            h01 += w * nx_ * ny_
-            h02 += w * nx_ * j2
-            h11 += w * ny_ * ny_
-            h12 += w * ny_ * j2
-            h22 += w * j2 * j2
-            g0 += w * nx_ * r
-            g1 += w * ny_ * r
-            g2 += w * j2 * r
+            _accumulate(acc, w, nx_, ny_, -nx_ * ry + ny_ * rx, r, pw[m] < 1.0, ux, uy)
             used += 1
-        ok, dx, dy, dth = _prior_step(
-            h00, h01, h02, h11, h12, h22, g0, g1, g2, w_xy, w_th, x - xp, y - yp, th - thp
-        )
+        ok, dx, dy, dth = _prior_step(acc, w_xy, w_th, x - xp, y - yp, th - thp)
         if not ok:
             break
         x += dx
