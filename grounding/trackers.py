@@ -24,7 +24,9 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   edge of view, a reading near a wall taken as static) and costs nothing in detection latency.
   An ended tracker's ``ended`` is the time it was last seen;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
-  ``min_birth_points`` readings (single stray readings do not make objects).
+  ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
+  leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
+  born, lives on with fewer).
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -51,7 +53,7 @@ class TrackerConfig:
 
     margin: float = 0.15
     grace_ticks: int = 1
-    min_birth_points: int = 2
+    min_birth_points: int = 4
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:

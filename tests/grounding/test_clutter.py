@@ -12,16 +12,18 @@ import pytest
 
 from grounding.occupancy import GridConfig
 from grounding.pipeline import PerceptionConfig
+from grounding.trackers import TrackerConfig
 from ontogeny.experiments.perception import run_perception
 
 SECONDS = 180.0
 
 
-# Seed 1 keeps some: the robot stands still from t = 0 and one leg, 3.2 m away, falls between two
+# Seed 1 keeps one: the robot stands still from t = 0 and one leg, 3.2 m away, falls between two
 # beams whose rays clear its cells; seen from one spot that is no different from the clear floor
 # the experimenter may put an object on (``push`` needs such cells up to ~3.5 m), so the map marks
-# them and the leg's readings are dynamic once it is seen (32 such trackers under the old rule).
-@pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 15)])
+# them and the leg's readings are dynamic once it is seen (32 such trackers under the old map
+# rule, 13 with the new map but trackers born from 2 readings; a leg gives 1 to 3).
+@pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 1)])
 def test_objects_at_rest_get_few_trackers(seed: int, most: int) -> None:
     run = run_perception("clutter", SECONDS, seed=seed)
     score = run.score
@@ -33,8 +35,11 @@ def test_objects_at_rest_get_few_trackers(seed: int, most: int) -> None:
 def test_the_scorer_counts_trackers_on_objects_at_rest_as_spurious() -> None:
     # The map's old rule (ever-clear on log-odds alone) lets the
     # chair's legs become trackers: the scorer must see them.
-    old = GridConfig(max_reflection=1.0, min_spread=0.0)
-    run = run_perception("clutter", SECONDS, seed=1, config=PerceptionConfig(grid=old))
+    old = PerceptionConfig(
+        grid=GridConfig(max_reflection=1.0, min_spread=0.0),
+        trackers=TrackerConfig(min_birth_points=2),
+    )
+    run = run_perception("clutter", SECONDS, seed=1, config=old)
     score = run.score
     assert score.spurious_trackers >= 25
     assert "chair" in {n for c in run.scorer.static_detections.values() for n in c}

@@ -70,7 +70,7 @@ def test_the_visible_part_may_jump_along_the_object_within_its_size() -> None:
     # Seed 5 of the 600 s recycle-bin run, t = 532.9 s: the robot turns beside the bin (0.4 x
     # 0.3 m) at the edge of its view; the part in view shrinks to the near end, then to the far
     # end of a face seen end-on: the centre jumps 0.26 m, beyond the last radius + margin.
-    trackers = Trackers()
+    trackers = Trackers(TrackerConfig(min_birth_points=1))  # hand-drawn, small snapshots
     trackers.update(0.0, (snap(0.0, 2.6, 2.0, r=0.2, n=30, first=0),))  # the bin in full view
     trackers.update(0.1, (snap(0.1, 2.521, 2.202, r=0.043, n=6, first=0),))
     out = trackers.update(0.2, (snap(0.2, 2.758, 2.097, r=0.085, n=2, first=0),))
@@ -80,7 +80,7 @@ def test_the_visible_part_may_jump_along_the_object_within_its_size() -> None:
     assert [s.tracker for s in out.snapshots] == [1]
     # The size is what it has been seen to be, no more: a tracker only ever seen small does not
     # reach as far.
-    small = Trackers()
+    small = Trackers(TrackerConfig(min_birth_points=1))
     small.update(0.0, (snap(0.0, 2.521, 2.202, r=0.043, n=6, first=0),))
     out = small.update(0.1, (snap(0.1, 2.758, 2.097, r=0.085, n=2, first=0),))
     assert [s.tracker for s in out.snapshots] == [2]
@@ -96,7 +96,7 @@ def test_split_ends_the_tracker_and_both_parts_are_new() -> None:
 
 
 def test_fragments_of_one_object_are_joined() -> None:
-    trackers = Trackers()
+    trackers = Trackers(TrackerConfig(min_birth_points=1))  # hand-drawn, small snapshots
     whole = Snapshot(0.0, (40, 41, 42), (2.0, 0.0), 0.15, ((2.0, -0.15), (2.0, 0.0), (2.0, 0.15)))
     trackers.update(0.0, (whole,))
     face = Snapshot(0.1, (40, 41, 42), (2.0, 0.0), 0.15, ((2.0, -0.15), (2.0, 0.0), (2.0, 0.15)))
