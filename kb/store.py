@@ -674,10 +674,14 @@ class KnowledgeBase:
         return None
 
     def close(self) -> None:
-        """Release every connection."""
-        self._engine.dispose()
+        """Release every connection.
+
+        The read-only ones go first: SQLite removes the WAL files only when the last connection
+        to close can write (it checkpoints), so the file is left whole and alone on disk.
+        """
         if self._readonly is not None:
             self._readonly.dispose()
+        self._engine.dispose()
 
     def __enter__(self) -> KnowledgeBase:
         return self
