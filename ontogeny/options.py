@@ -21,6 +21,13 @@ MAX_SEED = 2**63 - 1
 
 DbOption = Annotated[str, typer.Option("--db", help="The knowledge base: any SQLAlchemy URL.")]
 OutOption = Annotated[Path, typer.Option(help="Folder for the pictures.")]
+ScenarioOption = Annotated[
+    str,
+    typer.Option(
+        help="A built-in scenario (empty-room, recycle-bin, clutter, push), random(SEED), "
+        "or a TOML file."
+    ),
+]
 SeedOption = Annotated[int, typer.Option(help="Seeds the world's noise and the babbling.")]
 DEFAULT_DB = DEFAULT_URL
 

@@ -22,7 +22,7 @@ from kb.store import KnowledgeBase
 from ontogeny.commands.learn import learn_run
 from ontogeny.commands.perceive import perceive_run, print_summary
 from ontogeny.experience import Experience
-from ontogeny.options import check_seconds, check_seed, out_dir
+from ontogeny.options import SeedOption, check_seconds, check_seed, out_dir
 from ontogeny.pictures.world import save_world
 
 SCENARIO = "recycle-bin"
@@ -106,7 +106,7 @@ def register(app: typer.Typer) -> None:
             "out"
         ),
         seconds: Annotated[float, typer.Option(help="Seconds of babbling.")] = 60.0,
-        seed: Annotated[int, typer.Option(help="Seeds the world and the babbling.")] = 0,
+        seed: SeedOption = 0,
         db: Annotated[
             str | None,
             typer.Option(help="The knowledge base (any SQLAlchemy URL) [default: OUT/demo.db]."),

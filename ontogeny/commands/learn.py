@@ -12,7 +12,14 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from kb.ontology import FrameRecord, Place, Run
 from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.experience import Experience, free_space_center
-from ontogeny.options import OptionError, check_seconds, check_seed
+from ontogeny.options import (
+    DbOption,
+    OptionError,
+    ScenarioOption,
+    SeedOption,
+    check_seconds,
+    check_seed,
+)
 
 
 def _frame_record(frame, percepts) -> FrameRecord:  # noqa: ANN001 - a SensorFrame, a Percepts
@@ -96,20 +103,16 @@ def register(app: typer.Typer) -> None:
 
     @app.command()
     def learn(
-        scenario: Annotated[
-            str, typer.Option(help="A built-in scenario name, random(SEED), or a TOML file.")
-        ] = "recycle-bin",
+        scenario: ScenarioOption = "recycle-bin",
         seconds: Annotated[
             float | None,
             typer.Option(help="Seconds of experience [default: 60; a log: all of it]."),
         ] = None,
-        seed: Annotated[int, typer.Option(help="Seeds the world's noise and the babbling.")] = 0,
+        seed: SeedOption = 0,
         log: Annotated[
             Path | None, typer.Option(help="Learn from a recorded log instead of the simulator.")
         ] = None,
-        db: Annotated[
-            str, typer.Option(help="The knowledge base: any SQLAlchemy URL.")
-        ] = DEFAULT_URL,
+        db: DbOption = DEFAULT_URL,
         frames: Annotated[
             bool, typer.Option(help="Also store the raw sensorimotor trace (frames).")
         ] = False,

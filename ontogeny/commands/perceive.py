@@ -21,7 +21,14 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ontogeny.options import check_seconds, check_seed, out_dir
+from ontogeny.options import (
+    OutOption,
+    ScenarioOption,
+    SeedOption,
+    check_seconds,
+    check_seed,
+    out_dir,
+)
 from sim.sensors import TICK
 
 
@@ -222,22 +229,16 @@ def register(app: typer.Typer) -> None:
 
     @app.command()
     def perceive(
-        scenario: Annotated[
-            str,
-            typer.Option(
-                help="A built-in scenario (empty-room, recycle-bin, clutter, push), "
-                "random(SEED), or a TOML file."
-            ),
-        ] = "recycle-bin",
+        scenario: ScenarioOption = "recycle-bin",
         seconds: Annotated[
             float | None,
             typer.Option(help="Simulated time, s (default 60; a log: the whole log)."),
         ] = None,
-        seed: Annotated[int, typer.Option(help="Seeds the world and the babbling.")] = 0,
+        seed: SeedOption = 0,
         log: Annotated[
             Path | None, typer.Option(help="Perceive a recorded log instead (DP-SLAM or CARMEN).")
         ] = None,
-        out: Annotated[Path, typer.Option(help="Folder for the pictures.")] = Path("out"),
+        out: OutOption = Path("out"),
         as_json: Annotated[
             bool, typer.Option("--json", help="Print the summary as one JSON object.")
         ] = False,

@@ -14,7 +14,14 @@ from rich.console import Console
 from rich.table import Table
 
 from grounding.babbling import Babbler
-from ontogeny.options import check_finite, check_seconds, check_seed, out_dir
+from ontogeny.options import (
+    ScenarioOption,
+    SeedOption,
+    check_finite,
+    check_seconds,
+    check_seed,
+    out_dir,
+)
 from sim.sensors import MAX_DRIVE, MAX_TURN, TICK, MotorCommand, SensorFrame
 from sim.world import Truth, World
 
@@ -30,15 +37,9 @@ def register(app: typer.Typer) -> None:
 
     @app.command("sim")
     def sim(
-        scenario: Annotated[
-            str,
-            typer.Option(
-                help="A built-in scenario (empty-room, recycle-bin, clutter, push), "
-                "random(SEED), or a TOML file."
-            ),
-        ] = "recycle-bin",
+        scenario: ScenarioOption = "recycle-bin",
         seconds: Annotated[float, typer.Option(help="Simulated time to run, s.")] = 20.0,
-        seed: Annotated[int, typer.Option(help="Seeds the world's noise and the random walk.")] = 0,
+        seed: SeedOption = 0,
         out: Annotated[Path, typer.Option(help="Folder for the picture.")] = Path("out"),
         drive: Annotated[
             float | None,
