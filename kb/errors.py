@@ -85,3 +85,7 @@ class GoalNameError(_Positioned, UnknownNameError):
         self.name = name
         self.suggestions = suggestions
         super().__init__(message, line=line, column=column, context=context)
+
+
+class ShapeError(OntogenyError, ValueError):
+    """Raised when a shape percept breaks a rule of Eq 8-13 (too few views, a view without bounding rays)."""
