@@ -34,43 +34,6 @@ class Pose(NamedTuple):
     y: float
     theta: float
 
-    # TEMPORARY (branch shapes): the seams commit brings the real SE(2) algebra; take main's.
-    @classmethod
-    def identity(cls) -> Pose:
-        return cls(0.0, 0.0, 0.0)
-
-    def compose(self, other: Pose) -> Pose:
-        c, s = math.cos(self.theta), math.sin(self.theta)
-        return Pose(
-            self.x + c * other[0] - s * other[1],
-            self.y + s * other[0] + c * other[1],
-            wrap_angle(self.theta + other[2]),
-        )
-
-    def inverse(self) -> Pose:
-        c, s = math.cos(self.theta), math.sin(self.theta)
-        return Pose(-c * self.x - s * self.y, s * self.x - c * self.y, wrap_angle(-self.theta))
-
-    def relative(self, other: Pose) -> Pose:
-        return self.inverse().compose(other)
-
-    def to_world(self, points: np.ndarray) -> np.ndarray:
-        p = np.asarray(points, dtype=np.float64)
-        c, s = math.cos(self.theta), math.sin(self.theta)
-        return np.column_stack((self.x + c * p[:, 0] - s * p[:, 1], self.y + s * p[:, 0] + c * p[:, 1]))
-
-    def to_local(self, points: np.ndarray) -> np.ndarray:
-        p = np.asarray(points, dtype=np.float64)
-        c, s = math.cos(self.theta), math.sin(self.theta)
-        dx, dy = p[:, 0] - self.x, p[:, 1] - self.y
-        return np.column_stack((c * dx + s * dy, -s * dx + c * dy))
-
-
-def wrap_angle(angle: float) -> float:
-    """TEMPORARY: to (-pi, pi]."""
-    a = math.remainder(angle, 2 * math.pi)
-    return math.pi if a == -math.pi else a
-
 
 @dataclass(frozen=True, eq=False)
 class LaserScan:
