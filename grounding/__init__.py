@@ -22,6 +22,7 @@ _EXPORTS = {
     "grounding.trackers": ("Trackers", "TrackerConfig", "TrackerUpdate"),
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),
+    "grounding.loop": ("ClosedLoop", "Driver", "Hold", "Tick"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim.sensors import MotorCommand
+
+if TYPE_CHECKING:
+    from grounding.pipeline import Percepts
 
 DRIVES = (-0.2, 0.0, 0.2)
 TURNS = (-0.4, 0.0, 0.4)
@@ -21,14 +25,16 @@ TURNS = (-0.4, 0.0, 0.4)
 class Babbler:
     """Random motor commands, each held for ``hold`` seconds; seeded, so reproducible.
 
-    A new command is drawn the first time ``command`` is asked for a time in a new hold period
-    (period ``k`` covers ``[k * hold, (k + 1) * hold)``); the same seed and the same sequence of
-    times give the same commands.
+    A driver of the closed loop (``grounding.loop.Driver``): ``command(percepts)`` answers for
+    the tick's time, ``at(t)`` for any time. A new command is drawn the first time a time in a
+    new hold period is asked for (period ``k`` covers ``[k * hold, (k + 1) * hold)``); the same
+    seed and the same sequence of times give the same commands. It reads nothing else of the
+    percepts: babbling is goal-free.
 
     >>> b = Babbler(0)
-    >>> b.command(0.0) == b.command(0.9)
+    >>> b.at(0.0) == b.at(0.9)
     True
-    >>> b.command(0.0).drive in DRIVES and b.command(0.0).turn in TURNS
+    >>> b.at(0.0).drive in DRIVES and b.at(0.0).turn in TURNS
     True
 
     Args:
@@ -68,7 +74,11 @@ class Babbler:
         # The tolerance keeps t = 1.0000000001 - 1e-12 (float sums of TICK) in period 1.
         return math.floor(t / self.hold + 1e-9)
 
-    def command(self, t: float) -> MotorCommand:
+    def command(self, percepts: Percepts) -> MotorCommand:
+        """The command to hold after the tick of ``percepts`` (the one in force at its time)."""
+        return self.at(percepts.t)
+
+    def at(self, t: float) -> MotorCommand:
         """The command in force at time ``t`` (s)."""
         k = self.period(t)
         if k != self._period:

@@ -436,7 +436,8 @@ class FrameRecord:
     """One tick of the raw sensorimotor trace <z_t, u_t> (Eq 2), as stored on request.
 
     ``estimate`` is the robot's own pose estimate, ``odometry`` the wheels' reading, both
-    (x, y, theta); ``ranges`` the scan as float32 bytes.
+    (x, y, theta); ``drive`` and ``turn`` the motor command in force while the frame was sensed;
+    ``ranges`` the scan as float32 bytes, empty when the run did not store its scans.
     """
 
     t: float

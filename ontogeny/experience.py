@@ -1,60 +1,51 @@
-"""The robot's autonomous experience: a body driven by babbling, perceived tick by tick.
+"""The robot's experience: a body (the simulator or a recorded log) on the closed loop, and its truth.
 
-This is the wiring of DESIGN.md's loop, shared by ``perceive``, ``learn`` and the demo. The body is
-the simulator or a recorded log; perception sees only its sensor frames. The simulator's truth,
-when there is one, is handed out beside each tick for evaluation and never reaches perception.
+The loop itself (body -> frame -> perception -> percepts -> driver -> command) is
+``grounding.loop.ClosedLoop``; this module builds the bodies for ``perceive``, ``learn``, the demo
+and the experiments, and hands the simulator's truth, when there is one, beside each tick to
+evaluation. Perception and the drivers never see it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from grounding.babbling import Babbler
+from grounding.loop import ClosedLoop, Driver, Hold
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from sim.replay import Replay
 from sim.scenario import Scenario, load_scenario
-from sim.sensors import STOP, TICK, Body, MotorCommand, Pose, SensorFrame
+from sim.sensors import STOP, TICK, Body, Pose, SensorFrame
 from sim.world import Truth, World
 
 DEFAULT_SECONDS = 60.0
 """How long a run in the simulator lasts when nobody says."""
 
 
-class Driver(Protocol):
-    """What drives the robot: the babbler, a fixed command, later a control law."""
-
-    def command(self, t: float) -> MotorCommand: ...
-
-
-@dataclass(frozen=True)
-class Hold:
-    """A driver that holds one command."""
-
-    held: MotorCommand
-
-    def command(self, t: float) -> MotorCommand:
-        return self.held
-
-
 @dataclass
 class Experience:
-    """A body, the perceiver of its stream, and the babbler that drives it.
+    """A body, the perceiver of its stream, and the driver that drives it (the babbler unless told).
 
-    Build one with ``Experience.in_world`` or ``Experience.from_log``.
+    Build one with ``Experience.in_world`` or ``Experience.from_log``; ``loop`` is the closed loop
+    they run on, which the planner's executor may drive further with drivers of its own.
     """
 
     body: Body
     perception: Perception
-    babbler: Driver
+    driver: Driver
     source: str
     seed: int | None
     first: SensorFrame
     scenario: Scenario | None = None
+    loop: ClosedLoop = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.loop = ClosedLoop(self.body, self.perception, self.first)
 
     @classmethod
     def in_world(
@@ -74,16 +65,16 @@ class Experience:
             seed: seeds the world's noise (and the babbling, unless ``babble_seed`` is given).
             babble_seed: seeds the babbler.
             config: the perception pipeline's settings.
-            driver: anything with ``command(t) -> MotorCommand`` to drive the robot instead of
-                the babbler (a fixed command, a controller).
+            driver: a ``grounding.loop.Driver`` (``command(percepts) -> MotorCommand``) to drive
+                the robot instead of the babbler (a held command, a control law).
             world_options: more keyword arguments for ``sim.world.World``.
         """
         scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         world = World(scenario, seed=seed, **dict(world_options or {}))
         first = world.frame  # the world resets itself, with this seed, when it is built
         perception = Perception(scenario.robot, config)
-        babbler = driver or Babbler(seed if babble_seed is None else babble_seed)
-        return cls(world, perception, babbler, scenario.name, seed, first, scenario)
+        driver = driver or Babbler(seed if babble_seed is None else babble_seed)
+        return cls(world, perception, driver, scenario.name, seed, first, scenario)
 
     @classmethod
     def from_log(cls, path: str | Path, *, config: PerceptionConfig | None = None) -> Experience:
@@ -107,22 +98,18 @@ class Experience:
         return round((seconds if seconds is not None else DEFAULT_SECONDS) / TICK) + 1
 
     def run(
-        self, seconds: float | None = None
+        self, seconds: float | None = None, *, driver: Driver | None = None
     ) -> Iterator[tuple[SensorFrame, Percepts, Truth | None]]:
-        """Perceive the first frame, then babble for ``seconds``; yield every tick.
+        """Run the loop for ``seconds`` (a log: to its end when None); yield every tick.
 
         Each item is (the frame, what perception made of it, the simulator's truth at that tick
-        or None on a log). The truth is for the caller's evaluation: perception never sees it.
+        or None on a log). The truth is for the caller's evaluation: perception and the driver
+        never see it. The first call perceives the first frame first; a later call goes on from
+        where the last stopped, with ``driver`` (default: the experience's own).
         """
         world = self.world
-        frame = self.first
-        for index in range(self.ticks(seconds)):
-            if index:
-                try:
-                    frame = self.body.step(self.babbler.command(frame.t))
-                except EOFError:
-                    return
-            yield frame, self.perception.update(frame), world.truth() if world else None
+        for frame, percepts in self.loop.run(driver or self.driver, self.ticks(seconds)):
+            yield frame, percepts, world.truth() if world else None
 
     def finish(self, t: float) -> Percepts | None:
         """End the live trackers (EndReason.END_OF_RUN); return them as a last empty tick."""

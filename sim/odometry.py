@@ -23,12 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.sensors import Odometry, Pose
-
-
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped into [-pi, pi), rad."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+from sim.sensors import Odometry, Pose, wrap_angle
 
 
 @dataclass(frozen=True)

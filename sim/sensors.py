@@ -27,12 +27,83 @@ MAX_TURN = 1.0
 """The robot's fastest turn, rad/s; faster commands are clipped to it."""
 
 
+def wrap_angle(angle: float) -> float:
+    """``angle`` wrapped into [-pi, pi), rad.
+
+    >>> round(wrap_angle(3 * math.pi / 2), 6) == round(-math.pi / 2, 6)
+    True
+    """
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
 class Pose(NamedTuple):
-    """A planar pose: position in metres, heading in radians counter-clockwise from +x."""
+    """A planar pose: position in metres, heading in radians counter-clockwise from +x.
+
+    The one SE(2) algebra of the project: a pose is also the rigid transform from its own frame
+    to its parent's (a robot's pose maps points seen by the robot into the map). Composition,
+    inversion, relative poses and points into and out of a frame are methods here, so odometry,
+    localization, shapes (Eq 12), object pose (Eq 14), pose simulation and the scorers share them.
+
+    >>> a = Pose(1.0, 2.0, math.pi / 2)
+    >>> a.compose(Pose(1.0, 0.0, 0.0))  # one metre ahead of a, which faces +y
+    Pose(x=1.0, y=3.0, theta=1.5707963267948966)
+    >>> p = a.compose(a.inverse())
+    >>> [round(v, 12) for v in p]
+    [0.0, 0.0, 0.0]
+    """
 
     x: float
     y: float
     theta: float
+
+    @classmethod
+    def identity(cls) -> Pose:
+        """The pose of a frame in itself."""
+        return cls(0.0, 0.0, 0.0)
+
+    def compose(self, other: Pose) -> Pose:
+        """``other``, given in this pose's frame, expressed in this pose's parent frame (self (+) other)."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return Pose(
+            self.x + c * other.x - s * other.y,
+            self.y + s * other.x + c * other.y,
+            wrap_angle(self.theta + other.theta),
+        )
+
+    def inverse(self) -> Pose:
+        """The parent frame's pose seen from this one: ``a.compose(a.inverse())`` is the identity."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return Pose(-c * self.x - s * self.y, s * self.x - c * self.y, wrap_angle(-self.theta))
+
+    def relative(self, other: Pose) -> Pose:
+        """``other`` (in the parent frame) seen from this pose: ``self.inverse().compose(other)``.
+
+        For two odometry readings, ``before.relative(after)`` is the motion in ``before``'s own
+        frame (dx ahead, dy left, dtheta).
+        """
+        dx, dy = other.x - self.x, other.y - self.y
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return Pose(c * dx + s * dy, -s * dx + c * dy, wrap_angle(other.theta - self.theta))
+
+    def to_world(self, points: np.ndarray) -> np.ndarray:
+        """(n, 2) points given in this pose's frame, in the parent frame (float64[n, 2])."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        out = np.empty_like(pts)
+        out[:, 0] = self.x + c * pts[:, 0] - s * pts[:, 1]
+        out[:, 1] = self.y + s * pts[:, 0] + c * pts[:, 1]
+        return out
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        """(n, 2) points given in the parent frame, in this pose's frame (float64[n, 2])."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        dx = pts[:, 0] - self.x
+        dy = pts[:, 1] - self.y
+        out = np.empty_like(pts)
+        out[:, 0] = c * dx + s * dy
+        out[:, 1] = -s * dx + c * dy
+        return out
 
 
 @dataclass(frozen=True, eq=False)

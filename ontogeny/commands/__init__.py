@@ -1,12 +1,19 @@
-"""The command line's commands, one module each; each module's ``register`` adds its commands."""
+"""The command line's commands, one module each; each module's ``register`` adds its commands.
+
+``EVALUATIONS`` lists the modules of the ``eval`` group (``ontogeny eval classify | actions |
+tasks``): each has ``register(eval_app)`` adding its one command to the group.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import typer
 
-from ontogeny.commands import demo, kb_cmds, learn, parse, perceive, simulate
+from ontogeny.commands import demo, evaluate, kb_cmds, learn, parse, perceive, simulate
+
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = ()
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,
@@ -15,4 +22,5 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     kb_cmds.register,
     parse.register,
     demo.register,
+    partial(evaluate.register_group, evaluations=EVALUATIONS),
 )

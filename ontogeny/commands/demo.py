@@ -19,9 +19,9 @@ from rich.table import Table
 from dsl import Names, compile_goals, format_tree, parse
 from kb.errors import UnknownNameError
 from kb.store import KnowledgeBase
-from ontogeny.commands.learn import learn_run
 from ontogeny.commands.perceive import perceive_run, print_summary
 from ontogeny.experience import Experience
+from ontogeny.learning import learn_run
 from ontogeny.options import SeedOption, check_seconds, check_seed, out_dir
 from ontogeny.pictures.world import save_world
 

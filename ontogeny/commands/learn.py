@@ -7,11 +7,10 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from kb.ontology import FrameRecord, Place, Run
 from kb.store import DEFAULT_URL, KnowledgeBase
-from ontogeny.experience import Experience, free_space_center
+from ontogeny.experience import Experience
+from ontogeny.learning import learn_run
 from ontogeny.options import (
     DbOption,
     OptionError,
@@ -20,82 +19,6 @@ from ontogeny.options import (
     check_seconds,
     check_seed,
 )
-
-
-def _frame_record(frame, percepts) -> FrameRecord:  # noqa: ANN001 - a SensorFrame, a Percepts
-    odometry = frame.odometry
-    return FrameRecord(
-        t=frame.t,
-        estimate=tuple(percepts.pose),
-        odometry=(odometry.x, odometry.y, odometry.theta),
-        drive=frame.command.drive,
-        turn=frame.command.turn,
-        ranges=frame.scan.ranges.tobytes(),
-    )
-
-
-def learn_run(
-    kb: KnowledgeBase,
-    experience: Experience,
-    seconds: float | None,
-    *,
-    frames: bool = False,
-    every: int = 100,
-    console: Console | None = None,
-) -> dict[str, object]:
-    """Record one run of experience in ``kb``; return its summary.
-
-    Every ``every`` ticks the buffered trackers, snapshots and percepts are committed in one
-    transaction, so a run killed part way keeps every batch committed before the kill.
-    """
-    run_id = kb.begin_run(
-        Run(
-            experience.source,
-            experience.seed,
-            {"seconds": seconds, "frames": frames, "n_beams": experience.first.scan.n},
-        )
-    )
-    total = experience.ticks(seconds)
-    ticks = 0
-    t = 0.0
-    with (
-        kb.writer(run_id, every=every) as writer,
-        Progress(
-            TextColumn("learning {task.fields[source]}"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total} ticks, {task.fields[trackers]} trackers"),
-            TimeRemainingColumn(),
-            console=console or Console(stderr=True),
-            transient=True,
-        ) as progress,
-    ):
-        task = progress.add_task("learn", total=total, source=experience.source, trackers=0)
-        seen: set[int] = set()
-        for frame, percepts, _truth in experience.run(seconds):
-            writer.add_tick(percepts, frame=_frame_record(frame, percepts) if frames else None)
-            seen.update(tracker.id for tracker in percepts.trackers)
-            ticks += 1
-            t = frame.t
-            if ticks % 10 == 0 or ticks == total:
-                progress.update(task, completed=ticks, trackers=len(seen))
-        last = experience.finish(t)
-        if last is not None:
-            writer.add_tick(last)
-        writer.close(end_run=True)
-    center = free_space_center(experience.perception)
-    if center is not None:
-        kb.assert_places([Place("center", *center)])
-    return {
-        "run": run_id,
-        "source": experience.source,
-        "seed": experience.seed,
-        "ticks": ticks,
-        "seconds": round(t, 3),
-        "trackers": len(seen),
-        "percept_rows": writer.rows,
-        "batches": writer.batches,
-        "center": center,
-    }
 
 
 def register(app: typer.Typer) -> None:
@@ -114,7 +37,11 @@ def register(app: typer.Typer) -> None:
         ] = None,
         db: DbOption = DEFAULT_URL,
         frames: Annotated[
-            bool, typer.Option(help="Also store the raw sensorimotor trace (frames).")
+            bool,
+            typer.Option(
+                help="Also store every scan in the trace (the pose estimates, odometry and motor "
+                "commands of every tick are always stored)."
+            ),
         ] = False,
         every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
     ) -> None:

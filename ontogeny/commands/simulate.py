@@ -29,7 +29,7 @@ from sim.world import Truth, World
 def random_walk(seed: int, ticks: int) -> list[MotorCommand]:
     """The paper's motor babbling (``grounding.babbling.Babbler``), seeded, for ``ticks`` ticks."""
     babbler = Babbler(seed)
-    return [babbler.command(k * TICK) for k in range(ticks)]
+    return [babbler.at(k * TICK) for k in range(ticks)]
 
 
 def register(app: typer.Typer) -> None:

@@ -40,6 +40,7 @@ import numpy as np
 
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from kb.ontology import Tracker
+from sim.sensors import Pose, wrap_angle
 
 MIN_BEAMS = 3
 TELEPORT = 0.3
@@ -79,10 +80,6 @@ class PerceptionScore:
         return out
 
 
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 def _median(values: list[float]) -> float:
     return float(np.median(values)) if values else math.nan
 
@@ -102,17 +99,13 @@ def object_ranges(
     from sim.objects import CATALOGUE
 
     k = CATALOGUE[kind]
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-
-    def room(x: float, y: float) -> tuple[float, float]:
-        return pose[0] + c * x - s * y, pose[1] + s * x + c * y
-
+    frame = Pose(*pose)
     segments = []
     for poly in k.polygons:
-        pts = [room(x, y) for x, y in poly]
+        pts = [tuple(p) for p in frame.to_world(poly).tolist()]
         for a, b in zip(pts, pts[1:] + pts[:1], strict=True):
             segments.append((*a, *b))
-    circles = [(*room(cx, cy), r) for cx, cy, r in k.circles]
+    circles = [(*frame.to_world([(cx, cy)])[0].tolist(), r) for cx, cy, r in k.circles]
     far = 1e3
     ranges, hit = cast_rays(
         float(robot[0]),
@@ -176,7 +169,7 @@ class PerceptionScorer:
         robot = truth.robot
         est = percepts.pose
         self._loc_err.append(math.hypot(est[0] - robot[0], est[1] - robot[1]))
-        self._head_err.append(abs(math.degrees(_wrap(est[2] - robot[2]))))
+        self._head_err.append(abs(math.degrees(wrap_angle(est[2] - robot[2]))))
         for tracker in percepts.ended:
             self.ended[tracker.id] = tracker
 
@@ -187,7 +180,7 @@ class PerceptionScorer:
             elif rest is not None and (
                 not obj.present
                 or math.hypot(obj.pose[0] - rest[0], obj.pose[1] - rest[1]) > MOVED
-                or abs(_wrap(obj.pose[2] - rest[2])) > MOVED
+                or abs(wrap_angle(obj.pose[2] - rest[2])) > MOVED
             ):
                 del self._at_rest[name]  # moved or taken away: no longer the static world
 
@@ -385,8 +378,8 @@ def run_perception(
         log: a recorded log to perceive instead of the simulator.
         measure_consistency: score the map against its own scans (costs time in the "map"
             stage's timing).
-        driver: anything with ``command(t) -> MotorCommand`` to drive the robot instead of
-            the babbler (a fixed command, a controller).
+        driver: a ``grounding.loop.Driver`` (``command(percepts) -> MotorCommand``) to drive
+            the robot instead of the babbler (a held command, a control law).
     """
     from ontogeny.experience import Experience
 

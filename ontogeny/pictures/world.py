@@ -10,7 +10,6 @@ headless and in threads.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -30,14 +29,6 @@ FURNITURE_COLOUR = "#a0a0a0"
 ROBOT_COLOUR = "#1f77b4"
 SCAN_COLOUR = "#d62728"
 _OBJECT_COLOURS = ("#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
-
-
-def _to_world(pose: Pose, points: Sequence[tuple[float, float]]) -> np.ndarray:
-    c, s = math.cos(pose.theta), math.sin(pose.theta)
-    local = np.asarray(points, dtype=float).reshape(-1, 2)
-    return np.column_stack(
-        (pose.x + c * local[:, 0] - s * local[:, 1], pose.y + s * local[:, 0] + c * local[:, 1])
-    )
 
 
 def draw_room(ax: Axes, scenario: Scenario) -> None:
@@ -76,7 +67,7 @@ def draw_object(
     for poly in spec.polygons:
         ax.add_patch(
             Polygon(
-                _to_world(pose, poly),
+                Pose(*pose).to_world(poly),
                 closed=True,
                 facecolor=colour,
                 edgecolor="black",
@@ -85,7 +76,7 @@ def draw_object(
             )
         )
     for cx, cy, r in spec.circles:
-        (centre,) = _to_world(pose, [(cx, cy)])
+        (centre,) = Pose(*pose).to_world([(cx, cy)])
         ax.add_patch(
             Circle(
                 tuple(centre), r, facecolor=colour, edgecolor="black", linewidth=0.6, alpha=alpha

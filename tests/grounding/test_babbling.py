@@ -10,9 +10,7 @@ from sim.sensors import TICK
 
 
 def commands(babbler: Babbler, seconds: float) -> list[tuple[float, float]]:
-    return [
-        (c.drive, c.turn) for c in (babbler.command(k * TICK) for k in range(round(seconds / TICK)))
-    ]
+    return [(c.drive, c.turn) for c in (babbler.at(k * TICK) for k in range(round(seconds / TICK)))]
 
 
 def test_held_for_hold_seconds_and_drawn_from_the_set() -> None:

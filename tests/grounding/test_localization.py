@@ -272,9 +272,7 @@ def test_the_same_seed_gives_the_same_estimates_bit_for_bit():
     runs = []
     for _ in range(2):
         babbler = Babbler(3)
-        runs.append(
-            run_world("recycle-bin", lambda w, k, f, b=babbler: b.command(f.t), 150, seed=3)
-        )
+        runs.append(run_world("recycle-bin", lambda w, k, f, b=babbler: b.at(f.t), 150, seed=3))
     for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a, b)
 
@@ -312,7 +310,7 @@ def test_ten_minutes_of_babbling_in_recycle_bin_meet_the_goals():
     from grounding.babbling import Babbler
 
     babbler = Babbler(0)
-    est, head, odo = run_world("recycle-bin", lambda w, k, f: babbler.command(f.t), 6000)
+    est, head, odo = run_world("recycle-bin", lambda w, k, f: babbler.at(f.t), 6000)
     assert np.median(est) < 0.02
     assert np.median(head) < 0.5
     assert est.max() < 0.10

@@ -16,7 +16,8 @@ class SteerIntoTheBin:
     def __init__(self) -> None:
         self.world = None
 
-    def command(self, t: float) -> MotorCommand:
+    def command(self, percepts) -> MotorCommand:  # noqa: ANN001 - the tick's Percepts
+        t = percepts.t
         truth = self.world.truth()
         if not truth.objects["recycle-bin"].present or t < 4.0:
             return STOP

@@ -14,8 +14,8 @@ import pytest
 from kb.errors import KnowledgeBaseError
 from kb.store import KnowledgeBase
 from ontogeny.cli import main
-from ontogeny.commands.learn import learn_run
 from ontogeny.experience import Experience
+from ontogeny.learning import learn_run
 
 
 def test_a_learned_run_holds_what_perception_saw(tmp_path: Path):
@@ -39,6 +39,18 @@ def test_a_learned_run_holds_what_perception_saw(tmp_path: Path):
         assert series.values[0] == pytest.approx(seen[first])
         assert kb.place("center").x == pytest.approx(summary["center"][0])
     assert summary["ticks"] == 141
+
+
+def test_a_learned_run_holds_every_ticks_motor_command_without_its_scans(tmp_path: Path):
+    url = f"sqlite:///{tmp_path / 'kb.db'}"
+    experience = Experience.in_world("recycle-bin", seed=4)
+    commands = [(f.t, f.command.drive, f.command.turn) for f, _p, _t in experience.run(5.0)]
+    with KnowledgeBase.open(url) as kb:
+        summary = learn_run(kb, Experience.in_world("recycle-bin", seed=4), 5.0)
+        frames = kb.frames(summary["run"])
+    assert [(f.t, f.drive, f.turn) for f in frames] == commands
+    assert len({(d, w) for _t, d, w in commands}) > 1, "babbling changed the command"
+    assert all(f.ranges == b"" for f in frames), "scans are stored only with --frames"
 
 
 def test_learn_prints_a_summary_and_refuses_bad_input(tmp_path: Path, capsys):
