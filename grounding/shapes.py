@@ -306,8 +306,8 @@ class ShapeConfig:
     sigma_xy: float = 0.03
     sigma_theta: float = 0.03
     prior_weight: float = 1e-4
-    starts: int = 12
-    refine: int = 2
+    starts: int = 72
+    refine: int = 3
     distance_points: int = 6
 
 
@@ -356,8 +356,8 @@ class ShapeModel:
         moved = _replace(self, poses=np.ascontiguousarray(poses, dtype=np.float64))
         total, pairs = _self_terms(moved)
         return _replace(
-        moved, sum_sq=total, pairs=pairs, centroid=moved.world_points().mean(0), _thin={}
-    )
+            moved, sum_sq=total, pairs=pairs, centroid=moved.world_points().mean(0), _thin={}
+        )
 
     def thinned(self, per_view: int) -> ShapeModel:
         """The same views with at most ``per_view`` readings each (evenly spaced), mu recomputed.
@@ -461,7 +461,10 @@ def pack(
         points.append(np.column_stack((z[keep] * np.cos(bearing), z[keep] * np.sin(bearing))))
         owner.append(np.full(keep.size, v, dtype=np.int64))
         bounds.append(
-            (angle_min + angle_increment * (support[0] - 1), angle_min + angle_increment * (support[-1] + 1))
+            (
+                angle_min + angle_increment * (support[0] - 1),
+                angle_min + angle_increment * (support[-1] + 1),
+            )
         )
         poses.append((view.loc[0], view.loc[1], view.head))
         supports.append(support)

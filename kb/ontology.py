@@ -162,10 +162,18 @@ class Membership:
 
 @dataclass(frozen=True)
 class Label:
-    """A name the experimenter gives a concept (``recycle-bin``)."""
+    """A name the experimenter gives a concept (``recycle-bin``).
+
+    ``source`` says who named it: ``experimenter`` (a person, ``ontogeny label``) or ``truth``
+    (an experiment naming concepts from the simulator's truth, as the paper's experimenter does).
+    """
 
     name: str
     concept: int
+    source: str = "experimenter"
+
+
+LABEL_SOURCES = ("experimenter", "truth")
 
 
 @dataclass(frozen=True)

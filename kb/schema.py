@@ -36,7 +36,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """The version of this schema; a knowledge base written with another one is refused, never migrated."""
 
 # INTEGER PRIMARY KEY is SQLite's rowid (free); elsewhere a 64-bit key for the long tables.
@@ -282,6 +282,8 @@ class LabelRow(Base):
 
     name: Mapped[str] = mapped_column(String(200), primary_key=True)
     concept_id: Mapped[int] = mapped_column(ForeignKey("concepts.id", ondelete="CASCADE"))
+    source: Mapped[str] = mapped_column(String(20), default="experimenter")
+    """Who named it: ``experimenter`` or ``truth`` (``kb.ontology.LABEL_SOURCES``)."""
 
     concept: Mapped[ConceptRow] = relationship(back_populates="labels")
 
@@ -463,6 +465,7 @@ def view_ddl(dialect: str) -> dict[str, str]:
         agg = "string_agg({col}, ', ')"
         pad = "lpad(CAST({col} AS VARCHAR(12)), 10, '0')"
     labels = agg.format(col="l.name")
+    sources = agg.format(col="l.source")
     return {
         "v_trackers": """
 CREATE VIEW v_trackers AS
@@ -485,6 +488,7 @@ CREATE VIEW v_concepts AS
 SELECT c.id AS concept_id, c.percept, c.prototype_id, h.tracker_id AS prototype_tracker_id,
        c.eta,
        (SELECT {labels} FROM labels l WHERE l.concept_id = c.id) AS labels,
+       (SELECT {sources} FROM labels l WHERE l.concept_id = c.id) AS label_sources,
        (SELECT COUNT(*) FROM memberships m WHERE m.concept_id = c.id) AS members,
        (SELECT MAX(m.distance) FROM memberships m WHERE m.concept_id = c.id) AS max_distance
 FROM concepts c LEFT JOIN shapes h ON h.id = c.prototype_id""",

@@ -54,6 +54,7 @@ from sqlalchemy.pool import StaticPool
 
 from kb.errors import KnowledgeBaseError, ReadOnlyError, SchemaVersionError, UnknownNameError
 from kb.ontology import (
+    LABEL_SOURCES,
     OPERATORS,
     PERCEPT_NAMES,
     SCALAR_PERCEPTS,
@@ -1413,14 +1414,23 @@ class KnowledgeBase:
                     raise KnowledgeBaseError(
                         f"a label must name a stored concept, actual value: concept {label.concept} for label {label.name!r}"
                     )
+                if label.source not in LABEL_SOURCES:
+                    raise KnowledgeBaseError(
+                        f"a label's source must be one of {', '.join(LABEL_SOURCES)}, actual value: {label.source!r} for label {label.name!r}"
+                    )
                 conn.execute(delete(table).where(table.c.name == label.name))
-                conn.execute(insert(table), {"name": label.name, "concept_id": label.concept})
+                conn.execute(
+                    insert(table),
+                    {"name": label.name, "concept_id": label.concept, "source": label.source},
+                )
 
     def labels(self) -> tuple[Label, ...]:
         """Every label, by name."""
         with self._engine.connect() as conn:
-            rows = conn.execute(select(LabelRow.name, LabelRow.concept_id).order_by(LabelRow.name))
-            return tuple(Label(name, concept) for name, concept in rows)
+            rows = conn.execute(
+                select(LabelRow.name, LabelRow.concept_id, LabelRow.source).order_by(LabelRow.name)
+            )
+            return tuple(Label(name, concept, source) for name, concept, source in rows)
 
     def label(self, name: str) -> Label:
         """The label ``name``; ``UnknownNameError`` (with a suggestion) if there is none."""

@@ -11,15 +11,26 @@ from functools import partial
 
 import typer
 
-from ontogeny.commands import demo, evaluate, kb_cmds, learn, parse, perceive, simulate
+from ontogeny.commands import (
+    demo,
+    eval_classify,
+    evaluate,
+    kb_cmds,
+    label,
+    learn,
+    parse,
+    perceive,
+    simulate,
+)
 
-EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = ()
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (eval_classify.register,)
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,
     perceive.register,
     learn.register,
     kb_cmds.register,
+    label.register,
     parse.register,
     demo.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),

@@ -23,12 +23,8 @@ def kind_primitives(kind: ObjectKind | str, pose: Pose) -> tuple[np.ndarray, np.
     segments = []
     for polygon in kind.polygons:
         corners = pose.to_world(np.array(polygon, dtype=np.float64))
-        segments += [
-            (*corners[j], *corners[(j + 1) % len(corners)]) for j in range(len(corners))
-        ]
-    circles = [
-        (*pose.to_world(np.array([[cx, cy]]))[0], r) for cx, cy, r in kind.circles
-    ]
+        segments += [(*corners[j], *corners[(j + 1) % len(corners)]) for j in range(len(corners))]
+    circles = [(*pose.to_world(np.array([[cx, cy]]))[0], r) for cx, cy, r in kind.circles]
     return (
         np.array(segments, dtype=np.float64).reshape(-1, 4),
         np.array(circles, dtype=np.float64).reshape(-1, 3),

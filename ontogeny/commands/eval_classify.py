@@ -1,0 +1,157 @@
+"""``ontogeny eval classify``: the paper's classification experiment (Figure 6), beside the paper."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from ontogeny.experiments.classify import ClassifyConfig, run_classify, store_concepts
+from ontogeny.options import OptionError, OutOption, check_seed, out_dir
+from sim.objects import CATALOGUE
+
+QUICK_KINDS = ("box-small", "cylinder", "recycle-bin")
+"""``--quick``: three kinds, two occasions each, two folds, one seed (a smoke run of ~20 s)."""
+
+
+def register(eval_app: typer.Typer) -> None:
+    """Add ``classify`` to the ``eval`` group."""
+
+    @eval_app.command()
+    def classify(
+        occasions: Annotated[int, typer.Option(help="Occasions per kind (fresh world each).")] = 5,
+        folds: Annotated[int, typer.Option(help="Stratified cross-validation folds.")] = 5,
+        seeds: Annotated[int, typer.Option(help="Cross-validation seeds (0 .. N-1).")] = 3,
+        seed: Annotated[int, typer.Option(help="Seeds the occasions' worlds.")] = 0,
+        kinds: Annotated[
+            str | None, typer.Option(help="Comma-separated catalogue kinds [default: all].")
+        ] = None,
+        workers: Annotated[int, typer.Option(help="Processes for the trials.")] = 2,
+        quick: Annotated[
+            bool, typer.Option(help="A small run: 3 kinds x 2 occasions, 2 folds, 1 seed.")
+        ] = False,
+        as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+        out: OutOption = Path("out"),
+        db: Annotated[
+            str | None,
+            typer.Option(
+                "--db",
+                help="Also store the shapes, concepts, memberships and truth labels in this KB.",
+            ),
+        ] = None,
+    ) -> None:
+        """Shapes of every kind on several occasions, concepts (Eq 10), instance-based CV (Figure 6)."""
+        check_seed(seed)
+        chosen = (
+            tuple(sorted(CATALOGUE))
+            if kinds is None
+            else tuple(k.strip() for k in kinds.split(",") if k.strip())
+        )
+        unknown = [k for k in chosen if k not in CATALOGUE]
+        if unknown:
+            raise OptionError(
+                f"--kinds must name catalogue kinds, actual value: {unknown[0]!r}; known kinds: "
+                f"{', '.join(sorted(CATALOGUE))}"
+            )
+        if quick:
+            chosen, occasions, folds, seeds = QUICK_KINDS, 2, 2, 1
+        if len(chosen) < 2:
+            raise OptionError(f"--kinds must name at least 2 kinds, actual count: {len(chosen)}")
+        for option, value, least in (
+            ("--folds", folds, 2),
+            ("--seeds", seeds, 1),
+            ("--workers", workers, 1),
+        ):
+            if value < least:
+                raise OptionError(f"{option} must be at least {least}, actual value: {value}")
+        if occasions < folds:
+            raise OptionError(
+                f"--occasions must be at least --folds ({folds}) for stratified folds, "
+                f"actual value: {occasions}"
+            )
+        folder = out_dir(out)
+        config = ClassifyConfig(
+            kinds=chosen,
+            occasions=occasions,
+            folds=folds,
+            seeds=tuple(range(seeds)),
+            seed=seed,
+            workers=workers,
+        )
+        console = Console(stderr=True)
+        bar = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeElapsedColumn(),
+            console=console,
+            transient=as_json,
+        )
+        tasks: dict[str, int] = {}
+
+        def progress(stage: str, done: int, total: int) -> None:
+            key = "distances" if stage == "distances" else "occasions"
+            if key not in tasks:
+                tasks[key] = bar.add_task(key, total=total)
+            label = stage if key == "occasions" else "distances d(A, B), rows"
+            bar.update(tasks[key], completed=done, description=label)
+
+        with bar:
+            result, occasion_list, matrix = run_classify(config, progress)
+        roc = result.pop("_roc")
+        from ontogeny.pictures.shapes import save_curve, save_distances, save_shapes
+
+        by_kind: dict[str, list] = {k: [] for k in chosen}
+        for o in occasion_list:
+            by_kind[o.kind].append(o.shape)
+        pictures = {
+            "figure6": str(save_curve(result, folder / "classify_figure6.png")),
+            "figure4": str(save_shapes(by_kind, folder / "classify_figure4_shapes.png")),
+            "distances": str(
+                save_distances(
+                    roc["same"], roc["different"], float(result["eta"]),  # type: ignore[arg-type]
+                    float(result["eta_paper"]), folder / "classify_distances.png",  # type: ignore[arg-type]
+                )
+            ),
+        }  # fmt: skip
+        result["pictures"] = pictures
+        if db is not None:
+            from kb.store import KnowledgeBase
+
+            with KnowledgeBase.open(db) as kb:
+                result["kb"] = store_concepts(kb, occasion_list, float(result["eta"]))  # type: ignore[arg-type]
+        if as_json:
+            print(json.dumps(result, indent=1, default=float))
+            return
+        _print(Console(), result)
+
+
+def _print(console: Console, result: dict) -> None:
+    table = Table(title="Classification accuracy (Figure 6), ours beside the paper's statements")
+    for column in ("examples per kind", "accuracy", "sd", "n", "paper"):
+        table.add_column(column)
+    for row in result["curve"]:
+        paper = "perfect learner: 100%" if row["examples_per_kind"] == 1 else ""
+        table.add_row(
+            str(row["examples_per_kind"]),
+            f"{100 * row['accuracy_mean']:.1f}%",
+            f"{100 * row['accuracy_sd']:.1f}",
+            str(row["n"]),
+            paper,
+        )
+    console.print(table)
+    console.print(
+        f"chance 1/{len(result['kinds'])} = {100 / len(result['kinds']):.1f}%; "
+        f"same-vs-different AUC {result['same_vs_different_auc']:.4f}; eta {result['eta']:.3g} "
+        f"(calibrated; the paper's 0.02 puts {100 * result['eta_paper_rates']['different_within']:.0f}% "
+        f"of different-kind pairs within it); novel kinds start new concepts in "
+        f"{100 * result['novel_kind_new_concept_share']:.1f}%; d(A, B) median "
+        f"{result['shape_distance_ms_median']:.1f} ms; {result['wall_s']:.0f} s"
+    )
+    for name, path in result["pictures"].items():
+        console.print(f"{name}: {path}")

@@ -1,0 +1,332 @@
+"""The classification experiment (Figure 6): shape concepts against the experimenter's kinds.
+
+Every kind of the catalogue on ``occasions`` occasions (``ontogeny.experiments.occasions``: a fresh
+world and map each, the shape from the robot's own views). Then, on the matrix of shape
+distances d (Eq 13):
+
+- ``same_vs_different_auc``: the ROC of -d for pairs of one kind against pairs of two kinds;
+  ``eta`` is calibrated on it (the threshold of largest TPR - FPR, Youden's J) and the paper's
+  0.02 is reported beside, with the rates it gives;
+- the curve: instance-based learning as the paper does, 5-fold stratified cross validation
+  (``sklearn.model_selection.StratifiedKFold``) for each seed: from the training folds take k
+  occasions per kind (k = 1 .. the least per kind), present them in a seeded random order to the
+  concept learner (Eq 10, ``grounding.concepts``), label each concept with its defining example's
+  kind, and classify each test shape by its nearest concept's label;
+- novelty: for each kind, concepts are formed from all the other kinds' shapes; the share of its
+  shapes farther than eta from every prototype (they would start new concepts) is
+  ``novel_kind_new_concept_share``.
+
+Trials (occasions, rows of the distance matrix) run over processes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from grounding.concepts import ETA_PAPER, ConceptLearner
+from grounding.shapes import ShapeModel, shape_distance
+from kb.store import KnowledgeBase
+from ontogeny.experiments.occasions import Occasion, run_occasion
+from sim.objects import CATALOGUE
+
+Progress = Callable[[str, int, int], None]
+"""progress(stage, done, total)."""
+
+
+@dataclass(frozen=True)
+class ClassifyConfig:
+    """The experiment's size.
+
+    Args:
+        kinds: the catalogue kinds (default: all).
+        occasions: occasions per kind.
+        folds: cross-validation folds.
+        seeds: cross-validation seeds (fold assignment and training order).
+        seed: seeds the occasions' worlds.
+        workers: processes.
+        max_seconds: simulated seconds an occasion may take at most.
+    """
+
+    kinds: tuple[str, ...] = field(default_factory=lambda: tuple(sorted(CATALOGUE)))
+    occasions: int = 5
+    folds: int = 5
+    seeds: tuple[int, ...] = (0, 1, 2)
+    seed: int = 0
+    workers: int = 2
+    max_seconds: float = 150.0
+
+
+def occasion_seed(seed: int, kind_index: int, occasion: int) -> int:
+    """The world seed of one occasion."""
+    return seed * 1_000_003 + kind_index * 1_000 + occasion
+
+
+def _occasion(args: tuple[str, int, int, float]) -> Occasion:
+    kind, occasion, seed, max_seconds = args
+    return run_occasion(kind, occasion, seed, max_seconds=max_seconds)
+
+
+def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], list[float]]:
+    i, shapes = args
+    me = shapes[0]
+    distances, times = [], []
+    for other in shapes[1:]:
+        if me is None or other is None:
+            distances.append(math.inf)
+            continue
+        start = time.perf_counter()
+        distances.append(shape_distance(me, other).distance)
+        times.append(time.perf_counter() - start)
+    return i, distances, times
+
+
+def run_occasions(config: ClassifyConfig, progress: Progress | None = None) -> list[Occasion]:
+    """Every occasion of every kind, over ``config.workers`` processes, in a fixed order."""
+    jobs = [
+        (kind, k, occasion_seed(config.seed, i, k), config.max_seconds)
+        for i, kind in enumerate(config.kinds)
+        for k in range(config.occasions)
+    ]
+    out: list[Occasion] = []
+    with ProcessPoolExecutor(max_workers=config.workers) as pool:
+        for done, result in enumerate(pool.map(_occasion, jobs), start=1):
+            out.append(result)
+            if progress:
+                progress(f"occasion {result.kind} #{result.occasion}", done, len(jobs))
+    return out
+
+
+def distance_matrix(
+    shapes: Sequence[ShapeModel | None], workers: int = 2, progress: Progress | None = None
+) -> tuple[np.ndarray, list[float]]:
+    """d between every pair (computed once per pair: mu of a union is unchanged by moving the
+    whole union, so d(A, B) = d(B, A)); inf where a shape is missing. Also each d's seconds."""
+    n = len(shapes)
+    matrix = np.zeros((n, n))
+    times: list[float] = []
+    jobs = [(i, list(shapes[i:])) for i in range(n - 1)]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        for done, (i, row, took) in enumerate(pool.map(_row, jobs), start=1):
+            matrix[i, i + 1 :] = row
+            matrix[i + 1 :, i] = row
+            times += took
+            if progress:
+                progress("distances", done, len(jobs))
+    for i, shape in enumerate(shapes):
+        if shape is None:
+            matrix[i, i] = math.inf
+    return matrix, times
+
+
+def same_vs_different(matrix: np.ndarray, labels: Sequence[str]) -> dict[str, object]:
+    """The ROC of same-kind against different-kind pairs, its AUC, eta by Youden's J, and the
+    rates the paper's eta gives."""
+    from sklearn.metrics import roc_auc_score, roc_curve
+
+    n = len(labels)
+    same, dist = [], []
+    for i in range(n):
+        for j in range(i + 1, n):
+            same.append(labels[i] == labels[j])
+            dist.append(matrix[i, j])
+    same_arr = np.array(same)
+    d = np.array(dist)
+    finite = np.where(np.isfinite(d), d, 1e9)
+    auc = float(roc_auc_score(same_arr, -finite))
+    fpr, tpr, thresholds = roc_curve(same_arr, -finite)
+    best = int(np.argmax(tpr - fpr))
+    eta = float(-thresholds[best])
+    # The largest d a same pair has at that rate, halfway to the next different pair above it.
+    above = finite[~same_arr & (finite > eta)]
+    if above.size:
+        eta = float(math.sqrt(eta * above.min())) if eta > 0 else float(above.min() / 2)
+
+    def rates(threshold: float) -> dict[str, float]:
+        return {
+            "same_within": float(np.mean(finite[same_arr] <= threshold)),
+            "different_within": float(np.mean(finite[~same_arr] <= threshold)),
+        }
+
+    return {
+        "auc": auc,
+        "eta": eta,
+        "at_eta": rates(eta),
+        "at_paper_eta": rates(ETA_PAPER),
+        "same_median": float(np.median(finite[same_arr])) if same_arr.any() else math.nan,
+        "different_median": float(np.median(finite[~same_arr])),
+        "same": finite[same_arr].tolist(),
+        "different": finite[~same_arr].tolist(),
+    }
+
+
+def _classify(
+    matrix: np.ndarray, labels: Sequence[str], train: Sequence[int], test: Sequence[int], eta: float
+) -> float:
+    learner = ConceptLearner(eta, lambda i, j: float(matrix[i, j]))
+    for index in train:
+        learner.add(index)
+    hits = 0
+    for index in test:
+        k, _ = learner.nearest(index)
+        hits += k >= 0 and labels[learner.concepts[k].prototype] == labels[index]
+    return hits / len(test)
+
+
+def learning_curve(
+    matrix: np.ndarray, labels: Sequence[str], eta: float, folds: int, seeds: Sequence[int]
+) -> list[dict[str, float]]:
+    """Accuracy against training examples per kind (module doc), mean and sd over seeds x folds."""
+    from sklearn.model_selection import StratifiedKFold
+
+    y = np.array(labels)
+    scores: dict[int, list[float]] = {}
+    for seed in seeds:
+        splitter = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed)
+        for fold, (train, test) in enumerate(splitter.split(np.zeros(len(y)), y)):
+            rng = np.random.default_rng([seed, fold])
+            by_kind = {kind: rng.permutation(train[y[train] == kind]) for kind in sorted(set(y))}
+            most = min(len(v) for v in by_kind.values())
+            for k in range(1, most + 1):
+                chosen = np.concatenate([v[:k] for v in by_kind.values()])
+                order = rng.permutation(chosen)
+                scores.setdefault(k, []).append(_classify(matrix, labels, order, test, eta))
+    return [
+        {
+            "examples_per_kind": k,
+            "accuracy_mean": float(np.mean(v)),
+            "accuracy_sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+            "n": len(v),
+        }
+        for k, v in sorted(scores.items())
+    ]
+
+
+def novelty(
+    matrix: np.ndarray, labels: Sequence[str], eta: float
+) -> tuple[float, dict[str, float]]:
+    """The share of shapes of a held-out kind that start a new concept (overall and per kind)."""
+    per_kind: dict[str, float] = {}
+    new = total = 0
+    for kind in sorted(set(labels)):
+        known = [i for i, label in enumerate(labels) if label != kind]
+        learner = ConceptLearner(eta, lambda i, j: float(matrix[i, j]))
+        for index in known:
+            learner.add(index)
+        mine = [i for i, label in enumerate(labels) if label == kind]
+        fresh = sum(learner.nearest(i)[1] > eta for i in mine)
+        per_kind[kind] = fresh / len(mine)
+        new += fresh
+        total += len(mine)
+    return new / total, per_kind
+
+
+def run_classify(
+    config: ClassifyConfig, progress: Progress | None = None
+) -> tuple[dict[str, object], list[Occasion], np.ndarray]:
+    """The whole experiment: the result (the ``--json`` keys), the occasions and the matrix."""
+    start = time.perf_counter()
+    occasions = run_occasions(config, progress)
+    shapes = [o.shape for o in occasions]
+    labels = [o.kind for o in occasions]
+    matrix, times = distance_matrix(shapes, config.workers, progress)
+    roc = same_vs_different(matrix, labels)
+    eta = float(roc["eta"])
+    curve = learning_curve(matrix, labels, eta, config.folds, config.seeds)
+    share, per_kind = novelty(matrix, labels, eta)
+    paper_curve = learning_curve(matrix, labels, ETA_PAPER, config.folds, config.seeds)
+    result: dict[str, object] = {
+        "kinds": list(config.kinds),
+        "occasions_per_kind": config.occasions,
+        "folds": config.folds,
+        "seeds": list(config.seeds),
+        "curve": curve,
+        "novel_kind_new_concept_share": share,
+        "novel_kind_new_concept_share_by_kind": per_kind,
+        "same_vs_different_auc": roc["auc"],
+        "eta": eta,
+        "eta_paper": ETA_PAPER,
+        "eta_rates": roc["at_eta"],
+        "eta_paper_rates": roc["at_paper_eta"],
+        "curve_at_paper_eta": paper_curve,
+        "novel_kind_new_concept_share_at_paper_eta": novelty(matrix, labels, ETA_PAPER)[0],
+        "distance_same_median": roc["same_median"],
+        "distance_different_median": roc["different_median"],
+        "shape_distance_ms_median": 1e3 * statistics.median(times) if times else None,
+        "shapes_missing": [
+            f"{o.kind}#{o.occasion}: {o.error}" for o in occasions if o.shape is None
+        ],
+        "views_median": statistics.median(o.views for o in occasions),
+        "occasion_sim_s_median": statistics.median(o.seconds for o in occasions),
+        "object_loc_err_median_m": None,
+        "object_head_err_median_deg": None,
+        "workers": config.workers,
+        "cpus": os.cpu_count(),
+        "paper": {
+            "figure": "Figure 6",
+            "statement": "ten objects, five occasions each, 5-fold stratified cross validation; "
+            "a perfect learner is at 100% from one example per class, chance at 10%; the "
+            "curve's values are not recoverable from the text",
+            "chance": 1.0 / len(config.kinds),
+        },
+    }
+    result["_roc"] = {"same": roc["same"], "different": roc["different"]}
+    result["wall_s"] = time.perf_counter() - start
+    return result, occasions, matrix
+
+
+def store_concepts(
+    kb: KnowledgeBase, occasions: Sequence[Occasion], eta: float
+) -> dict[str, object]:
+    """Put the experiment's shapes and concepts into ``kb``, labelled from truth.
+
+    One run (source ``eval classify``) with one tracker per occasion that made a shape (its
+    number: the occasion's position, from 1), the shapes with their views, concepts formed by
+    Eq 10 over the shapes in occasion order, the memberships with their distances, and labels
+    from the simulator's truth (source ``truth``): each concept is named for its prototype's kind
+    (``kind-2``, ... for a kind's later concepts). Returns the run's id and the counts.
+    """
+    from grounding.concepts import to_records
+    from grounding.shapes import distance
+    from kb.ontology import Label, Membership, Run, Tracker
+
+    made = [o for o in occasions if o.shape is not None]
+    run_id = kb.begin_run(Run("eval classify", None, {"occasions": len(occasions), "eta": eta}))
+    kb.assert_trackers(run_id, [Tracker(k + 1, 0.0, o.seconds) for k, o in enumerate(made)])
+    shapes = [
+        replace_tracker(o.shape, k + 1)
+        for k, o in enumerate(made)  # type: ignore[arg-type]
+    ]
+    ids = kb.assert_shapes(run_id, [s.to_shape() for s in shapes])
+    learner = ConceptLearner(eta, lambda i, j: distance(shapes[i], shapes[j]))
+    for index in range(len(shapes)):
+        learner.add(index)
+    records, members = to_records(learner.concepts, ids)
+    concept_ids = kb.assert_concepts(records)
+    kb.assert_memberships(
+        Membership(m.shape, cid, m.distance)
+        for cid, group in zip(concept_ids, members, strict=True)
+        for m in group
+    )
+    labels, used = [], {}
+    for cid, concept in zip(concept_ids, learner.concepts, strict=True):
+        kind = made[concept.prototype].kind
+        used[kind] = used.get(kind, 0) + 1
+        labels.append(Label(kind if used[kind] == 1 else f"{kind}-{used[kind]}", cid, "truth"))
+    kb.assert_labels(labels)
+    kb.end_run(run_id)
+    return {"run": run_id, "shapes": len(ids), "concepts": len(concept_ids)}
+
+
+def replace_tracker(shape: ShapeModel, tracker: int) -> ShapeModel:
+    """The shape as the views of tracker ``tracker`` (the KB numbers the run's trackers)."""
+    from dataclasses import replace
+
+    return replace(shape, tracker=tracker)

@@ -1,0 +1,128 @@
+"""One occasion of the classification experiment: a fresh world and map, one object, its shape.
+
+The experimenter (this module, which may read the simulator) builds a room with one object of a
+kind at a random position and heading, placed at ``PLACE_AT`` s after the robot has seen the floor
+clear (an object present from the start would be part of the static map, not a tracker). The
+robot then holds still, babbles, and runs the pre-wired inspection (``grounding.inspection``); the
+shape is made from the views *it* kept, with its own pose estimates (``grounding.shapes``). The
+truth is read only to record where the object really was, for scoring.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from grounding.babbling import Babbler
+from grounding.inspection import Inspection
+from grounding.loop import ClosedLoop, Hold
+from grounding.pipeline import Perception, PerceptionConfig
+from grounding.shapes import ShapeConfig, ShapeModel, consistent_shape
+from grounding.snapshots import SnapshotConfig
+from kb.errors import ShapeError
+from sim.scenario import Scenario, scenario_from_dict
+from sim.sensors import STOP, TICK, Pose
+from sim.world import World
+
+ROOM = 8.0
+"""m: the square room of every occasion (room to circle an object anywhere in its middle)."""
+PLACE_AT = 2.0
+"""s: when the experimenter places the object (the robot has seen the floor clear by then)."""
+STILL_UNTIL = 3.0
+BABBLE_FOR = 4.0
+MAX_SECONDS = 150.0
+
+PERCEPTION = PerceptionConfig(snapshots=SnapshotConfig(merge=0.45))
+"""The pipeline of the experiment: clusters within 0.45 m are one snapshot, so the four legs of a
+chair (0.38 m apart) are one object; with one object in the room nothing else is merged."""
+
+
+@dataclass(frozen=True)
+class Occasion:
+    """What one occasion produced: the learned shape (None when none could be made) and truth."""
+
+    kind: str
+    occasion: int
+    seed: int
+    shape: ShapeModel | None
+    views: int
+    trackers: tuple[int, ...]
+    truth: Pose
+    seconds: float
+    wall_s: float
+    error: str = ""
+
+
+def occasion_scenario(kind: str, seed: int) -> tuple[Scenario, Pose]:
+    """The room of one occasion: the object's random pose and the robot 2 m from it, facing it."""
+    rng = np.random.default_rng(seed)
+    ox, oy = (float(v) for v in rng.uniform(3.2, 4.8, size=2))
+    heading = float(rng.uniform(-math.pi, math.pi))
+    around = float(rng.uniform(-math.pi, math.pi))
+    rx, ry = ox + 2.0 * math.cos(around), oy + 2.0 * math.sin(around)
+    data = {
+        "description": f"one {kind} for the classification experiment (seed {seed})",
+        "room": {"width": ROOM, "height": ROOM},
+        "robot": {"x": rx, "y": ry, "theta": around + math.pi},
+        "objects": [
+            {"name": "object", "kind": kind, "x": ox, "y": oy, "theta": heading, "present": False}
+        ],
+        "events": [{"t": PLACE_AT, "action": "place", "object": "object"}],
+    }
+    return scenario_from_dict(data, f"classify({kind}, {seed})"), Pose(ox, oy, heading)
+
+
+def run_occasion(
+    kind: str,
+    occasion: int,
+    seed: int,
+    *,
+    max_seconds: float = MAX_SECONDS,
+    shape_config: ShapeConfig | None = None,
+) -> Occasion:
+    """Run one occasion (module doc) and return its shape."""
+    start = time.perf_counter()
+    scenario, truth = occasion_scenario(kind, seed)
+    world = World(scenario, seed=seed)
+    perception = Perception(scenario.robot, replace(PERCEPTION))
+    loop = ClosedLoop(world, perception, first=world.frame)
+    inspection = Inspection()
+    babbler = Babbler(seed + 1)
+    ticks = round(max_seconds / TICK)
+    still = Hold(STOP)
+    seconds = 0.0
+    for phase, driver, until in (
+        ("still", still, STILL_UNTIL),
+        ("babble", babbler, STILL_UNTIL + BABBLE_FOR),
+        ("inspect", inspection, max_seconds),
+    ):
+        n = max(0, min(ticks, round((until - seconds) / TICK)))
+        for _frame, percepts in loop.run(driver, n):
+            seconds = percepts.t
+            if percepts.t >= PLACE_AT:
+                inspection.observe(percepts)
+            if phase == "inspect" and inspection.done:
+                break
+    views = inspection.views
+    shape = None
+    error = ""
+    tracker = inspection.trackers[-1] if inspection.trackers else -1
+    try:
+        shape = consistent_shape(views.of_tracker(tracker), shape_config)
+    except ShapeError as failure:
+        error = str(failure)
+    return Occasion(
+        kind,
+        occasion,
+        seed,
+        shape,
+        len(views.views),
+        tuple(inspection.trackers),
+        truth,
+        seconds,
+        time.perf_counter() - start,
+        error,
+    )
