@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from grounding.snapshots import SnapshotConfig, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
+
+if TYPE_CHECKING:
+    from grounding.object_pose import ObjectPoses
 
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 """The pipeline's stages, in order; the keys of ``Perception.timings``."""
@@ -57,7 +61,8 @@ class Percepts:
         ended: the trackers that ended at this tick, with ``end_reason`` (``ended`` is the time
             each was last seen).
         percepts: loc and head of the robot (subject None), then supp, angle, dist per tracker
-            seen this tick, by tracker id.
+            seen this tick, by tracker id; then loc and head of the trackers matched to
+            concepts (Eq 14), when ``Perception.objects`` is set.
         dynamic: bool[n], the readings classified dynamic.
         ranges: float64[n], the cleaned ranges, m.
     """
@@ -99,6 +104,8 @@ class Perception:
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
         self.timed = 0
+        self.objects: ObjectPoses | None = None
+        """Set it to have loc and head percepts of trackers matched to concepts (Eq 14)."""
         self.frames = 0
         self.last_t: float | None = None
         self.last_range_max: float = float(RANGE_MAX)
@@ -139,6 +146,8 @@ class Perception:
                     frame.t, snapshot.tracker, snapshot.support, ranges, self.config.dist_window
                 )
             )
+        if self.objects is not None:  # Eq 14: loc and head of the trackers matched to concepts
+            percepts.extend(self.objects.update(frame.t, pose, tracked.snapshots, ranges))
         t5 = clock()
         self.grid.update(pose, ranges, bearings, range_max, ~dynamic)
         t6 = clock()

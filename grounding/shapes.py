@@ -12,8 +12,11 @@ is checked against b (Figure 3, read as issue 9 specifies it):
 - A reading inside the wedge but nearer to b's sensor than b's own reading on the beam it falls
   on lies in space b saw empty: ``e_I`` is the displacement along b's beam out to b's reading. A
   beam is one ``angle_increment`` wide and poses are uncertain by about that much, so "b's
-  reading on that beam" is the least of the readings of that beam and its two neighbours (a
-  point on the edge of a chair leg does not count as seen through by the gap beam beside it).
+  reading on that beam" is the least of the readings of that beam and its two neighbours. When a
+  beam 2 to ``ESCAPE_BEAMS`` away stopped in front of the point, and moving the point sideways
+  (perpendicular to the beam) onto that beam's footprint is shorter, ``e_I`` is that sideways
+  displacement instead: the shortest way out of the empty space, as ``e_L`` and ``e_R`` are (a
+  point on the edge of a chair leg seen through the gap beside it is 2 cm wrong, not 3 m).
 - Otherwise (inside the wedge and at or beyond b's reading) the reading is consistent: zero.
 
 **Normalisation.** ``mu(A)`` (Eq 11) is the *mean* of ``|e_L|^2 + |e_R|^2 + |e_I|^2`` over every
@@ -29,7 +32,7 @@ Python reading of the rule above that the tests check the kernel against.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numba
@@ -81,13 +84,27 @@ def error_vector_reference(
         foot = (along * u[0], along * u[1]) if along > 0 else (0.0, 0.0)
         local = (foot[0] - q[0], foot[1] - q[1])
     else:
-        beam = round((phi - angle_min) / angle_increment)
+        beam = math.floor((phi - angle_min) / angle_increment + 0.5)
         near = [ranges[k] for k in (beam - 1, beam, beam + 1) if 0 <= k < len(ranges)]
         reach = min(near) if near else math.inf
         rq = math.hypot(q[0], q[1])
         if rq < reach:
             kind = "I"
             local = ((reach - rq) * math.cos(phi), (reach - rq) * math.sin(phi))
+            # Or sideways out of the empty space, to the nearest beam (2 to ESCAPE_BEAMS away)
+            # that stopped in front of the point, if that is shorter.
+            for d in range(2, ESCAPE_BEAMS + 1):
+                ways = []
+                for sign in (-1, 1):
+                    i = beam + sign * d
+                    if 0 <= i < len(ranges) and ranges[i] <= rq:
+                        gap = abs(phi - (angle_min + angle_increment * i)) - angle_increment
+                        ways.append((rq * max(0.0, gap), sign))
+                if ways:
+                    lateral, sign = min(ways)
+                    if lateral < reach - rq:
+                        local = (-sign * lateral * math.sin(phi), sign * lateral * math.cos(phi))
+                    break
     c, s = math.cos(pose.theta), math.sin(pose.theta)
     return kind, (c * local[0] - s * local[1], s * local[0] + c * local[1])
 
@@ -307,7 +324,7 @@ class ShapeConfig:
     sigma_theta: float = 0.03
     prior_weight: float = 1e-4
     starts: int = 72
-    refine: int = 3
+    refine: int = 2
     distance_points: int = 6
 
 
@@ -333,6 +350,8 @@ class ShapeModel:
     sum_sq: float = 0.0
     pairs: int = 0
     centroid: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    origin: Pose = Pose(0.0, 0.0, 0.0)
+    """Where this model's frame lies in the frame its views were given in (the map's)."""
     _thin: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -385,7 +404,8 @@ class ShapeModel:
         poses = self.poses.copy()
         poses[:, 0] -= cx
         poses[:, 1] -= cy
-        return _replace(self, poses=poses, centroid=np.zeros(2), _thin={})
+        origin = self.origin.compose(Pose(float(cx), float(cy), 0.0))
+        return _replace(self, poses=poses, centroid=np.zeros(2), origin=origin, _thin={})
 
     def to_views(self) -> tuple[SituatedView, ...]:
         """The views as the KB's ``SituatedView`` records (poses as in this model)."""
@@ -484,6 +504,8 @@ def pack(
 
 
 _IDENTITY = np.zeros(3)
+_NFEV = 20
+"""Residual evaluations per least-squares refinement of a shape distance."""
 JACOBIAN_STEP = 1e-4
 """m and rad: the forward-difference step of the consistent-shape Jacobian."""
 
@@ -569,7 +591,21 @@ def consistent_shape(
         return jac
 
     fit = least_squares(residuals, np.zeros(3 * v), jac=jacobian, method="lm", max_nfev=50)
-    return model.with_poses(base + fit.x.reshape(v, 3)).in_object_frame()
+    return model.with_poses(_without_drift(base, base + fit.x.reshape(v, 3))).in_object_frame()
+
+
+def _without_drift(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """``after`` moved rigidly so that, on average, the views keep the localizer's frame: mu is
+    blind to a common motion of all views, so the optimisation may drift them together."""
+    turn = float(
+        np.mean([wrap_angle(float(a - b)) for a, b in zip(after[:, 2], before[:, 2], strict=True)])
+    )
+    centre = after[:, :2].mean(axis=0)
+    spin = Pose(0.0, 0.0, -turn)
+    moved = after.copy()
+    moved[:, :2] = spin.to_world(after[:, :2] - centre) + before[:, :2].mean(axis=0)
+    moved[:, 2] = after[:, 2] - turn
+    return moved
 
 
 # --- distance (Eq 12-13) ----------------------------------------------------------------------
@@ -630,14 +666,44 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
 
     best = (seeds[0][0], seeds[0][1])
     for _, t0 in seeds[: config.refine]:
-        fit = least_squares(
-            residuals, t0, method="lm", diff_step=1e-3, ftol=1e-4, xtol=1e-4, max_nfev=40
-        )
-        cost = float(2.0 * fit.cost) * pairs  # back to a sum of squares
+        cost, t = _refine(residuals, t0, pairs)
         if cost < best[0]:
-            best = (cost, fit.x)
+            best = (cost, t)
     total, t = best
     return Match((base + total) / pairs, Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2]))))
+
+
+def _refine(
+    residuals: Callable[[np.ndarray], np.ndarray], t0: np.ndarray, pairs: int
+) -> tuple[float, np.ndarray]:
+    fit = least_squares(
+        residuals, t0, method="lm", diff_step=1e-3, ftol=1e-4, xtol=1e-4, max_nfev=_NFEV
+    )
+    return float(2.0 * fit.cost) * pairs, fit.x  # back to a sum of squares
+
+
+def refine_match(
+    a: ShapeModel, b: ShapeModel, seed: Pose, config: ShapeConfig | None = None
+) -> Match:
+    """The argmin of mu(A u T(B)) over T by least squares from ``seed`` alone (no multi-start):
+    for following a matched object tick by tick (Eq 14), seeded by the last tick's T."""
+    config = config or ShapeConfig()
+    a = a.thinned(config.distance_points)
+    pa, pb = a.points.shape[0], b.points.shape[0]
+    pairs = a.pairs + b.pairs + pa * b.n_views + pb * a.n_views
+    oa = np.empty((pa, b.n_views, 2))
+    ob = np.empty((pb, a.n_views, 2))
+    scale = 1.0 / math.sqrt(pairs)
+
+    def residuals(t: np.ndarray) -> np.ndarray:
+        _cross(a, b, t, oa, ob)
+        return np.concatenate((oa.ravel(), ob.ravel())) * scale
+
+    cost, t = _refine(residuals, np.array(seed, dtype=np.float64), pairs)
+    return Match(
+        (a.sum_sq + b.sum_sq + cost) / pairs,
+        Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2]))),
+    )
 
 
 def distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> float:

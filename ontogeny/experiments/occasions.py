@@ -23,6 +23,7 @@ from grounding.pipeline import Perception, PerceptionConfig
 from grounding.shapes import ShapeConfig, ShapeModel, consistent_shape
 from grounding.snapshots import SnapshotConfig
 from kb.errors import ShapeError
+from sim.objects import CATALOGUE
 from sim.scenario import Scenario, scenario_from_dict
 from sim.sensors import STOP, TICK, Pose
 from sim.world import World
@@ -34,6 +35,8 @@ PLACE_AT = 2.0
 STILL_UNTIL = 3.0
 BABBLE_FOR = 4.0
 MAX_SECONDS = 150.0
+POSE_SECONDS = 20.0
+"""s of babbling around the object once its shape is known, scoring loc and head (Eq 14)."""
 
 PERCEPTION = PerceptionConfig(snapshots=SnapshotConfig(merge=0.45))
 """The pipeline of the experiment: clusters within 0.45 m are one snapshot, so the four legs of a
@@ -54,6 +57,10 @@ class Occasion:
     seconds: float
     wall_s: float
     error: str = ""
+    loc_errors: tuple[float, ...] = ()
+    """m, per tick of the babbling after learning: loc(tau) (Eq 14) against the truth."""
+    head_errors: tuple[float, ...] = ()
+    """rad, likewise head(tau), modulo the kind's symmetry (empty for a round kind)."""
 
 
 def occasion_scenario(kind: str, seed: int) -> tuple[Scenario, Pose]:
@@ -82,6 +89,7 @@ def run_occasion(
     *,
     max_seconds: float = MAX_SECONDS,
     shape_config: ShapeConfig | None = None,
+    pose_seconds: float = POSE_SECONDS,
 ) -> Occasion:
     """Run one occasion (module doc) and return its shape."""
     start = time.perf_counter()
@@ -114,6 +122,12 @@ def run_occasion(
         shape = consistent_shape(views.of_tracker(tracker), shape_config)
     except ShapeError as failure:
         error = str(failure)
+    loc_errors: list[float] = []
+    head_errors: list[float] = []
+    if shape is not None and pose_seconds > 0:
+        loc_errors, head_errors = _score_object_pose(
+            loop, world, perception, shape, tracker, kind, seed, pose_seconds
+        )
     return Occasion(
         kind,
         occasion,
@@ -125,4 +139,66 @@ def run_occasion(
         seconds,
         time.perf_counter() - start,
         error,
+        tuple(loc_errors),
+        tuple(head_errors),
     )
+
+
+def symmetry_order(kind: str) -> int:
+    """How many times the kind's outline maps onto itself in a turn (0: round, any angle)."""
+    spec = CATALOGUE[kind]
+    points = [np.array(p, dtype=np.float64) for p in spec.polygons]
+    for cx, cy, r in spec.circles:
+        a = np.linspace(0, 2 * math.pi, 360, endpoint=False)
+        points.append(np.column_stack((cx + r * np.cos(a), cy + r * np.sin(a))))
+    outline = np.concatenate(points)
+    if not spec.polygons and all(math.hypot(cx, cy) < 1e-9 for cx, cy, _ in spec.circles):
+        return 0
+    for order in (12, 6, 4, 3, 2):
+        turned = Pose(0.0, 0.0, 2 * math.pi / order).to_world(outline)
+        gaps = np.min(np.linalg.norm(turned[:, None, :] - outline[None, :, :], axis=2), axis=1)
+        if gaps.max() < 1e-6:
+            return order
+    return 1
+
+
+def _score_object_pose(
+    loop: ClosedLoop,
+    world: World,
+    perception: Perception,
+    shape: ShapeModel,
+    tracker: int,
+    kind: str,
+    seed: int,
+    seconds: float,
+) -> tuple[list[float], list[float]]:
+    """Babble around the object with its shape known (Eq 14 each tick); score against truth.
+
+    The model's frame sits at ``shape.origin`` in the map; where that frame truly is follows the
+    object's true pose by a fixed offset, measured once here from the truth (evaluation only).
+    """
+    from grounding.object_pose import ObjectPoses
+
+    objects = ObjectPoses()
+    objects.match(tracker, 0, shape, shape.origin)
+    perception.objects = objects
+    offset = world.truth().objects["object"].pose.relative(shape.origin)
+    order = symmetry_order(kind)
+    loc_errors, head_errors = [], []
+    for _frame, percepts in loop.run(Babbler(seed + 2), round(seconds / TICK)):
+        estimate = {
+            p.name: p.value
+            for p in percepts.percepts
+            if p.subject is not None and p.name in ("loc", "head")
+        }
+        if "loc" not in estimate:
+            continue
+        frame = Pose(*estimate["loc"], estimate["head"])  # type: ignore[misc]
+        where = world.truth().objects["object"].pose.compose(offset)
+        loc_errors.append(math.dist((frame.x, frame.y), (where.x, where.y)))
+        if order:
+            period = 2 * math.pi / order
+            gap = (frame.theta - where.theta) % period
+            head_errors.append(min(gap, period - gap))
+    perception.objects = None
+    return loc_errors, head_errors

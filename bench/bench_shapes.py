@@ -1,0 +1,92 @@
+"""Benchmark of shapes: the shape distance d(A, B) (Eq 13) and a consistent shape, on one core.
+
+Shapes of 20 views each (``ontogeny.experiments.synthetic_views``: the simulator's ray caster, 1 cm
+range noise, 1 cm / 0.01 rad pose noise) of every catalogue kind, two occasions per kind at
+different poses; d is timed on every pair of them (after a warm-up, so numba's compilation is
+excluded), a consistent shape on each. Prints the medians and quartiles.
+
+    python bench/bench_shapes.py            # figures as text
+    python bench/bench_shapes.py --json     # one JSON object
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+from grounding.shapes import consistent_shape, pack, shape_distance  # noqa: E402
+from ontogeny.experiments.synthetic_views import circle_views  # noqa: E402
+from sim.objects import CATALOGUE  # noqa: E402
+from sim.sensors import Pose  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--views", type=int, default=20, help="views per shape")
+    parser.add_argument("--pairs", type=int, default=120, help="pairs timed at most")
+    args = parser.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {0})
+    raw = []
+    for k, kind in enumerate(sorted(CATALOGUE)):
+        for occasion in range(2):
+            pose = Pose(float(occasion), float(k), 0.7 * k + occasion)
+            raw.append(
+                pack(
+                    circle_views(
+                        kind, pose, n_views=args.views, pose_noise=(0.01, 0.01),
+                        rng=[k, occasion], start=0.4 * occasion,
+                    )
+                )
+            )  # fmt: skip
+    consistent_shape(raw[0])  # compile
+    fit_times, shapes = [], []
+    for model in raw:
+        start = time.perf_counter()
+        shapes.append(consistent_shape(model))
+        fit_times.append(time.perf_counter() - start)
+    shape_distance(shapes[0], shapes[1])  # compile
+    pairs = [(i, j) for i in range(len(shapes)) for j in range(i + 1, len(shapes))]
+    rng = np.random.default_rng(0)
+    chosen = [pairs[p] for p in rng.permutation(len(pairs))[: args.pairs]]
+    times = []
+    for i, j in chosen:
+        start = time.perf_counter()
+        shape_distance(shapes[i], shapes[j])
+        times.append(time.perf_counter() - start)
+    q = np.quantile(np.array(times) * 1e3, [0.25, 0.5, 0.75])
+    result = {
+        "views_per_shape": args.views,
+        "pairs": len(times),
+        "shape_distance_ms_median": float(q[1]),
+        "shape_distance_ms_quartiles": [float(q[0]), float(q[2])],
+        "consistent_shape_ms_median": 1e3 * statistics.median(fit_times),
+        "shapes": len(shapes),
+        "command": "python bench/bench_shapes.py --json",
+    }
+    if args.json:
+        print(json.dumps(result, indent=1))
+    else:
+        print(
+            f"d(A, B), {args.views}-view shapes, {len(times)} pairs: median "
+            f"{result['shape_distance_ms_median']:.1f} ms (quartiles {q[0]:.1f}..{q[2]:.1f}); "
+            f"a consistent shape: median {result['consistent_shape_ms_median']:.0f} ms"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,141 @@
+"""Object pose (Eq 14): loc(tau) and head(tau) of a tracker whose shape matches a concept.
+
+Given the concept's shape A (in its object frame), the robot's pose in the object frame is the
+argmin over (lambda, gamma) of d(A, {<lambda, gamma, Supp_t(tau), z_t>}): the current view, as a
+one-view shape in the robot's own frame, moved by T onto A (``grounding.shapes``). The first
+tick searches every start (``shape_distance``); each later tick starts from the last estimate
+(``refine_match``). With the robot's pose in the map (its localizer) and in the object frame,
+the object's frame in the map is ``robot.compose(T.inverse())``: loc(tau) is its origin, head(tau)
+its heading, both in the map. Each later tick starts from the robot's pose in the last tick's
+object frame. The heading is that of the concept's frame, so a symmetric shape's
+heading is known only up to its symmetry.
+
+``ObjectPoses`` keeps the match of each tracker across ticks; a tracker that ends hands its match
+to a new tracker born within ``follow`` of its last loc (the same object, a new tracker).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from grounding.shapes import ShapeConfig, ShapeModel, pack, refine_match, shape_distance
+from kb.ontology import Percept, SituatedView, Snapshot
+from sim.sensors import Pose
+
+_ONE_VIEW = ShapeConfig(min_views=1)
+
+
+def view_shape(support: tuple[int, ...], ranges: np.ndarray, tracker: int = 0) -> ShapeModel:
+    """One tick's view of a tracker as a one-view shape, in the robot's own frame."""
+    view = SituatedView(
+        tracker, 0.0, (0.0, 0.0), 0.0, tuple(support), tuple(float(r) for r in ranges)
+    )
+    return pack([view], _ONE_VIEW)
+
+
+def object_pose(
+    shape: ShapeModel,
+    robot: Pose,
+    support: tuple[int, ...],
+    ranges: np.ndarray,
+    seed: Pose | None = None,
+    config: ShapeConfig | None = None,
+) -> tuple[Pose, Pose, float]:
+    """Eq 14 for one tick: (the object's frame in the map, the robot in the object frame, d).
+
+    Args:
+        shape: the concept's shape, in its object frame.
+        robot: the robot's pose estimate in the map.
+        support: the tracker's support this tick.
+        ranges: this tick's scan.
+        seed: last tick's estimate of the object's frame in the map (None: search every
+            start); the search starts from the robot's pose in that frame (the object has not
+            moved since, to first order).
+    """
+    view = view_shape(support, ranges)
+    match = (
+        shape_distance(shape, view, config)
+        if seed is None
+        else refine_match(shape, view, seed.relative(robot), config)
+    )
+    in_object = match.transform  # the view's pose (the identity) moved into A's frame
+    return robot.compose(in_object.inverse()), in_object, match.distance
+
+
+@dataclass
+class _Followed:
+    shape: ShapeModel
+    concept: int
+    seed: Pose | None = None
+    loc: tuple[float, float] | None = None
+
+
+@dataclass
+class ObjectPoses:
+    """loc and head percepts, tick by tick, of the trackers matched to concepts.
+
+    Args:
+        follow: m, a new tracker born this near a lost matched tracker's last loc inherits its
+            match.
+        lost_after: ticks a matched tracker may go unseen before its match is handed on.
+        reseed_above: d above which the last estimate is distrusted and every start searched.
+    """
+
+    follow: float = 0.5
+    reseed_above: float = 1e-3
+    config: ShapeConfig = field(default_factory=ShapeConfig)
+    matched: dict[int, _Followed] = field(default_factory=dict)
+    distances: dict[int, float] = field(default_factory=dict)
+
+    def match(
+        self, tracker: int, concept: int, shape: ShapeModel, where: Pose | None = None
+    ) -> None:
+        """Say that ``tracker``'s shape matches ``concept`` (whose shape is ``shape``).
+
+        ``where``: the object's frame in the map when known (its shape was just learned there:
+        ``shape.origin``), the first tick's seed; None searches every start.
+        """
+        loc = None if where is None else (where.x, where.y)
+        self.matched[tracker] = _Followed(shape, concept, where, loc)
+
+    def update(
+        self, t: float, robot: Pose, snapshots: tuple[Snapshot, ...], ranges: np.ndarray
+    ) -> list[Percept]:
+        """This tick's loc and head percepts of every matched tracker seen (subject: the tracker)."""
+        seen = {s.tracker: s for s in snapshots if s.tracker is not None}
+        for tracker, snapshot in seen.items():
+            if tracker in self.matched:
+                continue
+            for old in list(self.matched):
+                followed = self.matched[old]
+                if (
+                    old not in seen
+                    and followed.loc is not None
+                    and (math.dist(followed.loc, snapshot.center) <= self.follow)
+                ):
+                    self.matched[tracker] = self.matched.pop(old)
+                    break
+        percepts: list[Percept] = []
+        n = len(ranges)
+        for tracker, followed in self.matched.items():
+            snapshot = seen.get(tracker)
+            if snapshot is None or len(snapshot.support) < 3:
+                continue
+            if snapshot.support[0] < 1 or snapshot.support[-1] > n - 2:
+                continue
+            pose, in_object, d = object_pose(
+                followed.shape, robot, snapshot.support, ranges, followed.seed, self.config
+            )
+            if followed.seed is not None and d > self.reseed_above:
+                pose, in_object, d = object_pose(
+                    followed.shape, robot, snapshot.support, ranges, None, self.config
+                )
+            followed.seed = pose
+            followed.loc = (pose.x, pose.y)
+            self.distances[tracker] = d
+            percepts.append(Percept(tracker, t, "loc", (float(pose.x), float(pose.y))))
+            percepts.append(Percept(tracker, t, "head", float(pose.theta)))
+        return percepts

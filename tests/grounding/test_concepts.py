@@ -1,0 +1,69 @@
+"""Concepts (Eq 9-10): a shape joins the nearest prototype within eta, or starts a concept."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grounding.concepts import ConceptLearner, form_concepts, is_stable, to_records
+from grounding.shapes import consistent_shape
+from kb.errors import ShapeError
+from ontogeny.experiments.synthetic_views import circle_views
+from sim.sensors import Pose
+
+
+def _matrix() -> np.ndarray:
+    # Shapes 0, 1, 3 are alike; 2 and 4 alike; 5 alone.
+    d = np.full((6, 6), 1.0)
+    for group in ((0, 1, 3), (2, 4)):
+        for i in group:
+            for j in group:
+                d[i, j] = 1e-5
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+def test_eq10_joins_within_eta_and_starts_new_concepts_otherwise() -> None:
+    d = _matrix()
+    learner = ConceptLearner(1e-3, lambda i, j: float(d[i, j]))
+    added = [learner.add(i) for i in range(6)]
+    assert [new for _, _, new in added] == [True, False, True, False, False, True]
+    assert [c.prototype for c in learner.concepts] == [0, 2, 5]
+    assert learner.concepts[0].members == [(0, 0.0), (1, 1e-5), (3, 1e-5)]
+    # A tighter eta: every shape its own concept.
+    tight = ConceptLearner(1e-6, lambda i, j: float(d[i, j]))
+    for i in range(6):
+        tight.add(i)
+    assert len(tight.concepts) == 6
+
+
+def test_eta_must_be_positive() -> None:
+    with pytest.raises(ShapeError, match="eta must be positive, actual value: 0"):
+        ConceptLearner(0, lambda i, j: 0.0)
+
+
+def test_records_carry_stored_ids() -> None:
+    d = _matrix()
+    learner = ConceptLearner(1e-3, lambda i, j: float(d[i, j]))
+    for i in range(6):
+        learner.add(i)
+    concepts, members = to_records(learner.concepts, [10, 11, 12, 13, 14, 15])
+    assert [c.prototype for c in concepts] == [10, 12, 15]
+    assert [m.shape for m in members[0]] == [10, 11, 13]
+
+
+def test_live_shapes_form_one_concept_per_kind() -> None:
+    shapes = [
+        consistent_shape(circle_views(kind, Pose(x, 0.0, x), n_views=10, rng=seed))
+        for seed, (kind, x) in enumerate(
+            [("box-small", 0.0), ("box-long", 1.0), ("box-small", 2.0), ("box-long", 3.0)]
+        )
+    ]
+    concepts = form_concepts(shapes, 1e-4)
+    assert [sorted(i for i, _ in c.members) for c in concepts] == [[0, 2], [1, 3]]
+
+
+def test_a_shape_is_stable_in_time() -> None:
+    views = circle_views("recycle-bin", n_views=12, rng=0)
+    stable, d = is_stable(views, 1e-4)
+    assert stable and d < 1e-4

@@ -1,0 +1,51 @@
+"""Object pose (Eq 14): the object's frame in the map from one view and a known shape."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from grounding.object_pose import ObjectPoses, object_pose
+from grounding.shapes import consistent_shape
+from kb.ontology import Snapshot
+from ontogeny.experiments.synthetic_views import circle_views
+from sim.sensors import Pose
+
+
+@pytest.fixture(scope="module")
+def box():
+    truth = Pose(2.0, 1.0, 0.7)
+    return truth, consistent_shape(circle_views("box-long", truth, n_views=16, rng=0))
+
+
+def test_one_view_gives_the_object_frame(box) -> None:
+    truth, shape = box
+    # The model's frame lies at shape.origin in the map; a view from elsewhere finds it again.
+    for view in circle_views("box-long", truth, n_views=5, radius=1.6, rng=5, start=0.3):
+        robot = Pose(view.loc[0], view.loc[1], view.head)
+        seed = shape.origin.compose(Pose(0.01, -0.01, 0.02))
+        pose, in_object, d = object_pose(shape, robot, view.support, np.array(view.ranges), seed)
+        assert math.dist(pose[:2], shape.origin[:2]) < 0.02
+        turn = (pose.theta - shape.origin.theta) % math.pi  # a box: up to a half turn
+        assert min(turn, math.pi - turn) < math.radians(4)
+        assert d < 1e-4
+        assert robot.compose(in_object.inverse()) == pytest.approx(pose)
+
+
+def test_object_poses_are_percepts_of_the_tracker_and_follow_a_new_tracker(box) -> None:
+    truth, shape = box
+    poses = ObjectPoses()
+    poses.match(4, 1, shape, shape.origin)
+    views = circle_views("box-long", truth, n_views=3, radius=1.5, rng=7, start=0.1, sweep=0.3)
+    names = []
+    for k, view in enumerate(views):
+        tracker = 4 if k < 2 else 5  # tracker 4 ends; tracker 5 is born on the same object
+        snapshot = Snapshot(view.t, view.support, (truth.x, truth.y), 0.4, tracker=tracker)
+        robot = Pose(view.loc[0], view.loc[1], view.head)
+        percepts = poses.update(view.t, robot, (snapshot,), np.array(view.ranges))
+        names += [(p.subject, p.name) for p in percepts]
+        loc = next(p.value for p in percepts if p.name == "loc")
+        assert math.dist(loc, shape.origin[:2]) < 0.02
+    assert names == [(4, "loc"), (4, "head"), (4, "loc"), (4, "head"), (5, "loc"), (5, "head")]
