@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from kb.errors import ConfigurationError
 from sim.sensors import MotorCommand
 
 DRIVES = (-0.2, 0.0, 0.2)
@@ -46,9 +47,9 @@ class Babbler:
         turns: Sequence[float] = TURNS,
     ) -> None:
         if not (math.isfinite(hold) and hold > 0):
-            raise ValueError(f"hold must be positive, actual value: {hold}")
+            raise ConfigurationError(f"hold must be positive, actual value: {hold}")
         if not drives or not turns:
-            raise ValueError(
+            raise ConfigurationError(
                 f"drives and turns must be non-empty, actual values: drives={tuple(drives)}, "
                 f"turns={tuple(turns)}"
             )

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
+from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import ROBOT, Percept
 from sim.sensors import Pose
 
@@ -34,7 +35,7 @@ def angle_of(support: Sequence[int]) -> float:
     89.5
     """
     if not support:
-        raise ValueError("a percept needs a non-empty support, actual support: ()")
+        raise PerceptionError("a percept needs a non-empty support, actual support: ()")
     return float(sum(support)) / len(support)
 
 
@@ -55,9 +56,9 @@ def dist_of(support: Sequence[int], ranges: np.ndarray, window: int = DIST_WINDO
     1.0
     """
     if not support:
-        raise ValueError("a percept needs a non-empty support, actual support: ()")
+        raise PerceptionError("a percept needs a non-empty support, actual support: ()")
     if window < 1:
-        raise ValueError(f"window must be >= 1, actual value: {window}")
+        raise ConfigurationError(f"window must be >= 1, actual value: {window}")
     r = np.asarray(ranges, dtype=np.float64)[np.asarray(support, dtype=np.int64)]
     if window < 3 or r.size < 3:
         return float(r.min())

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from kb.errors import PerceptionError
+from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, N_BEAMS, LaserScan
 
 _FLOAT32_EPS = 4.0 * float(np.finfo(np.float32).eps)
@@ -46,9 +46,9 @@ class ScanSpec:
 
     def __post_init__(self) -> None:
         if self.n_beams < 1:
-            raise ValueError(f"a scan needs at least one beam, actual value: {self.n_beams}")
+            raise ConfigurationError(f"a scan needs at least one beam, actual value: {self.n_beams}")
         if not (math.isfinite(self.angle_increment) and self.angle_increment > 0):
-            raise ValueError(
+            raise ConfigurationError(
                 f"angle_increment must be positive, actual value: {self.angle_increment}"
             )
 

@@ -19,6 +19,7 @@ from typing import Protocol
 import numba
 import numpy as np
 
+from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import Snapshot
 from sim.sensors import Pose
 
@@ -60,11 +61,11 @@ class SnapshotConfig:
         for name in ("gap", "merge", "cell"):
             value = getattr(self, name)
             if not value > 0:
-                raise ValueError(f"{name} must be positive, actual value: {value}")
+                raise ConfigurationError(f"{name} must be positive, actual value: {value}")
         if self.margin_cells < 0:
-            raise ValueError(f"margin_cells must be >= 0, actual value: {self.margin_cells}")
+            raise ConfigurationError(f"margin_cells must be >= 0, actual value: {self.margin_cells}")
         if self.min_points < 1:
-            raise ValueError(f"min_points must be >= 1, actual value: {self.min_points}")
+            raise ConfigurationError(f"min_points must be >= 1, actual value: {self.min_points}")
 
 
 def endpoints(pose: Pose, ranges: np.ndarray, bearings: np.ndarray) -> np.ndarray:
@@ -356,7 +357,7 @@ def min_enclosing_circle(points: np.ndarray) -> tuple[float, float, float]:
     """
     pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
     if pts.shape[0] == 0:
-        raise ValueError("a minimum enclosing circle needs at least one point, actual count: 0")
+        raise PerceptionError("a minimum enclosing circle needs at least one point, actual count: 0")
     cx, cy, r = _min_enclosing_circle(pts)
     return float(cx), float(cy), float(r)
 

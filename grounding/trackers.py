@@ -38,6 +38,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from kb.errors import ConfigurationError
 from kb.ontology import EndReason, Snapshot, Tracker
 
 
@@ -57,11 +58,11 @@ class TrackerConfig:
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
-            raise ValueError(f"margin must be >= 0, actual value: {self.margin}")
+            raise ConfigurationError(f"margin must be >= 0, actual value: {self.margin}")
         if self.grace_ticks < 0:
-            raise ValueError(f"grace_ticks must be >= 0, actual value: {self.grace_ticks}")
+            raise ConfigurationError(f"grace_ticks must be >= 0, actual value: {self.grace_ticks}")
         if self.min_birth_points < 1:
-            raise ValueError(
+            raise ConfigurationError(
                 f"min_birth_points must be >= 1, actual value: {self.min_birth_points}"
             )
 

@@ -85,3 +85,7 @@ class GoalNameError(_Positioned, UnknownNameError):
         self.name = name
         self.suggestions = suggestions
         super().__init__(message, line=line, column=column, context=context)
+
+
+class ConfigurationError(OntogenyError, ValueError):
+    """Raised when a setting of a component (grid, localizer, snapshots, trackers, babbler) breaks its rule."""
