@@ -11,7 +11,7 @@ On one core:
   engineer's scorer): a ``--seconds`` babbling run in ``recycle-bin`` (localization, detection,
   identity, percepts) and one in ``empty-room`` (spurious trackers per 10,000 scans);
 - real data: the pipeline on ``../shared/data/loop5.log`` through ``sim.replay.Replay``, with
-  ``grounding.occupancy.ConsistencyMeter``: the map's consistency (static endpoints within one cell
+  ``grounding.consistency.ConsistencyMeter``: the map's consistency (static endpoints within one cell
   of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings;
   ``loop5_scans_per_s`` is the pipeline's alone, the meter's time per scan is ``loop5_meter_us``.
 
@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from grounding.babbling import Babbler  # noqa: E402
-from grounding.occupancy import ConsistencyMeter  # noqa: E402
+from grounding.consistency import ConsistencyMeter  # noqa: E402
 from grounding.pipeline import STAGES, Perception  # noqa: E402
 from sim.replay import Replay  # noqa: E402
 from sim.world import World  # noqa: E402

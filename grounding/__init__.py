@@ -11,12 +11,8 @@ from typing import Any
 _EXPORTS = {
     "grounding.pipeline": ("Perception", "PerceptionConfig", "Percepts", "STAGES"),
     "grounding.scan": ("ScanSpec", "clean_ranges", "clean_scan"),
-    "grounding.occupancy": (
-        "OccupancyGrid",
-        "GridConfig",
-        "ConsistencyMeter",
-        "scan_consistency",
-    ),
+    "grounding.occupancy": ("OccupancyGrid", "GridConfig"),
+    "grounding.consistency": ("ConsistencyMeter", "scan_consistency"),
     "grounding.localization": ("Localizer", "LocalizerConfig"),
     "grounding.snapshots": ("SnapshotConfig", "find_snapshots", "min_enclosing_circle"),
     "grounding.trackers": ("Trackers", "TrackerConfig", "TrackerUpdate"),

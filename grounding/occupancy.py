@@ -8,21 +8,20 @@ such a cell violates the static world and is dynamic.
 
 Log-odds assume a cell is wholly full or empty and its beams independent. A 2 cm chair leg fills
 part of a 5 cm cell, beams passing beside it drive its log-odds down while others keep ending on
-it, and at 3 m a leg can fall between two beams; a face seen edge-on hides along the beams that
-graze it. Once such a cell was ever-clear, the readings on it were dynamic, never again integrated
-as hits, and the leg became a tracker for good (13 to 64 trackers in 300 s of ``clutter``, where
-nothing moves). So the mark asks for more than low log-odds:
+it, and at a few metres a leg can fall between two beams; a face seen edge-on hides along the beams
+that graze it. Once such a cell was ever-clear, the readings on it were dynamic, never again
+integrated as hits, and the leg became a tracker for good (README: the clutter figures). So the
+mark asks for more than low log-odds:
 
 - no cell of its 3 x 3 reflects: at most ``max_reflection`` of the beams that recently observed
   each ended in it (Thrun et al.'s reflection rate, with forgetting, so the cells of an object
   taken away do become ever-clear once beams cross them);
-- beyond ``dense_range`` (4 m), where beams lie 7 cm apart or more, it was seen free along two
-  lines at least ``min_spread`` apart (not only edge-on, not only between the same two beams);
-  nearer, one line suffices, so a robot standing still sees the space around it clear.
+- beyond ``dense_range``, where beams lie far apart, it was seen free along two lines at least
+  ``min_spread`` apart (not only edge-on, not only between the same two beams); nearer, one line
+  suffices, so a robot standing still sees the space around it clear.
 
 From one spot, a cell crossed beside a thin leg between two beams is no different from clear
-floor, and the experimenter may put an object on floor seen so (``push`` needs such cells up to
-about 3.5 m away): between 2.3 m (where 1-degree beams lie 4 cm apart) and ``dense_range`` a leg
+floor, and the experimenter may put an object on floor seen so: nearer than ``dense_range`` a leg
 can still turn ever-clear when the robot stands still at the start.
 
 Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
@@ -31,11 +30,8 @@ Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 ``k * res``, so the grid can grow by whole cells without resampling.
 
 Extent and memory: by default the grid starts as ``initial_size`` metres around ``center`` and grows
-(by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; it costs about
-62 bytes per cell (float32 log-odds, float32 likelihood field, int32 hit stamp, two bools, six
-float32 endpoint moments, a four-float32 surface patch and two float32 reflection counts), so the
-sim's room (16 x 16 m first grid) takes 0.1 M cells (6.4 MB) and loop5's 39 x 39 m building 0.6 M
-cells (38 MB).
+(by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; its per-cell
+arrays are listed in ``OccupancyGrid`` (README: the memory of the sim's room and of loop5).
 ``max_cells`` bounds it. A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
 Beams that read ``range_max`` or more are no-returns: they neither clear nor mark (a dropout in
@@ -48,31 +44,26 @@ cells would then be ever-clear and its readings dynamic. A cell hit by a scan is
 that scan's other beams.
 
 For matching below the cell size, each cell keeps the moments of the static endpoints that fell in
-it, and a surface patch (mean and, along a wall, the normal) fitted over its 3 x 3 neighbourhood:
-the localizer matches readings to these lines, not to cell centres.
+it and a surface patch (``grounding.surfaces``). Observers (``OccupancyGrid.observers``, e.g.
+``grounding.consistency.ConsistencyMeter``) see each scan just before it is integrated.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numba
 import numpy as np
 from scipy import ndimage
 
+from grounding.integration import GridCells, PosedScan, UpdateRules, integrate_scan, scan_box
+from grounding.static_map import FieldView, SurfaceView
+from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import Pose
 
-__all__ = [
-    "ConsistencyMeter",
-    "GridConfig",
-    "OccupancyGrid",
-    "fit_surface",
-    "integrate_scan",
-    "surface_of",
-    "scan_consistency",
-]
+__all__ = ["GridConfig", "OccupancyGrid", "ScanObserver"]
 
 
 @dataclass(frozen=True)
@@ -148,391 +139,47 @@ class GridConfig:
 
     def __post_init__(self) -> None:
         if not (self.resolution > 0 and math.isfinite(self.resolution)):
-            raise ValueError(f"resolution must be positive, actual value: {self.resolution}")
+            raise ConfigurationError(
+                f"resolution must be positive, actual value: {self.resolution}"
+            )
         if not self.l_occ > 0:
-            raise ValueError(f"l_occ must be positive, actual value: {self.l_occ}")
+            raise ConfigurationError(f"l_occ must be positive, actual value: {self.l_occ}")
         if not self.l_free < 0:
-            raise ValueError(f"l_free must be negative, actual value: {self.l_free}")
+            raise ConfigurationError(f"l_free must be negative, actual value: {self.l_free}")
         if not self.l_min < self.clear_threshold < self.occupied_threshold < self.l_max:
-            raise ValueError(
+            raise ConfigurationError(
                 "the log-odds levels must satisfy l_min < clear_threshold < occupied_threshold "
                 f"< l_max, actual values: {self.l_min}, {self.clear_threshold}, "
                 f"{self.occupied_threshold}, {self.l_max}"
             )
         if not 0.0 <= self.max_reflection <= 1.0:
-            raise ValueError(
+            raise ConfigurationError(
                 f"max_reflection must be in [0, 1], actual value: {self.max_reflection}"
             )
         if not self.reflection_memory >= 1.0:
-            raise ValueError(
+            raise ConfigurationError(
                 f"reflection_memory must be >= 1, actual value: {self.reflection_memory}"
             )
         if self.hit_margin < 0 or self.dynamic_margin < 0:
-            raise ValueError(
+            raise ConfigurationError(
                 "hit_margin and dynamic_margin must be >= 0, actual values: "
                 f"{self.hit_margin}, {self.dynamic_margin}"
             )
         if self.field_max_dist <= 0:
-            raise ValueError(
+            raise ConfigurationError(
                 f"field_max_dist must be positive, actual value: {self.field_max_dist}"
             )
         if self.extent is not None:
             xmin, xmax, ymin, ymax = self.extent
             if not (xmax > xmin and ymax > ymin):
-                raise ValueError(
+                raise ConfigurationError(
                     f"extent must be (xmin, xmax, ymin, ymax) with xmax > xmin and ymax > ymin, "
                     f"actual value: {self.extent}"
                 )
 
 
 # ---------------------------------------------------------------------------------------------
-# Hot loops
-
-
-@numba.njit(cache=True)
-def _bump(log_odds, surface_dirty, i, j, delta, l_min, l_max, occ_thr, flips, nflip):
-    """Adds ``delta`` to one hit cell, clamps, records an occupied-state flip.
-
-    A hit never marks a cell ever-clear: it has just reflected a beam.
-    """
-    before = log_odds[i, j]
-    after = before + delta
-    if after < l_min:
-        after = l_min
-    elif after > l_max:
-        after = l_max
-    log_odds[i, j] = after
-    if (before > occ_thr) != (after > occ_thr):
-        _flag_around(surface_dirty, i, j)
-        if nflip < flips.shape[0]:
-            flips[nflip, 0] = i
-            flips[nflip, 1] = j
-        nflip += 1
-    return nflip
-
-
-@numba.njit(cache=True, inline="always")
-def _flag_around(flags, ci, cj):
-    """Sets the flags of the 3 x 3 cells around (ci, cj)."""
-    for i in range(max(ci - 1, 0), min(ci + 2, flags.shape[0])):
-        for j in range(max(cj - 1, 0), min(cj + 2, flags.shape[1])):
-            flags[i, j] = True
-
-
-@numba.njit(cache=True, inline="always")
-def _quiet(reflect, ci, cj, max_reflection):
-    """Whether no cell of the 3 x 3 around (ci, cj) recently reflected more than
-    ``max_reflection`` of the beams that observed it."""
-    for i in range(max(ci - 1, 0), min(ci + 2, reflect.shape[0])):
-        for j in range(max(cj - 1, 0), min(cj + 2, reflect.shape[1])):
-            if reflect[i, j, 0] > max_reflection * reflect[i, j, 1]:
-                return False
-    return True
-
-
-@numba.njit(cache=True)
-def _free_margins(ex, ey, ok, dx, dy, hit_margin, res, grazing_cells, max_margin, max_gap):
-    """How far short of its endpoint each static beam stops clearing, m.
-
-    A beam that meets a surface at a shallow angle runs within a cell of it for a long way
-    (``res / sin(incidence)``), and clearing there would erase the surface itself. The incidence
-    comes from the surface through the neighbouring endpoints; a beam with no close neighbour on
-    either side gets ``max_margin``, which is conservative.
-    """
-    n = ex.shape[0]
-    out = np.empty(n)
-    for b in range(n):
-        out[b] = max_margin
-        if not ok[b]:
-            continue
-        lo = b - 1 if b > 0 and ok[b - 1] else b
-        hi = b + 1 if b + 1 < n and ok[b + 1] else b
-        if lo == hi:
-            continue
-        # drop a neighbour across a depth jump: it lies on another surface
-        if lo != b and math.hypot(ex[lo] - ex[b], ey[lo] - ey[b]) > max_gap:
-            lo = b
-        if hi != b and math.hypot(ex[hi] - ex[b], ey[hi] - ey[b]) > max_gap:
-            hi = b
-        if lo == hi:
-            continue
-        tx = ex[hi] - ex[lo]
-        ty = ey[hi] - ey[lo]
-        tn = math.hypot(tx, ty)
-        if tn == 0.0:
-            continue
-        s = abs(dx[b] * ty - dy[b] * tx) / tn
-        m = hit_margin + grazing_cells * res / max(s, 1e-6)
-        out[b] = m if m < max_margin else max_margin
-    return out
-
-
-@numba.njit(cache=True)
-def integrate_scan(
-    log_odds,
-    ever_clear,
-    hit_stamp,
-    moments,
-    surface_dirty,
-    reflect,
-    max_count,
-    stamp,
-    xmin,
-    ymin,
-    res,
-    ox,
-    oy,
-    heading,
-    ranges,
-    bearings,
-    range_max,
-    static,
-    l_occ,
-    l_free,
-    l_min,
-    l_max,
-    occ_thr,
-    clear_thr,
-    decay,
-    max_reflection,
-    min_spread,
-    dense_range,
-    hit_margin,
-    grazing_cells,
-    max_margin,
-    dynamic_margin,
-    flips,
-):
-    """Integrates one scan into the grid in place (Amanatides-Woo traversal); returns the flip count.
-
-    Static endpoints are marked first and stamped with ``stamp`` in ``hit_stamp``; a cell hit by
-    this scan is not cleared by this scan's other beams. ``reflect`` (float32 (nx, ny, 3), see
-    ``OccupancyGrid.reflections``) holds each cell's forgetting counts of reflections and of beams
-    (hits plus passes), each multiplied by ``decay`` whenever the cell is observed, and the lines
-    it was crossed along. A crossed cell becomes ever-clear when its log-odds is below
-    ``clear_thr``, it was crossed within ``dense_range`` of the laser or along lines at least
-    ``min_spread`` apart, and no cell of its 3 x 3 reflected more than ``max_reflection`` of its
-    beams. ``flips``
-    (int64 (cap, 2)) receives the cells whose occupied state changed (possibly twice); a return
-    value above its capacity means some were not recorded. The surface patches near every hit cell
-    and every flipped cell are flagged in ``surface_dirty`` for refitting.
-    """
-    nx = log_odds.shape[0]
-    ny = log_odds.shape[1]
-    n = ranges.shape[0]
-    nflip = 0
-    cap = flips.shape[0]
-    gx0 = (ox - xmin) / res
-    gy0 = (oy - ymin) / res
-    dx = np.empty(n)
-    dy = np.empty(n)
-    ex = np.empty(n)
-    ey = np.empty(n)
-    valid = np.zeros(n, dtype=np.bool_)
-    hit_ok = np.zeros(n, dtype=np.bool_)
-    for b in range(n):
-        a = heading + bearings[b]
-        dx[b] = math.cos(a)
-        dy[b] = math.sin(a)
-        r = ranges[b]
-        valid[b] = r < range_max and r > 0.0
-        ex[b] = ox + dx[b] * r
-        ey[b] = oy + dy[b] * r
-        hit_ok[b] = valid[b] and static[b]
-    dense2 = (dense_range / res) ** 2
-    orient = np.empty(n)
-    for b in range(n):
-        orient[b] = (heading + bearings[b]) % math.pi
-    margins = _free_margins(ex, ey, hit_ok, dx, dy, hit_margin, res, grazing_cells, max_margin, 0.3)
-    for b in range(n):
-        if hit_ok[b]:
-            ie = int(math.floor((ex[b] - xmin) / res))
-            je = int(math.floor((ey[b] - ymin) / res))
-            if 0 <= ie < nx and 0 <= je < ny:
-                hit_stamp[ie, je] = stamp
-                _flag_around(surface_dirty, ie, je)
-                # where in the cell the surface lies, for sub-cell matching
-                u = ex[b] - (xmin + ie * res)
-                v = ey[b] - (ymin + je * res)
-                mo = moments[ie, je]
-                if mo[0] >= max_count:
-                    for q in range(6):
-                        mo[q] *= 0.5
-                mo[0] += 1.0
-                mo[1] += u
-                mo[2] += v
-                mo[3] += u * u
-                mo[4] += u * v
-                mo[5] += v * v
-                # the cell reflected: its (forgetting) share of reflected beams rises
-                reflect[ie, je, 0] = decay * reflect[ie, je, 0] + 1.0
-                reflect[ie, je, 1] = decay * reflect[ie, je, 1] + 1.0
-                nflip = _bump(
-                    log_odds, surface_dirty, ie, je, l_occ, l_min, l_max, occ_thr, flips, nflip
-                )
-    for b in range(n):
-        if not valid[b]:
-            continue
-        length = ranges[b] - (margins[b] if static[b] else dynamic_margin)
-        if length <= 0.0:
-            continue
-        ddx = dx[b]
-        ddy = dy[b]
-        i = int(math.floor(gx0))
-        j = int(math.floor(gy0))
-        gl = length / res
-        i_end = int(math.floor(gx0 + ddx * gl))
-        j_end = int(math.floor(gy0 + ddy * gl))
-        step_i = 1 if ddx > 0 else -1
-        step_j = 1 if ddy > 0 else -1
-        t_max_x = 1e300
-        t_dx = 1e300
-        t_max_y = 1e300
-        t_dy = 1e300
-        if ddx != 0.0:
-            nxt = (i + 1.0) if ddx > 0 else float(i)
-            t_max_x = (nxt - gx0) / ddx
-            t_dx = abs(1.0 / ddx)
-        if ddy != 0.0:
-            nxt = (j + 1.0) if ddy > 0 else float(j)
-            t_max_y = (nxt - gy0) / ddy
-            t_dy = abs(1.0 / ddy)
-        n_steps = abs(i_end - i) + abs(j_end - j)
-        for _ in range(n_steps + 1):
-            # most cells a beam crosses are ever-clear at the clamp already and quiet, with
-            # nothing left to learn: test that before the stamp (a loud one must keep forgetting,
-            # or it would keep its neighbours from the mark for good)
-            if (
-                0 <= i < nx
-                and 0 <= j < ny
-                and (
-                    log_odds[i, j] > l_min
-                    or not ever_clear[i, j]
-                    or reflect[i, j, 0] > max_reflection * reflect[i, j, 1]
-                )
-                and hit_stamp[i, j] != stamp
-            ):
-                before = log_odds[i, j]
-                after = max(before + l_free, l_min)
-                log_odds[i, j] = after
-                reflect[i, j, 0] *= decay
-                reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
-                seen = reflect[i, j, 2]
-                ci = i + 0.5 - gx0
-                cj = j + 0.5 - gy0
-                if ci * ci + cj * cj <= dense2:
-                    reflect[i, j, 2] = -1.0  # seen from near, where beams lie densely
-                elif seen == 0.0:
-                    reflect[i, j, 2] = orient[b] + 1.0  # the first line it was seen free along
-                elif seen > 0.0:
-                    d = abs(orient[b] + 1.0 - seen)
-                    if min(d, math.pi - d) > min_spread:
-                        reflect[i, j, 2] = -1.0  # seen free along two different lines
-                if (
-                    after < clear_thr
-                    and reflect[i, j, 2] < 0.0
-                    and _quiet(reflect, i, j, max_reflection)
-                ):
-                    ever_clear[i, j] = True
-                if before > occ_thr and after <= occ_thr:
-                    # the surface is gone: forget where it was
-                    for q in range(6):
-                        moments[i, j, q] = 0.0
-                    _flag_around(surface_dirty, i, j)
-                    if nflip < cap:
-                        flips[nflip, 0] = i
-                        flips[nflip, 1] = j
-                    nflip += 1
-            if t_max_x < t_max_y:
-                t_max_x += t_dx
-                i += step_i
-            else:
-                t_max_y += t_dy
-                j += step_j
-    return nflip
-
-
-@numba.njit(cache=True)
-def _scan_box(x, y, th, ranges, bearings, range_max):
-    """The box (xlo, xhi, ylo, yhi) holding the laser and every endpoint with a return."""
-    xlo = xhi = x
-    ylo = yhi = y
-    for b in range(ranges.shape[0]):
-        r = ranges[b]
-        if r < range_max and r > 0.0:
-            ex = x + r * math.cos(th + bearings[b])
-            ey = y + r * math.sin(th + bearings[b])
-            xlo = min(xlo, ex)
-            xhi = max(xhi, ex)
-            ylo = min(ylo, ey)
-            yhi = max(yhi, ey)
-    return xlo, xhi, ylo, yhi
-
-
-@numba.njit(cache=True)
-def fit_surface(log_odds, moments, occ_thr, res, bi, bj, planar):
-    """The surface patch around cell (bi, bj) from the endpoints of the occupied 3 x 3 around it.
-
-    Returns (count, mean u, mean v, normal x, normal y): the mean relative to the cell's corner,
-    and the unit normal when the endpoints spread along a line (smaller eigenvalue below
-    ``planar`` times the larger, at least 3 endpoints), else a zero normal (a point-like patch).
-    """
-    nx = log_odds.shape[0]
-    ny = log_odds.shape[1]
-    n = 0.0
-    su = sv = suu = suv = svv = 0.0
-    for i in range(bi - 1, bi + 2):
-        if i < 0 or i >= nx:
-            continue
-        for j in range(bj - 1, bj + 2):
-            if j < 0 or j >= ny:
-                continue
-            c = moments[i, j, 0]
-            if c <= 0.0 or log_odds[i, j] <= occ_thr:
-                continue
-            ou = (i - bi) * res
-            ov = (j - bj) * res
-            u1 = moments[i, j, 1]
-            v1 = moments[i, j, 2]
-            n += c
-            su += u1 + c * ou
-            sv += v1 + c * ov
-            suu += moments[i, j, 3] + 2.0 * ou * u1 + c * ou * ou
-            suv += moments[i, j, 4] + ou * v1 + ov * u1 + c * ou * ov
-            svv += moments[i, j, 5] + 2.0 * ov * v1 + c * ov * ov
-    if n <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0
-    mu = su / n
-    mv = sv / n
-    cuu = suu / n - mu * mu
-    cuv = suv / n - mu * mv
-    cvv = svv / n - mv * mv
-    disc = math.sqrt(max(0.0, 0.25 * (cuu - cvv) ** 2 + cuv * cuv))
-    lmax = 0.5 * (cuu + cvv) + disc
-    lmin = 0.5 * (cuu + cvv) - disc
-    if n >= 3.0 and lmax > 1e-6 and lmin < planar * lmax:
-        phi = 0.5 * math.atan2(2.0 * cuv, cuu - cvv)
-        return n, mu, mv, -math.sin(phi), math.cos(phi)
-    return n, mu, mv, 0.0, 0.0
-
-
-@numba.njit(cache=True)
-def surface_of(log_odds, moments, surfaces, surface_dirty, occ_thr, res, planar, i, j):
-    """Cell (i, j)'s surface patch (mean u, mean v, normal x, normal y), refitted if flagged.
-
-    The patch pools the occupied 3 x 3 around the cell, which need not be occupied itself; a
-    NaN mean says no occupied cell is near.
-    """
-    if surface_dirty[i, j]:
-        cnt, mu, mv, nxx, nyy = fit_surface(log_odds, moments, occ_thr, res, i, j, planar)
-        if cnt <= 0.0:
-            mu = np.nan
-        surfaces[i, j, 0] = mu
-        surfaces[i, j, 1] = mv
-        surfaces[i, j, 2] = nxx
-        surfaces[i, j, 3] = nyy
-        surface_dirty[i, j] = False
-    return surfaces[i, j, 0], surfaces[i, j, 1], surfaces[i, j, 2], surfaces[i, j, 3]
+# Hot loops of the likelihood field and the point queries
 
 
 @numba.njit(cache=True)
@@ -575,6 +222,19 @@ def _near_occupied(xy, log_odds, occ_thr, xmin, ymin, res, cells):
 
 
 # ---------------------------------------------------------------------------------------------
+
+
+class ScanObserver(Protocol):
+    """Sees each scan an ``OccupancyGrid`` integrates, just before (the map as it was before it)."""
+
+    def before_update(
+        self,
+        pose: Pose,
+        ranges: np.ndarray,
+        bearings: np.ndarray,
+        range_max: float,
+        static: np.ndarray,
+    ) -> None: ...
 
 
 class OccupancyGrid:
@@ -627,6 +287,9 @@ class OccupancyGrid:
         self._flips = np.zeros((4096, 2), dtype=np.int64)
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
         self.n_updates = 0
+        self._rules = UpdateRules.of(self.config)
+        self.observers: list[ScanObserver] = []
+        """Called with each scan just before it is integrated, in order (``ScanObserver``)."""
 
     # -- geometry --------------------------------------------------------------------------
 
@@ -690,11 +353,41 @@ class OccupancyGrid:
             xy, self.log_odds, self.config.occupied_threshold, xmin, ymin, self.resolution, cells
         )
 
+    def cells(self) -> GridCells:
+        """The per-cell arrays as ``integrate_scan`` writes them (valid until the grid grows)."""
+        xmin, ymin = self.origin
+        return GridCells(
+            self.log_odds, self.ever_clear, self._hit_stamp, self.moments, self.surface_dirty,
+            self.reflections, float(xmin), float(ymin), float(self.config.resolution),
+        )  # fmt: skip
+
+    def field_view(self) -> FieldView:
+        """The likelihood field for the matchers (``StaticMap``; valid until the next update)."""
+        field = self.likelihood_field()
+        xmin, ymin = self.origin
+        return FieldView(
+            field,
+            float(xmin),
+            float(ymin),
+            float(self.resolution),
+            float(self.config.field_max_dist),
+        )
+
+    def surface_view(self) -> SurfaceView:
+        """The surface patches for the matchers (``StaticMap``; valid until the next update)."""
+        xmin, ymin = self.origin
+        c = self.config
+        return SurfaceView(
+            self.log_odds, self.moments, self.surfaces, self.surface_dirty,
+            float(c.occupied_threshold), float(c.planar), float(xmin), float(ymin),
+            float(c.resolution),
+        )  # fmt: skip
+
     # -- updating --------------------------------------------------------------------------
 
     def _check_size(self, nx: int, ny: int) -> None:
         if nx * ny > self.config.max_cells:
-            raise ValueError(
+            raise PerceptionError(
                 f"the occupancy grid may hold at most max_cells={self.config.max_cells} cells, "
                 f"actual value: {nx * ny} ({nx} x {ny})"
             )
@@ -765,7 +458,7 @@ class OccupancyGrid:
         ranges = np.ascontiguousarray(ranges, dtype=np.float64)
         bearings = np.ascontiguousarray(bearings, dtype=np.float64)
         if ranges.shape != bearings.shape or ranges.ndim != 1:
-            raise ValueError(
+            raise PerceptionError(
                 "ranges and bearings must be 1-D of the same length, actual shapes: "
                 f"{ranges.shape}, {bearings.shape}"
             )
@@ -774,27 +467,20 @@ class OccupancyGrid:
         else:
             static = np.ascontiguousarray(static, dtype=np.bool_)
             if static.shape != ranges.shape:
-                raise ValueError(
+                raise PerceptionError(
                     f"static must have one flag per beam ({ranges.size}), actual shape: "
                     f"{static.shape}"
                 )
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
-            raise ValueError(f"pose must be finite, actual value: {tuple(pose)}")
+            raise PerceptionError(f"pose must be finite, actual value: {tuple(pose)}")
         range_max = float(range_max)
-        self._ensure(*_scan_box(x, y, th, ranges, bearings, range_max))
-        c = self.config
-        xmin, ymin = self.origin
+        for observer in self.observers:
+            observer.before_update(pose, ranges, bearings, range_max, static)
+        self._ensure(*scan_box(x, y, th, ranges, bearings, range_max))
         self.n_updates += 1
-        nflip = integrate_scan(
-            self.log_odds, self.ever_clear, self._hit_stamp, self.moments, self.surface_dirty,
-            self.reflections, c.max_count,
-            self.n_updates, xmin, ymin, c.resolution, x, y, th, ranges, bearings, range_max,
-            static, c.l_occ, c.l_free, c.l_min, c.l_max, c.occupied_threshold,
-            c.clear_threshold, 1.0 - 1.0 / c.reflection_memory, c.max_reflection,
-            c.min_spread, c.dense_range, c.hit_margin, c.grazing_cells, c.max_margin,
-            c.dynamic_margin, self._flips,
-        )  # fmt: skip
+        scan = PosedScan(x, y, th, ranges, bearings, range_max, static)
+        nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
             self.surface_dirty[:] = True
@@ -852,94 +538,3 @@ class OccupancyGrid:
         self._field[fi0:fi1, fj0:fj1] = np.minimum(
             dist[fi0 - oi0 : fi1 - oi0, fj0 - oj0 : fj1 - oj0], dmax
         )
-
-
-def scan_consistency(
-    grid: OccupancyGrid,
-    pose: Pose,
-    ranges: np.ndarray,
-    bearings: np.ndarray,
-    range_max: float,
-    static: np.ndarray | None = None,
-    cells: int = 1,
-) -> tuple[int, int]:
-    """How well one scan agrees with a map: (consistent, counted) static endpoints.
-
-    A static reading (not a no-return, not flagged dynamic) is consistent when its endpoint lands
-    within ``cells`` cells (Chebyshev distance, so the 3 x 3 block for 1) of a cell the map holds
-    occupied. Call it with the map *before* the scan is integrated, so that a scan cannot agree
-    with itself; the share over a run is the map's consistency.
-    """
-    ranges = np.asarray(ranges, dtype=np.float64)
-    bearings = np.asarray(bearings, dtype=np.float64)
-    ok = (ranges < range_max) & (ranges > 0)
-    if static is not None:
-        ok &= np.asarray(static, dtype=np.bool_)
-    n = int(ok.sum())
-    if n == 0:
-        return 0, 0
-    a = pose[2] + bearings[ok]
-    xy = np.column_stack((pose[0] + ranges[ok] * np.cos(a), pose[1] + ranges[ok] * np.sin(a)))
-    return int(grid.near_occupied_at(xy, cells).sum()), n
-
-
-class ConsistencyMeter:
-    """Scores a run's map against its own scans, without truth: how static is the static map?
-
-    Attached to a grid, it sees every scan just before the grid integrates it (it wraps the
-    grid's ``update``), and counts with ``scan_consistency`` against the map *as it was before
-    that scan*; the first scan (an empty map) is skipped. It also counts the readings with a
-    return and those the caller flagged dynamic.
-
-    >>> grid = OccupancyGrid()
-    >>> meter = ConsistencyMeter(grid)
-    >>> meter.consistency, meter.dynamic_share
-    (0.0, 0.0)
-    """
-
-    def __init__(self, grid: OccupancyGrid, cells: int = 1) -> None:
-        self.grid = grid
-        self.cells = cells
-        self.scans = 0
-        self.consistent = 0
-        self.counted = 0
-        self.returned = 0
-        self.dynamic = 0
-        self.seconds = 0.0
-        """Wall time spent measuring (not in the grid's update), s: to time the pipeline alone."""
-        self._update = grid.update
-        grid.update = self._measured_update  # type: ignore[method-assign]
-
-    def _measured_update(
-        self,
-        pose: Pose,
-        ranges: np.ndarray,
-        bearings: np.ndarray,
-        range_max: float,
-        static: np.ndarray | None = None,
-    ) -> None:
-        start = time.perf_counter()
-        r = np.asarray(ranges, dtype=np.float64)
-        returned = (r < range_max) & (r > 0)
-        self.returned += int(returned.sum())
-        if static is not None:
-            self.dynamic += int((returned & ~np.asarray(static, dtype=np.bool_)).sum())
-        if self.scans > 0:
-            good, n = scan_consistency(
-                self.grid, pose, ranges, bearings, range_max, static, self.cells
-            )
-            self.consistent += good
-            self.counted += n
-        self.scans += 1
-        self.seconds += time.perf_counter() - start
-        self._update(pose, ranges, bearings, range_max, static)
-
-    @property
-    def consistency(self) -> float:
-        """Share of static endpoints (scans 2..N) within ``cells`` of the map's occupied cells."""
-        return self.consistent / self.counted if self.counted else 0.0
-
-    @property
-    def dynamic_share(self) -> float:
-        """Share of readings with a return that were flagged dynamic."""
-        return self.dynamic / self.returned if self.returned else 0.0

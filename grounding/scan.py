@@ -46,7 +46,9 @@ class ScanSpec:
 
     def __post_init__(self) -> None:
         if self.n_beams < 1:
-            raise ConfigurationError(f"a scan needs at least one beam, actual value: {self.n_beams}")
+            raise ConfigurationError(
+                f"a scan needs at least one beam, actual value: {self.n_beams}"
+            )
         if not (math.isfinite(self.angle_increment) and self.angle_increment > 0):
             raise ConfigurationError(
                 f"angle_increment must be positive, actual value: {self.angle_increment}"

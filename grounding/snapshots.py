@@ -14,22 +14,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
 
 import numba
 import numpy as np
 
+from grounding.static_map import StaticMap
 from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import Snapshot
 from sim.sensors import Pose
-
-
-class StaticMap(Protocol):
-    """What snapshots need of the map (``grounding.occupancy.OccupancyGrid`` provides it)."""
-
-    def ever_clear_at(self, xy: np.ndarray) -> np.ndarray: ...
-
-    def occupied_at(self, xy: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -63,7 +55,9 @@ class SnapshotConfig:
             if not value > 0:
                 raise ConfigurationError(f"{name} must be positive, actual value: {value}")
         if self.margin_cells < 0:
-            raise ConfigurationError(f"margin_cells must be >= 0, actual value: {self.margin_cells}")
+            raise ConfigurationError(
+                f"margin_cells must be >= 0, actual value: {self.margin_cells}"
+            )
         if self.min_points < 1:
             raise ConfigurationError(f"min_points must be >= 1, actual value: {self.min_points}")
 
@@ -357,7 +351,9 @@ def min_enclosing_circle(points: np.ndarray) -> tuple[float, float, float]:
     """
     pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
     if pts.shape[0] == 0:
-        raise PerceptionError("a minimum enclosing circle needs at least one point, actual count: 0")
+        raise PerceptionError(
+            "a minimum enclosing circle needs at least one point, actual count: 0"
+        )
     cx, cy, r = _min_enclosing_circle(pts)
     return float(cx), float(cy), float(r)
 

@@ -340,7 +340,7 @@ class PerceptionRun:
     returned_readings: int = 0
     consistency: float | None = None
     """The share of static readings within one cell of an occupied cell of the map as it was
-    before their scan (``grounding.occupancy.ConsistencyMeter``), when measured."""
+    before their scan (``grounding.consistency.ConsistencyMeter``), when measured."""
 
     @property
     def ticks(self) -> int:
@@ -406,7 +406,7 @@ def run_perception(
     perception = experience.perception
     meter = None
     if measure_consistency:
-        from grounding.occupancy import ConsistencyMeter
+        from grounding.consistency import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
     scorer = PerceptionScorer() if experience.world is not None else None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.occupancy import ConsistencyMeter
+from grounding.consistency import ConsistencyMeter
 from grounding.pipeline import Perception
 from sim.replay import Replay
 

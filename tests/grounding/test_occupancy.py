@@ -8,13 +8,9 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from grounding.occupancy import (
-    ConsistencyMeter,
-    GridConfig,
-    OccupancyGrid,
-    fit_surface,
-    scan_consistency,
-)
+from grounding.consistency import ConsistencyMeter, scan_consistency
+from grounding.occupancy import GridConfig, OccupancyGrid
+from grounding.surfaces import fit_surface
 from sim.lidar import cast_rays
 from sim.sensors import Pose
 

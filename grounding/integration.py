@@ -1,0 +1,392 @@
+"""Integrating one scan into the occupancy grid's cells: the numba kernels of the map's update.
+
+Static endpoints are marked first; then each beam's ray is traversed (Amanatides-Woo, ``clear_ray``)
+and the cells it crosses cleared, marked ever-clear when the rules of ``grounding.occupancy`` hold.
+The kernels take the grid through named structures (``GridCells``, ``UpdateRules``, ``PosedScan``),
+so that a swapped argument cannot go unnoticed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numba
+import numpy as np
+
+from grounding.surfaces import add_endpoint, flag_around
+
+if TYPE_CHECKING:
+    from grounding.occupancy import GridConfig
+
+__all__ = [
+    "GridCells",
+    "PosedScan",
+    "UpdateRules",
+    "clear_ray",
+    "integrate_scan",
+    "ray_start",
+    "scan_box",
+]
+
+
+class GridCells(NamedTuple):
+    """The per-cell arrays a scan's integration writes, and where cell (0, 0) lies.
+
+    Args:
+        log_odds: float32 (nx, ny).
+        ever_clear: bool (nx, ny), the paper's mark.
+        hit_stamp: int32 (nx, ny), the last update whose static endpoint fell in each cell.
+        moments: float32 (nx, ny, 6), the static endpoints' moments (``grounding.surfaces``).
+        surface_dirty: bool (nx, ny), the surface patches to refit.
+        reflect: float32 (nx, ny, 3), see ``OccupancyGrid.reflections``.
+        xmin: x of the lower-left corner of cell (0, 0), m.
+        ymin: y of that corner, m.
+        res: the cell side, m.
+    """
+
+    log_odds: np.ndarray
+    ever_clear: np.ndarray
+    hit_stamp: np.ndarray
+    moments: np.ndarray
+    surface_dirty: np.ndarray
+    reflect: np.ndarray
+    xmin: float
+    ymin: float
+    res: float
+
+
+class UpdateRules(NamedTuple):
+    """A ``GridConfig``'s update rules as the kernels read them (see ``GridConfig``).
+
+    ``decay`` is the reflection counts' forgetting factor, ``1 - 1 / reflection_memory``.
+    """
+
+    l_occ: float
+    l_free: float
+    l_min: float
+    l_max: float
+    occ_thr: float
+    clear_thr: float
+    decay: float
+    max_reflection: float
+    min_spread: float
+    dense_range: float
+    hit_margin: float
+    grazing_cells: float
+    max_margin: float
+    dynamic_margin: float
+    max_count: float
+
+    @classmethod
+    def of(cls, c: GridConfig) -> UpdateRules:
+        """The rules of a grid configuration."""
+        return cls(
+            float(c.l_occ), float(c.l_free), float(c.l_min), float(c.l_max),
+            float(c.occupied_threshold), float(c.clear_threshold),
+            1.0 - 1.0 / c.reflection_memory, float(c.max_reflection), float(c.min_spread),
+            float(c.dense_range), float(c.hit_margin), float(c.grazing_cells),
+            float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
+        )  # fmt: skip
+
+
+class PosedScan(NamedTuple):
+    """One scan and the laser's pose in the map frame.
+
+    Args:
+        x: the laser's x, m.
+        y: its y, m.
+        heading: its heading, rad.
+        ranges: float64[n], m.
+        bearings: float64[n], rad about the heading.
+        range_max: readings at or above it are no-returns, m.
+        static: bool[n], False for readings classified dynamic.
+    """
+
+    x: float
+    y: float
+    heading: float
+    ranges: np.ndarray
+    bearings: np.ndarray
+    range_max: float
+    static: np.ndarray
+
+
+@numba.njit(cache=True)
+def _bump(log_odds, surface_dirty, i, j, delta, rules, flips, nflip):
+    """Adds ``delta`` to one hit cell, clamps, records an occupied-state flip.
+
+    A hit never marks a cell ever-clear: it has just reflected a beam.
+    """
+    before = log_odds[i, j]
+    after = before + delta
+    if after < rules.l_min:
+        after = rules.l_min
+    elif after > rules.l_max:
+        after = rules.l_max
+    log_odds[i, j] = after
+    if (before > rules.occ_thr) != (after > rules.occ_thr):
+        flag_around(surface_dirty, i, j)
+        if nflip < flips.shape[0]:
+            flips[nflip, 0] = i
+            flips[nflip, 1] = j
+        nflip += 1
+    return nflip
+
+
+@numba.njit(cache=True, inline="always")
+def _quiet(reflect, ci, cj, max_reflection):
+    """Whether no cell of the 3 x 3 around (ci, cj) recently reflected more than
+    ``max_reflection`` of the beams that observed it."""
+    for i in range(max(ci - 1, 0), min(ci + 2, reflect.shape[0])):
+        for j in range(max(cj - 1, 0), min(cj + 2, reflect.shape[1])):
+            if reflect[i, j, 0] > max_reflection * reflect[i, j, 1]:
+                return False
+    return True
+
+
+@numba.njit(cache=True)
+def _free_margins(ex, ey, ok, dx, dy, rules, res, max_gap):
+    """How far short of its endpoint each static beam stops clearing, m.
+
+    A beam that meets a surface at a shallow angle runs within a cell of it for a long way
+    (``res / sin(incidence)``), and clearing there would erase the surface itself. The incidence
+    comes from the surface through the neighbouring endpoints; a beam with no close neighbour on
+    either side gets ``max_margin``, which is conservative.
+    """
+    hit_margin = rules.hit_margin
+    grazing_cells = rules.grazing_cells
+    max_margin = rules.max_margin
+    n = ex.shape[0]
+    out = np.empty(n)
+    for b in range(n):
+        out[b] = max_margin
+        if not ok[b]:
+            continue
+        lo = b - 1 if b > 0 and ok[b - 1] else b
+        hi = b + 1 if b + 1 < n and ok[b + 1] else b
+        if lo == hi:
+            continue
+        # drop a neighbour across a depth jump: it lies on another surface
+        if lo != b and math.hypot(ex[lo] - ex[b], ey[lo] - ey[b]) > max_gap:
+            lo = b
+        if hi != b and math.hypot(ex[hi] - ex[b], ey[hi] - ey[b]) > max_gap:
+            hi = b
+        if lo == hi:
+            continue
+        tx = ex[hi] - ex[lo]
+        ty = ey[hi] - ey[lo]
+        tn = math.hypot(tx, ty)
+        if tn == 0.0:
+            continue
+        s = abs(dx[b] * ty - dy[b] * tx) / tn
+        m = hit_margin + grazing_cells * res / max(s, 1e-6)
+        out[b] = m if m < max_margin else max_margin
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def ray_start(gx0, gy0, ddx, ddy, gl):
+    """The Amanatides-Woo traversal's start for a ray from (gx0, gy0) (in cells) along the unit
+    direction (ddx, ddy) for ``gl`` cells.
+
+    Returns (i, j, step_i, step_j, t_max_x, t_max_y, t_dx, t_dy, n_steps): the first cell, the
+    steps, the ray parameters (in cells) of the next x and y boundaries and between boundaries,
+    and how many steps reach the cell holding the ray's end. Step to x when ``t_max_x < t_max_y``.
+    """
+    i = int(math.floor(gx0))
+    j = int(math.floor(gy0))
+    i_end = int(math.floor(gx0 + ddx * gl))
+    j_end = int(math.floor(gy0 + ddy * gl))
+    step_i = 1 if ddx > 0 else -1
+    step_j = 1 if ddy > 0 else -1
+    t_max_x = 1e300
+    t_dx = 1e300
+    t_max_y = 1e300
+    t_dy = 1e300
+    if ddx != 0.0:
+        nxt = (i + 1.0) if ddx > 0 else float(i)
+        t_max_x = (nxt - gx0) / ddx
+        t_dx = abs(1.0 / ddx)
+    if ddy != 0.0:
+        nxt = (j + 1.0) if ddy > 0 else float(j)
+        t_max_y = (nxt - gy0) / ddy
+        t_dy = abs(1.0 / ddy)
+    n_steps = abs(i_end - i) + abs(j_end - j)
+    return i, j, step_i, step_j, t_max_x, t_max_y, t_dx, t_dy, n_steps
+
+
+@numba.njit(cache=True)
+def clear_ray(cells, rules, gx0, gy0, ddx, ddy, length, orient, dense2, stamp, flips, nflip):
+    """Clears the cells one beam crosses, from the laser at (gx0, gy0) (in cells) along the unit
+    direction (ddx, ddy) for ``length`` m; returns the flip count so far.
+
+    ``orient`` is the beam's direction mod pi (the line a cell is seen free along) and ``dense2``
+    the squared ``dense_range`` in cells. A cell hit by this scan (``hit_stamp == stamp``) is
+    not cleared; see ``integrate_scan`` for the mark.
+    """
+    log_odds = cells.log_odds
+    ever_clear = cells.ever_clear
+    hit_stamp = cells.hit_stamp
+    moments = cells.moments
+    reflect = cells.reflect
+    nx = log_odds.shape[0]
+    ny = log_odds.shape[1]
+    l_min = rules.l_min
+    decay = rules.decay
+    max_reflection = rules.max_reflection
+    cap = flips.shape[0]
+    i, j, step_i, step_j, t_max_x, t_max_y, t_dx, t_dy, n_steps = ray_start(
+        gx0, gy0, ddx, ddy, length / cells.res
+    )
+    for _ in range(n_steps + 1):
+        # most cells a beam crosses are ever-clear at the clamp already and quiet, with
+        # nothing left to learn: test that before the stamp (a loud one must keep forgetting,
+        # or it would keep its neighbours from the mark for good)
+        if (
+            0 <= i < nx
+            and 0 <= j < ny
+            and (
+                log_odds[i, j] > l_min
+                or not ever_clear[i, j]
+                or reflect[i, j, 0] > max_reflection * reflect[i, j, 1]
+            )
+            and hit_stamp[i, j] != stamp
+        ):
+            before = log_odds[i, j]
+            after = max(before + rules.l_free, l_min)
+            log_odds[i, j] = after
+            reflect[i, j, 0] *= decay
+            reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
+            seen = reflect[i, j, 2]
+            ci = i + 0.5 - gx0
+            cj = j + 0.5 - gy0
+            if ci * ci + cj * cj <= dense2:
+                reflect[i, j, 2] = -1.0  # seen from near, where beams lie densely
+            elif seen == 0.0:
+                reflect[i, j, 2] = orient + 1.0  # the first line it was seen free along
+            elif seen > 0.0:
+                d = abs(orient + 1.0 - seen)
+                if min(d, math.pi - d) > rules.min_spread:
+                    reflect[i, j, 2] = -1.0  # seen free along two different lines
+            if (
+                after < rules.clear_thr
+                and reflect[i, j, 2] < 0.0
+                and _quiet(reflect, i, j, max_reflection)
+            ):
+                ever_clear[i, j] = True
+            if before > rules.occ_thr and after <= rules.occ_thr:
+                # the surface is gone: forget where it was
+                for q in range(6):
+                    moments[i, j, q] = 0.0
+                flag_around(cells.surface_dirty, i, j)
+                if nflip < cap:
+                    flips[nflip, 0] = i
+                    flips[nflip, 1] = j
+                nflip += 1
+        if t_max_x < t_max_y:
+            t_max_x += t_dx
+            i += step_i
+        else:
+            t_max_y += t_dy
+            j += step_j
+    return nflip
+
+
+@numba.njit(cache=True)
+def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp, flips):
+    """Integrates one scan into the grid in place (Amanatides-Woo traversal); returns the flip count.
+
+    Static endpoints are marked first and stamped with ``stamp`` in ``hit_stamp``; a cell hit by
+    this scan is not cleared by this scan's other beams (``clear_ray``). ``reflect`` holds each
+    cell's forgetting counts of reflections and of beams (hits plus passes), each multiplied by
+    ``decay`` whenever the cell is observed, and the lines it was crossed along. A crossed cell
+    becomes ever-clear when its log-odds is below ``clear_thr``, it was crossed within
+    ``dense_range`` of the laser or along lines at least ``min_spread`` apart, and no cell of its
+    3 x 3 reflected more than ``max_reflection`` of its beams. ``flips`` (int64 (cap, 2))
+    receives the cells whose occupied state changed (possibly twice); a return value above its
+    capacity means some were not recorded. The surface patches near every hit cell and every
+    flipped cell are flagged in ``surface_dirty`` for refitting.
+    """
+    log_odds = cells.log_odds
+    reflect = cells.reflect
+    xmin = cells.xmin
+    ymin = cells.ymin
+    res = cells.res
+    ox = scan.x
+    oy = scan.y
+    heading = scan.heading
+    ranges = scan.ranges
+    bearings = scan.bearings
+    static = scan.static
+    decay = rules.decay
+    nx = log_odds.shape[0]
+    ny = log_odds.shape[1]
+    n = ranges.shape[0]
+    nflip = 0
+    gx0 = (ox - xmin) / res
+    gy0 = (oy - ymin) / res
+    dx = np.empty(n)
+    dy = np.empty(n)
+    ex = np.empty(n)
+    ey = np.empty(n)
+    valid = np.zeros(n, dtype=np.bool_)
+    hit_ok = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        a = heading + bearings[b]
+        dx[b] = math.cos(a)
+        dy[b] = math.sin(a)
+        r = ranges[b]
+        valid[b] = r < scan.range_max and r > 0.0
+        ex[b] = ox + dx[b] * r
+        ey[b] = oy + dy[b] * r
+        hit_ok[b] = valid[b] and static[b]
+    dense2 = (rules.dense_range / res) ** 2
+    orient = np.empty(n)
+    for b in range(n):
+        orient[b] = (heading + bearings[b]) % math.pi
+    margins = _free_margins(ex, ey, hit_ok, dx, dy, rules, res, 0.3)
+    for b in range(n):
+        if hit_ok[b]:
+            ie = int(math.floor((ex[b] - xmin) / res))
+            je = int(math.floor((ey[b] - ymin) / res))
+            if 0 <= ie < nx and 0 <= je < ny:
+                cells.hit_stamp[ie, je] = stamp
+                flag_around(cells.surface_dirty, ie, je)
+                # where in the cell the surface lies, for sub-cell matching
+                u = ex[b] - (xmin + ie * res)
+                v = ey[b] - (ymin + je * res)
+                add_endpoint(cells.moments, ie, je, u, v, rules.max_count)
+                # the cell reflected: its (forgetting) share of reflected beams rises
+                reflect[ie, je, 0] = decay * reflect[ie, je, 0] + 1.0
+                reflect[ie, je, 1] = decay * reflect[ie, je, 1] + 1.0
+                nflip = _bump(
+                    log_odds, cells.surface_dirty, ie, je, rules.l_occ, rules, flips, nflip
+                )
+    for b in range(n):
+        if not valid[b]:
+            continue
+        length = ranges[b] - (margins[b] if static[b] else rules.dynamic_margin)
+        if length <= 0.0:
+            continue
+        nflip = clear_ray(
+            cells, rules, gx0, gy0, dx[b], dy[b], length, orient[b], dense2, stamp, flips, nflip
+        )
+    return nflip
+
+
+@numba.njit(cache=True)
+def scan_box(x, y, th, ranges, bearings, range_max):
+    """The box (xlo, xhi, ylo, yhi) holding the laser and every endpoint with a return."""
+    xlo = xhi = x
+    ylo = yhi = y
+    for b in range(ranges.shape[0]):
+        r = ranges[b]
+        if r < range_max and r > 0.0:
+            ex = x + r * math.cos(th + bearings[b])
+            ey = y + r * math.sin(th + bearings[b])
+            xlo = min(xlo, ex)
+            xhi = max(xhi, ex)
+            ylo = min(ylo, ey)
+            yhi = max(yhi, ey)
+    return xlo, xhi, ylo, yhi

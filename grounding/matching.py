@@ -1,0 +1,378 @@
+"""Scan matchers: a scan's points against the static map, by likelihood field, sub-cell surfaces
+or a correlative search.
+
+Each matcher takes the scan as a point set in the robot's frame (``ScanPoints``) and the map through
+the ``StaticMap`` protocol's views (``FieldView``, ``SurfaceView``); the prediction they are pulled
+towards, its weights and the push direction come as a ``Prior``, the robust Gauss-Newton's settings
+as ``GaussNewton``. Both Gauss-Newton matchers weigh residuals by Cauchy weights and solve the
+3 x 3 normal equations with the prior added; a point possibly carried along the push pins the pose
+only across it (``grounding.localization`` says why).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from grounding.static_map import FieldView, SurfaceView
+from grounding.surfaces import surface_near
+
+__all__ = [
+    "GaussNewton",
+    "Prior",
+    "ScanPoints",
+    "correlative_search",
+    "field_match",
+    "scan_points",
+    "surface_match",
+]
+
+
+class ScanPoints(NamedTuple):
+    """The readings a match uses, in the robot's frame.
+
+    Args:
+        x: float64[k], ahead, m.
+        y: float64[k], to the left, m.
+        w: float64[k], each reading's weight (below 1: a near reading, possibly pushed).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    w: np.ndarray
+
+
+class Prior(NamedTuple):
+    """What odometry says of the pose: the prediction, its weights and the push.
+
+    Args:
+        x: the predicted x, m.
+        y: the predicted y, m.
+        theta: the predicted heading, rad.
+        w_xy: the prior's weight on x and y (1 / sigma^2).
+        w_theta: its weight on the heading.
+        push_x: the push's unit direction in the map frame, x ((0, 0): no push).
+        push_y: its y.
+    """
+
+    x: float
+    y: float
+    theta: float
+    w_xy: float
+    w_theta: float
+    push_x: float = 0.0
+    push_y: float = 0.0
+
+
+class GaussNewton(NamedTuple):
+    """A robust Gauss-Newton's settings.
+
+    Args:
+        scale: the Cauchy weight's scale, m.
+        range_sigma: a reading's spread about the map, m.
+        iterations: at most this many steps.
+        tolerance: stop when a step moves less than this (m, and rad times 1 m).
+        gate: the field match counts an inlier within this, m; the surface match leaves out
+            a reading farther than this from the map's nearest surface point, m.
+    """
+
+    scale: float
+    range_sigma: float
+    iterations: int
+    tolerance: float
+    gate: float
+
+
+@numba.njit(cache=True)
+def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
+    nfar = 0
+    nall = 0
+    for b in range(ranges.shape[0]):
+        r = ranges[b]
+        if r < range_max and r > 0.0:
+            nall += 1
+            if r >= near_range:
+                nfar += 1
+    fallback = nfar < min_far
+    n = nall if (fallback or near_weight > 0.0) else nfar
+    px = np.empty(n)
+    py = np.empty(n)
+    pw = np.empty(n)
+    k = 0
+    for b in range(ranges.shape[0]):
+        r = ranges[b]
+        if not (r < range_max and r > 0.0):
+            continue
+        w = 1.0 if (fallback or r >= near_range) else near_weight
+        if w <= 0.0:
+            continue
+        px[k] = r * math.cos(bearings[b])
+        py[k] = r * math.sin(bearings[b])
+        pw[k] = w
+        k += 1
+    return px, py, pw, nfar
+
+
+def scan_points(
+    ranges: np.ndarray,
+    bearings: np.ndarray,
+    range_max: float,
+    near_range: float,
+    near_weight: float,
+    min_far: int,
+) -> tuple[ScanPoints, int]:
+    """The readings the match uses, in the robot's frame, and each one's weight.
+
+    Far readings (at ``near_range`` or more) weigh 1 and near ones ``near_weight``; near
+    readings of weight 0 are left out. With fewer than ``min_far`` far readings, every reading
+    is used at weight 1 (nothing else is left to match). Returns the points and the far count.
+    """
+    px, py, pw, nfar = _points(
+        np.asarray(ranges, dtype=np.float64),
+        np.asarray(bearings, dtype=np.float64),
+        float(range_max),
+        float(near_range),
+        float(near_weight),
+        int(min_far),
+    )
+    return ScanPoints(px, py, pw), int(nfar)
+
+
+@numba.njit(cache=True)
+def _field_at(fv, qx, qy):
+    """Bilinear distance at a point (cell-centre samples) and its gradient; dmax, 0, 0 outside."""
+    field = fv.field
+    res = fv.res
+    u = (qx - fv.xmin) / res - 0.5
+    v = (qy - fv.ymin) / res - 0.5
+    i = int(math.floor(u))
+    j = int(math.floor(v))
+    if i < 0 or j < 0 or i + 1 >= field.shape[0] or j + 1 >= field.shape[1]:
+        return fv.dmax, 0.0, 0.0
+    fu = u - i
+    fv_ = v - j
+    f00 = field[i, j]
+    f10 = field[i + 1, j]
+    f01 = field[i, j + 1]
+    f11 = field[i + 1, j + 1]
+    d = (1 - fu) * (1 - fv_) * f00 + fu * (1 - fv_) * f10 + (1 - fu) * fv_ * f01 + fu * fv_ * f11
+    gu = (1 - fv_) * (f10 - f00) + fv_ * (f11 - f01)
+    gv = (1 - fu) * (f01 - f00) + fu * (f11 - f10)
+    return d, gu / res, gv / res
+
+
+@numba.njit(cache=True)
+def _cost(fv, pts, x, y, th, scale):
+    """Sum of Cauchy losses of the points at a pose, and how many lie near the map."""
+    px = pts.x
+    py = pts.y
+    pw = pts.w
+    c = math.cos(th)
+    s = math.sin(th)
+    total = 0.0
+    near = 0
+    k2 = scale * scale
+    for n in range(px.shape[0]):
+        qx = x + c * px[n] - s * py[n]
+        qy = y + s * px[n] + c * py[n]
+        d, _, _ = _field_at(fv, qx, qy)
+        total += pw[n] * 0.5 * k2 * math.log1p(d * d / k2)
+        if d < fv.dmax:
+            near += 1
+    return total, near
+
+
+@numba.njit(cache=True, inline="always")
+def _accumulate(acc, w, gx, gy, j2, r, carried, ux, uy):
+    """Add one point's term w * J^T J and w * J^T r to ``acc`` (H's upper triangle, then g), with
+    J = (gx, gy, j2) the residual's gradient in (x, y, theta).
+
+    A point possibly ``carried`` along the push (ux, uy) says nothing about motion along it:
+    that part of its gradient is dropped, so it pins the pose only across the push."""
+    if carried:
+        along = gx * ux + gy * uy
+        gx -= along * ux
+        gy -= along * uy
+    acc[0] += w * gx * gx
+    acc[1] += w * gx * gy
+    acc[2] += w * gx * j2
+    acc[3] += w * gy * gy
+    acc[4] += w * gy * j2
+    acc[5] += w * j2 * j2
+    acc[6] += w * gx * r
+    acc[7] += w * gy * r
+    acc[8] += w * j2 * r
+
+
+@numba.njit(cache=True, inline="always")
+def _prior_step(acc, w_xy, w_th, ex, ey, eth):
+    """One Gauss-Newton step: add the prior (weights w_xy, w_th on the offsets ex, ey, eth from
+    the prediction) to H and g of ``acc``, then solve H delta = -g by the 3 x 3 adjugate (H is
+    symmetric, positive definite thanks to the prior). Returns (ok, dx, dy, dth); not ok if H
+    is singular."""
+    h00 = acc[0] + w_xy
+    h01 = acc[1]
+    h02 = acc[2]
+    h11 = acc[3] + w_xy
+    h12 = acc[4]
+    h22 = acc[5] + w_th
+    g0 = acc[6] + w_xy * ex
+    g1 = acc[7] + w_xy * ey
+    g2 = acc[8] + w_th * eth
+    a00 = h11 * h22 - h12 * h12
+    a01 = h02 * h12 - h01 * h22
+    a02 = h01 * h12 - h02 * h11
+    det = h00 * a00 + h01 * a01 + h02 * a02
+    if det <= 0.0:
+        return False, 0.0, 0.0, 0.0
+    a11 = h00 * h22 - h02 * h02
+    a12 = h01 * h02 - h00 * h12
+    a22 = h00 * h11 - h01 * h01
+    dx = -(a00 * g0 + a01 * g1 + a02 * g2) / det
+    dy = -(a01 * g0 + a11 * g1 + a12 * g2) / det
+    dth = -(a02 * g0 + a12 * g1 + a22 * g2) / det
+    return True, dx, dy, dth
+
+
+@numba.njit(cache=True)
+def field_match(fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton):
+    """Gauss-Newton on the likelihood field from the prediction, with the prior on it.
+
+    Points of weight below 1 (near readings) are taken as possibly carried along the prior's push
+    direction: that part of their gradient is dropped, so they pin the pose only across it.
+
+    Returns (x, y, theta, near, inliers): the refined pose, how many points lie where the field
+    is informative (closer than ``dmax`` to the map), and how many within ``gn.gate``.
+    """
+    px = pts.x
+    py = pts.y
+    pw = pts.w
+    dmax = fv.dmax
+    x0 = prior.x
+    y0 = prior.y
+    th0 = prior.theta
+    x = x0
+    y = y0
+    th = th0
+    k2 = gn.scale * gn.scale
+    inv_r2 = 1.0 / (gn.range_sigma * gn.range_sigma)
+    n = px.shape[0]
+    acc = np.zeros(9)  # H's upper triangle (h00 h01 h02 h11 h12 h22), then g (g0 g1 g2)
+    for _ in range(gn.iterations):
+        c = math.cos(th)
+        s = math.sin(th)
+        acc[:] = 0.0
+        for m in range(n):
+            rx = c * px[m] - s * py[m]
+            ry = s * px[m] + c * py[m]
+            d, gx, gy = _field_at(fv, x + rx, y + ry)
+            if d >= dmax:
+                continue
+            w = pw[m] * inv_r2 / (1.0 + d * d / k2)
+            _accumulate(
+                acc, w, gx, gy, -gx * ry + gy * rx, d, pw[m] < 1.0, prior.push_x, prior.push_y
+            )
+        ok, dx, dy, dth = _prior_step(acc, prior.w_xy, prior.w_theta, x - x0, y - y0, th - th0)
+        if not ok:
+            break
+        x += dx
+        y += dy
+        th += dth
+        if math.sqrt(dx * dx + dy * dy + dth * dth) < gn.tolerance:
+            break
+    c = math.cos(th)
+    s = math.sin(th)
+    near = 0
+    inliers = 0
+    for m in range(n):
+        d, _, _ = _field_at(fv, x + c * px[m] - s * py[m], y + s * px[m] + c * py[m])
+        if d < dmax:
+            near += 1
+            if d < gn.gate:
+                inliers += 1
+    return x, y, th, near, inliers
+
+
+@numba.njit(cache=True)
+def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, gn: GaussNewton):
+    """Gauss-Newton point-to-line (or point-to-point) on the map's sub-cell surfaces.
+
+    Starts at (x0, y0, th0), the prior on its prediction. Points of weight below 1 pin the pose
+    only across the push direction, as in ``field_match``; a point farther than ``gn.gate`` from
+    its cell's patch is left out. Returns (x, y, theta, matched points).
+    """
+    px = pts.x
+    py = pts.y
+    pw = pts.w
+    x = x0
+    y = y0
+    th = th0
+    k2 = gn.scale * gn.scale
+    inv_r2 = 1.0 / (gn.range_sigma * gn.range_sigma)
+    gate2 = gn.gate * gn.gate
+    used = 0
+    acc = np.zeros(9)
+    for _ in range(gn.iterations):
+        c = math.cos(th)
+        s = math.sin(th)
+        acc[:] = 0.0
+        used = 0
+        for m in range(px.shape[0]):
+            rx = c * px[m] - s * py[m]
+            ry = s * px[m] + c * py[m]
+            qx = x + rx
+            qy = y + ry
+            found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
+            if not found:
+                continue
+            if nx_ == 0.0 and ny_ == 0.0:
+                dd = math.hypot(qx - mx, qy - my)
+                if dd < 1e-9:
+                    continue
+                nx_ = (qx - mx) / dd
+                ny_ = (qy - my) / dd
+            r = nx_ * (qx - mx) + ny_ * (qy - my)
+            w = pw[m] * inv_r2 / (1.0 + r * r / k2)
+            _accumulate(
+                acc, w, nx_, ny_, -nx_ * ry + ny_ * rx, r, pw[m] < 1.0, prior.push_x, prior.push_y
+            )
+            used += 1
+        ok, dx, dy, dth = _prior_step(
+            acc, prior.w_xy, prior.w_theta, x - prior.x, y - prior.y, th - prior.theta
+        )
+        if not ok:
+            break
+        x += dx
+        y += dy
+        th += dth
+        if math.sqrt(dx * dx + dy * dy + dth * dth) < gn.tolerance:
+            break
+    return x, y, th, used
+
+
+@numba.njit(cache=True)
+def correlative_search(fv: FieldView, pts: ScanPoints, x0, y0, th0, hxy, hth, steps, scale):
+    """The pose of least Cauchy cost (``scale``, m) on a (2 steps + 1)^3 grid around
+    (x0, y0, th0), ``hxy`` m and ``hth`` rad to either side; ties go to the pose nearest it."""
+    best = 1e300
+    bx = x0
+    by = y0
+    bth = th0
+    for a in range(-steps, steps + 1):
+        th = th0 + hth * a / steps if steps > 0 else th0
+        for b in range(-steps, steps + 1):
+            x = x0 + hxy * b / steps if steps > 0 else x0
+            for e in range(-steps, steps + 1):
+                y = y0 + hxy * e / steps if steps > 0 else y0
+                cost, _ = _cost(fv, pts, x, y, th, scale)
+                # ties go to the pose nearest the prediction
+                cost += 1e-9 * (a * a + b * b + e * e)
+                if cost < best:
+                    best = cost
+                    bx = x
+                    by = y
+                    bth = th
+    return bx, by, bth
