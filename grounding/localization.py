@@ -36,13 +36,11 @@ from grounding.matching import (
 )
 from grounding.static_map import StaticMap
 from kb.errors import ConfigurationError, PerceptionError
-from sim.sensors import Odometry, Pose
+from sim.sensors import Odometry, Pose, wrap_angle
 
 __all__ = [
     "Localizer",
     "LocalizerConfig",
-    "compose_delta",
-    "odometry_delta",
 ]
 
 
@@ -159,28 +157,6 @@ class LocalizerConfig:
             )
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def odometry_delta(before: Odometry | Pose, after: Odometry | Pose) -> Pose:
-    """The motion from ``before`` to ``after`` in ``before``'s own frame (dx ahead, dy left, dtheta)."""
-    x0, y0, t0 = before.x, before.y, before.theta
-    dx, dy = after.x - x0, after.y - y0
-    c, s = math.cos(t0), math.sin(t0)
-    return Pose(c * dx + s * dy, -s * dx + c * dy, _wrap(after.theta - t0))
-
-
-def compose_delta(pose: Pose, delta: Pose) -> Pose:
-    """``pose`` moved by ``delta`` given in its own frame."""
-    c, s = math.cos(pose.theta), math.sin(pose.theta)
-    return Pose(
-        pose.x + c * delta.x - s * delta.y,
-        pose.y + s * delta.x + c * delta.y,
-        _wrap(pose.theta + delta.theta),
-    )
-
-
 class Localizer:
     """Tracks the robot's pose in the map frame from odometry and scan matching.
 
@@ -238,8 +214,8 @@ class Localizer:
         last = self.pose
         delta = Pose(0.0, 0.0, 0.0)
         if self._last_odometry is not None:
-            delta = odometry_delta(self._last_odometry, odometry)
-            self.pose = compose_delta(self.pose, delta)
+            delta = self._last_odometry.pose.relative(odometry.pose)
+            self.pose = self.pose.compose(delta)
         self._last_odometry = odometry
         self.prediction = self.pose
         self.matched = self.searched = False
@@ -286,7 +262,7 @@ class Localizer:
             if used >= max(cfg.min_points, cfg.quick_share * n):
                 self.matched = True
                 self.inlier_share = used / n
-                return Pose(float(x), float(y), _wrap(float(th)))
+                return Pose(float(x), float(y), wrap_angle(float(th)))
         x, y, th, near, inliers = field_match(fv, points, prior, coarse)
         if near < cfg.min_points:
             return Pose(prior.x, prior.y, prior.theta)
@@ -310,4 +286,4 @@ class Localizer:
                 x, y, th = xr, yr, thr
         self.matched = True
         self.inlier_share = inliers / n
-        return Pose(float(x), float(y), _wrap(float(th)))
+        return Pose(float(x), float(y), wrap_angle(float(th)))

@@ -11,6 +11,7 @@ stream, so it runs the same on the simulator and on a recorded log.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -20,12 +21,28 @@ from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, find_snapshots
-from grounding.trackers import TrackerConfig, Trackers
+from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
-"""The pipeline's stages, in order; the keys of ``Perception.timings``."""
+"""The pipeline's stages, in order; the keys of ``Perception.timings``. A stage ``name`` is the
+method ``Perception._stage_<name>(tick)``, which reads and fills the tick's ``_Tick``: adding a
+stage is adding its name here and its method, and it is timed like the others."""
+
+
+@dataclass(eq=False, slots=True)
+class _Tick:
+    """What the stages of one tick hand each other; each stage sets its part, in ``STAGES`` order."""
+
+    frame: SensorFrame
+    ranges: np.ndarray = field(init=False)
+    range_max: float = field(init=False)
+    pose: Pose = field(init=False)
+    snapshots: tuple[Snapshot, ...] = field(init=False)
+    dynamic: np.ndarray = field(init=False)
+    tracked: TrackerUpdate = field(init=False)
+    percepts: list[Percept] = field(init=False)
 
 
 @dataclass(frozen=True)
@@ -95,6 +112,9 @@ class Perception:
         self.trackers = Trackers(self.config.trackers)
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
         self._bearings = self.config.scan.bearings()
+        self._stages: list[tuple[str, Callable[[_Tick], None]]] = [
+            (name, getattr(self, f"_stage_{name}")) for name in STAGES
+        ]
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
@@ -110,61 +130,74 @@ class Perception:
         return self.localizer.pose
 
     def update(self, frame: SensorFrame) -> Percepts:
-        """Perceive one frame."""
+        """Perceive one frame: run the stages in order (``STAGES``), timing each."""
+        tick = _Tick(frame)
         clock = time.perf_counter
-        t0 = clock()
-        scan = frame.scan
-        ranges = clean_scan(scan, self.config.scan)
-        range_max = float(scan.range_max)
-        bearings = self._bearings
-        t1 = clock()
-        pose = Pose(
-            *map(
-                float, self.localizer.update(frame.odometry, ranges, bearings, range_max, self.grid)
-            )
+        timings = self.timings if self.frames else None
+        for name, stage in self._stages:
+            start = clock()
+            stage(tick)
+            if timings is not None:
+                timings[name] += clock() - start
+        if timings is not None:
+            self.timed += 1
+        self.frames += 1
+        self.last_t = frame.t
+        self.last_range_max = tick.range_max
+        tick.dynamic.flags.writeable = False
+        tick.ranges.flags.writeable = False
+        return Percepts(
+            t=frame.t,
+            pose=tick.pose,
+            snapshots=tick.tracked.snapshots,
+            trackers=tick.tracked.alive,
+            ended=tick.tracked.ended,
+            percepts=tuple(tick.percepts),
+            dynamic=tick.dynamic,
+            ranges=tick.ranges,
         )
-        t2 = clock()
-        snapshots, dynamic = find_snapshots(
-            frame.t, pose, ranges, bearings, range_max, self.grid, self._snapshot_config
+
+    # -- the stages, one method each, named ``_stage_<name>`` for each name of ``STAGES`` ---------
+
+    def _stage_clean(self, tick: _Tick) -> None:
+        tick.ranges = clean_scan(tick.frame.scan, self.config.scan)
+        tick.range_max = float(tick.frame.scan.range_max)
+
+    def _stage_localize(self, tick: _Tick) -> None:
+        pose = self.localizer.update(
+            tick.frame.odometry, tick.ranges, self._bearings, tick.range_max, self.grid
         )
-        t3 = clock()
-        tracked = self.trackers.update(frame.t, snapshots)
-        t4 = clock()
-        percepts: list[Percept] = list(robot_percepts(frame.t, pose))
+        tick.pose = Pose(*map(float, pose))
+
+    def _stage_snapshots(self, tick: _Tick) -> None:
+        tick.snapshots, tick.dynamic = find_snapshots(
+            tick.frame.t,
+            tick.pose,
+            tick.ranges,
+            self._bearings,
+            tick.range_max,
+            self.grid,
+            self._snapshot_config,
+        )
+
+    def _stage_trackers(self, tick: _Tick) -> None:
+        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots)
+
+    def _stage_percepts(self, tick: _Tick) -> None:
+        t = tick.frame.t
+        percepts: list[Percept] = list(robot_percepts(t, tick.pose))
         for snapshot in sorted(
-            (s for s in tracked.snapshots if s.tracker is not None), key=lambda s: s.tracker
+            (s for s in tick.tracked.snapshots if s.tracker is not None), key=lambda s: s.tracker
         ):
             percepts.extend(
                 tracker_percepts(
-                    frame.t, snapshot.tracker, snapshot.support, ranges, self.config.dist_window
+                    t, snapshot.tracker, snapshot.support, tick.ranges, self.config.dist_window
                 )
             )
-        t5 = clock()
-        self.grid.update(pose, ranges, bearings, range_max, ~dynamic)
-        t6 = clock()
-        if self.frames:
-            self._time(t0, t1, t2, t3, t4, t5, t6)
-        self.frames += 1
-        self.last_t = frame.t
-        self.last_range_max = range_max
-        dynamic.flags.writeable = False
-        ranges.flags.writeable = False
-        return Percepts(
-            t=frame.t,
-            pose=pose,
-            snapshots=tracked.snapshots,
-            trackers=tracked.alive,
-            ended=tracked.ended,
-            percepts=tuple(percepts),
-            dynamic=dynamic,
-            ranges=ranges,
-        )
+        tick.percepts = percepts
 
-    def _time(self, *marks: float) -> None:
-        timings = self.timings
-        for stage, start, end in zip(STAGES, marks, marks[1:], strict=False):
-            timings[stage] += end - start
-        self.timed += 1
+    def _stage_map(self, tick: _Tick) -> None:
+        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, ~tick.dynamic)
 
     def finish(self, t: float | None = None) -> tuple[Tracker, ...]:
         """End the live trackers with ``EndReason.END_OF_RUN`` (at ``t``, default the last frame's)."""

@@ -7,15 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from grounding.localization import (
-    Localizer,
-    LocalizerConfig,
-    compose_delta,
-    match_scan,
-    odometry_delta,
-    refine_scan,
-)
+from grounding.localization import Localizer, LocalizerConfig
+from grounding.matching import GaussNewton, Prior, ScanPoints, field_match, surface_match
 from grounding.occupancy import OccupancyGrid
+from grounding.static_map import FieldView
 from kb.errors import PerceptionError
 from sim.lidar import cast_rays
 from sim.sensors import MotorCommand, Odometry, Pose
@@ -60,18 +55,6 @@ def localize_once(grid, truth: Pose, guess: Pose, rng, circles=NO_CIRCLES, confi
 # ---------------------------------------------------------------------------------------------
 
 
-def test_odometry_deltas_compose_back():
-    rng = np.random.default_rng(0)
-    for _ in range(100):
-        a = Pose(*rng.normal(0, 3, 2), rng.uniform(-math.pi, math.pi))
-        b = Pose(*rng.normal(0, 3, 2), rng.uniform(-math.pi, math.pi))
-        c = compose_delta(a, odometry_delta(a, b))
-        assert pose_error(c, b)[0] < 1e-9 and pose_error(c, b)[1] < 1e-7
-    # the delta is in the earlier pose's frame: facing +y, moving +y is straight ahead
-    d = odometry_delta(Pose(1.0, 1.0, math.pi / 2), Pose(1.0, 1.5, math.pi / 2))
-    assert d == pytest.approx((0.5, 0.0, 0.0), abs=1e-12)
-
-
 def field_at_reference(field, xmin, ymin, res, dmax, qx, qy):
     u, v = (qx - xmin) / res - 0.5, (qy - ymin) / res - 0.5
     i, j = math.floor(u), math.floor(v)
@@ -97,8 +80,11 @@ def test_the_field_match_agrees_with_a_plain_python_gauss_newton():
     px, py = ranges[ok] * np.cos(BEARINGS[ok]), ranges[ok] * np.sin(BEARINGS[ok])
     pw = np.ones(px.size)
     start = np.array([2.25, 1.66, 0.33])
-    got = match_scan(
-        field, xmin, ymin, 0.05, 0.5, px, py, pw, *start, 0.05, 0.03, 100.0, 100.0, 4, 0.0, 0.05
+    got = field_match(
+        FieldView(field, xmin, ymin, 0.05, 0.5),
+        ScanPoints(px, py, pw),
+        Prior(*start, w_xy=100.0, w_theta=100.0),
+        GaussNewton(scale=0.05, range_sigma=0.03, iterations=4, tolerance=0.0, gate=0.05),
     )
 
     # the same Gauss-Newton with numerical gradients of the plain-Python field
@@ -163,10 +149,13 @@ def test_the_sub_cell_refinement_agrees_with_a_plain_python_step(push):
     pw = np.where(ranges[ok] < 1.5, 0.3, 1.0)  # some readings near, so the push rule applies
     start = np.array([3.615, 1.39, -0.69])
     prior = start + (0.002, -0.001, 0.001)
-    got = refine_scan(
-        grid.log_odds, grid.moments, grid.surfaces, grid.surface_dirty, 0.0, 0.2, xmin, ymin,
-        0.05, px, py, pw, *start, *prior, 0.02, 0.03, 100.0, 100.0, 0.1, 1, 0.0, *push,
-    )  # fmt: skip
+    got = surface_match(
+        grid.surface_view(),
+        ScanPoints(px, py, pw),
+        *start,
+        Prior(*prior, w_xy=100.0, w_theta=100.0, push_x=push[0], push_y=push[1]),
+        GaussNewton(scale=0.02, range_sigma=0.03, iterations=1, tolerance=0.0, gate=0.1),
+    )
     # one Gauss-Newton step, point-to-line (or point-to-point) on each reading's cell's patch
     c, s = math.cos(start[2]), math.sin(start[2])
     hess, grad, used = np.diag([100.0, 100.0, 100.0]), 100.0 * (start - prior), 0
@@ -247,7 +236,7 @@ def test_with_an_empty_map_the_prediction_is_kept():
     assert pose == start and not loc.matched
     # the odometry frame is arbitrary: only its change moves the estimate
     pose = loc.update(Odometry(0.1, 10.0, -2.9, 1.0), ranges, BEARINGS, 8.0, grid)
-    expected = compose_delta(start, odometry_delta(Pose(10.0, -3.0, 1.0), Pose(10.0, -2.9, 1.0)))
+    expected = start.compose(Pose(10.0, -3.0, 1.0).relative(Pose(10.0, -2.9, 1.0)))
     assert pose == pytest.approx(expected)
 
 
@@ -295,7 +284,7 @@ def run_world(scenario, commands, ticks, seed=0):
     for k in range(ticks):
         pose = perception.update(frame).pose
         truth = world.truth().robot
-        dead_reckoning = compose_delta(dead_reckoning, odometry_delta(last, frame.odometry))
+        dead_reckoning = dead_reckoning.compose(last.pose.relative(frame.odometry.pose))
         last = frame.odometry
         e, h = pose_error(pose, truth)
         est.append(e)

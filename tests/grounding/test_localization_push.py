@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from grounding.localization import Localizer, LocalizerConfig, compose_delta, odometry_delta
+from grounding.localization import Localizer, LocalizerConfig
 from grounding.pipeline import Perception
 from sim.scenario import scenario_from_dict
 from sim.sensors import MotorCommand, Odometry, Pose
@@ -39,7 +39,7 @@ def drive_straight(scenario, ticks: int, speed: float = 0.2):
     for _ in range(ticks):
         pose = perception.update(frame).pose
         truth = world.truth().robot
-        dead_reckoning = compose_delta(dead_reckoning, odometry_delta(last, frame.odometry))
+        dead_reckoning = dead_reckoning.compose(last.pose.relative(frame.odometry.pose))
         last = frame.odometry
         est.append(math.hypot(pose.x - truth.x, pose.y - truth.y))
         odo.append(math.hypot(dead_reckoning.x - truth.x, dead_reckoning.y - truth.y))
