@@ -30,9 +30,9 @@ test: $(BIN)/ontogeny lint
 	tools/with-postgres $(BIN)/python -m pytest -q
 
 bench: $(BIN)/ontogeny
-	$(BIN)/python bench/sim.py
+	$(BIN)/python bench/bench_sim.py
 	$(BIN)/python bench/perception.py
-	$(BIN)/python bench/kb.py
+	$(BIN)/python bench/bench_kb.py
 
 clean:
 	rm -rf $(VENV) out ontogeny.db ontogeny.db-* .pytest_cache .ruff_cache

@@ -4,16 +4,14 @@
 range over the support, in metres. The robot's own percepts have subject ``kb.ontology.ROBOT``.
 
 Eq 7 takes the least of noisy readings, which reads short by about two noise deviations on an
-object many beams see at nearly the same range (a round bin up close: with 1 cm noise, one tick
-in fifteen reads more than 2 cm short); a plain running mean instead rounds off a box's corner
-(reads it long by most of a beam's step in range, several cm at 2 m). So by default each
+object many beams see at nearly the same range; a plain running mean instead rounds off a box's
+corner (reads it long by most of a beam's step in range). So by default each
 support reading is replaced by an edge-preserving local fit before the minimum: of the three
 lines fitted to ``window`` neighbouring support readings ending at it, starting at it, or
 centred on it, the one that fits best gives its value, never below the window's least reading
 (a 1-D Kuwahara filter with linear fits, the centred line preferred; on a corner the fit runs
-along one face up to the apex). On 9,000
-tracked (object, tick) samples of the simulator it puts 98% within 2 cm of the true nearest
-distance, against 94% for Eq 7 and 91% for a 3-beam mean. ``window=1`` is Eq 7 exactly.
+along one face up to the apex); the README gives its accuracy beside Eq 7's and a running
+mean's. ``window=1`` is Eq 7 exactly.
 """
 
 from __future__ import annotations

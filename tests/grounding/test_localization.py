@@ -332,8 +332,10 @@ def test_pushing_the_bin_into_a_corner_the_estimate_beats_odometry_widely():
 
     est, _, odo = run_world("push", steer_to_bin, 300)
     assert odo[-1] > 1.0
-    # the bin, in the map from the start, is pushed into space never seen clear (behind it), so
-    # its readings stay static; near readings pin the pose only across the push, so the bin
-    # does not hold the estimate back (0.079 m before that rule, 0.053 m with it)
+    # the bin is out of view at the start and first seen about 4 s in, on floor already seen
+    # clear: its readings are dynamic from then on and it never enters the map, so while it is
+    # pushed they lie off the map and their Cauchy weights keep them from pulling (and near
+    # readings pin the pose only across the push); worst error measured 0.033 m (0.029 m with
+    # the push rule off: here the weights alone suffice)
     assert est.max() < 0.10
     assert est[-1] < odo[-1] / 10

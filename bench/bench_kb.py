@@ -12,8 +12,8 @@ of each live tracker (``--alive`` at a time, each living ``--life`` ticks).
 3. Loop: ``--writer-rows`` rows go tick by tick through a ``RunWriter`` with its default batch
    (``writer_rows_per_s``), as ``ontogeny learn`` records.
 
-    python bench/kb.py            # figures as text
-    python bench/kb.py --json     # one JSON object: percept_rows_per_s, series_fetch_ms, ...
+    python bench/bench_kb.py            # figures as text
+    python bench/bench_kb.py --json     # one JSON object: percept_rows_per_s, series_fetch_ms, ...
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Benchmark of the simulator: our ray caster against pymunk's queries, real-time factor, memory.
 
-Run ``python bench/sim.py`` (``--json`` prints one JSON object). Everything runs in one process
+Run ``python bench/bench_sim.py`` (``--json`` prints one JSON object). Everything runs in one process
 pinned to one core; numba is compiled and warmed up before any timing. Each timing is the best of
 several repeats (the least disturbed by other processes on a shared machine).
 
@@ -21,9 +21,7 @@ from __future__ import annotations
 import os
 import sys
 
-# This script is called sim.py: its own folder, first on sys.path, would shadow the sim package.
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 if hasattr(os, "sched_setaffinity"):
