@@ -28,7 +28,8 @@ from sim.sensors import RANGE_MAX, Pose, SensorFrame
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 """The pipeline's stages, in order; the keys of ``Perception.timings``. A stage ``name`` is the
 method ``Perception._stage_<name>(tick)``, which reads and fills the tick's ``_Tick``: adding a
-stage is adding its name here and its method, and it is timed like the others."""
+stage is adding its name here (or to a subclass's ``stages``) and its method; ``update`` times it
+like the others."""
 
 
 @dataclass(eq=False, slots=True)
@@ -96,11 +97,17 @@ class Percepts:
 class Perception:
     """The grounding pipeline of one run.
 
+    Its stages run in the order of ``stages`` (default ``STAGES``); each is the method
+    ``_stage_<name>``, timed in ``timings[name]``.
+
     Args:
         initial_pose: where the robot starts in the map (room) frame; from then on it estimates
             its pose itself.
         config: the pipeline's settings.
     """
+
+    stages: tuple[str, ...] = STAGES
+    """The stages' names, in order (a subclass may add one: its name here and its method)."""
 
     def __init__(self, initial_pose: Pose, config: PerceptionConfig | None = None) -> None:
         self.config = config or PerceptionConfig()
@@ -113,9 +120,9 @@ class Perception:
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
         self._bearings = self.config.scan.bearings()
         self._stages: list[tuple[str, Callable[[_Tick], None]]] = [
-            (name, getattr(self, f"_stage_{name}")) for name in STAGES
+            (name, getattr(self, f"_stage_{name}")) for name in self.stages
         ]
-        self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
+        self.timings: dict[str, float] = dict.fromkeys(self.stages, 0.0)
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
         self.timed = 0

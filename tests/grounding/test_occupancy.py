@@ -369,6 +369,37 @@ def test_the_consistency_meter_scores_each_scan_against_the_map_before_it():
     np.testing.assert_array_equal(grid.log_odds, shadow.log_odds)  # it only watches
 
 
+def test_observers_see_each_scan_before_it_is_integrated_and_the_update_is_not_patched():
+    rng = np.random.default_rng(9)
+    grid = OccupancyGrid(center=(3.0, 2.0))
+    seen = []
+
+    class Watcher:
+        def before_update(self, pose, ranges, bearings, range_max, static):
+            seen.append((grid.n_updates, int(grid.occupied().sum()), static.dtype))
+
+    grid.observers.append(Watcher())
+    ConsistencyMeter(grid)
+    assert grid.update.__func__ is OccupancyGrid.update  # a hook, not a monkeypatch
+    for _ in range(3):
+        pose = random_pose(rng)
+        grid.update(pose, room_scan(pose, NO_CIRCLES, rng)[0], BEARINGS, 8.0)
+    assert [n for n, _, _ in seen] == [0, 1, 2]  # each before the grid counted the scan
+    assert seen[0][1] == 0 and seen[1][1] > 0 and seen[0][2] == np.bool_
+
+
+def test_a_swapped_structure_fails_loudly():
+    from numba.core.errors import TypingError
+
+    from grounding.integration import PosedScan, UpdateRules, integrate_scan
+
+    grid = OccupancyGrid()
+    scan = PosedScan(0.0, 0.0, 0.0, np.ones(3), np.zeros(3), 8.0, np.ones(3, np.bool_))
+    flips = np.zeros((8, 2), np.int64)
+    with pytest.raises(TypingError):
+        integrate_scan(UpdateRules.of(grid.config), grid.cells(), scan, 1, flips)
+
+
 def test_bad_configuration_and_input_are_clear_errors():
     with pytest.raises(ValueError, match=r"^resolution must be positive, actual value: 0.0$"):
         GridConfig(resolution=0.0)

@@ -101,3 +101,20 @@ def test_a_scan_of_another_layout_is_a_clear_error() -> None:
     )
     with pytest.raises(PerceptionError, match=r"built for \(181 beams .*actual layout: 361 beams"):
         perception.update(bad)
+
+
+def test_a_stage_is_a_method_timed_in_the_loop() -> None:
+    class Counted(Perception):
+        stages = (*STAGES, "count")
+        calls = 0
+
+        def _stage_count(self, tick) -> None:
+            assert tick.pose is not None and tick.percepts  # after the stages before it
+            self.calls += 1
+
+    rng = np.random.default_rng(2)
+    perception = Counted(START)
+    for k in range(3):
+        perception.update(frame(k, START, [], rng))
+    assert perception.calls == 3
+    assert tuple(perception.timings) == (*STAGES, "count") and perception.timings["count"] > 0
