@@ -56,7 +56,7 @@ def _record(ticks: int, seed: int):
     babbler = Babbler(seed)
     frames = [frame]
     for _ in range(ticks - 1):
-        frame = world.step(babbler.command(frame.t))
+        frame = world.step(babbler.at(frame.t))
         frames.append(frame)
     return start, frames
 
@@ -87,7 +87,7 @@ def closed_loop(ticks: int, seed: int) -> dict[str, float]:
     t0 = time.perf_counter()
     for _ in range(ticks):
         perception.update(frame)
-        frame = world.step(babbler.command(frame.t))
+        frame = world.step(babbler.at(frame.t))
     wall = time.perf_counter() - t0
     return {"closed_loop_realtime_factor": ticks * 0.1 / wall, "closed_loop_ticks": ticks}
 

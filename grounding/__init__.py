@@ -14,6 +14,7 @@ _EXPORTS = {
     "grounding.occupancy": ("OccupancyGrid", "GridConfig"),
     "grounding.consistency": ("ConsistencyMeter", "scan_consistency"),
     "grounding.localization": ("Localizer", "LocalizerConfig"),
+    "grounding.scan_prediction": ("Shapes", "predict_scan"),
     "grounding.snapshots": ("SnapshotConfig", "find_snapshots", "min_enclosing_circle"),
     "grounding.trackers": ("Trackers", "TrackerConfig", "TrackerUpdate"),
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),

@@ -59,7 +59,7 @@ import numpy as np
 from scipy import ndimage
 
 from grounding.integration import GridCells, PosedScan, UpdateRules, integrate_scan, scan_box
-from grounding.static_map import FieldView, SurfaceView
+from grounding.static_map import ClearView, FieldView, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import Pose
 
@@ -359,6 +359,14 @@ class OccupancyGrid:
         return GridCells(
             self.log_odds, self.ever_clear, self._hit_stamp, self.moments, self.surface_dirty,
             self.reflections, float(xmin), float(ymin), float(self.config.resolution),
+        )  # fmt: skip
+
+    def clear_view(self) -> ClearView:
+        """The ever-clear mark and occupancy for the snapshots' compiled test (until it grows)."""
+        xmin, ymin = self.origin
+        return ClearView(
+            self.ever_clear, self.log_odds, float(self.config.occupied_threshold),
+            float(xmin), float(ymin), float(self.config.resolution),
         )  # fmt: skip
 
     def field_view(self) -> FieldView:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from grounding.static_map import StaticMap
+from grounding.static_map import ClearView, StaticMap
 from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import Snapshot
 from sim.sensors import Pose
@@ -97,22 +97,17 @@ def dynamic_readings(
 
     A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
     and no cell within ``config.margin_cells`` of it is occupied. With a
-    ``grounding.occupancy.OccupancyGrid`` this runs in one compiled pass over the beams;
-    any other map is asked through ``ever_clear_at`` and ``occupied_at``.
+    map that offers a ``clear_view`` (``grounding.occupancy.OccupancyGrid``) this runs in one
+    compiled pass over the beams; any other map is asked through ``ever_clear_at`` and
+    ``occupied_at``.
     """
-    arrays = _grid_arrays(grid)
-    if arrays is not None:
-        ever_clear, log_odds, threshold, xmin, ymin, res = arrays
+    clear_view = getattr(grid, "clear_view", None)
+    if clear_view is not None:
         return _dynamic(
             np.ascontiguousarray(points, dtype=np.float64),
             np.ascontiguousarray(ranges, dtype=np.float64),
             float(range_max),
-            ever_clear,
-            log_odds,
-            threshold,
-            xmin,
-            ymin,
-            res,
+            clear_view(),
             int(config.margin_cells),
         )
     dynamic = ranges < range_max
@@ -134,34 +129,16 @@ def dynamic_readings(
     return out
 
 
-def _grid_arrays(grid: object) -> tuple[np.ndarray, np.ndarray, float, float, float, float] | None:
-    """The arrays of an ``OccupancyGrid`` for the compiled test, or None for another map."""
-    try:
-        ever_clear = grid.ever_clear  # type: ignore[attr-defined]
-        log_odds = grid.log_odds  # type: ignore[attr-defined]
-        threshold = float(grid.config.occupied_threshold)  # type: ignore[attr-defined]
-        xmin, ymin = grid.origin  # type: ignore[attr-defined]
-        res = float(grid.resolution)  # type: ignore[attr-defined]
-    except AttributeError:
-        return None
-    if not (isinstance(ever_clear, np.ndarray) and isinstance(log_odds, np.ndarray)):
-        return None
-    return ever_clear, log_odds, threshold, float(xmin), float(ymin), res
-
-
 @numba.njit(cache=True)
 def _dynamic(
-    points: np.ndarray,
-    ranges: np.ndarray,
-    range_max: float,
-    ever_clear: np.ndarray,
-    log_odds: np.ndarray,
-    threshold: float,
-    xmin: float,
-    ymin: float,
-    res: float,
-    margin: int,
+    points: np.ndarray, ranges: np.ndarray, range_max: float, view: ClearView, margin: int
 ) -> np.ndarray:
+    ever_clear = view.ever_clear
+    log_odds = view.log_odds
+    threshold = view.occ_thr
+    xmin = view.xmin
+    ymin = view.ymin
+    res = view.res
     n = ranges.shape[0]
     nx, ny = ever_clear.shape
     out = np.zeros(n, dtype=np.bool_)

@@ -1,6 +1,6 @@
 """What the perceiver's parts may ask of the static map: the ``StaticMap`` protocol and its views.
 
-Numba kernels take the map through these named views (``FieldView``, ``SurfaceView``) instead of long
+Numba kernels take the map through these named views (``ClearView``, ``FieldView``, ``SurfaceView``) instead of long
 positional lists of its arrays, so a swapped argument cannot go unnoticed; the map builds them.
 """
 
@@ -9,6 +9,26 @@ from __future__ import annotations
 from typing import NamedTuple, Protocol
 
 import numpy as np
+
+
+class ClearView(NamedTuple):
+    """The map's ever-clear mark and occupancy, for the compiled test of dynamic readings.
+
+    Args:
+        ever_clear: bool (nx, ny), the cells ever believed clear.
+        log_odds: float32 (nx, ny), the occupancy log-odds.
+        occ_thr: a cell is occupied when its log-odds exceeds this.
+        xmin: x of the lower-left corner of cell (0, 0), m.
+        ymin: y of that corner, m.
+        res: the cell side, m.
+    """
+
+    ever_clear: np.ndarray
+    log_odds: np.ndarray
+    occ_thr: float
+    xmin: float
+    ymin: float
+    res: float
 
 
 class FieldView(NamedTuple):
@@ -58,8 +78,9 @@ class SurfaceView(NamedTuple):
 class StaticMap(Protocol):
     """What perception needs of the static map (``grounding.occupancy.OccupancyGrid`` provides it).
 
-    Snapshots ask the two point queries; the localizer's matchers (``grounding.matching``) ask for
-    the field and surface views.
+    Snapshots ask the two point queries (or, when the map has it, ``clear_view`` for one compiled
+    pass); the localizer's matchers (``grounding.matching``) and ``predict_scan`` ask for the field
+    and surface views.
     """
 
     def ever_clear_at(self, xy: np.ndarray) -> np.ndarray: ...
