@@ -4,7 +4,8 @@ On one core:
 
 - pipeline speed: ``--ticks`` frames of babbling in ``recycle-bin`` are recorded first, then fed to a
   fresh ``grounding.pipeline.Perception`` (the simulator's cost excluded); scans per second of the
-  whole pipeline and of each stage (clean, localize, snapshots, trackers, percepts, map);
+  whole pipeline and of each stage (clean, localize, snapshots, trackers, percepts, map); then
+  ``grounding.scan_prediction.predict_scan`` on the final map (time per scan, agreement);
 - the closed loop: ``sim.world.World`` plus ``Perception``, laser at 10 Hz: simulated seconds per
   wall second (the real-time factor);
 - accuracy against the simulator's truth (``ontogeny.experiments.perception``, the TRACKING
@@ -67,16 +68,46 @@ def pipeline_speed(ticks: int, seed: int) -> dict[str, float]:
     for frame in frames[:50]:
         warm.update(frame)
     perception = Perception(start)
+    poses = []
     t0 = time.perf_counter()
     for frame in frames:
-        perception.update(frame)
+        poses.append(perception.update(frame).pose)
     wall = time.perf_counter() - t0
     out = {"pipeline_scans_per_s": len(frames) / wall}
+    out.update(scan_prediction(perception, frames, poses))
     for stage in STAGES:
         spent = perception.timings[stage]
         out[f"stage_{stage}_scans_per_s"] = len(frames) / spent if spent > 0 else float("inf")
         out[f"stage_{stage}_us"] = 1e6 * spent / len(frames)
     return out
+
+
+def scan_prediction(perception: Perception, frames, poses) -> dict[str, float]:
+    """``predict_scan`` on the run's final map at every 10th tick's estimated pose: its time per
+    scan and the share of returned beams predicted within 10 cm (2 cells) of the real reading
+    (objects are not in the static map, so their beams count as misses)."""
+    import numpy as np
+
+    from grounding.scan_prediction import predict_scan
+
+    picks = list(range(0, len(frames), 10))
+    bearings = frames[0].scan.bearings()
+    predict_scan(perception.grid, poses[0], bearings, frames[0].scan.range_max)  # compile
+    t0 = time.perf_counter()
+    preds = [
+        predict_scan(perception.grid, poses[k], bearings, frames[k].scan.range_max) for k in picks
+    ]
+    wall = time.perf_counter() - t0
+    good = total = 0
+    for k, pred in zip(picks, preds, strict=True):
+        real = np.asarray(frames[k].scan.ranges, dtype=np.float64)
+        seen = real < frames[k].scan.range_max
+        good += int((np.abs(pred[seen] - real[seen]) < 0.1).sum())
+        total += int(seen.sum())
+    return {
+        "predict_scan_us": 1e6 * wall / len(picks),
+        "predict_scan_within_10cm_share": good / total,
+    }
 
 
 def closed_loop(ticks: int, seed: int) -> dict[str, float]:

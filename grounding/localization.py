@@ -15,7 +15,8 @@ face says nothing true about the motion along the push; a wall the robot slides 
 the robot to it). When nearly all readings are near (a corner), they are all matched at full
 weight: a blocked robot is then the likelier story, and the far structure cannot tell.
 
-Only the sensor stream is used: scans, odometry and the map built from them.
+Only the sensor stream is used: scans, odometry and the map built from them. The matchers are in
+``grounding.matching``; poses compose by ``sim.sensors.Pose``'s SE(2) algebra.
 """
 
 from __future__ import annotations
@@ -212,7 +213,7 @@ class Localizer:
                 f"({odometry.x}, {odometry.y}, {odometry.theta}) at t={odometry.t}"
             )
         last = self.pose
-        delta = Pose(0.0, 0.0, 0.0)
+        delta = Pose.identity()
         if self._last_odometry is not None:
             delta = self._last_odometry.pose.relative(odometry.pose)
             self.pose = self.pose.compose(delta)
