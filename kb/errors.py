@@ -14,6 +14,18 @@ class KnowledgeBaseError(OntogenyError, ValueError):
     """Raised when a record asserted into the knowledge base breaks a rule of the ontology."""
 
 
+class RecordError(KnowledgeBaseError):
+    """Raised when a record of ``kb.ontology`` is built breaking a rule of the ontology.
+
+    It is a ``KnowledgeBaseError`` (and a ``ValueError``): a record that cannot be built cannot be
+    asserted either, and callers catch both alike.
+    """
+
+
+class RoomError(OntogenyError, ValueError):
+    """Raised when the room a goal is compiled against is not a rectangle of positive, finite extent."""
+
+
 class UnknownNameError(OntogenyError, LookupError):
     """Raised when a name (label, place, tracker, concept) is not known to the knowledge base."""
 

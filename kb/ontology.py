@@ -12,7 +12,10 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
+from types import MappingProxyType
 from typing import Literal
+
+from kb.errors import RecordError
 
 Point = tuple[float, float]
 PerceptValue = float | tuple[float, ...]
@@ -20,10 +23,62 @@ PerceptValue = float | tuple[float, ...]
 ROBOT = None
 """The subject of the robot's own percepts (rho): ``Percept(subject=ROBOT, ...)``."""
 
-SCALAR_PERCEPTS = ("angle", "dist", "head")
-VECTOR_PERCEPTS = ("loc",)
-PERCEPT_NAMES = ("supp", "angle", "dist", "loc", "head")
-"""The perceptual functions Per: support, angle and dist of a tracker (Eq 6, 7), loc and head."""
+Subject = Literal["robot", "tracker"]
+"""Whose percept it is: the robot rho's own, or a tracker tau's."""
+
+
+@dataclass(frozen=True)
+class PerceptKind:
+    """One perceptual function f of Per: its name, the form of its value, its unit and subjects.
+
+    A scalar kind's value is a float; a vector kind's a tuple: of beam indices when ``indices``
+    (``supp``), else a point (x, y) of the room frame. The store lays out and reads back each
+    kind by these fields alone, so adding a percept is one entry of ``PERCEPT_KINDS``.
+    """
+
+    name: str
+    vector: bool
+    unit: str
+    subjects: frozenset[Subject]
+    indices: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.subjects or not self.subjects <= {"robot", "tracker"}:
+            raise RecordError(
+                f"a percept kind's subjects must be 'robot' and/or 'tracker', actual value: "
+                f"{sorted(self.subjects)!r} for {self.name!r}"
+            )
+        if self.indices and not self.vector:
+            raise RecordError(
+                f"a percept kind of beam indices must be a vector, actual value: {self.name!r}"
+            )
+
+    def of(self, subject: int | None) -> bool:
+        """Whether the subject (a tracker id, or ``ROBOT``) is one this percept is of."""
+        return ("robot" if subject is None else "tracker") in self.subjects
+
+
+_ROBOT_AND_TRACKER: frozenset[Subject] = frozenset(("robot", "tracker"))
+_TRACKER: frozenset[Subject] = frozenset(("tracker",))
+
+PERCEPT_KINDS: Mapping[str, PerceptKind] = MappingProxyType(
+    {
+        kind.name: kind
+        for kind in (
+            PerceptKind("supp", vector=True, unit="beam index", subjects=_TRACKER, indices=True),
+            PerceptKind("angle", vector=False, unit="deg", subjects=_TRACKER),
+            PerceptKind("dist", vector=False, unit="m", subjects=_TRACKER),
+            PerceptKind("loc", vector=True, unit="m", subjects=_ROBOT_AND_TRACKER),
+            PerceptKind("head", vector=False, unit="rad", subjects=_ROBOT_AND_TRACKER),
+        )
+    }
+)
+"""The perceptual functions Per, by name: support, angle and dist of a tracker (Eq 6, 7), and loc
+and head of the robot and of an object (Eq 14). ``angle`` is in beam-index degrees."""
+
+PERCEPT_NAMES: tuple[str, ...] = tuple(PERCEPT_KINDS)
+SCALAR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() if not k.vector)
+VECTOR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() if k.vector)
 
 
 def _num(value: float) -> str:

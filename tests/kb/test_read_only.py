@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from kb import store as kb_store
+from kb.store import guard as kb_store  # the guard room holds _statement_count
 from kb.errors import KnowledgeBaseError, ReadOnlyError
 from kb.ontology import Percept, Run, Tracker
 from kb.store import KnowledgeBase, _statement_count

@@ -1,0 +1,151 @@
+"""Learned actions <D, C, H> with their contexts."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from sqlalchemy import (
+    insert,
+    select,
+)
+
+from kb.errors import KnowledgeBaseError
+from kb.ontology import (
+    OPERATORS,
+    PERCEPT_NAMES,
+    SCALAR_PERCEPTS,
+    Action,
+    Behaviour,
+    Constraint,
+    Context,
+    ControlLaw,
+    Description,
+)
+from kb.schema import (
+    ActionRow,
+    ConstraintRow,
+)
+from kb.store.codecs import (
+    _finite,
+    _optional_finite,
+)
+from kb.store.engines import Engines
+
+
+class Actions(Engines):
+    """Learned actions and their contexts."""
+
+    def assert_actions(
+        self, actions: Iterable[Action], *, run_id: int | None = None
+    ) -> tuple[int, ...]:
+        """Insert learned actions with their contexts; return their ids."""
+        ids = []
+        with self._writing("the actions") as conn:
+            for index, action in enumerate(actions):
+                row, constraints = self._action_row(index, action, run_id)
+                if action.id is not None:
+                    row["id"] = action.id
+                action_id = int(
+                    conn.execute(insert(ActionRow.__table__), row).inserted_primary_key[0]
+                )
+                if constraints:
+                    conn.execute(
+                        insert(ConstraintRow.__table__),
+                        [{**c, "action_id": action_id} for c in constraints],
+                    )
+                ids.append(action_id)
+        return tuple(ids)
+
+    @staticmethod
+    def _action_row(index: int, action: Action, run_id: int | None) -> tuple[dict, list[dict]]:
+        d, h = action.description, action.control_law
+        record = f"action {index} of the batch ({d.percept} {d.behaviour})"
+        if str(d.behaviour) not in set(Behaviour):
+            raise KnowledgeBaseError(
+                f"a description's behaviour must be one of {[str(b) for b in Behaviour]}, actual value: {d.behaviour!r} in {record}"
+            )
+        if d.percept not in PERCEPT_NAMES:
+            raise KnowledgeBaseError(
+                f"a description's percept must be one of {PERCEPT_NAMES}, actual value: {d.percept!r} in {record}"
+            )
+        constraints = []
+        for position, c in enumerate(action.context.constraints):
+            if c.op not in OPERATORS:
+                raise KnowledgeBaseError(
+                    f"a constraint's operator must be one of {OPERATORS}, actual value: {c.op!r} in constraint {position} of {record}"
+                )
+            if c.percept not in SCALAR_PERCEPTS:  # a context bounds scalar percepts (Eq 18)
+                raise KnowledgeBaseError(
+                    f"a constraint's percept must be a scalar percept, one of {SCALAR_PERCEPTS}, actual value: {c.percept!r} in constraint {position} of {record}"
+                )
+            constraints.append(
+                {
+                    "position": position,
+                    "percept": c.percept,
+                    "op": c.op,
+                    "value": _finite(
+                        c.value, "a constraint's value", f"constraint {position} of {record}"
+                    ),
+                }
+            )
+        figures = {
+            name: _finite(getattr(action, name), f"an action's {name}", record)
+            for name in ("precision", "recall", "repeatability")
+        }
+        row = {
+            "run_id": run_id,
+            "percept": d.percept,
+            "behaviour": str(d.behaviour),
+            "epsilon": _finite(d.epsilon, "a description's epsilon", record),
+            "direction": d.direction,
+            "epsilon_prime": _optional_finite(d.epsilon_prime, "a description's epsilon'", record),
+            "drive": _finite(h.drive, "a control law's drive", record),
+            "turn": _finite(h.turn, "a control law's turn", record),
+            **figures,
+            "utility": _finite(action.utility, "an action's utility", record),
+            "description": str(d),
+            "context": str(action.context),
+            "control_law": str(h),
+        }
+        return row, constraints
+
+    def actions(self, percept: str | None = None) -> tuple[Action, ...]:
+        """Stored actions by id, or those whose description is on ``percept``."""
+        a, c = ActionRow, ConstraintRow
+        query = select(
+            a.id,
+            a.percept,
+            a.behaviour,
+            a.epsilon,
+            a.direction,
+            a.epsilon_prime,
+            a.drive,
+            a.turn,
+            a.precision,
+            a.recall,
+            a.repeatability,
+        ).order_by(a.id)
+        if percept is not None:
+            query = query.where(a.percept == percept)
+        with self._engine.connect() as conn:
+            rows = conn.execute(query).all()
+            contexts: dict[int, list[Constraint]] = {row[0]: [] for row in rows}
+            constraint_query = select(c.action_id, c.percept, c.op, c.value).order_by(
+                c.action_id, c.position
+            )
+            if percept is not None:
+                constraint_query = constraint_query.where(c.action_id.in_(list(contexts)))
+            for action_id, p, op, value in conn.execute(constraint_query):
+                contexts[action_id].append(Constraint(p, op, value))
+        return tuple(
+            Action(
+                Description(p, Behaviour(b), eps, direction, eps_prime),
+                Context(tuple(contexts[action_id])),
+                ControlLaw(drive, turn),
+                precision,
+                recall,
+                repeatability,
+                id=action_id,
+            )  # fmt: skip
+            for action_id, p, b, eps, direction, eps_prime, drive, turn, precision, recall, repeatability in rows
+        )
