@@ -81,6 +81,47 @@ SCALAR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() 
 VECTOR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() if k.vector)
 
 
+def _finite(value: object, what: str) -> None:
+    """Refuse ``value`` unless it is a finite number (not text, not a boolean)."""
+    try:
+        if isinstance(value, str | bytes | bytearray | bool) or value is None:
+            raise TypeError(value)
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise RecordError(f"{what} must be a number, actual value: {value!r}") from None
+    except OverflowError:
+        number = math.inf  # an integer beyond float: not finite either
+    if not math.isfinite(number):
+        raise RecordError(f"{what} must be finite, actual value: {value!r}")
+
+
+def _non_negative(value: object, what: str) -> None:
+    _finite(value, what)
+    if float(value) < 0:  # type: ignore[arg-type]
+        raise RecordError(f"{what} must not be negative, actual value: {value!r}")
+
+
+def _integer(value: object, what: str) -> None:
+    """Refuse ``value`` unless it is an integer (numpy's too), not a boolean or a float."""
+    if isinstance(value, bool) or not hasattr(type(value), "__index__"):
+        raise RecordError(f"{what} must be an integer, actual value: {value!r}")
+
+
+def _name(value: object, what: str) -> None:
+    if not isinstance(value, str) or not value.strip():
+        raise RecordError(f"{what} must not be empty, actual value: {value!r}")
+
+
+def ref_id(ref: object) -> int | None:
+    """The database id a reference carries: an int as is, a record's ``id`` (None if unstored)."""
+    if isinstance(ref, bool):
+        return None
+    if hasattr(type(ref), "__index__"):
+        return int(ref)  # type: ignore[call-overload]
+    found = getattr(ref, "id", None)
+    return None if found is None else int(found)
+
+
 def _num(value: float) -> str:
     """A number as printed in a description or context: the shortest form that reads back."""
     return f"{value:g}"
@@ -118,6 +159,17 @@ class Snapshot:
     points: tuple[Point, ...] = ()
     tracker: int | None = None
 
+    def __post_init__(self) -> None:
+        # The support's bound (the run's beam count) and the tracker (a foreign id) are the
+        # store's to check.
+        _finite(self.t, "a snapshot's time")
+        for c in self.center:
+            _finite(c, "a snapshot's center")
+        _non_negative(self.radius, "a snapshot's radius")
+        for point in self.points:
+            for c in point:
+                _finite(c, "a point")
+
 
 @dataclass(frozen=True)
 class Tracker:
@@ -127,6 +179,29 @@ class Tracker:
     started: float
     ended: float | None = None
     end_reason: EndReason | None = None
+
+    def __post_init__(self) -> None:
+        _integer(self.id, "a tracker's id")
+        _finite(self.started, "a tracker's start")
+        if self.ended is not None:
+            _finite(self.ended, "a tracker's end")
+            if self.ended < self.started:
+                raise RecordError(
+                    f"a tracker cannot end before it starts, actual values: "
+                    f"started={self.started}, ended={self.ended}"
+                )
+        if self.end_reason is not None:
+            if str(self.end_reason) not in set(EndReason):
+                raise RecordError(
+                    f"a tracker's end reason must be one of {[str(r) for r in EndReason]}, "
+                    f"actual value: {self.end_reason!r}"
+                )
+            if self.ended is None:
+                raise RecordError(
+                    f"a tracker has an end reason only once it has ended, actual value: "
+                    f"{str(self.end_reason)!r}"
+                )
+            object.__setattr__(self, "end_reason", EndReason(self.end_reason))
 
     @property
     def alive(self) -> bool:
@@ -182,6 +257,15 @@ class SituatedView:
     support: tuple[int, ...]
     ranges: tuple[float, ...]
 
+    def __post_init__(self) -> None:
+        # The support indexes the view's own scan; the store checks it with the record's name.
+        _finite(self.t, "a view's time")
+        for c in self.loc:
+            _finite(c, "a view's loc")
+        _finite(self.head, "a view's head")
+        if not all(math.isfinite(r) for r in self.ranges):
+            raise RecordError(f"a situated view's ranges must be finite, at t={self.t}")
+
 
 @dataclass(frozen=True)
 class Shape:
@@ -195,32 +279,80 @@ class Shape:
     inconsistency: float
     id: int | None = None
 
+    def __post_init__(self) -> None:
+        _integer(self.tracker, "a tracker's id")
+        _non_negative(self.inconsistency, "a shape's inconsistency")
+        for view in self.views:
+            if view.tracker != self.tracker:
+                raise RecordError(
+                    f"a shape's views must be of its own tracker {self.tracker}, actual value: "
+                    f"tracker {view.tracker} at t={view.t}"
+                )
+
+
+def _reference(value: object, kind: type, what: str) -> None:
+    """A reference to another record: its database id, or the record itself (in memory)."""
+    if isinstance(value, kind):
+        return
+    if isinstance(value, bool) or not hasattr(type(value), "__index__"):
+        raise RecordError(
+            f"{what} must be a {kind.__name__} or its id, actual value: {value!r}"
+        )
+
 
 @dataclass(frozen=True)
 class Concept:
-    """A concept sigma_f[q'] (Eq 10): the percepts within ``eta`` of a prototype percept."""
+    """A concept sigma_f[q'] (Eq 10): the percepts within ``eta`` of a prototype percept.
+
+    ``prototype`` is the prototype shape, in memory, or its database id once stored; the store
+    resolves a ``Shape`` to its id when the concept is asserted.
+    """
 
     percept: str
-    prototype: int  # the prototype shape's id, for shape concepts
+    prototype: int | Shape
     eta: float = 0.02
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        _name(self.percept, "a concept's percept")
+        _reference(self.prototype, Shape, "a concept's prototype")
+        _finite(self.eta, "a concept's eta")
+        if self.eta <= 0:
+            raise RecordError(f"a concept's eta must be positive, actual value: {self.eta}")
+
+    @property
+    def prototype_id(self) -> int | None:
+        """The prototype's database id; None for a prototype shape not stored yet."""
+        return ref_id(self.prototype)
 
 
 @dataclass(frozen=True)
 class Membership:
-    """A shape's membership of a concept, with the distance d(shape, prototype) (Eq 13)."""
+    """A shape's membership of a concept, with the distance d(shape, prototype) (Eq 13).
 
-    shape: int
-    concept: int
+    ``shape`` and ``concept`` are records in memory or their database ids.
+    """
+
+    shape: int | Shape
+    concept: int | Concept
     distance: float
+
+    def __post_init__(self) -> None:
+        _reference(self.shape, Shape, "a membership's shape")
+        _reference(self.concept, Concept, "a membership's concept")
+        _non_negative(self.distance, "a membership's distance")
 
 
 @dataclass(frozen=True)
 class Label:
-    """A name the experimenter gives a concept (``recycle-bin``)."""
+    """A name the experimenter gives a concept (``recycle-bin``): the concept or its id."""
 
     name: str
-    concept: int
+    concept: int | Concept
+
+    def __post_init__(self) -> None:
+        _name(self.name, "a label's name")
+        _reference(self.concept, Concept, "a label's concept")
 
 
 @dataclass(frozen=True)
@@ -230,6 +362,11 @@ class Place:
     name: str
     x: float
     y: float
+
+    def __post_init__(self) -> None:
+        _name(self.name, "a place's name")
+        _finite(self.x, "a place's x")
+        _finite(self.y, "a place's y")
 
     @property
     def point(self) -> Point:
@@ -264,11 +401,35 @@ class Description:
     epsilon_prime: float | None = None
 
     def __post_init__(self) -> None:
+        if str(self.behaviour) not in set(Behaviour):
+            raise RecordError(
+                f"a description's behaviour must be one of {[str(b) for b in Behaviour]}, "
+                f"actual value: {self.behaviour!r}"
+            )
+        object.__setattr__(self, "behaviour", Behaviour(self.behaviour))
+        kind = PERCEPT_KINDS.get(self.percept)
+        if kind is None or "tracker" not in kind.subjects:  # D is on a percept of tau
+            raise RecordError(
+                f"a description's percept must be a percept of a tracker, one of "
+                f"{tuple(n for n, k in PERCEPT_KINDS.items() if 'tracker' in k.subjects)}, "
+                f"actual value: {self.percept!r}"
+            )
         if (self.behaviour is Behaviour.DIR) != (self.direction is not None):
-            raise ValueError(
+            raise RecordError(
                 f"a description has a direction exactly when its behaviour is dir, "
                 f"actual values: behaviour={self.behaviour}, direction={self.direction!r}"
             )
+        if self.direction is not None:
+            along = PERCEPT_KINDS.get(self.direction)
+            if along is None or "robot" not in along.subjects:  # dir[f_k(rho)]
+                raise RecordError(
+                    f"a description's direction must be a percept of the robot, one of "
+                    f"{tuple(n for n, k in PERCEPT_KINDS.items() if 'robot' in k.subjects)}, "
+                    f"actual value: {self.direction!r}"
+                )
+        _finite(self.epsilon, "a description's epsilon")
+        if self.epsilon_prime is not None:
+            _finite(self.epsilon_prime, "a description's epsilon'")
 
     def effect(self, delta: PerceptValue, direction: tuple[float, ...] | None = None) -> bool:
         """q_b(delta): did a change delta of the percept show this behaviour?"""
@@ -278,7 +439,9 @@ class Description:
             return -float(delta) > self.epsilon  # type: ignore[arg-type]
         d = tuple(delta)  # type: ignore[arg-type]
         if direction is None:
-            raise ValueError(f"dir[{self.direction}] needs the value of {self.direction}")
+            raise RecordError(
+                f"dir[{self.direction}] needs the value of {self.direction}, actual value: None"
+            )
         norm_d = math.hypot(*d)
         norm_k = math.hypot(*direction)
         if norm_d <= self.epsilon or norm_k == 0.0:
@@ -307,11 +470,10 @@ class Constraint:
 
     def __post_init__(self) -> None:
         if self.op not in OPERATORS:
-            raise ValueError(
+            raise RecordError(
                 f"a constraint's operator must be one of {OPERATORS}, actual value: {self.op!r}"
             )
-        if not math.isfinite(self.value):
-            raise ValueError(f"a constraint's value must be finite, actual value: {self.value!r}")
+        _finite(self.value, "a constraint's value")
 
     def holds(self, value: float) -> bool:
         return value <= self.value if self.op == "<=" else value >= self.value
@@ -352,6 +514,10 @@ class ControlLaw:
     drive: float
     turn: float
 
+    def __post_init__(self) -> None:
+        _finite(self.drive, "a control law's drive")
+        _finite(self.turn, "a control law's turn")
+
     def scaled(self, remaining: float, epsilon: float) -> tuple[float, float]:
         """s(g, tau) * m with s = min(1, remaining / epsilon)."""
         s = 1.0 if epsilon <= 0 else min(1.0, abs(remaining) / epsilon)
@@ -372,6 +538,10 @@ class Action:
     recall: float = 0.0
     repeatability: float = 0.0
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("precision", "recall", "repeatability"):
+            _finite(getattr(self, name), f"an action's {name}")
 
     @property
     def utility(self) -> float:
@@ -472,6 +642,15 @@ class Plan:
     reason: str = ""
     id: int | None = None
 
+    def __post_init__(self) -> None:
+        # A step's parent and order are checked by the store, which names the plan they are in.
+        if str(self.status) not in set(PlanStatus):
+            raise RecordError(
+                f"a plan's status must be one of {[str(s) for s in PlanStatus]}, "
+                f"actual value: {self.status!r}"
+            )
+        object.__setattr__(self, "status", PlanStatus(self.status))
+
 
 # --- Runs and the raw trace -----------------------------------------------------------------
 
@@ -484,6 +663,18 @@ class Run:
     seed: int | None = None
     params: Mapping[str, object] = field(default_factory=dict)
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        # The params' JSON form (no NaN) is the store's codec to check.
+        if not self.source:
+            raise RecordError(f"a run's source must not be empty, actual value: {self.source!r}")
+        beams = self.params.get("n_beams")
+        if beams is not None and (
+            isinstance(beams, bool) or not isinstance(beams, int) or beams < 1
+        ):
+            raise RecordError(
+                f"a run's n_beams must be a positive integer, actual value: {beams!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -500,3 +691,16 @@ class FrameRecord:
     drive: float
     turn: float
     ranges: bytes
+
+    def __post_init__(self) -> None:
+        _finite(self.t, "a frame's time")
+        for v in self.estimate:
+            _finite(v, "a frame's estimate")
+        for v in self.odometry:
+            _finite(v, "a frame's odometry")
+        _finite(self.drive, "a frame's drive")
+        _finite(self.turn, "a frame's turn")
+        if isinstance(self.ranges, bytes | bytearray | memoryview) and len(self.ranges) % 4:
+            raise RecordError(
+                f"a frame's ranges must be float32 bytes, actual length: {len(self.ranges)}"
+            )

@@ -16,7 +16,9 @@ and the run's number ``number``; every other table refers to the key.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from datetime import UTC, datetime
+from enum import StrEnum
 from typing import Any
 
 from sqlalchemy import (
@@ -36,11 +38,30 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
+from kb.errors import KnowledgeBaseError
+from kb.ontology import OPERATORS, Behaviour, EndReason, PlanStatus
+
 SCHEMA_VERSION = 2
 """The version of this schema; a knowledge base written with another one is refused, never migrated."""
 
 # INTEGER PRIMARY KEY is SQLite's rowid (free); elsewhere a 64-bit key for the long tables.
 BigKey = BigInteger().with_variant(Integer, "sqlite")
+
+
+def one_of(
+    column: str, values: type[StrEnum] | Iterable[str], *, name: str, nullable: bool = False
+) -> CheckConstraint:
+    """A CHECK that ``column`` holds one of ``values`` (an enum's values, in its order).
+
+    The constraints of the enums' columns are generated here from ``kb.ontology``'s enums, so a
+    value added to an enum is accepted by every knowledge base created afterwards.
+    """
+    allowed = [v.value if isinstance(v, StrEnum) else str(v) for v in values]
+    for value in allowed:
+        if "'" in value:
+            raise KnowledgeBaseError(f"a CHECK value must not hold a quote, actual value: {value!r}")
+    sql = f"{column} IN ({', '.join(repr(v) for v in allowed)})"
+    return CheckConstraint(f"{column} IS NULL OR {sql}" if nullable else sql, name=name)
 
 
 def _now() -> datetime:
@@ -119,10 +140,7 @@ class TrackerRow(Base):
     __tablename__ = "trackers"
     __table_args__ = (
         UniqueConstraint("run_id", "number"),
-        CheckConstraint(
-            "end_reason IS NULL OR end_reason IN ('no-successor', 'split', 'merge', 'end-of-run')",
-            name="ck_trackers_end_reason",
-        ),
+        one_of("end_reason", EndReason, name="ck_trackers_end_reason", nullable=True),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
@@ -313,7 +331,7 @@ class ActionRow(Base):
     __tablename__ = "actions"
     __table_args__ = (
         Index("ix_actions_percept", "percept"),
-        CheckConstraint("behaviour IN ('up', 'down', 'dir')", name="ck_actions_behaviour"),
+        one_of("behaviour", Behaviour, name="ck_actions_behaviour"),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
@@ -348,7 +366,7 @@ class ConstraintRow(Base):
     __table_args__ = (
         UniqueConstraint("action_id", "position"),
         Index("ix_constraints_percept", "percept"),
-        CheckConstraint("op IN ('<=', '>=')", name="ck_constraints_op"),
+        one_of("op", OPERATORS, name="ck_constraints_op"),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
@@ -385,10 +403,7 @@ class PlanRow(Base):
 
     __tablename__ = "plans"
     __table_args__ = (
-        CheckConstraint(
-            "status IN ('solved', 'unsolvable', 'failed', 'timeout', 'running')",
-            name="ck_plans_status",
-        ),
+        one_of("status", PlanStatus, name="ck_plans_status"),
     )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)

@@ -12,7 +12,7 @@ from sqlalchemy import (
 from kb.errors import KnowledgeBaseError
 from kb.ontology import (
     OPERATORS,
-    PERCEPT_NAMES,
+    PERCEPT_KINDS,
     SCALAR_PERCEPTS,
     Action,
     Behaviour,
@@ -24,10 +24,6 @@ from kb.ontology import (
 from kb.schema import (
     ActionRow,
     ConstraintRow,
-)
-from kb.store.codecs import (
-    _finite,
-    _optional_finite,
 )
 from kb.store.engines import Engines
 
@@ -60,21 +56,16 @@ class Actions(Engines):
     def _action_row(index: int, action: Action, run_id: int | None) -> tuple[dict, list[dict]]:
         d, h = action.description, action.control_law
         record = f"action {index} of the batch ({d.percept} {d.behaviour})"
-        if str(d.behaviour) not in set(Behaviour):
-            raise KnowledgeBaseError(
-                f"a description's behaviour must be one of {[str(b) for b in Behaviour]}, actual value: {d.behaviour!r} in {record}"
-            )
-        if d.percept not in PERCEPT_NAMES:
-            raise KnowledgeBaseError(
-                f"a description's percept must be one of {PERCEPT_NAMES}, actual value: {d.percept!r} in {record}"
-            )
         constraints = []
         for position, c in enumerate(action.context.constraints):
+            # Constraint checks both when it is built; these guard a context the store cannot
+            # take (a record changed since), and name the action it is in.
             if c.op not in OPERATORS:
                 raise KnowledgeBaseError(
                     f"a constraint's operator must be one of {OPERATORS}, actual value: {c.op!r} in constraint {position} of {record}"
                 )
-            if c.percept not in SCALAR_PERCEPTS:  # a context bounds scalar percepts (Eq 18)
+            kind = PERCEPT_KINDS.get(c.percept)
+            if kind is None or kind.vector:  # a context bounds scalar percepts (Eq 18)
                 raise KnowledgeBaseError(
                     f"a constraint's percept must be a scalar percept, one of {SCALAR_PERCEPTS}, actual value: {c.percept!r} in constraint {position} of {record}"
                 )
@@ -83,26 +74,23 @@ class Actions(Engines):
                     "position": position,
                     "percept": c.percept,
                     "op": c.op,
-                    "value": _finite(
-                        c.value, "a constraint's value", f"constraint {position} of {record}"
-                    ),
+                    "value": float(c.value),
                 }
             )
-        figures = {
-            name: _finite(getattr(action, name), f"an action's {name}", record)
-            for name in ("precision", "recall", "repeatability")
-        }
         row = {
             "run_id": run_id,
             "percept": d.percept,
             "behaviour": str(d.behaviour),
-            "epsilon": _finite(d.epsilon, "a description's epsilon", record),
+            "epsilon": float(d.epsilon),
             "direction": d.direction,
-            "epsilon_prime": _optional_finite(d.epsilon_prime, "a description's epsilon'", record),
-            "drive": _finite(h.drive, "a control law's drive", record),
-            "turn": _finite(h.turn, "a control law's turn", record),
-            **figures,
-            "utility": _finite(action.utility, "an action's utility", record),
+            "epsilon_prime": None if d.epsilon_prime is None else float(d.epsilon_prime),
+            "drive": float(h.drive),
+            "turn": float(h.turn),
+            **{
+                name: float(getattr(action, name))
+                for name in ("precision", "recall", "repeatability")
+            },
+            "utility": float(action.utility),
             "description": str(d),
             "context": str(action.context),
             "control_law": str(h),

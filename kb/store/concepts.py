@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from contextlib import suppress
+from typing import Any
 
 import numpy as np
 from sqlalchemy import (
+    Connection,
     delete,
     insert,
     select,
@@ -19,6 +22,7 @@ from kb.ontology import (
     Place,
     Shape,
     SituatedView,
+    ref_id,
 )
 from kb.schema import (
     ConceptRow,
@@ -33,9 +37,7 @@ from kb.store.codecs import (
     _Beams,
     _blob,
     _did_you_mean,
-    _finite,
     _indices,
-    _tracker_number,
 )
 from kb.store.runs import Runs
 
@@ -44,32 +46,30 @@ class Concepts(Runs):
     """Shapes with their views, the concepts over them, and the names given to them."""
 
     def assert_shapes(self, run_id: int, shapes: Iterable[Shape]) -> tuple[int, ...]:
-        """Insert shapes with their situated views; return their ids. ``tracker`` is the run's number."""
+        """Insert shapes with their situated views; return their ids. ``tracker`` is the run's number.
+
+        The store checks what only it knows: the tracker exists in the run, and each view's
+        support indexes its scan (or the run's beams). Concepts and memberships asserted later
+        may name these shapes as objects: the store remembers the id it gave each one.
+        """
         keys = self._tracker_keys(run_id)
         ids = []
+        stored: dict[Shape, int] = {}
         with self._writing("the shapes") as conn:
             for index, shape in enumerate(shapes):
                 record = f"shape {index} of the batch (tracker {shape.tracker!r})"
-                number = _tracker_number(shape.tracker, record)
+                number = int(shape.tracker)
                 key = keys.get(number)
                 if key is None:
                     raise self._unknown_tracker(run_id, index, record, number)
-                mu = _finite(shape.inconsistency, "a shape's inconsistency", record)
-                if mu < 0:
-                    raise KnowledgeBaseError(
-                        f"a shape's inconsistency must not be negative, actual value: {mu} in {record}"
-                    )
                 shape_id = int(
                     conn.execute(
-                        insert(ShapeRow.__table__), {"tracker_id": key, "inconsistency": mu}
+                        insert(ShapeRow.__table__),
+                        {"tracker_id": key, "inconsistency": float(shape.inconsistency)},
                     ).inserted_primary_key[0]
                 )
                 views = []
                 for view in shape.views:
-                    if _tracker_number(view.tracker, f"a view of {record}") != number:
-                        raise KnowledgeBaseError(
-                            f"a shape's views must be of its own tracker, actual value: tracker {view.tracker} in {record}"
-                        )
                     ranges = np.asarray(view.ranges, dtype=np.float64)
                     # A view's support indexes its own scan.
                     view_beams = (
@@ -77,18 +77,14 @@ class Concepts(Runs):
                         if len(ranges)
                         else self._beam_bound(run_id)
                     )
-                    if not np.isfinite(ranges).all():
-                        raise KnowledgeBaseError(
-                            f"a situated view's ranges must be finite, in {record} at t={view.t}"
-                        )
                     views.append(
                         {
                             "shape_id": shape_id,
                             "tracker_id": key,
-                            "t": _finite(view.t, "a view's time", record),
-                            "x": _finite(view.loc[0], "a view's loc", record),
-                            "y": _finite(view.loc[1], "a view's loc", record),
-                            "head": _finite(view.head, "a view's head", record),
+                            "t": float(view.t),
+                            "x": float(view.loc[0]),
+                            "y": float(view.loc[1]),
+                            "head": float(view.head),
                             "support": _indices(
                                 view.support, "a view's support", record, view_beams
                             ),
@@ -98,6 +94,8 @@ class Concepts(Runs):
                 if views:
                     conn.execute(insert(SituatedViewRow.__table__), views)
                 ids.append(shape_id)
+                _remember(stored, shape, shape_id)
+        self._shape_ids.update(stored)
         return tuple(ids)
 
     def shapes(self, run_id: int | None = None) -> tuple[Shape, ...]:
@@ -133,26 +131,32 @@ class Concepts(Runs):
         )
 
     def assert_concepts(self, concepts: Iterable[Concept]) -> tuple[int, ...]:
-        """Insert concepts (their prototypes must be stored shapes); return their ids."""
+        """Insert concepts; return their ids.
+
+        A prototype may be a ``Shape`` (one this knowledge base stored, or one with its ``id``)
+        or a stored shape's id.
+        """
         ids = []
+        stored: dict[Concept, int] = {}
         with self._writing("the concepts") as conn:
             for index, concept in enumerate(concepts):
-                record = f"concept {index} of the batch ({concept.percept}, prototype {concept.prototype})"
-                eta = _finite(concept.eta, "a concept's eta", record)
-                if eta <= 0:
-                    raise KnowledgeBaseError(
-                        f"a concept's eta must be positive, actual value: {eta} in {record}"
-                    )
-                if conn.scalar(select(ShapeRow.id).where(ShapeRow.id == concept.prototype)) is None:
-                    raise KnowledgeBaseError(
-                        f"a concept's prototype must be a stored shape, actual value: {concept.prototype} in {record}"
-                    )
-                row = {"percept": concept.percept, "prototype_id": concept.prototype, "eta": eta}
+                record = f"concept {index} of the batch ({concept.percept}, prototype {_ref(concept.prototype)})"
+                prototype = self._shape_id(
+                    conn, concept.prototype, "a concept's prototype must be a stored shape", record
+                )
+                row = {
+                    "percept": concept.percept,
+                    "prototype_id": prototype,
+                    "eta": float(concept.eta),
+                }
                 if concept.id is not None:
                     row["id"] = concept.id
-                ids.append(
-                    int(conn.execute(insert(ConceptRow.__table__), row).inserted_primary_key[0])
+                concept_id = int(
+                    conn.execute(insert(ConceptRow.__table__), row).inserted_primary_key[0]
                 )
+                ids.append(concept_id)
+                _remember(stored, concept, concept_id)
+        self._concept_ids.update(stored)
         return tuple(ids)
 
     def concepts(self) -> tuple[Concept, ...]:
@@ -163,32 +167,25 @@ class Concepts(Runs):
             return tuple(Concept(p, proto, eta, id=cid) for p, proto, eta, cid in rows)
 
     def assert_memberships(self, memberships: Iterable[Membership]) -> None:
-        """Insert memberships (or update the distance of a known shape-concept pair)."""
+        """Insert memberships (or update the distance of a known shape-concept pair).
+
+        Shapes and concepts may be records (stored by this knowledge base, or with their ``id``)
+        or ids.
+        """
         m = MembershipRow.__table__
         with self._writing("the memberships") as conn:
             for index, ms in enumerate(memberships):
-                record = (
-                    f"membership {index} of the batch (shape {ms.shape} in concept {ms.concept})"
+                record = f"membership {index} of the batch (shape {_ref(ms.shape)} in concept {_ref(ms.concept)})"
+                shape = self._shape_id(
+                    conn, ms.shape, "a membership's shape must be stored", record
                 )
-                distance = _finite(ms.distance, "a membership's distance", record)
-                if distance < 0:
-                    raise KnowledgeBaseError(
-                        f"a membership's distance must not be negative, actual value: {distance} in {record}"
-                    )
-                if conn.scalar(select(ShapeRow.id).where(ShapeRow.id == ms.shape)) is None:
-                    raise KnowledgeBaseError(
-                        f"a membership's shape must be stored, actual value: {ms.shape} in {record}"
-                    )
-                if conn.scalar(select(ConceptRow.id).where(ConceptRow.id == ms.concept)) is None:
-                    raise KnowledgeBaseError(
-                        f"a membership's concept must be stored, actual value: {ms.concept} in {record}"
-                    )
-                conn.execute(
-                    delete(m).where(m.c.shape_id == ms.shape, m.c.concept_id == ms.concept)
+                concept = self._concept_id(
+                    conn, ms.concept, "a membership's concept must be stored", record
                 )
+                conn.execute(delete(m).where(m.c.shape_id == shape, m.c.concept_id == concept))
                 conn.execute(
                     insert(m),
-                    {"shape_id": ms.shape, "concept_id": ms.concept, "distance": distance},
+                    {"shape_id": shape, "concept_id": concept, "distance": float(ms.distance)},
                 )
 
     def memberships(self, concept: int | None = None) -> tuple[Membership, ...]:
@@ -203,20 +200,18 @@ class Concepts(Runs):
             return tuple(Membership(s, c, d) for s, c, d in conn.execute(query))
 
     def assert_labels(self, labels: Iterable[Label]) -> None:
-        """Give concepts names; naming a name again moves it to the new concept."""
+        """Give concepts (records or ids) names; naming a name again moves it to the new concept."""
         table = LabelRow.__table__
         with self._writing("the labels") as conn:
             for label in labels:
-                if not label.name or not label.name.strip():
-                    raise KnowledgeBaseError(
-                        f"a label's name must not be empty, actual value: {label.name!r}"
-                    )
-                if conn.scalar(select(ConceptRow.id).where(ConceptRow.id == label.concept)) is None:
-                    raise KnowledgeBaseError(
-                        f"a label must name a stored concept, actual value: concept {label.concept} for label {label.name!r}"
-                    )
+                concept = self._concept_id(
+                    conn,
+                    label.concept,
+                    "a label must name a stored concept",
+                    f"label {label.name!r}",
+                )
                 conn.execute(delete(table).where(table.c.name == label.name))
-                conn.execute(insert(table), {"name": label.name, "concept_id": label.concept})
+                conn.execute(insert(table), {"name": label.name, "concept_id": concept})
 
     def labels(self) -> tuple[Label, ...]:
         """Every label, by name."""
@@ -236,15 +231,10 @@ class Concepts(Runs):
         table = PlaceRow.__table__
         with self._writing("the places") as conn:
             for place in places:
-                record = f"place {place.name!r}"
-                if not place.name or not place.name.strip():
-                    raise KnowledgeBaseError(
-                        f"a place's name must not be empty, actual value: {place.name!r}"
-                    )
-                x = _finite(place.x, "a place's x", record)
-                y = _finite(place.y, "a place's y", record)
                 conn.execute(delete(table).where(table.c.name == place.name))
-                conn.execute(insert(table), {"name": place.name, "x": x, "y": y})
+                conn.execute(
+                    insert(table), {"name": place.name, "x": float(place.x), "y": float(place.y)}
+                )
 
     def places(self) -> tuple[Place, ...]:
         """Every place, by name."""
@@ -260,3 +250,56 @@ class Concepts(Runs):
         if name not in places:
             raise UnknownNameError(f"no place is called {name}{_did_you_mean(name, places)}")
         return places[name]
+
+    # -- references ---------------------------------------------------------------------------
+
+    def _shape_id(self, conn: Connection, ref: int | Shape, rule: str, record: str) -> int:
+        """The id of the stored shape that ``ref`` (an id or a ``Shape``) names."""
+        return self._stored_id(conn, ref, self._shape_ids, ShapeRow.id, rule, record)
+
+    def _concept_id(self, conn: Connection, ref: int | Concept, rule: str, record: str) -> int:
+        """The id of the stored concept that ``ref`` (an id or a ``Concept``) names."""
+        return self._stored_id(conn, ref, self._concept_ids, ConceptRow.id, rule, record)
+
+    @staticmethod
+    def _stored_id(
+        conn: Connection,
+        ref: object,
+        memo: dict[Any, int],
+        column: Any,
+        rule: str,
+        record: str,
+    ) -> int:
+        """An id as is, a record's own ``id``, or the id this knowledge base stored it with."""
+        found = ref_id(ref)
+        if found is None:
+            found = _recall(memo, ref)
+        if found is None:
+            raise KnowledgeBaseError(
+                f"{rule} (assert it first), actual value: {_ref(ref)} in {record}"
+            )
+        if conn.scalar(select(column).where(column == found)) is None:
+            raise KnowledgeBaseError(f"{rule}, actual value: {found} in {record}")
+        return found
+
+
+def _ref(ref: object) -> str:
+    """A reference as a message names it: the id, or the record in memory."""
+    if isinstance(ref, Shape):
+        return f"{ref.id}" if ref.id is not None else f"an unstored shape of tracker {ref.tracker}"
+    if isinstance(ref, Concept):
+        return f"{ref.id}" if ref.id is not None else f"an unstored {ref.percept} concept"
+    return repr(ref)
+
+
+def _remember(memo: dict[Any, int], record: object, record_id: int) -> None:
+    """Remember the id a record was stored with (records that cannot be hashed are not)."""
+    with suppress(TypeError):
+        memo[record] = record_id
+
+
+def _recall(memo: dict[Any, int], record: object) -> int | None:
+    try:
+        return memo.get(record)
+    except TypeError:
+        return None

@@ -6,7 +6,7 @@ import sqlite3
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Self
+from typing import Any, Self
 from urllib.parse import quote
 
 from sqlalchemy import (
@@ -152,6 +152,9 @@ class Engines:
         self._keys: dict[int, dict[int, int]] = {}
         self._written: dict[int, dict[int, tuple[float, float | None, str | None]]] = {}
         self._beams: dict[int, _Beams] = {}  # run -> the bound of its beam indices
+        # The ids given to shapes and concepts asserted as records, so others may name them so.
+        self._shape_ids: dict[Any, int] = {}
+        self._concept_ids: dict[Any, int] = {}
 
     def close(self) -> None:
         """Release every connection.

@@ -12,7 +12,7 @@ from sqlalchemy import (
     update,
 )
 
-from kb.errors import KnowledgeBaseError, UnknownNameError
+from kb.errors import UnknownNameError
 from kb.ontology import (
     Run,
 )
@@ -33,18 +33,7 @@ class Runs(Engines):
 
     def begin_run(self, run: Run) -> int:
         """Record the start of a run; return its id."""
-        if not run.source:
-            raise KnowledgeBaseError(
-                f"a run's source must not be empty, actual value: {run.source!r}"
-            )
-        params = _json(dict(run.params), "a run's params")
-        beams = params.get("n_beams")
-        if beams is not None and (
-            isinstance(beams, bool) or not isinstance(beams, int) or beams < 1
-        ):
-            raise KnowledgeBaseError(
-                f"a run's n_beams must be a positive integer, actual value: {beams!r}"
-            )
+        params = _json(dict(run.params), "a run's params")  # source and n_beams: checked by Run
         with self._writing("the run") as conn:
             row = {
                 "source": run.source,

@@ -46,11 +46,9 @@ from kb.store.codecs import (
     _BadValue,
     _blob,
     _did_you_mean,
-    _finite,
     _indices,
     _isfinite,
     _number,
-    _optional_finite,
     _shown,
     _tracker_number,
 )
@@ -149,23 +147,10 @@ class Streams(Runs):
         written: dict[int, tuple[float, float | None, str | None]],
     ) -> None:
         for tracker in trackers:
-            record = f"tracker {_shown(tracker)} of run {run_id}"
-            number = _tracker_number(tracker.id, record)
-            started = _finite(tracker.started, "a tracker's start", record)
-            ended = _optional_finite(tracker.ended, "a tracker's end", record)
+            number = int(tracker.id)  # the record checked its fields when it was built
+            started = float(tracker.started)
+            ended = None if tracker.ended is None else float(tracker.ended)
             reason = None if tracker.end_reason is None else str(tracker.end_reason)
-            if reason is not None and reason not in set(EndReason):
-                raise KnowledgeBaseError(
-                    f"a tracker's end reason must be one of {[str(r) for r in EndReason]}, actual value: {reason!r} in {record}"
-                )
-            if ended is not None and ended < started:
-                raise KnowledgeBaseError(
-                    f"a tracker cannot end before it starts, actual values: started={started}, ended={ended} in {record}"
-                )
-            if ended is None and reason is not None:
-                raise KnowledgeBaseError(
-                    f"a tracker has an end reason only once it has ended, actual value: {reason!r} in {record}"
-                )
             state = (started, ended, reason)
             if written.get(number) == state:
                 continue
@@ -299,49 +284,35 @@ class Streams(Runs):
                 key = keys.get(number)
                 if key is None:
                     raise self._unknown_tracker(run_id, index, record, number)
-            cx, cy = (_finite(c, "a snapshot's center", record) for c in s.center)
-            radius = _finite(s.radius, "a snapshot's radius", record)
-            if radius < 0:
-                raise KnowledgeBaseError(
-                    f"a snapshot's radius must not be negative, actual value: {radius} in {record}"
-                )
+            cx, cy = s.center
             rows.append(
                 {
                     "run_id": run_id,
                     "tracker_id": key,
-                    "t": _finite(s.t, "a snapshot's time", record),
-                    "cx": cx,
-                    "cy": cy,
-                    "radius": radius,
+                    "t": float(s.t),
+                    "cx": float(cx),
+                    "cy": float(cy),
+                    "radius": float(s.radius),
                     "support": _indices(s.support, "a snapshot's support", record, beams),
-                    "points": [
-                        [_finite(x, "a point", record), _finite(y, "a point", record)]
-                        for x, y in s.points
-                    ],
+                    "points": [[float(x), float(y)] for x, y in s.points],
                 }
             )
         return rows
 
-    def _frame_rows(self, run_id: int, frames: Iterable[FrameRecord]) -> list[dict]:
+    @staticmethod
+    def _frame_rows(run_id: int, frames: Iterable[FrameRecord]) -> list[dict]:
         rows = []
-        for index, f in enumerate(frames):
-            record = f"frame at t={f.t!r} ({index} of the batch)"
-            ranges = _blob(f.ranges)
-            if len(ranges) % 4:
-                raise KnowledgeBaseError(
-                    f"a frame's ranges must be float32 bytes, actual length: {len(ranges)} in {record}"
-                )
-            ex, ey, eth = (_finite(v, "a frame's estimate", record) for v in f.estimate)
-            ox, oy, oth = (_finite(v, "a frame's odometry", record) for v in f.odometry)
+        for f in frames:
+            (ex, ey, eth), (ox, oy, oth) = f.estimate, f.odometry
             rows.append(
                 {
                     "run_id": run_id,
-                    "t": _finite(f.t, "a frame's time", record),
-                    "est_x": ex, "est_y": ey, "est_theta": eth,
-                    "odo_x": ox, "odo_y": oy, "odo_theta": oth,
-                    "drive": _finite(f.drive, "a frame's drive", record),
-                    "turn": _finite(f.turn, "a frame's turn", record),
-                    "ranges": ranges,
+                    "t": float(f.t),
+                    "est_x": float(ex), "est_y": float(ey), "est_theta": float(eth),
+                    "odo_x": float(ox), "odo_y": float(oy), "odo_theta": float(oth),
+                    "drive": float(f.drive),
+                    "turn": float(f.turn),
+                    "ranges": _blob(f.ranges),
                 }
             )  # fmt: skip
         return rows
