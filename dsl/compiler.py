@@ -40,7 +40,7 @@ from dsl.ast import (
     format_number,
 )
 from dsl.parser import parse
-from kb.errors import GoalError, GoalNameError
+from kb.errors import GoalError, GoalNameError, RoomError
 from kb.ontology import Concept, Label, PerceptGoal
 from kb.ontology import Place as PlaceRecord
 from kb.ontology import Point as XY
@@ -81,12 +81,12 @@ def _room(room: Iterable[float]) -> tuple[float, float, float, float]:
     if len(values) == 2:
         values = (0.0, 0.0, *values)
     if len(values) != 4:
-        raise ValueError(
+        raise RoomError(
             f"room must be (width, height) or (xmin, ymin, xmax, ymax), actual value: {values}"
         )
     xmin, ymin, xmax, ymax = values
     if not (xmin < xmax and ymin < ymax) or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"room must have a positive, finite extent, actual value: {values}")
+        raise RoomError(f"room must have a positive, finite extent, actual value: {values}")
     return (xmin, ymin, xmax, ymax)
 
 

@@ -295,9 +295,7 @@ def _reference(value: object, kind: type, what: str) -> None:
     if isinstance(value, kind):
         return
     if isinstance(value, bool) or not hasattr(type(value), "__index__"):
-        raise RecordError(
-            f"{what} must be a {kind.__name__} or its id, actual value: {value!r}"
-        )
+        raise RecordError(f"{what} must be a {kind.__name__} or its id, actual value: {value!r}")
 
 
 @dataclass(frozen=True)
@@ -631,6 +629,13 @@ class PlanStep:
     t_start: float | None = None
     t_end: float | None = None
 
+    def __post_init__(self) -> None:
+        # Its parent and order are checked by the store, which names the plan they are in.
+        _name(self.kind, "a step's kind")
+        for when, what in ((self.t_start, "a step's start"), (self.t_end, "a step's end")):
+            if when is not None:
+                _finite(when, what)
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -643,7 +648,6 @@ class Plan:
     id: int | None = None
 
     def __post_init__(self) -> None:
-        # A step's parent and order are checked by the store, which names the plan they are in.
         if str(self.status) not in set(PlanStatus):
             raise RecordError(
                 f"a plan's status must be one of {[str(s) for s in PlanStatus]}, "

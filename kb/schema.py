@@ -59,7 +59,9 @@ def one_of(
     allowed = [v.value if isinstance(v, StrEnum) else str(v) for v in values]
     for value in allowed:
         if "'" in value:
-            raise KnowledgeBaseError(f"a CHECK value must not hold a quote, actual value: {value!r}")
+            raise KnowledgeBaseError(
+                f"a CHECK value must not hold a quote, actual value: {value!r}"
+            )
     sql = f"{column} IN ({', '.join(repr(v) for v in allowed)})"
     return CheckConstraint(f"{column} IS NULL OR {sql}" if nullable else sql, name=name)
 
@@ -402,9 +404,7 @@ class PlanRow(Base):
     """A plan for a goal and how it ended (a status, never NULL) with the reason."""
 
     __tablename__ = "plans"
-    __table_args__ = (
-        one_of("status", PlanStatus, name="ck_plans_status"),
-    )
+    __table_args__ = (one_of("status", PlanStatus, name="ck_plans_status"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     goal_id: Mapped[int | None] = mapped_column(ForeignKey("goals.id", ondelete="SET NULL"))

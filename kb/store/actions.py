@@ -4,10 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from sqlalchemy import (
-    insert,
-    select,
-)
+from sqlalchemy import insert, select
 
 from kb.errors import KnowledgeBaseError
 from kb.ontology import (
@@ -21,10 +18,7 @@ from kb.ontology import (
     ControlLaw,
     Description,
 )
-from kb.schema import (
-    ActionRow,
-    ConstraintRow,
-)
+from kb.schema import ActionRow, ConstraintRow
 from kb.store.engines import Engines
 
 

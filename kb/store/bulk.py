@@ -5,20 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from sqlalchemy import (
-    Connection,
-    Engine,
-    insert,
-    text,
-)
+from sqlalchemy import Connection, Engine, insert, text
 
 from kb.errors import KnowledgeBaseError
-from kb.ontology import (
-    PerceptKind,
-)
-from kb.schema import (
-    PerceptRow,
-)
+from kb.ontology import PerceptKind
+from kb.schema import PerceptRow
 from kb.store.engines import _one_line
 
 _ROWS_PER_STATEMENT = 200  # x 4 columns stays far below SQLite's 32766 bound variables

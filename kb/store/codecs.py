@@ -14,27 +14,9 @@ from typing import Any
 import numpy as np
 
 from kb.errors import KnowledgeBaseError
-from kb.ontology import (
-    PerceptGoal,
-)
+from kb.ontology import PerceptGoal
 
 _isfinite = math.isfinite
-
-
-def _finite(value: object, what: str, record: object) -> float:
-    try:
-        if isinstance(value, str | bytes | bytearray | bool):
-            raise TypeError(value)
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise KnowledgeBaseError(
-            f"{what} must be a number, actual value: {value!r} in {record}"
-        ) from None
-    except OverflowError:
-        number = math.inf  # an integer beyond float: not finite either
-    if not _isfinite(number):
-        raise KnowledgeBaseError(f"{what} must be finite, actual value: {value!r} in {record}")
-    return number
 
 
 class _BadValue(Exception):
@@ -123,10 +105,6 @@ def _non_finite(data: Any, path: str) -> str | None:
         if found:
             return found
     return None
-
-
-def _optional_finite(value: object, what: str, record: object) -> float | None:
-    return None if value is None else _finite(value, what, record)
 
 
 def _indices(values: Iterable[object], what: str, record: object, beams: _Beams) -> list[int]:

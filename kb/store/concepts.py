@@ -7,23 +7,10 @@ from contextlib import suppress
 from typing import Any
 
 import numpy as np
-from sqlalchemy import (
-    Connection,
-    delete,
-    insert,
-    select,
-)
+from sqlalchemy import Connection, delete, insert, select
 
 from kb.errors import KnowledgeBaseError, UnknownNameError
-from kb.ontology import (
-    Concept,
-    Label,
-    Membership,
-    Place,
-    Shape,
-    SituatedView,
-    ref_id,
-)
+from kb.ontology import Concept, Label, Membership, Place, Shape, SituatedView, ref_id
 from kb.schema import (
     ConceptRow,
     LabelRow,
@@ -33,12 +20,7 @@ from kb.schema import (
     SituatedViewRow,
     TrackerRow,
 )
-from kb.store.codecs import (
-    _Beams,
-    _blob,
-    _did_you_mean,
-    _indices,
-)
+from kb.store.codecs import _Beams, _blob, _did_you_mean, _indices
 from kb.store.runs import Runs
 
 

@@ -11,19 +11,12 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from sqlalchemy import (
-    Connection,
-    create_engine,
-    event,
-    text,
-)
+from sqlalchemy import Connection, create_engine, event, text
 from sqlalchemy.engine import URL
 from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 
 from kb.errors import KnowledgeBaseError, ReadOnlyError
-from kb.schema import (
-    TABLES,
-)
+from kb.schema import TABLES
 from kb.store.engines import BUSY_TIMEOUT_S, Engines, _one_line, _sqlite_begin
 
 

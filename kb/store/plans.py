@@ -7,33 +7,12 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import (
-    Connection,
-    func,
-    insert,
-    select,
-    update,
-)
+from sqlalchemy import Connection, func, insert, select, update
 
 from kb.errors import KnowledgeBaseError, UnknownNameError
-from kb.ontology import (
-    PerceptGoal,
-    Plan,
-    PlanStatus,
-    PlanStep,
-)
-from kb.schema import (
-    GoalRow,
-    PlanRow,
-    PlanStepRow,
-)
-from kb.store.codecs import (
-    _index,
-    _json,
-    _optional_finite,
-    _percept_goal_from,
-    _percept_goal_json,
-)
+from kb.ontology import PerceptGoal, Plan, PlanStatus, PlanStep
+from kb.schema import GoalRow, PlanRow, PlanStepRow
+from kb.store.codecs import _index, _json, _percept_goal_from, _percept_goal_json
 from kb.store.engines import Engines
 
 _MAX_ORDER = 2**31 - 1  # a step's order: a 32-bit INTEGER on every backend; 10 digits in the trace
@@ -155,8 +134,6 @@ class Plans(Engines):
                 raise KnowledgeBaseError(
                     f"a step's parent must be another step of the plan (0..{count - 1}), actual value: {step.parent} in {record}"
                 )
-            if not step.kind:
-                raise KnowledgeBaseError(f"a step's kind must not be empty in {record}")
             data = _json(dict(step.data), f"the data of {record}")
             try:
                 order = _index(step.order)
@@ -175,8 +152,8 @@ class Plans(Engines):
                     "kind": step.kind,
                     "summary": step.summary,
                     "data": data,
-                    "t_start": _optional_finite(step.t_start, "a step's start", record),
-                    "t_end": _optional_finite(step.t_end, "a step's end", record),
+                    "t_start": None if step.t_start is None else float(step.t_start),
+                    "t_end": None if step.t_end is None else float(step.t_end),
                 }
             )
         # Parents before children: the tree's foreign key is checked row by row.

@@ -6,25 +6,12 @@ from collections.abc import Mapping
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import (
-    insert,
-    select,
-    update,
-)
+from sqlalchemy import insert, select, update
 
 from kb.errors import UnknownNameError
-from kb.ontology import (
-    Run,
-)
-from kb.schema import (
-    RunRow,
-    TrackerRow,
-)
-from kb.store.codecs import (
-    MAX_BEAMS,
-    _Beams,
-    _json,
-)
+from kb.ontology import Run
+from kb.schema import RunRow, TrackerRow
+from kb.store.codecs import MAX_BEAMS, _Beams, _json
 from kb.store.engines import Engines
 
 

@@ -8,12 +8,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
-from sqlalchemy import (
-    Connection,
-    insert,
-    select,
-    update,
-)
+from sqlalchemy import Connection, insert, select, update
 
 from kb.errors import KnowledgeBaseError, UnknownNameError
 from kb.ontology import (
@@ -25,12 +20,7 @@ from kb.ontology import (
     Snapshot,
     Tracker,
 )
-from kb.schema import (
-    FrameRow,
-    PerceptRow,
-    SnapshotRow,
-    TrackerRow,
-)
+from kb.schema import FrameRow, SnapshotRow, TrackerRow
 from kb.store.bulk import (
     INDICES,
     POINT,
@@ -56,7 +46,6 @@ from kb.store.runs import Runs
 from kb.store.writer import RunWriter
 
 _T = TrackerRow.__table__
-_P = PerceptRow.__table__
 _S = SnapshotRow.__table__
 _F = FrameRow.__table__
 

@@ -4,21 +4,11 @@ from __future__ import annotations
 
 from datetime import UTC, datetime
 
-from sqlalchemy import (
-    Connection,
-    insert,
-    inspect,
-    select,
-)
+from sqlalchemy import Connection, insert, inspect, select
 from sqlalchemy.exc import SQLAlchemyError
 
 from kb.errors import KnowledgeBaseError, SchemaVersionError
-from kb.schema import (
-    SCHEMA_VERSION,
-    Base,
-    Meta,
-    view_ddl,
-)
+from kb.schema import SCHEMA_VERSION, Base, Meta, view_ddl
 from kb.store.engines import Engines, _one_line, _refuse_foreign
 
 

@@ -6,12 +6,7 @@ from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Protocol
 
 from kb.errors import KnowledgeBaseError
-from kb.ontology import (
-    FrameRecord,
-    Percept,
-    Snapshot,
-    Tracker,
-)
+from kb.ontology import FrameRecord, Percept, Snapshot, Tracker
 
 if TYPE_CHECKING:
     from kb.store import KnowledgeBase

@@ -13,10 +13,7 @@ import typer
 
 from kb.errors import KnowledgeBaseError
 from kb.store import DEFAULT_URL, KnowledgeBase
-
-DbOption = Annotated[
-    str, typer.Option("--db", help="The knowledge base: any SQLAlchemy URL.", show_default=True)
-]
+from ontogeny.options import DbOption
 
 
 def _plain(value: Any) -> Any:

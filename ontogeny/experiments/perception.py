@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
+from kb.errors import PerceptionError
 from kb.ontology import Tracker
 
 MIN_BEAMS = 3
@@ -311,7 +312,7 @@ def _bearings(n: int, bearings: np.ndarray | None) -> np.ndarray:
 
         bearings = ANGLE_MIN + ANGLE_INCREMENT * np.arange(n, dtype=np.float64)
     if len(bearings) != n:
-        raise ValueError(
+        raise PerceptionError(
             f"bearings must have one entry per beam of the truth ({n}), actual count: "
             f"{len(bearings)}"
         )

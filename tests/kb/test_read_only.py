@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from kb.store import guard as kb_store  # the guard room holds _statement_count
 from kb.errors import KnowledgeBaseError, ReadOnlyError
 from kb.ontology import Percept, Run, Tracker
 from kb.store import KnowledgeBase, _statement_count
+from kb.store import guard as kb_store  # the guard room holds _statement_count
 
 SEVERAL = (
     "COMMIT; DELETE FROM runs",
