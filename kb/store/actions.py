@@ -6,11 +6,10 @@ from collections.abc import Iterable
 
 from sqlalchemy import insert, select
 
+from kb import ontology
 from kb.errors import KnowledgeBaseError
 from kb.ontology import (
     OPERATORS,
-    PERCEPT_KINDS,
-    SCALAR_PERCEPTS,
     Action,
     Behaviour,
     Constraint,
@@ -58,10 +57,10 @@ class Actions(Engines):
                 raise KnowledgeBaseError(
                     f"a constraint's operator must be one of {OPERATORS}, actual value: {c.op!r} in constraint {position} of {record}"
                 )
-            kind = PERCEPT_KINDS.get(c.percept)
+            kind = ontology.PERCEPT_KINDS.get(c.percept)
             if kind is None or kind.vector:  # a context bounds scalar percepts (Eq 18)
                 raise KnowledgeBaseError(
-                    f"a constraint's percept must be a scalar percept, one of {SCALAR_PERCEPTS}, actual value: {c.percept!r} in constraint {position} of {record}"
+                    f"a constraint's percept must be a scalar percept, one of {_scalars()}, actual value: {c.percept!r} in constraint {position} of {record}"
                 )
             constraints.append(
                 {
@@ -131,3 +130,8 @@ class Actions(Engines):
             )  # fmt: skip
             for action_id, p, b, eps, direction, eps_prime, drive, turn, precision, recall, repeatability in rows
         )
+
+
+def _scalars() -> tuple[str, ...]:
+    """The scalar percepts, as the registry has them now."""
+    return tuple(n for n, k in ontology.PERCEPT_KINDS.items() if not k.vector)

@@ -10,10 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 from sqlalchemy import Connection, insert, select, update
 
+from kb import ontology
 from kb.errors import KnowledgeBaseError, UnknownNameError
 from kb.ontology import (
-    PERCEPT_KINDS,
-    PERCEPT_NAMES,
     EndReason,
     FrameRecord,
     Percept,
@@ -183,7 +182,8 @@ class Streams(Runs):
         """
         groups = PerceptGroups()
         targets = {}  # name -> (form, the extend of its layout's flat list)
-        for name, kind in PERCEPT_KINDS.items():
+        kinds = ontology.PERCEPT_KINDS  # read at each batch: the registry is the one place
+        for name, kind in kinds.items():
             flat = groups.flat.setdefault(layout_of(kind), [])
             targets[name] = (form_of(kind), flat.extend)
         get = keys.get
@@ -214,7 +214,7 @@ class Streams(Runs):
                 if target is None:
                     raise KnowledgeBaseError(
                         f"record {index} of the batch, {_shown(p)}: a percept's name must be one of "
-                        f"{PERCEPT_NAMES}, actual value: {name!r}"
+                        f"{tuple(kinds)}, actual value: {name!r}"
                     )
                 form, add = target
                 if form is SCALAR:
@@ -248,7 +248,7 @@ class Streams(Runs):
                     f"(no NaN where a value is required), actual value: {error.value!r}"
                 ) from None
             except (TypeError, ValueError, OverflowError):
-                kind = PERCEPT_KINDS.get(name)
+                kind = kinds.get(name)
                 rule = (
                     "its beam indices must be integers"
                     if kind is not None and kind.indices
@@ -353,10 +353,10 @@ class Streams(Runs):
         Raises:
             UnknownNameError: the percept name or the tracker is not known.
         """
-        kind = PERCEPT_KINDS.get(name)
+        kind = ontology.PERCEPT_KINDS.get(name)
         if kind is None:
             raise UnknownNameError(
-                f"no percept is called {name!r}{_did_you_mean(name, PERCEPT_NAMES)}"
+                f"no percept is called {name!r}{_did_you_mean(name, ontology.PERCEPT_KINDS)}"
             )
         key = None
         if tracker is not None:

@@ -30,6 +30,8 @@ class RunWriter:
     commits what is left. Used as a context manager it closes even when the loop fails, so
     nothing perceived before the failure is lost.
 
+    >>> from kb.ontology import Percept, Run, Tracker
+    >>> from kb.store import KnowledgeBase
     >>> with KnowledgeBase.open("sqlite://") as kb:
     ...     run = kb.begin_run(Run("empty-room"))
     ...     with kb.writer(run, every=10) as writer:
