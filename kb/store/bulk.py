@@ -74,8 +74,8 @@ def insert_percepts(conn: Connection, run_id: int, groups: PerceptGroups) -> Non
         width = len(layout.columns)
         if conn.dialect.name == "postgresql" and conn.dialect.driver == "psycopg":
             # COPY: PostgreSQL's bulk path, in the same transaction as the rest of the batch.
-            names = ", ".join(("run_id", *layout.columns, *layout.constants))
-            constants = tuple(layout.constants.values())
+            names = ", ".join(("run_id", *layout.columns, *(c for c, _ in layout.constants)))
+            constants = tuple(v for _, v in layout.constants)
             raw = conn.connection.driver_connection
             try:
                 with (
@@ -93,7 +93,7 @@ def insert_percepts(conn: Connection, run_id: int, groups: PerceptGroups) -> Non
             rows = [
                 {
                     "run_id": run_id,
-                    **layout.constants,
+                    **dict(layout.constants),
                     **dict(zip(layout.columns, flat[i : i + width], strict=True)),
                 }
                 for i in range(0, len(flat), width)
