@@ -42,7 +42,6 @@ from kb.store.codecs import (
     _tracker_number,
 )
 from kb.store.runs import Runs
-from kb.store.writer import RunWriter
 
 _T = TrackerRow.__table__
 _S = SnapshotRow.__table__
@@ -121,10 +120,6 @@ class Streams(Runs):
     def assert_frames(self, run_id: int, frames: Iterable[FrameRecord]) -> None:
         """Insert ticks of the raw sensorimotor trace."""
         self.record_batch(run_id, frames=frames)
-
-    def writer(self, run_id: int, *, every: int = 100) -> RunWriter:
-        """A ``RunWriter`` for run ``run_id`` that commits every ``every`` ticks."""
-        return RunWriter(self, run_id, every=every)
 
     def _upsert_trackers(
         self,
