@@ -12,6 +12,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
+from itertools import chain
 from types import MappingProxyType
 from typing import Literal
 
@@ -83,6 +84,8 @@ VECTOR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() 
 
 def _finite(value: object, what: str) -> None:
     """Refuse ``value`` unless it is a finite number (not text, not a boolean)."""
+    if value.__class__ is float and value - value == 0.0:  # type: ignore[operator]
+        return  # the common case, cheaply: NaN and infinities give NaN here
     try:
         if isinstance(value, str | bytes | bytearray | bool) or value is None:
             raise TypeError(value)
@@ -93,6 +96,25 @@ def _finite(value: object, what: str) -> None:
         number = math.inf  # an integer beyond float: not finite either
     if not math.isfinite(number):
         raise RecordError(f"{what} must be finite, actual value: {value!r}")
+
+
+def _all_finite(values: tuple, what: str) -> None:
+    """Refuse a tuple of numbers (or of points) holding a NaN, an infinity or a non-number.
+
+    One sum in C instead of a check per number: snapshots are built on the per-tick path.
+    """
+    try:
+        total = sum(
+            chain.from_iterable(values) if values and isinstance(values[0], tuple) else values
+        )
+        finite = math.isfinite(total)
+    except (TypeError, OverflowError):
+        finite = False
+    if not finite:  # find the culprit only once something is wrong
+        for value in values:
+            for v in value if isinstance(value, tuple) else (value,):
+                _finite(v, f"{what} (each)")
+        raise RecordError(f"{what} must sum to a finite number, actual value: {values!r}")
 
 
 def _non_negative(value: object, what: str) -> None:
@@ -166,9 +188,7 @@ class Snapshot:
         for c in self.center:
             _finite(c, "a snapshot's center")
         _non_negative(self.radius, "a snapshot's radius")
-        for point in self.points:
-            for c in point:
-                _finite(c, "a point")
+        _all_finite(self.points, "a snapshot's points")
 
 
 @dataclass(frozen=True)
@@ -263,8 +283,7 @@ class SituatedView:
         for c in self.loc:
             _finite(c, "a view's loc")
         _finite(self.head, "a view's head")
-        if not all(math.isfinite(r) for r in self.ranges):
-            raise RecordError(f"a situated view's ranges must be finite, at t={self.t}")
+        _all_finite(self.ranges, "a situated view's ranges")
 
 
 @dataclass(frozen=True)
