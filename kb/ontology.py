@@ -113,7 +113,7 @@ def _all_finite(values: tuple, what: str) -> None:
     if not finite:  # find the culprit only once something is wrong
         for value in values:
             for v in value if isinstance(value, tuple) else (value,):
-                _finite(v, f"{what} (each)")
+                _finite(v, what)
         raise RecordError(f"{what} must sum to a finite number, actual value: {values!r}")
 
 
