@@ -12,11 +12,12 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
-from itertools import chain
 from types import MappingProxyType
 from typing import Literal
 
+from kb import rules
 from kb.errors import RecordError
+from kb.rules import ref_id
 
 Point = tuple[float, float]
 PerceptValue = float | tuple[float, ...]
@@ -82,68 +83,6 @@ SCALAR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() 
 VECTOR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() if k.vector)
 
 
-def _finite(value: object, what: str) -> None:
-    """Refuse ``value`` unless it is a finite number (not text, not a boolean)."""
-    if value.__class__ is float and value - value == 0.0:  # type: ignore[operator]
-        return  # the common case, cheaply: NaN and infinities give NaN here
-    try:
-        if isinstance(value, str | bytes | bytearray | bool) or value is None:
-            raise TypeError(value)
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise RecordError(f"{what} must be a number, actual value: {value!r}") from None
-    except OverflowError:
-        number = math.inf  # an integer beyond float: not finite either
-    if not math.isfinite(number):
-        raise RecordError(f"{what} must be finite, actual value: {value!r}")
-
-
-def _all_finite(values: tuple, what: str) -> None:
-    """Refuse a tuple of numbers (or of points) holding a NaN, an infinity or a non-number.
-
-    One sum in C instead of a check per number: snapshots are built on the per-tick path.
-    """
-    try:
-        total = sum(
-            chain.from_iterable(values) if values and isinstance(values[0], tuple) else values
-        )
-        finite = math.isfinite(total)
-    except (TypeError, OverflowError):
-        finite = False
-    if not finite:  # find the culprit only once something is wrong
-        for value in values:
-            for v in value if isinstance(value, tuple) else (value,):
-                _finite(v, what)
-        raise RecordError(f"{what} must sum to a finite number, actual value: {values!r}")
-
-
-def _non_negative(value: object, what: str) -> None:
-    _finite(value, what)
-    if float(value) < 0:  # type: ignore[arg-type]
-        raise RecordError(f"{what} must not be negative, actual value: {value!r}")
-
-
-def _integer(value: object, what: str) -> None:
-    """Refuse ``value`` unless it is an integer (numpy's too), not a boolean or a float."""
-    if isinstance(value, bool) or not hasattr(type(value), "__index__"):
-        raise RecordError(f"{what} must be an integer, actual value: {value!r}")
-
-
-def _name(value: object, what: str) -> None:
-    if not isinstance(value, str) or not value.strip():
-        raise RecordError(f"{what} must not be empty, actual value: {value!r}")
-
-
-def ref_id(ref: object) -> int | None:
-    """The database id a reference carries: an int as is, a record's ``id`` (None if unstored)."""
-    if isinstance(ref, bool):
-        return None
-    if hasattr(type(ref), "__index__"):
-        return int(ref)  # type: ignore[call-overload]
-    found = getattr(ref, "id", None)
-    return None if found is None else int(found)
-
-
 def _num(value: float) -> str:
     """A number as printed in a description or context: the shortest form that reads back."""
     return f"{value:g}"
@@ -184,11 +123,11 @@ class Snapshot:
     def __post_init__(self) -> None:
         # The support's bound (the run's beam count) and the tracker (a foreign id) are the
         # store's to check.
-        _finite(self.t, "a snapshot's time")
+        rules.finite(self.t, "a snapshot's time")
         for c in self.center:
-            _finite(c, "a snapshot's center")
-        _non_negative(self.radius, "a snapshot's radius")
-        _all_finite(self.points, "a snapshot's points")
+            rules.finite(c, "a snapshot's center")
+        rules.non_negative(self.radius, "a snapshot's radius")
+        rules.all_finite(self.points, "a snapshot's points")
 
 
 @dataclass(frozen=True)
@@ -201,10 +140,10 @@ class Tracker:
     end_reason: EndReason | None = None
 
     def __post_init__(self) -> None:
-        _integer(self.id, "a tracker's id")
-        _finite(self.started, "a tracker's start")
+        rules.integer(self.id, "a tracker's id")
+        rules.finite(self.started, "a tracker's start")
         if self.ended is not None:
-            _finite(self.ended, "a tracker's end")
+            rules.finite(self.ended, "a tracker's end")
             if self.ended < self.started:
                 raise RecordError(
                     f"a tracker cannot end before it starts, actual values: "
@@ -279,11 +218,11 @@ class SituatedView:
 
     def __post_init__(self) -> None:
         # The support indexes the view's own scan; the store checks it with the record's name.
-        _finite(self.t, "a view's time")
+        rules.finite(self.t, "a view's time")
         for c in self.loc:
-            _finite(c, "a view's loc")
-        _finite(self.head, "a view's head")
-        _all_finite(self.ranges, "a situated view's ranges")
+            rules.finite(c, "a view's loc")
+        rules.finite(self.head, "a view's head")
+        rules.all_finite(self.ranges, "a situated view's ranges")
 
 
 @dataclass(frozen=True)
@@ -299,22 +238,14 @@ class Shape:
     id: int | None = None
 
     def __post_init__(self) -> None:
-        _integer(self.tracker, "a tracker's id")
-        _non_negative(self.inconsistency, "a shape's inconsistency")
+        rules.integer(self.tracker, "a tracker's id")
+        rules.non_negative(self.inconsistency, "a shape's inconsistency")
         for view in self.views:
             if view.tracker != self.tracker:
                 raise RecordError(
                     f"a shape's views must be of its own tracker {self.tracker}, actual value: "
                     f"tracker {view.tracker} at t={view.t}"
                 )
-
-
-def _reference(value: object, kind: type, what: str) -> None:
-    """A reference to another record: its database id, or the record itself (in memory)."""
-    if isinstance(value, kind):
-        return
-    if isinstance(value, bool) or not hasattr(type(value), "__index__"):
-        raise RecordError(f"{what} must be a {kind.__name__} or its id, actual value: {value!r}")
 
 
 @dataclass(frozen=True)
@@ -331,9 +262,9 @@ class Concept:
     id: int | None = None
 
     def __post_init__(self) -> None:
-        _name(self.percept, "a concept's percept")
-        _reference(self.prototype, Shape, "a concept's prototype")
-        _finite(self.eta, "a concept's eta")
+        rules.name(self.percept, "a concept's percept")
+        rules.reference(self.prototype, Shape, "a concept's prototype")
+        rules.finite(self.eta, "a concept's eta")
         if self.eta <= 0:
             raise RecordError(f"a concept's eta must be positive, actual value: {self.eta}")
 
@@ -355,9 +286,9 @@ class Membership:
     distance: float
 
     def __post_init__(self) -> None:
-        _reference(self.shape, Shape, "a membership's shape")
-        _reference(self.concept, Concept, "a membership's concept")
-        _non_negative(self.distance, "a membership's distance")
+        rules.reference(self.shape, Shape, "a membership's shape")
+        rules.reference(self.concept, Concept, "a membership's concept")
+        rules.non_negative(self.distance, "a membership's distance")
 
 
 @dataclass(frozen=True)
@@ -368,8 +299,8 @@ class Label:
     concept: int | Concept
 
     def __post_init__(self) -> None:
-        _name(self.name, "a label's name")
-        _reference(self.concept, Concept, "a label's concept")
+        rules.name(self.name, "a label's name")
+        rules.reference(self.concept, Concept, "a label's concept")
 
 
 @dataclass(frozen=True)
@@ -381,9 +312,9 @@ class Place:
     y: float
 
     def __post_init__(self) -> None:
-        _name(self.name, "a place's name")
-        _finite(self.x, "a place's x")
-        _finite(self.y, "a place's y")
+        rules.name(self.name, "a place's name")
+        rules.finite(self.x, "a place's x")
+        rules.finite(self.y, "a place's y")
 
     @property
     def point(self) -> Point:
@@ -444,9 +375,9 @@ class Description:
                     f"{tuple(n for n, k in PERCEPT_KINDS.items() if 'robot' in k.subjects)}, "
                     f"actual value: {self.direction!r}"
                 )
-        _finite(self.epsilon, "a description's epsilon")
+        rules.finite(self.epsilon, "a description's epsilon")
         if self.epsilon_prime is not None:
-            _finite(self.epsilon_prime, "a description's epsilon'")
+            rules.finite(self.epsilon_prime, "a description's epsilon'")
 
     def effect(self, delta: PerceptValue, direction: tuple[float, ...] | None = None) -> bool:
         """q_b(delta): did a change delta of the percept show this behaviour?"""
@@ -490,7 +421,7 @@ class Constraint:
             raise RecordError(
                 f"a constraint's operator must be one of {OPERATORS}, actual value: {self.op!r}"
             )
-        _finite(self.value, "a constraint's value")
+        rules.finite(self.value, "a constraint's value")
 
     def holds(self, value: float) -> bool:
         return value <= self.value if self.op == "<=" else value >= self.value
@@ -532,8 +463,8 @@ class ControlLaw:
     turn: float
 
     def __post_init__(self) -> None:
-        _finite(self.drive, "a control law's drive")
-        _finite(self.turn, "a control law's turn")
+        rules.finite(self.drive, "a control law's drive")
+        rules.finite(self.turn, "a control law's turn")
 
     def scaled(self, remaining: float, epsilon: float) -> tuple[float, float]:
         """s(g, tau) * m with s = min(1, remaining / epsilon)."""
@@ -558,7 +489,7 @@ class Action:
 
     def __post_init__(self) -> None:
         for name in ("precision", "recall", "repeatability"):
-            _finite(getattr(self, name), f"an action's {name}")
+            rules.finite(getattr(self, name), f"an action's {name}")
 
     @property
     def utility(self) -> float:
@@ -650,10 +581,10 @@ class PlanStep:
 
     def __post_init__(self) -> None:
         # Its parent and order are checked by the store, which names the plan they are in.
-        _name(self.kind, "a step's kind")
+        rules.name(self.kind, "a step's kind")
         for when, what in ((self.t_start, "a step's start"), (self.t_end, "a step's end")):
             if when is not None:
-                _finite(when, what)
+                rules.finite(when, what)
 
 
 @dataclass(frozen=True)
@@ -717,13 +648,13 @@ class FrameRecord:
     ranges: bytes
 
     def __post_init__(self) -> None:
-        _finite(self.t, "a frame's time")
+        rules.finite(self.t, "a frame's time")
         for v in self.estimate:
-            _finite(v, "a frame's estimate")
+            rules.finite(v, "a frame's estimate")
         for v in self.odometry:
-            _finite(v, "a frame's odometry")
-        _finite(self.drive, "a frame's drive")
-        _finite(self.turn, "a frame's turn")
+            rules.finite(v, "a frame's odometry")
+        rules.finite(self.drive, "a frame's drive")
+        rules.finite(self.turn, "a frame's turn")
         if isinstance(self.ranges, bytes | bytearray | memoryview) and len(self.ranges) % 4:
             raise RecordError(
                 f"a frame's ranges must be float32 bytes, actual length: {len(self.ranges)}"

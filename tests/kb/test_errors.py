@@ -42,6 +42,8 @@ BAD: list[tuple[Callable[[], object], str]] = [
     (lambda: Snapshot(0.0, (1,), (0.0, 0.0), -0.1), "radius must not be negative, actual value: -0.1"),
     (lambda: Snapshot(0.0, (1,), (math.nan, 0.0), 0.1), "center must be finite, actual value: nan"),
     (lambda: SituatedView(1, 0.0, (0.0, 0.0), 0.0, (0,), (math.inf,)), "ranges must be finite"),
+    (lambda: Snapshot(0.0, (1,), (0.0, 0.0), 0.1, ((0.0, 1.0), (2.0, math.nan))), "a snapshot's points must be finite, actual value: nan"),
+    (lambda: Snapshot(0.0, (1,), (0.0, 0.0), 0.1, ((0.0, "1"),)), "a snapshot's points must be a number, actual value: '1'"),
     (lambda: Shape(1, (SituatedView(2, 0.0, (0, 0), 0.0, (), ()),), 0.1), "views must be of its own tracker 1"),
     (lambda: Shape(1, (), -1.0), "inconsistency must not be negative, actual value: -1.0"),
     (lambda: Concept("shape", 1, math.inf), "a concept's eta must be finite, actual value: inf"),
