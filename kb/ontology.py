@@ -123,10 +123,24 @@ class Snapshot:
     def __post_init__(self) -> None:
         # The support's bound (the run's beam count) and the tracker (a foreign id) are the
         # store's to check.
-        rules.finite(self.t, "a snapshot's time")
-        for c in self.center:
+        # Built on the per-tick path: one test of the common case (plain finite floats), the
+        # checks that name the culprit only when it fails.
+        t, center, r = self.t, self.center, self.radius
+        if (
+            t.__class__ is float
+            and r.__class__ is float
+            and len(center) == 2
+            and center[0].__class__ is float
+            and center[1].__class__ is float
+            and t - t + center[0] - center[0] + center[1] - center[1] == 0.0
+            and 0.0 <= r < math.inf
+        ):
+            rules.all_finite(self.points, "a snapshot's points")
+            return
+        rules.finite(t, "a snapshot's time")
+        for c in center:
             rules.finite(c, "a snapshot's center")
-        rules.non_negative(self.radius, "a snapshot's radius")
+        rules.non_negative(r, "a snapshot's radius")
         rules.all_finite(self.points, "a snapshot's points")
 
 
