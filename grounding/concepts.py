@@ -95,9 +95,21 @@ def is_stable(
 
 def to_records(
     concepts: Sequence[ShapeConcept], shape_ids: Sequence[int]
-) -> tuple[list[Concept], list[list[Membership]]]:
-    """The KB's records: one ``Concept`` per concept (prototype = the stored shape's id) and, per
-    concept, its memberships (to be given the concept's id once it is stored)."""
+) -> tuple[list[Concept], list[list[tuple[int, float]]]]:
+    """The KB's ``Concept`` records (prototype = the stored shape's id) and, per concept, its
+    members as (stored shape id, distance), to become ``Membership`` records once the concepts
+    have ids (``memberships``)."""
     records = [Concept("shape", shape_ids[c.prototype], c.eta) for c in concepts]
-    members = [[Membership(shape_ids[i], -1, float(d)) for i, d in c.members] for c in concepts]
+    members = [[(shape_ids[i], float(d)) for i, d in c.members] for c in concepts]
     return records, members
+
+
+def memberships(
+    concept_ids: Sequence[int], members: Sequence[Sequence[tuple[int, float]]]
+) -> list[Membership]:
+    """``Membership`` records of stored concepts (``to_records``'s members, by concept id)."""
+    return [
+        Membership(shape, concept, distance)
+        for concept, group in zip(concept_ids, members, strict=True)
+        for shape, distance in group
+    ]

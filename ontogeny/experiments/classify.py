@@ -293,9 +293,9 @@ def store_concepts(
     from the simulator's truth (source ``truth``): each concept is named for its prototype's kind
     (``kind-2``, ... for a kind's later concepts). Returns the run's id and the counts.
     """
-    from grounding.concepts import to_records
+    from grounding.concepts import memberships, to_records
     from grounding.shapes import distance
-    from kb.ontology import Label, Membership, Run, Tracker
+    from kb.ontology import Label, Run, Tracker
 
     made = [o for o in occasions if o.shape is not None]
     run_id = kb.begin_run(Run("eval classify", None, {"occasions": len(occasions), "eta": eta}))
@@ -310,11 +310,7 @@ def store_concepts(
         learner.add(index)
     records, members = to_records(learner.concepts, ids)
     concept_ids = kb.assert_concepts(records)
-    kb.assert_memberships(
-        Membership(m.shape, cid, m.distance)
-        for cid, group in zip(concept_ids, members, strict=True)
-        for m in group
-    )
+    kb.assert_memberships(memberships(concept_ids, members))
     labels, used = [], {}
     for cid, concept in zip(concept_ids, learner.concepts, strict=True):
         kind = made[concept.prototype].kind

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
+from kb.errors import PerceptionError
 from kb.ontology import Tracker
 from sim.sensors import Pose, wrap_angle
 
@@ -304,7 +305,7 @@ def _bearings(n: int, bearings: np.ndarray | None) -> np.ndarray:
 
         bearings = ANGLE_MIN + ANGLE_INCREMENT * np.arange(n, dtype=np.float64)
     if len(bearings) != n:
-        raise ValueError(
+        raise PerceptionError(
             f"bearings must have one entry per beam of the truth ({n}), actual count: "
             f"{len(bearings)}"
         )
@@ -333,7 +334,7 @@ class PerceptionRun:
     returned_readings: int = 0
     consistency: float | None = None
     """The share of static readings within one cell of an occupied cell of the map as it was
-    before their scan (``grounding.occupancy.ConsistencyMeter``), when measured."""
+    before their scan (``grounding.consistency.ConsistencyMeter``), when measured."""
 
     @property
     def ticks(self) -> int:
@@ -399,7 +400,7 @@ def run_perception(
     perception = experience.perception
     meter = None
     if measure_consistency:
-        from grounding.occupancy import ConsistencyMeter
+        from grounding.consistency import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
     scorer = PerceptionScorer() if experience.world is not None else None

@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.concepts import ConceptLearner, form_concepts, is_stable, to_records
+from grounding.concepts import (
+    ConceptLearner,
+    form_concepts,
+    is_stable,
+    memberships,
+    to_records,
+)
 from grounding.shapes import consistent_shape
 from kb.errors import ShapeError
 from ontogeny.experiments.synthetic_views import circle_views
@@ -49,7 +55,9 @@ def test_records_carry_stored_ids() -> None:
         learner.add(i)
     concepts, members = to_records(learner.concepts, [10, 11, 12, 13, 14, 15])
     assert [c.prototype for c in concepts] == [10, 12, 15]
-    assert [m.shape for m in members[0]] == [10, 11, 13]
+    assert [shape for shape, _ in members[0]] == [10, 11, 13]
+    records = memberships([7, 8, 9], members)
+    assert [(m.shape, m.concept) for m in records[:3]] == [(10, 7), (11, 7), (13, 7)]
 
 
 def test_live_shapes_form_one_concept_per_kind() -> None:
