@@ -316,6 +316,8 @@ class ShapeConfig:
         starts: headings gamma tried by the shape distance (evenly spaced over a turn).
         refine: how many of the best starts are refined by least squares.
         distance_points: readings per view the shape distance uses (``ShapeModel.thinned``).
+        outlier_mu: m^2, a consistent shape's mu above which its worst view is dropped.
+        keep: the share of the views always kept.
     """
 
     points_per_view: int = 10
@@ -326,6 +328,8 @@ class ShapeConfig:
     starts: int = 72
     refine: int = 2
     distance_points: int = 6
+    outlier_mu: float = 2e-5
+    keep: float = 0.6
 
 
 @dataclass(frozen=True, eq=False)
@@ -550,10 +554,44 @@ def consistent_shape(
 
     Each view's pose (the localizer's estimate) gets a correction (dx, dy, dtheta), added to it;
     ``scipy.optimize.least_squares`` minimises mu plus ``prior_weight * mean((d/sigma)^2)``.
+    While mu stays above ``config.outlier_mu`` after the fit, the view that contributes most to
+    it is dropped and the rest fitted again, down to ``config.keep`` of the views (a view that
+    agrees with none of the others: the object nudged, a tracker on something else).
     Returns the shape in its object frame (``ShapeModel.in_object_frame``).
     """
     config = config or ShapeConfig()
     model = views if isinstance(views, ShapeModel) else pack(views, config)
+    fitted = _fit(model, config)
+    least = max(config.min_views, math.ceil(config.keep * model.n_views))
+    while fitted.mu > config.outlier_mu and fitted.n_views > least:
+        vectors = error_vectors(fitted, fitted)
+        squares = (vectors**2).sum(axis=2)
+        blame = np.bincount(fitted.owner, squares.sum(axis=1), fitted.n_views) + squares.sum(0)
+        keep = [v for v in range(fitted.n_views) if v != int(np.argmax(blame))]
+        model = _subset(model, keep)
+        fitted = _fit(model, config)
+    return fitted.in_object_frame()
+
+
+def _subset(model: ShapeModel, keep: Sequence[int]) -> ShapeModel:
+    """The model with only the views ``keep`` (in that order)."""
+    index = {v: k for k, v in enumerate(keep)}
+    rows = np.flatnonzero(np.isin(model.owner, list(keep)))
+    return _replace(
+        model,
+        times=model.times[list(keep)],
+        poses=np.ascontiguousarray(model.poses[list(keep)]),
+        points=np.ascontiguousarray(model.points[rows]),
+        owner=np.array([index[int(v)] for v in model.owner[rows]], dtype=np.int64),
+        bounds=np.ascontiguousarray(model.bounds[list(keep)]),
+        ranges=np.ascontiguousarray(model.ranges[list(keep)]),
+        supports=tuple(model.supports[v] for v in keep),
+        _thin={},
+    ).with_poses(model.poses[list(keep)])
+
+
+def _fit(model: ShapeModel, config: ShapeConfig) -> ShapeModel:
+    """The per-view pose corrections' least squares; the model at the corrected poses."""
     base = model.poses.copy()
     v = model.n_views
     pairs = max(1, model.points.shape[0] * (v - 1))
@@ -591,7 +629,7 @@ def consistent_shape(
         return jac
 
     fit = least_squares(residuals, np.zeros(3 * v), jac=jacobian, method="lm", max_nfev=50)
-    return model.with_poses(_without_drift(base, base + fit.x.reshape(v, 3))).in_object_frame()
+    return model.with_poses(_without_drift(base, base + fit.x.reshape(v, 3)))
 
 
 def _without_drift(before: np.ndarray, after: np.ndarray) -> np.ndarray:

@@ -2,8 +2,8 @@
 
 The experimenter (this module, which may read the simulator) builds a room with one object of a
 kind at a random position and heading, placed at ``PLACE_AT`` s after the robot has seen the floor
-clear (an object present from the start would be part of the static map, not a tracker). The
-robot then holds still, babbles, and runs the pre-wired inspection (``grounding.inspection``); the
+clear, sweeping its beams to and fro (an object present from the start would be part of the static
+map, not a tracker). The robot then holds still, babbles, and runs the pre-wired inspection (``grounding.inspection``); the
 shape is made from the views *it* kept, with its own pose estimates (``grounding.shapes``). The
 truth is read only to record where the object really was, for scoring.
 """
@@ -25,15 +25,15 @@ from grounding.snapshots import SnapshotConfig
 from kb.errors import ShapeError
 from sim.objects import CATALOGUE
 from sim.scenario import Scenario, scenario_from_dict
-from sim.sensors import STOP, TICK, Pose
+from sim.sensors import STOP, TICK, MotorCommand, Pose
 from sim.world import World
 
 ROOM = 8.0
 """m: the square room of every occasion (room to circle an object anywhere in its middle)."""
 PLACE_AT = 2.0
 """s: when the experimenter places the object (the robot has seen the floor clear by then)."""
-STILL_UNTIL = 3.0
-BABBLE_FOR = 4.0
+STILL_UNTIL = 2.5
+BABBLE_FOR = 1.0
 MAX_SECONDS = 150.0
 POSE_SECONDS = 20.0
 """s of babbling around the object once its shape is known, scoring loc and head (Eq 14)."""
@@ -103,6 +103,11 @@ def run_occasion(
     still = Hold(STOP)
     seconds = 0.0
     for phase, driver, until in (
+        # Before the object comes, the robot sweeps its beams a little to and fro: from one
+        # still pose some cells between beams are never crossed, never ever-clear, and an
+        # object's readings there would be static and eat it into the map.
+        ("look", Hold(MotorCommand(0.0, 0.3)), PLACE_AT / 2),
+        ("look back", Hold(MotorCommand(0.0, -0.3)), PLACE_AT),
         ("still", still, STILL_UNTIL),
         ("babble", babbler, STILL_UNTIL + BABBLE_FOR),
         ("inspect", inspection, max_seconds),
