@@ -316,6 +316,7 @@ class ShapeConfig:
         starts: headings gamma tried by the shape distance (evenly spaced over a turn).
         refine: how many of the best starts are refined by least squares.
         distance_points: readings per view the shape distance uses (``ShapeModel.thinned``).
+        start_points: readings per view that rank the starts.
         outlier_mu: m^2, a consistent shape's mu above which its worst view is dropped.
         keep: the share of the views always kept.
     """
@@ -328,6 +329,7 @@ class ShapeConfig:
     starts: int = 72
     refine: int = 2
     distance_points: int = 6
+    start_points: int = 3
     outlier_mu: float = 2e-5
     keep: float = 0.6
 
@@ -690,20 +692,24 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     ob = np.empty((pb, va, 2))
     scale = 1.0 / math.sqrt(pairs)
     ca, cb = a.centroid, b.centroid
+    # The starts are ranked on fewer readings per view (a coarse look is enough to rank them).
+    a0, b0 = a.thinned(config.start_points), b.thinned(config.start_points)
+    oa0 = np.empty((a0.points.shape[0], vb, 2))
+    ob0 = np.empty((b0.points.shape[0], va, 2))
     seeds = []
     for k in range(config.starts):
         gamma = 2 * math.pi * k / config.starts
         moved = Pose(0.0, 0.0, gamma).to_world(cb[None, :])[0]
         t = np.array([ca[0] - moved[0], ca[1] - moved[1], gamma])
-        seeds.append((_cross(a, b, t, oa, ob), t))
+        seeds.append((_cross(a0, b0, t, oa0, ob0), t))
     seeds.sort(key=lambda item: item[0])
 
     def residuals(t: np.ndarray) -> np.ndarray:
         _cross(a, b, t, oa, ob)
         return np.concatenate((oa.ravel(), ob.ravel())) * scale
 
-    best = (seeds[0][0], seeds[0][1])
-    for _, t0 in seeds[: config.refine]:
+    best = (math.inf, seeds[0][1])
+    for _, t0 in seeds[: max(1, config.refine)]:
         cost, t = _refine(residuals, t0, pairs)
         if cost < best[0]:
             best = (cost, t)

@@ -96,6 +96,10 @@ def register(eval_app: typer.Typer) -> None:
 
         def progress(stage: str, done: int, total: int) -> None:
             key = "distances" if stage == "distances" else "occasions"
+            if not console.is_terminal:  # a log: a plain line per tenth
+                if done == total or done % max(1, total // 10) == 0:
+                    console.print(f"{key}: {done}/{total} ({stage})", highlight=False)
+                return
             if key not in tasks:
                 tasks[key] = bar.add_task(key, total=total)
             label = stage if key == "occasions" else "distances d(A, B), rows"

@@ -444,6 +444,20 @@ def test_shapes_concepts_labels(kb: KnowledgeBase) -> None:
         kb.assert_shapes(run, [Shape(9, (), 0.1)])
 
 
+def test_labels_record_their_source(kb: KnowledgeBase) -> None:
+    _, _, concept = _shape_world(kb)
+    kb.assert_labels([Label("recycle-bin", concept, "truth"), Label("bin", concept)])
+    assert kb.label("recycle-bin").source == "truth"
+    assert kb.label("bin").source == "experimenter"
+    _, rows = kb.query("SELECT labels, label_sources FROM v_concepts")
+    assert sorted(rows[0][0].split(", ")) == ["bin", "recycle-bin"]
+    assert sorted(rows[0][1].split(", ")) == ["experimenter", "truth"]
+    with pytest.raises(
+        KnowledgeBaseError, match="a label's source must be one of experimenter, truth"
+    ):
+        Label("x", concept, "guess")
+
+
 def test_places_are_named_points(kb: KnowledgeBase) -> None:
     kb.assert_places([Place("center", 3.0, 2.0), Place("door", 0.5, 4.0)])
     kb.assert_places([Place("center", 3.5, 2.0)])
