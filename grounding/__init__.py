@@ -1,4 +1,4 @@
-"""Sensorimotor stream -> occupancy map, localization, snapshots, trackers, percepts.
+"""Sensorimotor stream -> map, localization, snapshots, trackers, percepts, shapes, concepts.
 
 Public names are re-exported lazily, so importing one stage does not compile the others.
 """
@@ -20,6 +20,20 @@ _EXPORTS = {
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),
     "grounding.loop": ("ClosedLoop", "Driver", "Hold", "Tick"),
+    "grounding.views": ("ViewConfig", "ViewSelector"),
+    "grounding.inspection": ("Inspection", "InspectionConfig"),
+    "grounding.shapes": (
+        "Match",
+        "ShapeConfig",
+        "ShapeModel",
+        "consistent_shape",
+        "error_vectors",
+        "inconsistency",
+        "pack",
+        "shape_distance",
+    ),
+    "grounding.concepts": ("ETA_PAPER", "ConceptLearner", "ShapeConcept", "form_concepts"),
+    "grounding.object_pose": ("ObjectPoses", "object_pose"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

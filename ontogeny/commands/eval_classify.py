@@ -111,11 +111,14 @@ def register(eval_app: typer.Typer) -> None:
         from ontogeny.pictures.shapes import save_curve, save_distances, save_shapes
 
         by_kind: dict[str, list] = {k: [] for k in chosen}
+        truths: dict[str, list] = {k: [] for k in chosen}
         for o in occasion_list:
-            by_kind[o.kind].append(o.shape)
+            if o.shape is not None:
+                by_kind[o.kind].append(o.shape)
+                truths[o.kind].append(o.truth)
         pictures = {
             "figure6": str(save_curve(result, folder / "classify_figure6.png")),
-            "figure4": str(save_shapes(by_kind, folder / "classify_figure4_shapes.png")),
+            "figure4": str(save_shapes(by_kind, folder / "classify_figure4_shapes.png", truths)),
             "distances": str(
                 save_distances(
                     roc["same"], roc["different"], float(result["eta"]),  # type: ignore[arg-type]

@@ -1,8 +1,8 @@
 """Pictures of shapes and classification: Figure 4 (learned shape models) and Figure 6 (accuracy).
 
-``save_shapes`` draws every learned shape model, its readings in the object frame after the
-consistent-shape optimisation, the true outline of its kind beside it for reference (drawn at the
-pose that the shape distance finds against it, so it is only a guide). ``save_curve`` draws
+``save_shapes`` draws a learned shape model of every kind, its readings in the object frame after
+the consistent-shape optimisation, with the kind's true outline where the object really lay (the
+simulator's truth, for reference only). ``save_curve`` draws
 accuracy against training examples per kind with standard deviations, the chance level and the
 perfect learner, like Figure 6; ``save_distances`` the same-kind and different-kind distance
 histograms with eta. All write PNGs through the Agg canvas.
@@ -21,6 +21,7 @@ from matplotlib.patches import Circle, Polygon
 
 from grounding.shapes import ShapeModel
 from sim.objects import CATALOGUE
+from sim.sensors import Pose
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -29,8 +30,16 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def save_shapes(shapes: Mapping[str, Sequence[ShapeModel | None]], path: Path) -> Path:
-    """Figure 4: for each kind, its learned shape models (readings in the object frame)."""
+def save_shapes(
+    shapes: Mapping[str, Sequence[ShapeModel | None]],
+    path: Path,
+    truths: Mapping[str, Sequence[Pose]] | None = None,
+) -> Path:
+    """Figure 4: for each kind, its first learned shape model (readings in the object frame).
+
+    With ``truths`` (each shape's object's true pose in the map, evaluation only) the kind's true
+    outline is drawn where it really lay, in the shape's frame (``ShapeModel.origin``).
+    """
     kinds = list(shapes)
     cols = min(5, len(kinds))
     rows = math.ceil(len(kinds) / cols)
@@ -45,13 +54,19 @@ def save_shapes(shapes: Mapping[str, Sequence[ShapeModel | None]], path: Path) -
                 continue
             points = shape.world_points()
             ax.scatter(points[:, 0], points[:, 1], s=3, color=colours[k % len(colours)])
+        first_shape = shapes[kind][0] if shapes[kind] else None
+        place = Pose(0.0, 0.0, 0.0)
+        if truths and first_shape is not None:
+            place = first_shape.origin.relative(truths[kind][0])
         if spec is not None:
             for polygon in spec.polygons:
+                outline = place.to_world(np.array(polygon, dtype=np.float64))
                 ax.add_patch(
-                    Polygon(polygon, closed=True, fill=False, ls=":", lw=0.6, color="grey")
+                    Polygon(outline, closed=True, fill=False, ls=":", lw=0.8, color="grey")
                 )
             for cx, cy, r in spec.circles:
-                ax.add_patch(Circle((cx, cy), r, fill=False, ls=":", lw=0.6, color="grey"))
+                centre = place.to_world(np.array([[cx, cy]]))[0]
+                ax.add_patch(Circle(tuple(centre), r, fill=False, ls=":", lw=0.8, color="grey"))
         first = next((s for s in shapes[kind] if s is not None), None)
         mu = f"mu = {first.mu:.1e} m^2, {first.n_views} views" if first else "no shape"
         ax.set_title(f"{kind}\n{mu}", fontsize=8)
@@ -61,7 +76,7 @@ def save_shapes(shapes: Mapping[str, Sequence[ShapeModel | None]], path: Path) -
         ax.tick_params(labelsize=6)
     fig.suptitle(
         "Learned shape models (readings in the object frame after the optimisation); dotted: the "
-        "kind's outline, unaligned (for scale)",
+        "kind's true outline where it lay (from the simulator's truth, for reference)",
         fontsize=9,
     )
     fig.tight_layout()
