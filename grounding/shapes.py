@@ -329,7 +329,7 @@ class ShapeConfig:
     starts: int = 72
     refine: int = 2
     distance_points: int = 6
-    start_points: int = 3
+    start_points: int = 2
     outlier_mu: float = 2e-5
     keep: float = 0.6
 
@@ -510,7 +510,7 @@ def pack(
 
 
 _IDENTITY = np.zeros(3)
-_NFEV = 20
+_NFEV = 12
 """Residual evaluations per least-squares refinement of a shape distance."""
 JACOBIAN_STEP = 1e-4
 """m and rad: the forward-difference step of the consistent-shape Jacobian."""
@@ -674,6 +674,24 @@ def _cross(a: ShapeModel, b: ShapeModel, t: np.ndarray, oa: np.ndarray, ob: np.n
     return sab + sba
 
 
+@numba.njit(cache=True)
+def _rank_starts(
+    pa, qa, oa_owner, ba, ra, pb, qb, ob_owner, bb, rb, starts, angle_min, increment, oa, ob
+):  # pragma: no cover - compiled
+    """The cross sum of squares of A and T(B) at each start T (rows of ``starts``), in one call."""
+    costs = np.empty(starts.shape[0])
+    identity = np.zeros(3)
+    for k in range(starts.shape[0]):
+        t = starts[k]
+        costs[k] = _errors(
+            pa, qa, oa_owner, pb, bb, rb, identity, t, angle_min, increment, False, oa
+        )
+        costs[k] += _errors(
+            pb, qb, ob_owner, pa, ba, ra, t, identity, angle_min, increment, False, ob
+        )
+    return costs
+
+
 def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> Match:
     """d(A, B) = min over rigid transforms T of mu(A u T(B)) (Eq 13), normalised as mu is.
 
@@ -696,13 +714,17 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     a0, b0 = a.thinned(config.start_points), b.thinned(config.start_points)
     oa0 = np.empty((a0.points.shape[0], vb, 2))
     ob0 = np.empty((b0.points.shape[0], va, 2))
-    seeds = []
+    starts = np.empty((config.starts, 3))
     for k in range(config.starts):
         gamma = 2 * math.pi * k / config.starts
         moved = Pose(0.0, 0.0, gamma).to_world(cb[None, :])[0]
-        t = np.array([ca[0] - moved[0], ca[1] - moved[1], gamma])
-        seeds.append((_cross(a0, b0, t, oa0, ob0), t))
-    seeds.sort(key=lambda item: item[0])
+        starts[k] = (ca[0] - moved[0], ca[1] - moved[1], gamma)
+    costs = _rank_starts(
+        a0.poses, a0.points, a0.owner, a0.bounds, a0.ranges,
+        b0.poses, b0.points, b0.owner, b0.bounds, b0.ranges,
+        starts, a.angle_min, a.angle_increment, oa0, ob0,
+    )  # fmt: skip
+    seeds = [(float(costs[k]), starts[k]) for k in np.argsort(costs, kind="stable")]
 
     def residuals(t: np.ndarray) -> np.ndarray:
         _cross(a, b, t, oa, ob)
