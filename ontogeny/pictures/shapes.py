@@ -115,7 +115,10 @@ def save_curve(result: Mapping[str, object], path: Path) -> Path:
         f"{result['folds']}-fold stratified CV, seeds {result['seeds']}",
         fontsize=9,
     )
-    ax.legend(fontsize=7, loc="lower right")
+    ticks = sorted({c["examples_per_kind"] for c in result.get("curve") or []})  # type: ignore[index, union-attr]
+    if ticks:
+        ax.set_xticks(ticks)
+    ax.legend(fontsize=7, loc="center right")
     fig.tight_layout()
     return _save(fig, path)
 
