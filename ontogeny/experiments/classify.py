@@ -128,13 +128,17 @@ def distance_matrix(
 
 def same_vs_different(matrix: np.ndarray, labels: Sequence[str]) -> dict[str, object]:
     """The ROC of same-kind against different-kind pairs, its AUC, eta by Youden's J, and the
-    rates the paper's eta gives."""
+    rates the paper's eta gives. Pairs with an occasion that made no shape are left out (those
+    occasions are counted as misclassified in the curve, and listed as ``shapes_missing``)."""
     from sklearn.metrics import roc_auc_score, roc_curve
 
     n = len(labels)
     same, dist = [], []
+    made = [bool(np.isfinite(matrix[i, i])) for i in range(n)]  # occasions that made a shape
     for i in range(n):
         for j in range(i + 1, n):
+            if not (made[i] and made[j]):
+                continue
             same.append(labels[i] == labels[j])
             dist.append(matrix[i, j])
     same_arr = np.array(same)
@@ -168,16 +172,44 @@ def same_vs_different(matrix: np.ndarray, labels: Sequence[str]) -> dict[str, ob
 
 
 def _classify(
-    matrix: np.ndarray, labels: Sequence[str], train: Sequence[int], test: Sequence[int], eta: float
+    matrix: np.ndarray,
+    labels: Sequence[str],
+    train: Sequence[int],
+    test: Sequence[int],
+    eta: float,
+    mistakes: list[tuple[str, str]] | None = None,
 ) -> float:
     learner = ConceptLearner(eta, lambda i, j: float(matrix[i, j]))
     for index in train:
         learner.add(index)
     hits = 0
     for index in test:
-        k, _ = learner.nearest(index)
-        hits += k >= 0 and labels[learner.concepts[k].prototype] == labels[index]
+        k, d = learner.nearest(index)
+        said = labels[learner.concepts[k].prototype] if k >= 0 and math.isfinite(d) else "none"
+        hits += said == labels[index]
+        if mistakes is not None and said != labels[index]:
+            mistakes.append((labels[index], said))
     return hits / len(test)
+
+
+def confusions(
+    matrix: np.ndarray, labels: Sequence[str], eta: float, folds: int, seeds: Sequence[int]
+) -> dict[str, int]:
+    """The mistakes at one training example per kind, over seeds x folds: "true -> said": count."""
+    from collections import Counter
+
+    from sklearn.model_selection import StratifiedKFold
+
+    y = np.array(labels)
+    mistakes: list[tuple[str, str]] = []
+    for seed in seeds:
+        splitter = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed)
+        for fold, (train, test) in enumerate(splitter.split(np.zeros(len(y)), y)):
+            rng = np.random.default_rng([seed, fold])
+            by_kind = {kind: rng.permutation(train[y[train] == kind]) for kind in sorted(set(y))}
+            order = rng.permutation(np.concatenate([v[:1] for v in by_kind.values()]))
+            _classify(matrix, labels, order, test, eta, mistakes)
+    return {f"{a} -> {b}": n for (a, b), n in Counter(mistakes).most_common()}
 
 
 def learning_curve(
@@ -228,6 +260,10 @@ def novelty(
     return new / total, per_kind
 
 
+def _median(values: Sequence[float]) -> float | None:
+    return float(statistics.median(values)) if values else None
+
+
 def run_classify(
     config: ClassifyConfig, progress: Progress | None = None
 ) -> tuple[dict[str, object], list[Occasion], np.ndarray]:
@@ -265,8 +301,22 @@ def run_classify(
         ],
         "views_median": statistics.median(o.views for o in occasions),
         "occasion_sim_s_median": statistics.median(o.seconds for o in occasions),
-        "object_loc_err_median_m": None,
-        "object_head_err_median_deg": None,
+        "confusions_at_one_example": confusions(matrix, labels, eta, config.folds, config.seeds),
+        "object_loc_err_median_m": _median([e for o in occasions for e in o.loc_errors]),
+        "object_head_err_median_deg": _median(
+            [math.degrees(e) for o in occasions for e in o.head_errors]
+        ),
+        "object_pose_ticks": sum(len(o.loc_errors) for o in occasions),
+        "object_loc_err_median_m_by_kind": {
+            kind: _median([e for o in occasions if o.kind == kind for e in o.loc_errors])
+            for kind in config.kinds
+        },
+        "object_head_err_median_deg_by_kind": {
+            kind: _median(
+                [math.degrees(e) for o in occasions if o.kind == kind for e in o.head_errors]
+            )
+            for kind in config.kinds
+        },
         "workers": config.workers,
         "cpus": os.cpu_count(),
         "paper": {

@@ -35,6 +35,9 @@ PLACE_AT = 2.0
 STILL_UNTIL = 2.5
 BABBLE_FOR = 1.0
 MAX_SECONDS = 150.0
+START = 1.4
+"""m from the object's centre where the robot starts, facing it: near enough that a 10 cm tube
+spans the 4 beams a tracker needs to be born."""
 POSE_SECONDS = 20.0
 """s of babbling around the object once its shape is known, scoring loc and head (Eq 14)."""
 
@@ -64,12 +67,12 @@ class Occasion:
 
 
 def occasion_scenario(kind: str, seed: int) -> tuple[Scenario, Pose]:
-    """The room of one occasion: the object's random pose and the robot 2 m from it, facing it."""
+    """The room of one occasion: the object's random pose and the robot ``START`` from it, facing it."""
     rng = np.random.default_rng(seed)
     ox, oy = (float(v) for v in rng.uniform(3.2, 4.8, size=2))
     heading = float(rng.uniform(-math.pi, math.pi))
     around = float(rng.uniform(-math.pi, math.pi))
-    rx, ry = ox + 2.0 * math.cos(around), oy + 2.0 * math.sin(around)
+    rx, ry = ox + START * math.cos(around), oy + START * math.sin(around)
     data = {
         "description": f"one {kind} for the classification experiment (seed {seed})",
         "room": {"width": ROOM, "height": ROOM},
