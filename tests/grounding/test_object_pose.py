@@ -49,3 +49,21 @@ def test_object_poses_are_percepts_of_the_tracker_and_follow_a_new_tracker(box) 
         loc = next(p.value for p in percepts if p.name == "loc")
         assert math.dist(loc, shape.origin[:2]) < 0.02
     assert names == [(4, "loc"), (4, "head"), (4, "loc"), (4, "head"), (5, "loc"), (5, "head")]
+
+
+def test_object_percepts_go_into_the_kb(box, tmp_path) -> None:
+    from kb.ontology import Run, Tracker
+    from kb.store import KnowledgeBase
+
+    truth, shape = box
+    poses = ObjectPoses()
+    poses.match(2, 1, shape, shape.origin)
+    view = circle_views("box-long", truth, n_views=1, radius=1.5, rng=9)[0]
+    snapshot = Snapshot(view.t, view.support, (truth.x, truth.y), 0.4, tracker=2)
+    percepts = poses.update(view.t, Pose(*view.loc, view.head), (snapshot,), np.array(view.ranges))
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
+        run = kb.begin_run(Run("test"))
+        kb.record_batch(run, trackers=[Tracker(2, 0.0)], percepts=percepts)
+        _, rows = kb.query("SELECT tracker, name, x, y, value FROM v_percepts ORDER BY name")
+    assert [(r[0], r[1]) for r in rows] == [(2, "head"), (2, "loc")]
+    assert math.dist(rows[1][2:4], shape.origin[:2]) < 0.02
