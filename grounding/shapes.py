@@ -317,6 +317,8 @@ class ShapeConfig:
         refine: how many of the best starts are refined by least squares.
         distance_points: readings per view the shape distance uses (``ShapeModel.thinned``).
         start_points: readings per view that rank the starts.
+        nudged: around this many of the best starts, lambda is also tried ``nudge`` m off the
+            centres' seed in x and y (8 more starts each).
         outlier_mu: m^2, a consistent shape's mu above which its worst view is dropped.
         keep: the share of the views always kept.
     """
@@ -327,9 +329,11 @@ class ShapeConfig:
     sigma_theta: float = 0.03
     prior_weight: float = 1e-4
     starts: int = 72
-    refine: int = 2
+    refine: int = 4
     distance_points: int = 6
     start_points: int = 2
+    nudged: int = 3
+    nudge: float = 0.03
     outlier_mu: float = 2e-5
     keep: float = 0.6
 
@@ -381,7 +385,7 @@ class ShapeModel:
         moved = _replace(self, poses=np.ascontiguousarray(poses, dtype=np.float64))
         total, pairs = _self_terms(moved)
         return _replace(
-            moved, sum_sq=total, pairs=pairs, centroid=moved.world_points().mean(0), _thin={}
+            moved, sum_sq=total, pairs=pairs, centroid=_seed_centre(moved.world_points()), _thin={}
         )
 
     def thinned(self, per_view: int) -> ShapeModel:
@@ -430,6 +434,15 @@ class ShapeModel:
     def to_shape(self) -> Shape:
         """The KB's ``Shape`` record of this model (``inconsistency`` = mu)."""
         return Shape(self.tracker, self.to_views(), float(self.mu))
+
+
+def _seed_centre(points: np.ndarray) -> np.ndarray:
+    """The point that seeds lambda: the centre of the readings' smallest enclosing circle, which
+    (unlike their mean) does not move with how densely each side was seen."""
+    from grounding.snapshots import min_enclosing_circle
+
+    cx, cy, _ = min_enclosing_circle(points)
+    return np.array([cx, cy])
 
 
 def _replace(model: ShapeModel, **changes: object) -> ShapeModel:
@@ -696,8 +709,10 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     """d(A, B) = min over rigid transforms T of mu(A u T(B)) (Eq 13), normalised as mu is.
 
     Multi-start over the heading gamma (``config.starts`` evenly spaced), the offset lambda of
-    each seeded so that the readings' centroids coincide; the ``config.refine`` best starts are
-    refined by least squares over (lambda, gamma).
+    each seeded so that the readings' centres (``_seed_centre``) coincide, and around the
+    ``config.nudged`` best of them lambda nudged by ``config.nudge``; the starts are ranked on
+    ``config.start_points`` readings per view and the ``config.refine`` best refined by least
+    squares over (lambda, gamma).
     """
     config = config or ShapeConfig()
     a = a.thinned(config.distance_points)
@@ -724,6 +739,21 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
         b0.poses, b0.points, b0.owner, b0.bounds, b0.ranges,
         starts, a.angle_min, a.angle_increment, oa0, ob0,
     )  # fmt: skip
+    # Around the best headings, lambda a little off the centres too: a chair's legs leave a
+    # basin of a few cm, and two shapes' centres differ by about that much.
+    best_k = np.argsort(costs, kind="stable")[: config.nudged]
+    step = config.nudge
+    nudges = np.array(
+        [(dx, dy) for dx in (-step, 0.0, step) for dy in (-step, 0.0, step) if dx or dy]
+    )
+    more = np.concatenate([starts[k] + np.column_stack((nudges, np.zeros(8))) for k in best_k])
+    more_costs = _rank_starts(
+        a0.poses, a0.points, a0.owner, a0.bounds, a0.ranges,
+        b0.poses, b0.points, b0.owner, b0.bounds, b0.ranges,
+        more, a.angle_min, a.angle_increment, oa0, ob0,
+    )  # fmt: skip
+    starts = np.concatenate((starts, more))
+    costs = np.concatenate((costs, more_costs))
     seeds = [(float(costs[k]), starts[k]) for k in np.argsort(costs, kind="stable")]
 
     def residuals(t: np.ndarray) -> np.ndarray:
