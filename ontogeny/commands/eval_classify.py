@@ -131,7 +131,7 @@ def register(eval_app: typer.Typer) -> None:
             from kb.store import KnowledgeBase
 
             with KnowledgeBase.open(db) as kb:
-                result["kb"] = store_concepts(kb, occasion_list, float(result["eta"]))  # type: ignore[arg-type]
+                result["kb"] = store_concepts(kb, occasion_list, float(result["eta"]), matrix)  # type: ignore[arg-type]
         if as_json:
             print(json.dumps(result, indent=1, default=float))
             return

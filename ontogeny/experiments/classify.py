@@ -333,7 +333,10 @@ def run_classify(
 
 
 def store_concepts(
-    kb: KnowledgeBase, occasions: Sequence[Occasion], eta: float
+    kb: KnowledgeBase,
+    occasions: Sequence[Occasion],
+    eta: float,
+    matrix: np.ndarray | None = None,
 ) -> dict[str, object]:
     """Put the experiment's shapes and concepts into ``kb``, labelled from truth.
 
@@ -355,7 +358,12 @@ def store_concepts(
         for k, o in enumerate(made)  # type: ignore[arg-type]
     ]
     ids = kb.assert_shapes(run_id, [s.to_shape() for s in shapes])
-    learner = ConceptLearner(eta, lambda i, j: distance(shapes[i], shapes[j]))
+    if matrix is not None:  # the experiment's distances, by the made shapes' occasion index
+        where = [k for k, o in enumerate(occasions) if o.shape is not None]
+        made_matrix = matrix[np.ix_(where, where)]
+        learner = ConceptLearner(eta, lambda i, j: float(made_matrix[i, j]))
+    else:
+        learner = ConceptLearner(eta, lambda i, j: distance(shapes[i], shapes[j]))
     for index in range(len(shapes)):
         learner.add(index)
     records, members = to_records(learner.concepts, ids)
