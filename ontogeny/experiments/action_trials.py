@@ -1,0 +1,205 @@
+"""Babbling trials for action learning: the experimenter puts an object near the robot, it babbles.
+
+One trial is one configuration (the paper: "the experimenter changed the environment between
+trials"): the default 6 x 4 m room, the robot at a random pose at least ``WALL_CLEARANCE`` from the
+walls, and one object of a random kind that the experimenter places at ``PLACE_AT`` s, at a random
+pose in front of the robot (its centre ``GAP`` beyond touching, within ``BEARING`` of straight
+ahead), where the robot has seen clear floor. The robot holds still until ``BABBLE_FROM`` s (it
+looks at the room, then at the new object) and babbles from then on. Placing the object close in
+front makes turning, approaching and pushing all frequent.
+
+A trial runs in a worker process and returns its tick record (``grounding.action_data.TickLog``)
+and, from the simulator's truth (evaluation only), the kind of object each tracker was on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from grounding.action_data import TickLog, TickRecorder
+from grounding.babbling import Babbler
+from grounding.pipeline import Perception
+from sim.objects import CATALOGUE
+from sim.robot import ROBOT_RADIUS
+from sim.scenario import Scenario, scenario_from_dict
+from sim.sensors import STOP, TICK, MotorCommand, Pose
+from sim.world import World
+
+PUSHABLE_KINDS = (
+    "recycle-bin",
+    "box-small",
+    "box-medium",
+    "box-long",
+    "box-wide",
+    "cylinder",
+    "trash-can",
+    "triangle",
+    "l-shape",
+    "hexagon",
+)
+"""Kinds the experimenter brings that the robot can push (the chair's 2 cm legs and the 5 cm tube
+are left out: the first is four objects to the laser, the second a few beams)."""
+HEAVY_KINDS = ("crate", "filing-cabinet")
+"""Kinds too heavy to push (``sim.objects.ObjectKind.pushable`` is False)."""
+HEAVY_SHARE = 0.25
+"""The share of trials with a heavy object."""
+ROOM = (6.0, 4.0)
+WALL_CLEARANCE = 0.9
+"""m between the robot's start and every wall."""
+GAP = (0.05, 0.6)
+"""m between the robot's disc and the object's bounding circle when it is placed."""
+TOUCH_SHARE = 0.6
+"""The share of trials in which the object is put against the robot's front (a gap below
+``TOUCH_GAP``): pushing needs contact, which babbling alone reaches seldom."""
+TOUCH_GAP = 0.03
+BEARING = math.radians(25.0)
+"""The object is placed within this of straight ahead, rad."""
+PLACE_AT = 1.0
+"""s: when the experimenter places the object."""
+BABBLE_FROM = 2.0
+"""s: when the robot starts babbling (it has seen the object for a second)."""
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial: which seed series it belongs to, its index, its length in simulated seconds."""
+
+    seed: int
+    index: int
+    seconds: float
+    heavy_share: float = HEAVY_SHARE
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """What a trial returns: its tick record, the object's kind, each tracker's kind (truth).
+
+    ``tracker_kind`` maps a tracker id to the kind of object most of its support beams hit
+    (``"none"``: a wall or nothing: a phantom). ``wall_s`` is the trial's own time in its
+    process; ``simulated_s`` its length.
+    """
+
+    spec: TrialSpec
+    kind: str
+    log: TickLog
+    tracker_kind: dict[int, str] = field(default_factory=dict)
+    simulated_s: float = 0.0
+    wall_s: float = 0.0
+
+
+def trial_rng(spec: TrialSpec) -> np.random.Generator:
+    """The trial's own generator: the same (seed, index) gives the same trial."""
+    return np.random.default_rng([spec.seed, spec.index, 0xAC7])
+
+
+def trial_scenario(spec: TrialSpec) -> Scenario:
+    """The trial's configuration: robot pose, object kind, and where the experimenter puts it."""
+    rng = trial_rng(spec)
+    width, height = ROOM
+    heavy = rng.random() < spec.heavy_share
+    kinds = HEAVY_KINDS if heavy else PUSHABLE_KINDS
+    kind = kinds[int(rng.integers(len(kinds)))]
+    radius = CATALOGUE[kind].radius
+    for _ in range(200):
+        robot = Pose(
+            float(rng.uniform(WALL_CLEARANCE, width - WALL_CLEARANCE)),
+            float(rng.uniform(WALL_CLEARANCE, height - WALL_CLEARANCE)),
+            float(rng.uniform(-math.pi, math.pi)),
+        )
+        gap = (0.0, TOUCH_GAP) if rng.random() < TOUCH_SHARE else GAP
+        clearance = float(rng.uniform(*gap))
+        bearing = float(rng.uniform(-BEARING, BEARING))
+        theta = float(rng.uniform(-math.pi, math.pi))
+        x, y = _in_front(kind, robot, bearing, theta, clearance)
+        if radius + 0.05 < x < width - radius - 0.05 and radius + 0.05 < y < height - radius - 0.05:
+            break
+    else:  # pragma: no cover - a 6 x 4 m room always has room
+        raise RuntimeError(f"no placement for trial {spec}")
+    data = {
+        "description": f"action babbling trial {spec.index} of seed {spec.seed}: a {kind}",
+        "room": {"width": width, "height": height},
+        "robot": {"x": robot.x, "y": robot.y, "theta": robot.theta},
+        "objects": [
+            {
+                "name": "object",
+                "kind": kind,
+                "x": x,
+                "y": y,
+                "theta": theta,
+                "present": False,
+            }
+        ],
+        "events": [{"t": PLACE_AT, "action": "place", "object": "object"}],
+    }
+    return scenario_from_dict(data, f"trial({spec.seed}, {spec.index})")
+
+
+def _in_front(
+    kind: str, robot: Pose, bearing: float, theta: float, clearance: float
+) -> tuple[float, float]:
+    """Where to put an object of ``kind`` (turned to ``theta``) on the ray at ``bearing`` from
+    the robot so that its outline is ``clearance`` m from the robot's disc."""
+    heading = robot.theta + bearing
+    reach = ROBOT_RADIUS + CATALOGUE[kind].radius + clearance
+    for _ in range(4):  # the outline's distance along the ray, refined
+        x = robot.x + reach * math.cos(heading)
+        y = robot.y + reach * math.sin(heading)
+        _, shapes = CATALOGUE[kind].build(Pose(x, y, theta), pymunk.Body.KINEMATIC)
+        for shape in shapes:
+            shape.cache_bb()
+        nearest = min(s.point_query((robot.x, robot.y)).distance for s in shapes)
+        reach -= nearest - ROBOT_RADIUS - clearance
+    return robot.x + reach * math.cos(heading), robot.y + reach * math.sin(heading)
+
+
+class _LookThenBabble:
+    """Hold still until ``start`` s, then babble (the babbler's periods stay aligned to 1 s)."""
+
+    def __init__(self, babbler: Babbler, start: float) -> None:
+        self.babbler = babbler
+        self.start = start
+
+    def command(self, t: float) -> MotorCommand:
+        return STOP if t < self.start - 1e-9 else self.babbler.command(t)
+
+
+def run_trial(spec: TrialSpec) -> TrialResult:
+    """Run one trial (in any process): babble, perceive, record every tick."""
+    clock = time.perf_counter()
+    scenario = trial_scenario(spec)
+    world_seed = int(trial_rng(spec).integers(2**31))
+    world = World(scenario, seed=world_seed)
+    perception = Perception(scenario.robot)
+    driver = _LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
+    recorder = TickRecorder()
+    votes: dict[int, Counter[str]] = {}
+    kind = scenario.objects[0].kind
+    frame = world.frame
+    ticks = round(spec.seconds / TICK)
+    for index in range(ticks + 1):
+        if index:
+            frame = world.step(driver.command(frame.t))
+        percepts = perception.update(frame)
+        recorder.add(frame.t, frame.command, percepts)
+        if percepts.snapshots:
+            beams = world.truth().beam_object
+            for snapshot in percepts.snapshots:
+                if snapshot.tracker is None:
+                    continue
+                hit = Counter(beams[i] for i in snapshot.support).most_common(1)[0][0]
+                votes.setdefault(snapshot.tracker, Counter())[kind if hit else "none"] += 1
+    tracker_kind = {tracker: c.most_common(1)[0][0] for tracker, c in votes.items()}
+    return TrialResult(
+        spec,
+        kind,
+        recorder.log(),
+        tracker_kind,
+        simulated_s=ticks * TICK,
+        wall_s=time.perf_counter() - clock,
+    )
