@@ -36,7 +36,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """The version of this schema; a knowledge base written with another one is refused, never migrated."""
 
 # INTEGER PRIMARY KEY is SQLite's rowid (free); elsewhere a 64-bit key for the long tables.
@@ -364,6 +364,36 @@ class ConstraintRow(Base):
         return f"ConstraintRow(action_id={self.action_id}, {self.percept} {self.op} {self.value})"
 
 
+class PushabilityRow(Base):
+    """How reliably the push action moved the objects of one concept (or, until concepts exist,
+    of one experimenter's label): ``pushes`` tries in the action's context with its command, of
+    which ``moved`` showed its effect (``kb.pushability``). Exactly one of ``concept_id`` and
+    ``label`` is set."""
+
+    __tablename__ = "pushability"
+    __table_args__ = (
+        CheckConstraint(
+            "(concept_id IS NULL) <> (label IS NULL)", name="ck_pushability_subject"
+        ),
+        CheckConstraint("pushes >= 0 AND moved >= 0 AND moved <= pushes", name="ck_pushability_counts"),
+        Index("ix_pushability_concept", "concept_id"),
+        Index("ix_pushability_label", "label"),
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int | None] = mapped_column(ForeignKey("runs.id", ondelete="SET NULL"))
+    action_id: Mapped[int | None] = mapped_column(ForeignKey("actions.id", ondelete="SET NULL"))
+    concept_id: Mapped[int | None] = mapped_column(ForeignKey("concepts.id", ondelete="CASCADE"))
+    label: Mapped[str | None] = mapped_column(String(200))
+    source: Mapped[str] = mapped_column(String(32), default="robot")
+    pushes: Mapped[int] = mapped_column(Integer)
+    moved: Mapped[int] = mapped_column(Integer)
+
+    def __repr__(self) -> str:
+        who = f"concept {self.concept_id}" if self.concept_id is not None else repr(self.label)
+        return f"PushabilityRow({who}: {self.moved}/{self.pushes} moved)"
+
+
 class GoalRow(Base):
     """A goal as the user wrote it and its compiled form (percept goals, as JSON)."""
 
@@ -494,6 +524,14 @@ SELECT a.id AS action_id, a.description AS d, a.context AS c, a.control_law AS h
        a.percept, a.behaviour, a.drive, a.turn, a.precision, a.recall, a.repeatability,
        a.utility, a.run_id
 FROM actions a""",
+        "v_pushability": """
+CREATE VIEW v_pushability AS
+SELECT COALESCE(p.label, (SELECT MIN(l.name) FROM labels l WHERE l.concept_id = p.concept_id))
+           AS label,
+       p.concept_id, SUM(p.pushes) AS pushes, SUM(p.moved) AS moved,
+       CASE WHEN SUM(p.pushes) > 0 THEN 1.0 * SUM(p.moved) / SUM(p.pushes) END AS moved_share,
+       p.source
+FROM pushability p GROUP BY p.concept_id, p.label, p.source""",
         "v_plan_trace": f"""
 CREATE VIEW v_plan_trace AS
 WITH RECURSIVE tree(plan_id, position, depth, path) AS (

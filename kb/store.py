@@ -80,6 +80,7 @@ from kb.ontology import (
     Snapshot,
     Tracker,
 )
+from kb.pushability import Pushability, insert_pushability, pushable, select_pushability
 from kb.schema import (
     SCHEMA_VERSION,
     TABLES,
@@ -1575,6 +1576,29 @@ class KnowledgeBase:
             )  # fmt: skip
             for action_id, p, b, eps, direction, eps_prime, drive, turn, precision, recall, repeatability in rows
         )
+
+    # -- pushability (kb.pushability) ---------------------------------------------------------
+
+    def assert_pushability(
+        self,
+        records: Iterable[Pushability],
+        *,
+        run_id: int | None = None,
+        action_id: int | None = None,
+    ) -> int:
+        """Record the push action's tries and successes per concept (or label); return how many."""
+        with self._writing("the pushability records") as conn:
+            return insert_pushability(conn, records, run_id=run_id, action_id=action_id)
+
+    def pushability(self) -> tuple[Pushability, ...]:
+        """Every concept's (or label's) push record, summed."""
+        with self._engine.connect() as conn:
+            return select_pushability(conn)
+
+    def pushable(self, concept: int | str) -> tuple[int, float | None]:
+        """(pushes, moved_share) of a concept id or label; (0, None) when never pushed."""
+        with self._engine.connect() as conn:
+            return pushable(conn, concept)
 
     # -- goals and plans ----------------------------------------------------------------------
 

@@ -11,9 +11,18 @@ from functools import partial
 
 import typer
 
-from ontogeny.commands import demo, evaluate, kb_cmds, learn, parse, perceive, simulate
+from ontogeny.commands import (
+    demo,
+    eval_actions,
+    evaluate,
+    kb_cmds,
+    learn,
+    parse,
+    perceive,
+    simulate,
+)
 
-EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = ()
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (eval_actions.register,)
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,

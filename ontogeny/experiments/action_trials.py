@@ -24,7 +24,8 @@ import pymunk
 
 from grounding.action_data import TickLog, TickRecorder
 from grounding.babbling import Babbler
-from grounding.pipeline import Perception
+from grounding.loop import ClosedLoop
+from grounding.pipeline import Perception, Percepts
 from sim.objects import CATALOGUE
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, scenario_from_dict
@@ -81,16 +82,18 @@ class TrialResult:
     """What a trial returns: its tick record, the object's kind, each tracker's kind (truth).
 
     ``tracker_kind`` maps a tracker id to the kind of object most of its support beams hit
-    (``"none"``: a wall or nothing: a phantom). ``wall_s`` is the trial's own time in its
-    process; ``simulated_s`` its length.
+    (``"none"``: a wall or nothing: a phantom); ``object_xy`` where the object really was. ``cpu_s`` is the CPU time the trial took in its
+    process (one core; other work on the machine does not count); ``simulated_s`` its length.
     """
 
     spec: TrialSpec
     kind: str
     log: TickLog
     tracker_kind: dict[int, str] = field(default_factory=dict)
+    object_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """float (K, 2): the object's true centroid at each tick (NaN before it is placed)."""
     simulated_s: float = 0.0
-    wall_s: float = 0.0
+    cpu_s: float = 0.0
 
 
 def trial_rng(spec: TrialSpec) -> np.random.Generator:
@@ -158,35 +161,36 @@ def _in_front(
     return robot.x + reach * math.cos(heading), robot.y + reach * math.sin(heading)
 
 
-class _LookThenBabble:
-    """Hold still until ``start`` s, then babble (the babbler's periods stay aligned to 1 s)."""
+class LookThenBabble:
+    """A driver: hold still until ``start`` s, then babble (periods stay aligned to ``hold``)."""
 
     def __init__(self, babbler: Babbler, start: float) -> None:
         self.babbler = babbler
         self.start = start
 
-    def command(self, t: float) -> MotorCommand:
-        return STOP if t < self.start - 1e-9 else self.babbler.command(t)
+    def command(self, percepts: Percepts) -> MotorCommand:
+        t = percepts.t
+        return STOP if t < self.start - 1e-9 else self.babbler.at(t)
 
 
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial (in any process): babble, perceive, record every tick."""
-    clock = time.perf_counter()
+    clock = time.process_time()
     scenario = trial_scenario(spec)
     world_seed = int(trial_rng(spec).integers(2**31))
     world = World(scenario, seed=world_seed)
     perception = Perception(scenario.robot)
-    driver = _LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
+    driver = LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
     recorder = TickRecorder()
     votes: dict[int, Counter[str]] = {}
+    object_xy: list[tuple[float, float]] = []
     kind = scenario.objects[0].kind
-    frame = world.frame
     ticks = round(spec.seconds / TICK)
-    for index in range(ticks + 1):
-        if index:
-            frame = world.step(driver.command(frame.t))
-        percepts = perception.update(frame)
+    loop = ClosedLoop(world, perception, world.frame)
+    for frame, percepts in loop.run(driver, ticks + 1):
         recorder.add(frame.t, frame.command, percepts)
+        thing = world.truth().objects["object"]
+        object_xy.append((thing.pose.x, thing.pose.y) if thing.present else (math.nan, math.nan))
         if percepts.snapshots:
             beams = world.truth().beam_object
             for snapshot in percepts.snapshots:
@@ -200,6 +204,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         kind,
         recorder.log(),
         tracker_kind,
+        np.array(object_xy, dtype=np.float64).reshape(-1, 2),
         simulated_s=ticks * TICK,
-        wall_s=time.perf_counter() - clock,
+        cpu_s=time.process_time() - clock,
     )

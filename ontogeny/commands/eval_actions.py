@@ -1,0 +1,161 @@
+"""``ontogeny eval actions``: learn actions from babbling on several seeds, beside the paper's Figure 5."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from kb.store import DEFAULT_URL, KnowledgeBase
+from ontogeny.experiments.actions import (
+    FIGURE_5,
+    TRIAL_SECONDS,
+    default_workers,
+    delta_samples,
+    run_actions_experiment,
+    specs_for,
+    store,
+    summary,
+)
+from ontogeny.options import DbOption, OptionError, OutOption, check_seed, out_dir
+from ontogeny.pictures.actions import save_deltas
+
+MAX_SEEDS = 1000
+MAX_MINUTES = 24 * 60.0
+
+
+def _context_text(context: list[dict[str, Any]]) -> str:
+    return ", ".join(f"{c['percept']} {c['relation']} {c['value']:g}" for c in context) or "(empty)"
+
+
+def print_figure(result: dict[str, Any], console: Console | None = None) -> None:
+    """The learned actions of the first seed beside Figure 5, the seeds' stability, pushability."""
+    console = console or Console()
+    paper = {(p["percept"], p["behaviour"]): p for p in FIGURE_5}
+    table = Table(title=f"Learned actions (seed {result['seeds'][0]}) beside the paper's Figure 5")
+    for column in ("description", "context", "control law", "U (mu0, mu1, mu2)", "Figure 5"):
+        table.add_column(column)
+    for a in result["actions"]:
+        behaviour = "dir" if a["behaviour"].startswith("dir") else a["behaviour"]
+        p = paper.get((a["percept"], behaviour))
+        if a["percept"] == "loc":
+            what = f"loc(tau) {a['behaviour']}(rho), ||d|| > {a['epsilon']:.3g}, e' = {a['epsilon_prime']:g}"
+        else:
+            sign = "d" if behaviour == "up" else "-d"
+            what = f"{a['percept']}(tau) {behaviour}, {sign} > {a['epsilon']:.3g}"
+        ours = f"drive {a['control']['drive']:g}, turn {a['control']['turn']:g}"
+        figure = (
+            f"{p['name']}: eps {p['epsilon']:g}; {_context_text(p['context'])}; "
+            f"drive {p['control']['drive']:g}, turn {p['control']['turn']:g}"
+            if p
+            else "(not listed: a mirror)"
+        )
+        table.add_row(
+            what,
+            _context_text(a["context"]),
+            ours,
+            f"{a['utility']:.3f} ({a['precision']:.2f}, {a['recall']:.2f}, {a['repeatability']:.2f})",
+            figure,
+        )
+    console.print(table)
+    for d in result["dropped"]:
+        console.print(f"not kept: {d['percept']} {d['behaviour']}: {d['reason']}")
+    found = Table(title=f"Found on every one of {len(result['seeds'])} seeds: {100 * result['stable_share']:.0f} %")
+    found.add_column("expected action")
+    found.add_column("share of seeds")
+    for name, share in result["expected"].items():
+        found.add_row(name, f"{100 * share:.0f} %")
+    console.print(found)
+    push = Table(title=f"Pushability (keyed by {result['pushability_key']})")
+    for column in ("kind", "pushable (truth)", "pushes", "moved share"):
+        push.add_column(column)
+    for row in result["pushability"]:
+        share = "-" if row["moved_share"] is None else f"{100 * row['moved_share']:.0f} %"
+        push.add_row(row["label"], "yes" if row["pushable_truth"] else "no", str(row["pushes"]), share)
+    console.print(push)
+    console.print(
+        f"{result['simulated_minutes']:g} simulated minutes per seed in {result['trials_per_seed']} "
+        f"trials; collection {result['collect_realtime_factor']}x real time per core; learning "
+        f"{result['learn_s']:.2f} s (worst seed); loc(tau) = {result['loc_source']}; "
+        f"picture {result.get('png')}"
+    )
+
+
+def register(eval_app: typer.Typer) -> None:
+    """Add ``actions`` to the ``eval`` group."""
+
+    @eval_app.command("actions")
+    def actions(
+        seeds: Annotated[int, typer.Option(help="How many seeds (first-seed, first-seed + 1, ...).")] = 5,
+        first_seed: Annotated[int, typer.Option(help="The first seed.")] = 0,
+        minutes: Annotated[float, typer.Option(help="Simulated minutes of babbling per seed.")] = 30.0,
+        trial_seconds: Annotated[
+            float, typer.Option(help="Simulated seconds per trial (one configuration).")
+        ] = TRIAL_SECONDS,
+        workers: Annotated[
+            int | None, typer.Option(help="Worker processes [default: the usable cores, at most 2].")
+        ] = None,
+        db: DbOption = DEFAULT_URL,
+        out: OutOption = Path("out"),
+        as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    ) -> None:
+        """Babble in many configurations, learn actions per seed, print them beside Figure 5."""
+        if not 1 <= seeds <= MAX_SEEDS:
+            raise OptionError(f"--seeds must be from 1 to {MAX_SEEDS}, actual value: {seeds}")
+        check_seed(first_seed, "--first-seed")
+        check_seed(first_seed + seeds - 1, "--first-seed + --seeds - 1")
+        if not (0 < minutes <= MAX_MINUTES):
+            raise OptionError(
+                f"--minutes must be a positive number up to {MAX_MINUTES:g}, actual value: {minutes:g}"
+            )
+        if not (3.0 <= trial_seconds <= 600.0):
+            raise OptionError(
+                f"--trial-seconds must be from 3 (1 s looking, 1 s seeing, one step) to 600, "
+                f"actual value: {trial_seconds:g}"
+            )
+        if workers is not None and workers < 1:
+            raise OptionError(f"--workers must be a positive number, actual value: {workers}")
+        folder = out_dir(out)
+        n_workers = workers or default_workers()
+        seed_list = list(range(first_seed, first_seed + seeds))
+        total = sum(len(specs_for(s, minutes, trial_seconds, 0.0)) for s in seed_list)
+        with KnowledgeBase.open(db) as kb, Progress(
+            TextColumn("babbling trials"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=True,
+            disable=as_json,
+        ) as progress:
+            task = progress.add_task("trials", total=total)
+            results, wall = run_actions_experiment(
+                seed_list,
+                minutes=minutes,
+                trial_seconds=trial_seconds,
+                workers=n_workers,
+                on_trial=lambda _r: progress.advance(task),
+            )
+            result = summary(
+                results, minutes=minutes, trial_seconds=trial_seconds, workers=n_workers, wall_s=wall
+            )
+            params = {"minutes": minutes, "trial_seconds": trial_seconds, "seeds": seed_list}
+            result["kb"] = [store(kb, r, params) for r in results]
+            result["db"] = db
+        png = save_deltas(
+            delta_samples(results[0]),
+            results[0].learning.thresholds,
+            folder / "actions_deltas.png",
+            title=f"delta over 1 s babble steps, seed {seed_list[0]}, {minutes:g} min "
+            f"({results[0].learning.samples} samples)",
+        )
+        result["png"] = str(png)
+        if as_json:
+            typer.echo(json.dumps(result))
+        else:
+            print_figure(result)

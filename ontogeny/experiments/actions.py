@@ -1,0 +1,386 @@
+"""The action-learning experiment (the paper's Figure 5): babble on many seeds, learn, compare.
+
+Per seed, ``minutes`` of simulated babbling cut into trials (``ontogeny.experiments.action_trials``:
+each a new configuration, the object placed near the robot), run over worker processes; the
+actions are learned from that seed's samples alone (``grounding.actions``), checked against the
+five the paper's Figure 5 implies (its three, and the mirrors it does not list), stored in the
+knowledge base, and the push action's reliability is measured per object kind (pushability).
+
+The kinds are the simulator's truth (the experimenter telling the robot what each object is),
+used only to key pushability here, until shape concepts (issue 9) give the robot its own.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from grounding.action_data import Steps, steps_from_log
+from grounding.actions import ActionLearning, LearnedAction, LearningConfig, learn_actions
+from grounding.pushability import push_records
+from kb.ontology import Behaviour, Run
+from kb.pushability import Pushability
+from ontogeny.experiments.action_trials import (
+    HEAVY_KINDS,
+    HEAVY_SHARE,
+    TrialResult,
+    TrialSpec,
+    run_trial,
+)
+
+TRIAL_SECONDS = 8.0
+"""Simulated seconds per trial (1 s looking, 1 s seeing the object, then 6 babble steps)."""
+
+FIGURE_5: tuple[dict[str, Any], ...] = (
+    {
+        "name": "I",
+        "percept": "angle",
+        "behaviour": "up",
+        "epsilon": 12.0,
+        "context": [],
+        "control": {"drive": 0.0, "turn": -0.4},
+    },
+    {
+        "name": "II",
+        "percept": "dist",
+        "behaviour": "down",
+        "epsilon": 0.19,
+        "context": [
+            {"percept": "dist", "relation": ">=", "value": 0.43},
+            {"percept": "angle", "relation": "<=", "value": 132.0},
+            {"percept": "angle", "relation": ">=", "value": 69.0},
+        ],
+        "control": {"drive": 0.2, "turn": 0.0},
+    },
+    {
+        "name": "III",
+        "percept": "loc",
+        "behaviour": "dir",
+        "epsilon": 0.21,
+        "epsilon_prime": 0.13,
+        "context": [
+            {"percept": "dist", "relation": "<=", "value": 0.22},
+            {"percept": "angle", "relation": ">=", "value": 77.0},
+            {"percept": "angle", "relation": "<=", "value": 112.0},
+        ],
+        "control": {"drive": 0.2, "turn": 0.0},
+    },
+)
+"""The paper's Figure 5, as printed there."""
+
+
+def _admits_90(learned: LearnedAction) -> bool:
+    return all(c.holds(90.0) for c in learned.action.context.constraints if c.percept == "angle")
+
+
+def _bound(learned: LearnedAction, percept: str, op: str) -> float | None:
+    for c in learned.action.context.constraints:
+        if c.percept == percept and c.op == op:
+            return c.value
+    return None
+
+
+def _turns_only(sign: float) -> Callable[[LearnedAction], bool]:
+    def check(learned: LearnedAction) -> bool:
+        law = learned.action.control_law
+        return law.drive == 0.0 and math.copysign(1.0, law.turn) == sign and law.turn != 0.0
+
+    return check
+
+
+def _dist_down(learned: LearnedAction) -> bool:
+    law = learned.action.control_law
+    low = _bound(learned, "dist", ">=")
+    return law.drive > 0 and law.turn == 0.0 and low is not None and low > 0.2 and _admits_90(learned)
+
+
+def _dist_up(learned: LearnedAction) -> bool:
+    law = learned.action.control_law
+    return law.drive < 0 and law.turn == 0.0
+
+
+def _push(learned: LearnedAction) -> bool:
+    law = learned.action.control_law
+    high = _bound(learned, "dist", "<=")
+    return (
+        law.drive > 0
+        and law.turn == 0.0
+        and high is not None
+        and 0.2 <= high <= 0.3
+        and _admits_90(learned)
+    )
+
+
+EXPECTED: tuple[tuple[str, str, Behaviour, Callable[[LearnedAction], bool]], ...] = (
+    ("I: angle up by turning -0.4", "angle", Behaviour.UP, _turns_only(-1.0)),
+    ("mirror of I: angle down by turning +0.4", "angle", Behaviour.DOWN, _turns_only(1.0)),
+    ("II: dist down by driving +0.2 (dist >= c > 0.2, angle window admits 90)", "dist", Behaviour.DOWN, _dist_down),
+    ("mirror of II: dist up by driving -0.2", "dist", Behaviour.UP, _dist_up),
+    ("III: loc dir[head] by driving +0.2 (dist <= c in [0.2, 0.3], angle window admits 90)", "loc", Behaviour.DIR, _push),
+)
+"""The five actions every seed should find: name, percept, behaviour, and the test of its law
+and context (the signs of Figure 5, and the paper's context bounds where it gives them)."""
+
+
+def expected_found(learning: ActionLearning) -> dict[str, bool]:
+    """For each expected action, whether learning found it with the right law and context."""
+    out = {}
+    for name, percept, behaviour, check in EXPECTED:
+        learned = learning.find(percept, behaviour)
+        out[name] = learned is not None and check(learned)
+    return out
+
+
+def action_json(learned: LearnedAction) -> dict[str, Any]:
+    """One learned action as the ``--json`` output lists it."""
+    a = learned.action
+    d = a.description
+    return {
+        "percept": d.percept,
+        "behaviour": str(d.behaviour) if d.direction is None else f"dir[{d.direction}]",
+        "epsilon": round(d.epsilon, 4),
+        "epsilon_rule": learned.threshold.rule,
+        "epsilon_prime": d.epsilon_prime,
+        "context": [
+            {"percept": c.percept, "relation": c.op, "value": c.value} for c in a.context.constraints
+        ],
+        "motor_constraints": list(learned.motor),
+        "control": {"drive": a.control_law.drive, "turn": a.control_law.turn},
+        "utility": round(a.utility, 4),
+        "precision": round(a.precision, 4),
+        "recall": round(a.recall, 4),
+        "repeatability": round(a.repeatability, 4),
+        "support": learned.support,
+        "rate_per_s": round(learned.rate, 4),
+        "text": str(a),
+    }
+
+
+@dataclass
+class SeedResult:
+    """One seed's learning: the actions, the samples they came from, the push records."""
+
+    seed: int
+    learning: ActionLearning
+    steps: Steps
+    kinds: list[str | None]
+    pushability: tuple[Pushability, ...]
+    trials: int
+    simulated_s: float
+    collect_s: float
+    """CPU seconds its trials took (summed over processes)."""
+    found: dict[str, bool] = field(default_factory=dict)
+    learn_s: float = 0.0
+    """Seconds from the tick records to the actions and push records (one core)."""
+
+
+def specs_for(seed: int, minutes: float, trial_seconds: float, heavy_share: float) -> list[TrialSpec]:
+    """The trials of one seed: ``minutes`` of babbling in trials of ``trial_seconds``."""
+    n = max(1, round(minutes * 60.0 / trial_seconds))
+    return [TrialSpec(seed, i, trial_seconds, heavy_share) for i in range(n)]
+
+
+def collect(
+    specs: Sequence[TrialSpec],
+    *,
+    workers: int = 1,
+    on_trial: Callable[[TrialResult], None] | None = None,
+) -> list[TrialResult]:
+    """Run the trials, over ``workers`` processes (1: in this process), in the specs' order."""
+    results: list[TrialResult] = []
+    if workers <= 1:
+        for spec in specs:
+            result = run_trial(spec)
+            results.append(result)
+            if on_trial:
+                on_trial(result)
+        return results
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        for result in pool.map(run_trial, specs, chunksize=4):
+            results.append(result)
+            if on_trial:
+                on_trial(result)
+    return results
+
+
+def learn_seed(
+    seed: int, results: Sequence[TrialResult], config: LearningConfig | None = None
+) -> SeedResult:
+    """Learn one seed's actions from its trials and measure the push action per object kind.
+
+    ``learn_s`` times all of it after collection: cutting the steps, learning, pushability.
+    """
+    clock = time.perf_counter()
+    parts = [steps_from_log(r.log, (config or LearningConfig()).hold, i) for i, r in enumerate(results)]
+    steps = Steps.concat(parts)
+    kinds: list[str | None] = []
+    for group, tracker in zip(steps.group.tolist(), steps.tracker.tolist(), strict=True):
+        kind = results[group].tracker_kind.get(tracker, "none")
+        kinds.append(None if kind == "none" else kind)
+    learning = learn_actions(steps, config)
+    push = learning.find("loc", Behaviour.DIR)
+    records = (
+        push_records(steps, push.action, kinds, source="truth") if push is not None else ()
+    )
+    learn_s = time.perf_counter() - clock
+    return SeedResult(
+        seed,
+        learning,
+        steps,
+        kinds,
+        records,
+        len(results),
+        sum(r.simulated_s for r in results),
+        sum(r.cpu_s for r in results),
+        expected_found(learning),
+        learn_s,
+    )
+
+
+def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
+    """The push records of every seed, summed per kind, with whether the kind is pushable."""
+    totals: dict[str, list[int]] = {}
+    for result in seeds:
+        for record in result.pushability:
+            total = totals.setdefault(str(record.subject), [0, 0])
+            total[0] += record.pushes
+            total[1] += record.moved
+    return [
+        {
+            "label": label,
+            "pushes": pushes,
+            "moved": moved,
+            "moved_share": round(moved / pushes, 4) if pushes else None,
+            "pushable_truth": label not in HEAVY_KINDS,
+        }
+        for label, (pushes, moved) in sorted(totals.items())
+    ]
+
+
+def store(kb: Any, result: SeedResult, params: dict[str, Any]) -> dict[str, Any]:
+    """Put one seed's actions and push records into the knowledge base; return their ids."""
+    run_id = kb.begin_run(Run("eval-actions", result.seed, params))
+    ids = kb.assert_actions([a.action for a in result.learning.actions], run_id=run_id)
+    push_id = next(
+        (
+            i
+            for i, a in zip(ids, result.learning.actions, strict=True)
+            if a.action.description.behaviour is Behaviour.DIR
+        ),
+        None,
+    )
+    kb.assert_pushability(result.pushability, run_id=run_id, action_id=push_id)
+    kb.end_run(run_id)
+    return {"run": run_id, "actions": list(ids)}
+
+
+def summary(
+    seeds: Sequence[SeedResult], *, minutes: float, trial_seconds: float, workers: int, wall_s: float
+) -> dict[str, Any]:
+    """The experiment's ``--json`` object."""
+    first = seeds[0]
+    names = [name for name, *_ in EXPECTED]
+    stable = [all(s.found[name] for s in seeds) for name in names]
+    simulated = sum(s.simulated_s for s in seeds)
+    collect_s = sum(s.collect_s for s in seeds)
+    learn = [s.learn_s for s in seeds]
+    return {
+        "actions": [action_json(a) for a in first.learning.actions],
+        "dropped": [
+            {"percept": d.percept, "behaviour": str(d.behaviour), "reason": d.reason}
+            for d in first.learning.dropped
+        ],
+        "thresholds": [
+            {
+                "percept": t.percept,
+                "behaviour": str(t.behaviour),
+                "epsilon": round(t.epsilon, 4),
+                "rule": t.rule,
+                "samples": t.samples,
+            }
+            for t in first.learning.thresholds
+        ],
+        "seeds": [s.seed for s in seeds],
+        "per_seed": [
+            {
+                "seed": s.seed,
+                "found": s.found,
+                "actions": [action_json(a) for a in s.learning.actions],
+                "samples": s.learning.samples,
+                "steps": s.learning.steps,
+                "trials": s.trials,
+                "learn_s": round(s.learn_s, 3),
+            }
+            for s in seeds
+        ],
+        "expected": {name: sum(s.found[name] for s in seeds) / len(seeds) for name in names},
+        "stable_share": sum(stable) / len(stable),
+        "simulated_minutes": round(first.simulated_s / 60.0, 3),
+        "simulated_minutes_total": round(simulated / 60.0, 3),
+        "trials_per_seed": first.trials,
+        "trial_seconds": trial_seconds,
+        "heavy_share": HEAVY_SHARE,
+        "learn_s": round(max(learn), 3),
+        "learn_s_median": round(statistics.median(learn), 3),
+        "collect_realtime_factor": round(simulated / collect_s, 1) if collect_s else None,
+        "collect_cpu_s": round(collect_s, 2),
+        "collect_wall_s": round(wall_s, 2),
+        "collect_wall_realtime_factor": round(simulated / wall_s, 1) if wall_s else None,
+        "workers": workers,
+        "loc_source": first.learning.loc_source,
+        "pushability": pooled_pushability(seeds),
+        "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
+        "until shape concepts exist",
+        "paper": list(FIGURE_5),
+    }
+
+
+def default_workers() -> int:
+    """Worker processes: the cores this process may use, at most 2 (a shared machine)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(2, cores))
+
+
+def run_actions_experiment(
+    seeds: Sequence[int],
+    *,
+    minutes: float = 30.0,
+    trial_seconds: float = TRIAL_SECONDS,
+    workers: int = 1,
+    heavy_share: float = HEAVY_SHARE,
+    config: LearningConfig | None = None,
+    on_trial: Callable[[TrialResult], None] | None = None,
+) -> tuple[list[SeedResult], float]:
+    """Collect every seed's trials (all seeds' trials in one pool) and learn each seed.
+
+    Returns the seeds' results and the collection's wall-clock seconds.
+    """
+    specs = [s for seed in seeds for s in specs_for(seed, minutes, trial_seconds, heavy_share)]
+    clock = time.perf_counter()
+    results = collect(specs, workers=workers, on_trial=on_trial)
+    wall = time.perf_counter() - clock
+    by_seed: dict[int, list[TrialResult]] = {seed: [] for seed in seeds}
+    for result in results:
+        by_seed[result.spec.seed].append(result)
+    return [learn_seed(seed, by_seed[seed], config) for seed in seeds], wall
+
+
+def delta_samples(result: SeedResult) -> dict[str, np.ndarray]:
+    """The deltas the thresholds were chosen over, for the picture."""
+    steps = result.steps
+    return {
+        "angle": steps.delta("angle"),
+        "dist": steps.delta("dist"),
+        "loc": np.linalg.norm(steps.delta("loc"), axis=1),
+    }
