@@ -176,7 +176,9 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
         by_t = {round(s.t, 6): s.center for s in snaps}
         d_by_t = dict(zip(np.round(dist.t, 6).tolist(), dist.values.tolist(), strict=True))
         ticks = _ticks_of(t, angle.t)
-        for k, ti, a in zip(ticks.tolist(), np.round(angle.t, 6).tolist(), angle.values.tolist(), strict=True):
+        for k, ti, a in zip(
+            ticks.tolist(), np.round(angle.t, 6).tolist(), angle.values.tolist(), strict=True
+        ):
             centre = by_t.get(ti)
             if k < 0 or centre is None or ti not in d_by_t:
                 continue
@@ -301,7 +303,10 @@ def steps_from_log(log: TickLog, hold: float = DEFAULT_HOLD, group: int = 0) -> 
     """Cut a tick record into babble steps and pair each with the trackers seen at its start."""
     bounds = step_bounds(log, hold)
     seen: dict[tuple[int, int], int] = {
-        (k, tr): i for i, (k, tr) in enumerate(zip(log.obs_tick.tolist(), log.obs_tracker.tolist(), strict=True))
+        (k, tr): i
+        for i, (k, tr) in enumerate(
+            zip(log.obs_tick.tolist(), log.obs_tracker.tolist(), strict=True)
+        )
     }
     at_tick: dict[int, list[int]] = {}
     for i, k in enumerate(log.obs_tick.tolist()):

@@ -5,7 +5,7 @@ of the tracker's snapshot circle: ``grounding.action_data.LOC_SOURCE``):
 
 1. epsilon by a Parzen window: a Gaussian kernel density (``scipy.stats.gaussian_kde``, Scott's
    bandwidth) over delta, or ||delta|| for loc; epsilon is the first local minimum of the density
-   above zero (for ``down``: the first below zero, as a distance from it), else one standard
+   above zero (up to the 99.5th percentile: the sparse extreme tail only makes spurious bumps) (for ``down``: the first below zero, as a distance from it), else one standard
    deviation from the mean (mean + sd of delta, of -delta, or of ||delta||). ``Threshold.rule``
    says which was used.
 2. Descriptions D = <j, b, q_b>: angle and dist ``up`` and ``down``; loc ``dir[head]`` (the object
@@ -45,6 +45,8 @@ BEHAVIOURS: tuple[tuple[str, Behaviour], ...] = (
     ("loc", Behaviour.DIR),
 )
 """The descriptions tried: each scalar up and down, loc(tau) dir[head(rho)]."""
+TAIL_QUANTILE = 0.995
+"""The density is searched for its minimum up to this quantile of the values."""
 DIRECTION = "head"
 """f_k of dir[f_k]: the robot's heading."""
 
@@ -152,8 +154,9 @@ def parzen_threshold(
 ) -> Threshold:
     """epsilon for ``values`` (delta, -delta or ||delta||: larger means more of the behaviour).
 
-    The density of ``values`` by a Gaussian Parzen window; epsilon is its first local minimum
-    above zero, else mean + sd of ``values``.
+    The density of ``values`` by a Gaussian Parzen window (Scott's bandwidth); epsilon is its
+    first local minimum above zero (read on a grid from 0 to the 99.5th percentile of ``values``),
+    else mean + sd of ``values``.
 
     >>> rng = np.random.default_rng(0)
     >>> v = np.concatenate((rng.normal(0, 1, 500), rng.normal(20, 2, 300)))
@@ -169,7 +172,9 @@ def parzen_threshold(
             f"of delta, actual samples: {len(values)}"
         )
     kde = gaussian_kde(values)
-    top = float(values.max())
+    # The extreme tail (the last half percent) holds a few scattered points whose bumps would
+    # make spurious minima: the density is read up to its 99.5th percentile.
+    top = float(np.quantile(values, TAIL_QUANTILE))
     fallback = float(values.mean() + values.std())
     if top <= 0:
         return Threshold(percept, behaviour, max(fallback, 0.0), "mean+sd", len(values))
@@ -211,9 +216,7 @@ def label(steps: Steps, description: Description) -> np.ndarray:
             cosine = np.einsum("ij,ij->i", delta, heading_vectors(steps)) / np.where(
                 norm > 0, norm, 1.0
             )
-            out = (norm > description.epsilon) & (
-                cosine > 1.0 - (description.epsilon_prime or 0.0)
-            )
+            out = (norm > description.epsilon) & (cosine > 1.0 - (description.epsilon_prime or 0.0))
     return np.asarray(out & np.isfinite(delta if delta.ndim == 1 else delta[:, 0]), dtype=bool)
 
 

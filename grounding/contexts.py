@@ -97,49 +97,62 @@ def figures(selected: np.ndarray, stays: np.ndarray, labels: np.ndarray) -> Figu
     return Figures(hits / n, hits / positives, int((selected & stays).sum()) / n, n)
 
 
-def _candidates(
-    z0: Mapping[str, np.ndarray],
-    z1: Mapping[str, np.ndarray],
-    u: np.ndarray,
-    config: SearchConfig,
-) -> tuple[list[Constraint], np.ndarray, np.ndarray, list[bool]]:
-    """Every candidate constraint with its masks at z_t (or u_t) and at z_{t+1}."""
-    constraints: list[Constraint] = []
-    now: list[np.ndarray] = []
-    later: list[np.ndarray] = []
-    motor: list[bool] = []
-    n = len(u)
-    with np.errstate(invalid="ignore"):
-        for name, values in z0.items():
-            grid = config.grids.get(name)
-            if grid is None:
-                finite = values[np.isfinite(values)]
-                grid = np.unique(np.quantile(finite, np.linspace(0.02, 0.98, 49))) if len(finite) else np.zeros(0)
-            nxt = z1[name]
-            for op in ("<=", ">="):
-                for c in grid:
-                    constraints.append(Constraint(name, op, float(c)))  # type: ignore[arg-type]
-                    if op == "<=":
-                        now.append(values <= c)
-                        later.append(nxt <= c)
-                    else:
-                        now.append(values >= c)
-                        later.append(nxt >= c)
-                    motor.append(False)
-    for k, name in enumerate(MOTOR):
-        for c in np.unique(u[:, k]):
-            for op in ("<=", ">="):
-                constraints.append(Constraint(name, op, float(c)))  # type: ignore[arg-type]
-                now.append(u[:, k] <= c if op == "<=" else u[:, k] >= c)
-                later.append(np.ones(n, dtype=bool))
-                motor.append(True)
-    shape = (len(constraints), n)
-    return (
-        constraints,
-        np.array(now, dtype=bool).reshape(shape),
-        np.array(later, dtype=bool).reshape(shape),
-        motor,
-    )
+class _Variable:
+    """One variable a constraint may bound: a context percept (values at z_t and z_{t+1}) or a
+    motor component (its values at u_t; M does not enter repeatability)."""
+
+    def __init__(
+        self, name: str, now: np.ndarray, later: np.ndarray | None, grid: np.ndarray
+    ) -> None:
+        self.name = name
+        self.now = np.asarray(now, dtype=np.float64)
+        self.later = None if later is None else np.asarray(later, dtype=np.float64)
+        self.grid = np.asarray(grid, dtype=np.float64)
+
+    @property
+    def motor(self) -> bool:
+        return self.later is None
+
+    def masks(self, op: str, c: float) -> tuple[np.ndarray, np.ndarray]:
+        """(holds at z_t / u_t, holds at z_{t+1}) for ``name op c`` (NaN: does not hold)."""
+        with np.errstate(invalid="ignore"):
+            now = self.now <= c if op == "<=" else self.now >= c
+            if self.later is None:
+                return now, np.ones(len(now), dtype=bool)
+            later = self.later <= c if op == "<=" else self.later >= c
+        return now, later
+
+    def score(
+        self,
+        op: str,
+        base: np.ndarray,
+        stay: np.ndarray,
+        labels: np.ndarray,
+        positives: float,
+        min_support: int,
+    ) -> np.ndarray:
+        """U of ``base`` with ``name op c`` added, for every c of the grid (-1: too few samples).
+
+        Counting by sorted values: the samples a bound keeps are a prefix or suffix of them.
+        """
+        v = self.now[base]
+        ok = np.isfinite(v)
+        sign = 1.0 if op == "<=" else -1.0  # ">= c" is "-v <= -c"
+        key = np.sort(sign * v[ok])
+        hit_key = np.sort(sign * v[ok & labels[base]])
+        edges = sign * self.grid
+        count = np.searchsorted(key, edges, side="right").astype(np.float64)
+        hits = np.searchsorted(hit_key, edges, side="right").astype(np.float64)
+        if self.later is None:
+            kept = np.searchsorted(np.sort(sign * v[ok & stay[base]]), edges, side="right")
+        else:
+            w = self.later[base]
+            both = np.fmax(sign * v, sign * w)  # stays: holds at z_t and at z_{t+1}
+            both = both[stay[base] & ok & np.isfinite(w)]
+            kept = np.searchsorted(np.sort(both), edges, side="right")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u3 = (hits / count) * (hits / positives) * (kept / count)
+        return np.where(count >= min_support, np.cbrt(np.nan_to_num(u3, nan=0.0)), -1.0)
 
 
 def search_context(
@@ -161,70 +174,66 @@ def search_context(
     config = config or SearchConfig()
     labels = np.asarray(labels, dtype=bool)
     n = len(labels)
-    constraints, now, later, motor = _candidates(z0, z1, u, config)
-    chosen: dict[tuple[str, str], int] = {}
-    selected = np.ones(n, dtype=bool)
-    stays = np.ones(n, dtype=bool)
+    u = np.asarray(u, dtype=np.float64).reshape(-1, 2)
+    variables: list[_Variable] = []
+    for name, values in z0.items():
+        grid = config.grids.get(name)
+        if grid is None:
+            finite = values[np.isfinite(values)]
+            grid = (
+                np.unique(np.quantile(finite, np.linspace(0.02, 0.98, 49)))
+                if len(finite)
+                else np.zeros(0)
+            )
+        variables.append(_Variable(name, values, z1[name], grid))
+    for k, name in enumerate(MOTOR):
+        variables.append(_Variable(name, u[:, k], None, np.unique(u[:, k])))
+    by_name = {v.name: v for v in variables}
+    chosen: dict[tuple[str, str], float] = {}
+    positives = max(float(labels.sum()), 1.0)
+
+    def masks(leave_out: tuple[str, str] | None) -> tuple[np.ndarray, np.ndarray]:
+        sel = np.ones(n, dtype=bool)
+        stay = np.ones(n, dtype=bool)
+        for (name, op), c in chosen.items():
+            if (name, op) == leave_out:
+                continue
+            now, later = by_name[name].masks(op, c)
+            sel &= now
+            stay &= later
+        return sel, stay
+
+    selected, stays = masks(None)
     best = figures(selected, stays, labels)
     rounds: list[tuple[str, float]] = []
-    y = labels.astype(np.float64)
-    positives = max(float(y.sum()), 1.0)
-    while len(chosen) < config.max_constraints and len(constraints):
-        sel_base, stay_base = _without(chosen, now, later, motor, n, keep=None)
-        scores = np.full(len(constraints), -1.0)
-        # Score each candidate as it would stand in the context: replacing any bound of the
-        # same variable and direction.
-        for key in {(c.percept, c.op) for c in constraints}:
-            idx = np.array([i for i, c in enumerate(constraints) if (c.percept, c.op) == key])
-            if key in chosen:
-                base_sel, base_stay = _without(chosen, now, later, motor, n, keep=key)
-            else:
-                base_sel, base_stay = sel_base, stay_base
-            sel = base_sel[None, :] & now[idx]
-            count = sel.sum(axis=1)
-            hits = sel.astype(np.float64) @ y
-            stay = (sel & (base_stay[None, :] & later[idx])).sum(axis=1)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                u3 = (hits / count) * (hits / positives) * (stay / count)
-            u3 = np.where(count >= config.min_support, u3, -1.0)
-            scores[idx] = np.where(u3 >= 0, np.cbrt(np.maximum(u3, 0.0)), -1.0)
-        k = int(np.argmax(scores))
-        if scores[k] < best.utility + config.min_gain:
+    while len(chosen) < config.max_constraints and n:
+        top = (-1.0, None, 0.0)
+        for variable in variables:
+            for op in ("<=", ">="):
+                # A bound on a variable and direction already bounded replaces it.
+                base, stay = (
+                    masks((variable.name, op))
+                    if (variable.name, op) in chosen
+                    else (selected, stays)
+                )
+                scores = variable.score(op, base, stay, labels, positives, config.min_support)
+                if len(scores):
+                    i = int(np.argmax(scores))
+                    if scores[i] > top[0]:
+                        top = (float(scores[i]), (variable.name, op), float(variable.grid[i]))
+        score, key, value = top
+        if key is None or score < best.utility + config.min_gain:
             break
-        c = constraints[k]
-        chosen[(c.percept, c.op)] = k
-        selected, stays = _without(chosen, now, later, motor, n, keep=None)
+        chosen[key] = value
+        selected, stays = masks(None)
         best = figures(selected, stays, labels)
-        rounds.append((str(c), best.utility))
+        rounds.append((str(Constraint(key[0], key[1], value)), best.utility))  # type: ignore[arg-type]
+    constraints = [Constraint(name, op, c) for (name, op), c in chosen.items()]  # type: ignore[arg-type]
     context = tuple(
-        sorted(
-            (constraints[k] for k in chosen.values() if not motor[k]),
-            key=lambda c: (c.percept, c.op),
-        )
+        sorted((c for c in constraints if c.percept not in MOTOR), key=lambda c: (c.percept, c.op))
     )
-    motor_constraints = tuple(constraints[k] for k in chosen.values() if motor[k])
-    return SearchResult(Context(context), motor_constraints, best, selected, tuple(rounds))
-
-
-def _without(
-    chosen: Mapping[tuple[str, str], int],
-    now: np.ndarray,
-    later: np.ndarray,
-    motor: Sequence[bool],
-    n: int,
-    keep: tuple[str, str] | None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The selection (z_t in C, u_t in M) and the stays (z_{t+1} in C) of the chosen constraints,
-    leaving out the one on ``keep`` (a variable and direction about to be replaced)."""
-    sel = np.ones(n, dtype=bool)
-    stay = np.ones(n, dtype=bool)
-    for key, k in chosen.items():
-        if key == keep:
-            continue
-        sel &= now[k]
-        if not motor[k]:
-            stay &= later[k]
-    return sel, stay
+    motor = tuple(c for c in constraints if c.percept in MOTOR)
+    return SearchResult(Context(context), motor, best, selected, tuple(rounds))
 
 
 def motor_box(motor: Sequence[Constraint], commands: np.ndarray) -> np.ndarray:

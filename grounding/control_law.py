@@ -87,7 +87,9 @@ class ControlLawDriver:
         if not (math.isfinite(self.latency) and self.latency >= 0):
             raise ControlLawError(f"latency must be >= 0 s, actual value: {self.latency!r}")
 
-    def predicted(self, value: float | tuple[float, float], heading: float = 0.0) -> float | tuple[float, float]:
+    def predicted(
+        self, value: float | tuple[float, float], heading: float = 0.0
+    ) -> float | tuple[float, float]:
         """E[f_t]: the perceived value carried over the latency at the learned rate."""
         step = self.rate * self.latency
         if isinstance(value, tuple):

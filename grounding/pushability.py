@@ -44,9 +44,7 @@ def push_records(
             f"one key per sample is needed, actual lengths: {len(keys)} keys, {len(steps)} samples"
         )
     if action.description.behaviour is not Behaviour.DIR:
-        raise ValueError(
-            f"pushability needs the push action (dir), actual: {action.description}"
-        )
+        raise ValueError(f"pushability needs the push action (dir), actual: {action.description}")
     tried = in_context(steps, action.context) & uses_law(steps, action.control_law)
     moved = label(steps, action.description)
     counts: dict[Hashable, list[int]] = {}

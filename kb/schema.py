@@ -372,10 +372,10 @@ class PushabilityRow(Base):
 
     __tablename__ = "pushability"
     __table_args__ = (
+        CheckConstraint("(concept_id IS NULL) <> (label IS NULL)", name="ck_pushability_subject"),
         CheckConstraint(
-            "(concept_id IS NULL) <> (label IS NULL)", name="ck_pushability_subject"
+            "pushes >= 0 AND moved >= 0 AND moved <= pushes", name="ck_pushability_counts"
         ),
-        CheckConstraint("pushes >= 0 AND moved >= 0 AND moved <= pushes", name="ck_pushability_counts"),
         Index("ix_pushability_concept", "concept_id"),
         Index("ix_pushability_label", "label"),
     )

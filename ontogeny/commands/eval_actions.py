@@ -11,12 +11,14 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from kb.errors import UnknownNameError
 from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.experiments.actions import (
     FIGURE_5,
     TRIAL_SECONDS,
     default_workers,
     delta_samples,
+    learn_from_runs,
     run_actions_experiment,
     specs_for,
     store,
@@ -65,18 +67,35 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
     console.print(table)
     for d in result["dropped"]:
         console.print(f"not kept: {d['percept']} {d['behaviour']}: {d['reason']}")
-    found = Table(title=f"Found on every one of {len(result['seeds'])} seeds: {100 * result['stable_share']:.0f} %")
+    found = Table(
+        title=f"Found on every one of {len(result['seeds'])} seeds: {100 * result['stable_share']:.0f} %"
+    )
     found.add_column("expected action")
     found.add_column("share of seeds")
     for name, share in result["expected"].items():
         found.add_row(name, f"{100 * share:.0f} %")
     console.print(found)
     push = Table(title=f"Pushability (keyed by {result['pushability_key']})")
-    for column in ("kind", "pushable (truth)", "pushes", "moved share"):
+    for column in (
+        "kind",
+        "pushable (truth)",
+        "pushes",
+        "moved share (perceived)",
+        "truly moved > eps",
+    ):
         push.add_column(column)
+
+    def pct(value: float | None) -> str:
+        return "-" if value is None else f"{100 * value:.0f} %"
+
     for row in result["pushability"]:
-        share = "-" if row["moved_share"] is None else f"{100 * row['moved_share']:.0f} %"
-        push.add_row(row["label"], "yes" if row["pushable_truth"] else "no", str(row["pushes"]), share)
+        push.add_row(
+            row["label"],
+            "yes" if row["pushable_truth"] else "no",
+            str(row["pushes"]),
+            pct(row["moved_share"]),
+            pct(row.get("true_moved_share")),
+        )
     console.print(push)
     console.print(
         f"{result['simulated_minutes']:g} simulated minutes per seed in {result['trials_per_seed']} "
@@ -86,25 +105,78 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
     )
 
 
+def _run_ids(text: str) -> list[int]:
+    try:
+        ids = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise OptionError(
+            f"--runs must be run ids separated by commas (e.g. 1,2), actual value: {text!r}"
+        ) from None
+    if not ids or any(i < 1 for i in ids):
+        raise OptionError(f"--runs must name at least one run id >= 1, actual value: {text!r}")
+    return ids
+
+
+def _from_runs(text: str, db: str, as_json: bool) -> None:
+    ids = _run_ids(text)
+    with KnowledgeBase.open(db, create=False) as kb:
+        known = {run.id for run in kb.runs()}
+        missing = [i for i in ids if i not in known]
+        if missing:
+            raise UnknownNameError(
+                f"no run {missing[0]} in the knowledge base at {db} (runs: "
+                f"{', '.join(map(str, sorted(known))) or 'none'})"
+            )
+        result = learn_from_runs(kb, ids)
+    if as_json:
+        typer.echo(json.dumps(result))
+        return
+    console = Console()
+    console.print(
+        f"{len(result['actions'])} actions from runs {text} ({result['samples']} samples of "
+        f"{result['steps']} babble steps, loc(tau) = {result['loc_source']}, "
+        f"{result['learn_s']:.2f} s) -> {db}"
+    )
+    for a in result["actions"]:
+        console.print(f"{a['text']}\nU = {a['utility']:.3f}\n")
+    for d in result["dropped"]:
+        console.print(f"not kept: {d['percept']} {d['behaviour']}: {d['reason']}")
+
+
 def register(eval_app: typer.Typer) -> None:
     """Add ``actions`` to the ``eval`` group."""
 
     @eval_app.command("actions")
     def actions(
-        seeds: Annotated[int, typer.Option(help="How many seeds (first-seed, first-seed + 1, ...).")] = 5,
+        seeds: Annotated[
+            int, typer.Option(help="How many seeds (first-seed, first-seed + 1, ...).")
+        ] = 5,
         first_seed: Annotated[int, typer.Option(help="The first seed.")] = 0,
-        minutes: Annotated[float, typer.Option(help="Simulated minutes of babbling per seed.")] = 30.0,
+        minutes: Annotated[
+            float, typer.Option(help="Simulated minutes of babbling per seed.")
+        ] = 30.0,
         trial_seconds: Annotated[
             float, typer.Option(help="Simulated seconds per trial (one configuration).")
         ] = TRIAL_SECONDS,
         workers: Annotated[
-            int | None, typer.Option(help="Worker processes [default: the usable cores, at most 2].")
+            int | None,
+            typer.Option(help="Worker processes [default: the usable cores, at most 2]."),
         ] = None,
         db: DbOption = DEFAULT_URL,
         out: OutOption = Path("out"),
         as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+        runs: Annotated[
+            str | None,
+            typer.Option(
+                help="Learn from these stored runs of --db instead (ids, comma-separated: "
+                "runs recorded by 'ontogeny learn')."
+            ),
+        ] = None,
     ) -> None:
         """Babble in many configurations, learn actions per seed, print them beside Figure 5."""
+        if runs is not None:
+            _from_runs(runs, db, as_json)
+            return
         if not 1 <= seeds <= MAX_SEEDS:
             raise OptionError(f"--seeds must be from 1 to {MAX_SEEDS}, actual value: {seeds}")
         check_seed(first_seed, "--first-seed")
@@ -124,15 +196,18 @@ def register(eval_app: typer.Typer) -> None:
         n_workers = workers or default_workers()
         seed_list = list(range(first_seed, first_seed + seeds))
         total = sum(len(specs_for(s, minutes, trial_seconds, 0.0)) for s in seed_list)
-        with KnowledgeBase.open(db) as kb, Progress(
-            TextColumn("babbling trials"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeRemainingColumn(),
-            console=Console(stderr=True),
-            transient=True,
-            disable=as_json,
-        ) as progress:
+        with (
+            KnowledgeBase.open(db) as kb,
+            Progress(
+                TextColumn("babbling trials"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+                transient=True,
+                disable=as_json,
+            ) as progress,
+        ):
             task = progress.add_task("trials", total=total)
             results, wall = run_actions_experiment(
                 seed_list,
@@ -142,7 +217,11 @@ def register(eval_app: typer.Typer) -> None:
                 on_trial=lambda _r: progress.advance(task),
             )
             result = summary(
-                results, minutes=minutes, trial_seconds=trial_seconds, workers=n_workers, wall_s=wall
+                results,
+                minutes=minutes,
+                trial_seconds=trial_seconds,
+                workers=n_workers,
+                wall_s=wall,
             )
             params = {"minutes": minutes, "trial_seconds": trial_seconds, "seeds": seed_list}
             result["kb"] = [store(kb, r, params) for r in results]

@@ -23,8 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from grounding.action_data import Steps, steps_from_log
-from grounding.actions import ActionLearning, LearnedAction, LearningConfig, learn_actions
+from grounding.action_data import Steps, steps_from_log, steps_from_logs, tick_log_from_kb
+from grounding.actions import (
+    ActionLearning,
+    LearnedAction,
+    LearningConfig,
+    in_context,
+    learn_actions,
+    uses_law,
+)
 from grounding.pushability import push_records
 from kb.ontology import Behaviour, Run
 from kb.pushability import Pushability
@@ -35,6 +42,7 @@ from ontogeny.experiments.action_trials import (
     TrialSpec,
     run_trial,
 )
+from sim.sensors import TICK
 
 TRIAL_SECONDS = 8.0
 """Simulated seconds per trial (1 s looking, 1 s seeing the object, then 6 babble steps)."""
@@ -99,7 +107,9 @@ def _turns_only(sign: float) -> Callable[[LearnedAction], bool]:
 def _dist_down(learned: LearnedAction) -> bool:
     law = learned.action.control_law
     low = _bound(learned, "dist", ">=")
-    return law.drive > 0 and law.turn == 0.0 and low is not None and low > 0.2 and _admits_90(learned)
+    return (
+        law.drive > 0 and law.turn == 0.0 and low is not None and low > 0.2 and _admits_90(learned)
+    )
 
 
 def _dist_up(learned: LearnedAction) -> bool:
@@ -122,9 +132,19 @@ def _push(learned: LearnedAction) -> bool:
 EXPECTED: tuple[tuple[str, str, Behaviour, Callable[[LearnedAction], bool]], ...] = (
     ("I: angle up by turning -0.4", "angle", Behaviour.UP, _turns_only(-1.0)),
     ("mirror of I: angle down by turning +0.4", "angle", Behaviour.DOWN, _turns_only(1.0)),
-    ("II: dist down by driving +0.2 (dist >= c > 0.2, angle window admits 90)", "dist", Behaviour.DOWN, _dist_down),
+    (
+        "II: dist down by driving +0.2 (dist >= c > 0.2, angle window admits 90)",
+        "dist",
+        Behaviour.DOWN,
+        _dist_down,
+    ),
     ("mirror of II: dist up by driving -0.2", "dist", Behaviour.UP, _dist_up),
-    ("III: loc dir[head] by driving +0.2 (dist <= c in [0.2, 0.3], angle window admits 90)", "loc", Behaviour.DIR, _push),
+    (
+        "III: loc dir[head] by driving +0.2 (dist <= c in [0.2, 0.3], angle window admits 90)",
+        "loc",
+        Behaviour.DIR,
+        _push,
+    ),
 )
 """The five actions every seed should find: name, percept, behaviour, and the test of its law
 and context (the signs of Figure 5, and the paper's context bounds where it gives them)."""
@@ -150,7 +170,8 @@ def action_json(learned: LearnedAction) -> dict[str, Any]:
         "epsilon_rule": learned.threshold.rule,
         "epsilon_prime": d.epsilon_prime,
         "context": [
-            {"percept": c.percept, "relation": c.op, "value": c.value} for c in a.context.constraints
+            {"percept": c.percept, "relation": c.op, "value": c.value}
+            for c in a.context.constraints
         ],
         "motor_constraints": list(learned.motor),
         "control": {"drive": a.control_law.drive, "turn": a.control_law.turn},
@@ -180,9 +201,13 @@ class SeedResult:
     found: dict[str, bool] = field(default_factory=dict)
     learn_s: float = 0.0
     """Seconds from the tick records to the actions and push records (one core)."""
+    true_moves: dict[str, list[int]] = field(default_factory=dict)
+    """Per kind, [pushes, truly moved] (truth; see ``_true_moves``)."""
 
 
-def specs_for(seed: int, minutes: float, trial_seconds: float, heavy_share: float) -> list[TrialSpec]:
+def specs_for(
+    seed: int, minutes: float, trial_seconds: float, heavy_share: float
+) -> list[TrialSpec]:
     """The trials of one seed: ``minutes`` of babbling in trials of ``trial_seconds``."""
     n = max(1, round(minutes * 60.0 / trial_seconds))
     return [TrialSpec(seed, i, trial_seconds, heavy_share) for i in range(n)]
@@ -219,7 +244,9 @@ def learn_seed(
     ``learn_s`` times all of it after collection: cutting the steps, learning, pushability.
     """
     clock = time.perf_counter()
-    parts = [steps_from_log(r.log, (config or LearningConfig()).hold, i) for i, r in enumerate(results)]
+    parts = [
+        steps_from_log(r.log, (config or LearningConfig()).hold, i) for i, r in enumerate(results)
+    ]
     steps = Steps.concat(parts)
     kinds: list[str | None] = []
     for group, tracker in zip(steps.group.tolist(), steps.tracker.tolist(), strict=True):
@@ -227,10 +254,11 @@ def learn_seed(
         kinds.append(None if kind == "none" else kind)
     learning = learn_actions(steps, config)
     push = learning.find("loc", Behaviour.DIR)
-    records = (
-        push_records(steps, push.action, kinds, source="truth") if push is not None else ()
-    )
+    records = push_records(steps, push.action, kinds, source="truth") if push is not None else ()
     learn_s = time.perf_counter() - clock
+    truth = (
+        _true_moves(steps, push, results, config or LearningConfig()) if push is not None else {}
+    )
     return SeedResult(
         seed,
         learning,
@@ -242,23 +270,53 @@ def learn_seed(
         sum(r.cpu_s for r in results),
         expected_found(learning),
         learn_s,
+        truth,
     )
+
+
+def _true_moves(
+    steps: Steps, push: LearnedAction, results: Sequence[TrialResult], config: LearningConfig
+) -> dict[str, list[int]]:
+    """Per kind, [pushes, truly moved]: the object's true centroid moved more than epsilon over
+    the step (evaluation only: it reads the simulator's truth), beside what the robot perceived."""
+    tried = in_context(steps, push.action.context) & uses_law(steps, push.action.control_law)
+    ticks = round(config.hold / TICK)
+    out: dict[str, list[int]] = {}
+    for i in np.flatnonzero(tried).tolist():
+        trial = results[int(steps.group[i])]
+        k0 = int(round(steps.t0[i] / TICK))
+        xy = trial.object_xy
+        if k0 + ticks >= len(xy):
+            continue
+        moved = float(np.hypot(*(xy[k0 + ticks] - xy[k0]))) > push.action.description.epsilon
+        total = out.setdefault(trial.kind, [0, 0])
+        total[0] += 1
+        total[1] += int(moved)
+    return out
 
 
 def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     """The push records of every seed, summed per kind, with whether the kind is pushable."""
     totals: dict[str, list[int]] = {}
+    true: dict[str, list[int]] = {}
     for result in seeds:
         for record in result.pushability:
             total = totals.setdefault(str(record.subject), [0, 0])
             total[0] += record.pushes
             total[1] += record.moved
+        for kind, (n, m) in result.true_moves.items():
+            total = true.setdefault(kind, [0, 0])
+            total[0] += n
+            total[1] += m
     return [
         {
             "label": label,
             "pushes": pushes,
             "moved": moved,
             "moved_share": round(moved / pushes, 4) if pushes else None,
+            "true_moved_share": round(true[label][1] / true[label][0], 4)
+            if true.get(label, [0])[0]
+            else None,
             "pushable_truth": label not in HEAVY_KINDS,
         }
         for label, (pushes, moved) in sorted(totals.items())
@@ -283,7 +341,12 @@ def store(kb: Any, result: SeedResult, params: dict[str, Any]) -> dict[str, Any]
 
 
 def summary(
-    seeds: Sequence[SeedResult], *, minutes: float, trial_seconds: float, workers: int, wall_s: float
+    seeds: Sequence[SeedResult],
+    *,
+    minutes: float,
+    trial_seconds: float,
+    workers: int,
+    wall_s: float,
 ) -> dict[str, Any]:
     """The experiment's ``--json`` object."""
     first = seeds[0]
@@ -383,4 +446,38 @@ def delta_samples(result: SeedResult) -> dict[str, np.ndarray]:
         "angle": steps.delta("angle"),
         "dist": steps.delta("dist"),
         "loc": np.linalg.norm(steps.delta("loc"), axis=1),
+    }
+
+
+def learn_from_runs(
+    kb: Any, run_ids: Sequence[int], config: LearningConfig | None = None
+) -> dict[str, Any]:
+    """Learn actions from stored runs of the knowledge base alone (their percept series, snapshot
+    centres and frames' commands), store them, and return the ``--json`` object.
+
+    Raises:
+        ActionDataError: a run has no frames (no motor commands).
+        ActionLearningError: no babble step of any run began with a tracked object.
+    """
+    config = config or LearningConfig()
+    clock = time.perf_counter()
+    logs = [tick_log_from_kb(kb, run) for run in run_ids]
+    steps = steps_from_logs(logs, config.hold)
+    learning = learn_actions(steps, config)
+    learn_s = time.perf_counter() - clock
+    ids = kb.assert_actions([a.action for a in learning.actions], run_id=run_ids[0])
+    return {
+        "runs": list(run_ids),
+        "actions": [action_json(a) for a in learning.actions],
+        "action_ids": list(ids),
+        "dropped": [
+            {"percept": d.percept, "behaviour": str(d.behaviour), "reason": d.reason}
+            for d in learning.dropped
+        ],
+        "samples": learning.samples,
+        "steps": learning.steps,
+        "learn_s": round(learn_s, 3),
+        "loc_source": learning.loc_source,
+        "pushability": [],
+        "pushability_note": "needs concepts (issue 9) to key the push records of stored runs",
     }

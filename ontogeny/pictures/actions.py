@@ -14,7 +14,11 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-UNITS = {"angle": "delta angle (beam-index degrees)", "dist": "delta dist (m)", "loc": "||delta loc(tau)|| (m)"}
+UNITS = {
+    "angle": "delta angle (beam-index degrees)",
+    "dist": "delta dist (m)",
+    "loc": "||delta loc(tau)|| (m)",
+}
 UP_COLOUR = "#d62728"
 DOWN_COLOUR = "#1f77b4"
 

@@ -40,7 +40,14 @@ def test_models_configure_and_print() -> None:
     configure_mappers()
     assert set(TABLES) == set(Base.metadata.tables)
     assert repr(RunRow(id=1, source="push", seed=2)) == "RunRow(id=1, source='push', seed=2)"
-    assert set(VIEWS) == {"v_trackers", "v_percepts", "v_concepts", "v_actions", "v_plan_trace"}
+    assert set(VIEWS) == {
+        "v_trackers",
+        "v_percepts",
+        "v_concepts",
+        "v_actions",
+        "v_pushability",
+        "v_plan_trace",
+    }
     assert set(view_ddl("postgresql")) == set(VIEWS)
 
 

@@ -1,0 +1,118 @@
+"""``ontogeny eval actions``: the experiment end to end on a small budget, and its bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from grounding.loop import Hold
+from kb.store import KnowledgeBase
+from ontogeny.cli import main
+from ontogeny.experience import Experience
+from ontogeny.learning import learn_run
+from sim.sensors import STOP
+
+KEYS = {
+    "actions",
+    "seeds",
+    "stable_share",
+    "simulated_minutes",
+    "learn_s",
+    "collect_realtime_factor",
+    "pushability",
+}
+ACTION_KEYS = {
+    "percept",
+    "behaviour",
+    "epsilon",
+    "epsilon_prime",
+    "context",
+    "control",
+    "utility",
+    "precision",
+    "recall",
+    "repeatability",
+}
+
+
+@pytest.mark.slow
+def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+):
+    url = f"sqlite:///{tmp_path / 'kb.db'}"
+    code = main(
+        [
+            "eval",
+            "actions",
+            "--seeds",
+            "1",
+            "--minutes",
+            "4",
+            "--workers",
+            "1",
+            "--json",
+            "--db",
+            url,
+            "--out",
+            str(tmp_path / "out"),
+        ]  # fmt: skip
+    )
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= KEYS
+    assert result["seeds"] == [0]
+    assert result["simulated_minutes"] == pytest.approx(4.0, abs=0.2)
+    assert result["actions"] and all(set(a) >= ACTION_KEYS for a in result["actions"])
+    assert all({"drive", "turn"} == set(a["control"]) for a in result["actions"])
+    assert all(
+        {"percept", "relation", "value"} == set(c) for a in result["actions"] for c in a["context"]
+    )
+    by = {(a["percept"], a["behaviour"]): a for a in result["actions"]}
+    assert by[("angle", "up")]["control"] == {"drive": 0.0, "turn": -0.4}
+    assert by[("angle", "down")]["control"] == {"drive": 0.0, "turn": 0.4}
+    assert result["loc_source"] == "snapshot-centre"
+    assert Path(result["png"]).is_file()
+    with KnowledgeBase.open(url, create=False) as kb:
+        _, rows = kb.query("SELECT percept, behaviour, drive, turn FROM v_actions")
+        assert ("angle", "up", 0.0, -0.4) in rows
+        assert len(rows) == len(result["actions"])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--seeds", "0"], "--seeds must be from 1"),
+        (["--minutes", "-1"], "--minutes must be a positive number"),
+        (["--trial-seconds", "1"], "--trial-seconds must be from 3"),
+        (["--workers", "0"], "--workers must be a positive number"),
+        (["--runs", "x,2"], "--runs must be run ids separated by commas"),
+    ],
+)
+def test_bad_options_are_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+):
+    code = main(["eval", "actions", "--db", f"sqlite:///{tmp_path / 'kb.db'}", *args])
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_learning_from_stored_runs_says_why_when_there_is_nothing_to_learn(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+):
+    url = f"sqlite:///{tmp_path / 'kb.db'}"
+    with KnowledgeBase.open(url) as kb:
+        still = learn_run(kb, Experience.in_world("empty-room", seed=0, driver=Hold(STOP)), 3.0)
+        pushed = learn_run(kb, Experience.in_world("push", seed=1), 12.0)
+    # A run with no object: no babble step began with a tracked object.
+    assert main(["eval", "actions", "--db", url, "--runs", str(still["run"])]) == 2
+    assert "no babble step began with a tracked object" in capsys.readouterr().err
+    # A run with a few steps on the bin: learned from the KB alone; too little to keep an action,
+    # and each description says why.
+    assert main(["eval", "actions", "--db", url, "--runs", str(pushed["run"]), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["samples"] > 0 and result["loc_source"] == "snapshot-centre"
+    assert result["dropped"] and all(d["reason"] for d in result["dropped"])
+    assert main(["eval", "actions", "--db", url, "--runs", "99"]) == 2
+    assert "no run 99 in the knowledge base" in capsys.readouterr().err
