@@ -206,7 +206,11 @@ def search_context(
     selected, stays = masks(None)
     best = figures(selected, stays, labels)
     rounds: list[tuple[str, float]] = []
-    while len(chosen) < config.max_constraints and n:
+    # A round may replace a bound instead of adding one; U rises every round, but a zero or
+    # negative min_gain could replace for ever: the rounds are capped too.
+    for _ in range(4 * config.max_constraints if n else 0):
+        if len(chosen) >= config.max_constraints:
+            break
         top = (-1.0, None, 0.0)
         for variable in variables:
             for op in ("<=", ">="):
@@ -222,7 +226,7 @@ def search_context(
                     if scores[i] > top[0]:
                         top = (float(scores[i]), (variable.name, op), float(variable.grid[i]))
         score, key, value = top
-        if key is None or score < best.utility + config.min_gain:
+        if key is None or score < best.utility + config.min_gain or score <= best.utility:
             break
         chosen[key] = value
         selected, stays = masks(None)

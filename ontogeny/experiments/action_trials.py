@@ -53,9 +53,9 @@ HEAVY_SHARE = 0.25
 ROOM = (6.0, 4.0)
 WALL_CLEARANCE = 0.9
 """m between the robot's start and every wall."""
-GAP = (0.05, 0.6)
+GAP = (0.05, 1.5)
 """m between the robot's disc and the object's bounding circle when it is placed."""
-TOUCH_SHARE = 0.6
+TOUCH_SHARE = 0.5
 """The share of trials in which the object is put against the robot's front (a gap below
 ``TOUCH_GAP``): pushing needs contact, which babbling alone reaches seldom."""
 TOUCH_GAP = 0.03
