@@ -11,5 +11,17 @@ class ScenarioError(SimError):
     """Raised when a scenario file or definition is invalid; names the file, the key and the rule."""
 
 
+class ObjectKindError(SimError):
+    """Raised when an object kind breaks a rule (a mass that is not positive, a polygon that is not
+    convex and counter-clockwise); ``field`` names the part (``mass``, ``polygons[1]``; empty for
+    the kind as a whole) and ``rule`` says what is wrong with which value."""
+
+    def __init__(self, name: str, field: str, rule: str) -> None:
+        self.name = name
+        self.field = field
+        self.rule = rule
+        super().__init__(f"{name}: {field} {rule}" if field else f"{name}: {rule}")
+
+
 class LogFormatError(SimError):
     """Raised when a recorded log has a line that does not parse; names the file and line number."""

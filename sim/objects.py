@@ -13,9 +13,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from numbers import Real
+from typing import Any
 
 import pymunk
 
+from sim.errors import ObjectKindError
 from sim.robot import DRIVE_FORCE
 from sim.sensors import Pose
 
@@ -39,12 +42,112 @@ def _polygon_area_centroid(points: tuple[Point, ...]) -> tuple[float, float, flo
     return abs(area), cx / (6.0 * area), cy / (6.0 * area)
 
 
+def _finite(value: Any) -> bool:
+    return isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _polygon_rule(points: tuple[Point, ...]) -> str | None:
+    """What is wrong with ``points`` as a convex, counter-clockwise polygon, or None."""
+    n = len(points)
+    if n < 3:
+        return f"must have at least 3 vertices, actual value: {points!r}"
+    for i, p in enumerate(points):
+        if not (isinstance(p, (tuple, list)) and len(p) == 2 and all(_finite(v) for v in p)):
+            return f"vertex {i} must be (x, y), two finite numbers, actual value: {p!r}"
+    for i in range(n):
+        if points[i - 1] == points[i]:
+            return f"repeats vertex {(i - 1) % n} at vertex {i}, {tuple(points[i])!r}"
+    ring = zip(points, points[1:] + points[:1], strict=True)
+    signed = sum(x1 * y2 - x2 * y1 for (x1, y1), (x2, y2) in ring)
+    scale = max(math.dist(a, b) for a in points for b in points)
+    turns: list[float] = []
+    winding = 0.0
+    for i in range(n):
+        (x0, y0), (x1, y1), (x2, y2) = points[i - 1], points[i], points[(i + 1) % n]
+        ax, ay, bx, by = x1 - x0, y1 - y0, x2 - x1, y2 - y1
+        cross = ax * by - ay * bx
+        # Collinear to within a micrometre over the polygon's size: pymunk would drop the vertex.
+        turns.append(0.0 if abs(cross) <= 1e-6 * scale * math.hypot(bx, by) else cross)
+        winding += math.atan2(cross, ax * bx + ay * by)
+    at = next((i for i, c in enumerate(turns) if c == 0.0), None)
+    if at is not None:
+        return (
+            f"has three vertices in a line at vertex {at}, {tuple(points[at])!r}: drop it "
+            f"(a convex polygon turns at every vertex)"
+        )
+    left = [i for i, c in enumerate(turns) if c > 0]
+    right = [i for i, c in enumerate(turns) if c < 0]
+    if signed < 0 and not left:
+        return (
+            "is clockwise: list its vertices counter-clockwise (the same vertices in reverse "
+            f"order), actual value: {points!r}"
+        )
+    if left and right:
+        bad = right if signed > 0 else left
+        k = bad[0]
+        return (
+            f"is not convex: it turns the wrong way at vertex {k}, {tuple(points[k])!r}; split "
+            f"it into convex polygons, counter-clockwise (an L is two boxes)"
+        )
+    if abs(winding) > 3 * math.pi:
+        return (
+            f"winds round {round(abs(winding) / (2 * math.pi))} times (a star): a convex "
+            f"polygon winds round once, actual value: {points!r}"
+        )
+    return None
+
+
+def check_kind(kind: ObjectKind) -> None:
+    """Check the rules every kind keeps, the catalogue's and a scenario's alike.
+
+    A kind has a non-empty name, a finite positive mass and floor friction, at least one part;
+    each polygon at least three vertices of finite coordinates, convex (turning at every
+    vertex, winding round once) and counter-clockwise; each circle a finite centre and a
+    positive radius.
+
+    Raises:
+        ObjectKindError: the first rule broken, naming the field and the value.
+    """
+    name = kind.name
+    if not isinstance(name, str) or not name.strip():
+        raise ObjectKindError(repr(name), "name", "must be a non-empty string")
+    for key in ("mass", "floor_mu"):
+        value = getattr(kind, key)
+        if not _finite(value):
+            raise ObjectKindError(name, key, f"must be a finite number, actual value: {value!r}")
+        if value <= 0:
+            raise ObjectKindError(name, key, f"must be positive, actual value: {value!r}")
+    if not kind.polygons and not kind.circles:
+        raise ObjectKindError(name, "", "a kind needs at least one polygon or circle")
+    for i, poly in enumerate(kind.polygons):
+        rule = _polygon_rule(tuple(tuple(p) if isinstance(p, list) else p for p in poly))
+        if rule is not None:
+            raise ObjectKindError(name, f"polygons[{i}]", rule)
+    for i, circle in enumerate(kind.circles):
+        if not (
+            isinstance(circle, (tuple, list))
+            and len(circle) == 3
+            and all(_finite(v) for v in circle)
+        ):
+            raise ObjectKindError(
+                name,
+                f"circles[{i}]",
+                f"must be (cx, cy, r), three finite numbers, actual value: {circle!r}",
+            )
+        if circle[2] <= 0:
+            raise ObjectKindError(
+                name, f"circles[{i}]", f"radius must be positive, actual value: {circle[2]!r}"
+            )
+
+
 @dataclass(frozen=True)
 class ObjectKind:
     """A kind of object: its cross-section at laser height, mass and floor friction.
 
-    Polygons must be convex and counter-clockwise (an L is two boxes). The parts are shifted on
-    construction so that their common centroid is the origin: an object's pose is its centroid's.
+    Polygons must be convex and counter-clockwise (an L is two boxes); parts may touch but should
+    not overlap (an overlap's area would count twice). The parts are shifted on construction so
+    that their common centroid is the origin: an object's pose is its centroid's. Every rule
+    (``check_kind``) is checked on construction.
 
     Args:
         name: the catalogue name (``recycle-bin``).
@@ -53,6 +156,9 @@ class ObjectKind:
         floor_mu: Coulomb friction coefficient against the floor.
         polygons: convex polygons, each a tuple of (x, y) vertices, m, object frame.
         circles: circles, each ``(cx, cy, r)``, m, object frame.
+
+    Raises:
+        ObjectKindError: a rule broken (a ``ValueError``), naming the field and the value.
     """
 
     name: str
@@ -64,10 +170,7 @@ class ObjectKind:
     areas: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.mass <= 0:
-            raise ValueError(f"{self.name}: mass must be positive, actual value: {self.mass}")
-        if not self.polygons and not self.circles:
-            raise ValueError(f"{self.name}: a kind needs at least one polygon or circle")
+        check_kind(self)
         parts = [_polygon_area_centroid(tuple(p)) for p in self.polygons]
         parts += [(math.pi * r * r, cx, cy) for cx, cy, r in self.circles]
         total = sum(a for a, _, _ in parts)

@@ -21,7 +21,16 @@ A scenario is a TOML file (``sim/scenarios/<name>.toml`` for the built-in ones):
     depth = 0.6
     theta = 0.0
 
-    [[objects]]                 # kinds from sim.objects.CATALOGUE
+    [[kinds]]                   # object kinds of the scenario's own (optional), beside the catalogue's
+    name = "cart"               # a new name: not one of sim.objects.CATALOGUE's
+    description = "a trolley"   # optional
+    mass = 8.0                  # kg, positive
+    floor_mu = 0.3              # Coulomb friction against the floor, positive: pushable when
+                                # floor_mu * mass * 9.81 N is below the robot's drive force
+    polygons = [[[0.0, 0.0], [0.6, 0.0], [0.6, 0.4], [0.0, 0.4]]]  # convex, counter-clockwise
+    circles = [[0.7, 0.2, 0.05]]                                   # [cx, cy, r]
+
+    [[objects]]                 # kinds from sim.objects.CATALOGUE, or the file's [[kinds]]
     name = "bin"                # optional: defaults to the kind (kind-2, kind-3 for repeats)
     kind = "recycle-bin"
     x = 2.5
@@ -34,8 +43,15 @@ A scenario is a TOML file (``sim/scenarios/<name>.toml`` for the built-in ones):
     action = "place"
     object = "bin"              # x, y, theta: where to; a place defaults to the declared pose
 
+A kind's polygons and circles are in the object's own frame, m (an L is two boxes: every
+polygon convex, its vertices counter-clockwise; parts may touch, and should not overlap); its
+parts are shifted so that their common centroid is the origin, so an object's x, y is its
+centroid's, as for the catalogue's kinds. A kind obeys the catalogue's rules
+(``sim.objects.check_kind``), and its name may not shadow a catalogue kind.
+
 Every rule broken is a ``ScenarioError`` naming the file, the key and the rule, e.g.
-``push.toml: objects[0].kind: unknown kind 'bn'; known kinds: box-long, ...``.
+``push.toml: objects[0].kind: unknown kind 'bn'; known kinds: box-long, ...`` or
+``cart.toml: kinds[0].polygons[0]: is clockwise: list its vertices counter-clockwise ...``.
 """
 
 from __future__ import annotations
@@ -43,17 +59,18 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
 import pymunk
 
-from sim.errors import ScenarioError
-from sim.objects import CATALOGUE
+from sim.errors import ObjectKindError, ScenarioError
+from sim.objects import CATALOGUE, ObjectKind
 from sim.robot import ROBOT_RADIUS
 from sim.sensors import Pose
 
@@ -119,7 +136,11 @@ class Event:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario (build one with ``load_scenario`` or ``scenario_from_dict``)."""
+    """A validated scenario (build one with ``load_scenario`` or ``scenario_from_dict``).
+
+    ``own_kinds`` are the file's ``[[kinds]]``; ``kinds`` (and ``kind(name)``) are every kind its
+    objects may be, the catalogue's and its own.
+    """
 
     name: str
     source: str
@@ -130,10 +151,32 @@ class Scenario:
     objects: tuple[ObjectSpec, ...] = ()
     events: tuple[Event, ...] = ()
     description: str = ""
+    own_kinds: tuple[ObjectKind, ...] = ()
     _by_name: dict[str, ObjectSpec] = field(default_factory=dict, repr=False, compare=False)
+    _kinds: Mapping[str, ObjectKind] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_by_name", {o.name: o for o in self.objects})
+        kinds = {**CATALOGUE, **{k.name: k for k in self.own_kinds}}
+        object.__setattr__(self, "_kinds", MappingProxyType(kinds))
+
+    @property
+    def kinds(self) -> Mapping[str, ObjectKind]:
+        """Every kind this scenario's objects may be, by name: the catalogue's and its own."""
+        return self._kinds
+
+    def kind(self, name: str) -> ObjectKind:
+        """The kind called ``name`` (the catalogue's, or one of the scenario's own).
+
+        Raises:
+            ScenarioError: no such kind in this scenario.
+        """
+        try:
+            return self._kinds[name]
+        except KeyError:
+            raise ScenarioError(
+                f"{self.source}: unknown kind {name!r}; known kinds: {', '.join(sorted(self._kinds))}"
+            ) from None
 
     @property
     def room(self) -> tuple[float, float]:
@@ -185,7 +228,10 @@ def overlaps_deeply(points: Sequence[pymunk.ContactPoint], tolerance: float) -> 
 class _Layout:
     """A scratch pymunk space for checking that the scene's shapes do not overlap."""
 
-    def __init__(self, width: float, height: float) -> None:
+    def __init__(
+        self, width: float, height: float, kinds: Mapping[str, ObjectKind] = CATALOGUE
+    ) -> None:
+        self.kinds = kinds
         self.space = pymunk.Space()
         self.labels: dict[pymunk.Shape, str] = {}
         self.bodies: dict[str, pymunk.Body] = {}
@@ -201,7 +247,7 @@ class _Layout:
 
     def shapes_at(self, kind: str, pose: Pose) -> tuple[pymunk.Body, tuple[pymunk.Shape, ...]]:
         """A kinematic body of ``kind`` at ``pose`` in the space (not yet labelled)."""
-        body, shapes = CATALOGUE[kind].build(pose, pymunk.Body.KINEMATIC)
+        body, shapes = self.kinds[kind].build(pose, pymunk.Body.KINEMATIC)
         self.space.add(body, *shapes)
         return body, shapes
 
@@ -304,7 +350,8 @@ class _Reader:
         )
 
 
-_TOP = ("description", "room", "robot", "furniture", "objects", "events")
+_TOP = ("description", "room", "robot", "kinds", "furniture", "objects", "events")
+_KIND = ("name", "description", "mass", "floor_mu", "polygons", "circles")
 _ROOM = ("width", "height")
 _ROBOT = ("x", "y", "theta")
 _FURNITURE = ("name", "x", "y", "width", "depth", "theta")
@@ -336,8 +383,10 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
     if "robot" not in data:
         raise r.error("robot", "is required (a table with x, y and theta)")
     robot = r.pose(r.table(data["robot"], "robot", _ROBOT), "robot")
+    own_kinds = _read_kinds(r, data)
+    kinds = {**CATALOGUE, **{k.name: k for k in own_kinds}}
 
-    layout = _Layout(width, height)
+    layout = _Layout(width, height, kinds)
     furniture: list[Furniture] = []
     for i, item in enumerate(r.array(data, "furniture")):
         where = f"furniture[{i}]"
@@ -363,10 +412,10 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         where = f"objects[{i}]"
         item = r.table(item, where, _OBJECT)
         kind = r.string(item, "kind", where)
-        if kind not in CATALOGUE:
+        if kind not in kinds:
             raise r.error(
                 f"{where}.kind",
-                f"unknown kind {kind!r}; known kinds: {', '.join(sorted(CATALOGUE))}",
+                f"unknown kind {kind!r}; known kinds: {', '.join(sorted(kinds))}",
             )
         default_name = kind
         n = 2
@@ -422,7 +471,69 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         tuple(objects),
         tuple(events[k] for k in order),
         description,
+        tuple(own_kinds),
     )
+
+
+def _read_kinds(r: _Reader, data: dict[str, Any]) -> list[ObjectKind]:
+    """The file's ``[[kinds]]``, each checked as the catalogue's kinds are (``check_kind``)."""
+    own: list[ObjectKind] = []
+    for i, item in enumerate(r.array(data, "kinds")):
+        where = f"kinds[{i}]"
+        item = r.table(item, where, _KIND)
+        name = r.string(item, "name", where)
+        if name in CATALOGUE:
+            raise r.error(
+                f"{where}.name",
+                f"{name!r} is a catalogue kind: a scenario's kind needs a name of its own",
+            )
+        if any(k.name == name for k in own):
+            raise r.error(f"{where}.name", f"duplicate kind name {name!r}")
+        description = item.get("description", "")
+        if not isinstance(description, str):
+            raise r.error(
+                f"{where}.description", f"must be a string, actual value: {description!r}"
+            )
+        mass = r.number(item, "mass", where)
+        floor_mu = r.number(item, "floor_mu", where)
+        polygons: list[tuple[Point, ...]] = []
+        parts = _list(r, item.get("polygons", []), f"{where}.polygons", "an array of polygons")
+        for k, poly in enumerate(parts):
+            key = f"{where}.polygons[{k}]"
+            vertices = _list(r, poly, key, "an array of [x, y]")
+            polygons.append(
+                tuple(_numbers(r, v, f"{key}[{j}]", "[x, y]") for j, v in enumerate(vertices))
+            )
+        parts = _list(r, item.get("circles", []), f"{where}.circles", "an array of [cx, cy, r]")
+        circles = tuple(
+            _numbers(r, circle, f"{where}.circles[{k}]", "[cx, cy, r]")
+            for k, circle in enumerate(parts)
+        )
+        try:
+            kind = ObjectKind(name, description, mass, floor_mu, tuple(polygons), circles)
+        except ObjectKindError as error:
+            raise r.error(f"{where}.{error.field}" if error.field else where, error.rule) from None
+        own.append(kind)
+    return own
+
+
+def _list(r: _Reader, value: Any, key: str, what: str) -> list[Any]:
+    if not isinstance(value, list):
+        raise r.error(key, f"must be {what}, actual value: {value!r}")
+    return value
+
+
+def _numbers(r: _Reader, value: Any, key: str, form: str) -> tuple[float, ...]:
+    """``value`` as a tuple of finite floats of ``form``'s length (``[x, y]``: two)."""
+    n = form.count(",") + 1
+    if (
+        not isinstance(value, list)
+        or len(value) != n
+        or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
+        or not all(math.isfinite(v) for v in value)
+    ):
+        raise r.error(key, f"must be {form}, {n} finite numbers, actual value: {value!r}")
+    return tuple(float(v) for v in value)
 
 
 def _check_robot(r: _Reader, layout: _Layout, robot: Pose, width: float, height: float) -> None:

@@ -24,7 +24,7 @@ import numpy as np
 import pymunk
 
 from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
-from sim.objects import CATALOGUE, ObjectKind
+from sim.objects import ObjectKind
 from sim.odometry import OdometryNoise, WheelOdometry, wrap_angle
 from sim.robot import Robot
 from sim.scenario import (
@@ -247,7 +247,7 @@ class World:
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
         self._things = {
-            o.name: _Thing(o.name, CATALOGUE[o.kind], o.pose, static) for o in sc.objects
+            o.name: _Thing(o.name, sc.kind(o.kind), o.pose, static) for o in sc.objects
         }
         for o in sc.objects:
             if o.present:

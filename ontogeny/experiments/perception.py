@@ -34,7 +34,7 @@ from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,6 +42,9 @@ from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from kb.errors import PerceptionError
 from kb.ontology import Tracker
 from sim.sensors import Pose, wrap_angle
+
+if TYPE_CHECKING:
+    from sim.objects import ObjectKind
 
 MIN_BEAMS = 3
 TELEPORT = 0.3
@@ -90,16 +93,19 @@ def _share(values: list[bool]) -> float:
 
 
 def object_ranges(
-    kind: str,
+    kind: str | ObjectKind,
     pose: tuple[float, float, float],
     robot: tuple[float, float, float],
     bearings: np.ndarray,
 ) -> np.ndarray:
-    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss)."""
+    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss).
+
+    ``kind`` is an ``ObjectKind`` (a scenario's, ``Scenario.kind(name)``) or a catalogue name.
+    """
     from sim.lidar import cast_rays
     from sim.objects import CATALOGUE
 
-    k = CATALOGUE[kind]
+    k = CATALOGUE[kind] if isinstance(kind, str) else kind
     frame = Pose(*pose)
     segments = []
     for poly in k.polygons:
@@ -133,10 +139,14 @@ class PerceptionScorer:
 
     Args:
         min_beams: an object counts as in view at a tick with at least this many beams on it.
+        kinds: the objects' kinds by name (``Scenario.kinds``); None: the catalogue's.
     """
 
-    def __init__(self, min_beams: int = MIN_BEAMS) -> None:
+    def __init__(
+        self, min_beams: int = MIN_BEAMS, kinds: Mapping[str, ObjectKind] | None = None
+    ) -> None:
         self.min_beams = min_beams
+        self.kinds = kinds
         self.ticks = 0
         self._initial: set[str] = set()  # objects there from the start: part of the static world
         self._at_rest: dict[str, tuple[float, float, float]] = {}  # ... and never moved: pose
@@ -240,7 +250,7 @@ class PerceptionScorer:
                 v = values[tracker]
                 self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
                 true_r = object_ranges(
-                    obj.kind,
+                    obj.kind if self.kinds is None else self.kinds[obj.kind],
                     tuple(obj.pose),
                     tuple(robot),
                     _bearings(len(beam_object), bearings)[list(beams)],
@@ -403,7 +413,9 @@ def run_perception(
         from grounding.occupancy import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
-    scorer = PerceptionScorer() if experience.world is not None else None
+    scorer = None
+    if experience.world is not None:
+        scorer = PerceptionScorer(kinds=experience.world.scenario.kinds)
     est = np.zeros((n + 1, 3))
     tru = np.zeros((n + 1, 3) if scorer is not None else (0, 3))
     odo = np.zeros((n + 1, 3))

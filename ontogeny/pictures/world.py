@@ -18,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, ObjectKind
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, wall_polygons
 from sim.sensors import LaserScan, Pose
@@ -55,15 +55,18 @@ def draw_room(ax: Axes, scenario: Scenario) -> None:
 
 def draw_object(
     ax: Axes,
-    kind: str,
+    kind: str | ObjectKind,
     pose: Pose,
     *,
     colour: str = _OBJECT_COLOURS[0],
     label: str | None = None,
     alpha: float = 0.8,
 ) -> None:
-    """One object of catalogue ``kind`` at ``pose``: its cross-section, filled, and a label."""
-    spec = CATALOGUE[kind]
+    """One object of ``kind`` at ``pose``: its cross-section, filled, and a label.
+
+    ``kind`` is an ``ObjectKind`` (a scenario's, ``Scenario.kind(name)``) or a catalogue name.
+    """
+    spec = CATALOGUE[kind] if isinstance(kind, str) else kind
     for poly in spec.polygons:
         ax.add_patch(
             Polygon(
@@ -142,7 +145,7 @@ def draw_world(
     Args:
         ax: where to draw.
         truth: the world's true state (``World.truth()``).
-        scenario: its room and furniture.
+        scenario: its room, furniture and kinds.
         scan: the last scan, drawn from the robot's true pose (optional).
         trail: float (k, 2) positions the robot went through, drawn as a line (optional).
     """
@@ -152,7 +155,7 @@ def draw_world(
     for i, obj in enumerate(truth.objects.values()):
         if obj.present:
             colour = _OBJECT_COLOURS[i % len(_OBJECT_COLOURS)]
-            draw_object(ax, obj.kind, obj.pose, colour=colour, label=obj.name)
+            draw_object(ax, scenario.kind(obj.kind), obj.pose, colour=colour, label=obj.name)
     if scan is not None:
         draw_scan(ax, truth.robot, scan)
     draw_robot(ax, truth.robot)
