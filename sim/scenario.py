@@ -79,7 +79,7 @@ WALL_THICKNESS = 0.3
 OVERLAP_TOLERANCE = 1e-3
 """Shapes may touch, or overlap by less than this, m, without counting as overlapping."""
 
-SCENARIO_NAMES: tuple[str, ...] = ("empty-room", "recycle-bin", "clutter", "push")
+SCENARIO_NAMES: tuple[str, ...] = ("empty-room", "recycle-bin", "clutter", "push", "custom-kind")
 """The built-in scenarios, loadable by name (and ``random(SEED)``)."""
 DEFAULT_SCENARIO = "recycle-bin"
 

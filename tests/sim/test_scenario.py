@@ -47,7 +47,7 @@ def refused(path: Path, message: str) -> None:
 
 
 def test_every_builtin_loads_by_name_from_its_file() -> None:
-    assert SCENARIO_NAMES == ("empty-room", "recycle-bin", "clutter", "push")
+    assert SCENARIO_NAMES == ("empty-room", "recycle-bin", "clutter", "push", "custom-kind")
     for name in SCENARIO_NAMES:
         scenario = load_scenario(name)
         assert scenario.name == name
@@ -129,8 +129,8 @@ def test_negative_sizes_are_refused(tmp_path: Path) -> None:
 def test_structural_mistakes_name_the_key(tmp_path: Path) -> None:
     refused(
         write(tmp_path, ROOM + "[colour]\nred = 1\n", "a.toml"),
-        "colour: unknown key 'colour'; allowed keys: description, room, robot, furniture, "
-        "objects, events",
+        "colour: unknown key 'colour'; allowed keys: description, room, robot, kinds, "
+        "furniture, objects, events",
     )
     refused(
         write(tmp_path, ROOM.replace("theta = 0.0", "heading = 0.0"), "b.toml"),
@@ -158,7 +158,7 @@ def test_no_such_scenario() -> None:
         ScenarioError,
         match=re.escape(
             "nowhere: no such scenario: not a built-in name (empty-room, recycle-bin, clutter, "
-            "push), nor random(SEED), nor a file"
+            "push, custom-kind), nor random(SEED), nor a file"
         ),
     ):
         load_scenario("nowhere")
