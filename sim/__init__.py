@@ -23,7 +23,7 @@ _EXPORTS = {
         "MAX_TURN",
         "N_BEAMS",
     ),
-    "sim.errors": ("SimError", "ScenarioError", "LogFormatError"),
+    "sim.errors": ("SimError", "ScenarioError", "ObjectKindError", "LogFormatError"),
     "sim.world": ("World", "Truth", "ObjectTruth"),
     "sim.scenario": ("Scenario", "load_scenario", "random_scenario", "SCENARIO_NAMES"),
     "sim.objects": ("CATALOGUE", "ObjectKind"),

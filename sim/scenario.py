@@ -21,7 +21,7 @@ A scenario is a TOML file (``sim/scenarios/<name>.toml`` for the built-in ones):
     depth = 0.6
     theta = 0.0
 
-    [[kinds]]                   # object kinds of the scenario's own (optional), beside the catalogue's
+    [[kinds]]                   # kinds of the scenario's own, beside the catalogue's (optional)
     name = "cart"               # a new name: not one of sim.objects.CATALOGUE's
     description = "a trolley"   # optional
     mass = 8.0                  # kg, positive
@@ -157,8 +157,7 @@ class Scenario:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_by_name", {o.name: o for o in self.objects})
-        kinds = {**CATALOGUE, **{k.name: k for k in self.own_kinds}}
-        object.__setattr__(self, "_kinds", MappingProxyType(kinds))
+        object.__setattr__(self, "_kinds", MappingProxyType(_with_own(self.own_kinds)))
 
     @property
     def kinds(self) -> Mapping[str, ObjectKind]:
@@ -174,8 +173,9 @@ class Scenario:
         try:
             return self._kinds[name]
         except KeyError:
+            known = ", ".join(sorted(self._kinds))
             raise ScenarioError(
-                f"{self.source}: unknown kind {name!r}; known kinds: {', '.join(sorted(self._kinds))}"
+                f"{self.source}: unknown kind {name!r}; known kinds: {known}"
             ) from None
 
     @property
@@ -384,7 +384,7 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         raise r.error("robot", "is required (a table with x, y and theta)")
     robot = r.pose(r.table(data["robot"], "robot", _ROBOT), "robot")
     own_kinds = _read_kinds(r, data)
-    kinds = {**CATALOGUE, **{k.name: k for k in own_kinds}}
+    kinds = _with_own(own_kinds)
 
     layout = _Layout(width, height, kinds)
     furniture: list[Furniture] = []
@@ -473,6 +473,11 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         description,
         tuple(own_kinds),
     )
+
+
+def _with_own(own: Sequence[ObjectKind]) -> dict[str, ObjectKind]:
+    """Every kind a scenario with its ``own`` kinds may place: the catalogue's and those."""
+    return {**CATALOGUE, **{k.name: k for k in own}}
 
 
 def _read_kinds(r: _Reader, data: dict[str, Any]) -> list[ObjectKind]:

@@ -246,9 +246,7 @@ class World:
 
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
-        self._things = {
-            o.name: _Thing(o.name, sc.kind(o.kind), o.pose, static) for o in sc.objects
-        }
+        self._things = {o.name: _Thing(o.name, sc.kind(o.kind), o.pose, static) for o in sc.objects}
         for o in sc.objects:
             if o.present:
                 self._place(self._things[o.name], o.pose)

@@ -1,4 +1,4 @@
-"""A scenario's own object kind end to end: ``ontogeny sim`` runs and refuses it, perception tracks it."""
+"""A scenario's own object kind end to end: ``ontogeny sim`` runs it or refuses it; it is tracked."""
 
 from __future__ import annotations
 

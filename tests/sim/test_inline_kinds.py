@@ -123,7 +123,8 @@ BAD = [
         "clockwise",
         kind_table(polygons=[[[0, 0], [0, 0.3], [0.3, 0.3], [0.3, 0]]]),
         "kinds[0].polygons[0]: is clockwise: list its vertices counter-clockwise (the same "
-        "vertices in reverse order), actual value: ((0.0, 0.0), (0.0, 0.3), (0.3, 0.3), (0.3, 0.0))",
+        "vertices in reverse order), actual value: "
+        "((0.0, 0.0), (0.0, 0.3), (0.3, 0.3), (0.3, 0.0))",
     ),
     (
         "star",
@@ -140,7 +141,8 @@ BAD = [
     (
         "two vertices",
         kind_table(polygons=[[[0, 0], [0.2, 0]]]),
-        "kinds[0].polygons[0]: must have at least 3 vertices, actual value: ((0.0, 0.0), (0.2, 0.0))",
+        "kinds[0].polygons[0]: must have at least 3 vertices, "
+        "actual value: ((0.0, 0.0), (0.2, 0.0))",
     ),
     (
         "a repeated vertex",
@@ -295,3 +297,18 @@ def test_the_world_picture_draws_the_kinds_own_outline(tmp_path: Path) -> None:
     path = save_world(tmp_path / "cart.png", truth, scenario, world.frame.scan)
     assert path.stat().st_size > 1000
     assert truth.objects["cart"].pose == pytest.approx(scenario.object("cart").pose, abs=1e-6)
+
+
+def test_the_formats_example_in_the_docstring_loads() -> None:
+    import textwrap
+    import tomllib
+
+    import sim.scenario
+
+    doc = sim.scenario.__doc__ or ""
+    block = doc.split("::\n", 1)[1].split("\nA kind's polygons")[0]
+    data = tomllib.loads(textwrap.dedent(block))
+    scenario = scenario_from_dict(data, "docstring")
+    cart = scenario.kind("cart")
+    assert cart.mass == 8.0 and len(cart.polygons) == 1 and len(cart.circles) == 1
+    assert scenario.object("bin").kind == "recycle-bin"
