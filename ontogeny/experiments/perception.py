@@ -34,13 +34,17 @@ from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
+from kb.errors import PerceptionError
 from kb.ontology import Tracker
 from sim.sensors import Pose, wrap_angle
+
+if TYPE_CHECKING:
+    from sim.objects import ObjectKind
 
 MIN_BEAMS = 3
 TELEPORT = 0.3
@@ -89,16 +93,19 @@ def _share(values: list[bool]) -> float:
 
 
 def object_ranges(
-    kind: str,
+    kind: str | ObjectKind,
     pose: tuple[float, float, float],
     robot: tuple[float, float, float],
     bearings: np.ndarray,
 ) -> np.ndarray:
-    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss)."""
+    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss).
+
+    ``kind`` is an ``ObjectKind`` (a scenario's, ``Scenario.kind(name)``) or a catalogue name.
+    """
     from sim.lidar import cast_rays
     from sim.objects import CATALOGUE
 
-    k = CATALOGUE[kind]
+    k = CATALOGUE[kind] if isinstance(kind, str) else kind
     frame = Pose(*pose)
     segments = []
     for poly in k.polygons:
@@ -132,10 +139,14 @@ class PerceptionScorer:
 
     Args:
         min_beams: an object counts as in view at a tick with at least this many beams on it.
+        kinds: the objects' kinds by name (``Scenario.kinds``); None: the catalogue's.
     """
 
-    def __init__(self, min_beams: int = MIN_BEAMS) -> None:
+    def __init__(
+        self, min_beams: int = MIN_BEAMS, kinds: Mapping[str, ObjectKind] | None = None
+    ) -> None:
         self.min_beams = min_beams
+        self.kinds = kinds
         self.ticks = 0
         self._initial: set[str] = set()  # objects there from the start: part of the static world
         self._at_rest: dict[str, tuple[float, float, float]] = {}  # ... and never moved: pose
@@ -239,7 +250,7 @@ class PerceptionScorer:
                 v = values[tracker]
                 self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
                 true_r = object_ranges(
-                    obj.kind,
+                    obj.kind if self.kinds is None else self.kinds[obj.kind],
                     tuple(obj.pose),
                     tuple(robot),
                     _bearings(len(beam_object), bearings)[list(beams)],
@@ -304,7 +315,7 @@ def _bearings(n: int, bearings: np.ndarray | None) -> np.ndarray:
 
         bearings = ANGLE_MIN + ANGLE_INCREMENT * np.arange(n, dtype=np.float64)
     if len(bearings) != n:
-        raise ValueError(
+        raise PerceptionError(
             f"bearings must have one entry per beam of the truth ({n}), actual count: "
             f"{len(bearings)}"
         )
@@ -333,7 +344,7 @@ class PerceptionRun:
     returned_readings: int = 0
     consistency: float | None = None
     """The share of static readings within one cell of an occupied cell of the map as it was
-    before their scan (``grounding.occupancy.ConsistencyMeter``), when measured."""
+    before their scan (``grounding.consistency.ConsistencyMeter``), when measured."""
 
     @property
     def ticks(self) -> int:
@@ -399,10 +410,12 @@ def run_perception(
     perception = experience.perception
     meter = None
     if measure_consistency:
-        from grounding.occupancy import ConsistencyMeter
+        from grounding.consistency import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
-    scorer = PerceptionScorer() if experience.world is not None else None
+    scorer = None
+    if experience.world is not None:
+        scorer = PerceptionScorer(kinds=experience.world.scenario.kinds)
     est = np.zeros((n + 1, 3))
     tru = np.zeros((n + 1, 3) if scorer is not None else (0, 3))
     odo = np.zeros((n + 1, 3))
