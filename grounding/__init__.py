@@ -20,6 +20,24 @@ _EXPORTS = {
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),
     "grounding.loop": ("ClosedLoop", "Driver", "Hold", "Tick"),
+    "grounding.action_data": (
+        "Steps",
+        "TickLog",
+        "TickRecorder",
+        "steps_from_log",
+        "tick_log_from_kb",
+    ),
+    "grounding.contexts": ("SearchConfig", "search_context"),
+    "grounding.actions": (
+        "ActionLearning",
+        "LearnedAction",
+        "LearningConfig",
+        "Threshold",
+        "learn_actions",
+        "parzen_threshold",
+    ),
+    "grounding.control_law": ("ControlLawDriver",),
+    "grounding.pushability": ("push_records",),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -21,7 +21,6 @@ law is no motion, or when fewer than ``min_support`` samples show the behaviour 
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -369,7 +368,3 @@ def describe(learned: LearnedAction) -> str:
         f"repeatability {a.repeatability:.3f}, {learned.support} samples; epsilon by "
         f"{learned.threshold.rule})"
     )
-
-
-def _finite_or_nan(value: float) -> float:
-    return value if math.isfinite(value) else float("nan")

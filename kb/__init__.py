@@ -43,6 +43,7 @@ from kb.ontology import (
     Snapshot,
     Tracker,
 )
+from kb.pushability import Pushability
 from kb.schema import SCHEMA_VERSION
 from kb.store import DEFAULT_URL, KnowledgeBase, PerceptSeries, RunWriter, StoredGoal
 
@@ -80,6 +81,7 @@ __all__ = [
     "Plan",
     "PlanStatus",
     "PlanStep",
+    "Pushability",
     "ReadOnlyError",
     "RecordError",
     "RoomError",

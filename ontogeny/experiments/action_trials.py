@@ -2,11 +2,14 @@
 
 One trial is one configuration (the paper: "the experimenter changed the environment between
 trials"): the default 6 x 4 m room, the robot at a random pose at least ``WALL_CLEARANCE`` from the
-walls, and one object of a random kind that the experimenter places at ``PLACE_AT`` s, at a random
-pose in front of the robot (its centre ``GAP`` beyond touching, within ``BEARING`` of straight
-ahead), where the robot has seen clear floor. The robot holds still until ``BABBLE_FROM`` s (it
-looks at the room, then at the new object) and babbles from then on. Placing the object close in
-front makes turning, approaching and pushing all frequent.
+walls, and one object of a random kind (a heavy, unpushable one in ``HEAVY_SHARE`` of the trials)
+that the experimenter places at ``PLACE_AT`` s in front of the robot, within ``BEARING`` of
+straight ahead, where the robot has seen clear floor: against its front in ``TOUCH_SHARE`` of the
+trials (its outline within ``TOUCH_GAP`` of the robot's disc), else ``GAP`` away. The robot holds
+still until ``BABBLE_FROM`` s (it looks at the room, then at the new object) and babbles from then
+on. Short trials with the object close make turning, approaching and pushing all frequent: random
+babbling alone seldom reaches contact (with 30 s trials and the object 0.05 to 0.9 m off, 5 of
+212 samples were a push: contact, object ahead, driving on).
 
 A trial runs in a worker process and returns its tick record (``grounding.action_data.TickLog``)
 and, from the simulator's truth (evaluation only), the kind of object each tracker was on.
@@ -54,11 +57,14 @@ ROOM = (6.0, 4.0)
 WALL_CLEARANCE = 0.9
 """m between the robot's start and every wall."""
 GAP = (0.05, 1.5)
-"""m between the robot's disc and the object's bounding circle when it is placed."""
+"""m between the robot's disc and the object's outline when it is not placed touching (far
+objects make the approach's lower dist bound matter: with 0.05 to 0.6 m it was not significant on
+one seed in five)."""
 TOUCH_SHARE = 0.5
 """The share of trials in which the object is put against the robot's front (a gap below
 ``TOUCH_GAP``): pushing needs contact, which babbling alone reaches seldom."""
 TOUCH_GAP = 0.03
+"""m: at most this between the robot's disc and a touching object's outline."""
 BEARING = math.radians(25.0)
 """The object is placed within this of straight ahead, rad."""
 PLACE_AT = 1.0
