@@ -30,6 +30,7 @@ from scipy.stats import gaussian_kde
 
 from grounding.action_data import DEFAULT_HOLD, Steps
 from grounding.contexts import SearchConfig, SearchResult, motor_box, search_context
+from grounding.control_law import ControlLawDriver
 from kb.errors import OntogenyError
 from kb.ontology import Action, Behaviour, Context, ControlLaw, Description
 
@@ -112,6 +113,13 @@ class LearnedAction:
     @property
     def utility(self) -> float:
         return self.action.utility
+
+    def driver(
+        self, tracker: int, goal: float | tuple[float, float] | None = None
+    ) -> ControlLawDriver:
+        """The action's control law as a closed-loop driver on ``tracker`` toward ``goal``, with
+        the latency prediction at the learned rate."""
+        return ControlLawDriver(self.action, tracker, goal, rate=self.rate)
 
 
 @dataclass(frozen=True)

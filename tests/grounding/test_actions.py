@@ -126,6 +126,8 @@ def test_the_five_actions_with_figure_5s_signs_and_contexts():
     assert push.action.description.direction == "head"
     assert push.action.description.epsilon_prime is not None
     assert push.rate == pytest.approx(0.2, abs=0.03)
+    law = learning.find("angle", "up").driver(tracker=3, goal=90.0)
+    assert law.rate == pytest.approx(23.0, abs=2.0) and law.tracker == 3
     assert all(a.utility >= 0.5 for a in learning.actions)
 
 
