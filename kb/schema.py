@@ -544,7 +544,8 @@ CREATE VIEW v_pushability AS
 SELECT COALESCE(p.label, (SELECT MIN(l.name) FROM labels l WHERE l.concept_id = p.concept_id))
            AS label,
        p.concept_id, SUM(p.pushes) AS pushes, SUM(p.moved) AS moved,
-       CASE WHEN SUM(p.pushes) > 0 THEN 1.0 * SUM(p.moved) / SUM(p.pushes) END AS moved_share,
+       CASE WHEN SUM(p.pushes) > 0
+            THEN CAST(SUM(p.moved) AS DOUBLE PRECISION) / SUM(p.pushes) END AS moved_share,
        p.source
 FROM pushability p GROUP BY p.concept_id, p.label, p.source""",
         "v_plan_trace": f"""
