@@ -21,6 +21,12 @@ from sqlalchemy import Connection, insert, or_, select
 from kb.errors import KnowledgeBaseError
 from kb.schema import LabelRow, PushabilityRow
 
+MIN_PUSHES = 10
+"""Fewer tries than this say nothing about a concept's pushability."""
+MIN_SHARE = 0.3
+"""A concept the push action moves in fewer of its tries than this is not pushable: in the
+evaluation the heavy kinds measure 6 and 19 %, the pushable ones 46 to 93 % (per 1 s push step)."""
+
 
 @dataclass(frozen=True)
 class Pushability:
@@ -40,6 +46,22 @@ class Pushability:
     def moved_share(self) -> float | None:
         """moved / pushes (None when there was no push)."""
         return self.moved / self.pushes if self.pushes else None
+
+    def refusal(self, min_pushes: int = MIN_PUSHES, min_share: float = MIN_SHARE) -> str | None:
+        """Why a planner should not try to push this subject, or None (unknown counts as pushable).
+
+        >>> Pushability("crate", pushes=31, moved=2).refusal()
+        "'crate' is not pushable: the push action moved it in 2 of 31 tries (6 %, below 30 %)"
+        >>> Pushability("recycle-bin", pushes=26, moved=20).refusal() is None
+        True
+        """
+        share = self.moved_share
+        if share is None or self.pushes < min_pushes or share >= min_share:
+            return None
+        return (
+            f"{self.subject!r} is not pushable: the push action moved it in {self.moved} of "
+            f"{self.pushes} tries ({100 * share:.0f} %, below {100 * min_share:.0f} %)"
+        )
 
 
 def _row(index: int, record: Pushability, run_id: int | None, action_id: int | None) -> dict:

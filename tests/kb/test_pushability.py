@@ -77,3 +77,11 @@ def test_a_bad_record_is_one_clear_error_and_nothing_is_written(kb_url: str, rec
         assert kb.pushability() == ()
         with pytest.raises(KnowledgeBaseError, match="takes a concept id or a label"):
             kb.pushable(2.5)  # type: ignore[arg-type]
+
+
+def test_a_planner_is_told_why_not_to_push_a_heavy_concept():
+    assert Pushability("crate", 31, 2).refusal() == (
+        "'crate' is not pushable: the push action moved it in 2 of 31 tries (6 %, below 30 %)"
+    )
+    assert Pushability("recycle-bin", 26, 20).refusal() is None
+    assert Pushability("crate", 3, 0).refusal() is None, "three tries say nothing yet"
