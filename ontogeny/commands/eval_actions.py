@@ -160,7 +160,7 @@ def register(eval_app: typer.Typer) -> None:
         ] = TRIAL_SECONDS,
         workers: Annotated[
             int | None,
-            typer.Option(help="Worker processes [default: the usable cores, at most 2]."),
+            typer.Option(help="Worker processes (default: the usable cores, at most 2)."),
         ] = None,
         db: DbOption = DEFAULT_URL,
         out: OutOption = Path("out"),
