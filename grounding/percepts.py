@@ -1,7 +1,9 @@
 """Percepts (Eq 6, 7): a tracker's support, angle and dist at a tick; the robot's loc and head.
 
-``angle`` is the mean support index (beam-index degrees, 90 straight ahead); ``dist`` is the least
-range over the support, in metres. The robot's own percepts have subject ``kb.ontology.ROBOT``.
+``angle`` is the bearing of the mean support index, in degrees with 90 straight ahead (the
+paper's units: for the default laser, 1-degree beams from -90 degrees, it is the mean support
+index itself, Eq 6, bit for bit; another laser's indices are mapped through its layout,
+``grounding.scan.ScanSpec``); ``dist`` is the least range over the support, in metres. The robot's own percepts have subject ``kb.ontology.ROBOT``.
 
 Eq 7 takes the least of noisy readings, which reads short by about two noise deviations on an
 object many beams see at nearly the same range (a round bin up close: with 1 cm noise, one tick
@@ -23,19 +25,28 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
+from grounding.scan import ScanSpec
 from kb.ontology import ROBOT, Percept
 from sim.sensors import Pose
 
 
-def angle_of(support: Sequence[int]) -> float:
-    """Eq 6: the mean of the support's beam indices.
+def angle_of(support: Sequence[int], spec: ScanSpec | None = None) -> float:
+    """Eq 6: the bearing of the mean of the support's beam indices, degrees, 90 ahead.
+
+    Args:
+        support: the beam indices.
+        spec: the laser's layout (None: the default laser, where the angle is the mean index).
 
     >>> angle_of((88, 89, 90, 91))
     89.5
+    >>> import math
+    >>> angle_of((0, 1), ScanSpec(768, -math.radians(135), math.radians(270) / 767))
+    -44.82398956975228
     """
     if not support:
         raise ValueError("a percept needs a non-empty support, actual support: ()")
-    return float(sum(support)) / len(support)
+    index = float(sum(support)) / len(support)
+    return index if spec is None else spec.angle_degrees(index)
 
 
 DIST_WINDOW = 5
@@ -137,9 +148,16 @@ def robot_percepts(t: float, pose: Pose) -> tuple[Percept, Percept]:
 
 
 def tracker_percepts(
-    t: float, tracker: int, support: Sequence[int], ranges: np.ndarray, window: int = DIST_WINDOW
+    t: float,
+    tracker: int,
+    support: Sequence[int],
+    ranges: np.ndarray,
+    window: int = DIST_WINDOW,
+    spec: ScanSpec | None = None,
 ) -> tuple[Percept, Percept, Percept]:
     """supp_t(tau), angle_t(tau) and dist_t(tau) of tracker ``tracker`` at time ``t``.
+
+    ``spec`` is the laser's layout, for the angle (None: the default laser).
 
     >>> [str(p) for p in tracker_percepts(1.5, 3, (89, 90, 91), np.full(181, 2.0))]
     ['supp_1.5(tau3) = (89, 90, 91)', 'angle_1.5(tau3) = 90', 'dist_1.5(tau3) = 2']
@@ -148,6 +166,6 @@ def tracker_percepts(
     supp = support if type(support) is tuple else tuple(int(i) for i in support)
     return (
         Percept(tracker, t, "supp", supp),
-        Percept(tracker, t, "angle", angle_of(supp)),
+        Percept(tracker, t, "angle", angle_of(supp, spec)),
         Percept(tracker, t, "dist", dist_of(supp, ranges, window)),
     )

@@ -1,4 +1,10 @@
-"""The scan the perceiver was built for, and the rule that cleans a raw scan before any use.
+"""The scan layout a perceiver works with, and the rule that cleans a raw scan before any use.
+
+The layout is ROS's (``sensor_msgs/LaserScan``): beam ``i`` of ``n`` has bearing ``angle_min + i *
+angle_increment`` about the heading, and readings mean something between ``range_min`` and
+``range_max``. Any layout works (the simulator's 181 beams over 180 degrees, a 768-beam laser over
+270 degrees); a perceiver takes its layout from the first scan (or its config), and a later scan
+of another layout is one ``PerceptionError`` naming both.
 
 The cleaning rule (a recorded log or a real sensor may send anything):
 
@@ -22,69 +28,133 @@ import numba
 import numpy as np
 
 from kb.errors import PerceptionError
-from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, N_BEAMS, LaserScan
+from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, N_BEAMS, RANGE_MAX, RANGE_MIN, LaserScan
 
 _FLOAT32_EPS = 4.0 * float(np.finfo(np.float32).eps)
 """Relative: a reading this close below range_max is range_max rounded to float32."""
 _ANGLE_TOLERANCE = 1e-6
 """Radians: two fields of view within this are the same (logs print angles with few digits)."""
+_RANGE_TOLERANCE = 1e-6
+"""Relative: two range limits within this are the same (float32 messages round them)."""
 
 
 @dataclass(frozen=True)
 class ScanSpec:
-    """The beam layout a pipeline is built for: the number of beams and their bearings.
+    """The laser layout a perceiver works with, as ROS's ``LaserScan`` describes it.
 
     Args:
         n_beams: the number of beams.
         angle_min: bearing of beam 0 about the heading, rad.
         angle_increment: bearing step between consecutive beams, rad.
+        range_min: the least reading that is a return, m.
+        range_max: the reading of a beam with no return, m.
+
+    Raises:
+        PerceptionError: a value breaks its rule (no beams, a step that is not positive, a
+            field of view over a full turn, range limits out of order).
     """
 
     n_beams: int = N_BEAMS
     angle_min: float = ANGLE_MIN
     angle_increment: float = ANGLE_INCREMENT
+    range_min: float = RANGE_MIN
+    range_max: float = RANGE_MAX
 
     def __post_init__(self) -> None:
+        if isinstance(self.n_beams, bool) or not isinstance(self.n_beams, int | np.integer):
+            raise PerceptionError(
+                f"a scan's beam count must be an integer, actual value: {self.n_beams!r}"
+            )
         if self.n_beams < 1:
-            raise ValueError(f"a scan needs at least one beam, actual value: {self.n_beams}")
+            raise PerceptionError(f"a scan needs at least one beam, actual value: {self.n_beams}")
+        if not math.isfinite(self.angle_min):
+            raise PerceptionError(f"angle_min must be finite, actual value: {self.angle_min}")
         if not (math.isfinite(self.angle_increment) and self.angle_increment > 0):
-            raise ValueError(
+            raise PerceptionError(
                 f"angle_increment must be positive, actual value: {self.angle_increment}"
+            )
+        fov = (self.n_beams - 1) * self.angle_increment
+        if fov >= 2 * math.pi + _ANGLE_TOLERANCE:
+            raise PerceptionError(
+                f"a scan's beams must span less than a full turn, actual span: "
+                f"{math.degrees(fov):g} degrees ({self.n_beams} beams, "
+                f"{math.degrees(self.angle_increment):g} degree(s) apart)"
+            )
+        if not (
+            math.isfinite(self.range_min)
+            and math.isfinite(self.range_max)
+            and self.range_max > self.range_min >= 0
+        ):
+            raise PerceptionError(
+                f"a scan needs finite range_max > range_min >= 0, actual values: "
+                f"range_min={self.range_min}, range_max={self.range_max}"
             )
 
     @classmethod
     def of(cls, scan: LaserScan) -> ScanSpec:
-        """The spec of a given scan."""
-        return cls(scan.n, float(scan.angle_min), float(scan.angle_increment))
+        """The layout of a given scan."""
+        return cls(
+            scan.n,
+            float(scan.angle_min),
+            float(scan.angle_increment),
+            float(scan.range_min),
+            float(scan.range_max),
+        )
+
+    @property
+    def angle_max(self) -> float:
+        """Bearing of the last beam, rad."""
+        return self.angle_min + (self.n_beams - 1) * self.angle_increment
 
     def describe(self) -> str:
-        """``181 beams from -90 to 90 degrees, 1 degree apart``."""
+        """``181 beams from -90 to 90 degrees, 1 degree(s) apart, ranges 0.02 to 8 m``."""
         first = math.degrees(self.angle_min)
-        last = math.degrees(self.angle_min + (self.n_beams - 1) * self.angle_increment)
+        last = math.degrees(self.angle_max)
         step = math.degrees(self.angle_increment)
-        return f"{self.n_beams} beams from {first:g} to {last:g} degrees, {step:g} degree(s) apart"
+        return (
+            f"{self.n_beams} beams from {first:g} to {last:g} degrees, {step:g} degree(s) apart, "
+            f"ranges {self.range_min:g} to {self.range_max:g} m"
+        )
 
     def bearings(self) -> np.ndarray:
         """Each beam's bearing about the heading, rad (float64[n])."""
         return self.angle_min + self.angle_increment * np.arange(self.n_beams, dtype=np.float64)
 
+    def angle_degrees(self, index: float) -> float:
+        """The bearing of a (fractional) beam index in the percept ``angle``'s units.
+
+        Degrees with 90 straight ahead, counter-clockwise positive (the paper's units). For the
+        default laser (1-degree beams from -90 degrees) this is the index itself, bit for bit.
+
+        >>> ScanSpec().angle_degrees(93.75)
+        93.75
+        >>> ScanSpec(768, -math.radians(135), math.radians(270) / 767).angle_degrees(383.5)
+        90.0
+        """
+        return (90.0 + math.degrees(self.angle_min)) + math.degrees(self.angle_increment) * index
+
+    def same(self, scan: LaserScan) -> bool:
+        """Whether ``scan`` has this layout (within the rounding a log or a message adds)."""
+        return (
+            scan.n == self.n_beams
+            and abs(scan.angle_min - self.angle_min) <= _ANGLE_TOLERANCE
+            and abs(scan.angle_increment - self.angle_increment) <= _ANGLE_TOLERANCE / self.n_beams
+            and abs(scan.range_min - self.range_min) <= _RANGE_TOLERANCE * max(1.0, self.range_max)
+            and abs(scan.range_max - self.range_max) <= _RANGE_TOLERANCE * self.range_max
+        )
+
     def check(self, scan: LaserScan) -> None:
-        """Raise ``PerceptionError`` when ``scan`` has another beam count or field of view.
+        """Raise ``PerceptionError`` when ``scan`` has another layout (beams, angles or ranges).
 
         >>> ScanSpec(3, 0.0, 0.1).check(LaserScan(0.0, [1.0, 1.0], 0.0, 0.1))
         Traceback (most recent call last):
         ...
-        kb.errors.PerceptionError: the scan must have the layout the perceiver was built for (3 beams from 0 to 11.4592 degrees, 5.72958 degree(s) apart), actual layout: 2 beams from 0 to 5.72958 degrees, 5.72958 degree(s) apart
+        kb.errors.PerceptionError: the scan at t = 0 s must have the layout the perceiver works with (3 beams from 0 to 11.4592 degrees, 5.72958 degree(s) apart, ranges 0.02 to 8 m), actual layout: 2 beams from 0 to 5.72958 degrees, 5.72958 degree(s) apart, ranges 0.02 to 8 m
         """
-        same = (
-            scan.n == self.n_beams
-            and abs(scan.angle_min - self.angle_min) <= _ANGLE_TOLERANCE
-            and abs(scan.angle_increment - self.angle_increment) <= _ANGLE_TOLERANCE / self.n_beams
-        )
-        if not same:
+        if not self.same(scan):
             raise PerceptionError(
-                f"the scan must have the layout the perceiver was built for ({self.describe()}), "
-                f"actual layout: {ScanSpec.of(scan).describe()}"
+                f"the scan at t = {scan.t:g} s must have the layout the perceiver works with "
+                f"({self.describe()}), actual layout: {ScanSpec.of(scan).describe()}"
             )
 
 
@@ -109,6 +179,9 @@ def _clean(ranges: np.ndarray, range_min: float, range_max: float, eps: float) -
 
 
 def clean_scan(scan: LaserScan, spec: ScanSpec) -> np.ndarray:
-    """Check ``scan`` against ``spec`` and return its cleaned ranges (float64[n], m)."""
+    """Check ``scan`` against ``spec`` and return its cleaned ranges (float64[n], m).
+
+    The spec's range limits apply (the scan's equal them, within float32 rounding).
+    """
     spec.check(scan)
-    return clean_ranges(scan.ranges, float(scan.range_min), float(scan.range_max))
+    return clean_ranges(scan.ranges, spec.range_min, spec.range_max)
