@@ -32,10 +32,12 @@ STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 class PerceptionConfig:
     """The whole pipeline's settings; every part has defaults that suit the simulator and loop5.
 
-    ``snapshots.cell`` is taken from ``grid.resolution`` (the margin test steps by map cells).
+    ``scan`` is the laser's layout; None (the default) takes it from the first scan, so any
+    laser works. ``snapshots.cell`` is taken from ``grid.resolution`` (the margin test steps by
+    map cells).
     """
 
-    scan: ScanSpec = field(default_factory=ScanSpec)
+    scan: ScanSpec | None = None
     grid: GridConfig = field(default_factory=GridConfig)
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     snapshots: SnapshotConfig = field(default_factory=SnapshotConfig)
@@ -94,15 +96,26 @@ class Perception:
         self.localizer = Localizer(self.initial_pose, self.config.localizer)
         self.trackers = Trackers(self.config.trackers)
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
-        self._bearings = self.config.scan.bearings()
+        self.spec: ScanSpec | None = self.config.scan
+        """The laser's layout: the config's, else the first scan's (None until then); every
+        scan must have it."""
+        self._bearings = self.spec.bearings() if self.spec is not None else None
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
         self.timed = 0
         self.frames = 0
         self.last_t: float | None = None
-        self.last_range_max: float = float(RANGE_MAX)
-        """The last scan's range_max, m (its no-return reading)."""
+
+    @property
+    def last_range_max(self) -> float:
+        """The laser's no-return reading, m (the default laser's before the first scan)."""
+        return self.spec.range_max if self.spec is not None else float(RANGE_MAX)
+
+    @property
+    def bearings(self) -> np.ndarray:
+        """Each beam's bearing about the heading, rad (the default laser's before the first scan)."""
+        return (self.spec or ScanSpec()).bearings()
 
     @property
     def pose(self) -> Pose:
@@ -114,8 +127,12 @@ class Perception:
         clock = time.perf_counter
         t0 = clock()
         scan = frame.scan
-        ranges = clean_scan(scan, self.config.scan)
-        range_max = float(scan.range_max)
+        spec = self.spec
+        if spec is None:
+            spec = self.spec = ScanSpec.of(scan)
+            self._bearings = spec.bearings()
+        ranges = clean_scan(scan, spec)
+        range_max = spec.range_max
         bearings = self._bearings
         t1 = clock()
         pose = Pose(
@@ -136,7 +153,12 @@ class Perception:
         ):
             percepts.extend(
                 tracker_percepts(
-                    frame.t, snapshot.tracker, snapshot.support, ranges, self.config.dist_window
+                    frame.t,
+                    snapshot.tracker,
+                    snapshot.support,
+                    ranges,
+                    self.config.dist_window,
+                    spec,
                 )
             )
         t5 = clock()
@@ -146,7 +168,6 @@ class Perception:
             self._time(t0, t1, t2, t3, t4, t5, t6)
         self.frames += 1
         self.last_t = frame.t
-        self.last_range_max = range_max
         dynamic.flags.writeable = False
         ranges.flags.writeable = False
         return Percepts(

@@ -23,13 +23,14 @@ _EXPORTS = {
         "MAX_TURN",
         "N_BEAMS",
     ),
-    "sim.errors": ("SimError", "ScenarioError", "LogFormatError"),
+    "sim.errors": ("SimError", "ScenarioError", "LogFormatError", "LayoutError"),
     "sim.world": ("World", "Truth", "ObjectTruth"),
     "sim.scenario": ("Scenario", "load_scenario", "random_scenario", "SCENARIO_NAMES"),
     "sim.objects": ("CATALOGUE", "ObjectKind"),
     "sim.odometry": ("OdometryNoise",),
     "sim.lidar": ("Lidar", "LidarConfig", "Geometry", "cast_rays", "shape_geometry"),
-    "sim.replay": ("Replay", "read_log", "LOG_RANGE_MAX"),
+    "sim.replay": ("Replay", "read_log", "LogLayout", "LOG_RANGE_MAX", "LOG_FOV"),
+    "sim.bag": ("BagReplay", "read_bag", "LaserMount"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -13,3 +13,8 @@ class ScenarioError(SimError):
 
 class LogFormatError(SimError):
     """Raised when a recorded log has a line that does not parse; names the file and line number."""
+
+
+class LayoutError(SimError):
+    """Raised when a laser layout given for a recording (field of view, range limits, mount)
+    breaks its rule or contradicts the recording's data; names the value and the rule."""

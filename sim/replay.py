@@ -10,11 +10,14 @@ Two text formats are read, one record a line:
   timestamp host logger_timestamp`` lines are checked and otherwise unused; other CARMEN records
   (upper-case names: ``PARAM``, ``SYNC``, ``TRUEPOS``...) are skipped.
 
-In both, blank lines and lines starting with ``#`` are ignored, and a scan covers 180 degrees:
-beam ``i`` of ``n`` has bearing ``-pi/2 + i * pi / (n - 1)`` (1 degree apart for 181 beams).
-Ranges are kept exactly as logged, NaN and readings past ``range_max`` included: cleaning them is
-the perceiver's job. Any other line is a ``LogFormatError`` naming the file, the line and what
-was wrong.
+In both, blank lines and lines starting with ``#`` are ignored. Neither format says the laser's
+layout beyond the beam count, so it is given (``LogLayout``): the field of view ``fov``, centred
+on the heading (default 180 degrees: beam ``i`` of ``n`` has bearing ``-fov/2 + i * fov / (n -
+1)``, 1 degree apart for 181 beams), and the reading of a beam with no return, ``range_max``
+(default 8.183 m, the SICK logs'). One log holds one laser: every scan must have the first
+one's beam count. Ranges are kept exactly as logged, NaN and readings past ``range_max``
+included: cleaning them is the perceiver's job. Any other line is a ``LogFormatError`` naming
+the file, the line and what was wrong; a layout that breaks its rule is a ``LayoutError``.
 """
 
 from __future__ import annotations
@@ -26,11 +29,55 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import LogFormatError
-from sim.sensors import STOP, TICK, LaserScan, MotorCommand, Odometry, SensorFrame
+from sim.errors import LayoutError, LogFormatError
+from sim.sensors import RANGE_MIN, STOP, TICK, LaserScan, MotorCommand, Odometry, SensorFrame
 
 LOG_RANGE_MAX = 8.183
 """The reading of a beam with no return in the SICK logs we know (loop5 saturates at 8.183 m)."""
+LOG_FOV = 180.0
+"""The field of view of the logs' lasers when nobody says, degrees (SICK LMS, 181 beams)."""
+
+
+@dataclass(frozen=True)
+class LogLayout:
+    """What a text log does not say about its laser: the field of view and the range limits.
+
+    Args:
+        fov: degrees from the first beam to the last, centred on the heading (0 < fov <= 360).
+        range_max: the reading of a beam with no return, m.
+        range_min: the least reading that is a return, m.
+
+    Raises:
+        LayoutError: a value breaks its rule.
+    """
+
+    fov: float = LOG_FOV
+    range_max: float = LOG_RANGE_MAX
+    range_min: float = RANGE_MIN
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.fov) and 0 < self.fov <= 360):
+            raise LayoutError(
+                f"a log's field of view must be more than 0 and at most 360 degrees, "
+                f"actual value: {self.fov:g}"
+            )
+        if not (math.isfinite(self.range_max) and self.range_max > self.range_min >= 0):
+            raise LayoutError(
+                f"a log's range_max must be a finite number of metres above range_min "
+                f"({self.range_min:g}), actual value: {self.range_max:g}"
+            )
+
+    def scan(self, t: float, ranges: np.ndarray) -> LaserScan:
+        """A scan of this layout (``ranges`` as logged, n >= 2)."""
+        fov = math.radians(self.fov)
+        return LaserScan(
+            t,
+            ranges.astype(np.float32),
+            angle_min=-fov / 2,
+            angle_increment=fov / (ranges.size - 1),
+            range_min=self.range_min,
+            range_max=self.range_max,
+        )
 
 _FLASER_TAIL = "x y theta odom_x odom_y odom_theta timestamp host logger_timestamp"
 _ODOM_FIELDS = "x y theta tv rv accel timestamp host logger_timestamp"
@@ -42,6 +89,7 @@ class _Reader:
 
     path: Path
     lineno: int = 0
+    beams: tuple[int, int] | None = None  # the first scan's beam count and line
 
     def fail(self, what: str, lineno: int | None = None) -> LogFormatError:
         return LogFormatError(f"{self.path}: line {lineno or self.lineno}: {what}")
@@ -59,6 +107,17 @@ class _Reader:
         return value
 
     def count(self, tokens: list[str]) -> int:
+        n = self._count(tokens)
+        if self.beams is None:
+            self.beams = (n, self.lineno)
+        elif n != self.beams[0]:
+            raise self.fail(
+                f"a scan of {n} beams in a log whose first scan (line {self.beams[1]}) has "
+                f"{self.beams[0]}: one log holds one laser's layout"
+            )
+        return n
+
+    def _count(self, tokens: list[str]) -> int:
         keyword = tokens[0]
         if len(tokens) < 2:
             raise self.fail(f"expected a beam count after {keyword!r}, found nothing")
@@ -77,27 +136,25 @@ class _Reader:
         return np.array([self.number(tok, f"range {i}") for i, tok in enumerate(tokens)])
 
 
-def _scan(t: float, ranges: np.ndarray, range_max: float) -> LaserScan:
-    n = ranges.size
-    return LaserScan(
-        t,
-        ranges.astype(np.float32),
-        angle_min=-math.pi / 2,
-        angle_increment=math.pi / (n - 1),
-        range_max=range_max,
-    )
-
-
-def read_log(path: str | PathLike[str], *, range_max: float = LOG_RANGE_MAX) -> list[SensorFrame]:
+def read_log(
+    path: str | PathLike[str],
+    *,
+    range_max: float = LOG_RANGE_MAX,
+    fov: float = LOG_FOV,
+) -> list[SensorFrame]:
     """Reads a DP-SLAM or CARMEN log (see the module's docstring) into frames.
 
     Args:
         path: the log file.
         range_max: the range a beam with no return reads in this log, m.
+        fov: the laser's field of view, first beam to last, centred on the heading, degrees.
 
     Raises:
-        LogFormatError: the file cannot be read, holds no frame, or has a malformed line.
+        LayoutError: ``fov`` or ``range_max`` breaks its rule.
+        LogFormatError: the file cannot be read, holds no frame, has a malformed line, or a
+            scan of another beam count than the first.
     """
+    layout = LogLayout(fov=fov, range_max=range_max)
     reader = _Reader(Path(path))
     try:
         text = reader.path.read_text(encoding="utf-8", errors="replace")
@@ -155,7 +212,7 @@ def read_log(path: str | PathLike[str], *, range_max: float = LOG_RANGE_MAX) -> 
                 raise reader.fail("'Laser' without an 'Odometry' line before it")
             t = len(frames) * TICK
             frames.append(
-                SensorFrame(t, _scan(t, reader.ranges(tokens[2:]), range_max), pending[0])
+                SensorFrame(t, layout.scan(t, reader.ranges(tokens[2:])), pending[0])
             )
             pending = None
         elif keyword == "FLASER":
@@ -176,7 +233,7 @@ def read_log(path: str | PathLike[str], *, range_max: float = LOG_RANGE_MAX) -> 
                 t0 = stamp
             t = stamp - t0
             frames.append(
-                SensorFrame(t, _scan(t, ranges, range_max), Odometry(t, odom_x, odom_y, odom_theta))
+                SensorFrame(t, layout.scan(t, ranges), Odometry(t, odom_x, odom_y, odom_theta))
             )
         elif keyword == "ODOM":
             if len(tokens) != 10:
@@ -205,14 +262,24 @@ class Replay:
     Args:
         path: a DP-SLAM or CARMEN log (see the module's docstring).
         range_max: the range a beam with no return reads in this log, m.
+        fov: the laser's field of view, first beam to last, centred on the heading, degrees.
 
     Raises:
+        LayoutError: ``fov`` or ``range_max`` breaks its rule.
         LogFormatError: the file cannot be read, holds no frame, or has a malformed line.
     """
 
-    def __init__(self, path: str | PathLike[str], *, range_max: float = LOG_RANGE_MAX) -> None:
+    def __init__(
+        self,
+        path: str | PathLike[str],
+        *,
+        range_max: float = LOG_RANGE_MAX,
+        fov: float = LOG_FOV,
+    ) -> None:
         self.path = Path(path)
-        self.frames: tuple[SensorFrame, ...] = tuple(read_log(self.path, range_max=range_max))
+        self.frames: tuple[SensorFrame, ...] = tuple(
+            read_log(self.path, range_max=range_max, fov=fov)
+        )
         self._next = 0
 
     def __len__(self) -> int:

@@ -119,7 +119,7 @@ def perceive_run(
     frame_png = save_frame(
         out / f"perceive-{stem}-frame.png",
         frame,
-        perception.config.scan.bearings(),
+        perception.bearings,
         float(perception.last_range_max),
         perception.grid,
         title=f"perceive {run.source}: t = {frame.t:g} s (like the paper's Figure 1)",

@@ -20,9 +20,11 @@ def test_cleaning_rule_maps_each_kind_of_bad_reading() -> None:
     assert np.isnan(raw[0])  # the input is left alone
 
 
-def test_clean_scan_uses_the_scans_own_limits() -> None:
+def test_clean_scan_uses_the_layouts_limits() -> None:
     scan = LaserScan(0.0, np.array([np.nan, 8.1, 3.0]), 0.0, 0.1, range_min=0.1, range_max=8.183)
-    out = clean_scan(scan, ScanSpec(3, 0.0, 0.1))
+    spec = ScanSpec.of(scan)
+    assert (spec.n_beams, spec.range_min, spec.range_max) == (3, 0.1, 8.183)
+    out = clean_scan(scan, spec)
     assert out.tolist() == pytest.approx([8.183, 8.1, 3.0])
 
 
@@ -30,7 +32,7 @@ def test_range_max_rounded_to_float32_is_still_no_return() -> None:
     # The log's saturated 8.183 becomes 8.1829996 in a float32 scan.
     scan = LaserScan(0.0, np.array([8.183, 8.183001, 8.165, 8.18]), 0.0, 0.1, range_max=8.183)
     assert float(scan.ranges[0]) < 8.183
-    out = clean_scan(scan, ScanSpec(4, 0.0, 0.1))
+    out = clean_scan(scan, ScanSpec(4, 0.0, 0.1, range_max=8.183))
     assert out.tolist() == [8.183, 8.183, pytest.approx(8.165), pytest.approx(8.18)]
     assert (out < 8.183).tolist() == [False, False, True, True]
 
@@ -43,9 +45,10 @@ def test_wrong_beam_count_names_both_layouts() -> None:
     with pytest.raises(PerceptionError) as info:
         ScanSpec().check(LaserScan(0.0, np.ones(360), -math.pi, math.pi / 180))
     assert str(info.value) == (
-        "the scan must have the layout the perceiver was built for "
-        "(181 beams from -90 to 90 degrees, 1 degree(s) apart), "
-        "actual layout: 360 beams from -180 to 179 degrees, 1 degree(s) apart"
+        "the scan at t = 0 s must have the layout the perceiver works with "
+        "(181 beams from -90 to 90 degrees, 1 degree(s) apart, ranges 0.02 to 8 m), "
+        "actual layout: 360 beams from -180 to 179 degrees, 1 degree(s) apart, "
+        "ranges 0.02 to 8 m"
     )
 
 
@@ -58,6 +61,31 @@ def test_tiny_rounding_of_the_field_of_view_is_accepted() -> None:
     ScanSpec().check(LaserScan(0.0, np.ones(181), -math.pi / 2 + 1e-9, math.pi / 180 + 1e-12))
 
 
+def test_other_range_limits_are_another_layout() -> None:
+    with pytest.raises(PerceptionError, match=r"actual layout: .* ranges 0.02 to 11 m$"):
+        ScanSpec().check(LaserScan(0.0, np.ones(181), range_max=11.0))
+    with pytest.raises(PerceptionError, match=r"actual layout: .* ranges 0.1 to 8 m$"):
+        ScanSpec().check(LaserScan(0.0, np.ones(181), range_min=0.1))
+    # float32 messages round the limits: that is the same layout
+    ScanSpec().check(LaserScan(0.0, np.ones(181), range_max=float(np.float32(8.0 + 1e-7))))
+
+
+def test_any_layout_maps_indices_to_bearing_degrees() -> None:
+    wide = ScanSpec(768, -math.radians(135), math.radians(270) / 767, 0.05, 11.0)
+    assert wide.angle_degrees(0) == pytest.approx(-45.0)
+    assert wide.angle_degrees(767) == pytest.approx(225.0)
+    assert wide.angle_degrees(383.5) == pytest.approx(90.0)
+    default = ScanSpec()
+    for index in (0, 0.5, 33.25, 90, 179.75, 180):  # the default laser: the index, bit for bit
+        assert default.angle_degrees(index) == index
+
+
 def test_bad_spec_is_rejected() -> None:
-    with pytest.raises(ValueError, match="at least one beam, actual value: 0"):
+    with pytest.raises(PerceptionError, match="at least one beam, actual value: 0"):
         ScanSpec(0)
+    with pytest.raises(PerceptionError, match="angle_increment must be positive"):
+        ScanSpec(10, 0.0, -0.1)
+    with pytest.raises(PerceptionError, match="less than a full turn, actual span: 718 degrees"):
+        ScanSpec(360, -math.pi, math.radians(2))
+    with pytest.raises(PerceptionError, match="range_min=1.0, range_max=0.5"):
+        ScanSpec(range_min=1.0, range_max=0.5)
