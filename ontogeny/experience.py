@@ -8,6 +8,7 @@ evaluation. Perception and the drivers never see it.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +19,8 @@ import numpy as np
 from grounding.babbling import Babbler
 from grounding.loop import ClosedLoop, Driver, Hold
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
-from sim.replay import Replay
+from ontogeny.recording import Recording
+from sim.replay import LOG_FOV, LOG_RANGE_MAX, Replay
 from sim.scenario import Scenario, load_scenario
 from sim.sensors import STOP, TICK, Body, Pose, SensorFrame
 from sim.world import Truth, World
@@ -77,13 +79,32 @@ class Experience:
         return cls(world, perception, driver, scenario.name, seed, first, scenario)
 
     @classmethod
-    def from_log(cls, path: str | Path, *, config: PerceptionConfig | None = None) -> Experience:
-        """Replay a recorded log; its map frame is the first odometry pose."""
-        replay = Replay(path)
+    def from_log(
+        cls,
+        path: str | Path,
+        *,
+        config: PerceptionConfig | None = None,
+        fov: float = LOG_FOV,
+        range_max: float = LOG_RANGE_MAX,
+    ) -> Experience:
+        """Replay a recorded text log (``sim.replay``); its map frame is the first odometry pose.
+
+        ``fov`` (degrees) and ``range_max`` (m) are the laser's layout, which the format does
+        not say.
+        """
+        return cls.from_recording(Recording(Path(path), "log", fov, range_max), config=config)
+
+    @classmethod
+    def from_recording(
+        cls, recording: Recording, *, config: PerceptionConfig | None = None
+    ) -> Experience:
+        """Replay a recorded log or ROS bag; its map frame is the first odometry pose."""
+        replay = recording.body()
         first = replay.reset()
         odometry = first.odometry
         perception = Perception(Pose(odometry.x, odometry.y, odometry.theta), config)
-        return cls(replay, perception, Hold(STOP), str(path), None, first)  # a log obeys nobody
+        source = str(recording.path)
+        return cls(replay, perception, Hold(STOP), source, None, first)  # a log obeys nobody
 
     @property
     def world(self) -> World | None:
@@ -91,10 +112,13 @@ class Experience:
         return self.body if isinstance(self.body, World) else None
 
     def ticks(self, seconds: float | None = None) -> int:
-        """How many ticks a run of ``seconds`` takes (a log: all its frames when None)."""
+        """How many ticks a run of ``seconds`` takes (a log: all its frames when None, else its
+        frames up to ``seconds``, whatever its scan rate)."""
         if isinstance(self.body, Replay):
-            frames = len(self.body)
-            return frames if seconds is None else min(frames, round(seconds / TICK) + 1)
+            frames = self.body.frames
+            if seconds is None:
+                return len(frames)
+            return max(1, bisect_right([f.t for f in frames], seconds + 1e-9))
         return round((seconds if seconds is not None else DEFAULT_SECONDS) / TICK) + 1
 
     def run(

@@ -13,7 +13,7 @@ from grounding.pipeline import Percepts
 from kb.ontology import FrameRecord, Place, Run
 from kb.store import KnowledgeBase
 from ontogeny.experience import Experience, free_space_center
-from sim.sensors import SensorFrame
+from sim.sensors import LaserScan, SensorFrame
 
 
 def frame_record(frame: SensorFrame, percepts: Percepts, *, scan: bool) -> FrameRecord:
@@ -28,6 +28,18 @@ def frame_record(frame: SensorFrame, percepts: Percepts, *, scan: bool) -> Frame
         turn=frame.command.turn,
         ranges=frame.scan.ranges.tobytes() if scan else b"",
     )
+
+
+def _layout(scan: LaserScan) -> dict[str, float | int]:
+    """The run's laser layout, as ROS's LaserScan gives it: what turns a support's beam indices
+    into bearings (``angle_min + i * angle_increment``)."""
+    return {
+        "n_beams": scan.n,
+        "angle_min": float(scan.angle_min),
+        "angle_increment": float(scan.angle_increment),
+        "range_min": float(scan.range_min),
+        "range_max": float(scan.range_max),
+    }
 
 
 def learn_run(
@@ -50,7 +62,12 @@ def learn_run(
         Run(
             experience.source,
             experience.seed,
-            {"seconds": seconds, "frames": frames, "n_beams": experience.first.scan.n},
+            {
+                "seconds": seconds,
+                "frames": frames,
+                "n_beams": experience.first.scan.n,
+                "laser": _layout(experience.first.scan),
+            },
         )
     )
     total = experience.ticks(seconds)

@@ -76,3 +76,51 @@ def out_dir(path: Path, option: str = "--out") -> Path:
     if not path.is_dir():
         raise OptionError(f"{option} must name a folder, actual value: {str(path)!r} (a file)")
     return path
+
+
+LogOption = Annotated[
+    Path | None,
+    typer.Option(
+        help="Replay a recorded text log instead (DP-SLAM or CARMEN).", show_default=False
+    ),
+]
+BagOption = Annotated[
+    Path | None,
+    typer.Option(
+        help="Replay a ROS 1 (.bag) or ROS 2 (folder) bag instead: its LaserScan and odometry.",
+        show_default=False,
+    ),
+]
+FovOption = Annotated[
+    float | None,
+    typer.Option(
+        help="A log's laser field of view, degrees, centred ahead (default: 180).",
+        show_default=False,
+    ),
+]
+RangeMaxOption = Annotated[
+    float | None,
+    typer.Option(
+        help="The no-return reading of a recording's laser, m (default: a log 8.183, a bag the "
+        "messages' range_max).",
+        show_default=False,
+    ),
+]
+ScanTopicOption = Annotated[
+    str | None,
+    typer.Option(help="A bag's LaserScan topic (default: its only one).", show_default=False),
+]
+OdomTopicOption = Annotated[
+    str | None,
+    typer.Option(
+        help="A bag's nav_msgs/Odometry topic (default: /odom, else tf).", show_default=False
+    ),
+]
+LaserMountOption = Annotated[
+    str | None,
+    typer.Option(
+        help="The laser's pose on the robot's base in a bag, x,y,theta (m, m, rad) "
+        "(default: from tf_static).",
+        show_default=False,
+    ),
+]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -12,13 +11,21 @@ from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.experience import Experience
 from ontogeny.learning import learn_run
 from ontogeny.options import (
+    BagOption,
     DbOption,
+    FovOption,
+    LaserMountOption,
+    LogOption,
+    OdomTopicOption,
     OptionError,
+    RangeMaxOption,
+    ScanTopicOption,
     ScenarioOption,
     SeedOption,
     check_seconds,
     check_seed,
 )
+from ontogeny.recording import recording_of
 
 
 def register(app: typer.Typer) -> None:
@@ -32,9 +39,13 @@ def register(app: typer.Typer) -> None:
             typer.Option(help="Seconds of experience [default: 60; a log: all of it]."),
         ] = None,
         seed: SeedOption = 0,
-        log: Annotated[
-            Path | None, typer.Option(help="Learn from a recorded log instead of the simulator.")
-        ] = None,
+        log: LogOption = None,
+        bag: BagOption = None,
+        fov: FovOption = None,
+        range_max: RangeMaxOption = None,
+        scan_topic: ScanTopicOption = None,
+        odom_topic: OdomTopicOption = None,
+        laser_mount: LaserMountOption = None,
         db: DbOption = DEFAULT_URL,
         frames: Annotated[
             bool,
@@ -45,14 +56,23 @@ def register(app: typer.Typer) -> None:
         ] = False,
         every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
     ) -> None:
-        """Babble in a scenario (or replay a log), perceive, and record the run in the KB."""
+        """Babble in a scenario (or replay a log or a ROS bag), perceive, and record the run in the KB."""
         check_seconds(seconds)
         check_seed(seed)
         if every < 1:
             raise OptionError(f"--every must be a positive number of ticks, actual value: {every}")
+        recording = recording_of(
+            log,
+            bag,
+            fov=fov,
+            range_max=range_max,
+            scan_topic=scan_topic,
+            odom_topic=odom_topic,
+            laser_mount=laser_mount,
+        )
         experience = (
-            Experience.from_log(log)
-            if log is not None
+            Experience.from_recording(recording)
+            if recording is not None
             else Experience.in_world(scenario, seed=seed)
         )
         console = Console()

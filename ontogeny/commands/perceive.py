@@ -2,7 +2,9 @@
 
 On a scenario the robot is driven by motor babbling (``grounding.babbling.Babbler``) and the
 run is scored against the simulator's truth (``ontogeny.experiments.perception``); on a recorded
-log (``--log``) the same pipeline runs over the log's frames and nothing is scored. Pictures: the
+text log (``--log``, with ``--fov`` and ``--range-max`` for what the format does not say) or a ROS
+bag (``--bag``, ``--scan-topic``, ``--odom-topic``, ``--laser-mount``) the same pipeline runs over
+its frames, with any laser layout, and nothing is scored. Pictures: the
 map with its ever-clear cells and the paths, and one tick drawn like the paper's Figure 1 (the
 tick with the largest tracked snapshot).
 """
@@ -13,7 +15,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 import typer
@@ -22,14 +24,24 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from ontogeny.options import (
+    BagOption,
+    FovOption,
+    LaserMountOption,
+    LogOption,
+    OdomTopicOption,
     OutOption,
+    RangeMaxOption,
+    ScanTopicOption,
     ScenarioOption,
     SeedOption,
     check_seconds,
     check_seed,
     out_dir,
 )
-from sim.sensors import TICK
+from ontogeny.recording import Recording, recording_of
+
+if TYPE_CHECKING:
+    from grounding.scan import ScanSpec
 
 
 def _stem(text: str) -> str:
@@ -43,6 +55,18 @@ def _spread(values: list[float]) -> dict[str, float] | None:
     return {"min": float(a.min()), "median": float(np.median(a)), "max": float(a.max())}
 
 
+def laser_summary(spec: ScanSpec) -> dict[str, float | int]:
+    """A laser layout as the summaries give it (ROS's fields, and the field of view)."""
+    return {
+        "n_beams": spec.n_beams,
+        "angle_min": spec.angle_min,
+        "angle_increment": spec.angle_increment,
+        "range_min": spec.range_min,
+        "range_max": spec.range_max,
+        "fov_deg": math.degrees(spec.angle_max - spec.angle_min),
+    }
+
+
 def perceive_run(
     scenario: str = "recycle-bin",
     seconds: float | None = None,
@@ -50,22 +74,34 @@ def perceive_run(
     log: Path | None = None,
     out: Path = Path("out"),
     progress: bool = True,
+    recording: Recording | None = None,
 ) -> dict[str, Any]:
-    """Run perception as the command does; write the pictures; return the summary (JSON-ready)."""
+    """Run perception as the command does; write the pictures; return the summary (JSON-ready).
+
+    ``recording`` (a log or a ROS bag, with its layout) replaces the simulator; ``log`` is
+    short for ``Recording(log)``. The pipeline's numba kernels are warmed up first for the
+    run's laser (``grounding.jit``), so the speed figures leave compilation out; the summary's
+    ``includes_compilation`` says whether the run still loaded or compiled any.
+    """
+    from grounding.jit import loaded_kernels, warm_up
+    from grounding.scan import ScanSpec
+    from ontogeny.experience import Experience
     from ontogeny.experiments.perception import run_perception
     from ontogeny.pictures.perception import save_frame, save_map
 
     check_seconds(seconds)
     check_seed(seed)
     out_dir(out)
-    if log is not None:
-        from sim.replay import Replay
-
-        total = len(Replay(log)) - 1
-        if seconds is not None:
-            total = min(total, round(seconds / TICK))
+    if recording is None and log is not None:
+        recording = Recording(Path(log))
+    if recording is not None:
+        experience = Experience.from_recording(recording)
     else:
-        total = round((60.0 if seconds is None else seconds) / TICK)
+        experience = Experience.in_world(scenario, seed=seed)
+    total = experience.ticks(seconds) - 1
+    spec = experience.perception.config.scan or ScanSpec.of(experience.first.scan)
+    warm_up(spec)
+    kernels = loaded_kernels()
 
     angles: list[float] = []
     dists: list[float] = []
@@ -96,17 +132,16 @@ def perceive_run(
     with bar:
         task = bar.add_task("perceive", total=total)
         run = run_perception(
-            scenario,
-            seconds,
-            seed=seed,
-            log=log,
+            seconds=seconds,
             on_tick=on_tick,
-            measure_consistency=log is not None,
+            measure_consistency=recording is not None,
+            experience=experience,
         )
         bar.update(task, completed=total)
+    includes_compilation = loaded_kernels() > kernels
 
     perception = run.perception
-    stem = _stem(Path(run.source).stem if log is not None else run.source)
+    stem = _stem(Path(run.source).stem if recording is not None else run.source)
     out.mkdir(parents=True, exist_ok=True)
     map_png = save_map(
         out / f"perceive-{stem}-map.png",
@@ -132,12 +167,14 @@ def perceive_run(
     stage_s = sum(perception.timings.values())
     summary: dict[str, Any] = {
         "source": run.source,
-        "seed": seed if log is None else None,
+        "seed": seed if recording is None else None,
+        "laser": laser_summary(perception.spec or spec),
         "scans": run.ticks,
         "simulated_s": round(float(run.last.t), 6),
         "wall_s": run.seconds_wall,
-        # The timings leave out the first frame (it loads the compiled code).
+        # The kernels were warmed up before the run, and the timings leave out its first frame.
         "pipeline_scans_per_s": perception.timed / stage_s if stage_s > 0 else None,
+        "includes_compilation": includes_compilation,
         "stage_us_per_scan": {
             k: 1e6 * v / perception.timed for k, v in perception.timings.items() if perception.timed
         },
@@ -151,11 +188,20 @@ def perceive_run(
         # A log's map frame is its first odometry pose, so the two share a frame.
         "odometry_vs_estimate_final_m": (
             float(math.dist(run.odometry[-1, :2], run.estimated[-1, :2]))
-            if log is not None
+            if recording is not None
             else None
         ),
         "pictures": [str(map_png), str(frame_png)],
     }
+    contents = getattr(experience.body, "contents", None)  # a bag's: where each part came from
+    if contents is not None:
+        summary["bag"] = {
+            "scan_topic": contents.scan_topic,
+            "odometry": contents.odometry,
+            "laser_mount": list(contents.mount),
+            "laser_mount_source": contents.mount_source,
+            "scans_dropped": contents.dropped,
+        }
     if run.score is not None:
         summary.update(run.score.as_dict())
     return summary
@@ -172,8 +218,30 @@ def print_summary(summary: dict[str, Any], console: Console | None = None) -> No
         return f"{d['min']:{fmt}} .. {d['max']:{fmt}} {unit} (median {d['median']:{fmt}})"
 
     table.add_row("scans", f"{summary['scans']} ({summary['simulated_s']:g} s)")
+    laser = summary["laser"]
+    table.add_row(
+        "laser",
+        f"{laser['n_beams']} beams over {laser['fov_deg']:g} degrees, "
+        f"{laser['range_min']:g} to {laser['range_max']:g} m",
+    )
+    if "bag" in summary:
+        bag = summary["bag"]
+        table.add_row(
+            "bag",
+            f"scans {bag['scan_topic']}, odometry {bag['odometry']}, laser mount "
+            f"{tuple(round(v, 4) for v in bag['laser_mount'])} ({bag['laser_mount_source']})"
+            + (
+                f", {bag['scans_dropped']} scans outside the odometry"
+                if bag["scans_dropped"]
+                else ""
+            ),
+        )
     rate = summary["pipeline_scans_per_s"]
-    table.add_row("pipeline", f"{rate:,.0f} scans/s" if rate else "-")
+    table.add_row(
+        "pipeline",
+        (f"{rate:,.0f} scans/s" if rate else "-")
+        + (" (includes numba compilation)" if summary["includes_compilation"] else ""),
+    )
     stages = ", ".join(f"{k} {v:.0f}" for k, v in summary["stage_us_per_scan"].items())
     table.add_row("stages (us/scan)", stages)
     reasons = ", ".join(f"{k} {v}" for k, v in summary["trackers_by_end_reason"].items())
@@ -235,16 +303,31 @@ def register(app: typer.Typer) -> None:
             typer.Option(help="Simulated time, s (default 60; a log: the whole log)."),
         ] = None,
         seed: SeedOption = 0,
-        log: Annotated[
-            Path | None, typer.Option(help="Perceive a recorded log instead (DP-SLAM or CARMEN).")
-        ] = None,
+        log: LogOption = None,
+        bag: BagOption = None,
+        fov: FovOption = None,
+        range_max: RangeMaxOption = None,
+        scan_topic: ScanTopicOption = None,
+        odom_topic: OdomTopicOption = None,
+        laser_mount: LaserMountOption = None,
         out: OutOption = Path("out"),
         as_json: Annotated[
             bool, typer.Option("--json", help="Print the summary as one JSON object.")
         ] = False,
     ) -> None:
         """Babble the robot, map, localize, track; print a summary and write PNGs."""
-        summary = perceive_run(scenario, seconds, seed, log, out, progress=not as_json)
+        recording = recording_of(
+            log,
+            bag,
+            fov=fov,
+            range_max=range_max,
+            scan_topic=scan_topic,
+            odom_topic=odom_topic,
+            laser_mount=laser_mount,
+        )
+        summary = perceive_run(
+            scenario, seconds, seed, None, out, progress=not as_json, recording=recording
+        )
         if as_json:
             typer.echo(json.dumps(summary))
         else:

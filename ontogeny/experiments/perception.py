@@ -358,6 +358,7 @@ def run_perception(
     log: str | PathLike[str] | None = None,
     measure_consistency: bool = False,
     driver: Any = None,
+    experience: Any = None,
 ) -> PerceptionRun:
     """Babble the robot in a scenario for ``seconds``, perceive every tick and score it.
 
@@ -380,10 +381,14 @@ def run_perception(
             stage's timing).
         driver: a ``grounding.loop.Driver`` (``command(percepts) -> MotorCommand``) to drive
             the robot instead of the babbler (a held command, a control law).
+        experience: an ``ontogeny.experience.Experience`` already built (a recording's, say),
+            run as it is instead of one made from the arguments above.
     """
     from ontogeny.experience import Experience
 
-    if log is not None:
+    if experience is not None:
+        pass
+    elif log is not None:
         experience = Experience.from_log(log, config=config)
     else:
         experience = Experience.in_world(

@@ -1,0 +1,85 @@
+"""Numba's compilation kept out of speed figures: a warm-up of the pipeline's kernels, and their count.
+
+The pipeline's hot loops are ``numba.njit(cache=True)`` functions. The first call of each
+compiles it (seconds, once per install) or loads it from numba's cache (milliseconds, once per
+process), and some are first called only when something first happens (the first dynamic
+reading, the first tracker): a speed figure taken over a run's first scans would count that.
+``warm_up`` runs a throwaway pipeline over a few synthetic scans of a given layout that reach
+every kernel, so a run timed after it pays for none; ``loaded_kernels`` counts the compiled
+specialisations held, so a figure can say whether its run loaded or compiled any
+(``includes_compilation``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from grounding.pipeline import Perception
+from grounding.scan import ScanSpec
+from sim.sensors import LaserScan, Odometry, Pose, SensorFrame
+
+WARM_UP_SCANS = 24
+"""Synthetic scans of the warm-up: the room is seen clear, then an object stands in it."""
+
+
+def loaded_kernels(packages: tuple[str, ...] = ("grounding",)) -> int:
+    """How many compiled specialisations the numba functions of ``packages`` hold now.
+
+    A specialisation is added when a function is first called with new argument types, whether
+    numba compiles it or loads it from its cache; a count that grew over a timed run means the
+    run's time includes that work.
+    """
+    from numba.core.dispatcher import Dispatcher
+
+    seen: set[int] = set()
+    total = 0
+    for name, module in list(sys.modules.items()):
+        if module is None or not any(name == p or name.startswith(p + ".") for p in packages):
+            continue
+        for value in list(vars(module).values()):
+            if isinstance(value, Dispatcher) and id(value) not in seen:
+                seen.add(id(value))
+                total += len(value.overloads)
+    return total
+
+
+def warm_up_frames(spec: ScanSpec, scans: int = WARM_UP_SCANS) -> list[SensorFrame]:
+    """Synthetic frames of ``spec``'s layout: a robot standing in a round room, then an object.
+
+    The room's wall is at 3 m (or 60 % of ``range_max``); from the middle of the scans on, the
+    beams within 5 degrees of the middle beam (at least 5 of them) see an object at half that.
+    """
+    wall = min(3.0, 0.6 * spec.range_max)
+    middle = (spec.n_beams - 1) / 2
+    half = max(2.5, math.radians(5.0) / spec.angle_increment)
+    on_object = np.abs(np.arange(spec.n_beams) - middle) <= half
+    frames = []
+    for k in range(scans):
+        ranges = np.full(spec.n_beams, wall, dtype=np.float32)
+        if k >= scans // 2:
+            ranges[on_object] = wall / 2
+        t = 0.1 * k
+        scan = LaserScan(
+            t, ranges, spec.angle_min, spec.angle_increment, spec.range_min, spec.range_max
+        )
+        frames.append(SensorFrame(t, scan, Odometry(t, 0.0, 0.0, 0.0)))
+    return frames
+
+
+def warm_up(spec: ScanSpec | None = None) -> int:
+    """Load (or compile) every kernel of the perception pipeline for ``spec``'s layout.
+
+    Runs a throwaway ``Perception`` over ``warm_up_frames``; the caller's own pipelines are
+    untouched. Returns the number of specialisations this loaded (0 when all were loaded).
+
+    Args:
+        spec: the laser's layout (None: the default laser).
+    """
+    before = loaded_kernels()
+    perception = Perception(Pose(0.0, 0.0, 0.0))
+    for frame in warm_up_frames(spec or ScanSpec()):
+        perception.update(frame)
+    return loaded_kernels() - before
