@@ -58,7 +58,8 @@ __all__ = [
 ]
 
 FACING_ANGLE = 90.0
-"""Beam-index degrees of straight ahead: the paper's facing goal is |angle - 90| < 10."""
+"""The percept angle of straight ahead (a bearing in degrees; the beam index on the default
+laser): the paper's facing goal is |angle - 90| < 10."""
 FACING_TOLERANCE = 10.0
 APPROACH_DISTANCE = 1.0
 """m: ``approach X`` without ``within``."""

@@ -72,14 +72,17 @@ def warm_up_frames(spec: ScanSpec, scans: int = WARM_UP_SCANS) -> list[SensorFra
 def warm_up(spec: ScanSpec | None = None) -> int:
     """Load (or compile) every kernel of the perception pipeline for ``spec``'s layout.
 
-    Runs a throwaway ``Perception`` over ``warm_up_frames``; the caller's own pipelines are
-    untouched. Returns the number of specialisations this loaded (0 when all were loaded).
+    Runs a throwaway ``Perception`` (with a ``ConsistencyMeter`` on its map) over
+    ``warm_up_frames``; the caller's own pipelines are untouched. Returns the number of specialisations this loaded (0 when all were loaded).
 
     Args:
         spec: the laser's layout (None: the default laser).
     """
+    from grounding.occupancy import ConsistencyMeter
+
     before = loaded_kernels()
     perception = Perception(Pose(0.0, 0.0, 0.0))
+    ConsistencyMeter(perception.grid)  # what ``perceive`` measures on a recording, in its map stage
     for frame in warm_up_frames(spec or ScanSpec()):
         perception.update(frame)
     return loaded_kernels() - before

@@ -2,8 +2,8 @@
 
 The little behaviour that belongs to the data lives here: a constraint holds or not, a context
 lists what it lacks, a goal measures how far a percept is from it, and each prints in the paper's
-notation. Everything is in the room frame: metres, radians; percept ``angle`` is in beam-index
-degrees (90 = straight ahead), as the paper uses it.
+notation. Everything is in the room frame: metres, radians; percept ``angle`` is a bearing in
+degrees (90 = straight ahead; on the default laser, the beam index), as the paper uses it.
 """
 
 from __future__ import annotations

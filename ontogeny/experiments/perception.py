@@ -20,8 +20,9 @@ The figures (``PerceptionScore``):
 - ``id_switches``: changes of an object's tracker between consecutive ticks on which it has one,
   within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick)
   and is not moved by the experimenter (a jump of more than ``TELEPORT`` in a tick);
-- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean of
-  the beam indices truth says hit the object, ``dist`` against the least noise-free range to the
+- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean
+  bearing (degrees, 90 ahead: on the default laser, the mean index) of the beams truth says hit
+  the object, ``dist`` against the least noise-free range to the
   object over those beams (cast against the object's own outline from the true robot pose);
 - localization: distance and heading error of the pose estimate against the true robot pose.
 """
@@ -237,7 +238,11 @@ class PerceptionScorer:
                 self.object_trackers[name].append(tracker)
             if tracker is not None and len(beams) >= self.min_beams:
                 v = values[tracker]
-                self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
+                # angle is a bearing in degrees, 90 ahead (the mean index on the default laser)
+                true_angle = 90.0 + math.degrees(
+                    float(np.mean(_bearings(len(beam_object), bearings)[list(beams)]))
+                )
+                self._angle_err.append(abs(float(v["angle"]) - true_angle))
                 true_r = object_ranges(
                     obj.kind,
                     tuple(obj.pose),

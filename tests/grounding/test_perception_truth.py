@@ -179,3 +179,30 @@ def test_percepts_are_scored_along_the_scans_own_bearings() -> None:
     assert score.detection_recall >= 0.99
     assert score.dist_within_2cm_share >= 0.95
     assert score.angle_within_1deg_share >= 0.95
+
+
+def test_a_wide_laser_works_with_its_layout_from_the_first_scan() -> None:
+    # 768 beams over 270 degrees, 11 m: no config names the layout; the first scan gives it.
+    n = 768
+    wide = LidarConfig(
+        n_beams=n,
+        angle_min=-math.radians(135),
+        angle_increment=math.radians(270) / (n - 1),
+        range_min=0.05,
+        range_max=11.0,
+    )
+    run = run_perception("recycle-bin", 30.0, world_options={"lidar": wide}, keep_frames=True)
+    spec = run.perception.spec
+    assert (spec.n_beams, spec.range_max) == (n, 11.0)
+    assert spec.angle_degrees(0) == pytest.approx(-45.0)
+    score = run.score
+    assert score.detection_pairs > 100
+    assert score.detection_recall >= 0.99
+    assert score.dist_within_2cm_share >= 0.95
+    # angle is the bearing in degrees (90 ahead), not a beam index: checked against truth
+    assert score.angle_within_1deg_share >= 0.95
+    angles = [p.value for f in run.frames for p in f.percepts if p.name == "angle"]
+    supports = [p.value for f in run.frames for p in f.percepts if p.name == "supp"]
+    assert angles and max(max(s) for s in supports) < n
+    for angle, support in zip(angles, supports, strict=True):
+        assert angle == pytest.approx(spec.angle_degrees(sum(support) / len(support)))

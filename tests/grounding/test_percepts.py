@@ -98,3 +98,18 @@ def test_dist_reference_fit_agrees_with_plain_python() -> None:
     assert dist_of((3, 4), np.array([0, 0, 0, 1.0, 2.0])) == 1.0
     with pytest.raises(ValueError, match="window must be >= 1, actual value: 0"):
         dist_of((3,), np.ones(5), window=0)
+
+
+def test_angle_is_the_bearing_in_degrees_for_any_layout() -> None:
+    from grounding.scan import ScanSpec
+
+    wide = ScanSpec(768, -math.radians(135), math.radians(270) / 767)
+    support = (383, 384)  # the two beams either side of straight ahead
+    assert angle_of(support, wide) == pytest.approx(90.0)
+    assert angle_of((0,), wide) == pytest.approx(-45.0)  # 135 degrees to the right
+    assert angle_of((767,), wide) == pytest.approx(225.0)
+    _, angle, _ = tracker_percepts(0.0, 1, (0, 1, 2), np.full(768, 2.0), spec=wide)
+    assert angle.value == pytest.approx(-45.0 + 270 / 767)
+    # the default laser: the mean support index, bit for bit
+    for support in [(0,), (3, 4, 9), tuple(range(40, 97)), (179, 180)]:
+        assert angle_of(support, ScanSpec()) == angle_of(support) == sum(support) / len(support)

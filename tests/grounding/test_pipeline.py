@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from grounding.pipeline import STAGES, Perception
+from grounding.pipeline import STAGES, Perception, PerceptionConfig
+from grounding.scan import ScanSpec
 from kb.errors import PerceptionError
 from kb.ontology import EndReason
 from sim.lidar import cast_rays
@@ -94,10 +95,27 @@ def test_bad_readings_are_cleaned_not_fatal() -> None:
     assert not out.dynamic.any()
 
 
-def test_a_scan_of_another_layout_is_a_clear_error() -> None:
+def test_the_layout_is_the_first_scans_and_another_is_one_clear_error() -> None:
+    rng = np.random.default_rng(0)
     perception = Perception(START)
+    assert perception.spec is None
+    perception.update(frame(0, START, [], rng))
+    assert perception.spec == ScanSpec()  # the simulator's laser, taken from the first scan
     bad = SensorFrame(
-        0.0, LaserScan(0.0, np.ones(361), -math.pi / 2, math.pi / 360), Odometry(0.0, 0, 0, 0)
+        0.1, LaserScan(0.1, np.ones(361), -math.pi / 2, math.pi / 360), Odometry(0.1, 1, 2, 0)
     )
-    with pytest.raises(PerceptionError, match=r"built for \(181 beams .*actual layout: 361 beams"):
+    with pytest.raises(PerceptionError) as info:
         perception.update(bad)
+    assert str(info.value) == (
+        "the scan at t = 0.1 s must have the layout the perceiver works with (181 beams from "
+        "-90 to 90 degrees, 1 degree(s) apart, ranges 0.02 to 8 m), actual layout: 361 beams "
+        "from -90 to 90 degrees, 0.5 degree(s) apart, ranges 0.02 to 8 m"
+    )
+    assert perception.frames == 1  # nothing of the bad scan was perceived
+    # A configured layout holds from the first scan on.
+    wide = ScanSpec(361, -math.pi / 2, math.pi / 360)
+    configured = Perception(START, PerceptionConfig(scan=wide))
+    with pytest.raises(PerceptionError, match=r"actual layout: 181 beams"):
+        configured.update(frame(0, START, [], rng))
+    configured.update(bad)
+    assert configured.spec == wide
