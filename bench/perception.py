@@ -15,6 +15,11 @@ On one core:
   of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings;
   ``loop5_scans_per_s`` is the pipeline's alone, the meter's time per scan is ``loop5_meter_us``.
 
+Every timed part runs after a warm-up (``grounding.jit.warm_up`` for the part's laser, and a few
+simulator ticks), so no figure includes numba's compilation or the loading of its cache; the
+summary's ``includes_compilation`` says whether any timed part still compiled or loaded a kernel
+(``grounding.jit.loaded_kernels`` over ``grounding`` and ``sim``).
+
     python bench/perception.py            # figures as text
     python bench/perception.py --json     # one JSON object
     python bench/perception.py --figures out/   # also the loop5 map as a PNG
@@ -36,12 +41,20 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from grounding.babbling import Babbler  # noqa: E402
+from grounding.jit import loaded_kernels, warm_up  # noqa: E402
 from grounding.occupancy import ConsistencyMeter  # noqa: E402
 from grounding.pipeline import STAGES, Perception  # noqa: E402
+from grounding.scan import ScanSpec  # noqa: E402
 from sim.replay import Replay  # noqa: E402
 from sim.world import World  # noqa: E402
 
 LOOP5 = ROOT.parent / "shared" / "data" / "loop5.log"
+COMPILED: list[bool] = []
+"""Per timed part, whether it compiled or loaded a numba kernel (``includes_compilation``)."""
+
+
+def _kernels() -> int:
+    return loaded_kernels(("grounding", "sim"))
 
 
 def _pin() -> None:
@@ -56,21 +69,21 @@ def _record(ticks: int, seed: int):
     babbler = Babbler(seed)
     frames = [frame]
     for _ in range(ticks - 1):
-        frame = world.step(babbler.command(frame.t))
+        frame = world.step(babbler.at(frame.t))
         frames.append(frame)
     return start, frames
 
 
 def pipeline_speed(ticks: int, seed: int) -> dict[str, float]:
     start, frames = _record(ticks, seed)
-    warm = Perception(start)  # compile / load the numba caches outside the timing
-    for frame in frames[:50]:
-        warm.update(frame)
+    warm_up(ScanSpec.of(frames[0].scan))  # compile / load the numba caches outside the timing
     perception = Perception(start)
+    kernels = _kernels()
     t0 = time.perf_counter()
     for frame in frames:
         perception.update(frame)
     wall = time.perf_counter() - t0
+    COMPILED.append(_kernels() > kernels)
     out = {"pipeline_scans_per_s": len(frames) / wall}
     for stage in STAGES:
         spent = perception.timings[stage]
@@ -81,14 +94,19 @@ def pipeline_speed(ticks: int, seed: int) -> dict[str, float]:
 
 def closed_loop(ticks: int, seed: int) -> dict[str, float]:
     world = World("recycle-bin", seed=seed)
+    for _ in range(3):  # the simulator's kernels, outside the timing
+        world.step(Babbler(seed).at(0.0))
     frame = world.reset(seed=seed)
+    warm_up(ScanSpec.of(frame.scan))
     perception = Perception(world.truth().robot)
     babbler = Babbler(seed)
+    kernels = _kernels()
     t0 = time.perf_counter()
     for _ in range(ticks):
         perception.update(frame)
-        frame = world.step(babbler.command(frame.t))
+        frame = world.step(babbler.at(frame.t))
     wall = time.perf_counter() - t0
+    COMPILED.append(_kernels() > kernels)
     return {"closed_loop_realtime_factor": ticks * 0.1 / wall, "closed_loop_ticks": ticks}
 
 
@@ -120,9 +138,11 @@ def loop5(figures: Path | None) -> dict[str, float | int | None]:
         return {"loop5_consistency": None, "loop5_dynamic_share": None}
     replay = Replay(LOOP5)
     frame = replay.reset()
+    warm_up(ScanSpec.of(frame.scan))
     perception = Perception(frame.odometry.pose)
     meter = ConsistencyMeter(perception.grid)
     path = []
+    kernels = _kernels()
     t0 = time.perf_counter()
     while True:
         path.append(perception.update(frame).pose)
@@ -131,6 +151,7 @@ def loop5(figures: Path | None) -> dict[str, float | int | None]:
         except EOFError:
             break
     wall = time.perf_counter() - t0
+    COMPILED.append(_kernels() > kernels)
     if figures is not None:
         _loop5_figure(perception, path, figures / "loop5_map.png")
     # the meter's own time is not the pipeline's
@@ -182,6 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     out.update(closed_loop(args.ticks, args.seed))
     out.update(accuracy(args.seconds, args.seed))
     out.update(loop5(args.figures))
+    out["includes_compilation"] = any(COMPILED)
     if args.json:
         print(json.dumps(out))
     else:

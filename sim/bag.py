@@ -130,7 +130,9 @@ class _Layout:
         self.first: tuple[int, float, float, float, float] | None = None
 
     def scan(self, index: int, t: float, msg: Any, range_max: float | None) -> LaserScan:
-        ranges = np.asarray(msg.ranges, dtype=np.float32)
+        # A copy: the message's array is an unaligned view into the bag's buffer (slower for
+        # the compiled kernels, and it would keep the whole message alive).
+        ranges = np.array(msg.ranges, dtype=np.float32)
         n = int(ranges.size)
         a0, a1, inc = float(msg.angle_min), float(msg.angle_max), float(msg.angle_increment)
         where = f"{self.path}: {self.topic} message {index} (stamp {t:.6f} s)"

@@ -132,8 +132,12 @@ class _Reader:
         return n
 
     def ranges(self, tokens: list[str]) -> np.ndarray:
-        # NaN and inf parse: a log may hold them, and the perceiver cleans them
-        return np.array([self.number(tok, f"range {i}") for i, tok in enumerate(tokens)])
+        # NaN and inf parse: a log may hold them, and the perceiver cleans them. numpy parses
+        # a whole line at once; only a line it refuses is parsed token by token, to name the bad one.
+        try:
+            return np.array(tokens, dtype=np.float64)
+        except ValueError:
+            return np.array([self.number(tok, f"range {i}") for i, tok in enumerate(tokens)])
 
 
 def read_log(

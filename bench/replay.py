@@ -1,0 +1,149 @@
+"""Benchmark of replay through the command line: ``ontogeny perceive --log/--bag`` on several lasers.
+
+Each case is a recording replayed by the command line in a child process pinned to one core
+(``python -m ontogeny.cli perceive ... --json``), as a user runs it:
+
+- ``loop5``: the real DP-SLAM log (181 beams over 180 degrees, 551 scans), when ../shared is there;
+- ``log181``, ``bag181``: ``--scans`` scans of babbling in ``recycle-bin`` (the bin placed at
+  10 s) with the simulator's laser (181 beams over 180 degrees, 8 m), as a DP-SLAM text log and
+  as a ROS 2 bag;
+- ``log768``, ``bag768_ros1``, ``bag768_ros2``: the same run seen by a 768-beam laser over 270
+  degrees, 11 m, as a DP-SLAM log (``--fov 270 --range-max 11``) and as ROS 1 and ROS 2 bags.
+
+The recordings are written first (the bags with rosbags' writers, by ``tests/sim/bags.py``).
+Figures per case, over ``--repeat`` runs (min / median / max):
+
+- ``pipeline_scans_per_s``: the command's own figure, the perception pipeline's scans per second
+  (its stage timings: numba's kernels are warmed up for the laser before the run, and the
+  summary's ``includes_compilation`` says whether the run still compiled or loaded any);
+- ``command_scans_per_s``: scans per wall second of the whole command, process start, imports,
+  reading the recording, warm-up and pictures included.
+
+The headline keys ``replay_181_scans_per_s`` and ``replay_768_scans_per_s`` are the slowest case's
+best pipeline figure for each beam count (goals: >= 1,000 and >= 500).
+
+    python bench/replay.py            # figures as text
+    python bench/replay.py --json     # one JSON object
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sim.lidar import LidarConfig  # noqa: E402
+from tests.sim.bags import WIDE, world_frames, write_bag  # noqa: E402
+
+LOOP5 = ROOT.parent / "shared" / "data" / "loop5.log"
+
+
+def _pin() -> None:
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+
+
+def write_dpslam(path: Path, frames) -> Path:  # noqa: ANN001 - SensorFrames
+    """The frames as a DP-SLAM text log (``Odometry`` and ``Laser`` lines)."""
+    lines = []
+    for f in frames:
+        o = f.odometry
+        lines.append(f"Odometry {o.x:.6f} {o.y:.6f} {o.theta:.6f}")
+        lines.append(f"Laser {f.scan.n} " + " ".join(f"{r:.4f}" for r in f.scan.ranges))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def recordings(folder: Path, scans: int) -> dict[str, tuple[int, list[str]]]:
+    """Each case: its beam count and the command-line arguments naming its recording."""
+    seconds = (scans - 1) * 0.1
+    narrow = world_frames(seconds, LidarConfig())
+    wide = world_frames(seconds, WIDE)
+    cases: dict[str, tuple[int, list[str]]] = {}
+    if LOOP5.is_file():
+        cases["loop5"] = (181, ["--log", str(LOOP5)])
+    cases["log181"] = (181, ["--log", str(write_dpslam(folder / "narrow.log", narrow))])
+    cases["bag181"] = (181, ["--bag", str(write_bag(folder / "narrow2", narrow, ros=2))])
+    wide_log = write_dpslam(folder / "wide.log", wide)
+    cases["log768"] = (768, ["--log", str(wide_log), "--fov", "270", "--range-max", "11"])
+    cases["bag768_ros1"] = (768, ["--bag", str(write_bag(folder / "wide1", wide, ros=1))])
+    cases["bag768_ros2"] = (768, ["--bag", str(write_bag(folder / "wide2", wide, ros=2))])
+    return cases
+
+
+def run_case(args: list[str], out: Path) -> dict[str, float | bool]:
+    """One run of ``ontogeny perceive`` on a recording, in a child process (pinned like us)."""
+    command = [sys.executable, "-m", "ontogeny.cli", "perceive", *args, "--out", str(out), "--json"]
+    start = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT, check=False)
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed ({done.returncode}): {done.stderr.strip()}")
+    summary = json.loads(done.stdout)
+    return {
+        "scans": summary["scans"],
+        "pipeline_scans_per_s": summary["pipeline_scans_per_s"],
+        "command_scans_per_s": summary["scans"] / wall,
+        "includes_compilation": summary["includes_compilation"],
+    }
+
+
+def _spread(values: list[float]) -> dict[str, float]:
+    return {"min": min(values), "median": statistics.median(values), "max": max(values)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--scans", type=int, default=3000, help="scans per simulated recording")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per case")
+    args = parser.parse_args(argv)
+    _pin()
+    out: dict[str, object] = {"scans_per_recording": args.scans, "repeat": args.repeat}
+    cases: dict[str, dict[str, object]] = {}
+    with tempfile.TemporaryDirectory(prefix="bench-replay-") as tmp:
+        folder = Path(tmp)
+        for name, (beams, case_args) in recordings(folder, args.scans).items():
+            runs = [run_case(case_args, folder / "out") for _ in range(args.repeat)]
+            cases[name] = {
+                "beams": beams,
+                "scans": runs[0]["scans"],
+                "pipeline_scans_per_s": _spread([r["pipeline_scans_per_s"] for r in runs]),
+                "command_scans_per_s": _spread([r["command_scans_per_s"] for r in runs]),
+                "includes_compilation": any(r["includes_compilation"] for r in runs),
+            }
+    for beams in (181, 768):
+        best = [c["pipeline_scans_per_s"]["max"] for c in cases.values() if c["beams"] == beams]
+        out[f"replay_{beams}_scans_per_s"] = min(best) if best else None
+    out["includes_compilation"] = any(c["includes_compilation"] for c in cases.values())
+    out["cases"] = cases
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for key in ("replay_181_scans_per_s", "replay_768_scans_per_s", "includes_compilation"):
+            value = out[key]
+            print(f"{key:<26} {value:,.0f}" if isinstance(value, float) else f"{key:<26} {value}")
+        for name, c in cases.items():
+            p, w = c["pipeline_scans_per_s"], c["command_scans_per_s"]
+            print(
+                f"  {name:<12} {c['beams']:>4} beams, {c['scans']:>5} scans: pipeline "
+                f"{p['min']:,.0f} / {p['median']:,.0f} / {p['max']:,.0f} scans/s, whole command "
+                f"{w['min']:,.0f} / {w['median']:,.0f} / {w['max']:,.0f} (min / median / max)"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
