@@ -23,6 +23,7 @@ _EXPORTS = {
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),
     "grounding.loop": ("ClosedLoop", "Driver", "Hold", "Tick"),
+    "grounding.jit": ("warm_up", "loaded_kernels"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -30,7 +30,7 @@ _EXPORTS = {
     "sim.odometry": ("OdometryNoise",),
     "sim.lidar": ("Lidar", "LidarConfig", "Geometry", "cast_rays", "shape_geometry"),
     "sim.replay": ("Replay", "read_log", "LogLayout", "LOG_RANGE_MAX", "LOG_FOV"),
-    "sim.bag": ("BagReplay", "read_bag", "LaserMount"),
+    "sim.bag": ("BagReplay", "BagContents", "read_bag"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)
