@@ -13,7 +13,8 @@ SQLite or MCAP storage):
   interpolated to each scan's time; scans before the first or after the last odometry are left
   out;
 - the laser's mount on the base: the ``mount`` given, else the ``tf_static`` chain from the
-  base to the scans' ``frame_id``, else none (the laser at the base's origin). The perception
+  base to the scans' ``frame_id`` (or, in an old ROS 1 bag, the one fixed transform to it on
+  ``tf``), else none (the laser at the base's origin). The perception
   pipeline takes the laser at the robot's centre, so each frame's odometry is the laser's pose
   (the base's odometry composed with the mount).
 
@@ -39,7 +40,8 @@ from sim.sensors import LaserScan, Odometry, Pose, SensorFrame
 
 LASER_SCAN = "sensor_msgs/msg/LaserScan"
 ODOMETRY = "nav_msgs/msg/Odometry"
-TF = "tf2_msgs/msg/TFMessage"
+TF = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
+"""The transform messages: ROS 2's and Noetic's, and older ROS 1's (the same fields)."""
 DEFAULT_ODOM_TOPIC = "/odom"
 _BEAM_SLACK = 1
 """Beams by which a message's count may differ from (angle_max - angle_min) / angle_increment + 1:
@@ -56,7 +58,8 @@ class BagContents:
     """``/odom`` (the topic) or ``tf: odom -> base_link``."""
     mount: Pose
     mount_source: str
-    """``given``, ``tf_static: base_link -> laser`` or ``none found (identity)``."""
+    """``given``, ``tf: base_link -> laser`` (from ``tf_static``, or a fixed transform on ``tf``)
+    or ``none found (identity)``."""
     dropped: int
     """Scans left out: before the first or after the last odometry."""
 
@@ -232,7 +235,7 @@ def read_bag(
                 f"actual: {'no such topic' if kind is None else kind}"
             )
         wanted = [c for c in reader.connections if c.topic == topic]
-        wanted += [c for c in reader.connections if c.msgtype == TF]
+        wanted += [c for c in reader.connections if c.msgtype in TF]
         if use_odom:
             wanted += [c for c in reader.connections if c.topic == odom_topic]
         layout = _Layout(path, topic)

@@ -79,6 +79,7 @@ class LogLayout:
             range_max=self.range_max,
         )
 
+
 _FLASER_TAIL = "x y theta odom_x odom_y odom_theta timestamp host logger_timestamp"
 _ODOM_FIELDS = "x y theta tv rv accel timestamp host logger_timestamp"
 
@@ -215,9 +216,7 @@ def read_log(
             if pending is None:
                 raise reader.fail("'Laser' without an 'Odometry' line before it")
             t = len(frames) * TICK
-            frames.append(
-                SensorFrame(t, layout.scan(t, reader.ranges(tokens[2:])), pending[0])
-            )
+            frames.append(SensorFrame(t, layout.scan(t, reader.ranges(tokens[2:])), pending[0]))
             pending = None
         elif keyword == "FLASER":
             n = reader.count(tokens)

@@ -67,6 +67,7 @@ def write_bag(
     extra_scan_topics: Sequence[str] = (),
     angle_max_error: float = 0.0,
     reverse: bool = False,
+    tf_type: str = "tf2_msgs/msg/TFMessage",
 ) -> Path:
     """Write ``frames`` as a ROS 1 (``ros=1``, a ``.bag`` file) or ROS 2 bag (a folder).
 
@@ -84,14 +85,11 @@ def write_bag(
             the data).
         reverse: write the beams clockwise (a negative angle_increment, as a laser mounted
             upside down reports).
+        tf_type: the transforms' message type (older ROS 1 bags: ``tf/msg/tfMessage``).
     """
     ts = get_typestore(Stores.ROS1_NOETIC if ros == 1 else Stores.ROS2_HUMBLE)
-    if ros == 1:  # Noetic's store lacks tf2_msgs; its definition is one line
-        ts.register(
-            get_types_from_msg(
-                "geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"
-            )
-        )
+    if tf_type not in ts.types:  # Noetic's store lacks tf2_msgs; its definition is one line
+        ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", tf_type))
     types = ts.types
     header_fields = types["std_msgs/msg/Header"].__dataclass_fields__
     serialize = ts.serialize_ros1 if ros == 1 else ts.serialize_cdr
@@ -124,10 +122,10 @@ def write_bag(
         if odometry == "topic":
             odom = writer.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=ts)
         elif odometry == "tf":
-            tf = writer.add_connection("/tf", "tf2_msgs/msg/TFMessage", typestore=ts)
+            tf = writer.add_connection("/tf", tf_type, typestore=ts)
         if mount is not None:
-            static = writer.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=ts)
-            message = types["tf2_msgs/msg/TFMessage"](
+            static = writer.add_connection("/tf_static", tf_type, typestore=ts)
+            message = types[tf_type](
                 transforms=[transform(T0 * 10**9, "base_link", laser_frame, mount)]
             )
             writer.write(static, T0 * 10**9, serialize(message, message.__msgtype__))
@@ -174,7 +172,7 @@ def write_bag(
                 )
                 writer.write(odom, ns, serialize(message, message.__msgtype__))
             elif tf is not None:
-                message = types["tf2_msgs/msg/TFMessage"](
+                message = types[tf_type](
                     transforms=[transform(t, "odom", "base_link", Pose(o.x, o.y, o.theta))]
                 )
                 writer.write(tf, ns, serialize(message, message.__msgtype__))

@@ -56,6 +56,16 @@ def test_odometry_from_tf_and_the_mount_from_tf_static(tmp_path: Path, frames) -
         assert mine.odometry.pose == pytest.approx(laser, abs=1e-9)
 
 
+def test_old_ros1_tf_messages_are_read(tmp_path: Path, frames) -> None:
+    mount = Pose(0.2, 0.0, 0.0)
+    path = write_bag(
+        tmp_path / "old", frames, ros=1, odometry="tf", mount=mount, tf_type="tf/msg/tfMessage"
+    )
+    contents = read_bag(path)
+    assert contents.odometry == "tf: odom -> base_link"
+    assert contents.mount == pytest.approx(mount)
+
+
 def test_a_given_mount_overrides_tf_static(tmp_path: Path, frames) -> None:
     path = write_bag(tmp_path / "given", frames, mount=Pose(0.15, 0.0, 0.0))
     contents = read_bag(path, mount=Pose(-0.1, 0.0, math.pi))
