@@ -20,7 +20,7 @@ from grounding.babbling import Babbler
 from grounding.loop import ClosedLoop, Driver, Hold
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from ontogeny.recording import Recording
-from sim.replay import LOG_FOV, LOG_RANGE_MAX, Replay
+from sim.replay import Replay
 from sim.scenario import Scenario, load_scenario
 from sim.sensors import STOP, TICK, Body, Pose, SensorFrame
 from sim.world import Truth, World
@@ -84,13 +84,13 @@ class Experience:
         path: str | Path,
         *,
         config: PerceptionConfig | None = None,
-        fov: float = LOG_FOV,
-        range_max: float = LOG_RANGE_MAX,
+        fov: float | None = None,
+        range_max: float | None = None,
     ) -> Experience:
         """Replay a recorded text log (``sim.replay``); its map frame is the first odometry pose.
 
-        ``fov`` (degrees) and ``range_max`` (m) are the laser's layout, which the format does
-        not say.
+        ``fov`` (degrees) and ``range_max`` (m) are the laser's layout where the format does
+        not say it (None: 180 degrees and 8.183 m).
         """
         return cls.from_recording(Recording(Path(path), "log", fov, range_max), config=config)
 

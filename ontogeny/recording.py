@@ -15,7 +15,7 @@ from typing import Literal
 
 from ontogeny.options import OptionError
 from sim.bag import DEFAULT_ODOM_TOPIC
-from sim.replay import LOG_FOV, LOG_RANGE_MAX, Replay
+from sim.replay import Replay
 from sim.sensors import Pose
 
 
@@ -26,8 +26,10 @@ class Recording:
     Args:
         path: the log file, or the bag (a ROS 1 ``.bag`` file or a ROS 2 bag folder).
         kind: ``"log"`` or ``"bag"``.
-        fov: a log's field of view, degrees (a bag's scans say theirs).
-        range_max: the no-return reading, m (a log: default 8.183; a bag: the messages' own).
+        fov: a log's field of view, degrees (None: 180, or what its ROBOTLASER1 records say;
+            a bag's scans say theirs).
+        range_max: the no-return reading, m (None: a log 8.183 or its ROBOTLASER1 records'; a
+            bag the messages' own).
         scan_topic: a bag's LaserScan topic (None: its only one).
         odom_topic: a bag's ``nav_msgs/Odometry`` topic (without it: tf).
         mount: the laser's pose on the robot's base in a bag (None: from ``tf_static``).
@@ -35,7 +37,7 @@ class Recording:
 
     path: Path
     kind: Literal["log", "bag"] = "log"
-    fov: float = LOG_FOV
+    fov: float | None = None
     range_max: float | None = None
     scan_topic: str | None = None
     odom_topic: str = DEFAULT_ODOM_TOPIC
@@ -53,11 +55,7 @@ class Recording:
                 mount=self.mount,
                 range_max=self.range_max,
             )
-        return Replay(
-            self.path,
-            fov=self.fov,
-            range_max=LOG_RANGE_MAX if self.range_max is None else self.range_max,
-        )
+        return Replay(self.path, fov=self.fov, range_max=self.range_max)
 
 
 def parse_mount(text: str, option: str = "--laser-mount") -> Pose:
@@ -125,7 +123,7 @@ def recording_of(
             f"--range-max must be a positive number of metres, actual value: {range_max:g}"
         )
     if log is not None:
-        return Recording(log, "log", LOG_FOV if fov is None else fov, range_max)
+        return Recording(log, "log", fov, range_max)
     if bag is not None:
         return Recording(
             bag,

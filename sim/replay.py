@@ -8,10 +8,13 @@ Two text formats are read, one record a line:
   logger_timestamp``, one frame per ``FLASER`` line with the odometry it carries (the wheels' pose
   at the scan's time) and ``t = timestamp`` minus the first frame's. ``ODOM x y theta tv rv accel
   timestamp host logger_timestamp`` lines are checked and otherwise unused; other CARMEN records
-  (upper-case names: ``PARAM``, ``SYNC``, ``TRUEPOS``...) are skipped.
+  (upper-case names: ``PARAM``, ``SYNC``, ``TRUEPOS``...) are skipped. ``ROBOTLASER1`` records
+  carry their laser's layout (start_angle, angular_resolution, maximum_range) and the laser's
+  pose: a log that has them is read from them (one frame each; a ``FLASER`` beside them is the
+  same scan), with the laser's pose as the odometry.
 
-In both, blank lines and lines starting with ``#`` are ignored. Neither format says the laser's
-layout beyond the beam count, so it is given (``LogLayout``): the field of view ``fov``, centred
+In both, blank lines and lines starting with ``#`` are ignored. DP-SLAM and ``FLASER`` say
+nothing of the laser's layout beyond the beam count, so it is given (``LogLayout``): the field of view ``fov``, centred
 on the heading (default 180 degrees: beam ``i`` of ``n`` has bearing ``-fov/2 + i * fov / (n -
 1)``, 1 degree apart for 181 beams), and the reading of a beam with no return, ``range_max``
 (default 8.183 m, the SICK logs'). One log holds one laser: every scan must have the first
@@ -91,6 +94,7 @@ class _Reader:
     path: Path
     lineno: int = 0
     beams: tuple[int, int] | None = None  # the first scan's beam count and line
+    robot_beams: tuple[int, int] | None = None  # the same for ROBOTLASER1 records
 
     def fail(self, what: str, lineno: int | None = None) -> LogFormatError:
         return LogFormatError(f"{self.path}: line {lineno or self.lineno}: {what}")
@@ -115,6 +119,18 @@ class _Reader:
             raise self.fail(
                 f"a scan of {n} beams in a log whose first scan (line {self.beams[1]}) has "
                 f"{self.beams[0]}: one log holds one laser's layout"
+            )
+        return n
+
+    def robot_count(self, token: str) -> int:
+        """A ROBOTLASER1 record's num_readings (>= 2), the same in every such record."""
+        n = self._count(["ROBOTLASER1", token])
+        if self.robot_beams is None:
+            self.robot_beams = (n, self.lineno)
+        elif n != self.robot_beams[0]:
+            raise self.fail(
+                f"a scan of {n} beams in a log whose first ROBOTLASER1 (line "
+                f"{self.robot_beams[1]}) has {self.robot_beams[0]}: one log holds one laser's layout"
             )
         return n
 
@@ -144,23 +160,31 @@ class _Reader:
 def read_log(
     path: str | PathLike[str],
     *,
-    range_max: float = LOG_RANGE_MAX,
-    fov: float = LOG_FOV,
+    range_max: float | None = None,
+    fov: float | None = None,
 ) -> list[SensorFrame]:
     """Reads a DP-SLAM or CARMEN log (see the module's docstring) into frames.
 
     Args:
         path: the log file.
-        range_max: the range a beam with no return reads in this log, m.
-        fov: the laser's field of view, first beam to last, centred on the heading, degrees.
+        range_max: the range a beam with no return reads in this log, m (None: 8.183, or
+            what ROBOTLASER1 records say).
+        fov: the laser's field of view, first beam to last, centred on the heading, degrees
+            (None: 180; ROBOTLASER1 records say theirs, and a given one must agree).
 
     Raises:
-        LayoutError: ``fov`` or ``range_max`` breaks its rule.
+        LayoutError: ``fov`` or ``range_max`` breaks its rule, or a ROBOTLASER1 record's
+            layout contradicts its beams or the ``fov`` given.
         LogFormatError: the file cannot be read, holds no frame, has a malformed line, or a
             scan of another beam count than the first.
     """
-    layout = LogLayout(fov=fov, range_max=range_max)
+    layout = LogLayout(
+        fov=LOG_FOV if fov is None else fov,
+        range_max=LOG_RANGE_MAX if range_max is None else range_max,
+    )
     reader = _Reader(Path(path))
+    robot: list[SensorFrame] = []  # from ROBOTLASER1 records, which carry their own layout
+    robot_t0: float | None = None
     try:
         text = reader.path.read_text(encoding="utf-8", errors="replace")
     except OSError as error:
@@ -238,6 +262,25 @@ def read_log(
             frames.append(
                 SensorFrame(t, layout.scan(t, ranges), Odometry(t, odom_x, odom_y, odom_theta))
             )
+        elif keyword == "ROBOTLASER1":
+            scan_t, scan, odometry = _robotlaser(reader, tokens, fov, range_max)
+            if robot_t0 is None:
+                robot_t0 = scan_t
+            t = scan_t - robot_t0
+            robot.append(
+                SensorFrame(
+                    t,
+                    LaserScan(
+                        t,
+                        scan.ranges,
+                        scan.angle_min,
+                        scan.angle_increment,
+                        scan.range_min,
+                        scan.range_max,
+                    ),
+                    Odometry(t, *odometry),
+                )
+            )
         elif keyword == "ODOM":
             if len(tokens) != 10:
                 raise reader.fail(
@@ -249,12 +292,80 @@ def read_log(
         # any other CARMEN record is skipped
     if pending is not None:
         raise reader.fail("'Odometry' has no 'Laser' after it (the file ends)", pending[1])
+    if robot:  # a log with both records holds each scan twice: the one that says its layout
+        return robot
     if not frames:
         raise LogFormatError(
             f"{reader.path}: no frames (expected DP-SLAM 'Odometry'/'Laser' pairs or CARMEN "
-            f"'FLASER' lines)"
+            f"'FLASER' or 'ROBOTLASER1' lines)"
         )
     return frames
+
+
+_ROBOTLASER_HEAD = "laser_type start_angle field_of_view angular_resolution maximum_range accuracy remission_mode num_readings"
+_ROBOTLASER_TAIL = (
+    "laser_pose_x laser_pose_y laser_pose_theta robot_pose_x robot_pose_y robot_pose_theta "
+    "laser_tv laser_rv forward_safety_dist side_safety_dist turn_axis timestamp host "
+    "logger_timestamp"
+)
+
+
+def _robotlaser(
+    reader: _Reader, tokens: list[str], fov: float | None, range_max: float | None
+) -> tuple[float, LaserScan, tuple[float, float, float]]:
+    """One CARMEN ROBOTLASER1 record: its time, its scan (in its own layout), the laser's pose."""
+    if len(tokens) < 10:
+        raise reader.fail(
+            f"expected {_ROBOTLASER_HEAD}, the ranges, num_remissions, the remissions and "
+            f"14 fields after 'ROBOTLASER1', found {len(tokens) - 1} values"
+        )
+    names = _ROBOTLASER_HEAD.split()
+    start, span, step, most = (
+        reader.finite(tok, name) for tok, name in zip(tokens[2:6], names[1:5], strict=True)
+    )
+    n = reader.robot_count(tokens[8])
+    if len(tokens) < 10 + n:
+        raise reader.fail(f"expected {n} ranges and num_remissions, found {len(tokens) - 9} values")
+    ranges = reader.ranges(tokens[9 : 9 + n])
+    try:
+        m = int(tokens[9 + n])
+    except ValueError:
+        m = -1
+    if m < 0:
+        raise reader.fail(f"num_remissions must be an integer >= 0, found {tokens[9 + n]!r}")
+    tail = tokens[10 + n + m :]
+    if len(tail) != 14:
+        raise reader.fail(
+            f"expected {m} remissions and 14 fields ({_ROBOTLASER_TAIL}) after the ranges, "
+            f"found {len(tokens) - 10 - n} values"
+        )
+    fields = _ROBOTLASER_TAIL.split()
+    pose = tuple(reader.finite(tok, name) for tok, name in zip(tail[:3], fields[:3], strict=True))
+    stamp = reader.finite(tail[11], "timestamp")
+    reader.finite(tail[13], "logger_timestamp")
+    where = f"{reader.path}: line {reader.lineno}"
+    if not (step > 0 and abs((n - 1) * step - span) <= 2 * step):
+        raise LayoutError(
+            f"{where}: the layout contradicts the data: {n} beams {math.degrees(step):g} degree(s) "
+            f"apart span {math.degrees((n - 1) * step):g} degrees, the field of view says "
+            f"{math.degrees(span):g}"
+        )
+    if fov is not None and abs(fov - math.degrees(span)) > max(1e-3, math.degrees(step)):
+        raise LayoutError(
+            f"{where}: the field of view given ({fov:g} degrees) contradicts the log's "
+            f"ROBOTLASER1 record ({math.degrees(span):g} degrees)"
+        )
+    try:
+        scan = LaserScan(
+            stamp,
+            ranges.astype(np.float32),
+            angle_min=start,
+            angle_increment=step,
+            range_max=most if range_max is None else range_max,
+        )
+    except ValueError as error:
+        raise LayoutError(f"{where}: {error}") from None
+    return stamp, scan, pose  # type: ignore[return-value]
 
 
 class Replay:
@@ -276,8 +387,8 @@ class Replay:
         self,
         path: str | PathLike[str],
         *,
-        range_max: float = LOG_RANGE_MAX,
-        fov: float = LOG_FOV,
+        range_max: float | None = None,
+        fov: float | None = None,
     ) -> None:
         self.path = Path(path)
         self.frames: tuple[SensorFrame, ...] = tuple(

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.errors import LogFormatError
+from sim.errors import LayoutError, LogFormatError
 from sim.replay import LOG_RANGE_MAX, Replay
 from sim.sensors import STOP, TICK, Body, MotorCommand
 
@@ -210,9 +210,81 @@ def test_an_empty_or_missing_log_is_refused(tmp_path):
     with pytest.raises(LogFormatError) as info:
         Replay(path)
     assert str(info.value) == (
-        f"{path}: no frames (expected DP-SLAM 'Odometry'/'Laser' pairs or CARMEN 'FLASER' lines)"
+        f"{path}: no frames (expected DP-SLAM 'Odometry'/'Laser' pairs or CARMEN 'FLASER' or "
+        "'ROBOTLASER1' lines)"
     )
     missing = tmp_path / "absent.log"
     with pytest.raises(LogFormatError) as info:
         Replay(missing)
     assert str(info.value) == f"cannot read the log {missing}: No such file or directory"
+
+
+def robotlaser(n: int, start: float, fov: float, res: float, most: float, t: float, x=1.0) -> str:
+    ranges = ranges_text(np.full(n, 2.5))
+    return (
+        f"ROBOTLASER1 0 {start:.6f} {fov:.6f} {res:.8f} {most} 0.01 0 {n} {ranges} 2 0.5 0.5 "
+        f"{x} 2.0 0.1 {x - 0.2} 2.0 0.1 0.0 0.0 0.55 0.375 1000000.0 {t:.2f} host {t + 0.01:.2f}"
+    )
+
+
+def test_a_carmen_robotlaser_log_says_its_own_layout(tmp_path):
+    n, fov = 768, math.radians(270)
+    res = fov / (n - 1)
+    lines = [
+        robotlaser(n, -fov / 2, fov, res, 30.0, 500.0),
+        # a FLASER beside it is the same scan, of the format that says no layout: left out
+        f"FLASER {n} {ranges_text(np.full(n, 2.5))} 9.0 9.0 0.0 1.0 2.0 0.5 500.05 host 0.06",
+        robotlaser(n, -fov / 2, fov, res, 30.0, 500.1, x=1.05),
+    ]
+    replay = Replay(write(tmp_path, lines, "wide.clf"))
+    assert len(replay) == 2
+    first, second = replay.reset(), replay.step(STOP)
+    assert second.t == pytest.approx(0.1)
+    scan = first.scan
+    assert (scan.n, scan.range_max) == (768, 30.0)
+    assert scan.angle_min == pytest.approx(-fov / 2, abs=1e-6)
+    assert scan.angle_increment == pytest.approx(res)
+    # the odometry is the laser's pose
+    assert (second.odometry.x, second.odometry.y, second.odometry.theta) == (1.05, 2.0, 0.1)
+    # a --range-max given overrides the records' maximum_range
+    assert Replay(write(tmp_path, lines, "w2.clf"), range_max=11.0).reset().scan.range_max == 11.0
+
+
+def test_a_robotlaser_layout_contradicting_its_data_or_the_fov_given_is_one_error(tmp_path):
+    n, fov = 768, math.radians(270)
+    bad = write(tmp_path, [robotlaser(n, -fov / 2, fov, math.radians(1.0), 30.0, 1.0)], "a.clf")
+    with pytest.raises(LayoutError) as info:
+        Replay(bad)
+    assert str(info.value) == (
+        f"{bad}: line 1: the layout contradicts the data: 768 beams 1 degree(s) apart span "
+        "767 degrees, the field of view says 270"
+    )
+    good = write(tmp_path, [robotlaser(n, -fov / 2, fov, fov / (n - 1), 30.0, 1.0)], "b.clf")
+    with pytest.raises(
+        LayoutError,
+        match=r"line 1: the field of view given \(180 degrees\) "
+        r"contradicts the log's ROBOTLASER1 record \(270 degrees\)",
+    ):
+        Replay(good, fov=180.0)
+    assert Replay(good, fov=270.0).reset().scan.n == 768
+
+
+def test_a_dpslam_log_takes_the_field_of_view_given(tmp_path):
+    replay = Replay(write(tmp_path, dpslam_log(2, n_beams=361)), fov=360.0, range_max=30.0)
+    scan = replay.reset().scan
+    assert scan.n == 361 and scan.range_max == 30.0
+    assert scan.angle_min == pytest.approx(-math.pi)
+    assert scan.angle_increment == pytest.approx(math.pi / 180)
+    with pytest.raises(LayoutError, match="at most 360 degrees, actual value: 400"):
+        Replay(write(tmp_path, dpslam_log(1)), fov=400.0)
+
+
+def test_one_log_holds_one_layout(tmp_path):
+    lines = dpslam_log(1) + dpslam_log(1, n_beams=180)
+    path = write(tmp_path, lines)
+    with pytest.raises(LogFormatError) as info:
+        Replay(path)
+    assert str(info.value) == (
+        f"{path}: line 4: a scan of 180 beams in a log whose first scan (line 2) has 181: "
+        "one log holds one laser's layout"
+    )
