@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
+from kb.errors import PerceptionError
 from kb.ontology import Tracker
 from sim.sensors import Pose, wrap_angle
 
@@ -309,7 +310,7 @@ def _bearings(n: int, bearings: np.ndarray | None) -> np.ndarray:
 
         bearings = ANGLE_MIN + ANGLE_INCREMENT * np.arange(n, dtype=np.float64)
     if len(bearings) != n:
-        raise ValueError(
+        raise PerceptionError(
             f"bearings must have one entry per beam of the truth ({n}), actual count: "
             f"{len(bearings)}"
         )
