@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -131,12 +132,14 @@ def perceive_run(
 
     with bar:
         task = bar.add_task("perceive", total=total)
+        cpu = time.process_time()
         run = run_perception(
             seconds=seconds,
             on_tick=on_tick,
             measure_consistency=recording is not None,
             experience=experience,
         )
+        cpu = time.process_time() - cpu
         bar.update(task, completed=total)
     includes_compilation = loaded_kernels() > kernels
 
@@ -175,6 +178,10 @@ def perceive_run(
         # The kernels were warmed up before the run, and the timings leave out its first frame.
         "pipeline_scans_per_s": perception.timed / stage_s if stage_s > 0 else None,
         "includes_compilation": includes_compilation,
+        # The whole run's loop (body, pipeline, scoring or consistency, progress) per CPU
+        # second of this process: unlike the wall-clock figures, other processes on the
+        # machine do not slow it.
+        "run_cpu_scans_per_s": run.ticks / cpu if cpu > 0 else None,
         "stage_us_per_scan": {
             k: 1e6 * v / perception.timed for k, v in perception.timings.items() if perception.timed
         },
