@@ -87,12 +87,10 @@ def _open(path: Path) -> Any:
     from rosbags.highlevel import AnyReader, AnyReaderError
     from rosbags.typesys import Stores, get_typestore
 
-    if (
-        path.is_file()
-        and path.suffix in (".db3", ".mcap")
-        and (path.parent / "metadata.yaml").exists()
-    ):
-        path = path.parent  # a ROS 2 bag is its folder
+    if (path.name == "metadata.yaml" or path.suffix in (".db3", ".mcap")) and (
+        path.parent / "metadata.yaml"
+    ).is_file():
+        path = path.parent  # a ROS 2 bag is its folder (metadata.yaml and its storage files)
     if not path.exists():
         raise LogFormatError(f"cannot read the bag {path}: no such file or folder")
     try:

@@ -68,6 +68,7 @@ def write_bag(
     angle_max_error: float = 0.0,
     reverse: bool = False,
     tf_type: str = "tf2_msgs/msg/TFMessage",
+    odometry_from: int = 0,
 ) -> Path:
     """Write ``frames`` as a ROS 1 (``ros=1``, a ``.bag`` file) or ROS 2 bag (a folder).
 
@@ -86,6 +87,7 @@ def write_bag(
         reverse: write the beams clockwise (a negative angle_increment, as a laser mounted
             upside down reports).
         tf_type: the transforms' message type (older ROS 1 bags: ``tf/msg/tfMessage``).
+        odometry_from: the first frame whose odometry is written (the odometry starts late).
     """
     ts = get_typestore(Stores.ROS1_NOETIC if ros == 1 else Stores.ROS2_HUMBLE)
     if tf_type not in ts.types:  # Noetic's store lacks tf2_msgs; its definition is one line
@@ -129,7 +131,7 @@ def write_bag(
                 transforms=[transform(T0 * 10**9, "base_link", laser_frame, mount)]
             )
             writer.write(static, T0 * 10**9, serialize(message, message.__msgtype__))
-        for frame in frames:
+        for index, frame in enumerate(frames):
             ns = t = T0 * 10**9 + round(frame.t * 1e9)
             s = frame.scan
             ranges = np.asarray(s.ranges, dtype=np.float32)
@@ -152,6 +154,8 @@ def write_bag(
             for connection in scans:
                 writer.write(connection, ns, raw)
             o = frame.odometry
+            if index < odometry_from:
+                continue
             if odom is not None:
                 pose = types["geometry_msgs/msg/Pose"](
                     position=types["geometry_msgs/msg/Point"](x=o.x, y=o.y, z=0.0),

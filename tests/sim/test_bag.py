@@ -84,6 +84,19 @@ def test_odometry_is_interpolated_to_the_scans_times(tmp_path: Path, frames) -> 
     assert len(half.frames) == len(frames[::2])
 
 
+def test_scans_outside_the_odometry_are_left_out_and_a_folder_file_names_its_bag(
+    tmp_path: Path, frames
+) -> None:
+    path = write_bag(tmp_path / "late", frames, odometry_from=3)
+    contents = read_bag(path / "metadata.yaml")  # a file of a ROS 2 bag names its folder
+    assert contents.dropped == 3 and len(contents.frames) == len(frames) - 3
+    assert contents.frames[0].t == 0.0
+    assert contents.frames[0].odometry.pose == pytest.approx(frames[3].odometry.pose, abs=1e-12)
+    never = write_bag(tmp_path / "never", frames[:3], odometry_from=3)
+    with pytest.raises(LogFormatError, match="the odometry topic '/odom' holds no messages"):
+        read_bag(never)
+
+
 def test_a_clockwise_laser_is_read_counter_clockwise(tmp_path: Path, frames) -> None:
     path = write_bag(tmp_path / "flipped", frames[:3], reverse=True)
     scan = read_bag(path).frames[1].scan
