@@ -172,3 +172,20 @@ def test_log_and_bag_together_or_topic_without_bag_exit_2(
     assert capsys.readouterr().err == (
         "error: --scan-topic applies to a ROS bag (--bag), and none is given\n"
     )
+
+
+def test_the_real_log_as_a_bag_perceives_as_the_log(loop5_path: Path, tmp_path: Path) -> None:
+    # loop5 (real SICK data) written to a ROS 1 bag: the same run, but for the float32 angles
+    # of a LaserScan message (bearings 4e-8 rad apart).
+    log = Experience.from_log(loop5_path)
+    frames = list(log.body.frames[:200])
+    bag = write_bag(tmp_path / "loop5", frames, ros=1)
+    from_bag = Experience.from_recording(Recording(bag, "bag"))
+    assert from_bag.first.scan.range_max == pytest.approx(8.183)
+    ends = []
+    for experience in (log, from_bag):
+        poses = [percepts.pose for _f, percepts, _t in experience.run(19.9)]
+        ends.append(poses[-1])
+        assert len(poses) == 200
+    assert math.dist(ends[0][:2], ends[1][:2]) < 0.01
+    assert abs(ends[0][2] - ends[1][2]) < 0.01
