@@ -78,7 +78,7 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     Args:
         spec: the laser's layout (None: the default laser).
     """
-    from grounding.occupancy import ConsistencyMeter
+    from grounding.consistency import ConsistencyMeter
 
     before = loaded_kernels()
     perception = Perception(Pose(0.0, 0.0, 0.0))

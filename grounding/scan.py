@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from kb.errors import PerceptionError
+from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, N_BEAMS, RANGE_MAX, RANGE_MIN, LaserScan
 
 _FLOAT32_EPS = 4.0 * float(np.finfo(np.float32).eps)
@@ -50,7 +50,7 @@ class ScanSpec:
         range_max: the reading of a beam with no return, m.
 
     Raises:
-        PerceptionError: a value breaks its rule (no beams, a step that is not positive, a
+        ConfigurationError: a value breaks its rule (no beams, a step that is not positive, a
             field of view over a full turn, range limits out of order).
     """
 
@@ -62,20 +62,22 @@ class ScanSpec:
 
     def __post_init__(self) -> None:
         if isinstance(self.n_beams, bool) or not isinstance(self.n_beams, int | np.integer):
-            raise PerceptionError(
+            raise ConfigurationError(
                 f"a scan's beam count must be an integer, actual value: {self.n_beams!r}"
             )
         if self.n_beams < 1:
-            raise PerceptionError(f"a scan needs at least one beam, actual value: {self.n_beams}")
+            raise ConfigurationError(
+                f"a scan needs at least one beam, actual value: {self.n_beams}"
+            )
         if not math.isfinite(self.angle_min):
-            raise PerceptionError(f"angle_min must be finite, actual value: {self.angle_min}")
+            raise ConfigurationError(f"angle_min must be finite, actual value: {self.angle_min}")
         if not (math.isfinite(self.angle_increment) and self.angle_increment > 0):
-            raise PerceptionError(
+            raise ConfigurationError(
                 f"angle_increment must be positive, actual value: {self.angle_increment}"
             )
         fov = (self.n_beams - 1) * self.angle_increment
         if fov >= 2 * math.pi + _ANGLE_TOLERANCE:
-            raise PerceptionError(
+            raise ConfigurationError(
                 f"a scan's beams must span less than a full turn, actual span: "
                 f"{math.degrees(fov):g} degrees ({self.n_beams} beams, "
                 f"{math.degrees(self.angle_increment):g} degree(s) apart)"
@@ -85,7 +87,7 @@ class ScanSpec:
             and math.isfinite(self.range_max)
             and self.range_max > self.range_min >= 0
         ):
-            raise PerceptionError(
+            raise ConfigurationError(
                 f"a scan needs finite range_max > range_min >= 0, actual values: "
                 f"range_min={self.range_min}, range_max={self.range_max}"
             )

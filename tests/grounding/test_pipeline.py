@@ -119,3 +119,20 @@ def test_the_layout_is_the_first_scans_and_another_is_one_clear_error() -> None:
         configured.update(frame(0, START, [], rng))
     configured.update(bad)
     assert configured.spec == wide
+
+
+def test_a_stage_is_a_method_timed_in_the_loop() -> None:
+    class Counted(Perception):
+        stages = (*STAGES, "count")
+        calls = 0
+
+        def _stage_count(self, tick) -> None:
+            assert tick.pose is not None and tick.percepts  # after the stages before it
+            self.calls += 1
+
+    rng = np.random.default_rng(2)
+    perception = Counted(START)
+    for k in range(3):
+        perception.update(frame(k, START, [], rng))
+    assert perception.calls == 3
+    assert tuple(perception.timings) == (*STAGES, "count") and perception.timings["count"] > 0

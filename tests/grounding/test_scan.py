@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from grounding.scan import ScanSpec, clean_ranges, clean_scan
-from kb.errors import PerceptionError
+from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import LaserScan
 
 
@@ -81,11 +81,11 @@ def test_any_layout_maps_indices_to_bearing_degrees() -> None:
 
 
 def test_bad_spec_is_rejected() -> None:
-    with pytest.raises(PerceptionError, match="at least one beam, actual value: 0"):
+    with pytest.raises(ConfigurationError, match="at least one beam, actual value: 0"):
         ScanSpec(0)
-    with pytest.raises(PerceptionError, match="angle_increment must be positive"):
+    with pytest.raises(ConfigurationError, match="angle_increment must be positive"):
         ScanSpec(10, 0.0, -0.1)
-    with pytest.raises(PerceptionError, match="less than a full turn, actual span: 718 degrees"):
+    with pytest.raises(ConfigurationError, match="less than a full turn, actual span: 718 degrees"):
         ScanSpec(360, -math.pi, math.radians(2))
-    with pytest.raises(PerceptionError, match="range_min=1.0, range_max=0.5"):
+    with pytest.raises(ConfigurationError, match="range_min=1.0, range_max=0.5"):
         ScanSpec(range_min=1.0, range_max=0.5)

@@ -26,8 +26,8 @@ The headline keys ``replay_181_scans_per_s`` and ``replay_768_scans_per_s`` are 
 best pipeline figure for each beam count (goals: >= 1,000 and >= 500);
 ``replay_181_cpu_scans_per_s`` and ``replay_768_cpu_scans_per_s`` the same of the CPU figure.
 
-    python bench/replay.py            # figures as text
-    python bench/replay.py --json     # one JSON object
+    python bench/bench_replay.py            # figures as text
+    python bench/bench_replay.py --json     # one JSON object
 """
 
 from __future__ import annotations
