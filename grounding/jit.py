@@ -73,7 +73,8 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     """Load (or compile) every kernel of the perception pipeline for ``spec``'s layout.
 
     Runs a throwaway ``Perception`` (with a ``ConsistencyMeter`` on its map) over
-    ``warm_up_frames``; the caller's own pipelines are untouched. Returns the number of specialisations this loaded (0 when all were loaded).
+    ``warm_up_frames``; the caller's own pipelines are untouched. Returns the number of
+    specialisations this loaded (0 when all were loaded already).
 
     Args:
         spec: the laser's layout (None: the default laser).
