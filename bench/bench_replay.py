@@ -16,6 +16,8 @@ Figures per case, over ``--repeat`` runs (min / median / max):
 - ``pipeline_scans_per_s``: the command's own figure, the perception pipeline's scans per second
   (its stage timings: numba's kernels are warmed up for the laser before the run, and the
   summary's ``includes_compilation`` says whether the run still compiled or loaded any);
+- ``pipeline_cpu_scans_per_s``: the same stages per CPU second of the pipeline's thread (the
+  command's figure, not lengthened while other processes hold the core);
 - ``run_cpu_scans_per_s``: the command's figure of its whole run loop (the recording's body, the
   pipeline, the map-consistency meter) per CPU second of its process: on a machine shared with
   other work, the figure least slowed by it;
@@ -24,7 +26,8 @@ Figures per case, over ``--repeat`` runs (min / median / max):
 
 The headline keys ``replay_181_scans_per_s`` and ``replay_768_scans_per_s`` are the slowest case's
 best pipeline figure for each beam count (goals: >= 1,000 and >= 500);
-``replay_181_cpu_scans_per_s`` and ``replay_768_cpu_scans_per_s`` the same of the CPU figure.
+``replay_181_cpu_scans_per_s`` and ``replay_768_cpu_scans_per_s`` the same of the pipeline's
+CPU figure.
 
     python bench/bench_replay.py            # figures as text
     python bench/bench_replay.py --json     # one JSON object
@@ -101,6 +104,7 @@ def run_case(args: list[str], out: Path) -> dict[str, float | bool]:
         "pipeline_scans_per_s": summary["pipeline_scans_per_s"],
         "command_scans_per_s": summary["scans"] / wall,
         "run_cpu_scans_per_s": summary["run_cpu_scans_per_s"],
+        "pipeline_cpu_scans_per_s": summary["pipeline_cpu_scans_per_s"],
         "includes_compilation": summary["includes_compilation"],
     }
 
@@ -128,12 +132,13 @@ def main(argv: list[str] | None = None) -> int:
                 "pipeline_scans_per_s": _spread([r["pipeline_scans_per_s"] for r in runs]),
                 "command_scans_per_s": _spread([r["command_scans_per_s"] for r in runs]),
                 "run_cpu_scans_per_s": _spread([r["run_cpu_scans_per_s"] for r in runs]),
+                "pipeline_cpu_scans_per_s": _spread([r["pipeline_cpu_scans_per_s"] for r in runs]),
                 "includes_compilation": any(r["includes_compilation"] for r in runs),
             }
     for beams in (181, 768):
         best = [c["pipeline_scans_per_s"]["max"] for c in cases.values() if c["beams"] == beams]
         out[f"replay_{beams}_scans_per_s"] = min(best) if best else None
-        cpu = [c["run_cpu_scans_per_s"]["max"] for c in cases.values() if c["beams"] == beams]
+        cpu = [c["pipeline_cpu_scans_per_s"]["max"] for c in cases.values() if c["beams"] == beams]
         out[f"replay_{beams}_cpu_scans_per_s"] = min(cpu) if cpu else None
     out["load_average"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     out["includes_compilation"] = any(c["includes_compilation"] for c in cases.values())
@@ -153,14 +158,16 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{key:<28} {value:,.0f}" if isinstance(value, float) else f"{key:<28} {value}")
         print("scans/s per case, min / median / max:")
         for name, c in cases.items():
-            p, u, w = (
+            p, q, u, w = (
                 c["pipeline_scans_per_s"],
+                c["pipeline_cpu_scans_per_s"],
                 c["run_cpu_scans_per_s"],
                 c["command_scans_per_s"],
             )
             print(
                 f"  {name:<12} {c['beams']:>4} beams, {c['scans']:>5} scans: pipeline "
-                f"{p['min']:,.0f} / {p['median']:,.0f} / {p['max']:,.0f}; run per CPU s "
+                f"{p['min']:,.0f} / {p['median']:,.0f} / {p['max']:,.0f}; per CPU s "
+                f"{q['min']:,.0f} / {q['median']:,.0f} / {q['max']:,.0f}; run per CPU s "
                 f"{u['min']:,.0f} / {u['median']:,.0f} / {u['max']:,.0f}; whole command "
                 f"{w['min']:,.0f} / {w['median']:,.0f} / {w['max']:,.0f}"
             )

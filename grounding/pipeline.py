@@ -131,6 +131,9 @@ class Perception:
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
         self.timed = 0
+        self.cpu_seconds = 0.0
+        """This thread's CPU seconds over the ``timed`` frames, all stages: unlike ``timings``
+        (wall clock), not lengthened while other processes hold the core."""
         self.frames = 0
         self.last_t: float | None = None
         self.last_range_max: float = float(RANGE_MAX)
@@ -151,12 +154,14 @@ class Perception:
         tick = _Tick(frame)
         clock = time.perf_counter
         timings = self.timings if self.frames else None
+        cpu = time.thread_time()
         for name, stage in self._stages:
             start = clock()
             stage(tick)
             if timings is not None:
                 timings[name] += clock() - start
         if timings is not None:
+            self.cpu_seconds += time.thread_time() - cpu
             self.timed += 1
         self.frames += 1
         self.last_t = frame.t

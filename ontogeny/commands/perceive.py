@@ -177,6 +177,11 @@ def perceive_run(
         "wall_s": run.seconds_wall,
         # The kernels were warmed up before the run, and the timings leave out its first frame.
         "pipeline_scans_per_s": perception.timed / stage_s if stage_s > 0 else None,
+        # The same stages per CPU second of the pipeline's thread (other processes on the
+        # machine do not slow it).
+        "pipeline_cpu_scans_per_s": (
+            perception.timed / perception.cpu_seconds if perception.cpu_seconds > 0 else None
+        ),
         "includes_compilation": includes_compilation,
         # The whole run's loop (body, pipeline, scoring or consistency, progress) per CPU
         # second of this process: unlike the wall-clock figures, other processes on the
@@ -247,6 +252,11 @@ def print_summary(summary: dict[str, Any], console: Console | None = None) -> No
     table.add_row(
         "pipeline",
         (f"{rate:,.0f} scans/s" if rate else "-")
+        + (
+            f" ({summary['pipeline_cpu_scans_per_s']:,.0f} per CPU second)"
+            if summary["pipeline_cpu_scans_per_s"]
+            else ""
+        )
         + (" (includes numba compilation)" if summary["includes_compilation"] else ""),
     )
     stages = ", ".join(f"{k} {v:.0f}" for k, v in summary["stage_us_per_scan"].items())

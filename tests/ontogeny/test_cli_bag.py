@@ -49,6 +49,8 @@ def test_perceive_bag_replays_a_wide_laser(
         "scans_dropped": 0,
     }
     assert summary["includes_compilation"] is False  # warmed up for this layout first
+    # the CPU figure is never below the wall-clock one (a thread's CPU time <= its wall time)
+    assert summary["pipeline_cpu_scans_per_s"] >= 0.99 * summary["pipeline_scans_per_s"] > 0
     assert summary["trackers"] >= 1  # the bin, placed at 10 s
     assert summary["dynamic_share"] < 0.05
     assert (tmp_path / "perceive-wide-map.png").is_file()
