@@ -9,8 +9,9 @@ of another layout is one ``PerceptionError`` naming both.
 The cleaning rule (a recorded log or a real sensor may send anything):
 
 - NaN and +/-inf are "no return": the beam reads ``range_max``;
-- a negative reading, or one below ``range_min``, is "no return" too (the sensor saw nothing it
-  can measure), so it reads ``range_max``;
+- a negative or zero reading, or one below ``range_min``, is "no return" too (the sensor saw
+  nothing it can measure; some drivers report a missing return as 0 with ``range_min`` 0), so
+  it reads ``range_max``;
 - a reading above ``range_max`` is saturated to ``range_max``; so is one within float32 rounding
   of it (scans hold float32: 8.183 reads 8.1829996, which must still mean "no return").
 
@@ -176,7 +177,7 @@ def _clean(ranges: np.ndarray, range_min: float, range_max: float, eps: float) -
     for i in range(ranges.shape[0]):
         r = float(ranges[i])
         # NaN fails every comparison, so it lands in the no-return branch.
-        out[i] = r if (range_min <= r < saturated) else range_max
+        out[i] = r if (range_min <= r < saturated and r > 0.0) else range_max
     return out
 
 

@@ -37,6 +37,12 @@ def test_range_max_rounded_to_float32_is_still_no_return() -> None:
     assert (out < 8.183).tolist() == [False, False, True, True]
 
 
+def test_a_zero_reading_is_no_return_even_where_range_min_is_zero() -> None:
+    # Drivers that report a missing return as 0 often say range_min = 0 as well.
+    out = clean_ranges(np.array([0.0, -0.0, 1e-3, 2.0]), 0.0, 12.0)
+    assert out.tolist() == [12.0, 12.0, 1e-3, 2.0]
+
+
 def test_default_spec_accepts_the_default_scan() -> None:
     ScanSpec().check(LaserScan(0.0, np.ones(181)))
 
