@@ -14,7 +14,9 @@ SQLite or MCAP storage):
   out;
 - the laser's mount on the base: the ``mount`` given, else the ``tf_static`` chain from the
   base to the scans' ``frame_id`` (or, in an old ROS 1 bag, the one fixed transform to it on
-  ``tf``), else none (the laser at the base's origin). The perception
+  ``tf``), else none (the laser at the base's origin). A laser mounted upside down in
+  ``tf_static`` (its z axis pointing down) has its beams mirrored into the base's sense of
+  turning. The perception
   pipeline takes the laser at the robot's centre, so each frame's odometry is the laser's pose
   (the base's odometry composed with the mount).
 
@@ -81,6 +83,18 @@ def _pose_of(transform: Any) -> Pose:
     return Pose(
         float(transform.translation.x), float(transform.translation.y), _yaw(transform.rotation)
     )
+
+
+def _upside_down(transform: Any) -> bool:
+    """Whether a transform turns its child's z axis downwards (a laser mounted upside down: its
+    counter-clockwise is the parent's clockwise)."""
+    q = transform.rotation
+    return 1.0 - 2.0 * (q.x * q.x + q.y * q.y) < 0.0
+
+
+def _mirrored(pose: Pose) -> Pose:
+    """A planar pose seen in a frame turned upside down (y and turns change sign)."""
+    return Pose(pose.x, -pose.y, -pose.theta)
 
 
 def _open(path: Path) -> Any:
@@ -181,17 +195,19 @@ def _describe(layout: tuple[int, float, float, float, float]) -> str:
     )
 
 
-def _static_chain(static: dict[str, tuple[str, Pose]], frame: str) -> tuple[str, Pose]:
-    """The root of ``frame``'s static tf chain and ``frame``'s pose in it."""
-    pose, seen = Pose.identity(), {frame}
+def _static_chain(static: dict[str, tuple[str, Pose, bool]], frame: str) -> tuple[str, Pose, bool]:
+    """The root of ``frame``'s static tf chain, ``frame``'s pose in it, and whether ``frame`` is
+    upside down in it."""
+    pose, flipped, seen = Pose.identity(), False, {frame}
     while frame in static:
-        parent, link = static[frame]
-        pose = link.compose(pose)
+        parent, link, down = static[frame]
+        pose = link.compose(_mirrored(pose) if down else pose)
+        flipped ^= down
         frame = parent
         if frame in seen:  # a cycle in the tree: stop where it closes
             break
         seen.add(frame)
-    return frame, pose
+    return frame, pose, flipped
 
 
 def read_bag(
@@ -240,7 +256,7 @@ def read_bag(
         scans: list[tuple[int, LaserScan]] = []
         scan_frame: str | None = None
         odom: list[tuple[int, float, float, float]] = []
-        static: dict[str, tuple[str, Pose]] = {}
+        static: dict[str, tuple[str, Pose, bool]] = {}
         moving: dict[str, list[tuple[int, str, Pose]]] = {}
         for connection, recorded, raw in reader.messages(connections=wanted):
             try:
@@ -270,7 +286,11 @@ def read_bag(
                     child = tr.child_frame_id.lstrip("/")
                     parent = tr.header.frame_id.lstrip("/")
                     if is_static:
-                        static[child] = (parent, _pose_of(tr.transform))
+                        static[child] = (
+                            parent,
+                            _pose_of(tr.transform),
+                            _upside_down(tr.transform),
+                        )
                     else:
                         moving.setdefault(child, []).append(
                             (_stamp(tr.header, recorded), parent, _pose_of(tr.transform))
@@ -281,15 +301,17 @@ def read_bag(
         raise LogFormatError(f"{path}: the topic {topic!r} holds no messages")
 
     laser = scan_frame or ""
-    base, chain_mount = _static_chain(static, laser)
+    base, chain_mount, flipped = _static_chain(static, laser)
     if base == laser and len({(p, pose) for _t, p, pose in moving.get(laser, ())}) == 1:
         # an old robot publishes its fixed mount on /tf, again and again
         _t, base, chain_mount = moving.pop(laser)[0]
     if mount is None:
         mount = chain_mount
         mount_source = f"tf: {base} -> {laser}" if base != laser else "none found (identity)"
+        if flipped:
+            mount_source += " (upside down: the beams are mirrored)"
     else:
-        mount_source = "given"
+        mount_source, flipped = "given", False
     if use_odom:
         odometry = odom_topic
         samples = sorted(odom)
@@ -306,7 +328,7 @@ def read_bag(
         samples = sorted((t, p.x, p.y, p.theta) for t, _parent, p in chain)
     if not samples:
         raise LogFormatError(f"{path}: the odometry topic {odom_topic!r} holds no messages")
-    frames, dropped = _frames(scans, samples, mount)
+    frames, dropped = _frames(scans, samples, mount, flipped)
     if not frames:
         raise LogFormatError(
             f"{path}: no scan on {topic!r} falls within the odometry's time span "
@@ -319,8 +341,13 @@ def _frames(
     scans: list[tuple[int, LaserScan]],
     odometry: list[tuple[int, float, float, float]],
     mount: Pose,
+    flipped: bool = False,
 ) -> tuple[list[SensorFrame], int]:
-    """The scans with the laser's odometry interpolated to their times (frames from t = 0)."""
+    """The scans with the laser's odometry interpolated to their times (frames from t = 0).
+
+    A laser mounted upside down (``flipped``) sees bearing ``b`` of its own at ``-b`` about the
+    mount's heading: its beams are reversed and its angles negated (``angle_min = -angle_max``).
+    """
     ref = odometry[0][0]
     times = np.array([ns - ref for ns, *_ in odometry], dtype=np.int64)
     samples = np.array([pose for _ns, *pose in odometry], dtype=np.float64).reshape(-1, 3)
@@ -348,16 +375,14 @@ def _frames(
         if t0 is None:
             t0 = ns
         t = 1e-9 * (ns - t0)
+        ranges, angle_min = scan.ranges, scan.angle_min
+        if flipped:
+            ranges, angle_min = ranges[::-1].copy(), -scan.angle_max
         frames.append(
             SensorFrame(
                 t,
                 LaserScan(
-                    t,
-                    scan.ranges,
-                    scan.angle_min,
-                    scan.angle_increment,
-                    scan.range_min,
-                    scan.range_max,
+                    t, ranges, angle_min, scan.angle_increment, scan.range_min, scan.range_max
                 ),
                 Odometry(t, pose.x, pose.y, pose.theta),
             )

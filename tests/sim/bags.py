@@ -69,6 +69,7 @@ def write_bag(
     reverse: bool = False,
     tf_type: str = "tf2_msgs/msg/TFMessage",
     odometry_from: int = 0,
+    upside_down: bool = False,
 ) -> Path:
     """Write ``frames`` as a ROS 1 (``ros=1``, a ``.bag`` file) or ROS 2 bag (a folder).
 
@@ -88,6 +89,8 @@ def write_bag(
             upside down reports).
         tf_type: the transforms' message type (older ROS 1 bags: ``tf/msg/tfMessage``).
         odometry_from: the first frame whose odometry is written (the odometry starts late).
+        upside_down: the laser is mounted upside down (``mount`` rolled by pi in tf_static):
+            it reports the beams in the opposite order.
     """
     ts = get_typestore(Stores.ROS1_NOETIC if ros == 1 else Stores.ROS2_HUMBLE)
     if tf_type not in ts.types:  # Noetic's store lacks tf2_msgs; its definition is one line
@@ -105,10 +108,14 @@ def write_bag(
         extra = {"seq": 0} if "seq" in header_fields else {}
         return types["std_msgs/msg/Header"](stamp=_time(ts, t), frame_id=frame_id, **extra)
 
-    def transform(t: int, parent: str, child: str, pose: Pose):  # noqa: ANN202
+    def transform(t: int, parent: str, child: str, pose: Pose, down: bool = False):  # noqa: ANN202
+        rotation = _quaternion(ts, pose.theta)
+        if down:  # yaw, then a roll of pi: q = (cos(yaw/2), sin(yaw/2), 0, 0) as (x, y, z, w)
+            c, s = math.cos(pose.theta / 2), math.sin(pose.theta / 2)
+            rotation = types["geometry_msgs/msg/Quaternion"](x=c, y=s, z=0.0, w=0.0)
         g = types["geometry_msgs/msg/Transform"](
             translation=types["geometry_msgs/msg/Vector3"](x=pose.x, y=pose.y, z=0.0),
-            rotation=_quaternion(ts, pose.theta),
+            rotation=rotation,
         )
         return types["geometry_msgs/msg/TransformStamped"](
             header=header(t, parent), child_frame_id=child, transform=g
@@ -128,7 +135,7 @@ def write_bag(
         if mount is not None:
             static = writer.add_connection("/tf_static", tf_type, typestore=ts)
             message = types[tf_type](
-                transforms=[transform(T0 * 10**9, "base_link", laser_frame, mount)]
+                transforms=[transform(T0 * 10**9, "base_link", laser_frame, mount, upside_down)]
             )
             writer.write(static, T0 * 10**9, serialize(message, message.__msgtype__))
         for index, frame in enumerate(frames):
@@ -138,6 +145,8 @@ def write_bag(
             a0, inc = float(s.angle_min), float(s.angle_increment)
             if reverse:
                 ranges, a0, inc = ranges[::-1].copy(), float(s.angle_max), -inc
+            if upside_down:  # a symmetric layout: the laser's beam i is the robot's beam n-1-i
+                ranges = ranges[::-1].copy()
             msg = scan_type(
                 header=header(t, laser_frame),
                 angle_min=a0,

@@ -105,6 +105,17 @@ def test_a_clockwise_laser_is_read_counter_clockwise(tmp_path: Path, frames) -> 
     assert np.array_equal(scan.ranges, frames[1].scan.ranges)
 
 
+def test_a_laser_mounted_upside_down_is_mirrored(tmp_path: Path, frames) -> None:
+    mount = Pose(0.1, 0.0, 0.3)
+    path = write_bag(tmp_path / "down", frames[:3], mount=mount, upside_down=True)
+    contents = read_bag(path)
+    assert contents.mount_source == "tf: base_link -> laser (upside down: the beams are mirrored)"
+    assert contents.mount == pytest.approx(mount)
+    scan = contents.frames[1].scan
+    assert scan.angle_min == pytest.approx(WIDE.angle_min, abs=1e-6)
+    assert np.array_equal(scan.ranges, frames[1].scan.ranges)
+
+
 def test_the_only_laserscan_topic_is_the_default_and_another_is_named(
     tmp_path: Path, frames
 ) -> None:
