@@ -174,6 +174,19 @@ def test_log_and_bag_together_or_topic_without_bag_exit_2(
     assert capsys.readouterr().err == (
         "error: --scan-topic applies to a ROS bag (--bag), and none is given\n"
     )
+    assert main([*args, "--range-max", "11"]) == 2
+    assert capsys.readouterr().err == (
+        "error: --range-max applies to a recording (--log or --bag), and none is given\n"
+    )
+    log = tmp_path / "any.log"
+    log.write_text("Odometry 0 0 0\nLaser 3 1 1 1\n")
+    assert main([*args, "--log", str(log), "--fov", "400"]) == 2
+    assert capsys.readouterr().err == (
+        "error: --fov must be a field of view of more than 0 and at most 360 degrees, "
+        "actual value: 400\n"
+    )
+    assert main(["learn", "--log", str(log), "--fov", "nan", "--db", "sqlite://"]) == 2
+    assert "--fov must be a field of view" in capsys.readouterr().err
 
 
 def test_the_real_log_as_a_bag_perceives_as_the_log(loop5_path: Path, tmp_path: Path) -> None:
