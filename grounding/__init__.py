@@ -20,6 +20,7 @@ _EXPORTS = {
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),
     "grounding.loop": ("ClosedLoop", "Driver", "Hold", "Tick"),
+    "grounding.jit": ("warm_up", "loaded_kernels"),
     "grounding.action_data": (
         "Steps",
         "TickLog",

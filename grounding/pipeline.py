@@ -50,10 +50,12 @@ class _Tick:
 class PerceptionConfig:
     """The whole pipeline's settings; every part has defaults that suit the simulator and loop5.
 
-    ``snapshots.cell`` is taken from ``grid.resolution`` (the margin test steps by map cells).
+    ``scan`` is the laser's layout; None (the default) takes it from the first scan, so any
+    laser works. ``snapshots.cell`` is taken from ``grid.resolution`` (the margin test steps by
+    map cells).
     """
 
-    scan: ScanSpec = field(default_factory=ScanSpec)
+    scan: ScanSpec | None = None
     grid: GridConfig = field(default_factory=GridConfig)
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     snapshots: SnapshotConfig = field(default_factory=SnapshotConfig)
@@ -118,7 +120,10 @@ class Perception:
         self.localizer = Localizer(self.initial_pose, self.config.localizer)
         self.trackers = Trackers(self.config.trackers)
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
-        self._bearings = self.config.scan.bearings()
+        self.spec: ScanSpec | None = self.config.scan
+        """The laser's layout: the config's, else the first scan's (None until then); every
+        scan must have it."""
+        self._bearings = self.spec.bearings() if self.spec is not None else None
         self._stages: list[tuple[str, Callable[[_Tick], None]]] = [
             (name, getattr(self, f"_stage_{name}")) for name in self.stages
         ]
@@ -126,10 +131,18 @@ class Perception:
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
         self.timed = 0
+        self.cpu_seconds = 0.0
+        """This thread's CPU seconds over the ``timed`` frames, all stages: unlike ``timings``
+        (wall clock), not lengthened while other processes hold the core."""
         self.frames = 0
         self.last_t: float | None = None
         self.last_range_max: float = float(RANGE_MAX)
-        """The last scan's range_max, m (its no-return reading)."""
+        """The laser's range_max, m (its no-return reading; the default laser's until a scan)."""
+
+    @property
+    def bearings(self) -> np.ndarray:
+        """Each beam's bearing about the heading, rad (the default laser's before the first scan)."""
+        return (self.spec or ScanSpec()).bearings()
 
     @property
     def pose(self) -> Pose:
@@ -141,12 +154,14 @@ class Perception:
         tick = _Tick(frame)
         clock = time.perf_counter
         timings = self.timings if self.frames else None
+        cpu = time.thread_time()
         for name, stage in self._stages:
             start = clock()
             stage(tick)
             if timings is not None:
                 timings[name] += clock() - start
         if timings is not None:
+            self.cpu_seconds += time.thread_time() - cpu
             self.timed += 1
         self.frames += 1
         self.last_t = frame.t
@@ -167,8 +182,12 @@ class Perception:
     # -- the stages, one method each, named ``_stage_<name>`` for each name of ``STAGES`` ---------
 
     def _stage_clean(self, tick: _Tick) -> None:
-        tick.ranges = clean_scan(tick.frame.scan, self.config.scan)
-        tick.range_max = float(tick.frame.scan.range_max)
+        spec = self.spec
+        if spec is None:  # the first scan gives the layout
+            spec = self.spec = ScanSpec.of(tick.frame.scan)
+            self._bearings = spec.bearings()
+        tick.ranges = clean_scan(tick.frame.scan, spec)
+        tick.range_max = spec.range_max
 
     def _stage_localize(self, tick: _Tick) -> None:
         pose = self.localizer.update(
@@ -198,7 +217,12 @@ class Perception:
         ):
             percepts.extend(
                 tracker_percepts(
-                    t, snapshot.tracker, snapshot.support, tick.ranges, self.config.dist_window
+                    t,
+                    snapshot.tracker,
+                    snapshot.support,
+                    tick.ranges,
+                    self.config.dist_window,
+                    self.spec,
                 )
             )
         tick.percepts = percepts
