@@ -33,6 +33,7 @@ bench: $(BIN)/ontogeny
 	$(BIN)/python bench/bench_sim.py
 	$(BIN)/python bench/perception.py
 	$(BIN)/python bench/bench_kb.py
+	$(BIN)/python bench/bench_replay.py
 
 clean:
 	rm -rf $(VENV) out ontogeny.db ontogeny.db-* .pytest_cache .ruff_cache

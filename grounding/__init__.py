@@ -34,6 +34,25 @@ _EXPORTS = {
     ),
     "grounding.concepts": ("ETA_PAPER", "ConceptLearner", "ShapeConcept", "form_concepts"),
     "grounding.object_pose": ("ObjectPoses", "object_pose"),
+    "grounding.jit": ("warm_up", "loaded_kernels"),
+    "grounding.action_data": (
+        "Steps",
+        "TickLog",
+        "TickRecorder",
+        "steps_from_log",
+        "tick_log_from_kb",
+    ),
+    "grounding.contexts": ("SearchConfig", "search_context"),
+    "grounding.actions": (
+        "ActionLearning",
+        "LearnedAction",
+        "LearningConfig",
+        "Threshold",
+        "learn_actions",
+        "parzen_threshold",
+    ),
+    "grounding.control_law": ("ControlLawDriver",),
+    "grounding.pushability": ("push_records",),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

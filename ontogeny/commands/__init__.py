@@ -13,6 +13,7 @@ import typer
 
 from ontogeny.commands import (
     demo,
+    eval_actions,
     eval_classify,
     evaluate,
     kb_cmds,
@@ -23,7 +24,10 @@ from ontogeny.commands import (
     simulate,
 )
 
-EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (eval_classify.register,)
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (
+    eval_classify.register,
+    eval_actions.register,
+)
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,

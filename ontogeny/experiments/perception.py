@@ -20,8 +20,9 @@ The figures (``PerceptionScore``):
 - ``id_switches``: changes of an object's tracker between consecutive ticks on which it has one,
   within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick)
   and is not moved by the experimenter (a jump of more than ``TELEPORT`` in a tick);
-- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean of
-  the beam indices truth says hit the object, ``dist`` against the least noise-free range to the
+- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean
+  bearing (degrees, 90 ahead: on the default laser, the mean index) of the beams truth says hit
+  the object, ``dist`` against the least noise-free range to the
   object over those beams (cast against the object's own outline from the true robot pose);
 - localization: distance and heading error of the pose estimate against the true robot pose.
 """
@@ -34,7 +35,7 @@ from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,6 +43,9 @@ from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from kb.errors import PerceptionError
 from kb.ontology import Tracker
 from sim.sensors import Pose, wrap_angle
+
+if TYPE_CHECKING:
+    from sim.objects import ObjectKind
 
 MIN_BEAMS = 3
 TELEPORT = 0.3
@@ -90,16 +94,19 @@ def _share(values: list[bool]) -> float:
 
 
 def object_ranges(
-    kind: str,
+    kind: str | ObjectKind,
     pose: tuple[float, float, float],
     robot: tuple[float, float, float],
     bearings: np.ndarray,
 ) -> np.ndarray:
-    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss)."""
+    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss).
+
+    ``kind`` is an ``ObjectKind`` (a scenario's, ``Scenario.kind(name)``) or a catalogue name.
+    """
     from sim.lidar import cast_rays
     from sim.objects import CATALOGUE
 
-    k = CATALOGUE[kind]
+    k = CATALOGUE[kind] if isinstance(kind, str) else kind
     frame = Pose(*pose)
     segments = []
     for poly in k.polygons:
@@ -133,10 +140,14 @@ class PerceptionScorer:
 
     Args:
         min_beams: an object counts as in view at a tick with at least this many beams on it.
+        kinds: the objects' kinds by name (``Scenario.kinds``); None: the catalogue's.
     """
 
-    def __init__(self, min_beams: int = MIN_BEAMS) -> None:
+    def __init__(
+        self, min_beams: int = MIN_BEAMS, kinds: Mapping[str, ObjectKind] | None = None
+    ) -> None:
         self.min_beams = min_beams
+        self.kinds = kinds
         self.ticks = 0
         self._initial: set[str] = set()  # objects there from the start: part of the static world
         self._at_rest: dict[str, tuple[float, float, float]] = {}  # ... and never moved: pose
@@ -238,9 +249,13 @@ class PerceptionScorer:
                 self.object_trackers[name].append(tracker)
             if tracker is not None and len(beams) >= self.min_beams:
                 v = values[tracker]
-                self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
+                # angle is a bearing in degrees, 90 ahead (the mean index on the default laser)
+                true_angle = 90.0 + math.degrees(
+                    float(np.mean(_bearings(len(beam_object), bearings)[list(beams)]))
+                )
+                self._angle_err.append(abs(float(v["angle"]) - true_angle))
                 true_r = object_ranges(
-                    obj.kind,
+                    obj.kind if self.kinds is None else self.kinds[obj.kind],
                     tuple(obj.pose),
                     tuple(robot),
                     _bearings(len(beam_object), bearings)[list(beams)],
@@ -359,6 +374,7 @@ def run_perception(
     log: str | PathLike[str] | None = None,
     measure_consistency: bool = False,
     driver: Any = None,
+    experience: Any = None,
 ) -> PerceptionRun:
     """Babble the robot in a scenario for ``seconds``, perceive every tick and score it.
 
@@ -381,10 +397,14 @@ def run_perception(
             stage's timing).
         driver: a ``grounding.loop.Driver`` (``command(percepts) -> MotorCommand``) to drive
             the robot instead of the babbler (a held command, a control law).
+        experience: an ``ontogeny.experience.Experience`` already built (a recording's, say),
+            run as it is instead of one made from the arguments above.
     """
     from ontogeny.experience import Experience
 
-    if log is not None:
+    if experience is not None:
+        pass
+    elif log is not None:
         experience = Experience.from_log(log, config=config)
     else:
         experience = Experience.in_world(
@@ -403,7 +423,9 @@ def run_perception(
         from grounding.consistency import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
-    scorer = PerceptionScorer() if experience.world is not None else None
+    scorer = None
+    if experience.world is not None:
+        scorer = PerceptionScorer(kinds=experience.world.scenario.kinds)
     est = np.zeros((n + 1, 3))
     tru = np.zeros((n + 1, 3) if scorer is not None else (0, 3))
     odo = np.zeros((n + 1, 3))
