@@ -321,6 +321,10 @@ class ShapeConfig:
             centres' seed in x and y (8 more starts each).
         outlier_mu: m^2, a consistent shape's mu above which its worst view is dropped.
         keep: the share of the views always kept.
+        rough: the headings are first ranked on every other view (``start_points`` readings
+            each); this many of the best are ranked again on every view.
+        polish: the refined starts are refined on ``start_points`` readings per view, then this
+            many of the best on ``distance_points``.
     """
 
     points_per_view: int = 10
@@ -336,6 +340,8 @@ class ShapeConfig:
     nudge: float = 0.03
     outlier_mu: float = 2e-5
     keep: float = 0.6
+    rough: int = 12
+    polish: int = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -661,147 +667,16 @@ def _without_drift(before: np.ndarray, after: np.ndarray) -> np.ndarray:
     return moved
 
 
-# --- distance (Eq 12-13) ----------------------------------------------------------------------
+# --- distance (Eq 12-13): in grounding.shape_search, re-exported here ------------------------
+
+_DISTANCE = ("Match", "distance", "refine_match", "shape_distance", "shape_distance_baseline")
 
 
-@dataclass(frozen=True)
-class Match:
-    """The result of a shape distance: d (Eq 13) and the rigid transform T of B that attains it.
+def __getattr__(name: str) -> object:
+    """The distance's names, from ``grounding.shape_search`` (imported on first use: it
+    imports this module's kernel)."""
+    if name in _DISTANCE:
+        from importlib import import_module
 
-    ``transform`` maps B's frame into A's: a view pose p of B becomes ``transform.compose(p)``.
-    """
-
-    distance: float
-    transform: Pose
-
-
-def _cross(a: ShapeModel, b: ShapeModel, t: np.ndarray, oa: np.ndarray, ob: np.ndarray) -> float:
-    sab = _errors(
-        a.poses, a.points, a.owner, b.poses, b.bounds, b.ranges, _IDENTITY, t,
-        a.angle_min, a.angle_increment, False, oa,
-    )  # fmt: skip
-    sba = _errors(
-        b.poses, b.points, b.owner, a.poses, a.bounds, a.ranges, t, _IDENTITY,
-        a.angle_min, a.angle_increment, False, ob,
-    )  # fmt: skip
-    return sab + sba
-
-
-@numba.njit(cache=True)
-def _rank_starts(
-    pa, qa, oa_owner, ba, ra, pb, qb, ob_owner, bb, rb, starts, angle_min, increment, oa, ob
-):  # pragma: no cover - compiled
-    """The cross sum of squares of A and T(B) at each start T (rows of ``starts``), in one call."""
-    costs = np.empty(starts.shape[0])
-    identity = np.zeros(3)
-    for k in range(starts.shape[0]):
-        t = starts[k]
-        costs[k] = _errors(
-            pa, qa, oa_owner, pb, bb, rb, identity, t, angle_min, increment, False, oa
-        )
-        costs[k] += _errors(
-            pb, qb, ob_owner, pa, ba, ra, t, identity, angle_min, increment, False, ob
-        )
-    return costs
-
-
-def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> Match:
-    """d(A, B) = min over rigid transforms T of mu(A u T(B)) (Eq 13), normalised as mu is.
-
-    Multi-start over the heading gamma (``config.starts`` evenly spaced), the offset lambda of
-    each seeded so that the readings' centres (``_seed_centre``) coincide, and around the
-    ``config.nudged`` best of them lambda nudged by ``config.nudge``; the starts are ranked on
-    ``config.start_points`` readings per view and the ``config.refine`` best refined by least
-    squares over (lambda, gamma).
-    """
-    config = config or ShapeConfig()
-    a = a.thinned(config.distance_points)
-    b = b.thinned(config.distance_points)
-    pa, pb = a.points.shape[0], b.points.shape[0]
-    va, vb = a.n_views, b.n_views
-    pairs = a.pairs + b.pairs + pa * vb + pb * va
-    base = a.sum_sq + b.sum_sq
-    oa = np.empty((pa, vb, 2))
-    ob = np.empty((pb, va, 2))
-    scale = 1.0 / math.sqrt(pairs)
-    ca, cb = a.centroid, b.centroid
-    # The starts are ranked on fewer readings per view (a coarse look is enough to rank them).
-    a0, b0 = a.thinned(config.start_points), b.thinned(config.start_points)
-    oa0 = np.empty((a0.points.shape[0], vb, 2))
-    ob0 = np.empty((b0.points.shape[0], va, 2))
-    starts = np.empty((config.starts, 3))
-    for k in range(config.starts):
-        gamma = 2 * math.pi * k / config.starts
-        moved = Pose(0.0, 0.0, gamma).to_world(cb[None, :])[0]
-        starts[k] = (ca[0] - moved[0], ca[1] - moved[1], gamma)
-    costs = _rank_starts(
-        a0.poses, a0.points, a0.owner, a0.bounds, a0.ranges,
-        b0.poses, b0.points, b0.owner, b0.bounds, b0.ranges,
-        starts, a.angle_min, a.angle_increment, oa0, ob0,
-    )  # fmt: skip
-    # Around the best headings, lambda a little off the centres too: a chair's legs leave a
-    # basin of a few cm, and two shapes' centres differ by about that much.
-    best_k = np.argsort(costs, kind="stable")[: config.nudged]
-    step = config.nudge
-    nudges = np.array(
-        [(dx, dy) for dx in (-step, 0.0, step) for dy in (-step, 0.0, step) if dx or dy]
-    )
-    more = np.concatenate([starts[k] + np.column_stack((nudges, np.zeros(8))) for k in best_k])
-    more_costs = _rank_starts(
-        a0.poses, a0.points, a0.owner, a0.bounds, a0.ranges,
-        b0.poses, b0.points, b0.owner, b0.bounds, b0.ranges,
-        more, a.angle_min, a.angle_increment, oa0, ob0,
-    )  # fmt: skip
-    starts = np.concatenate((starts, more))
-    costs = np.concatenate((costs, more_costs))
-    seeds = [(float(costs[k]), starts[k]) for k in np.argsort(costs, kind="stable")]
-
-    def residuals(t: np.ndarray) -> np.ndarray:
-        _cross(a, b, t, oa, ob)
-        return np.concatenate((oa.ravel(), ob.ravel())) * scale
-
-    best = (math.inf, seeds[0][1])
-    for _, t0 in seeds[: max(1, config.refine)]:
-        cost, t = _refine(residuals, t0, pairs)
-        if cost < best[0]:
-            best = (cost, t)
-    total, t = best
-    return Match((base + total) / pairs, Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2]))))
-
-
-def _refine(
-    residuals: Callable[[np.ndarray], np.ndarray], t0: np.ndarray, pairs: int
-) -> tuple[float, np.ndarray]:
-    fit = least_squares(
-        residuals, t0, method="lm", diff_step=1e-3, ftol=1e-4, xtol=1e-4, max_nfev=_NFEV
-    )
-    return float(2.0 * fit.cost) * pairs, fit.x  # back to a sum of squares
-
-
-def refine_match(
-    a: ShapeModel, b: ShapeModel, seed: Pose, config: ShapeConfig | None = None
-) -> Match:
-    """The argmin of mu(A u T(B)) over T by least squares from ``seed`` alone (no multi-start):
-    for following a matched object tick by tick (Eq 14), seeded by the last tick's T."""
-    config = config or ShapeConfig()
-    a = a.thinned(config.distance_points)
-    pa, pb = a.points.shape[0], b.points.shape[0]
-    pairs = a.pairs + b.pairs + pa * b.n_views + pb * a.n_views
-    oa = np.empty((pa, b.n_views, 2))
-    ob = np.empty((pb, a.n_views, 2))
-    scale = 1.0 / math.sqrt(pairs)
-
-    def residuals(t: np.ndarray) -> np.ndarray:
-        _cross(a, b, t, oa, ob)
-        return np.concatenate((oa.ravel(), ob.ravel())) * scale
-
-    cost, t = _refine(residuals, np.array(seed, dtype=np.float64), pairs)
-    return Match(
-        (a.sum_sq + b.sum_sq + cost) / pairs,
-        Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2]))),
-    )
-
-
-def distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> float:
-    """d(A, B) (Eq 13): ``shape_distance(a, b).distance``."""
-    return shape_distance(a, b, config).distance
+        return getattr(import_module("grounding.shape_search"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
