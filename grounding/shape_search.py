@@ -15,7 +15,7 @@ work of issue 9 it all runs in one numba call (``_search``):
 - **Levenberg-Marquardt with an analytic Jacobian.** Each error vector is a smooth function of
   the reading's position q in b's sensor frame on each piece of the rule (onto a bounding ray,
   radially out along b's beam, sideways onto a neighbouring beam, zero), and q is a smooth
-  function of T; the kernel ``_local_jacobian`` gives de/dq on the piece q lies on, and
+  function of T; the kernel ``_local`` gives de/dq on the piece q lies on, and
   ``_cost_jacobian`` chains it with dq/dT and sums the 3 x 3 normal equations, so an iteration
   costs one pass over the reading-view pairs (a finite-difference Jacobian costs four).
 
@@ -34,7 +34,7 @@ import numba
 import numpy as np
 from scipy.optimize import least_squares
 
-from grounding.shapes import ESCAPE_BEAMS, ShapeConfig, ShapeModel, _errors, _pair, _subset
+from grounding.shapes import ESCAPE_BEAMS, ShapeConfig, ShapeModel, _errors, _subset
 from sim.sensors import Pose, wrap_angle
 
 _IDENTITY = np.zeros(3)
@@ -67,40 +67,44 @@ class Match:
 
 
 @numba.njit(cache=True)
-def _local_jacobian(
+def _local(
     qx: float,
     qy: float,
-    right: float,
-    left: float,
+    geometry: np.ndarray,
+    j: int,
     ranges: np.ndarray,
     angle_min: float,
     increment: float,
+    jacobian: bool,
 ) -> tuple[float, float, float, float, float, float]:
-    """``_pair``'s error vector of a reading at q (b's sensor frame) and its derivative de/dq.
+    """``_pair``'s error vector of a reading at q (view j's sensor frame) and, when
+    ``jacobian``, its derivative de/dq (else zeros).
 
-    Returns (ex, ey, de_x/dq_x, de_x/dq_y, de_y/dq_x, de_y/dq_y); the vector is ``_pair``'s, the
-    derivative that of the piece of the rule q lies on (the pieces' seams are not smoothed).
+    ``geometry[j]`` holds view j's bounding rays as unit vectors (right, left), the unit vector
+    halfway between them and the cosine of the half-angle, so that a reading outside the wedge
+    costs no trigonometry (``_pair`` tests the same wedge by angles). Returns
+    (ex, ey, de_x/dq_x, de_x/dq_y, de_y/dq_x, de_y/dq_y); the derivative is that of the piece
+    of the rule q lies on (the pieces' seams are not smoothed).
     """
-    phi = math.atan2(qy, qx)
-    mid = 0.5 * (left + right)
-    half = 0.5 * (left - right)
-    delta = phi - mid
-    delta = delta - 2.0 * math.pi * math.floor((delta + math.pi) / (2.0 * math.pi))
-    if delta > half or delta < -half:
-        ray = left if delta > half else right
-        ux, uy = math.cos(ray), math.sin(ray)
+    rq = math.sqrt(qx * qx + qy * qy)
+    mx, my = geometry[j, 4], geometry[j, 5]
+    if qx * mx + qy * my < rq * geometry[j, 6]:
+        if mx * qy - my * qx > 0.0:
+            ux, uy = geometry[j, 2], geometry[j, 3]
+        else:
+            ux, uy = geometry[j, 0], geometry[j, 1]
         along = qx * ux + qy * uy
         if along > 0.0:
             # e = (u u^T - I) q
             return along * ux - qx, along * uy - qy, ux * ux - 1.0, ux * uy, uy * ux, uy * uy - 1.0
         return -qx, -qy, -1.0, 0.0, 0.0, -1.0
-    n = ranges.shape[0]
+    phi = math.atan2(qy, qx)
+    n = ranges.shape[1]
     beam = int(math.floor((phi - angle_min) / increment + 0.5))
-    rq = math.sqrt(qx * qx + qy * qy)
     reach = np.inf
-    for i in range(beam - 1, beam + 2):
-        if 0 <= i < n and ranges[i] < reach:
-            reach = ranges[i]
+    for i in range(max(0, beam - 1), min(n, beam + 2)):
+        if ranges[j, i] < reach:
+            reach = ranges[j, i]
     if rq >= reach:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     out = reach - rq
@@ -110,7 +114,7 @@ def _local_jacobian(
     for d in range(2, ESCAPE_BEAMS + 1):
         for sign in (-1, 1):
             i = beam + sign * d
-            if 0 <= i < n and ranges[i] <= rq:
+            if 0 <= i < n and ranges[j, i] <= rq:
                 bearing = angle_min + increment * i
                 lateral = rq * max(0.0, abs(phi - bearing) - increment)
                 if lateral < sideways:
@@ -124,7 +128,7 @@ def _local_jacobian(
         # e = side * lateral * n(phi), lateral = rq * g, g = |phi - bearing| - increment.
         ex, ey = -side * sideways * s, side * sideways * c
         g = sideways / rq
-        if g <= 0.0:
+        if not jacobian or g <= 0.0:
             return ex, ey, 0.0, 0.0, 0.0, 0.0
         si = 1.0 if phi > towards else -1.0
         nx, ny = -s, c
@@ -137,6 +141,8 @@ def _local_jacobian(
             side * (ny * lx - g * s * nx),
             side * (ny * ly - g * s * ny),
         )
+    if not jacobian:
+        return out * c, out * s, 0.0, 0.0, 0.0, 0.0
     # e = reach q / |q| - q
     k = reach / rq
     return out * c, out * s, k * (1.0 - c * c) - 1.0, -k * c * s, -k * c * s, k * (1.0 - s * s) - 1.0
@@ -157,11 +163,11 @@ def _moved_views(poses: np.ndarray, t: np.ndarray, out: np.ndarray) -> None:
 def _cost(
     wa: np.ndarray,
     va: np.ndarray,
-    bounds_a: np.ndarray,
+    geometry_a: np.ndarray,
     ranges_a: np.ndarray,
     wb: np.ndarray,
     pb: np.ndarray,
-    bounds_b: np.ndarray,
+    geometry_b: np.ndarray,
     ranges_b: np.ndarray,
     t: np.ndarray,
     angle_min: float,
@@ -172,7 +178,8 @@ def _cost(
     """The cross sum of squares of A and T(B), or a partial sum above ``limit`` once it is.
 
     Args:
-        wa: (Pa, 2) A's readings in A's frame; ``va`` (Va, 4) A's views as (x, y, cos, sin).
+        wa: (Pa, 2) A's readings in A's frame; ``va`` (Va, 4) A's views as (x, y, cos, sin);
+            ``geometry_a`` their wedges (``_geometry``), ``ranges_a`` their scans.
         wb: (Pb, 2) B's readings in B's frame; ``pb`` (Vb, 3) B's view poses in B's frame.
         t: T = (x, y, theta), B's frame into A's.
         vb: (Vb, 4) scratch for T(B)'s views.
@@ -184,18 +191,22 @@ def _cost(
     for k in range(max(na, nb)):
         if k < na:
             for j in range(pb.shape[0]):
-                ex, ey = _pair(
-                    wa[k, 0], wa[k, 1], vb[j, 0], vb[j, 1], vb[j, 2], vb[j, 3], bounds_b[j, 0],
-                    bounds_b[j, 1], ranges_b[j], angle_min, increment,
+                bc, bs = vb[j, 2], vb[j, 3]
+                dx, dy = wa[k, 0] - vb[j, 0], wa[k, 1] - vb[j, 1]
+                ex, ey, _, _, _, _ = _local(
+                    bc * dx + bs * dy, -bs * dx + bc * dy, geometry_b, j, ranges_b, angle_min,
+                    increment, False,
                 )  # fmt: skip
                 total += ex * ex + ey * ey
         if k < nb:
             wx = t[0] + c * wb[k, 0] - s * wb[k, 1]
             wy = t[1] + s * wb[k, 0] + c * wb[k, 1]
             for j in range(va.shape[0]):
-                ex, ey = _pair(
-                    wx, wy, va[j, 0], va[j, 1], va[j, 2], va[j, 3], bounds_a[j, 0],
-                    bounds_a[j, 1], ranges_a[j], angle_min, increment,
+                ac, as_ = va[j, 2], va[j, 3]
+                dx, dy = wx - va[j, 0], wy - va[j, 1]
+                ex, ey, _, _, _, _ = _local(
+                    ac * dx + as_ * dy, -as_ * dx + ac * dy, geometry_a, j, ranges_a, angle_min,
+                    increment, False,
                 )  # fmt: skip
                 total += ex * ex + ey * ey
         if total > limit:
@@ -233,11 +244,11 @@ def _accumulate(
 def _cost_jacobian(
     wa: np.ndarray,
     va: np.ndarray,
-    bounds_a: np.ndarray,
+    geometry_a: np.ndarray,
     ranges_a: np.ndarray,
     wb: np.ndarray,
     pb: np.ndarray,
-    bounds_b: np.ndarray,
+    geometry_b: np.ndarray,
     ranges_b: np.ndarray,
     t: np.ndarray,
     angle_min: float,
@@ -260,9 +271,9 @@ def _cost_jacobian(
         for j in range(pb.shape[0]):
             bc, bs = vb[j, 2], vb[j, 3]
             dx, dy = wx - vb[j, 0], wy - vb[j, 1]
-            ex, ey, f00, f01, f10, f11 = _local_jacobian(
-                bc * dx + bs * dy, -bs * dx + bc * dy, bounds_b[j, 0], bounds_b[j, 1],
-                ranges_b[j], angle_min, increment,
+            ex, ey, f00, f01, f10, f11 = _local(
+                bc * dx + bs * dy, -bs * dx + bc * dy, geometry_b, j, ranges_b, angle_min,
+                increment, True,
             )  # fmt: skip
             if ex == 0.0 and ey == 0.0 and f00 == 0.0 and f11 == 0.0 and f01 == 0.0:
                 continue
@@ -279,9 +290,9 @@ def _cost_jacobian(
         for j in range(va.shape[0]):
             ac, as_ = va[j, 2], va[j, 3]
             dx, dy = wx - va[j, 0], wy - va[j, 1]
-            ex, ey, f00, f01, f10, f11 = _local_jacobian(
-                ac * dx + as_ * dy, -as_ * dx + ac * dy, bounds_a[j, 0], bounds_a[j, 1],
-                ranges_a[j], angle_min, increment,
+            ex, ey, f00, f01, f10, f11 = _local(
+                ac * dx + as_ * dy, -as_ * dx + ac * dy, geometry_a, j, ranges_a, angle_min,
+                increment, True,
             )  # fmt: skip
             if ex == 0.0 and ey == 0.0 and f00 == 0.0 and f11 == 0.0 and f01 == 0.0:
                 continue
@@ -316,7 +327,7 @@ def _solve3(m: np.ndarray, b: np.ndarray, out: np.ndarray) -> bool:
 
 @numba.njit(cache=True)
 def _levenberg_marquardt(
-    t0, wa, va, bounds_a, ranges_a, wb, pb, bounds_b, ranges_b, angle_min, increment,
+    t0, wa, va, geometry_a, ranges_a, wb, pb, geometry_b, ranges_b, angle_min, increment,
     iterations, ftol, xtol,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Levenberg-Marquardt (Marquardt's diagonal scaling) over T from ``t0``; (cost, T) with
@@ -326,7 +337,7 @@ def _levenberg_marquardt(
     hess_new, grad_new = np.empty((3, 3)), np.empty(3)
     t = t0.copy()
     cost = _cost_jacobian(
-        wa, va, bounds_a, ranges_a, wb, pb, bounds_b, ranges_b, t, angle_min, increment, vb,
+        wa, va, geometry_a, ranges_a, wb, pb, geometry_b, ranges_b, t, angle_min, increment, vb,
         hess, grad,
     )  # fmt: skip
     damping = 1e-3
@@ -346,7 +357,7 @@ def _levenberg_marquardt(
             continue
         trial = t + step
         trial_cost = _cost_jacobian(
-            wa, va, bounds_a, ranges_a, wb, pb, bounds_b, ranges_b, trial, angle_min,
+            wa, va, geometry_a, ranges_a, wb, pb, geometry_b, ranges_b, trial, angle_min,
             increment, vb, hess_new, grad_new,
         )  # fmt: skip
         if trial_cost < cost:
@@ -381,8 +392,8 @@ def _insert(best_cost, best_t, cost, t):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _search(
-    rough_a, rough_va, rough_ba, rough_ra, rough_b, rough_pb, rough_bb, rough_rb,
-    coarse_a, coarse_b, wa, va, bounds_a, ranges_a, wb, pb, bounds_b, ranges_b, ca, cb,
+    rough_a, rough_va, rough_ga, rough_ra, rough_b, rough_pb, rough_gb, rough_rb,
+    coarse_a, coarse_b, wa, va, geometry_a, ranges_a, wb, pb, geometry_b, ranges_b, ca, cb,
     n_starts, rough, nudged, nudge, refine, polish, angle_min, increment, iterations,
     polish_iterations, ftol, xtol,
 ):  # fmt: skip  # pragma: no cover - compiled
@@ -405,7 +416,7 @@ def _search(
         t[2] = gamma
         limit = rough_cost[n_rough - 1]
         cost = _cost(
-            rough_a, rough_va, rough_ba, rough_ra, rough_b, rough_pb, rough_bb, rough_rb, t,
+            rough_a, rough_va, rough_ga, rough_ra, rough_b, rough_pb, rough_gb, rough_rb, t,
             angle_min, increment, limit, vb,
         )  # fmt: skip
         if cost < limit:
@@ -419,7 +430,7 @@ def _search(
             break
         limit = best_cost[keep - 1]
         cost = _cost(
-            coarse_a, va, bounds_a, ranges_a, coarse_b, pb, bounds_b, ranges_b, rough_t[k],
+            coarse_a, va, geometry_a, ranges_a, coarse_b, pb, geometry_b, ranges_b, rough_t[k],
             angle_min, increment, limit, vb,
         )  # fmt: skip
         if cost < limit:
@@ -433,7 +444,7 @@ def _search(
         t[2] = centres[k // 8, 2]
         limit = best_cost[keep - 1]
         cost = _cost(
-            coarse_a, va, bounds_a, ranges_a, coarse_b, pb, bounds_b, ranges_b, t,
+            coarse_a, va, geometry_a, ranges_a, coarse_b, pb, geometry_b, ranges_b, t,
             angle_min, increment, limit, vb,
         )  # fmt: skip
         if cost < limit:
@@ -448,7 +459,7 @@ def _search(
         if not best_cost[k] < np.inf:
             break
         cost, found = _levenberg_marquardt(
-            best_t[k], coarse_a, va, bounds_a, ranges_a, coarse_b, pb, bounds_b, ranges_b,
+            best_t[k], coarse_a, va, geometry_a, ranges_a, coarse_b, pb, geometry_b, ranges_b,
             angle_min, increment, iterations, ftol, xtol,
         )  # fmt: skip
         if cost < found_cost[n_polish - 1]:
@@ -458,7 +469,7 @@ def _search(
         if not found_cost[k] < np.inf:
             break
         cost, found = _levenberg_marquardt(
-            found_t[k], wa, va, bounds_a, ranges_a, wb, pb, bounds_b, ranges_b, angle_min,
+            found_t[k], wa, va, geometry_a, ranges_a, wb, pb, geometry_b, ranges_b, angle_min,
             increment, polish_iterations, ftol, xtol,
         )  # fmt: skip
         if cost < final_cost:
@@ -483,8 +494,24 @@ def _packed(model: ShapeModel) -> tuple[np.ndarray, np.ndarray]:
         views = np.column_stack(
             (model.poses[:, 0], model.poses[:, 1], np.cos(model.poses[:, 2]), np.sin(model.poses[:, 2]))
         )
-        model._thin[key] = (np.ascontiguousarray(world[order]), np.ascontiguousarray(views))
+        model._thin[key] = (
+            np.ascontiguousarray(world[order]),
+            np.ascontiguousarray(views),
+            _geometry(model.bounds),
+        )
     return model._thin[key]
+
+
+def _geometry(bounds: np.ndarray) -> np.ndarray:
+    """Each view's wedge for ``_local``: its bounding rays (right, left) as unit vectors, the
+    unit vector halfway between them, the cosine of the half-angle: (V, 7)."""
+    right, left = bounds[:, 0], bounds[:, 1]
+    mid, half = (left + right) / 2, (left - right) / 2
+    return np.ascontiguousarray(
+        np.column_stack(
+            (np.cos(right), np.sin(right), np.cos(left), np.sin(left), np.cos(mid), np.sin(mid), np.cos(half))
+        )
+    )
 
 
 def _every_other_view(model: ShapeModel) -> ShapeModel:
@@ -515,16 +542,16 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     a = a.thinned(config.distance_points)
     b = b.thinned(config.distance_points)
     a0, b0 = a.thinned(config.start_points), b.thinned(config.start_points)
-    coarse_a, _ = _packed(a0)
-    coarse_b, _ = _packed(b0)
+    coarse_a = _packed(a0)[0]
+    coarse_b = _packed(b0)[0]
     ra, rb = _every_other_view(a0), _every_other_view(b0)
-    rough_a, rough_va = _packed(ra)
-    rough_b, _ = _packed(rb)
-    wa, va = _packed(a)
-    wb, _ = _packed(b)
+    rough_a, rough_va, rough_ga = _packed(ra)
+    rough_b, _, rough_gb = _packed(rb)
+    wa, va, ga = _packed(a)
+    wb, _, gb = _packed(b)
     total, t = _search(
-        rough_a, rough_va, ra.bounds, ra.ranges, rough_b, rb.poses, rb.bounds, rb.ranges,
-        coarse_a, coarse_b, wa, va, a.bounds, a.ranges, wb, b.poses, b.bounds, b.ranges,
+        rough_a, rough_va, rough_ga, ra.ranges, rough_b, rb.poses, rough_gb, rb.ranges,
+        coarse_a, coarse_b, wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges,
         a.centroid, b.centroid, config.starts, config.rough, config.nudged, float(config.nudge),
         config.refine, config.polish, a.angle_min, a.angle_increment, LM_ITERATIONS,
         POLISH_ITERATIONS, LM_FTOL, LM_XTOL,
@@ -538,12 +565,12 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
 
 def cross_cost(a: ShapeModel, b: ShapeModel, transform: Pose) -> float:
     """mu(A u T(B)) at one transform T (no search), by the compiled cost; A and B as given."""
-    wa, va = _packed(a)
-    wb, _ = _packed(b)
+    wa, va, ga = _packed(a)
+    wb, _, gb = _packed(b)
     vb = np.empty((b.n_views, 4))
     t = np.array(transform, dtype=np.float64)
     total = _cost(
-        wa, va, a.bounds, a.ranges, wb, b.poses, b.bounds, b.ranges, t, a.angle_min,
+        wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges, t, a.angle_min,
         a.angle_increment, np.inf, vb,
     )  # fmt: skip
     return (a.sum_sq + b.sum_sq + total) / _pairs(a, b)
