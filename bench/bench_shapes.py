@@ -3,7 +3,9 @@
 Shapes of 20 views each (``ontogeny.experiments.synthetic_views``: the simulator's ray caster, 1 cm
 range noise, 1 cm / 0.01 rad pose noise) of every catalogue kind, two occasions per kind at
 different poses; d is timed on every pair of them (after a warm-up, so numba's compilation is
-excluded), a consistent shape on each. Prints the medians and quartiles.
+excluded), a consistent shape on each. Prints the medians and quartiles, and beside them the
+same pairs timed by the previous optimiser (``shape_distance_baseline``: the ranking in full and
+scipy's least squares by finite differences) with how far the two minima differ.
 
     python bench/bench_shapes.py            # figures as text
     python bench/bench_shapes.py --json     # one JSON object
@@ -27,7 +29,12 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from grounding.shapes import consistent_shape, pack, shape_distance  # noqa: E402
+from grounding.shapes import (  # noqa: E402
+    consistent_shape,
+    pack,
+    shape_distance,
+    shape_distance_baseline,
+)
 from ontogeny.experiments.synthetic_views import circle_views  # noqa: E402
 from sim.objects import CATALOGUE  # noqa: E402
 from sim.sensors import Pose  # noqa: E402
@@ -60,20 +67,31 @@ def main() -> None:
         shapes.append(consistent_shape(model))
         fit_times.append(time.perf_counter() - start)
     shape_distance(shapes[0], shapes[1])  # compile
+    shape_distance_baseline(shapes[0], shapes[1])
     pairs = [(i, j) for i in range(len(shapes)) for j in range(i + 1, len(shapes))]
     rng = np.random.default_rng(0)
     chosen = [pairs[p] for p in rng.permutation(len(pairs))[: args.pairs]]
-    times = []
+    times, old_times, ratios = [], [], []
     for i, j in chosen:
         start = time.perf_counter()
-        shape_distance(shapes[i], shapes[j])
+        new = shape_distance(shapes[i], shapes[j]).distance
         times.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        old = shape_distance_baseline(shapes[i], shapes[j]).distance
+        old_times.append(time.perf_counter() - start)
+        ratios.append(new / old)
     q = np.quantile(np.array(times) * 1e3, [0.25, 0.5, 0.75])
+    qo = np.quantile(np.array(old_times) * 1e3, [0.25, 0.5, 0.75])
+    qr = np.quantile(np.array(ratios), [0.0, 0.5, 0.9, 1.0])
     result = {
         "views_per_shape": args.views,
         "pairs": len(times),
         "shape_distance_ms_median": float(q[1]),
         "shape_distance_ms_quartiles": [float(q[0]), float(q[2])],
+        "baseline_shape_distance_ms_median": float(qo[1]),
+        "baseline_shape_distance_ms_quartiles": [float(qo[0]), float(qo[2])],
+        "speedup_median": float(np.median(np.array(old_times) / np.array(times))),
+        "d_over_baseline_d_min_median_p90_max": [float(x) for x in qr],
         "consistent_shape_ms_median": 1e3 * statistics.median(fit_times),
         "shapes": len(shapes),
         "command": "python bench/bench_shapes.py --json",
@@ -84,7 +102,10 @@ def main() -> None:
         print(
             f"d(A, B), {args.views}-view shapes, {len(times)} pairs: median "
             f"{result['shape_distance_ms_median']:.1f} ms (quartiles {q[0]:.1f}..{q[2]:.1f}); "
-            f"a consistent shape: median {result['consistent_shape_ms_median']:.0f} ms"
+            f"baseline optimiser on the same pairs: {qo[1]:.1f} ms ({qo[0]:.1f}..{qo[2]:.1f}), "
+            f"speedup {result['speedup_median']:.1f}x; d / baseline d: min {qr[0]:.3f}, median "
+            f"{qr[1]:.3f}, 90 % {qr[2]:.3f}, max {qr[3]:.3f}; a consistent shape: median "
+            f"{result['consistent_shape_ms_median']:.0f} ms"
         )
 
 

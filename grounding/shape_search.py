@@ -145,7 +145,14 @@ def _local(
         return out * c, out * s, 0.0, 0.0, 0.0, 0.0
     # e = reach q / |q| - q
     k = reach / rq
-    return out * c, out * s, k * (1.0 - c * c) - 1.0, -k * c * s, -k * c * s, k * (1.0 - s * s) - 1.0
+    return (
+        out * c,
+        out * s,
+        k * (1.0 - c * c) - 1.0,
+        -k * c * s,
+        -k * c * s,
+        k * (1.0 - s * s) - 1.0,
+    )
 
 
 @numba.njit(cache=True)
@@ -492,7 +499,12 @@ def _packed(model: ShapeModel) -> tuple[np.ndarray, np.ndarray]:
             rank[rows] = np.arange(rows.size)
         order = np.lexsort((model.owner, rank))
         views = np.column_stack(
-            (model.poses[:, 0], model.poses[:, 1], np.cos(model.poses[:, 2]), np.sin(model.poses[:, 2]))
+            (
+                model.poses[:, 0],
+                model.poses[:, 1],
+                np.cos(model.poses[:, 2]),
+                np.sin(model.poses[:, 2]),
+            )
         )
         model._thin[key] = (
             np.ascontiguousarray(world[order]),
@@ -509,7 +521,15 @@ def _geometry(bounds: np.ndarray) -> np.ndarray:
     mid, half = (left + right) / 2, (left - right) / 2
     return np.ascontiguousarray(
         np.column_stack(
-            (np.cos(right), np.sin(right), np.cos(left), np.sin(left), np.cos(mid), np.sin(mid), np.cos(half))
+            (
+                np.cos(right),
+                np.sin(right),
+                np.cos(left),
+                np.sin(left),
+                np.cos(mid),
+                np.sin(mid),
+                np.cos(half),
+            )
         )
     )
 

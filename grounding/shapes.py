@@ -32,7 +32,7 @@ Python reading of the rule above that the tests check the kernel against.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numba

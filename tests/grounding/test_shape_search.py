@@ -1,0 +1,134 @@
+"""The compiled shape-distance search: its kernel against ``_pair``, its Jacobian against finite
+differences, its minima against the previous optimiser's (``shape_distance_baseline``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from grounding.shape_search import (
+    _cost,
+    _cost_jacobian,
+    _geometry,
+    _local,
+    _packed,
+    cross_cost,
+    shape_distance,
+    shape_distance_baseline,
+)
+from grounding.shapes import _pair, consistent_shape, pack
+from ontogeny.experiments.synthetic_views import circle_views
+from sim.sensors import Pose
+
+
+def _model(kind: str, k: int, occasion: int, views: int = 12):
+    pose = Pose(float(occasion), float(k), 0.7 * k + occasion)
+    return consistent_shape(
+        pack(
+            circle_views(
+                kind, pose, n_views=views, pose_noise=(0.01, 0.01), rng=[k, occasion],
+                start=0.4 * occasion,
+            )
+        )
+    )  # fmt: skip
+
+
+def test_local_error_is_the_kernels_and_its_derivative_the_pieces() -> None:
+    model = pack(circle_views("chair", Pose(0.5, -0.2, 0.3), n_views=6, rng=2))
+    geometry = _geometry(model.bounds)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for j in range(model.n_views):
+        # Readings of every kind: around the object (inside the wedge, in front of and behind
+        # b's readings), beside it and behind the sensor.
+        pose = Pose(*model.poses[j])
+        centre = model.world_points().mean(axis=0)
+        points = centre + rng.normal(0.0, 0.4, (300, 2))
+        local = pose.to_local(points)
+        for qx, qy in local:
+            ex, ey, *_ = _local(
+                qx, qy, geometry, j, model.ranges, model.angle_min, model.angle_increment, True
+            )
+            wx, wy = pose.to_world(np.array([[qx, qy]]))[0]
+            c, s = math.cos(pose.theta), math.sin(pose.theta)
+            px, py = _pair(
+                wx, wy, pose.x, pose.y, c, s, model.bounds[j, 0], model.bounds[j, 1],
+                model.ranges[j], model.angle_min, model.angle_increment,
+            )  # fmt: skip
+            assert (ex, ey) == pytest.approx((px, py), abs=1e-9)
+            # de/dq against central differences, where both sides lie on one piece.
+            h = 1e-7
+            _, _, f00, f01, f10, f11 = _local(
+                qx, qy, geometry, j, model.ranges, model.angle_min, model.angle_increment, True
+            )
+            for col, (dx, dy) in enumerate(((h, 0.0), (0.0, h))):
+                plus = _local(qx + dx, qy + dy, geometry, j, model.ranges, model.angle_min,
+                              model.angle_increment, False)  # fmt: skip
+                minus = _local(qx - dx, qy - dy, geometry, j, model.ranges, model.angle_min,
+                               model.angle_increment, False)  # fmt: skip
+                forward = ((plus[0] - ex) / h, (plus[1] - ey) / h)
+                backward = ((ex - minus[0]) / h, (ey - minus[1]) / h)
+                if max(abs(forward[0] - backward[0]), abs(forward[1] - backward[1])) > 1e-3:
+                    continue  # a seam between pieces
+                column = (f00, f10) if col == 0 else (f01, f11)
+                assert column == pytest.approx(forward, abs=1e-4)
+                checked += 1
+    assert checked > 1000
+
+
+def test_normal_equations_match_finite_differences_of_the_cost() -> None:
+    a, b = _model("l-shape", 0, 0), _model("l-shape", 0, 1)
+    wa, va, ga = _packed(a)
+    wb, _, gb = _packed(b)
+    vb = np.empty((b.n_views, 4))
+    hess, grad = np.empty((3, 3)), np.empty(3)
+    match = shape_distance(a, b)
+    rng = np.random.default_rng(1)
+    agreed = 0
+    for _ in range(20):
+        t = np.array(match.transform) + rng.normal(0.0, [0.01, 0.01, 0.02])
+        cost = _cost_jacobian(
+            wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges, t, a.angle_min, a.angle_increment,
+            vb, hess, grad,
+        )  # fmt: skip
+        full = _cost(
+            wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges, t, a.angle_min, a.angle_increment,
+            np.inf, vb,
+        )  # fmt: skip
+        assert cost == pytest.approx(full, rel=1e-12)
+        numeric = np.empty(3)
+        for c in range(3):
+            step = np.zeros(3)
+            step[c] = 1e-7
+            up = _cost(wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges, t + step, a.angle_min,
+                       a.angle_increment, np.inf, vb)  # fmt: skip
+            down = _cost(wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges, t - step, a.angle_min,
+                         a.angle_increment, np.inf, vb)  # fmt: skip
+            numeric[c] = (up - down) / 2e-7 / 2.0  # d(cost/2)/dT = J^T e
+        if np.allclose(grad, numeric, rtol=1e-3, atol=1e-6 * max(1.0, np.abs(numeric).max())):
+            agreed += 1
+    # A cost summed over thousands of piecewise-smooth terms may straddle a seam now and then.
+    assert agreed >= 16
+
+
+def test_fast_search_finds_the_baselines_minimum() -> None:
+    kinds = ["chair", "box-medium", "recycle-bin", "l-shape"]
+    shapes = [_model(kind, k, occasion) for k, kind in enumerate(kinds) for occasion in range(2)]
+    names = [kind for kind in kinds for _ in range(2)]
+    same, different = [], []
+    for i in range(len(shapes)):
+        for j in range(i + 1, len(shapes)):
+            fast = shape_distance(shapes[i], shapes[j])
+            old = shape_distance_baseline(shapes[i], shapes[j])
+            # The reported d is mu(A u T(B)) at the reported T.
+            assert cross_cost(
+                shapes[i].thinned(6), shapes[j].thinned(6), fast.transform
+            ) == pytest.approx(fast.distance, rel=1e-9)
+            (same if names[i] == names[j] else different).append(fast.distance / old.distance)
+    # Same kind (the chair included): as low as the baseline's minimum, within 5 %.
+    assert max(same) < 1.05
+    # Different kinds: the same minimum within 30 % (half of them within 2 %), never far lower
+    # than a real minimum would allow.
+    assert max(different) < 1.3 and np.median(different) < 1.02
