@@ -1,0 +1,209 @@
+"""Pose simulation: sample robot poses, predict the percepts there, keep those where a whole context holds.
+
+When several preconditions of an action fail at once, the paper's robot "simulates observations
+from multiple poses to find a pose from which the perceptual preconditions are satisfied". For
+each candidate pose the object's percepts are predicted (``Predictor``); a pose is kept when the
+action's whole context holds there, its heading precondition too (``dir[head(rho)]``: the line
+from the object along the heading passes the goal), and the robot fits there (``fits``). The
+kept poses are ranked by how well they satisfy the context, then by how far the robot is.
+
+``DiscPredictor`` predicts angle and dist geometrically from the object's estimated centre and
+size (a disc): the stand-in until the map's scan prediction is on main.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from kb.ontology import Action, Behaviour, Point
+from planner.backchain import AIM_LINE, Check, push_line
+from sim.sensors import Pose
+
+SAMPLES = 600
+"""Candidate poses per simulation."""
+REACH = 3.0
+"""m: the farthest from the object a generic candidate pose is sampled."""
+
+
+class Predictor(Protocol):
+    """Predicts the object's percepts seen from a pose: {"angle", "dist"}, or None when out of view."""
+
+    def predict(self, pose: Pose, loc: Point, size: float) -> dict[str, float] | None: ...
+
+
+@dataclass(frozen=True)
+class DiscPredictor:
+    """The object as a disc of radius ``size`` at ``loc``, seen by a laser at the robot's centre.
+
+    angle is 90 plus the bearing of the centre in degrees (beam-index units); dist the range to
+    the disc's nearest point. Out of view: behind the laser's half-plane (|bearing| > ``fov``/2).
+
+    >>> DiscPredictor().predict(Pose(0.0, 0.0, 0.0), (1.0, 1.0), 0.2)
+    {'angle': 135.0, 'dist': 1.214...}
+    """
+
+    fov: float = math.pi
+
+    def predict(self, pose: Pose, loc: Point, size: float) -> dict[str, float] | None:
+        dx, dy = loc[0] - pose.x, loc[1] - pose.y
+        bearing = math.atan2(dy, dx) - pose.theta
+        bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+        if abs(bearing) > self.fov / 2:
+            return None
+        return {"angle": 90.0 + math.degrees(bearing), "dist": max(math.hypot(dx, dy) - size, 0.0)}
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A simulated pose and what the robot would perceive there.
+
+    Args:
+        pose: the robot's pose, map frame.
+        predicted: the object's predicted percepts there (angle, dist).
+        checks: the action's preconditions as predicted there.
+        slack: the least margin by which the context's constraints hold (in their units, scaled
+            by each constraint's percept: degrees / 100, m), larger is safer.
+        travel: straight-line distance from the robot now, m.
+    """
+
+    pose: Pose
+    predicted: dict[str, float]
+    checks: tuple[Check, ...]
+    slack: float
+    travel: float
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """The outcome of one pose simulation: how many poses were sampled, those kept, best first."""
+
+    sampled: int
+    kept: tuple[Candidate, ...]
+    reason: str = ""
+
+
+def _scale(percept: str) -> float:
+    return 100.0 if percept == "angle" else 1.0
+
+
+def simulate_poses(
+    action: Action,
+    robot: Pose,
+    loc: Point,
+    size: float,
+    *,
+    target: Point | None = None,
+    band: float = 0.0,
+    predictor: Predictor | None = None,
+    fits: Callable[[Pose], bool] | None = None,
+    rng: np.random.Generator | int | None = 0,
+    samples: int = SAMPLES,
+) -> Simulation:
+    """Find poses from which ``action``'s whole context would hold.
+
+    Args:
+        action: the action whose preconditions must all hold.
+        robot: the robot's pose now.
+        loc: loc(tau), the object's estimated centre, m.
+        size: its estimated radius, m.
+        target: for ``dir[head]``, where the object must go; the heading must point there.
+        band: the goal's done band, m (the line must pass within ``AIM_LINE * band``).
+        predictor: predicts the percepts from a pose (default ``DiscPredictor``).
+        fits: whether the robot fits at a pose (free space); None: anywhere.
+        rng: a generator or a seed.
+        samples: how many poses to sample.
+    """
+    predictor = predictor or DiscPredictor()
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    directed = action.description.behaviour is Behaviour.DIR and target is not None
+    poses = _sample(rng, robot, loc, size, target if directed else None, samples)
+    cosine_floor = 1.0 - (action.description.epsilon_prime or 0.0)
+    kept = []
+    for pose in poses:
+        if fits is not None and not fits(pose):
+            continue
+        predicted = predictor.predict(pose, loc, size)
+        if predicted is None:
+            continue
+        checks = []
+        slack = math.inf
+        for c in action.context.constraints:
+            value = predicted.get(c.percept)
+            if c.percept == "head":
+                value = pose.theta
+            holds = value is not None and c.holds(value)
+            checks.append(Check(str(c), value, holds, c))
+            if value is not None:
+                slack = min(
+                    slack,
+                    (c.value - value if c.op == "<=" else value - c.value) / _scale(c.percept),
+                )
+        if directed:
+            miss, cosine = push_line(pose, loc, target)  # type: ignore[arg-type]
+            checks.append(
+                Check("head(rho) points from loc(tau) to the goal", round(miss, 4),
+                      cosine > cosine_floor and miss <= AIM_LINE * band)
+            )  # fmt: skip
+        if all(c.holds for c in checks):
+            travel = math.hypot(pose.x - robot.x, pose.y - robot.y)
+            kept.append(Candidate(pose, predicted, tuple(checks), slack, travel))
+    # The safest first (coarsely, so nearer poses win among the equally safe), then the nearest.
+    kept.sort(key=lambda c: (-round(min(c.slack, 0.05), 2), c.travel))
+    reason = "" if kept else (
+        f"none of {len(poses)} simulated poses satisfies the whole context ({action.context})"
+        + (" with the heading pointing at the goal" if directed else "")
+    )  # fmt: skip
+    return Simulation(len(poses), tuple(kept), reason)
+
+
+def _sample(
+    rng: np.random.Generator,
+    robot: Pose,
+    loc: Point,
+    size: float,
+    target: Point | None,
+    n: int,
+) -> list[Pose]:
+    """Candidate poses: around the object facing it (any action), and for a push half of them
+    behind the object on the line from the goal through it, facing the goal."""
+    out: list[Pose] = []
+    generic = n if target is None else n // 2
+    phi = rng.uniform(-math.pi, math.pi, generic)
+    r = size + rng.uniform(0.0, REACH, generic)
+    off = rng.uniform(-0.7, 0.7, generic)
+    for a, rr, o in zip(phi, r, off, strict=True):
+        x, y = loc[0] + rr * math.cos(a), loc[1] + rr * math.sin(a)
+        out.append(Pose(x, y, _wrap(a + math.pi + o)))
+    if target is not None:
+        dx, dy = target[0] - loc[0], target[1] - loc[1]
+        heading = math.atan2(dy, dx)
+        m = n - generic
+        back = size + rng.uniform(0.1, 0.5, m)
+        side = rng.normal(0.0, 0.03, m)
+        turn = rng.normal(0.0, 0.02, m)
+        c, s = math.cos(heading), math.sin(heading)
+        for b, sd, tn in zip(back, side, turn, strict=True):
+            x = loc[0] - b * c - sd * s
+            y = loc[1] - b * s + sd * c
+            out.append(Pose(x, y, _wrap(heading + tn)))
+    return out
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def best_reachable(
+    kept: Sequence[Candidate], reachable: Callable[[Candidate], object | None], tries: int = 8
+) -> tuple[Candidate, object] | None:
+    """The first of the best ``tries`` candidates that ``reachable`` finds a way to (its result beside)."""
+    for candidate in kept[:tries]:
+        way = reachable(candidate)
+        if way is not None:
+            return candidate, way
+    return None
