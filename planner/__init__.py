@@ -1,1 +1,40 @@
-"""planner."""
+"""Percept goals -> plans -> control: backchaining, pose simulation, navigation, execution, traces."""
+
+from planner.backchain import Aim, Check, Choice, aim_of, backchain
+from planner.binding import Binder, NearestInView
+from planner.execute import Budget, Executor, Outcome, Result
+from planner.navigate import FreeSpace, Laws, Path, PathFollower, find_path
+from planner.paper_actions import PAPER_ACTIONS
+from planner.pose_simulation import Candidate, DiscPredictor, Predictor, Simulation, simulate_poses
+from planner.situation import Observer, Situation
+from planner.trace import Trace, as_json, tree
+
+__all__ = [
+    "PAPER_ACTIONS",
+    "Aim",
+    "Binder",
+    "Budget",
+    "Candidate",
+    "Check",
+    "Choice",
+    "DiscPredictor",
+    "Executor",
+    "FreeSpace",
+    "Laws",
+    "NearestInView",
+    "Observer",
+    "Outcome",
+    "Path",
+    "PathFollower",
+    "Predictor",
+    "Result",
+    "Simulation",
+    "Situation",
+    "Trace",
+    "aim_of",
+    "as_json",
+    "backchain",
+    "find_path",
+    "simulate_poses",
+    "tree",
+]

@@ -25,8 +25,8 @@ PRECISION = 0.25
 """A goal with a tolerance is driven to its centre and done within this share of the tolerance."""
 MARGIN = 0.1
 """Of an action's epsilon: how far inside a one-sided bound a constraint's subgoal aims."""
-AIM_LINE = 0.5
-"""Of the done band: how near the goal the line along the heading must pass to start a push."""
+LINE_DEGREES = 4.0
+"""deg: how far the heading may be off the direction from the object to the goal to push."""
 
 
 def _fmt(value: float | Point | None) -> str:
@@ -156,19 +156,35 @@ def heading_check(situation: Situation, target: Point, band: float, action: Acti
     """The precondition of ``loc dir[head(rho)]``: the heading points from the object to the goal.
 
     The description's cosine bound (> 1 - epsilon') says where the object goes; to arrive within
-    the goal's done band the line along the heading must also pass within ``AIM_LINE * band`` of
-    it (``value`` is that miss, m).
+    the goal's done band the heading must also be within ``LINE_DEGREES`` of the direction from the
+    object to the goal (or the line along it pass within the band). ``value`` is that angle, deg.
     """
     loc = situation.loc
     cosine_floor = 1.0 - (action.description.epsilon_prime or 0.0)
     what = (
         f"head(rho) points from loc(tau) to {_fmt(target)}: cos > {cosine_floor:.3g}, "
-        f"line within {AIM_LINE * band:.3g} m"
+        f"within {LINE_DEGREES:g} deg"
     )
     if loc is None:
         return Check(what, None, False)
-    miss, cosine = push_line(situation.pose, loc, target)
-    return Check(what, round(miss, 4), cosine > cosine_floor and miss <= AIM_LINE * band)
+    return Check(what, *line_holds(situation.pose, loc, target, band, cosine_floor))
+
+
+def line_holds(
+    pose: tuple[float, float, float],
+    loc: Point,
+    target: Point,
+    band: float,
+    cosine_floor: float,
+    degrees: float | None = None,
+) -> tuple[float, bool]:
+    """(the heading's angle off the direction from ``loc`` to ``target`` in degrees, whether the
+    heading precondition holds: cosine above the floor and within ``degrees`` or the line within
+    ``band``)."""
+    miss, cosine = push_line(pose, loc, target)
+    off = math.degrees(math.acos(max(-1.0, min(1.0, cosine))))
+    limit = LINE_DEGREES if degrees is None else degrees
+    return round(off, 2), cosine > cosine_floor and (off <= limit or miss <= band)
 
 
 def push_line(pose: tuple[float, float, float], loc: Point, target: Point) -> tuple[float, float]:

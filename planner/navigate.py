@@ -20,7 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from kb.ontology import Action, Behaviour, Point
-from sim.sensors import MotorCommand, Pose
+from sim.sensors import MotorCommand, Pose, wrap_angle
 
 ROBOT_RADIUS = 0.2
 """m: the Magellan Pro-like disc (DESIGN.md)."""
@@ -30,10 +30,6 @@ CELL = 0.1
 """m: the side of a navigation cell (two map cells)."""
 SNAP = 0.5
 """m: a start or goal in blocked space is moved to the nearest free cell this near."""
-
-
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 @dataclass(frozen=True)
@@ -310,14 +306,14 @@ class PathFollower:
             if self.heading is None:
                 self.done = True
                 return MotorCommand()
-            error = _wrap(self.heading - pose.theta)
+            error = wrap_angle(self.heading - pose.theta)
             if abs(error) <= FINAL_HEADING:
                 self.done = True
                 return MotorCommand()
             return MotorCommand(0.0, math.copysign(laws.turn * _s(error, laws.turn_epsilon), error))
         wp = self.waypoints[self.index]
         dx, dy = wp[0] - pose.x, wp[1] - pose.y
-        error = _wrap(math.atan2(dy, dx) - pose.theta)
+        error = wrap_angle(math.atan2(dy, dx) - pose.theta)
         turn = math.copysign(laws.turn * _s(error, laws.turn_epsilon), error)
         if abs(error) > TURN_FIRST:
             return MotorCommand(0.0, turn)

@@ -21,8 +21,8 @@ from typing import Protocol
 import numpy as np
 
 from kb.ontology import Action, Behaviour, Point
-from planner.backchain import AIM_LINE, Check, push_line
-from sim.sensors import Pose
+from planner.backchain import LINE_DEGREES, Check, line_holds
+from sim.sensors import Pose, wrap_angle
 
 SAMPLES = 600
 """Candidate poses per simulation."""
@@ -50,12 +50,14 @@ class DiscPredictor:
     fov: float = math.pi
 
     def predict(self, pose: Pose, loc: Point, size: float) -> dict[str, float] | None:
-        dx, dy = loc[0] - pose.x, loc[1] - pose.y
-        bearing = math.atan2(dy, dx) - pose.theta
-        bearing = math.atan2(math.sin(bearing), math.cos(bearing))
+        seen = pose.relative(Pose(loc[0], loc[1], 0.0))
+        bearing = math.atan2(seen.y, seen.x)
         if abs(bearing) > self.fov / 2:
             return None
-        return {"angle": 90.0 + math.degrees(bearing), "dist": max(math.hypot(dx, dy) - size, 0.0)}
+        return {
+            "angle": 90.0 + math.degrees(bearing),
+            "dist": max(math.hypot(seen.x, seen.y) - size, 0.0),
+        }
 
 
 @dataclass(frozen=True)
@@ -112,7 +114,8 @@ def simulate_poses(
         loc: loc(tau), the object's estimated centre, m.
         size: its estimated radius, m.
         target: for ``dir[head]``, where the object must go; the heading must point there.
-        band: the goal's done band, m (the line must pass within ``AIM_LINE * band``).
+        band: the goal's done band, m (the heading must be within ``LINE_DEGREES / 2`` of the
+            direction to the goal, or the line within the band).
         predictor: predicts the percepts from a pose (default ``DiscPredictor``).
         fits: whether the robot fits at a pose (free space); None: anywhere.
         rng: a generator or a seed.
@@ -144,11 +147,8 @@ def simulate_poses(
                     (c.value - value if c.op == "<=" else value - c.value) / _scale(c.percept),
                 )
         if directed:
-            miss, cosine = push_line(pose, loc, target)  # type: ignore[arg-type]
-            checks.append(
-                Check("head(rho) points from loc(tau) to the goal", round(miss, 4),
-                      cosine > cosine_floor and miss <= AIM_LINE * band)
-            )  # fmt: skip
+            off, holds = line_holds(pose, loc, target, band, cosine_floor, LINE_DEGREES / 2)  # type: ignore[arg-type]
+            checks.append(Check("head(rho) points from loc(tau) to the goal", off, holds))
         if all(c.holds for c in checks):
             travel = math.hypot(pose.x - robot.x, pose.y - robot.y)
             kept.append(Candidate(pose, predicted, tuple(checks), slack, travel))
@@ -178,7 +178,7 @@ def _sample(
     off = rng.uniform(-0.7, 0.7, generic)
     for a, rr, o in zip(phi, r, off, strict=True):
         x, y = loc[0] + rr * math.cos(a), loc[1] + rr * math.sin(a)
-        out.append(Pose(x, y, _wrap(a + math.pi + o)))
+        out.append(Pose(x, y, wrap_angle(a + math.pi + o)))
     if target is not None:
         dx, dy = target[0] - loc[0], target[1] - loc[1]
         heading = math.atan2(dy, dx)
@@ -190,12 +190,8 @@ def _sample(
         for b, sd, tn in zip(back, side, turn, strict=True):
             x = loc[0] - b * c - sd * s
             y = loc[1] - b * s + sd * c
-            out.append(Pose(x, y, _wrap(heading + tn)))
+            out.append(Pose(x, y, wrap_angle(heading + tn)))
     return out
-
-
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def best_reachable(

@@ -1,0 +1,811 @@
+"""Execution: bind, backchain, simulate poses, navigate, and drive the chosen control law, replanning when a context breaks.
+
+Each tick the chosen action's control law drives the closed loop (``grounding.loop.ClosedLoop``):
+its constant output m scaled by s = min(1, |E[f] - g| / epsilon) (Eq 21-22), where E[f] predicts
+the percept one latency ahead from its last change. The action's context is monitored every tick;
+when it breaks (the object slid off the bumper) the segment ends and the planner decides again
+from what it perceives now (a reactive plan), a bounded number of times within a bounded time.
+When several preconditions fail at once the planner simulates poses (``planner.pose_simulation``),
+goes to a reachable one (``planner.navigate``) and docks until the context holds, then acts.
+
+The result is a typed record, never None: an ``Outcome`` (succeeded, failed, timed-out,
+unreachable, unbound, each mapped onto the stored ``kb.ontology.PlanStatus``), the reason naming
+the constraint, action or value, the failing step, and the explanation trace (``planner.trace``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from grounding.loop import ClosedLoop, Tick
+from kb.ontology import Action, Behaviour, PerceptGoal, Plan, PlanStatus, Point
+from planner.backchain import Aim, Check, Choice, aim_of, backchain, checks_of, push_line
+from planner.binding import Binder, NearestInView
+from planner.navigate import ROBOT_RADIUS, FreeSpace, Laws, PathFollower, _s, find_path
+from planner.pose_simulation import Candidate, Predictor, best_reachable, simulate_poses
+from planner.situation import Observer, Situation
+from planner.trace import Trace
+from sim.sensors import STOP, TICK, MotorCommand, Pose
+
+
+class Outcome(StrEnum):
+    """How an attempt at a goal ended."""
+
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"  # acting did not reach the goal (no effect, too many replans, no action)
+    TIMED_OUT = "timed-out"
+    UNREACHABLE = "unreachable"  # no pose where the context holds can be reached
+    UNBOUND = "unbound"  # no tracker in view can be the goal's subject
+
+    @property
+    def plan_status(self) -> PlanStatus:
+        """The stored status: the KB keeps its five (solved, unsolvable, failed, timeout, running)."""
+        return {
+            Outcome.SUCCEEDED: PlanStatus.SOLVED,
+            Outcome.FAILED: PlanStatus.FAILED,
+            Outcome.TIMED_OUT: PlanStatus.TIMEOUT,
+            Outcome.UNREACHABLE: PlanStatus.UNSOLVABLE,
+            Outcome.UNBOUND: PlanStatus.UNSOLVABLE,
+        }[self]
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The bounds of one attempt.
+
+    Args:
+        seconds: simulated seconds from the goal's start before it times out.
+        replans: decisions after a broken context or a failed segment before it fails.
+        segment: the longest one segment may run, s.
+        look: the longest the robot looks around for its object, s.
+        stalls: segments without the action's effect before it fails.
+    """
+
+    seconds: float = 300.0
+    replans: int = 25
+    segment: float = 60.0
+    look: float = 20.0
+    stalls: int = 2
+
+
+@dataclass(frozen=True)
+class Result:
+    """The record of one attempt: never None, whatever happened.
+
+    Args:
+        outcome: how it ended.
+        reason: why, naming the constraint, action or value.
+        failing_step: the trace step where it failed (None on success).
+        plan: the explanation trace with its stored status.
+        tracker: the tracker the goal was bound to.
+        t_start: when the goal was given, s; t_end: when the attempt ended, s.
+        situation: what the robot perceived last.
+        replans: how many times it decided again after a broken context or failed segment.
+        path: the robot's estimated poses and the object's estimated loc over the attempt,
+            (t, x, y, theta, loc_x, loc_y) rows (loc NaN when unknown), every few ticks.
+    """
+
+    outcome: Outcome
+    reason: str
+    failing_step: int | None
+    plan: Plan
+    tracker: int | None
+    t_start: float
+    t_end: float
+    situation: Situation
+    replans: int = 0
+    path: tuple[tuple[float, ...], ...] = ()
+
+    @property
+    def seconds(self) -> float:
+        return self.t_end - self.t_start
+
+
+class _Relay:
+    """The loop's driver: the executor sets the command before each tick."""
+
+    def __init__(self) -> None:
+        self.next = STOP
+
+    def command(self, percepts: object) -> MotorCommand:
+        return self.next
+
+
+class _Stop(Exception):
+    """Ends an attempt from inside a step: outcome, reason, failing trace step."""
+
+    def __init__(self, outcome: Outcome, reason: str, step: int | None) -> None:
+        super().__init__(reason)
+        self.outcome, self.reason, self.step = outcome, reason, step
+
+
+LATENCY = TICK
+"""s: a percept is one tick old when the command it leads to starts."""
+DEBOUNCE = 2
+"""Ticks a constraint must fail running before its context counts as broken (noise at a bound)."""
+STALL_WINDOW = 2.0
+"""s over which an action that shows less than a quarter of its effect is stalled."""
+LOST = 1.0
+"""s out of view before a segment ends for it."""
+STANDOFF = 0.3
+"""m behind a simulated pose that navigation goes to; the robot docks from there."""
+CENTRE_GAIN = 3.0
+"""Gain on the object's angle off ahead when pushing (radians of error per radian)."""
+BREAK_DEGREES = 10.0
+"""deg: a push whose line passes the goal at this angle from the object has lost it..."""
+LINE_MISS = 2.0
+"""... or, near the goal, whose line passes this many done bands from it."""
+REBIND = 0.3
+"""m beyond the object's size: a new tracker this near where it was last is the same object."""
+RECORD_EVERY = 5
+"""Ticks between two rows of ``Result.path``."""
+
+
+@dataclass
+class Executor:
+    """Achieves percept goals on a closed loop with a set of actions.
+
+    Args:
+        loop: the closed loop to drive (its body: the simulator, a robot).
+        actions: the learned actions (or the hand-made set, ``planner.paper_actions``).
+        binder: binds goals to trackers (default ``NearestInView``).
+        budget: the attempt's bounds.
+        predictor: pose simulation's percept prediction (default ``DiscPredictor``).
+        seed: seeds pose simulation's sampling.
+        on_tick: called with every tick (evaluation keeps the truth beside it).
+    """
+
+    loop: ClosedLoop
+    actions: Sequence[Action]
+    binder: Binder = field(default_factory=NearestInView)
+    budget: Budget = field(default_factory=Budget)
+    predictor: Predictor | None = None
+    seed: int = 0
+    on_tick: Callable[[Tick], None] | None = None
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+        self.laws = Laws.from_actions(self.actions)
+        self._relay = _Relay()
+        self._ticks: Iterator[Tick] = self.loop.run(self._relay)
+        self.observer = Observer()
+        self.tick: Tick | None = None
+        self.situation: Situation | None = None
+        self.path: list[tuple[float, ...]] = []
+        self._n = 0
+
+    # --- the loop ---------------------------------------------------------------------------
+
+    def step(self, command: MotorCommand = STOP) -> Situation:
+        """Hold ``command`` for a tick (the first call perceives the first frame) and observe."""
+        self._relay.next = command
+        try:
+            tick = next(self._ticks)
+        except StopIteration:
+            raise _Stop(Outcome.FAILED, "the body ended (no more frames)", None) from None
+        self.tick = tick
+        if self.on_tick is not None:
+            self.on_tick(tick)
+        s = self.observer.observe(tick.percepts, tick.percepts.snapshots)
+        if not s.in_view and s.tracker is not None and self.observer.loc is not None:
+            s = self._rebind_near(tick, s)
+        self.situation = s
+        if self._n % RECORD_EVERY == 0:
+            loc = s.loc if s.loc is not None else (math.nan, math.nan)
+            self.path.append(
+                (round(s.t, 3), *(round(v, 4) for v in s.pose), *(round(v, 4) for v in loc))
+            )
+        self._n += 1
+        return s
+
+    def _rebind_near(self, tick: Tick, s: Situation) -> Situation:
+        """The bound tracker is gone from view: a tracker seen where the object was last is the
+        same object under a new tracker (trackers end while an object is out of view)."""
+        last = self.observer.loc
+        near = [
+            (math.dist(snap.center, last), snap.tracker)
+            for snap in tick.percepts.snapshots
+            if snap.tracker is not None and snap.tracker != s.tracker
+        ]
+        near = [(d, t) for d, t in near if d <= REBIND + self.observer.size]
+        if not near:
+            return s
+        _, tracker = min(near)
+        size = self.observer.size
+        self.observer.bind(tracker)
+        self.observer.size = size
+        s = self.observer.observe(tick.percepts, tick.percepts.snapshots)
+        if hasattr(self, "trace"):
+            self.trace.add(
+                "bind", f"rebind: tau{tracker} is seen where the object was last, {_fmt(last)}",
+                parent=self.root, t_start=s.t, data={"tracker": tracker},
+            )  # fmt: skip
+        return s
+
+    def _now(self) -> Situation:
+        if self.situation is None or self.loop.percepts is None:
+            return self.step()
+        return self.situation
+
+    # --- one attempt ------------------------------------------------------------------------
+
+    def achieve(self, goal: PerceptGoal, text: str | None = None) -> Result:
+        """Bind, plan and act until ``goal`` holds or a bound is hit; return the record."""
+        s = self._now()
+        self.t0 = s.t
+        self.path = []
+        self.trace = Trace(text or str(goal))
+        self.root = self.trace.add("goal", str(goal), t_start=s.t, data={"goal": str(goal)})
+        self.replans = 0
+        self.stalls = 0
+        try:
+            outcome, reason, failing = self._attempt(goal)
+        except _Stop as stop:
+            outcome, reason, failing = stop.outcome, stop.reason, stop.step
+        s = self._now()
+        self.trace.update(self.root, t_end=s.t)
+        self.trace.add(
+            "outcome", f"{outcome}: {reason}", parent=self.root, t_start=s.t,
+            data={"outcome": str(outcome), "failing_step": failing, "seconds": round(s.t - self.t0, 3),
+                  "replans": self.replans, **self._percepts(s)},
+        )  # fmt: skip
+        plan = self.trace.plan(outcome.plan_status, f"{outcome}: {reason}")
+        return Result(
+            outcome,
+            reason,
+            failing,
+            plan,
+            s.tracker,
+            self.t0,
+            s.t,
+            s,
+            self.replans,
+            tuple(self.path),
+        )
+
+    def _attempt(self, goal: PerceptGoal) -> tuple[Outcome, str, int | None]:
+        if self.laws is None:
+            step = self.trace.add(
+                "fail", "no turn and drive actions to move with", parent=self.root
+            )
+            return (
+                Outcome.FAILED,
+                "the action set has no turn-in-place (angle up/down) and drive (dist down) actions",
+                step,
+            )
+        self._bind(goal)
+        last_end = ""
+        while True:
+            s = self._now()
+            if s.t - self.t0 > self.budget.seconds:
+                return (
+                    Outcome.TIMED_OUT,
+                    f"{self.budget.seconds:g} s passed before {goal} held",
+                    None,
+                )
+            if not s.in_view:
+                self._reacquire(goal)
+                s = self._now()
+            choice = backchain(goal, s, self.actions)
+            value = s.value(goal.percept)
+            closest = last_end in ("passed", "closest")
+            if choice.satisfied or (closest and value is not None and goal.satisfied(value)):
+                return (
+                    Outcome.SUCCEEDED,
+                    f"{goal.percept}(tau{s.tracker}) = {_fmt(value)}: {goal} holds",
+                    None,
+                )
+            decide = self._decide_step(choice, s)
+            leaf = choice.leaf()
+            if leaf.failure is not None and not leaf.simulate:
+                return Outcome.FAILED, f"{leaf.failure} (for {leaf.goal})", decide
+            if leaf.simulate:
+                self._simulate_and_go(leaf, decide)
+                last_end = ""
+                continue
+            end, segment = self._act(leaf, decide)
+            last_end = end if leaf.depth == 0 else ""
+            if end == "stalled":
+                self.stalls += 1
+                if self.stalls >= self.budget.stalls:
+                    action = leaf.action
+                    return Outcome.FAILED, (
+                        f"the action '{action.description}' ({action.control_law}) showed no effect "
+                        f"with its context holding, {self.stalls} times: {self.trace.data(segment).get('why', '')}"
+                    ), segment  # fmt: skip
+            if end in ("broke", "lost", "stalled", "timeout"):
+                self._replan(self.trace.data(segment).get("why", end), segment)
+
+    def _replan(self, cause: str, segment: int) -> None:
+        self.replans += 1
+        s = self._now()
+        self.trace.add(
+            "replan",
+            f"replan {self.replans}: {cause}",
+            parent=self.root,
+            t_start=s.t,
+            data={"cause": cause},
+        )
+        if self.replans > self.budget.replans:
+            raise _Stop(
+                Outcome.FAILED,
+                f"replanned {self.replans} times (bound {self.budget.replans}); last cause: {cause}",
+                segment,
+            )
+
+    # --- binding ----------------------------------------------------------------------------
+
+    def _bind(self, goal: PerceptGoal) -> None:
+        s = self._now()
+        found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
+        if not found:
+            found = self._look(goal)
+        if not found:
+            step = self.trace.add(
+                "bind", f"no tracker in view can be {_subject(goal)}", parent=self.root, t_start=s.t
+            )
+            raise _Stop(
+                Outcome.UNBOUND,
+                f"no tracker in view could be bound to {_subject(goal)} after looking around for {self.budget.look:g} s",
+                step,
+            )
+        tracker = found[0]
+        self.observer.bind(tracker)
+        s = self.step()  # observe it once bound
+        self.trace.add(
+            "bind", f"{_subject(goal)} -> tau{tracker} ({self.binder.how})", parent=self.root, t_start=s.t,
+            data={"tracker": tracker, "candidates": list(found), **self._percepts(s)},
+        )  # fmt: skip
+
+    def _look(self, goal: PerceptGoal) -> tuple[int, ...]:
+        """Turn in place (bounded) until a candidate comes into view."""
+        s = self._now()
+        assert self.laws is not None
+        start = s.t
+        step = self.trace.add(
+            "look", "turn in place to look for the object", parent=self.root, t_start=s.t
+        )
+        turned = 0.0
+        while s.t - start < self.budget.look and turned < 2 * math.pi + 0.5:
+            s = self.step(MotorCommand(0.0, self.laws.turn))
+            turned += self.laws.turn * TICK
+            found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
+            if found:
+                self.trace.update(step, t_end=s.t, found=list(found))
+                return found
+        self.trace.update(step, t_end=s.t, found=[])
+        return ()
+
+    def _reacquire(self, goal: PerceptGoal) -> None:
+        """The bound tracker is out of view: wait a moment, then rebind near where it was."""
+        s = self._now()
+        lost_at = s.t
+        for _ in range(int(LOST / TICK)):
+            s = self.step()
+            if s.in_view:
+                return
+        last = self.observer.loc
+        found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
+        if not found:
+            found = self._look(goal)
+        if not found:
+            raise _Stop(
+                Outcome.UNBOUND,
+                f"lost sight of tau{s.tracker} at t = {lost_at:.1f} s and found no tracker to rebind to",
+                None,
+            )
+        old_size, old_loc = self.observer.size, last
+        self.observer.bind(found[0])
+        self.observer.size = old_size  # the same object under a new tracker
+        s = self.step()
+        self.trace.add(
+            "bind",
+            f"rebind: tau{found[0]} (tau{s.tracker} was last at {_fmt(old_loc)})",
+            parent=self.root,
+            t_start=s.t,
+        )
+
+    # --- trace helpers ----------------------------------------------------------------------
+
+    def _percepts(self, s: Situation) -> dict[str, object]:
+        return {
+            "pose": [round(v, 4) for v in s.pose],
+            "angle": _r(s.percepts.get("angle")),
+            "dist": _r(s.percepts.get("dist")),
+            "loc": None if s.loc is None else [round(v, 4) for v in s.loc],
+        }
+
+    def _decide_step(self, choice: Choice, s: Situation) -> int:
+        step = self.trace.add(
+            "decide",
+            choice.difference or str(choice.goal),
+            parent=self.root,
+            t_start=s.t,
+            data=self._percepts(s),
+        )
+        self._choice_steps(choice, step, s)
+        return step
+
+    def _choice_steps(self, choice: Choice, parent: int, s: Situation) -> None:
+        if choice.action is not None:
+            a = choice.action
+            node = self.trace.add(
+                "action", f"{a.description}; {a.control_law}; U = {a.utility:.2f}", parent=parent,
+                data={"action": a.id, "description": str(a.description), "control_law": str(a.control_law),
+                      "utility": round(a.utility, 4), "reduces": choice.difference, "alternatives": choice.alternatives},
+            )  # fmt: skip
+            for c in choice.checks:
+                self.trace.add(
+                    "check",
+                    f"{c.what}: observed {_fmt(c.value)}",
+                    parent=node,
+                    data={"holds": c.holds, "value": c.value},
+                )
+        elif choice.failure:
+            self.trace.add("fail", choice.failure, parent=parent)
+        for sub in choice.subgoals:
+            node = self.trace.add(
+                "subgoal",
+                f"{sub.goal} (now {_fmt(sub.value)})",
+                parent=parent,
+                data={"satisfied": sub.satisfied},
+            )
+            self._choice_steps(sub, node, s)
+        if choice.simulate:
+            self.trace.add(
+                "check",
+                f"{len(choice.unmet)} preconditions fail at once: simulate poses",
+                parent=parent,
+                data={"holds": False},
+            )
+
+    # --- acting -----------------------------------------------------------------------------
+
+    def _act(self, leaf: Choice, parent: int) -> tuple[str, int]:
+        """Run the leaf's action until its aim, a broken context, no effect, or the segment bound."""
+        action, goal = leaf.action, leaf.goal
+        assert action is not None
+        aim = leaf.aim or aim_of(goal, action.description.epsilon)
+        s = self._now()
+        start = s.t
+        before = self._percepts(s)
+        step = self.trace.add("segment", f"run '{action.description}'", parent=parent, t_start=s.t)
+        history: deque[tuple[float, float | Point | None, float]] = deque(
+            maxlen=int(STALL_WINDOW / TICK) + 1
+        )
+        failing: dict[str, int] = {}
+        last_seen = s.t
+        best = math.inf
+        end, why = "timeout", f"the segment bound {self.budget.segment:g} s"
+        target = goal.target if isinstance(goal.target, tuple) else None
+        previous: float | Point | None = None
+        scale_sum, ticks = 0.0, 0
+        while s.t - start < self.budget.segment:
+            if s.t - self.t0 > self.budget.seconds:
+                end, why = "timeout", f"the goal's bound {self.budget.seconds:g} s"
+                break
+            value = s.value(goal.percept)
+            if not s.in_view:
+                if s.t - last_seen > LOST:
+                    end, why = "lost", f"tau{s.tracker} out of view for {LOST:g} s"
+                    break
+            else:
+                last_seen = s.t
+                if aim.done(goal, value):
+                    end, why = "done", f"{goal.percept} = {_fmt(value)}: {goal} holds"
+                    break
+                broken = self._broken(action, s, target, aim, failing)
+                if broken:
+                    end, why = "broke", broken
+                    break
+                remaining = self._remaining(action, aim, s, value)
+                if remaining <= 0.0:
+                    end, why = (
+                        "passed",
+                        f"{goal.percept} = {_fmt(value)} passed the aim {_fmt(aim.target)}",
+                    )
+                    break
+                if goal.percept == "loc" and value is not None:
+                    error = goal.error(value) + (
+                        aim.remaining(value) if goal.satisfied(value) else 0.0
+                    )
+                    if goal.satisfied(value) and error > best + 0.01:
+                        end, why = (
+                            "closest",
+                            f"loc = {_fmt(value)}: past its closest approach to {_fmt(aim.target)}",
+                        )
+                        break
+                    best = min(best, error)
+                stalled = self._stalled(action, history, s, value)
+                if stalled:
+                    end, why = "stalled", stalled
+                    break
+            predicted = self._predict(value, previous)
+            remaining = self._remaining(action, aim, s, predicted) if s.in_view else 0.0
+            scale = _s(remaining, action.description.epsilon) if s.in_view else 0.0
+            history.append((s.t, value, scale))
+            previous = value
+            m = action.control_law
+            scale_sum += scale
+            ticks += 1
+            s = self.step(
+                MotorCommand(scale * m.drive, scale * m.turn + self._steer(action, s, target))
+            )
+        self.trace.update(
+            step, summary=f"run '{action.description}': {end}", t_end=s.t, end=end, why=why,
+            before=before, after=self._percepts(s), mean_scale=round(scale_sum / max(ticks, 1), 3),
+        )  # fmt: skip
+        self.trace.add(end, why, parent=step, t_start=s.t) if end in (
+            "broke",
+            "stalled",
+            "lost",
+        ) else None
+        return end, step
+
+    def _steer(self, action: Action, s: Situation, target: Point | None) -> float:
+        """While pushing, the turn law scaled (Eq 21) by the object's angle off straight ahead,
+        added to the push law: turning towards the object keeps it on the bumper, pushed stably
+        (without it a box slides off within a second). The line to the goal is monitored, not
+        steered: a box pushed on a face slides along it, so the robot repositions instead."""
+        if action.description.behaviour is not Behaviour.DIR or target is None:
+            return 0.0
+        assert self.laws is not None
+        angle = s.percepts.get("angle")
+        if angle is None:
+            return 0.0
+        error = CENTRE_GAIN * math.radians(angle - 90.0)
+        return math.copysign(self.laws.turn * min(1.0, abs(error) / self.laws.turn_epsilon), error)
+
+    def _predict(
+        self, value: float | Point | None, previous: float | Point | None
+    ) -> float | Point | None:
+        """E[f]: the percept one latency ahead, from its change over the last tick."""
+        if value is None or previous is None:
+            return value
+        k = LATENCY / TICK
+        if isinstance(value, tuple):
+            return (
+                value[0] + k * (value[0] - previous[0]),
+                value[1] + k * (value[1] - previous[1]),
+            )  # type: ignore[index]
+        return value + k * (value - previous)  # type: ignore[operator]
+
+    def _remaining(
+        self, action: Action, aim: Aim, s: Situation, value: float | Point | None
+    ) -> float:
+        """How much of the action's effect is still wanted (<= 0: past the aim)."""
+        if value is None:
+            return 0.0
+        if isinstance(value, tuple):
+            hx, hy = math.cos(s.pose.theta), math.sin(s.pose.theta)
+            return (aim.target[0] - value[0]) * hx + (aim.target[1] - value[1]) * hy  # type: ignore[index]
+        r = aim.remaining(value)
+        return r if action.description.behaviour is Behaviour.UP else -r
+
+    def _broken(
+        self, action: Action, s: Situation, target: Point | None, aim: Aim, failing: dict[str, int]
+    ) -> str:
+        """The first constraint of the context that failed ``DEBOUNCE`` ticks running, or ''."""
+        for c in checks_of(action, s, None, aim.band):
+            if c.holds:
+                failing.pop(c.what, None)
+                continue
+            failing[c.what] = failing.get(c.what, 0) + 1
+            if failing[c.what] >= DEBOUNCE:
+                return f"context broke: {c.what} (observed {_fmt(c.value)})"
+        if target is not None and s.loc is not None:
+            miss, _ = push_line(s.pose, s.loc, target)
+            far = math.dist(s.loc, target)
+            if (
+                miss > max(LINE_MISS * aim.band, far * math.sin(math.radians(BREAK_DEGREES)))
+                and far > aim.band
+            ):
+                failing["line"] = failing.get("line", 0) + 1
+                if failing["line"] >= DEBOUNCE:
+                    return f"the line along the heading passes {miss:.3f} m from {_fmt(target)}, {far:.2f} m ahead"
+            else:
+                failing.pop("line", None)
+        return ""
+
+    def _stalled(
+        self, action: Action, history: deque, s: Situation, value: float | Point | None
+    ) -> str:
+        """Less than a quarter of the description's effect over ``STALL_WINDOW`` at full output."""
+        if len(history) < history.maxlen or value is None:
+            return ""
+        t0, v0, _ = history[0]
+        if v0 is None or min(h[2] for h in history) < 0.5:
+            return ""
+        eps = action.description.epsilon
+        change = math.dist(v0, value) if isinstance(value, tuple) else abs(float(value) - float(v0))  # type: ignore[arg-type]
+        if change < 0.25 * eps * (s.t - t0):
+            return (
+                f"{action.description.percept}(tau) changed {change:.3g} in {s.t - t0:.1f} s at full output, "
+                f"expected > {eps:g} per s"
+            )
+        return ""
+
+    # --- pose simulation and navigation -----------------------------------------------------
+
+    def _simulate_and_go(self, leaf: Choice, parent: int) -> None:
+        action, goal = leaf.action, leaf.goal
+        assert action is not None and self.laws is not None
+        s = self._now()
+        if s.loc is None:
+            raise _Stop(
+                Outcome.FAILED, f"loc(tau{s.tracker}) is unknown: no pose can be simulated", parent
+            )
+        target = goal.target if isinstance(goal.target, tuple) else None
+        band = (leaf.aim or aim_of(goal)).band
+        grid = self.loop.perception.grid
+        walls = FreeSpace.from_grid(grid)
+        avoid = [(s.loc, s.size)]
+        space = FreeSpace.from_grid(grid, avoid=avoid)
+
+        def fits(pose: Pose) -> bool:
+            return (
+                walls.is_free((pose.x, pose.y))
+                and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
+            )
+
+        sim = simulate_poses(
+            action,
+            s.pose,
+            s.loc,
+            s.size,
+            target=target,
+            band=band,
+            predictor=self.predictor,
+            fits=fits,
+            rng=self.rng,
+        )
+        node = self.trace.add(
+            "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
+            t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
+        )  # fmt: skip
+        if not sim.kept:
+            raise _Stop(Outcome.UNREACHABLE, sim.reason, node)
+
+        def reachable(c: Candidate) -> object | None:
+            standoff = _behind(c.pose, STANDOFF)
+            if not space.is_free((standoff.x, standoff.y)):
+                return None
+            return find_path(space, (s.pose.x, s.pose.y), (standoff.x, standoff.y))
+
+        found = best_reachable(sim.kept, reachable)
+        if found is None:
+            raise _Stop(
+                Outcome.UNREACHABLE,
+                f"none of the best {min(8, len(sim.kept))} of {len(sim.kept)} poses where '{action.context}' would hold can be reached through free space",
+                node,
+            )
+        chosen, path = found
+        self.trace.add(
+            "pose", f"chosen pose ({chosen.pose.x:.2f}, {chosen.pose.y:.2f}, {math.degrees(chosen.pose.theta):.0f} deg): "
+            f"predicted angle {chosen.predicted['angle']:.1f}, dist {chosen.predicted['dist']:.2f}", parent=node,
+            data={"pose": [round(v, 4) for v in chosen.pose], "predicted": {k: round(v, 4) for k, v in chosen.predicted.items()},
+                  "checks": [[c.what, c.value, c.holds] for c in chosen.checks]},
+        )  # fmt: skip
+        self.trace.add("path", f"A* path of {len(path.waypoints)} waypoints, {path.length:.2f} m, to {STANDOFF:g} m behind it", parent=node,
+                       data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints]})  # fmt: skip
+        self._back_off(s, node)
+        s = self._now()
+        path = find_path(space, (s.pose.x, s.pose.y), path.waypoints[-1]) or path
+        self._navigate(path.waypoints, chosen.pose.theta, node)
+        self._dock(action, chosen, target, band, node)
+
+    def _back_off(self, s: Situation, parent: int) -> None:
+        """Against the object, back away before turning (turning would drag it along)."""
+        dist = s.percepts.get("dist")
+        if dist is None or dist > 0.3 or self.laws is None or self.laws.back >= 0.0:
+            return
+        start = s.t
+        step = self.trace.add("segment", "back away from the object", parent=parent, t_start=s.t)
+        while (s.percepts.get("dist", 1.0) < 0.35) and s.t - start < 3.0:
+            s = self.step(MotorCommand(self.laws.back, 0.0))
+        self.trace.update(step, t_end=s.t, after=self._percepts(s))
+
+    def _navigate(self, waypoints: Sequence[Point], heading: float, parent: int) -> None:
+        assert self.laws is not None
+        s = self._now()
+        follower = PathFollower(waypoints, heading, self.laws)
+        start = s.t
+        before = self._percepts(s)
+        step = self.trace.add(
+            "segment", "navigate with the turn and drive laws", parent=parent, t_start=s.t
+        )
+        while not follower.done and s.t - start < self.budget.segment:
+            if s.t - self.t0 > self.budget.seconds:
+                break
+            s = self.step(follower.command(s.pose))
+        self.trace.update(
+            step,
+            t_end=s.t,
+            end="done" if follower.done else "timeout",
+            before=before,
+            after=self._percepts(s),
+        )
+        if not follower.done:
+            raise _Stop(Outcome.TIMED_OUT if s.t - self.t0 > self.budget.seconds else Outcome.UNREACHABLE,
+                        f"navigation to ({waypoints[-1][0]:.2f}, {waypoints[-1][1]:.2f}) did not arrive in {s.t - start:.0f} s", step)  # fmt: skip
+
+    def _dock(
+        self, action: Action, chosen: Candidate, target: Point | None, band: float, parent: int
+    ) -> None:
+        """Drive forward from the standoff, keeping the object straight ahead (angle 90), until the
+        context's bounds on dist hold; the planner then checks the whole context again."""
+        assert self.laws is not None
+        s = self._now()
+        start, origin = s.t, (s.pose.x, s.pose.y)
+        before = self._percepts(s)
+        step = self.trace.add(
+            "segment", "dock: drive until the context's dist holds", parent=parent, t_start=s.t
+        )
+        dist_bounds = [c for c in action.context.constraints if c.percept == "dist"]
+        end = "timeout"
+        while s.t - start < 10.0:
+            dist = s.percepts.get("dist")
+            if dist is not None and all(c.holds(dist) for c in dist_bounds):
+                end = "holds"
+                break
+            if math.dist(origin, (s.pose.x, s.pose.y)) > STANDOFF + 0.25:
+                end = "too far"
+                break
+            angle = s.percepts.get("angle")
+            error = math.radians(angle - 90.0) if angle is not None else 0.0
+            turn = (
+                math.copysign(self.laws.turn * _s(error, self.laws.turn_epsilon), error)
+                if abs(error) > 0.02
+                else 0.0
+            )
+            goal_dist = min((c.value for c in dist_bounds if c.op == "<="), default=0.2)
+            drive = self.laws.drive * _s(
+                max((dist if dist is not None else STANDOFF) - goal_dist + 0.03, 0.0),
+                self.laws.drive_epsilon,
+            )
+            s = self.step(MotorCommand(drive, turn))
+        self.trace.update(
+            step,
+            summary=f"dock: drive until the context's dist holds: {end}",
+            t_end=s.t,
+            end=end,
+            before=before,
+            after=self._percepts(s),
+        )
+
+
+def _behind(pose: Pose, distance: float) -> Pose:
+    return pose.compose(Pose(-distance, 0.0, 0.0))
+
+
+def _subject(goal: PerceptGoal) -> str:
+    return {
+        "label": f"'{goal.subject}'",
+        "tracker": f"tracker {goal.subject}",
+        "concept": f"concept {goal.subject}",
+    }[goal.subject_kind]
+
+
+def _r(value: float | None) -> float | None:
+    return None if value is None else round(float(value), 4)
+
+
+def _fmt(value: object) -> str:
+    if value is None:
+        return "not perceived"
+    if isinstance(value, tuple | list):
+        return "(" + ", ".join(f"{float(v):.3g}" for v in value) + ")"
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def checks_summary(checks: Sequence[Check]) -> str:
+    """Preconditions in one line: ``dist <= 0.22 ✓ (0.2), angle >= 77 ✗ (70)``."""
+    return ", ".join(f"{c.what} {'✓' if c.holds else '✗'} ({_fmt(c.value)})" for c in checks)
