@@ -241,7 +241,12 @@ class Executor:
         self.t0 = s.t
         self.path = []
         self.trace = Trace(text or str(goal))
-        self.root = self.trace.add("goal", str(goal), t_start=s.t, data={"goal": str(goal)})
+        self.root = self.trace.add(
+            "goal", str(goal), t_start=s.t,
+            data={"goal": str(goal), "percept": goal.percept, "relation": goal.relation,
+                  "target": list(goal.target) if isinstance(goal.target, tuple) else goal.target,
+                  "tolerance": goal.tolerance},
+        )  # fmt: skip
         self.replans = 0
         self.stalls = 0
         try:

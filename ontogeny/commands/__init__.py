@@ -11,9 +11,20 @@ from functools import partial
 
 import typer
 
-from ontogeny.commands import demo, evaluate, kb_cmds, learn, parse, perceive, simulate
+from ontogeny.commands import (
+    demo,
+    eval_tasks,
+    evaluate,
+    goal,
+    kb_cmds,
+    learn,
+    parse,
+    perceive,
+    simulate,
+    trace,
+)
 
-EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = ()
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (eval_tasks.register,)
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,
@@ -22,5 +33,7 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     kb_cmds.register,
     parse.register,
     demo.register,
+    goal.register,
+    trace.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),
 )

@@ -1,0 +1,74 @@
+"""``ontogeny goal TEXT``: compile a goal against the KB, bind, plan, act in the simulator, show and store the trace."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from kb.store import DEFAULT_URL, KnowledgeBase
+from ontogeny.options import DbOption, OutOption, ScenarioOption, SeedOption, check_seed, out_dir
+from ontogeny.pictures.plan import draw_plan
+from ontogeny.planning import ACTION_SETS, run_goal
+from planner.trace import tree
+from sim.scenario import load_scenario
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``goal`` to ``app``."""
+
+    @app.command()
+    def goal(
+        text: Annotated[str, typer.Argument(help='A goal: "place recycle-bin at center".')],
+        scenario: ScenarioOption = "push",
+        seed: SeedOption = 0,
+        db: DbOption = DEFAULT_URL,
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print the outcome as one JSON object.")
+        ] = False,
+        actions: Annotated[
+            str | None,
+            typer.Option(
+                help=f"Plan with a hand-made action set instead of the KB's learned actions: {', '.join(sorted(ACTION_SETS))} "
+                "(Figure 5's, labelled so in the output)."
+            ),
+        ] = None,
+        out: OutOption = Path("out"),
+        picture: Annotated[
+            bool, typer.Option(help="Draw the plan like Figure 7 into --out.")
+        ] = True,
+    ) -> None:
+        """Compile TEXT against the KB's labels, bind, plan, execute in the simulator, print the trace, store it."""
+        check_seed(seed)
+        sc = load_scenario(scenario)
+        if picture:
+            out_dir(out)
+        with KnowledgeBase.open(db) as kb:
+            run = run_goal(text, scenario=sc, seed=seed, kb=kb, actions=actions)
+        summary = run.summary()
+        if picture:
+            for plan_id, result in zip(run.plan_ids, run.results, strict=True):
+                name = f"plan-{plan_id}.png" if plan_id is not None else "plan.png"
+                path = draw_plan(result.plan, out / name, scenario=sc, truth_path=run.truth_path)
+                summary.setdefault("pictures", []).append(str(path))
+        if as_json:
+            typer.echo(json.dumps(summary, default=str))
+            return
+        console = Console()
+        console.print(f"[dim]actions: {run.actions}[/]")
+        for plan_id, result in zip(run.plan_ids, run.results, strict=True):
+            console.print(
+                tree(
+                    result.plan,
+                    title=f"[bold]plan {plan_id}: {result.plan.goal}[/] -> {result.outcome}",
+                )
+            )
+        console.print(
+            f"{summary['status']}: {summary['reason']} ({summary['sim_s']:.1f} simulated s, "
+            f"{summary['replans']} replans); stored as plan {summary['plan_id']} in {db}"
+        )
+        for path in summary.get("pictures", []):
+            console.print(f"picture: {path}")

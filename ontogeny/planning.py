@@ -1,0 +1,277 @@
+"""Planning a goal in the simulator: compile it against the KB, run the planner's executor, store the trace.
+
+The application's library for ``ontogeny goal``, the demo and ``eval tasks``. The planner sees only
+the closed loop's percepts; the simulator's truth is read here, at the end and beside each tick,
+for evaluation and pictures only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from dsl import Names, compile_goals
+from grounding.loop import Hold, Tick
+from kb.errors import OntogenyError
+from kb.ontology import Action, PerceptGoal
+from kb.store import KnowledgeBase
+from ontogeny.experience import Experience
+from planner import PAPER_ACTIONS, Budget, Executor, Result
+from planner.trace import as_json
+from sim.scenario import Scenario, load_scenario
+from sim.sensors import STOP
+from sim.world import World
+
+ACTION_SETS = {"paper": PAPER_ACTIONS}
+"""The hand-made action sets ``--actions`` may name instead of the KB's learned actions."""
+ACTION_SET_NAMES = {
+    "paper": "Figure 5's actions I-III and the mirrors of I and II, hand-made (not learned)"
+}
+LEARN_COMMAND = "ontogeny learn"
+"""The command that learns concepts and actions into a knowledge base."""
+SETTLE = 1.0
+"""s the robot watches after the scenario's last event before the goal is given."""
+
+
+class NothingLearnedError(OntogenyError, LookupError):
+    """Raised when a goal is given to a knowledge base without the concepts or actions it needs."""
+
+
+@dataclass(frozen=True)
+class GoalRun:
+    """One goal text run in the simulator: its results (one per percept goal, in order) and more.
+
+    Args:
+        text: the goal as written.
+        results: the planner's records, one per percept goal attempted.
+        plan_ids: their ids in the KB (None where no KB was given).
+        actions: which actions the planner had (``learned (N)`` or the hand-made set's name).
+        truth: where the bound object and the robot really were at the end (evaluation only).
+        truth_path: (t, robot x, y, theta, object x, y) every few ticks, from the simulator.
+    """
+
+    text: str
+    results: tuple[Result, ...]
+    plan_ids: tuple[int | None, ...]
+    actions: str
+    truth: dict[str, Any] = field(default_factory=dict)
+    truth_path: tuple[tuple[float, ...], ...] = ()
+
+    @property
+    def last(self) -> Result:
+        return self.results[-1]
+
+    def summary(self) -> dict[str, Any]:
+        """The ``--json`` form: status, reason, plan_id, steps, sim_s, truth (and more)."""
+        last = self.last
+        plan = as_json(last.plan)
+        return {
+            "status": str(last.outcome),
+            "reason": last.reason,
+            "plan_id": self.plan_ids[-1],
+            "steps": plan["steps"],
+            "sim_s": round(sum(r.seconds for r in self.results), 3),
+            "truth": self.truth,
+            "goal": self.text,
+            "plan_status": str(last.plan.status),
+            "actions": self.actions,
+            "replans": sum(r.replans for r in self.results),
+            "plans": [
+                {
+                    "plan_id": pid,
+                    "goal": r.plan.goal,
+                    "status": str(r.outcome),
+                    "reason": r.reason,
+                    "sim_s": round(r.seconds, 3),
+                }
+                for pid, r in zip(self.plan_ids, self.results, strict=True)
+            ],  # fmt: skip
+        }
+
+
+def choose_actions(kb: KnowledgeBase | None, named: str | None) -> tuple[Sequence[Action], str]:
+    """The actions to plan with: a hand-made set by name, else the KB's learned actions.
+
+    Raises:
+        NothingLearnedError: the KB holds no actions and no set was named.
+        OntogenyError: an unknown set name.
+    """
+    if named is not None:
+        if named not in ACTION_SETS:
+            raise NothingLearnedError(
+                f"--actions must be one of {sorted(ACTION_SETS)}, actual value: {named!r}"
+            )
+        return ACTION_SETS[named], f"{named}: {ACTION_SET_NAMES[named]}"
+    learned = kb.actions() if kb is not None else ()
+    if not learned:
+        raise NothingLearnedError(
+            "the knowledge base holds no learned actions, which planning needs: run "
+            f"`{LEARN_COMMAND}` to learn them (or pass --actions paper to plan with Figure 5's "
+            "hand-made actions, labelled so)"
+        )
+    return learned, f"learned ({len(learned)} actions from the knowledge base)"
+
+
+def compile_against(
+    kb: KnowledgeBase | None, text: str, scenario: Scenario, hand_made: bool
+) -> list[PerceptGoal]:
+    """The goal's percept goals, its names checked against the KB.
+
+    With a hand-made action set on a KB without concepts, labels are not checked (nothing is
+    labelled yet) and ``center`` is the room's centre.
+
+    Raises:
+        NothingLearnedError: the KB has no concepts and no hand-made set was named.
+    """
+    room = (0.0, 0.0, scenario.width, scenario.height)
+    if kb is None:
+        return compile_goals(text, Names(room=room) if not hand_made else None)
+    concepts = kb.concepts()
+    if not concepts:
+        if not hand_made:
+            raise NothingLearnedError(
+                "the knowledge base holds no concepts, so no goal's object can be named: run "
+                f"`{LEARN_COMMAND}` to learn concepts, then `ontogeny label CONCEPT NAME` (or pass "
+                "--actions paper to bind by the nearest tracker, labelled so)"
+            )
+        places = {p.name: p.point for p in kb.places()}
+        names = Names(
+            labels=frozenset(_labels_in(text)),
+            places=places,
+            room=room,
+            center=places.get("center"),
+        )
+        return compile_goals(text, names)
+    return compile_goals(text, Names.from_knowledge_base(kb, room=room))
+
+
+def _labels_in(text: str) -> set[str]:
+    from dsl import LabelRef, parse
+
+    found: set[str] = set()
+
+    def walk(node: Any) -> None:
+        if isinstance(node, LabelRef):
+            found.add(node.name)
+        for value in getattr(node, "__dict__", {}).values():
+            if isinstance(value, list | tuple):
+                for v in value:
+                    walk(v)
+            elif hasattr(value, "__dict__"):
+                walk(value)
+
+    walk(parse(text))
+    return found
+
+
+def settle_time(scenario: Scenario) -> float:
+    """When the goal is given: after the experimenter's last event, plus ``SETTLE``."""
+    last = max((e.t for e in scenario.events), default=0.0)
+    return last + SETTLE
+
+
+class _TruthLog:
+    """Keeps the simulator's truth beside the planner's ticks (evaluation only)."""
+
+    def __init__(self, world: World, every: int = 5) -> None:
+        self.world = world
+        self.every = every
+        self.rows: list[tuple[tuple[float, ...], dict[str, tuple[float, float]]]] = []
+        self.n = 0
+
+    def __call__(self, tick: Tick) -> None:
+        if self.n % self.every == 0:
+            truth = self.world.truth()
+            objects = {
+                k: (round(o.pose.x, 4), round(o.pose.y, 4))
+                for k, o in truth.objects.items()
+                if o.present
+            }
+            self.rows.append(((round(truth.t, 3), *(round(v, 4) for v in truth.robot)), objects))
+        self.n += 1
+
+    def path(self, focus: str | None) -> tuple[tuple[float, ...], ...]:
+        """(t, robot x, y, theta, object x, y) rows; the object's NaN where it is absent."""
+        nan = (math.nan, math.nan)
+        return (
+            tuple((*robot, *objects.get(focus, nan)) for robot, objects in self.rows)
+            if focus
+            else tuple(r for r, _ in self.rows)
+        )
+
+
+def nearest_object(world: World, loc: tuple[float, float] | None) -> str | None:
+    """The present object whose true centre is nearest an estimated loc (evaluation only)."""
+    if loc is None:
+        return None
+    present = [
+        (math.dist((o.pose.x, o.pose.y), loc), name)
+        for name, o in world.truth().objects.items()
+        if o.present
+    ]
+    return min(present)[1] if present else None
+
+
+def run_goal(
+    text: str,
+    *,
+    scenario: str | Scenario = "push",
+    seed: int = 0,
+    kb: KnowledgeBase | None = None,
+    actions: str | None = None,
+    budget: Budget | None = None,
+    goals: Sequence[PerceptGoal] | None = None,
+) -> GoalRun:
+    """Compile ``text``, give it to the planner in a fresh simulation of ``scenario``, store the traces.
+
+    Args:
+        text: the goal in the goal language.
+        scenario: a built-in scenario, a path, or a ``Scenario``.
+        seed: seeds the world's noise and pose simulation.
+        kb: where the goal, its plans and traces are stored, and names and actions come from.
+        actions: a hand-made action set's name (``paper``) instead of the KB's learned actions.
+        budget: the planner's bounds.
+        goals: the compiled goals, when the caller compiled them already.
+    """
+    scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    chosen, described = choose_actions(kb, actions)
+    compiled = (
+        list(goals)
+        if goals is not None
+        else compile_against(kb, text, scenario, actions is not None)
+    )
+    experience = Experience.in_world(scenario, seed=seed, driver=Hold(STOP))
+    world = experience.world
+    assert world is not None
+    truth_log = _TruthLog(world)
+    executor = Executor(
+        experience.loop, chosen, budget=budget or Budget(), seed=seed, on_tick=truth_log
+    )
+    start = settle_time(scenario)
+    while executor.step().t < start - 1e-9:
+        pass
+    goal_id = kb.assert_goal(text, compiled) if kb is not None else None
+    results: list[Result] = []
+    plan_ids: list[int | None] = []
+    for goal in compiled:
+        result = executor.achieve(goal, f"{text} :: {goal}" if len(compiled) > 1 else text)
+        steps = result.plan.steps
+        first = replace(steps[0], data={**steps[0].data, "actions": described, "scenario": scenario.name,
+                                         "seed": seed, "path": [list(row) for row in result.path]})  # fmt: skip
+        result = replace(result, plan=replace(result.plan, steps=(first, *steps[1:])))
+        plan_ids.append(kb.assert_plan(result.plan, goal_id=goal_id) if kb is not None else None)
+        results.append(result)
+        if str(result.outcome) != "succeeded":
+            break
+    truth = world.truth()
+    focus = nearest_object(world, results[-1].situation.loc)
+    final = {
+        "robot_pose": [round(v, 4) for v in truth.robot],
+        "object_xy": None
+        if focus is None
+        else [round(truth.objects[focus].pose.x, 4), round(truth.objects[focus].pose.y, 4)],
+        "object": focus,
+    }
+    return GoalRun(text, tuple(results), tuple(plan_ids), described, final, truth_log.path(focus))
