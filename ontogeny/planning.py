@@ -273,5 +273,6 @@ def run_goal(
         if focus is None
         else [round(truth.objects[focus].pose.x, 4), round(truth.objects[focus].pose.y, 4)],
         "object": focus,
+        "object_theta": None if focus is None else round(truth.objects[focus].pose.theta, 4),
     }
     return GoalRun(text, tuple(results), tuple(plan_ids), described, final, truth_log.path(focus))

@@ -23,7 +23,7 @@ MAX_DEPTH = 4
 """Subgoals below the goal at most; deeper chains fail with that reason."""
 PRECISION = 0.25
 """A goal with a tolerance is driven to its centre and done within this share of the tolerance."""
-MARGIN = 0.1
+MARGIN = 0.25
 """Of an action's epsilon: how far inside a one-sided bound a constraint's subgoal aims."""
 LINE_DEGREES = 4.0
 """deg: how far the heading may be off the direction from the object to the goal to push."""

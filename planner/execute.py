@@ -299,7 +299,7 @@ class Executor:
                 s = self._now()
             choice = backchain(goal, s, self.actions)
             value = s.value(goal.percept)
-            closest = last_end in ("passed", "closest")
+            closest = last_end in ("passed", "closest", "done")
             if choice.satisfied or (closest and value is not None and goal.satisfied(value)):
                 return (
                     Outcome.SUCCEEDED,
@@ -502,7 +502,10 @@ class Executor:
                     break
             else:
                 last_seen = s.t
-                if aim.done(goal, value):
+                ahead = self._predict(value, previous)
+                if aim.done(goal, value) or (aim.bound is None and aim.done(goal, ahead)):
+                    # A within-goal is done when the percept one latency ahead is in its band:
+                    # the command now would only carry it past the centre.
                     end, why = "done", f"{goal.percept} = {_fmt(value)}: {goal} holds"
                     break
                 broken = self._broken(action, s, target, aim, failing)

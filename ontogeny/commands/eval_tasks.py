@@ -2,8 +2,99 @@
 
 from __future__ import annotations
 
+import json
+import os
+from pathlib import Path
+from typing import Annotated
+
 import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from ontogeny.experiments.tasks import PAPER, TASKS, UNITS, draw_tasks, run_tasks, summarise
+from ontogeny.options import OptionError, OutOption, SeedOption, check_seed, out_dir
+
+
+def _fmt(value: object, digits: int = 3) -> str:
+    return (
+        "-" if value is None else f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+    )
 
 
 def register(eval_app: typer.Typer) -> None:
     """Add ``tasks`` to the ``eval`` group."""
+
+    @eval_app.command()
+    def tasks(
+        trials: Annotated[int, typer.Option(help="Trials per task.")] = 10,
+        task: Annotated[
+            list[str] | None,
+            typer.Option("--task", help=f"Only these tasks ({', '.join(TASKS)}); repeat it."),
+        ] = None,
+        seed: SeedOption = 0,
+        workers: Annotated[
+            int, typer.Option(help="Worker processes [default: the machine's cores].")
+        ] = 0,
+        out: OutOption = Path("out"),
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
+        ] = False,
+    ) -> None:
+        """Face, approach and push from about Figure 7's start, the bin at a new heading each trial;
+        error against the simulator's truth (with the robot's own percept error), time; Table 1 beside.
+
+        The planner runs with Figure 5's hand-made actions (--actions paper) and the nearest-tracker
+        binder until learned actions and concepts are on main: the output says so.
+        """
+        check_seed(seed)
+        if not 1 <= trials <= 10_000:
+            raise OptionError(
+                f"--trials must be a whole number from 1 to 10000, actual value: {trials}"
+            )
+        chosen = tuple(task or TASKS)
+        bad = [t for t in chosen if t not in TASKS]
+        if bad:
+            raise OptionError(f"--task must be one of {', '.join(TASKS)}, actual value: {bad[0]!r}")
+        workers = workers or os.cpu_count() or 1
+        if workers < 1:
+            raise OptionError(f"--workers must be positive, actual value: {workers}")
+        out_dir(out)
+        total = trials * len(chosen)
+        with Progress(
+            TextColumn("trials"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[last]}"),
+            TimeElapsedColumn(), console=Console(stderr=True), transient=True,
+        ) as progress:  # fmt: skip
+            bar = progress.add_task("tasks", total=total, last="")
+
+            def tick(row: dict) -> None:
+                progress.update(
+                    bar, advance=1, last=f"{row['task']} {row['trial']}: {row['outcome']}"
+                )
+
+            rows = run_tasks(trials, tasks=chosen, seed=seed, workers=workers, progress=tick)
+        summary = summarise(rows)
+        picture = draw_tasks(rows, summary, out / "eval-tasks.png")
+        actions = "paper: Figure 5's actions, hand-made (not learned); binding: nearest tracker in view (stand-in)"
+        if as_json:
+            typer.echo(json.dumps({"tasks": summary, "paper": {t: PAPER[t] for t in chosen},
+                                   "actions": actions, "picture": str(picture), "seed": seed}))  # fmt: skip
+            return
+        table = Table(
+            title=f"Table 1, reproduced: {trials} trials per task (seed {seed}); actions: {actions}"
+        )
+        for column in ("task", "successes", "error (truth)", "percept error", "time (s)", "time median",
+                       "paper: error", "paper: time"):  # fmt: skip
+            table.add_column(column)
+        for t, s in summary.items():
+            p = PAPER[t]
+            u = UNITS[t]
+            table.add_row(
+                t, f"{s['successes']}/{s['trials']}", f"{_fmt(s['error_mean'])} {u} (sd {_fmt(s['error_sd'])})",
+                f"{_fmt(s['percept_error_mean'])} {u}", f"{s['time_mean']:.1f} (sd {s['time_sd']:.1f})",
+                f"{s['time_median']:.1f}", f"{p['error_mean']} {u} (sd {p['error_sd']})",
+                f"{p['time_mean']} (sd {p['time_sd']})",
+            )  # fmt: skip
+        console = Console()
+        console.print(table)
+        console.print(f"picture: {picture}")
