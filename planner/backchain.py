@@ -329,7 +329,10 @@ def backchain(
         sub_goal, situation, actions,
         depth=depth + 1, stack=(*stack, (goal.percept, str(behaviour))), max_depth=max_depth,
     )  # fmt: skip
-    if sub.failure is not None:
+    leaf = sub.leaf()
+    if leaf.failure is not None or leaf.simulate:
+        # The chain below cannot meet the precondition by itself: find a pose where this
+        # action's whole context holds instead (the subgoal stays in the tree, for the trace).
         return replace(base, subgoals=(sub,), simulate=True)
     return replace(base, subgoals=(sub,))
 

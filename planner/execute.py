@@ -131,6 +131,8 @@ DEBOUNCE = 2
 """Ticks a constraint must fail running before its context counts as broken (noise at a bound)."""
 STALL_WINDOW = 2.0
 """s over which an action that shows less than a quarter of its effect is stalled."""
+BLOCKED = 0.01
+"""m/s: driving, the static readings change at least this fast (median), or the robot is blocked."""
 LOST = 1.0
 """s out of view before a segment ends for it."""
 STANDOFF = 0.3
@@ -537,7 +539,8 @@ class Executor:
             predicted = self._predict(value, previous)
             remaining = self._remaining(action, aim, s, predicted) if s.in_view else 0.0
             scale = _s(remaining, action.description.epsilon) if s.in_view else 0.0
-            history.append((s.t, value, scale))
+            tick = self.tick.percepts  # type: ignore[union-attr]
+            history.append((s.t, value, scale, tick.ranges, tick.dynamic))
             previous = value
             m = action.control_law
             scale_sum += scale
@@ -627,9 +630,23 @@ class Executor:
         """Less than a quarter of the description's effect over ``STALL_WINDOW`` at full output."""
         if len(history) < history.maxlen or value is None:
             return ""
-        t0, v0, _ = history[0]
+        t0, v0, _, ranges0, dynamic0 = history[0]
         if v0 is None or min(h[2] for h in history) < 0.5:
             return ""
+        if action.control_law.drive != 0.0:
+            # Driving, the static world must move past the laser; if it does not, the robot is
+            # blocked (against an object that does not move), whatever its wheels report.
+            now = self.tick.percepts  # type: ignore[union-attr]
+            static = ~(np.asarray(dynamic0) | np.asarray(now.dynamic))
+            if len(now.ranges) == len(ranges0) and static.sum() > 10:
+                moved = float(
+                    np.median(np.abs(np.asarray(now.ranges)[static] - np.asarray(ranges0)[static]))
+                )
+                if moved < BLOCKED * (s.t - t0):
+                    return (
+                        f"the laser's static readings moved {moved:.3f} m in {s.t - t0:.1f} s while driving at "
+                        f"{action.control_law.drive:g} m/s: the robot is blocked, the object does not move"
+                    )
         eps = action.description.epsilon
         change = math.dist(v0, value) if isinstance(value, tuple) else abs(float(value) - float(v0))  # type: ignore[arg-type]
         if change < 0.25 * eps * (s.t - t0):

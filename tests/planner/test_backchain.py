@@ -1,0 +1,167 @@
+"""Means-ends backchaining on Figure 5's hand-made actions, without a simulator (as pyperplan's tests)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from kb.ontology import Action, Behaviour, Constraint, Context, ControlLaw, Description, PerceptGoal
+from planner.backchain import aim_of, backchain, constraint_goal
+from planner.paper_actions import (
+    APPROACH,
+    BACK_AWAY,
+    PAPER_ACTIONS,
+    PUSH,
+    TURN_LEFT_OF,
+    TURN_RIGHT_OF,
+)
+from planner.situation import Situation
+from sim.sensors import Pose
+
+FACE = PerceptGoal("bin", "label", "angle", "within", 90.0, 10.0)
+NEAR = PerceptGoal("bin", "label", "dist", "<=", 1.0)
+PLACE = PerceptGoal("bin", "label", "loc", "within", (3.0, 2.0), 0.15)
+
+
+ORIGIN = Pose(0.0, 0.0, 0.0)
+
+
+def seen(angle: float, dist: float, pose: Pose = ORIGIN, loc=None) -> Situation:  # noqa: ANN001
+    return Situation(0.0, pose, 1, {"angle": angle, "dist": dist}, loc, 0.2)
+
+
+def test_an_object_to_the_left_is_faced_by_turning_counter_clockwise():
+    choice = backchain(FACE, seen(135.0, 2.0), PAPER_ACTIONS)
+    assert choice.action is TURN_RIGHT_OF  # angle down: turn +0.4 rad/s
+    assert choice.action.control_law.turn > 0
+    assert not choice.subgoals and not choice.simulate and choice.failure is None
+    assert choice.leaf() is choice
+    assert "above 90: down" in choice.difference
+
+
+def test_an_object_to_the_right_is_faced_by_turning_clockwise():
+    choice = backchain(FACE, seen(50.0, 2.0), PAPER_ACTIONS)
+    assert choice.action is TURN_LEFT_OF
+    assert choice.action.control_law.turn < 0
+
+
+def test_a_goal_at_its_aim_needs_nothing():
+    choice = backchain(FACE, seen(91.0, 2.0), PAPER_ACTIONS)
+    assert choice.satisfied and choice.action is None and choice.leaf() is choice
+
+
+def test_a_failed_context_constraint_becomes_a_subgoal_achieved_first():
+    # The object is off to the left beyond action II's angle <= 132: turn first, then drive.
+    choice = backchain(NEAR, seen(140.0, 2.8), PAPER_ACTIONS)
+    assert choice.action is APPROACH
+    assert [c.holds for c in choice.checks] == [True, True, False]
+    assert choice.checks[2].what == "angle <= 132" and choice.checks[2].value == 140.0
+    (sub,) = choice.subgoals
+    assert sub.goal.percept == "angle" and sub.goal.relation == "within"
+    assert sub.goal.target == pytest.approx(100.5) and sub.goal.tolerance == pytest.approx(31.5)
+    assert sub.action is TURN_RIGHT_OF and sub.depth == 1
+    assert choice.leaf() is sub
+    assert not choice.simulate
+
+
+def test_once_the_subgoal_holds_the_action_itself_is_the_leaf():
+    choice = backchain(NEAR, seen(100.0, 2.8), PAPER_ACTIONS)
+    assert choice.action is APPROACH and not choice.unmet and choice.leaf() is choice
+
+
+def test_several_failed_preconditions_at_once_ask_for_pose_simulation():
+    # Far from the bin and not behind it: dist, angle and the heading all fail.
+    choice = backchain(
+        PLACE, seen(136.0, 2.7, Pose(3.5, 1.2, math.pi / 2), (1.4, 3.2)), PAPER_ACTIONS
+    )
+    assert choice.action is PUSH
+    assert choice.simulate and len(choice.unmet) >= 2
+    assert choice.leaf() is choice
+    assert any(c.constraint is None and not c.holds for c in choice.checks)  # the heading
+
+
+def test_behind_the_object_facing_the_goal_the_push_runs():
+    # The robot at (1.0, 2.0) facing +x, the object 0.4 m ahead, the goal (3, 2) beyond it.
+    choice = backchain(PLACE, seen(90.0, 0.2, Pose(1.0, 2.0, 0.0), (1.4, 2.0)), PAPER_ACTIONS)
+    assert choice.action is PUSH and not choice.unmet and not choice.simulate
+    assert "move it dir[head(rho)]" in choice.difference
+
+
+def test_a_heading_that_misses_the_goal_is_an_unmet_precondition():
+    choice = backchain(PLACE, seen(90.0, 0.2, Pose(1.0, 2.0, 0.3), (1.4, 2.1)), PAPER_ACTIONS)
+    heading = choice.checks[-1]
+    assert heading.constraint is None and not heading.holds
+    assert heading.value == pytest.approx(
+        math.degrees(0.3) + math.degrees(math.atan2(0.1, 1.6)), abs=0.05
+    )
+
+
+def test_no_action_for_the_difference_fails_with_the_reason():
+    only_turns = (TURN_LEFT_OF, TURN_RIGHT_OF)
+    choice = backchain(NEAR, seen(90.0, 2.0), only_turns)
+    assert choice.failure == "no learned action moves dist(tau) down"
+    assert choice.leaf() is choice
+
+
+def test_a_percept_not_perceived_fails_with_that_reason():
+    choice = backchain(NEAR, Situation(0.0, Pose(0, 0, 0), 1), PAPER_ACTIONS)
+    assert choice.failure == "dist(tau) is not perceived"
+
+
+def test_a_subgoal_that_would_undo_its_parent_is_a_cycle_and_pose_simulation_takes_over():
+    # dist <= 0.22 from 0.3: action II brings dist down but needs dist >= 0.43; raising dist
+    # would undo the goal above, so the chain stops and the robot must find a pose instead.
+    goal = PerceptGoal("bin", "label", "dist", "<=", 0.22)
+    choice = backchain(goal, seen(90.0, 0.3), PAPER_ACTIONS)
+    assert choice.action is APPROACH
+    (sub,) = choice.subgoals
+    assert sub.failure is not None and sub.failure.startswith("a cycle")
+    assert choice.simulate
+
+
+def test_the_depth_bound_stops_a_chain():
+    needs_angle = Action(
+        Description("dist", Behaviour.DOWN, 0.19),
+        Context((Constraint("angle", ">=", 100.0),)),
+        ControlLaw(0.2, 0.0),
+        0.9,
+        0.9,
+        0.9,
+    )
+    choice = backchain(NEAR, seen(90.0, 2.0), (needs_angle, TURN_LEFT_OF), max_depth=0)
+    assert choice.subgoals[0].failure == "the depth bound 0 is reached"
+    assert choice.simulate
+
+
+def test_the_most_useful_applicable_action_is_chosen():
+    weak = Action(APPROACH.description, Context(), ControlLaw(0.1, 0.0), 0.3, 0.3, 0.3)
+    strong = Action(APPROACH.description, Context(), ControlLaw(0.2, 0.0), 0.95, 0.95, 0.95)
+    blocked = Action(
+        APPROACH.description,
+        Context((Constraint("dist", "<=", 0.5),)),
+        ControlLaw(0.3, 0.0),
+        1.0,
+        1.0,
+        1.0,
+    )
+    choice = backchain(NEAR, seen(90.0, 2.0), (weak, blocked, strong, BACK_AWAY))
+    assert choice.action is strong and choice.alternatives == 2
+
+
+def test_aims_sit_inside_bounds_and_at_centres():
+    assert aim_of(FACE).target == 90.0 and aim_of(FACE).band == 2.5
+    near = aim_of(NEAR, 0.19)
+    assert near.target == pytest.approx(1.0 - 0.25 * 0.19) and near.bound == "<="
+    assert near.done(NEAR, 0.999) and not near.done(NEAR, 1.001)
+
+
+def test_a_constraint_with_a_partner_bound_aims_between_them():
+    goal = constraint_goal(
+        Constraint("angle", ">=", 77.0), PUSH.context.constraints, "bin", "label"
+    )
+    assert (goal.relation, goal.target, goal.tolerance) == ("within", 94.5, 17.5)
+    lone = constraint_goal(
+        Constraint("dist", ">=", 0.43), APPROACH.context.constraints, "bin", "label"
+    )
+    assert (lone.relation, lone.target) == (">=", 0.43)
