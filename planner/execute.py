@@ -88,7 +88,7 @@ class Result:
         situation: what the robot perceived last.
         replans: how many times it decided again after a broken context or failed segment.
         path: the robot's estimated poses and the object's estimated loc over the attempt,
-            (t, x, y, theta, loc_x, loc_y) rows (loc NaN when unknown), every few ticks.
+            (t, x, y, theta, loc_x, loc_y) rows (loc None when unknown), every few ticks.
     """
 
     outcome: Outcome
@@ -100,7 +100,7 @@ class Result:
     t_end: float
     situation: Situation
     replans: int = 0
-    path: tuple[tuple[float, ...], ...] = ()
+    path: tuple[tuple[float | None, ...], ...] = ()
 
     @property
     def seconds(self) -> float:
@@ -179,7 +179,7 @@ class Executor:
         self.observer = Observer()
         self.tick: Tick | None = None
         self.situation: Situation | None = None
-        self.path: list[tuple[float, ...]] = []
+        self.path: list[tuple[float | None, ...]] = []
         self._n = 0
 
     # --- the loop ---------------------------------------------------------------------------
@@ -199,10 +199,8 @@ class Executor:
             s = self._rebind_near(tick, s)
         self.situation = s
         if self._n % RECORD_EVERY == 0:
-            loc = s.loc if s.loc is not None else (math.nan, math.nan)
-            self.path.append(
-                (round(s.t, 3), *(round(v, 4) for v in s.pose), *(round(v, 4) for v in loc))
-            )
+            loc = (round(s.loc[0], 4), round(s.loc[1], 4)) if s.loc is not None else (None, None)
+            self.path.append((round(s.t, 3), *(round(v, 4) for v in s.pose), *loc))
         self._n += 1
         return s
 

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 
-@pytest.mark.parametrize("package", ["sim", "kb", "grounding", "dsl"])
+@pytest.mark.parametrize("package", ["sim", "kb", "grounding", "dsl", "planner"])
 def test_every_public_name_resolves(package):
     module = importlib.import_module(package)
     assert module.__all__

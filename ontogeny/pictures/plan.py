@@ -39,7 +39,9 @@ def trace_text(plan: Plan, width: int = 96) -> str:
 
 def _rows(plan: Plan) -> np.ndarray:
     path = plan.steps[0].data.get("path", []) if plan.steps else []
-    rows = np.array([r for r in path if len(r) >= 6], dtype=float)
+    rows = np.array(
+        [[math.nan if v is None else v for v in r] for r in path if len(r) >= 6], dtype=float
+    )
     return rows.reshape(-1, 6)
 
 

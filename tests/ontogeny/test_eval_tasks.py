@@ -1,0 +1,65 @@
+"""``ontogeny eval tasks``: Table 1's tasks over trials in worker processes, scored against the truth."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from ontogeny.cli import main
+from ontogeny.experiments.tasks import PAPER, run_trial, scenario_for
+
+
+def test_each_trial_puts_the_bin_at_its_own_heading_from_figure_7s_start():
+    headings = {scenario_for("push", i, 0).objects[0].pose.theta for i in range(5)}
+    assert len(headings) == 5
+    push = scenario_for("push", 0, 0)
+    assert math.dist((push.objects[0].pose.x, push.objects[0].pose.y), (3.0, 2.0)) == pytest.approx(
+        2.0, abs=1e-9
+    )
+    approach = scenario_for("approach", 0, 0)
+    robot = approach.robot
+    assert math.dist((robot.x, robot.y), (1.4, 3.2)) > 2.8
+
+
+@pytest.mark.slow
+def test_two_trials_of_face_and_approach_succeed_and_report_table_1s_shape(capsys, tmp_path):
+    code = main(
+        [
+            "eval",
+            "tasks",
+            "--trials",
+            "2",
+            "--task",
+            "face",
+            "--task",
+            "approach",
+            "--workers",
+            "2",
+            "--json",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    out, err = capsys.readouterr()
+    assert code == 0
+    data = json.loads(out)
+    assert set(data["tasks"]) == {"face", "approach"} and data["paper"]["face"] == PAPER["face"]
+    keys = {"trials", "successes", "error_mean", "error_sd", "time_mean", "time_sd", "time_median"}
+    for task in ("face", "approach"):
+        s = data["tasks"][task]
+        assert keys <= set(s) and keys <= set(data["paper"][task])
+        assert (s["trials"], s["successes"]) == (2, 2)
+    assert data["tasks"]["face"]["error_mean"] < 7.4 / 2  # degrees, against the truth
+    assert data["tasks"]["approach"]["error_mean"] < 0.04 / 2  # m
+    assert (tmp_path / "eval-tasks.png").is_file()
+
+
+@pytest.mark.slow
+def test_a_push_trial_ends_with_a_typed_outcome_and_the_bin_nearer_the_goal():
+    row = run_trial("push", 0)
+    assert row["outcome"] in {"succeeded", "failed", "timed-out", "unreachable", "unbound"}
+    assert row["reason"]
+    assert row["error"] < 2.0 - 1.0  # the bin started 2.0 m from (3, 2)
+    assert row["time"] <= 300.0 + 1.0

@@ -1,0 +1,188 @@
+"""``ontogeny goal`` and ``ontogeny trace`` in the simulator, scored against its truth; goals that cannot be met."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from ontogeny.cli import main
+from ontogeny.experiments.tasks import outline_distance
+from sim.sensors import Pose
+
+CRATE = """
+description = "a heavy crate put 1.4 m ahead of the robot at t = 3 s"
+[room]
+width = 6.0
+height = 4.0
+[robot]
+x = 1.0
+y = 2.0
+theta = 0.0
+[[objects]]
+name = "crate"
+kind = "crate"
+x = 2.4
+y = 2.0
+present = false
+[[events]]
+t = 3.0
+action = "place"
+object = "crate"
+"""
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def goal_json(capsys: pytest.CaptureFixture[str], tmp_path: Path, *argv: str) -> dict:
+    code, out, err = run(
+        capsys,
+        "goal",
+        *argv,
+        "--db",
+        f"sqlite:///{tmp_path / 'kb.db'}",
+        "--json",
+        "--out",
+        str(tmp_path),
+    )
+    assert (code, err) == (0, "")
+    return json.loads(out)
+
+
+def test_face_turns_to_the_bin_as_the_truth_confirms(capsys, tmp_path):
+    summary = goal_json(
+        capsys, tmp_path, "face recycle-bin", "--scenario", "push", "--actions", "paper"
+    )
+    assert {"status", "reason", "plan_id", "steps", "sim_s", "truth"} <= set(summary)
+    assert summary["status"] == "succeeded" and summary["plan_id"] == 1
+    assert (
+        summary["actions"].startswith("paper: Figure 5's actions")
+        and "hand-made" in summary["actions"]
+    )
+    assert summary["sim_s"] < 4.0
+    robot = Pose(*summary["truth"]["robot_pose"])
+    seen = robot.relative(Pose(*summary["truth"]["object_xy"], 0.0))
+    assert (
+        abs(math.degrees(math.atan2(seen.y, seen.x))) < 5.0
+    )  # the bin's centre within 5 deg of ahead
+    kinds = [s["kind"] for s in summary["steps"]]
+    assert (
+        kinds[0] == "goal"
+        and kinds[-1] == "outcome"
+        and {"bind", "decide", "action", "segment"} <= set(kinds)
+    )
+    assert Path(summary["pictures"][0]).is_file()
+
+
+def test_the_trace_prints_from_the_kb_as_a_tree_as_json_and_as_a_picture(capsys, tmp_path):
+    goal_json(
+        capsys,
+        tmp_path,
+        "face recycle-bin",
+        "--scenario",
+        "push",
+        "--actions",
+        "paper",
+        "--no-picture",
+    )
+    db = f"sqlite:///{tmp_path / 'kb.db'}"
+    code, out, err = run(capsys, "trace", "1", "--db", db, "--out", str(tmp_path))
+    assert (code, err) == (0, "")
+    assert "goal: angle(tau_recycle-bin) within 10 of 90" in out
+    assert "bind: 'recycle-bin' -> tau" in out and "outcome: succeeded" in out
+    assert (tmp_path / "trace-1.png").is_file()
+    code, out, _ = run(capsys, "trace", "1", "--db", db, "--json")
+    data = json.loads(out)
+    assert (
+        data["plan_id"] == 1 and data["status"] == "solved" and data["steps"][0]["kind"] == "goal"
+    )
+    code, _, err = run(capsys, "trace", "9", "--db", db)
+    assert code == 2 and err.strip() == "error: no plan 9 in the knowledge base"
+
+
+def test_approach_stops_within_a_metre_as_the_truth_confirms(capsys, tmp_path):
+    summary = goal_json(
+        capsys,
+        tmp_path,
+        "approach recycle-bin",
+        "--scenario",
+        "recycle-bin",
+        "--actions",
+        "paper",
+        "--no-picture",
+    )
+    assert summary["status"] == "succeeded"
+    truth = summary["truth"]
+    dist = outline_distance(
+        "recycle-bin",
+        Pose(*truth["object_xy"], truth["object_theta"]),
+        tuple(truth["robot_pose"][:2]),
+    )
+    assert (
+        0.95 <= dist <= 1.02
+    )  # dist is within 2 cm of the truth on 98% of ticks (grounding.percepts)
+
+
+def test_a_kb_without_actions_names_the_command_that_learns_them(capsys, tmp_path):
+    code, out, err = run(
+        capsys, "goal", "face recycle-bin", "--db", f"sqlite:///{tmp_path / 'kb.db'}"
+    )
+    assert code == 2 and out == ""
+    assert err.startswith(
+        "error: the knowledge base holds no learned actions, which planning needs: run `ontogeny learn`"
+    )
+
+
+def test_a_goal_outside_the_room_is_refused_at_once(capsys, tmp_path):
+    code, _, err = run(
+        capsys,
+        "goal",
+        "place recycle-bin at (9, 9)",
+        "--actions",
+        "paper",
+        "--db",
+        f"sqlite:///{tmp_path / 'kb.db'}",
+    )
+    assert code == 2 and "point (9, 9) is outside the room" in err
+
+
+def test_no_object_in_view_ends_unbound_after_looking_around(capsys, tmp_path):
+    summary = goal_json(
+        capsys,
+        tmp_path,
+        "face recycle-bin",
+        "--scenario",
+        "empty-room",
+        "--actions",
+        "paper",
+        "--no-picture",
+    )
+    assert summary["status"] == "unbound" and summary["plan_status"] == "unsolvable"
+    assert "no tracker in view could be bound to 'recycle-bin'" in summary["reason"]
+    assert summary["sim_s"] <= 30.0
+    assert [s["kind"] for s in summary["steps"]][:2] == ["goal", "look"]
+
+
+def test_an_unpushable_crate_fails_within_30_s_with_the_reason(capsys, tmp_path):
+    scenario = tmp_path / "crate.toml"
+    scenario.write_text(CRATE)
+    summary = goal_json(
+        capsys,
+        tmp_path,
+        "place crate at (4.5, 2)",
+        "--scenario",
+        str(scenario),
+        "--actions",
+        "paper",
+        "--no-picture",
+    )
+    assert summary["status"] == "failed"
+    assert "the robot is blocked, the object does not move" in summary["reason"]
+    assert summary["sim_s"] <= 30.0
+    assert summary["truth"]["object_xy"] == pytest.approx([2.4, 2.0], abs=0.01)  # it did not move
