@@ -25,7 +25,7 @@ PRECISION = 0.25
 """A goal with a tolerance is driven to its centre and done within this share of the tolerance."""
 MARGIN = 0.25
 """Of an action's epsilon: how far inside a one-sided bound a constraint's subgoal aims."""
-LINE_DEGREES = 4.0
+LINE_DEGREES = 12.0
 """deg: how far the heading may be off the direction from the object to the goal to push."""
 
 
@@ -167,7 +167,9 @@ def heading_check(situation: Situation, target: Point, band: float, action: Acti
     )
     if loc is None:
         return Check(what, None, False)
-    return Check(what, *line_holds(situation.pose, loc, target, band, cosine_floor))
+    pose = situation.pose
+    moves = (pose.x, pose.y, pose.theta + situation.bias)  # where a push moves the object
+    return Check(what, *line_holds(moves, loc, target, band, cosine_floor))
 
 
 def line_holds(

@@ -65,6 +65,8 @@ class Budget:
         segment: the longest one segment may run, s.
         look: the longest the robot looks around for its object, s.
         stalls: segments without the action's effect before it fails.
+        polish: s the planner keeps driving a goal that holds towards its centre (its done
+            band) before it settles for the tolerance.
     """
 
     seconds: float = 300.0
@@ -72,6 +74,7 @@ class Budget:
     segment: float = 60.0
     look: float = 20.0
     stalls: int = 2
+    polish: float = 30.0
 
 
 @dataclass(frozen=True)
@@ -133,13 +136,15 @@ STALL_WINDOW = 2.0
 """s over which an action that shows less than a quarter of its effect is stalled."""
 BLOCKED = 0.01
 """m/s: driving, the static readings change at least this fast (median), or the robot is blocked."""
+BIAS_TRAVEL = 0.08
+"""m a push must move the object before its bias off the heading is measured."""
 LOST = 1.0
 """s out of view before a segment ends for it."""
 STANDOFF = 0.3
 """m behind a simulated pose that navigation goes to; the robot docks from there."""
 CENTRE_GAIN = 3.0
 """Gain on the object's angle off ahead when pushing (radians of error per radian)."""
-BREAK_DEGREES = 10.0
+BREAK_DEGREES = 16.0
 """deg: a push whose line passes the goal at this angle from the object has lost it..."""
 LINE_MISS = 2.0
 """... or, near the goal, whose line passes this many done bands from it."""
@@ -249,6 +254,7 @@ class Executor:
         )  # fmt: skip
         self.replans = 0
         self.stalls = 0
+        self.satisfied_at: float | None = None
         try:
             outcome, reason, failing = self._attempt(goal)
         except _Stop as stop:
@@ -289,6 +295,13 @@ class Executor:
         while True:
             s = self._now()
             if s.t - self.t0 > self.budget.seconds:
+                value = s.value(goal.percept)
+                if value is not None and goal.satisfied(value):
+                    return (
+                        Outcome.SUCCEEDED,
+                        f"{goal.percept}(tau{s.tracker}) = {_fmt(value)}: {goal} holds (at the time bound, short of its centre)",
+                        None,
+                    )
                 return (
                     Outcome.TIMED_OUT,
                     f"{self.budget.seconds:g} s passed before {goal} held",
@@ -300,7 +313,13 @@ class Executor:
             choice = backchain(goal, s, self.actions)
             value = s.value(goal.percept)
             closest = last_end in ("passed", "closest", "done")
-            if choice.satisfied or (closest and value is not None and goal.satisfied(value)):
+            holds = value is not None and goal.satisfied(value)
+            if holds and self.satisfied_at is None:
+                self.satisfied_at = s.t
+            polished = (
+                self.satisfied_at is not None and s.t - self.satisfied_at >= self.budget.polish
+            )
+            if choice.satisfied or (holds and (polished or (closest and last_end == "done"))):
                 return (
                     Outcome.SUCCEEDED,
                     f"{goal.percept}(tau{s.tracker}) = {_fmt(value)}: {goal} holds",
@@ -485,6 +504,8 @@ class Executor:
             maxlen=int(STALL_WINDOW / TICK) + 1
         )
         failing: dict[str, int] = {}
+        start_loc = s.loc
+        headings: list[float] = []
         last_seen = s.t
         best = math.inf
         end, why = "timeout", f"the segment bound {self.budget.segment:g} s"
@@ -541,13 +562,16 @@ class Executor:
             history.append((s.t, value, scale, tick.ranges, tick.dynamic))
             previous = value
             m = action.control_law
+            headings.append(s.pose.theta)
             scale_sum += scale
             ticks += 1
             s = self.step(
                 MotorCommand(scale * m.drive, scale * m.turn + self._steer(action, s, target))
             )
+        bias = self._learn_bias(action, start_loc, s, headings)
         self.trace.update(
             step, summary=f"run '{action.description}': {end}", t_end=s.t, end=end, why=why,
+            **({"bias_deg": round(math.degrees(bias), 2)} if bias is not None else {}),
             before=before, after=self._percepts(s), mean_scale=round(scale_sum / max(ticks, 1), 3),
         )  # fmt: skip
         self.trace.add(end, why, parent=step, t_start=s.t) if end in (
@@ -556,6 +580,29 @@ class Executor:
             "lost",
         ) else None
         return end, step
+
+    def _learn_bias(
+        self, action: Action, start: Point | None, s: Situation, headings: Sequence[float]
+    ) -> float | None:
+        """After a push that moved the object, how far off the heading it went (rad), averaged
+        with what was seen before and kept within the description's cone (epsilon')."""
+        if (
+            action.description.behaviour is not Behaviour.DIR
+            or start is None
+            or s.loc is None
+            or not headings
+        ):
+            return None
+        dx, dy = s.loc[0] - start[0], s.loc[1] - start[1]
+        if math.hypot(dx, dy) < BIAS_TRAVEL:
+            return None
+        heading = math.atan2(sum(math.sin(h) for h in headings), sum(math.cos(h) for h in headings))
+        seen = math.remainder(math.atan2(dy, dx) - heading, 2 * math.pi)
+        cone = math.acos(1.0 - (action.description.epsilon_prime or 0.0))
+        old = self.observer.bias
+        bias = seen if old == 0.0 else 0.5 * (old + seen)
+        self.observer.bias = max(-cone, min(cone, bias))
+        return self.observer.bias
 
     def _steer(self, action: Action, s: Situation, target: Point | None) -> float:
         """While pushing, the turn law scaled (Eq 21) by the object's angle off straight ahead,
@@ -609,7 +656,7 @@ class Executor:
             if failing[c.what] >= DEBOUNCE:
                 return f"context broke: {c.what} (observed {_fmt(c.value)})"
         if target is not None and s.loc is not None:
-            miss, _ = push_line(s.pose, s.loc, target)
+            miss, _ = push_line((s.pose.x, s.pose.y, s.pose.theta + s.bias), s.loc, target)
             far = math.dist(s.loc, target)
             if (
                 miss > max(LINE_MISS * aim.band, far * math.sin(math.radians(BREAK_DEGREES)))
@@ -687,6 +734,7 @@ class Executor:
             predictor=self.predictor,
             fits=fits,
             rng=self.rng,
+            bias=s.bias,
         )
         node = self.trace.add(
             "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,

@@ -274,6 +274,8 @@ class Laws:
 
 TURN_FIRST = 0.35
 """rad: beyond this heading error the follower turns in place before driving."""
+REVERSE_WITHIN = 0.6
+"""m: a waypoint behind the robot and this near is reached backwards."""
 REACHED = 0.08
 """m: a waypoint this near is reached."""
 FINAL_HEADING = 0.03
@@ -314,12 +316,17 @@ class PathFollower:
         wp = self.waypoints[self.index]
         dx, dy = wp[0] - pose.x, wp[1] - pose.y
         error = wrap_angle(math.atan2(dy, dx) - pose.theta)
+        last = self.index == len(self.waypoints) - 1
+        remaining = math.hypot(dx, dy)
+        speed = laws.drive
+        if laws.back < 0.0 and remaining <= REVERSE_WITHIN and abs(error) > math.pi / 2:
+            # A waypoint a little behind: back up to it with the backward law, not turn twice.
+            error = wrap_angle(error - math.pi)
+            speed = laws.back
         turn = math.copysign(laws.turn * _s(error, laws.turn_epsilon), error)
         if abs(error) > TURN_FIRST:
             return MotorCommand(0.0, turn)
-        last = self.index == len(self.waypoints) - 1
-        remaining = math.hypot(dx, dy)
-        drive = laws.drive * (_s(remaining, laws.drive_epsilon) if last else 1.0)
+        drive = speed * (_s(remaining, laws.drive_epsilon) if last else 1.0)
         return MotorCommand(drive, turn)
 
 

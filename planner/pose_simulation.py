@@ -105,6 +105,7 @@ def simulate_poses(
     fits: Callable[[Pose], bool] | None = None,
     rng: np.random.Generator | int | None = 0,
     samples: int = SAMPLES,
+    bias: float = 0.0,
 ) -> Simulation:
     """Find poses from which ``action``'s whole context would hold.
 
@@ -120,11 +121,13 @@ def simulate_poses(
         fits: whether the robot fits at a pose (free space); None: anywhere.
         rng: a generator or a seed.
         samples: how many poses to sample.
+        bias: rad: how far off the heading a push moves the object (seen in earlier pushes);
+            the pose's heading aims that much the other way.
     """
     predictor = predictor or DiscPredictor()
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     directed = action.description.behaviour is Behaviour.DIR and target is not None
-    poses = _sample(rng, robot, loc, size, target if directed else None, samples)
+    poses = _sample(rng, robot, loc, size, target if directed else None, samples, bias)
     cosine_floor = 1.0 - (action.description.epsilon_prime or 0.0)
     kept = []
     for pose in poses:
@@ -147,7 +150,8 @@ def simulate_poses(
                     (c.value - value if c.op == "<=" else value - c.value) / _scale(c.percept),
                 )
         if directed:
-            off, holds = line_holds(pose, loc, target, band, cosine_floor, LINE_DEGREES / 2)  # type: ignore[arg-type]
+            moves = (pose.x, pose.y, pose.theta + bias)
+            off, holds = line_holds(moves, loc, target, band, cosine_floor, LINE_DEGREES / 2)  # type: ignore[arg-type]
             checks.append(Check("head(rho) points from loc(tau) to the goal", off, holds))
         if all(c.holds for c in checks):
             travel = math.hypot(pose.x - robot.x, pose.y - robot.y)
@@ -168,6 +172,7 @@ def _sample(
     size: float,
     target: Point | None,
     n: int,
+    bias: float = 0.0,
 ) -> list[Pose]:
     """Candidate poses: around the object facing it (any action), and for a push half of them
     behind the object on the line from the goal through it, facing the goal."""
@@ -181,7 +186,7 @@ def _sample(
         out.append(Pose(x, y, wrap_angle(a + math.pi + o)))
     if target is not None:
         dx, dy = target[0] - loc[0], target[1] - loc[1]
-        heading = math.atan2(dy, dx)
+        heading = math.atan2(dy, dx) - bias
         m = n - generic
         back = size + rng.uniform(0.1, 0.5, m)
         side = rng.normal(0.0, 0.03, m)

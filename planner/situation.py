@@ -44,6 +44,8 @@ class Situation:
             ``dist`` in m); empty when it is not in view.
         loc: loc(tau), the object's estimated centre, m; None when never seen.
         size: the object's estimated radius about loc, m (0 when unknown).
+        bias: rad: how far off the robot's heading a push was seen to move the object (the
+            description says along head(rho), within its epsilon'); 0 until a push is seen.
     """
 
     t: float
@@ -52,6 +54,7 @@ class Situation:
     percepts: Mapping[str, float] = field(default_factory=dict)
     loc: Point | None = None
     size: float = 0.0
+    bias: float = 0.0
 
     @property
     def in_view(self) -> bool:
@@ -100,6 +103,7 @@ class Observer:
         self.size = 0.0
         self.loc: Point | None = None
         self.seen_at: float | None = None
+        self.bias = 0.0
 
     def bind(self, tracker: int) -> None:
         if tracker != self.tracker:
@@ -121,4 +125,4 @@ class Observer:
                 points = snapshot.points or (snapshot.center,)
                 self.loc = centre_behind(points, self.size, (pose.x, pose.y))
                 self.seen_at = percepts.t
-        return Situation(percepts.t, pose, self.tracker, scalars, self.loc, self.size)
+        return Situation(percepts.t, pose, self.tracker, scalars, self.loc, self.size, self.bias)
