@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from kb.errors import ConfigurationError
 from sim.sensors import MotorCommand
 
 if TYPE_CHECKING:
@@ -52,9 +53,9 @@ class Babbler:
         turns: Sequence[float] = TURNS,
     ) -> None:
         if not (math.isfinite(hold) and hold > 0):
-            raise ValueError(f"hold must be positive, actual value: {hold}")
+            raise ConfigurationError(f"hold must be positive, actual value: {hold}")
         if not drives or not turns:
-            raise ValueError(
+            raise ConfigurationError(
                 f"drives and turns must be non-empty, actual values: drives={tuple(drives)}, "
                 f"turns={tuple(turns)}"
             )

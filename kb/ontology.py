@@ -12,7 +12,12 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
+from types import MappingProxyType
 from typing import Literal
+
+from kb import rules
+from kb.errors import RecordError
+from kb.rules import ref_id
 
 Point = tuple[float, float]
 PerceptValue = float | tuple[float, ...]
@@ -20,10 +25,62 @@ PerceptValue = float | tuple[float, ...]
 ROBOT = None
 """The subject of the robot's own percepts (rho): ``Percept(subject=ROBOT, ...)``."""
 
-SCALAR_PERCEPTS = ("angle", "dist", "head")
-VECTOR_PERCEPTS = ("loc",)
-PERCEPT_NAMES = ("supp", "angle", "dist", "loc", "head")
-"""The perceptual functions Per: support, angle and dist of a tracker (Eq 6, 7), loc and head."""
+Subject = Literal["robot", "tracker"]
+"""Whose percept it is: the robot rho's own, or a tracker tau's."""
+
+
+@dataclass(frozen=True)
+class PerceptKind:
+    """One perceptual function f of Per: its name, the form of its value, its unit and subjects.
+
+    A scalar kind's value is a float; a vector kind's a tuple: of beam indices when ``indices``
+    (``supp``), else a point (x, y) of the room frame. The store lays out and reads back each
+    kind by these fields alone, so adding a percept is one entry of ``PERCEPT_KINDS``.
+    """
+
+    name: str
+    vector: bool
+    unit: str
+    subjects: frozenset[Subject]
+    indices: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.subjects or not self.subjects <= {"robot", "tracker"}:
+            raise RecordError(
+                f"a percept kind's subjects must be 'robot' and/or 'tracker', actual value: "
+                f"{sorted(self.subjects)!r} for {self.name!r}"
+            )
+        if self.indices and not self.vector:
+            raise RecordError(
+                f"a percept kind of beam indices must be a vector, actual value: {self.name!r}"
+            )
+
+    def of(self, subject: int | None) -> bool:
+        """Whether the subject (a tracker id, or ``ROBOT``) is one this percept is of."""
+        return ("robot" if subject is None else "tracker") in self.subjects
+
+
+_ROBOT_AND_TRACKER: frozenset[Subject] = frozenset(("robot", "tracker"))
+_TRACKER: frozenset[Subject] = frozenset(("tracker",))
+
+PERCEPT_KINDS: Mapping[str, PerceptKind] = MappingProxyType(
+    {
+        kind.name: kind
+        for kind in (
+            PerceptKind("supp", vector=True, unit="beam index", subjects=_TRACKER, indices=True),
+            PerceptKind("angle", vector=False, unit="deg", subjects=_TRACKER),
+            PerceptKind("dist", vector=False, unit="m", subjects=_TRACKER),
+            PerceptKind("loc", vector=True, unit="m", subjects=_ROBOT_AND_TRACKER),
+            PerceptKind("head", vector=False, unit="rad", subjects=_ROBOT_AND_TRACKER),
+        )
+    }
+)
+"""The perceptual functions Per, by name: support, angle and dist of a tracker (Eq 6, 7), and loc
+and head of the robot and of an object (Eq 14). ``angle`` is in beam-index degrees."""
+
+PERCEPT_NAMES: tuple[str, ...] = tuple(PERCEPT_KINDS)
+SCALAR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() if not k.vector)
+VECTOR_PERCEPTS: tuple[str, ...] = tuple(k.name for k in PERCEPT_KINDS.values() if k.vector)
 
 
 def _num(value: float) -> str:
@@ -63,6 +120,29 @@ class Snapshot:
     points: tuple[Point, ...] = ()
     tracker: int | None = None
 
+    def __post_init__(self) -> None:
+        # The support's bound (the run's beam count) and the tracker (a foreign id) are the
+        # store's to check.
+        # Built on the per-tick path: one test of the common case (plain finite floats), the
+        # checks that name the culprit only when it fails.
+        t, center, r = self.t, self.center, self.radius
+        if (
+            t.__class__ is float
+            and r.__class__ is float
+            and len(center) == 2
+            and center[0].__class__ is float
+            and center[1].__class__ is float
+            and t - t + center[0] - center[0] + center[1] - center[1] == 0.0
+            and 0.0 <= r < math.inf
+        ):
+            rules.all_finite(self.points, "a snapshot's points")
+            return
+        rules.finite(t, "a snapshot's time")
+        for c in center:
+            rules.finite(c, "a snapshot's center")
+        rules.non_negative(r, "a snapshot's radius")
+        rules.all_finite(self.points, "a snapshot's points")
+
 
 @dataclass(frozen=True)
 class Tracker:
@@ -72,6 +152,29 @@ class Tracker:
     started: float
     ended: float | None = None
     end_reason: EndReason | None = None
+
+    def __post_init__(self) -> None:
+        rules.integer(self.id, "a tracker's id")
+        rules.finite(self.started, "a tracker's start")
+        if self.ended is not None:
+            rules.finite(self.ended, "a tracker's end")
+            if self.ended < self.started:
+                raise RecordError(
+                    f"a tracker cannot end before it starts, actual values: "
+                    f"started={self.started}, ended={self.ended}"
+                )
+        if self.end_reason is not None:
+            if str(self.end_reason) not in set(EndReason):
+                raise RecordError(
+                    f"a tracker's end reason must be one of {[str(r) for r in EndReason]}, "
+                    f"actual value: {self.end_reason!r}"
+                )
+            if self.ended is None:
+                raise RecordError(
+                    f"a tracker has an end reason only once it has ended, actual value: "
+                    f"{str(self.end_reason)!r}"
+                )
+            object.__setattr__(self, "end_reason", EndReason(self.end_reason))
 
     @property
     def alive(self) -> bool:
@@ -127,6 +230,14 @@ class SituatedView:
     support: tuple[int, ...]
     ranges: tuple[float, ...]
 
+    def __post_init__(self) -> None:
+        # The support indexes the view's own scan; the store checks it with the record's name.
+        rules.finite(self.t, "a view's time")
+        for c in self.loc:
+            rules.finite(c, "a view's loc")
+        rules.finite(self.head, "a view's head")
+        rules.all_finite(self.ranges, "a situated view's ranges")
+
 
 @dataclass(frozen=True)
 class Shape:
@@ -140,32 +251,70 @@ class Shape:
     inconsistency: float
     id: int | None = None
 
+    def __post_init__(self) -> None:
+        rules.integer(self.tracker, "a tracker's id")
+        rules.non_negative(self.inconsistency, "a shape's inconsistency")
+        for view in self.views:
+            if view.tracker != self.tracker:
+                raise RecordError(
+                    f"a shape's views must be of its own tracker {self.tracker}, actual value: "
+                    f"tracker {view.tracker} at t={view.t}"
+                )
+
 
 @dataclass(frozen=True)
 class Concept:
-    """A concept sigma_f[q'] (Eq 10): the percepts within ``eta`` of a prototype percept."""
+    """A concept sigma_f[q'] (Eq 10): the percepts within ``eta`` of a prototype percept.
+
+    ``prototype`` is the prototype shape, in memory, or its database id once stored; the store
+    resolves a ``Shape`` to its id when the concept is asserted.
+    """
 
     percept: str
-    prototype: int  # the prototype shape's id, for shape concepts
+    prototype: int | Shape
     eta: float = 0.02
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        rules.name(self.percept, "a concept's percept")
+        rules.reference(self.prototype, Shape, "a concept's prototype")
+        rules.finite(self.eta, "a concept's eta")
+        if self.eta <= 0:
+            raise RecordError(f"a concept's eta must be positive, actual value: {self.eta}")
+
+    @property
+    def prototype_id(self) -> int | None:
+        """The prototype's database id; None for a prototype shape not stored yet."""
+        return ref_id(self.prototype)
 
 
 @dataclass(frozen=True)
 class Membership:
-    """A shape's membership of a concept, with the distance d(shape, prototype) (Eq 13)."""
+    """A shape's membership of a concept, with the distance d(shape, prototype) (Eq 13).
 
-    shape: int
-    concept: int
+    ``shape`` and ``concept`` are records in memory or their database ids.
+    """
+
+    shape: int | Shape
+    concept: int | Concept
     distance: float
+
+    def __post_init__(self) -> None:
+        rules.reference(self.shape, Shape, "a membership's shape")
+        rules.reference(self.concept, Concept, "a membership's concept")
+        rules.non_negative(self.distance, "a membership's distance")
 
 
 @dataclass(frozen=True)
 class Label:
-    """A name the experimenter gives a concept (``recycle-bin``)."""
+    """A name the experimenter gives a concept (``recycle-bin``): the concept or its id."""
 
     name: str
-    concept: int
+    concept: int | Concept
+
+    def __post_init__(self) -> None:
+        rules.name(self.name, "a label's name")
+        rules.reference(self.concept, Concept, "a label's concept")
 
 
 @dataclass(frozen=True)
@@ -175,6 +324,11 @@ class Place:
     name: str
     x: float
     y: float
+
+    def __post_init__(self) -> None:
+        rules.name(self.name, "a place's name")
+        rules.finite(self.x, "a place's x")
+        rules.finite(self.y, "a place's y")
 
     @property
     def point(self) -> Point:
@@ -209,11 +363,35 @@ class Description:
     epsilon_prime: float | None = None
 
     def __post_init__(self) -> None:
+        if str(self.behaviour) not in set(Behaviour):
+            raise RecordError(
+                f"a description's behaviour must be one of {[str(b) for b in Behaviour]}, "
+                f"actual value: {self.behaviour!r}"
+            )
+        object.__setattr__(self, "behaviour", Behaviour(self.behaviour))
+        kind = PERCEPT_KINDS.get(self.percept)
+        if kind is None or "tracker" not in kind.subjects:  # D is on a percept of tau
+            raise RecordError(
+                f"a description's percept must be a percept of a tracker, one of "
+                f"{tuple(n for n, k in PERCEPT_KINDS.items() if 'tracker' in k.subjects)}, "
+                f"actual value: {self.percept!r}"
+            )
         if (self.behaviour is Behaviour.DIR) != (self.direction is not None):
-            raise ValueError(
+            raise RecordError(
                 f"a description has a direction exactly when its behaviour is dir, "
                 f"actual values: behaviour={self.behaviour}, direction={self.direction!r}"
             )
+        if self.direction is not None:
+            along = PERCEPT_KINDS.get(self.direction)
+            if along is None or "robot" not in along.subjects:  # dir[f_k(rho)]
+                raise RecordError(
+                    f"a description's direction must be a percept of the robot, one of "
+                    f"{tuple(n for n, k in PERCEPT_KINDS.items() if 'robot' in k.subjects)}, "
+                    f"actual value: {self.direction!r}"
+                )
+        rules.finite(self.epsilon, "a description's epsilon")
+        if self.epsilon_prime is not None:
+            rules.finite(self.epsilon_prime, "a description's epsilon'")
 
     def effect(self, delta: PerceptValue, direction: tuple[float, ...] | None = None) -> bool:
         """q_b(delta): did a change delta of the percept show this behaviour?"""
@@ -223,7 +401,9 @@ class Description:
             return -float(delta) > self.epsilon  # type: ignore[arg-type]
         d = tuple(delta)  # type: ignore[arg-type]
         if direction is None:
-            raise ValueError(f"dir[{self.direction}] needs the value of {self.direction}")
+            raise RecordError(
+                f"dir[{self.direction}] needs the value of {self.direction}, actual value: None"
+            )
         norm_d = math.hypot(*d)
         norm_k = math.hypot(*direction)
         if norm_d <= self.epsilon or norm_k == 0.0:
@@ -252,11 +432,10 @@ class Constraint:
 
     def __post_init__(self) -> None:
         if self.op not in OPERATORS:
-            raise ValueError(
+            raise RecordError(
                 f"a constraint's operator must be one of {OPERATORS}, actual value: {self.op!r}"
             )
-        if not math.isfinite(self.value):
-            raise ValueError(f"a constraint's value must be finite, actual value: {self.value!r}")
+        rules.finite(self.value, "a constraint's value")
 
     def holds(self, value: float) -> bool:
         return value <= self.value if self.op == "<=" else value >= self.value
@@ -297,6 +476,10 @@ class ControlLaw:
     drive: float
     turn: float
 
+    def __post_init__(self) -> None:
+        rules.finite(self.drive, "a control law's drive")
+        rules.finite(self.turn, "a control law's turn")
+
     def scaled(self, remaining: float, epsilon: float) -> tuple[float, float]:
         """s(g, tau) * m with s = min(1, remaining / epsilon)."""
         s = 1.0 if epsilon <= 0 else min(1.0, abs(remaining) / epsilon)
@@ -317,6 +500,10 @@ class Action:
     recall: float = 0.0
     repeatability: float = 0.0
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("precision", "recall", "repeatability"):
+            rules.finite(getattr(self, name), f"an action's {name}")
 
     @property
     def utility(self) -> float:
@@ -406,6 +593,13 @@ class PlanStep:
     t_start: float | None = None
     t_end: float | None = None
 
+    def __post_init__(self) -> None:
+        # Its parent and order are checked by the store, which names the plan they are in.
+        rules.name(self.kind, "a step's kind")
+        for when, what in ((self.t_start, "a step's start"), (self.t_end, "a step's end")):
+            if when is not None:
+                rules.finite(when, what)
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -416,6 +610,14 @@ class Plan:
     steps: tuple[PlanStep, ...] = ()
     reason: str = ""
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        if str(self.status) not in set(PlanStatus):
+            raise RecordError(
+                f"a plan's status must be one of {[str(s) for s in PlanStatus]}, "
+                f"actual value: {self.status!r}"
+            )
+        object.__setattr__(self, "status", PlanStatus(self.status))
 
 
 # --- Runs and the raw trace -----------------------------------------------------------------
@@ -429,6 +631,18 @@ class Run:
     seed: int | None = None
     params: Mapping[str, object] = field(default_factory=dict)
     id: int | None = None
+
+    def __post_init__(self) -> None:
+        # The params' JSON form (no NaN) is the store's codec to check.
+        if not self.source:
+            raise RecordError(f"a run's source must not be empty, actual value: {self.source!r}")
+        beams = self.params.get("n_beams")
+        if beams is not None and (
+            isinstance(beams, bool) or not isinstance(beams, int) or beams < 1
+        ):
+            raise RecordError(
+                f"a run's n_beams must be a positive integer, actual value: {beams!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -446,3 +660,16 @@ class FrameRecord:
     drive: float
     turn: float
     ranges: bytes
+
+    def __post_init__(self) -> None:
+        rules.finite(self.t, "a frame's time")
+        for v in self.estimate:
+            rules.finite(v, "a frame's estimate")
+        for v in self.odometry:
+            rules.finite(v, "a frame's odometry")
+        rules.finite(self.drive, "a frame's drive")
+        rules.finite(self.turn, "a frame's turn")
+        if isinstance(self.ranges, bytes | bytearray | memoryview) and len(self.ranges) % 4:
+            raise RecordError(
+                f"a frame's ranges must be float32 bytes, actual length: {len(self.ranges)}"
+            )
