@@ -5,7 +5,14 @@ from planner.binding import Binder, NearestInView
 from planner.execute import Budget, Executor, Outcome, Result
 from planner.navigate import FreeSpace, Laws, Path, PathFollower, find_path
 from planner.paper_actions import PAPER_ACTIONS
-from planner.pose_simulation import Candidate, DiscPredictor, Predictor, Simulation, simulate_poses
+from planner.pose_simulation import (
+    Candidate,
+    DiscPredictor,
+    MapPredictor,
+    Predictor,
+    Simulation,
+    simulate_poses,
+)
 from planner.situation import Observer, Situation
 from planner.trace import Trace, as_json, tree
 
@@ -18,6 +25,7 @@ __all__ = [
     "Check",
     "Choice",
     "DiscPredictor",
+    "MapPredictor",
     "Executor",
     "FreeSpace",
     "Laws",

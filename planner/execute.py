@@ -28,7 +28,13 @@ from kb.ontology import Action, Behaviour, PerceptGoal, Plan, PlanStatus, Point
 from planner.backchain import Aim, Check, Choice, aim_of, backchain, checks_of, push_line
 from planner.binding import Binder, NearestInView
 from planner.navigate import ROBOT_RADIUS, FreeSpace, Laws, PathFollower, _s, find_path
-from planner.pose_simulation import Candidate, Predictor, best_reachable, simulate_poses
+from planner.pose_simulation import (
+    Candidate,
+    MapPredictor,
+    Predictor,
+    best_reachable,
+    simulate_poses,
+)
 from planner.situation import Observer, Situation
 from planner.trace import Trace
 from sim.sensors import STOP, TICK, MotorCommand, Pose
@@ -163,7 +169,7 @@ class Executor:
         actions: the learned actions (or the hand-made set, ``planner.paper_actions``).
         binder: binds goals to trackers (default ``NearestInView``).
         budget: the attempt's bounds.
-        predictor: pose simulation's percept prediction (default ``DiscPredictor``).
+        predictor: pose simulation's percept prediction (default: the map's, ``MapPredictor``).
         seed: seeds pose simulation's sampling.
         on_tick: called with every tick (evaluation keeps the truth beside it).
     """
@@ -731,7 +737,7 @@ class Executor:
             s.size,
             target=target,
             band=band,
-            predictor=self.predictor,
+            predictor=self.predictor or self._map_predictor(),
             fits=fits,
             rng=self.rng,
             bias=s.bias,
@@ -770,6 +776,10 @@ class Executor:
         path = find_path(space, (s.pose.x, s.pose.y), path.waypoints[-1]) or path
         self._navigate(path.waypoints, chosen.pose.theta, node)
         self._dock(action, chosen, target, band, node)
+
+    def _map_predictor(self) -> MapPredictor:
+        scan = self.tick.frame.scan  # type: ignore[union-attr]
+        return MapPredictor(self.loop.perception.grid, scan.bearings(), float(scan.range_max))
 
     def _back_off(self, s: Situation, parent: int) -> None:
         """Against the object, back away before turning (turning would drag it along)."""

@@ -7,8 +7,9 @@ action's whole context holds there, its heading precondition too (``dir[head(rho
 from the object along the heading passes the goal), and the robot fits there (``fits``). The
 kept poses are ranked by how well they satisfy the context, then by how far the robot is.
 
-``DiscPredictor`` predicts angle and dist geometrically from the object's estimated centre and
-size (a disc): the stand-in until the map's scan prediction is on main.
+``MapPredictor`` predicts them with the map's scan prediction, the object's shape cast in (a disc
+of its size until shapes are learned online); ``DiscPredictor`` geometrically, without the map
+(for tests on hand-made situations).
 """
 
 from __future__ import annotations
@@ -58,6 +59,37 @@ class DiscPredictor:
             "angle": 90.0 + math.degrees(bearing),
             "dist": max(math.hypot(seen.x, seen.y) - size, 0.0),
         }
+
+
+@dataclass(frozen=True)
+class MapPredictor:
+    """The map's scan prediction (``grounding.scan_prediction.predict_scan``) with the object cast in.
+
+    The scan a pose would read on the map is predicted twice, without and with the object's
+    shape at loc(tau); the beams the object cuts shorter are its support, and angle and dist
+    follow as Eq 6 and 7 define them. Out of view (hidden by the map, beyond the laser's field):
+    None. The object's shape is a disc of its size until shapes are learned online (issue 9).
+
+    Args:
+        static_map: the map (``grounding.occupancy.OccupancyGrid``).
+        bearings: the laser's beam bearings about the heading, rad (``LaserScan.bearings()``).
+        range_max: the laser's no-return reading, m.
+    """
+
+    static_map: object
+    bearings: np.ndarray
+    range_max: float
+
+    def predict(self, pose: Pose, loc: Point, size: float) -> dict[str, float] | None:
+        from grounding.scan_prediction import Shapes, predict_scan
+
+        ranges = predict_scan(self.static_map, pose, self.bearings, self.range_max)  # type: ignore[arg-type]
+        disc = Shapes.of(circles=np.array([[loc[0], loc[1], max(size, 0.01)]]))
+        with_object = predict_scan(self.static_map, pose, self.bearings, self.range_max, disc)  # type: ignore[arg-type]
+        support = np.nonzero(with_object < ranges - 1e-6)[0]
+        if not len(support):
+            return None
+        return {"angle": float(support.mean()), "dist": float(with_object[support].min())}
 
 
 @dataclass(frozen=True)

@@ -77,3 +77,18 @@ def test_a_scalar_context_is_simulated_around_the_object():
     assert sim.kept
     for c in sim.kept:
         assert c.predicted["dist"] >= 0.43 and 69 <= c.predicted["angle"] <= 132
+
+
+def test_the_map_predictor_sees_the_object_where_the_map_does_not_hide_it():
+    from grounding.occupancy import GridConfig, OccupancyGrid
+    from planner.pose_simulation import MapPredictor
+    from sim.sensors import LaserScan
+
+    grid = OccupancyGrid(GridConfig(), center=(2.0, 2.0))
+    bearings = LaserScan(0.0, [8.0] * 181).bearings()
+    predictor = MapPredictor(grid, bearings, 8.0)
+    seen = predictor.predict(Pose(0.0, 2.0, 0.0), (2.0, 2.0), 0.2)
+    assert seen is not None
+    assert seen["angle"] == pytest.approx(90.0, abs=0.5)
+    assert seen["dist"] == pytest.approx(1.8, abs=0.01)
+    assert predictor.predict(Pose(0.0, 2.0, math.pi), (2.0, 2.0), 0.2) is None  # behind the laser
