@@ -2,8 +2,9 @@
 
 from planner.backchain import Aim, Check, Choice, aim_of, backchain
 from planner.binding import Binder, NearestInView
-from planner.execute import Budget, Executor, Outcome, Result
+from planner.execute import Executor
 from planner.navigate import FreeSpace, Laws, Path, PathFollower, find_path
+from planner.outcome import Budget, Outcome, Result
 from planner.paper_actions import PAPER_ACTIONS
 from planner.pose_simulation import (
     Candidate,

@@ -19,101 +19,20 @@ import math
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 
 from grounding.loop import ClosedLoop, Tick
-from kb.ontology import Action, Behaviour, PerceptGoal, Plan, PlanStatus, Point
+from kb.ontology import Action, Behaviour, PerceptGoal, Point
 from planner.backchain import Aim, Check, Choice, aim_of, backchain, checks_of, push_line
 from planner.binding import Binder, NearestInView
-from planner.navigate import ROBOT_RADIUS, FreeSpace, Laws, PathFollower, _s, find_path
-from planner.pose_simulation import (
-    Candidate,
-    MapPredictor,
-    Predictor,
-    best_reachable,
-    simulate_poses,
-)
+from planner.navigate import Laws, _s
+from planner.outcome import Budget, Outcome, Result, Stop
+from planner.pose_simulation import Predictor
+from planner.reposition import Repositioning
 from planner.situation import Observer, Situation
 from planner.trace import Trace
-from sim.sensors import STOP, TICK, MotorCommand, Pose
-
-
-class Outcome(StrEnum):
-    """How an attempt at a goal ended."""
-
-    SUCCEEDED = "succeeded"
-    FAILED = "failed"  # acting did not reach the goal (no effect, too many replans, no action)
-    TIMED_OUT = "timed-out"
-    UNREACHABLE = "unreachable"  # no pose where the context holds can be reached
-    UNBOUND = "unbound"  # no tracker in view can be the goal's subject
-
-    @property
-    def plan_status(self) -> PlanStatus:
-        """The stored status: the KB keeps its five (solved, unsolvable, failed, timeout, running)."""
-        return {
-            Outcome.SUCCEEDED: PlanStatus.SOLVED,
-            Outcome.FAILED: PlanStatus.FAILED,
-            Outcome.TIMED_OUT: PlanStatus.TIMEOUT,
-            Outcome.UNREACHABLE: PlanStatus.UNSOLVABLE,
-            Outcome.UNBOUND: PlanStatus.UNSOLVABLE,
-        }[self]
-
-
-@dataclass(frozen=True)
-class Budget:
-    """The bounds of one attempt.
-
-    Args:
-        seconds: simulated seconds from the goal's start before it times out.
-        replans: decisions after a broken context or a failed segment before it fails.
-        segment: the longest one segment may run, s.
-        look: the longest the robot looks around for its object, s.
-        stalls: segments without the action's effect before it fails.
-        polish: s the planner keeps driving a goal that holds towards its centre (its done
-            band) before it settles for the tolerance.
-    """
-
-    seconds: float = 300.0
-    replans: int = 25
-    segment: float = 60.0
-    look: float = 20.0
-    stalls: int = 2
-    polish: float = 30.0
-
-
-@dataclass(frozen=True)
-class Result:
-    """The record of one attempt: never None, whatever happened.
-
-    Args:
-        outcome: how it ended.
-        reason: why, naming the constraint, action or value.
-        failing_step: the trace step where it failed (None on success).
-        plan: the explanation trace with its stored status.
-        tracker: the tracker the goal was bound to.
-        t_start: when the goal was given, s; t_end: when the attempt ended, s.
-        situation: what the robot perceived last.
-        replans: how many times it decided again after a broken context or failed segment.
-        path: the robot's estimated poses and the object's estimated loc over the attempt,
-            (t, x, y, theta, loc_x, loc_y) rows (loc None when unknown), every few ticks.
-    """
-
-    outcome: Outcome
-    reason: str
-    failing_step: int | None
-    plan: Plan
-    tracker: int | None
-    t_start: float
-    t_end: float
-    situation: Situation
-    replans: int = 0
-    path: tuple[tuple[float | None, ...], ...] = ()
-
-    @property
-    def seconds(self) -> float:
-        return self.t_end - self.t_start
+from sim.sensors import STOP, TICK, MotorCommand
 
 
 class _Relay:
@@ -124,14 +43,6 @@ class _Relay:
 
     def command(self, percepts: object) -> MotorCommand:
         return self.next
-
-
-class _Stop(Exception):
-    """Ends an attempt from inside a step: outcome, reason, failing trace step."""
-
-    def __init__(self, outcome: Outcome, reason: str, step: int | None) -> None:
-        super().__init__(reason)
-        self.outcome, self.reason, self.step = outcome, reason, step
 
 
 LATENCY = TICK
@@ -146,8 +57,6 @@ BIAS_TRAVEL = 0.08
 """m a push must move the object before its bias off the heading is measured."""
 LOST = 1.0
 """s out of view before a segment ends for it."""
-STANDOFF = 0.3
-"""m behind a simulated pose that navigation goes to; the robot docks from there."""
 CENTRE_GAIN = 3.0
 """Gain on the object's angle off ahead when pushing (radians of error per radian)."""
 BREAK_DEGREES = 16.0
@@ -161,7 +70,7 @@ RECORD_EVERY = 5
 
 
 @dataclass
-class Executor:
+class Executor(Repositioning):
     """Achieves percept goals on a closed loop with a set of actions.
 
     Args:
@@ -201,7 +110,7 @@ class Executor:
         try:
             tick = next(self._ticks)
         except StopIteration:
-            raise _Stop(Outcome.FAILED, "the body ended (no more frames)", None) from None
+            raise Stop(Outcome.FAILED, "the body ended (no more frames)", None) from None
         self.tick = tick
         if self.on_tick is not None:
             self.on_tick(tick)
@@ -263,7 +172,7 @@ class Executor:
         self.satisfied_at: float | None = None
         try:
             outcome, reason, failing = self._attempt(goal)
-        except _Stop as stop:
+        except Stop as stop:
             outcome, reason, failing = stop.outcome, stop.reason, stop.step
         s = self._now()
         self.trace.update(self.root, t_end=s.t)
@@ -363,7 +272,7 @@ class Executor:
             data={"cause": cause},
         )
         if self.replans > self.budget.replans:
-            raise _Stop(
+            raise Stop(
                 Outcome.FAILED,
                 f"replanned {self.replans} times (bound {self.budget.replans}); last cause: {cause}",
                 segment,
@@ -380,7 +289,7 @@ class Executor:
             step = self.trace.add(
                 "bind", f"no tracker in view can be {_subject(goal)}", parent=self.root, t_start=s.t
             )
-            raise _Stop(
+            raise Stop(
                 Outcome.UNBOUND,
                 f"no tracker in view could be bound to {_subject(goal)} after looking around for {self.budget.look:g} s",
                 step,
@@ -425,7 +334,7 @@ class Executor:
         if not found:
             found = self._look(goal)
         if not found:
-            raise _Stop(
+            raise Stop(
                 Outcome.UNBOUND,
                 f"lost sight of tau{s.tracker} at t = {lost_at:.1f} s and found no tracker to rebind to",
                 None,
@@ -706,163 +615,6 @@ class Executor:
                 f"expected > {eps:g} per s"
             )
         return ""
-
-    # --- pose simulation and navigation -----------------------------------------------------
-
-    def _simulate_and_go(self, leaf: Choice, parent: int) -> None:
-        action, goal = leaf.action, leaf.goal
-        assert action is not None and self.laws is not None
-        s = self._now()
-        if s.loc is None:
-            raise _Stop(
-                Outcome.FAILED, f"loc(tau{s.tracker}) is unknown: no pose can be simulated", parent
-            )
-        target = goal.target if isinstance(goal.target, tuple) else None
-        band = (leaf.aim or aim_of(goal)).band
-        grid = self.loop.perception.grid
-        walls = FreeSpace.from_grid(grid)
-        avoid = [(s.loc, s.size)]
-        space = FreeSpace.from_grid(grid, avoid=avoid)
-
-        def fits(pose: Pose) -> bool:
-            return (
-                walls.is_free((pose.x, pose.y))
-                and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
-            )
-
-        sim = simulate_poses(
-            action,
-            s.pose,
-            s.loc,
-            s.size,
-            target=target,
-            band=band,
-            predictor=self.predictor or self._map_predictor(),
-            fits=fits,
-            rng=self.rng,
-            bias=s.bias,
-        )
-        node = self.trace.add(
-            "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
-            t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
-        )  # fmt: skip
-        if not sim.kept:
-            raise _Stop(Outcome.UNREACHABLE, sim.reason, node)
-
-        def reachable(c: Candidate) -> object | None:
-            standoff = _behind(c.pose, STANDOFF)
-            if not space.is_free((standoff.x, standoff.y)):
-                return None
-            return find_path(space, (s.pose.x, s.pose.y), (standoff.x, standoff.y))
-
-        found = best_reachable(sim.kept, reachable)
-        if found is None:
-            raise _Stop(
-                Outcome.UNREACHABLE,
-                f"none of the best {min(8, len(sim.kept))} of {len(sim.kept)} poses where '{action.context}' would hold can be reached through free space",
-                node,
-            )
-        chosen, path = found
-        self.trace.add(
-            "pose", f"chosen pose ({chosen.pose.x:.2f}, {chosen.pose.y:.2f}, {math.degrees(chosen.pose.theta):.0f} deg): "
-            f"predicted angle {chosen.predicted['angle']:.1f}, dist {chosen.predicted['dist']:.2f}", parent=node,
-            data={"pose": [round(v, 4) for v in chosen.pose], "predicted": {k: round(v, 4) for k, v in chosen.predicted.items()},
-                  "checks": [[c.what, c.value, c.holds] for c in chosen.checks]},
-        )  # fmt: skip
-        self.trace.add("path", f"A* path of {len(path.waypoints)} waypoints, {path.length:.2f} m, to {STANDOFF:g} m behind it", parent=node,
-                       data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints]})  # fmt: skip
-        self._back_off(s, node)
-        s = self._now()
-        path = find_path(space, (s.pose.x, s.pose.y), path.waypoints[-1]) or path
-        self._navigate(path.waypoints, chosen.pose.theta, node)
-        self._dock(action, chosen, target, band, node)
-
-    def _map_predictor(self) -> MapPredictor:
-        scan = self.tick.frame.scan  # type: ignore[union-attr]
-        return MapPredictor(self.loop.perception.grid, scan.bearings(), float(scan.range_max))
-
-    def _back_off(self, s: Situation, parent: int) -> None:
-        """Against the object, back away before turning (turning would drag it along)."""
-        dist = s.percepts.get("dist")
-        if dist is None or dist > 0.3 or self.laws is None or self.laws.back >= 0.0:
-            return
-        start = s.t
-        step = self.trace.add("segment", "back away from the object", parent=parent, t_start=s.t)
-        while (s.percepts.get("dist", 1.0) < 0.35) and s.t - start < 3.0:
-            s = self.step(MotorCommand(self.laws.back, 0.0))
-        self.trace.update(step, t_end=s.t, after=self._percepts(s))
-
-    def _navigate(self, waypoints: Sequence[Point], heading: float, parent: int) -> None:
-        assert self.laws is not None
-        s = self._now()
-        follower = PathFollower(waypoints, heading, self.laws)
-        start = s.t
-        before = self._percepts(s)
-        step = self.trace.add(
-            "segment", "navigate with the turn and drive laws", parent=parent, t_start=s.t
-        )
-        while not follower.done and s.t - start < self.budget.segment:
-            if s.t - self.t0 > self.budget.seconds:
-                break
-            s = self.step(follower.command(s.pose))
-        self.trace.update(
-            step,
-            t_end=s.t,
-            end="done" if follower.done else "timeout",
-            before=before,
-            after=self._percepts(s),
-        )
-        if not follower.done:
-            raise _Stop(Outcome.TIMED_OUT if s.t - self.t0 > self.budget.seconds else Outcome.UNREACHABLE,
-                        f"navigation to ({waypoints[-1][0]:.2f}, {waypoints[-1][1]:.2f}) did not arrive in {s.t - start:.0f} s", step)  # fmt: skip
-
-    def _dock(
-        self, action: Action, chosen: Candidate, target: Point | None, band: float, parent: int
-    ) -> None:
-        """Drive forward from the standoff, keeping the object straight ahead (angle 90), until the
-        context's bounds on dist hold; the planner then checks the whole context again."""
-        assert self.laws is not None
-        s = self._now()
-        start, origin = s.t, (s.pose.x, s.pose.y)
-        before = self._percepts(s)
-        step = self.trace.add(
-            "segment", "dock: drive until the context's dist holds", parent=parent, t_start=s.t
-        )
-        dist_bounds = [c for c in action.context.constraints if c.percept == "dist"]
-        end = "timeout"
-        while s.t - start < 10.0:
-            dist = s.percepts.get("dist")
-            if dist is not None and all(c.holds(dist) for c in dist_bounds):
-                end = "holds"
-                break
-            if math.dist(origin, (s.pose.x, s.pose.y)) > STANDOFF + 0.25:
-                end = "too far"
-                break
-            angle = s.percepts.get("angle")
-            error = math.radians(angle - 90.0) if angle is not None else 0.0
-            turn = (
-                math.copysign(self.laws.turn * _s(error, self.laws.turn_epsilon), error)
-                if abs(error) > 0.02
-                else 0.0
-            )
-            goal_dist = min((c.value for c in dist_bounds if c.op == "<="), default=0.2)
-            drive = self.laws.drive * _s(
-                max((dist if dist is not None else STANDOFF) - goal_dist + 0.03, 0.0),
-                self.laws.drive_epsilon,
-            )
-            s = self.step(MotorCommand(drive, turn))
-        self.trace.update(
-            step,
-            summary=f"dock: drive until the context's dist holds: {end}",
-            t_end=s.t,
-            end=end,
-            before=before,
-            after=self._percepts(s),
-        )
-
-
-def _behind(pose: Pose, distance: float) -> Pose:
-    return pose.compose(Pose(-distance, 0.0, 0.0))
 
 
 def _subject(goal: PerceptGoal) -> str:

@@ -9,7 +9,7 @@ from rich.console import Console
 
 from kb.ontology import PlanStatus
 from kb.store import KnowledgeBase
-from planner.execute import Outcome
+from planner.outcome import Outcome
 from planner.trace import Trace, as_json, tree
 
 

@@ -1,0 +1,185 @@
+"""Going where an action's whole context holds: pose simulation, an A* path, navigation, docking.
+
+The executor's part for a choice that asks for pose simulation (``planner.backchain``): simulate
+poses around the object (``planner.pose_simulation``, percepts predicted with the map's scan
+prediction), choose a reachable one (A* over the inflated free space, ``planner.navigate``), back
+away from the object if against it, follow the path to a standoff behind the pose with the turn
+and drive laws, and dock: drive forward, the object straight ahead, until the context's dist holds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from kb.ontology import Action, Point
+from planner.backchain import Choice, aim_of
+from planner.navigate import ROBOT_RADIUS, FreeSpace, PathFollower, _s, find_path
+from planner.outcome import Outcome, Stop
+from planner.pose_simulation import Candidate, MapPredictor, best_reachable, simulate_poses
+from planner.situation import Situation
+from sim.sensors import MotorCommand, Pose
+
+STANDOFF = 0.3
+"""m behind a simulated pose that navigation goes to; the robot docks from there."""
+
+
+class Repositioning:
+    """The executor's moves to a simulated pose (a mixin of ``planner.execute.Executor``)."""
+
+    # --- pose simulation and navigation -----------------------------------------------------
+
+    def _simulate_and_go(self, leaf: Choice, parent: int) -> None:
+        action, goal = leaf.action, leaf.goal
+        assert action is not None and self.laws is not None
+        s = self._now()
+        if s.loc is None:
+            raise Stop(
+                Outcome.FAILED, f"loc(tau{s.tracker}) is unknown: no pose can be simulated", parent
+            )
+        target = goal.target if isinstance(goal.target, tuple) else None
+        band = (leaf.aim or aim_of(goal)).band
+        grid = self.loop.perception.grid
+        walls = FreeSpace.from_grid(grid)
+        avoid = [(s.loc, s.size)]
+        space = FreeSpace.from_grid(grid, avoid=avoid)
+
+        def fits(pose: Pose) -> bool:
+            return (
+                walls.is_free((pose.x, pose.y))
+                and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
+            )
+
+        sim = simulate_poses(
+            action,
+            s.pose,
+            s.loc,
+            s.size,
+            target=target,
+            band=band,
+            predictor=self.predictor or self._map_predictor(),
+            fits=fits,
+            rng=self.rng,
+            bias=s.bias,
+        )
+        node = self.trace.add(
+            "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
+            t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
+        )  # fmt: skip
+        if not sim.kept:
+            raise Stop(Outcome.UNREACHABLE, sim.reason, node)
+
+        def reachable(c: Candidate) -> object | None:
+            standoff = _behind(c.pose, STANDOFF)
+            if not space.is_free((standoff.x, standoff.y)):
+                return None
+            return find_path(space, (s.pose.x, s.pose.y), (standoff.x, standoff.y))
+
+        found = best_reachable(sim.kept, reachable)
+        if found is None:
+            raise Stop(
+                Outcome.UNREACHABLE,
+                f"none of the best {min(8, len(sim.kept))} of {len(sim.kept)} poses where '{action.context}' would hold can be reached through free space",
+                node,
+            )
+        chosen, path = found
+        self.trace.add(
+            "pose", f"chosen pose ({chosen.pose.x:.2f}, {chosen.pose.y:.2f}, {math.degrees(chosen.pose.theta):.0f} deg): "
+            f"predicted angle {chosen.predicted['angle']:.1f}, dist {chosen.predicted['dist']:.2f}", parent=node,
+            data={"pose": [round(v, 4) for v in chosen.pose], "predicted": {k: round(v, 4) for k, v in chosen.predicted.items()},
+                  "checks": [[c.what, c.value, c.holds] for c in chosen.checks]},
+        )  # fmt: skip
+        self.trace.add("path", f"A* path of {len(path.waypoints)} waypoints, {path.length:.2f} m, to {STANDOFF:g} m behind it", parent=node,
+                       data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints]})  # fmt: skip
+        self._back_off(s, node)
+        s = self._now()
+        path = find_path(space, (s.pose.x, s.pose.y), path.waypoints[-1]) or path
+        self._navigate(path.waypoints, chosen.pose.theta, node)
+        self._dock(action, chosen, target, band, node)
+
+    def _map_predictor(self) -> MapPredictor:
+        scan = self.tick.frame.scan  # type: ignore[union-attr]
+        return MapPredictor(self.loop.perception.grid, scan.bearings(), float(scan.range_max))
+
+    def _back_off(self, s: Situation, parent: int) -> None:
+        """Against the object, back away before turning (turning would drag it along)."""
+        dist = s.percepts.get("dist")
+        if dist is None or dist > 0.3 or self.laws is None or self.laws.back >= 0.0:
+            return
+        start = s.t
+        step = self.trace.add("segment", "back away from the object", parent=parent, t_start=s.t)
+        while (s.percepts.get("dist", 1.0) < 0.35) and s.t - start < 3.0:
+            s = self.step(MotorCommand(self.laws.back, 0.0))
+        self.trace.update(step, t_end=s.t, after=self._percepts(s))
+
+    def _navigate(self, waypoints: Sequence[Point], heading: float, parent: int) -> None:
+        assert self.laws is not None
+        s = self._now()
+        follower = PathFollower(waypoints, heading, self.laws)
+        start = s.t
+        before = self._percepts(s)
+        step = self.trace.add(
+            "segment", "navigate with the turn and drive laws", parent=parent, t_start=s.t
+        )
+        while not follower.done and s.t - start < self.budget.segment:
+            if s.t - self.t0 > self.budget.seconds:
+                break
+            s = self.step(follower.command(s.pose))
+        self.trace.update(
+            step,
+            t_end=s.t,
+            end="done" if follower.done else "timeout",
+            before=before,
+            after=self._percepts(s),
+        )
+        if not follower.done:
+            raise Stop(Outcome.TIMED_OUT if s.t - self.t0 > self.budget.seconds else Outcome.UNREACHABLE,
+                        f"navigation to ({waypoints[-1][0]:.2f}, {waypoints[-1][1]:.2f}) did not arrive in {s.t - start:.0f} s", step)  # fmt: skip
+
+    def _dock(
+        self, action: Action, chosen: Candidate, target: Point | None, band: float, parent: int
+    ) -> None:
+        """Drive forward from the standoff, keeping the object straight ahead (angle 90), until the
+        context's bounds on dist hold; the planner then checks the whole context again."""
+        assert self.laws is not None
+        s = self._now()
+        start, origin = s.t, (s.pose.x, s.pose.y)
+        before = self._percepts(s)
+        step = self.trace.add(
+            "segment", "dock: drive until the context's dist holds", parent=parent, t_start=s.t
+        )
+        dist_bounds = [c for c in action.context.constraints if c.percept == "dist"]
+        end = "timeout"
+        while s.t - start < 10.0:
+            dist = s.percepts.get("dist")
+            if dist is not None and all(c.holds(dist) for c in dist_bounds):
+                end = "holds"
+                break
+            if math.dist(origin, (s.pose.x, s.pose.y)) > STANDOFF + 0.25:
+                end = "too far"
+                break
+            angle = s.percepts.get("angle")
+            error = math.radians(angle - 90.0) if angle is not None else 0.0
+            turn = (
+                math.copysign(self.laws.turn * _s(error, self.laws.turn_epsilon), error)
+                if abs(error) > 0.02
+                else 0.0
+            )
+            goal_dist = min((c.value for c in dist_bounds if c.op == "<="), default=0.2)
+            drive = self.laws.drive * _s(
+                max((dist if dist is not None else STANDOFF) - goal_dist + 0.03, 0.0),
+                self.laws.drive_epsilon,
+            )
+            s = self.step(MotorCommand(drive, turn))
+        self.trace.update(
+            step,
+            summary=f"dock: drive until the context's dist holds: {end}",
+            t_end=s.t,
+            end=end,
+            before=before,
+            after=self._percepts(s),
+        )
+
+
+def _behind(pose: Pose, distance: float) -> Pose:
+    return pose.compose(Pose(-distance, 0.0, 0.0))
