@@ -8,7 +8,7 @@ for evaluation and pictures only.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -166,6 +166,32 @@ def _labels_in(text: str) -> set[str]:
     return found
 
 
+UNPUSHABLE = 0.2
+"""A concept whose pushes moved it less often than this is not pushable."""
+
+
+def pushability_of(kb: KnowledgeBase | None) -> Callable[[PerceptGoal], str] | None:
+    """Why a goal's object will not move when pushed, from the KB's learned pushability (issue 10):
+    None while the KB has no pushability records (the executor then finds out by pushing)."""
+    pushable = getattr(kb, "pushable", None)
+    if pushable is None:
+        return None
+
+    def refuse(goal: PerceptGoal) -> str:
+        try:
+            count, reliability = pushable(goal.subject)
+        except OntogenyError:
+            return ""
+        if count and reliability is not None and reliability < UNPUSHABLE:
+            return (
+                f"'{goal.subject}' is not pushable: the learned push action moved it in "
+                f"{reliability:.0%} of {count} pushes (below {UNPUSHABLE:.0%})"
+            )
+        return ""
+
+    return refuse
+
+
 def settle_time(scenario: Scenario) -> float:
     """When the goal is given: after the experimenter's last event, plus ``SETTLE``."""
     last = max((e.t for e in scenario.events), default=0.0)
@@ -247,8 +273,9 @@ def run_goal(
     assert world is not None
     truth_log = _TruthLog(world)
     executor = Executor(
-        experience.loop, chosen, budget=budget or Budget(), seed=seed, on_tick=truth_log
-    )
+        experience.loop, chosen, budget=budget or Budget(), seed=seed, on_tick=truth_log,
+        pushability=pushability_of(kb),
+    )  # fmt: skip
     start = settle_time(scenario)
     while executor.step().t < start - 1e-9:
         pass

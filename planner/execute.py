@@ -81,6 +81,8 @@ class Executor(Repositioning):
         predictor: pose simulation's percept prediction (default: the map's, ``MapPredictor``).
         seed: seeds pose simulation's sampling.
         on_tick: called with every tick (evaluation keeps the truth beside it).
+        pushability: given a goal on loc(tau), why its object will not move when pushed ('' when
+            it will or nobody knows): the learned pushability of its concept (issue 10).
     """
 
     loop: ClosedLoop
@@ -90,6 +92,7 @@ class Executor(Repositioning):
     predictor: Predictor | None = None
     seed: int = 0
     on_tick: Callable[[Tick], None] | None = None
+    pushability: Callable[[PerceptGoal], str] | None = None
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -244,6 +247,15 @@ class Executor(Repositioning):
             leaf = choice.leaf()
             if leaf.failure is not None and not leaf.simulate:
                 return Outcome.FAILED, f"{leaf.failure} (for {leaf.goal})", decide
+            if (
+                self.pushability is not None
+                and choice.action is not None
+                and choice.action.description.behaviour is Behaviour.DIR
+            ):
+                refused = self.pushability(goal)
+                if refused:
+                    step = self.trace.add("fail", refused, parent=decide, t_start=s.t)
+                    return Outcome.FAILED, refused, step
             if leaf.simulate:
                 self._simulate_and_go(leaf, decide)
                 last_end = ""

@@ -186,3 +186,23 @@ def test_an_unpushable_crate_fails_within_30_s_with_the_reason(capsys, tmp_path)
     assert "the robot is blocked, the object does not move" in summary["reason"]
     assert summary["sim_s"] <= 30.0
     assert summary["truth"]["object_xy"] == pytest.approx([2.4, 2.0], abs=0.01)  # it did not move
+
+
+def test_a_concept_learned_unpushable_is_refused_before_any_push(tmp_path):
+    from kb.store import KnowledgeBase
+    from ontogeny.planning import run_goal
+    from sim.scenario import load_scenario
+
+    scenario = tmp_path / "crate.toml"
+    scenario.write_text(CRATE)
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
+        kb.pushable = lambda concept: (12, 0.0)  # what issue 10's pushability records would say
+        run = run_goal(
+            "place crate at (4.5, 2)", scenario=load_scenario(str(scenario)), kb=kb, actions="paper"
+        )
+    assert str(run.last.outcome) == "failed"
+    assert (
+        run.last.reason
+        == "'crate' is not pushable: the learned push action moved it in 0% of 12 pushes (below 20%)"
+    )
+    assert run.last.seconds < 1.0
