@@ -308,7 +308,8 @@ class Executor(Repositioning):
             )
         tracker = found[0]
         self.observer.bind(tracker)
-        s = self.step()  # observe it once bound
+        tick = self.tick.percepts  # type: ignore[union-attr]
+        s = self.situation = self.observer.observe(tick, tick.snapshots)  # this tick, bound
         self.trace.add(
             "bind", f"{_subject(goal)} -> tau{tracker} ({self.binder.how})", parent=self.root, t_start=s.t,
             data={"tracker": tracker, "candidates": list(found), **self._percepts(s)},
