@@ -49,7 +49,7 @@ class Budget:
     segment: float = 60.0
     look: float = 20.0
     stalls: int = 2
-    polish: float = 30.0
+    polish: float = 60.0
 
 
 @dataclass(frozen=True)

@@ -262,6 +262,11 @@ def draw_tasks(
                 colour = "#1f77b4" if r["success"] else "#d62728"
                 ax.plot(p[:, 1], p[:, 2], color=colour, lw=0.6, alpha=0.6)
                 ax.plot(p[:, 4], p[:, 5], color="#2ca02c", lw=0.6, alpha=0.6)
+                x, y, th = p[-1, 1], p[-1, 2], p[-1, 3]
+                ax.plot(
+                    [x, x + 0.4 * math.cos(th)], [y, y + 0.4 * math.sin(th)], color=colour, lw=0.8
+                )
+        ax.add_patch(_bin_outline())
         if task == "push":
             ax.plot(*GOAL_XY, marker="x", color="red", ms=12, mew=2.5)
         ax.plot(ROBOT.x, ROBOT.y, marker="o", mfc="none", color="black")
@@ -300,10 +305,16 @@ def draw_tasks(
         tx.set_yticks([])
         tx.set_xlabel("time (s)", fontsize=8)
         tx.legend(fontsize=6)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.04, right=0.98, top=0.95, bottom=0.05, hspace=0.45, wspace=0.15)
     out.parent.mkdir(parents=True, exist_ok=True)
     FigureCanvasAgg(fig).print_png(str(out))
     return out
+
+
+def _bin_outline() -> Any:
+    from matplotlib.patches import Circle
+
+    return Circle(BIN_XY, CATALOGUE["recycle-bin"].radius, fill=False, ec="#2ca02c", lw=1, ls="--")
 
 
 def _room_patch() -> Any:
