@@ -412,7 +412,9 @@ class Executor(Repositioning):
         if choice.simulate:
             self.trace.add(
                 "check",
-                f"{len(choice.unmet)} preconditions fail at once: simulate poses",
+                f"{len(choice.unmet)} preconditions fail at once: simulate poses"
+                if len(choice.unmet) > 1
+                else f"no action meets '{choice.unmet[0].what}' from here: simulate poses",
                 parent=parent,
                 data={"holds": False},
             )
