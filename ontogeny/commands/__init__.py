@@ -13,6 +13,7 @@ import typer
 
 from ontogeny.commands import (
     demo,
+    eval_actions,
     eval_tasks,
     evaluate,
     goal,
@@ -24,7 +25,10 @@ from ontogeny.commands import (
     trace,
 )
 
-EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (eval_tasks.register,)
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (
+    eval_actions.register,
+    eval_tasks.register,
+)
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,
