@@ -29,8 +29,10 @@ ACTION_SETS = {"paper": PAPER_ACTIONS}
 ACTION_SET_NAMES = {
     "paper": "Figure 5's actions I-III and the mirrors of I and II, hand-made (not learned)"
 }
-LEARN_COMMAND = "ontogeny learn"
-"""The command that learns concepts and actions into a knowledge base."""
+LEARN_ACTIONS = "ontogeny eval actions --db URL"
+"""The command that learns actions into a knowledge base (from babbling; or ``--runs`` of ``learn``)."""
+LEARN_CONCEPTS = "ontogeny learn"
+"""The command that records the experience concepts are learned from."""
 SETTLE = 1.0
 """s the robot watches after the scenario's last event before the goal is given."""
 
@@ -108,7 +110,7 @@ def choose_actions(kb: KnowledgeBase | None, named: str | None) -> tuple[Sequenc
     if not learned:
         raise NothingLearnedError(
             "the knowledge base holds no learned actions, which planning needs: run "
-            f"`{LEARN_COMMAND}` to learn them (or pass --actions paper to plan with Figure 5's "
+            f"`{LEARN_ACTIONS}` to learn them (or pass --actions paper to plan with Figure 5's "
             "hand-made actions, labelled so)"
         )
     return learned, f"learned ({len(learned)} actions from the knowledge base)"
@@ -133,7 +135,7 @@ def compile_against(
         if not hand_made:
             raise NothingLearnedError(
                 "the knowledge base holds no concepts, so no goal's object can be named: run "
-                f"`{LEARN_COMMAND}` to learn concepts, then `ontogeny label CONCEPT NAME` (or pass "
+                f"`{LEARN_CONCEPTS}` to learn concepts, then `ontogeny label CONCEPT NAME` (or pass "
                 "--actions paper to bind by the nearest tracker, labelled so)"
             )
         places = {p.name: p.point for p in kb.places()}
@@ -166,28 +168,17 @@ def _labels_in(text: str) -> set[str]:
     return found
 
 
-UNPUSHABLE = 0.2
-"""A concept whose pushes moved it less often than this is not pushable."""
-
-
 def pushability_of(kb: KnowledgeBase | None) -> Callable[[PerceptGoal], str] | None:
-    """Why a goal's object will not move when pushed, from the KB's learned pushability (issue 10):
-    None while the KB has no pushability records (the executor then finds out by pushing)."""
-    pushable = getattr(kb, "pushable", None)
-    if pushable is None:
+    """Why a goal's object will not move when pushed, from the KB's pushability records (the
+    learned push action's tries and successes per concept or label, ``kb.pushability``); None
+    without a KB (the executor then finds out by pushing: a blocked push is a stall)."""
+    if kb is None:
         return None
+    records = {r.subject: r for r in kb.pushability()}
 
     def refuse(goal: PerceptGoal) -> str:
-        try:
-            count, reliability = pushable(goal.subject)
-        except OntogenyError:
-            return ""
-        if count and reliability is not None and reliability < UNPUSHABLE:
-            return (
-                f"'{goal.subject}' is not pushable: the learned push action moved it in "
-                f"{reliability:.0%} of {count} pushes (below {UNPUSHABLE:.0%})"
-            )
-        return ""
+        record = records.get(goal.subject)
+        return (record.refusal() or "") if record is not None else ""
 
     return refuse
 

@@ -135,7 +135,8 @@ def test_a_kb_without_actions_names_the_command_that_learns_them(capsys, tmp_pat
     )
     assert code == 2 and out == ""
     assert err.startswith(
-        "error: the knowledge base holds no learned actions, which planning needs: run `ontogeny learn`"
+        "error: the knowledge base holds no learned actions, which planning needs: run "
+        "`ontogeny eval actions --db URL` to learn them"
     )
 
 
@@ -189,6 +190,7 @@ def test_an_unpushable_crate_fails_within_30_s_with_the_reason(capsys, tmp_path)
 
 
 def test_a_concept_learned_unpushable_is_refused_before_any_push(tmp_path):
+    from kb.pushability import Pushability
     from kb.store import KnowledgeBase
     from ontogeny.planning import run_goal
     from sim.scenario import load_scenario
@@ -196,13 +198,13 @@ def test_a_concept_learned_unpushable_is_refused_before_any_push(tmp_path):
     scenario = tmp_path / "crate.toml"
     scenario.write_text(CRATE)
     with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
-        kb.pushable = lambda concept: (12, 0.0)  # what issue 10's pushability records would say
+        kb.assert_pushability([Pushability("crate", pushes=31, moved=2, source="truth")])
         run = run_goal(
             "place crate at (4.5, 2)", scenario=load_scenario(str(scenario)), kb=kb, actions="paper"
         )
     assert str(run.last.outcome) == "failed"
-    assert (
-        run.last.reason
-        == "'crate' is not pushable: the learned push action moved it in 0% of 12 pushes (below 20%)"
+    assert run.last.reason == Pushability("crate", 31, 2).refusal()
+    assert run.last.reason.startswith(
+        "'crate' is not pushable: the push action moved it in 2 of 31 tries"
     )
     assert run.last.seconds < 1.0
