@@ -121,8 +121,8 @@ def compile_against(
 ) -> list[PerceptGoal]:
     """The goal's percept goals, its names checked against the KB.
 
-    With a hand-made action set on a KB without concepts, labels are not checked (nothing is
-    labelled yet) and ``center`` is the room's centre.
+    With a hand-made action set (or binding by the nearest tracker) on a KB without concepts,
+    labels are not checked (nothing is labelled yet) and ``center`` is the room's centre.
 
     Raises:
         NothingLearnedError: the KB has no concepts and no hand-made set was named.
@@ -136,7 +136,7 @@ def compile_against(
             raise NothingLearnedError(
                 "the knowledge base holds no concepts, so no goal's object can be named: run "
                 f"`{LEARN_CONCEPTS}` to learn concepts, then `ontogeny label CONCEPT NAME` (or pass "
-                "--actions paper to bind by the nearest tracker, labelled so)"
+                "--nearest to bind the goal's object to the nearest tracker in view, labelled so)"
             )
         places = {p.name: p.point for p in kb.places()}
         names = Names(
@@ -240,6 +240,7 @@ def run_goal(
     actions: str | None = None,
     budget: Budget | None = None,
     goals: Sequence[PerceptGoal] | None = None,
+    nearest: bool = False,
 ) -> GoalRun:
     """Compile ``text``, give it to the planner in a fresh simulation of ``scenario``, store the traces.
 
@@ -251,13 +252,15 @@ def run_goal(
         actions: a hand-made action set's name (``paper``) instead of the KB's learned actions.
         budget: the planner's bounds.
         goals: the compiled goals, when the caller compiled them already.
+        nearest: on a KB without concepts, bind a label to the nearest tracker in view (its
+            name unchecked), as ``actions`` does; said so in the trace.
     """
     scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     chosen, described = choose_actions(kb, actions)
     compiled = (
         list(goals)
         if goals is not None
-        else compile_against(kb, text, scenario, actions is not None)
+        else compile_against(kb, text, scenario, actions is not None or nearest)
     )
     experience = Experience.in_world(scenario, seed=seed, driver=Hold(STOP))
     world = experience.world

@@ -36,6 +36,14 @@ def register(app: typer.Typer) -> None:
                 "(Figure 5's, labelled so in the output)."
             ),
         ] = None,
+        nearest: Annotated[
+            bool,
+            typer.Option(
+                "--nearest",
+                help="On a KB without concepts, bind the goal's object to the nearest tracker in view "
+                "(names unchecked; implied by --actions).",
+            ),
+        ] = False,
         out: OutOption = Path("out"),
         picture: Annotated[
             bool, typer.Option(help="Draw the plan like Figure 7 into --out.")
@@ -47,7 +55,7 @@ def register(app: typer.Typer) -> None:
         if picture:
             out_dir(out)
         with KnowledgeBase.open(db) as kb:
-            run = run_goal(text, scenario=sc, seed=seed, kb=kb, actions=actions)
+            run = run_goal(text, scenario=sc, seed=seed, kb=kb, actions=actions, nearest=nearest)
         summary = run.summary()
         if picture:
             for plan_id, result in zip(run.plan_ids, run.results, strict=True):

@@ -208,3 +208,42 @@ def test_a_concept_learned_unpushable_is_refused_before_any_push(tmp_path):
         "'crate' is not pushable: the push action moved it in 2 of 31 tries"
     )
     assert run.last.seconds < 1.0
+
+
+@pytest.mark.slow
+def test_face_with_actions_learned_by_babbling(capsys, tmp_path):
+    db = f"sqlite:///{tmp_path / 'kb.db'}"
+    code, _, _ = run(
+        capsys,
+        "eval",
+        "actions",
+        "--seeds",
+        "1",
+        "--minutes",
+        "10",
+        "--db",
+        db,
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
+    assert code == 0
+    code, out, err = run(
+        capsys,
+        "goal",
+        "face recycle-bin",
+        "--scenario",
+        "push",
+        "--db",
+        db,
+        "--nearest",
+        "--no-picture",
+        "--json",
+    )
+    assert (code, err) == (0, "")
+    summary = json.loads(out)
+    assert summary["actions"].startswith("learned (")
+    assert summary["status"] == "succeeded" and summary["sim_s"] < 4.0
+    turn = next(s for s in summary["steps"] if s["kind"] == "action")
+    assert turn["summary"].startswith("angle(tau) down")  # the learned turn, not Figure 5's
+    assert "0.4 rad/s" in turn["summary"] and "-delta > 12 " not in turn["summary"]
