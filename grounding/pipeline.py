@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from grounding.snapshots import SnapshotConfig, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
+
+if TYPE_CHECKING:
+    from grounding.object_pose import ObjectPoses
 
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 """The pipeline's stages, in order; the keys of ``Perception.timings``. A stage ``name`` is the
@@ -77,7 +81,8 @@ class Percepts:
         ended: the trackers that ended at this tick, with ``end_reason`` (``ended`` is the time
             each was last seen).
         percepts: loc and head of the robot (subject None), then supp, angle, dist per tracker
-            seen this tick, by tracker id.
+            seen this tick, by tracker id; then loc and head of the trackers matched to
+            concepts (Eq 14), when ``Perception.objects`` is set.
         dynamic: bool[n], the readings classified dynamic.
         ranges: float64[n], the cleaned ranges, m.
     """
@@ -131,6 +136,8 @@ class Perception:
         """Cumulative seconds spent in each stage over ``timed`` frames (all but the first, which
         pays for loading the compiled code: about half a second)."""
         self.timed = 0
+        self.objects: ObjectPoses | None = None
+        """Set it to have loc and head percepts of trackers matched to concepts (Eq 14)."""
         self.cpu_seconds = 0.0
         """This thread's CPU seconds over the ``timed`` frames, all stages: unlike ``timings``
         (wall clock), not lengthened while other processes hold the core."""
@@ -224,6 +231,10 @@ class Perception:
                     self.config.dist_window,
                     self.spec,
                 )
+            )
+        if self.objects is not None:  # Eq 14: loc and head of the trackers matched to concepts
+            percepts.extend(
+                self.objects.update(t, tick.pose, tick.tracked.snapshots, tick.ranges)
             )
         tick.percepts = percepts
 

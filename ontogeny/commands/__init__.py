@@ -14,10 +14,12 @@ import typer
 from ontogeny.commands import (
     demo,
     eval_actions,
+    eval_classify,
     eval_tasks,
     evaluate,
     goal,
     kb_cmds,
+    label,
     learn,
     parse,
     perceive,
@@ -26,6 +28,7 @@ from ontogeny.commands import (
 )
 
 EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (
+    eval_classify.register,
     eval_actions.register,
     eval_tasks.register,
 )
@@ -35,6 +38,7 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     perceive.register,
     learn.register,
     kb_cmds.register,
+    label.register,
     parse.register,
     demo.register,
     goal.register,
