@@ -3,7 +3,8 @@
 The planner reasons on a ``Situation`` only, so backchaining and pose simulation are testable on
 hand-made situations without a simulator. ``Observer`` makes one from each tick's percepts.
 
-loc(tau) stands in for the object pose of issue 9 (shape at loc/head, Eq 14) until that lands: the
+loc(tau) is Eq 14's object pose when perception gives it (``grounding.object_pose``, for a tracker
+matched to a concept); otherwise a stand-in: the
 readings of a snapshot lie on the near side of the object, so their centroid lies short of the
 object's centre along the line of sight, by about 2/pi of the radius for a disc seen from afar and
 by half the depth for a box seen face-on. ``centre_behind`` pushes the centroid back along the line
@@ -119,10 +120,14 @@ class Observer:
             return Situation(percepts.t, pose)
         seen = percepts.of(self.tracker)
         scalars = {k: float(v) for k, v in seen.items() if k in ("angle", "dist")}
+        given = seen.get("loc")
         for snapshot in snapshots:
             if snapshot.tracker == self.tracker:
                 self.size = max(self.size, float(snapshot.radius))
-                points = snapshot.points or (snapshot.center,)
-                self.loc = centre_behind(points, self.size, (pose.x, pose.y))
+                if isinstance(given, tuple):  # Eq 14's object pose, when perception has it
+                    self.loc = (float(given[0]), float(given[1]))
+                else:
+                    points = snapshot.points or (snapshot.center,)
+                    self.loc = centre_behind(points, self.size, (pose.x, pose.y))
                 self.seen_at = percepts.t
         return Situation(percepts.t, pose, self.tracker, scalars, self.loc, self.size, self.bias)

@@ -165,3 +165,25 @@ def test_a_constraint_with_a_partner_bound_aims_between_them():
         Constraint("dist", ">=", 0.43), APPROACH.context.constraints, "bin", "label"
     )
     assert (lone.relation, lone.target) == (">=", 0.43)
+
+
+def test_the_observer_takes_eq_14s_loc_when_perception_gives_it():
+    from types import SimpleNamespace
+
+    from kb.ontology import Snapshot
+    from planner.situation import Observer
+
+    snap = Snapshot(
+        1.0, (88, 89, 90, 91, 92), (2.0, 0.0), 0.1, ((2.0, -0.1), (1.95, 0.0), (2.0, 0.1)), 3
+    )
+    observer = Observer(3)
+    plain = SimpleNamespace(
+        t=1.0, pose=ORIGIN, of=lambda k: {"angle": 90.0, "dist": 1.95} if k == 3 else {}
+    )
+    assert observer.observe(plain, (snap,)).loc[0] > 1.98  # the stand-in: behind the readings
+    eq14 = SimpleNamespace(
+        t=1.1,
+        pose=ORIGIN,
+        of=lambda k: {"angle": 90.0, "dist": 1.95, "loc": (2.1, 0.02)} if k == 3 else {},
+    )
+    assert observer.observe(eq14, (snap,)).loc == (2.1, 0.02)
