@@ -41,7 +41,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 from kb.errors import KnowledgeBaseError
 from kb.ontology import OPERATORS, Behaviour, EndReason, PlanStatus
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """The version of this schema; a knowledge base written with another one is refused, never migrated."""
 
 # INTEGER PRIMARY KEY is SQLite's rowid (free); elsewhere a 64-bit key for the long tables.
