@@ -19,6 +19,7 @@ _EXPORTS = {
     ),
     "grounding.localization": ("Localizer", "LocalizerConfig"),
     "grounding.snapshots": ("SnapshotConfig", "find_snapshots", "min_enclosing_circle"),
+    "grounding.motion": ("MotionConfig", "RecentScans"),
     "grounding.trackers": ("Trackers", "TrackerConfig", "TrackerUpdate"),
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),

@@ -2,7 +2,8 @@
 
 Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
 localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
-readings and their snapshots (``grounding.snapshots``); associate them with trackers
+readings (against the map, and against the last few scans: ``grounding.motion``) and their
+snapshots (``grounding.snapshots``); associate them with trackers
 (``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
 the map, dynamic readings not as obstacles (``grounding.occupancy``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
@@ -16,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from grounding.localization import Localizer, LocalizerConfig
+from grounding.motion import MotionConfig, RecentScans
 from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
@@ -40,6 +42,8 @@ class PerceptionConfig:
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     snapshots: SnapshotConfig = field(default_factory=SnapshotConfig)
     trackers: TrackerConfig = field(default_factory=TrackerConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
 
@@ -93,6 +97,7 @@ class Perception:
         )
         self.localizer = Localizer(self.initial_pose, self.config.localizer)
         self.trackers = Trackers(self.config.trackers)
+        self.recent = RecentScans(self.config.motion)
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
         self._bearings = self.config.scan.bearings()
         self.timings: dict[str, float] = dict.fromkeys(STAGES, 0.0)
@@ -125,7 +130,14 @@ class Perception:
         )
         t2 = clock()
         snapshots, dynamic = find_snapshots(
-            frame.t, pose, ranges, bearings, range_max, self.grid, self._snapshot_config
+            frame.t,
+            pose,
+            ranges,
+            bearings,
+            range_max,
+            self.grid,
+            self._snapshot_config,
+            self.recent,
         )
         t3 = clock()
         tracked = self.trackers.update(frame.t, snapshots)
@@ -141,6 +153,7 @@ class Perception:
             )
         t5 = clock()
         self.grid.update(pose, ranges, bearings, range_max, ~dynamic)
+        self.recent.push(pose, ranges, range_max)
         t6 = clock()
         if self.frames:
             self._time(t0, t1, t2, t3, t4, t5, t6)

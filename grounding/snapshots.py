@@ -19,6 +19,7 @@ from typing import Protocol
 import numba
 import numpy as np
 
+from grounding.motion import RecentScans
 from kb.ontology import Snapshot
 from sim.sensors import Pose
 
@@ -369,13 +370,18 @@ def find_snapshots(
     range_max: float,
     grid: StaticMap,
     config: SnapshotConfig = SnapshotConfig(),  # noqa: B008
+    recent: RecentScans | None = None,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
 
+    A reading is dynamic when it violates the static map (``dynamic_readings``) or, given the
+    ``recent`` scans, when it lies in space one of them saw clear (``grounding.motion``).
     Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     """
     points = endpoints(pose, ranges, bearings)
     dynamic = dynamic_readings(points, ranges, range_max, grid, config)
+    if recent is not None:
+        dynamic |= recent.moving(points, ranges, bearings, range_max, grid, skip=dynamic)
     if not dynamic.any():
         return (), dynamic
     increment = float(bearings[1] - bearings[0]) if bearings.size > 1 else math.pi / 180

@@ -6,6 +6,9 @@ a realistic mass and floor friction. The floor is not in the (top-down) physics;
 a pivot joint and a gear joint from the static body to each object (pymunk's tank example), whose
 force limits are the Coulomb friction ``mu m g`` and its torque. An object is pushable when that
 friction is below what the robot's wheels can deliver (``sim.robot.DRIVE_FORCE``).
+
+Walkers (``WALKER_KINDS``: a person) are kinematic bodies: they follow their path whatever they
+meet, as the robot's own control body does, and push what stands in their way.
 """
 
 from __future__ import annotations
@@ -234,4 +237,18 @@ _KINDS = (
 )
 
 CATALOGUE: dict[str, ObjectKind] = {kind.name: kind for kind in _KINDS}
-"""Every object kind by name."""
+"""Every object kind the experimenter places, by name."""
+
+PERSON = ObjectKind(
+    "person",
+    "a person, seen at laser height (about 30 cm) as one round outline of their legs, 0.3 m",
+    70.0,
+    0.8,
+    circles=((0.0, 0.0, 0.15),),
+)
+WALKER_KINDS: dict[str, ObjectKind] = {PERSON.name: PERSON}
+"""The kinds that walk along waypoints (scenario ``[[walkers]]``), by name; any catalogue kind
+may walk too (a box someone carries)."""
+
+KINDS: dict[str, ObjectKind] = {**CATALOGUE, **WALKER_KINDS}
+"""Every kind a scenario can hold, placed or walking, by name."""

@@ -34,6 +34,18 @@ A scenario is a TOML file (``sim/scenarios/<name>.toml`` for the built-in ones):
     action = "place"
     object = "bin"              # x, y, theta: where to; a place defaults to the declared pose
 
+    [[walkers]]                 # people (or carried things) walking a route, kinematic bodies
+    name = "alice"              # optional: defaults to the kind, as for objects
+    kind = "person"             # optional: sim.objects.KINDS ("person" by default)
+    waypoints = [[1.5, 1.0], [4.5, 1.0], [4.5, 3.0]]   # m; the walker starts at the first
+    speed = 0.8                 # m/s along the route
+    loop = true                 # back to the first waypoint and round again (false: walk it back)
+    start = 0.0                 # s: stands at the first waypoint until then (optional)
+
+A walker is in the room from t = 0 and never stops, except that it waits while the robot stands
+within reach of where it would step next (people let a robot pass). Its route must keep clear of
+the walls and furniture over its whole sweep (a route through a wall is an error naming the leg).
+
 Every rule broken is a ``ScenarioError`` naming the file, the key and the rule, e.g.
 ``push.toml: objects[0].kind: unknown kind 'bn'; known kinds: box-long, ...``.
 """
@@ -53,9 +65,10 @@ import numpy as np
 import pymunk
 
 from sim.errors import ScenarioError
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, KINDS, PERSON
 from sim.robot import ROBOT_RADIUS
 from sim.sensors import Pose
+from sim.walkers import WalkPath
 
 WALL_THICKNESS = 0.3
 """How thick the walls are, m: far more than the robot moves in a substep, so nothing tunnels."""
@@ -117,6 +130,34 @@ class Event:
     pose: Pose | None = None
 
 
+MAX_WALK_SPEED = 3.0
+"""The fastest a walker may walk, m/s (a brisk run)."""
+
+
+@dataclass(frozen=True)
+class WalkerSpec:
+    """A walker of the scenario: it walks ``path`` at ``speed`` from time ``start`` on.
+
+    Args:
+        name: the scenario's name for it (truth names it so).
+        kind: a kind of ``sim.objects.KINDS`` (``person``, or any catalogue kind carried).
+        path: its route through the waypoints.
+        speed: m/s.
+        start: s; until then it stands at the first waypoint.
+    """
+
+    name: str
+    kind: str
+    path: WalkPath
+    speed: float
+    start: float = 0.0
+
+    @property
+    def pose(self) -> Pose:
+        """Where it stands at t = 0: the first waypoint, facing along the first leg."""
+        return Pose(*self.path.at(0.0))
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario (build one with ``load_scenario`` or ``scenario_from_dict``)."""
@@ -130,6 +171,7 @@ class Scenario:
     objects: tuple[ObjectSpec, ...] = ()
     events: tuple[Event, ...] = ()
     description: str = ""
+    walkers: tuple[WalkerSpec, ...] = ()
     _by_name: dict[str, ObjectSpec] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -201,7 +243,7 @@ class _Layout:
 
     def shapes_at(self, kind: str, pose: Pose) -> tuple[pymunk.Body, tuple[pymunk.Shape, ...]]:
         """A kinematic body of ``kind`` at ``pose`` in the space (not yet labelled)."""
-        body, shapes = CATALOGUE[kind].build(pose, pymunk.Body.KINEMATIC)
+        body, shapes = KINDS[kind].build(pose, pymunk.Body.KINEMATIC)
         self.space.add(body, *shapes)
         return body, shapes
 
@@ -224,6 +266,18 @@ class _Layout:
                 if overlaps_deeply(info.contact_point_set.points, tolerance):
                     found.append(label)
         return found
+
+    def swept(self, a: Point, b: Point, radius: float) -> str | None:
+        """The label of a labelled shape that a disc of ``radius`` swept from ``a`` to ``b``
+        touches, or None."""
+        for info in self.space.segment_query(a, b, max(radius, 0.0), pymunk.ShapeFilter()):
+            label = self.labels.get(info.shape)
+            if label is not None:
+                return label
+        body, shapes = self.robot_at(Pose(a[0], a[1], 0.0), max(radius, 1e-3))
+        hits = self.overlaps(shapes, OVERLAP_TOLERANCE)  # a leg that starts inside a shape
+        self.discard(body, shapes)
+        return hits[0] if hits else None
 
     def label(self, shapes: tuple[pymunk.Shape, ...], label: str) -> None:
         for shape in shapes:
@@ -304,12 +358,13 @@ class _Reader:
         )
 
 
-_TOP = ("description", "room", "robot", "furniture", "objects", "events")
+_TOP = ("description", "room", "robot", "furniture", "objects", "events", "walkers")
 _ROOM = ("width", "height")
 _ROBOT = ("x", "y", "theta")
 _FURNITURE = ("name", "x", "y", "width", "depth", "theta")
 _OBJECT = ("name", "kind", "x", "y", "theta", "present")
 _EVENT = ("t", "action", "object", "x", "y", "theta")
+_WALKER = ("name", "kind", "waypoints", "speed", "loop", "start")
 
 
 def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = None) -> Scenario:
@@ -357,6 +412,7 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         layout.add_furniture(piece, f"{where} ({piece.name!r})")
         furniture.append(piece)
 
+    walker_items = r.array(data, "walkers")
     objects: list[ObjectSpec] = []
     names: set[str] = set()
     for i, item in enumerate(r.array(data, "objects")):
@@ -382,6 +438,10 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         names.add(obj_name)
         objects.append(ObjectSpec(obj_name, kind, r.pose(item, where), present))
 
+    walkers = [
+        _read_walker(r, layout, item, i, names, width, height) for i, item in enumerate(walker_items)
+    ]
+
     events: list[Event] = []
     for i, item in enumerate(r.array(data, "events")):
         where = f"events[{i}]"
@@ -395,7 +455,7 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
                 f"{where}.action", f"must be one of {', '.join(ACTIONS)}, actual value: {action!r}"
             )
         target = r.string(item, "object", where)
-        if target not in names:
+        if target not in {o.name for o in objects}:
             known = ", ".join(o.name for o in objects) or "none"
             raise r.error(f"{where}.object", f"no object is called {target!r}; objects: {known}")
         pose: Pose | None = None
@@ -410,7 +470,7 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
     # The timeline in time order; simultaneous events keep the file's order.
     order = sorted(range(len(events)), key=lambda k: events[k].t)
 
-    _check_timeline(r, layout, robot, objects, events, order, width, height)
+    _check_timeline(r, layout, robot, objects, walkers, events, order, width, height)
     stem = Path(source).stem if name is None else name
     return Scenario(
         stem,
@@ -422,7 +482,88 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         tuple(objects),
         tuple(events[k] for k in order),
         description,
+        tuple(walkers),
     )
+
+
+def _read_walker(
+    r: _Reader,
+    layout: _Layout,
+    item: Any,
+    i: int,
+    names: set[str],
+    width: float,
+    height: float,
+) -> WalkerSpec:
+    """One ``[[walkers]]`` table, validated: its kind, route, speed, and a sweep clear of the
+    walls and furniture (``layout`` holds only those yet)."""
+    where = f"walkers[{i}]"
+    item = r.table(item, where, _WALKER)
+    kind = r.string(item, "kind", where, PERSON.name)
+    if kind not in KINDS:
+        raise r.error(
+            f"{where}.kind", f"unknown kind {kind!r}; known kinds: {', '.join(sorted(KINDS))}"
+        )
+    default_name = kind
+    n = 2
+    while default_name in names:
+        default_name = f"{kind}-{n}"
+        n += 1
+    walker_name = r.string(item, "name", where, default_name)
+    if walker_name in names:
+        raise r.error(f"{where}.name", f"duplicate object name {walker_name!r}")
+    names.add(walker_name)
+    speed = r.positive(item, "speed", where)
+    if speed > MAX_WALK_SPEED:
+        raise r.error(
+            f"{where}.speed", f"must be at most {MAX_WALK_SPEED:g} m/s, actual value: {speed!r}"
+        )
+    start = r.number(item, "start", where, 0.0)
+    if start < 0:
+        raise r.error(f"{where}.start", f"must be >= 0, actual value: {start!r}")
+    loop = item.get("loop", True)
+    if not isinstance(loop, bool):
+        raise r.error(f"{where}.loop", f"must be true or false, actual value: {loop!r}")
+    if "waypoints" not in item:
+        raise r.error(f"{where}.waypoints", "is required (an array of at least two [x, y])")
+    raw = item["waypoints"]
+    if not isinstance(raw, list) or len(raw) < 2:
+        raise r.error(
+            f"{where}.waypoints", f"must be an array of at least two [x, y], actual value: {raw!r}"
+        )
+    points: list[Point] = []
+    for k, p in enumerate(raw):
+        key = f"{where}.waypoints[{k}]"
+        if (
+            not isinstance(p, list)
+            or len(p) != 2
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in p)
+            or not all(math.isfinite(v) for v in p)
+        ):
+            raise r.error(key, f"must be [x, y], two finite numbers, actual value: {p!r}")
+        x, y = float(p[0]), float(p[1])
+        if not (0 < x < width and 0 < y < height):
+            raise r.error(key, f"({x:g}, {y:g}) must be inside the {width:g} x {height:g} m room")
+        if points and points[-1] == (x, y):
+            raise r.error(key, f"repeats the waypoint before it, ({x:g}, {y:g})")
+        points.append((x, y))
+    if loop and points[0] == points[-1]:
+        points.pop()  # a closed route written out in full
+        if len(points) < 2:
+            raise r.error(f"{where}.waypoints", "a looped route needs two different waypoints")
+    path = WalkPath(points, loop)
+    radius = KINDS[kind].radius
+    label = f"{where} ({walker_name!r}, {kind}, radius {radius:g} m)"
+    for k, (a, b) in enumerate(path.legs()):
+        hit = layout.swept(a, b, radius - OVERLAP_TOLERANCE)
+        if hit is not None:
+            leg = f"waypoints[{k}] -> waypoints[{(k + 1) % len(points)}]"
+            raise r.error(
+                f"{where}.waypoints",
+                f"the route of {label} runs through {hit}: the leg {leg}, from "
+                f"({a[0]:g}, {a[1]:g}) to ({b[0]:g}, {b[1]:g})",
+            )
+    return WalkerSpec(walker_name, kind, path, speed, start)
 
 
 def _check_robot(r: _Reader, layout: _Layout, robot: Pose, width: float, height: float) -> None:
@@ -448,13 +589,14 @@ def _check_timeline(
     layout: _Layout,
     robot: Pose,
     objects: list[ObjectSpec],
+    walkers: list[WalkerSpec],
     events: list[Event],
     order: list[int],
     width: float,
     height: float,
 ) -> None:
     """Play the experimenter's timeline on the declared poses: nothing may overlap, ever, and
-    the robot must start clear of everything."""
+    the robot must start clear of everything (walkers too, where they stand at t = 0)."""
     here: dict[str, tuple[pymunk.Body, tuple[pymunk.Shape, ...]]] = {}
 
     def put(name: str, kind: str, pose: Pose, where: str, key: str, when: float) -> None:
@@ -479,7 +621,11 @@ def _check_timeline(
     for i, o in enumerate(objects):
         if o.present:
             put(o.name, o.kind, o.pose, labels[o.name], f"objects[{i}]", 0.0)
+    for i, w in enumerate(walkers):
+        put(w.name, w.kind, w.pose, f"walkers[{i}] ({w.name!r})", f"walkers[{i}]", 0.0)
     _check_robot(r, layout, robot, width, height)
+    for w in walkers:  # they walk on: the experimenter's spots are theirs to wait for
+        layout.discard(*here.pop(w.name))
     for k in order:
         event = events[k]
         key = f"events[{k}]"

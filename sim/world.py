@@ -12,10 +12,16 @@ at rest fall asleep in pymunk (a contact wakes them), so a still object costs ne
 
 The experimenter's place and move events wait while the spot is taken (by the robot, or by an
 object pushed there), and the events after them wait too.
+
+Walkers (the scenario's ``[[walkers]]``) are kinematic bodies: each tick the world sets a walker's
+velocity so that it ends the tick ``speed * TICK`` further along its route (a kinematic body
+pushes whatever is in its way, as the robot's control body does), unless the robot stands within
+reach of where it would step, when it waits.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,13 +30,14 @@ import numpy as np
 import pymunk
 
 from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
-from sim.objects import CATALOGUE, ObjectKind
+from sim.objects import KINDS, ObjectKind
 from sim.odometry import OdometryNoise, WheelOdometry, wrap_angle
-from sim.robot import Robot
+from sim.robot import ROBOT_RADIUS, Robot
 from sim.scenario import (
     OVERLAP_TOLERANCE,
     Event,
     Scenario,
+    WalkerSpec,
     load_scenario,
     overlaps_deeply,
     wall_polygons,
@@ -48,6 +55,9 @@ IDLE_SPEED = 0.005
 COLLISION_SLOP = 0.001
 """How far shapes may overlap before pymunk pushes them apart, m (its default, 0.1, is for pixels)."""
 WALL_FRICTION = 0.5
+WALKER_CLEARANCE = 0.1
+"""A walker waits while the robot is closer than this (m, between outlines) to where it would
+step next, and the step would bring it nearer."""
 
 
 @dataclass(frozen=True)
@@ -182,6 +192,45 @@ class _Thing:
         return Pose(float(position[0]), float(position[1]), float(self.body.angle))
 
 
+class _Walker(_Thing):
+    """A walker: a kinematic body of its kind that walks its route (no floor joints)."""
+
+    def __init__(self, spec: WalkerSpec) -> None:
+        self.name = spec.name
+        self.kind = KINDS[spec.kind]
+        self.spec = spec
+        self.body, self.shapes = self.kind.build(spec.pose, pymunk.Body.KINEMATIC)
+        self.joints = ()
+        self.present = False
+        self.last_pose = spec.pose
+        self.walked = 0.0
+        """How far along its route it has walked, m."""
+        segments = []
+        for poly in self.kind.polygons:
+            for j, (x1, y1) in enumerate(poly):
+                x2, y2 = poly[(j + 1) % len(poly)]
+                segments.append((x1, y1, x2, y2))
+        self.seg_local = np.array(segments, dtype=np.float64).reshape(-1, 4)
+        self.circ_local = np.array(self.kind.circles, dtype=np.float64).reshape(-1, 3)
+
+    def before_tick(self, t: float, robot: Pose) -> None:
+        """Set the velocity that brings it to its next spot at the end of the tick that ends at
+        ``t``, or to rest while the robot (at ``robot``) is in its way."""
+        body = self.body
+        spec = self.spec
+        x, y = body.position
+        step = spec.speed * TICK if t > spec.start + 1e-9 else 0.0
+        nx, ny, heading = spec.path.at(self.walked + step)
+        reach = self.kind.radius + ROBOT_RADIUS + WALKER_CLEARANCE
+        ahead = math.hypot(nx - robot.x, ny - robot.y)
+        if step and ahead < reach and ahead < math.hypot(x - robot.x, y - robot.y):
+            step = 0.0
+            nx, ny, heading = spec.path.at(self.walked)
+        self.walked += step
+        body.velocity = ((nx - x) / TICK, (ny - y) / TICK)
+        body.angular_velocity = wrap_angle(heading - body.angle) / TICK if step else 0.0
+
+
 class World:
     """The simulator, a ``Body``: ``reset`` it, then ``step`` it one tick at a time.
 
@@ -246,12 +295,16 @@ class World:
 
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
-        self._things = {
-            o.name: _Thing(o.name, CATALOGUE[o.kind], o.pose, static) for o in sc.objects
+        self._things: dict[str, _Thing] = {
+            o.name: _Thing(o.name, KINDS[o.kind], o.pose, static) for o in sc.objects
         }
         for o in sc.objects:
             if o.present:
                 self._place(self._things[o.name], o.pose)
+        self._walkers = [_Walker(w) for w in sc.walkers]
+        for walker in self._walkers:
+            self._things[walker.name] = walker
+            self._place(walker, walker.spec.pose)
         self._pending = list(sc.events)
         self._fire_events(0.0)
         self._refresh_layout()
@@ -275,6 +328,10 @@ class World:
         robot = self.robot
         robot.command(command)
         robot.before_tick(TICK)
+        if self._walkers:
+            here = robot.pose
+            for walker in self._walkers:
+                walker.before_tick(t, here)
         step = self.space.step
         for _ in range(SUBSTEPS):
             step(DT)

@@ -1,0 +1,212 @@
+"""Moving readings: endpoints in space that one of the last few scans saw clear along its beams.
+
+The map's ever-clear mark finds an object that moves into space the map has seen clear with high
+confidence. Space it has not seen so yet (a robot driving into new ground, a person walking where
+the robot has not looked) needs another witness: the last few scans themselves. A reading is
+*moving* when, seen from where an earlier scan (one of the last ``scans``) was taken, its endpoint
+lies inside that scan's field of view and at least ``margin + range_margin * r`` in front of the
+shortest of that scan's readings around its bearing (the two beams that bracket the bearing and
+``neighbours`` more on each side): the earlier beams passed through the spot, so something is
+there now that was not then. A static wall is never in front of an earlier reading of itself,
+and the neighbours keep an edge that an earlier beam grazed past from counting.
+
+A no-return says nothing here unless ``no_return_range`` is set: then an earlier no-return saw
+the space clear up to that range (as a costmap's ``raytrace_range`` with ``inf_is_valid``).
+Readings with an occupied map cell within ``margin_cells`` cells are never moving (an object
+standing against a wall is left to the map's test).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from sim.sensors import Pose
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """How moving readings are found.
+
+    Args:
+        scans: how many earlier scans are kept and asked (0 turns the test off).
+        margin: m; an endpoint must lie this far in front of the earlier readings, plus
+            ``range_margin`` per metre of its range from the earlier pose.
+        range_margin: see ``margin``.
+        neighbours: beams on each side of the bracketing pair whose readings count too.
+        no_return_range: m; an earlier no-return saw the space clear up to this (0: it says
+            nothing).
+        margin_cells: an endpoint with an occupied map cell within this many cells is static.
+    """
+
+    scans: int = 10
+    margin: float = 0.15
+    range_margin: float = 0.02
+    neighbours: int = 1
+    no_return_range: float = 0.0
+    margin_cells: int = 1
+
+    def __post_init__(self) -> None:
+        if self.scans < 0:
+            raise ValueError(f"scans must be >= 0, actual value: {self.scans}")
+        if not (self.margin >= 0 and self.range_margin >= 0 and self.no_return_range >= 0):
+            raise ValueError(
+                "margin, range_margin and no_return_range must be >= 0, actual values: "
+                f"{self.margin}, {self.range_margin}, {self.no_return_range}"
+            )
+        if self.neighbours < 0 or self.margin_cells < 0:
+            raise ValueError(
+                "neighbours and margin_cells must be >= 0, actual values: "
+                f"{self.neighbours}, {self.margin_cells}"
+            )
+
+
+@numba.njit(cache=True)
+def _moving(
+    points,
+    ranges,
+    range_max,
+    skip,
+    past_poses,
+    past_ranges,
+    count,
+    angle_min,
+    increment,
+    margin,
+    range_margin,
+    neighbours,
+    no_return_range,
+    log_odds,
+    threshold,
+    xmin,
+    ymin,
+    res,
+    margin_cells,
+):
+    n = ranges.shape[0]
+    m = past_ranges.shape[1]
+    nx, ny = log_odds.shape
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        if skip[b] or not (0.0 < ranges[b] < range_max):
+            continue
+        i = int(math.floor((points[b, 0] - xmin) / res))
+        j = int(math.floor((points[b, 1] - ymin) / res))
+        blocked = False
+        for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
+            for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
+                if log_odds[ii, jj] > threshold:
+                    blocked = True
+        if blocked:
+            continue
+        for k in range(count):
+            px = past_poses[k, 0]
+            py = past_poses[k, 1]
+            dx = points[b, 0] - px
+            dy = points[b, 1] - py
+            r = math.hypot(dx, dy)
+            if r <= 0.0:
+                continue
+            bearing = math.atan2(dy, dx) - past_poses[k, 2]
+            bearing = (bearing + math.pi) % (2.0 * math.pi) - math.pi
+            f = (bearing - angle_min) / increment
+            if f < 0.0 or f > m - 1:
+                continue
+            lo = int(math.floor(f)) - neighbours
+            hi = int(math.floor(f)) + 1 + neighbours
+            shortest = 1e300
+            for q in range(max(lo, 0), min(hi, m - 1) + 1):
+                seen = past_ranges[k, q]
+                if not (0.0 < seen < range_max):
+                    seen = no_return_range  # a no-return: clear up to this, or nothing
+                if seen < shortest:
+                    shortest = seen
+            if r < shortest - margin - range_margin * r:
+                out[b] = True
+                break
+    return out
+
+
+class RecentScans:
+    """The last few scans, in the map frame, to find readings that moved into space they saw clear.
+
+    Args:
+        config: how many scans are kept and how far in front an endpoint must lie.
+
+    ``moving`` asks the kept scans about a new one; ``push`` keeps the new one (after the map has
+    taken it), dropping the oldest.
+    """
+
+    def __init__(self, config: MotionConfig | None = None) -> None:
+        self.config = config if config is not None else MotionConfig()
+        self._poses = np.zeros((self.config.scans, 3))
+        self._ranges: np.ndarray | None = None
+        self._range_max = math.inf
+        self._count = 0
+        self._next = 0
+
+    def moving(
+        self,
+        points: np.ndarray,
+        ranges: np.ndarray,
+        bearings: np.ndarray,
+        range_max: float,
+        grid: object,
+        skip: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Which readings lie in space one of the kept scans saw clear: bool[n].
+
+        Args:
+            points: the readings' endpoints in the map frame, (n, 2), m.
+            ranges: float64[n], m (no-returns read ``range_max`` or more).
+            bearings: float64[n], rad about the heading, evenly spaced (as the kept scans').
+            range_max: the scan's no-return reading, m.
+            grid: the map (a ``grounding.occupancy.OccupancyGrid``): endpoints near an occupied
+                cell are not moving.
+            skip: readings already known dynamic, not asked again.
+        """
+        n = ranges.shape[0]
+        if self._count == 0 or self._ranges is None or self._ranges.shape[1] != n or n < 2:
+            return np.zeros(n, dtype=np.bool_)
+        c = self.config
+        xmin, ymin = grid.origin  # type: ignore[attr-defined]
+        return _moving(
+            np.ascontiguousarray(points, dtype=np.float64),
+            np.ascontiguousarray(ranges, dtype=np.float64),
+            float(min(range_max, self._range_max)),
+            np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+            self._poses,
+            self._ranges,
+            self._count,
+            float(bearings[0]),
+            float(bearings[1] - bearings[0]),
+            float(c.margin),
+            float(c.range_margin),
+            int(c.neighbours),
+            float(c.no_return_range),
+            grid.log_odds,  # type: ignore[attr-defined]
+            float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+            float(xmin),
+            float(ymin),
+            float(grid.resolution),  # type: ignore[attr-defined]
+            int(c.margin_cells),
+        )
+
+    def push(self, pose: Pose, ranges: np.ndarray, range_max: float) -> None:
+        """Keep one scan taken at ``pose`` (the oldest kept one is dropped)."""
+        size = self.config.scans
+        if size == 0:
+            return
+        ranges = np.asarray(ranges, dtype=np.float64)
+        if self._ranges is None or self._ranges.shape[1] != ranges.shape[0]:
+            self._ranges = np.zeros((size, ranges.shape[0]))
+            self._count = self._next = 0
+        k = self._next
+        self._poses[k] = (float(pose[0]), float(pose[1]), float(pose[2]))
+        self._ranges[k] = ranges
+        self._range_max = float(range_max)
+        self._next = (k + 1) % size
+        self._count = min(self._count + 1, size)
