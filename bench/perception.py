@@ -15,9 +15,16 @@ On one core:
   of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings;
   ``loop5_scans_per_s`` is the pipeline's alone, the meter's time per scan is ``loop5_meter_us``.
 
+- the scene suite (``ontogeny.experiments.suite``, key ``suite``): ``--suite-seconds`` babbling
+  runs of every built-in scenario (the default room's four, the 10 x 8 m hall, the corridor, the
+  walking people, the L-shaped room, the pillars) and ``random(1..4)``, each over
+  ``--suite-seeds`` seeds, fanned out over ``--workers`` processes; per scene, each figure as
+  min / median / max over the seeds, and whether issue 12's targets hold on the worst seed.
+
     python bench/perception.py            # figures as text
     python bench/perception.py --json     # one JSON object
     python bench/perception.py --figures out/   # also the loop5 map as a PNG
+    python bench/perception.py --only-suite --suite-seconds 120   # the suite alone, shorter
 """
 
 from __future__ import annotations
@@ -168,6 +175,59 @@ def _loop5_figure(perception: Perception, path, out: Path) -> None:
     plt.close(fig)
 
 
+def suite(seconds: float, seeds: int, workers: int | None, scenes: list[str] | None):
+    """The scene suite, with progress on stderr (stdout stays one JSON object)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ontogeny.experiments.suite import SUITE_SCENES, run_suite
+
+    names = scenes or list(SUITE_SCENES)
+    with Progress(
+        TextColumn("suite"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.description}"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+    ) as progress:
+        task = progress.add_task("", total=len(names) * seeds)
+
+        def done(k: int, total: int, result: dict) -> None:
+            progress.update(
+                task, completed=k, description=f"{result['scene']} seed {result['seed']}"
+            )
+
+        return run_suite(names, list(range(seeds)), seconds, workers, done)
+
+
+def _print_suite(result: dict) -> None:
+    shown = (
+        ("detection_recall", "recall", "{:.4f}"),
+        ("spurious_trackers_per_10k_scans", "spur/10k", "{:.2f}"),
+        ("duplicate_trackers", "dup", "{:.0f}"),
+        ("id_switches", "idsw", "{:.0f}"),
+        ("reid_after_occlusion_share", "reid-occl", "{:.2f}"),
+        ("people_recall", "ppl-rec", "{:.3f}"),
+        ("people_precision", "ppl-prec", "{:.3f}"),
+        ("bearing_err_median_deg", "bear-med", "{:.2f}"),
+        ("loc_err_max_m", "loc-max", "{:.3f}"),
+    )
+    print(f"\nsuite: {result['seconds']:g} s per run, seeds {result['seeds']}; min / median / max")
+    print(f"{'scene':<12}" + "".join(f"  {label:>22}" for _, label, _ in shown))
+    for scene, entry in result["scenes"].items():
+        cells = []
+        for key, _, fmt in shown:
+            f = entry["figures"][key]
+            cells.append(
+                "-"
+                if f["median"] is None
+                else "/".join(fmt.format(f[q]) for q in ("min", "median", "max"))
+            )
+        print(f"{scene:<12}" + "".join(f"  {c:>22}" for c in cells))
+    print("targets met on every scene's worst seed:", result["targets_met"])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -175,20 +235,38 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=600.0, help="accuracy runs, s")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--figures", type=Path, default=None, help="write PNGs here")
+    parser.add_argument("--suite-seconds", type=float, default=300.0, help="suite runs, s")
+    parser.add_argument("--suite-seeds", type=int, default=3, help="seeds per suite scene")
+    parser.add_argument("--workers", type=int, default=None, help="suite processes")
+    parser.add_argument("--scenes", nargs="*", default=None, help="suite scenes (default all)")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--no-suite", action="store_true", help="skip the scene suite")
+    group.add_argument("--only-suite", action="store_true", help="only the scene suite")
     args = parser.parse_args(argv)
-    _pin()
     out: dict[str, object] = {}
-    out.update(pipeline_speed(args.ticks, args.seed))
-    out.update(closed_loop(args.ticks, args.seed))
-    out.update(accuracy(args.seconds, args.seed))
-    out.update(loop5(args.figures))
+    suite_result = None
+    if not args.no_suite:
+        # before pinning: the suite's processes use every core this process may
+        suite_result = suite(args.suite_seconds, args.suite_seeds, args.workers, args.scenes)
+    _pin()
+    if not args.only_suite:
+        out.update(pipeline_speed(args.ticks, args.seed))
+        out.update(closed_loop(args.ticks, args.seed))
+        out.update(accuracy(args.seconds, args.seed))
+        out.update(loop5(args.figures))
+    if suite_result is not None:
+        out["suite"] = suite_result
     if args.json:
         print(json.dumps(out))
     else:
         width = max(map(len, out))
         for key, value in out.items():
+            if key == "suite":
+                continue
             text = f"{value:.4g}" if isinstance(value, float) else str(value)
             print(f"{key:<{width}}  {text}")
+        if suite_result is not None:
+            _print_suite(suite_result)
     return 0
 
 

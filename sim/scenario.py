@@ -42,8 +42,9 @@ A scenario is a TOML file (``sim/scenarios/<name>.toml`` for the built-in ones):
     loop = true                 # back to the first waypoint and round again (false: walk it back)
     start = 0.0                 # s: stands at the first waypoint until then (optional)
 
-A walker is in the room from t = 0 and never stops, except that it waits while the robot stands
-within reach of where it would step next (people let a robot pass). Its route must keep clear of
+A walker is in the room from t = 0 and never stops, except that it waits while the robot or an
+object stands within reach of where it would step next (people let a robot pass, and do not kick
+bins along); walkers pass through one another. Its route must keep clear of
 the walls and furniture over its whole sweep (a route through a wall is an error naming the leg).
 
 Every rule broken is a ``ScenarioError`` naming the file, the key and the rule, e.g.
@@ -75,7 +76,17 @@ WALL_THICKNESS = 0.3
 OVERLAP_TOLERANCE = 1e-3
 """Shapes may touch, or overlap by less than this, m, without counting as overlapping."""
 
-SCENARIO_NAMES: tuple[str, ...] = ("empty-room", "recycle-bin", "clutter", "push")
+SCENARIO_NAMES: tuple[str, ...] = (
+    "empty-room",
+    "recycle-bin",
+    "clutter",
+    "push",
+    "hall",
+    "corridor",
+    "walking",
+    "l-room",
+    "pillars",
+)
 """The built-in scenarios, loadable by name (and ``random(SEED)``)."""
 DEFAULT_SCENARIO = "recycle-bin"
 
@@ -439,7 +450,8 @@ def scenario_from_dict(data: dict[str, Any], source: str, name: str | None = Non
         objects.append(ObjectSpec(obj_name, kind, r.pose(item, where), present))
 
     walkers = [
-        _read_walker(r, layout, item, i, names, width, height) for i, item in enumerate(walker_items)
+        _read_walker(r, layout, item, i, names, width, height)
+        for i, item in enumerate(walker_items)
     ]
 
     events: list[Event] = []

@@ -15,13 +15,12 @@ object pushed there), and the events after them wait too.
 
 Walkers (the scenario's ``[[walkers]]``) are kinematic bodies: each tick the world sets a walker's
 velocity so that it ends the tick ``speed * TICK`` further along its route (a kinematic body
-pushes whatever is in its way, as the robot's control body does), unless the robot stands within
-reach of where it would step, when it waits.
+would push whatever is in its way), unless the robot or an object stands within reach of where it
+would step, when it waits, as people do; walkers pass through one another.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,7 +31,7 @@ import pymunk
 from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
 from sim.objects import KINDS, ObjectKind
 from sim.odometry import OdometryNoise, WheelOdometry, wrap_angle
-from sim.robot import ROBOT_RADIUS, Robot
+from sim.robot import Robot
 from sim.scenario import (
     OVERLAP_TOLERANCE,
     Event,
@@ -56,8 +55,8 @@ COLLISION_SLOP = 0.001
 """How far shapes may overlap before pymunk pushes them apart, m (its default, 0.1, is for pixels)."""
 WALL_FRICTION = 0.5
 WALKER_CLEARANCE = 0.1
-"""A walker waits while the robot is closer than this (m, between outlines) to where it would
-step next, and the step would bring it nearer."""
+"""A walker waits while the robot or an object is closer than this (m, from the walker's
+bounding circle) to where it would step next, and the step would bring it nearer."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +69,7 @@ class ObjectTruth:
         pose: its centroid and orientation, world frame (where it was last, when absent).
         present: whether it is in the room now.
         radius: its bounding radius about the centroid, m.
+        walking: whether it is one of the scenario's walkers.
     """
 
     name: str
@@ -77,6 +77,7 @@ class ObjectTruth:
     pose: Pose
     present: bool
     radius: float
+    walking: bool = False
 
 
 @dataclass(frozen=True)
@@ -213,19 +214,25 @@ class _Walker(_Thing):
         self.seg_local = np.array(segments, dtype=np.float64).reshape(-1, 4)
         self.circ_local = np.array(self.kind.circles, dtype=np.float64).reshape(-1, 3)
 
-    def before_tick(self, t: float, robot: Pose) -> None:
+    def before_tick(self, t: float, space: pymunk.Space, walkers: frozenset[pymunk.Body]) -> None:
         """Set the velocity that brings it to its next spot at the end of the tick that ends at
-        ``t``, or to rest while the robot (at ``robot``) is in its way."""
+        ``t``, or to rest while the robot or an object stands within ``WALKER_CLEARANCE`` of that
+        spot and the step would bring it nearer (walkers pass through one another)."""
         body = self.body
         spec = self.spec
         x, y = body.position
         step = spec.speed * TICK if t > spec.start + 1e-9 else 0.0
         nx, ny, heading = spec.path.at(self.walked + step)
-        reach = self.kind.radius + ROBOT_RADIUS + WALKER_CLEARANCE
-        ahead = math.hypot(nx - robot.x, ny - robot.y)
-        if step and ahead < reach and ahead < math.hypot(x - robot.x, y - robot.y):
-            step = 0.0
-            nx, ny, heading = spec.path.at(self.walked)
+        if step:
+            reach = self.kind.radius + WALKER_CLEARANCE
+            for info in space.point_query((nx, ny), reach, pymunk.ShapeFilter()):
+                other = info.shape.body
+                if other is body or other in walkers or other.body_type == pymunk.Body.STATIC:
+                    continue
+                if info.distance < info.shape.point_query((x, y)).distance:
+                    step = 0.0  # the robot or an object in the way: wait
+                    nx, ny, heading = spec.path.at(self.walked)
+                    break
         self.walked += step
         body.velocity = ((nx - x) / TICK, (ny - y) / TICK)
         body.angular_velocity = wrap_angle(heading - body.angle) / TICK if step else 0.0
@@ -329,9 +336,9 @@ class World:
         robot.command(command)
         robot.before_tick(TICK)
         if self._walkers:
-            here = robot.pose
+            bodies = frozenset(w.body for w in self._walkers)
             for walker in self._walkers:
-                walker.before_tick(t, here)
+                walker.before_tick(t, self.space, bodies)
         step = self.space.step
         for _ in range(SUBSTEPS):
             step(DT)
@@ -354,7 +361,9 @@ class World:
         must never read it."""
         pose = self.robot.pose
         objects = {
-            name: ObjectTruth(name, th.kind.name, th.pose(), th.present, th.kind.radius)
+            name: ObjectTruth(
+                name, th.kind.name, th.pose(), th.present, th.kind.radius, isinstance(th, _Walker)
+            )
             for name, th in self._things.items()
         }
         owners = self._geometry.owner_of(self._hit)

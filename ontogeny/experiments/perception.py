@@ -47,7 +47,16 @@ TELEPORT = 0.3
 """m in one tick: faster than anything the robot pushes; the experimenter moved the object."""
 MOVED = 0.02
 """m, or rad of turn: an object there from the start that has strayed this far from its first
-pose has moved (pushed, or moved by the experimenter); until then it is part of the static world."""
+pose has moved (pushed, walked, or moved by the experimenter); until then it is part of the
+static world, and from then on it counts as an object to detect."""
+MOVED_AWAY = 0.1
+"""m: an object there from the start counts as one to detect once it has strayed this far from
+its first pose (two map cells: its faces then stand in space the map saw clear); a nudge of a
+few centimetres leaves it in the cells the map holds occupied, where no reading can violate the
+static map."""
+MATCH = 0.5
+"""m: a tracked snapshot matches an object when its centre is this near the object's true centre
+(the walking-people figures)."""
 
 
 @dataclass(frozen=True)
@@ -64,13 +73,31 @@ class PerceptionScore:
     spurious_trackers_per_10k_scans: float
     id_switches: int
     angle_within_1deg_share: float
+    """The old name of ``angle_index_within_1_share`` (it never measured degrees)."""
     dist_within_2cm_share: float
     angle_err_median_deg: float
+    """The old name of ``angle_index_err_median``."""
     dist_err_median_m: float
     loc_err_median_m: float
     loc_err_max_m: float
     head_err_median_deg: float
     head_err_max_deg: float
+    angle_index_within_1_share: float = math.nan
+    angle_index_err_median: float = math.nan
+    bearing_err_median_deg: float = math.nan
+    bearing_err_p95_deg: float = math.nan
+    bearing_within_1deg_share: float = math.nan
+    duplicate_trackers: int = 0
+    duplicate_tracker_ticks: int = 0
+    reid_occlusions: int = 0
+    reid_after_occlusion_share: float = math.nan
+    reid_returns: int = 0
+    reid_after_return_share: float = math.nan
+    match_recall: float = math.nan
+    match_precision: float = math.nan
+    people_pairs: int = 0
+    people_recall: float = math.nan
+    people_precision: float = math.nan
 
     def as_dict(self) -> dict[str, float | int | None]:
         """The figures as a JSON-ready dict (NaN, for "nothing to measure", becomes None)."""
@@ -96,9 +123,9 @@ def object_ranges(
 ) -> np.ndarray:
     """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss)."""
     from sim.lidar import cast_rays
-    from sim.objects import CATALOGUE
+    from sim.objects import KINDS
 
-    k = CATALOGUE[kind]
+    k = KINDS[kind]
     frame = Pose(*pose)
     segments = []
     for poly in k.polygons:
@@ -125,6 +152,7 @@ class _ObjectTick:
     tracker: int | None
     x: float
     y: float
+    in_field: bool = True  # its centre within the laser's field of view and range
 
 
 class PerceptionScorer:
@@ -139,6 +167,8 @@ class PerceptionScorer:
         self.ticks = 0
         self._initial: set[str] = set()  # objects there from the start: part of the static world
         self._at_rest: dict[str, tuple[float, float, float]] = {}  # ... and never moved: pose
+        self._first: dict[str, tuple[float, float]] = {}  # ... where they were at the start
+        self._moved_away: set[str] = set()  # ... and those that have moved MOVED_AWAY from it
         self._present: dict[str, bool] = {}
         self._history: dict[str, list[tuple[int, _ObjectTick]]] = defaultdict(list)
         self._tracker_objects: dict[int, Counter[str]] = defaultdict(Counter)
@@ -149,8 +179,15 @@ class PerceptionScorer:
         self.ended: dict[int, Tracker] = {}
         self._angle_err: list[float] = []
         self._dist_err: list[float] = []
+        self._bearing_err: list[float] = []
         self._loc_err: list[float] = []
         self._head_err: list[float] = []
+        self._duplicates: set[int] = set()
+        self._duplicate_ticks = 0
+        self._match_pairs = self._matched = 0
+        self._people_pairs = self._people_matched = 0
+        self._tracked_snaps = self._tracked_matched = 0
+        self._people_snaps = self._people_snaps_matched = 0
         self.true_dist: list[float] = []
         self.dist_signed: list[tuple[float, int, str, int]] = []
         self.object_trackers: dict[str, list[int]] = defaultdict(list)
@@ -158,12 +195,22 @@ class PerceptionScorer:
         self.static_detections: dict[int, Counter[str]] = defaultdict(Counter)
         """Per tracker, its snapshots on objects at rest since the start (by object)."""
 
-    def record(self, percepts: Percepts, truth: Any, bearings: np.ndarray | None = None) -> None:
+    def record(
+        self,
+        percepts: Percepts,
+        truth: Any,
+        bearings: np.ndarray | None = None,
+        range_max: float | None = None,
+    ) -> None:
         """Score one tick: perception's output and the simulator's truth at the same time.
 
         ``bearings`` are the beams' bearings about the heading (rad), from the frame's scan
         (``LaserScan.bearings()``); None means the default laser layout (``sim.sensors``).
+        ``range_max`` (m, default ``sim.sensors.RANGE_MAX``) bounds the field of view that tells
+        an occlusion from an object out of view.
         """
+        from sim.sensors import RANGE_MAX
+
         k = self.ticks
         self.ticks += 1
         robot = truth.robot
@@ -172,19 +219,33 @@ class PerceptionScorer:
         self._head_err.append(abs(math.degrees(wrap_angle(est[2] - robot[2]))))
         for tracker in percepts.ended:
             self.ended[tracker.id] = tracker
+        beam_object = truth.beam_object
+        bearings = _bearings(len(beam_object), bearings)
+        reach = float(RANGE_MAX if range_max is None else range_max)
 
         for name, obj in truth.objects.items():
             rest = self._at_rest.get(name)
             if k == 0 and obj.present:
                 self._at_rest[name] = (obj.pose[0], obj.pose[1], obj.pose[2])
-            elif rest is not None and (
-                not obj.present
-                or math.hypot(obj.pose[0] - rest[0], obj.pose[1] - rest[1]) > MOVED
-                or abs(wrap_angle(obj.pose[2] - rest[2])) > MOVED
+                self._first[name] = (obj.pose[0], obj.pose[1])
+            first = self._first.get(name)
+            if (
+                first is not None
+                and name not in self._moved_away
+                and (not obj.present or math.dist(first, (obj.pose[0], obj.pose[1])) > MOVED_AWAY)
+            ):
+                self._moved_away.add(name)
+            if (
+                k > 0
+                and rest is not None
+                and (
+                    not obj.present
+                    or math.hypot(obj.pose[0] - rest[0], obj.pose[1] - rest[1]) > MOVED
+                    or abs(wrap_angle(obj.pose[2] - rest[2])) > MOVED
+                )
             ):
                 del self._at_rest[name]  # moved or taken away: no longer the static world
 
-        beam_object = truth.beam_object
         beams_of: dict[str, list[int]] = defaultdict(list)
         for i, name in enumerate(beam_object):
             if name is not None:
@@ -192,9 +253,12 @@ class PerceptionScorer:
 
         # Which object each tracked snapshot belongs to.
         best: dict[str, tuple[int, int]] = {}  # object -> (overlap, tracker)
+        on_object: dict[str, set[int]] = defaultdict(set)
+        tracked = []
         for snap in percepts.snapshots:
             if snap.tracker is None:
                 continue
+            tracked.append(snap)
             self._trackers_seen.add(snap.tracker)
             names = Counter(beam_object[i] for i in snap.support)
             name, count = names.most_common(1)[0]
@@ -204,13 +268,56 @@ class PerceptionScorer:
                 self.static_detections[snap.tracker][name] += 1
                 continue  # a false detection against the static world, as on a wall
             self._tracker_objects[snap.tracker][name] += 1
+            on_object[name].add(snap.tracker)
             if name not in best or count > best[name][0]:
                 best[name] = (count, snap.tracker)
+        for name, trackers in on_object.items():
+            extra = trackers - {best[name][1]}
+            self._duplicate_ticks += len(extra)  # a second tracker on one object
+            self._duplicates |= extra
 
         values: dict[int, dict[str, object]] = defaultdict(dict)
         for p in percepts.percepts:
             if p.subject is not None:
                 values[p.subject][p.name] = p.value
+
+        # Matching by distance (the walking-people figures): each object that counts and each
+        # tracked snapshot pair up greedily, nearest first, within MATCH; a second snapshot on
+        # one object stays unmatched.
+        counted = {
+            name: obj
+            for name, obj in truth.objects.items()
+            if obj.present and (name not in self._first or name in self._moved_away)
+        }
+        pairs = sorted(
+            (math.dist(s.center, (o.pose[0], o.pose[1])), si, name)
+            for si, s in enumerate(tracked)
+            for name, o in counted.items()
+        )
+        snap_of: dict[str, int] = {}
+        used: set[int] = set()
+        for d, si, name in pairs:
+            if d > MATCH:
+                break
+            if si in used or name in snap_of:
+                continue
+            used.add(si)
+            snap_of[name] = si
+        self._tracked_snaps += len(tracked)
+        self._tracked_matched += len(used)
+        if any(o.walking for o in truth.objects.values()):
+            # precision on people: the tracked snapshots not on another object that counts
+            on_people = sum(1 for name in snap_of if truth.objects[name].walking)
+            self._people_snaps += len(tracked) - (len(snap_of) - on_people)
+            self._people_snaps_matched += on_people
+        for name in counted:
+            if len(beams_of.get(name, ())) >= self.min_beams:
+                hit = name in snap_of
+                self._match_pairs += 1
+                self._matched += hit
+                if truth.objects[name].walking:
+                    self._people_pairs += 1
+                    self._people_matched += hit
 
         for name, obj in truth.objects.items():
             present = bool(obj.present)
@@ -222,8 +329,8 @@ class PerceptionScorer:
                 self._initial.discard(name)  # once taken away, its next placement counts
                 self._pending.pop(name, None)
                 continue
-            if name in self._initial:
-                continue
+            if name in self._initial and name not in self._moved_away:
+                continue  # the static world, until it moves away
             beams = tuple(beams_of.get(name, ()))
             tracker = best[name][1] if name in best else None
             if placed_now and len(beams) >= self.min_beams:
@@ -232,23 +339,79 @@ class PerceptionScorer:
                 self.latencies.append(k - self._pending.pop(name))
             elif name in self._pending and k - self._pending[name] > 10:
                 self.missed_placements.append((name, self._pending.pop(name)))
-            self._history[name].append((k, _ObjectTick(beams, tracker, obj.pose[0], obj.pose[1])))
+            rel = Pose(*robot).relative(Pose(obj.pose[0], obj.pose[1], 0.0))
+            in_field = (
+                math.hypot(rel.x, rel.y) < reach
+                and bearings[0] <= math.atan2(rel.y, rel.x) <= bearings[-1]
+            )
+            self._history[name].append(
+                (k, _ObjectTick(beams, tracker, obj.pose[0], obj.pose[1], in_field))
+            )
             if tracker is not None and tracker not in self.object_trackers[name]:
                 self.object_trackers[name].append(tracker)
             if tracker is not None and len(beams) >= self.min_beams:
                 v = values[tracker]
                 self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
-                true_r = object_ranges(
-                    obj.kind,
-                    tuple(obj.pose),
-                    tuple(robot),
-                    _bearings(len(beam_object), bearings)[list(beams)],
-                )
+                along = bearings[list(beams)]
+                true_r = object_ranges(obj.kind, tuple(obj.pose), tuple(robot), along)
                 self.true_dist.append(float(np.min(true_r)))
                 self._dist_err.append(abs(float(v["dist"]) - float(np.min(true_r))))
                 self.dist_signed.append(
                     (float(v["dist"]) - float(np.min(true_r)), len(beams), name, k)
                 )
+                seen = np.isfinite(true_r)
+                if seen.any():
+                    # the true visible centre: the mean of the outline's points the beams hit
+                    r, b = true_r[seen], along[seen]
+                    cx, cy = float(np.mean(r * np.cos(b))), float(np.mean(r * np.sin(b)))
+                    true_bearing = math.atan2(cy, cx)
+                    # the angle percept is a bearing in degrees with 90 ahead (for the default
+                    # laser, the mean support index)
+                    estimated = math.radians(float(v["angle"]) - 90.0)
+                    self._bearing_err.append(
+                        abs(math.degrees(wrap_angle(estimated - true_bearing)))
+                    )
+
+    def _reidentification(self) -> tuple[int, int, int, int]:
+        """(occlusions, re-identified after them, returns into view, re-identified after them).
+
+        A gap is a run of ticks an object is out of view (fewer than ``min_beams`` beams) between
+        a tick it had a tracker and the first tick after it has one again, with no move by the
+        experimenter in it; an occlusion when its centre stayed within the laser's field of view
+        and range all the gap long (something hid it), else a return into view. It is
+        re-identified when the tracker after the gap is the one before.
+        """
+        occl = occl_ok = back = back_ok = 0
+        for ticks in self._history.values():
+            last: int | None = None  # tracker on the last in-view tick
+            gap = False
+            hidden = True
+            prev: _ObjectTick | None = None
+            prev_k: int | None = None
+            for k, ot in ticks:
+                if prev is not None and (
+                    prev_k != k - 1 or math.dist((prev.x, prev.y), (ot.x, ot.y)) > TELEPORT
+                ):
+                    last, gap, hidden = None, False, True  # moved or taken away: a new object
+                prev, prev_k = ot, k
+                in_view = len(ot.beams) >= self.min_beams
+                if not in_view:
+                    if last is not None:
+                        gap = True
+                        hidden = hidden and ot.in_field
+                    continue
+                if ot.tracker is None:
+                    continue
+                if gap and last is not None:
+                    same = ot.tracker == last
+                    if hidden:
+                        occl += 1
+                        occl_ok += same
+                    else:
+                        back += 1
+                        back_ok += same
+                last, gap, hidden = ot.tracker, False, True
+        return occl, occl_ok, back, back_ok
 
     def score(self) -> PerceptionScore:
         """The run's figures so far."""
@@ -276,6 +439,9 @@ class PerceptionScorer:
             if self.missed_placements
             else (float(max(self.latencies)) if self.latencies else math.nan)
         )
+        occl, occl_ok, back, back_ok = self._reidentification()
+        angle_share = _share([e <= 1.0 for e in self._angle_err])
+        angle_median = _median(self._angle_err)
         return PerceptionScore(
             ticks=self.ticks,
             detection_pairs=pairs,
@@ -286,14 +452,38 @@ class PerceptionScorer:
             spurious_trackers=spurious,
             spurious_trackers_per_10k_scans=1e4 * spurious / self.ticks if self.ticks else math.nan,
             id_switches=switches,
-            angle_within_1deg_share=_share([e <= 1.0 for e in self._angle_err]),
+            angle_within_1deg_share=angle_share,
             dist_within_2cm_share=_share([e <= 0.02 for e in self._dist_err]),
-            angle_err_median_deg=_median(self._angle_err),
+            angle_err_median_deg=angle_median,
             dist_err_median_m=_median(self._dist_err),
             loc_err_median_m=_median(self._loc_err),
             loc_err_max_m=max(self._loc_err) if self._loc_err else math.nan,
             head_err_median_deg=_median(self._head_err),
             head_err_max_deg=max(self._head_err) if self._head_err else math.nan,
+            angle_index_within_1_share=angle_share,
+            angle_index_err_median=angle_median,
+            bearing_err_median_deg=_median(self._bearing_err),
+            bearing_err_p95_deg=(
+                float(np.percentile(self._bearing_err, 95)) if self._bearing_err else math.nan
+            ),
+            bearing_within_1deg_share=_share([e <= 1.0 for e in self._bearing_err]),
+            duplicate_trackers=len(self._duplicates),
+            duplicate_tracker_ticks=self._duplicate_ticks,
+            reid_occlusions=occl,
+            reid_after_occlusion_share=occl_ok / occl if occl else math.nan,
+            reid_returns=back,
+            reid_after_return_share=back_ok / back if back else math.nan,
+            match_recall=self._matched / self._match_pairs if self._match_pairs else math.nan,
+            match_precision=(
+                self._tracked_matched / self._tracked_snaps if self._tracked_snaps else math.nan
+            ),
+            people_pairs=self._people_pairs,
+            people_recall=(
+                self._people_matched / self._people_pairs if self._people_pairs else math.nan
+            ),
+            people_precision=(
+                self._people_snaps_matched / self._people_snaps if self._people_snaps else math.nan
+            ),
         )
 
 
@@ -411,7 +601,7 @@ def run_perception(
     start = time.perf_counter()
     for k, (frame, percepts, truth) in enumerate(experience.run(seconds)):
         if scorer is not None:
-            scorer.record(percepts, truth, frame.scan.bearings())
+            scorer.record(percepts, truth, frame.scan.bearings(), frame.scan.range_max)
             tru[k] = tuple(truth.robot)
         est[k] = percepts.pose
         odo[k] = frame.odometry.pose
