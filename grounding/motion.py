@@ -13,7 +13,10 @@ and the neighbours keep an edge that an earlier beam grazed past from counting.
 A no-return says nothing here unless ``no_return_range`` is set: then an earlier no-return saw
 the space clear up to that range (as a costmap's ``raytrace_range`` with ``inf_is_valid``).
 Readings with an occupied map cell within ``margin_cells`` cells are never moving (an object
-standing against a wall is left to the map's test).
+standing against a wall is left to the map's test), nor those in a 3 x 3 of cells one of which
+recently reflected more than ``max_reflection`` of the beams that observed it: a chair
+leg thinner than the gap between two beams is missed by one scan and hit by the next, although
+it never moved, while the floor a person walks onto reflects nothing.
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ class MotionConfig:
         no_return_range: m; an earlier no-return saw the space clear up to this (0: it says
             nothing).
         margin_cells: an endpoint with an occupied map cell within this many cells is static.
+        max_reflection: an endpoint in a 3 x 3 of map cells one of which recently reflected
+            more than this share of the beams that observed it is static (1 turns it off).
     """
 
     scans: int = 10
@@ -48,6 +53,7 @@ class MotionConfig:
     neighbours: int = 1
     no_return_range: float = 0.0
     margin_cells: int = 1
+    max_reflection: float = 0.1
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -80,6 +86,8 @@ def _moving(
     neighbours,
     no_return_range,
     log_odds,
+    reflect,
+    max_reflection,
     threshold,
     xmin,
     ymin,
@@ -99,6 +107,12 @@ def _moving(
         for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
             for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
                 if log_odds[ii, jj] > threshold:
+                    blocked = True
+        # a cell that keeps reflecting some of the beams that cross it (a thin leg that falls
+        # between beams) is not free space that something moved into
+        for ii in range(max(0, i - 1), min(nx, i + 2)):
+            for jj in range(max(0, j - 1), min(ny, j + 2)):
+                if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
                     blocked = True
         if blocked:
             continue
@@ -165,7 +179,7 @@ class RecentScans:
             bearings: float64[n], rad about the heading, evenly spaced (as the kept scans').
             range_max: the scan's no-return reading, m.
             grid: the map (a ``grounding.occupancy.OccupancyGrid``): endpoints near an occupied
-                cell are not moving.
+                or a reflecting cell are not moving.
             skip: readings already known dynamic, not asked again.
         """
         n = ranges.shape[0]
@@ -188,6 +202,8 @@ class RecentScans:
             int(c.neighbours),
             float(c.no_return_range),
             grid.log_odds,  # type: ignore[attr-defined]
+            grid.reflections,  # type: ignore[attr-defined]
+            float(c.max_reflection),
             float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
             float(xmin),
             float(ymin),

@@ -15,7 +15,8 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
 - a tracker claiming exactly one snapshot that no other tracker claims continues with it;
 - a tracker claiming several snapshots that nothing else claims, which together still fit its
   size (grown by the margin), sees one object in fragments (a face seen at a grazing angle, a
-  lost beam): they are joined into one snapshot;
+  lost beam): they are joined into one snapshot, which does not grow the size (else two people
+  who met and walk apart would stay one tracker, its size growing a margin a tick);
 - otherwise a tracker claiming several snapshots ends (``EndReason.SPLIT``): which one it is, is
   ambiguous;
 - trackers that claim one snapshot together end (``EndReason.MERGE``);
@@ -184,7 +185,9 @@ class Trackers:
             return _NOTHING
         ids = list(self._live)
         fused = self._fuse(ids, snapshots)
+        joined: set[int] = set()  # the ids of the joined snapshots
         if fused is not None:
+            joined = {id(s) for s in fused} - {id(s) for s in snapshots}
             snapshots = fused
         claims, claimants = self._claims_of(ids, snapshots)
 
@@ -203,7 +206,10 @@ class Trackers:
                 assigned[mine[0]] = i
                 track.last = snapshots[mine[0]]
                 track.missed = 0
-                track.size = max(track.size, track.last.radius)
+                if id(track.last) not in joined:
+                    # joined fragments fit the size give or take the margin: letting them grow
+                    # it would let two objects that walk apart stay one, a margin a tick
+                    track.size = max(track.size, track.last.radius)
             else:
                 track.missed += 1
                 if track.missed > self.config.grace_ticks:

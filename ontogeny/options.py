@@ -24,8 +24,8 @@ OutOption = Annotated[Path, typer.Option(help="Folder for the pictures.")]
 ScenarioOption = Annotated[
     str,
     typer.Option(
-        help="A built-in scenario (empty-room, recycle-bin, clutter, push), random(SEED), "
-        "or a TOML file."
+        help="A built-in scenario (empty-room, recycle-bin, clutter, push, hall, corridor, "
+        "walking, l-room, pillars), random(SEED), or a TOML file."
     ),
 ]
 SeedOption = Annotated[int, typer.Option(help="Seeds the world's noise and the babbling.")]

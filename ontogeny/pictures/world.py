@@ -18,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
-from sim.objects import CATALOGUE
+from sim.objects import KINDS
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, wall_polygons
 from sim.sensors import LaserScan, Pose
@@ -63,7 +63,7 @@ def draw_object(
     alpha: float = 0.8,
 ) -> None:
     """One object of catalogue ``kind`` at ``pose``: its cross-section, filled, and a label."""
-    spec = CATALOGUE[kind]
+    spec = KINDS[kind]
     for poly in spec.polygons:
         ax.add_patch(
             Polygon(

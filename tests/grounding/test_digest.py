@@ -18,7 +18,7 @@ from ontogeny.experience import Experience
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
 WORLD_DIGEST = "8b4f0098ecdb0b2e5153ea8196e6800cc71a7bc6a8656a09f08ac204b7d4692d"
-LOG_DIGEST = "32977089e9276c47fda091b01f48e76fafd8f95fbd191f1660fe2042cb16366e"
+LOG_DIGEST = "c93a0564847c7774c8dbde18bc3f0a6936aa83d377b7f0c090b42d881f210841"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:

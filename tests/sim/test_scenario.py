@@ -47,13 +47,16 @@ def refused(path: Path, message: str) -> None:
 
 
 def test_every_builtin_loads_by_name_from_its_file() -> None:
-    assert SCENARIO_NAMES == ("empty-room", "recycle-bin", "clutter", "push")
+    assert SCENARIO_NAMES[:4] == ("empty-room", "recycle-bin", "clutter", "push")
+    # issue 12's scene suite: a large hall, a corridor, walking people, rooms of other shapes
+    assert SCENARIO_NAMES[4:] == ("hall", "corridor", "walking", "l-room", "pillars")
     for name in SCENARIO_NAMES:
         scenario = load_scenario(name)
         assert scenario.name == name
         assert scenario.source == str(builtin_path(name))
-        assert scenario.room == (6.0, 4.0)
         assert scenario.description
+    assert all(load_scenario(name).room == (6.0, 4.0) for name in SCENARIO_NAMES[:4])
+    assert load_scenario("hall").room == (10.0, 8.0)
 
 
 def test_the_default_recycle_bin_scenario() -> None:
@@ -130,7 +133,7 @@ def test_structural_mistakes_name_the_key(tmp_path: Path) -> None:
     refused(
         write(tmp_path, ROOM + "[colour]\nred = 1\n", "a.toml"),
         "colour: unknown key 'colour'; allowed keys: description, room, robot, furniture, "
-        "objects, events",
+        "objects, events, walkers",
     )
     refused(
         write(tmp_path, ROOM.replace("theta = 0.0", "heading = 0.0"), "b.toml"),
@@ -158,7 +161,7 @@ def test_no_such_scenario() -> None:
         ScenarioError,
         match=re.escape(
             "nowhere: no such scenario: not a built-in name (empty-room, recycle-bin, clutter, "
-            "push), nor random(SEED), nor a file"
+            "push, hall, corridor, walking, l-room, pillars), nor random(SEED), nor a file"
         ),
     ):
         load_scenario("nowhere")

@@ -1,0 +1,107 @@
+"""Moving readings: space the last few scans saw clear, now with something in it (issue 12, item 5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from grounding.loop import Hold
+from grounding.motion import MotionConfig, RecentScans
+from grounding.occupancy import OccupancyGrid
+from grounding.pipeline import PerceptionConfig
+from grounding.snapshots import endpoints
+from ontogeny.experiments.perception import run_perception
+from sim.scenario import scenario_from_dict
+from sim.sensors import RANGE_MAX, STOP, Pose
+
+BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))
+
+
+def wall_ranges(pose: Pose, wall_x: float) -> np.ndarray:
+    """Ranges to the wall x = wall_x along each beam (no return beyond RANGE_MAX)."""
+    a = pose.theta + BEARINGS
+    with np.errstate(divide="ignore"):
+        r = np.where(np.cos(a) > 1e-9, (wall_x - pose.x) / np.cos(a), np.inf)
+    return np.where(r < RANGE_MAX, r, RANGE_MAX)
+
+
+def moving(recent: RecentScans, pose: Pose, ranges: np.ndarray) -> np.ndarray:
+    grid = OccupancyGrid(center=(pose.x, pose.y))
+    return recent.moving(endpoints(pose, ranges, BEARINGS), ranges, BEARINGS, RANGE_MAX, grid)
+
+
+def test_a_static_wall_seen_from_a_moving_robot_is_never_moving():
+    recent = RecentScans()
+    for k in range(10):
+        pose = Pose(0.05 * k, 0.01 * k, 0.02 * k)
+        ranges = wall_ranges(pose, 5.0)
+        assert not moving(recent, pose, ranges).any()
+        recent.push(pose, ranges, RANGE_MAX)
+
+
+def test_something_where_an_earlier_beam_passed_is_moving():
+    recent = RecentScans()
+    before = Pose(0.0, 0.0, 0.0)
+    recent.push(before, wall_ranges(before, 5.0), RANGE_MAX)
+    now = Pose(0.2, 0.0, 0.05)
+    ranges = wall_ranges(now, 5.0)
+    ranges[88:95] = 3.0  # a person stepped in front of the wall
+    found = moving(recent, now, ranges)
+    assert found[88:95].all()
+    assert not found[:88].any() and not found[95:].any()
+
+
+def test_a_no_return_says_nothing_unless_told_how_far_it_clears():
+    before = Pose(0.0, 0.0, 0.0)
+    empty = np.full(BEARINGS.size, RANGE_MAX)
+    now = Pose(0.1, 0.0, 0.0)
+    ranges = empty.copy()
+    ranges[88:95] = 3.0
+    quiet = RecentScans()
+    quiet.push(before, empty, RANGE_MAX)
+    assert not moving(quiet, now, ranges).any()
+    told = RecentScans(MotionConfig(no_return_range=6.0))
+    told.push(before, empty, RANGE_MAX)
+    assert moving(told, now, ranges)[88:95].all()
+
+
+def test_the_config_refuses_nonsense():
+    with pytest.raises(ValueError, match="scans must be >= 0"):
+        MotionConfig(scans=-1)
+    with pytest.raises(ValueError, match="margin"):
+        MotionConfig(margin=-0.1)
+
+
+# A person walks back and forth 5 m in front of a robot that stands still: beyond the map's
+# dense range (4 m) a cell becomes ever-clear only once seen along two lines, which a robot
+# standing still never gives, so only the recent scans can tell the person from the wall.
+FAR_WALKER = {
+    "room": {"width": 8.5, "height": 4.0},
+    "robot": {"x": 1.0, "y": 2.0, "theta": 0.0},
+    "walkers": [
+        {"name": "pat", "waypoints": [[6.0, 0.6], [6.0, 3.4]], "speed": 0.8, "loop": False}
+    ],
+}
+
+
+@pytest.mark.parametrize("scans", [0, 10])
+def test_a_person_where_the_map_never_saw_clear_is_found_by_motion(scans):
+    scene = scenario_from_dict(FAR_WALKER, "far-walker.toml")
+    config = PerceptionConfig(motion=MotionConfig(scans=scans))
+    run = run_perception(scene, 30.0, seed=0, config=config, driver=Hold(STOP))
+    score = run.score
+    assert score.people_pairs > 200
+    if scans:
+        assert score.people_recall >= 0.9 and score.people_precision >= 0.9
+        assert score.spurious_trackers == 0
+    else:
+        assert score.people_recall < 0.2  # the map alone misses it
+
+
+def test_babbling_in_an_empty_room_finds_nothing_moving():
+    run = run_perception("empty-room", 60.0, seed=3)
+    assert run.trackers == () and run.score.trackers_total == 0
+    assert run.dynamic_readings <= 0.0005 * run.returned_readings
+    assert math.isfinite(run.score.loc_err_max_m)

@@ -1,0 +1,36 @@
+"""The scene suite: scenes x seeds fanned out over processes, min / median / max per figure."""
+
+from __future__ import annotations
+
+from ontogeny.experiments.suite import FIGURES, SUITE_SCENES, run_suite, summarise
+
+
+def test_summaries_skip_what_was_not_measured():
+    assert summarise([0.5, None, 0.9, 0.7]) == {"min": 0.5, "median": 0.7, "max": 0.9}
+    assert summarise([1, 2, 3, 4]) == {"min": 1.0, "median": 2.5, "max": 4.0}
+    assert summarise([None, float("nan")]) == {"min": None, "median": None, "max": None}
+
+
+def test_the_suite_covers_the_issues_scenes():
+    for scene in ("hall", "corridor", "walking", "empty-room", "recycle-bin", "clutter", "push"):
+        assert scene in SUITE_SCENES
+    assert sum(s.startswith("random(") for s in SUITE_SCENES) >= 3
+
+
+def test_a_small_suite_over_two_processes():
+    progress = []
+    result = run_suite(
+        ["recycle-bin", "walking"],
+        seeds=[0, 1, 2],
+        seconds=5.0,
+        workers=2,
+        on_done=lambda done, total, r: progress.append((done, total, r["scene"])),
+    )
+    assert [p[:2] for p in progress] == [(k, 6) for k in range(1, 7)]
+    walking = result["scenes"]["walking"]
+    assert [r["seed"] for r in walking["runs"]] == [0, 1, 2]
+    assert set(walking["figures"]) == set(FIGURES)
+    people = walking["figures"]["people_recall"]
+    assert people["min"] <= people["median"] <= people["max"]
+    assert result["scenes"]["recycle-bin"]["figures"]["people_recall"]["median"] is None
+    assert set(result["targets_met"]) >= {"loc_err_max_m", "spurious_trackers_per_10k_scans"}
