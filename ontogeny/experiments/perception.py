@@ -8,9 +8,10 @@ The figures (``PerceptionScore``):
   an object *has a tracker* at a tick when a tracked snapshot belongs to it, and its tracker is the
   one whose snapshot holds most of its beams;
 - ``detection_recall``: over (object, tick) pairs with at least ``min_beams`` beams on the object,
-  the share that have a tracker. Only objects the experimenter placed during the run count: an
-  object already there at the start is part of the static world the robot maps (the paper's
-  premise: an object is noticed when it moves into space once seen clear);
+  the share that have a tracker. Objects the experimenter placed during the run count, and an
+  object there from the start counts once it has moved ``MOVED_AWAY`` from where it was (pushed,
+  walking, moved by the experimenter); until then it is part of the static world the robot maps
+  (the paper's premise: an object is noticed when it moves into space once seen clear);
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
 - ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object that had
@@ -20,9 +21,25 @@ The figures (``PerceptionScore``):
 - ``id_switches``: changes of an object's tracker between consecutive ticks on which it has one,
   within a stretch of ticks in which it stays in view (at least ``min_beams`` beams each tick)
   and is not moved by the experimenter (a jump of more than ``TELEPORT`` in a tick);
-- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle`` against the mean of
-  the beam indices truth says hit the object, ``dist`` against the least noise-free range to the
-  object over those beams (cast against the object's own outline from the true robot pose);
+- ``duplicate_trackers``: trackers that held a snapshot belonging to an object at a tick when
+  another tracker was the object's (a second tracker on one object); ``duplicate_tracker_ticks``
+  counts those (tracker, tick) pairs;
+- re-identification: a gap is a run of ticks an object is out of view between a tick it had a
+  tracker and the next tick it has one; after an *occlusion* (its centre stayed within the laser's
+  field of view and range all the gap long) or a *return* into view (it left the field of view),
+  ``reid_after_occlusion_share`` / ``reid_after_return_share`` are the shares of gaps after which
+  its tracker is the one before (``reid_occlusions``, ``reid_returns``: how many gaps);
+- matching by distance (``MATCH``, 0.5 m, centre to true centre, greedy nearest first, one
+  snapshot per object): ``match_recall`` over the pairs of ``detection_recall``,
+  ``match_precision`` over tracked snapshots; ``people_recall`` and ``people_precision`` for the
+  scenario's walkers (precision over the tracked snapshots not on another object);
+- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle_index_*`` compares
+  the angle percept (the mean support index, Eq 6) with the mean of the beam indices truth says
+  hit the object (segmentation agreement, in beams; its old keys ``angle_within_1deg_share`` and
+  ``angle_err_median_deg`` are kept), ``bearing_err_*`` the bearing the angle percept stands for
+  (degrees, 90 ahead) with the bearing of the object's true visible centre (the mean of the
+  noise-free points of its outline those beams hit, from the true robot pose); ``dist`` against
+  the least noise-free range to the object over those beams;
 - localization: distance and heading error of the pose estimate against the true robot pose.
 """
 
