@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
 
@@ -57,14 +58,14 @@ class MotionConfig:
 
     def __post_init__(self) -> None:
         if self.scans < 0:
-            raise ValueError(f"scans must be >= 0, actual value: {self.scans}")
+            raise ConfigurationError(f"scans must be >= 0, actual value: {self.scans}")
         if not (self.margin >= 0 and self.range_margin >= 0 and self.no_return_range >= 0):
-            raise ValueError(
+            raise ConfigurationError(
                 "margin, range_margin and no_return_range must be >= 0, actual values: "
                 f"{self.margin}, {self.range_margin}, {self.no_return_range}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
-            raise ValueError(
+            raise ConfigurationError(
                 "neighbours and margin_cells must be >= 0, actual values: "
                 f"{self.neighbours}, {self.margin_cells}"
             )

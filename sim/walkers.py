@@ -7,6 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from sim.errors import ScenarioError
+
 Point = tuple[float, float]
 
 
@@ -28,7 +30,7 @@ class WalkPath:
     def __init__(self, waypoints: Sequence[Point], loop: bool = True) -> None:
         points = [(float(x), float(y)) for x, y in waypoints]
         if len(points) < 2:
-            raise ValueError(f"a walk needs at least two waypoints, actual count: {len(points)}")
+            raise ScenarioError(f"a walk needs at least two waypoints, actual count: {len(points)}")
         route = points + [points[0]] if loop else points + points[-2::-1]
         self.waypoints = tuple(points)
         self.loop = loop
@@ -36,7 +38,7 @@ class WalkPath:
         legs = np.diff(self._points, axis=0)
         self._lengths = np.hypot(legs[:, 0], legs[:, 1])
         if np.any(self._lengths == 0.0):
-            raise ValueError("consecutive waypoints of a walk must differ")
+            raise ScenarioError("consecutive waypoints of a walk must differ")
         self._headings = np.arctan2(legs[:, 1], legs[:, 0])
         self._starts = np.concatenate(([0.0], np.cumsum(self._lengths)))
         self.length = float(self._starts[-1])

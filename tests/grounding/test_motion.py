@@ -12,6 +12,7 @@ from grounding.motion import MotionConfig, RecentScans
 from grounding.occupancy import OccupancyGrid
 from grounding.pipeline import PerceptionConfig
 from grounding.snapshots import endpoints
+from kb.errors import ConfigurationError
 from ontogeny.experiments.perception import run_perception
 from sim.scenario import scenario_from_dict
 from sim.sensors import RANGE_MAX, STOP, Pose
@@ -68,9 +69,9 @@ def test_a_no_return_says_nothing_unless_told_how_far_it_clears():
 
 
 def test_the_config_refuses_nonsense():
-    with pytest.raises(ValueError, match="scans must be >= 0"):
+    with pytest.raises(ConfigurationError, match="scans must be >= 0"):
         MotionConfig(scans=-1)
-    with pytest.raises(ValueError, match="margin"):
+    with pytest.raises(ConfigurationError, match="margin"):
         MotionConfig(margin=-0.1)
 
 
