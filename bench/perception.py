@@ -235,6 +235,8 @@ def suite(seconds: float, seeds: int, workers: int | None, scenes: list[str] | N
 def _print_suite(result: dict) -> None:
     shown = (
         ("detection_recall", "recall", "{:.4f}"),
+        ("placed_recall", "placed", "{:.4f}"),
+        ("moved_recall", "moved", "{:.3f}"),
         ("spurious_trackers_per_10k_scans", "spur/10k", "{:.2f}"),
         ("duplicate_trackers", "dup", "{:.0f}"),
         ("id_switches", "idsw", "{:.0f}"),

@@ -77,6 +77,9 @@ class UpdateRules(NamedTuple):
     max_margin: float
     dynamic_margin: float
     max_count: float
+    l_free_no_return: float
+    no_return_range: float
+    no_return_margin: float
 
     @classmethod
     def of(cls, c: GridConfig) -> UpdateRules:
@@ -87,6 +90,7 @@ class UpdateRules(NamedTuple):
             1.0 - 1.0 / c.reflection_memory, float(c.max_reflection), float(c.min_spread),
             float(c.dense_range), float(c.hit_margin), float(c.grazing_cells),
             float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
+            float(c.l_free_no_return), float(c.no_return_range), float(c.no_return_margin),
         )  # fmt: skip
 
 
@@ -217,13 +221,17 @@ def ray_start(gx0, gy0, ddx, ddy, gl):
 
 
 @numba.njit(cache=True)
-def clear_ray(cells, rules, gx0, gy0, ddx, ddy, length, orient, dense2, stamp, flips, nflip):
+def clear_ray(
+    cells, rules, gx0, gy0, ddx, ddy, length, orient, dense2, stamp, flips, nflip, l_free, guarded
+):
     """Clears the cells one beam crosses, from the laser at (gx0, gy0) (in cells) along the unit
-    direction (ddx, ddy) for ``length`` m; returns the flip count so far.
+    direction (ddx, ddy) for ``length`` m, each by ``l_free``; returns the flip count so far.
 
     ``orient`` is the beam's direction mod pi (the line a cell is seen free along) and ``dense2``
     the squared ``dense_range`` in cells. A cell hit by this scan (``hit_stamp == stamp``) is
-    not cleared; see ``integrate_scan`` for the mark.
+    not cleared; see ``integrate_scan`` for the mark. A ``guarded`` ray (a no-return's) stops at
+    the first cell with an occupied cell in its 3 x 3: a dropout in front of a wall the map
+    holds must not wear the wall down.
     """
     log_odds = cells.log_odds
     ever_clear = cells.ever_clear
@@ -239,7 +247,16 @@ def clear_ray(cells, rules, gx0, gy0, ddx, ddy, length, orient, dense2, stamp, f
     i, j, step_i, step_j, t_max_x, t_max_y, t_dx, t_dy, n_steps = ray_start(
         gx0, gy0, ddx, ddy, length / cells.res
     )
+    occ_thr = rules.occ_thr
     for _ in range(n_steps + 1):
+        if guarded and 0 <= i < nx and 0 <= j < ny and log_odds[i, j] > l_min:
+            blocked = False
+            for ii in range(max(i - 1, 0), min(i + 2, nx)):
+                for jj in range(max(j - 1, 0), min(j + 2, ny)):
+                    if log_odds[ii, jj] > occ_thr:
+                        blocked = True
+            if blocked:
+                break
         # most cells a beam crosses are ever-clear at the clamp already and quiet, with
         # nothing left to learn: test that before the stamp (a loud one must keep forgetting,
         # or it would keep its neighbours from the mark for good)
@@ -254,7 +271,7 @@ def clear_ray(cells, rules, gx0, gy0, ddx, ddy, length, orient, dense2, stamp, f
             and hit_stamp[i, j] != stamp
         ):
             before = log_odds[i, j]
-            after = max(before + rules.l_free, l_min)
+            after = max(before + l_free, l_min)
             log_odds[i, j] = after
             reflect[i, j, 0] *= decay
             reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
@@ -363,25 +380,37 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
                 nflip = _bump(
                     log_odds, cells.surface_dirty, ie, je, rules.l_occ, rules, flips, nflip
                 )
+    reach = min(rules.no_return_range, scan.range_max - rules.no_return_margin)
     for b in range(n):
         if not valid[b]:
+            # a no-return: nothing within range_max along it, weaker evidence of free space
+            # up to ``reach`` (a costmap's raytrace range with inf_is_valid)
+            if reach > 0.0 and not (ranges[b] > 0.0 and ranges[b] < scan.range_max):
+                nflip = clear_ray(
+                    cells, rules, gx0, gy0, dx[b], dy[b], reach, orient[b], dense2, stamp,
+                    flips, nflip, rules.l_free_no_return, True,
+                )  # fmt: skip
             continue
         length = ranges[b] - (margins[b] if static[b] else rules.dynamic_margin)
         if length <= 0.0:
             continue
         nflip = clear_ray(
-            cells, rules, gx0, gy0, dx[b], dy[b], length, orient[b], dense2, stamp, flips, nflip
-        )
+            cells, rules, gx0, gy0, dx[b], dy[b], length, orient[b], dense2, stamp, flips, nflip,
+            rules.l_free, False,
+        )  # fmt: skip
     return nflip
 
 
 @numba.njit(cache=True)
-def scan_box(x, y, th, ranges, bearings, range_max):
-    """The box (xlo, xhi, ylo, yhi) holding the laser and every endpoint with a return."""
+def scan_box(x, y, th, ranges, bearings, range_max, reach=0.0):
+    """The box (xlo, xhi, ylo, yhi) holding the laser, every endpoint with a return and, for
+    ``reach`` > 0, every no-return's ray up to ``reach``."""
     xlo = xhi = x
     ylo = yhi = y
     for b in range(ranges.shape[0]):
         r = ranges[b]
+        if not (r < range_max and r > 0.0) and reach > 0.0:
+            r = reach
         if r < range_max and r > 0.0:
             ex = x + r * math.cos(th + bearings[b])
             ey = y + r * math.sin(th + bearings[b])

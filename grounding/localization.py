@@ -15,6 +15,13 @@ face says nothing true about the motion along the push; a wall the robot slides 
 the robot to it). When nearly all readings are near (a corner), they are all matched at full
 weight: a blocked robot is then the likelier story, and the far structure cannot tell.
 
+Where the scan constrains only some directions (a long corridor: the side walls pin the robot
+across it and in heading, nothing along it), the match's say along the rest is where the map's
+earlier endpoints happen to lie, which pulls the estimate back towards the poses they were seen
+from: the estimate keeps odometry's prediction along a direction whose information is below
+``min_information`` (``grounding.constraint``), says so in ``weak_direction``, and its
+``covariance`` (the inverse of the match's information plus the prior's) is wide along it.
+
 Only the sensor stream is used: scans, odometry and the map built from them. The matchers are in
 ``grounding.matching``; poses compose by ``sim.sensors.Pose``'s SE(2) algebra.
 """
@@ -26,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from grounding.constraint import covariance, scan_information, weak_direction
 from grounding.matching import (
     GaussNewton,
     Prior,
@@ -87,6 +95,9 @@ class LocalizerConfig:
         refine_scale: the refinement's Cauchy scale, m.
         refine_gate: a reading farther than this from the map's nearest surface point is left
             out of the refinement, m.
+        min_information: along a position direction where the matched scan's information
+            (per m^2, heading's coupling taken out) is below this, odometry's prediction is
+            kept (a room's walls give 10^4 or more, a corridor's side walls along it under 10^2).
     """
 
     near_range: float = 0.7
@@ -110,6 +121,7 @@ class LocalizerConfig:
     quick_share: float = 0.6
     refine_scale: float = 0.02
     refine_gate: float = 0.1
+    min_information: float = 2000.0
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -130,6 +142,7 @@ class LocalizerConfig:
             "search_theta",
             "refine_scale",
             "refine_gate",
+            "min_information",
         ):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
@@ -182,6 +195,14 @@ class Localizer:
         """Whether the last scan had too few far readings, so that the near ones were matched."""
         self.push = (0.0, 0.0)
         """The last update's push direction (unit, map frame), (0, 0) when not moving ahead."""
+        self.weak_direction: tuple[float, float] | None = None
+        """The last update's weakly constrained position direction (unit, map frame), along which
+        odometry's prediction was kept; None when the scan constrained both (or did not match)."""
+        self.information = np.zeros((3, 3))
+        """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
+        self.covariance = np.zeros((3, 3))
+        """The last estimate's covariance: the inverse of ``information`` plus the prior's
+        weights (m^2, rad^2); wide along ``weak_direction``."""
 
     def update(
         self,
@@ -242,8 +263,29 @@ class Localizer:
         if delta.x >= cfg.push_min:
             a = last.theta + math.atan2(delta.y, delta.x)
             self.push = (math.cos(a), math.sin(a))
-        self.pose = self._match(grid, points, Prior(*self.pose, w_xy, w_th, *self.push))
+        prior = Prior(*self.pose, w_xy, w_th, *self.push)
+        self.pose = self._match(grid, points, prior)
+        self._lean_on_odometry(grid, points, prior)
         return self.pose
+
+    def _lean_on_odometry(self, grid: StaticMap, points: ScanPoints, prior: Prior) -> None:
+        """Keep odometry's prediction along a direction the scan hardly constrains; record the
+        information, the weak direction and the covariance."""
+        cfg = self.config
+        gn = GaussNewton(
+            cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
+        )
+        pose = self.pose
+        info = scan_information(grid.surface_view(), points, pose.x, pose.y, pose.theta, gn)
+        self.information = info
+        weak = weak_direction(info, cfg.min_information) if self.matched else None
+        self.weak_direction = None
+        if weak is not None:
+            ux, uy = float(weak[0]), float(weak[1])
+            self.weak_direction = (ux, uy)
+            along = (pose.x - prior.x) * ux + (pose.y - prior.y) * uy
+            self.pose = Pose(pose.x - along * ux, pose.y - along * uy, pose.theta)
+        self.covariance = covariance(info, prior.w_xy, prior.w_theta)
 
     def _match(self, grid: StaticMap, points: ScanPoints, prior: Prior) -> Pose:
         cfg = self.config

@@ -43,6 +43,8 @@ class ScanPoints(NamedTuple):
     x: np.ndarray
     y: np.ndarray
     w: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
 
 
 class Prior(NamedTuple):
@@ -101,8 +103,11 @@ def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
     px = np.empty(n)
     py = np.empty(n)
     pw = np.empty(n)
+    pnx = np.zeros(n)
+    pny = np.zeros(n)
+    nb = ranges.shape[0]
     k = 0
-    for b in range(ranges.shape[0]):
+    for b in range(nb):
         r = ranges[b]
         if not (r < range_max and r > 0.0):
             continue
@@ -112,8 +117,30 @@ def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
         px[k] = r * math.cos(bearings[b])
         py[k] = r * math.sin(bearings[b])
         pw[k] = w
+        # the surface through the neighbouring readings: its normal, when both neighbours lie
+        # on it (no depth jump)
+        if 0 < b < nb - 1:
+            ra = ranges[b - 1]
+            rb = ranges[b + 1]
+            if 0.0 < ra < range_max and 0.0 < rb < range_max:
+                ax = ra * math.cos(bearings[b - 1])
+                ay = ra * math.sin(bearings[b - 1])
+                bx = rb * math.cos(bearings[b + 1])
+                by = rb * math.sin(bearings[b + 1])
+                gap = 1.5
+                if (
+                    math.hypot(ax - px[k], ay - py[k]) < gap
+                    and math.hypot(bx - px[k], by - py[k]) < gap
+                ):
+                    tx = bx - ax
+                    ty = by - ay
+                    tn = math.hypot(tx, ty)
+                    # collinear: the middle reading lies on the chord
+                    if tn > 0.0 and abs((px[k] - ax) * ty - (py[k] - ay) * tx) / tn < 0.03:
+                        pnx[k] = -ty / tn
+                        pny[k] = tx / tn
         k += 1
-    return px, py, pw, nfar
+    return px, py, pw, pnx, pny, nfar
 
 
 def scan_points(
@@ -130,7 +157,7 @@ def scan_points(
     readings of weight 0 are left out. With fewer than ``min_far`` far readings, every reading
     is used at weight 1 (nothing else is left to match). Returns the points and the far count.
     """
-    px, py, pw, nfar = _points(
+    px, py, pw, pnx, pny, nfar = _points(
         np.asarray(ranges, dtype=np.float64),
         np.asarray(bearings, dtype=np.float64),
         float(range_max),
@@ -138,7 +165,7 @@ def scan_points(
         float(near_weight),
         int(min_far),
     )
-    return ScanPoints(px, py, pw), int(nfar)
+    return ScanPoints(px, py, pw, pnx, pny), int(nfar)
 
 
 @numba.njit(cache=True)
@@ -328,6 +355,12 @@ def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, g
             found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
             if not found:
                 continue
+            if nx_ == 0.0 and ny_ == 0.0 and (pts.nx[m] != 0.0 or pts.ny[m] != 0.0):
+                # a point-like patch (sparse endpoints: a far wall seen at a grazing angle):
+                # the scan's own surface through this reading gives the line, so the match
+                # pins the pose across it only, not along it to where earlier endpoints fell
+                nx_ = c * pts.nx[m] - s * pts.ny[m]
+                ny_ = s * pts.nx[m] + c * pts.ny[m]
             if nx_ == 0.0 and ny_ == 0.0:
                 dd = math.hypot(qx - mx, qy - my)
                 if dd < 1e-9:

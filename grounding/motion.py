@@ -10,13 +10,20 @@ shortest of that scan's readings around its bearing (the two beams that bracket 
 there now that was not then. A static wall is never in front of an earlier reading of itself,
 and the neighbours keep an edge that an earlier beam grazed past from counting.
 
-A no-return says nothing here unless ``no_return_range`` is set: then an earlier no-return saw
-the space clear up to that range (as a costmap's ``raytrace_range`` with ``inf_is_valid``).
+An earlier no-return saw the space clear up to ``no_return_range`` (as a costmap's
+``raytrace_range`` with ``inf_is_valid``, and as the map's ``GridConfig.no_return_range``; 0: it
+says nothing).
 Readings with an occupied map cell within ``margin_cells`` cells are never moving (an object
 standing against a wall is left to the map's test), nor those in a 3 x 3 of cells one of which
 recently reflected more than ``max_reflection`` of the beams that observed it: a chair
 leg thinner than the gap between two beams is missed by one scan and hit by the next, although
 it never moved, while the floor a person walks onto reflects nothing.
+
+What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
+circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
+caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
+map's dense range) would otherwise join the static map once it stands still: its readings would
+be static from the next second on, and its tracker would end.
 """
 
 from __future__ import annotations
@@ -46,15 +53,18 @@ class MotionConfig:
         margin_cells: an endpoint with an occupied map cell within this many cells is static.
         max_reflection: an endpoint in a 3 x 3 of map cells one of which recently reflected
             more than this share of the beams that observed it is static (1 turns it off).
+        hold_margin: m; a reading within a live tracker's last circle grown by this is held
+            dynamic (``held_readings``; a negative value turns it off).
     """
 
     scans: int = 10
     margin: float = 0.15
     range_margin: float = 0.02
     neighbours: int = 1
-    no_return_range: float = 0.0
+    no_return_range: float = 7.0
     margin_cells: int = 1
     max_reflection: float = 0.1
+    hold_margin: float = 0.25
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -145,6 +155,79 @@ def _moving(
     return out
 
 
+@numba.njit(cache=True)
+def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection, threshold,
+          xmin, ymin, res, margin_cells):  # fmt: skip
+    n = ranges.shape[0]
+    nx, ny = log_odds.shape
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        if not (0.0 < ranges[b] < range_max):
+            continue
+        inside = False
+        for c in range(circles.shape[0]):
+            dx = points[b, 0] - circles[c, 0]
+            dy = points[b, 1] - circles[c, 1]
+            if dx * dx + dy * dy <= circles[c, 2] * circles[c, 2]:
+                inside = True
+                break
+        if not inside:
+            continue
+        i = int(math.floor((points[b, 0] - xmin) / res))
+        j = int(math.floor((points[b, 1] - ymin) / res))
+        blocked = False
+        for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
+            for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
+                if log_odds[ii, jj] > threshold:
+                    blocked = True
+        for ii in range(max(0, i - 1), min(nx, i + 2)):
+            for jj in range(max(0, j - 1), min(ny, j + 2)):
+                if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
+                    blocked = True
+        out[b] = not blocked
+    return out
+
+
+def held_readings(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    circles: np.ndarray,
+    grid: object,
+    config: MotionConfig | None = None,
+) -> np.ndarray:
+    """Which readings lie where a live tracker's object was a tick ago: bool[n].
+
+    Args:
+        points: the readings' endpoints in the map frame, (n, 2), m.
+        ranges: float64[n], m.
+        range_max: the no-return reading, m.
+        circles: (k, 3) ``cx, cy, r`` of the live trackers' last snapshots, m (the radius
+            already grown by ``config.hold_margin``).
+        grid: the map; readings near an occupied or reflecting cell are not held.
+        config: the settings (``margin_cells``, ``max_reflection``).
+    """
+    c = config if config is not None else MotionConfig()
+    n = ranges.shape[0]
+    if len(circles) == 0:
+        return np.zeros(n, dtype=np.bool_)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return _held(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
+        grid.log_odds,  # type: ignore[attr-defined]
+        grid.reflections,  # type: ignore[attr-defined]
+        float(c.max_reflection),
+        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+        float(xmin),
+        float(ymin),
+        float(grid.resolution),  # type: ignore[attr-defined]
+        int(c.margin_cells),
+    )
+
+
 class RecentScans:
     """The last few scans, in the map frame, to find readings that moved into space they saw clear.
 
@@ -162,6 +245,8 @@ class RecentScans:
         self._range_max = math.inf
         self._count = 0
         self._next = 0
+        self.last_moving = np.zeros(0, dtype=np.bool_)
+        """The readings the last ``moving`` call found moving."""
 
     def moving(
         self,
@@ -185,10 +270,11 @@ class RecentScans:
         """
         n = ranges.shape[0]
         if self._count == 0 or self._ranges is None or self._ranges.shape[1] != n or n < 2:
-            return np.zeros(n, dtype=np.bool_)
+            self.last_moving = np.zeros(n, dtype=np.bool_)
+            return self.last_moving
         c = self.config
         xmin, ymin = grid.origin  # type: ignore[attr-defined]
-        return _moving(
+        self.last_moving = _moving(
             np.ascontiguousarray(points, dtype=np.float64),
             np.ascontiguousarray(ranges, dtype=np.float64),
             float(min(range_max, self._range_max)),
@@ -211,6 +297,7 @@ class RecentScans:
             float(grid.resolution),  # type: ignore[attr-defined]
             int(c.margin_cells),
         )
+        return self.last_moving
 
     def push(self, pose: Pose, ranges: np.ndarray, range_max: float) -> None:
         """Keep one scan taken at ``pose`` (the oldest kept one is dropped)."""

@@ -34,8 +34,13 @@ Extent and memory: by default the grid starts as ``initial_size`` metres around 
 arrays are listed in ``OccupancyGrid`` (README: the memory of the sim's room and of loop5).
 ``max_cells`` bounds it. A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
-Beams that read ``range_max`` or more are no-returns: they neither clear nor mark (a dropout in
-front of a wall must not clear the wall). Dynamic readings clear their ray up to
+Beams that read ``range_max`` or more are no-returns: nothing within range along them. They never
+mark, and clear their ray up to ``no_return_range`` (at most ``no_return_margin`` short of
+``range_max``) by ``l_free_no_return``, weaker evidence than a return's (as ROS costmaps'
+``raytrace_range`` with ``inf_is_valid``): so the open floor of a hall whose far walls lie beyond
+range is seen clear, and an object placed there violates the map. The ray stops at the first cell
+with an occupied cell around it (a dropout in front of a wall must not wear the wall down), and
+walls beyond ``no_return_range`` are never touched. Dynamic readings clear their ray up to
 ``dynamic_margin`` short of the endpoint and never mark it occupied, so an object never enters the
 static map. Static readings mark their endpoint's cell and clear their ray up to a margin short of
 it that grows as the beam meets the surface more obliquely (see ``GridConfig.hit_margin``): a
@@ -102,6 +107,11 @@ class GridConfig:
         grazing_cells: see ``hit_margin``.
         max_margin: see ``hit_margin``, m.
         dynamic_margin: a dynamic beam clears its ray up to this far short of its endpoint, m.
+        no_return_range: a no-return clears its ray up to this, m (0 turns it off).
+        no_return_margin: ... but no nearer than this to ``range_max``, m (a wall just within
+            range reads a no-return now and then).
+        l_free_no_return: log-odds added to each cell a no-return crosses (negative, weaker
+            than ``l_free``: a no-return is also what a dropout or a black surface gives).
         initial_size: (width, height) of the first grid, m, centred on ``center``.
         grow_margin: extra room added around what a scan needs when the grid grows, m.
         extent: a fixed (xmin, xmax, ymin, ymax), m; growth is off when set.
@@ -129,6 +139,9 @@ class GridConfig:
     grazing_cells: float = 1.5
     max_margin: float = 1.0
     dynamic_margin: float = 0.1
+    no_return_range: float = 7.0
+    no_return_margin: float = 0.5
+    l_free_no_return: float = -0.2
     initial_size: tuple[float, float] = (16.0, 16.0)
     grow_margin: float = 4.0
     extent: tuple[float, float, float, float] | None = None
@@ -164,6 +177,15 @@ class GridConfig:
             raise ConfigurationError(
                 "hit_margin and dynamic_margin must be >= 0, actual values: "
                 f"{self.hit_margin}, {self.dynamic_margin}"
+            )
+        if not (self.no_return_range >= 0 and self.no_return_margin >= 0):
+            raise ConfigurationError(
+                "no_return_range and no_return_margin must be >= 0, actual values: "
+                f"{self.no_return_range}, {self.no_return_margin}"
+            )
+        if not self.l_free_no_return < 0:
+            raise ConfigurationError(
+                f"l_free_no_return must be negative, actual value: {self.l_free_no_return}"
             )
         if self.field_max_dist <= 0:
             raise ConfigurationError(
@@ -337,6 +359,15 @@ class OccupancyGrid:
         """The occupied cells, bool (nx, ny)."""
         return self.log_odds > self.config.occupied_threshold
 
+    def mark_ever_clear(self, xy: np.ndarray) -> None:
+        """Mark the cells of the points (k, 2) ever-clear, inside the grid: where another witness
+        than the log-odds (the last few scans, ``grounding.motion``) saw them clear before an
+        object moved in, so that its readings stay dynamic after its tracker has ended."""
+        cells = self.world_to_cell(xy)
+        nx, ny = self.ever_clear.shape
+        inside = (cells[:, 0] >= 0) & (cells[:, 0] < nx) & (cells[:, 1] >= 0) & (cells[:, 1] < ny)
+        self.ever_clear[cells[inside, 0], cells[inside, 1]] = True
+
     def ever_clear_at(self, xy: np.ndarray) -> np.ndarray:
         """Whether each point's cell was ever believed clear (bool[k]); outside the grid: False."""
         return self._lookup(self.ever_clear, xy)
@@ -485,7 +516,8 @@ class OccupancyGrid:
         range_max = float(range_max)
         for observer in self.observers:
             observer.before_update(pose, ranges, bearings, range_max, static)
-        self._ensure(*scan_box(x, y, th, ranges, bearings, range_max))
+        reach = min(self.config.no_return_range, range_max - self.config.no_return_margin)
+        self._ensure(*scan_box(x, y, th, ranges, bearings, range_max, max(reach, 0.0)))
         self.n_updates += 1
         scan = PosedScan(x, y, th, ranges, bearings, range_max, static)
         nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)

@@ -22,10 +22,12 @@ from grounding.motion import MotionConfig, RecentScans
 from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
-from grounding.snapshots import SnapshotConfig, find_snapshots
+from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
+
+_NO_CIRCLES = np.zeros((0, 3))
 
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 """The pipeline's stages, in order; the keys of ``Perception.timings``. A stage ``name`` is the
@@ -122,6 +124,7 @@ class Perception:
         self.localizer = Localizer(self.initial_pose, self.config.localizer)
         self.trackers = Trackers(self.config.trackers)
         self.recent = RecentScans(self.config.motion)
+        self._last_snapshots: tuple[Snapshot, ...] = ()
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
         self._bearings = self.config.scan.bearings()
         self._stages: list[tuple[str, Callable[[_Tick], None]]] = [
@@ -191,10 +194,28 @@ class Perception:
             self.grid,
             self._snapshot_config,
             self.recent,
+            self._held_circles(),
+        )
+
+    def _held_circles(self) -> np.ndarray:
+        """Where the live trackers' objects were last seen, and the last tick's snapshots that
+        started no tracker (too few readings yet: a small object far off), each circle grown by
+        the motion settings' ``hold_margin``: (k, 3) ``cx, cy, r``
+        (``grounding.motion.held_readings``)."""
+        grow = self.config.motion.hold_margin
+        if grow < 0:
+            return _NO_CIRCLES
+        last = [self.trackers.last_snapshot(t.id) for t in self.trackers.alive]
+        last += [s for s in self._last_snapshots if s.tracker is None]
+        if not last:
+            return _NO_CIRCLES
+        return np.array(
+            [(s.center[0], s.center[1], s.radius + grow) for s in last], dtype=np.float64
         )
 
     def _stage_trackers(self, tick: _Tick) -> None:
         tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots)
+        self._last_snapshots = tick.tracked.snapshots
 
     def _stage_percepts(self, tick: _Tick) -> None:
         t = tick.frame.t
@@ -211,6 +232,13 @@ class Perception:
 
     def _stage_map(self, tick: _Tick) -> None:
         self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, ~tick.dynamic)
+        moving = self.recent.last_moving
+        if moving.shape == tick.ranges.shape and moving.any():
+            # the recent scans saw these spots clear before something moved in: the map keeps
+            # that, so the object stays dynamic once its tracker has ended
+            self.grid.mark_ever_clear(
+                endpoints(tick.pose, tick.ranges[moving], self._bearings[moving])
+            )
         self.recent.push(tick.pose, tick.ranges, tick.range_max)
 
     def finish(self, t: float | None = None) -> tuple[Tracker, ...]:

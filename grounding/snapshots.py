@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from grounding.motion import RecentScans
+from grounding.motion import RecentScans, held_readings
 from grounding.static_map import ClearView, StaticMap
 from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import Snapshot
@@ -345,17 +345,21 @@ def find_snapshots(
     grid: StaticMap,
     config: SnapshotConfig = SnapshotConfig(),  # noqa: B008
     recent: RecentScans | None = None,
+    held: np.ndarray | None = None,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
 
-    A reading is dynamic when it violates the static map (``dynamic_readings``) or, given the
-    ``recent`` scans, when it lies in space one of them saw clear (``grounding.motion``).
+    A reading is dynamic when it violates the static map (``dynamic_readings``), or, given the
+    ``recent`` scans, when it lies in space one of them saw clear, or within one of the ``held``
+    circles ((k, 3) ``cx, cy, r``: where live trackers' objects were; ``grounding.motion``).
     Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     """
     points = endpoints(pose, ranges, bearings)
     dynamic = dynamic_readings(points, ranges, range_max, grid, config)
     if recent is not None:
         dynamic |= recent.moving(points, ranges, bearings, range_max, grid, skip=dynamic)
+        if held is not None and len(held):
+            dynamic |= held_readings(points, ranges, range_max, held, grid, recent.config)
     if not dynamic.any():
         return (), dynamic
     increment = float(bearings[1] - bearings[0]) if bearings.size > 1 else math.pi / 180

@@ -12,6 +12,7 @@ The figures (``PerceptionScore``):
   object there from the start counts once it has moved ``MOVED_AWAY`` from where it was (pushed,
   walking, moved by the experimenter); until then it is part of the static world the robot maps
   (the paper's premise: an object is noticed when it moves into space once seen clear);
+  ``placed_recall`` and ``moved_recall`` split it into the two;
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
 - ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object that had
@@ -113,6 +114,13 @@ class PerceptionScore:
     reid_after_return_share: float = math.nan
     match_recall: float = math.nan
     match_precision: float = math.nan
+    placed_pairs: int = 0
+    placed_recall: float = math.nan
+    """``detection_recall`` over the objects the experimenter placed (its old definition)."""
+    moved_pairs: int = 0
+    moved_recall: float = math.nan
+    """``detection_recall`` over the objects there from the start, once moved away (pushed by
+    the robot, walking)."""
     people_pairs: int = 0
     people_recall: float = math.nan
     people_precision: float = math.nan
@@ -171,6 +179,7 @@ class _ObjectTick:
     x: float
     y: float
     in_field: bool = True  # its centre within the laser's field of view and range
+    initial: bool = False  # there from the start (counted once it moved away)
 
 
 class PerceptionScorer:
@@ -363,7 +372,12 @@ class PerceptionScorer:
                 and bearings[0] <= math.atan2(rel.y, rel.x) <= bearings[-1]
             )
             self._history[name].append(
-                (k, _ObjectTick(beams, tracker, obj.pose[0], obj.pose[1], in_field))
+                (
+                    k,
+                    _ObjectTick(
+                        beams, tracker, obj.pose[0], obj.pose[1], in_field, name in self._initial
+                    ),
+                )
             )
             if tracker is not None and tracker not in self.object_trackers[name]:
                 self.object_trackers[name].append(tracker)
@@ -434,6 +448,7 @@ class PerceptionScorer:
     def score(self) -> PerceptionScore:
         """The run's figures so far."""
         pairs = detected = switches = 0
+        by_origin = {True: [0, 0], False: [0, 0]}  # initial? -> [pairs, detected]
         for ticks in self._history.values():
             prev_k, prev_tracker, prev_xy = None, None, None
             for k, ot in ticks:
@@ -441,6 +456,8 @@ class PerceptionScorer:
                 if in_view:
                     pairs += 1
                     detected += ot.tracker is not None
+                    by_origin[ot.initial][0] += 1
+                    by_origin[ot.initial][1] += ot.tracker is not None
                 jumped = prev_xy is not None and math.dist(prev_xy, (ot.x, ot.y)) > TELEPORT
                 prev_xy = (ot.x, ot.y)
                 if not in_view or prev_k is None or k != prev_k + 1 or jumped:
@@ -495,6 +512,14 @@ class PerceptionScorer:
             match_precision=(
                 self._tracked_matched / self._tracked_snaps if self._tracked_snaps else math.nan
             ),
+            placed_pairs=by_origin[False][0],
+            placed_recall=(
+                by_origin[False][1] / by_origin[False][0] if by_origin[False][0] else math.nan
+            ),
+            moved_pairs=by_origin[True][0],
+            moved_recall=by_origin[True][1] / by_origin[True][0]
+            if by_origin[True][0]
+            else math.nan,
             people_pairs=self._people_pairs,
             people_recall=(
                 self._people_matched / self._people_pairs if self._people_pairs else math.nan

@@ -36,6 +36,9 @@ SUITE_SCENES: tuple[str, ...] = (
 FIGURES: tuple[str, ...] = (
     "detection_recall",
     "detection_pairs",
+    "placed_recall",
+    "moved_recall",
+    "moved_pairs",
     "spurious_trackers",
     "spurious_trackers_per_10k_scans",
     "duplicate_trackers",

@@ -17,8 +17,8 @@ from ontogeny.experience import Experience
 
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
-WORLD_DIGEST = "8b4f0098ecdb0b2e5153ea8196e6800cc71a7bc6a8656a09f08ac204b7d4692d"
-LOG_DIGEST = "c93a0564847c7774c8dbde18bc3f0a6936aa83d377b7f0c090b42d881f210841"
+WORLD_DIGEST = "8b880365bbb57f10602ee62dd7ac1c5c1ef9dfa6a125d6a5dfd5a4317e55c8fe"
+LOG_DIGEST = "2b1e6e7fcffcefd71f479f979262a1ba0f58e7cdfe0e93851712f5bab2357c77"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:

@@ -82,7 +82,7 @@ def test_the_field_match_agrees_with_a_plain_python_gauss_newton():
     start = np.array([2.25, 1.66, 0.33])
     got = field_match(
         FieldView(field, xmin, ymin, 0.05, 0.5),
-        ScanPoints(px, py, pw),
+        ScanPoints(px, py, pw, np.zeros(px.size), np.zeros(px.size)),
         Prior(*start, w_xy=100.0, w_theta=100.0),
         GaussNewton(scale=0.05, range_sigma=0.03, iterations=4, tolerance=0.0, gate=0.05),
     )
@@ -151,7 +151,7 @@ def test_the_sub_cell_refinement_agrees_with_a_plain_python_step(push):
     prior = start + (0.002, -0.001, 0.001)
     got = surface_match(
         grid.surface_view(),
-        ScanPoints(px, py, pw),
+        ScanPoints(px, py, pw, np.zeros(px.size), np.zeros(px.size)),
         *start,
         Prior(*prior, w_xy=100.0, w_theta=100.0, push_x=push[0], push_y=push[1]),
         GaussNewton(scale=0.02, range_sigma=0.03, iterations=1, tolerance=0.0, gate=0.1),

@@ -54,16 +54,19 @@ def test_something_where_an_earlier_beam_passed_is_moving():
     assert not found[:88].any() and not found[95:].any()
 
 
-def test_a_no_return_says_nothing_unless_told_how_far_it_clears():
+def test_a_no_return_clears_only_as_far_as_told():
     before = Pose(0.0, 0.0, 0.0)
     empty = np.full(BEARINGS.size, RANGE_MAX)
     now = Pose(0.1, 0.0, 0.0)
     ranges = empty.copy()
     ranges[88:95] = 3.0
-    quiet = RecentScans()
+    quiet = RecentScans(MotionConfig(no_return_range=0.0))
     quiet.push(before, empty, RANGE_MAX)
     assert not moving(quiet, now, ranges).any()
-    told = RecentScans(MotionConfig(no_return_range=6.0))
+    short = RecentScans(MotionConfig(no_return_range=3.1))  # 3 m is not 15 cm in front
+    short.push(before, empty, RANGE_MAX)
+    assert not moving(short, now, ranges).any()
+    told = RecentScans()  # the default: as far as the map's no-returns clear, 7 m
     told.push(before, empty, RANGE_MAX)
     assert moving(told, now, ranges)[88:95].all()
 

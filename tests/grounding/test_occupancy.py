@@ -125,13 +125,29 @@ def reference_update(
             u, v = ends[b][0] - (xmin + i * res), ends[b][1] - (ymin + j * res)
             moments[i, j] += (1.0, u, v, u * u, u * v, v * v)
             bump(i, j, cfg.l_occ)
+    reach = min(cfg.no_return_range, range_max - cfg.no_return_margin)
     for b in range(n):
+        line = (th + BEARINGS[b]) % math.pi
         if not valid[b]:
+            # a no-return clears up to reach, weakly, and stops before an occupied 3 x 3
+            if reach <= 0:
+                continue
+            for i, j in traversal(
+                (x - xmin) / res, (y - ymin) / res, d[b][0], d[b][1], reach / res
+            ):
+                if not (0 <= i < lo.shape[0] and 0 <= j < lo.shape[1]):
+                    continue  # outside the grid: nothing to clear
+                if lo[i, j] > cfg.l_min:
+                    block = lo[max(i - 1, 0) : i + 2, max(j - 1, 0) : j + 2]
+                    if (block > cfg.occupied_threshold).any():
+                        break
+                loud = reflect[i, j, 0] > cfg.max_reflection * reflect[i, j, 1]
+                if (i, j) not in hit_cells and (lo[i, j] > cfg.l_min or not ever[i, j] or loud):
+                    bump(i, j, cfg.l_free_no_return, line)
             continue
         length = ranges[b] - (margins[b] if static[b] else cfg.dynamic_margin)
         if length <= 0:
             continue
-        line = (th + BEARINGS[b]) % math.pi
         for i, j in traversal((x - xmin) / res, (y - ymin) / res, d[b][0], d[b][1], length / res):
             loud = reflect[i, j, 0] > cfg.max_reflection * reflect[i, j, 1]
             if (i, j) not in hit_cells and (lo[i, j] > cfg.l_min or not ever[i, j] or loud):

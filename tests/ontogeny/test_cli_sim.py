@@ -56,7 +56,7 @@ def test_sim_takes_a_random_scenario_and_names_the_picture_safely(tmp_path: Path
         (
             ["--scenario", "nowhere"],
             "error: nowhere: no such scenario: not a built-in name (empty-room, recycle-bin, "
-            "clutter, push), nor random(SEED), nor a file",
+            "clutter, push, hall, corridor, walking, l-room, pillars), nor random(SEED), nor a file",
         ),
         (
             ["--seconds", "0"],

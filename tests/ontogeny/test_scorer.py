@@ -83,6 +83,8 @@ def test_an_object_there_from_the_start_counts_once_it_moves_away():
         scorer.record(percepts(k / 10, []), truth(k / 10, {"can": (3.2, 0.0)}, {"can": ITS_BEAMS}))
     score = scorer.score()
     assert score.detection_pairs == 5 and score.detection_recall == 0.0
+    assert score.moved_pairs == 5 and score.moved_recall == 0.0
+    assert score.placed_pairs == 0  # the old figure: objects the experimenter placed
 
 
 def test_reidentification_after_an_occlusion_and_after_leaving_view():

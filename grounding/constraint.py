@@ -1,0 +1,90 @@
+"""How well a scan constrains the pose: its match's information, weak directions and covariance.
+
+The surface match (``grounding.matching``) pins the pose across each surface a reading lies on.
+Summed over the readings, the Gauss-Newton information ``H = sum w J^T J`` says which directions
+the scan constrains: in a long corridor the side walls pin the robot across the corridor and in
+heading, and nothing along it (there, what the match seems to say comes from where the map's
+earlier endpoints happen to lie, and pulls the estimate back towards the pose they were seen
+from). ``scan_information`` computes ``H`` at a pose; ``weak_direction`` finds the position
+direction whose information is below ``min_information``, where the estimate should keep the
+odometry's prediction; ``covariance`` is ``(H + prior)^-1``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from grounding.matching import GaussNewton, ScanPoints
+from grounding.static_map import SurfaceView
+from grounding.surfaces import surface_near
+
+__all__ = ["covariance", "scan_information", "weak_direction"]
+
+
+@numba.njit(cache=True)
+def _information(sv, pts, x, y, th, scale, range_sigma, gate):
+    c = math.cos(th)
+    s = math.sin(th)
+    k2 = scale * scale
+    inv_r2 = 1.0 / (range_sigma * range_sigma)
+    gate2 = gate * gate
+    h = np.zeros((3, 3))
+    for m in range(pts.x.shape[0]):
+        rx = c * pts.x[m] - s * pts.y[m]
+        ry = s * pts.x[m] + c * pts.y[m]
+        qx = x + rx
+        qy = y + ry
+        found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
+        if not found:
+            continue
+        if nx_ == 0.0 and ny_ == 0.0 and (pts.nx[m] != 0.0 or pts.ny[m] != 0.0):
+            nx_ = c * pts.nx[m] - s * pts.ny[m]
+            ny_ = s * pts.nx[m] + c * pts.ny[m]
+        if nx_ == 0.0 and ny_ == 0.0:
+            dd = math.hypot(qx - mx, qy - my)
+            if dd < 1e-9:
+                continue
+            nx_ = (qx - mx) / dd
+            ny_ = (qy - my) / dd
+        r = nx_ * (qx - mx) + ny_ * (qy - my)
+        w = pts.w[m] * inv_r2 / (1.0 + r * r / k2)
+        j = (nx_, ny_, -nx_ * ry + ny_ * rx)
+        for a in range(3):
+            for b in range(3):
+                h[a, b] += w * j[a] * j[b]
+    return h
+
+
+def scan_information(
+    sv: SurfaceView, pts: ScanPoints, x: float, y: float, theta: float, gn: GaussNewton
+) -> np.ndarray:
+    """The surface match's information matrix at the pose (x, y, theta): float64 (3, 3), in the
+    map frame's x, y (per m^2) and heading (per rad^2)."""
+    return _information(
+        sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate
+    )
+
+
+def weak_direction(information: np.ndarray, min_information: float) -> np.ndarray | None:
+    """The unit direction (map frame, x and y) along which the scan's position information is
+    below ``min_information`` (per m^2), or None when it constrains both.
+
+    The heading's coupling is taken out first (the Schur complement): what the scan says of the
+    position once the heading is whatever fits best.
+    """
+    h = np.asarray(information, dtype=np.float64)
+    hxy = h[:2, :2]
+    if h[2, 2] > 1e-12:
+        hxy = hxy - np.outer(h[:2, 2], h[2, :2]) / h[2, 2]
+    values, vectors = np.linalg.eigh(hxy)
+    if values[0] >= min_information:
+        return None
+    return vectors[:, 0]
+
+
+def covariance(information: np.ndarray, w_xy: float, w_theta: float) -> np.ndarray:
+    """The estimate's covariance, ``(H + prior)^-1``: float64 (3, 3), m^2 and rad^2."""
+    return np.linalg.inv(np.asarray(information) + np.diag((w_xy, w_xy, w_theta)))

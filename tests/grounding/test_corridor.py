@@ -1,0 +1,55 @@
+"""Localization where the scan constrains only some directions: a long corridor (issue 12, item 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grounding.constraint import covariance, weak_direction
+from grounding.localization import LocalizerConfig
+from grounding.pipeline import PerceptionConfig
+from kb.errors import ConfigurationError
+from ontogeny.experience import Experience
+from ontogeny.experiments.perception import run_perception
+
+
+def test_the_weak_direction_of_an_information_matrix():
+    # side walls along x: information across (y) and in heading, next to none along x
+    info = np.diag((5.0, 4e4, 2e3))
+    assert np.allclose(np.abs(weak_direction(info, 2000.0)), (1.0, 0.0))
+    assert weak_direction(np.diag((3e4, 4e4, 2e3)), 2000.0) is None
+    # a heading coupled to x: what x is worth once the heading fits best (Schur complement)
+    coupled = np.array([[3e4, 0.0, 7.7e3], [0.0, 4e4, 0.0], [7.7e3, 0.0, 2e3]])
+    assert weak_direction(coupled, 2000.0) is not None
+    cov = covariance(info, 1000.0, 100.0)
+    assert cov[0, 0] > 30 * cov[1, 1]  # wide along the corridor: the prior alone holds it
+
+
+def test_the_config_refuses_nonsense():
+    with pytest.raises(ConfigurationError, match="min_information must be positive"):
+        LocalizerConfig(min_information=0.0)
+
+
+def test_in_a_corridor_the_estimate_says_it_leans_on_odometry_along_it():
+    experience = Experience.in_world("corridor", seed=0)
+    localizer = experience.perception.localizer
+    weak, wide = [], []
+    for _frame, _percepts, _truth in experience.run(20.0):
+        if localizer.weak_direction is not None:
+            weak.append(abs(localizer.weak_direction[0]))
+            wide.append(localizer.covariance[0, 0] > 10 * localizer.covariance[1, 1])
+    assert len(weak) > 50
+    assert np.median(weak) > 0.95  # along the corridor, x
+    assert np.mean(wide) > 0.9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 2])
+def test_leaning_on_odometry_keeps_the_corridor_error_down(seed):
+    off = PerceptionConfig(localizer=LocalizerConfig(min_information=1e-9))
+    on = run_perception("corridor", 120.0, seed=seed).score
+    without = run_perception("corridor", 120.0, seed=seed, config=off).score
+    # the match alone pulls the estimate back to where the map's endpoints were seen from
+    assert without.loc_err_max_m > 0.4
+    assert on.loc_err_max_m < 0.5 * without.loc_err_max_m
+    assert on.loc_err_median_m < 0.1
