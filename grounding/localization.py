@@ -98,6 +98,9 @@ class LocalizerConfig:
         min_information: along a position direction where the matched scan's information
             (per m^2, heading's coupling taken out) is below this, odometry's prediction is
             kept (a room's walls give 10^4 or more, a corridor's side walls along it under 10^2).
+        body_radius: the robot's footprint, m: leaning on odometry while reversing never takes
+            the estimate nearer than this to a cell the map holds occupied (wheels spinning
+            against a wall behind the laser's field of view go nowhere).
     """
 
     near_range: float = 0.7
@@ -122,6 +125,7 @@ class LocalizerConfig:
     refine_scale: float = 0.02
     refine_gate: float = 0.1
     min_information: float = 2000.0
+    body_radius: float = 0.2
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -143,6 +147,7 @@ class LocalizerConfig:
             "refine_scale",
             "refine_gate",
             "min_information",
+            "body_radius",
         ):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
@@ -265,11 +270,15 @@ class Localizer:
             self.push = (math.cos(a), math.sin(a))
         prior = Prior(*self.pose, w_xy, w_th, *self.push)
         self.pose = self._match(grid, points, prior)
-        self._lean_on_odometry(grid, points, prior)
+        self._lean_on_odometry(grid, points, prior, last if delta.x < -cfg.push_min else None)
         return self.pose
 
-    def _lean_on_odometry(self, grid: StaticMap, points: ScanPoints, prior: Prior) -> None:
-        """Keep odometry's prediction along a direction the scan hardly constrains; record the
+    def _lean_on_odometry(
+        self, grid: StaticMap, points: ScanPoints, prior: Prior, backing_from: Pose | None
+    ) -> None:
+        """Keep odometry's prediction along a direction the scan hardly constrains (not into a
+        mapped wall when ``backing_from`` a pose: reversing, towards what the laser cannot see;
+        ahead, what is in the way is in view, and may be what the robot pushes); record the
         information, the weak direction and the covariance."""
         cfg = self.config
         gn = GaussNewton(
@@ -284,8 +293,36 @@ class Localizer:
             ux, uy = float(weak[0]), float(weak[1])
             self.weak_direction = (ux, uy)
             along = (pose.x - prior.x) * ux + (pose.y - prior.y) * uy
-            self.pose = Pose(pose.x - along * ux, pose.y - along * uy, pose.theta)
+            leaned = Pose(pose.x - along * ux, pose.y - along * uy, pose.theta)
+            if backing_from is not None:
+                leaned = self._clear_of_walls(grid, leaned, backing_from)
+            self.pose = leaned
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
+
+    def _clear_of_walls(self, grid: StaticMap, leaned: Pose, last: Pose) -> Pose:
+        """``leaned``, or the position nearest it on the way back to the ``last`` estimate whose
+        footprint (``body_radius``, less a cell) keeps as clear of the map's occupied cells as
+        the last estimate's did; the heading stays ``leaned``'s."""
+        fv = grid.field_view()
+        need = min(self.config.body_radius, fv.dmax) - fv.res
+
+        def clearance(x: float, y: float) -> float:
+            i = int(math.floor((x - fv.xmin) / fv.res))
+            j = int(math.floor((y - fv.ymin) / fv.res))
+            if 0 <= i < fv.field.shape[0] and 0 <= j < fv.field.shape[1]:
+                return float(fv.field[i, j])
+            return float(fv.dmax)
+
+        need = min(need, clearance(last.x, last.y))  # never ask more than where it was
+        if clearance(leaned.x, leaned.y) >= need:
+            return leaned
+        for k in range(1, 11):
+            t = k / 10
+            x = leaned.x + t * (last.x - leaned.x)
+            y = leaned.y + t * (last.y - leaned.y)
+            if clearance(x, y) >= need:
+                return Pose(x, y, leaned.theta)
+        return Pose(last.x, last.y, leaned.theta)
 
     def _match(self, grid: StaticMap, points: ScanPoints, prior: Prior) -> Pose:
         cfg = self.config

@@ -88,6 +88,12 @@ class GaussNewton(NamedTuple):
     gate: float
 
 
+SPARSE_RANGE = 3.0
+"""m: from this range on a reading carries the normal of the line through its scan neighbours,
+for a map patch too sparse to have one (a far wall seen at a grazing angle leaves one endpoint per
+cell); nearer, where the map's patches are dense, the map's own geometry is matched as it is."""
+
+
 @numba.njit(cache=True)
 def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
     nfar = 0
@@ -118,8 +124,8 @@ def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
         py[k] = r * math.sin(bearings[b])
         pw[k] = w
         # the surface through the neighbouring readings: its normal, when both neighbours lie
-        # on it (no depth jump)
-        if 0 < b < nb - 1:
+        # on it (collinear, no depth jump), for a far reading (SPARSE_RANGE)
+        if 0 < b < nb - 1 and r >= SPARSE_RANGE:
             ra = ranges[b - 1]
             rb = ranges[b + 1]
             if 0.0 < ra < range_max and 0.0 < rb < range_max:

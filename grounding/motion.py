@@ -55,6 +55,8 @@ class MotionConfig:
             more than this share of the beams that observed it is static (1 turns it off).
         hold_margin: m; a reading within a live tracker's last circle grown by this is held
             dynamic (``held_readings``; a negative value turns it off).
+        hold_untracked: hold the last tick's snapshots that started no tracker too (off: in
+            clutter, a stray reading's neighbourhood grew into phantom trackers).
     """
 
     scans: int = 10
@@ -65,6 +67,7 @@ class MotionConfig:
     margin_cells: int = 1
     max_reflection: float = 0.1
     hold_margin: float = 0.25
+    hold_untracked: bool = False
 
     def __post_init__(self) -> None:
         if self.scans < 0:

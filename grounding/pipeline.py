@@ -198,15 +198,15 @@ class Perception:
         )
 
     def _held_circles(self) -> np.ndarray:
-        """Where the live trackers' objects were last seen, and the last tick's snapshots that
-        started no tracker (too few readings yet: a small object far off), each circle grown by
-        the motion settings' ``hold_margin``: (k, 3) ``cx, cy, r``
-        (``grounding.motion.held_readings``)."""
+        """Where the live trackers' objects were last seen (with ``hold_untracked``, also the
+        last tick's snapshots that started no tracker), each circle grown by the motion
+        settings' ``hold_margin``: (k, 3) ``cx, cy, r`` (``grounding.motion.held_readings``)."""
         grow = self.config.motion.hold_margin
         if grow < 0:
             return _NO_CIRCLES
         last = [self.trackers.last_snapshot(t.id) for t in self.trackers.alive]
-        last += [s for s in self._last_snapshots if s.tracker is None]
+        if self.config.motion.hold_untracked:
+            last += [s for s in self._last_snapshots if s.tracker is None]
         if not last:
             return _NO_CIRCLES
         return np.array(

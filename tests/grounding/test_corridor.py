@@ -53,3 +53,23 @@ def test_leaning_on_odometry_keeps_the_corridor_error_down(seed):
     assert without.loc_err_max_m > 0.4
     assert on.loc_err_max_m < 0.5 * without.loc_err_max_m
     assert on.loc_err_median_m < 0.1
+
+
+def test_leaning_on_odometry_never_drives_the_estimate_into_a_mapped_wall():
+    from grounding.localization import Localizer
+    from grounding.occupancy import OccupancyGrid
+    from sim.sensors import Pose
+
+    # a wall at x = 0 seen from x = 1, facing it
+    bearings = np.radians(np.arange(-90.0, 90.5, 1.0))
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    a = np.pi + bearings
+    ranges = np.where(np.cos(a) < -0.2, -1.0 / np.minimum(np.cos(a), -1e-9), 8.0)
+    for _ in range(5):
+        grid.update(Pose(1.0, 0.0, np.pi), np.minimum(ranges, 8.0), bearings, 8.0)
+    localizer = Localizer(Pose(0.3, 0.0, 0.0))
+    # odometry says the robot backed 25 cm, through the wall's footprint margin
+    got = localizer._clear_of_walls(grid, Pose(0.05, 0.0, 0.0), Pose(0.3, 0.0, 0.0))
+    assert 0.14 <= got.x <= 0.3
+    free = localizer._clear_of_walls(grid, Pose(0.6, 0.0, 0.1), Pose(0.8, 0.0, 0.0))
+    assert free == Pose(0.6, 0.0, 0.1)  # away from walls, odometry as it is

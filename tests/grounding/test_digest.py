@@ -17,8 +17,8 @@ from ontogeny.experience import Experience
 
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
-WORLD_DIGEST = "8b880365bbb57f10602ee62dd7ac1c5c1ef9dfa6a125d6a5dfd5a4317e55c8fe"
-LOG_DIGEST = "2b1e6e7fcffcefd71f479f979262a1ba0f58e7cdfe0e93851712f5bab2357c77"
+WORLD_DIGEST = "fe7076066d525488722b2fef1d7e0b1526c307fe50a9e6103b9f8c4e28802c41"
+LOG_DIGEST = "4bd231e63e1fd8dd05fb8ed406648f4ad6defea77432bd0eb1e1ade8a9b2a4fb"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:

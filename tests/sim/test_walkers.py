@@ -120,3 +120,29 @@ def test_the_walking_scene_is_built_in():
     scene = load_scenario("walking")
     assert [w.name for w in scene.walkers] == ["alice", "bob", "carol"]
     assert all(w.kind == "person" and w.speed > 0 for w in scene.walkers)
+
+
+def test_the_command_line_names_a_walker_route_through_a_wall(tmp_path, capsys):
+    from ontogeny.cli import main
+
+    path = tmp_path / "walk.toml"
+    path.write_text(
+        "[room]\nwidth = 6\nheight = 4\n[robot]\nx = 1\ny = 2\n"
+        "[[walkers]]\nname = 'pat'\nwaypoints = [[2, 1], [7.5, 1]]\nspeed = 1\n",
+        encoding="utf-8",
+    )
+    assert main(["sim", "--scenario", str(path), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert (
+        err == f"error: {path}: walkers[0].waypoints[1]: (7.5, 1) must be inside the 6 x 4 m room"
+    )
+    path.write_text(
+        "[room]\nwidth = 6\nheight = 4\n[robot]\nx = 1\ny = 2\n"
+        "[[walkers]]\nname = 'pat'\nwaypoints = [[2, 1], [5.9, 1]]\nspeed = 1\n",
+        encoding="utf-8",
+    )
+    assert main(["sim", "--scenario", str(path), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "walkers[0].waypoints: the route of walkers[0] ('pat', person" in err
+    assert "runs through a wall: the leg waypoints[0] -> waypoints[1]" in err
+    assert "\n" not in err and "Traceback" not in err
