@@ -23,7 +23,7 @@ _EXPORTS = {
         "MAX_TURN",
         "N_BEAMS",
     ),
-    "sim.errors": ("SimError", "ScenarioError", "LogFormatError"),
+    "sim.errors": ("SimError", "ScenarioError", "ObjectKindError", "LogFormatError", "LayoutError"),
     "sim.world": ("World", "Truth", "ObjectTruth"),
     "sim.scenario": (
         "Scenario",
@@ -36,7 +36,8 @@ _EXPORTS = {
     "sim.objects": ("CATALOGUE", "KINDS", "WALKER_KINDS", "ObjectKind"),
     "sim.odometry": ("OdometryNoise",),
     "sim.lidar": ("Lidar", "LidarConfig", "Geometry", "cast_rays", "shape_geometry"),
-    "sim.replay": ("Replay", "read_log", "LOG_RANGE_MAX"),
+    "sim.replay": ("Replay", "read_log", "LogLayout", "LOG_RANGE_MAX", "LOG_FOV"),
+    "sim.bag": ("BagReplay", "BagContents", "read_bag"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -29,7 +29,7 @@ import numpy as np
 import pymunk
 
 from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
-from sim.objects import KINDS, ObjectKind
+from sim.objects import ObjectKind
 from sim.odometry import OdometryNoise, WheelOdometry, wrap_angle
 from sim.robot import Robot
 from sim.scenario import (
@@ -196,9 +196,9 @@ class _Thing:
 class _Walker(_Thing):
     """A walker: a kinematic body of its kind that walks its route (no floor joints)."""
 
-    def __init__(self, spec: WalkerSpec) -> None:
+    def __init__(self, spec: WalkerSpec, kind: ObjectKind) -> None:
         self.name = spec.name
-        self.kind = KINDS[spec.kind]
+        self.kind = kind
         self.spec = spec
         self.body, self.shapes = self.kind.build(spec.pose, pymunk.Body.KINEMATIC)
         self.joints = ()
@@ -303,12 +303,12 @@ class World:
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
         self._things: dict[str, _Thing] = {
-            o.name: _Thing(o.name, KINDS[o.kind], o.pose, static) for o in sc.objects
+            o.name: _Thing(o.name, sc.kind(o.kind), o.pose, static) for o in sc.objects
         }
         for o in sc.objects:
             if o.present:
                 self._place(self._things[o.name], o.pose)
-        self._walkers = [_Walker(w) for w in sc.walkers]
+        self._walkers = [_Walker(w, sc.kind(w.kind)) for w in sc.walkers]
         for walker in self._walkers:
             self._things[walker.name] = walker
             self._place(walker, walker.spec.pose)

@@ -34,13 +34,14 @@ The figures (``PerceptionScore``):
   snapshot per object): ``match_recall`` over the pairs of ``detection_recall``,
   ``match_precision`` over tracked snapshots; ``people_recall`` and ``people_precision`` for the
   scenario's walkers (precision over the tracked snapshots not on another object);
-- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle_index_*`` compares
-  the angle percept (the mean support index, Eq 6) with the mean of the beam indices truth says
-  hit the object (segmentation agreement, in beams; its old keys ``angle_within_1deg_share`` and
-  ``angle_err_median_deg`` are kept), ``bearing_err_*`` the bearing the angle percept stands for
-  (degrees, 90 ahead) with the bearing of the object's true visible centre (the mean of the
+- percept accuracy, on the (object, tick) pairs that have a tracker: ``angle_vs_beams_*``
+  compares the angle percept (a bearing in degrees, 90 ahead: on the default laser the mean
+  support index, Eq 6) with the mean bearing of the beams truth says hit the object (segmentation
+  agreement; its old keys ``angle_within_1deg_share`` and ``angle_err_median_deg`` are kept),
+  ``bearing_err_*`` with the bearing of the object's true visible centre (the mean of the
   noise-free points of its outline those beams hit, from the true robot pose); ``dist`` against
-  the least noise-free range to the object over those beams;
+  the least noise-free range to the object over those beams (cast against the object's own
+  outline from the true robot pose);
 - localization: distance and heading error of the pose estimate against the true robot pose.
 """
 
@@ -52,7 +53,7 @@ from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -60,6 +61,9 @@ from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from kb.errors import PerceptionError
 from kb.ontology import Tracker
 from sim.sensors import Pose, wrap_angle
+
+if TYPE_CHECKING:
+    from sim.objects import ObjectKind
 
 MIN_BEAMS = 3
 TELEPORT = 0.3
@@ -92,17 +96,17 @@ class PerceptionScore:
     spurious_trackers_per_10k_scans: float
     id_switches: int
     angle_within_1deg_share: float
-    """The old name of ``angle_index_within_1_share`` (it never measured degrees)."""
+    """The old name of ``angle_vs_beams_within_1deg_share``."""
     dist_within_2cm_share: float
     angle_err_median_deg: float
-    """The old name of ``angle_index_err_median``."""
+    """The old name of ``angle_vs_beams_err_median_deg``."""
     dist_err_median_m: float
     loc_err_median_m: float
     loc_err_max_m: float
     head_err_median_deg: float
     head_err_max_deg: float
-    angle_index_within_1_share: float = math.nan
-    angle_index_err_median: float = math.nan
+    angle_vs_beams_within_1deg_share: float = math.nan
+    angle_vs_beams_err_median_deg: float = math.nan
     bearing_err_median_deg: float = math.nan
     bearing_err_p95_deg: float = math.nan
     bearing_within_1deg_share: float = math.nan
@@ -142,16 +146,19 @@ def _share(values: list[bool]) -> float:
 
 
 def object_ranges(
-    kind: str,
+    kind: str | ObjectKind,
     pose: tuple[float, float, float],
     robot: tuple[float, float, float],
     bearings: np.ndarray,
 ) -> np.ndarray:
-    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss)."""
+    """Noise-free ranges from the robot to one object's outline along each beam (inf: a miss).
+
+    ``kind`` is an ``ObjectKind`` (a scenario's, ``Scenario.kind(name)``) or a catalogue name.
+    """
     from sim.lidar import cast_rays
     from sim.objects import KINDS
 
-    k = KINDS[kind]
+    k = KINDS[kind] if isinstance(kind, str) else kind
     frame = Pose(*pose)
     segments = []
     for poly in k.polygons:
@@ -187,10 +194,14 @@ class PerceptionScorer:
 
     Args:
         min_beams: an object counts as in view at a tick with at least this many beams on it.
+        kinds: the objects' kinds by name (``Scenario.kinds``); None: the catalogue's.
     """
 
-    def __init__(self, min_beams: int = MIN_BEAMS) -> None:
+    def __init__(
+        self, min_beams: int = MIN_BEAMS, kinds: Mapping[str, ObjectKind] | None = None
+    ) -> None:
         self.min_beams = min_beams
+        self.kinds = kinds
         self.ticks = 0
         self._initial: set[str] = set()  # objects there from the start: part of the static world
         self._at_rest: dict[str, tuple[float, float, float]] = {}  # ... and never moved: pose
@@ -383,9 +394,16 @@ class PerceptionScorer:
                 self.object_trackers[name].append(tracker)
             if tracker is not None and len(beams) >= self.min_beams:
                 v = values[tracker]
-                self._angle_err.append(abs(float(v["angle"]) - float(np.mean(beams))))
+                # angle is a bearing in degrees, 90 ahead (the mean index on the default laser)
                 along = bearings[list(beams)]
-                true_r = object_ranges(obj.kind, tuple(obj.pose), tuple(robot), along)
+                true_angle = 90.0 + math.degrees(float(np.mean(along)))
+                self._angle_err.append(abs(float(v["angle"]) - true_angle))
+                true_r = object_ranges(
+                    obj.kind if self.kinds is None else self.kinds[obj.kind],
+                    tuple(obj.pose),
+                    tuple(robot),
+                    along,
+                )
                 self.true_dist.append(float(np.min(true_r)))
                 self._dist_err.append(abs(float(v["dist"]) - float(np.min(true_r))))
                 self.dist_signed.append(
@@ -495,8 +513,8 @@ class PerceptionScorer:
             loc_err_max_m=max(self._loc_err) if self._loc_err else math.nan,
             head_err_median_deg=_median(self._head_err),
             head_err_max_deg=max(self._head_err) if self._head_err else math.nan,
-            angle_index_within_1_share=angle_share,
-            angle_index_err_median=angle_median,
+            angle_vs_beams_within_1deg_share=angle_share,
+            angle_vs_beams_err_median_deg=angle_median,
             bearing_err_median_deg=_median(self._bearing_err),
             bearing_err_p95_deg=(
                 float(np.percentile(self._bearing_err, 95)) if self._bearing_err else math.nan
@@ -591,6 +609,7 @@ def run_perception(
     log: str | PathLike[str] | None = None,
     measure_consistency: bool = False,
     driver: Any = None,
+    experience: Any = None,
 ) -> PerceptionRun:
     """Babble the robot in a scenario for ``seconds``, perceive every tick and score it.
 
@@ -613,10 +632,14 @@ def run_perception(
             stage's timing).
         driver: a ``grounding.loop.Driver`` (``command(percepts) -> MotorCommand``) to drive
             the robot instead of the babbler (a held command, a control law).
+        experience: an ``ontogeny.experience.Experience`` already built (a recording's, say),
+            run as it is instead of one made from the arguments above.
     """
     from ontogeny.experience import Experience
 
-    if log is not None:
+    if experience is not None:
+        pass
+    elif log is not None:
         experience = Experience.from_log(log, config=config)
     else:
         experience = Experience.in_world(
@@ -635,7 +658,9 @@ def run_perception(
         from grounding.consistency import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
-    scorer = PerceptionScorer() if experience.world is not None else None
+    scorer = None
+    if experience.world is not None:
+        scorer = PerceptionScorer(kinds=experience.world.scenario.kinds)
     est = np.zeros((n + 1, 3))
     tru = np.zeros((n + 1, 3) if scorer is not None else (0, 3))
     odo = np.zeros((n + 1, 3))

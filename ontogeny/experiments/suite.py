@@ -3,8 +3,8 @@
 Each (scene, seed) is one ``run_perception`` babbling run of ``seconds`` scored against the
 simulator's truth (``ontogeny.experiments.perception``); per scene, each figure is summarised as
 min / median / max over its seeds. ``SUITE_SCENES`` is the default set: every built-in scenario
-(the default room's four, the hall, the corridor, the walking people, the L-shaped room, the
-pillars) and four ``random(k)`` rooms.
+(the default room's four, custom-kind, the hall, the corridor, the walking people, the
+L-shaped room, the pillars) and four ``random(k)`` rooms.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ SUITE_SCENES: tuple[str, ...] = (
     "recycle-bin",
     "clutter",
     "push",
+    "custom-kind",
     "hall",
     "corridor",
     "walking",
@@ -50,7 +51,7 @@ FIGURES: tuple[str, ...] = (
     "match_precision",
     "people_recall",
     "people_precision",
-    "angle_index_within_1_share",
+    "angle_vs_beams_within_1deg_share",
     "bearing_err_median_deg",
     "bearing_err_p95_deg",
     "dist_within_2cm_share",

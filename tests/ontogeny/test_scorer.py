@@ -127,5 +127,5 @@ def test_the_bearing_error_is_against_the_true_visible_centre():
         score = scorer.score()
         assert score.bearing_err_median_deg == pytest.approx(expected, abs=0.05)
         # the old key keeps its meaning (beam indices), under both names
-        assert score.angle_err_median_deg == score.angle_index_err_median
-        assert math.isclose(score.angle_index_err_median, angle_offset)
+        assert score.angle_err_median_deg == score.angle_vs_beams_err_median_deg
+        assert math.isclose(score.angle_vs_beams_err_median_deg, angle_offset)
