@@ -64,7 +64,9 @@ def test_a_bag_perceives_as_its_frames_do(ros2_bag: Path, frames) -> None:
     seen = set()
     for (_frame, mine, _truth), frame in zip(from_bag.run(), frames, strict=True):
         theirs = direct.update(frame)
-        assert np.allclose(mine.pose, theirs.pose, atol=1e-6)
+        # 0.1 mm: the matcher stops at a step below its tolerance (3e-4), so rounding may move
+        # the estimate within it (the far readings' scan-line residuals of issue 12 make it so)
+        assert np.allclose(mine.pose, theirs.pose, atol=1e-4)
         assert [s.support for s in mine.snapshots] == [s.support for s in theirs.snapshots]
         assert [t.id for t in mine.trackers] == [t.id for t in theirs.trackers]
         seen.update(t.id for t in mine.trackers)
