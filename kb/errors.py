@@ -99,5 +99,9 @@ class GoalNameError(_Positioned, UnknownNameError):
         super().__init__(message, line=line, column=column, context=context)
 
 
+class ShapeError(OntogenyError, ValueError):
+    """Raised when a shape percept breaks a rule of Eq 8-13 (too few views, a view without bounding rays)."""
+
+
 class ConfigurationError(OntogenyError, ValueError):
     """Raised when a setting of a component (grid, localizer, snapshots, trackers, babbler) breaks its rule."""

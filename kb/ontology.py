@@ -307,14 +307,28 @@ class Membership:
 
 @dataclass(frozen=True)
 class Label:
-    """A name the experimenter gives a concept (``recycle-bin``): the concept or its id."""
+    """A name the experimenter gives a concept (``recycle-bin``): the concept or its id.
+
+    ``source`` says who named it: ``experimenter`` (a person, ``ontogeny label``) or ``truth``
+    (an experiment naming concepts from the simulator's truth, as the paper's experimenter does).
+    """
 
     name: str
     concept: int | Concept
+    source: str = "experimenter"
 
     def __post_init__(self) -> None:
         rules.name(self.name, "a label's name")
         rules.reference(self.concept, Concept, "a label's concept")
+        if self.source not in LABEL_SOURCES:
+            raise RecordError(
+                f"a label's source must be one of {', '.join(LABEL_SOURCES)}, actual value: "
+                f"{self.source!r} for label {self.name!r}"
+            )
+
+
+LABEL_SOURCES = ("experimenter", "truth")
+"""Who names a concept: a person (``ontogeny label``), or an experiment from the simulator's truth."""
 
 
 @dataclass(frozen=True)

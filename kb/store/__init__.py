@@ -26,6 +26,7 @@ from kb.store.concepts import Concepts
 from kb.store.engines import BUSY_TIMEOUT_S, DEFAULT_URL, open_engine
 from kb.store.guard import READ_ONLY_WITHOUT_ARGUMENT, READ_PRAGMAS, UserSql, _statement_count
 from kb.store.plans import Plans, StoredGoal
+from kb.store.pushability import Pushabilities
 from kb.store.streams import PerceptSeries, Streams
 from kb.store.versioning import Versioning
 from kb.store.writer import PerceptsLike, RunWriter
@@ -45,12 +46,12 @@ __all__ = [
 ]
 
 
-class KnowledgeBase(Versioning, Streams, Concepts, Actions, Plans, UserSql):
+class KnowledgeBase(Versioning, Streams, Concepts, Actions, Pushabilities, Plans, UserSql):
     """The robot's knowledge base over one SQLAlchemy engine. Open it with ``KnowledgeBase.open``.
 
     A façade over the store's rooms, one mixin each: ``Versioning`` (schema), ``Runs`` and
     ``Streams`` (the perception stream), ``Concepts`` (shapes, concepts, labels, places),
-    ``Actions``, ``Plans`` (goals and plans) and ``UserSql`` (counts and read-only SQL), all on
+    ``Actions``, ``Pushabilities`` (the push action per concept), ``Plans`` (goals and plans) and ``UserSql`` (counts and read-only SQL), all on
     ``Engines`` (the engine, its caches and write transactions).
     """
 
