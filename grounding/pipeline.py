@@ -2,7 +2,8 @@
 
 Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
 localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
-readings and their snapshots (``grounding.snapshots``); associate them with trackers
+readings (against the map, and against the last few scans: ``grounding.motion``) and their
+snapshots (``grounding.snapshots``); associate them with trackers
 (``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
 the map, dynamic readings not as obstacles (``grounding.occupancy``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
@@ -18,13 +19,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from grounding.localization import Localizer, LocalizerConfig
+from grounding.motion import MotionConfig, RecentScans
 from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
-from grounding.snapshots import SnapshotConfig, find_snapshots
+from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
+
+_NO_CIRCLES = np.zeros((0, 3))
 
 if TYPE_CHECKING:
     from grounding.object_pose import ObjectPoses
@@ -64,6 +68,8 @@ class PerceptionConfig:
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     snapshots: SnapshotConfig = field(default_factory=SnapshotConfig)
     trackers: TrackerConfig = field(default_factory=TrackerConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
 
@@ -124,6 +130,8 @@ class Perception:
         )
         self.localizer = Localizer(self.initial_pose, self.config.localizer)
         self.trackers = Trackers(self.config.trackers)
+        self.recent = RecentScans(self.config.motion)
+        self._last_snapshots: tuple[Snapshot, ...] = ()
         self._snapshot_config = replace(self.config.snapshots, cell=float(self.grid.resolution))
         self.spec: ScanSpec | None = self.config.scan
         """The laser's layout: the config's, else the first scan's (None until then); every
@@ -211,10 +219,29 @@ class Perception:
             tick.range_max,
             self.grid,
             self._snapshot_config,
+            self.recent,
+            self._held_circles(),
+        )
+
+    def _held_circles(self) -> np.ndarray:
+        """Where the live trackers' objects were last seen (with ``hold_untracked``, also the
+        last tick's snapshots that started no tracker), each circle grown by the motion
+        settings' ``hold_margin``: (k, 3) ``cx, cy, r`` (``grounding.motion.held_readings``)."""
+        grow = self.config.motion.hold_margin
+        if grow < 0:
+            return _NO_CIRCLES
+        last = [self.trackers.last_snapshot(t.id) for t in self.trackers.alive]
+        if self.config.motion.hold_untracked:
+            last += [s for s in self._last_snapshots if s.tracker is None]
+        if not last:
+            return _NO_CIRCLES
+        return np.array(
+            [(s.center[0], s.center[1], s.radius + grow) for s in last], dtype=np.float64
         )
 
     def _stage_trackers(self, tick: _Tick) -> None:
         tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots)
+        self._last_snapshots = tick.tracked.snapshots
 
     def _stage_percepts(self, tick: _Tick) -> None:
         t = tick.frame.t
@@ -233,13 +260,19 @@ class Perception:
                 )
             )
         if self.objects is not None:  # Eq 14: loc and head of the trackers matched to concepts
-            percepts.extend(
-                self.objects.update(t, tick.pose, tick.tracked.snapshots, tick.ranges)
-            )
+            percepts.extend(self.objects.update(t, tick.pose, tick.tracked.snapshots, tick.ranges))
         tick.percepts = percepts
 
     def _stage_map(self, tick: _Tick) -> None:
         self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, ~tick.dynamic)
+        moving = self.recent.last_moving
+        if moving.shape == tick.ranges.shape and moving.any():
+            # the recent scans saw these spots clear before something moved in: the map keeps
+            # that, so the object stays dynamic once its tracker has ended
+            self.grid.mark_ever_clear(
+                endpoints(tick.pose, tick.ranges[moving], self._bearings[moving])
+            )
+        self.recent.push(tick.pose, tick.ranges, tick.range_max)
 
     def finish(self, t: float | None = None) -> tuple[Tracker, ...]:
         """End the live trackers with ``EndReason.END_OF_RUN`` (at ``t``, default the last frame's)."""

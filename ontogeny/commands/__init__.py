@@ -15,18 +15,22 @@ from ontogeny.commands import (
     demo,
     eval_actions,
     eval_classify,
+    eval_tasks,
     evaluate,
+    goal,
     kb_cmds,
     label,
     learn,
     parse,
     perceive,
     simulate,
+    trace,
 )
 
 EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (
     eval_classify.register,
     eval_actions.register,
+    eval_tasks.register,
 )
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
@@ -37,5 +41,7 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     label.register,
     parse.register,
     demo.register,
+    goal.register,
+    trace.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),
 )
