@@ -421,6 +421,10 @@ def _search(
         t[0] = ca[0] - (cg * cb[0] - sg * cb[1])
         t[1] = ca[1] - (sg * cb[0] + cg * cb[1])
         t[2] = gamma
+        if n_rough == n_starts:  # no rough pass: every heading is ranked on every view
+            rough_cost[k] = 0.0
+            rough_t[k] = t
+            continue
         limit = rough_cost[n_rough - 1]
         cost = _cost(
             rough_a, rough_va, rough_ga, rough_ra, rough_b, rough_pb, rough_gb, rough_rb, t,

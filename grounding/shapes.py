@@ -26,7 +26,8 @@ the root-mean-square violation per reading and pair, whatever the number of view
 The shape distance d(A, B) (Eq 13) is that same mean over the union of A and T(B).
 
 The error vectors run in one numba kernel (``_errors``); ``error_vector_reference`` is the plain
-Python reading of the rule above that the tests check the kernel against.
+Python reading of the rule above that the tests check the kernel against. The shape distance's
+search (Eq 12-13) is compiled in ``grounding.shape_search``; its names are re-exported here.
 """
 
 from __future__ import annotations
@@ -314,7 +315,7 @@ class ShapeConfig:
         sigma_theta: rad, likewise for heading.
         prior_weight: m^2, the weight of the pull towards the localizer's estimates.
         starts: headings gamma tried by the shape distance (evenly spaced over a turn).
-        refine: how many of the best starts are refined by least squares.
+        refine: how many of the best starts are refined (``grounding.shape_search``).
         distance_points: readings per view the shape distance uses (``ShapeModel.thinned``).
         start_points: readings per view that rank the starts.
         nudged: around this many of the best starts, lambda is also tried ``nudge`` m off the
@@ -340,7 +341,7 @@ class ShapeConfig:
     nudge: float = 0.03
     outlier_mu: float = 2e-5
     keep: float = 0.6
-    rough: int = 12
+    rough: int = 24
     polish: int = 2
 
 
