@@ -17,9 +17,8 @@ import math
 import numba
 import numpy as np
 
-from grounding.matching import GaussNewton, ScanPoints
+from grounding.matching import GaussNewton, ScanPoints, point_to_line
 from grounding.static_map import SurfaceView
-from grounding.surfaces import surface_near
 
 __all__ = ["covariance", "scan_information", "weak_direction"]
 
@@ -33,25 +32,10 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate):
     gate2 = gate * gate
     h = np.zeros((3, 3))
     for m in range(pts.x.shape[0]):
-        rx = c * pts.x[m] - s * pts.y[m]
-        ry = s * pts.x[m] + c * pts.y[m]
-        qx = x + rx
-        qy = y + ry
-        found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
-        if not found:
+        ok, w, nx_, ny_, j2, _ = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
+        if not ok:
             continue
-        if nx_ == 0.0 and ny_ == 0.0 and (pts.nx[m] != 0.0 or pts.ny[m] != 0.0):
-            nx_ = c * pts.nx[m] - s * pts.ny[m]
-            ny_ = s * pts.nx[m] + c * pts.ny[m]
-        if nx_ == 0.0 and ny_ == 0.0:
-            dd = math.hypot(qx - mx, qy - my)
-            if dd < 1e-9:
-                continue
-            nx_ = (qx - mx) / dd
-            ny_ = (qy - my) / dd
-        r = nx_ * (qx - mx) + ny_ * (qy - my)
-        w = pts.w[m] * inv_r2 / (1.0 + r * r / k2)
-        j = (nx_, ny_, -nx_ * ry + ny_ * rx)
+        j = (nx_, ny_, j2)
         for a in range(3):
             for b in range(3):
                 h[a, b] += w * j[a] * j[b]

@@ -26,6 +26,7 @@ __all__ = [
     "ScanPoints",
     "correlative_search",
     "field_match",
+    "point_to_line",
     "scan_points",
     "surface_match",
 ]
@@ -329,6 +330,41 @@ def field_match(fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton):
     return x, y, th, near, inliers
 
 
+@numba.njit(cache=True, inline="always")
+def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2):
+    """Scan point ``m``'s point-to-line term at the pose (x, y, heading of cosine c, sine s).
+
+    The point is rotated and moved into the map, the surface near it looked up (within the
+    squared gate ``gate2``); a point-like patch takes the scan's own surface normal, and failing
+    that the direction from the patch to the point. Returns (ok, w, nx, ny, j2, r): not ok when
+    no surface is near or the point sits on a point-like patch; else the Cauchy weight (range
+    precision ``inv_r2``, squared scale ``k2``), the unit normal, the heading's Jacobian entry
+    and the signed distance to the line.
+    """
+    rx = c * pts.x[m] - s * pts.y[m]
+    ry = s * pts.x[m] + c * pts.y[m]
+    qx = x + rx
+    qy = y + ry
+    found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
+    if not found:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+    if nx_ == 0.0 and ny_ == 0.0 and (pts.nx[m] != 0.0 or pts.ny[m] != 0.0):
+        # a point-like patch (sparse endpoints: a far wall seen at a grazing angle):
+        # the scan's own surface through this reading gives the line, so the match
+        # pins the pose across it only, not along it to where earlier endpoints fell
+        nx_ = c * pts.nx[m] - s * pts.ny[m]
+        ny_ = s * pts.nx[m] + c * pts.ny[m]
+    if nx_ == 0.0 and ny_ == 0.0:
+        dd = math.hypot(qx - mx, qy - my)
+        if dd < 1e-9:
+            return False, 0.0, 0.0, 0.0, 0.0, 0.0
+        nx_ = (qx - mx) / dd
+        ny_ = (qy - my) / dd
+    r = nx_ * (qx - mx) + ny_ * (qy - my)
+    w = pts.w[m] * inv_r2 / (1.0 + r * r / k2)
+    return True, w, nx_, ny_, -nx_ * ry + ny_ * rx, r
+
+
 @numba.njit(cache=True)
 def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, gn: GaussNewton):
     """Gauss-Newton point-to-line (or point-to-point) on the map's sub-cell surfaces.
@@ -337,9 +373,6 @@ def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, g
     only across the push direction, as in ``field_match``; a point farther than ``gn.gate`` from
     its cell's patch is left out. Returns (x, y, theta, matched points).
     """
-    px = pts.x
-    py = pts.y
-    pw = pts.w
     x = x0
     y = y0
     th = th0
@@ -353,31 +386,11 @@ def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, g
         s = math.sin(th)
         acc[:] = 0.0
         used = 0
-        for m in range(px.shape[0]):
-            rx = c * px[m] - s * py[m]
-            ry = s * px[m] + c * py[m]
-            qx = x + rx
-            qy = y + ry
-            found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
-            if not found:
+        for m in range(pts.x.shape[0]):
+            ok, w, nx_, ny_, j2, r = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
+            if not ok:
                 continue
-            if nx_ == 0.0 and ny_ == 0.0 and (pts.nx[m] != 0.0 or pts.ny[m] != 0.0):
-                # a point-like patch (sparse endpoints: a far wall seen at a grazing angle):
-                # the scan's own surface through this reading gives the line, so the match
-                # pins the pose across it only, not along it to where earlier endpoints fell
-                nx_ = c * pts.nx[m] - s * pts.ny[m]
-                ny_ = s * pts.nx[m] + c * pts.ny[m]
-            if nx_ == 0.0 and ny_ == 0.0:
-                dd = math.hypot(qx - mx, qy - my)
-                if dd < 1e-9:
-                    continue
-                nx_ = (qx - mx) / dd
-                ny_ = (qy - my) / dd
-            r = nx_ * (qx - mx) + ny_ * (qy - my)
-            w = pw[m] * inv_r2 / (1.0 + r * r / k2)
-            _accumulate(
-                acc, w, nx_, ny_, -nx_ * ry + ny_ * rx, r, pw[m] < 1.0, prior.push_x, prior.push_y
-            )
+            _accumulate(acc, w, nx_, ny_, j2, r, pts.w[m] < 1.0, prior.push_x, prior.push_y)
             used += 1
         ok, dx, dy, dth = _prior_step(
             acc, prior.w_xy, prior.w_theta, x - prior.x, y - prior.y, th - prior.theta
