@@ -79,6 +79,20 @@ class Experience:
         return cls(world, perception, driver, scenario.name, seed, first, scenario)
 
     @classmethod
+    def of(
+        cls,
+        scenario: str | Scenario,
+        *,
+        seed: int | None = 0,
+        recording: Recording | None = None,
+    ) -> Experience:
+        """The body a command's options choose: the ``recording``'s replay when one is given
+        (``from_recording``), else babbling in ``scenario`` with ``seed`` (``in_world``)."""
+        if recording is not None:
+            return cls.from_recording(recording)
+        return cls.in_world(scenario, seed=seed)
+
+    @classmethod
     def from_log(
         cls,
         path: str | Path,

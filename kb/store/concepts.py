@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from contextlib import suppress
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from sqlalchemy import Connection, delete, insert, select
@@ -208,10 +208,7 @@ class Concepts(Runs):
 
     def label(self, name: str) -> Label:
         """The label ``name``; ``UnknownNameError`` (with a suggestion) if there is none."""
-        labels = {label.name: label for label in self.labels()}
-        if name not in labels:
-            raise UnknownNameError(f"no concept is labelled {name}{_did_you_mean(name, labels)}")
-        return labels[name]
+        return _named(self.labels(), name, "no concept is labelled")
 
     def assert_places(self, places: Iterable[Place]) -> None:
         """Name points of the room; naming a name again moves it."""
@@ -233,10 +230,7 @@ class Concepts(Runs):
 
     def place(self, name: str) -> Place:
         """The place ``name``; ``UnknownNameError`` (with a suggestion) if there is none."""
-        places = {place.name: place for place in self.places()}
-        if name not in places:
-            raise UnknownNameError(f"no place is called {name}{_did_you_mean(name, places)}")
-        return places[name]
+        return _named(self.places(), name, "no place is called")
 
     # -- references ---------------------------------------------------------------------------
 
@@ -268,6 +262,17 @@ class Concepts(Runs):
         if conn.scalar(select(column).where(column == found)) is None:
             raise KnowledgeBaseError(f"{rule}, actual value: {found} in {record}")
         return found
+
+
+_N = TypeVar("_N", Label, Place)
+
+
+def _named(items: Iterable[_N], name: str, missing: str) -> _N:
+    """The item called ``name``; else ``UnknownNameError``: ``missing``, the name, a suggestion."""
+    by_name = {item.name: item for item in items}
+    if name not in by_name:
+        raise UnknownNameError(f"{missing} {name}{_did_you_mean(name, by_name)}")
+    return by_name[name]
 
 
 def _ref(ref: object) -> str:

@@ -70,11 +70,7 @@ def register(app: typer.Typer) -> None:
             odom_topic=odom_topic,
             laser_mount=laser_mount,
         )
-        experience = (
-            Experience.from_recording(recording)
-            if recording is not None
-            else Experience.in_world(scenario, seed=seed)
-        )
+        experience = Experience.of(scenario, seed=seed, recording=recording)
         console = Console()
         with KnowledgeBase.open(db) as kb:
             summary = learn_run(kb, experience, seconds, frames=frames, every=every)

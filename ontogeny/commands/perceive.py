@@ -95,10 +95,7 @@ def perceive_run(
     out_dir(out)
     if recording is None and log is not None:
         recording = Recording(Path(log))
-    if recording is not None:
-        experience = Experience.from_recording(recording)
-    else:
-        experience = Experience.in_world(scenario, seed=seed)
+    experience = Experience.of(scenario, seed=seed, recording=recording)
     total = experience.ticks(seconds) - 1
     spec = experience.perception.config.scan or ScanSpec.of(experience.first.scan)
     warm_up(spec)
