@@ -18,7 +18,7 @@ from kb.errors import OntogenyError
 from kb.ontology import Action, PerceptGoal
 from kb.store import KnowledgeBase
 from ontogeny.experience import Experience
-from planner import PAPER_ACTIONS, Budget, Executor, Result
+from planner import PAPER_ACTIONS, Binder, Budget, Executor, Result
 from planner.trace import as_json
 from sim.scenario import Scenario, load_scenario
 from sim.sensors import STOP
@@ -241,6 +241,7 @@ def run_goal(
     budget: Budget | None = None,
     goals: Sequence[PerceptGoal] | None = None,
     nearest: bool = False,
+    binder: Binder | None = None,
 ) -> GoalRun:
     """Compile ``text``, give it to the planner in a fresh simulation of ``scenario``, store the traces.
 
@@ -254,6 +255,8 @@ def run_goal(
         goals: the compiled goals, when the caller compiled them already.
         nearest: on a KB without concepts, bind a label to the nearest tracker in view (its
             name unchecked), as ``actions`` does; said so in the trace.
+        binder: how a goal's subject is bound to a tracker (default the executor's,
+            ``planner.NearestInView``).
     """
     scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     chosen, described = choose_actions(kb, actions)
@@ -268,7 +271,7 @@ def run_goal(
     truth_log = _TruthLog(world)
     executor = Executor(
         experience.loop, chosen, budget=budget or Budget(), seed=seed, on_tick=truth_log,
-        pushability=pushability_of(kb),
+        pushability=pushability_of(kb), **({"binder": binder} if binder is not None else {}),
     )  # fmt: skip
     start = settle_time(scenario)
     while executor.step().t < start - 1e-9:

@@ -1,34 +1,51 @@
-"""``ontogeny demo``: everything that exists, end to end, on the built-in default scenario.
+"""``ontogeny demo``: the whole job, end to end, on the built-in default scenario (issue 11).
 
-The robot babbles in the ``recycle-bin`` room, where the experimenter puts a recycle bin in its
-view at t = 10 s. The demo draws the world, perceives the run (map, localization, the bin's
-tracker and percepts, scored against the simulator's truth), records it in a knowledge base,
-asks that knowledge base the question a person would ask first (how far was the bin, tick by
-tick?), and reads a goal in the goal language against what the knowledge base knows.
+1. perceive + learn: the robot babbles in the ``recycle-bin`` room (the experimenter puts a
+   recycle bin in its view at t = 10 s); the run is perceived, scored and recorded in the KB.
+2. concepts: in a fresh room each, the robot circles a recycle bin, a crate and a bucket, makes
+   their shapes, forms shape concepts (Eq 10); the experimenter labels them from the truth.
+3. actions: babbling trials over processes; the actions learned (Figure 5) into the KB.
+4. goal: ``place recycle-bin at center`` compiled against the KB's labels, bound to the tracker
+   whose view matches the labelled concept's shape (``ontogeny.concept_binding``), planned and
+   executed in the ``push`` scenario; the trace printed and stored, a Figure-7-like picture.
+5. ask: v_concepts, v_actions and v_plan_trace in SQL; the commands to try next.
 """
 
 from __future__ import annotations
 
+import math
+import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.table import Table
 
-from dsl import Names, compile_goals, format_tree, parse
-from kb.errors import UnknownNameError
+from dsl import format_tree, parse
 from kb.store import KnowledgeBase
 from ontogeny.commands.perceive import perceive_run, print_summary
+from ontogeny.demo_stages import (
+    ACTION_MINUTES,
+    CONCEPT_KINDS,
+    CONCEPT_SECONDS,
+    GOAL_SCENARIO,
+    GOAL_TEXT,
+    SQL_ACTIONS,
+    SQL_CONCEPTS,
+    SQL_TRACE,
+    achieve_goal,
+    learn_actions,
+    learn_concepts,
+    show_sql,
+)
 from ontogeny.experience import Experience
 from ontogeny.learning import learn_run
-from ontogeny.options import SeedOption, check_seconds, check_seed, out_dir
+from ontogeny.options import OptionError, SeedOption, check_seconds, check_seed, out_dir
 from ontogeny.pictures.world import save_world
+from planner.trace import tree
 
 SCENARIO = "recycle-bin"
-GOAL = (
-    "face the recycle-bin then approach the recycle-bin within 0.5 m; place recycle-bin at center"
-)
 FIRST_DIST_SERIES = """
 SELECT p.t, round(p.value, 3) AS dist
 FROM percepts AS p JOIN trackers AS k ON k.id = p.tracker_id
@@ -39,20 +56,54 @@ ORDER BY p.t
 
 
 def run_demo(
-    out: Path, seconds: float, seed: int, console: Console, db: str | None = None
+    out: Path,
+    seconds: float,
+    seed: int,
+    console: Console,
+    db: str | None = None,
+    *,
+    kinds: Sequence[str] = CONCEPT_KINDS,
+    minutes: float = ACTION_MINUTES,
+    workers: int = 2,
+    inspect_seconds: float = CONCEPT_SECONDS,
 ) -> dict[str, object]:
-    """Run the demo: pictures into ``out``, a new run into the knowledge base ``db`` (default
-    ``out/demo.db``; an existing one keeps what it holds); return what it found."""
+    """Run the demo: pictures into ``out``, what it learns into the knowledge base ``db`` (default
+    ``out/demo.db``; an existing one keeps what it holds); return what it found.
+
+    Args:
+        out: the pictures' folder.
+        seconds: seconds of babbling in stage 1.
+        seed: seeds every stage.
+        console: where the stages print.
+        db: the knowledge base's URL.
+        kinds: the objects inspected for concepts (stage 2; the recycle bin must be one).
+        minutes: simulated minutes of babbling trials for actions (stage 3).
+        workers: processes for stages 2 and 3.
+        inspect_seconds: the longest one inspection may take, simulated s.
+    """
     check_seconds(seconds)
     check_seed(seed)
+    if "recycle-bin" not in kinds:
+        raise OptionError(f"the demo's kinds must include recycle-bin, actual value: {list(kinds)}")
+    if minutes <= 0 or not math.isfinite(minutes):
+        raise OptionError(f"--minutes must be a positive number, actual value: {minutes}")
+    if workers < 1:
+        raise OptionError(f"--workers must be at least 1, actual value: {workers}")
     out_dir(out)
     url = db or f"sqlite:///{out / 'demo.db'}"
+    clock = time.perf_counter()
+    found: dict[str, object] = {}
 
-    console.rule(f"1. perceive: {seconds:g} s of motor babbling in '{SCENARIO}' (seed {seed})")
-    summary = perceive_run(SCENARIO, seconds, seed, None, out)
+    def done(stage: str, line: str) -> None:
+        console.print(
+            f"[bold green]{stage}[/] {line} [dim]({time.perf_counter() - clock:.0f} s)[/]"
+        )
+
+    console.rule(
+        f"[bold]1. perceive + learn[/]: {seconds:g} s of motor babbling in '{SCENARIO}' (seed {seed})"
+    )
+    summary = perceive_run(SCENARIO, seconds, seed, None, out, progress=False)
     print_summary(summary, console)
-
-    console.rule("2. learn: the same experience, asserted into the knowledge base")
     experience = Experience.in_world(SCENARIO, seed=seed)
     with KnowledgeBase.open(url) as kb:
         learned = learn_run(kb, experience, seconds, console=console)
@@ -61,40 +112,92 @@ def run_demo(
         picture = save_world(
             out / "demo-world.png", world.truth(), world.scenario, world.frame.scan
         )
-        console.print(
-            f"run {learned['run']}: {learned['ticks']} ticks, {learned['trackers']} trackers, "
-            f"{learned['percept_rows']} percept rows in {learned['batches']} batches -> {url}"
-        )
-        console.print(f"the world at the end: {picture}")
-
-        console.rule("3. ask: the first tracker's dist percept, tick by tick (SQL)")
-        console.print(FIRST_DIST_SERIES.strip(), style="dim")
         columns, rows = kb.query(FIRST_DIST_SERIES, {"run": learned["run"]})
-        table = Table(*columns, caption=f"{len(rows)} rows, first and last 5 shown")
-        for row in rows[:5] + rows[-5:] if len(rows) > 10 else rows:
-            table.add_row(*(f"{v:g}" for v in row))
-        console.print(table)
+        found["perceive"], found["learn"], found["rows"] = summary, learned, rows
+        done(
+            "found:",
+            f"run {learned['run']}: {learned['ticks']} ticks, {learned['trackers']} trackers, "
+            f"{learned['percept_rows']} percept rows -> {url}; the world: {picture}",
+        )
 
-        console.rule("4. tell: a goal in the goal language, checked against the knowledge base")
-        names = Names.from_knowledge_base(kb)
-        script = parse(GOAL)
-        console.print(f'"{GOAL}"')
-        console.print(format_tree(script))
-        try:
-            goals = compile_goals(script, names)
-        except UnknownNameError as error:
-            # Shape concepts and their labels are the next wave: until the robot has formed a
-            # concept and the experimenter has named it, the knowledge base says so, and the
-            # goals stay symbolic (the planner will bind the label to a tracker).
-            console.print(f"checked against the KB: {str(error).splitlines()[0]}")
-            console.print("compiled symbolically instead (center: the default room's centre):")
-            goals = compile_goals(script)
-        for goal in goals:
-            console.print(f"  -> {goal}")
+        console.rule(
+            f"[bold]2. concepts[/]: the robot circles {', '.join(kinds)} (one room each), forms shape "
+            "concepts (Eq 10); the experimenter labels them"
+        )
+        concepts, binder = learn_concepts(
+            kb, out, seed=seed, kinds=kinds, workers=workers, max_seconds=inspect_seconds,
+            console=console,
+        )  # fmt: skip
+        found["concepts"] = concepts
+        console.print(
+            f"shape distances d (Eq 13): {concepts['distances']}; eta {concepts['eta']:g}; "
+            f"labels from the simulator's truth (source 'truth', the experimenter's word)"
+        )
+        if concepts["failed"]:
+            console.print(f"no shape made for: {concepts['failed']}")
+        done(
+            "found:",
+            f"{concepts['shapes']} shapes, {concepts['concepts']} concepts, labelled "
+            f"{concepts['labels']} (source truth); picture {concepts['picture']}",
+        )
+
+        console.rule(
+            f"[bold]3. actions[/]: {minutes:g} simulated minutes of babbling trials over {workers} "
+            "processes, actions learned (Figure 5)"
+        )
+        actions = learn_actions(
+            kb, out, seed=seed, minutes=minutes, workers=workers, console=console
+        )
+        found["actions"] = actions
+        for text in actions["actions"]:
+            console.print(f"  {text}", highlight=False)
+        for line in actions["dropped"]:
+            console.print(f"  [dim]dropped: {line}[/]")
+        got = [name for name, ok in actions["found"].items() if ok]
+        done(
+            "found:",
+            f"{len(actions['actions'])} actions ({len(got)} of Figure 5's {len(actions['found'])} "
+            f"expected: {', '.join(got) or 'none'}) from {actions['trials']} trials; "
+            f"picture {actions['picture']}",
+        )
+
+        console.rule(f"[bold]4. goal[/]: \"{GOAL_TEXT}\" in the '{GOAL_SCENARIO}' scenario")
+        if "recycle-bin" not in binder.labels:
+            console.print(
+                "no concept is labelled recycle-bin (its inspection made no shape): the goal's "
+                "name cannot be bound"
+            )
+        console.print(format_tree(parse(GOAL_TEXT)))
+        goal, run = achieve_goal(kb, out, binder, seed=seed)
+        found["goal"] = goal
+        for plan_id, result in zip(run.plan_ids, run.results, strict=True):
+            console.print(
+                tree(
+                    result.plan,
+                    title=f"[bold]plan {plan_id}: {result.plan.goal}[/] -> {result.outcome}",
+                )
+            )
+        console.print(f"binding: {goal['binding']}", highlight=False)
+        done(
+            "found:",
+            f"{goal['status']}: {goal['reason']} ({goal['sim_s']:.1f} simulated s, "
+            f"{goal['replans']} replans); plan {goal['plan_id']}; picture {goal['pictures'][-1]}",
+        )
+
+        console.rule("[bold]5. ask[/]: the knowledge base in SQL")
+        show_sql(kb, console, SQL_CONCEPTS, {})
+        show_sql(kb, console, SQL_ACTIONS, {"run": actions["run"]})
+        found["trace_rows"] = show_sql(kb, console, SQL_TRACE, {"plan": goal["plan_id"]}, limit=15)
     console.rule("done")
-    console.print(f"pictures in {out}/, knowledge base {url}: try")
-    console.print(f'  ontogeny sql --db {url} "SELECT * FROM v_trackers"')
-    return {"perceive": summary, "learn": learned, "goals": [str(g) for g in goals], "rows": rows}
+    console.print(
+        f"{time.perf_counter() - clock:.0f} s; pictures in {out}/, knowledge base {url}: try\n"
+        f'  ontogeny sql --db {url} "SELECT * FROM v_concepts"\n'
+        f'  ontogeny sql --db {url} "SELECT * FROM v_actions"\n'
+        f"  ontogeny trace {goal['plan_id']} --db {url}\n"
+        f'  ontogeny goal "face recycle-bin" --db {url}'
+    )
+    found["goals"] = [str(r.plan.goal) for r in run.results]
+    return found
 
 
 def register(app: typer.Typer) -> None:
@@ -105,12 +208,16 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path, typer.Option(help="Folder for the pictures and the KB.")] = Path(
             "out"
         ),
-        seconds: Annotated[float, typer.Option(help="Seconds of babbling.")] = 60.0,
+        seconds: Annotated[float, typer.Option(help="Seconds of babbling in stage 1.")] = 30.0,
         seed: SeedOption = 0,
         db: Annotated[
             str | None,
             typer.Option(help="The knowledge base (any SQLAlchemy URL) [default: OUT/demo.db]."),
         ] = None,
+        minutes: Annotated[
+            float, typer.Option(help="Simulated minutes of babbling trials for actions (stage 3).")
+        ] = ACTION_MINUTES,
+        workers: Annotated[int, typer.Option(help="Processes for stages 2 and 3.")] = 2,
     ) -> None:
-        """Run every stage that exists on the default scenario and show what it learned."""
-        run_demo(out, seconds, seed, Console(), db)
+        """The whole job: perceive, learn concepts and actions, label, plan a goal, trace, pictures."""
+        run_demo(out, seconds, seed, Console(), db, minutes=minutes, workers=workers)

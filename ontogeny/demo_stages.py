@@ -1,0 +1,237 @@
+"""The demo's later stages: concepts (inspect, form, label), actions (babble, learn), the goal, the SQL.
+
+Each stage puts what it learned into the knowledge base and returns a plain summary; the
+``ontogeny demo`` command (``ontogeny.commands.demo``) prints the rules and the one-line findings.
+The experimenter's part (which object is which kind, for the labels; where things truly were,
+for the pictures) reads the simulator; the robot's part (shapes, concepts, actions, binding,
+planning) reads only its percepts.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from grounding.concepts import ETA_PAPER
+from kb.ontology import Behaviour
+from kb.store import KnowledgeBase
+from ontogeny.concept_binding import ConceptBinder
+from ontogeny.experiments.classify import (
+    ClassifyConfig,
+    distance_matrix,
+    run_occasions,
+    store_concepts,
+)
+from ontogeny.planning import GoalRun, run_goal
+from sim.scenario import load_scenario
+
+CONCEPT_KINDS = ("recycle-bin", "crate", "cylinder")
+"""The objects the robot inspects in the demo, one occasion each (a fresh room each)."""
+CONCEPT_SECONDS = 90.0
+"""Simulated seconds an inspection may take at most (the experiment's is 150)."""
+ACTION_MINUTES = 8.0
+"""Simulated minutes of babbling trials the demo learns actions from (the eval's is 30)."""
+GOAL_SCENARIO = "push"
+GOAL_TEXT = "place recycle-bin at center"
+
+SQL_CONCEPTS = (
+    "SELECT concept_id, labels, label_sources, members, round(eta, 4) AS eta FROM v_concepts"
+)
+SQL_ACTIONS = (
+    "SELECT action_id, percept, behaviour, drive, turn, round(utility, 3) AS U FROM v_actions "
+    "WHERE run_id = :run"
+)
+SQL_TRACE = (
+    "SELECT step, depth, kind, substr(summary, 1, 70) AS summary FROM v_plan_trace "
+    "WHERE plan_id = :plan ORDER BY path"
+)
+
+
+def _progress(console: Console) -> Progress:
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    )
+
+
+def learn_concepts(
+    kb: KnowledgeBase,
+    out: Path,
+    *,
+    seed: int,
+    kinds: Sequence[str] = CONCEPT_KINDS,
+    workers: int = 2,
+    max_seconds: float = CONCEPT_SECONDS,
+    eta: float = ETA_PAPER,
+    console: Console,
+) -> tuple[dict[str, Any], ConceptBinder]:
+    """Inspect one object of each kind, form shape concepts (Eq 10), label them from the truth.
+
+    Returns the stage's summary and a binder over the labelled concepts' shapes.
+    """
+    from ontogeny.pictures.shapes import save_shapes
+
+    config = ClassifyConfig(
+        kinds=tuple(kinds), occasions=1, folds=2, seeds=(0,), seed=seed, workers=workers,
+        max_seconds=max_seconds,
+    )  # fmt: skip
+    with _progress(console) as bar:
+        task = bar.add_task("inspecting", total=len(kinds))
+
+        def tick(stage: str, done: int, total: int) -> None:
+            bar.update(task, completed=done, description=stage)
+
+        occasions = run_occasions(config, tick)
+    made = [o for o in occasions if o.shape is not None]
+    failed = {o.kind: o.error for o in occasions if o.shape is None}
+    matrix, _ = distance_matrix([o.shape for o in occasions], workers=1)
+    stored = store_concepts(kb, occasions, eta, matrix)
+    labels = {label.name: label for label in kb.labels()}
+    concept_of_shape = {m.shape: m.concept for m in kb.memberships()}
+    shapes = kb.shapes(stored["run"])  # type: ignore[arg-type]
+    # The stored shapes are the made ones in occasion order: concept id -> its prototype's model.
+    by_concept: dict[int, Any] = {}
+    for shape, occasion in zip(shapes, made, strict=True):
+        concept = concept_of_shape.get(shape.id)  # type: ignore[arg-type]
+        prototype = {c.id: c.prototype for c in kb.concepts()}.get(concept)
+        if concept is not None and prototype == shape.id:
+            by_concept[concept] = occasion.shape
+    names = {label.concept: name for name, label in labels.items() if label.concept in by_concept}
+    binder = ConceptBinder(by_concept, {name: cid for cid, name in names.items()})
+    picture = save_shapes(
+        {o.kind: [o.shape] for o in made},
+        out / "demo-shapes.png",
+        {o.kind: [o.truth] for o in made},
+    )
+    pairs = {
+        f"{occasions[i].kind}~{occasions[j].kind}": round(float(matrix[i, j]), 4)
+        for i in range(len(occasions))
+        for j in range(i + 1, len(occasions))
+        if math.isfinite(matrix[i, j])
+    }
+    return {
+        "run": stored["run"],
+        "kinds": list(kinds),
+        "shapes": stored["shapes"],
+        "concepts": stored["concepts"],
+        "labels": {name: cid for cid, name in names.items()},
+        "label_source": "truth",
+        "views": {o.kind: o.views for o in occasions},
+        "failed": failed,
+        "eta": eta,
+        "distances": pairs,
+        "simulated_s": round(sum(o.seconds for o in occasions), 1),
+        "picture": str(picture),
+    }, binder
+
+
+def learn_actions(
+    kb: KnowledgeBase,
+    out: Path,
+    *,
+    seed: int,
+    minutes: float = ACTION_MINUTES,
+    workers: int = 2,
+    console: Console,
+) -> dict[str, Any]:
+    """Babble for ``minutes`` in trials over ``workers`` processes, learn the actions, store them."""
+    from ontogeny.experiments.actions import (
+        TRIAL_SECONDS,
+        delta_samples,
+        expected_found,
+        run_actions_experiment,
+        specs_for,
+        store,
+    )
+    from ontogeny.pictures.actions import save_deltas
+
+    total = len(specs_for(seed, minutes, TRIAL_SECONDS, 0.0))
+    with _progress(console) as bar:
+        task = bar.add_task("babbling trials", total=total)
+        (result,), wall = run_actions_experiment(
+            [seed], minutes=minutes, workers=workers, on_trial=lambda _r: bar.advance(task)
+        )
+    ids = store(kb, result, {"minutes": minutes, "workers": workers, "source": "demo"})
+    picture = save_deltas(
+        delta_samples(result),
+        result.learning.thresholds,
+        out / "demo-actions.png",
+        f"{minutes:g} simulated minutes of babbling (seed {seed}): deltas and epsilon",
+    )
+    push = result.learning.find("loc", Behaviour.DIR)
+    return {
+        "run": ids["run"],
+        "action_ids": ids["actions"],
+        "actions": [str(a.action) for a in result.learning.actions],
+        "found": expected_found(result.learning),
+        "dropped": [f"{d.percept} {d.behaviour}: {d.reason}" for d in result.learning.dropped],
+        "pushability": [
+            {"subject": str(r.subject), "pushes": r.pushes, "moved": r.moved}
+            for r in result.pushability
+        ],
+        "push_found": push is not None,
+        "trials": result.trials,
+        "simulated_s": round(result.simulated_s, 1),
+        "collect_wall_s": round(wall, 1),
+        "picture": str(picture),
+    }
+
+
+def achieve_goal(
+    kb: KnowledgeBase,
+    out: Path,
+    binder: ConceptBinder | None,
+    *,
+    seed: int,
+    text: str = GOAL_TEXT,
+    scenario: str = GOAL_SCENARIO,
+) -> tuple[dict[str, Any], GoalRun]:
+    """Compile ``text`` against the KB, bind by concept, plan and act in ``scenario``, draw it."""
+    from ontogeny.pictures.plan import draw_plan
+
+    sc = load_scenario(scenario)
+    run = run_goal(text, scenario=sc, seed=seed, kb=kb, binder=binder)
+    summary = run.summary()
+    pictures = []
+    for plan_id, result in zip(run.plan_ids, run.results, strict=True):
+        pictures.append(
+            str(
+                draw_plan(
+                    result.plan,
+                    out / f"demo-plan-{plan_id}.png",
+                    scenario=sc,
+                    truth_path=run.truth_path,
+                )
+            )
+        )
+    summary["pictures"] = pictures
+    bind = next((s for s in run.last.plan.steps if s.kind == "bind"), None)
+    summary["binding"] = bind.summary if bind is not None else None
+    return summary, run
+
+
+def show_sql(
+    kb: KnowledgeBase, console: Console, sql: str, params: dict[str, Any], limit: int = 12
+) -> int:
+    """Print ``sql`` and its rows (the first ``limit``) as a table; return the row count."""
+    console.print(sql, style="dim")
+    columns, rows = kb.query(sql, params)
+    shown = rows[:limit]
+    table = Table(
+        *columns,
+        caption=f"{len(rows)} rows" + (f", first {limit} shown" if len(rows) > limit else ""),
+    )
+    for row in shown:
+        table.add_row(*(str(v) for v in row))
+    console.print(table)
+    return len(rows)
