@@ -5,7 +5,7 @@ in view. ``ConceptBinder`` checks membership instead: each tracker seen this tic
 by Eq 14 (``grounding.object_pose.object_pose``: the tick's view as a one-view shape, moved onto
 the concept's shape), against every labelled concept's shape; a tracker is a candidate for a
 label when the labelled concept is its best match (nearest concept) and that match's distance
-is within ``max_distance``. It reads only percepts and the robot's pose estimate, never the
+is within ``max_distance`` (the concepts' eta: membership, Eq 10). It reads only percepts and the robot's pose estimate, never the
 simulator's truth.
 """
 
@@ -21,8 +21,9 @@ from grounding.shapes import ShapeModel
 from kb.ontology import PerceptGoal
 from sim.sensors import Pose
 
-MAX_DISTANCE = 0.05
-"""The largest one-view match distance d (Eq 13) a tracker may have to its concept's shape."""
+MAX_DISTANCE = 0.02
+"""The largest one-view match distance d (Eq 13) a tracker may have to its concept's shape by
+default (the paper's eta); the demo passes the eta its concepts were formed with."""
 
 
 @dataclass
@@ -45,7 +46,7 @@ class ConceptBinder:
     def how(self) -> str:
         """How it bound, for the trace: the shape match of each tracker seen."""
         seen = "; ".join(
-            f"tau{t}: " + ", ".join(f"d(c{c}) = {d:.4f}" for c, d in sorted(ds.items()))
+            f"tau{t}: " + ", ".join(f"d(c{c}) = {d:.3g}" for c, d in sorted(ds.items()))
             for t, ds in sorted(self.last.items())
         )
         return f"the tracker whose view matches the labelled concept's shape best (Eq 14; {seen or 'none seen'})"

@@ -26,13 +26,17 @@ from ontogeny.experiments.classify import (
     ClassifyConfig,
     distance_matrix,
     run_occasions,
+    same_vs_different,
     store_concepts,
 )
 from ontogeny.planning import GoalRun, run_goal
+from planner import Budget
 from sim.scenario import load_scenario
 
-CONCEPT_KINDS = ("recycle-bin", "crate", "cylinder")
-"""The objects the robot inspects in the demo, one occasion each (a fresh room each)."""
+CONCEPT_KINDS = ("recycle-bin", "crate")
+"""The objects the robot inspects in the demo (a fresh room each occasion)."""
+CONCEPT_OCCASIONS = 2
+"""Occasions per kind: two of a kind give the same-kind pairs eta is calibrated on."""
 CONCEPT_SECONDS = 90.0
 """Simulated seconds an inspection may take at most (the experiment's is 150)."""
 ACTION_MINUTES = 8.0
@@ -71,30 +75,43 @@ def learn_concepts(
     seed: int,
     kinds: Sequence[str] = CONCEPT_KINDS,
     workers: int = 2,
+    occasions_per_kind: int = CONCEPT_OCCASIONS,
     max_seconds: float = CONCEPT_SECONDS,
-    eta: float = ETA_PAPER,
     console: Console,
 ) -> tuple[dict[str, Any], ConceptBinder]:
-    """Inspect one object of each kind, form shape concepts (Eq 10), label them from the truth.
+    """Inspect ``occasions_per_kind`` objects of each kind, form shape concepts (Eq 10), label them
+    from the truth.
+
+    eta is calibrated as ``eval classify`` does (``same_vs_different``: Youden's J on same-kind
+    against different-kind pairs of d), since the paper's 0.02 puts every pair of kinds within
+    one concept on this project's normalisation of d; with no same-kind or no different-kind
+    pair (an occasion made no shape) the paper's 0.02 is used, and said so.
 
     Returns the stage's summary and a binder over the labelled concepts' shapes.
     """
     from ontogeny.pictures.shapes import save_shapes
 
     config = ClassifyConfig(
-        kinds=tuple(kinds), occasions=1, folds=2, seeds=(0,), seed=seed, workers=workers,
+        kinds=tuple(kinds), occasions=occasions_per_kind, folds=2, seeds=(0,), seed=seed, workers=workers,
         max_seconds=max_seconds,
     )  # fmt: skip
     with _progress(console) as bar:
-        task = bar.add_task("inspecting", total=len(kinds))
+        task = bar.add_task("inspecting", total=len(kinds) * occasions_per_kind)
 
         def tick(stage: str, done: int, total: int) -> None:
             bar.update(task, completed=done, description=stage)
 
         occasions = run_occasions(config, tick)
     made = [o for o in occasions if o.shape is not None]
-    failed = {o.kind: o.error for o in occasions if o.shape is None}
+    failed = {f"{o.kind}#{o.occasion}": o.error for o in occasions if o.shape is None}
     matrix, _ = distance_matrix([o.shape for o in occasions], workers=1)
+    kinds_made = [o.kind for o in made]
+    pairs_of = {(a == b) for i, a in enumerate(kinds_made) for b in kinds_made[i + 1 :]}
+    if pairs_of == {True, False}:
+        calibrated = same_vs_different(matrix, [o.kind for o in occasions])
+        eta, eta_rule = float(calibrated["eta"]), "calibrated (Youden's J, as eval classify)"
+    else:
+        eta, eta_rule = ETA_PAPER, "the paper's (too few shapes to calibrate)"
     stored = store_concepts(kb, occasions, eta, matrix)
     labels = {label.name: label for label in kb.labels()}
     concept_of_shape = {m.shape: m.concept for m in kb.memberships()}
@@ -107,14 +124,16 @@ def learn_concepts(
         if concept is not None and prototype == shape.id:
             by_concept[concept] = occasion.shape
     names = {label.concept: name for name, label in labels.items() if label.concept in by_concept}
-    binder = ConceptBinder(by_concept, {name: cid for cid, name in names.items()})
+    binder = ConceptBinder(by_concept, {name: cid for cid, name in names.items()}, eta)
     picture = save_shapes(
         {o.kind: [o.shape] for o in made},
         out / "demo-shapes.png",
         {o.kind: [o.truth] for o in made},
     )
     pairs = {
-        f"{occasions[i].kind}~{occasions[j].kind}": round(float(matrix[i, j]), 4)
+        f"{occasions[i].kind}#{occasions[i].occasion}~{occasions[j].kind}#{occasions[j].occasion}": round(
+            float(matrix[i, j]), 4
+        )
         for i in range(len(occasions))
         for j in range(i + 1, len(occasions))
         if math.isfinite(matrix[i, j])
@@ -126,9 +145,10 @@ def learn_concepts(
         "concepts": stored["concepts"],
         "labels": {name: cid for cid, name in names.items()},
         "label_source": "truth",
-        "views": {o.kind: o.views for o in occasions},
+        "views": {f"{o.kind}#{o.occasion}": o.views for o in occasions},
         "failed": failed,
         "eta": eta,
+        "eta_rule": eta_rule,
         "distances": pairs,
         "simulated_s": round(sum(o.seconds for o in occasions), 1),
         "picture": str(picture),
@@ -195,12 +215,17 @@ def achieve_goal(
     seed: int,
     text: str = GOAL_TEXT,
     scenario: str = GOAL_SCENARIO,
+    seconds: float | None = None,
 ) -> tuple[dict[str, Any], GoalRun]:
-    """Compile ``text`` against the KB, bind by concept, plan and act in ``scenario``, draw it."""
+    """Compile ``text`` against the KB, bind by concept, plan and act in ``scenario``, draw it.
+
+    ``seconds``: the planner's time bound (simulated; default ``planner.Budget``'s).
+    """
     from ontogeny.pictures.plan import draw_plan
 
     sc = load_scenario(scenario)
-    run = run_goal(text, scenario=sc, seed=seed, kb=kb, binder=binder)
+    budget = Budget() if seconds is None else Budget(seconds=seconds)
+    run = run_goal(text, scenario=sc, seed=seed, kb=kb, binder=binder, budget=budget)
     summary = run.summary()
     pictures = []
     for plan_id, result in zip(run.plan_ids, run.results, strict=True):

@@ -2,8 +2,9 @@
 
 1. perceive + learn: the robot babbles in the ``recycle-bin`` room (the experimenter puts a
    recycle bin in its view at t = 10 s); the run is perceived, scored and recorded in the KB.
-2. concepts: in a fresh room each, the robot circles a recycle bin, a crate and a bucket, makes
-   their shapes, forms shape concepts (Eq 10); the experimenter labels them from the truth.
+2. concepts: in a fresh room each, the robot circles two recycle bins and two crates, makes
+   their shapes, forms shape concepts (Eq 10, eta calibrated on them); the experimenter labels
+   them from the simulator's truth (source ``truth``).
 3. actions: babbling trials over processes; the actions learned (Figure 5) into the KB.
 4. goal: ``place recycle-bin at center`` compiled against the KB's labels, bound to the tracker
    whose view matches the labelled concept's shape (``ontogeny.concept_binding``), planned and
@@ -66,6 +67,7 @@ def run_demo(
     minutes: float = ACTION_MINUTES,
     workers: int = 2,
     inspect_seconds: float = CONCEPT_SECONDS,
+    goal_seconds: float | None = None,
 ) -> dict[str, object]:
     """Run the demo: pictures into ``out``, what it learns into the knowledge base ``db`` (default
     ``out/demo.db``; an existing one keeps what it holds); return what it found.
@@ -80,6 +82,7 @@ def run_demo(
         minutes: simulated minutes of babbling trials for actions (stage 3).
         workers: processes for stages 2 and 3.
         inspect_seconds: the longest one inspection may take, simulated s.
+        goal_seconds: the planner's bound on the goal, simulated s (default the planner's).
     """
     check_seconds(seconds)
     check_seed(seed)
@@ -121,7 +124,7 @@ def run_demo(
         )
 
         console.rule(
-            f"[bold]2. concepts[/]: the robot circles {', '.join(kinds)} (one room each), forms shape "
+            f"[bold]2. concepts[/]: the robot circles {', '.join(kinds)} (a fresh room each time), forms shape "
             "concepts (Eq 10); the experimenter labels them"
         )
         concepts, binder = learn_concepts(
@@ -130,7 +133,8 @@ def run_demo(
         )  # fmt: skip
         found["concepts"] = concepts
         console.print(
-            f"shape distances d (Eq 13): {concepts['distances']}; eta {concepts['eta']:g}; "
+            f"shape distances d (Eq 13): {concepts['distances']}; eta {concepts['eta']:.3g} "
+            f"({concepts['eta_rule']}); "
             f"labels from the simulator's truth (source 'truth', the experimenter's word)"
         )
         if concepts["failed"]:
@@ -138,7 +142,8 @@ def run_demo(
         done(
             "found:",
             f"{concepts['shapes']} shapes, {concepts['concepts']} concepts, labelled "
-            f"{concepts['labels']} (source truth); picture {concepts['picture']}",
+            + ", ".join(f"{n} = concept {c}" for n, c in concepts["labels"].items())
+            + f" (source truth); picture {concepts['picture']}",
         )
 
         console.rule(
@@ -149,8 +154,9 @@ def run_demo(
             kb, out, seed=seed, minutes=minutes, workers=workers, console=console
         )
         found["actions"] = actions
-        for text in actions["actions"]:
-            console.print(f"  {text}", highlight=False)
+        for k, text in enumerate(actions["actions"], start=1):
+            lines = str(text).splitlines()
+            console.print(f"  {k}. " + "\n     ".join(lines), highlight=False)
         for line in actions["dropped"]:
             console.print(f"  [dim]dropped: {line}[/]")
         got = [name for name, ok in actions["found"].items() if ok]
@@ -168,7 +174,7 @@ def run_demo(
                 "name cannot be bound"
             )
         console.print(format_tree(parse(GOAL_TEXT)))
-        goal, run = achieve_goal(kb, out, binder, seed=seed)
+        goal, run = achieve_goal(kb, out, binder, seed=seed, seconds=goal_seconds)
         found["goal"] = goal
         for plan_id, result in zip(run.plan_ids, run.results, strict=True):
             console.print(
@@ -197,6 +203,7 @@ def run_demo(
         f'  ontogeny goal "face recycle-bin" --db {url}'
     )
     found["goals"] = [str(r.plan.goal) for r in run.results]
+    found["binder"] = binder
     return found
 
 
