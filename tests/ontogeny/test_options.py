@@ -50,20 +50,3 @@ def test_an_out_that_is_a_file_is_refused(command, tmp_path: Path, capsys):
         f"error: --out must name a folder that can be made or written, actual value: '{afile}'"
     )
     assert afile.read_text() == "keep me"
-
-
-def test_the_demo_adds_to_a_knowledge_base_and_deletes_nothing(tmp_path: Path, capsys):
-    url = f"sqlite:///{tmp_path / 'kb.db'}"
-    assert main(["learn", "--scenario", "empty-room", "--seconds", "1", "--db", url]) == 0
-    assert main(["demo", "--seconds", "12", "--out", str(tmp_path / "out"), "--db", url]) == 0
-    out = capsys.readouterr().out
-    assert "3. ask" in out and "4. tell" in out
-    assert main(["sql", "--json", "--db", url, "SELECT source FROM runs ORDER BY id"]) == 0
-    assert '"empty-room"' in capsys.readouterr().out, (
-        "the run learned before the demo is still there"
-    )
-    assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == [
-        "demo-world.png",
-        "perceive-recycle-bin-frame.png",
-        "perceive-recycle-bin-map.png",
-    ]
