@@ -76,10 +76,8 @@ def test_the_demo_binds_by_concept_plans_and_stores_the_trace(demo) -> None:
 def test_the_concept_binder_refuses_a_label_whose_shape_is_not_in_view(demo) -> None:
     binder = demo[0]["binder"]
     experience = Experience.in_world("push", seed=0, driver=Hold(STOP))
-    percepts = None
-    for _frame, percepts in experience.loop.run(Hold(STOP), 45):
-        pass
-    assert percepts is not None and percepts.t > 4.0
+    _frame, percepts = list(experience.loop.run(Hold(STOP), 45))[-1]
+    assert percepts.t > 4.0
     bin_goal = PerceptGoal("recycle-bin", "label", "loc", "within", (3.0, 2.0), 0.15)
     crate_goal = PerceptGoal("crate", "label", "loc", "within", (3.0, 2.0), 0.15)
     assert len(binder.candidates(bin_goal, percepts)) == 1
