@@ -29,7 +29,7 @@ from ontogeny.experiments.classify import (
     same_vs_different,
     store_concepts,
 )
-from ontogeny.planning import GoalRun, run_goal
+from ontogeny.planning import GoalRun, compile_against, run_goal
 from planner import Budget
 from sim.scenario import load_scenario
 
@@ -225,7 +225,8 @@ def achieve_goal(
 
     sc = load_scenario(scenario)
     budget = Budget() if seconds is None else Budget(seconds=seconds)
-    run = run_goal(text, scenario=sc, seed=seed, kb=kb, binder=binder, budget=budget)
+    goals = compile_against(kb, text, sc, hand_made=False)
+    run = run_goal(text, scenario=sc, seed=seed, kb=kb, binder=binder, budget=budget, goals=goals)
     summary = run.summary()
     pictures = []
     for plan_id, result in zip(run.plan_ids, run.results, strict=True):
@@ -240,6 +241,8 @@ def achieve_goal(
             )
         )
     summary["pictures"] = pictures
+    points = [g.target for g in goals if g.percept == "loc" and isinstance(g.target, tuple)]
+    summary["goal_xy"] = [float(v) for v in points[-1]] if points else None
     bind = next((s for s in run.last.plan.steps if s.kind == "bind"), None)
     summary["binding"] = bind.summary if bind is not None else None
     return summary, run

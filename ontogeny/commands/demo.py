@@ -47,6 +47,8 @@ from ontogeny.pictures.world import save_world
 from planner.trace import tree
 
 SCENARIO = "recycle-bin"
+ROOM_CENTRE = (3.0, 2.0)
+"""The true centre of the 6 x 4 m rooms of ``recycle-bin`` and ``push`` (the truth, for the report)."""
 FIRST_DIST_SERIES = """
 SELECT p.t, round(p.value, 3) AS dist
 FROM percepts AS p JOIN trackers AS k ON k.id = p.tracker_id
@@ -123,9 +125,10 @@ def run_demo(
             f"{learned['percept_rows']} percept rows -> {url}; the world: {picture}",
         )
 
-        console.rule(
-            f"[bold]2. concepts[/]: the robot circles {', '.join(kinds)} (a fresh room each time), forms shape "
-            "concepts (Eq 10); the experimenter labels them"
+        console.rule(f"[bold]2. concepts[/]: inspect {', '.join(kinds)}; shapes, concepts, labels")
+        console.print(
+            f"the robot circles each of {', '.join(kinds)} (a fresh room each time), makes its "
+            "shape (Eq 9-12) and forms shape concepts (Eq 10); the experimenter names them"
         )
         concepts, binder = learn_concepts(
             kb, out, seed=seed, kinds=kinds, workers=workers, max_seconds=inspect_seconds,
@@ -146,9 +149,10 @@ def run_demo(
             + f" (source truth); picture {concepts['picture']}",
         )
 
-        console.rule(
-            f"[bold]3. actions[/]: {minutes:g} simulated minutes of babbling trials over {workers} "
-            "processes, actions learned (Figure 5)"
+        console.rule(f"[bold]3. actions[/]: learned from {minutes:g} simulated minutes of babbling")
+        console.print(
+            f"babbling trials over {workers} processes, each a new configuration with an object "
+            "near the robot; the actions learned, in the paper's notation (Figure 5):"
         )
         actions = learn_actions(
             kb, out, seed=seed, minutes=minutes, workers=workers, console=console
@@ -183,7 +187,23 @@ def run_demo(
                     title=f"[bold]plan {plan_id}: {result.plan.goal}[/] -> {result.outcome}",
                 )
             )
-        console.print(f"binding: {goal['binding']}", highlight=False)
+        console.print(
+            f"binding: {goal['binding']} (the demo's concept binder, ontogeny.concept_binding: "
+            "the planner's own binds the nearest tracker in view)",
+            highlight=False,
+        )
+        target = goal["goal_xy"]
+        truth = goal.get("truth") or {}
+        if target is not None and truth.get("object_xy") is not None:
+            x, y = truth["object_xy"]
+            console.print(
+                f"center = ({target[0]:.2f}, {target[1]:.2f}): the place 'center' the robot learned "
+                f"in stage 1 (its map's free space); the simulator's truth (evaluation only): the "
+                f"bin's centre ended at ({x:.2f}, {y:.2f}), {math.dist((x, y), target):.3f} m from "
+                f"it and {math.dist((x, y), ROOM_CENTRE):.3f} m from the room's true centre "
+                f"{ROOM_CENTRE}",
+                highlight=False,
+            )
         done(
             "found:",
             f"{goal['status']}: {goal['reason']} ({goal['sim_s']:.1f} simulated s, "

@@ -71,6 +71,7 @@ def test_the_demo_binds_by_concept_plans_and_stores_the_trace(demo) -> None:
     assert runs[0][0] == "empty-room", "the run learned before the demo is still there"
     assert Path(goal["pictures"][-1]).exists()
     assert f"ontogeny trace {goal['plan_id']}" in text
+    assert "center = (" in text and goal["goal_xy"] is not None
 
 
 def test_the_concept_binder_refuses_a_label_whose_shape_is_not_in_view(demo) -> None:
