@@ -99,7 +99,13 @@ def run_demo(
     clock = time.perf_counter()
     found: dict[str, object] = {}
 
+    stage_s: dict[str, float] = {}
+    found["stage_s"] = stage_s
+
     def done(stage: str, line: str) -> None:
+        stage_s[f"{len(stage_s) + 1}"] = round(
+            time.perf_counter() - clock - sum(stage_s.values()), 2
+        )
         console.print(
             f"[bold green]{stage}[/] {line} [dim]({time.perf_counter() - clock:.0f} s)[/]"
         )
@@ -214,6 +220,7 @@ def run_demo(
         show_sql(kb, console, SQL_CONCEPTS, {})
         show_sql(kb, console, SQL_ACTIONS, {"run": actions["run"]})
         found["trace_rows"] = show_sql(kb, console, SQL_TRACE, {"plan": goal["plan_id"]}, limit=15)
+    stage_s["5"] = round(time.perf_counter() - clock - sum(stage_s.values()), 2)
     console.rule("done")
     console.print(
         f"{time.perf_counter() - clock:.0f} s; pictures in {out}/, knowledge base {url}: try\n"

@@ -71,6 +71,7 @@ def test_the_demo_binds_by_concept_plans_and_stores_the_trace(demo) -> None:
     assert runs[0][0] == "empty-room", "the run learned before the demo is still there"
     assert Path(goal["pictures"][-1]).exists()
     assert f"ontogeny trace {goal['plan_id']}" in text
+    assert list(found["stage_s"]) == ["1", "2", "3", "4", "5"]
     assert "center = (" in text and goal["goal_xy"] is not None
 
 
