@@ -10,11 +10,20 @@ the one with the highest
     recall        mu1 = Pr(z_t in C and u_t in M | q_b(delta_t))
     repeatability mu2 = Pr(z_{t+1} in C | z_t in C and u_t in M)
 
-The stopping test: the search ends when the best constraint raises U by less than ``min_gain``
-(0.01: one point of U; with the thousands of samples of 30 minutes of babbling a gain that small is
-beyond the sampling noise of each figure, about 1 / sqrt(n)), or would leave fewer than
-``min_support`` samples in (C, M). A constraint on a percept and direction already bounded
-replaces the looser bound, so a context has at most one ``<=`` and one ``>=`` per variable.
+The stopping test is a likelihood-ratio (G) test on precision, not a fixed gain of U: a
+candidate constraint counts only if the samples it takes out of (C, M) show the behaviour
+significantly less often than the samples it keeps (a tightening), or the samples it lets in show
+it significantly more often than those still left out (a replacing bound that loosens). The test
+is the G statistic of that 2 x 2 table (behaviour or not, kept or taken out), one-sided, against
+chi-squared with one degree of freedom at ``alpha`` (0.01) divided by the candidates a round tries
+(Bonferroni: each round picks the best of some hundreds of thresholds, so the test allows for the
+choice). Each round adds the significant candidate with the highest U, if it raises U by more than
+``min_gain`` (0 by default); the search ends when none does, or when every candidate would leave
+fewer than ``min_support`` samples in (C, M). So an angle window is added when the off-axis samples
+it excludes really fail the behaviour more often, however little U moves (with the object off to
+the side, driving hardly shortens dist: a few points of precision bought with a point of recall).
+A constraint on a percept and direction already bounded replaces the looser bound, so a context
+has at most one ``<=`` and one ``>=`` per variable.
 
 A percept not perceived at z_{t+1} (NaN) is outside every non-empty context (``Context.unsatisfied``
 counts a missing percept as failing); the empty context always holds. All candidates of a round are
@@ -28,6 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scipy.stats import chi2
+
 from kb.ontology import Constraint, Context
 
 MOTOR = ("drive", "turn")
@@ -39,14 +50,17 @@ class SearchConfig:
     """How the greedy search runs.
 
     Args:
-        min_gain: a constraint is added only when it raises U by at least this.
+        min_gain: a constraint is added only when it raises U by more than this.
+        alpha: the family-wise level of the stopping test (module docstring), divided among the
+            candidates of a round.
         min_support: (C, M) must keep at least this many samples.
         max_constraints: at most this many constraints (C and M together).
         grids: candidate thresholds per context percept (values of z_t); the motor components'
             candidates are the distinct commands seen.
     """
 
-    min_gain: float = 0.01
+    min_gain: float = 0.0
+    alpha: float = 0.01
     min_support: int = 20
     max_constraints: int = 8
     grids: Mapping[str, np.ndarray] = field(
@@ -97,6 +111,29 @@ def figures(selected: np.ndarray, stays: np.ndarray, labels: np.ndarray) -> Figu
     return Figures(hits / n, hits / positives, int((selected & stays).sum()) / n, n)
 
 
+def g_statistic(
+    hits_a: np.ndarray, n_a: np.ndarray, hits_b: np.ndarray, n_b: np.ndarray
+) -> np.ndarray:
+    """The G statistic (likelihood ratio) of a 2 x 2 table, signed: positive when group a shows
+    the behaviour more often than group b, negative when less, 0 where a group is empty.
+
+    >>> round(float(g_statistic(np.array(80.0), np.array(100.0), np.array(40.0), np.array(100.0))), 2)
+    34.52
+    """
+    ha, na, hb, nb = (np.asarray(x, dtype=np.float64) for x in (hits_a, n_a, hits_b, n_b))
+    n = na + nb
+    h = ha + hb
+    with np.errstate(invalid="ignore", divide="ignore"):
+        observed = (ha, na - ha, hb, nb - hb)
+        expected = (na * h / n, na * (n - h) / n, nb * h / n, nb * (n - h) / n)
+        g = 2.0 * sum(
+            np.where(o > 0, o * np.log(np.where(o > 0, o, 1.0) / np.where(e > 0, e, 1.0)), 0.0)
+            for o, e in zip(observed, expected, strict=True)
+        )
+        sign = np.sign(ha / np.where(na > 0, na, 1.0) - hb / np.where(nb > 0, nb, 1.0))
+    return np.where((na > 0) & (nb > 0), np.nan_to_num(g, nan=0.0) * sign, 0.0)
+
+
 class _Variable:
     """One variable a constraint may bound: a context percept (values at z_t and z_{t+1}) or a
     motor component (its values at u_t; M does not enter repeatability)."""
@@ -130,10 +167,15 @@ class _Variable:
         labels: np.ndarray,
         positives: float,
         min_support: int,
+        current: tuple[float, float],
+        g_min: float,
     ) -> np.ndarray:
-        """U of ``base`` with ``name op c`` added, for every c of the grid (-1: too few samples).
+        """U of ``base`` with ``name op c`` added, for every c of the grid (-1: too few samples,
+        or the change is not significant by the stopping test).
 
-        Counting by sorted values: the samples a bound keeps are a prefix or suffix of them.
+        ``current`` is (samples, hits) of the selection before the change (``base`` itself, or
+        ``base`` with the bound this one replaces). Counting by sorted values: the samples a
+        bound keeps are a prefix or suffix of them.
         """
         v = self.now[base]
         ok = np.isfinite(v)
@@ -152,7 +194,17 @@ class _Variable:
             kept = np.searchsorted(np.sort(both), edges, side="right")
         with np.errstate(invalid="ignore", divide="ignore"):
             u3 = (hits / count) * (hits / positives) * (kept / count)
-        return np.where(count >= min_support, np.cbrt(np.nan_to_num(u3, nan=0.0)), -1.0)
+        n_now, h_now = current
+        total = float(len(labels))
+        # Tightening: kept vs taken out; loosening: let in vs still left out.
+        tighter = count <= n_now
+        g = np.where(
+            tighter,
+            g_statistic(hits, count, h_now - hits, n_now - count),
+            g_statistic(hits - h_now, count - n_now, positives - hits, total - count),
+        )
+        ok = (count >= min_support) & (g >= g_min)
+        return np.where(ok, np.cbrt(np.nan_to_num(u3, nan=0.0)), -1.0)
 
 
 def search_context(
@@ -206,6 +258,8 @@ def search_context(
     selected, stays = masks(None)
     best = figures(selected, stays, labels)
     rounds: list[tuple[str, float]] = []
+    candidates = 2 * sum(len(v.grid) for v in variables)
+    g_min = float(chi2.isf(config.alpha / max(candidates, 1), 1))
     # A round may replace a bound instead of adding one; U rises every round, but a zero or
     # negative min_gain could replace for ever: the rounds are capped too.
     for _ in range(4 * config.max_constraints if n else 0):
@@ -220,13 +274,16 @@ def search_context(
                     if (variable.name, op) in chosen
                     else (selected, stays)
                 )
-                scores = variable.score(op, base, stay, labels, positives, config.min_support)
+                current = (float(selected.sum()), float((selected & labels).sum()))
+                scores = variable.score(
+                    op, base, stay, labels, positives, config.min_support, current, g_min
+                )
                 if len(scores):
                     i = int(np.argmax(scores))
                     if scores[i] > top[0]:
                         top = (float(scores[i]), (variable.name, op), float(variable.grid[i]))
         score, key, value = top
-        if key is None or score < best.utility + config.min_gain or score <= best.utility:
+        if key is None or score <= best.utility + config.min_gain:
             break
         chosen[key] = value
         selected, stays = masks(None)

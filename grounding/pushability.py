@@ -1,24 +1,112 @@
-"""Which objects the push action moves: its reliability per concept, from the babbling samples.
+"""Which objects the push action moves: its reliability per concept, over push episodes.
 
-Beyond the paper. A *push* is a sample in which the learned push action (loc(tau) dir[head(rho)])
-applies: its context holds at z_t and u_t is its control law's command m. It *moved* the object
-when q_b held over the step. Grouped by the concept of each sample's tracker, moved / pushes is
-the action's reliability on that concept: near 1 for a bin, near 0 for a crate the robot only
-stalls against. The grouping key is the caller's: a concept id once shape concepts exist (Eq 10),
+Beyond the paper. A *push step* is a babbling sample in which the learned push action
+(loc(tau) dir[head(rho)]) applies: its context holds at z_t and u_t is its control law's command m.
+Consecutive push steps on one tracker (each starting where the last ended) make one *push
+episode*, and the episode, not the 1 s step, is one try: a step can end before the robot reaches
+the object, and a heavy object is told by stalling the robot, which shows over the whole push.
+
+An episode *moved* the object when, by what the robot perceives over it (from its first step's
+start to its last step's end, both along the robot's heading at the start, h):
+
+- the robot advanced: its own displacement along h (loc(rho), the pose estimate from scans and
+  odometry) exceeds the action's epsilon, and
+- the object went with it: the object's displacement along h (loc(tau)) is at least
+  ``WITH_ROBOT`` (3/4) of the robot's.
+
+A heavy object stalls the robot (it does not advance) or stays put while the robot slides past it
+(the object's displacement falls short of the robot's); a pushed object moves as far as the robot
+does, less the gap closed at the start. This asks more than q_b of one step (||delta loc|| >
+epsilon along the heading): a tracker's snapshot centre shifts by half the robot's travel as the
+robot drives past an object beside it, which q_b counts as moved.
+
+Grouped by the concept of each episode's tracker, moved / episodes is the action's reliability
+on that concept. The grouping key is the caller's: a concept id once shape concepts exist (Eq 10),
 a label told by the experimenter before (the evaluation keys it by the object's kind, from the
-simulator's truth, and says so).
+simulator's truth, and says so). Nothing here reads the simulator.
 """
 
 from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from grounding.action_data import Steps
-from grounding.actions import in_context, label, uses_law
+from grounding.action_data import DEFAULT_HOLD, Steps
+from grounding.actions import ActionLearningError, in_context, uses_law
 from kb.ontology import Action, Behaviour
 from kb.pushability import Pushability
+
+WITH_ROBOT = 0.75
+"""An object moved with the robot when its displacement along the heading is at least this share
+of the robot's own."""
+
+
+@dataclass(frozen=True)
+class PushEpisodes:
+    """The push episodes of some babbling samples, as parallel arrays (one row an episode).
+
+    ``first`` and ``last`` are sample indices (the last step whose end is perceived);
+    ``object_along`` and ``robot_along`` the displacements along the heading at the start, m.
+    """
+
+    first: np.ndarray
+    last: np.ndarray
+    steps: np.ndarray
+    object_along: np.ndarray
+    robot_along: np.ndarray
+    moved: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.first)
+
+
+def push_episodes(
+    steps: Steps, action: Action, *, hold: float = DEFAULT_HOLD, with_robot: float = WITH_ROBOT
+) -> PushEpisodes:
+    """Chain the push steps of ``action`` into episodes and judge each (module docstring).
+
+    Raises:
+        ActionLearningError: the action is not a dir action (not a push).
+    """
+    if action.description.behaviour is not Behaviour.DIR:
+        raise ActionLearningError(
+            f"pushability needs the push action (dir), actual: {action.description}"
+        )
+    tried = np.flatnonzero(in_context(steps, action.context) & uses_law(steps, action.control_law))
+    order = tried[np.lexsort((steps.t0[tried], steps.tracker[tried], steps.group[tried]))]
+    chains: list[list[int]] = []
+    for i in order.tolist():
+        if chains:
+            j = chains[-1][-1]
+            if (
+                steps.group[i] == steps.group[j]
+                and steps.tracker[i] == steps.tracker[j]
+                and abs(steps.t0[i] - steps.t0[j] - hold) < 1e-6
+            ):
+                chains[-1].append(i)
+                continue
+        chains.append([i])
+    first: list[int] = []
+    last: list[int] = []
+    count: list[int] = []
+    for chain in chains:
+        while len(chain) > 1 and not np.isfinite(steps.loc1[chain[-1]]).all():
+            chain.pop()  # the object not perceived at the end: the episode ends a step sooner
+        if not np.isfinite(steps.loc1[chain[-1]]).all():
+            continue  # not perceived at the end of its only step: nothing to judge
+        first.append(chain[0])
+        last.append(chain[-1])
+        count.append(len(chain))
+    a = np.array(first, dtype=np.int64)
+    b = np.array(last, dtype=np.int64)
+    theta = steps.pose0[a, 2]
+    heading = np.column_stack((np.cos(theta), np.sin(theta)))
+    obj = np.einsum("ij,ij->i", steps.loc1[b] - steps.loc0[a], heading)
+    rob = np.einsum("ij,ij->i", steps.pose1[b, :2] - steps.pose0[a, :2], heading)
+    moved = (rob > action.description.epsilon) & (obj >= with_robot * rob)
+    return PushEpisodes(a, b, np.array(count, dtype=np.int64), obj, rob, moved)
 
 
 def push_records(
@@ -27,34 +115,35 @@ def push_records(
     keys: Sequence[Hashable | None],
     *,
     source: str = "robot",
+    hold: float = DEFAULT_HOLD,
 ) -> tuple[Pushability, ...]:
-    """The push action's tries and successes per key (None keys are left out).
+    """The push action's episodes and the moved ones per key (None keys are left out).
 
     Args:
         steps: the babbling samples.
         action: the learned push action (a dir description).
-        keys: one key per sample: the concept id or label of its tracker.
+        keys: one key per sample: the concept id or label of its tracker (an episode takes
+            its first sample's).
         source: who gave the keys (``robot``: its concepts; ``truth``: the experimenter).
+        hold: seconds a babble step lasts (consecutive steps start this far apart).
 
     Raises:
-        ValueError: ``keys`` and ``steps`` differ in length, or the action is not a dir action.
+        ActionLearningError: ``keys`` and ``steps`` differ in length, or the action is not a
+            dir action.
     """
     if len(keys) != len(steps):
-        raise ValueError(
+        raise ActionLearningError(
             f"one key per sample is needed, actual lengths: {len(keys)} keys, {len(steps)} samples"
         )
-    if action.description.behaviour is not Behaviour.DIR:
-        raise ValueError(f"pushability needs the push action (dir), actual: {action.description}")
-    tried = in_context(steps, action.context) & uses_law(steps, action.control_law)
-    moved = label(steps, action.description)
+    episodes = push_episodes(steps, action, hold=hold)
     counts: dict[Hashable, list[int]] = {}
-    for i in np.flatnonzero(tried).tolist():
+    for i, moved in zip(episodes.first.tolist(), episodes.moved.tolist(), strict=True):
         key = keys[i]
         if key is None:
             continue
         c = counts.setdefault(key, [0, 0])
         c[0] += 1
-        c[1] += int(moved[i])
+        c[1] += int(moved)
     return tuple(
         Pushability(key if isinstance(key, (int, str)) else str(key), n, m, source)  # type: ignore[arg-type]
         for key, (n, m) in sorted(counts.items(), key=lambda item: str(item[0]))

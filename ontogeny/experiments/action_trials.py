@@ -3,8 +3,10 @@
 One trial is one configuration (the paper: "the experimenter changed the environment between
 trials"): the default 6 x 4 m room, the robot at a random pose at least ``WALL_CLEARANCE`` from the
 walls, and one object of a random kind (a heavy, unpushable one in ``HEAVY_SHARE`` of the trials)
-that the experimenter places at ``PLACE_AT`` s in front of the robot, within ``BEARING`` of
-straight ahead, where the robot has seen clear floor: against its front in ``TOUCH_SHARE`` of the
+that the experimenter places at ``PLACE_AT`` s near the robot, where the robot has seen clear floor:
+in ``WIDE_SHARE`` of the trials anywhere within ``WIDE_BEARING`` of straight ahead (off to the
+side: driving at it hardly shortens its dist, pushing it slides it off the robot's front, which is
+what gives the approach and the push their angle windows), else within ``BEARING`` of ahead; against its front in ``TOUCH_SHARE`` of the
 trials (its outline within ``TOUCH_GAP`` of the robot's disc), else ``GAP`` away. The robot holds
 still until ``BABBLE_FROM`` s (it looks at the room, then at the new object) and babbles from then
 on. Short trials with the object close make turning, approaching and pushing all frequent: random
@@ -66,7 +68,12 @@ TOUCH_SHARE = 0.5
 TOUCH_GAP = 0.03
 """m: at most this between the robot's disc and a touching object's outline."""
 BEARING = math.radians(25.0)
-"""The object is placed within this of straight ahead, rad."""
+"""The object is placed within this of straight ahead, rad (outside the wide trials)."""
+WIDE_BEARING = math.radians(80.0)
+"""In the wide trials the object is placed within this of straight ahead, rad (the laser sees
+90 degrees to either side)."""
+WIDE_SHARE = 0.5
+"""The share of trials whose object is placed over the wide range of bearings."""
 PLACE_AT = 1.0
 """s: when the experimenter places the object."""
 BABBLE_FROM = 2.0
@@ -123,7 +130,8 @@ def trial_scenario(spec: TrialSpec) -> Scenario:
         )
         gap = (0.0, TOUCH_GAP) if rng.random() < TOUCH_SHARE else GAP
         clearance = float(rng.uniform(*gap))
-        bearing = float(rng.uniform(-BEARING, BEARING))
+        spread = WIDE_BEARING if rng.random() < WIDE_SHARE else BEARING
+        bearing = float(rng.uniform(-spread, spread))
         theta = float(rng.uniform(-math.pi, math.pi))
         x, y = _in_front(kind, robot, bearing, theta, clearance)
         if radius + 0.05 < x < width - radius - 0.05 and radius + 0.05 < y < height - radius - 0.05:

@@ -32,7 +32,7 @@ from grounding.actions import (
     learn_actions,
     uses_law,
 )
-from grounding.pushability import push_records
+from grounding.pushability import push_episodes, push_records
 from kb.ontology import Behaviour, Run
 from kb.pushability import Pushability
 from ontogeny.experiments.action_trials import (
@@ -254,7 +254,12 @@ def learn_seed(
         kinds.append(None if kind == "none" else kind)
     learning = learn_actions(steps, config)
     push = learning.find("loc", Behaviour.DIR)
-    records = push_records(steps, push.action, kinds, source="truth") if push is not None else ()
+    hold = (config or LearningConfig()).hold
+    records = (
+        push_records(steps, push.action, kinds, source="truth", hold=hold)
+        if push is not None
+        else ()
+    )
     learn_s = time.perf_counter() - clock
     truth = (
         _true_moves(steps, push, results, config or LearningConfig()) if push is not None else {}
@@ -277,21 +282,24 @@ def learn_seed(
 def _true_moves(
     steps: Steps, push: LearnedAction, results: Sequence[TrialResult], config: LearningConfig
 ) -> dict[str, list[int]]:
-    """Per kind, [pushes, truly moved]: the object's true centroid moved more than epsilon over
-    the step (evaluation only: it reads the simulator's truth), beside what the robot perceived."""
-    tried = in_context(steps, push.action.context) & uses_law(steps, push.action.control_law)
+    """Per kind, [push episodes, truly moved]: the object's true centroid moved more than
+    epsilon along the robot's heading over the episode (evaluation only: it reads the
+    simulator's truth), beside what the robot perceived (``grounding.pushability``)."""
+    episodes = push_episodes(steps, push.action, hold=config.hold)
     ticks = round(config.hold / TICK)
     out: dict[str, list[int]] = {}
-    for i in np.flatnonzero(tried).tolist():
-        trial = results[int(steps.group[i])]
-        k0 = int(round(steps.t0[i] / TICK))
+    for a, b in zip(episodes.first.tolist(), episodes.last.tolist(), strict=True):
+        trial = results[int(steps.group[a])]
+        k0 = int(round(steps.t0[a] / TICK))
+        k1 = int(round(steps.t0[b] / TICK)) + ticks
         xy = trial.object_xy
-        if k0 + ticks >= len(xy):
+        if k1 >= len(xy):
             continue
-        moved = float(np.hypot(*(xy[k0 + ticks] - xy[k0]))) > push.action.description.epsilon
+        theta = steps.pose0[a, 2]
+        along = float((xy[k1] - xy[k0]) @ np.array([math.cos(theta), math.sin(theta)]))
         total = out.setdefault(trial.kind, [0, 0])
         total[0] += 1
-        total[1] += int(moved)
+        total[1] += int(along > push.action.description.epsilon)
     return out
 
 
@@ -402,6 +410,10 @@ def summary(
         "pushability": pooled_pushability(seeds),
         "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
         "until shape concepts exist",
+        "pushability_unit": "push episodes (consecutive push steps on one tracker); moved: the "
+        "robot advanced more than epsilon along its heading and the object at least "
+        "3/4 as far (perceived: loc(rho), loc(tau)); true_moved_share: the object's true "
+        "centroid moved more than epsilon along the heading",
         "paper": list(FIGURE_5),
     }
 

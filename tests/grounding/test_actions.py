@@ -26,7 +26,7 @@ def synthetic_steps(
     """Babbling with the simulator's rules, simplified: turning moves angle by 23 degrees a step
     against the turn, driving changes dist by 0.2 cos(bearing) until contact at 0.2 m, and a
     push (contact, object ahead within 25 degrees, driving on) moves loc 0.2 m along the heading
-    unless the object is heavy."""
+    unless the object is heavy, which stalls the robot (it advances 0.2 m a step otherwise)."""
     rng = np.random.default_rng(seed)
     drive = DRIVES[rng.integers(3, size=n)]
     turn = TURNS[rng.integers(3, size=n)]
@@ -44,6 +44,11 @@ def synthetic_steps(
     step = np.where(moves, 0.2, 0.0)[:, None] * np.column_stack((np.cos(heading), np.sin(heading)))
     loc1 = loc0 + step + rng.normal(0, 0.01, (n, 2))
     pose0 = np.column_stack((rng.uniform(0, 5, (n, 2)), heading))
+    # The robot advances as it drives, except against a heavy object (it stalls).
+    advance = np.where(pushed & (kinds != "bin"), 0.0, drive)[:, None]
+    pose1 = pose0 + np.column_stack(
+        (advance * np.cos(heading)[:, None], advance * np.sin(heading)[:, None], np.zeros((n, 1)))
+    )
     steps = Steps(
         group=np.zeros(n, dtype=np.int64),
         tracker=np.arange(n, dtype=np.int64),
@@ -57,7 +62,7 @@ def synthetic_steps(
         loc0=loc0,
         loc1=loc1,
         pose0=pose0,
-        pose1=pose0.copy(),
+        pose1=pose1,
         steps=n,
     )
     return steps, kinds.tolist()
@@ -101,9 +106,9 @@ def test_the_greedy_search_recovers_a_known_context_and_motor_constraint():
     assert bounds[("angle", "<=")] == pytest.approx(120, abs=6)
     assert [str(c) for c in result.motor] == ["drive >= 0.2"]
     assert result.figures.utility > 0.85
-    # each round raised U by at least the stopping test's gain
+    # each round raised U
     utilities = [u for _, u in result.rounds]
-    assert all(b - a >= 0.01 for a, b in zip(utilities, utilities[1:], strict=False))
+    assert all(b > a for a, b in zip(utilities, utilities[1:], strict=False))
 
 
 def test_the_five_actions_with_figure_5s_signs_and_contexts():
@@ -170,5 +175,52 @@ def test_pushability_per_kind_separates_the_heavy_objects():
     assert records["crate"].pushes >= 10 and records["bin"].pushes >= 10
     assert records["crate"].moved_share <= 0.1
     assert records["bin"].moved_share >= 0.8
-    with pytest.raises(ValueError, match="one key per sample"):
+    with pytest.raises(ActionLearningError, match="one key per sample"):
         push_records(steps, push.action, kinds[:-1])
+
+
+def _chain(heavy: bool, steps_n: int = 3) -> Steps:
+    """One tracker pushed for ``steps_n`` consecutive 1 s steps: a bin moves with the robot, a
+    heavy object stalls it; the snapshot centre of the heavy one shifts 0.12 m a step anyway."""
+    t0 = np.arange(steps_n, dtype=np.float64)
+    heading = np.zeros(steps_n)
+    robot_x = np.arange(steps_n + 1) * (0.0 if heavy else 0.2)
+    object_x = np.arange(steps_n + 1) * (0.12 if heavy else 0.2) + 0.4
+    pose = lambda x: np.column_stack((x, np.zeros(steps_n), heading))  # noqa: E731
+    return Steps(
+        group=np.zeros(steps_n, dtype=np.int64),
+        tracker=np.full(steps_n, 7, dtype=np.int64),
+        t0=t0,
+        drive=np.full(steps_n, 0.2),
+        turn=np.zeros(steps_n),
+        angle0=np.full(steps_n, 90.0),
+        angle1=np.full(steps_n, 90.0),
+        dist0=np.full(steps_n, 0.2),
+        dist1=np.full(steps_n, 0.2),
+        loc0=np.column_stack((object_x[:-1], np.zeros(steps_n))),
+        loc1=np.column_stack((object_x[1:], np.zeros(steps_n))),
+        pose0=pose(robot_x[:-1]),
+        pose1=pose(robot_x[1:]),
+        steps=steps_n,
+    )
+
+
+def test_consecutive_push_steps_are_one_episode_judged_against_the_robots_own_motion():
+    from grounding.pushability import push_episodes
+    from kb.ontology import Action, Context, ControlLaw
+
+    push = Action(
+        Description("loc", Behaviour.DIR, 0.1, direction="head", epsilon_prime=0.3),
+        Context(),
+        ControlLaw(0.2, 0.0),
+    )
+    bin_ = push_episodes(_chain(heavy=False), push)
+    assert len(bin_) == 1 and bin_.steps.tolist() == [3] and bin_.moved.tolist() == [True]
+    assert bin_.object_along[0] == pytest.approx(0.6) and bin_.robot_along[0] == pytest.approx(0.6)
+    # The heavy object's snapshot centre drifted 0.36 m along the heading (q_b holds on each
+    # step), but the robot stalled: not moved.
+    heavy = push_episodes(_chain(heavy=True), push)
+    assert heavy.moved.tolist() == [False]
+    assert label(_chain(heavy=True), push.description).all()
+    records = push_records(_chain(heavy=True), push, ["crate"] * 3)
+    assert [(r.subject, r.pushes, r.moved) for r in records] == [("crate", 1, 0)]
