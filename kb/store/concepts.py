@@ -193,13 +193,18 @@ class Concepts(Runs):
                     f"label {label.name!r}",
                 )
                 conn.execute(delete(table).where(table.c.name == label.name))
-                conn.execute(insert(table), {"name": label.name, "concept_id": concept})
+                conn.execute(
+                    insert(table),
+                    {"name": label.name, "concept_id": concept, "source": label.source},
+                )
 
     def labels(self) -> tuple[Label, ...]:
         """Every label, by name."""
         with self._engine.connect() as conn:
-            rows = conn.execute(select(LabelRow.name, LabelRow.concept_id).order_by(LabelRow.name))
-            return tuple(Label(name, concept) for name, concept in rows)
+            rows = conn.execute(
+                select(LabelRow.name, LabelRow.concept_id, LabelRow.source).order_by(LabelRow.name)
+            )
+            return tuple(Label(name, concept, source) for name, concept, source in rows)
 
     def label(self, name: str) -> Label:
         """The label ``name``; ``UnknownNameError`` (with a suggestion) if there is none."""

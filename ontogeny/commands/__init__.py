@@ -14,21 +14,27 @@ import typer
 from ontogeny.commands import (
     demo,
     eval_actions,
+    eval_classify,
     evaluate,
     kb_cmds,
+    label,
     learn,
     parse,
     perceive,
     simulate,
 )
 
-EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (eval_actions.register,)
+EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (
+    eval_classify.register,
+    eval_actions.register,
+)
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate.register,
     perceive.register,
     learn.register,
     kb_cmds.register,
+    label.register,
     parse.register,
     demo.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),
