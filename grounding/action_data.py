@@ -12,8 +12,10 @@ Each (step, tracker seen at its start) pair is one sample: z_t its percepts at t
 z_{t+1} at its end (NaN where the tracker is not perceived there: the percept is "not perceived",
 bottom, of Eq 15), u_t the command, delta = z_{t+1} - z_t.
 
-loc(tau) is the centre of the tracker's snapshot circle (``LOC_SOURCE``) until shape matching
-(Eq 14) gives objects a pose; the records say which.
+loc(tau) is the object's pose from shape matching (Eq 14: the tracker's own ``loc`` percept, which
+perception gives a tracker matched to a concept) where there is one, else the centre of the
+tracker's snapshot circle (``LOC_SOURCE``); the records say which (``loc_source``: ``EQ14``,
+``LOC_SOURCE``, or both joined by ``+`` when some observations had a pose and some not).
 
 The records come from the live loop (``TickLog.add`` per tick) or from a stored run in the knowledge
 base (``tick_log_from_kb``: the run's percept series, snapshot centres and the frames' commands).
@@ -30,7 +32,27 @@ from kb.errors import OntogenyError
 from sim.sensors import TICK
 
 LOC_SOURCE = "snapshot-centre"
-"""What stands in for loc(tau): the centre of the tracker's snapshot circle (not Eq 14's pose)."""
+"""What stands in for loc(tau) without Eq 14: the centre of the tracker's snapshot circle."""
+EQ14 = "eq14"
+"""loc(tau) from shape matching: the tracker's loc percept (``grounding.object_pose``)."""
+
+
+def loc_source_of(eq14: int, centres: int) -> str:
+    """What loc(tau) was, given how many observations had an Eq 14 pose and how many did not.
+
+    >>> loc_source_of(0, 5), loc_source_of(5, 0), loc_source_of(2, 3)
+    ('snapshot-centre', 'eq14', 'eq14+snapshot-centre')
+    """
+    if eq14 and centres:
+        return f"{EQ14}+{LOC_SOURCE}"
+    return EQ14 if eq14 else LOC_SOURCE
+
+
+def _joined(sources: Iterable[str]) -> str:
+    parts = {part for source in sources for part in source.split("+")}
+    return loc_source_of(int(EQ14 in parts), int(LOC_SOURCE in parts or not parts))
+
+
 DEFAULT_HOLD = 1.0
 """Seconds a babble step holds its command."""
 
@@ -85,6 +107,7 @@ class TickRecorder:
         self._u: list[tuple[float, float]] = []
         self._pose: list[tuple[float, float, float]] = []
         self._obs: list[tuple[int, int, float, float, float, float]] = []
+        self._eq14 = 0
 
     def add(self, t: float, command: object, percepts: object) -> None:
         """Record one tick.
@@ -106,6 +129,7 @@ class TickRecorder:
         }
         angle: dict[int, float] = {}
         dist: dict[int, float] = {}
+        posed: dict[int, tuple[float, float]] = {}
         for p in percepts.percepts:  # type: ignore[attr-defined]
             if p.subject is None:
                 continue
@@ -113,10 +137,13 @@ class TickRecorder:
                 angle[p.subject] = p.value
             elif p.name == "dist":
                 dist[p.subject] = p.value
+            elif p.name == "loc":  # Eq 14: the tracker is matched to a concept
+                posed[p.subject] = p.value
         for tracker, a in angle.items():
-            centre = centres.get(tracker)
+            centre = posed.get(tracker, centres.get(tracker))
             if centre is None or tracker not in dist:
                 continue
+            self._eq14 += tracker in posed
             self._obs.append((k, tracker, a, dist[tracker], centre[0], centre[1]))
 
     def log(self) -> TickLog:
@@ -133,12 +160,14 @@ class TickRecorder:
             obs_angle=np.ascontiguousarray(obs[:, 2]),
             obs_dist=np.ascontiguousarray(obs[:, 3]),
             obs_loc=np.ascontiguousarray(obs[:, 4:6]),
+            loc_source=loc_source_of(self._eq14, len(obs) - self._eq14),
         )
 
 
 def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
     """The tick record of a stored run: its frames' commands, rho's loc and head, each tracker's
-    angle and dist, and its snapshots' centres for loc(tau).
+    angle and dist, and for loc(tau) its own loc percepts (Eq 14) where stored, else its
+    snapshots' centres.
 
     Args:
         kb: a ``kb.store.KnowledgeBase``.
@@ -167,6 +196,7 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
         ok = k >= 0
         pose[k[ok], 2] = head.values[ok]
     parts: list[np.ndarray] = []
+    eq14 = 0
     for tracker in kb.trackers(run_id):  # type: ignore[attr-defined]
         angle = kb.percept_series(run_id, tracker.id, "angle")  # type: ignore[attr-defined]
         dist = kb.percept_series(run_id, tracker.id, "dist")  # type: ignore[attr-defined]
@@ -174,6 +204,11 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
         if not len(angle) or not snaps:
             continue
         by_t = {round(s.t, 6): s.center for s in snaps}
+        posed = kb.percept_series(run_id, tracker.id, "loc")  # type: ignore[attr-defined]
+        if len(posed):
+            eq14_at = dict(zip(np.round(posed.t, 6).tolist(), posed.values.tolist(), strict=True))
+            eq14 += sum(t_ in by_t for t_ in eq14_at)
+            by_t.update(eq14_at)
         d_by_t = dict(zip(np.round(dist.t, 6).tolist(), dist.values.tolist(), strict=True))
         ticks = _ticks_of(t, angle.t)
         for k, ti, a in zip(
@@ -196,6 +231,7 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
         obs_angle=np.ascontiguousarray(obs[:, 2]),
         obs_dist=np.ascontiguousarray(obs[:, 3]),
         obs_loc=np.ascontiguousarray(obs[:, 4:6]),
+        loc_source=loc_source_of(eq14, max(len(obs) - eq14, 0)),
     )
 
 
@@ -271,7 +307,11 @@ class Steps:
             for f in fields(Steps)
             if f.name not in ("steps", "loc_source")
         }
-        return Steps(**arrays, steps=sum(p.steps for p in parts), loc_source=parts[0].loc_source)
+        return Steps(
+            **arrays,
+            steps=sum(p.steps for p in parts),
+            loc_source=_joined(p.loc_source for p in parts),
+        )
 
 
 def step_bounds(log: TickLog, hold: float = DEFAULT_HOLD) -> list[tuple[int, int]]:

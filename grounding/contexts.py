@@ -36,7 +36,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from scipy.stats import chi2
 
 from kb.ontology import Constraint, Context

@@ -28,9 +28,7 @@ from grounding.actions import (
     ActionLearning,
     LearnedAction,
     LearningConfig,
-    in_context,
     learn_actions,
-    uses_law,
 )
 from grounding.pushability import push_episodes, push_records
 from kb.ontology import Behaviour, Run
@@ -478,6 +476,17 @@ def learn_from_runs(
     learning = learn_actions(steps, config)
     learn_s = time.perf_counter() - clock
     ids = kb.assert_actions([a.action for a in learning.actions], run_id=run_ids[0])
+    push = learning.find("loc", Behaviour.DIR)
+    concepts = [tracker_concepts(kb, run) for run in run_ids]
+    keys = [
+        concepts[g].get(t)
+        for g, t in zip(steps.group.tolist(), steps.tracker.tolist(), strict=True)
+    ]
+    records: tuple[Pushability, ...] = ()
+    if push is not None and any(k is not None for k in keys):
+        records = push_records(steps, push.action, keys, source="robot", hold=config.hold)
+        push_id = ids[list(learning.actions).index(push)]
+        kb.assert_pushability(records, run_id=run_ids[0], action_id=push_id)
     return {
         "runs": list(run_ids),
         "actions": [action_json(a) for a in learning.actions],
@@ -490,6 +499,33 @@ def learn_from_runs(
         "steps": learning.steps,
         "learn_s": round(learn_s, 3),
         "loc_source": learning.loc_source,
-        "pushability": [],
-        "pushability_note": "needs concepts (issue 9) to key the push records of stored runs",
+        "pushability": [
+            {
+                "concept": r.subject,
+                "pushes": r.pushes,
+                "moved": r.moved,
+                "moved_share": r.moved_share,
+            }
+            for r in records
+        ],
+        "pushability_key": "the concept of each push episode's tracker (its shape's nearest "
+        "membership in the KB)"
+        if records
+        else "no push episode on a tracker with a concept (no push action, or no shape "
+        "memberships in these runs): nothing keyed",
     }
+
+
+def tracker_concepts(kb: Any, run_id: int) -> dict[int, int]:
+    """Each tracker of a run whose shape is a member of a concept: that concept's id (the
+    nearest membership, when a shape has several)."""
+    shapes = {s.id: s.tracker for s in kb.shapes(run_id) if s.id is not None}
+    best: dict[int, tuple[float, int]] = {}
+    for m in kb.memberships():
+        tracker = shapes.get(m.shape if isinstance(m.shape, int) else m.shape.id)
+        concept = m.concept if isinstance(m.concept, int) else m.concept.id
+        if tracker is None or concept is None:
+            continue
+        if tracker not in best or m.distance < best[tracker][0]:
+            best[tracker] = (m.distance, concept)
+    return {tracker: concept for tracker, (_, concept) in best.items()}
