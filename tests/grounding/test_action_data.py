@@ -116,3 +116,34 @@ def test_a_stored_run_without_frames_is_refused(tmp_path: Path):
         run = kb.begin_run(Run("nothing", 0))
         with pytest.raises(ActionDataError, match=f"run {run} has no frames"):
             tick_log_from_kb(kb, run)
+
+
+def test_loc_of_tau_is_the_eq14_pose_where_perception_gives_one():
+    """A tracker matched to a concept has its own loc percept (Eq 14): it replaces the snapshot
+    centre, and the record says which loc(tau) it holds."""
+    from types import SimpleNamespace
+
+    from kb.ontology import Percept
+    from sim.sensors import MotorCommand, Pose
+
+    def tick(t: float, eq14: bool) -> SimpleNamespace:
+        snaps = (
+            SimpleNamespace(tracker=1, center=(1.0, 1.0)),
+            SimpleNamespace(tracker=2, center=(3.0, 3.0)),
+        )
+        percepts = [
+            Percept(tr, t, n, v) for tr in (1, 2) for n, v in (("angle", 90.0), ("dist", 0.5))
+        ]
+        if eq14:
+            percepts.append(Percept(1, t, "loc", (1.2, 0.9)))
+        return SimpleNamespace(pose=Pose(0.0, 0.0, 0.0), snapshots=snaps, percepts=tuple(percepts))
+
+    plain = TickRecorder()
+    plain.add(0.0, MotorCommand(), tick(0.0, eq14=False))
+    assert plain.log().loc_source == LOC_SOURCE
+    both = TickRecorder()
+    both.add(0.0, MotorCommand(), tick(0.0, eq14=True))
+    log = both.log()
+    assert log.loc_source == "eq14+snapshot-centre"
+    by_tracker = dict(zip(log.obs_tracker.tolist(), log.obs_loc.tolist(), strict=True))
+    assert by_tracker == {1: [1.2, 0.9], 2: [3.0, 3.0]}

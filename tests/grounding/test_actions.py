@@ -224,3 +224,26 @@ def test_consecutive_push_steps_are_one_episode_judged_against_the_robots_own_mo
     assert label(_chain(heavy=True), push.description).all()
     records = push_records(_chain(heavy=True), push, ["crate"] * 3)
     assert [(r.subject, r.pushes, r.moved) for r in records] == [("crate", 1, 0)]
+
+
+def test_the_stopping_test_adds_a_small_real_window_and_no_bound_on_noise():
+    """An angle window that buys only a little U is kept when the samples it excludes really
+    show the behaviour less often; a percept unrelated to the labels gets no bound."""
+    rng = np.random.default_rng(5)
+    n = 6000
+    u = np.column_stack((DRIVES[rng.integers(3, size=n)], TURNS[rng.integers(3, size=n)]))
+    angle = rng.uniform(0, 180, n)
+    noise = rng.uniform(0.2, 3.0, n)
+    # Driving shows the behaviour 95 % of the time ahead, 40 % beyond 30 degrees of the edges.
+    ahead = (angle >= 30) & (angle <= 150)
+    labels = (u[:, 0] >= 0.2) & (rng.random(n) < np.where(ahead, 0.95, 0.4))
+    result = search_context(
+        {"angle": angle, "dist": noise}, {"angle": angle, "dist": noise}, u, labels
+    )
+    bounds = {(c.percept, c.op): c.value for c in result.context.constraints}
+    # U weighs recall too: the window sits at or outside the edges of the true one
+    assert 15 <= bounds[("angle", ">=")] <= 35
+    assert 145 <= bounds[("angle", "<=")] <= 165
+    assert ("dist", ">=") not in bounds and ("dist", "<=") not in bounds
+    gains = [b - a for (_, a), (_, b) in zip(result.rounds, result.rounds[1:], strict=False)]
+    assert min(gains) < 0.01, "a window worth less than 0.01 of U is still added"
