@@ -25,7 +25,9 @@ MIN_PUSHES = 10
 """Fewer tries than this say nothing about a concept's pushability."""
 MIN_SHARE = 0.3
 """A concept the push action moves in fewer of its tries than this is not pushable: in the
-evaluation the heavy kinds measure 6 and 19 %, the pushable ones 46 to 93 % (per 1 s push step)."""
+evaluation (push episodes, 5 seeds of 30 minutes) the heavy kinds measure 10 and 12 %, the
+pushable ones 33 to 74 % (the push action's context still admits off-axis pushes that slide the
+object off, which the simulator's truth counts as not moved too)."""
 
 
 @dataclass(frozen=True)

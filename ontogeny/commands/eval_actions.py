@@ -75,13 +75,21 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
     for name, share in result["expected"].items():
         found.add_row(name, f"{100 * share:.0f} %")
     console.print(found)
-    push = Table(title=f"Pushability (keyed by {result['pushability_key']})")
+    windows = result.get("window_targets", {})
+    if windows:
+        console.print(
+            "seeds with an angle window containing 90: II "
+            f"{100 * windows['II_angle_window_containing_90']:.0f} %, III "
+            f"{100 * windows['III_angle_window_containing_90']:.0f} %; III's dist bound in "
+            f"[0.2, 0.3] m: {100 * windows['III_dist_bound_in_0.2_0.3']:.0f} %"
+        )
+    push = Table(title=f"Pushability over push episodes (keyed by {result['pushability_key']})")
     for column in (
         "kind",
         "pushable (truth)",
-        "pushes",
+        "push episodes",
         "moved share (perceived)",
-        "truly moved > eps",
+        "truly moved > eps (truth)",
     ):
         push.add_column(column)
 

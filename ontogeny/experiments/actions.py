@@ -148,6 +148,32 @@ EXPECTED: tuple[tuple[str, str, Behaviour, Callable[[LearnedAction], bool]], ...
 and context (the signs of Figure 5, and the paper's context bounds where it gives them)."""
 
 
+def angle_window(learned: LearnedAction | None) -> bool:
+    """Whether the action's context holds a two-sided angle window containing 90 (straight
+    ahead), as Figure 5's II and III do."""
+    if learned is None:
+        return False
+    low, high = _bound(learned, "angle", ">="), _bound(learned, "angle", "<=")
+    return low is not None and high is not None and low <= 90.0 <= high
+
+
+def window_targets(seeds: Sequence[SeedResult]) -> dict[str, float]:
+    """The share of seeds on which II and III have an angle window containing 90, and III's dist
+    bound lies in [0.2, 0.3] m (issue 10's targets, stricter than ``expected``)."""
+    n = max(len(seeds), 1)
+    approach = [s.learning.find("dist", Behaviour.DOWN) for s in seeds]
+    push = [s.learning.find("loc", Behaviour.DIR) for s in seeds]
+    dist_ok = [
+        p is not None and (b := _bound(p, "dist", "<=")) is not None and 0.2 <= b <= 0.3
+        for p in push
+    ]
+    return {
+        "II_angle_window_containing_90": sum(map(angle_window, approach)) / n,
+        "III_angle_window_containing_90": sum(map(angle_window, push)) / n,
+        "III_dist_bound_in_0.2_0.3": sum(dist_ok) / n,
+    }
+
+
 def expected_found(learning: ActionLearning) -> dict[str, bool]:
     """For each expected action, whether learning found it with the right law and context."""
     out = {}
@@ -392,6 +418,7 @@ def summary(
         ],
         "expected": {name: sum(s.found[name] for s in seeds) / len(seeds) for name in names},
         "stable_share": sum(stable) / len(stable),
+        "window_targets": window_targets(seeds),
         "simulated_minutes": round(first.simulated_s / 60.0, 3),
         "simulated_minutes_total": round(simulated / 60.0, 3),
         "trials_per_seed": first.trials,

@@ -73,6 +73,12 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
     assert by[("angle", "up")]["control"] == {"drive": 0.0, "turn": -0.4}
     assert by[("angle", "down")]["control"] == {"drive": 0.0, "turn": 0.4}
     assert result["loc_source"] == "snapshot-centre"
+    assert set(result["window_targets"]) == {
+        "II_angle_window_containing_90",
+        "III_angle_window_containing_90",
+        "III_dist_bound_in_0.2_0.3",
+    }
+    assert "episodes" in result["pushability_unit"]
     assert Path(result["png"]).is_file()
     with KnowledgeBase.open(url, create=False) as kb:
         _, rows = kb.query("SELECT percept, behaviour, drive, turn FROM v_actions")
