@@ -72,8 +72,10 @@ BEARING = math.radians(25.0)
 WIDE_BEARING = math.radians(80.0)
 """In the wide trials the object is placed within this of straight ahead, rad (the laser sees
 90 degrees to either side)."""
-WIDE_SHARE = 0.5
-"""The share of trials whose object is placed over the wide range of bearings."""
+WIDE_SHARE = 0.25
+"""The share of trials whose object is placed over the wide range of bearings (5 seeds of 30
+minutes: with 0.25, II has a window around 90 on 3 seeds; with 0, on none; with 0.5, on 1, and
+the pushes in context, fewer on-axis, move the pushable kinds less often)."""
 PLACE_AT = 1.0
 """s: when the experimenter places the object."""
 BABBLE_FROM = 2.0
