@@ -25,8 +25,8 @@ MIN_PUSHES = 10
 """Fewer tries than this say nothing about a concept's pushability."""
 MIN_SHARE = 0.3
 """A concept the push action moves in fewer of its tries than this is not pushable: in the
-evaluation (push episodes, 5 seeds of 30 minutes) the heavy kinds measure 10 and 12 %, the
-pushable ones 33 to 74 % (the push action's context still admits off-axis pushes that slide the
+evaluation (push episodes, 5 seeds of 30 minutes) the heavy kinds measure 6 and 12 %, the
+pushable ones 33 to 79 % (the push action's context still admits off-axis pushes that slide the
 object off, which the simulator's truth counts as not moved too)."""
 
 
