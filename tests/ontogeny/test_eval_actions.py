@@ -122,3 +122,19 @@ def test_learning_from_stored_runs_says_why_when_there_is_nothing_to_learn(
     assert result["dropped"] and all(d["reason"] for d in result["dropped"])
     assert main(["eval", "actions", "--db", url, "--runs", "99"]) == 2
     assert "no run 99 in the knowledge base" in capsys.readouterr().err
+
+
+def test_a_trackers_concept_is_its_shapes_nearest_membership(tmp_path: Path):
+    """Where concepts exist (issue 9), push records of stored runs are keyed by concept id."""
+    from kb.ontology import Concept, Membership, Shape, SituatedView
+    from ontogeny.experiments.actions import tracker_concepts
+
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
+        run = learn_run(kb, Experience.in_world("push", seed=1), 6.0)["run"]
+        tracker = kb.trackers(run)[0].id
+        assert tracker_concepts(kb, run) == {}
+        view = SituatedView(tracker, 4.0, (1.0, 1.0), 0.0, (88, 89, 90), (1.0,) * 181)
+        near, far = kb.assert_shapes(run, [Shape(tracker, (view,), 0.0)] * 2)
+        c_near, c_far = kb.assert_concepts([Concept("shape", near), Concept("shape", far)])
+        kb.assert_memberships([Membership(near, c_far, 0.05), Membership(far, c_near, 0.01)])
+        assert tracker_concepts(kb, run) == {tracker: c_near}
