@@ -52,7 +52,7 @@ _EXPORTS = {
         "parzen_threshold",
     ),
     "grounding.control_law": ("ControlLawDriver",),
-    "grounding.pushability": ("push_records",),
+    "grounding.pushability": ("PushEpisodes", "push_episodes", "push_records"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)
