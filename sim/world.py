@@ -12,6 +12,11 @@ at rest fall asleep in pymunk (a contact wakes them), so a still object costs ne
 
 The experimenter's place and move events wait while the spot is taken (by the robot, or by an
 object pushed there), and the events after them wait too.
+
+Walkers (the scenario's ``[[walkers]]``) are kinematic bodies: each tick the world sets a walker's
+velocity so that it ends the tick ``speed * TICK`` further along its route (a kinematic body
+would push whatever is in its way), unless the robot or an object stands within reach of where it
+would step, when it waits, as people do; walkers pass through one another.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from sim.scenario import (
     OVERLAP_TOLERANCE,
     Event,
     Scenario,
+    WalkerSpec,
     load_scenario,
     overlaps_deeply,
     wall_polygons,
@@ -48,6 +54,9 @@ IDLE_SPEED = 0.005
 COLLISION_SLOP = 0.001
 """How far shapes may overlap before pymunk pushes them apart, m (its default, 0.1, is for pixels)."""
 WALL_FRICTION = 0.5
+WALKER_CLEARANCE = 0.1
+"""A walker waits while the robot or an object is closer than this (m, from the walker's
+bounding circle) to where it would step next, and the step would bring it nearer."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +69,7 @@ class ObjectTruth:
         pose: its centroid and orientation, world frame (where it was last, when absent).
         present: whether it is in the room now.
         radius: its bounding radius about the centroid, m.
+        walking: whether it is one of the scenario's walkers.
     """
 
     name: str
@@ -67,6 +77,7 @@ class ObjectTruth:
     pose: Pose
     present: bool
     radius: float
+    walking: bool = False
 
 
 @dataclass(frozen=True)
@@ -182,6 +193,51 @@ class _Thing:
         return Pose(float(position[0]), float(position[1]), float(self.body.angle))
 
 
+class _Walker(_Thing):
+    """A walker: a kinematic body of its kind that walks its route (no floor joints)."""
+
+    def __init__(self, spec: WalkerSpec, kind: ObjectKind) -> None:
+        self.name = spec.name
+        self.kind = kind
+        self.spec = spec
+        self.body, self.shapes = self.kind.build(spec.pose, pymunk.Body.KINEMATIC)
+        self.joints = ()
+        self.present = False
+        self.last_pose = spec.pose
+        self.walked = 0.0
+        """How far along its route it has walked, m."""
+        segments = []
+        for poly in self.kind.polygons:
+            for j, (x1, y1) in enumerate(poly):
+                x2, y2 = poly[(j + 1) % len(poly)]
+                segments.append((x1, y1, x2, y2))
+        self.seg_local = np.array(segments, dtype=np.float64).reshape(-1, 4)
+        self.circ_local = np.array(self.kind.circles, dtype=np.float64).reshape(-1, 3)
+
+    def before_tick(self, t: float, space: pymunk.Space, walkers: frozenset[pymunk.Body]) -> None:
+        """Set the velocity that brings it to its next spot at the end of the tick that ends at
+        ``t``, or to rest while the robot or an object stands within ``WALKER_CLEARANCE`` of that
+        spot and the step would bring it nearer (walkers pass through one another)."""
+        body = self.body
+        spec = self.spec
+        x, y = body.position
+        step = spec.speed * TICK if t > spec.start + 1e-9 else 0.0
+        nx, ny, heading = spec.path.at(self.walked + step)
+        if step:
+            reach = self.kind.radius + WALKER_CLEARANCE
+            for info in space.point_query((nx, ny), reach, pymunk.ShapeFilter()):
+                other = info.shape.body
+                if other is body or other in walkers or other.body_type == pymunk.Body.STATIC:
+                    continue
+                if info.distance < info.shape.point_query((x, y)).distance:
+                    step = 0.0  # the robot or an object in the way: wait
+                    nx, ny, heading = spec.path.at(self.walked)
+                    break
+        self.walked += step
+        body.velocity = ((nx - x) / TICK, (ny - y) / TICK)
+        body.angular_velocity = wrap_angle(heading - body.angle) / TICK if step else 0.0
+
+
 class World:
     """The simulator, a ``Body``: ``reset`` it, then ``step`` it one tick at a time.
 
@@ -246,10 +302,16 @@ class World:
 
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
-        self._things = {o.name: _Thing(o.name, sc.kind(o.kind), o.pose, static) for o in sc.objects}
+        self._things: dict[str, _Thing] = {
+            o.name: _Thing(o.name, sc.kind(o.kind), o.pose, static) for o in sc.objects
+        }
         for o in sc.objects:
             if o.present:
                 self._place(self._things[o.name], o.pose)
+        self._walkers = [_Walker(w, sc.kind(w.kind)) for w in sc.walkers]
+        for walker in self._walkers:
+            self._things[walker.name] = walker
+            self._place(walker, walker.spec.pose)
         self._pending = list(sc.events)
         self._fire_events(0.0)
         self._refresh_layout()
@@ -273,6 +335,10 @@ class World:
         robot = self.robot
         robot.command(command)
         robot.before_tick(TICK)
+        if self._walkers:
+            bodies = frozenset(w.body for w in self._walkers)
+            for walker in self._walkers:
+                walker.before_tick(t, self.space, bodies)
         step = self.space.step
         for _ in range(SUBSTEPS):
             step(DT)
@@ -295,7 +361,9 @@ class World:
         must never read it."""
         pose = self.robot.pose
         objects = {
-            name: ObjectTruth(name, th.kind.name, th.pose(), th.present, th.kind.radius)
+            name: ObjectTruth(
+                name, th.kind.name, th.pose(), th.present, th.kind.radius, isinstance(th, _Walker)
+            )
             for name, th in self._things.items()
         }
         owners = self._geometry.owner_of(self._hit)

@@ -18,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
-from sim.objects import CATALOGUE, ObjectKind
+from sim.objects import KINDS, ObjectKind
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, wall_polygons
 from sim.sensors import LaserScan, Pose
@@ -66,7 +66,7 @@ def draw_object(
 
     ``kind`` is an ``ObjectKind`` (a scenario's, ``Scenario.kind(name)``) or a catalogue name.
     """
-    spec = CATALOGUE[kind] if isinstance(kind, str) else kind
+    spec = KINDS[kind] if isinstance(kind, str) else kind
     for poly in spec.polygons:
         ax.add_patch(
             Polygon(

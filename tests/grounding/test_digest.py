@@ -17,8 +17,8 @@ from ontogeny.experience import Experience
 
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
-WORLD_DIGEST = "8b4f0098ecdb0b2e5153ea8196e6800cc71a7bc6a8656a09f08ac204b7d4692d"
-LOG_DIGEST = "32977089e9276c47fda091b01f48e76fafd8f95fbd191f1660fe2042cb16366e"
+WORLD_DIGEST = "fe7076066d525488722b2fef1d7e0b1526c307fe50a9e6103b9f8c4e28802c41"
+LOG_DIGEST = "4bd231e63e1fd8dd05fb8ed406648f4ad6defea77432bd0eb1e1ade8a9b2a4fb"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:
