@@ -18,7 +18,7 @@ from kb.errors import OntogenyError
 from kb.ontology import Action, PerceptGoal
 from kb.store import KnowledgeBase
 from ontogeny.experience import Experience
-from planner import PAPER_ACTIONS, Budget, Executor, Result
+from planner import PAPER_ACTIONS, Binder, Budget, ConceptBinder, Executor, NearestInView, Result
 from planner.trace import as_json
 from sim.scenario import Scenario, load_scenario
 from sim.sensors import STOP
@@ -168,6 +168,18 @@ def _labels_in(text: str) -> set[str]:
     return found
 
 
+def choose_binder(kb: KnowledgeBase | None, nearest: bool = False) -> Binder:
+    """How goals are bound: by concept membership (``planner.ConceptBinder``, Eq 14) when the KB
+    has labelled shape concepts, else (or with ``nearest``) the nearest tracker in view, the
+    stand-in the trace names."""
+    if nearest or kb is None:
+        return NearestInView()
+    concepts = {c.id for c in kb.concepts() if c.percept == "shape"}
+    if not any(label.concept in concepts for label in kb.labels()):
+        return NearestInView()
+    return ConceptBinder.from_knowledge_base(kb)
+
+
 def pushability_of(kb: KnowledgeBase | None) -> Callable[[PerceptGoal], str] | None:
     """Why a goal's object will not move when pushed, from the KB's pushability records (the
     learned push action's tries and successes per concept or label, ``kb.pushability``); None
@@ -241,6 +253,7 @@ def run_goal(
     budget: Budget | None = None,
     goals: Sequence[PerceptGoal] | None = None,
     nearest: bool = False,
+    binder: Binder | None = None,
 ) -> GoalRun:
     """Compile ``text``, give it to the planner in a fresh simulation of ``scenario``, store the traces.
 
@@ -252,8 +265,9 @@ def run_goal(
         actions: a hand-made action set's name (``paper``) instead of the KB's learned actions.
         budget: the planner's bounds.
         goals: the compiled goals, when the caller compiled them already.
-        nearest: on a KB without concepts, bind a label to the nearest tracker in view (its
-            name unchecked), as ``actions`` does; said so in the trace.
+        nearest: bind a label to the nearest tracker in view (the stand-in; on a KB without
+            concepts its name unchecked, as ``actions`` does); said so in the trace.
+        binder: how a goal's subject is bound to a tracker (default: ``choose_binder``).
     """
     scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     chosen, described = choose_actions(kb, actions)
@@ -262,13 +276,14 @@ def run_goal(
         if goals is not None
         else compile_against(kb, text, scenario, actions is not None or nearest)
     )
+    binder = binder if binder is not None else choose_binder(kb, nearest)
     experience = Experience.in_world(scenario, seed=seed, driver=Hold(STOP))
     world = experience.world
     assert world is not None
     truth_log = _TruthLog(world)
     executor = Executor(
-        experience.loop, chosen, budget=budget or Budget(), seed=seed, on_tick=truth_log,
-        pushability=pushability_of(kb),
+        experience.loop, chosen, binder=binder, budget=budget or Budget(), seed=seed,
+        on_tick=truth_log, pushability=pushability_of(kb),
     )  # fmt: skip
     start = settle_time(scenario)
     while executor.step().t < start - 1e-9:

@@ -1,7 +1,7 @@
 """Percept goals -> plans -> control: backchaining, pose simulation, navigation, execution, traces."""
 
 from planner.backchain import Aim, Check, Choice, aim_of, backchain
-from planner.binding import Binder, NearestInView
+from planner.binding import Binder, ConceptBinder, NearestInView
 from planner.execute import Executor
 from planner.navigate import FreeSpace, Laws, Path, PathFollower, find_path
 from planner.outcome import Budget, Outcome, Result
@@ -24,6 +24,7 @@ __all__ = [
     "Budget",
     "Candidate",
     "Check",
+    "ConceptBinder",
     "Choice",
     "DiscPredictor",
     "MapPredictor",

@@ -1,19 +1,27 @@
 """Binding: a goal's subject (a label, a concept, a tracker id) -> a live tracker the robot sees.
 
-A goal's label names a concept (``kb.ontology.Label``); the right tracker is one whose shape is a
-member of that concept (issue 9). Until shapes and concept membership are learned online, the
-``NearestInView`` stand-in binds a label or concept to the nearest tracker in view (the only one,
-in the paper's tasks) and says so in the trace; a goal on ``tracker N`` binds to tracker N when it
-is alive. A ``Binder`` is any object with ``candidates``.
+A goal's label names a concept (``kb.ontology.Label``); the right tracker is one whose view matches
+that concept's prototype shape (issue 9): ``ConceptBinder``, which also has the bound tracker's
+loc(tau) and head(tau) come from Eq 14 (``grounding.object_pose.ObjectPoses``). ``NearestInView``
+is the explicit stand-in (``--nearest``): a label or concept binds to the nearest tracker in view
+and the trace says so. A goal on ``tracker N`` binds to tracker N when it is in view. A ``Binder``
+is any object with ``how`` and ``candidates``; one with ``bound_to(goal, tracker, perception)`` is
+told which tracker was bound, and one with ``why`` says why it found none.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
+import numpy as np
+
+from grounding.object_pose import object_pose, view_shape
+from grounding.shapes import ShapeConfig, ShapeModel, error_vectors, pack
 from kb.ontology import PerceptGoal
+from kb.rules import ref_id
+from sim.sensors import Pose
 
 
 class TickLike(Protocol):
@@ -61,3 +69,199 @@ class NearestInView:
         if goal.subject_kind == "tracker":
             return tuple(t for _, t in seen if t == int(goal.subject))
         return tuple(t for _, t in seen)
+
+
+MATCH_BOUND = 2e-4
+"""m^2: the largest match cost (``match_cost``) a live view may have to a concept's prototype and
+still be bound to it (about 1.4 cm root mean square per reading). Measured on the push room with
+a recycle bin (at four headings) and a crate 1.5 m ahead, the bin's prototype learned by the
+robot's own inspection: the bin's live views cost 6e-7 to 8.4e-5, the crate's 2.0e-3 to 3.7e-3;
+on views cast from the catalogue's outlines (1 to 3 m), a bin's at most 5e-5, a crate's at least
+3.1e-4. A box of about the bin's size (box-medium, box-small) can match one view as well: one view
+does not tell them apart."""
+
+
+def match_cost(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> float:
+    """The mean squared error vector between one view and a shape over the cross pairs only.
+
+    ``in_object``: the view's pose in the shape's frame (Eq 14's argmin). d (Eq 13) averages
+    over the prototype's own view pairs too, which a single view's few readings barely move; the
+    cross pairs (the view's readings against the shape's views and the shape's readings against
+    the view) are what says whether this view is of that shape (m^2 per reading and view pair,
+    as mu and d are normalised).
+    """
+    moved = view.with_poses(np.array([in_object.compose(Pose(*view.poses[0]))], dtype=np.float64))
+    a = shape.thinned(ShapeConfig().distance_points)
+    there = error_vectors(a, moved)
+    back = error_vectors(moved, a)
+    pairs = there.shape[0] * there.shape[1] + back.shape[0] * back.shape[1]
+    return float((np.sum(there**2) + np.sum(back**2)) / max(1, pairs))
+
+
+def centred(shape: ShapeModel) -> ShapeModel:
+    """The shape in the frame whose origin is its readings' smallest enclosing circle's centre
+    (axes unchanged): the object's middle however densely each side was seen, so that Eq 14's
+    loc(tau) is the object's centre, not its readings' mean."""
+    from grounding.snapshots import min_enclosing_circle
+
+    cx, cy, _ = min_enclosing_circle(shape.world_points())
+    poses = shape.poses.copy()
+    poses[:, 0] -= cx
+    poses[:, 1] -= cy
+    moved = shape.with_poses(poses)
+    return replace(moved, origin=shape.origin.compose(Pose(float(cx), float(cy), 0.0)), _thin={})
+
+
+@dataclass
+class ConceptBinder:
+    """Binds a goal's label to a live tracker whose current view matches the labelled concept's shape.
+
+    A label names a concept (``kb.ontology.Label``); the concept's prototype is a shape. Each
+    tracker seen this tick with a view away from the scan's ends (both bounding rays exist) and
+    at least ``min_support`` readings is matched by Eq 14 (``grounding.object_pose.object_pose``:
+    the view, as a one-view shape, moved onto each labelled concept's prototype); it is a
+    candidate for the goal's concept when (1) its match cost (``match_cost``) to that concept is
+    at most ``bound`` and (2) that concept is its best match among the labelled concepts (a crate
+    with a concept of its own is the crate's). Candidates come best match first. Once bound
+    (``bound``), the tracker's Eq 14 pose is followed by ``grounding.object_pose.ObjectPoses``
+    set on the loop's perception, so loc(tau) and head(tau) are Eq 14's.
+
+    It reads only percepts and the robot's pose estimate, never the simulator's truth.
+
+    Args:
+        shapes: each labelled concept's prototype shape (object frame), by concept id.
+        labels: concept id by label name.
+        bound: see ``MATCH_BOUND``.
+        min_support: fewer readings in a view match nothing.
+    """
+
+    shapes: Mapping[int, ShapeModel]
+    labels: Mapping[str, int]
+    bound: float = MATCH_BOUND
+    min_support: int = 5
+    last: dict[int, dict[int, tuple[float, Pose]]] = field(default_factory=dict)
+    """The last call's (match cost, object frame in the map) per tracker seen, per concept."""
+    why: str = ""
+    """Why the last call found no candidate (for the trace's unbound reason)."""
+
+    @classmethod
+    def from_knowledge_base(cls, kb: object, bound: float = MATCH_BOUND) -> ConceptBinder:
+        """The binder of a KB's labelled shape concepts (their prototypes packed from the stored views).
+
+        Raises:
+            UnknownNameError: the KB has no labelled shape concept.
+        """
+        from kb.errors import UnknownNameError
+
+        concepts = {c.id: c for c in kb.concepts() if c.percept == "shape"}  # type: ignore[attr-defined]
+        labels = {lab.name: int(ref_id(lab.concept)) for lab in kb.labels()}  # type: ignore[attr-defined]
+        labels = {name: cid for name, cid in labels.items() if cid in concepts}
+        if not labels:
+            raise UnknownNameError(
+                "the knowledge base has no labelled shape concept to bind a goal's object to: "
+                "label one with `ontogeny label CONCEPT NAME`"
+            )
+        wanted = {concepts[cid].prototype_id for cid in set(labels.values())}
+        stored = {s.id: s for s in kb.shapes() if s.id in wanted}  # type: ignore[attr-defined]
+        shapes = {
+            cid: centred(pack(stored[concepts[cid].prototype_id].views).in_object_frame())
+            for cid in set(labels.values())
+        }
+        return cls(shapes, labels, bound)
+
+    @property
+    def how(self) -> str:
+        """How it bound, for the trace: each tracker's match cost per labelled concept."""
+        seen = "; ".join(
+            f"tau{t}: " + ", ".join(f"c{c} {v[0]:.2g}" for c, v in sorted(per.items()))
+            for t, per in sorted(self.last.items())
+        )
+        return (
+            f"its view matches the labelled concept's shape (Eq 14; match cost <= {self.bound:g} m^2 "
+            f"and the best of the labelled concepts): {seen or 'no tracker seen'}"
+        )
+
+    def matches(self, percepts: object) -> dict[int, dict[int, tuple[float, Pose]]]:
+        """(match cost, object frame in the map) of each tracker seen this tick, per labelled concept."""
+        robot = Pose(*map(float, percepts.pose))  # type: ignore[attr-defined]
+        ranges = np.asarray(percepts.ranges, dtype=np.float64)  # type: ignore[attr-defined]
+        n = len(ranges)
+        out: dict[int, dict[int, tuple[float, Pose]]] = {}
+        for snapshot in percepts.snapshots:  # type: ignore[attr-defined]
+            support = tuple(int(i) for i in snapshot.support)
+            if snapshot.tracker is None or len(support) < self.min_support:
+                continue
+            if support[0] < 1 or support[-1] > n - 2:
+                continue
+            view = view_shape(support, ranges)
+            per: dict[int, tuple[float, Pose]] = {}
+            for cid, shape in self.shapes.items():
+                where, in_object, _ = object_pose(shape, robot, support, ranges)
+                per[cid] = (match_cost(shape, view, in_object), where)
+            out[int(snapshot.tracker)] = per
+        return out
+
+    def unknown(self, goal: PerceptGoal) -> str:
+        """Why no tracker can ever be ``goal``'s subject ('' when one may): its label names no
+        labelled concept (looking around would not help)."""
+        if goal.subject_kind == "tracker":
+            return ""
+        wanted = (
+            self.labels.get(str(goal.subject))
+            if goal.subject_kind == "label"
+            else int(goal.subject)
+        )
+        if wanted is None or wanted not in self.shapes:
+            known = ", ".join(sorted(self.labels)) or "none"
+            return f"no concept is labelled {goal.subject!r} (the labels: {known})"
+        return ""
+
+    def candidates(self, goal: PerceptGoal, percepts: TickLike) -> tuple[int, ...]:
+        """The trackers that may be ``goal``'s subject, best match first (``why`` says why none)."""
+        if goal.subject_kind == "tracker":
+            self.last = {}
+            return tuple(t for _, t in in_view(percepts) if t == int(goal.subject))
+        wanted = (
+            self.labels.get(str(goal.subject))
+            if goal.subject_kind == "label"
+            else int(goal.subject)
+        )
+        if wanted is None or wanted not in self.shapes:
+            self.last = {}
+            self.why = self.unknown(goal)
+            return ()
+        self.last = self.matches(percepts)
+        chosen = []
+        for tracker, per in self.last.items():
+            cost = per[wanted][0]
+            best = min(per, key=lambda c: per[c][0])
+            if cost <= self.bound and best == wanted:
+                chosen.append((cost, tracker))
+        if not chosen:
+            self.why = f"no tracker in view matches concept {wanted}'s shape" + (
+                f" ({self.how.split(': ', 1)[1]})" if self.last else " (none in view)"
+            )
+        return tuple(t for _, t in sorted(chosen))
+
+    def bound_to(self, goal: PerceptGoal, tracker: int, perception: object) -> None:
+        """Follow the bound tracker by Eq 14: ``ObjectPoses`` on the loop's perception, matched to
+        the goal's concept, seeded with this tick's match (a tracker already followed for that
+        concept hands its estimate on)."""
+        from grounding.object_pose import ObjectPoses
+
+        wanted = self.labels.get(str(goal.subject)) if goal.subject_kind == "label" else None
+        if wanted is None and goal.subject_kind == "concept":
+            wanted = int(goal.subject)
+        if wanted is None or wanted not in self.shapes:
+            return
+        objects = getattr(perception, "objects", None)
+        if objects is None:
+            objects = ObjectPoses()
+            perception.objects = objects  # type: ignore[attr-defined]
+        if tracker in objects.matched:
+            return
+        where = self.last.get(tracker, {}).get(wanted, (0.0, None))[1]
+        for old in [t for t, f in objects.matched.items() if f.concept == wanted]:
+            previous = objects.matched.pop(old)
+            where = where or previous.seed
+        objects.match(tracker, wanted, self.shapes[wanted], where)

@@ -141,6 +141,8 @@ class Executor(Repositioning):
             return s
         _, tracker = min(near)
         size = self.observer.size
+        if getattr(self, "goal", None) is not None:
+            self._bound(self.goal, tracker)
         self.observer.bind(tracker)
         self.observer.size = size
         s = self.observer.observe(tick.percepts, tick.percepts.snapshots)
@@ -161,6 +163,7 @@ class Executor(Repositioning):
     def achieve(self, goal: PerceptGoal, text: str | None = None) -> Result:
         """Bind, plan and act until ``goal`` holds or a bound is hit; return the record."""
         s = self._now()
+        self.goal: PerceptGoal | None = goal
         self.t0 = s.t
         self.path = []
         self.trace = Trace(text or str(goal))
@@ -294,19 +297,28 @@ class Executor(Repositioning):
 
     def _bind(self, goal: PerceptGoal) -> None:
         s = self._now()
+        unknown = getattr(self.binder, "unknown", None)
+        why = unknown(goal) if unknown is not None else ""
+        if why:  # no tracker can ever be it: no looking around
+            step = self.trace.add("bind", why, parent=self.root, t_start=s.t)
+            raise Stop(Outcome.UNBOUND, f"{_subject(goal)} cannot be bound: {why}", step)
         found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
         if not found:
             found = self._look(goal)
         if not found:
+            why = getattr(self.binder, "why", "")
             step = self.trace.add(
-                "bind", f"no tracker in view can be {_subject(goal)}", parent=self.root, t_start=s.t
-            )
+                "bind", f"no tracker in view can be {_subject(goal)}" + (f": {why}" if why else ""),
+                parent=self.root, t_start=s.t,
+            )  # fmt: skip
             raise Stop(
                 Outcome.UNBOUND,
-                f"no tracker in view could be bound to {_subject(goal)} after looking around for {self.budget.look:g} s",
+                f"no tracker in view could be bound to {_subject(goal)} after looking around for {self.budget.look:g} s"
+                + (f": {why}" if why else ""),
                 step,
             )
         tracker = found[0]
+        self._bound(goal, tracker)
         self.observer.bind(tracker)
         tick = self.tick.percepts  # type: ignore[union-attr]
         s = self.situation = self.observer.observe(tick, tick.snapshots)  # this tick, bound
@@ -314,6 +326,12 @@ class Executor(Repositioning):
             "bind", f"{_subject(goal)} -> tau{tracker} ({self.binder.how})", parent=self.root, t_start=s.t,
             data={"tracker": tracker, "candidates": list(found), **self._percepts(s)},
         )  # fmt: skip
+
+    def _bound(self, goal: PerceptGoal, tracker: int) -> None:
+        """Tell the binder which tracker was bound (a ``ConceptBinder`` turns on Eq 14 for it)."""
+        hook = getattr(self.binder, "bound_to", None)
+        if hook is not None:
+            hook(goal, tracker, self.loop.perception)
 
     def _look(self, goal: PerceptGoal) -> tuple[int, ...]:
         """Turn in place (bounded) until a candidate comes into view."""
@@ -353,6 +371,7 @@ class Executor(Repositioning):
                 None,
             )
         old_size, old_loc = self.observer.size, last
+        self._bound(goal, found[0])
         self.observer.bind(found[0])
         self.observer.size = old_size  # the same object under a new tracker
         s = self.step()

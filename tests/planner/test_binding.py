@@ -1,0 +1,130 @@
+"""Binding by concept membership: a goal's label -> the tracker whose view matches the labelled shape, checked against the truth."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import pytest
+
+from grounding.shapes import ShapeModel, consistent_shape
+from kb.ontology import PerceptGoal
+from ontogeny.experiments.synthetic_views import circle_views
+from ontogeny.planning import run_goal
+from planner import Budget, ConceptBinder, NearestInView
+from planner.binding import centred
+from sim.scenario import Scenario, scenario_from_dict
+from sim.sensors import Pose
+
+BIN = (1.4, 3.2)
+CRATE = (3.9, 2.7)
+FACE = PerceptGoal("recycle-bin", "label", "angle", "within", 90.0, 10.0)
+
+
+@cache
+def bin_shape() -> ShapeModel:
+    """The recycle bin's prototype: a consistent shape of 20 views around it (cast, with pose noise)."""
+    views = circle_views("recycle-bin", Pose(0.0, 0.0, 0.4), pose_noise=(0.005, 0.005), rng=3)
+    return centred(consistent_shape(views))
+
+
+def scene(objects: dict[str, tuple[str, tuple[float, float], float]]) -> Scenario:
+    """The push room (Figure 7's start) with objects placed at t = 3 s."""
+    data = {
+        "description": "binding test",
+        "room": {"width": 6.0, "height": 4.0},
+        "robot": {"x": 3.5, "y": 1.2, "theta": math.pi / 2},
+        "objects": [
+            {"name": name, "kind": kind, "x": xy[0], "y": xy[1], "theta": th, "present": False}
+            for name, (kind, xy, th) in objects.items()
+        ],
+        "events": [{"t": 3.0, "action": "place", "object": name} for name in objects],
+    }
+    return scenario_from_dict(data, "<binding test>", name="binding-test")
+
+
+def binder() -> ConceptBinder:
+    return ConceptBinder({4: bin_shape()}, {"recycle-bin": 4})
+
+
+def test_the_bin_is_bound_not_the_nearer_crate_beside_it():
+    both = scene({"recycle-bin": ("recycle-bin", BIN, 2.0), "crate": ("crate", CRATE, 0.3)})
+    b = binder()
+    run = run_goal(
+        "face recycle-bin", scenario=both, seed=0, actions="paper", goals=[FACE], binder=b,
+        budget=Budget(seconds=30.0),
+    )  # fmt: skip
+    result = run.last
+    assert str(result.outcome) == "succeeded", result.reason
+    # The robot faces the bin's true centre, not the crate's (truth: the simulator's poses).
+    robot = Pose(*run.truth["robot_pose"])
+    for name, xy, near in (("bin", BIN, True), ("crate", CRATE, False)):
+        seen = robot.relative(Pose(*xy, 0.0))
+        off = abs(math.degrees(math.atan2(seen.y, seen.x)))
+        assert (off < 10.0) is near, (name, off)
+    assert run.truth["object"] == "recycle-bin"
+    # loc(tau) is Eq 14's (ObjectPoses followed the bound tracker): within 3 cm of the truth.
+    assert math.dist(result.situation.loc, run.truth["object_xy"]) < 0.03
+    bind = next(s for s in result.plan.steps if s.kind == "bind")
+    assert "matches the labelled concept's shape" in bind.summary
+    # The nearest tracker in view would have been the crate: the binder checked membership.
+    assert len(bind.data["candidates"]) == 1
+    assert b.last and len(b.last) == 2
+
+
+def test_nearest_in_view_takes_the_crate_there():
+    """The stand-in binds the nearer crate in the same scene (what the concept binder avoids)."""
+    both = scene({"recycle-bin": ("recycle-bin", BIN, 2.0), "crate": ("crate", CRATE, 0.3)})
+    run = run_goal(
+        "face recycle-bin", scenario=both, seed=0, actions="paper", goals=[FACE],
+        binder=NearestInView(), budget=Budget(seconds=30.0),
+    )  # fmt: skip
+    assert run.truth["object"] == "crate"
+
+
+def test_an_unknown_label_ends_unbound_at_once_with_the_reason():
+    both = scene({"recycle-bin": ("recycle-bin", BIN, 2.0)})
+    chair = PerceptGoal("chair", "label", "angle", "within", 90.0, 10.0)
+    run = run_goal(
+        "face chair", scenario=both, seed=0, actions="paper", goals=[chair], binder=binder()
+    )
+    result = run.last
+    assert str(result.outcome) == "unbound"
+    assert "no concept is labelled 'chair'" in result.reason and "recycle-bin" in result.reason
+    assert result.seconds < 0.5  # no looking around for what nothing can be
+
+
+def test_a_label_whose_object_is_absent_ends_unbound_after_looking():
+    crate_only = scene({"crate": ("crate", CRATE, 0.3)})
+    run = run_goal(
+        "face recycle-bin", scenario=crate_only, seed=0, actions="paper", goals=[FACE],
+        binder=binder(), budget=Budget(seconds=30.0, look=6.0),
+    )  # fmt: skip
+    result = run.last
+    assert str(result.outcome) == "unbound"
+    assert "no tracker in view matches concept 4's shape" in result.reason
+    assert "after looking around for 6 s" in result.reason
+    assert result.seconds < 8.0
+    assert any(s.kind == "look" for s in result.plan.steps)
+
+
+@pytest.mark.parametrize("heading", [0.0, 1.2])
+def test_match_cost_separates_the_bin_from_the_crate(heading):
+    """One live view each: the bin's costs under the bound, the crate's far above."""
+    from grounding.loop import Hold
+    from ontogeny.experience import Experience
+    from sim.sensors import STOP
+
+    both = scene({"recycle-bin": ("recycle-bin", BIN, heading), "crate": ("crate", CRATE, 0.3)})
+    experience = Experience.in_world(both, seed=2, driver=Hold(STOP))
+    b = binder()
+    costs: dict[str, list[float]] = {"bin": [], "crate": []}
+    for _frame, percepts in experience.loop.run(Hold(STOP), 50):
+        if percepts.t < 4.0:
+            continue
+        centres = {s.tracker: s.center for s in percepts.snapshots}
+        for tracker, per in b.matches(percepts).items():
+            name = "bin" if math.dist(centres[tracker], BIN) < 0.3 else "crate"
+            costs[name].append(per[4][0])
+    assert costs["bin"] and costs["crate"]
+    assert max(costs["bin"]) < b.bound < min(costs["crate"])
