@@ -19,6 +19,7 @@ import numpy as np
 
 from grounding.object_pose import object_pose, view_shape
 from grounding.shapes import ShapeConfig, ShapeModel, error_vectors, pack
+from kb.errors import ShapeError
 from kb.ontology import PerceptGoal
 from kb.rules import ref_id
 from sim.sensors import Pose
@@ -163,10 +164,17 @@ class ConceptBinder:
             )
         wanted = {concepts[cid].prototype_id for cid in set(labels.values())}
         stored = {s.id: s for s in kb.shapes() if s.id in wanted}  # type: ignore[attr-defined]
-        shapes = {
-            cid: centred(pack(stored[concepts[cid].prototype_id].views).in_object_frame())
-            for cid in set(labels.values())
-        }
+        shapes = {}
+        for cid in sorted(set(labels.values())):
+            prototype = stored[concepts[cid].prototype_id]
+            try:
+                shapes[cid] = centred(pack(prototype.views).in_object_frame())
+            except ShapeError as failure:
+                names = ", ".join(sorted(n for n, c in labels.items() if c == cid))
+                raise ShapeError(
+                    f"concept {cid} ({names}) cannot bind a goal's object: its prototype shape "
+                    f"{prototype.id} has {len(prototype.views)} views ({failure})"
+                ) from None
         return cls(shapes, labels, bound)
 
     @property

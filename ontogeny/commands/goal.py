@@ -40,8 +40,9 @@ def register(app: typer.Typer) -> None:
             bool,
             typer.Option(
                 "--nearest",
-                help="On a KB without concepts, bind the goal's object to the nearest tracker in view "
-                "(names unchecked; implied by --actions).",
+                help="Bind the goal's object to the nearest tracker in view, the stand-in (on a KB "
+                "without concepts, names unchecked, as with --actions). Without it, a KB with "
+                "labelled concepts binds by concept shape (Eq 14's match).",
             ),
         ] = False,
         out: OutOption = Path("out"),

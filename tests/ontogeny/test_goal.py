@@ -247,3 +247,85 @@ def test_face_with_actions_learned_by_babbling(capsys, tmp_path):
     turn = next(s for s in summary["steps"] if s["kind"] == "action")
     assert turn["summary"].startswith("angle(tau) down")  # the learned turn, not Figure 5's
     assert "0.4 rad/s" in turn["summary"] and "-delta > 12 " not in turn["summary"]
+
+
+BIN_AND_CRATE = """
+description = "Figure 7's start with a recycle bin and, nearer the robot, a heavy crate (both at t = 3 s)"
+[room]
+width = 6.0
+height = 4.0
+[robot]
+x = 3.5
+y = 1.2
+theta = 1.5707963
+[[objects]]
+name = "recycle-bin"
+kind = "recycle-bin"
+x = 1.4
+y = 3.2
+theta = 2.0
+present = false
+[[objects]]
+name = "crate"
+kind = "crate"
+x = 3.9
+y = 2.7
+theta = 0.3
+present = false
+[[events]]
+t = 3.0
+action = "place"
+object = "recycle-bin"
+[[events]]
+t = 3.0
+action = "place"
+object = "crate"
+"""
+
+
+def _kb_with_a_bin_concept(tmp_path: Path) -> str:
+    """A KB holding the recycle bin's shape (20 cast views) as a concept labelled recycle-bin."""
+    from dataclasses import replace
+
+    from grounding.shapes import consistent_shape
+    from kb.ontology import Concept, Label, Run, Tracker
+    from kb.store import KnowledgeBase
+    from ontogeny.experiments.synthetic_views import circle_views
+
+    shape = consistent_shape(circle_views("recycle-bin", Pose(0.0, 0.0, 0.4), rng=3))
+    url = f"sqlite:///{tmp_path / 'kb.db'}"
+    with KnowledgeBase.open(url) as kb:
+        run_id = kb.begin_run(Run("test"))
+        kb.assert_trackers(run_id, [Tracker(1, 0.0, 1.0)])
+        [shape_id] = kb.assert_shapes(run_id, [replace(shape, tracker=1).to_shape()])
+        [concept] = kb.assert_concepts([Concept("shape", shape_id, 0.02)])
+        kb.assert_labels([Label("recycle-bin", concept, "truth")])
+        kb.end_run(run_id)
+    return url
+
+
+def test_goal_binds_by_the_kbs_labelled_concept_and_nearest_is_the_stand_in(capsys, tmp_path):
+    """On a KB with a labelled concept, the bin (not the nearer crate) is bound; --nearest takes
+    the crate."""
+    _kb_with_a_bin_concept(tmp_path)
+    path = tmp_path / "both.toml"
+    path.write_text(BIN_AND_CRATE)
+    summary = goal_json(
+        capsys, tmp_path, "face recycle-bin", "--scenario", str(path), "--actions", "paper"
+    )
+    assert summary["status"] == "succeeded" and summary["truth"]["object"] == "recycle-bin"
+    bind = next(s for s in summary["steps"] if s["kind"] == "bind")
+    assert "matches the labelled concept's shape" in bind["summary"]
+    nearest = goal_json(
+        capsys, tmp_path, "face recycle-bin", "--scenario", str(path), "--actions", "paper",
+        "--nearest",
+    )  # fmt: skip
+    assert nearest["truth"]["object"] == "crate"
+    bind = next(s for s in nearest["steps"] if s["kind"] == "bind")
+    assert "stand-in" in bind["summary"]
+
+
+def test_goal_on_a_label_nobody_gave_is_refused_with_the_labels(capsys, tmp_path):
+    url = _kb_with_a_bin_concept(tmp_path)
+    code, out, err = run(capsys, "goal", "face chair", "--db", url, "--actions", "paper", "--json")
+    assert code == 2 and "chair" in err and "Traceback" not in err
