@@ -12,7 +12,15 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ontogeny.experiments.tasks import PAPER, TASKS, UNITS, draw_tasks, run_tasks, summarise
+from ontogeny.experiments.tasks import (
+    BINDING_NAMES,
+    PAPER,
+    TASKS,
+    UNITS,
+    draw_tasks,
+    run_tasks,
+    summarise,
+)
 from ontogeny.options import OptionError, OutOption, SeedOption, check_seed, out_dir
 
 
@@ -36,6 +44,14 @@ def register(eval_app: typer.Typer) -> None:
         workers: Annotated[
             int, typer.Option(help="Worker processes [default: the machine's cores].")
         ] = 0,
+        nearest: Annotated[
+            bool,
+            typer.Option(
+                "--nearest",
+                help="Bind the bin to the nearest tracker in view (the stand-in) instead of by its "
+                "concept's shape, which each worker learns first from one inspection occasion.",
+            ),
+        ] = False,
         out: OutOption = Path("out"),
         as_json: Annotated[
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
@@ -44,8 +60,9 @@ def register(eval_app: typer.Typer) -> None:
         """Face, approach and push from about Figure 7's start, the bin at a new heading each trial;
         error against the simulator's truth (with the robot's own percept error), time; Table 1 beside.
 
-        The planner runs with Figure 5's hand-made actions (--actions paper) and the nearest-tracker
-        binder until learned actions and concepts are on main: the output says so.
+        The planner runs with Figure 5's hand-made actions (--actions paper); the bin is bound by
+        its concept's shape, learned once per worker from an inspection occasion and labelled from
+        the simulator's truth (or, with --nearest, to the nearest tracker in view): the output says so.
         """
         check_seed(seed)
         if not 1 <= trials <= 10_000:
@@ -72,13 +89,18 @@ def register(eval_app: typer.Typer) -> None:
                     bar, advance=1, last=f"{row['task']} {row['trial']}: {row['outcome']}"
                 )
 
-            rows = run_tasks(trials, tasks=chosen, seed=seed, workers=workers, progress=tick)
+            binding = "nearest" if nearest else "concept"
+            rows = run_tasks(
+                trials, tasks=chosen, seed=seed, workers=workers, progress=tick, binding=binding
+            )
         summary = summarise(rows)
         picture = draw_tasks(rows, summary, out / "eval-tasks.png")
-        actions = "paper: Figure 5's actions, hand-made (not learned); binding: nearest tracker in view (stand-in)"
+        actions = (
+            f"paper: Figure 5's actions, hand-made (not learned); binding: {BINDING_NAMES[binding]}"
+        )
         if as_json:
             typer.echo(json.dumps({"tasks": summary, "paper": {t: PAPER[t] for t in chosen},
-                                   "actions": actions, "picture": str(picture), "seed": seed}))  # fmt: skip
+                                   "actions": actions, "binding": binding, "picture": str(picture), "seed": seed}))  # fmt: skip
             return
         table = Table(
             title=f"Table 1, reproduced: {trials} trials per task (seed {seed}); actions: {actions}"

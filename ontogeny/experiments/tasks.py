@@ -14,6 +14,15 @@ centre's distance from (3, 2), m) and the time from the goal to the planner's en
 measured against the simulator's truth, as the paper's experimenter verified it; the robot's own
 percept error (its percept's distance from the goal value) is beside it. A trial succeeds when
 the planner says so and the truth agrees. Trials run in worker processes, one seed each.
+
+Binding (``binding="concept"``, the default): each worker first learns the recycle bin's concept
+once, as the robot would, from one inspection occasion (``ontogeny.experiments.occasions``: the
+robot circles a bin and makes its shape from its own views), stores it in an in-memory KB as a
+concept and labels it ``recycle-bin`` from the simulator's truth (source ``truth``, as the paper's
+experimenter names what the robot saw); the goal's label is then bound by that concept's shape
+(``planner.ConceptBinder``) and loc(tau), head(tau) come from Eq 14. Every worker learns the same
+occasion (its seed comes from the run's seed), so results do not depend on the number of workers.
+``binding="nearest"`` keeps the stand-in (the nearest tracker in view; loc from the readings).
 """
 
 from __future__ import annotations
@@ -22,6 +31,7 @@ import math
 import statistics
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -116,12 +126,48 @@ def outline_distance(kind: str, pose: Pose, point: tuple[float, float]) -> float
     return best
 
 
-def run_trial(task: str, trial: int, seed: int = 0) -> dict[str, Any]:
+BINDINGS = ("concept", "nearest")
+BINDING_NAMES = {
+    "concept": "by the recycle bin's concept shape (Eq 14's match; learned once per worker from an "
+    "inspection occasion, labelled from truth), loc(tau) and head(tau) by Eq 14",
+    "nearest": "nearest tracker in view (stand-in), loc(tau) from the readings' centroid",
+}
+OCCASION_SEED = 7_331
+"""Added to the run's seed: the inspection occasion the bin's concept is learned from."""
+
+
+@cache
+def bin_concept(seed: int = 0) -> tuple[dict[int, Any], dict[str, int]]:
+    """The recycle bin's concept, learned once per process (module doc): (shapes, labels) for a
+    ``planner.ConceptBinder``, read back from the in-memory KB it was stored in.
+
+    Raises:
+        ShapeError: the occasion made no shape.
+    """
+    from grounding.concepts import ETA_PAPER
+    from kb.errors import ShapeError
+    from kb.store import KnowledgeBase
+    from ontogeny.experiments.classify import store_concepts
+    from ontogeny.experiments.occasions import run_occasion
+    from planner import ConceptBinder
+
+    occasion = run_occasion("recycle-bin", 0, OCCASION_SEED + seed, pose_seconds=0.0)
+    if occasion.shape is None:
+        raise ShapeError(f"the recycle bin's inspection occasion made no shape: {occasion.error}")
+    with KnowledgeBase.open("sqlite://") as kb:
+        store_concepts(kb, [occasion], ETA_PAPER)
+        binder = ConceptBinder.from_knowledge_base(kb)
+    return dict(binder.shapes), dict(binder.labels)
+
+
+def run_trial(task: str, trial: int, seed: int = 0, binding: str = "concept") -> dict[str, Any]:
     """One trial: the planner in a fresh world; its outcome and the errors against the truth."""
     from ontogeny.planning import run_goal  # in the worker
+    from planner import ConceptBinder, NearestInView
 
     scenario = scenario_for(task, trial, seed)
     goal = goal_of(task)
+    binder = ConceptBinder(*bin_concept(seed)) if binding == "concept" else NearestInView()
     run = run_goal(
         TEXT[task],
         scenario=scenario,
@@ -129,6 +175,7 @@ def run_trial(task: str, trial: int, seed: int = 0) -> dict[str, Any]:
         actions="paper",
         budget=BUDGETS[task],
         goals=[goal],
+        binder=binder,
     )
     result = run.last
     robot = Pose(*run.truth["robot_pose"])
@@ -169,6 +216,7 @@ def run_trial(task: str, trial: int, seed: int = 0) -> dict[str, Any]:
         "percept_error": percept_error,
         "time": result.seconds,
         "replans": result.replans,
+        "bind": next((st.summary for st in result.plan.steps if st.kind == "bind"), ""),
         "path": [[math.nan if v is None else v for v in r] for r in result.path],
         "truth_path": [list(r) for r in run.truth_path],
     }
@@ -221,9 +269,10 @@ def run_tasks(
     seed: int = 0,
     workers: int = 2,
     progress: Callable[[dict[str, Any]], None] | None = None,
+    binding: str = "concept",
 ) -> list[dict[str, Any]]:
     """Every trial of every task, over ``workers`` processes (1: in this process)."""
-    jobs = [(task, i, seed) for task in tasks for i in range(trials)]
+    jobs = [(task, i, seed, binding) for task in tasks for i in range(trials)]
     # The longest first, so the pool's last minutes are not one push alone.
     jobs.sort(key=lambda j: TASKS.index(j[0]), reverse=True)
     done: list[dict[str, Any]] = []

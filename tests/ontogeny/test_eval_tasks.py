@@ -37,6 +37,7 @@ def test_two_trials_of_face_and_approach_succeed_and_report_table_1s_shape(capsy
             "approach",
             "--workers",
             "2",
+            "--nearest",
             "--json",
             "--out",
             str(tmp_path),
@@ -54,12 +55,28 @@ def test_two_trials_of_face_and_approach_succeed_and_report_table_1s_shape(capsy
     assert data["tasks"]["face"]["error_mean"] < 7.4 / 2  # degrees, against the truth
     assert data["tasks"]["approach"]["error_mean"] < 0.04 / 2  # m
     assert (tmp_path / "eval-tasks.png").is_file()
+    assert data["binding"] == "nearest" and "stand-in" in data["actions"]
 
 
 @pytest.mark.slow
 def test_a_push_trial_ends_with_a_typed_outcome_and_the_bin_nearer_the_goal():
-    row = run_trial("push", 0)
+    row = run_trial("push", 0, binding="nearest")
     assert row["outcome"] in {"succeeded", "failed", "timed-out", "unreachable", "unbound"}
     assert row["reason"]
     assert row["error"] < 2.0 - 1.0  # the bin started 2.0 m from (3, 2)
     assert row["time"] <= 300.0 + 1.0
+
+
+@pytest.mark.slow
+def test_a_trial_binds_the_bin_by_the_concept_learned_from_an_inspection_occasion():
+    """The worker learns the bin's concept once (one inspection occasion), then binds by it."""
+    from ontogeny.experiments.tasks import bin_concept
+
+    shapes, labels = bin_concept(0)
+    assert list(labels) == ["recycle-bin"] and set(labels.values()) == set(shapes)
+    (shape,) = shapes.values()
+    assert shape.n_views >= 10  # the robot's own views, around the bin
+    row = run_trial("face", 1)
+    assert row["success"] and row["error"] < 7.4 / 2, row["reason"]
+    assert "matches the labelled concept's shape" in row["bind"]
+    assert bin_concept.cache_info().hits >= 1  # learned once in this process
