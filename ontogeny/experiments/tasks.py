@@ -258,6 +258,11 @@ def summarise(trials: Iterable[dict[str, Any]]) -> dict[str, dict[str, Any]]:
                 o: sum(r["outcome"] == o for r in rows)
                 for o in sorted({r["outcome"] for r in rows})
             },
+            "failures": [
+                {"trial": r["trial"], "outcome": r["outcome"], "reason": r["reason"]}
+                for r in rows
+                if not r["success"]
+            ],
         }
     return out
 
