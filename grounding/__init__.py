@@ -16,6 +16,7 @@ _EXPORTS = {
     "grounding.localization": ("Localizer", "LocalizerConfig"),
     "grounding.scan_prediction": ("Shapes", "predict_scan"),
     "grounding.snapshots": ("SnapshotConfig", "find_snapshots", "min_enclosing_circle"),
+    "grounding.motion": ("MotionConfig", "RecentScans"),
     "grounding.trackers": ("Trackers", "TrackerConfig", "TrackerUpdate"),
     "grounding.percepts": ("angle_of", "dist_of", "robot_percepts", "tracker_percepts"),
     "grounding.babbling": ("Babbler", "DRIVES", "TURNS"),
@@ -52,7 +53,7 @@ _EXPORTS = {
         "parzen_threshold",
     ),
     "grounding.control_law": ("ControlLawDriver",),
-    "grounding.pushability": ("push_records",),
+    "grounding.pushability": ("PushEpisodes", "push_episodes", "push_records"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)

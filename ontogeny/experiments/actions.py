@@ -28,11 +28,9 @@ from grounding.actions import (
     ActionLearning,
     LearnedAction,
     LearningConfig,
-    in_context,
     learn_actions,
-    uses_law,
 )
-from grounding.pushability import push_records
+from grounding.pushability import push_episodes, push_records
 from kb.ontology import Behaviour, Run
 from kb.pushability import Pushability
 from ontogeny.experiments.action_trials import (
@@ -150,6 +148,32 @@ EXPECTED: tuple[tuple[str, str, Behaviour, Callable[[LearnedAction], bool]], ...
 and context (the signs of Figure 5, and the paper's context bounds where it gives them)."""
 
 
+def angle_window(learned: LearnedAction | None) -> bool:
+    """Whether the action's context holds a two-sided angle window containing 90 (straight
+    ahead), as Figure 5's II and III do."""
+    if learned is None:
+        return False
+    low, high = _bound(learned, "angle", ">="), _bound(learned, "angle", "<=")
+    return low is not None and high is not None and low <= 90.0 <= high
+
+
+def window_targets(seeds: Sequence[SeedResult]) -> dict[str, float]:
+    """The share of seeds on which II and III have an angle window containing 90, and III's dist
+    bound lies in [0.2, 0.3] m (issue 10's targets, stricter than ``expected``)."""
+    n = max(len(seeds), 1)
+    approach = [s.learning.find("dist", Behaviour.DOWN) for s in seeds]
+    push = [s.learning.find("loc", Behaviour.DIR) for s in seeds]
+    dist_ok = [
+        p is not None and (b := _bound(p, "dist", "<=")) is not None and 0.2 <= b <= 0.3
+        for p in push
+    ]
+    return {
+        "II_angle_window_containing_90": sum(map(angle_window, approach)) / n,
+        "III_angle_window_containing_90": sum(map(angle_window, push)) / n,
+        "III_dist_bound_in_0.2_0.3": sum(dist_ok) / n,
+    }
+
+
 def expected_found(learning: ActionLearning) -> dict[str, bool]:
     """For each expected action, whether learning found it with the right law and context."""
     out = {}
@@ -254,7 +278,12 @@ def learn_seed(
         kinds.append(None if kind == "none" else kind)
     learning = learn_actions(steps, config)
     push = learning.find("loc", Behaviour.DIR)
-    records = push_records(steps, push.action, kinds, source="truth") if push is not None else ()
+    hold = (config or LearningConfig()).hold
+    records = (
+        push_records(steps, push.action, kinds, source="truth", hold=hold)
+        if push is not None
+        else ()
+    )
     learn_s = time.perf_counter() - clock
     truth = (
         _true_moves(steps, push, results, config or LearningConfig()) if push is not None else {}
@@ -277,21 +306,24 @@ def learn_seed(
 def _true_moves(
     steps: Steps, push: LearnedAction, results: Sequence[TrialResult], config: LearningConfig
 ) -> dict[str, list[int]]:
-    """Per kind, [pushes, truly moved]: the object's true centroid moved more than epsilon over
-    the step (evaluation only: it reads the simulator's truth), beside what the robot perceived."""
-    tried = in_context(steps, push.action.context) & uses_law(steps, push.action.control_law)
+    """Per kind, [push episodes, truly moved]: the object's true centroid moved more than
+    epsilon along the robot's heading over the episode (evaluation only: it reads the
+    simulator's truth), beside what the robot perceived (``grounding.pushability``)."""
+    episodes = push_episodes(steps, push.action, hold=config.hold)
     ticks = round(config.hold / TICK)
     out: dict[str, list[int]] = {}
-    for i in np.flatnonzero(tried).tolist():
-        trial = results[int(steps.group[i])]
-        k0 = int(round(steps.t0[i] / TICK))
+    for a, b in zip(episodes.first.tolist(), episodes.last.tolist(), strict=True):
+        trial = results[int(steps.group[a])]
+        k0 = int(round(steps.t0[a] / TICK))
+        k1 = int(round(steps.t0[b] / TICK)) + ticks
         xy = trial.object_xy
-        if k0 + ticks >= len(xy):
+        if k1 >= len(xy):
             continue
-        moved = float(np.hypot(*(xy[k0 + ticks] - xy[k0]))) > push.action.description.epsilon
+        theta = steps.pose0[a, 2]
+        along = float((xy[k1] - xy[k0]) @ np.array([math.cos(theta), math.sin(theta)]))
         total = out.setdefault(trial.kind, [0, 0])
         total[0] += 1
-        total[1] += int(moved)
+        total[1] += int(along > push.action.description.epsilon)
     return out
 
 
@@ -386,6 +418,7 @@ def summary(
         ],
         "expected": {name: sum(s.found[name] for s in seeds) / len(seeds) for name in names},
         "stable_share": sum(stable) / len(stable),
+        "window_targets": window_targets(seeds),
         "simulated_minutes": round(first.simulated_s / 60.0, 3),
         "simulated_minutes_total": round(simulated / 60.0, 3),
         "trials_per_seed": first.trials,
@@ -402,6 +435,10 @@ def summary(
         "pushability": pooled_pushability(seeds),
         "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
         "until shape concepts exist",
+        "pushability_unit": "push episodes (consecutive push steps on one tracker); moved: the "
+        "robot advanced more than epsilon along its heading and the object at least "
+        "3/4 as far (perceived: loc(rho), loc(tau)); true_moved_share: the object's true "
+        "centroid moved more than epsilon along the heading",
         "paper": list(FIGURE_5),
     }
 
@@ -466,6 +503,17 @@ def learn_from_runs(
     learning = learn_actions(steps, config)
     learn_s = time.perf_counter() - clock
     ids = kb.assert_actions([a.action for a in learning.actions], run_id=run_ids[0])
+    push = learning.find("loc", Behaviour.DIR)
+    concepts = [tracker_concepts(kb, run) for run in run_ids]
+    keys = [
+        concepts[g].get(t)
+        for g, t in zip(steps.group.tolist(), steps.tracker.tolist(), strict=True)
+    ]
+    records: tuple[Pushability, ...] = ()
+    if push is not None and any(k is not None for k in keys):
+        records = push_records(steps, push.action, keys, source="robot", hold=config.hold)
+        push_id = ids[list(learning.actions).index(push)]
+        kb.assert_pushability(records, run_id=run_ids[0], action_id=push_id)
     return {
         "runs": list(run_ids),
         "actions": [action_json(a) for a in learning.actions],
@@ -478,6 +526,33 @@ def learn_from_runs(
         "steps": learning.steps,
         "learn_s": round(learn_s, 3),
         "loc_source": learning.loc_source,
-        "pushability": [],
-        "pushability_note": "needs concepts (issue 9) to key the push records of stored runs",
+        "pushability": [
+            {
+                "concept": r.subject,
+                "pushes": r.pushes,
+                "moved": r.moved,
+                "moved_share": r.moved_share,
+            }
+            for r in records
+        ],
+        "pushability_key": "the concept of each push episode's tracker (its shape's nearest "
+        "membership in the KB)"
+        if records
+        else "no push episode on a tracker with a concept (no push action, or no shape "
+        "memberships in these runs): nothing keyed",
     }
+
+
+def tracker_concepts(kb: Any, run_id: int) -> dict[int, int]:
+    """Each tracker of a run whose shape is a member of a concept: that concept's id (the
+    nearest membership, when a shape has several)."""
+    shapes = {s.id: s.tracker for s in kb.shapes(run_id) if s.id is not None}
+    best: dict[int, tuple[float, int]] = {}
+    for m in kb.memberships():
+        tracker = shapes.get(m.shape if isinstance(m.shape, int) else m.shape.id)
+        concept = m.concept if isinstance(m.concept, int) else m.concept.id
+        if tracker is None or concept is None:
+            continue
+        if tracker not in best or m.distance < best[tracker][0]:
+            best[tracker] = (m.distance, concept)
+    return {tracker: concept for tracker, (_, concept) in best.items()}
