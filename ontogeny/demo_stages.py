@@ -21,7 +21,6 @@ from rich.table import Table
 from grounding.concepts import ETA_PAPER
 from kb.ontology import Behaviour
 from kb.store import KnowledgeBase
-from ontogeny.concept_binding import ConceptBinder
 from ontogeny.experiments.classify import (
     ClassifyConfig,
     distance_matrix,
@@ -29,8 +28,8 @@ from ontogeny.experiments.classify import (
     same_vs_different,
     store_concepts,
 )
-from ontogeny.planning import GoalRun, compile_against, run_goal
-from planner import Budget
+from ontogeny.planning import GoalRun, choose_binder, compile_against, run_goal
+from planner import Binder, Budget, ConceptBinder
 from sim.scenario import load_scenario
 
 CONCEPT_KINDS = ("recycle-bin", "crate")
@@ -78,7 +77,7 @@ def learn_concepts(
     occasions_per_kind: int = CONCEPT_OCCASIONS,
     max_seconds: float = CONCEPT_SECONDS,
     console: Console,
-) -> tuple[dict[str, Any], ConceptBinder]:
+) -> tuple[dict[str, Any], Binder]:
     """Inspect ``occasions_per_kind`` objects of each kind, form shape concepts (Eq 10), label them
     from the truth.
 
@@ -87,7 +86,10 @@ def learn_concepts(
     one concept on this project's normalisation of d; with no same-kind or no different-kind
     pair (an occasion made no shape) the paper's 0.02 is used, and said so.
 
-    Returns the stage's summary and a binder over the labelled concepts' shapes.
+    Returns the stage's summary and the planner's binder of the KB's labelled shape concepts
+    (``ontogeny.planning.choose_binder``: ``planner.ConceptBinder``, Eq 14, its prototypes rebuilt
+    from the stored views; the nearest-tracker stand-in, which the trace names, when no concept
+    could be labelled).
     """
     from ontogeny.pictures.shapes import save_shapes
 
@@ -113,18 +115,8 @@ def learn_concepts(
     else:
         eta, eta_rule = ETA_PAPER, "the paper's (too few shapes to calibrate)"
     stored = store_concepts(kb, occasions, eta, matrix)
-    labels = {label.name: label for label in kb.labels()}
-    concept_of_shape = {m.shape: m.concept for m in kb.memberships()}
-    shapes = kb.shapes(stored["run"])  # type: ignore[arg-type]
-    # The stored shapes are the made ones in occasion order: concept id -> its prototype's model.
-    by_concept: dict[int, Any] = {}
-    for shape, occasion in zip(shapes, made, strict=True):
-        concept = concept_of_shape.get(shape.id)  # type: ignore[arg-type]
-        prototype = {c.id: c.prototype for c in kb.concepts()}.get(concept)
-        if concept is not None and prototype == shape.id:
-            by_concept[concept] = occasion.shape
-    names = {label.concept: name for name, label in labels.items() if label.concept in by_concept}
-    binder = ConceptBinder(by_concept, {name: cid for cid, name in names.items()}, eta)
+    binder = choose_binder(kb)
+    labels = dict(binder.labels) if isinstance(binder, ConceptBinder) else {}
     picture = save_shapes(
         {o.kind: [o.shape] for o in made},
         out / "demo-shapes.png",
@@ -143,7 +135,7 @@ def learn_concepts(
         "kinds": list(kinds),
         "shapes": stored["shapes"],
         "concepts": stored["concepts"],
-        "labels": {name: cid for cid, name in names.items()},
+        "labels": labels,
         "label_source": "truth",
         "views": {f"{o.kind}#{o.occasion}": o.views for o in occasions},
         "failed": failed,
@@ -210,7 +202,7 @@ def learn_actions(
 def achieve_goal(
     kb: KnowledgeBase,
     out: Path,
-    binder: ConceptBinder | None,
+    binder: Binder | None,
     *,
     seed: int,
     text: str = GOAL_TEXT,

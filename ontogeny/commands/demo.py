@@ -7,7 +7,7 @@
    them from the simulator's truth (source ``truth``).
 3. actions: babbling trials over processes; the actions learned (Figure 5) into the KB.
 4. goal: ``place recycle-bin at center`` compiled against the KB's labels, bound to the tracker
-   whose view matches the labelled concept's shape (``ontogeny.concept_binding``), planned and
+   whose view matches the labelled concept's shape (``planner.ConceptBinder``, Eq 14), planned and
    executed in the ``push`` scenario; the trace printed and stored, a Figure-7-like picture.
 5. ask: v_concepts, v_actions and v_plan_trace in SQL; the commands to try next.
 """
@@ -178,7 +178,7 @@ def run_demo(
         )
 
         console.rule(f"[bold]4. goal[/]: \"{GOAL_TEXT}\" in the '{GOAL_SCENARIO}' scenario")
-        if "recycle-bin" not in binder.labels:
+        if "recycle-bin" not in getattr(binder, "labels", {}):
             console.print(
                 "no concept is labelled recycle-bin (its inspection made no shape): the goal's "
                 "name cannot be bound"
@@ -194,8 +194,8 @@ def run_demo(
                 )
             )
         console.print(
-            f"binding: {goal['binding']} (the demo's concept binder, ontogeny.concept_binding: "
-            "the planner's own binds the nearest tracker in view)",
+            f"binding: {goal['binding']} ({type(binder).__name__}, the binder `ontogeny goal` "
+            "chooses on this KB)",
             highlight=False,
         )
         target = goal["goal_xy"]

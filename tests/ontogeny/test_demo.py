@@ -14,6 +14,7 @@ from kb.store import KnowledgeBase
 from ontogeny.cli import main
 from ontogeny.commands.demo import run_demo
 from ontogeny.experience import Experience
+from planner import ConceptBinder
 from sim.sensors import STOP
 
 pytestmark = pytest.mark.slow
@@ -61,6 +62,7 @@ def test_the_demo_binds_by_concept_plans_and_stores_the_trace(demo) -> None:
     goal = found["goal"]
     assert goal["status"] == "succeeded" or goal["reason"], goal
     assert "matches the labelled concept's shape" in goal["binding"]
+    assert "ConceptBinder" in text, "the demo says which binder bound the goal"
     with KnowledgeBase.open(url, create=False) as kb:
         plan = kb.plan(goal["plan_id"])
         assert str(plan.status) == goal["plan_status"]
@@ -77,10 +79,13 @@ def test_the_demo_binds_by_concept_plans_and_stores_the_trace(demo) -> None:
 
 def test_the_concept_binder_refuses_a_label_whose_shape_is_not_in_view(demo) -> None:
     binder = demo[0]["binder"]
+    assert isinstance(binder, ConceptBinder), "the demo binds with the planner's binder"
+    assert set(binder.labels) == {"recycle-bin", "crate"}
     experience = Experience.in_world("push", seed=0, driver=Hold(STOP))
     _frame, percepts = list(experience.loop.run(Hold(STOP), 45))[-1]
     assert percepts.t > 4.0
     bin_goal = PerceptGoal("recycle-bin", "label", "loc", "within", (3.0, 2.0), 0.15)
     crate_goal = PerceptGoal("crate", "label", "loc", "within", (3.0, 2.0), 0.15)
-    assert len(binder.candidates(bin_goal, percepts)) == 1
+    assert len(binder.candidates(bin_goal, percepts)) == 1, binder.why
     assert binder.candidates(crate_goal, percepts) == (), binder.last
+    assert "matches concept" in binder.why and binder.last, "refused by the shape match"
