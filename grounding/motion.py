@@ -84,6 +84,26 @@ class MotionConfig:
             )
 
 
+@numba.njit(cache=True, inline="always")
+def _near_the_map(x, y, log_odds, reflect, max_reflection, threshold, xmin, ymin, res,
+                  margin_cells):  # fmt: skip
+    """Whether the point (x, y) lies by an occupied cell of the map (within ``margin_cells``), or
+    by a cell that keeps reflecting some of the beams that cross it (a thin leg that falls between
+    beams is not free space that something moved into)."""
+    nx, ny = log_odds.shape
+    i = int(math.floor((x - xmin) / res))
+    j = int(math.floor((y - ymin) / res))
+    for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
+        for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
+            if log_odds[ii, jj] > threshold:
+                return True
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
+                return True
+    return False
+
+
 @numba.njit(cache=True)
 def _moving(
     points,
@@ -110,25 +130,12 @@ def _moving(
 ):
     n = ranges.shape[0]
     m = past_ranges.shape[1]
-    nx, ny = log_odds.shape
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
         if skip[b] or not (0.0 < ranges[b] < range_max):
             continue
-        i = int(math.floor((points[b, 0] - xmin) / res))
-        j = int(math.floor((points[b, 1] - ymin) / res))
-        blocked = False
-        for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
-            for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
-                if log_odds[ii, jj] > threshold:
-                    blocked = True
-        # a cell that keeps reflecting some of the beams that cross it (a thin leg that falls
-        # between beams) is not free space that something moved into
-        for ii in range(max(0, i - 1), min(nx, i + 2)):
-            for jj in range(max(0, j - 1), min(ny, j + 2)):
-                if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
-                    blocked = True
-        if blocked:
+        if _near_the_map(points[b, 0], points[b, 1], log_odds, reflect, max_reflection,
+                         threshold, xmin, ymin, res, margin_cells):  # fmt: skip
             continue
         for k in range(count):
             px = past_poses[k, 0]
@@ -162,7 +169,6 @@ def _moving(
 def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection, threshold,
           xmin, ymin, res, margin_cells):  # fmt: skip
     n = ranges.shape[0]
-    nx, ny = log_odds.shape
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
         if not (0.0 < ranges[b] < range_max):
@@ -176,18 +182,8 @@ def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection,
                 break
         if not inside:
             continue
-        i = int(math.floor((points[b, 0] - xmin) / res))
-        j = int(math.floor((points[b, 1] - ymin) / res))
-        blocked = False
-        for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
-            for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
-                if log_odds[ii, jj] > threshold:
-                    blocked = True
-        for ii in range(max(0, i - 1), min(nx, i + 2)):
-            for jj in range(max(0, j - 1), min(ny, j + 2)):
-                if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
-                    blocked = True
-        out[b] = not blocked
+        out[b] = not _near_the_map(points[b, 0], points[b, 1], log_odds, reflect,
+                                   max_reflection, threshold, xmin, ymin, res, margin_cells)  # fmt: skip
     return out
 
 

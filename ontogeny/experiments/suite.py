@@ -16,23 +16,16 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from sim.scenario import SCENARIO_NAMES
+
 SUITE_SCENES: tuple[str, ...] = (
-    "empty-room",
-    "recycle-bin",
-    "clutter",
-    "push",
-    "custom-kind",
-    "hall",
-    "corridor",
-    "walking",
-    "l-room",
-    "pillars",
+    *SCENARIO_NAMES,
     "random(1)",
     "random(2)",
     "random(3)",
     "random(4)",
 )
-"""The suite's scenes, by ``sim.scenario.load_scenario`` name."""
+"""The suite's scenes, by ``sim.scenario.load_scenario`` name: every built-in one and four random ones."""
 
 FIGURES: tuple[str, ...] = (
     "detection_recall",
