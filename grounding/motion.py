@@ -210,20 +210,27 @@ def held_readings(
     n = ranges.shape[0]
     if len(circles) == 0:
         return np.zeros(n, dtype=np.bool_)
-    xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _held(
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
         np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
+        *_map_test(grid, c),
+    )
+
+
+def _map_test(grid: object, c: object) -> tuple:
+    """The arguments of ``_near_the_map`` for this grid and these settings, in its order."""
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return (
         grid.log_odds,  # type: ignore[attr-defined]
         grid.reflections,  # type: ignore[attr-defined]
-        float(c.max_reflection),
+        float(c.max_reflection),  # type: ignore[attr-defined]
         float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
         float(xmin),
         float(ymin),
         float(grid.resolution),  # type: ignore[attr-defined]
-        int(c.margin_cells),
+        int(c.margin_cells),  # type: ignore[attr-defined]
     )
 
 
@@ -272,7 +279,6 @@ class RecentScans:
             self.last_moving = np.zeros(n, dtype=np.bool_)
             return self.last_moving
         c = self.config
-        xmin, ymin = grid.origin  # type: ignore[attr-defined]
         self.last_moving = _moving(
             np.ascontiguousarray(points, dtype=np.float64),
             np.ascontiguousarray(ranges, dtype=np.float64),
@@ -287,14 +293,7 @@ class RecentScans:
             float(c.range_margin),
             int(c.neighbours),
             float(c.no_return_range),
-            grid.log_odds,  # type: ignore[attr-defined]
-            grid.reflections,  # type: ignore[attr-defined]
-            float(c.max_reflection),
-            float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
-            float(xmin),
-            float(ymin),
-            float(grid.resolution),  # type: ignore[attr-defined]
-            int(c.margin_cells),
+            *_map_test(grid, c),
         )
         return self.last_moving
 
