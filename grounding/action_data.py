@@ -15,7 +15,10 @@ bottom, of Eq 15), u_t the command, delta = z_{t+1} - z_t.
 loc(tau) is the object's pose from shape matching (Eq 14: the tracker's own ``loc`` percept, which
 perception gives a tracker matched to a concept) where there is one, else the centre of the
 tracker's snapshot circle (``LOC_SOURCE``); the records say which (``loc_source``: ``EQ14``,
-``LOC_SOURCE``, or both joined by ``+`` when some observations had a pose and some not).
+``LOC_SOURCE``, or both joined by ``+`` when some observations had a pose and some not). Each
+observation says which it had (``TickLog.obs_eq14``); a step whose start and end had different
+sources has no loc(tau) at its end (NaN), as a delta across the two would be the offset between
+the object's frame and its visible part's centre, not the object's motion.
 
 The records come from the live loop (``TickLog.add`` per tick) or from a stored run in the knowledge
 base (``tick_log_from_kb``: the run's percept series, snapshot centres and the frames' commands).
@@ -24,7 +27,7 @@ base (``tick_log_from_kb``: the run's percept series, snapshot centres and the f
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -75,8 +78,9 @@ class TickLog:
         obs_tracker: int64 (N,), the tracker id.
         obs_angle: float64 (N,), angle, beam-index degrees.
         obs_dist: float64 (N,), dist, m.
-        obs_loc: float64 (N, 2), loc(tau) (``LOC_SOURCE``), m.
+        obs_loc: float64 (N, 2), loc(tau) (Eq 14's, else ``LOC_SOURCE``), m.
         loc_source: what loc(tau) is.
+        obs_eq14: bool (N,), whether each observation's loc(tau) is Eq 14's (empty: none is).
     """
 
     t: np.ndarray
@@ -89,24 +93,38 @@ class TickLog:
     obs_dist: np.ndarray
     obs_loc: np.ndarray
     loc_source: str = LOC_SOURCE
+    obs_eq14: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def __len__(self) -> int:
         return len(self.t)
 
+    def eq14(self) -> np.ndarray:
+        """bool (N,): whether each observation's loc(tau) is Eq 14's."""
+        if len(self.obs_eq14) == len(self.obs_tick):
+            return np.asarray(self.obs_eq14, dtype=bool)
+        return np.zeros(len(self.obs_tick), dtype=bool)
+
 
 class TickRecorder:
     """Builds a ``TickLog`` tick by tick from the live loop.
+
+    Args:
+        centre_fallback: where a tracker has no Eq 14 pose this tick, loc(tau) is its snapshot
+            circle's centre (True) or not perceived, NaN (False: loc(tau) from Eq 14 alone; the
+            centre of a view cut by the scan's edge, or of an object beside the robot, moves
+            with the robot).
 
     >>> recorder = TickRecorder()
     >>> len(recorder.log())
     0
     """
 
-    def __init__(self) -> None:
+    def __init__(self, centre_fallback: bool = True) -> None:
+        self.centre_fallback = centre_fallback
         self._t: list[float] = []
         self._u: list[tuple[float, float]] = []
         self._pose: list[tuple[float, float, float]] = []
-        self._obs: list[tuple[int, int, float, float, float, float]] = []
+        self._obs: list[tuple[int, int, float, float, float, float, float]] = []
         self._eq14 = 0
 
     def add(self, t: float, command: object, percepts: object) -> None:
@@ -143,12 +161,16 @@ class TickRecorder:
             centre = posed.get(tracker, centres.get(tracker))
             if centre is None or tracker not in dist:
                 continue
+            if tracker not in posed and not self.centre_fallback:
+                centre = (np.nan, np.nan)
             self._eq14 += tracker in posed
-            self._obs.append((k, tracker, a, dist[tracker], centre[0], centre[1]))
+            self._obs.append(
+                (k, tracker, a, dist[tracker], centre[0], centre[1], float(tracker in posed))
+            )
 
     def log(self) -> TickLog:
         """The record so far."""
-        obs = np.array(self._obs, dtype=np.float64).reshape(-1, 6)
+        obs = np.array(self._obs, dtype=np.float64).reshape(-1, 7)
         u = np.array(self._u, dtype=np.float64).reshape(-1, 2)
         return TickLog(
             t=np.array(self._t, dtype=np.float64),
@@ -160,7 +182,10 @@ class TickRecorder:
             obs_angle=np.ascontiguousarray(obs[:, 2]),
             obs_dist=np.ascontiguousarray(obs[:, 3]),
             obs_loc=np.ascontiguousarray(obs[:, 4:6]),
-            loc_source=loc_source_of(self._eq14, len(obs) - self._eq14),
+            loc_source=loc_source_of(
+                self._eq14, len(obs) - self._eq14 if self.centre_fallback else 0
+            ),
+            obs_eq14=obs[:, 6] > 0.5,
         )
 
 
@@ -205,6 +230,7 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
             continue
         by_t = {round(s.t, 6): s.center for s in snaps}
         posed = kb.percept_series(run_id, tracker.id, "loc")  # type: ignore[attr-defined]
+        eq14_at: dict[float, list[float]] = {}
         if len(posed):
             eq14_at = dict(zip(np.round(posed.t, 6).tolist(), posed.values.tolist(), strict=True))
             eq14 += sum(t_ in by_t for t_ in eq14_at)
@@ -217,8 +243,10 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
             centre = by_t.get(ti)
             if k < 0 or centre is None or ti not in d_by_t:
                 continue
-            parts.append(np.array([k, tracker.id, a, d_by_t[ti], centre[0], centre[1]]))
-    obs = np.array(parts, dtype=np.float64).reshape(-1, 6)
+            parts.append(
+                np.array([k, tracker.id, a, d_by_t[ti], centre[0], centre[1], ti in eq14_at])
+            )
+    obs = np.array(parts, dtype=np.float64).reshape(-1, 7)
     order = np.lexsort((obs[:, 1], obs[:, 0]))
     obs = obs[order]
     return TickLog(
@@ -232,6 +260,7 @@ def tick_log_from_kb(kb: object, run_id: int) -> TickLog:
         obs_dist=np.ascontiguousarray(obs[:, 3]),
         obs_loc=np.ascontiguousarray(obs[:, 4:6]),
         loc_source=loc_source_of(eq14, max(len(obs) - eq14, 0)),
+        obs_eq14=obs[:, 6] > 0.5,
     )
 
 
@@ -267,9 +296,18 @@ class Steps:
     steps: int = 0
     """How many babble steps (with or without a tracker) the samples came from."""
     loc_source: str = LOC_SOURCE
+    """What the samples' loc(tau) at z_t is (``loc_source_of`` over the samples)."""
+    loc_eq14: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """bool (n,): whether each sample's loc(tau) is Eq 14's (empty: none is)."""
 
     def __len__(self) -> int:
         return len(self.t0)
+
+    def eq14(self) -> np.ndarray:
+        """bool (n,): whether each sample's loc(tau) is Eq 14's."""
+        if len(self.loc_eq14) == len(self):
+            return np.asarray(self.loc_eq14, dtype=bool)
+        return np.zeros(len(self), dtype=bool)
 
     @property
     def u(self) -> np.ndarray:
@@ -293,9 +331,11 @@ class Steps:
         arrays = {
             f.name: getattr(self, f.name)[mask]
             for f in fields(self)
-            if f.name not in ("steps", "loc_source")
+            if f.name not in ("steps", "loc_source", "loc_eq14")
         }
-        return Steps(**arrays, steps=self.steps, loc_source=self.loc_source)
+        return Steps(
+            **arrays, steps=self.steps, loc_source=self.loc_source, loc_eq14=self.eq14()[mask]
+        )
 
     @staticmethod
     def concat(parts: Sequence[Steps]) -> Steps:
@@ -305,12 +345,13 @@ class Steps:
         arrays = {
             f.name: np.concatenate([getattr(p, f.name) for p in parts])
             for f in fields(Steps)
-            if f.name not in ("steps", "loc_source")
+            if f.name not in ("steps", "loc_source", "loc_eq14")
         }
         return Steps(
             **arrays,
             steps=sum(p.steps for p in parts),
             loc_source=_joined(p.loc_source for p in parts),
+            loc_eq14=np.concatenate([p.eq14() for p in parts]),
         )
 
 
@@ -365,12 +406,15 @@ def steps_from_log(log: TickLog, hold: float = DEFAULT_HOLD, group: int = 0) -> 
     a, b = ab[:, 0], ab[:, 1]
     ok = i1 >= 0
     safe = np.where(ok, i1, 0)
+    eq14 = log.eq14()
+    # loc(tau) at the end only from the same source as at the start (module docstring)
+    same_source = ok & (eq14[safe] == eq14[i0]) if len(eq14) else ok
 
-    def end(values: np.ndarray) -> np.ndarray:
+    def end(values: np.ndarray, where: np.ndarray = ok) -> np.ndarray:
         if values.ndim == 1:
-            return np.where(ok, values[safe] if len(values) else np.nan, np.nan)
+            return np.where(where, values[safe] if len(values) else np.nan, np.nan)
         out = values[safe] if len(values) else np.zeros((len(safe), values.shape[1]))
-        return np.where(ok[:, None], out, np.nan)
+        return np.where(where[:, None], out, np.nan)
 
     return Steps(
         group=np.full(len(i0), group, dtype=np.int64),
@@ -383,11 +427,16 @@ def steps_from_log(log: TickLog, hold: float = DEFAULT_HOLD, group: int = 0) -> 
         dist0=log.obs_dist[i0],
         dist1=end(log.obs_dist),
         loc0=log.obs_loc[i0].reshape(-1, 2),
-        loc1=end(log.obs_loc).reshape(-1, 2),
+        loc1=end(log.obs_loc, same_source).reshape(-1, 2),
         pose0=log.pose[a].reshape(-1, 3),
         pose1=log.pose[b].reshape(-1, 3),
         steps=len(bounds),
-        loc_source=log.loc_source,
+        loc_source=loc_source_of(
+            int(eq14[i0].sum()), int((~eq14[i0] & np.isfinite(log.obs_loc[i0, 0])).sum())
+        )
+        if len(i0)
+        else log.loc_source,
+        loc_eq14=eq14[i0] if len(eq14) else np.zeros(0, dtype=bool),
     )
 
 

@@ -17,21 +17,64 @@ to a new tracker born within ``follow`` of its last loc (the same object, a new 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from grounding.shapes import ShapeConfig, ShapeModel, pack, refine_match, shape_distance
+from grounding.shapes import (
+    ShapeConfig,
+    ShapeModel,
+    _self_terms,
+    pack,
+    refine_match,
+    shape_distance,
+)
+from grounding.snapshots import min_enclosing_circle
 from kb.ontology import Percept, SituatedView, Snapshot
-from sim.sensors import Pose
+from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, Pose
 
 _ONE_VIEW = ShapeConfig(min_views=1)
 
 
 def view_shape(support: tuple[int, ...], ranges: np.ndarray, tracker: int = 0) -> ShapeModel:
-    """One tick's view of a tracker as a one-view shape, in the robot's own frame."""
+    """One tick's view of a tracker as a one-view shape, in the robot's own frame.
+
+    The same model as ``grounding.shapes.pack`` of the one view (its checks aside: the caller
+    gives a support inside the scan), built directly: ``pack`` is general, and this runs on
+    every tick of every matched tracker.
+    """
+    z = np.asarray(ranges, dtype=np.float64)
+    keep = np.asarray(sorted(int(i) for i in support), dtype=np.int64)
+    if keep.size > _ONE_VIEW.points_per_view:
+        keep = keep[np.round(np.linspace(0, keep.size - 1, _ONE_VIEW.points_per_view)).astype(int)]
+    bearing = ANGLE_MIN + ANGLE_INCREMENT * keep
+    points = np.ascontiguousarray(
+        np.column_stack((z[keep] * np.cos(bearing), z[keep] * np.sin(bearing)))
+    )
+    first, last = min(support), max(support)
+    model = ShapeModel(
+        tracker=tracker,
+        times=np.zeros(1),
+        poses=np.zeros((1, 3)),
+        points=points,
+        owner=np.zeros(keep.size, dtype=np.int64),
+        bounds=np.array(
+            [[ANGLE_MIN + ANGLE_INCREMENT * (first - 1), ANGLE_MIN + ANGLE_INCREMENT * (last + 1)]]
+        ),
+        ranges=z.reshape(1, -1).copy(),
+        supports=(tuple(sorted(int(i) for i in support)),),
+        angle_min=float(ANGLE_MIN),
+        angle_increment=float(ANGLE_INCREMENT),
+    )
+    sum_sq, pairs = _self_terms(model)
+    cx, cy, _ = min_enclosing_circle(points)
+    return replace(model, sum_sq=sum_sq, pairs=pairs, centroid=np.array([cx, cy]))
+
+
+def view_shape_packed(support: tuple[int, ...], ranges: np.ndarray, tracker: int = 0) -> ShapeModel:
+    """``view_shape`` by ``grounding.shapes.pack`` (what it must equal)."""
     view = SituatedView(
-        tracker, 0.0, (0.0, 0.0), 0.0, tuple(support), tuple(float(r) for r in ranges)
+        tracker, 0.0, (0.0, 0.0), 0.0, tuple(support), tuple(np.asarray(ranges, float).tolist())
     )
     return pack([view], _ONE_VIEW)
 
@@ -82,10 +125,16 @@ class ObjectPoses:
             match.
         lost_after: ticks a matched tracker may go unseen before its match is handed on.
         reseed_above: d above which the last estimate is distrusted and every start searched.
+        period: s; above 0, the poses are found only on ticks at multiples of it (for a caller
+            that reads loc and head only there, as babbling's steps of ``period`` do: each
+            tick then starts from the robot's pose in the object frame found ``period`` ago,
+            and searches every start when that is off by more than ``reseed_above``); 0: every
+            tick.
     """
 
     follow: float = 0.5
     reseed_above: float = 1e-3
+    period: float = 0.0
     config: ShapeConfig = field(default_factory=ShapeConfig)
     matched: dict[int, _Followed] = field(default_factory=dict)
     distances: dict[int, float] = field(default_factory=dict)
@@ -105,6 +154,8 @@ class ObjectPoses:
         self, t: float, robot: Pose, snapshots: tuple[Snapshot, ...], ranges: np.ndarray
     ) -> list[Percept]:
         """This tick's loc and head percepts of every matched tracker seen (subject: the tracker)."""
+        if self.period > 0 and abs(t / self.period - round(t / self.period)) > 1e-6:
+            return []
         seen = {s.tracker: s for s in snapshots if s.tracker is not None}
         for tracker, snapshot in seen.items():
             if tracker in self.matched:

@@ -92,10 +92,14 @@ def push_episodes(
     last: list[int] = []
     count: list[int] = []
     for chain in chains:
+        while len(chain) > 1 and not np.isfinite(steps.loc0[chain[0]]).all():
+            chain.pop(0)  # loc(tau) not perceived at the start: the episode starts a step later
         while len(chain) > 1 and not np.isfinite(steps.loc1[chain[-1]]).all():
             chain.pop()  # the object not perceived at the end: the episode ends a step sooner
-        if not np.isfinite(steps.loc1[chain[-1]]).all():
-            continue  # not perceived at the end of its only step: nothing to judge
+        if not (
+            np.isfinite(steps.loc0[chain[0]]).all() and np.isfinite(steps.loc1[chain[-1]]).all()
+        ):
+            continue  # not perceived at the start or the end: nothing to judge
         first.append(chain[0])
         last.append(chain[-1])
         count.append(len(chain))

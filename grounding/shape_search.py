@@ -39,7 +39,8 @@ from sim.sensors import Pose, wrap_angle
 
 _IDENTITY = np.zeros(3)
 _NFEV = 12
-"""Residual evaluations per least-squares refinement of the baseline (and of ``refine_match``)."""
+"""Residual evaluations per least-squares refinement of the baselines (``shape_distance_baseline``,
+``refine_match_baseline``)."""
 LM_ITERATIONS = 8
 """Iterations (accepted or not) of the compiled Levenberg-Marquardt per refined start, on
 ``start_points`` readings per view."""
@@ -706,8 +707,29 @@ def _refine(
 def refine_match(
     a: ShapeModel, b: ShapeModel, seed: Pose, config: ShapeConfig | None = None
 ) -> Match:
-    """The argmin of mu(A u T(B)) over T by least squares from ``seed`` alone (no multi-start):
-    for following a matched object tick by tick (Eq 14), seeded by the last tick's T."""
+    """The argmin of mu(A u T(B)) over T by the compiled Levenberg-Marquardt from ``seed`` alone
+    (no multi-start), A on ``config.distance_points`` readings per view, B as given: for
+    following a matched object tick by tick (Eq 14), seeded by the last tick's T. The same
+    minimum as ``refine_match_baseline`` (scipy, finite differences) at a tenth of its time."""
+    config = config or ShapeConfig()
+    a = a.thinned(config.distance_points)
+    wa, va, ga = _packed(a)
+    wb, _, gb = _packed(b)
+    cost, t = _levenberg_marquardt(
+        np.array(seed, dtype=np.float64), wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges,
+        a.angle_min, a.angle_increment, LM_ITERATIONS, LM_FTOL, LM_XTOL,
+    )  # fmt: skip
+    return Match(
+        (a.sum_sq + b.sum_sq + cost) / _pairs(a, b),
+        Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2]))),
+    )
+
+
+def refine_match_baseline(
+    a: ShapeModel, b: ShapeModel, seed: Pose, config: ShapeConfig | None = None
+) -> Match:
+    """``refine_match`` by ``scipy.optimize.least_squares`` with a finite-difference Jacobian
+    (the optimiser it replaced; kept to check it against)."""
     config = config or ShapeConfig()
     a = a.thinned(config.distance_points)
     pa, pb = a.points.shape[0], b.points.shape[0]

@@ -11,8 +11,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from grounding.action_data import EQ14
 from kb.errors import UnknownNameError
 from kb.store import DEFAULT_URL, KnowledgeBase
+from ontogeny.experiments.action_trials import LOC_SOURCES
 from ontogeny.experiments.actions import (
     FIGURE_5,
     TRIAL_SECONDS,
@@ -180,6 +182,13 @@ def register(eval_app: typer.Typer) -> None:
                 "runs recorded by 'ontogeny learn')."
             ),
         ] = None,
+        loc_source: Annotated[
+            str,
+            typer.Option(
+                help="loc(tau) in the trials: eq14 (shape matching to learned concepts) or "
+                "snapshot-centre (the snapshot circle's centre, the stand-in)."
+            ),
+        ] = EQ14,
     ) -> None:
         """Babble in many configurations, learn actions per seed, print them beside Figure 5."""
         if runs is not None:
@@ -197,6 +206,10 @@ def register(eval_app: typer.Typer) -> None:
             raise OptionError(
                 f"--trial-seconds must be from 3 (1 s looking, 1 s seeing, one step) to 600, "
                 f"actual value: {trial_seconds:g}"
+            )
+        if loc_source not in LOC_SOURCES:
+            raise OptionError(
+                f"--loc-source must be one of {', '.join(LOC_SOURCES)}, actual value: {loc_source!r}"
             )
         if workers is not None and workers < 1:
             raise OptionError(f"--workers must be a positive number, actual value: {workers}")
@@ -223,6 +236,7 @@ def register(eval_app: typer.Typer) -> None:
                 trial_seconds=trial_seconds,
                 workers=n_workers,
                 on_trial=lambda _r: progress.advance(task),
+                loc_source=loc_source,
             )
             result = summary(
                 results,
@@ -231,7 +245,12 @@ def register(eval_app: typer.Typer) -> None:
                 workers=n_workers,
                 wall_s=wall,
             )
-            params = {"minutes": minutes, "trial_seconds": trial_seconds, "seeds": seed_list}
+            params = {
+                "minutes": minutes,
+                "trial_seconds": trial_seconds,
+                "seeds": seed_list,
+                "loc_source": loc_source,
+            }
             result["kb"] = [store(kb, r, params) for r in results]
             result["db"] = db
         png = save_deltas(

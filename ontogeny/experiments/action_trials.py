@@ -13,8 +13,21 @@ on. Short trials with the object close make turning, approaching and pushing all
 babbling alone seldom reaches contact (with 30 s trials and the object 0.05 to 0.9 m off, 5 of
 212 samples were a push: contact, object ahead, driving on).
 
-A trial runs in a worker process and returns its tick record (``grounding.action_data.TickLog``)
-and, from the simulator's truth (evaluation only), the kind of object each tracker was on.
+loc(tau) and head(tau) come from shape matching (Eq 14, ``loc_source="eq14"``, the default): each
+worker first learns one shape per kind the experimenter brings, once, from one inspection
+occasion each (``ontogeny.experiments.occasions``: the robot circles the object and makes its
+shape from its own views; seeded by ``SHAPE_SEED`` alone, so the shapes do not depend on the run's
+seed or the number of workers), each shape one concept, labelled with its kind as the
+experimenter names what the robot saw. In a trial, a tracker seen with at least ``MIN_SUPPORT``
+readings away from the scan's ends is matched by Eq 14 against every concept's shape
+(``Recognizer``: the match cost of ``planner.binding.match_cost``); its best concept, when that
+cost is at most ``planner.binding.MATCH_BOUND``, is followed by
+``grounding.object_pose.ObjectPoses`` on the loop's perception, so the recorded loc(tau) is Eq
+14's. ``loc_source="snapshot-centre"`` keeps the stand-in (the snapshot circle's centre).
+
+A trial runs in a worker process and returns its tick record (``grounding.action_data.TickLog``),
+the concept the robot matched each tracker to and, from the simulator's truth (evaluation only),
+the kind of object each tracker was on.
 """
 
 from __future__ import annotations
@@ -23,14 +36,25 @@ import math
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 import pymunk
 
-from grounding.action_data import TickLog, TickRecorder
+from grounding.action_data import (
+    DEFAULT_HOLD,
+    EQ14,
+    LOC_SOURCE,
+    ActionDataError,
+    TickLog,
+    TickRecorder,
+)
 from grounding.babbling import Babbler
 from grounding.loop import ClosedLoop
+from grounding.object_pose import ObjectPoses, view_shape
 from grounding.pipeline import Perception, Percepts
+from grounding.shapes import ShapeModel, shape_distance
+from kb.errors import ShapeError
 from sim.objects import CATALOGUE
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, scenario_from_dict
@@ -80,6 +104,17 @@ PLACE_AT = 1.0
 """s: when the experimenter places the object."""
 BABBLE_FROM = 2.0
 """s: when the robot starts babbling (it has seen the object for a second)."""
+LOC_SOURCES = (EQ14, LOC_SOURCE)
+"""Where loc(tau) comes from in the trials: Eq 14 (the default) or the snapshot circle's centre."""
+SHAPE_SEED = 7_331
+"""The inspection occasions' seed (one occasion per kind, ``learn_kind_shapes``)."""
+MIN_SUPPORT = 5
+"""Readings a tracker's view needs before it is matched to a concept."""
+MATCH_TRIES = 5
+"""A tracker is matched at most this many times (views ``MATCH_EVERY`` ticks apart) before it
+is taken for no concept (a phantom, a wall's edge)."""
+MATCH_EVERY = 5
+"""Ticks between a tracker's match tries."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +125,7 @@ class TrialSpec:
     index: int
     seconds: float
     heavy_share: float = HEAVY_SHARE
+    loc_source: str = EQ14
 
 
 @dataclass(frozen=True)
@@ -109,6 +145,11 @@ class TrialResult:
     """float (K, 2): the object's true centroid at each tick (NaN before it is placed)."""
     simulated_s: float = 0.0
     cpu_s: float = 0.0
+    tracker_concept: dict[int, str] = field(default_factory=dict)
+    """The concept (its label) the robot matched each tracker to (Eq 14 ran on it); others none."""
+    shapes_cpu_s: float = 0.0
+    """CPU seconds this process spent learning the kinds' shapes before this trial (the first
+    trial of each worker; not in ``cpu_s``)."""
 
 
 def trial_rng(spec: TrialSpec) -> np.random.Generator:
@@ -189,15 +230,115 @@ class LookThenBabble:
         return STOP if t < self.start - 1e-9 else self.babbler.at(t)
 
 
+@cache
+def learn_kind_shapes(seed: int = SHAPE_SEED) -> dict[str, ShapeModel]:
+    """One shape per kind the experimenter brings, each from one inspection occasion (module
+    doc), in its object frame centred on its readings' enclosing circle; learned once per process.
+
+    Raises:
+        ShapeError: an occasion made no shape.
+    """
+    from ontogeny.experiments.occasions import run_occasion
+    from planner.binding import centred
+
+    shapes: dict[str, ShapeModel] = {}
+    for kind in PUSHABLE_KINDS + HEAVY_KINDS:
+        occasion = run_occasion(kind, 0, seed, pose_seconds=0.0)
+        if occasion.shape is None:
+            raise ShapeError(f"the {kind}'s inspection occasion made no shape: {occasion.error}")
+        shapes[kind] = centred(occasion.shape.in_object_frame())
+    return shapes
+
+
+class Recognizer:
+    """Matches the trackers seen to the concepts' shapes and has the matched ones followed by
+    Eq 14 (``grounding.object_pose.ObjectPoses`` set on the perception).
+
+    A tracker not yet followed, seen with at least ``MIN_SUPPORT`` readings and both bounding
+    rays inside the scan, is matched against every concept (Eq 14's argmin, then
+    ``planner.binding.match_cost``); it is followed as its best concept when that cost is at
+    most ``bound``, else tried again ``MATCH_EVERY`` ticks later, at most ``MATCH_TRIES`` times.
+    It reads percepts and the pose estimate only, never the simulator.
+
+    Args:
+        shapes: each concept's shape, by its label.
+        perception: the loop's perception (its ``objects`` is set).
+        bound: the largest match cost, m^2 (``planner.binding.MATCH_BOUND``).
+    """
+
+    def __init__(
+        self, shapes: dict[str, ShapeModel], perception: Perception, bound: float | None = None
+    ) -> None:
+        from planner.binding import MATCH_BOUND
+
+        self.labels = sorted(shapes)
+        self.shapes = {i: shapes[name] for i, name in enumerate(self.labels)}
+        self.bound = MATCH_BOUND if bound is None else bound
+        self.objects = ObjectPoses(period=DEFAULT_HOLD)
+        perception.objects = self.objects
+        self.tries: dict[int, int] = {}
+        self.tried_at: dict[int, int] = {}
+        self.concept: dict[int, str] = {}
+        """The label of the concept each followed tracker was matched to (or inherited)."""
+        self.ticks = 0
+
+    def observe(self, percepts: Percepts) -> None:
+        """Match this tick's unfollowed trackers (the match takes effect from the next tick)."""
+        from planner.binding import match_cost
+
+        self.ticks += 1
+        for tracker, followed in self.objects.matched.items():
+            self.concept.setdefault(tracker, self.labels[followed.concept])
+        robot = Pose(*map(float, percepts.pose))
+        ranges = np.asarray(percepts.ranges, dtype=np.float64)
+        n = len(ranges)
+        for snapshot in percepts.snapshots:
+            tracker = snapshot.tracker
+            support = tuple(int(i) for i in snapshot.support)
+            if tracker is None or tracker in self.objects.matched:
+                continue
+            if len(support) < MIN_SUPPORT or support[0] < 1 or support[-1] > n - 2:
+                continue
+            if self.tries.get(tracker, 0) >= MATCH_TRIES:
+                continue
+            if self.ticks - self.tried_at.get(tracker, -MATCH_EVERY) < MATCH_EVERY:
+                continue
+            self.tries[tracker] = self.tries.get(tracker, 0) + 1
+            self.tried_at[tracker] = self.ticks
+            view = view_shape(support, ranges)
+            best: tuple[float, int, Pose] | None = None
+            for concept, shape in self.shapes.items():
+                in_object = shape_distance(shape, view).transform  # Eq 14's argmin
+                where = robot.compose(in_object.inverse())
+                cost = match_cost(shape, view, in_object)
+                if best is None or cost < best[0]:
+                    best = (cost, concept, where)
+            if best is not None and best[0] <= self.bound:
+                _, concept, where = best
+                self.objects.match(tracker, concept, self.shapes[concept], where)
+                self.concept[tracker] = self.labels[concept]
+
+
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial (in any process): babble, perceive, record every tick."""
+    if spec.loc_source not in LOC_SOURCES:
+        raise ActionDataError(
+            f"loc(tau) comes from one of {', '.join(LOC_SOURCES)}, actual: {spec.loc_source!r}"
+        )
+    shapes_cpu = 0.0
+    if spec.loc_source == EQ14:
+        first = learn_kind_shapes.cache_info().currsize == 0
+        clock = time.process_time()
+        shapes = learn_kind_shapes()
+        shapes_cpu = time.process_time() - clock if first else 0.0
     clock = time.process_time()
     scenario = trial_scenario(spec)
     world_seed = int(trial_rng(spec).integers(2**31))
     world = World(scenario, seed=world_seed)
     perception = Perception(scenario.robot)
+    recognizer = Recognizer(shapes, perception) if spec.loc_source == EQ14 else None
     driver = LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
-    recorder = TickRecorder()
+    recorder = TickRecorder(centre_fallback=spec.loc_source != EQ14)
     votes: dict[int, Counter[str]] = {}
     object_xy: list[tuple[float, float]] = []
     kind = scenario.objects[0].kind
@@ -205,10 +346,13 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     loop = ClosedLoop(world, perception, world.frame)
     for frame, percepts in loop.run(driver, ticks + 1):
         recorder.add(frame.t, frame.command, percepts)
-        thing = world.truth().objects["object"]
+        if recognizer is not None:
+            recognizer.observe(percepts)
+        truth = world.truth()
+        thing = truth.objects["object"]
         object_xy.append((thing.pose.x, thing.pose.y) if thing.present else (math.nan, math.nan))
         if percepts.snapshots:
-            beams = world.truth().beam_object
+            beams = truth.beam_object
             for snapshot in percepts.snapshots:
                 if snapshot.tracker is None:
                     continue
@@ -223,4 +367,6 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         np.array(object_xy, dtype=np.float64).reshape(-1, 2),
         simulated_s=ticks * TICK,
         cpu_s=time.process_time() - clock,
+        tracker_concept=dict(recognizer.concept) if recognizer is not None else {},
+        shapes_cpu_s=shapes_cpu,
     )

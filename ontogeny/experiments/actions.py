@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from grounding.action_data import Steps, steps_from_log, steps_from_logs, tick_log_from_kb
+from grounding.action_data import EQ14, Steps, steps_from_log, steps_from_logs, tick_log_from_kb
 from grounding.actions import (
     ActionLearning,
     LearnedAction,
@@ -227,14 +227,21 @@ class SeedResult:
     """Seconds from the tick records to the actions and push records (one core)."""
     true_moves: dict[str, list[int]] = field(default_factory=dict)
     """Per kind, [pushes, truly moved] (truth; see ``_true_moves``)."""
+    by_concept: tuple[Pushability, ...] = ()
+    """The push records keyed by the concept the robot matched each tracker to (Eq 14's
+    recognition; source ``robot``), empty without Eq 14."""
+    shapes_cpu_s: float = 0.0
+    """CPU seconds the workers spent learning the kinds' shapes (once per worker process)."""
+    recognized: dict[str, list[int]] = field(default_factory=dict)
+    """Per kind (truth), [trackers on it, matched to a concept, matched to its own kind's]."""
 
 
 def specs_for(
-    seed: int, minutes: float, trial_seconds: float, heavy_share: float
+    seed: int, minutes: float, trial_seconds: float, heavy_share: float, loc_source: str = EQ14
 ) -> list[TrialSpec]:
     """The trials of one seed: ``minutes`` of babbling in trials of ``trial_seconds``."""
     n = max(1, round(minutes * 60.0 / trial_seconds))
-    return [TrialSpec(seed, i, trial_seconds, heavy_share) for i in range(n)]
+    return [TrialSpec(seed, i, trial_seconds, heavy_share, loc_source) for i in range(n)]
 
 
 def collect(
@@ -273,15 +280,22 @@ def learn_seed(
     ]
     steps = Steps.concat(parts)
     kinds: list[str | None] = []
+    concepts: list[str | None] = []
     for group, tracker in zip(steps.group.tolist(), steps.tracker.tolist(), strict=True):
         kind = results[group].tracker_kind.get(tracker, "none")
         kinds.append(None if kind == "none" else kind)
+        concepts.append(results[group].tracker_concept.get(tracker))
     learning = learn_actions(steps, config)
     push = learning.find("loc", Behaviour.DIR)
     hold = (config or LearningConfig()).hold
     records = (
         push_records(steps, push.action, kinds, source="truth", hold=hold)
         if push is not None
+        else ()
+    )
+    by_concept = (
+        push_records(steps, push.action, concepts, source="robot", hold=hold)
+        if push is not None and any(c is not None for c in concepts)
         else ()
     )
     learn_s = time.perf_counter() - clock
@@ -300,7 +314,26 @@ def learn_seed(
         expected_found(learning),
         learn_s,
         truth,
+        by_concept,
+        sum(r.shapes_cpu_s for r in results),
+        _recognized(results),
     )
+
+
+def _recognized(results: Sequence[TrialResult]) -> dict[str, list[int]]:
+    """Per kind, [trackers on an object of it, matched to a concept, matched to its kind's]
+    (evaluation: the kinds are the simulator's truth)."""
+    out: dict[str, list[int]] = {}
+    for r in results:
+        for tracker, kind in r.tracker_kind.items():
+            if kind == "none":
+                continue
+            row = out.setdefault(kind, [0, 0, 0])
+            concept = r.tracker_concept.get(tracker)
+            row[0] += 1
+            row[1] += concept is not None
+            row[2] += concept == kind
+    return out
 
 
 def _true_moves(
@@ -355,6 +388,26 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     ]
 
 
+def pooled_by_concept(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
+    """The push records keyed by the robot's own concepts (their labels), summed over seeds."""
+    totals: dict[str, list[int]] = {}
+    for result in seeds:
+        for record in result.by_concept:
+            total = totals.setdefault(str(record.subject), [0, 0])
+            total[0] += record.pushes
+            total[1] += record.moved
+    return [
+        {
+            "concept": label,
+            "pushes": pushes,
+            "moved": moved,
+            "moved_share": round(moved / pushes, 4) if pushes else None,
+            "pushable_truth": label not in HEAVY_KINDS,
+        }
+        for label, (pushes, moved) in sorted(totals.items())
+    ]
+
+
 def store(kb: Any, result: SeedResult, params: dict[str, Any]) -> dict[str, Any]:
     """Put one seed's actions and push records into the knowledge base; return their ids."""
     run_id = kb.begin_run(Run("eval-actions", result.seed, params))
@@ -368,6 +421,8 @@ def store(kb: Any, result: SeedResult, params: dict[str, Any]) -> dict[str, Any]
         None,
     )
     kb.assert_pushability(result.pushability, run_id=run_id, action_id=push_id)
+    if result.by_concept:
+        kb.assert_pushability(result.by_concept, run_id=run_id, action_id=push_id)
     kb.end_run(run_id)
     return {"run": run_id, "actions": list(ids)}
 
@@ -432,7 +487,24 @@ def summary(
         "collect_wall_realtime_factor": round(simulated / wall_s, 1) if wall_s else None,
         "workers": workers,
         "loc_source": first.learning.loc_source,
+        "loc_source_note": _loc_note(seeds),
+        "loc_eq14_share": round(
+            sum(int(s.steps.eq14().sum()) for s in seeds)
+            / max(1, sum(len(s.steps) for s in seeds)),
+            4,
+        ),
+        "shapes_cpu_s": round(sum(s.shapes_cpu_s for s in seeds), 2),
+        "collect_realtime_factor_with_shapes": round(
+            simulated / (collect_s + sum(s.shapes_cpu_s for s in seeds)), 1
+        )
+        if collect_s
+        else None,
+        "recognized": {
+            kind: {"trackers": n, "matched": m, "own_kind": k}
+            for kind, (n, m, k) in sorted(_sum_recognized(seeds).items())
+        },
         "pushability": pooled_pushability(seeds),
+        "pushability_by_concept": pooled_by_concept(seeds),
         "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
         "until shape concepts exist",
         "pushability_unit": "push episodes (consecutive push steps on one tracker); moved: the "
@@ -441,6 +513,31 @@ def summary(
         "centroid moved more than epsilon along the heading",
         "paper": list(FIGURE_5),
     }
+
+
+def _sum_recognized(seeds: Sequence[SeedResult]) -> dict[str, list[int]]:
+    out: dict[str, list[int]] = {}
+    for s in seeds:
+        for kind, row in s.recognized.items():
+            total = out.setdefault(kind, [0, 0, 0])
+            for i, v in enumerate(row):
+                total[i] += v
+    return out
+
+
+def _loc_note(seeds: Sequence[SeedResult]) -> str:
+    eq14 = sum(int(s.steps.eq14().sum()) for s in seeds)
+    n = sum(len(s.steps) for s in seeds)
+    if not eq14:
+        return (
+            "loc(tau) is the centre of the tracker's snapshot circle (no Eq 14 pose in the trials)"
+        )
+    return (
+        f"loc(tau) by Eq 14 (shape matching to the concept the robot matched the tracker to: one "
+        f"shape per kind learned once per worker from an inspection occasion) on {eq14} of {n} "
+        f"samples; the rest (trackers matched to no concept, views touching the scan's ends) "
+        f"the snapshot circle's centre; a step never mixes the two"
+    )
 
 
 def default_workers() -> int:
@@ -461,12 +558,18 @@ def run_actions_experiment(
     heavy_share: float = HEAVY_SHARE,
     config: LearningConfig | None = None,
     on_trial: Callable[[TrialResult], None] | None = None,
+    loc_source: str = EQ14,
 ) -> tuple[list[SeedResult], float]:
     """Collect every seed's trials (all seeds' trials in one pool) and learn each seed.
 
+    ``loc_source``: ``eq14`` (loc(tau) by shape matching) or ``snapshot-centre`` (the stand-in).
     Returns the seeds' results and the collection's wall-clock seconds.
     """
-    specs = [s for seed in seeds for s in specs_for(seed, minutes, trial_seconds, heavy_share)]
+    specs = [
+        s
+        for seed in seeds
+        for s in specs_for(seed, minutes, trial_seconds, heavy_share, loc_source)
+    ]
     clock = time.perf_counter()
     results = collect(specs, workers=workers, on_trial=on_trial)
     wall = time.perf_counter() - clock

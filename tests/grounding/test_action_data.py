@@ -147,3 +147,26 @@ def test_loc_of_tau_is_the_eq14_pose_where_perception_gives_one():
     assert log.loc_source == "eq14+snapshot-centre"
     by_tracker = dict(zip(log.obs_tracker.tolist(), log.obs_loc.tolist(), strict=True))
     assert by_tracker == {1: [1.2, 0.9], 2: [3.0, 3.0]}
+
+
+def test_a_step_never_takes_its_loc_delta_across_two_sources():
+    """loc(tau) by Eq 14 at a step's start and the snapshot centre at its end (or the other way)
+    is no delta: the end's loc is not perceived; the samples say which source they had."""
+    commands = [(0.0, 0.0)] + [A] * 10 + [B] * 10 + [C] * 10
+    obs = [
+        (0, 1, 90.0, 1.0, 2.0, 2.0),  # Eq 14
+        (10, 1, 90.0, 0.8, 2.1, 2.0),  # Eq 14
+        (20, 1, 90.0, 0.8, 2.3, 2.0),  # the centre: the view touched the scan's end
+        (30, 1, 90.0, 0.8, 2.3, 2.0),  # the centre
+    ]
+    log = _log(commands, obs)
+    log = TickLog(**{**log.__dict__, "obs_eq14": np.array([True, True, False, False])})
+    steps = steps_from_log(log)
+    assert len(steps) == 3
+    assert steps.delta("loc")[0] == pytest.approx([0.1, 0.0])
+    assert np.isnan(steps.loc1[1]).all() and np.isfinite(steps.dist1[1])
+    assert steps.delta("loc")[2] == pytest.approx([0.0, 0.0])
+    assert steps.eq14().tolist() == [True, True, False]
+    assert steps.loc_source == "eq14+snapshot-centre"
+    assert steps.take(np.array([True, True, False])).loc_source == "eq14+snapshot-centre"
+    assert steps.take(np.array([True, False, True])).eq14().tolist() == [True, False]

@@ -247,3 +247,24 @@ def test_the_stopping_test_adds_a_small_real_window_and_no_bound_on_noise():
     assert ("dist", ">=") not in bounds and ("dist", "<=") not in bounds
     gains = [b - a for (_, a), (_, b) in zip(result.rounds, result.rounds[1:], strict=False)]
     assert min(gains) < 0.01, "a window worth less than 0.01 of U is still added"
+
+
+def test_the_push_gets_its_angle_window_when_loc_follows_the_object_not_its_visible_part():
+    """With loc(tau) that stays put when the robot drives past an object beside it (Eq 14),
+    III's context is Figure 5's: dist <= c and an angle window around 90. A loc that shifts
+    by half the robot's travel there (the snapshot circle's centre) makes those steps look like
+    pushes, and the window goes."""
+    from dataclasses import replace
+
+    steps, _ = synthetic_steps()
+    push = learn_actions(steps).find("loc", "dir")
+    bounds = {(c.percept, c.op): c.value for c in push.action.context.constraints}
+    assert 0.2 <= bounds[("dist", "<=")] <= 0.3
+    assert bounds[("angle", ">=")] <= 90 <= bounds[("angle", "<=")]
+    assert bounds[("angle", "<=")] - bounds[("angle", ">=")] <= 70
+    beside = (steps.dist0 <= 0.3) & (np.abs(steps.angle0 - 90) >= 25) & (steps.drive > 0)
+    beside &= steps.turn == 0
+    heading = np.column_stack((np.cos(steps.pose0[:, 2]), np.sin(steps.pose0[:, 2])))
+    centre_like = replace(steps, loc1=steps.loc1 + (0.1 * beside)[:, None] * heading)
+    push = learn_actions(centre_like).find("loc", "dir")
+    assert not any(c.percept == "angle" for c in push.action.context.constraints)

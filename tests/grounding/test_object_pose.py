@@ -67,3 +67,47 @@ def test_object_percepts_go_into_the_kb(box, tmp_path) -> None:
         _, rows = kb.query("SELECT tracker, name, x, y, value FROM v_percepts ORDER BY name")
     assert [(r[0], r[1]) for r in rows] == [(2, "head"), (2, "loc")]
     assert math.dist(rows[1][2:4], shape.origin[:2]) < 0.02
+
+
+def test_view_shape_is_packs_one_view_shape(box) -> None:
+    from grounding.object_pose import view_shape, view_shape_packed
+
+    truth, _ = box
+    for view in circle_views("box-long", truth, n_views=3, radius=1.2, rng=3):
+        fast = view_shape(view.support, np.array(view.ranges))
+        slow = view_shape_packed(view.support, np.array(view.ranges))
+        for name in ("times", "poses", "points", "owner", "bounds", "ranges", "centroid"):
+            assert np.allclose(getattr(fast, name), getattr(slow, name)), name
+        assert (fast.supports, fast.sum_sq, fast.pairs) == (slow.supports, slow.sum_sq, slow.pairs)
+
+
+def test_the_compiled_refinement_finds_the_object_at_least_as_well_as_the_baseline(box) -> None:
+    """From a seed 5 cm and 3 degrees off, the compiled Levenberg-Marquardt reaches the object's
+    frame within 2 cm; the scipy baseline (12 evaluations) stops short of it at times."""
+    from grounding.object_pose import view_shape
+    from grounding.shape_search import refine_match, refine_match_baseline
+
+    truth, shape = box
+    for view in circle_views("box-long", truth, n_views=4, radius=1.5, rng=9, start=0.2):
+        robot = Pose(view.loc[0], view.loc[1], view.head)
+        seed = shape.origin.compose(Pose(0.04, -0.03, 0.05)).relative(robot)
+        b = view_shape(view.support, np.array(view.ranges))
+        fast, slow = refine_match(shape, b, seed), refine_match_baseline(shape, b, seed)
+        assert fast.distance <= slow.distance * 1.05 + 1e-7
+        where = robot.compose(fast.transform.inverse())
+        assert math.dist(where[:2], shape.origin[:2]) < 0.02
+
+
+def test_with_a_period_poses_are_found_only_on_its_ticks(box) -> None:
+    truth, shape = box
+    poses = ObjectPoses(period=1.0)
+    poses.match(4, 1, shape, shape.origin)
+    view = circle_views("box-long", truth, n_views=1, radius=1.5, rng=7)[0]
+    snapshot = Snapshot(view.t, view.support, (truth.x, truth.y), 0.4, tracker=4)
+    robot = Pose(view.loc[0], view.loc[1], view.head)
+    found = [
+        t
+        for t in (2.0, 2.1, 2.5, 2.9, 3.0, 3.0000000001)
+        if poses.update(t, robot, (snapshot,), np.array(view.ranges))
+    ]
+    assert found == [2.0, 3.0, 3.0000000001]
