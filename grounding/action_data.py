@@ -182,9 +182,9 @@ class TickRecorder:
             obs_angle=np.ascontiguousarray(obs[:, 2]),
             obs_dist=np.ascontiguousarray(obs[:, 3]),
             obs_loc=np.ascontiguousarray(obs[:, 4:6]),
-            loc_source=loc_source_of(
-                self._eq14, len(obs) - self._eq14 if self.centre_fallback else 0
-            ),
+            loc_source=loc_source_of(self._eq14, len(obs) - self._eq14)
+            if self.centre_fallback
+            else EQ14,
             obs_eq14=obs[:, 6] > 0.5,
         )
 
@@ -431,13 +431,16 @@ def steps_from_log(log: TickLog, hold: float = DEFAULT_HOLD, group: int = 0) -> 
         pose0=log.pose[a].reshape(-1, 3),
         pose1=log.pose[b].reshape(-1, 3),
         steps=len(bounds),
-        loc_source=loc_source_of(
-            int(eq14[i0].sum()), int((~eq14[i0] & np.isfinite(log.obs_loc[i0, 0])).sum())
-        )
-        if len(i0)
-        else log.loc_source,
+        loc_source=_sample_source(log, eq14, i0),
         loc_eq14=eq14[i0] if len(eq14) else np.zeros(0, dtype=bool),
     )
+
+
+def _sample_source(log: TickLog, eq14: np.ndarray, rows: np.ndarray) -> str:
+    """What the samples' loc(tau) at z_t is: the log's when none has a loc at all."""
+    posed = int(eq14[rows].sum()) if len(eq14) else 0
+    centres = int((~eq14[rows] & np.isfinite(log.obs_loc[rows, 0])).sum()) if len(eq14) else 0
+    return loc_source_of(posed, centres) if posed or centres else log.loc_source
 
 
 def steps_from_logs(logs: Iterable[TickLog], hold: float = DEFAULT_HOLD) -> Steps:

@@ -7,18 +7,23 @@ episode*, and the episode, not the 1 s step, is one try: a step can end before t
 the object, and a heavy object is told by stalling the robot, which shows over the whole push.
 
 An episode *moved* the object when, by what the robot perceives over it (from its first step's
-start to its last step's end, both along the robot's heading at the start, h):
+start to its last step's end, along the robot's heading at the start, h), one of two rules
+(``RULES``) holds:
 
-- the robot advanced: its own displacement along h (loc(rho), the pose estimate from scans and
-  odometry) exceeds the action's epsilon, and
-- the object went with it: the object's displacement along h (loc(tau)) is at least
-  ``WITH_ROBOT`` (3/4) of the robot's.
+- ``effect`` (when loc(tau) is Eq 14's, ``steps.loc_source == "eq14"``): the push action's own
+  effect q_b held over the episode: loc(tau)'s displacement is longer than epsilon and within
+  epsilon' of h (the action's reliability is how often its description came true).
+- ``with-robot`` (the snapshot-centre stand-in): the robot advanced (its own displacement along h,
+  loc(rho), exceeds epsilon) and the object went with it (its displacement along h is at least
+  ``WITH_ROBOT``, 3/4, of the robot's). A snapshot circle's centre shifts by half the robot's
+  travel as the robot drives past an object beside it, which q_b would count as moved; Eq 14's
+  loc does not, and there this rule only miscounts pushes that slide the object off the robot's
+  front (it moves less than 3/4 as far).
 
-A heavy object stalls the robot (it does not advance) or stays put while the robot slides past it
-(the object's displacement falls short of the robot's); a pushed object moves as far as the robot
-does, less the gap closed at the start. This asks more than q_b of one step (||delta loc|| >
-epsilon along the heading): a tracker's snapshot centre shifts by half the robot's travel as the
-robot drives past an object beside it, which q_b counts as moved.
+Both are kept on ``PushEpisodes`` (``effect``, ``with_robot``); ``moved`` is the chosen one. A
+heavy object stalls the robot: its loc stays put, unless the robot's pose estimate advances while
+the wheels slip (Eq 14's loc is the pose estimate composed with the object's pose relative to
+the robot, so it follows that error).
 
 Grouped by the concept of each episode's tracker, moved / episodes is the action's reliability
 on that concept. The grouping key is the caller's: a concept id once shape concepts exist (Eq 10),
@@ -29,11 +34,11 @@ simulator's truth, and says so). Nothing here reads the simulator.
 from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from grounding.action_data import DEFAULT_HOLD, Steps
+from grounding.action_data import DEFAULT_HOLD, EQ14, Steps
 from grounding.actions import ActionLearningError, in_context, uses_law
 from kb.ontology import Action, Behaviour
 from kb.pushability import Pushability
@@ -41,6 +46,8 @@ from kb.pushability import Pushability
 WITH_ROBOT = 0.75
 """An object moved with the robot when its displacement along the heading is at least this share
 of the robot's own."""
+RULES = ("effect", "with-robot")
+"""The rules an episode's moving is judged by (module doc)."""
 
 
 @dataclass(frozen=True)
@@ -57,19 +64,38 @@ class PushEpisodes:
     object_along: np.ndarray
     robot_along: np.ndarray
     moved: np.ndarray
+    effect: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """bool: the push's q_b held over the episode."""
+    with_robot: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """bool: the robot advanced and the object at least ``WITH_ROBOT`` as far."""
+    rule: str = "with-robot"
 
     def __len__(self) -> int:
         return len(self.first)
 
 
 def push_episodes(
-    steps: Steps, action: Action, *, hold: float = DEFAULT_HOLD, with_robot: float = WITH_ROBOT
+    steps: Steps,
+    action: Action,
+    *,
+    hold: float = DEFAULT_HOLD,
+    with_robot: float = WITH_ROBOT,
+    rule: str | None = None,
 ) -> PushEpisodes:
     """Chain the push steps of ``action`` into episodes and judge each (module docstring).
 
+    ``rule``: one of ``RULES``; None: ``effect`` when the samples' loc(tau) is Eq 14's alone,
+    else ``with-robot``.
+
     Raises:
-        ActionLearningError: the action is not a dir action (not a push).
+        ActionLearningError: the action is not a dir action (not a push), or the rule is unknown.
     """
+    if rule is None:
+        rule = "effect" if steps.loc_source == EQ14 else "with-robot"
+    if rule not in RULES:
+        raise ActionLearningError(
+            f"a push is judged by one of {', '.join(RULES)}, actual: {rule!r}"
+        )
     if action.description.behaviour is not Behaviour.DIR:
         raise ActionLearningError(
             f"pushability needs the push action (dir), actual: {action.description}"
@@ -109,8 +135,16 @@ def push_episodes(
     heading = np.column_stack((np.cos(theta), np.sin(theta)))
     obj = np.einsum("ij,ij->i", steps.loc1[b] - steps.loc0[a], heading)
     rob = np.einsum("ij,ij->i", steps.pose1[b, :2] - steps.pose0[a, :2], heading)
-    moved = (rob > action.description.epsilon) & (obj >= with_robot * rob)
-    return PushEpisodes(a, b, np.array(count, dtype=np.int64), obj, rob, moved)
+    along_robot = (rob > action.description.epsilon) & (obj >= with_robot * rob)
+    delta = steps.loc1[b] - steps.loc0[a]
+    norm = np.linalg.norm(delta, axis=1)
+    cosine = obj / np.where(norm > 0, norm, 1.0)
+    slack = action.description.epsilon_prime or 0.0
+    effect = (norm > action.description.epsilon) & (cosine > 1.0 - slack)
+    moved = effect if rule == "effect" else along_robot
+    return PushEpisodes(
+        a, b, np.array(count, dtype=np.int64), obj, rob, moved, effect, along_robot, rule
+    )
 
 
 def push_records(

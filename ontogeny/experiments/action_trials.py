@@ -147,6 +147,8 @@ class TrialResult:
     cpu_s: float = 0.0
     tracker_concept: dict[int, str] = field(default_factory=dict)
     """The concept (its label) the robot matched each tracker to (Eq 14 ran on it); others none."""
+    robot_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """float (K, 2): the robot's true position at each tick (evaluation only)."""
     shapes_cpu_s: float = 0.0
     """CPU seconds this process spent learning the kinds' shapes before this trial (the first
     trial of each worker; not in ``cpu_s``)."""
@@ -327,10 +329,9 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         )
     shapes_cpu = 0.0
     if spec.loc_source == EQ14:
-        first = learn_kind_shapes.cache_info().currsize == 0
         clock = time.process_time()
-        shapes = learn_kind_shapes()
-        shapes_cpu = time.process_time() - clock if first else 0.0
+        shapes = learn_kind_shapes()  # once per process: later calls cost nothing
+        shapes_cpu = time.process_time() - clock
     clock = time.process_time()
     scenario = trial_scenario(spec)
     world_seed = int(trial_rng(spec).integers(2**31))
@@ -341,6 +342,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     recorder = TickRecorder(centre_fallback=spec.loc_source != EQ14)
     votes: dict[int, Counter[str]] = {}
     object_xy: list[tuple[float, float]] = []
+    robot_xy: list[tuple[float, float]] = []
     kind = scenario.objects[0].kind
     ticks = round(spec.seconds / TICK)
     loop = ClosedLoop(world, perception, world.frame)
@@ -351,6 +353,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         truth = world.truth()
         thing = truth.objects["object"]
         object_xy.append((thing.pose.x, thing.pose.y) if thing.present else (math.nan, math.nan))
+        robot_xy.append((truth.robot.x, truth.robot.y))
         if percepts.snapshots:
             beams = truth.beam_object
             for snapshot in percepts.snapshots:
@@ -368,5 +371,6 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         simulated_s=ticks * TICK,
         cpu_s=time.process_time() - clock,
         tracker_concept=dict(recognizer.concept) if recognizer is not None else {},
+        robot_xy=np.array(robot_xy, dtype=np.float64).reshape(-1, 2),
         shapes_cpu_s=shapes_cpu,
     )

@@ -226,7 +226,8 @@ class SeedResult:
     learn_s: float = 0.0
     """Seconds from the tick records to the actions and push records (one core)."""
     true_moves: dict[str, list[int]] = field(default_factory=dict)
-    """Per kind, [pushes, truly moved] (truth; see ``_true_moves``)."""
+    """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule] (truth
+    keys the kind; see ``_true_moves`` and ``grounding.pushability``)."""
     by_concept: tuple[Pushability, ...] = ()
     """The push records keyed by the concept the robot matched each tracker to (Eq 14's
     recognition; source ``robot``), empty without Eq 14."""
@@ -345,7 +346,7 @@ def _true_moves(
     episodes = push_episodes(steps, push.action, hold=config.hold)
     ticks = round(config.hold / TICK)
     out: dict[str, list[int]] = {}
-    for a, b in zip(episodes.first.tolist(), episodes.last.tolist(), strict=True):
+    for j, (a, b) in enumerate(zip(episodes.first.tolist(), episodes.last.tolist(), strict=True)):
         trial = results[int(steps.group[a])]
         k0 = int(round(steps.t0[a] / TICK))
         k1 = int(round(steps.t0[b] / TICK)) + ticks
@@ -354,9 +355,11 @@ def _true_moves(
             continue
         theta = steps.pose0[a, 2]
         along = float((xy[k1] - xy[k0]) @ np.array([math.cos(theta), math.sin(theta)]))
-        total = out.setdefault(trial.kind, [0, 0])
+        total = out.setdefault(trial.kind, [0, 0, 0, 0])
         total[0] += 1
         total[1] += int(along > push.action.description.epsilon)
+        total[2] += int(episodes.effect[j])
+        total[3] += int(episodes.with_robot[j])
     return out
 
 
@@ -369,10 +372,10 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             total = totals.setdefault(str(record.subject), [0, 0])
             total[0] += record.pushes
             total[1] += record.moved
-        for kind, (n, m) in result.true_moves.items():
-            total = true.setdefault(kind, [0, 0])
-            total[0] += n
-            total[1] += m
+        for kind, row in result.true_moves.items():
+            total = true.setdefault(kind, [0, 0, 0, 0])
+            for i, v in enumerate(row):
+                total[i] += v
     return [
         {
             "label": label,
@@ -380,6 +383,12 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "moved": moved,
             "moved_share": round(moved / pushes, 4) if pushes else None,
             "true_moved_share": round(true[label][1] / true[label][0], 4)
+            if true.get(label, [0])[0]
+            else None,
+            "effect_share": round(true[label][2] / true[label][0], 4)
+            if true.get(label, [0])[0]
+            else None,
+            "with_robot_share": round(true[label][3] / true[label][0], 4)
             if true.get(label, [0])[0]
             else None,
             "pushable_truth": label not in HEAVY_KINDS,
@@ -507,10 +516,14 @@ def summary(
         "pushability_by_concept": pooled_by_concept(seeds),
         "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
         "until shape concepts exist",
-        "pushability_unit": "push episodes (consecutive push steps on one tracker); moved: the "
-        "robot advanced more than epsilon along its heading and the object at least "
-        "3/4 as far (perceived: loc(rho), loc(tau)); true_moved_share: the object's true "
-        "centroid moved more than epsilon along the heading",
+        "pushability_rule": "effect" if first.steps.loc_source == EQ14 else "with-robot",
+        "pushability_unit": "push episodes (consecutive push steps on one tracker, within the "
+        "learned push action's context and control law); moved (pushability_rule): 'effect', "
+        "the push's q_b over the episode (loc(tau) moved more than epsilon, within epsilon' of "
+        "the heading: used with Eq 14's loc), or 'with-robot', the robot advanced more than "
+        "epsilon along its heading and the object at least 3/4 as far (used with the snapshot "
+        "centre); effect_share and with_robot_share give both; true_moved_share: the object's "
+        "true centroid moved more than epsilon along the heading",
         "paper": list(FIGURE_5),
     }
 
