@@ -1,7 +1,8 @@
 """Action learning from motor babbling (Eq 15-20): thresholds, descriptions, contexts, control laws.
 
-For each percept of the tracked object, angle and dist (scalars) and loc (a vector, here the centre
-of the tracker's snapshot circle: ``grounding.action_data.LOC_SOURCE``):
+For each percept of the tracked object, angle and dist (scalars) and loc (a vector: Eq 14's object
+pose where the tracker is matched to a concept, else the centre of the tracker's snapshot circle;
+``grounding.action_data`` says which, ``ActionLearning.loc_source``):
 
 1. epsilon by a Parzen window: a Gaussian kernel density (``scipy.stats.gaussian_kde``, Scott's
    bandwidth) over delta, or ||delta|| for loc; epsilon is the first local minimum of the density

@@ -6,8 +6,12 @@ actions are learned from that seed's samples alone (``grounding.actions``), chec
 five the paper's Figure 5 implies (its three, and the mirrors it does not list), stored in the
 knowledge base, and the push action's reliability is measured per object kind (pushability).
 
-The kinds are the simulator's truth (the experimenter telling the robot what each object is),
-used only to key pushability here, until shape concepts (issue 9) give the robot its own.
+loc(tau) in the trials is Eq 14's by default (``ontogeny.experiments.action_trials``: each worker
+learns one shape per kind once, trackers are matched to them by shape); ``loc_source`` in the
+JSON says which was used. Pushability is keyed two ways: by the object's kind from the
+simulator's truth (the experimenter telling the robot what each object is: ``pushability``) and
+by the concept the robot itself matched the tracker to (``pushability_by_concept``, source
+``robot``; one view of a box can match a box of another size, so this key is noisier).
 """
 
 from __future__ import annotations

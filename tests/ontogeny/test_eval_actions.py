@@ -57,6 +57,8 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
             url,
             "--out",
             str(tmp_path / "out"),
+            "--loc-source",
+            "snapshot-centre",  # Eq 14's loc needs 20 s of shape learning first
         ]  # fmt: skip
     )
     assert code == 0
@@ -79,6 +81,8 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
         "III_dist_bound_in_0.2_0.3",
     }
     assert "episodes" in result["pushability_unit"]
+    assert result["pushability_rule"] == "with-robot"  # the stand-in's rule
+    assert "snapshot circle" in result["loc_source_note"]
     assert Path(result["png"]).is_file()
     with KnowledgeBase.open(url, create=False) as kb:
         _, rows = kb.query("SELECT percept, behaviour, drive, turn FROM v_actions")
@@ -94,6 +98,7 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
         (["--trial-seconds", "1"], "--trial-seconds must be from 3"),
         (["--workers", "0"], "--workers must be a positive number"),
         (["--runs", "x,2"], "--runs must be run ids separated by commas"),
+        (["--loc-source", "centroid"], "--loc-source must be one of eq14, snapshot-centre"),
     ],
 )
 def test_bad_options_are_one_line_and_exit_2(
