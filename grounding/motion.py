@@ -24,6 +24,12 @@ circle (grown by ``hold_margin``) dynamic, under the same map tests. An object t
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
 map's dense range) would otherwise join the static map once it stands still: its readings would
 be static from the next second on, and its tracker would end.
+
+Nor does what is tracked enter the map (``keep_tracked_out``, applied by the pipeline): the readings
+within a live tracker's circle that are not dynamic (by an occupied cell, or in cells never seen
+clear: the far side of an object) are not integrated as hits either. Otherwise those hits made
+cells occupied, the readings beside them then failed the margin test and were integrated too, and
+an object watched for long from a few metres was absorbed into the static map cell by cell.
 """
 
 from __future__ import annotations
@@ -57,6 +63,8 @@ class MotionConfig:
             dynamic (``held_readings``; a negative value turns it off).
         hold_untracked: hold the last tick's snapshots that started no tracker too (off: in
             clutter, a stray reading's neighbourhood grew into phantom trackers).
+        keep_tracked_out: readings within a live tracker's circle (grown by ``hold_margin``)
+            are never integrated into the map as hits (``within_circles``).
     """
 
     scans: int = 10
@@ -68,6 +76,7 @@ class MotionConfig:
     max_reflection: float = 0.1
     hold_margin: float = 0.25
     hold_untracked: bool = False
+    keep_tracked_out: bool = True
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -217,6 +226,16 @@ def held_readings(
         np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
         *_map_test(grid, c),
     )
+
+
+def within_circles(points: np.ndarray, circles: np.ndarray) -> np.ndarray:
+    """Which points (n, 2) lie within one of the circles ((k, 3) ``cx, cy, r``): bool[n]."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    c = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    if len(c) == 0 or len(pts) == 0:
+        return np.zeros(len(pts), dtype=np.bool_)
+    d2 = ((pts[:, None, :] - c[None, :, :2]) ** 2).sum(axis=2)
+    return np.asarray((d2 <= c[None, :, 2] ** 2).any(axis=1))
 
 
 def _map_test(grid: object, c: object) -> tuple:

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from grounding.localization import Localizer, LocalizerConfig
-from grounding.motion import MotionConfig, RecentScans
+from grounding.motion import MotionConfig, RecentScans, within_circles
 from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
@@ -49,6 +49,7 @@ class _Tick:
     range_max: float = field(init=False)
     pose: Pose = field(init=False)
     snapshots: tuple[Snapshot, ...] = field(init=False)
+    held: np.ndarray = field(init=False)
     dynamic: np.ndarray = field(init=False)
     tracked: TrackerUpdate = field(init=False)
     percepts: list[Percept] = field(init=False)
@@ -211,6 +212,7 @@ class Perception:
         tick.pose = Pose(*map(float, pose))
 
     def _stage_snapshots(self, tick: _Tick) -> None:
+        tick.held = self._held_circles()
         tick.snapshots, tick.dynamic = find_snapshots(
             tick.frame.t,
             tick.pose,
@@ -220,7 +222,7 @@ class Perception:
             self.grid,
             self._snapshot_config,
             self.recent,
-            self._held_circles(),
+            tick.held,
         )
 
     def _held_circles(self) -> np.ndarray:
@@ -238,6 +240,19 @@ class Perception:
         return np.array(
             [(s.center[0], s.center[1], s.radius + grow) for s in last], dtype=np.float64
         )
+
+    def _tracked_circles(self, tick: _Tick) -> np.ndarray:
+        """The held circles of this tick and this tick's tracked snapshots' circles, grown by
+        ``hold_margin``: (k, 3) ``cx, cy, r``."""
+        grow = max(self.config.motion.hold_margin, 0.0)
+        now = [
+            (s.center[0], s.center[1], s.radius + grow)
+            for s in tick.tracked.snapshots
+            if s.tracker is not None
+        ]
+        if not now:
+            return tick.held
+        return np.vstack((tick.held.reshape(-1, 3), np.array(now, dtype=np.float64)))
 
     def _stage_trackers(self, tick: _Tick) -> None:
         tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots)
@@ -264,7 +279,15 @@ class Perception:
         tick.percepts = percepts
 
     def _stage_map(self, tick: _Tick) -> None:
-        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, ~tick.dynamic)
+        static = ~tick.dynamic
+        if self.config.motion.keep_tracked_out:
+            # what is tracked stays out of the static map: the readings within a live tracker's
+            # circle (or a snapshot tracked now), dynamic or not, are not integrated as hits
+            circles = self._tracked_circles(tick)
+            if len(circles):
+                points = endpoints(tick.pose, tick.ranges, self._bearings)
+                static &= ~within_circles(points, circles)
+        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static)
         moving = self.recent.last_moving
         if moving.shape == tick.ranges.shape and moving.any():
             # the recent scans saw these spots clear before something moved in: the map keeps

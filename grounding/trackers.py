@@ -27,7 +27,9 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
-  born, lives on with fewer).
+  born, lives on with fewer), or ``wide_birth_points`` (3) whose circle's radius is at least
+  ``wide_birth_radius``: beams lie far apart at range (13 cm at 7.5 m), so an object that far
+  gives three readings spread over 25 cm, while a 2 cm leg's lie within a few centimetres.
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -51,11 +53,15 @@ class TrackerConfig:
         margin: metres an object may move between two ticks beyond the circles' radii.
         grace_ticks: ticks a tracker may go unseen before it ends with no successor.
         min_birth_points: readings a snapshot needs to start a tracker.
+        wide_birth_points: ... or this many, when its circle's radius is at least
+            ``wide_birth_radius`` (m): a far object (see the module's docstring).
     """
 
     margin: float = 0.15
     grace_ticks: int = 1
     min_birth_points: int = 4
+    wide_birth_points: int = 3
+    wide_birth_radius: float = 0.08
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
@@ -65,6 +71,11 @@ class TrackerConfig:
         if self.min_birth_points < 1:
             raise ConfigurationError(
                 f"min_birth_points must be >= 1, actual value: {self.min_birth_points}"
+            )
+        if self.wide_birth_points < 1 or not self.wide_birth_radius >= 0:
+            raise ConfigurationError(
+                "wide_birth_points must be >= 1 and wide_birth_radius >= 0, actual values: "
+                f"{self.wide_birth_points}, {self.wide_birth_radius}"
             )
 
 
@@ -221,7 +232,7 @@ class Trackers:
         out: list[Snapshot] = []
         for k, snapshot in enumerate(snapshots):
             tid = assigned.get(k)
-            if tid is None and len(snapshot.support) >= self.config.min_birth_points:
+            if tid is None and self._may_start(snapshot):
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
@@ -233,6 +244,14 @@ class Trackers:
             out.append(tagged)
         seen = tuple(sorted(s.tracker for s in out if s.tracker is not None))
         return TrackerUpdate(tuple(out), self.alive, seen, tuple(ended), tuple(started))
+
+    def _may_start(self, snapshot: Snapshot) -> bool:
+        """Whether a snapshot no tracker took has the readings to start one."""
+        n = len(snapshot.support)
+        c = self.config
+        return n >= c.min_birth_points or (
+            n >= c.wide_birth_points and snapshot.radius >= c.wide_birth_radius
+        )
 
     def finish(self, t: float) -> tuple[Tracker, ...]:
         """End every live tracker with ``EndReason.END_OF_RUN`` at time ``t``; return them."""
