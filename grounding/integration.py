@@ -39,7 +39,7 @@ class GridCells(NamedTuple):
         hit_stamp: int32 (nx, ny), the last update whose static endpoint fell in each cell.
         moments: float32 (nx, ny, 6), the static endpoints' moments (``grounding.surfaces``).
         surface_dirty: bool (nx, ny), the surface patches to refit.
-        reflect: float32 (nx, ny, 3), see ``OccupancyGrid.reflections``.
+        reflect: float32 (nx, ny, 4), see ``OccupancyGrid.reflections``.
         xmin: x of the lower-left corner of cell (0, 0), m.
         ymin: y of that corner, m.
         res: the cell side, m.
@@ -59,7 +59,8 @@ class GridCells(NamedTuple):
 class UpdateRules(NamedTuple):
     """A ``GridConfig``'s update rules as the kernels read them (see ``GridConfig``).
 
-    ``decay`` is the reflection counts' forgetting factor, ``1 - 1 / reflection_memory``.
+    ``decay`` is the reflection counts' forgetting factor, ``1 - 1 / reflection_memory``;
+    ``sweep_bins`` the strips of ``GridConfig.sweep_bins``.
     """
 
     l_occ: float
@@ -80,6 +81,7 @@ class UpdateRules(NamedTuple):
     l_free_no_return: float
     no_return_range: float
     no_return_margin: float
+    sweep_bins: int
 
     @classmethod
     def of(cls, c: GridConfig) -> UpdateRules:
@@ -91,6 +93,7 @@ class UpdateRules(NamedTuple):
             float(c.dense_range), float(c.hit_margin), float(c.grazing_cells),
             float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
             float(c.l_free_no_return), float(c.no_return_range), float(c.no_return_margin),
+            int(c.sweep_bins),
         )  # fmt: skip
 
 
@@ -248,6 +251,8 @@ def clear_ray(
         gx0, gy0, ddx, ddy, length / cells.res
     )
     occ_thr = rules.occ_thr
+    sweep_bins = rules.sweep_bins
+    sweep_full = (1 << sweep_bins) - 1 if sweep_bins > 0 else 0
     for _ in range(n_steps + 1):
         if guarded and 0 <= i < nx and 0 <= j < ny and log_odds[i, j] > l_min:
             blocked = False
@@ -280,12 +285,22 @@ def clear_ray(
             cj = j + 0.5 - gy0
             if ci * ci + cj * cj <= dense2:
                 reflect[i, j, 2] = -1.0  # seen from near, where beams lie densely
-            elif seen == 0.0:
-                reflect[i, j, 2] = orient + 1.0  # the first line it was seen free along
-            elif seen > 0.0:
-                d = abs(orient + 1.0 - seen)
-                if min(d, math.pi - d) > rules.min_spread:
-                    reflect[i, j, 2] = -1.0  # seen free along two different lines
+            elif seen >= 0.0:
+                if seen == 0.0:
+                    reflect[i, j, 2] = orient + 1.0  # the first line it was seen free along
+                else:
+                    d = abs(orient + 1.0 - seen)
+                    if min(d, math.pi - d) > rules.min_spread:
+                        reflect[i, j, 2] = -1.0  # seen free along two different lines
+                if sweep_full > 0:
+                    # which strip of the cell's width the beam passed through (the cell
+                    # centre's signed offset from the ray, in cells)
+                    strip = int(math.floor((ci * ddy - cj * ddx + 0.5) * sweep_bins))
+                    if 0 <= strip < sweep_bins:
+                        strips = int(reflect[i, j, 3]) | (1 << strip)
+                        reflect[i, j, 3] = float(strips)
+                        if strips == sweep_full:
+                            reflect[i, j, 2] = -1.0  # beams swept across its whole width
             if (
                 after < rules.clear_thr
                 and reflect[i, j, 2] < 0.0
@@ -319,7 +334,8 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
     cell's forgetting counts of reflections and of beams (hits plus passes), each multiplied by
     ``decay`` whenever the cell is observed, and the lines it was crossed along. A crossed cell
     becomes ever-clear when its log-odds is below ``clear_thr``, it was crossed within
-    ``dense_range`` of the laser or along lines at least ``min_spread`` apart, and no cell of its
+    ``dense_range`` of the laser, along lines at least ``min_spread`` apart or by passing beams
+    through each of its ``sweep_bins`` strips, and no cell of its
     3 x 3 reflected more than ``max_reflection`` of its beams. ``flips`` (int64 (cap, 2))
     receives the cells whose occupied state changed (possibly twice); a return value above its
     capacity means some were not recorded. The surface patches near every hit cell and every

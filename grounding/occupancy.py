@@ -17,8 +17,12 @@ mark asks for more than low log-odds:
   each ended in it (Thrun et al.'s reflection rate, with forgetting, so the cells of an object
   taken away do become ever-clear once beams cross them);
 - beyond ``dense_range``, where beams lie far apart, it was seen free along two lines at least
-  ``min_spread`` apart (not only edge-on, not only between the same two beams); nearer, one line
-  suffices, so a robot standing still sees the space around it clear.
+  ``min_spread`` apart (not only edge-on, not only between the same two beams), or passing beams
+  crossed it through each of ``sweep_bins`` strips of its width (1.25 cm for 4 strips of a 5 cm
+  cell): a robot turning in place sweeps its beams across a far cell along one line, and a leg
+  (2 cm) in the cell stops every beam of the strip it stands in, so that strip is never passed
+  and the cell never swept; nearer, one line suffices, so a robot standing still sees the space
+  around it clear.
 
 From one spot, a cell crossed beside a thin leg between two beams is no different from clear
 floor, and the experimenter may put an object on floor seen so: nearer than ``dense_range`` a leg
@@ -100,6 +104,10 @@ class GridConfig:
             0 turns it off.
         dense_range: see ``min_spread``, m. Nearer, one line suffices (so a robot standing still
             still sees the space around it clear).
+        sweep_bins: ... or, beyond ``dense_range``, once passing beams crossed each of this many
+            strips across the cell (perpendicular offset from its centre; at most 30, 0 turns
+            it off): a robot that turns sweeps its beams across the far floor, and a thin leg
+            stops the beams of its strip, so its cell is never swept.
         hit_margin: a static beam clears its ray up to this far short of its endpoint, m,
             plus ``grazing_cells * resolution / sin(incidence)`` (at most ``max_margin``), where
             the incidence is the angle between the beam and the surface through its
@@ -135,6 +143,7 @@ class GridConfig:
     reflection_memory: float = 20.0
     min_spread: float = 0.1
     dense_range: float = 4.0
+    sweep_bins: int = 4
     hit_margin: float = 0.05
     grazing_cells: float = 1.5
     max_margin: float = 1.0
@@ -172,6 +181,10 @@ class GridConfig:
         if not self.reflection_memory >= 1.0:
             raise ConfigurationError(
                 f"reflection_memory must be >= 1, actual value: {self.reflection_memory}"
+            )
+        if not 0 <= self.sweep_bins <= 30:
+            raise ConfigurationError(
+                f"sweep_bins must be in [0, 30], actual value: {self.sweep_bins}"
             )
         if self.hit_margin < 0 or self.dynamic_margin < 0:
             raise ConfigurationError(
@@ -299,12 +312,14 @@ class OccupancyGrid:
         (mean u, mean v, normal x, normal y); a zero normal is a point-like patch (see
         ``fit_surface``), a NaN mean no patch. Refitted lazily: read it through ``surface_of``."""
         self.surface_dirty = np.zeros((nx, ny), dtype=np.bool_)
-        self.reflections = np.zeros((nx, ny, 3), dtype=np.float32)
+        self.reflections = np.zeros((nx, ny, 4), dtype=np.float32)
         """Per cell: the forgetting counts of the static endpoints in it and of all beams that
         observed it (endpoints plus passes), each multiplied by ``1 - 1 / reflection_memory`` at
-        every observation (their ratio is the cell's recent reflection rate); and the lines it
+        every observation (their ratio is the cell's recent reflection rate); the lines it
         was seen free along: 0 none yet, 1 + the first line's direction (mod pi, rad), or -1
-        once a second line at least ``min_spread`` away crossed it."""
+        once a second line at least ``min_spread`` away crossed it, or beams passed through all
+        its strips, or it was crossed within ``dense_range``; and the bit mask of the
+        ``sweep_bins`` strips passing beams crossed (beyond ``dense_range``)."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
         self._flips = np.zeros((4096, 2), dtype=np.int64)
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo

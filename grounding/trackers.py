@@ -28,8 +28,10 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
   born, lives on with fewer), or ``wide_birth_points`` (3) whose circle's radius is at least
-  ``wide_birth_radius``: beams lie far apart at range (13 cm at 7.5 m), so an object that far
-  gives three readings spread over 25 cm, while a 2 cm leg's lie within a few centimetres.
+  ``wide_birth_radius`` (10 cm): beams lie far apart at range (13 cm at 7.5 m), so an object
+  that far gives three readings spread over 25 cm, while a 2 cm leg's lie within a few
+  centimetres (at 8 cm, three readings of a pillar's face seen edge-on from 0.7 m, worn clear
+  by grazing beams, started a tracker in ``pillars``).
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -61,7 +63,7 @@ class TrackerConfig:
     grace_ticks: int = 1
     min_birth_points: int = 4
     wide_birth_points: int = 3
-    wide_birth_radius: float = 0.08
+    wide_birth_radius: float = 0.1
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:

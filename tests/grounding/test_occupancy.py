@@ -95,7 +95,7 @@ def reference_update(
         block = reflect[max(ci - 1, 0) : ci + 2, max(cj - 1, 0) : cj + 2]
         return bool((block[..., 0] <= cfg.max_reflection * block[..., 1]).all())
 
-    def bump(i, j, delta, line=None):
+    def bump(i, j, delta, line=None, beam=None):
         after = min(max(float(lo[i, j]) + delta, cfg.l_min), cfg.l_max)
         if lo[i, j] > cfg.occupied_threshold >= after:
             moments[i, j] = 0.0
@@ -108,12 +108,20 @@ def reference_update(
         reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
         if math.dist((x, y), (xmin + (i + 0.5) * res, ymin + (j + 0.5) * res)) <= cfg.dense_range:
             reflect[i, j, 2] = -1.0
-        elif reflect[i, j, 2] == 0:
-            reflect[i, j, 2] = line + 1.0
-        elif reflect[i, j, 2] > 0:
-            d = abs(line + 1.0 - reflect[i, j, 2])
-            if min(d, math.pi - d) > cfg.min_spread:
-                reflect[i, j, 2] = -1.0
+        elif reflect[i, j, 2] >= 0:
+            if reflect[i, j, 2] == 0:
+                reflect[i, j, 2] = line + 1.0
+            else:
+                d = abs(line + 1.0 - reflect[i, j, 2])
+                if min(d, math.pi - d) > cfg.min_spread:
+                    reflect[i, j, 2] = -1.0
+            # the strip of the cell's width the beam passed through
+            ci, cj = i + 0.5 - (x - xmin) / res, j + 0.5 - (y - ymin) / res
+            strip = math.floor((ci * beam[1] - cj * beam[0] + 0.5) * cfg.sweep_bins)
+            if cfg.sweep_bins and 0 <= strip < cfg.sweep_bins:
+                reflect[i, j, 3] = int(reflect[i, j, 3]) | (1 << strip)
+                if reflect[i, j, 3] == 2**cfg.sweep_bins - 1:
+                    reflect[i, j, 2] = -1.0
         if after < cfg.clear_threshold and reflect[i, j, 2] < 0 and quiet(i, j):
             ever[i, j] = True
 
@@ -143,7 +151,7 @@ def reference_update(
                         break
                 loud = reflect[i, j, 0] > cfg.max_reflection * reflect[i, j, 1]
                 if (i, j) not in hit_cells and (lo[i, j] > cfg.l_min or not ever[i, j] or loud):
-                    bump(i, j, cfg.l_free_no_return, line)
+                    bump(i, j, cfg.l_free_no_return, line, d[b])
             continue
         length = ranges[b] - (margins[b] if static[b] else cfg.dynamic_margin)
         if length <= 0:
@@ -151,7 +159,7 @@ def reference_update(
         for i, j in traversal((x - xmin) / res, (y - ymin) / res, d[b][0], d[b][1], length / res):
             loud = reflect[i, j, 0] > cfg.max_reflection * reflect[i, j, 1]
             if (i, j) not in hit_cells and (lo[i, j] > cfg.l_min or not ever[i, j] or loud):
-                bump(i, j, cfg.l_free, line)
+                bump(i, j, cfg.l_free, line, d[b])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -185,7 +193,7 @@ def test_numba_update_agrees_with_plain_python():
     lo = np.zeros(grid.shape, dtype=np.float32)
     ever = np.zeros(grid.shape, dtype=bool)
     moments = np.zeros((*grid.shape, 6))
-    reflect = np.zeros((*grid.shape, 3))
+    reflect = np.zeros((*grid.shape, 4))
     box = np.array([[3.2, 2.0, 0.3]])
     for k in range(40):
         pose = random_pose(rng)
