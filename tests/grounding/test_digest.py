@@ -18,7 +18,7 @@ from ontogeny.experience import Experience
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
 WORLD_DIGEST = "fe7076066d525488722b2fef1d7e0b1526c307fe50a9e6103b9f8c4e28802c41"
-LOG_DIGEST = "4bd231e63e1fd8dd05fb8ed406648f4ad6defea77432bd0eb1e1ade8a9b2a4fb"
+LOG_DIGEST = "2e6688cbc36fe714040a3b9edf31610942aeb9c15f73c7d1c31422c0bb2a5550"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:
