@@ -5,7 +5,8 @@ localize against the map, seeded by odometry (``grounding.localization``); find 
 readings (against the map, and against the last few scans: ``grounding.motion``) and their
 snapshots (``grounding.snapshots``); associate them with trackers
 (``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
-the map, dynamic readings not as obstacles (``grounding.occupancy``). It reads only the sensor
+the map, dynamic readings and those within a live tracker's circle not as obstacles
+(``grounding.occupancy``; ``MotionConfig.keep_tracked_out``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
 """
 
