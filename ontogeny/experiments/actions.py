@@ -553,7 +553,7 @@ def _loc_note(seeds: Sequence[SeedResult]) -> str:
         f"loc(tau) by Eq 14 (shape matching to the concept the robot matched the tracker to: one "
         f"shape per kind learned once per worker from an inspection occasion) on {eq14} of {n} "
         f"samples; the rest (trackers matched to no concept, views touching the scan's ends) "
-        f"the snapshot circle's centre; a step never mixes the two"
+        f"have no loc(tau) (not perceived: the snapshot circle's centre is not used)"
     )
 
 
