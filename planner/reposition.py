@@ -10,11 +10,12 @@ and drive laws, and dock: drive forward, the object straight ahead, until the co
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 from kb.ontology import Action, Point
 from planner.backchain import Choice, aim_of
-from planner.navigate import ROBOT_RADIUS, FreeSpace, PathFollower, _s, find_path
+from planner.navigate import CLEARANCE, ROBOT_RADIUS, FreeSpace, Path, PathFollower, _s, find_path
 from planner.outcome import Outcome, Stop
 from planner.pose_simulation import Candidate, MapPredictor, best_reachable, simulate_poses
 from planner.situation import Situation
@@ -22,6 +23,57 @@ from sim.sensors import MotorCommand, Pose
 
 STANDOFF = 0.3
 """m behind a simulated pose that navigation goes to; the robot docks from there."""
+ESCAPES = ((STANDOFF, CLEARANCE), (0.15, CLEARANCE), (0.15, 0.0), (0.05, 0.0))
+"""(standoff, clearance) tried in turn when no pose is reachable: in a pocket between the object
+and the walls, a shorter standoff and a free space grown by the robot's radius alone still fit."""
+BACK_UP = 1.0
+"""s of the backward law when no pose is reachable even so; then the poses are simulated again."""
+
+
+@dataclass(frozen=True)
+class Reach:
+    """A simulated pose that can be reached: the path to its standoff, and the free space used."""
+
+    candidate: Candidate
+    path: Path
+    standoff: float
+    clearance: float
+    space: FreeSpace
+
+
+def reach(
+    kept: Sequence[Candidate],
+    start: Point,
+    space_for: Callable[[float], FreeSpace],
+    escapes: Sequence[tuple[float, float]] = ESCAPES,
+    tries: int = 8,
+) -> Reach | None:
+    """The first of the best ``tries`` poses whose standoff an A* path reaches from ``start``,
+    trying each (standoff, clearance) of ``escapes`` in turn; None when none is reachable.
+
+    Args:
+        kept: the simulated poses, best first (``Simulation.kept``).
+        start: the robot's position, m.
+        space_for: the free space for a clearance (the map's, the object avoided).
+        escapes: (standoff behind the pose, clearance), m, the usual first.
+        tries: how many of the best poses to try at each.
+    """
+    spaces: dict[float, FreeSpace] = {}
+    for standoff, clearance in escapes:
+        space = spaces.get(clearance) or spaces.setdefault(clearance, space_for(clearance))
+
+        def reachable(
+            c: Candidate, space: FreeSpace = space, standoff: float = standoff
+        ) -> Path | None:
+            behind = _behind(c.pose, standoff)
+            if not space.is_free((behind.x, behind.y)):
+                return None
+            return find_path(space, start, (behind.x, behind.y))
+
+        found = best_reachable(kept, reachable, tries)
+        if found is not None:
+            return Reach(found[0], found[1], standoff, clearance, space)  # type: ignore[arg-type]
+    return None
 
 
 class Repositioning:
@@ -42,7 +94,6 @@ class Repositioning:
         grid = self.loop.perception.grid
         walls = FreeSpace.from_grid(grid)
         avoid = [(s.loc, s.size)]
-        space = FreeSpace.from_grid(grid, avoid=avoid)
 
         def fits(pose: Pose) -> bool:
             return (
@@ -50,52 +101,60 @@ class Repositioning:
                 and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
             )
 
-        sim = simulate_poses(
-            action,
-            s.pose,
-            s.loc,
-            s.size,
-            target=target,
-            band=band,
-            predictor=self.predictor or self._map_predictor(),
-            fits=fits,
-            rng=self.rng,
-            bias=s.bias,
-        )
-        node = self.trace.add(
-            "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
-            t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
-        )  # fmt: skip
-        if not sim.kept:
-            raise Stop(Outcome.UNREACHABLE, sim.reason, node)
-
-        def reachable(c: Candidate) -> object | None:
-            standoff = _behind(c.pose, STANDOFF)
-            if not space.is_free((standoff.x, standoff.y)):
-                return None
-            return find_path(space, (s.pose.x, s.pose.y), (standoff.x, standoff.y))
-
-        found = best_reachable(sim.kept, reachable)
+        for attempt in range(2):
+            sim = simulate_poses(
+                action,
+                s.pose,
+                s.loc,
+                s.size,
+                target=target,
+                band=band,
+                predictor=self.predictor or self._map_predictor(),
+                fits=fits,
+                rng=self.rng,
+                bias=s.bias,
+            )
+            node = self.trace.add(
+                "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
+                t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
+            )  # fmt: skip
+            if not sim.kept:
+                raise Stop(Outcome.UNREACHABLE, sim.reason, node)
+            found = reach(
+                sim.kept,
+                (s.pose.x, s.pose.y),
+                lambda clearance: FreeSpace.from_grid(grid, avoid=avoid, clearance=clearance),
+            )
+            if found is not None or attempt or not self._back_up(s, node):
+                break
+            s = self._now()  # backed up out of the pocket: simulate again from here
         if found is None:
             raise Stop(
                 Outcome.UNREACHABLE,
-                f"none of the best {min(8, len(sim.kept))} of {len(sim.kept)} poses where '{action.context}' would hold can be reached through free space",
+                f"none of the best {min(8, len(sim.kept))} of {len(sim.kept)} poses where '{action.context}' would hold can be reached through free space"
+                f" (standoffs down to {ESCAPES[-1][0]:g} m, clearance down to {ESCAPES[-1][1]:g} m, after backing up)",
                 node,
             )
-        chosen, path = found
+        chosen, path, standoff, space = found.candidate, found.path, found.standoff, found.space
+        escape = (
+            f" (escape: standoff {standoff:g} m, clearance {found.clearance:g} m)"
+            if (standoff, found.clearance) != ESCAPES[0]
+            else ""
+        )
         self.trace.add(
             "pose", f"chosen pose ({chosen.pose.x:.2f}, {chosen.pose.y:.2f}, {math.degrees(chosen.pose.theta):.0f} deg): "
             f"predicted angle {chosen.predicted['angle']:.1f}, dist {chosen.predicted['dist']:.2f}", parent=node,
             data={"pose": [round(v, 4) for v in chosen.pose], "predicted": {k: round(v, 4) for k, v in chosen.predicted.items()},
                   "checks": [[c.what, c.value, c.holds] for c in chosen.checks]},
         )  # fmt: skip
-        self.trace.add("path", f"A* path of {len(path.waypoints)} waypoints, {path.length:.2f} m, to {STANDOFF:g} m behind it", parent=node,
-                       data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints]})  # fmt: skip
+        self.trace.add("path", f"A* path of {len(path.waypoints)} waypoints, {path.length:.2f} m, to {standoff:g} m behind it{escape}", parent=node,
+                       data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints],
+                             "standoff": standoff, "clearance": found.clearance})  # fmt: skip
         self._back_off(s, node)
         s = self._now()
         path = find_path(space, (s.pose.x, s.pose.y), path.waypoints[-1]) or path
         self._navigate(path.waypoints, chosen.pose.theta, node)
-        self._dock(action, chosen, target, band, node)
+        self._dock(action, chosen, target, band, node, standoff)
 
     def _map_predictor(self) -> MapPredictor:
         scan = self.tick.frame.scan  # type: ignore[union-attr]
@@ -136,8 +195,29 @@ class Repositioning:
             raise Stop(Outcome.TIMED_OUT if s.t - self.t0 > self.budget.seconds else Outcome.UNREACHABLE,
                         f"navigation to ({waypoints[-1][0]:.2f}, {waypoints[-1][1]:.2f}) did not arrive in {s.t - start:.0f} s", step)  # fmt: skip
 
+    def _back_up(self, s: Situation, parent: int) -> bool:
+        """No simulated pose is reachable from here (a pocket between the object and the walls):
+        drive backwards with the learned ``dist up`` law for ``BACK_UP`` s; False without one."""
+        if self.laws is None or self.laws.back >= 0.0:
+            return False
+        start = s.t
+        step = self.trace.add(
+            "segment", "back up with 'dist up': no simulated pose is reachable from here",
+            parent=parent, t_start=s.t, data={"before": self._percepts(s)},
+        )  # fmt: skip
+        while s.t - start < BACK_UP:
+            s = self.step(MotorCommand(self.laws.back, 0.0))
+        self.trace.update(step, t_end=s.t, after=self._percepts(s))
+        return True
+
     def _dock(
-        self, action: Action, chosen: Candidate, target: Point | None, band: float, parent: int
+        self,
+        action: Action,
+        chosen: Candidate,
+        target: Point | None,
+        band: float,
+        parent: int,
+        standoff: float = STANDOFF,
     ) -> None:
         """Drive forward from the standoff, keeping the object straight ahead (angle 90), until the
         context's bounds on dist hold; the planner then checks the whole context again."""
@@ -155,7 +235,7 @@ class Repositioning:
             if dist is not None and all(c.holds(dist) for c in dist_bounds):
                 end = "holds"
                 break
-            if math.dist(origin, (s.pose.x, s.pose.y)) > STANDOFF + 0.25:
+            if math.dist(origin, (s.pose.x, s.pose.y)) > standoff + 0.25:
                 end = "too far"
                 break
             angle = s.percepts.get("angle")
