@@ -605,7 +605,7 @@ class Executor(Repositioning):
             if failing[c.what] >= DEBOUNCE:
                 return f"context broke: {c.what} (observed {_fmt(c.value)})"
         if target is not None and s.loc is not None:
-            miss, _ = push_line((s.pose.x, s.pose.y, s.pose.theta + s.bias), s.loc, target)
+            miss, _ = push_line((s.pose.x, s.pose.y, _way(s)), s.loc, target)
             far = math.dist(s.loc, target)
             if (
                 miss > max(LINE_MISS * aim.band, far * math.sin(math.radians(BREAK_DEGREES)))
@@ -649,6 +649,13 @@ class Executor(Repositioning):
                 f"expected > {eps:g} per s"
             )
         return ""
+
+
+def _way(s: Situation) -> float:
+    """rad: where a push moves the object now: along the line from the robot's centre through
+    loc(tau) (the bumper is a disc, so its contact normal passes through the centre)."""
+    assert s.loc is not None
+    return math.atan2(s.loc[1] - s.pose.y, s.loc[0] - s.pose.x)
 
 
 def _subject(goal: PerceptGoal) -> str:

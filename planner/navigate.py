@@ -312,7 +312,10 @@ class PathFollower:
             if abs(error) <= FINAL_HEADING:
                 self.done = True
                 return MotorCommand()
-            return MotorCommand(0.0, math.copysign(laws.turn * _s(error, laws.turn_epsilon), error))
+            # Eq 21's scaling aims at the edge of the done band, not at its centre: short of the
+            # band the robot would only creep.
+            scale = _s(max(0.0, abs(error) - FINAL_HEADING), laws.turn_epsilon)
+            return MotorCommand(0.0, math.copysign(laws.turn * scale, error))
         wp = self.waypoints[self.index]
         dx, dy = wp[0] - pose.x, wp[1] - pose.y
         error = wrap_angle(math.atan2(dy, dx) - pose.theta)
@@ -326,7 +329,7 @@ class PathFollower:
         turn = math.copysign(laws.turn * _s(error, laws.turn_epsilon), error)
         if abs(error) > TURN_FIRST:
             return MotorCommand(0.0, turn)
-        drive = speed * (_s(remaining, laws.drive_epsilon) if last else 1.0)
+        drive = speed * (_s(max(0.0, remaining - REACHED / 2), laws.drive_epsilon) if last else 1.0)
         return MotorCommand(drive, turn)
 
 
