@@ -287,6 +287,9 @@ class PathFollower:
     """A driver along a path to a pose: turn towards each waypoint, drive, then turn to the heading.
 
     ``command(pose)`` returns the next command; ``done`` tells when the pose is reached.
+    ``arrive`` is the epsilon of Eq 21's scaling on the way into the last waypoint (default the
+    drive action's): a staging point that only its done band must hold (a standoff the robot
+    docks from) is driven into at full output until this near the band.
     """
 
     waypoints: Sequence[Point]
@@ -295,6 +298,7 @@ class PathFollower:
     index: int = 1
     done: bool = False
     driven: float = field(default=0.0)
+    arrive: float | None = None
 
     def command(self, pose: Pose) -> MotorCommand:
         laws = self.laws
@@ -329,7 +333,8 @@ class PathFollower:
         turn = math.copysign(laws.turn * _s(error, laws.turn_epsilon), error)
         if abs(error) > TURN_FIRST:
             return MotorCommand(0.0, turn)
-        drive = speed * (_s(max(0.0, remaining - REACHED / 2), laws.drive_epsilon) if last else 1.0)
+        epsilon = laws.drive_epsilon if self.arrive is None else self.arrive
+        drive = speed * (_s(max(0.0, remaining - REACHED / 2), epsilon) if last else 1.0)
         return MotorCommand(drive, turn)
 
 

@@ -26,6 +26,9 @@ STANDOFF = 0.3
 ESCAPES = ((STANDOFF, CLEARANCE), (0.15, CLEARANCE), (0.15, 0.0), (0.05, 0.0))
 """(standoff, clearance) tried in turn when no pose is reachable: in a pocket between the object
 and the walls, a shorter standoff and a free space grown by the robot's radius alone still fit."""
+ARRIVE = 0.05
+"""m: the standoff is a staging point (the robot docks from it): Eq 21 scales the drive into it
+over this, not over the drive action's epsilon (at 0.2 m/s a tick's latency is 0.02 m)."""
 BACK_UP = 1.0
 """s of the backward law when no pose is reachable even so; then the poses are simulated again."""
 
@@ -174,7 +177,7 @@ class Repositioning:
     def _navigate(self, waypoints: Sequence[Point], heading: float, parent: int) -> None:
         assert self.laws is not None
         s = self._now()
-        follower = PathFollower(waypoints, heading, self.laws)
+        follower = PathFollower(waypoints, heading, self.laws, arrive=ARRIVE)
         start = s.t
         before = self._percepts(s)
         step = self.trace.add(
