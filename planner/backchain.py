@@ -168,7 +168,9 @@ def heading_check(situation: Situation, target: Point, band: float, action: Acti
     if loc is None:
         return Check(what, None, False)
     pose = situation.pose
-    moves = (pose.x, pose.y, pose.theta + situation.bias)  # where a push moves the object
+    # Where a push moves the object: along the line from the robot's centre through it (the
+    # bumper is a disc; the push law holds the object straight ahead, so this is head(rho)).
+    moves = (pose.x, pose.y, math.atan2(loc[1] - pose.y, loc[0] - pose.x))
     return Check(what, *line_holds(moves, loc, target, band, cosine_floor))
 
 

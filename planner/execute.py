@@ -59,7 +59,7 @@ LOST = 1.0
 """s out of view before a segment ends for it."""
 CENTRE_GAIN = 3.0
 """Gain on the object's angle off ahead when pushing (radians of error per radian)."""
-BREAK_DEGREES = 16.0
+BREAK_DEGREES = 24.0
 """deg: a push whose line passes the goal at this angle from the object has lost it..."""
 LINE_MISS = 2.0
 """... or, near the goal, whose line passes this many done bands from it."""

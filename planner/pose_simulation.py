@@ -182,7 +182,7 @@ def simulate_poses(
                     (c.value - value if c.op == "<=" else value - c.value) / _scale(c.percept),
                 )
         if directed:
-            moves = (pose.x, pose.y, pose.theta + bias)
+            moves = (pose.x, pose.y, math.atan2(loc[1] - pose.y, loc[0] - pose.x))
             off, holds = line_holds(moves, loc, target, band, cosine_floor, LINE_DEGREES / 2)  # type: ignore[arg-type]
             checks.append(Check("head(rho) points from loc(tau) to the goal", off, holds))
         if all(c.holds for c in checks):

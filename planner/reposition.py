@@ -15,7 +15,16 @@ from dataclasses import dataclass
 
 from kb.ontology import Action, Point
 from planner.backchain import Choice, aim_of
-from planner.navigate import CLEARANCE, ROBOT_RADIUS, FreeSpace, Path, PathFollower, _s, find_path
+from planner.navigate import (
+    CLEARANCE,
+    REVERSE_WITHIN,
+    ROBOT_RADIUS,
+    FreeSpace,
+    Path,
+    PathFollower,
+    _s,
+    find_path,
+)
 from planner.outcome import Outcome, Stop
 from planner.pose_simulation import Candidate, MapPredictor, best_reachable, simulate_poses
 from planner.situation import Situation
@@ -29,6 +38,11 @@ and the walls, a shorter standoff and a free space grown by the robot's radius a
 ARRIVE = 0.05
 """m: the standoff is a staging point (the robot docks from it): Eq 21 scales the drive into it
 over this, not over the drive action's epsilon (at 0.2 m/s a tick's latency is 0.02 m)."""
+BACK_OFF = 0.35
+"""m of dist the robot backs away to before navigating around the object."""
+BACK_OFF_SHORT = 0.25
+"""m of dist it backs away to before a short, straight correction (turning in place, a disc
+sweeps nothing; this only frees the bumper)."""
 BACK_UP = 1.0
 """s of the backward law when no pose is reachable even so; then the poses are simulated again."""
 
@@ -115,7 +129,6 @@ class Repositioning:
                 predictor=self.predictor or self._map_predictor(),
                 fits=fits,
                 rng=self.rng,
-                bias=s.bias,
             )
             node = self.trace.add(
                 "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
@@ -153,24 +166,36 @@ class Repositioning:
         self.trace.add("path", f"A* path of {len(path.waypoints)} waypoints, {path.length:.2f} m, to {standoff:g} m behind it{escape}", parent=node,
                        data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints],
                              "standoff": standoff, "clearance": found.clearance})  # fmt: skip
-        self._back_off(s, node)
+        end = path.waypoints[-1]
+        clear = ROBOT_RADIUS + 0.5 * s.size
+        direct = _direct((s.pose.x, s.pose.y), end, s.loc, clear, walls)
+        self._back_off(s, node, BACK_OFF_SHORT if direct else BACK_OFF)
         s = self._now()
-        path = find_path(space, (s.pose.x, s.pose.y), path.waypoints[-1]) or path
-        self._navigate(path.waypoints, chosen.pose.theta, node)
+        start = (s.pose.x, s.pose.y)
+        if direct and _direct(start, end, s.loc, clear, walls):
+            # A short correction (the object drifted off the line): straight there, backwards
+            # when it lies behind, not around the object's inflated circle.
+            waypoints: Sequence[Point] = (start, end)
+            self.trace.add("path", f"direct: {math.dist(start, end):.2f} m straight to the standoff", parent=node,
+                           data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in waypoints]})  # fmt: skip
+        else:
+            waypoints = (find_path(space, start, end) or path).waypoints
+        self._navigate(waypoints, chosen.pose.theta, node)
         self._dock(action, chosen, target, band, node, standoff)
 
     def _map_predictor(self) -> MapPredictor:
         scan = self.tick.frame.scan  # type: ignore[union-attr]
         return MapPredictor(self.loop.perception.grid, scan.bearings(), float(scan.range_max))
 
-    def _back_off(self, s: Situation, parent: int) -> None:
-        """Against the object, back away before turning (turning would drag it along)."""
+    def _back_off(self, s: Situation, parent: int, until: float = 0.35) -> None:
+        """Against the object, back away before turning (turning would drag it along), until
+        dist reads ``until``."""
         dist = s.percepts.get("dist")
-        if dist is None or dist > 0.3 or self.laws is None or self.laws.back >= 0.0:
+        if dist is None or dist >= until - 0.02 or self.laws is None or self.laws.back >= 0.0:
             return
         start = s.t
         step = self.trace.add("segment", "back away from the object", parent=parent, t_start=s.t)
-        while (s.percepts.get("dist", 1.0) < 0.35) and s.t - start < 3.0:
+        while (s.percepts.get("dist", 1.0) < until) and s.t - start < 3.0:
             s = self.step(MotorCommand(self.laws.back, 0.0))
         self.trace.update(step, t_end=s.t, after=self._percepts(s))
 
@@ -262,6 +287,22 @@ class Repositioning:
             before=before,
             after=self._percepts(s),
         )
+
+
+def _direct(a: Point, b: Point, loc: Point, clear: float, walls: FreeSpace) -> bool:
+    """Whether the robot may go straight from ``a`` to ``b``: near (``REVERSE_WITHIN``), the
+    segment never nearer the object's centre than ``clear`` and clear of the walls."""
+    if math.dist(a, b) > REVERSE_WITHIN:
+        return False
+    ab = (b[0] - a[0], b[1] - a[1])
+    n = ab[0] ** 2 + ab[1] ** 2
+    t = (
+        0.0
+        if n == 0.0
+        else max(0.0, min(1.0, ((loc[0] - a[0]) * ab[0] + (loc[1] - a[1]) * ab[1]) / n))
+    )
+    nearest = (a[0] + t * ab[0], a[1] + t * ab[1])
+    return math.dist(nearest, loc) >= clear and walls.is_free(b) and walls.line_free(a, b)
 
 
 def _behind(pose: Pose, distance: float) -> Pose:

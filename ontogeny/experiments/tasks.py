@@ -217,9 +217,35 @@ def run_trial(task: str, trial: int, seed: int = 0, binding: str = "concept") ->
         "time": result.seconds,
         "replans": result.replans,
         "bind": next((st.summary for st in result.plan.steps if st.kind == "bind"), ""),
+        "segments": segment_seconds(result.plan.steps),
         "path": [[math.nan if v is None else v for v in r] for r in result.path],
         "truth_path": [list(r) for r in run.truth_path],
     }
+
+
+SEGMENT_KINDS = {
+    "run": "act",
+    "navigate": "navigate",
+    "dock": "dock",
+    "back": "back away",
+}
+"""The first word of a segment's summary -> the kind its time is counted under."""
+
+
+def segment_seconds(steps: Iterable[Any]) -> dict[str, float]:
+    """Simulated seconds per kind of execution segment in a trace (act: the chosen action's control
+    law; navigate, dock, back away: repositioning), the rest (looking, binding) as ``other``."""
+    out = dict.fromkeys((*SEGMENT_KINDS.values(), "other"), 0.0)
+    total = 0.0
+    for st in steps:
+        if st.kind == "goal":
+            total = (st.t_end or 0.0) - (st.t_start or 0.0)
+        if st.kind != "segment" or st.t_start is None or st.t_end is None:
+            continue
+        kind = SEGMENT_KINDS.get(st.summary.split(" ", 1)[0].rstrip(":"), "other")
+        out[kind] += st.t_end - st.t_start
+    out["other"] = max(0.0, total - sum(v for k, v in out.items() if k != "other"))
+    return {k: round(v, 2) for k, v in out.items()}
 
 
 def _object_pose(run: Any) -> Pose:
@@ -253,6 +279,10 @@ def summarise(trials: Iterable[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "time_sd": _sd(times),
             "time_median": statistics.median(times),
             "percept_error_mean": statistics.fmean(percepts) if percepts else None,
+            "time_by_segment": {
+                k: round(statistics.fmean(r.get("segments", {}).get(k, 0.0) for r in rows), 2)
+                for k in (*SEGMENT_KINDS.values(), "other")
+            },
             "unit": UNITS[task],
             "outcomes": {
                 o: sum(r["outcome"] == o for r in rows)

@@ -80,3 +80,20 @@ def test_a_trial_binds_the_bin_by_the_concept_learned_from_an_inspection_occasio
     assert row["success"] and row["error"] < 7.4 / 2, row["reason"]
     assert "matches the labelled concept's shape" in row["bind"]
     assert bin_concept.cache_info().hits >= 1  # learned once in this process
+
+
+def test_a_traces_time_is_split_by_segment_kind():
+    from kb.ontology import PlanStep
+    from ontogeny.experiments.tasks import segment_seconds
+
+    steps = [
+        PlanStep("goal", "place it", t_start=4.0, t_end=44.0),
+        PlanStep("segment", "navigate with the turn and drive laws", 0, t_start=4.0, t_end=30.0),
+        PlanStep("segment", "dock: drive until the context's dist holds: holds", 0, t_start=30.0, t_end=32.0),
+        PlanStep("segment", "run 'loc(tau) dir[head(rho)]': broke", 0, t_start=32.0, t_end=35.0),
+        PlanStep("segment", "back away from the object", 0, t_start=35.0, t_end=36.0),
+        PlanStep("segment", "run 'loc(tau) dir[head(rho)]': done", 0, t_start=36.0, t_end=43.0),
+    ]  # fmt: skip
+    assert segment_seconds(steps) == {
+        "act": 10.0, "navigate": 26.0, "dock": 2.0, "back away": 1.0, "other": 1.0,
+    }  # fmt: skip
