@@ -92,8 +92,9 @@ def test_a_heading_that_misses_the_goal_is_an_unmet_precondition():
     choice = backchain(PLACE, seen(90.0, 0.2, Pose(1.0, 2.0, 0.3), (1.4, 2.1)), PAPER_ACTIONS)
     heading = choice.checks[-1]
     assert heading.constraint is None and not heading.holds
+    # The object's way (robot centre through loc, 14 deg) against the direction to the goal (-3.6).
     assert heading.value == pytest.approx(
-        math.degrees(0.3) + math.degrees(math.atan2(0.1, 1.6)), abs=0.05
+        math.degrees(math.atan2(0.1, 0.4)) + math.degrees(math.atan2(0.1, 1.6)), abs=0.05
     )
 
 

@@ -26,22 +26,23 @@ def test_push_poses_are_behind_the_object_facing_the_goal_with_the_context_holdi
     assert sim.sampled > 100 and len(sim.kept) > 5
     for c in sim.kept:
         assert c.pose.x < 2.0  # behind the object, seen from the goal
-        assert abs(c.pose.theta) <= math.radians(LINE_DEGREES / 2) + 1e-9  # heading at the goal
+        way = math.atan2(2.0 - c.pose.y, 2.0 - c.pose.x)  # robot centre through the object
+        assert abs(way) <= math.radians(LINE_DEGREES / 2) + 1e-9  # the push's way at the goal
         assert c.predicted["dist"] <= 0.22 and 77 <= c.predicted["angle"] <= 112
         assert all(check.holds for check in c.checks)
     assert sim.kept[0].slack >= min(c.slack for c in sim.kept)
 
 
-def test_a_seen_bias_turns_the_poses_the_other_way():
-    bias = math.radians(10.0)
+def test_the_line_precondition_is_the_objects_way_not_the_heading():
+    """A push moves the object along the line from the robot's centre through it (the push law
+    holds it straight ahead): a pose off that line fails whatever its heading."""
     sim = simulate_poses(
-        PUSH, Pose(5.0, 3.0, 0.0), (2.0, 2.0), 0.2, target=(4.0, 2.0), band=0.04, rng=1, bias=bias
+        PUSH, Pose(5.0, 3.0, 0.0), (2.0, 2.0), 0.2, target=(4.0, 2.0), band=0.04, rng=3
     )
-    behind = [c for c in sim.kept if abs(c.pose.theta + bias) < math.radians(3.0)]
-    assert (
-        len(behind) > len(sim.kept) / 2
-    )  # the heading aims 10 deg right so the object goes straight
-    assert all(abs(c.pose.theta + bias) <= math.radians(LINE_DEGREES / 2) + 1e-9 for c in sim.kept)
+    ways = [math.atan2(2.0 - c.pose.y, 2.0 - c.pose.x) for c in sim.kept]
+    assert sim.kept and all(abs(w) <= math.radians(LINE_DEGREES / 2) + 1e-9 for w in ways)
+    # Headings may differ from the way as far as the context's angle window lets them.
+    assert max(abs(c.pose.theta - w) for c, w in zip(sim.kept, ways, strict=True)) > math.radians(3)
 
 
 def test_the_same_seed_gives_the_same_poses():

@@ -35,11 +35,9 @@ def pocket(top: int, seed: int):
     def fits(p: Pose) -> bool:
         return walls.is_free((p.x, p.y)) and math.dist((p.x, p.y), LOC) >= 0.2 + 0.5 * SIZE
 
-    # A push seen 17 degrees off the heading (the trial's learned bias) turns the poses towards
-    # the top wall, so their usual standoff lies in it.
-    sim = simulate_poses(
-        PUSH, ROBOT, LOC, SIZE, target=GOAL, band=0.0375, fits=fits, rng=seed, bias=0.30
-    )
+    # The poses lie behind the bin on the line from the goal through it, towards the corner:
+    # their usual standoff (0.3 m further back) lies in the top wall's inflated band.
+    sim = simulate_poses(PUSH, ROBOT, LOC, SIZE, target=GOAL, band=0.0375, fits=fits, rng=seed)
 
     def space_for(clearance: float) -> FreeSpace:
         return FreeSpace.from_occupied(
@@ -51,7 +49,7 @@ def pocket(top: int, seed: int):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_in_the_corner_pocket_a_shorter_standoff_reaches_a_push_pose(seed):
-    sim, space_for = pocket(39, seed)
+    sim, space_for = pocket(38, seed)
     assert sim.kept
     start = (ROBOT.x, ROBOT.y)
     assert reach(sim.kept, start, space_for, escapes=ESCAPES[:1]) is None  # the usual way: none
@@ -68,5 +66,6 @@ def test_in_the_corner_pocket_a_shorter_standoff_reaches_a_push_pose(seed):
 
 
 def test_a_pocket_too_tight_for_any_standoff_is_reported_as_none():
-    sim, space_for = pocket(38, 0)
+    sim, space_for = pocket(37, 0)
+    assert sim.kept
     assert reach(sim.kept, (ROBOT.x, ROBOT.y), space_for) is None
