@@ -4,7 +4,8 @@ When several preconditions of an action fail at once, the paper's robot "simulat
 from multiple poses to find a pose from which the perceptual preconditions are satisfied". For
 each candidate pose the object's percepts are predicted (``Predictor``); a pose is kept when the
 action's whole context holds there, its heading precondition too (``dir[head(rho)]``: the line
-from the object along the heading passes the goal), and the robot fits there (``fits``). The
+from the object along its way, the line from the robot's centre through it, which is head(rho)
+once the push law holds it straight ahead, passes the goal), and the robot fits there (``fits``). The
 kept poses are ranked by how well they satisfy the context, then by how far the robot is.
 
 ``MapPredictor`` predicts them with the map's scan prediction, the object's shape cast in (a disc
@@ -146,14 +147,15 @@ def simulate_poses(
         robot: the robot's pose now.
         loc: loc(tau), the object's estimated centre, m.
         size: its estimated radius, m.
-        target: for ``dir[head]``, where the object must go; the heading must point there.
-        band: the goal's done band, m (the heading must be within ``LINE_DEGREES / 2`` of the
+        target: for ``dir[head]``, where the object must go; its way must point there.
+        band: the goal's done band, m (the way must be within ``LINE_DEGREES / 2`` of the
             direction to the goal, or the line within the band).
         predictor: predicts the percepts from a pose (default ``DiscPredictor``).
         fits: whether the robot fits at a pose (free space); None: anywhere.
         rng: a generator or a seed.
         samples: how many poses to sample.
-        bias: rad: how far off the heading a push moves the object (seen in earlier pushes);
+        bias: rad: how far off the heading a push moves the object (seen in earlier pushes;
+            the executor no longer passes it, the line precondition being the object's way);
             the pose's heading aims that much the other way.
     """
     predictor = predictor or DiscPredictor()

@@ -47,6 +47,7 @@ class Situation:
         size: the object's estimated radius about loc, m (0 when unknown).
         bias: rad: how far off the robot's heading a push was seen to move the object (the
             description says along head(rho), within its epsilon'); 0 until a push is seen.
+            Kept for the trace: the push's line precondition is the object's way instead.
     """
 
     t: float
