@@ -19,12 +19,13 @@ import numpy as np
 
 from grounding.matching import GaussNewton, ScanPoints, point_to_line
 from grounding.static_map import SurfaceView
+from grounding.surfaces import surface_near
 
 __all__ = ["covariance", "scan_information", "weak_direction"]
 
 
 @numba.njit(cache=True)
-def _information(sv, pts, x, y, th, scale, range_sigma, gate):
+def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
     c = math.cos(th)
     s = math.sin(th)
     k2 = scale * scale
@@ -35,6 +36,15 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate):
         ok, w, nx_, ny_, j2, _ = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
         if not ok:
             continue
+        if lines_only and pts.nx[m] == 0.0 and pts.ny[m] == 0.0:
+            # a point-like patch without the scan's own line: the match takes the direction
+            # from the patch to the point as the normal, which says only where the map's
+            # earlier endpoints fell (along a wall seen at a grazing angle), not a surface
+            qx = x + c * pts.x[m] - s * pts.y[m]
+            qy = y + s * pts.x[m] + c * pts.y[m]
+            _, _, _, pnx, pny = surface_near(sv, qx, qy, gate2)
+            if pnx == 0.0 and pny == 0.0:
+                continue
         j = (nx_, ny_, j2)
         for a in range(3):
             for b in range(3):
@@ -43,12 +53,25 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate):
 
 
 def scan_information(
-    sv: SurfaceView, pts: ScanPoints, x: float, y: float, theta: float, gn: GaussNewton
+    sv: SurfaceView,
+    pts: ScanPoints,
+    x: float,
+    y: float,
+    theta: float,
+    gn: GaussNewton,
+    lines_only: bool = True,
 ) -> np.ndarray:
     """The surface match's information matrix at the pose (x, y, theta): float64 (3, 3), in the
-    map frame's x, y (per m^2) and heading (per rad^2)."""
+    map frame's x, y (per m^2) and heading (per rad^2).
+
+    With ``lines_only`` (the default), a reading counts only where it lies on a line: the map's
+    patch has a normal, or the scan's own neighbours give one. A point-like patch of one or two
+    endpoints (a wall seen at a grazing angle from afar, a fresh map) gives the match a normal
+    from the patch to the point, which pins the pose to where the earlier endpoints happened to
+    fall; counted, it would make a corridor look constrained along its length.
+    """
     return _information(
-        sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate
+        sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate, lines_only
     )
 
 

@@ -50,6 +50,7 @@ from sim.sensors import Odometry, Pose, wrap_angle
 __all__ = [
     "Localizer",
     "LocalizerConfig",
+    "slide_share",
 ]
 
 
@@ -101,6 +102,8 @@ class LocalizerConfig:
         body_radius: the robot's footprint, m: leaning on odometry while reversing never takes
             the estimate nearer than this to a cell the map holds occupied (wheels spinning
             against a wall behind the laser's field of view go nowhere).
+        blocked_min: odometry's motion across the weak direction must be at least this (m per
+            tick) before the scan's refusing it says the robot is blocked (``slide_share``).
     """
 
     near_range: float = 0.7
@@ -126,6 +129,7 @@ class LocalizerConfig:
     refine_gate: float = 0.1
     min_information: float = 2000.0
     body_radius: float = 0.2
+    blocked_min: float = 0.003
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -148,6 +152,7 @@ class LocalizerConfig:
             "refine_gate",
             "min_information",
             "body_radius",
+            "blocked_min",
         ):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
@@ -203,6 +208,9 @@ class Localizer:
         self.weak_direction: tuple[float, float] | None = None
         """The last update's weakly constrained position direction (unit, map frame), along which
         odometry's prediction was kept; None when the scan constrained both (or did not match)."""
+        self.slide = 1.0
+        """The share of odometry's motion along ``weak_direction`` the last update kept (below 1:
+        the robot was blocked across it, ``slide_share``)."""
         self.information = np.zeros((3, 3))
         """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
         self.covariance = np.zeros((3, 3))
@@ -270,16 +278,17 @@ class Localizer:
             self.push = (math.cos(a), math.sin(a))
         prior = Prior(*self.pose, w_xy, w_th, *self.push)
         self.pose = self._match(grid, points, prior)
-        self._lean_on_odometry(grid, points, prior, last if delta.x < -cfg.push_min else None)
+        self._lean_on_odometry(grid, points, prior, last, delta.x < -cfg.push_min)
         return self.pose
 
     def _lean_on_odometry(
-        self, grid: StaticMap, points: ScanPoints, prior: Prior, backing_from: Pose | None
+        self, grid: StaticMap, points: ScanPoints, prior: Prior, last: Pose, backing: bool
     ) -> None:
-        """Keep odometry's prediction along a direction the scan hardly constrains (not into a
-        mapped wall when ``backing_from`` a pose: reversing, towards what the laser cannot see;
-        ahead, what is in the way is in view, and may be what the robot pushes); record the
-        information, the weak direction and the covariance."""
+        """Keep odometry's motion along a direction the scan hardly constrains (not into a
+        mapped wall when ``backing``: reversing, towards what the laser cannot see; ahead, what
+        is in the way is in view, and may be what the robot pushes), slowed where the scan
+        refused its motion across (``slide``); record the information, the weak direction and
+        the covariance."""
         cfg = self.config
         gn = GaussNewton(
             cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
@@ -289,13 +298,17 @@ class Localizer:
         self.information = info
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None
+        self.slide = 1.0
         if weak is not None:
             ux, uy = float(weak[0]), float(weak[1])
             self.weak_direction = (ux, uy)
-            along = (pose.x - prior.x) * ux + (pose.y - prior.y) * uy
+            self.slide = slide_share(prior, pose, last, (ux, uy), cfg.blocked_min)
+            # along u: where the last estimate was, plus the slid share of odometry's motion
+            moved = (prior.x - last.x) * ux + (prior.y - last.y) * uy
+            along = (pose.x - last.x) * ux + (pose.y - last.y) * uy - self.slide * moved
             leaned = Pose(pose.x - along * ux, pose.y - along * uy, pose.theta)
-            if backing_from is not None:
-                leaned = self._clear_of_walls(grid, leaned, backing_from)
+            if backing:
+                leaned = self._clear_of_walls(grid, leaned, last)
             self.pose = leaned
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
 
@@ -367,3 +380,34 @@ class Localizer:
         self.matched = True
         self.inlier_share = inliers / n
         return Pose(float(x), float(y), wrap_angle(float(th)))
+
+
+def slide_share(
+    prior: Prior, matched: Pose, last: Pose, weak: tuple[float, float], blocked_min: float
+) -> float:
+    """The share of odometry's motion along the ``weak`` direction that the robot made.
+
+    A robot driven against a wall at an angle slides along it slower than its wheels turn: the
+    contact takes the more of the motion the more squarely the robot meets the wall, and meeting
+    it head on it stops. Odometry's motion this tick (``last`` to ``prior``) splits into ``t``
+    along the weak direction and ``n`` across it; the scan's match (``matched``) refuses a share
+    ``r`` of ``n`` (0: the robot moved across as odometry says, 1: not at all). Blocked (r = 1),
+    the robot kept ``cos(phi) = |t| / |(t, n)|`` of ``t`` (``phi`` the angle between its motion
+    and the wall), which is 1 driving parallel to the wall and 0 driving into it; the share is
+    ``1 - r (1 - cos(phi))``. With less than ``blocked_min`` (m) across, 1: the scan's
+    correction is then odometry's noise, not a wall. (In the simulator a robot meeting a side
+    wall at 45 degrees slides at 0.78 of its wheels' motion along it, at 70 degrees 0.54, at 80
+    degrees and more not at all; ``cos(phi)`` is 0.71, 0.34 and 0.17: about half the error of
+    taking the wheels' motion along it as it is.)
+    """
+    ux, uy = weak
+    nx, ny = -uy, ux
+    dx = prior.x - last.x
+    dy = prior.y - last.y
+    t = dx * ux + dy * uy
+    n = dx * nx + dy * ny
+    if abs(n) < blocked_min:
+        return 1.0
+    refused = min(1.0, max(0.0, -((matched.x - prior.x) * nx + (matched.y - prior.y) * ny) / n))
+    cos_phi = abs(t) / math.hypot(t, n)
+    return 1.0 - refused * (1.0 - cos_phi)
