@@ -24,6 +24,39 @@ from grounding.surfaces import surface_near
 __all__ = ["covariance", "scan_information", "weak_direction"]
 
 
+@numba.njit(cache=True, inline="always")
+def _scan_line(pts, m, gap, tol):
+    """The unit normal (robot frame) of the line through scan point ``m``'s neighbours in the
+    point set, when both lie within ``gap`` of it and it lies within ``tol`` of their chord;
+    (0, 0) otherwise (an edge, a corner, a thin object, the scan's ends)."""
+    n = pts.x.shape[0]
+    if m <= 0 or m >= n - 1:
+        return 0.0, 0.0
+    px = pts.x[m]
+    py = pts.y[m]
+    ax = pts.x[m - 1]
+    ay = pts.y[m - 1]
+    bx = pts.x[m + 1]
+    by = pts.y[m + 1]
+    if math.hypot(ax - px, ay - py) > gap or math.hypot(bx - px, by - py) > gap:
+        return 0.0, 0.0
+    tx = bx - ax
+    ty = by - ay
+    tn = math.hypot(tx, ty)
+    if tn <= 0.0 or abs((px - ax) * ty - (py - ay) * tx) / tn > tol:
+        return 0.0, 0.0
+    return -ty / tn, tx / tn
+
+
+LINE_GAP = 1.5
+"""m: a scan point's neighbours farther than this do not make a line with it."""
+LINE_TOLERANCE = 0.03
+"""m: a scan point off its neighbours' chord by more than this does not lie on a line."""
+MIN_AGREEMENT = math.cos(math.radians(15.0))
+"""The least |cos| between a map patch's normal and the scan's own line's normal for the
+reading to count towards the information."""
+
+
 @numba.njit(cache=True)
 def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
     c = math.cos(th)
@@ -36,14 +69,21 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
         ok, w, nx_, ny_, j2, _ = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
         if not ok:
             continue
-        if lines_only and pts.nx[m] == 0.0 and pts.ny[m] == 0.0:
-            # a point-like patch without the scan's own line: the match takes the direction
-            # from the patch to the point as the normal, which says only where the map's
-            # earlier endpoints fell (along a wall seen at a grazing angle), not a surface
+        if lines_only:
             qx = x + c * pts.x[m] - s * pts.y[m]
             qy = y + s * pts.x[m] + c * pts.y[m]
             _, _, _, pnx, pny = surface_near(sv, qx, qy, gate2)
-            if pnx == 0.0 and pny == 0.0:
+            if pnx == 0.0 and pny == 0.0 and pts.nx[m] == 0.0 and pts.ny[m] == 0.0:
+                # a point-like patch without the scan's own line: the match takes the
+                # direction from the patch to the point as the normal, which says only where
+                # the map's earlier endpoints fell, not a surface
+                continue
+            # the scan's own line through this reading, where there is one, must agree with
+            # the normal matched: a patch of a wall seen at a grazing angle from one place pools
+            # a beam or two's noisy endpoints, and its fitted line follows the beams
+            lx, ly = _scan_line(pts, m, LINE_GAP, LINE_TOLERANCE)
+            agree = abs((c * lx - s * ly) * nx_ + (s * lx + c * ly) * ny_)
+            if (lx != 0.0 or ly != 0.0) and agree < MIN_AGREEMENT:
                 continue
         j = (nx_, ny_, j2)
         for a in range(3):
@@ -68,7 +108,10 @@ def scan_information(
     patch has a normal, or the scan's own neighbours give one. A point-like patch of one or two
     endpoints (a wall seen at a grazing angle from afar, a fresh map) gives the match a normal
     from the patch to the point, which pins the pose to where the earlier endpoints happened to
-    fall; counted, it would make a corridor look constrained along its length.
+    fall; counted, it would make a corridor look constrained along its length. Where the scan's
+    neighbours around a reading make a line, the normal matched must also agree with it
+    (``MIN_AGREEMENT``): a patch fitted to a beam or two's endpoints seen at a grazing angle from
+    one place follows the beams, and its tilted normal would pin the robot along the wall.
     """
     return _information(
         sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate, lines_only

@@ -104,6 +104,13 @@ class LocalizerConfig:
             against a wall behind the laser's field of view go nowhere).
         blocked_min: odometry's motion across the weak direction must be at least this (m per
             tick) before the scan's refusing it says the robot is blocked (``slide_share``).
+        turn_translation: m per rad: a tick whose odometry translation is below this share of
+            its turn is a turn in place, and its translation is taken as none. Odometry's error
+            grows with the turn as well as the translation (Thrun's alpha4: a wheel slipping
+            as the robot spins), and a robot turning in place reads a few millimetres of motion
+            that it never made; where the scan says nothing (along a corridor) that would add
+            up (a fifth of the error along it while babbling). A robot driving while it turns
+            moves ten times farther per tick. 0 turns it off.
     """
 
     near_range: float = 0.7
@@ -130,6 +137,7 @@ class LocalizerConfig:
     min_information: float = 2000.0
     body_radius: float = 0.2
     blocked_min: float = 0.003
+    turn_translation: float = 0.15
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -167,6 +175,10 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ConfigurationError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not (self.turn_translation >= 0 and math.isfinite(self.turn_translation)):
+            raise ConfigurationError(
+                f"turn_translation must be >= 0, actual value: {self.turn_translation}"
+            )
         if not (self.motion_share >= 0 and math.isfinite(self.motion_share)):
             raise ConfigurationError(
                 f"motion_share must be >= 0, actual value: {self.motion_share}"
@@ -208,6 +220,9 @@ class Localizer:
         self.weak_direction: tuple[float, float] | None = None
         """The last update's weakly constrained position direction (unit, map frame), along which
         odometry's prediction was kept; None when the scan constrained both (or did not match)."""
+        self.turned_in_place = False
+        """Whether the last update took odometry's motion as a turn in place (no translation,
+        ``turn_translation``)."""
         self.slide = 1.0
         """The share of odometry's motion along ``weak_direction`` the last update kept (below 1:
         the robot was blocked across it, ``slide_share``)."""
@@ -250,6 +265,12 @@ class Localizer:
         delta = Pose.identity()
         if self._last_odometry is not None:
             delta = self._last_odometry.pose.relative(odometry.pose)
+            turn = abs(wrap_angle(delta.theta))
+            self.turned_in_place = (
+                math.hypot(delta.x, delta.y) < self.config.turn_translation * turn
+            )
+            if self.turned_in_place:
+                delta = Pose(0.0, 0.0, delta.theta)
             self.pose = self.pose.compose(delta)
         self._last_odometry = odometry
         self.prediction = self.pose
