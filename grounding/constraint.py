@@ -52,6 +52,10 @@ LINE_GAP = 1.5
 """m: a scan point's neighbours farther than this do not make a line with it."""
 LINE_TOLERANCE = 0.03
 """m: a scan point off its neighbours' chord by more than this does not lie on a line."""
+AGREEMENT_RANGE = 1.5
+"""m: readings from this range on are checked against the scan's own line (nearer, the map's
+patches pool many beams and the scan's neighbours lie too close together to say better: a
+corner's patches would be dropped)."""
 MIN_AGREEMENT = math.cos(math.radians(15.0))
 """The least |cos| between a map patch's normal and the scan's own line's normal for the
 reading to count towards the information."""
@@ -81,7 +85,9 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
             # the scan's own line through this reading, where there is one, must agree with
             # the normal matched: a patch of a wall seen at a grazing angle from one place pools
             # a beam or two's noisy endpoints, and its fitted line follows the beams
-            lx, ly = _scan_line(pts, m, LINE_GAP, LINE_TOLERANCE)
+            lx, ly = 0.0, 0.0
+            if pts.x[m] * pts.x[m] + pts.y[m] * pts.y[m] >= AGREEMENT_RANGE * AGREEMENT_RANGE:
+                lx, ly = _scan_line(pts, m, LINE_GAP, LINE_TOLERANCE)
             agree = abs((c * lx - s * ly) * nx_ + (s * lx + c * ly) * ny_)
             if (lx != 0.0 or ly != 0.0) and agree < MIN_AGREEMENT:
                 continue

@@ -104,6 +104,9 @@ class LocalizerConfig:
             against a wall behind the laser's field of view go nowhere).
         blocked_min: odometry's motion across the weak direction must be at least this (m per
             tick) before the scan's refusing it says the robot is blocked (``motion_along``).
+        lines_only: the information that finds the weak direction counts only readings on a
+            line that the scan's own neighbours agree with (``grounding.constraint``); False
+            counts every matched reading, as the match does.
         turn_translation: m per rad: a tick whose odometry translation is below this share of
             its turn is a turn in place, and its translation is taken as none. Odometry's error
             grows with the turn as well as the translation (Thrun's alpha4: a wheel slipping
@@ -138,6 +141,7 @@ class LocalizerConfig:
     body_radius: float = 0.2
     blocked_min: float = 0.003
     turn_translation: float = 0.15
+    lines_only: bool = True
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -315,7 +319,9 @@ class Localizer:
             cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
         )
         pose = self.pose
-        info = scan_information(grid.surface_view(), points, pose.x, pose.y, pose.theta, gn)
+        info = scan_information(
+            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only
+        )
         self.information = info
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None

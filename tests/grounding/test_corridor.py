@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -73,3 +75,94 @@ def test_leaning_on_odometry_never_drives_the_estimate_into_a_mapped_wall():
     assert 0.14 <= got.x <= 0.3
     free = localizer._clear_of_walls(grid, Pose(0.6, 0.0, 0.1), Pose(0.8, 0.0, 0.0))
     assert free == Pose(0.6, 0.0, 0.1)  # away from walls, odometry as it is
+
+
+# ---------------------------------------------------------------------------------------------
+# Scripted corridor drives against the simulator's truth (the test reads truth; the pipeline never)
+
+
+def corridor_x_errors(config, seed, command, ticks):
+    """Drive the pipeline in ``corridor`` by ``command(k)``; the estimate's |x error| per tick
+    (x runs along the corridor)."""
+    from grounding.pipeline import Perception
+    from sim.world import World
+
+    world = World("corridor", seed=seed)
+    frame = world.reset(seed=seed)
+    perception = Perception(world.truth().robot, PerceptionConfig(localizer=config))
+    errors = []
+    for k in range(ticks):
+        pose = perception.update(frame).pose
+        errors.append(abs(pose[0] - world.truth().robot.x))
+        frame = world.step(command(k))
+    return np.array(errors)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_standing_then_driving_along_the_corridor_the_estimate_follows(seed):
+    from sim.sensors import MotorCommand
+
+    def command(k):
+        # 2 s still (the map's first patches: the same beams, again and again), 3 s ahead
+        return MotorCommand(0.2 if 20 <= k < 50 else 0.0, 0.0)
+
+    on = corridor_x_errors(LocalizerConfig(), seed, command, 60)
+    # counting the grazing patches' tilted normals, the scan seems to pin x: the estimate
+    # stayed where it stood while the robot drove 0.6 m (0.59 and 0.45 m measured)
+    off = corridor_x_errors(LocalizerConfig(lines_only=False), seed, command, 60)
+    assert on.max() < 0.05
+    assert off.max() > 0.3
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_sliding_along_a_side_wall_the_estimate_slows_with_the_robot(seed):
+    from sim.sensors import MotorCommand
+
+    def command(k):
+        # turn to about -45 degrees, then drive into the side wall and slide along it
+        return MotorCommand(0.0, -0.4) if k < 20 else MotorCommand(0.2, 0.0)
+
+    on = corridor_x_errors(LocalizerConfig(), seed, command, 160)
+    off = corridor_x_errors(LocalizerConfig(blocked_min=1e9), seed, command, 160)
+    # measured 0.08 / 0.10 m with the slide, 0.23 / 0.22 m taking the wheels' motion as it is
+    assert on.max() < 0.12
+    assert on.max() < 0.5 * off.max()
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_turning_in_place_in_the_corridor_does_not_walk_the_estimate_along_it(seed):
+    from sim.sensors import MotorCommand
+
+    def command(k):
+        return MotorCommand(0.0, 0.4 if (k // 10) % 2 == 0 else -0.4)
+
+    on = corridor_x_errors(LocalizerConfig(), seed, command, 200)
+    off = corridor_x_errors(LocalizerConfig(turn_translation=0.0), seed, command, 200)
+    assert on.max() < 0.01
+    assert off.max() > 2 * on.max() + 0.01
+
+
+def test_motion_along_the_weak_direction_when_blocked():
+    from grounding.localization import motion_along
+    from grounding.matching import Prior
+    from sim.sensors import Pose
+
+    last = Pose(1.0, 0.3, -math.pi / 4)
+    # odometry: 2 cm at -45 degrees, into a wall below (y = 0.1) that the scan holds it off
+    prior = Prior(1.0 + 0.02 / math.sqrt(2), 0.3 - 0.02 / math.sqrt(2), -math.pi / 4, 1.0, 1.0)
+    blocked = Pose(prior.x, 0.3, prior.theta)  # the match refused all of the motion across
+    along, refused = motion_along(prior, blocked, last, (1.0, 0.0), 0.003)
+    assert refused == pytest.approx(1.0)
+    assert along == pytest.approx(0.02 / math.sqrt(2) * math.cos(math.pi / 4))
+    # the match agreed with odometry across: nothing held it, the motion as odometry says
+    free = Pose(prior.x, prior.y, prior.theta)
+    assert motion_along(prior, free, last, (1.0, 0.0), 0.003) == pytest.approx((0.02 / 2**0.5, 0))
+    # too little motion across to tell a wall from odometry's noise
+    assert motion_along(prior, blocked, last, (1.0, 0.0), 0.05)[1] == 0.0
+
+
+def test_the_config_refuses_a_negative_turn_translation():
+    with pytest.raises(ConfigurationError, match="turn_translation must be >= 0"):
+        LocalizerConfig(turn_translation=-0.1)
+    with pytest.raises(ConfigurationError, match="blocked_min must be positive"):
+        LocalizerConfig(blocked_min=0.0)
