@@ -17,8 +17,8 @@ from ontogeny.experience import Experience
 
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
-WORLD_DIGEST = "fe7076066d525488722b2fef1d7e0b1526c307fe50a9e6103b9f8c4e28802c41"
-LOG_DIGEST = "4bd231e63e1fd8dd05fb8ed406648f4ad6defea77432bd0eb1e1ade8a9b2a4fb"
+WORLD_DIGEST = "284a3d7d322b4d402c5633cedd9e33b2ee4e304efca75b620ecc2e1ff4a6ae85"
+LOG_DIGEST = "1ff7be0e5d969a7c91c401266f0143a5315330b20c05f7345a8ead7574da7f74"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:
