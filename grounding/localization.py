@@ -20,7 +20,13 @@ across it and in heading, nothing along it), the match's say along the rest is w
 earlier endpoints happen to lie, which pulls the estimate back towards the poses they were seen
 from: the estimate keeps odometry's prediction along a direction whose information is below
 ``min_information`` (``grounding.constraint``), says so in ``weak_direction``, and its
-``covariance`` (the inverse of the match's information plus the prior's) is wide along it.
+``covariance`` (the inverse of the match's information plus the prior's) is wide along it. That
+information counts only readings on lines the scan's own neighbours agree with: a fresh map's
+point-like patches, and the tilted patches of a wall seen at a grazing angle from one place,
+would otherwise make a corridor look constrained along its length. Along the weak direction the
+robot's motion is odometry's, with two corrections of its model: a turn in place reads no
+translation (``turn_translation``), and a robot touching a wall that refuses its motion across
+slides along it slower than its wheels turn (``motion_along``; ``blocked`` says how much).
 
 Only the sensor stream is used: scans, odometry and the map built from them. The matchers are in
 ``grounding.matching``; poses compose by ``sim.sensors.Pose``'s SE(2) algebra.
