@@ -20,7 +20,8 @@ across it and in heading, nothing along it), the match's say along the rest is w
 earlier endpoints happen to lie, which pulls the estimate back towards the poses they were seen
 from: the estimate keeps odometry's prediction along a direction whose information is below
 ``min_information`` (``grounding.constraint``), says so in ``weak_direction``, and its
-``covariance`` (the inverse of the match's information plus the prior's) is wide along it. That
+``covariance`` (the inverse of the match's information plus the prior's, plus the ``drift``
+odometry added along it since the scan last pinned it) is wide along it. That
 information counts only readings on lines the scan's own neighbours agree with: a fresh map's
 point-like patches, and the tilted patches of a wall seen at a grazing angle from one place,
 would otherwise make a corridor look constrained along its length. Along the weak direction the
@@ -110,6 +111,9 @@ class LocalizerConfig:
             against a wall behind the laser's field of view go nowhere).
         blocked_min: odometry's motion across the weak direction must be at least this (m per
             tick) before the scan's refusing it says the robot is blocked (``motion_along``).
+        drift_share: along the weak direction the estimate's spread grows by this share of each
+            tick's motion (odometry's error, a random walk: measured 0.15 in the corridor), and
+            ``covariance`` carries the sum since the scan last constrained that direction.
         lines_only: the information that finds the weak direction counts only readings on a
             line that the scan's own neighbours agree with (``grounding.constraint``); False
             counts every matched reading, as the match does.
@@ -148,6 +152,7 @@ class LocalizerConfig:
     blocked_min: float = 0.003
     turn_translation: float = 0.15
     lines_only: bool = True
+    drift_share: float = 0.15
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -185,6 +190,8 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ConfigurationError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not (self.drift_share >= 0 and math.isfinite(self.drift_share)):
+            raise ConfigurationError(f"drift_share must be >= 0, actual value: {self.drift_share}")
         if not (self.turn_translation >= 0 and math.isfinite(self.turn_translation)):
             raise ConfigurationError(
                 f"turn_translation must be >= 0, actual value: {self.turn_translation}"
@@ -236,11 +243,14 @@ class Localizer:
         self.blocked = 0.0
         """How blocked across ``weak_direction`` the robot was at the last update (0: not; 1:
         a wall refused all of odometry's motion across it; ``motion_along``)."""
+        self.drift = 0.0
+        """The variance odometry's drift adds along ``weak_direction`` since the scan last
+        constrained the pose (m^2; in ``covariance``, 0 once the scan pins it again)."""
         self.information = np.zeros((3, 3))
         """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
         self.covariance = np.zeros((3, 3))
         """The last estimate's covariance: the inverse of ``information`` plus the prior's
-        weights (m^2, rad^2); wide along ``weak_direction``."""
+        weights, plus ``drift`` along ``weak_direction`` (m^2, rad^2); wide along it."""
 
     def update(
         self,
@@ -347,7 +357,13 @@ class Localizer:
             if backing:
                 leaned = self._clear_of_walls(grid, leaned, last)
             self.pose = leaned
+            self.drift += (cfg.drift_share * moved) ** 2
+        elif self.matched:
+            self.drift = 0.0
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
+        if self.weak_direction is not None:
+            u = np.array(self.weak_direction)
+            self.covariance[:2, :2] += self.drift * np.outer(u, u)
 
     def _clear_of_walls(self, grid: StaticMap, leaned: Pose, last: Pose) -> Pose:
         """``leaned``, or the position nearest it on the way back to the ``last`` estimate whose

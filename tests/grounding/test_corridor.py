@@ -114,6 +114,27 @@ def test_standing_then_driving_along_the_corridor_the_estimate_follows(seed):
     assert off.max() > 0.3
 
 
+def test_the_covariance_along_the_corridor_grows_with_the_distance_driven():
+    from grounding.pipeline import Perception
+    from sim.sensors import MotorCommand
+    from sim.world import World
+
+    world = World("corridor", seed=0)
+    frame = world.reset(seed=0)
+    perception = Perception(world.truth().robot)
+    localizer = perception.localizer
+    spread = []
+    for k in range(60):
+        perception.update(frame)
+        spread.append(localizer.covariance[0, 0])
+        frame = world.step(MotorCommand(0.2 if k < 40 else 0.0, 0.0))
+    # 0.8 m driven along x: odometry's drift, 15 % of each tick's motion, adds up
+    assert localizer.weak_direction is not None
+    assert localizer.drift == pytest.approx(40 * (0.15 * 0.02) ** 2, rel=0.3)
+    assert spread[39] > spread[10] > spread[1]
+    assert spread[-1] == pytest.approx(spread[41], rel=0.2)  # standing still, it stays
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_sliding_along_a_side_wall_the_estimate_slows_with_the_robot(seed):
     from sim.sensors import MotorCommand
@@ -164,5 +185,7 @@ def test_motion_along_the_weak_direction_when_blocked():
 def test_the_config_refuses_a_negative_turn_translation():
     with pytest.raises(ConfigurationError, match="turn_translation must be >= 0"):
         LocalizerConfig(turn_translation=-0.1)
+    with pytest.raises(ConfigurationError, match="drift_share must be >= 0"):
+        LocalizerConfig(drift_share=-1.0)
     with pytest.raises(ConfigurationError, match="blocked_min must be positive"):
         LocalizerConfig(blocked_min=0.0)
