@@ -24,7 +24,7 @@ from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
-from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate
+from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
@@ -240,7 +240,12 @@ class Perception:
         )
 
     def _stage_trackers(self, tick: _Tick) -> None:
-        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots)
+        pose, ranges, bearings, range_max = tick.pose, tick.ranges, self._bearings, tick.range_max
+
+        def in_view(snapshot: Snapshot) -> bool:  # a tracker unseen there is evidence it left
+            return place_in_view(snapshot, pose, ranges, bearings, range_max)
+
+        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view)
         self._last_snapshots = tick.tracked.snapshots
 
     def _stage_percepts(self, tick: _Tick) -> None:

@@ -24,6 +24,13 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   (``EndReason.NO_SUCCESSOR``). The grace keeps an id through one lost scan (an object at the
   edge of view, a reading near a wall taken as static) and costs nothing in detection latency.
   An ended tracker's ``ended`` is the time it was last seen;
+- but only a tick on which its place was *in view* counts against it (``update``'s ``in_view``:
+  the scan's beams reach its last circle). A tracker whose place has left the field of view, lies
+  beyond range or behind something nearer is *out of view*: nothing says its object has gone, so
+  it stays alive, unseen, for up to ``out_of_view_ticks`` such ticks (counted from the last time
+  it was seen), and an object that comes back into view where it was keeps its tracker
+  (re-identification by its last place and its size). Its claim reach does not widen while out of
+  view, and it gives way to a tracker seen on the last tick that claims the same snapshot;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
@@ -35,6 +42,7 @@ Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -51,17 +59,24 @@ class TrackerConfig:
         margin: metres an object may move between two ticks beyond the circles' radii.
         grace_ticks: ticks a tracker may go unseen before it ends with no successor.
         min_birth_points: readings a snapshot needs to start a tracker.
+        out_of_view_ticks: ticks a tracker whose place is out of view may stay alive unseen
+            (0: a tick out of view counts like any unseen tick).
     """
 
     margin: float = 0.15
     grace_ticks: int = 1
     min_birth_points: int = 4
+    out_of_view_ticks: int = 600
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
             raise ConfigurationError(f"margin must be >= 0, actual value: {self.margin}")
         if self.grace_ticks < 0:
             raise ConfigurationError(f"grace_ticks must be >= 0, actual value: {self.grace_ticks}")
+        if self.out_of_view_ticks < 0:
+            raise ConfigurationError(
+                f"out_of_view_ticks must be >= 0, actual value: {self.out_of_view_ticks}"
+            )
         if self.min_birth_points < 1:
             raise ConfigurationError(
                 f"min_birth_points must be >= 1, actual value: {self.min_birth_points}"
@@ -94,8 +109,9 @@ _NOTHING = TrackerUpdate((), (), (), (), ())
 class _Track:
     tracker: Tracker
     last: Snapshot
-    missed: int = 0
+    missed: int = 0  # unseen ticks in a row with its place in view
     size: float = 0.0  # the largest radius of its snapshots: a lower bound of the object's
+    away: int = 0  # unseen ticks since it was last seen with its place out of view
 
 
 class Trackers:
@@ -151,7 +167,16 @@ class Trackers:
             if any(d(i, k2) < d(i, k) for k2 in claims[i] if k2 != k)
             and any(d(i2, k) < d(i, k) for i2 in claimants[k] if i2 != i)
         ]
-        for i, k in dropped:
+        # A tracker out of view gives way to one seen on the last tick (an object walking past
+        # where another was last seen is the walker).
+        dropped += [
+            (i, k)
+            for k, who in claimants.items()
+            if len(who) > 1
+            for i in who
+            if self._live[i].away and any(not self._live[j].away for j in who)
+        ]
+        for i, k in set(dropped):
             claims[i].remove(k)
             claimants[k].remove(i)
         return claims, claimants
@@ -176,11 +201,22 @@ class Trackers:
         out += [fused for _, fused in groups]
         return tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1))
 
-    def update(self, t: float, snapshots: tuple[Snapshot, ...]) -> TrackerUpdate:
+    def update(
+        self,
+        t: float,
+        snapshots: tuple[Snapshot, ...],
+        in_view: Callable[[Snapshot], bool] | None = None,
+    ) -> TrackerUpdate:
         """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
 
         The snapshots returned are this tick's, except that the fragments of one tracker's
         object are joined into one snapshot (see ``fuse_snapshots``).
+
+        Args:
+            t: the scan's time, s.
+            snapshots: its snapshots.
+            in_view: whether this scan's beams reach the place of a tracker's last snapshot
+                (called with it for the trackers claiming nothing); None: every place is.
         """
         if not snapshots and not self._live:
             return _NOTHING
@@ -206,11 +242,16 @@ class Trackers:
             elif len(mine) == 1:
                 assigned[mine[0]] = i
                 track.last = snapshots[mine[0]]
-                track.missed = 0
+                track.missed = track.away = 0
                 if id(track.last) not in joined:
                     # joined fragments fit the size give or take the margin: letting them grow
                     # it would let two objects that walk apart stay one, a margin a tick
                     track.size = max(track.size, track.last.radius)
+            elif in_view is not None and not in_view(track.last):
+                track.away += 1  # out of view: no evidence that its object has gone
+                if track.away > self.config.out_of_view_ticks:
+                    ended.append(self._end(track, EndReason.NO_SUCCESSOR))
+                    del self._live[i]
             else:
                 track.missed += 1
                 if track.missed > self.config.grace_ticks:
@@ -281,3 +322,46 @@ def _tagged(snapshot: Snapshot, tracker: int | None) -> Snapshot:
     return Snapshot(
         snapshot.t, snapshot.support, snapshot.center, snapshot.radius, snapshot.points, tracker
     )
+
+
+def place_in_view(
+    snapshot: Snapshot,
+    pose: tuple[float, float, float],
+    ranges: np.ndarray,
+    bearings: np.ndarray,
+    range_max: float,
+    slack: float = 0.1,
+) -> bool:
+    """Whether a scan's beams reach the place of a snapshot (its circle): its absence is evidence.
+
+    The place is out of view when its circle lies outside the field of view or beyond
+    ``range_max``, or when every beam towards it reads more than ``slack`` short of the circle's
+    near side (something nearer hides it). A laser inside the circle sees it.
+
+    Args:
+        snapshot: the snapshot (a tracker's last), in the map frame.
+        pose: the laser's pose in the map frame.
+        ranges: the scan's cleaned ranges, m (no-returns read ``range_max`` or more).
+        bearings: the beams' bearings about the heading, rad, ascending.
+        range_max: the laser's range, m.
+        slack: m; a beam this far short of the near side still reaches it.
+    """
+    (cx, cy), r = snapshot.center, snapshot.radius
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    d = math.hypot(cx - x, cy - y)
+    if d <= r:
+        return True
+    if d - r >= range_max:
+        return False
+    bearing = math.atan2(cy - y, cx - x) - th
+    bearing = (bearing + math.pi) % (2.0 * math.pi) - math.pi
+    half = math.asin(min(1.0, r / d))
+    lo = int(np.searchsorted(bearings, bearing - half, side="left"))
+    hi = int(np.searchsorted(bearings, bearing + half, side="right"))
+    if hi <= lo:  # no beam within the circle's extent: the nearest one, if any lies near
+        k = int(np.clip(np.searchsorted(bearings, bearing), 0, len(bearings) - 1))
+        step = float(bearings[1] - bearings[0]) if len(bearings) > 1 else math.pi
+        if abs(float(bearings[k]) - bearing) > step:
+            return False
+        lo, hi = k, k + 1
+    return bool(np.any(ranges[lo:hi] >= d - r - slack))
