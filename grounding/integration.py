@@ -1,7 +1,9 @@
 """Integrating one scan into the occupancy grid's cells: the numba kernels of the map's update.
 
 Static endpoints are marked first; then each beam's ray is traversed (Amanatides-Woo, ``clear_ray``)
-and the cells it crosses cleared, marked ever-clear when the rules of ``grounding.occupancy`` hold.
+and the cells it crosses cleared, marked ever-clear when the rules of ``grounding.occupancy`` hold,
+and stamped *vacated* when a cell once held occupied is so seen clear (an object the map held there
+has moved: ``grounding.motion.receding_readings``).
 The kernels take the grid through named structures (``GridCells``, ``UpdateRules``, ``PosedScan``),
 so that a swapped argument cannot go unnoticed.
 """
@@ -43,6 +45,10 @@ class GridCells(NamedTuple):
         xmin: x of the lower-left corner of cell (0, 0), m.
         ymin: y of that corner, m.
         res: the cell side, m.
+        occupied_since: int32 (nx, ny), the update at which a static endpoint first made it
+            occupied since it was last vacated (0: not since).
+        vacated: int32 (nx, ny), the last update at which a cell once occupied was seen clear
+            with high confidence (0: never).
     """
 
     log_odds: np.ndarray
@@ -54,6 +60,8 @@ class GridCells(NamedTuple):
     xmin: float
     ymin: float
     res: float
+    occupied_since: np.ndarray
+    vacated: np.ndarray
 
 
 class UpdateRules(NamedTuple):
@@ -80,6 +88,7 @@ class UpdateRules(NamedTuple):
     l_free_no_return: float
     no_return_range: float
     no_return_margin: float
+    vacated_reflection: float
 
     @classmethod
     def of(cls, c: GridConfig) -> UpdateRules:
@@ -91,6 +100,7 @@ class UpdateRules(NamedTuple):
             float(c.dense_range), float(c.hit_margin), float(c.grazing_cells),
             float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
             float(c.l_free_no_return), float(c.no_return_range), float(c.no_return_margin),
+            float(c.vacated_reflection),
         )  # fmt: skip
 
 
@@ -292,6 +302,14 @@ def clear_ray(
                 and _quiet(reflect, i, j, max_reflection)
             ):
                 ever_clear[i, j] = True
+            if (
+                cells.occupied_since[i, j] > 0
+                and after < rules.clear_thr
+                and _quiet(reflect, i, j, rules.vacated_reflection)
+            ):
+                # held occupied, now seen clear with confidence: what the map held here moved
+                cells.occupied_since[i, j] = 0
+                cells.vacated[i, j] = stamp
             if before > rules.occ_thr and after <= rules.occ_thr:
                 # the surface is gone: forget where it was
                 for q in range(6):
@@ -380,6 +398,8 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
                 nflip = _bump(
                     log_odds, cells.surface_dirty, ie, je, rules.l_occ, rules, flips, nflip
                 )
+                if log_odds[ie, je] > rules.occ_thr and cells.occupied_since[ie, je] == 0:
+                    cells.occupied_since[ie, je] = stamp
     reach = min(rules.no_return_range, scan.range_max - rules.no_return_margin)
     for b in range(n):
         if not valid[b]:

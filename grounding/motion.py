@@ -19,6 +19,17 @@ recently reflected more than ``max_reflection`` of the beams that observed it: a
 leg thinner than the gap between two beams is missed by one scan and hit by the next, although
 it never moved, while the floor a person walks onto reflects nothing.
 
+A reading is *receding* when its beam, within ``recede_reach`` short of its endpoint (but more than
+``recede_margin`` short), crossed a cell the map held occupied and has lately (within
+``recede_ticks`` updates) seen clear with high confidence (``OccupancyGrid.vacated``): what the map
+held there has moved away from the laser, and the reading just behind the place it left is on it.
+A box present from the start, pushed by the robot, is the case: its near face recedes into cells
+of its own that were never seen clear, so it never moves into space seen clear; without this its
+readings stay static and the map keeps it, pushed along cell by cell. Receding readings are dynamic
+whatever the map holds around them (but a reading on a cell the map has held occupied for long,
+``recede_hold``, is never receding: the wall the object was pushed against), and the map lets go of their cells (``OccupancyGrid.release``),
+so the object stays dynamic once it stops.
+
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
@@ -57,6 +68,14 @@ class MotionConfig:
             dynamic (``held_readings``; a negative value turns it off).
         hold_untracked: hold the last tick's snapshots that started no tracker too (off: in
             clutter, a stray reading's neighbourhood grew into phantom trackers).
+        recede_reach: m; a reading is receding when its beam crossed a lately vacated map cell
+            less than this short of its endpoint (0 turns the test off) ...
+        recede_margin: m; ... and more than this short of it;
+        recede_ticks: ... vacated within this many map updates;
+        recede_hold: but never when its endpoint's cell has been held occupied for more than
+            this many map updates (a wall behind the place a pushed object left: the object's
+            face recedes into cells its own readings made occupied a moment ago), and the map
+            lets go of no such cell (``OccupancyGrid.release``).
     """
 
     scans: int = 10
@@ -68,6 +87,10 @@ class MotionConfig:
     max_reflection: float = 0.1
     hold_margin: float = 0.25
     hold_untracked: bool = False
+    recede_reach: float = 0.4
+    recede_margin: float = 0.1
+    recede_ticks: int = 30
+    recede_hold: int = 100
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -76,6 +99,17 @@ class MotionConfig:
             raise ConfigurationError(
                 "margin, range_margin and no_return_range must be >= 0, actual values: "
                 f"{self.margin}, {self.range_margin}, {self.no_return_range}"
+            )
+        if not (
+            self.recede_reach >= 0
+            and self.recede_margin >= 0
+            and self.recede_ticks >= 0
+            and self.recede_hold >= 0
+        ):
+            raise ConfigurationError(
+                "recede_reach, recede_margin, recede_ticks and recede_hold must be >= 0, actual "
+                f"values: {self.recede_reach}, {self.recede_margin}, {self.recede_ticks}, "
+                f"{self.recede_hold}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
             raise ConfigurationError(
@@ -219,6 +253,79 @@ def held_readings(
     )
 
 
+@numba.njit(cache=True)
+def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
+              ymin, res, near, far):  # fmt: skip
+    n = ranges.shape[0]
+    nx, ny = vacated.shape
+    out = np.zeros(n, dtype=np.bool_)
+    step = 0.5 * res
+    for b in range(n):
+        r = ranges[b]
+        if skip[b] or not (0.0 < r < range_max) or r <= near:
+            continue
+        ie = int(math.floor((points[b, 0] - xmin) / res))
+        je = int(math.floor((points[b, 1] - ymin) / res))
+        if 0 <= ie < nx and 0 <= je < ny and since[ie, je] > 0 and now - since[ie, je] > hold:
+            continue  # held occupied for long: a wall behind the place the object left
+        ux = (points[b, 0] - x) / r
+        uy = (points[b, 1] - y) / r
+        s = max(r - far, 0.0)
+        while s <= r - near:
+            i = int(math.floor((x + s * ux - xmin) / res))
+            j = int(math.floor((y + s * uy - ymin) / res))
+            if 0 <= i < nx and 0 <= j < ny and vacated[i, j] > 0 and now - vacated[i, j] < ticks:
+                out[b] = True
+                break
+            s += step
+    return out
+
+
+def receding_readings(
+    pose: Pose,
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    grid: object,
+    config: MotionConfig | None = None,
+    skip: np.ndarray | None = None,
+) -> np.ndarray:
+    """Which readings lie just behind a place the map held occupied and lately saw clear: bool[n].
+
+    Args:
+        pose: the laser's pose in the map frame.
+        points: the readings' endpoints in the map frame, (n, 2), m.
+        ranges: float64[n], m.
+        range_max: the no-return reading, m.
+        grid: the map (``OccupancyGrid``: its ``vacated`` stamps and ``n_updates``).
+        config: ``recede_reach``, ``recede_margin``, ``recede_ticks``.
+        skip: readings already known dynamic, not asked again.
+    """
+    c = config if config is not None else MotionConfig()
+    n = ranges.shape[0]
+    if c.recede_reach <= c.recede_margin or c.recede_ticks <= 0:
+        return np.zeros(n, dtype=np.bool_)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return _receding(
+        float(pose[0]),
+        float(pose[1]),
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+        grid.vacated,  # type: ignore[attr-defined]
+        grid.occupied_since,  # type: ignore[attr-defined]
+        int(grid.n_updates),  # type: ignore[attr-defined]
+        int(c.recede_ticks),
+        int(c.recede_hold),
+        float(xmin),
+        float(ymin),
+        float(grid.resolution),  # type: ignore[attr-defined]
+        float(c.recede_margin),
+        float(c.recede_reach),
+    )
+
+
 def _map_test(grid: object, c: object) -> tuple:
     """The arguments of ``_near_the_map`` for this grid and these settings, in its order."""
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
@@ -253,6 +360,9 @@ class RecentScans:
         self._next = 0
         self.last_moving = np.zeros(0, dtype=np.bool_)
         """The readings the last ``moving`` call found moving."""
+        self.last_receding = np.zeros(0, dtype=np.bool_)
+        """The readings the last scan found receding (``receding_readings``; set by
+        ``grounding.snapshots.find_snapshots``)."""
 
     def moving(
         self,

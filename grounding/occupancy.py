@@ -70,6 +70,8 @@ from sim.sensors import Pose
 
 __all__ = ["GridConfig", "OccupancyGrid", "ScanObserver"]
 
+_AROUND = np.array([(di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1)], dtype=np.int64)
+
 
 @dataclass(frozen=True)
 class GridConfig:
@@ -112,6 +114,10 @@ class GridConfig:
             range reads a no-return now and then).
         l_free_no_return: log-odds added to each cell a no-return crosses (negative, weaker
             than ``l_free``: a no-return is also what a dropout or a black surface gives).
+        vacated_reflection: a cell once held occupied is stamped vacated when its log-odds
+            fall below ``clear_threshold`` while no cell of its 3 x 3 recently reflected more
+            than this share of its beams (a thin leg keeps reflecting; the place a pushed box
+            left does not); see ``OccupancyGrid.vacated``.
         initial_size: (width, height) of the first grid, m, centred on ``center``.
         grow_margin: extra room added around what a scan needs when the grid grows, m.
         extent: a fixed (xmin, xmax, ymin, ymax), m; growth is off when set.
@@ -142,6 +148,7 @@ class GridConfig:
     no_return_range: float = 7.0
     no_return_margin: float = 0.5
     l_free_no_return: float = -0.2
+    vacated_reflection: float = 0.25
     initial_size: tuple[float, float] = (16.0, 16.0)
     grow_margin: float = 4.0
     extent: tuple[float, float, float, float] | None = None
@@ -168,6 +175,10 @@ class GridConfig:
         if not 0.0 <= self.max_reflection <= 1.0:
             raise ConfigurationError(
                 f"max_reflection must be in [0, 1], actual value: {self.max_reflection}"
+            )
+        if not 0.0 <= self.vacated_reflection <= 1.0:
+            raise ConfigurationError(
+                f"vacated_reflection must be in [0, 1], actual value: {self.vacated_reflection}"
             )
         if not self.reflection_memory >= 1.0:
             raise ConfigurationError(
@@ -305,6 +316,13 @@ class OccupancyGrid:
         every observation (their ratio is the cell's recent reflection rate); and the lines it
         was seen free along: 0 none yet, 1 + the first line's direction (mod pi, rad), or -1
         once a second line at least ``min_spread`` away crossed it."""
+        self.occupied_since = np.zeros((nx, ny), dtype=np.int32)
+        """Per cell: the update at which a static endpoint first made it occupied since it was
+        last vacated (0: not since)."""
+        self.vacated = np.zeros((nx, ny), dtype=np.int32)
+        """Per cell: the update (``n_updates``) at which it was last *vacated*: held occupied,
+        then seen clear with high confidence (0: never). The static world's assumption broke
+        there: what the map held moved (``grounding.motion.receding_readings``)."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
         self._flips = np.zeros((4096, 2), dtype=np.int64)
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
@@ -368,6 +386,38 @@ class OccupancyGrid:
         inside = (cells[:, 0] >= 0) & (cells[:, 0] < nx) & (cells[:, 1] >= 0) & (cells[:, 1] < ny)
         self.ever_clear[cells[inside, 0], cells[inside, 1]] = True
 
+    def release(self, xy: np.ndarray, held_since: int | None = None) -> None:
+        """Let go of the cells of the points (k, 2), inside the grid: an object the map held
+        there has been seen to move (``grounding.motion.receding_readings``), so each point's
+        cell and the 3 x 3 around it are occupied no longer (log-odds at most 0, the unknown
+        level) and the point's cell is ever-clear: the object's readings there stay dynamic.
+        Cells held occupied since before update ``held_since`` are kept (a wall the object was
+        pushed against)."""
+        cells = self.world_to_cell(xy)
+        nx, ny = self.log_odds.shape
+        inside = (cells[:, 0] >= 0) & (cells[:, 0] < nx) & (cells[:, 1] >= 0) & (cells[:, 1] < ny)
+        cells = cells[inside]
+        if not len(cells):
+            return
+        self.ever_clear[cells[:, 0], cells[:, 1]] = True
+        around = (cells[:, None, :] + _AROUND[None, :, :]).reshape(-1, 2)
+        around = np.clip(around, 0, (nx - 1, ny - 1))
+        threshold = min(0.0, self.config.occupied_threshold)
+        held = self.log_odds[around[:, 0], around[:, 1]] > threshold
+        if held_since is not None:
+            since = self.occupied_since[around[:, 0], around[:, 1]]
+            held &= (since == 0) | (since >= held_since)
+        if held.any():
+            flipped = np.unique(around[held], axis=0)
+            self.log_odds[flipped[:, 0], flipped[:, 1]] = threshold
+            self.occupied_since[flipped[:, 0], flipped[:, 1]] = 0
+            self.moments[flipped[:, 0], flipped[:, 1]] = 0.0
+            dirty = np.clip(
+                (flipped[:, None, :] + _AROUND[None]).reshape(-1, 2), 0, (nx - 1, ny - 1)
+            )
+            self.surface_dirty[dirty[:, 0], dirty[:, 1]] = True
+            self._apply_flips(np.ascontiguousarray(flipped, dtype=np.int64))
+
     def ever_clear_at(self, xy: np.ndarray) -> np.ndarray:
         """Whether each point's cell was ever believed clear (bool[k]); outside the grid: False."""
         return self._lookup(self.ever_clear, xy)
@@ -390,6 +440,7 @@ class OccupancyGrid:
         return GridCells(
             self.log_odds, self.ever_clear, self._hit_stamp, self.moments, self.surface_dirty,
             self.reflections, float(xmin), float(ymin), float(self.config.resolution),
+            self.occupied_since, self.vacated,
         )  # fmt: skip
 
     def clear_view(self) -> ClearView:
@@ -463,6 +514,8 @@ class OccupancyGrid:
             ("surfaces", np.nan),
             ("surface_dirty", False),
             ("reflections", 0.0),
+            ("occupied_since", 0),
+            ("vacated", 0),
         ):
             old = getattr(self, name)
             new = np.full((nx, ny, *old.shape[2:]), fill, dtype=old.dtype)

@@ -277,6 +277,13 @@ class Perception:
             self.grid.mark_ever_clear(
                 endpoints(tick.pose, tick.ranges[moving], self._bearings[moving])
             )
+        receding = self.recent.last_receding
+        if receding.shape == tick.ranges.shape and receding.any():
+            # what the map held there moved: it lets go, and the object stays dynamic
+            self.grid.release(
+                endpoints(tick.pose, tick.ranges[receding], self._bearings[receding]),
+                held_since=self.grid.n_updates - self.config.motion.recede_hold,
+            )
         self.recent.push(tick.pose, tick.ranges, tick.range_max)
 
     def finish(self, t: float | None = None) -> tuple[Tracker, ...]:
