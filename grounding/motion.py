@@ -31,7 +31,9 @@ whatever the map holds around them (but a reading on a cell the map has held occ
 so the object stays dynamic once it stops.
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
-circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
+circle (grown by ``hold_margin``) dynamic, under the same map tests, except that cells made
+occupied within the last ``recede_hold`` updates do not count (the tracked object's own readings
+before it was found moving; the map's first ``recede_hold`` updates always count). An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
 map's dense range) would otherwise join the static map once it stands still: its readings would
 be static from the next second on, and its tracker would end.
@@ -199,9 +201,28 @@ def _moving(
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _near_the_old_map(x, y, log_odds, since, oldest, reflect, max_reflection, threshold, xmin,
+                      ymin, res, margin_cells):  # fmt: skip
+    """``_near_the_map``, but counting only the occupied cells held since update ``oldest`` or
+    before: cells the tracked object's own readings made occupied a moment ago do not count."""
+    nx, ny = log_odds.shape
+    i = int(math.floor((x - xmin) / res))
+    j = int(math.floor((y - ymin) / res))
+    for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
+        for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
+            if log_odds[ii, jj] > threshold and since[ii, jj] <= oldest:
+                return True
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
+                return True
+    return False
+
+
 @numba.njit(cache=True)
-def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection, threshold,
-          xmin, ymin, res, margin_cells):  # fmt: skip
+def _held(points, ranges, range_max, circles, since, oldest, log_odds, reflect, max_reflection,
+          threshold, xmin, ymin, res, margin_cells):  # fmt: skip
     n = ranges.shape[0]
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
@@ -216,8 +237,9 @@ def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection,
                 break
         if not inside:
             continue
-        out[b] = not _near_the_map(points[b, 0], points[b, 1], log_odds, reflect,
-                                   max_reflection, threshold, xmin, ymin, res, margin_cells)  # fmt: skip
+        out[b] = not _near_the_old_map(points[b, 0], points[b, 1], log_odds, since, oldest,
+                                       reflect, max_reflection, threshold, xmin, ymin, res,
+                                       margin_cells)  # fmt: skip
     return out
 
 
@@ -249,6 +271,8 @@ def held_readings(
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
         np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
+        grid.occupied_since,  # type: ignore[attr-defined]
+        int(max(grid.n_updates - c.recede_hold, c.recede_hold)),  # type: ignore[attr-defined]
         *_map_test(grid, c),
     )
 

@@ -29,6 +29,16 @@ from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
 _NO_CIRCLES = np.zeros((0, 3))
+_TRACKED_GROW = 0.05
+"""m: readings within a tracked snapshot's circle grown by this are not integrated as hits."""
+
+
+def _in_circles(points: np.ndarray, snapshots: list[Snapshot], grow: float) -> np.ndarray:
+    """Which points (n, 2) lie within one of the snapshots' circles grown by ``grow``: bool[n]."""
+    circles = np.array([(*s.center, s.radius + grow) for s in snapshots], dtype=np.float64)
+    d2 = ((points[:, None, :] - circles[None, :, :2]) ** 2).sum(axis=2)
+    return (d2 <= circles[None, :, 2] ** 2).any(axis=1)
+
 
 if TYPE_CHECKING:
     from grounding.object_pose import ObjectPoses
@@ -269,7 +279,15 @@ class Perception:
         tick.percepts = percepts
 
     def _stage_map(self, tick: _Tick) -> None:
-        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, ~tick.dynamic)
+        static = ~tick.dynamic
+        tracked = [s for s in tick.tracked.snapshots if s.tracker is not None]
+        if tracked and static.any():
+            # a tracked object never enters the static map, not even by its readings that
+            # are near map cells (its own old cells when it moved): they mark nothing
+            static &= ~_in_circles(
+                endpoints(tick.pose, tick.ranges, self._bearings), tracked, _TRACKED_GROW
+            )
+        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static)
         moving = self.recent.last_moving
         if moving.shape == tick.ranges.shape and moving.any():
             # the recent scans saw these spots clear before something moved in: the map keeps
