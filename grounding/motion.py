@@ -28,7 +28,8 @@ of its own that were never seen clear, so it never moves into space seen clear; 
 readings stay static and the map keeps it, pushed along cell by cell. Receding readings are dynamic
 whatever the map holds around them (but a reading on a cell the map has held occupied for long,
 ``recede_hold``, is never receding: the wall the object was pushed against), and the map lets go of their cells (``OccupancyGrid.release``),
-so the object stays dynamic once it stops.
+so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
+scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, under the same map tests, except that cells made
@@ -78,6 +79,9 @@ class MotionConfig:
             this many map updates (a wall behind the place a pushed object left: the object's
             face recedes into cells its own readings made occupied a moment ago), and the map
             lets go of no such cell (``OccupancyGrid.release``).
+        recede_gap: m; the readings next to a receding one in scan order, each within this of
+            the last and within ``recede_reach`` of it, are receding too (the rest of the face
+            of the object that moved), up to the first on a long-held cell.
     """
 
     scans: int = 10
@@ -93,6 +97,7 @@ class MotionConfig:
     recede_margin: float = 0.1
     recede_ticks: int = 30
     recede_hold: int = 100
+    recede_gap: float = 0.06
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -279,7 +284,7 @@ def held_readings(
 
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
-              ymin, res, near, far):  # fmt: skip
+              ymin, res, near, far, gap):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = vacated.shape
     out = np.zeros(n, dtype=np.bool_)
@@ -302,6 +307,28 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
                 out[b] = True
                 break
             s += step
+    # the rest of the object's face: neighbouring readings on the same surface (endpoints within
+    # ``gap`` of the next, within ``far`` of the receding one) not on long-held map cells
+    seeds = np.flatnonzero(out)
+    for q in range(seeds.shape[0]):
+        b0 = seeds[q]
+        for direction in (-1, 1):
+            prev = b0
+            b = b0 + direction
+            while 0 <= b < n:
+                if skip[b] or not (0.0 < ranges[b] < range_max):
+                    break
+                if math.hypot(points[b, 0] - points[prev, 0], points[b, 1] - points[prev, 1]) > gap:
+                    break
+                if math.hypot(points[b, 0] - points[b0, 0], points[b, 1] - points[b0, 1]) > far:
+                    break
+                ie = int(math.floor((points[b, 0] - xmin) / res))
+                je = int(math.floor((points[b, 1] - ymin) / res))
+                if 0 <= ie < nx and 0 <= je < ny and since[ie, je] > 0 and now - since[ie, je] > hold:
+                    break
+                out[b] = True
+                prev = b
+                b += direction
     return out
 
 
@@ -347,6 +374,7 @@ def receding_readings(
         float(grid.resolution),  # type: ignore[attr-defined]
         float(c.recede_margin),
         float(c.recede_reach),
+        float(c.recede_gap),
     )
 
 
