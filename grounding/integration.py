@@ -89,6 +89,7 @@ class UpdateRules(NamedTuple):
     no_return_range: float
     no_return_margin: float
     vacated_reflection: float
+    vacated_after: float
 
     @classmethod
     def of(cls, c: GridConfig) -> UpdateRules:
@@ -100,7 +101,7 @@ class UpdateRules(NamedTuple):
             float(c.dense_range), float(c.hit_margin), float(c.grazing_cells),
             float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
             float(c.l_free_no_return), float(c.no_return_range), float(c.no_return_margin),
-            float(c.vacated_reflection),
+            float(c.vacated_reflection), float(c.vacated_after),
         )  # fmt: skip
 
 
@@ -304,6 +305,7 @@ def clear_ray(
                 ever_clear[i, j] = True
             if (
                 cells.occupied_since[i, j] > 0
+                and stamp - cells.occupied_since[i, j] >= rules.vacated_after
                 and after < rules.clear_thr
                 and _quiet(reflect, i, j, rules.vacated_reflection)
             ):

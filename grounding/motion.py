@@ -32,9 +32,7 @@ so the object stays dynamic once it stops. The rest of the object's face (its ne
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
-circle (grown by ``hold_margin``) dynamic, under the same map tests, except that cells made
-occupied within the last ``recede_hold`` updates do not count (the tracked object's own readings
-before it was found moving; the map's first ``recede_hold`` updates always count). An object the recent scans
+circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
 map's dense range) would otherwise join the static map once it stands still: its readings would
 be static from the next second on, and its tracker would end.
@@ -82,6 +80,8 @@ class MotionConfig:
         recede_gap: m; the readings next to a receding one in scan order, each within this of
             the last and within ``recede_reach`` of it, are receding too (the rest of the face
             of the object that moved), up to the first on a long-held cell.
+        recede_least: a beam past a vacated cell recedes only when at least this many of the
+            five beams around it (itself included) do (a lone one is noise, or a wall's edge).
     """
 
     scans: int = 10
@@ -98,6 +98,7 @@ class MotionConfig:
     recede_ticks: int = 30
     recede_hold: int = 100
     recede_gap: float = 0.06
+    recede_least: int = 3
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -206,28 +207,9 @@ def _moving(
     return out
 
 
-@numba.njit(cache=True, inline="always")
-def _near_the_old_map(x, y, log_odds, since, oldest, reflect, max_reflection, threshold, xmin,
-                      ymin, res, margin_cells):  # fmt: skip
-    """``_near_the_map``, but counting only the occupied cells held since update ``oldest`` or
-    before: cells the tracked object's own readings made occupied a moment ago do not count."""
-    nx, ny = log_odds.shape
-    i = int(math.floor((x - xmin) / res))
-    j = int(math.floor((y - ymin) / res))
-    for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
-        for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
-            if log_odds[ii, jj] > threshold and since[ii, jj] <= oldest:
-                return True
-    for ii in range(max(0, i - 1), min(nx, i + 2)):
-        for jj in range(max(0, j - 1), min(ny, j + 2)):
-            if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
-                return True
-    return False
-
-
 @numba.njit(cache=True)
-def _held(points, ranges, range_max, circles, since, oldest, log_odds, reflect, max_reflection,
-          threshold, xmin, ymin, res, margin_cells):  # fmt: skip
+def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection, threshold,
+          xmin, ymin, res, margin_cells):  # fmt: skip
     n = ranges.shape[0]
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
@@ -242,9 +224,8 @@ def _held(points, ranges, range_max, circles, since, oldest, log_odds, reflect, 
                 break
         if not inside:
             continue
-        out[b] = not _near_the_old_map(points[b, 0], points[b, 1], log_odds, since, oldest,
-                                       reflect, max_reflection, threshold, xmin, ymin, res,
-                                       margin_cells)  # fmt: skip
+        out[b] = not _near_the_map(points[b, 0], points[b, 1], log_odds, reflect,
+                                   max_reflection, threshold, xmin, ymin, res, margin_cells)  # fmt: skip
     return out
 
 
@@ -276,15 +257,13 @@ def held_readings(
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
         np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
-        grid.occupied_since,  # type: ignore[attr-defined]
-        int(max(grid.n_updates - c.recede_hold, c.recede_hold)),  # type: ignore[attr-defined]
         *_map_test(grid, c),
     )
 
 
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
-              ymin, res, near, far, gap):  # fmt: skip
+              ymin, res, near, far, gap, least):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = vacated.shape
     out = np.zeros(n, dtype=np.bool_)
@@ -304,9 +283,30 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
             i = int(math.floor((x + s * ux - xmin) / res))
             j = int(math.floor((y + s * uy - ymin) / res))
             if 0 <= i < nx and 0 <= j < ny and vacated[i, j] > 0 and now - vacated[i, j] < ticks:
-                out[b] = True
-                break
+                # the place left must lie clear of this scan's surface around the beam: a wall
+                # seen a cell off (a pose error) leaves a vacated row right beside itself
+                cx = xmin + (i + 0.5) * res
+                cy = ymin + (j + 0.5) * res
+                apart = True
+                for q in range(max(b - 3, 0), min(b + 4, n)):
+                    if 0.0 < ranges[q] < range_max and (
+                        math.hypot(points[q, 0] - cx, points[q, 1] - cy) < near
+                    ):
+                        apart = False
+                        break
+                if apart:
+                    out[b] = True
+                    break
             s += step
+    # a lone beam past a vacated cell is no face (noise, a cell at the edge of a wall): at least
+    # ``least`` of the beams within two of it must recede too
+    found = out.copy()
+    for b in range(n):
+        if found[b]:
+            count = 0
+            for q in range(max(b - 2, 0), min(b + 3, n)):
+                count += found[q]
+            out[b] = count >= least
     # the rest of the object's face: neighbouring readings on the same surface (endpoints within
     # ``gap`` of the next, within ``far`` of the receding one) not on long-held map cells
     seeds = np.flatnonzero(out)
@@ -324,7 +324,12 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
                     break
                 ie = int(math.floor((points[b, 0] - xmin) / res))
                 je = int(math.floor((points[b, 1] - ymin) / res))
-                if 0 <= ie < nx and 0 <= je < ny and since[ie, je] > 0 and now - since[ie, je] > hold:
+                if (
+                    0 <= ie < nx
+                    and 0 <= je < ny
+                    and since[ie, je] > 0
+                    and now - since[ie, je] > hold
+                ):
                     break
                 out[b] = True
                 prev = b
@@ -375,6 +380,7 @@ def receding_readings(
         float(c.recede_margin),
         float(c.recede_reach),
         float(c.recede_gap),
+        int(c.recede_least),
     )
 
 

@@ -109,3 +109,47 @@ def test_babbling_in_an_empty_room_finds_nothing_moving():
     assert run.trackers == () and run.score.trackers_total == 0
     assert run.dynamic_readings <= 0.0005 * run.returned_readings
     assert math.isfinite(run.score.loc_err_max_m)
+
+
+def test_a_face_the_map_held_that_recedes_is_vacated_and_the_readings_behind_it_recede() -> None:
+    from grounding.motion import receding_readings
+
+    pose = Pose(0.0, 0.0, 0.0)
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    # a face 1.0 m ahead, held by the map for a long time (beyond recede_hold), walls far away
+    near = wall_ranges(pose, 1.0)
+    for _ in range(150):
+        grid.update(pose, near, BEARINGS, RANGE_MAX)
+    face = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+    assert grid.occupied()[face[0], face[1]] and grid.vacated[face[0], face[1]] == 0
+    config = MotionConfig()
+    # the object has moved 0.3 m away: the beams now cross its old face
+    far = wall_ranges(pose, 1.3)
+    points = endpoints(pose, far, BEARINGS)
+    assert not receding_readings(pose, points, far, RANGE_MAX, grid, config).any()
+    for _ in range(20):
+        grid.update(pose, far, BEARINGS, RANGE_MAX)
+    assert grid.vacated[face[0], face[1]] > 0, "held occupied, then seen clear: vacated"
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    receding = receding_readings(pose, points, far, RANGE_MAX, grid, config)
+    assert receding[ahead].all()
+    # a wall 1 m behind the place left is too far behind to be the object that left it
+    wall = wall_ranges(pose, 2.1)
+    assert not receding_readings(
+        pose, endpoints(pose, wall, BEARINGS), wall, RANGE_MAX, grid, config
+    ).any()
+    # the map lets go of the cells the receding readings fall in: they are no longer occupied
+    # and are ever-clear
+    grid.release(points[receding])
+    cells = grid.world_to_cell(points[receding])
+    assert not grid.occupied()[cells[:, 0], cells[:, 1]].any()
+    assert grid.ever_clear[cells[:, 0], cells[:, 1]].all()
+
+
+def test_the_receding_settings_refuse_nonsense() -> None:
+    with pytest.raises(ConfigurationError, match="recede_reach"):
+        MotionConfig(recede_reach=-1.0)
+    with pytest.raises(ConfigurationError, match="vacated_reflection"):
+        from grounding.occupancy import GridConfig
+
+        GridConfig(vacated_reflection=2.0)

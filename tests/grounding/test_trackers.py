@@ -157,3 +157,59 @@ def test_finish_ends_the_live_ones() -> None:
 def test_config_rules() -> None:
     with pytest.raises(ValueError, match="grace_ticks must be >= 0, actual value: -1"):
         TrackerConfig(grace_ticks=-1)
+
+
+def test_a_tracker_out_of_view_keeps_its_id_until_its_object_returns() -> None:
+    trackers = Trackers(TrackerConfig(grace_ticks=1, out_of_view_ticks=50))
+    trackers.update(0.0, (snap(0.0, 1.0),))
+    for k in range(1, 30):  # its place has left the field of view: no evidence it has gone
+        out = trackers.update(0.1 * k, (), in_view=lambda s: False)
+        assert [t.id for t in out.alive] == [1] and not out.ended
+    out = trackers.update(3.0, (snap(3.0, 1.05, n=2),), in_view=lambda s: False)
+    assert [s.tracker for s in out.snapshots] == [1], "back in view: the same tracker"
+    assert not out.started
+
+
+def test_a_tracker_unseen_where_its_place_is_in_view_ends_after_the_grace() -> None:
+    trackers = Trackers(TrackerConfig(grace_ticks=1))
+    trackers.update(0.0, (snap(0.0, 1.0),))
+    trackers.update(0.1, (), in_view=lambda s: True)
+    out = trackers.update(0.2, (), in_view=lambda s: True)
+    assert [t.end_reason for t in out.ended] == [EndReason.NO_SUCCESSOR]
+
+
+def test_a_tracker_out_of_view_ends_after_out_of_view_ticks() -> None:
+    trackers = Trackers(TrackerConfig(out_of_view_ticks=3))
+    trackers.update(0.0, (snap(0.0, 1.0),))
+    ended = [trackers.update(0.1 * k, (), in_view=lambda s: False).ended for k in range(1, 6)]
+    assert [len(e) for e in ended] == [0, 0, 0, 1, 0]
+
+
+def test_a_tracker_out_of_view_gives_way_to_one_seen_last_tick() -> None:
+    trackers = Trackers(TrackerConfig(out_of_view_ticks=50))
+    trackers.update(0.0, (snap(0.0, 1.0), snap(0.0, 3.0, first=10)))
+    # tracker 1 is hidden; tracker 2 walks to where 1 was last seen
+    for k, x in enumerate((2.8, 2.6, 2.4, 2.2, 2.0, 1.8, 1.6, 1.4, 1.2), start=1):
+        out = trackers.update(0.1 * k, (snap(0.1 * k, x, first=10),), in_view=lambda s: False)
+        assert [s.tracker for s in out.snapshots] == [2] and not out.ended
+
+
+def test_place_in_view() -> None:
+    import numpy as np
+
+    from grounding.trackers import place_in_view
+
+    bearings = np.radians(np.arange(-90.0, 90.5, 1.0))
+    clear = np.full(bearings.shape, 8.0)
+    ahead = Snapshot(t=0.0, support=(1,), center=(2.0, 0.0), radius=0.2)
+    behind = Snapshot(t=0.0, support=(1,), center=(-2.0, 0.0), radius=0.2)
+    far = Snapshot(t=0.0, support=(1,), center=(9.0, 0.0), radius=0.2)
+    pose = (0.0, 0.0, 0.0)
+    assert place_in_view(ahead, pose, clear, bearings, 8.0)
+    assert not place_in_view(behind, pose, clear, bearings, 8.0)
+    assert not place_in_view(far, pose, clear, bearings, 8.0)
+    hidden = clear.copy()
+    hidden[80:101] = 1.0  # something at 1 m hides the place at 2 m
+    assert not place_in_view(ahead, pose, hidden, bearings, 8.0)
+    with pytest.raises(Exception, match="out_of_view_ticks"):
+        TrackerConfig(out_of_view_ticks=-1)
