@@ -34,10 +34,12 @@ def test_objects_at_rest_get_few_trackers(seed: int, most: int) -> None:
 
 def test_the_scorer_counts_trackers_on_objects_at_rest_as_spurious() -> None:
     # The map's old rule (ever-clear on log-odds alone) lets the
-    # chair's legs become trackers: the scorer must see them.
+    # chair's legs become trackers: the scorer must see them. (Trackers out of view are ended
+    # as they were then, out_of_view_ticks=0: kept alive, a leg's tracker comes back with its
+    # id and the count of distinct trackers halves.)
     old = PerceptionConfig(
         grid=GridConfig(max_reflection=1.0, min_spread=0.0),
-        trackers=TrackerConfig(min_birth_points=2),
+        trackers=TrackerConfig(min_birth_points=2, out_of_view_ticks=0),
     )
     run = run_perception("clutter", SECONDS, seed=1, config=old)
     score = run.score
