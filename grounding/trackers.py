@@ -34,7 +34,11 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
-  born, lives on with fewer).
+  born, lives on with fewer), or ``wide_birth_points`` (3) whose circle's radius is at least
+  ``wide_birth_radius`` (10 cm): beams lie far apart at range (13 cm at 7.5 m), so an object
+  that far gives three readings spread over 25 cm, while a 2 cm leg's lie within a few
+  centimetres (at 8 cm, three readings of a pillar's face seen edge-on from 0.7 m, worn clear
+  by grazing beams, started a tracker in ``pillars``).
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -61,12 +65,16 @@ class TrackerConfig:
         min_birth_points: readings a snapshot needs to start a tracker.
         out_of_view_ticks: ticks a tracker whose place is out of view may stay alive unseen
             (0: a tick out of view counts like any unseen tick).
+        wide_birth_points: ... or this many, when its circle's radius is at least
+            ``wide_birth_radius`` (m): a far object (see the module's docstring).
     """
 
     margin: float = 0.15
     grace_ticks: int = 1
     min_birth_points: int = 4
     out_of_view_ticks: int = 600
+    wide_birth_points: int = 3
+    wide_birth_radius: float = 0.1
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
@@ -80,6 +88,11 @@ class TrackerConfig:
         if self.min_birth_points < 1:
             raise ConfigurationError(
                 f"min_birth_points must be >= 1, actual value: {self.min_birth_points}"
+            )
+        if self.wide_birth_points < 1 or not self.wide_birth_radius >= 0:
+            raise ConfigurationError(
+                "wide_birth_points must be >= 1 and wide_birth_radius >= 0, actual values: "
+                f"{self.wide_birth_points}, {self.wide_birth_radius}"
             )
 
 
@@ -262,7 +275,7 @@ class Trackers:
         out: list[Snapshot] = []
         for k, snapshot in enumerate(snapshots):
             tid = assigned.get(k)
-            if tid is None and len(snapshot.support) >= self.config.min_birth_points:
+            if tid is None and self._may_start(snapshot):
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
@@ -274,6 +287,14 @@ class Trackers:
             out.append(tagged)
         seen = tuple(sorted(s.tracker for s in out if s.tracker is not None))
         return TrackerUpdate(tuple(out), self.alive, seen, tuple(ended), tuple(started))
+
+    def _may_start(self, snapshot: Snapshot) -> bool:
+        """Whether a snapshot no tracker took has the readings to start one."""
+        n = len(snapshot.support)
+        c = self.config
+        return n >= c.min_birth_points or (
+            n >= c.wide_birth_points and snapshot.radius >= c.wide_birth_radius
+        )
 
     def finish(self, t: float) -> tuple[Tracker, ...]:
         """End every live tracker with ``EndReason.END_OF_RUN`` at time ``t``; return them."""
