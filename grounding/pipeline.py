@@ -25,7 +25,7 @@ from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
-from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate
+from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
@@ -256,7 +256,12 @@ class Perception:
         return np.vstack((tick.held.reshape(-1, 3), np.array(now, dtype=np.float64)))
 
     def _stage_trackers(self, tick: _Tick) -> None:
-        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots)
+        pose, ranges, bearings, range_max = tick.pose, tick.ranges, self._bearings, tick.range_max
+
+        def in_view(snapshot: Snapshot) -> bool:  # a tracker unseen there is evidence it left
+            return place_in_view(snapshot, pose, ranges, bearings, range_max)
+
+        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view)
         self._last_snapshots = tick.tracked.snapshots
 
     def _stage_percepts(self, tick: _Tick) -> None:
@@ -295,6 +300,13 @@ class Perception:
             # that, so the object stays dynamic once its tracker has ended
             self.grid.mark_ever_clear(
                 endpoints(tick.pose, tick.ranges[moving], self._bearings[moving])
+            )
+        receding = self.recent.last_receding
+        if receding.shape == tick.ranges.shape and receding.any():
+            # what the map held there moved: it lets go, and the object stays dynamic
+            self.grid.release(
+                endpoints(tick.pose, tick.ranges[receding], self._bearings[receding]),
+                held_since=self.grid.n_updates - self.config.motion.recede_hold,
             )
         self.recent.push(tick.pose, tick.ranges, tick.range_max)
 

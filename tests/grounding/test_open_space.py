@@ -118,7 +118,12 @@ def test_a_stationary_object_watched_for_long_stays_dynamic(keep):
     # seconds; readings on its far side land in cells never seen clear, and once they were
     # integrated as hits, the readings beside them failed the margin test in turn, until the
     # whole can had joined the static map (recall 72 % over the first 100 s)
-    config = PerceptionConfig(motion=MotionConfig(keep_tracked_out=keep))
+    # (without it, trackers out of view end as they used to: kept alive, the can's tracker comes
+    # back with its held circle and keeps part of the can dynamic, 90 % recall)
+    config = PerceptionConfig(
+        motion=MotionConfig(keep_tracked_out=keep),
+        trackers=TrackerConfig() if keep else TrackerConfig(out_of_view_ticks=0),
+    )
     run = run_perception("pillars", 100.0, seed=2, config=config)
     score = run.score
     assert score.detection_pairs > 800
