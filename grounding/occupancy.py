@@ -127,7 +127,9 @@ class GridConfig:
             than this share of its beams (a thin leg keeps reflecting; the place a pushed box
             left does not); see ``OccupancyGrid.vacated``.
         vacated_after: ... and only when it was held occupied for at least this many updates
-            before (an object that stood there; not a cell a pose error filled a moment).
+            before (an object that stood there; not a cell a pose error filled a moment). 60,
+            not 50: with the corridor's localization rules, 50 let loop5's pose errors vacate
+            cells (1.2 % of its readings dynamic; 0.21 % from 55 up).
         initial_size: (width, height) of the first grid, m, centred on ``center``.
         grow_margin: extra room added around what a scan needs when the grid grows, m.
         extent: a fixed (xmin, xmax, ymin, ymax), m; growth is off when set.
@@ -160,7 +162,7 @@ class GridConfig:
     no_return_margin: float = 0.5
     l_free_no_return: float = -0.2
     vacated_reflection: float = 0.25
-    vacated_after: int = 50
+    vacated_after: int = 60
     initial_size: tuple[float, float] = (16.0, 16.0)
     grow_margin: float = 4.0
     extent: tuple[float, float, float, float] | None = None

@@ -19,7 +19,7 @@ SCENE = {
 
 
 class PushThenBackOff:
-    """Stand still for 6 s while the map is built (the box stands in it longer than
+    """Stand still for 9 s while the map is built (the box stands in it longer than
     ``GridConfig.vacated_after``), drive 0.2 m/s into the box for ``push`` s, stop, back off,
     then stand (a script by time: perception is not asked)."""
 
@@ -28,13 +28,13 @@ class PushThenBackOff:
 
     def command(self, percepts) -> MotorCommand:  # noqa: ANN001 - the tick's Percepts
         t = percepts.t
-        if t < 6.0:
-            return STOP
-        if t < 6.0 + self.push:
-            return MotorCommand(0.2, 0.0)
-        if t < 7.0 + self.push:
+        if t < 9.0:
             return STOP
         if t < 9.0 + self.push:
+            return MotorCommand(0.2, 0.0)
+        if t < 10.0 + self.push:
+            return STOP
+        if t < 12.0 + self.push:
             return MotorCommand(-0.15, 0.0)
         return STOP
 
@@ -47,7 +47,7 @@ def test_a_box_in_the_map_from_the_start_pushed_half_a_metre_is_tracked_while_it
     scorer = PerceptionScorer(kinds=scenario.kinds)
     moving_tracked, after_tracked = [], []
     prev = start
-    for _frame, percepts, truth in experience.run(18.0):
+    for _frame, percepts, truth in experience.run(21.0):
         scorer.record(percepts, truth)
         box = truth.objects["box"].pose
         away = math.dist(start[:2], box[:2]) > MOVED_AWAY
@@ -57,7 +57,7 @@ def test_a_box_in_the_map_from_the_start_pushed_half_a_metre_is_tracked_while_it
         )
         if away and math.dist(prev[:2], box[:2]) > 1e-3:
             moving_tracked.append(on_box)
-        elif away and percepts.t > 14.0:
+        elif away and percepts.t > 17.0:
             after_tracked.append(on_box)
         prev = box
     end = experience.world.truth().objects["box"].pose
