@@ -30,7 +30,7 @@ from planner.navigate import Laws, _s
 from planner.outcome import Budget, Outcome, Result, Stop
 from planner.pose_simulation import Predictor
 from planner.reposition import Repositioning
-from planner.situation import Observer, Situation
+from planner.situation import Observer, Situation, centring_error
 from planner.trace import Trace
 from sim.sensors import STOP, TICK, MotorCommand
 
@@ -561,10 +561,10 @@ class Executor(Repositioning):
         if action.description.behaviour is not Behaviour.DIR or target is None:
             return 0.0
         assert self.laws is not None
-        angle = s.percepts.get("angle")
-        if angle is None:
+        error = centring_error(s)
+        if error is None:
             return 0.0
-        error = CENTRE_GAIN * math.radians(angle - 90.0)
+        error *= CENTRE_GAIN
         return math.copysign(self.laws.turn * min(1.0, abs(error) / self.laws.turn_epsilon), error)
 
     def _predict(

@@ -27,7 +27,7 @@ from planner.navigate import (
 )
 from planner.outcome import Outcome, Stop
 from planner.pose_simulation import Candidate, MapPredictor, best_reachable, simulate_poses
-from planner.situation import Situation
+from planner.situation import Situation, centring_error
 from sim.sensors import MotorCommand, Pose
 
 STANDOFF = 0.3
@@ -43,6 +43,10 @@ BACK_OFF = 0.35
 BACK_OFF_SHORT = 0.25
 """m of dist it backs away to before a short, straight correction (turning in place, a disc
 sweeps nothing; this only frees the bumper)."""
+DOCK_LOOKAHEAD = 0.2
+"""m: docking for a push steers back onto the goal's line over about this distance."""
+DOCK_STEER = math.radians(30.0)
+"""rad: the most docking turns off the line's direction to regain it."""
 BACK_UP = 1.0
 """s of the backward law when no pose is reachable even so; then the poses are simulated again."""
 
@@ -266,8 +270,7 @@ class Repositioning:
             if math.dist(origin, (s.pose.x, s.pose.y)) > standoff + 0.25:
                 end = "too far"
                 break
-            angle = s.percepts.get("angle")
-            error = math.radians(angle - 90.0) if angle is not None else 0.0
+            error = dock_error(s, target)
             turn = (
                 math.copysign(self.laws.turn * _s(error, self.laws.turn_epsilon), error)
                 if abs(error) > 0.02
@@ -287,6 +290,23 @@ class Repositioning:
             before=before,
             after=self._percepts(s),
         )
+
+
+def dock_error(s: Situation, target: Point | None) -> float:
+    """rad: the heading error docking steers by (positive: turn left).
+
+    For a push (``target``) the robot follows the line from the goal back through loc(tau), so
+    that it meets the object on that line and head(rho) points from the object to the goal: a
+    Stanley law, the line's direction less atan(lateral offset / ``DOCK_LOOKAHEAD``). Arriving at
+    the standoff within the follower's few centimetres would otherwise leave the push a few
+    degrees off the line, which misses the goal by far * sin of that. Otherwise (and when loc(tau)
+    is not known): the object's centre straight ahead (``centring_error``)."""
+    if target is None or s.loc is None or not s.in_view:
+        return centring_error(s) or 0.0
+    way = math.atan2(target[1] - s.loc[1], target[0] - s.loc[0])
+    offset = -(s.pose.x - s.loc[0]) * math.sin(way) + (s.pose.y - s.loc[1]) * math.cos(way)
+    wanted = way - max(-DOCK_STEER, min(DOCK_STEER, math.atan2(offset, DOCK_LOOKAHEAD)))
+    return math.remainder(wanted - s.pose.theta, 2 * math.pi)
 
 
 def _direct(a: Point, b: Point, loc: Point, clear: float, walls: FreeSpace) -> bool:

@@ -132,3 +132,20 @@ class Observer:
                     self.loc = centre_behind(points, self.size, (pose.x, pose.y))
                 self.seen_at = percepts.t
         return Situation(percepts.t, pose, self.tracker, scalars, self.loc, self.size, self.bias)
+
+
+def centring_error(s: Situation) -> float | None:
+    """rad: how far left of straight ahead the object's centre is (None: not in view).
+
+    The bearing of loc(tau) (Eq 14's centre, or the stand-in's) about the heading when it is
+    known, else the angle percept's offset from 90 (the mean bearing of the readings, which for
+    a box seen on a slant lies off its centre, by a few degrees: a push aimed by it misses the
+    goal by far * sin of that)."""
+    if not s.in_view:
+        return None
+    if s.loc is not None:
+        return math.remainder(
+            math.atan2(s.loc[1] - s.pose.y, s.loc[0] - s.pose.x) - s.pose.theta, 2 * math.pi
+        )
+    angle = s.percepts.get("angle")
+    return None if angle is None else math.radians(angle - 90.0)
