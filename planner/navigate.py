@@ -299,13 +299,15 @@ class PathFollower:
     done: bool = False
     driven: float = field(default=0.0)
     arrive: float | None = None
+    reach: float = REACHED / 2
+    """m: the last waypoint is reached this near (a staging point on a push's line: nearer)."""
 
     def command(self, pose: Pose) -> MotorCommand:
         laws = self.laws
         while self.index < len(self.waypoints):
             wp = self.waypoints[self.index]
             last = self.index == len(self.waypoints) - 1
-            if math.dist(wp, (pose.x, pose.y)) > (REACHED / 2 if last else REACHED):
+            if math.dist(wp, (pose.x, pose.y)) > (self.reach if last else REACHED):
                 break
             self.index += 1
         if self.index >= len(self.waypoints):
@@ -334,7 +336,7 @@ class PathFollower:
         if abs(error) > TURN_FIRST:
             return MotorCommand(0.0, turn)
         epsilon = laws.drive_epsilon if self.arrive is None else self.arrive
-        drive = speed * (_s(max(0.0, remaining - REACHED / 2), epsilon) if last else 1.0)
+        drive = speed * (_s(max(0.0, remaining - self.reach), epsilon) if last else 1.0)
         return MotorCommand(drive, turn)
 
 

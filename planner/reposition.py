@@ -43,6 +43,9 @@ BACK_OFF = 0.35
 BACK_OFF_SHORT = 0.25
 """m of dist it backs away to before a short, straight correction (turning in place, a disc
 sweeps nothing; this only frees the bumper)."""
+STAGING_REACH = 0.02
+"""m: a push's staging point is reached this near (the usual 4 cm, across the line, would
+leave the push a few degrees off it)."""
 DOCK_LOOKAHEAD = 0.2
 """m: docking for a push steers back onto the goal's line over about this distance."""
 DOCK_STEER = math.radians(30.0)
@@ -171,6 +174,14 @@ class Repositioning:
                        data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints],
                              "standoff": standoff, "clearance": found.clearance})  # fmt: skip
         end = path.waypoints[-1]
+        if target is not None:
+            # A push's staging point on the line from the goal back through loc(tau) itself
+            # (the sampled pose may lie a few centimetres off it), reached nearer than usual.
+            way = math.atan2(target[1] - s.loc[1], target[0] - s.loc[0])
+            back = math.dist((chosen.pose.x, chosen.pose.y), s.loc) + standoff
+            on_line = (s.loc[0] - back * math.cos(way), s.loc[1] - back * math.sin(way))
+            if space.is_free(on_line) and walls.line_free(on_line, (chosen.pose.x, chosen.pose.y)):
+                end = on_line
         clear = ROBOT_RADIUS + 0.5 * s.size
         direct = _direct((s.pose.x, s.pose.y), end, s.loc, clear, walls)
         self._back_off(s, node, BACK_OFF_SHORT if direct else BACK_OFF)
@@ -183,8 +194,12 @@ class Repositioning:
             self.trace.add("path", f"direct: {math.dist(start, end):.2f} m straight to the standoff", parent=node,
                            data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in waypoints]})  # fmt: skip
         else:
-            waypoints = (find_path(space, start, end) or path).waypoints
-        self._navigate(waypoints, chosen.pose.theta, node)
+            found_path = find_path(space, start, end)
+            waypoints = found_path.waypoints if found_path is not None else path.waypoints
+        heading = chosen.pose.theta
+        if target is not None:
+            heading = math.atan2(target[1] - s.loc[1], target[0] - s.loc[0])
+        self._navigate(waypoints, heading, node, reach=STAGING_REACH if target is not None else None)
         self._dock(action, chosen, target, band, node, standoff)
 
     def _map_predictor(self) -> MapPredictor:
@@ -203,10 +218,14 @@ class Repositioning:
             s = self.step(MotorCommand(self.laws.back, 0.0))
         self.trace.update(step, t_end=s.t, after=self._percepts(s))
 
-    def _navigate(self, waypoints: Sequence[Point], heading: float, parent: int) -> None:
+    def _navigate(
+        self, waypoints: Sequence[Point], heading: float, parent: int, reach: float | None = None
+    ) -> None:
         assert self.laws is not None
         s = self._now()
         follower = PathFollower(waypoints, heading, self.laws, arrive=ARRIVE)
+        if reach is not None:
+            follower.reach = reach
         start = s.t
         before = self._percepts(s)
         step = self.trace.add(
