@@ -251,6 +251,18 @@ class ConceptBinder:
             )
         return tuple(t for _, t in sorted(chosen))
 
+    def faces(self, goal: PerceptGoal) -> tuple[float, ...]:
+        """The outward face normals (rad, object frame) of ``goal``'s concept's shape; ()
+        when the goal names no labelled concept (``planner.faces.face_normals``)."""
+        from planner.faces import face_normals
+
+        wanted = self.labels.get(str(goal.subject)) if goal.subject_kind == "label" else None
+        if wanted is None and goal.subject_kind == "concept":
+            wanted = int(goal.subject)
+        if wanted is None or wanted not in self.shapes:
+            return ()
+        return face_normals(self.shapes[wanted].world_points())
+
     def bound_to(self, goal: PerceptGoal, tracker: int, perception: object) -> None:
         """Follow the bound tracker by Eq 14: ``ObjectPoses`` on the loop's perception, matched to
         the goal's concept, seeded with this tick's match (a tracker already followed for that

@@ -332,6 +332,9 @@ class Executor(Repositioning):
         hook = getattr(self.binder, "bound_to", None)
         if hook is not None:
             hook(goal, tracker, self.loop.perception)
+        faces = getattr(self.binder, "faces", None)
+        if faces is not None:
+            self.observer.faces = tuple(faces(goal))
 
     def _look(self, goal: PerceptGoal) -> tuple[int, ...]:
         """Turn in place (bounded) until a candidate comes into view."""

@@ -139,6 +139,7 @@ def simulate_poses(
     rng: np.random.Generator | int | None = 0,
     samples: int = SAMPLES,
     bias: float = 0.0,
+    heading: float | None = None,
 ) -> Simulation:
     """Find poses from which ``action``'s whole context would hold.
 
@@ -157,11 +158,14 @@ def simulate_poses(
         bias: rad: how far off the heading a push moves the object (seen in earlier pushes;
             the executor no longer passes it, the line precondition being the object's way);
             the pose's heading aims that much the other way.
+        heading: rad: the heading of the poses sampled behind the object for a push (default:
+            the direction from ``loc`` to ``target``; ``planner.faces.push_heading`` leans it
+            towards a face's normal).
     """
     predictor = predictor or DiscPredictor()
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     directed = action.description.behaviour is Behaviour.DIR and target is not None
-    poses = _sample(rng, robot, loc, size, target if directed else None, samples, bias)
+    poses = _sample(rng, robot, loc, size, target if directed else None, samples, bias, heading)
     cosine_floor = 1.0 - (action.description.epsilon_prime or 0.0)
     kept = []
     for pose in poses:
@@ -207,6 +211,7 @@ def _sample(
     target: Point | None,
     n: int,
     bias: float = 0.0,
+    push: float | None = None,
 ) -> list[Pose]:
     """Candidate poses: around the object facing it (any action), and for a push half of them
     behind the object on the line from the goal through it, facing the goal."""
@@ -220,7 +225,7 @@ def _sample(
         out.append(Pose(x, y, wrap_angle(a + math.pi + o)))
     if target is not None:
         dx, dy = target[0] - loc[0], target[1] - loc[1]
-        heading = math.atan2(dy, dx) - bias
+        heading = math.atan2(dy, dx) - bias if push is None else push
         m = n - generic
         back = size + rng.uniform(0.1, 0.5, m)
         side = rng.normal(0.0, 0.03, m)

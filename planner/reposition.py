@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from kb.ontology import Action, Point
 from planner.backchain import Choice, aim_of
+from planner.faces import push_heading
 from planner.navigate import (
     CLEARANCE,
     REVERSE_WITHIN,
@@ -46,6 +47,12 @@ sweeps nothing; this only frees the bumper)."""
 STAGING_REACH = 0.02
 """m: a push's staging point is reached this near (the usual 4 cm, across the line, would
 leave the push a few degrees off it)."""
+FACE_LEAN = 0.0
+"""deg: how far a push's heading leans from the goal's direction towards the pushed face's
+normal (``planner.faces.push_heading``; negative: away from it), within the line
+precondition's ``LINE_DEGREES / 2``. Measured on Table 1's push (20 trials, seed 0): 5 deg
+towards the face, 72.2 s mean (median 71.9); 5 deg away, 61.6 s (62.0); none, 61.1 s (61.1),
+so none: the face and its slant are only traced."""
 DOCK_LOOKAHEAD = 0.2
 """m: docking for a push steers back onto the goal's line over about this distance."""
 DOCK_STEER = math.radians(30.0)
@@ -125,6 +132,13 @@ class Repositioning:
                 and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
             )
 
+        way, slant = (
+            push_heading(
+                s.loc, target, s.head, s.faces, math.radians(abs(FACE_LEAN)), FACE_LEAN < 0
+            )
+            if target is not None
+            else (None, None)
+        )
         for attempt in range(2):
             sim = simulate_poses(
                 action,
@@ -136,10 +150,12 @@ class Repositioning:
                 predictor=self.predictor or self._map_predictor(),
                 fits=fits,
                 rng=self.rng,
+                heading=way,
             )
             node = self.trace.add(
                 "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
-                t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
+                t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4),
+                      **({"face_slant_deg": round(math.degrees(slant), 1)} if slant is not None else {})},
             )  # fmt: skip
             if not sim.kept:
                 raise Stop(Outcome.UNREACHABLE, sim.reason, node)
@@ -174,10 +190,9 @@ class Repositioning:
                        data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints],
                              "standoff": standoff, "clearance": found.clearance})  # fmt: skip
         end = path.waypoints[-1]
-        if target is not None:
-            # A push's staging point on the line from the goal back through loc(tau) itself
-            # (the sampled pose may lie a few centimetres off it), reached nearer than usual.
-            way = math.atan2(target[1] - s.loc[1], target[0] - s.loc[0])
+        if way is not None:
+            # A push's staging point on its line back through loc(tau) itself (the sampled
+            # pose may lie a few centimetres off it), reached nearer than usual.
             back = math.dist((chosen.pose.x, chosen.pose.y), s.loc) + standoff
             on_line = (s.loc[0] - back * math.cos(way), s.loc[1] - back * math.sin(way))
             if space.is_free(on_line) and walls.line_free(on_line, (chosen.pose.x, chosen.pose.y)):
@@ -196,11 +211,9 @@ class Repositioning:
         else:
             found_path = find_path(space, start, end)
             waypoints = found_path.waypoints if found_path is not None else path.waypoints
-        heading = chosen.pose.theta
-        if target is not None:
-            heading = math.atan2(target[1] - s.loc[1], target[0] - s.loc[0])
-        self._navigate(waypoints, heading, node, reach=STAGING_REACH if target is not None else None)
-        self._dock(action, chosen, target, band, node, standoff)
+        heading = chosen.pose.theta if way is None else way
+        self._navigate(waypoints, heading, node, reach=None if way is None else STAGING_REACH)
+        self._dock(action, chosen, target, band, node, standoff, way)
 
     def _map_predictor(self) -> MapPredictor:
         scan = self.tick.frame.scan  # type: ignore[union-attr]
@@ -269,6 +282,7 @@ class Repositioning:
         band: float,
         parent: int,
         standoff: float = STANDOFF,
+        way: float | None = None,
     ) -> None:
         """Drive forward from the standoff, keeping the object straight ahead (angle 90), until the
         context's bounds on dist hold; the planner then checks the whole context again."""
@@ -289,7 +303,7 @@ class Repositioning:
             if math.dist(origin, (s.pose.x, s.pose.y)) > standoff + 0.25:
                 end = "too far"
                 break
-            error = dock_error(s, target)
+            error = dock_error(s, way)
             turn = (
                 math.copysign(self.laws.turn * _s(error, self.laws.turn_epsilon), error)
                 if abs(error) > 0.02
@@ -311,18 +325,17 @@ class Repositioning:
         )
 
 
-def dock_error(s: Situation, target: Point | None) -> float:
+def dock_error(s: Situation, way: float | None) -> float:
     """rad: the heading error docking steers by (positive: turn left).
 
-    For a push (``target``) the robot follows the line from the goal back through loc(tau), so
-    that it meets the object on that line and head(rho) points from the object to the goal: a
+    For a push (``way``: the push's heading, rad) the robot follows the line along it through
+    loc(tau), so that it meets the object on that line, heading along it: a
     Stanley law, the line's direction less atan(lateral offset / ``DOCK_LOOKAHEAD``). Arriving at
     the standoff within the follower's few centimetres would otherwise leave the push a few
     degrees off the line, which misses the goal by far * sin of that. Otherwise (and when loc(tau)
     is not known): the object's centre straight ahead (``centring_error``)."""
-    if target is None or s.loc is None or not s.in_view:
+    if way is None or s.loc is None or not s.in_view:
         return centring_error(s) or 0.0
-    way = math.atan2(target[1] - s.loc[1], target[0] - s.loc[0])
     offset = -(s.pose.x - s.loc[0]) * math.sin(way) + (s.pose.y - s.loc[1]) * math.cos(way)
     wanted = way - max(-DOCK_STEER, min(DOCK_STEER, math.atan2(offset, DOCK_LOOKAHEAD)))
     return math.remainder(wanted - s.pose.theta, 2 * math.pi)

@@ -48,6 +48,9 @@ class Situation:
         bias: rad: how far off the robot's heading a push was seen to move the object (the
             description says along head(rho), within its epsilon'); 0 until a push is seen.
             Kept for the trace: the push's line precondition is the object's way instead.
+        head: head(tau), the object's heading in the map, rad (Eq 14's; None when unknown).
+        faces: the outward normals of the object's faces in its own frame, rad (its concept's,
+            ``planner.faces.face_normals``; () when unknown).
     """
 
     t: float
@@ -57,6 +60,8 @@ class Situation:
     loc: Point | None = None
     size: float = 0.0
     bias: float = 0.0
+    head: float | None = None
+    faces: tuple[float, ...] = ()
 
     @property
     def in_view(self) -> bool:
@@ -106,6 +111,8 @@ class Observer:
         self.loc: Point | None = None
         self.seen_at: float | None = None
         self.bias = 0.0
+        self.head: float | None = None
+        self.faces: tuple[float, ...] = ()
 
     def bind(self, tracker: int) -> None:
         if tracker != self.tracker:
@@ -113,6 +120,7 @@ class Observer:
             self.size = 0.0
             self.loc = None
             self.seen_at = None
+            self.head = None
 
     def observe(self, percepts: PerceptsLike, snapshots: tuple = ()) -> Situation:
         """The situation at this tick; ``snapshots`` are the tick's (``Percepts.snapshots``)."""
@@ -122,6 +130,8 @@ class Observer:
         seen = percepts.of(self.tracker)
         scalars = {k: float(v) for k, v in seen.items() if k in ("angle", "dist")}
         given = seen.get("loc")
+        if isinstance(seen.get("head"), float | int):
+            self.head = float(seen["head"])  # type: ignore[arg-type]
         for snapshot in snapshots:
             if snapshot.tracker == self.tracker:
                 self.size = max(self.size, float(snapshot.radius))
@@ -131,7 +141,10 @@ class Observer:
                     points = snapshot.points or (snapshot.center,)
                     self.loc = centre_behind(points, self.size, (pose.x, pose.y))
                 self.seen_at = percepts.t
-        return Situation(percepts.t, pose, self.tracker, scalars, self.loc, self.size, self.bias)
+        return Situation(
+            percepts.t, pose, self.tracker, scalars, self.loc, self.size, self.bias, self.head,
+            self.faces,
+        )  # fmt: skip
 
 
 def centring_error(s: Situation) -> float | None:
