@@ -301,6 +301,9 @@ class PathFollower:
     arrive: float | None = None
     reach: float = REACHED / 2
     """m: the last waypoint is reached this near (a staging point on a push's line: nearer)."""
+    turn_arrive: float | None = None
+    """rad: the epsilon of Eq 21's scaling on the final turn (default the turn action's): at a
+    staging point that docking steers from, the turn need not creep into its band."""
 
     def command(self, pose: Pose) -> MotorCommand:
         laws = self.laws
@@ -320,7 +323,8 @@ class PathFollower:
                 return MotorCommand()
             # Eq 21's scaling aims at the edge of the done band, not at its centre: short of the
             # band the robot would only creep.
-            scale = _s(max(0.0, abs(error) - FINAL_HEADING), laws.turn_epsilon)
+            epsilon = laws.turn_epsilon if self.turn_arrive is None else self.turn_arrive
+            scale = _s(max(0.0, abs(error) - FINAL_HEADING), epsilon)
             return MotorCommand(0.0, math.copysign(laws.turn * scale, error))
         wp = self.waypoints[self.index]
         dx, dy = wp[0] - pose.x, wp[1] - pose.y

@@ -53,6 +53,9 @@ normal (``planner.faces.push_heading``; negative: away from it), within the line
 precondition's ``LINE_DEGREES / 2``. Measured on Table 1's push (20 trials, seed 0): 5 deg
 towards the face, 72.2 s mean (median 71.9); 5 deg away, 61.6 s (62.0); none, 61.1 s (61.1),
 so none: the face and its slant are only traced."""
+TURN_ARRIVE = 0.05
+"""rad: Eq 21's epsilon on the final turn at a push's staging point (docking steers onto the
+line from there, so the turn need not creep into its band at the turn action's 12 degrees)."""
 DOCK_LOOKAHEAD = 0.2
 """m: docking for a push steers back onto the goal's line over about this distance."""
 DOCK_STEER = math.radians(30.0)
@@ -239,6 +242,7 @@ class Repositioning:
         follower = PathFollower(waypoints, heading, self.laws, arrive=ARRIVE)
         if reach is not None:
             follower.reach = reach
+            follower.turn_arrive = TURN_ARRIVE
         start = s.t
         before = self._percepts(s)
         step = self.trace.add(

@@ -9,7 +9,7 @@ import pytest
 
 from planner.navigate import FreeSpace, Laws, PathFollower, find_path
 from planner.paper_actions import PAPER_ACTIONS, PUSH, TURN_LEFT_OF
-from sim.sensors import TICK, Pose
+from sim.sensors import TICK, MotorCommand, Pose
 
 
 def room(wall_gap: bool) -> np.ndarray:
@@ -70,3 +70,27 @@ def test_the_follower_brings_a_unicycle_to_the_pose():
     assert follower.done
     assert math.dist((x, y), (1.0, 1.0)) < 0.06
     assert abs(math.remainder(th - math.pi, 2 * math.pi)) < 0.05
+
+
+def test_a_staging_point_is_reached_nearer_and_turned_into_without_creeping():
+    """A push's staging point (``reach`` 2 cm, ``turn_arrive``): the unicycle, a tick's latency
+    in its commands, ends within 2 cm and the heading band, sooner than at the default epsilon."""
+    laws = Laws.from_actions(PAPER_ACTIONS)
+
+    def drive(**kw: float) -> tuple[float, float, float, int]:
+        follower = PathFollower([(0.0, 0.0), (0.6, 0.3)], -0.6, laws, arrive=0.05, **kw)
+        x, y, th, last = 0.0, 0.0, 0.5, MotorCommand()
+        for n in range(600):
+            if follower.done:
+                return x, y, th, n
+            c, last = last, follower.command(Pose(x, y, th))
+            th += c.turn * TICK
+            x += c.drive * TICK * math.cos(th)
+            y += c.drive * TICK * math.sin(th)
+        raise AssertionError("the follower did not arrive")
+
+    x, y, th, fast = drive(reach=0.02, turn_arrive=0.05)
+    assert math.dist((x, y), (0.6, 0.3)) < 0.025
+    assert abs(math.remainder(th + 0.6, 2 * math.pi)) < 0.06
+    *_, slow = drive(reach=0.02)
+    assert fast < slow
