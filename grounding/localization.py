@@ -20,7 +20,14 @@ across it and in heading, nothing along it), the match's say along the rest is w
 earlier endpoints happen to lie, which pulls the estimate back towards the poses they were seen
 from: the estimate keeps odometry's prediction along a direction whose information is below
 ``min_information`` (``grounding.constraint``), says so in ``weak_direction``, and its
-``covariance`` (the inverse of the match's information plus the prior's) is wide along it.
+``covariance`` (the inverse of the match's information plus the prior's, plus the ``drift``
+odometry added along it since the scan last pinned it) is wide along it. That
+information counts only readings on lines the scan's own neighbours agree with: a fresh map's
+point-like patches, and the tilted patches of a wall seen at a grazing angle from one place,
+would otherwise make a corridor look constrained along its length. Along the weak direction the
+robot's motion is odometry's, with two corrections of its model: a turn in place reads no
+translation (``turn_translation``), and a robot touching a wall that refuses its motion across
+slides along it slower than its wheels turn (``motion_along``; ``blocked`` says how much).
 
 Only the sensor stream is used: scans, odometry and the map built from them. The matchers are in
 ``grounding.matching``; poses compose by ``sim.sensors.Pose``'s SE(2) algebra.
@@ -43,13 +50,14 @@ from grounding.matching import (
     scan_points,
     surface_match,
 )
-from grounding.static_map import StaticMap
+from grounding.static_map import FieldView, StaticMap
 from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import Odometry, Pose, wrap_angle
 
 __all__ = [
     "Localizer",
     "LocalizerConfig",
+    "motion_along",
 ]
 
 
@@ -101,6 +109,21 @@ class LocalizerConfig:
         body_radius: the robot's footprint, m: leaning on odometry while reversing never takes
             the estimate nearer than this to a cell the map holds occupied (wheels spinning
             against a wall behind the laser's field of view go nowhere).
+        blocked_min: odometry's motion across the weak direction must be at least this (m per
+            tick) before the scan's refusing it says the robot is blocked (``motion_along``).
+        drift_share: along the weak direction the estimate's spread grows by this share of each
+            tick's motion (odometry's error, a random walk: measured 0.15 in the corridor), and
+            ``covariance`` carries the sum since the scan last constrained that direction.
+        lines_only: the information that finds the weak direction counts only readings on a
+            line that the scan's own neighbours agree with (``grounding.constraint``); False
+            counts every matched reading, as the match does.
+        turn_translation: m per rad: a tick whose odometry translation is below this share of
+            its turn is a turn in place, and its translation is taken as none. Odometry's error
+            grows with the turn as well as the translation (Thrun's alpha4: a wheel slipping
+            as the robot spins), and a robot turning in place reads a few millimetres of motion
+            that it never made; where the scan says nothing (along a corridor) that would add
+            up (a fifth of the error along it while babbling). A robot driving while it turns
+            moves ten times farther per tick. 0 turns it off.
     """
 
     near_range: float = 0.7
@@ -126,6 +149,10 @@ class LocalizerConfig:
     refine_gate: float = 0.1
     min_information: float = 2000.0
     body_radius: float = 0.2
+    blocked_min: float = 0.003
+    turn_translation: float = 0.15
+    lines_only: bool = True
+    drift_share: float = 0.15
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -148,6 +175,7 @@ class LocalizerConfig:
             "refine_gate",
             "min_information",
             "body_radius",
+            "blocked_min",
         ):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
@@ -162,6 +190,12 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ConfigurationError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not (self.drift_share >= 0 and math.isfinite(self.drift_share)):
+            raise ConfigurationError(f"drift_share must be >= 0, actual value: {self.drift_share}")
+        if not (self.turn_translation >= 0 and math.isfinite(self.turn_translation)):
+            raise ConfigurationError(
+                f"turn_translation must be >= 0, actual value: {self.turn_translation}"
+            )
         if not (self.motion_share >= 0 and math.isfinite(self.motion_share)):
             raise ConfigurationError(
                 f"motion_share must be >= 0, actual value: {self.motion_share}"
@@ -203,11 +237,20 @@ class Localizer:
         self.weak_direction: tuple[float, float] | None = None
         """The last update's weakly constrained position direction (unit, map frame), along which
         odometry's prediction was kept; None when the scan constrained both (or did not match)."""
+        self.turned_in_place = False
+        """Whether the last update took odometry's motion as a turn in place (no translation,
+        ``turn_translation``)."""
+        self.blocked = 0.0
+        """How blocked across ``weak_direction`` the robot was at the last update (0: not; 1:
+        a wall refused all of odometry's motion across it; ``motion_along``)."""
+        self.drift = 0.0
+        """The variance odometry's drift adds along ``weak_direction`` since the scan last
+        constrained the pose (m^2; in ``covariance``, 0 once the scan pins it again)."""
         self.information = np.zeros((3, 3))
         """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
         self.covariance = np.zeros((3, 3))
         """The last estimate's covariance: the inverse of ``information`` plus the prior's
-        weights (m^2, rad^2); wide along ``weak_direction``."""
+        weights, plus ``drift`` along ``weak_direction`` (m^2, rad^2); wide along it."""
 
     def update(
         self,
@@ -242,6 +285,12 @@ class Localizer:
         delta = Pose.identity()
         if self._last_odometry is not None:
             delta = self._last_odometry.pose.relative(odometry.pose)
+            turn = abs(wrap_angle(delta.theta))
+            self.turned_in_place = (
+                math.hypot(delta.x, delta.y) < self.config.turn_translation * turn
+            )
+            if self.turned_in_place:
+                delta = Pose(0.0, 0.0, delta.theta)
             self.pose = self.pose.compose(delta)
         self._last_odometry = odometry
         self.prediction = self.pose
@@ -270,34 +319,51 @@ class Localizer:
             self.push = (math.cos(a), math.sin(a))
         prior = Prior(*self.pose, w_xy, w_th, *self.push)
         self.pose = self._match(grid, points, prior)
-        self._lean_on_odometry(grid, points, prior, last if delta.x < -cfg.push_min else None)
+        self._lean_on_odometry(grid, points, prior, last, delta.x < -cfg.push_min)
         return self.pose
 
     def _lean_on_odometry(
-        self, grid: StaticMap, points: ScanPoints, prior: Prior, backing_from: Pose | None
+        self, grid: StaticMap, points: ScanPoints, prior: Prior, last: Pose, backing: bool
     ) -> None:
-        """Keep odometry's prediction along a direction the scan hardly constrains (not into a
-        mapped wall when ``backing_from`` a pose: reversing, towards what the laser cannot see;
-        ahead, what is in the way is in view, and may be what the robot pushes); record the
-        information, the weak direction and the covariance."""
+        """Keep odometry's motion along a direction the scan hardly constrains (not into a
+        mapped wall when ``backing``: reversing, towards what the laser cannot see; ahead, what
+        is in the way is in view, and may be what the robot pushes), slowed where the scan
+        refused its motion across (``motion_along``); record the information, the weak direction and
+        the covariance."""
         cfg = self.config
         gn = GaussNewton(
             cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
         )
         pose = self.pose
-        info = scan_information(grid.surface_view(), points, pose.x, pose.y, pose.theta, gn)
+        info = scan_information(
+            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only
+        )
         self.information = info
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None
+        self.blocked = 0.0
         if weak is not None:
             ux, uy = float(weak[0]), float(weak[1])
             self.weak_direction = (ux, uy)
-            along = (pose.x - prior.x) * ux + (pose.y - prior.y) * uy
+            fv = grid.field_view()
+            # touching what the map holds: a wall may hold the robot back
+            touching = _clearance(fv, pose.x, pose.y) <= cfg.body_radius + fv.res
+            moved, self.blocked = motion_along(
+                prior, pose, last, (ux, uy), cfg.blocked_min if touching else math.inf
+            )
+            # along u: where the last estimate was, plus the robot's motion along it
+            along = (pose.x - last.x) * ux + (pose.y - last.y) * uy - moved
             leaned = Pose(pose.x - along * ux, pose.y - along * uy, pose.theta)
-            if backing_from is not None:
-                leaned = self._clear_of_walls(grid, leaned, backing_from)
+            if backing:
+                leaned = self._clear_of_walls(grid, leaned, last)
             self.pose = leaned
+            self.drift += (cfg.drift_share * moved) ** 2
+        elif self.matched:
+            self.drift = 0.0
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
+        if self.weak_direction is not None:
+            u = np.array(self.weak_direction)
+            self.covariance[:2, :2] += self.drift * np.outer(u, u)
 
     def _clear_of_walls(self, grid: StaticMap, leaned: Pose, last: Pose) -> Pose:
         """``leaned``, or the position nearest it on the way back to the ``last`` estimate whose
@@ -307,11 +373,7 @@ class Localizer:
         need = min(self.config.body_radius, fv.dmax) - fv.res
 
         def clearance(x: float, y: float) -> float:
-            i = int(math.floor((x - fv.xmin) / fv.res))
-            j = int(math.floor((y - fv.ymin) / fv.res))
-            if 0 <= i < fv.field.shape[0] and 0 <= j < fv.field.shape[1]:
-                return float(fv.field[i, j])
-            return float(fv.dmax)
+            return _clearance(fv, x, y)
 
         need = min(need, clearance(last.x, last.y))  # never ask more than where it was
         if clearance(leaned.x, leaned.y) >= need:
@@ -367,3 +429,47 @@ class Localizer:
         self.matched = True
         self.inlier_share = inliers / n
         return Pose(float(x), float(y), wrap_angle(float(th)))
+
+
+def _clearance(fv: FieldView, x: float, y: float) -> float:
+    """The map's distance field at (x, y), m (its cell's value; ``dmax`` outside the map)."""
+    i = int(math.floor((x - fv.xmin) / fv.res))
+    j = int(math.floor((y - fv.ymin) / fv.res))
+    if 0 <= i < fv.field.shape[0] and 0 <= j < fv.field.shape[1]:
+        return float(fv.field[i, j])
+    return float(fv.dmax)
+
+
+def motion_along(
+    prior: Prior, matched: Pose, last: Pose, weak: tuple[float, float], blocked_min: float
+) -> tuple[float, float]:
+    """The robot's motion along the ``weak`` direction this tick, m, and how blocked it was.
+
+    Odometry's motion (``last`` to ``prior``) splits into ``t`` along the weak direction and
+    ``n`` across it; the scan's match (``matched``) refuses a share ``r`` of ``n`` (0: the robot
+    moved across as odometry says; 1: not at all, a wall is in the way). A robot driven
+    against a wall at an angle slides along it slower than its wheels turn, the more squarely
+    it meets the wall the slower: it keeps ``cos(phi) = |t| / |(t, n)|`` of ``t`` (``phi`` the
+    angle between its motion and the wall; 1 parallel to it, 0 driving into it), weighed by
+    ``r``: ``along = t (1 - r (1 - cos(phi)))``. With less than ``blocked_min`` (m) across,
+    odometry's ``t`` as it is, and r = 0: the scan's correction is then odometry's noise, not
+    a wall. (In the simulator a robot meeting a side wall at 45 degrees slides at 0.78 of its
+    wheels' motion along it, at 70 degrees 0.54, at 80 degrees and more not at all, where
+    ``cos(phi)`` gives 0.71, 0.34 and 0.17; over 418 ticks of driving into the corridor's side
+    walls the error per tick is 2.8 mm rms against 3.4 mm for odometry's ``t``. Turning while
+    pressed against the wall rolls the robot along it by about 0.04 m per rad, left out.)
+
+    Returns:
+        (along, r): the motion along ``weak``, m, and the refused share.
+    """
+    ux, uy = weak
+    nx, ny = -uy, ux
+    dx = prior.x - last.x
+    dy = prior.y - last.y
+    t = dx * ux + dy * uy
+    n = dx * nx + dy * ny
+    if abs(n) < blocked_min:
+        return t, 0.0
+    refused = min(1.0, max(0.0, -((matched.x - prior.x) * nx + (matched.y - prior.y) * ny) / n))
+    cos_phi = abs(t) / math.hypot(t, n)
+    return t * (1.0 - refused * (1.0 - cos_phi)), refused

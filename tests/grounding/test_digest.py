@@ -17,8 +17,8 @@ from ontogeny.experience import Experience
 
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
-WORLD_DIGEST = "fe7076066d525488722b2fef1d7e0b1526c307fe50a9e6103b9f8c4e28802c41"
-LOG_DIGEST = "2e6688cbc36fe714040a3b9edf31610942aeb9c15f73c7d1c31422c0bb2a5550"
+WORLD_DIGEST = "284a3d7d322b4d402c5633cedd9e33b2ee4e304efca75b620ecc2e1ff4a6ae85"
+LOG_DIGEST = "f4569ff0b5232e968d6d5e8d59a3317e908e1f55ed41a392f7f0e986e3d82636"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:
