@@ -23,6 +23,10 @@ MAX_DEPTH = 4
 """Subgoals below the goal at most; deeper chains fail with that reason."""
 PRECISION = 0.25
 """A goal with a tolerance is driven to its centre and done within this share of the tolerance."""
+LOC_PRECISION = 0.2
+"""The same for a goal on loc(tau): Table 1's push ends about its band from the goal by the
+robot's own estimate, and the truth lies about as far again (50 trials, seed 0: at 0.25, error
+0.046 m, median 57 s; at 0.2, 0.039 m, median 58 s; the target is 0.045 m)."""
 MARGIN = 0.25
 """Of an action's epsilon: how far inside a one-sided bound a constraint's subgoal aims."""
 LINE_DEGREES = 12.0
@@ -77,7 +81,8 @@ def aim_of(goal: PerceptGoal, epsilon: float = 0.0) -> Aim:
     Aim(target=90.0, band=2.5, bound=None)
     """
     if goal.relation == "within":
-        return Aim(goal.target, goal.tolerance * PRECISION)
+        share = LOC_PRECISION if goal.percept == "loc" else PRECISION
+        return Aim(goal.target, goal.tolerance * share)
     margin = MARGIN * epsilon
     target = float(goal.target)  # type: ignore[arg-type]
     return Aim(target - margin if goal.relation == "<=" else target + margin, margin, goal.relation)

@@ -188,3 +188,14 @@ def test_the_observer_takes_eq_14s_loc_when_perception_gives_it():
         of=lambda k: {"angle": 90.0, "dist": 1.95, "loc": (2.1, 0.02)} if k == 3 else {},
     )
     assert observer.observe(eq14, (snap,)).loc == (2.1, 0.02)
+
+
+def test_a_loc_goal_is_done_within_a_tighter_share_of_its_tolerance():
+    """Table 1's push ends about its done band from the goal by the robot's estimate, and the
+    truth about as far again: a loc goal's band is the smaller share."""
+    from planner.backchain import LOC_PRECISION, PRECISION
+
+    place = aim_of(PerceptGoal("bin", "label", "loc", "within", (3.0, 2.0), 0.15))
+    face = aim_of(PerceptGoal("bin", "label", "angle", "within", 90.0, 10.0))
+    assert place.band == pytest.approx(0.15 * LOC_PRECISION) and LOC_PRECISION < PRECISION
+    assert face.band == pytest.approx(10.0 * PRECISION)
