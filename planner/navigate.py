@@ -299,13 +299,18 @@ class PathFollower:
     done: bool = False
     driven: float = field(default=0.0)
     arrive: float | None = None
+    reach: float = REACHED / 2
+    """m: the last waypoint is reached this near (a staging point on a push's line: nearer)."""
+    turn_arrive: float | None = None
+    """rad: the epsilon of Eq 21's scaling on the final turn (default the turn action's): at a
+    staging point that docking steers from, the turn need not creep into its band."""
 
     def command(self, pose: Pose) -> MotorCommand:
         laws = self.laws
         while self.index < len(self.waypoints):
             wp = self.waypoints[self.index]
             last = self.index == len(self.waypoints) - 1
-            if math.dist(wp, (pose.x, pose.y)) > (REACHED / 2 if last else REACHED):
+            if math.dist(wp, (pose.x, pose.y)) > (self.reach if last else REACHED):
                 break
             self.index += 1
         if self.index >= len(self.waypoints):
@@ -318,7 +323,8 @@ class PathFollower:
                 return MotorCommand()
             # Eq 21's scaling aims at the edge of the done band, not at its centre: short of the
             # band the robot would only creep.
-            scale = _s(max(0.0, abs(error) - FINAL_HEADING), laws.turn_epsilon)
+            epsilon = laws.turn_epsilon if self.turn_arrive is None else self.turn_arrive
+            scale = _s(max(0.0, abs(error) - FINAL_HEADING), epsilon)
             return MotorCommand(0.0, math.copysign(laws.turn * scale, error))
         wp = self.waypoints[self.index]
         dx, dy = wp[0] - pose.x, wp[1] - pose.y
@@ -334,7 +340,7 @@ class PathFollower:
         if abs(error) > TURN_FIRST:
             return MotorCommand(0.0, turn)
         epsilon = laws.drive_epsilon if self.arrive is None else self.arrive
-        drive = speed * (_s(max(0.0, remaining - REACHED / 2), epsilon) if last else 1.0)
+        drive = speed * (_s(max(0.0, remaining - self.reach), epsilon) if last else 1.0)
         return MotorCommand(drive, turn)
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from kb.ontology import Action, Point
 from planner.backchain import Choice, aim_of
+from planner.faces import push_heading
 from planner.navigate import (
     CLEARANCE,
     REVERSE_WITHIN,
@@ -27,7 +28,7 @@ from planner.navigate import (
 )
 from planner.outcome import Outcome, Stop
 from planner.pose_simulation import Candidate, MapPredictor, best_reachable, simulate_poses
-from planner.situation import Situation
+from planner.situation import Situation, centring_error
 from sim.sensors import MotorCommand, Pose
 
 STANDOFF = 0.3
@@ -43,6 +44,22 @@ BACK_OFF = 0.35
 BACK_OFF_SHORT = 0.25
 """m of dist it backs away to before a short, straight correction (turning in place, a disc
 sweeps nothing; this only frees the bumper)."""
+STAGING_REACH = 0.02
+"""m: a push's staging point is reached this near (the usual 4 cm, across the line, would
+leave the push a few degrees off it)."""
+FACE_LEAN = 0.0
+"""deg: how far a push's heading leans from the goal's direction towards the pushed face's
+normal (``planner.faces.push_heading``; negative: away from it), within the line
+precondition's ``LINE_DEGREES / 2``. Measured on Table 1's push (20 trials, seed 0): 5 deg
+towards the face, 72.2 s mean (median 71.9); 5 deg away, 61.6 s (62.0); none, 61.1 s (61.1),
+so none: the face and its slant are only traced."""
+TURN_ARRIVE = 0.05
+"""rad: Eq 21's epsilon on the final turn at a push's staging point (docking steers onto the
+line from there, so the turn need not creep into its band at the turn action's 12 degrees)."""
+DOCK_LOOKAHEAD = 0.2
+"""m: docking for a push steers back onto the goal's line over about this distance."""
+DOCK_STEER = math.radians(30.0)
+"""rad: the most docking turns off the line's direction to regain it."""
 BACK_UP = 1.0
 """s of the backward law when no pose is reachable even so; then the poses are simulated again."""
 
@@ -118,6 +135,13 @@ class Repositioning:
                 and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
             )
 
+        way, slant = (
+            push_heading(
+                s.loc, target, s.head, s.faces, math.radians(abs(FACE_LEAN)), FACE_LEAN < 0
+            )
+            if target is not None
+            else (None, None)
+        )
         for attempt in range(2):
             sim = simulate_poses(
                 action,
@@ -129,10 +153,12 @@ class Repositioning:
                 predictor=self.predictor or self._map_predictor(),
                 fits=fits,
                 rng=self.rng,
+                heading=way,
             )
             node = self.trace.add(
                 "simulate", f"{sim.sampled} poses simulated, {len(sim.kept)} satisfy '{action.context}'", parent=parent,
-                t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4)},
+                t_start=s.t, data={"sampled": sim.sampled, "kept": len(sim.kept), "loc": [round(v, 4) for v in s.loc], "size": round(s.size, 4),
+                      **({"face_slant_deg": round(math.degrees(slant), 1)} if slant is not None else {})},
             )  # fmt: skip
             if not sim.kept:
                 raise Stop(Outcome.UNREACHABLE, sim.reason, node)
@@ -167,6 +193,13 @@ class Repositioning:
                        data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in path.waypoints],
                              "standoff": standoff, "clearance": found.clearance})  # fmt: skip
         end = path.waypoints[-1]
+        if way is not None:
+            # A push's staging point on its line back through loc(tau) itself (the sampled
+            # pose may lie a few centimetres off it), reached nearer than usual.
+            back = math.dist((chosen.pose.x, chosen.pose.y), s.loc) + standoff
+            on_line = (s.loc[0] - back * math.cos(way), s.loc[1] - back * math.sin(way))
+            if space.is_free(on_line) and walls.line_free(on_line, (chosen.pose.x, chosen.pose.y)):
+                end = on_line
         clear = ROBOT_RADIUS + 0.5 * s.size
         direct = _direct((s.pose.x, s.pose.y), end, s.loc, clear, walls)
         self._back_off(s, node, BACK_OFF_SHORT if direct else BACK_OFF)
@@ -179,9 +212,11 @@ class Repositioning:
             self.trace.add("path", f"direct: {math.dist(start, end):.2f} m straight to the standoff", parent=node,
                            data={"waypoints": [[round(x, 3), round(y, 3)] for x, y in waypoints]})  # fmt: skip
         else:
-            waypoints = (find_path(space, start, end) or path).waypoints
-        self._navigate(waypoints, chosen.pose.theta, node)
-        self._dock(action, chosen, target, band, node, standoff)
+            found_path = find_path(space, start, end)
+            waypoints = found_path.waypoints if found_path is not None else path.waypoints
+        heading = chosen.pose.theta if way is None else way
+        self._navigate(waypoints, heading, node, reach=None if way is None else STAGING_REACH)
+        self._dock(action, chosen, target, band, node, standoff, way)
 
     def _map_predictor(self) -> MapPredictor:
         scan = self.tick.frame.scan  # type: ignore[union-attr]
@@ -199,10 +234,15 @@ class Repositioning:
             s = self.step(MotorCommand(self.laws.back, 0.0))
         self.trace.update(step, t_end=s.t, after=self._percepts(s))
 
-    def _navigate(self, waypoints: Sequence[Point], heading: float, parent: int) -> None:
+    def _navigate(
+        self, waypoints: Sequence[Point], heading: float, parent: int, reach: float | None = None
+    ) -> None:
         assert self.laws is not None
         s = self._now()
         follower = PathFollower(waypoints, heading, self.laws, arrive=ARRIVE)
+        if reach is not None:
+            follower.reach = reach
+            follower.turn_arrive = TURN_ARRIVE
         start = s.t
         before = self._percepts(s)
         step = self.trace.add(
@@ -246,6 +286,7 @@ class Repositioning:
         band: float,
         parent: int,
         standoff: float = STANDOFF,
+        way: float | None = None,
     ) -> None:
         """Drive forward from the standoff, keeping the object straight ahead (angle 90), until the
         context's bounds on dist hold; the planner then checks the whole context again."""
@@ -266,8 +307,7 @@ class Repositioning:
             if math.dist(origin, (s.pose.x, s.pose.y)) > standoff + 0.25:
                 end = "too far"
                 break
-            angle = s.percepts.get("angle")
-            error = math.radians(angle - 90.0) if angle is not None else 0.0
+            error = dock_error(s, way)
             turn = (
                 math.copysign(self.laws.turn * _s(error, self.laws.turn_epsilon), error)
                 if abs(error) > 0.02
@@ -287,6 +327,22 @@ class Repositioning:
             before=before,
             after=self._percepts(s),
         )
+
+
+def dock_error(s: Situation, way: float | None) -> float:
+    """rad: the heading error docking steers by (positive: turn left).
+
+    For a push (``way``: the push's heading, rad) the robot follows the line along it through
+    loc(tau), so that it meets the object on that line, heading along it: a
+    Stanley law, the line's direction less atan(lateral offset / ``DOCK_LOOKAHEAD``). Arriving at
+    the standoff within the follower's few centimetres would otherwise leave the push a few
+    degrees off the line, which misses the goal by far * sin of that. Otherwise (and when loc(tau)
+    is not known): the object's centre straight ahead (``centring_error``)."""
+    if way is None or s.loc is None or not s.in_view:
+        return centring_error(s) or 0.0
+    offset = -(s.pose.x - s.loc[0]) * math.sin(way) + (s.pose.y - s.loc[1]) * math.cos(way)
+    wanted = way - max(-DOCK_STEER, min(DOCK_STEER, math.atan2(offset, DOCK_LOOKAHEAD)))
+    return math.remainder(wanted - s.pose.theta, 2 * math.pi)
 
 
 def _direct(a: Point, b: Point, loc: Point, clear: float, walls: FreeSpace) -> bool:
