@@ -93,13 +93,23 @@ class GoalRun:
         }
 
 
-def choose_actions(kb: KnowledgeBase | None, named: str | None) -> tuple[Sequence[Action], str]:
-    """The actions to plan with: a hand-made set by name, else the KB's learned actions.
+def choose_actions(
+    kb: KnowledgeBase | None, named: str | Sequence[Action] | None
+) -> tuple[Sequence[Action], str]:
+    """The actions to plan with: a hand-made set by name, the actions given, else the KB's learned actions.
 
     Raises:
-        NothingLearnedError: the KB holds no actions and no set was named.
+        NothingLearnedError: the KB holds no actions, no set was named and none were given.
         OntogenyError: an unknown set name.
     """
+    if named is not None and not isinstance(named, str):
+        given = tuple(named)
+        if not given:
+            raise NothingLearnedError(
+                "no actions were given to plan with: learn them first "
+                f"(`{LEARN_ACTIONS}`) or pass --actions paper"
+            )
+        return given, f"learned ({len(given)} actions, given by the caller)"
     if named is not None:
         if named not in ACTION_SETS:
             raise NothingLearnedError(
@@ -249,7 +259,7 @@ def run_goal(
     scenario: str | Scenario = "push",
     seed: int = 0,
     kb: KnowledgeBase | None = None,
-    actions: str | None = None,
+    actions: str | Sequence[Action] | None = None,
     budget: Budget | None = None,
     goals: Sequence[PerceptGoal] | None = None,
     nearest: bool = False,
@@ -262,7 +272,8 @@ def run_goal(
         scenario: a built-in scenario, a path, or a ``Scenario``.
         seed: seeds the world's noise and pose simulation.
         kb: where the goal, its plans and traces are stored, and names and actions come from.
-        actions: a hand-made action set's name (``paper``) instead of the KB's learned actions.
+        actions: a hand-made action set's name (``paper``), or the learned actions themselves,
+            instead of the KB's learned actions.
         budget: the planner's bounds.
         goals: the compiled goals, when the caller compiled them already.
         nearest: bind a label to the nearest tracker in view (the stand-in; on a KB without

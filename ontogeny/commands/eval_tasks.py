@@ -23,6 +23,48 @@ from ontogeny.experiments.tasks import (
 )
 from ontogeny.options import OptionError, OutOption, SeedOption, check_seed, out_dir
 
+ACTION_CHOICES = ("paper", "learned")
+"""What ``--actions`` may say: Figure 5's hand-made set, or actions learned first from babbling."""
+
+
+def learn_for_tasks(seed: int, minutes: float, workers: int) -> tuple[list, dict]:
+    """Learn the actions the tasks plan with from ``minutes`` of babbling trials (seed ``seed``).
+
+    Raises:
+        OptionError: the push action (loc(tau) dir[head(rho)]) was not learned, so push cannot be
+            planned; the message says what was found.
+    """
+    from kb.ontology import Behaviour
+    from ontogeny.experiments.actions import (
+        TRIAL_SECONDS,
+        expected_found,
+        run_actions_experiment,
+        specs_for,
+    )
+
+    total = len(specs_for(seed, minutes, TRIAL_SECONDS, 0.0))
+    with Progress(
+        TextColumn("babbling trials"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=Console(stderr=True), transient=True,
+    ) as progress:  # fmt: skip
+        bar = progress.add_task("babble", total=total)
+        (result,), _wall = run_actions_experiment(
+            [seed], minutes=minutes, workers=workers, on_trial=lambda _r: progress.advance(bar)
+        )
+    found = expected_found(result.learning)
+    if result.learning.find("loc", Behaviour.DIR) is None:
+        raise OptionError(
+            f"--actions learned: {minutes:g} simulated minutes of babbling (seed {seed}) learned no "
+            f"push action (loc(tau) dir[head(rho)]); found: {found}; babble longer (--learn-minutes)"
+        )
+    chosen = [a.action for a in result.learning.actions]
+    return chosen, {
+        "described": f"learned: {len(chosen)} actions from {minutes:g} simulated minutes of babbling "
+        f"(seed {seed}, loc(tau) by Eq 14)",
+        "actions": [str(a) for a in chosen],
+        "found": found,
+    }
+
 
 def _fmt(value: object, digits: int = 3) -> str:
     return (
@@ -52,6 +94,17 @@ def register(eval_app: typer.Typer) -> None:
                 "concept's shape, which each worker learns first from one inspection occasion.",
             ),
         ] = False,
+        actions: Annotated[
+            str,
+            typer.Option(
+                "--actions",
+                help="paper: Figure 5's actions, hand-made; learned: the actions the robot learns "
+                "first from --learn-minutes of babbling trials (seed --seed, loc(tau) by Eq 14).",
+            ),
+        ] = "paper",
+        learn_minutes: Annotated[
+            float, typer.Option(help="Simulated minutes of babbling for --actions learned.")
+        ] = 30.0,
         out: OutOption = Path("out"),
         as_json: Annotated[
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
@@ -60,7 +113,8 @@ def register(eval_app: typer.Typer) -> None:
         """Face, approach and push from about Figure 7's start, the bin at a new heading each trial;
         error against the simulator's truth (with the robot's own percept error), time; Table 1 beside.
 
-        The planner runs with Figure 5's hand-made actions (--actions paper); the bin is bound by
+        The planner runs with Figure 5's hand-made actions (--actions paper) or with the actions the
+        robot first learns from babbling (--actions learned, as `eval actions` does); the bin is bound by
         its concept's shape, learned once per worker from an inspection occasion and labelled from
         the simulator's truth (or, with --nearest, to the nearest tracker in view): the output says so.
         """
@@ -76,7 +130,19 @@ def register(eval_app: typer.Typer) -> None:
         workers = workers or os.cpu_count() or 1
         if workers < 1:
             raise OptionError(f"--workers must be positive, actual value: {workers}")
+        if actions not in ACTION_CHOICES:
+            raise OptionError(
+                f"--actions must be one of {', '.join(ACTION_CHOICES)}, actual value: {actions!r}"
+            )
+        if not 0.5 <= learn_minutes <= 600:
+            raise OptionError(
+                f"--learn-minutes must be from 0.5 to 600, actual value: {learn_minutes}"
+            )
         out_dir(out)
+        planned_with: str | list = "paper"
+        learned: dict = {}
+        if actions == "learned":
+            planned_with, learned = learn_for_tasks(seed, learn_minutes, workers)
         total = trials * len(chosen)
         with Progress(
             TextColumn("trials"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[last]}"),
@@ -91,16 +157,22 @@ def register(eval_app: typer.Typer) -> None:
 
             binding = "nearest" if nearest else "concept"
             rows = run_tasks(
-                trials, tasks=chosen, seed=seed, workers=workers, progress=tick, binding=binding
-            )
+                trials, tasks=chosen, seed=seed, workers=workers, progress=tick, binding=binding,
+                actions=planned_with,
+            )  # fmt: skip
         summary = summarise(rows)
         picture = draw_tasks(rows, summary, out / "eval-tasks.png")
-        actions = (
-            f"paper: Figure 5's actions, hand-made (not learned); binding: {BINDING_NAMES[binding]}"
+        described = (
+            learned["described"]
+            if learned
+            else "paper: Figure 5's actions, hand-made (not learned)"
         )
+        actions = f"{described}; binding: {BINDING_NAMES[binding]}"
         if as_json:
             typer.echo(json.dumps({"tasks": summary, "paper": {t: PAPER[t] for t in chosen},
-                                   "actions": actions, "binding": binding, "picture": str(picture), "seed": seed}))  # fmt: skip
+                                   "actions": actions, "binding": binding, "picture": str(picture), "seed": seed,
+                                   **({"learned_actions": learned["actions"], "learn_minutes": learn_minutes,
+                                       "learn_found": learned["found"]} if learned else {})}))  # fmt: skip
             return
         table = Table(
             title=f"Table 1, reproduced: {trials} trials per task (seed {seed}); actions: {actions}"

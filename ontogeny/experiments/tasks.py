@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from kb.ontology import PerceptGoal
+from kb.ontology import Action, PerceptGoal
 from planner import Budget
 from sim.objects import CATALOGUE
 from sim.scenario import Scenario, scenario_from_dict
@@ -160,8 +160,17 @@ def bin_concept(seed: int = 0) -> tuple[dict[int, Any], dict[str, int]]:
     return dict(binder.shapes), dict(binder.labels)
 
 
-def run_trial(task: str, trial: int, seed: int = 0, binding: str = "concept") -> dict[str, Any]:
-    """One trial: the planner in a fresh world; its outcome and the errors against the truth."""
+def run_trial(
+    task: str,
+    trial: int,
+    seed: int = 0,
+    binding: str = "concept",
+    actions: str | Sequence[Action] = "paper",
+) -> dict[str, Any]:
+    """One trial: the planner in a fresh world; its outcome and the errors against the truth.
+
+    ``actions``: a hand-made set's name (``paper``: Figure 5's) or the learned actions to plan with.
+    """
     from ontogeny.planning import run_goal  # in the worker
     from planner import ConceptBinder, NearestInView
 
@@ -172,7 +181,7 @@ def run_trial(task: str, trial: int, seed: int = 0, binding: str = "concept") ->
         TEXT[task],
         scenario=scenario,
         seed=seed * 1000 + trial,
-        actions="paper",
+        actions=actions,
         budget=BUDGETS[task],
         goals=[goal],
         binder=binder,
@@ -305,9 +314,13 @@ def run_tasks(
     workers: int = 2,
     progress: Callable[[dict[str, Any]], None] | None = None,
     binding: str = "concept",
+    actions: str | Sequence[Action] = "paper",
 ) -> list[dict[str, Any]]:
-    """Every trial of every task, over ``workers`` processes (1: in this process)."""
-    jobs = [(task, i, seed, binding) for task in tasks for i in range(trials)]
+    """Every trial of every task, over ``workers`` processes (1: in this process).
+
+    ``actions``: ``paper`` (Figure 5's, hand-made) or the learned actions every trial plans with.
+    """
+    jobs = [(task, i, seed, binding, actions) for task in tasks for i in range(trials)]
     # The longest first, so the pool's last minutes are not one push alone.
     jobs.sort(key=lambda j: TASKS.index(j[0]), reverse=True)
     done: list[dict[str, Any]] = []

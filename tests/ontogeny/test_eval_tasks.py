@@ -97,3 +97,39 @@ def test_a_traces_time_is_split_by_segment_kind():
     assert segment_seconds(steps) == {
         "act": 10.0, "navigate": 26.0, "dock": 2.0, "back away": 1.0, "other": 1.0,
     }  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--actions", "learnt"], "--actions"),
+        (["--actions", "learned", "--learn-minutes", "0.1"], "--learn-minutes"),
+    ],
+)
+def test_a_bad_actions_option_is_one_clear_error_before_any_trial(capsys, tmp_path, args, named):
+    code = main(["eval", "tasks", "--trials", "1", *args, "--out", str(tmp_path)])
+    _, err = capsys.readouterr()
+    assert code == 2 and named in err and "Traceback" not in err
+    assert not (tmp_path / "eval-tasks.png").exists()
+
+
+def test_the_planner_takes_learned_actions_given_directly_and_refuses_none():
+    from ontogeny.planning import NothingLearnedError, choose_actions
+    from planner import PAPER_ACTIONS
+
+    chosen, described = choose_actions(None, list(PAPER_ACTIONS))
+    assert tuple(chosen) == tuple(PAPER_ACTIONS) and "given" in described
+    with pytest.raises(NothingLearnedError, match="no actions were given"):
+        choose_actions(None, [])
+
+
+@pytest.mark.slow
+def test_a_face_trial_plans_with_the_actions_it_is_given():
+    from planner import PAPER_ACTIONS
+
+    row = run_trial("face", 0, binding="nearest", actions=list(PAPER_ACTIONS))
+    assert row["success"] and row["error"] < 7.4 / 2
+    # without the turn actions the face goal cannot be planned: the actions given are the ones used
+    drives = [a for a in PAPER_ACTIONS if a.description.percept != "angle"]
+    row = run_trial("face", 0, binding="nearest", actions=drives)
+    assert not row["success"] and "turn-in-place" in row["reason"]
