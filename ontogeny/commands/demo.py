@@ -25,6 +25,7 @@ from rich.console import Console
 
 from dsl import format_tree, parse
 from kb.store import KnowledgeBase
+from ontogeny.commands.goal import print_plans
 from ontogeny.commands.perceive import perceive_run, print_summary
 from ontogeny.demo_stages import (
     ACTION_MINUTES,
@@ -44,7 +45,6 @@ from ontogeny.experience import Experience
 from ontogeny.learning import learn_run
 from ontogeny.options import OptionError, SeedOption, check_seconds, check_seed, out_dir
 from ontogeny.pictures.world import save_world
-from planner.trace import tree
 
 SCENARIO = "recycle-bin"
 ROOM_CENTRE = (3.0, 2.0)
@@ -186,13 +186,7 @@ def run_demo(
         console.print(format_tree(parse(GOAL_TEXT)))
         goal, run = achieve_goal(kb, out, binder, seed=seed, seconds=goal_seconds)
         found["goal"] = goal
-        for plan_id, result in zip(run.plan_ids, run.results, strict=True):
-            console.print(
-                tree(
-                    result.plan,
-                    title=f"[bold]plan {plan_id}: {result.plan.goal}[/] -> {result.outcome}",
-                )
-            )
+        print_plans(console, run)
         console.print(
             f"binding: {goal['binding']} ({type(binder).__name__}, the binder `ontogeny goal` "
             "chooses on this KB)",

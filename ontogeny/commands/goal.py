@@ -12,9 +12,16 @@ from rich.console import Console
 from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.options import DbOption, OutOption, ScenarioOption, SeedOption, check_seed, out_dir
 from ontogeny.pictures.plan import draw_plan
-from ontogeny.planning import ACTION_SETS, run_goal
+from ontogeny.planning import ACTION_SETS, GoalRun, run_goal
 from planner.trace import tree
 from sim.scenario import load_scenario
+
+
+def print_plans(console: Console, run: GoalRun) -> None:
+    """Print each plan of ``run`` as its explanation tree, titled with its id, goal and outcome."""
+    for plan_id, result in zip(run.plan_ids, run.results, strict=True):
+        title = f"[bold]plan {plan_id}: {result.plan.goal}[/] -> {result.outcome}"
+        console.print(tree(result.plan, title=title))
 
 
 def register(app: typer.Typer) -> None:
@@ -68,13 +75,7 @@ def register(app: typer.Typer) -> None:
             return
         console = Console()
         console.print(f"[dim]actions: {run.actions}[/]")
-        for plan_id, result in zip(run.plan_ids, run.results, strict=True):
-            console.print(
-                tree(
-                    result.plan,
-                    title=f"[bold]plan {plan_id}: {result.plan.goal}[/] -> {result.outcome}",
-                )
-            )
+        print_plans(console, run)
         console.print(
             f"{summary['status']}: {summary['reason']} ({summary['sim_s']:.1f} simulated s, "
             f"{summary['replans']} replans); stored as plan {summary['plan_id']} in {db}"
