@@ -256,6 +256,7 @@ def suite(seconds: float, seeds: int, workers: int | None, scenes: list[str] | N
 def _print_suite(result: dict) -> None:
     shown = (
         ("detection_recall", "recall", "{:.4f}"),
+        ("detection_recall_on_seen_floor", "recall-seen", "{:.4f}"),
         ("placed_recall", "placed", "{:.4f}"),
         ("moved_recall", "moved", "{:.3f}"),
         ("spurious_trackers_per_10k_scans", "spur/10k", "{:.2f}"),

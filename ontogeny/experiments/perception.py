@@ -13,6 +13,14 @@ The figures (``PerceptionScore``):
   walking, moved by the experimenter); until then it is part of the static world the robot maps
   (the paper's premise: an object is noticed when it moves into space once seen clear);
   ``placed_recall`` and ``moved_recall`` split it into the two;
+- ``detection_recall_on_seen_floor``: the same, but an object the experimenter puts on floor the
+  laser never crossed counts, like one present from t = 0, only once it moves away or a beam
+  ends on it in floor the laser had crossed before it was put there (until then, from the
+  robot's side, it is furniture that was always there); ``placed_recall_on_seen_floor`` over the
+  placed objects; ``unseen_floor_pairs`` how many pairs of ``detection_recall`` it leaves out.
+  The floor crossed is the simulator's: each tick's beams from the true pose up to a little
+  short of their readings (a no-return: up to ``range_max``), on a 5 cm lattice
+  (``SweptFloor``);
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
 - ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object that had
@@ -128,6 +136,11 @@ class PerceptionScore:
     people_pairs: int = 0
     people_recall: float = math.nan
     people_precision: float = math.nan
+    unseen_floor_pairs: int = 0
+    """Pairs of ``detection_recall`` left out of ``detection_recall_on_seen_floor``: an object
+    put on floor the laser never crossed, not yet moved away nor seen where the floor was."""
+    detection_recall_on_seen_floor: float = math.nan
+    placed_recall_on_seen_floor: float = math.nan
 
     def as_dict(self) -> dict[str, float | int | None]:
         """The figures as a JSON-ready dict (NaN, for "nothing to measure", becomes None)."""
@@ -139,6 +152,10 @@ class PerceptionScore:
 
 def _median(values: list[float]) -> float:
     return float(np.median(values)) if values else math.nan
+
+
+def _ratio(part: int, whole: int) -> float:
+    return part / whole if whole else math.nan
 
 
 def _share(values: list[bool]) -> float:
@@ -187,6 +204,75 @@ class _ObjectTick:
     y: float
     in_field: bool = True  # its centre within the laser's field of view and range
     initial: bool = False  # there from the start (counted once it moved away)
+    unseen_floor: bool = False  # put on floor never crossed, not yet moved nor seen on seen floor
+
+
+class SweptFloor:
+    """The floor the laser has crossed: per 5 cm cell, the first tick a beam passed through it.
+
+    Evaluation only: beams are cast from the robot's true pose, each up to ``short`` short of
+    its reading (a no-return: up to ``range_max``; the simulator's rare dropouts count as
+    clear), sampled every half cell. The lattice covers ``half`` metres around ``center``;
+    cells outside it are never crossed.
+    """
+
+    NEVER = np.iinfo(np.int32).max
+
+    def __init__(
+        self,
+        center: tuple[float, float],
+        half: float = 40.0,
+        resolution: float = 0.05,
+        short: float = 0.05,
+    ) -> None:
+        self.resolution = resolution
+        self.short = short
+        self.x0 = float(center[0]) - half
+        self.y0 = float(center[1]) - half
+        n = int(math.ceil(2 * half / resolution))
+        self.first = np.full((n, n), self.NEVER, dtype=np.int32)
+
+    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        i = np.floor((xy[..., 0] - self.x0) / self.resolution).astype(np.int64)
+        j = np.floor((xy[..., 1] - self.y0) / self.resolution).astype(np.int64)
+        n = self.first.shape[0]
+        inside = (i >= 0) & (i < n) & (j >= 0) & (j < n)
+        return i, j, inside
+
+    def sweep(
+        self,
+        tick: int,
+        robot: tuple[float, float, float],
+        ranges: np.ndarray,
+        bearings: np.ndarray,
+        range_max: float,
+    ) -> None:
+        """Mark the cells this tick's beams crossed (those not crossed before get ``tick``)."""
+        ranges = np.asarray(ranges, dtype=np.float64)
+        returned = np.isfinite(ranges) & (ranges > 0) & (ranges < range_max)
+        reach = np.where(returned, ranges - self.short, range_max)
+        if not len(reach) or reach.max() <= 0:
+            return
+        s = np.arange(0.0, float(reach.max()), 0.5 * self.resolution)
+        a = float(robot[2]) + np.asarray(bearings, dtype=np.float64)
+        keep = s[None, :] < reach[:, None]
+        xy = np.stack(
+            (
+                float(robot[0]) + np.cos(a)[:, None] * s[None, :],
+                float(robot[1]) + np.sin(a)[:, None] * s[None, :],
+            ),
+            axis=-1,
+        )[keep]
+        i, j, inside = self._cells(xy)
+        i, j = i[inside], j[inside]
+        new = self.first[i, j] == self.NEVER
+        self.first[i[new], j[new]] = tick
+
+    def crossed_before(self, xy: np.ndarray, tick: int) -> bool:
+        """Whether a beam crossed the cell of any of the points (k, 2) before ``tick``."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        i, j, inside = self._cells(xy)
+        return bool(np.any(self.first[i[inside], j[inside]] < tick))
 
 
 class PerceptionScorer:
@@ -208,6 +294,9 @@ class PerceptionScorer:
         self._first: dict[str, tuple[float, float]] = {}  # ... where they were at the start
         self._moved_away: set[str] = set()  # ... and those that have moved MOVED_AWAY from it
         self._present: dict[str, bool] = {}
+        self._swept: SweptFloor | None = None  # the floor the laser has crossed (truth)
+        self._put: dict[str, tuple[int, float, float]] = {}  # put on unseen floor: tick, x, y
+        self._last_xy: dict[str, tuple[float, float]] = {}
         self._history: dict[str, list[tuple[int, _ObjectTick]]] = defaultdict(list)
         self._tracker_objects: dict[int, Counter[str]] = defaultdict(Counter)
         self._trackers_seen: set[int] = set()
@@ -357,6 +446,9 @@ class PerceptionScorer:
                     self._people_pairs += 1
                     self._people_matched += hit
 
+        if self._swept is None:
+            self._swept = SweptFloor((float(robot[0]), float(robot[1])))
+        ranges = np.asarray(percepts.ranges, dtype=np.float64)
         for name, obj in truth.objects.items():
             present = bool(obj.present)
             placed_now = present and not self._present.get(name, False) and k > 0
@@ -366,10 +458,29 @@ class PerceptionScorer:
             if not present:
                 self._initial.discard(name)  # once taken away, its next placement counts
                 self._pending.pop(name, None)
+                self._put.pop(name, None)
+                self._last_xy.pop(name, None)
                 continue
+            xy = (float(obj.pose[0]), float(obj.pose[1]))
+            last_xy = self._last_xy.get(name)
+            self._last_xy[name] = xy
             if name in self._initial and name not in self._moved_away:
                 continue  # the static world, until it moves away
             beams = tuple(beams_of.get(name, ()))
+            if placed_now or (last_xy is not None and math.dist(last_xy, xy) > TELEPORT):
+                self._put[name] = (k, *xy)  # put there by the experimenter
+            if name in self._put:
+                put_tick, px, py = self._put[name]
+                if beams:
+                    along = float(robot[2]) + bearings[list(beams)]
+                    r = ranges[list(beams)]
+                    ends = np.column_stack(
+                        (robot[0] + r * np.cos(along), robot[1] + r * np.sin(along))
+                    )
+                if math.dist((px, py), xy) > MOVED_AWAY or (
+                    beams and self._swept.crossed_before(ends, put_tick)
+                ):
+                    del self._put[name]  # it moved, or stands where the floor was seen
             tracker = best[name][1] if name in best else None
             if placed_now and len(beams) >= self.min_beams:
                 self._pending[name] = k
@@ -386,7 +497,13 @@ class PerceptionScorer:
                 (
                     k,
                     _ObjectTick(
-                        beams, tracker, obj.pose[0], obj.pose[1], in_field, name in self._initial
+                        beams,
+                        tracker,
+                        obj.pose[0],
+                        obj.pose[1],
+                        in_field,
+                        name in self._initial,
+                        name in self._put,
                     ),
                 )
             )
@@ -421,6 +538,8 @@ class PerceptionScorer:
                     self._bearing_err.append(
                         abs(math.degrees(wrap_angle(estimated - true_bearing)))
                     )
+        # after the objects: this scan's crossings count for objects put there later
+        self._swept.sweep(k, tuple(robot), ranges, bearings, reach)
 
     def _reidentification(self) -> tuple[int, int, int, int]:
         """(occlusions, re-identified after them, returns into view, re-identified after them).
@@ -467,6 +586,8 @@ class PerceptionScorer:
         """The run's figures so far."""
         pairs = detected = switches = 0
         by_origin = {True: [0, 0], False: [0, 0]}  # initial? -> [pairs, detected]
+        seen_floor = {True: [0, 0], False: [0, 0]}  # the same, on seen floor (or moved)
+        unseen = 0
         for ticks in self._history.values():
             prev_k, prev_tracker, prev_xy = None, None, None
             for k, ot in ticks:
@@ -476,6 +597,11 @@ class PerceptionScorer:
                     detected += ot.tracker is not None
                     by_origin[ot.initial][0] += 1
                     by_origin[ot.initial][1] += ot.tracker is not None
+                    if ot.unseen_floor:
+                        unseen += 1
+                    else:
+                        seen_floor[ot.initial][0] += 1
+                        seen_floor[ot.initial][1] += ot.tracker is not None
                 jumped = prev_xy is not None and math.dist(prev_xy, (ot.x, ot.y)) > TELEPORT
                 prev_xy = (ot.x, ot.y)
                 if not in_view or prev_k is None or k != prev_k + 1 or jumped:
@@ -538,6 +664,12 @@ class PerceptionScorer:
             moved_recall=by_origin[True][1] / by_origin[True][0]
             if by_origin[True][0]
             else math.nan,
+            unseen_floor_pairs=unseen,
+            detection_recall_on_seen_floor=_ratio(
+                seen_floor[True][1] + seen_floor[False][1],
+                seen_floor[True][0] + seen_floor[False][0],
+            ),
+            placed_recall_on_seen_floor=_ratio(seen_floor[False][1], seen_floor[False][0]),
             people_pairs=self._people_pairs,
             people_recall=(
                 self._people_matched / self._people_pairs if self._people_pairs else math.nan

@@ -30,6 +30,8 @@ SUITE_SCENES: tuple[str, ...] = (
 FIGURES: tuple[str, ...] = (
     "detection_recall",
     "detection_pairs",
+    "detection_recall_on_seen_floor",
+    "unseen_floor_pairs",
     "placed_recall",
     "moved_recall",
     "moved_pairs",
@@ -56,6 +58,7 @@ FIGURES: tuple[str, ...] = (
 
 TARGETS: dict[str, tuple[str, float]] = {
     "detection_recall": (">=", 0.99),
+    "detection_recall_on_seen_floor": (">=", 0.99),
     "spurious_trackers_per_10k_scans": ("<", 1.0),
     "loc_err_max_m": ("<", 0.10),
     "people_recall": (">=", 0.90),
