@@ -14,13 +14,14 @@ The figures (``PerceptionScore``):
   (the paper's premise: an object is noticed when it moves into space once seen clear);
   ``placed_recall`` and ``moved_recall`` split it into the two;
 - ``detection_recall_on_seen_floor``: the same, but an object the experimenter puts on floor the
-  laser never crossed counts, like one present from t = 0, only once it moves away or a beam
-  ends on it in floor the laser had crossed before it was put there (until then, from the
-  robot's side, it is furniture that was always there); ``placed_recall_on_seen_floor`` over the
-  placed objects; ``unseen_floor_pairs`` how many pairs of ``detection_recall`` it leaves out.
-  The floor crossed is the simulator's: each tick's beams from the true pose up to a little
-  short of their readings (a no-return: up to ``range_max``), on a 5 cm lattice
-  (``SweptFloor``);
+  robot had not seen clear counts, like one present from t = 0, only once it moves away or one of
+  its readings falls in a cell the robot's map had marked ever-clear before it was put there
+  (until then, from the robot's side, it is furniture that was always there: the static world's
+  premise); ``placed_recall_on_seen_floor`` over the placed objects; ``unseen_floor_pairs``, how
+  many pairs of ``detection_recall`` it leaves out. "Seen clear" is the robot's own mark
+  (``OccupancyGrid.ever_clear``, read as it was at the tick before the placement; the run's
+  grid is passed to ``record``), so a map that marks less floor clear leaves more out: read
+  ``unseen_floor_pairs`` beside it;
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
 - ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object that had
@@ -61,7 +62,7 @@ from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from os import PathLike
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -207,72 +208,31 @@ class _ObjectTick:
     unseen_floor: bool = False  # put on floor never crossed, not yet moved nor seen on seen floor
 
 
-class SweptFloor:
-    """The floor the laser has crossed: per 5 cm cell, the first tick a beam passed through it.
+class ClearBefore(NamedTuple):
+    """The robot's ever-clear mark as it was at one tick (a copy), and where its cell (0, 0) lies."""
 
-    Evaluation only: beams are cast from the robot's true pose, each up to ``short`` short of
-    its reading (a no-return: up to ``range_max``; the simulator's rare dropouts count as
-    clear), sampled every half cell. The lattice covers ``half`` metres around ``center``;
-    cells outside it are never crossed.
-    """
+    ever_clear: np.ndarray
+    xmin: float
+    ymin: float
+    resolution: float
 
-    NEVER = np.iinfo(np.int32).max
+    @classmethod
+    def of(cls, grid: Any) -> ClearBefore:
+        """A copy of an ``OccupancyGrid``'s mark (anything with ``ever_clear``, ``origin`` and
+        ``resolution``)."""
+        xmin, ymin = grid.origin
+        return cls(
+            np.array(grid.ever_clear, dtype=bool), float(xmin), float(ymin), float(grid.resolution)
+        )
 
-    def __init__(
-        self,
-        center: tuple[float, float],
-        half: float = 40.0,
-        resolution: float = 0.05,
-        short: float = 0.05,
-    ) -> None:
-        self.resolution = resolution
-        self.short = short
-        self.x0 = float(center[0]) - half
-        self.y0 = float(center[1]) - half
-        n = int(math.ceil(2 * half / resolution))
-        self.first = np.full((n, n), self.NEVER, dtype=np.int32)
-
-    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        i = np.floor((xy[..., 0] - self.x0) / self.resolution).astype(np.int64)
-        j = np.floor((xy[..., 1] - self.y0) / self.resolution).astype(np.int64)
-        n = self.first.shape[0]
-        inside = (i >= 0) & (i < n) & (j >= 0) & (j < n)
-        return i, j, inside
-
-    def sweep(
-        self,
-        tick: int,
-        robot: tuple[float, float, float],
-        ranges: np.ndarray,
-        bearings: np.ndarray,
-        range_max: float,
-    ) -> None:
-        """Mark the cells this tick's beams crossed (those not crossed before get ``tick``)."""
-        ranges = np.asarray(ranges, dtype=np.float64)
-        returned = np.isfinite(ranges) & (ranges > 0) & (ranges < range_max)
-        reach = np.where(returned, ranges - self.short, range_max)
-        if not len(reach) or reach.max() <= 0:
-            return
-        s = np.arange(0.0, float(reach.max()), 0.5 * self.resolution)
-        a = float(robot[2]) + np.asarray(bearings, dtype=np.float64)
-        keep = s[None, :] < reach[:, None]
-        xy = np.stack(
-            (
-                float(robot[0]) + np.cos(a)[:, None] * s[None, :],
-                float(robot[1]) + np.sin(a)[:, None] * s[None, :],
-            ),
-            axis=-1,
-        )[keep]
-        i, j, inside = self._cells(xy)
-        i, j = i[inside], j[inside]
-        new = self.first[i, j] == self.NEVER
-        self.first[i[new], j[new]] = tick
-
-    def crossed_before(self, xy: np.ndarray, tick: int) -> bool:
-        """Whether a beam crossed the cell of any of the points (k, 2) before ``tick``."""
+    def any_clear(self, xy: np.ndarray) -> bool:
+        """Whether the cell of any of the points (k, 2) was marked ever-clear."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        i, j, inside = self._cells(xy)
-        return bool(np.any(self.first[i[inside], j[inside]] < tick))
+        i = np.floor((xy[:, 0] - self.xmin) / self.resolution).astype(np.int64)
+        j = np.floor((xy[:, 1] - self.ymin) / self.resolution).astype(np.int64)
+        nx, ny = self.ever_clear.shape
+        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        return bool(self.ever_clear[i[inside], j[inside]].any())
 
 
 class PerceptionScorer:
@@ -294,8 +254,9 @@ class PerceptionScorer:
         self._first: dict[str, tuple[float, float]] = {}  # ... where they were at the start
         self._moved_away: set[str] = set()  # ... and those that have moved MOVED_AWAY from it
         self._present: dict[str, bool] = {}
-        self._swept: SweptFloor | None = None  # the floor the laser has crossed (truth)
-        self._put: dict[str, tuple[int, float, float]] = {}  # put on unseen floor: tick, x, y
+        self._clear: ClearBefore | None = None  # the robot's ever-clear mark a tick ago
+        # put by the experimenter and not yet seen on floor seen clear: (x, y, the mark before)
+        self._put: dict[str, tuple[float, float, ClearBefore]] = {}
         self._last_xy: dict[str, tuple[float, float]] = {}
         self._history: dict[str, list[tuple[int, _ObjectTick]]] = defaultdict(list)
         self._tracker_objects: dict[int, Counter[str]] = defaultdict(Counter)
@@ -328,13 +289,16 @@ class PerceptionScorer:
         truth: Any,
         bearings: np.ndarray | None = None,
         range_max: float | None = None,
+        grid: Any = None,
     ) -> None:
         """Score one tick: perception's output and the simulator's truth at the same time.
 
         ``bearings`` are the beams' bearings about the heading (rad), from the frame's scan
         (``LaserScan.bearings()``); None means the default laser layout (``sim.sensors``).
         ``range_max`` (m, default ``sim.sensors.RANGE_MAX``) bounds the field of view that tells
-        an occlusion from an object out of view.
+        an occlusion from an object out of view. ``grid`` is the run's map
+        (``OccupancyGrid``) after this tick: its ever-clear mark tells the floor the robot had
+        seen clear (``detection_recall_on_seen_floor``); None leaves nothing out of that figure.
         """
         from sim.sensors import RANGE_MAX
 
@@ -446,8 +410,6 @@ class PerceptionScorer:
                     self._people_pairs += 1
                     self._people_matched += hit
 
-        if self._swept is None:
-            self._swept = SweptFloor((float(robot[0]), float(robot[1])))
         ranges = np.asarray(percepts.ranges, dtype=np.float64)
         for name, obj in truth.objects.items():
             present = bool(obj.present)
@@ -467,20 +429,20 @@ class PerceptionScorer:
             if name in self._initial and name not in self._moved_away:
                 continue  # the static world, until it moves away
             beams = tuple(beams_of.get(name, ()))
-            if placed_now or (last_xy is not None and math.dist(last_xy, xy) > TELEPORT):
-                self._put[name] = (k, *xy)  # put there by the experimenter
+            put_now = placed_now or (last_xy is not None and math.dist(last_xy, xy) > TELEPORT)
+            if put_now and self._clear is not None:
+                self._put[name] = (*xy, self._clear)  # put there by the experimenter
             if name in self._put:
-                put_tick, px, py = self._put[name]
-                if beams:
-                    along = float(robot[2]) + bearings[list(beams)]
+                px, py, before = self._put[name]
+                ends = None
+                if beams:  # its readings, where the robot puts them
+                    along = float(est[2]) + bearings[list(beams)]
                     r = ranges[list(beams)]
-                    ends = np.column_stack(
-                        (robot[0] + r * np.cos(along), robot[1] + r * np.sin(along))
-                    )
+                    ends = np.column_stack((est[0] + r * np.cos(along), est[1] + r * np.sin(along)))
                 if math.dist((px, py), xy) > MOVED_AWAY or (
-                    beams and self._swept.crossed_before(ends, put_tick)
+                    ends is not None and before.any_clear(ends)
                 ):
-                    del self._put[name]  # it moved, or stands where the floor was seen
+                    del self._put[name]  # it moved, or shows itself where the floor was seen
             tracker = best[name][1] if name in best else None
             if placed_now and len(beams) >= self.min_beams:
                 self._pending[name] = k
@@ -538,8 +500,8 @@ class PerceptionScorer:
                     self._bearing_err.append(
                         abs(math.degrees(wrap_angle(estimated - true_bearing)))
                     )
-        # after the objects: this scan's crossings count for objects put there later
-        self._swept.sweep(k, tuple(robot), ranges, bearings, reach)
+        if grid is not None:  # the mark as it is after this tick, for objects put there later
+            self._clear = ClearBefore.of(grid)
 
     def _reidentification(self) -> tuple[int, int, int, int]:
         """(occlusions, re-identified after them, returns into view, re-identified after them).
@@ -801,7 +763,9 @@ def run_perception(
     start = time.perf_counter()
     for k, (frame, percepts, truth) in enumerate(experience.run(seconds)):
         if scorer is not None:
-            scorer.record(percepts, truth, frame.scan.bearings(), frame.scan.range_max)
+            scorer.record(
+                percepts, truth, frame.scan.bearings(), frame.scan.range_max, perception.grid
+            )
             tru[k] = tuple(truth.robot)
         est[k] = percepts.pose
         odo[k] = frame.odometry.pose

@@ -1,8 +1,9 @@
-"""The scorer's stance on objects put on floor the laser never crossed (issue 12), by hand.
+"""The scorer's stance on objects put on floor the robot had not seen clear (issue 12), by hand.
 
 ``detection_recall`` counts every placed object from its placement; ``detection_recall_on_seen_floor``
-counts one put on floor no beam had crossed only once it moves away or a beam ends on it where
-the floor had been crossed before it was put there.
+counts one put on floor the robot's map had not marked ever-clear only once it moves away or one
+of its readings falls where the map had marked the floor clear before it was put there. The map
+is a real ``OccupancyGrid`` fed the hand-made scans.
 """
 
 from __future__ import annotations
@@ -12,9 +13,10 @@ import math
 import numpy as np
 import pytest
 
+from grounding.occupancy import OccupancyGrid
 from grounding.pipeline import Percepts
 from kb.ontology import Percept, Snapshot, Tracker
-from ontogeny.experiments.perception import PerceptionScorer, SweptFloor
+from ontogeny.experiments.perception import ClearBefore, PerceptionScorer
 from sim.sensors import ANGLE_INCREMENT, ANGLE_MIN, Pose
 from sim.world import ObjectTruth, Truth
 
@@ -61,28 +63,34 @@ def with_can(ranges: np.ndarray, at: float) -> np.ndarray:
     return out
 
 
-def run(scorer: PerceptionScorer, ticks: list[tuple[Percepts, Truth]]) -> None:
+def run(scorer: PerceptionScorer, ticks: list[tuple[Percepts, Truth]]) -> OccupancyGrid:
+    """Each tick: the map integrates the scan, then the scorer records it (as in a run)."""
+    grid = OccupancyGrid(center=(0.0, 0.0))
     for percepts, truth in ticks:
-        scorer.record(percepts, truth, BEARINGS, 8.0)
+        grid.update(ROBOT, percepts.ranges, BEARINGS, 8.0)
+        scorer.record(percepts, truth, BEARINGS, 8.0, grid)
+    return grid
 
 
-def test_swept_floor_marks_what_beams_crossed_before_a_tick():
-    floor = SweptFloor((0.0, 0.0))
-    floor.sweep(3, (0.0, 0.0, 0.0), ring(2.0), BEARINGS, 8.0)
-    assert floor.crossed_before(np.array([[1.5, 0.0]]), 4)
-    assert not floor.crossed_before(np.array([[1.5, 0.0]]), 3)  # crossed at 3, not before
-    assert not floor.crossed_before(np.array([[3.0, 0.0]]), 4)  # beyond the readings
-    assert not floor.crossed_before(np.array([[-1.0, 0.0]]), 4)  # behind the laser
-    floor.sweep(5, (0.0, 0.0, 0.0), ring(8.0), BEARINGS, 8.0)  # no-returns: clear to range
-    assert floor.crossed_before(np.array([[3.0, 0.0]]), 6)
+def test_clear_before_is_a_copy_of_the_mark():
+    grid = OccupancyGrid(center=(0.0, 0.0))
+    for _ in range(10):
+        grid.update(ROBOT, ring(2.0), BEARINGS, 8.0)
+    before = ClearBefore.of(grid)
+    assert before.any_clear(np.array([[1.5, 0.0]]))
+    assert not before.any_clear(np.array([[3.0, 0.0], [-1.0, 0.0]]))  # beyond; behind
+    for _ in range(10):
+        grid.update(ROBOT, ring(6.0), BEARINGS, 8.0)
+    assert grid.ever_clear_at(np.array([[3.0, 0.0]]))[0]
+    assert not before.any_clear(np.array([[3.0, 0.0]]))  # the copy kept the mark as it was
 
 
-def test_an_object_put_on_floor_never_crossed_counts_only_on_the_new_figure_once_it_moves():
-    near = ring(2.0)  # something 2 m away all round: the floor beyond was never crossed
+def test_an_object_put_on_floor_never_seen_clear_counts_on_the_new_figure_once_it_moves():
+    near = ring(2.0)  # something 2 m away all round: the floor beyond was never seen clear
     scorer = PerceptionScorer()
-    ticks = [tick(k / 10, near, None) for k in range(5)]
-    ticks += [tick(k / 10, with_can(near, 3.0), (3.0, 0.0)) for k in range(5, 10)]  # missed
-    ticks += [tick(k / 10, with_can(near, 3.2), (3.2, 0.0), 1) for k in range(10, 14)]  # pushed
+    ticks = [tick(k / 10, near, None) for k in range(10)]
+    ticks += [tick(k / 10, with_can(near, 3.0), (3.0, 0.0)) for k in range(10, 15)]  # missed
+    ticks += [tick(k / 10, with_can(near, 3.2), (3.2, 0.0), 1) for k in range(15, 19)]  # pushed
     run(scorer, ticks)
     score = scorer.score()
     assert score.detection_pairs == 9
@@ -92,24 +100,34 @@ def test_an_object_put_on_floor_never_crossed_counts_only_on_the_new_figure_once
     assert score.placed_recall_on_seen_floor == 1.0
 
 
-def test_an_object_put_where_the_floor_was_crossed_counts_at_once():
-    far = ring(6.0)  # the floor out to 6 m was crossed before the placement
+def test_an_object_put_where_the_floor_was_seen_clear_counts_at_once():
+    far = ring(6.0)  # the floor out to 6 m was seen clear before the placement
     scorer = PerceptionScorer()
-    ticks = [tick(k / 10, far, None) for k in range(5)]
-    ticks += [tick(k / 10, with_can(far, 3.0), (3.0, 0.0)) for k in range(5, 10)]
+    ticks = [tick(k / 10, far, None) for k in range(10)]
+    ticks += [tick(k / 10, with_can(far, 3.0), (3.0, 0.0)) for k in range(10, 15)]
     run(scorer, ticks)
     score = scorer.score()
     assert score.unseen_floor_pairs == 0
     assert score.detection_recall_on_seen_floor == score.detection_recall == 0.0
 
 
-def test_crossings_after_the_placement_do_not_reveal_it():
+def test_floor_seen_clear_after_the_placement_does_not_count():
     near = ring(2.0)
     scorer = PerceptionScorer()
     ticks = [tick(0.0, near, None)]
-    # placed at tick 1 at 3 m; the beams beside it cross the floor around it from then on
+    # placed at tick 1 at 3 m; the beams beside it clear the floor around it from then on
     ticks += [tick(k / 10, with_can(ring(6.0), 3.0), (3.0, 0.0)) for k in range(1, 6)]
     run(scorer, ticks)
     score = scorer.score()
     assert score.unseen_floor_pairs == 5
     assert math.isnan(score.detection_recall_on_seen_floor)
+
+
+def test_without_the_map_nothing_is_left_out():
+    scorer = PerceptionScorer()
+    for k in range(3):
+        percepts, truth = tick(k / 10, ring(2.0), None if k == 0 else (3.0, 0.0))
+        scorer.record(percepts, truth, BEARINGS, 8.0)
+    score = scorer.score()
+    assert score.unseen_floor_pairs == 0
+    assert score.detection_recall_on_seen_floor == score.detection_recall
