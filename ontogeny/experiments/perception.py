@@ -14,14 +14,15 @@ The figures (``PerceptionScore``):
   (the paper's premise: an object is noticed when it moves into space once seen clear);
   ``placed_recall`` and ``moved_recall`` split it into the two;
 - ``detection_recall_on_seen_floor``: the same, but an object the experimenter puts on floor the
-  robot had not seen clear counts, like one present from t = 0, only once it moves away or one of
-  its readings falls in a cell the robot's map had marked ever-clear before it was put there
-  (until then, from the robot's side, it is furniture that was always there: the static world's
-  premise); ``placed_recall_on_seen_floor`` over the placed objects; ``unseen_floor_pairs``, how
-  many pairs of ``detection_recall`` it leaves out. "Seen clear" is the robot's own mark
-  (``OccupancyGrid.ever_clear``, read as it was at the tick before the placement; the run's
-  grid is passed to ``record``), so a map that marks less floor clear leaves more out: read
-  ``unseen_floor_pairs`` beside it;
+  robot had not seen clear counts, like one present from t = 0, only once it moves away or
+  ``min_beams`` of its readings in one scan would have violated the static map as the robot had
+  it before the object was put there (until then, from the robot's side, it is furniture that
+  was always there: the static world's premise); ``placed_recall_on_seen_floor`` over the placed
+  objects; ``unseen_floor_pairs``, how many pairs of ``detection_recall`` it leaves out. The map
+  is the robot's own (the run's grid is passed to ``record``; ``ClearBefore`` keeps its
+  ever-clear mark and occupied cells as they were at the tick before the placement, and the
+  test is ``grounding.snapshots.dynamic_readings``'), so a map that marks less floor clear
+  leaves more out: read ``unseen_floor_pairs`` beside it;
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
 - ``spurious_trackers``: trackers none of whose snapshots ever belonged to an object that had
@@ -209,30 +210,43 @@ class _ObjectTick:
 
 
 class ClearBefore(NamedTuple):
-    """The robot's ever-clear mark as it was at one tick (a copy), and where its cell (0, 0) lies."""
+    """The robot's static map as it was at one tick (copies): its ever-clear mark and occupancy."""
 
     ever_clear: np.ndarray
+    occupied: np.ndarray
     xmin: float
     ymin: float
     resolution: float
 
     @classmethod
     def of(cls, grid: Any) -> ClearBefore:
-        """A copy of an ``OccupancyGrid``'s mark (anything with ``ever_clear``, ``origin`` and
-        ``resolution``)."""
+        """Copies of an ``OccupancyGrid``'s mark and occupied cells."""
         xmin, ymin = grid.origin
         return cls(
-            np.array(grid.ever_clear, dtype=bool), float(xmin), float(ymin), float(grid.resolution)
+            np.array(grid.ever_clear, dtype=bool),
+            np.asarray(grid.occupied(), dtype=bool).copy(),
+            float(xmin),
+            float(ymin),
+            float(grid.resolution),
         )
 
-    def any_clear(self, xy: np.ndarray) -> bool:
-        """Whether the cell of any of the points (k, 2) was marked ever-clear."""
+    def violations(self, xy: np.ndarray, margin_cells: int = 1) -> int:
+        """How many of the points (k, 2) violate this map: their cell ever-clear and no cell
+        within ``margin_cells`` occupied (``grounding.snapshots.dynamic_readings``' test)."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         i = np.floor((xy[:, 0] - self.xmin) / self.resolution).astype(np.int64)
         j = np.floor((xy[:, 1] - self.ymin) / self.resolution).astype(np.int64)
         nx, ny = self.ever_clear.shape
-        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
-        return bool(self.ever_clear[i[inside], j[inside]].any())
+        count = 0
+        for ci, cj in zip(i.tolist(), j.tolist(), strict=True):
+            if not (0 <= ci < nx and 0 <= cj < ny and self.ever_clear[ci, cj]):
+                continue
+            near = self.occupied[
+                max(ci - margin_cells, 0) : ci + margin_cells + 1,
+                max(cj - margin_cells, 0) : cj + margin_cells + 1,
+            ]
+            count += not near.any()
+        return count
 
 
 class PerceptionScorer:
@@ -440,9 +454,9 @@ class PerceptionScorer:
                     r = ranges[list(beams)]
                     ends = np.column_stack((est[0] + r * np.cos(along), est[1] + r * np.sin(along)))
                 if math.dist((px, py), xy) > MOVED_AWAY or (
-                    ends is not None and before.any_clear(ends)
+                    ends is not None and before.violations(ends) >= self.min_beams
                 ):
-                    del self._put[name]  # it moved, or shows itself where the floor was seen
+                    del self._put[name]  # it moved, or shows itself on floor seen clear
             tracker = best[name][1] if name in best else None
             if placed_now and len(beams) >= self.min_beams:
                 self._pending[name] = k

@@ -1,9 +1,9 @@
 """The scorer's stance on objects put on floor the robot had not seen clear (issue 12), by hand.
 
 ``detection_recall`` counts every placed object from its placement; ``detection_recall_on_seen_floor``
-counts one put on floor the robot's map had not marked ever-clear only once it moves away or one
-of its readings falls where the map had marked the floor clear before it was put there. The map
-is a real ``OccupancyGrid`` fed the hand-made scans.
+counts one put on floor the robot's map had not marked ever-clear only once it moves away or
+``min_beams`` of its readings in one scan would have violated the map as it was before it was put
+there. The map is a real ``OccupancyGrid`` fed the hand-made scans.
 """
 
 from __future__ import annotations
@@ -77,12 +77,13 @@ def test_clear_before_is_a_copy_of_the_mark():
     for _ in range(10):
         grid.update(ROBOT, ring(2.0), BEARINGS, 8.0)
     before = ClearBefore.of(grid)
-    assert before.any_clear(np.array([[1.5, 0.0]]))
-    assert not before.any_clear(np.array([[3.0, 0.0], [-1.0, 0.0]]))  # beyond; behind
+    assert before.violations(np.array([[1.5, 0.0], [1.5, 0.1]])) == 2
+    assert before.violations(np.array([[3.0, 0.0], [-1.0, 0.0]])) == 0  # beyond; behind
+    assert before.violations(np.array([[1.97, 0.0]])) == 0  # by the ring's occupied cells
     for _ in range(10):
         grid.update(ROBOT, ring(6.0), BEARINGS, 8.0)
     assert grid.ever_clear_at(np.array([[3.0, 0.0]]))[0]
-    assert not before.any_clear(np.array([[3.0, 0.0]]))  # the copy kept the mark as it was
+    assert before.violations(np.array([[3.0, 0.0]])) == 0  # the copy kept the map as it was
 
 
 def test_an_object_put_on_floor_never_seen_clear_counts_on_the_new_figure_once_it_moves():
