@@ -355,9 +355,11 @@ def place_in_view(
 ) -> bool:
     """Whether a scan's beams reach the place of a snapshot (its circle): its absence is evidence.
 
-    The place is out of view when its circle lies outside the field of view or beyond
-    ``range_max``, or when every beam towards it reads more than ``slack`` short of the circle's
-    near side (something nearer hides it). A laser inside the circle sees it.
+    The place is out of view when its circle lies outside the field of view, even in part (the
+    edge of the field cuts it: the object may lie just beyond the edge, as a robot turning away
+    sweeps the edge over it), or beyond ``range_max``, or when every beam towards it reads more
+    than ``slack`` short of the circle's near side (something nearer hides it). A laser inside
+    the circle sees it.
 
     Args:
         snapshot: the snapshot (a tracker's last), in the map frame.
@@ -377,6 +379,8 @@ def place_in_view(
     bearing = math.atan2(cy - y, cx - x) - th
     bearing = (bearing + math.pi) % (2.0 * math.pi) - math.pi
     half = math.asin(min(1.0, r / d))
+    if bearing - half < bearings[0] or bearing + half > bearings[-1]:
+        return False  # the field's edge cuts the place: its absence is no evidence
     lo = int(np.searchsorted(bearings, bearing - half, side="left"))
     hi = int(np.searchsorted(bearings, bearing + half, side="right"))
     if hi <= lo:  # no beam within the circle's extent: the nearest one, if any lies near

@@ -1,0 +1,48 @@
+"""Objects on floor the map never saw clear (issue 12): what the robot can still know.
+
+A tracker whose place the edge of the field of view cuts is out of view, not missed: as the robot
+turns away, the edge sweeps over the object, and its last snapshot (the part still seen) lies
+just inside while the object lies just beyond. Counted as missed, the tracker ended at once, and
+the object, seen again later on floor never seen clear (under where it stood before a push),
+was absorbed into the map (``random(2)``, seed 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from grounding.trackers import Trackers, place_in_view
+from kb.ontology import Snapshot
+
+BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))
+CLEAR = np.full(BEARINGS.shape, 8.0)
+POSE = (0.0, 0.0, 0.0)
+
+
+def at(bearing_deg: float, d: float = 2.0, r: float = 0.12, t: float = 0.0) -> Snapshot:
+    a = math.radians(bearing_deg)
+    return Snapshot(t=t, support=(1, 2, 3, 4), center=(d * math.cos(a), d * math.sin(a)), radius=r)
+
+
+def test_a_place_the_field_edge_cuts_is_out_of_view():
+    assert place_in_view(at(80.0), POSE, CLEAR, BEARINGS, 8.0)
+    assert place_in_view(at(-80.0), POSE, CLEAR, BEARINGS, 8.0)
+    # 0.12 m at 2 m spans 3.4 degrees each side: past 90 at 87 and beyond
+    assert not place_in_view(at(88.0), POSE, CLEAR, BEARINGS, 8.0)
+    assert not place_in_view(at(-88.0), POSE, CLEAR, BEARINGS, 8.0)
+
+
+def test_a_tracker_at_the_field_edge_survives_unseen_and_is_re_identified():
+    trackers = Trackers()
+    (tid,) = trackers.update(0.0, (at(85.0),)).seen
+    turned = (0.0, 0.0, math.radians(-3.0))  # its place now at 88 degrees: across the edge
+
+    def in_view(snapshot: Snapshot) -> bool:
+        return place_in_view(snapshot, turned, CLEAR, BEARINGS, 8.0)
+
+    for k in range(1, 30):  # unseen while the edge cuts its place: alive, not missed
+        out = trackers.update(k / 10, (), in_view)
+        assert tid in {t.id for t in out.alive}
+    assert trackers.update(3.0, (at(85.0, t=3.0),)).seen == (tid,)
