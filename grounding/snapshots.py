@@ -40,6 +40,13 @@ class SnapshotConfig:
         margin_cells: an endpoint with an occupied cell within this many cells is static.
         cell: metres; the map's cell size, the step of the margin test.
         min_points: clusters with fewer readings are not snapshots.
+        grazing_deg: a reading whose beam meets the surface through its neighbours' endpoints
+            at less than this incidence (deg) is *grazing* (a face seen edge-on: its readings
+            spread along the beams, each consecutive pair further by nearly their spacing) ...
+        grazing_edge: ... and is not dynamic when it lies within this (m) of an edge of its
+            cell beyond which the cell is not ever-clear: the face may stand on that edge, a
+            few millimetres of pose error away (a pillar's face seen from 0.7 m, never mapped
+            head-on, read just inside the clear floor in front of it). 0 turns it off.
     """
 
     gap: float = 0.1
@@ -49,6 +56,8 @@ class SnapshotConfig:
     margin_cells: int = 1
     cell: float = 0.05
     min_points: int = 1
+    grazing_deg: float = 25.0
+    grazing_edge: float = 0.015
 
     def __post_init__(self) -> None:
         for name in ("gap", "merge", "cell"):
@@ -61,6 +70,11 @@ class SnapshotConfig:
             )
         if self.min_points < 1:
             raise ConfigurationError(f"min_points must be >= 1, actual value: {self.min_points}")
+        if not (0.0 <= self.grazing_deg <= 90.0 and self.grazing_edge >= 0.0):
+            raise ConfigurationError(
+                "grazing_deg must be in [0, 90] and grazing_edge >= 0, actual values: "
+                f"{self.grazing_deg}, {self.grazing_edge}"
+            )
 
 
 def endpoints(pose: Pose, ranges: np.ndarray, bearings: np.ndarray) -> np.ndarray:
@@ -97,7 +111,9 @@ def dynamic_readings(
     """Which readings violate the static map: bool[n].
 
     A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
-    and no cell within ``config.margin_cells`` of it is occupied. With a
+    and no cell within ``config.margin_cells`` of it is occupied; a grazing reading also must not
+    lie within ``config.grazing_edge`` of an edge of its cell beyond which the map is not
+    ever-clear (``SnapshotConfig.grazing_deg``; compiled path only). With a
     map that offers a ``clear_view`` (``grounding.occupancy.OccupancyGrid``) this runs in one
     compiled pass over the beams; any other map is asked through ``ever_clear_at`` and
     ``occupied_at``.
@@ -110,6 +126,8 @@ def dynamic_readings(
             float(range_max),
             clear_view(),
             int(config.margin_cells),
+            math.cos(math.radians(config.grazing_deg)),
+            float(config.grazing_edge),
         )
     dynamic = ranges < range_max
     candidates = np.flatnonzero(dynamic)
@@ -125,14 +143,55 @@ def dynamic_readings(
                 offset = np.array((dx * config.cell, dy * config.cell))
                 blocked |= grid.occupied_at(near + offset)
         candidates = candidates[~blocked]
+    if candidates.size and config.grazing_edge > 0:
+        cos_max = math.cos(math.radians(config.grazing_deg))
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        rr = np.ascontiguousarray(ranges, dtype=np.float64)
+        grazing = np.array(
+            [_grazing(pts, rr, float(range_max), int(b), cos_max) for b in candidates]
+        )
+        if grazing.any():
+            near = points[candidates[grazing]]
+            e = config.grazing_edge
+            edged = np.zeros(len(near), dtype=bool)
+            for offset in ((e, 0.0), (-e, 0.0), (0.0, e), (0.0, -e)):
+                edged |= ~np.asarray(grid.ever_clear_at(near + offset), dtype=bool)
+            keep = np.ones(candidates.size, dtype=bool)
+            keep[np.flatnonzero(grazing)[edged]] = False
+            candidates = candidates[keep]
     out = np.zeros(ranges.shape[0], dtype=bool)
     out[candidates] = True
     return out
 
 
 @numba.njit(cache=True)
+def _grazing(points, ranges, range_max, b, cos_max):
+    """Whether beam ``b`` meets its surface edge-on: each returned neighbour on the same surface
+    (within 0.3 m) lies further along the beam by nearly their spacing (``|dr| > cos_max |dp|``,
+    the spacing at least 2.5 cm, above the range noise), and it has one."""
+    n = ranges.shape[0]
+    found = False
+    for q in (b - 1, b + 1):
+        if q < 0 or q >= n or not (0.0 < ranges[q] < range_max):
+            continue
+        dp = math.hypot(points[q, 0] - points[b, 0], points[q, 1] - points[b, 1])
+        if dp > 0.3:
+            continue  # another surface
+        if dp < 0.025 or abs(ranges[q] - ranges[b]) <= cos_max * dp:
+            return False
+        found = True
+    return found
+
+
+@numba.njit(cache=True)
 def _dynamic(
-    points: np.ndarray, ranges: np.ndarray, range_max: float, view: ClearView, margin: int
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    view: ClearView,
+    margin: int,
+    cos_max: float,
+    edge: float,
 ) -> np.ndarray:
     ever_clear = view.ever_clear
     log_odds = view.log_odds
@@ -155,6 +214,17 @@ def _dynamic(
             for jj in range(max(0, j - margin), min(ny, j + margin + 1)):
                 if log_odds[ii, jj] > threshold:
                     blocked = True
+        if not blocked and edge > 0.0 and _grazing(points, ranges, range_max, b, cos_max):
+            # a face seen edge-on may stand on the edge of the cell: not clear beyond it
+            u = points[b, 0] - (xmin + i * res)
+            v = points[b, 1] - (ymin + j * res)
+            if (
+                (u < edge and (i == 0 or not ever_clear[i - 1, j]))
+                or (res - u < edge and (i + 1 >= nx or not ever_clear[i + 1, j]))
+                or (v < edge and (j == 0 or not ever_clear[i, j - 1]))
+                or (res - v < edge and (j + 1 >= ny or not ever_clear[i, j + 1]))
+            ):
+                blocked = True
         out[b] = not blocked
     return out
 

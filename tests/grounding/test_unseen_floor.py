@@ -46,3 +46,37 @@ def test_a_tracker_at_the_field_edge_survives_unseen_and_is_re_identified():
         out = trackers.update(k / 10, (), in_view)
         assert tid in {t.id for t in out.alive}
     assert trackers.update(3.0, (at(85.0, t=3.0),)).seen == (tid,)
+
+
+def _floor_clear_up_to_an_unknown_face():
+    """A map whose floor x < 2 m is ever-clear and whose cells from x = 2 m (a cell edge, where
+    a face stands that was never mapped) are unknown."""
+    from grounding.occupancy import OccupancyGrid
+
+    grid = OccupancyGrid(center=(0.0, 0.0))
+    xs, ys = np.meshgrid(np.arange(1.0, 2.0, 0.025), np.arange(0.0, 1.5, 0.025))
+    grid.mark_ever_clear(np.column_stack((xs.ravel(), ys.ravel())))
+    return grid
+
+
+def _readings(laser: tuple[float, float], points: list[tuple[float, float]]):
+    pts = np.array(points, dtype=np.float64)
+    return pts, np.hypot(pts[:, 0] - laser[0], pts[:, 1] - laser[1])
+
+
+def test_a_face_seen_edge_on_just_inside_clear_floor_is_not_dynamic():
+    from grounding.snapshots import SnapshotConfig, dynamic_readings
+    from tests.grounding.test_snapshots import ProtocolOnly
+
+    grid = _floor_clear_up_to_an_unknown_face()
+    along = [(1.993, 0.5 + 0.05 * k) for k in range(5)]  # 7 mm short of the face's edge
+    pts, ranges = _readings((1.9, 0.0), along)  # the beams run nearly along the face
+    for view in (grid, ProtocolOnly(grid)):
+        assert not dynamic_readings(pts, ranges, 8.0, view).any()
+    assert dynamic_readings(pts, ranges, 8.0, grid, SnapshotConfig(grazing_edge=0.0)).all()
+    # further from the edge than a pose error: something stands on the clear floor
+    pts, ranges = _readings((1.9, 0.0), [(1.965, y) for _, y in along])
+    assert dynamic_readings(pts, ranges, 8.0, grid).all()
+    # seen head-on, the same spots are not grazing: dynamic
+    pts, ranges = _readings((0.0, 0.6), [(1.993, 0.58 + 0.012 * k) for k in range(4)])
+    assert dynamic_readings(pts, ranges, 8.0, grid).all()
