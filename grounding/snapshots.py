@@ -41,12 +41,13 @@ class SnapshotConfig:
         cell: metres; the map's cell size, the step of the margin test.
         min_points: clusters with fewer readings are not snapshots.
         grazing_deg: a reading whose beam meets the surface through its neighbours' endpoints
-            at less than this incidence (deg) is *grazing* (a face seen edge-on: its readings
-            spread along the beams, each consecutive pair further by nearly their spacing) ...
-        grazing_edge: ... and is not dynamic when it lies within this (m) of an edge of its
-            cell beyond which the cell is not ever-clear: the face may stand on that edge, a
-            few millimetres of pose error away (a pillar's face seen from 0.7 m, never mapped
-            head-on, read just inside the clear floor in front of it). 0 turns it off.
+            at less than this incidence (deg; 0 turns the test off) is *grazing* (a face seen
+            edge-on: its readings spread along the beams, each consecutive pair further by
+            nearly their spacing), and is dynamic only when every cell of the 3 x 3 around its
+            cell is ever-clear: a face never seen head-on was never mapped, the beams grazing
+            past it cleared the floor in front of it, and a few millimetres of pose error put
+            its readings on that floor (a pillar's face seen from 0.7 m; a box there from the
+            start seen along its side).
     """
 
     gap: float = 0.1
@@ -57,7 +58,6 @@ class SnapshotConfig:
     cell: float = 0.05
     min_points: int = 1
     grazing_deg: float = 25.0
-    grazing_edge: float = 0.015
 
     def __post_init__(self) -> None:
         for name in ("gap", "merge", "cell"):
@@ -70,10 +70,9 @@ class SnapshotConfig:
             )
         if self.min_points < 1:
             raise ConfigurationError(f"min_points must be >= 1, actual value: {self.min_points}")
-        if not (0.0 <= self.grazing_deg <= 90.0 and self.grazing_edge >= 0.0):
+        if not 0.0 <= self.grazing_deg <= 90.0:
             raise ConfigurationError(
-                "grazing_deg must be in [0, 90] and grazing_edge >= 0, actual values: "
-                f"{self.grazing_deg}, {self.grazing_edge}"
+                f"grazing_deg must be in [0, 90], actual value: {self.grazing_deg}"
             )
 
 
@@ -111,9 +110,8 @@ def dynamic_readings(
     """Which readings violate the static map: bool[n].
 
     A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
-    and no cell within ``config.margin_cells`` of it is occupied; a grazing reading also must not
-    lie within ``config.grazing_edge`` of an edge of its cell beyond which the map is not
-    ever-clear (``SnapshotConfig.grazing_deg``; compiled path only). With a
+    and no cell within ``config.margin_cells`` of it is occupied; a grazing reading also needs
+    every cell of its 3 x 3 ever-clear (``SnapshotConfig.grazing_deg``). With a
     map that offers a ``clear_view`` (``grounding.occupancy.OccupancyGrid``) this runs in one
     compiled pass over the beams; any other map is asked through ``ever_clear_at`` and
     ``occupied_at``.
@@ -126,8 +124,7 @@ def dynamic_readings(
             float(range_max),
             clear_view(),
             int(config.margin_cells),
-            math.cos(math.radians(config.grazing_deg)),
-            float(config.grazing_edge),
+            math.cos(math.radians(config.grazing_deg)) if config.grazing_deg > 0 else 2.0,
         )
     dynamic = ranges < range_max
     candidates = np.flatnonzero(dynamic)
@@ -143,7 +140,7 @@ def dynamic_readings(
                 offset = np.array((dx * config.cell, dy * config.cell))
                 blocked |= grid.occupied_at(near + offset)
         candidates = candidates[~blocked]
-    if candidates.size and config.grazing_edge > 0:
+    if candidates.size and config.grazing_deg > 0:
         cos_max = math.cos(math.radians(config.grazing_deg))
         pts = np.ascontiguousarray(points, dtype=np.float64)
         rr = np.ascontiguousarray(ranges, dtype=np.float64)
@@ -152,12 +149,13 @@ def dynamic_readings(
         )
         if grazing.any():
             near = points[candidates[grazing]]
-            e = config.grazing_edge
-            edged = np.zeros(len(near), dtype=bool)
-            for offset in ((e, 0.0), (-e, 0.0), (0.0, e), (0.0, -e)):
-                edged |= ~np.asarray(grid.ever_clear_at(near + offset), dtype=bool)
+            c = config.cell
+            unclear = np.zeros(len(near), dtype=bool)
+            for dx in (-c, 0.0, c):
+                for dy in (-c, 0.0, c):
+                    unclear |= ~np.asarray(grid.ever_clear_at(near + (dx, dy)), dtype=bool)
             keep = np.ones(candidates.size, dtype=bool)
-            keep[np.flatnonzero(grazing)[edged]] = False
+            keep[np.flatnonzero(grazing)[unclear]] = False
             candidates = candidates[keep]
     out = np.zeros(ranges.shape[0], dtype=bool)
     out[candidates] = True
@@ -191,7 +189,6 @@ def _dynamic(
     view: ClearView,
     margin: int,
     cos_max: float,
-    edge: float,
 ) -> np.ndarray:
     ever_clear = view.ever_clear
     log_odds = view.log_odds
@@ -214,17 +211,12 @@ def _dynamic(
             for jj in range(max(0, j - margin), min(ny, j + margin + 1)):
                 if log_odds[ii, jj] > threshold:
                     blocked = True
-        if not blocked and edge > 0.0 and _grazing(points, ranges, range_max, b, cos_max):
-            # a face seen edge-on may stand on the edge of the cell: not clear beyond it
-            u = points[b, 0] - (xmin + i * res)
-            v = points[b, 1] - (ymin + j * res)
-            if (
-                (u < edge and (i == 0 or not ever_clear[i - 1, j]))
-                or (res - u < edge and (i + 1 >= nx or not ever_clear[i + 1, j]))
-                or (v < edge and (j == 0 or not ever_clear[i, j - 1]))
-                or (res - v < edge and (j + 1 >= ny or not ever_clear[i, j + 1]))
-            ):
-                blocked = True
+        if not blocked and cos_max <= 1.0 and _grazing(points, ranges, range_max, b, cos_max):
+            # a face seen edge-on may stand just beyond its cell: the floor must be clear round it
+            for ii in range(i - 1, i + 2):
+                for jj in range(j - 1, j + 2):
+                    if ii < 0 or jj < 0 or ii >= nx or jj >= ny or not ever_clear[ii, jj]:
+                        blocked = True
         out[b] = not blocked
     return out
 

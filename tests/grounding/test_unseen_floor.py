@@ -69,13 +69,13 @@ def test_a_face_seen_edge_on_just_inside_clear_floor_is_not_dynamic():
     from tests.grounding.test_snapshots import ProtocolOnly
 
     grid = _floor_clear_up_to_an_unknown_face()
-    along = [(1.993, 0.5 + 0.05 * k) for k in range(5)]  # 7 mm short of the face's edge
+    along = [(1.993, 0.5 + 0.05 * k) for k in range(5)]  # 7 mm short of the face's cells
     pts, ranges = _readings((1.9, 0.0), along)  # the beams run nearly along the face
     for view in (grid, ProtocolOnly(grid)):
         assert not dynamic_readings(pts, ranges, 8.0, view).any()
-    assert dynamic_readings(pts, ranges, 8.0, grid, SnapshotConfig(grazing_edge=0.0)).all()
-    # further from the edge than a pose error: something stands on the clear floor
-    pts, ranges = _readings((1.9, 0.0), [(1.965, y) for _, y in along])
+    assert dynamic_readings(pts, ranges, 8.0, grid, SnapshotConfig(grazing_deg=0.0)).all()
+    # a cell further, clear floor all round: something stands on it
+    pts, ranges = _readings((1.9, 0.0), [(1.92, y) for _, y in along])
     assert dynamic_readings(pts, ranges, 8.0, grid).all()
     # seen head-on, the same spots are not grazing: dynamic
     pts, ranges = _readings((0.0, 0.6), [(1.993, 0.58 + 0.012 * k) for k in range(4)])
