@@ -26,6 +26,7 @@ from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
+from grounding.unseen_floor import beside_dynamic
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
@@ -74,6 +75,9 @@ class PerceptionConfig:
     """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
+    keep_beside_out: bool = True
+    """Readings that continue a dynamic reading's surface onto floor the map knows nothing of
+    are not integrated as hits (``grounding.unseen_floor.beside_dynamic``)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -286,6 +290,10 @@ class Perception:
 
     def _stage_map(self, tick: _Tick) -> None:
         static = ~tick.dynamic
+        if self.config.keep_beside_out and tick.dynamic.any():
+            # an object partly on floor never seen clear: the rest of its face is no wall
+            points = endpoints(tick.pose, tick.ranges, self._bearings)
+            static &= ~beside_dynamic(points, tick.ranges, tick.range_max, tick.dynamic, self.grid)
         if self.config.motion.keep_tracked_out:
             # what is tracked stays out of the static map: the readings within a live tracker's
             # circle (or a snapshot tracked now), dynamic or not, are not integrated as hits

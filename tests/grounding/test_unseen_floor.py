@@ -15,6 +15,7 @@ import numpy as np
 
 from grounding.trackers import Trackers, place_in_view
 from kb.ontology import Snapshot
+from sim.sensors import Pose
 
 BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))
 CLEAR = np.full(BEARINGS.shape, 8.0)
@@ -80,3 +81,23 @@ def test_a_face_seen_edge_on_just_inside_clear_floor_is_not_dynamic():
     # seen head-on, the same spots are not grazing: dynamic
     pts, ranges = _readings((0.0, 0.6), [(1.993, 0.58 + 0.012 * k) for k in range(4)])
     assert dynamic_readings(pts, ranges, 8.0, grid).all()
+
+
+def test_the_rest_of_a_dynamic_face_on_unknown_floor_is_kept_out_of_the_map():
+    from grounding.unseen_floor import beside_dynamic
+
+    grid = _floor_clear_up_to_an_unknown_face()  # clear for x < 2 m, unknown beyond
+    # a face across x = 2 m seen head-on from (0, 0.6): 2 cm apart, the first four on clear
+    # floor (dynamic), the next five on unknown floor, then one 0.3 m on (another surface)
+    face = [(1.95, 0.5 + 0.02 * k) for k in range(4)]
+    face += [(2.02 + 0.01 * k, 0.58 + 0.02 * k) for k in range(5)]
+    face += [(2.4, 0.7)]
+    pts, ranges = _readings((0.0, 0.6), face)
+    dynamic = np.array([True] * 4 + [False] * 6)
+    beside = beside_dynamic(pts, ranges, 8.0, dynamic, grid)
+    assert beside.tolist() == [False] * 4 + [True] * 5 + [False]
+    # by an occupied cell (a wall the map holds), the rest is the map's: not kept out
+    grid.update(Pose(0.0, 0.6, 0.0), np.full(181, 2.06), BEARINGS, 8.0)
+    grid.update(Pose(0.0, 0.6, 0.0), np.full(181, 2.06), BEARINGS, 8.0)
+    assert not beside_dynamic(pts, ranges, 8.0, dynamic, grid)[4:6].any()
+    assert not beside_dynamic(pts, ranges, 8.0, np.zeros(10, bool), grid).any()

@@ -1,0 +1,111 @@
+"""Readings on floor the map never saw clear beside a dynamic object's: kept out of the static map.
+
+An object that stands partly on floor the map saw clear and partly on floor it never saw (the
+shadow of a pillar from where the robot stood, the place under where it stood before a push) gives
+dynamic readings on the seen floor and, beside them on the same surface, readings on unknown
+floor that violate nothing. Integrated as hits, those make cells occupied next to the dynamic
+readings, whose margin test (an occupied cell within a cell: a wall seen from a slightly wrong
+pose) then fails: next scan they are static too, are integrated, and the object is absorbed into
+the map cell by cell along its face (``random(2)``, ``pillars``). What the robot sees here is one
+surface, part of which moved into space seen clear; the rest of it is no evidence of a static
+wall. ``beside_dynamic`` finds those readings (each within ``gap`` of the last along the scan,
+within ``reach`` of a dynamic one, on a cell neither ever-clear nor by an occupied cell); the
+pipeline does not integrate them as hits (they still clear their rays), and they stay unknown.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["beside_dynamic"]
+
+
+@numba.njit(cache=True)
+def _unknown(x, y, log_odds, ever_clear, threshold, xmin, ymin, res):
+    """Whether (x, y) lies on a cell neither ever-clear nor by an occupied cell (its 3 x 3)."""
+    nx, ny = log_odds.shape
+    i = int(math.floor((x - xmin) / res))
+    j = int(math.floor((y - ymin) / res))
+    if i < 0 or j < 0 or i >= nx or j >= ny or ever_clear[i, j]:
+        return False
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            if log_odds[ii, jj] > threshold:
+                return False
+    return True
+
+
+@numba.njit(cache=True)
+def _beside(points, ranges, range_max, dynamic, log_odds, ever_clear, threshold, xmin, ymin,
+            res, gap, reach):  # fmt: skip
+    n = ranges.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for b0 in range(n):
+        if not dynamic[b0]:
+            continue
+        for direction in (-1, 1):
+            prev = b0
+            b = b0 + direction
+            while 0 <= b < n and not dynamic[b]:
+                if not (0.0 < ranges[b] < range_max):
+                    break
+                step = math.hypot(points[b, 0] - points[prev, 0], points[b, 1] - points[prev, 1])
+                if step > gap:
+                    break
+                if math.hypot(points[b, 0] - points[b0, 0], points[b, 1] - points[b0, 1]) > reach:
+                    break
+                if not _unknown(points[b, 0], points[b, 1], log_odds, ever_clear, threshold,
+                                xmin, ymin, res):  # fmt: skip
+                    break
+                out[b] = True
+                prev = b
+                b += direction
+    return out
+
+
+def beside_dynamic(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    dynamic: np.ndarray,
+    grid: object,
+    gap: float = 0.1,
+    reach: float = 0.3,
+) -> np.ndarray:
+    """Which readings continue a dynamic reading's surface onto floor the map knows nothing of.
+
+    Args:
+        points: the readings' endpoints in the map frame, (n, 2), m.
+        ranges: float64[n], m.
+        range_max: the no-return reading, m.
+        dynamic: bool[n], the readings found dynamic this scan.
+        grid: the map (``OccupancyGrid``: ``log_odds``, ``ever_clear``, ``origin``).
+        gap: m; each reading within this of the last along the scan (the same surface).
+        reach: m; and within this of the dynamic reading it continues (an object's extent).
+
+    Returns:
+        bool[n]: not dynamic, on a cell neither ever-clear nor by an occupied cell, joined to
+        a dynamic reading along the scan.
+    """
+    n = len(ranges)
+    dynamic = np.ascontiguousarray(dynamic, dtype=np.bool_)
+    if not dynamic.any():
+        return np.zeros(n, dtype=np.bool_)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return _beside(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        dynamic,
+        grid.log_odds,  # type: ignore[attr-defined]
+        grid.ever_clear,  # type: ignore[attr-defined]
+        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+        float(xmin),
+        float(ymin),
+        float(grid.resolution),  # type: ignore[attr-defined]
+        float(gap),
+        float(reach),
+    )
