@@ -26,7 +26,7 @@ from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
-from grounding.unseen_floor import beside_dynamic
+from grounding.unseen_floor import beside_dynamic, near_trackers
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
@@ -76,8 +76,8 @@ class PerceptionConfig:
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
     keep_beside_out: bool = True
-    """Readings that continue a dynamic reading's surface onto floor the map knows nothing of
-    are not integrated as hits (``grounding.unseen_floor.beside_dynamic``)."""
+    """Readings on floor the map knows nothing of that continue a dynamic reading's surface, or
+    lie within a live tracker's reach, are not integrated as hits (``grounding.unseen_floor``)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,6 +246,19 @@ class Perception:
             [(s.center[0], s.center[1], s.radius + grow) for s in last], dtype=np.float64
         )
 
+    def _reach_circles(self) -> np.ndarray:
+        """Where each live tracker's object may be: its last circle grown by twice its size and
+        ``hold_margin`` ((k, 3) ``cx, cy, r``; ``grounding.unseen_floor.near_trackers``)."""
+        grow = max(self.config.motion.hold_margin, 0.0)
+        alive = self.trackers.alive
+        if not alive:
+            return _NO_CIRCLES
+        out = []
+        for t in alive:
+            s = self.trackers.last_snapshot(t.id)
+            out.append((s.center[0], s.center[1], s.radius + 2 * self.trackers.size(t.id) + grow))
+        return np.array(out, dtype=np.float64)
+
     def _tracked_circles(self, tick: _Tick) -> np.ndarray:
         """The held circles of this tick and this tick's tracked snapshots' circles, grown by
         ``hold_margin``: (k, 3) ``cx, cy, r``."""
@@ -290,10 +303,17 @@ class Perception:
 
     def _stage_map(self, tick: _Tick) -> None:
         static = ~tick.dynamic
-        if self.config.keep_beside_out and tick.dynamic.any():
-            # an object partly on floor never seen clear: the rest of its face is no wall
+        if self.config.keep_beside_out:
+            # an object partly on floor never seen clear: the rest of its face is no wall, and
+            # nor is unknown floor where a live tracker's object may show another side
             points = endpoints(tick.pose, tick.ranges, self._bearings)
-            static &= ~beside_dynamic(points, tick.ranges, tick.range_max, tick.dynamic, self.grid)
+            if tick.dynamic.any():
+                static &= ~beside_dynamic(
+                    points, tick.ranges, tick.range_max, tick.dynamic, self.grid
+                )
+            reach = self._reach_circles()
+            if len(reach):
+                static &= ~near_trackers(points, tick.ranges, tick.range_max, reach, self.grid)
         if self.config.motion.keep_tracked_out:
             # what is tracked stays out of the static map: the readings within a live tracker's
             # circle (or a snapshot tracked now), dynamic or not, are not integrated as hits

@@ -145,6 +145,11 @@ class Trackers:
         """The most recent snapshot of a live tracker."""
         return self._live[tracker_id].last
 
+    def size(self, tracker_id: int) -> float:
+        """A live tracker's size: the largest radius of its snapshots (a lower bound of its
+        object's), m."""
+        return self._live[tracker_id].size
+
     def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
         (ax, ay), (bx, by) = track.last.center, snapshot.center
         reach = max(track.size, snapshot.radius) + self.config.margin * (1 + track.missed)

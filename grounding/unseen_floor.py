@@ -11,6 +11,12 @@ surface, part of which moved into space seen clear; the rest of it is no evidenc
 wall. ``beside_dynamic`` finds those readings (each within ``gap`` of the last along the scan,
 within ``reach`` of a dynamic one, on a cell neither ever-clear nor by an occupied cell); the
 pipeline does not integrate them as hits (they still clear their rays), and they stay unknown.
+
+Nor, for the same reason, readings on unknown floor within a live tracker's reach (``near_trackers``:
+its last circle grown by twice its size, the most its object can extend beyond the part last seen,
+and ``hold_margin``): a tracked object out of view is seen next from another side, and that side
+often stands on floor never seen clear (``pillars``: a can tracked from one side, its far side in
+a pillar's shadow from where the robot first stood, was absorbed while its tracker waited).
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["beside_dynamic"]
+__all__ = ["beside_dynamic", "near_trackers"]
 
 
 @numba.njit(cache=True)
@@ -108,4 +114,56 @@ def beside_dynamic(
         float(grid.resolution),  # type: ignore[attr-defined]
         float(gap),
         float(reach),
+    )
+
+
+@numba.njit(cache=True)
+def _near(points, ranges, range_max, circles, log_odds, ever_clear, threshold, xmin, ymin, res):
+    n = ranges.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        if not (0.0 < ranges[b] < range_max):
+            continue
+        for c in range(circles.shape[0]):
+            dx = points[b, 0] - circles[c, 0]
+            dy = points[b, 1] - circles[c, 1]
+            if dx * dx + dy * dy <= circles[c, 2] * circles[c, 2]:
+                out[b] = _unknown(points[b, 0], points[b, 1], log_odds, ever_clear, threshold,
+                                  xmin, ymin, res)  # fmt: skip
+                break
+    return out
+
+
+def near_trackers(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    circles: np.ndarray,
+    grid: object,
+) -> np.ndarray:
+    """Which readings lie on floor the map knows nothing of within one of the circles: bool[n].
+
+    Args:
+        points: the readings' endpoints in the map frame, (n, 2), m.
+        ranges: float64[n], m.
+        range_max: the no-return reading, m.
+        circles: (k, 3) ``cx, cy, r``, m: the live trackers' reach.
+        grid: the map (``OccupancyGrid``).
+    """
+    n = len(ranges)
+    circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+    if not len(circles):
+        return np.zeros(n, dtype=np.bool_)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return _near(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        circles,
+        grid.log_odds,  # type: ignore[attr-defined]
+        grid.ever_clear,  # type: ignore[attr-defined]
+        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+        float(xmin),
+        float(ymin),
+        float(grid.resolution),  # type: ignore[attr-defined]
     )

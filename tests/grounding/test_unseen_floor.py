@@ -101,3 +101,14 @@ def test_the_rest_of_a_dynamic_face_on_unknown_floor_is_kept_out_of_the_map():
     grid.update(Pose(0.0, 0.6, 0.0), np.full(181, 2.06), BEARINGS, 8.0)
     assert not beside_dynamic(pts, ranges, 8.0, dynamic, grid)[4:6].any()
     assert not beside_dynamic(pts, ranges, 8.0, np.zeros(10, bool), grid).any()
+
+
+def test_unknown_floor_within_a_live_trackers_reach_is_kept_out_of_the_map():
+    from grounding.unseen_floor import near_trackers
+
+    grid = _floor_clear_up_to_an_unknown_face()
+    reach = np.array([[1.9, 0.6, 0.5]])  # a tracker last seen at (1.9, 0.6), size 0.12
+    pts, ranges = _readings((0.0, 0.6), [(2.3, 0.6), (1.5, 0.6), (2.6, 0.6)])
+    # unknown floor within reach; clear floor (the map's own test decides there); out of reach
+    assert near_trackers(pts, ranges, 8.0, reach, grid).tolist() == [True, False, False]
+    assert not near_trackers(pts, ranges, 8.0, np.zeros((0, 3)), grid).any()
