@@ -132,3 +132,18 @@ def test_without_the_map_nothing_is_left_out():
     score = scorer.score()
     assert score.unseen_floor_pairs == 0
     assert score.detection_recall_on_seen_floor == score.detection_recall
+
+
+def test_an_object_the_experimenter_moves_onto_floor_never_seen_clear_is_left_out_again():
+    scorer = PerceptionScorer()
+    far = ring(6.0)
+    ticks = [tick(k / 10, far, None) for k in range(10)]  # clear out to 6 m all round
+    ticks += [tick(k / 10, with_can(far, 3.0), (3.0, 0.0), 1) for k in range(10, 13)]  # counts
+    # moved by the experimenter (a jump) to 7 m, beyond the floor seen clear: not until it moves
+    ticks += [tick(k / 10, with_can(ring(8.0), 7.0), (7.0, 0.0)) for k in range(13, 16)]
+    run(scorer, ticks)
+    score = scorer.score()
+    assert score.detection_pairs == 6
+    assert score.unseen_floor_pairs == 3
+    assert score.detection_recall == 0.5
+    assert score.detection_recall_on_seen_floor == 1.0
