@@ -247,14 +247,17 @@ class Perception:
         )
 
     def _reach_circles(self) -> np.ndarray:
-        """Where each live tracker's object may be: its last circle grown by twice its size and
-        ``hold_margin`` ((k, 3) ``cx, cy, r``; ``grounding.unseen_floor.near_trackers``)."""
+        """Where each live tracker out of view may have its object: its last circle grown by
+        twice its size and ``hold_margin`` ((k, 3) ``cx, cy, r``;
+        ``grounding.unseen_floor.near_trackers``). Not the trackers in view: their circles hold
+        their readings already, and unknown floor kept unmapped around a tracker on something
+        static (a chair leg) would keep it alive."""
         grow = max(self.config.motion.hold_margin, 0.0)
-        alive = self.trackers.alive
-        if not alive:
+        away = [t for t in self.trackers.alive if self.trackers.out_of_view(t.id)]
+        if not away:
             return _NO_CIRCLES
         out = []
-        for t in alive:
+        for t in away:
             s = self.trackers.last_snapshot(t.id)
             out.append((s.center[0], s.center[1], s.radius + 2 * self.trackers.size(t.id) + grow))
         return np.array(out, dtype=np.float64)

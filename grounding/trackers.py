@@ -145,6 +145,10 @@ class Trackers:
         """The most recent snapshot of a live tracker."""
         return self._live[tracker_id].last
 
+    def out_of_view(self, tracker_id: int) -> bool:
+        """Whether a live tracker went unseen last tick with its place out of view."""
+        return self._live[tracker_id].away > 0
+
     def size(self, tracker_id: int) -> float:
         """A live tracker's size: the largest radius of its snapshots (a lower bound of its
         object's), m."""

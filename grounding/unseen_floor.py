@@ -12,7 +12,8 @@ wall. ``beside_dynamic`` finds those readings (each within ``gap`` of the last a
 within ``reach`` of a dynamic one, on a cell neither ever-clear nor by an occupied cell); the
 pipeline does not integrate them as hits (they still clear their rays), and they stay unknown.
 
-Nor, for the same reason, readings on unknown floor within a live tracker's reach (``near_trackers``:
+Nor, for the same reason, readings on unknown floor within the reach of a live tracker out of view
+(``near_trackers``:
 its last circle grown by twice its size, the most its object can extend beyond the part last seen,
 and ``hold_margin``): a tracked object out of view is seen next from another side, and that side
 often stands on floor never seen clear (``pillars``: a can tracked from one side, its far side in
@@ -52,6 +53,8 @@ def _beside(points, ranges, range_max, dynamic, log_odds, ever_clear, threshold,
     for b0 in range(n):
         if not dynamic[b0]:
             continue
+        if not ((b0 > 0 and dynamic[b0 - 1]) or (b0 + 1 < n and dynamic[b0 + 1])):
+            continue  # a lone dynamic reading is no face (a thin leg the map believes clear)
         for direction in (-1, 1):
             prev = b0
             b = b0 + direction

@@ -103,6 +103,16 @@ def test_the_rest_of_a_dynamic_face_on_unknown_floor_is_kept_out_of_the_map():
     assert not beside_dynamic(pts, ranges, 8.0, np.zeros(10, bool), grid).any()
 
 
+def test_a_lone_dynamic_reading_keeps_nothing_out():
+    from grounding.unseen_floor import beside_dynamic
+
+    grid = _floor_clear_up_to_an_unknown_face()
+    face = [(1.97, 0.56)] + [(2.02 + 0.01 * k, 0.58 + 0.02 * k) for k in range(5)]
+    pts, ranges = _readings((0.0, 0.6), face)
+    lone = np.array([True] + [False] * 5)  # a thin leg's one reading, not a face
+    assert not beside_dynamic(pts, ranges, 8.0, lone, grid).any()
+
+
 def test_unknown_floor_within_a_live_trackers_reach_is_kept_out_of_the_map():
     from grounding.unseen_floor import near_trackers
 
