@@ -120,9 +120,12 @@ def test_a_stationary_object_watched_for_long_stays_dynamic(keep):
     # whole can had joined the static map (recall 72 % over the first 100 s)
     # (without it, trackers out of view end as they used to: kept alive, the can's tracker comes
     # back with its held circle and keeps part of the can dynamic, 90 % recall)
+    # (and without keeping the rest of a dynamic face and unknown floor near a tracker out of
+    # view out of the map, grounding.unseen_floor, which alone brings it to 89 %)
     config = PerceptionConfig(
         motion=MotionConfig(keep_tracked_out=keep),
         trackers=TrackerConfig() if keep else TrackerConfig(out_of_view_ticks=0),
+        keep_beside_out=keep,
     )
     run = run_perception("pillars", 100.0, seed=2, config=config)
     score = run.score
