@@ -31,6 +31,22 @@ whatever the map holds around them (but a reading on a cell the map has held occ
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 
+A push shorter than the map's clearing margin (a beam clears its ray only up to ``hit_margin``
+plus a grazing term short of its endpoint: 12.5 cm at normal incidence) never wears the cells the
+object left down to clear, so they are never vacated. A reading *went through* the map's surface
+when its beam crossed the surface patch of a cell held occupied for at least ``through_held``
+updates (the line through that cell's own endpoints, along the patch's normal), or such a cell
+that beams have worn below occupied since (the beams that see an object pushed at close range
+wear its old face down, but the new face beside it keeps it from the vacated mark) and that
+reflected many beams once and now lets most pass (``through_reflection``), more than
+``through_margin`` (well above the sensor's noise and a pose error) and less than
+``through_reach`` short of its endpoint, meeting it at ``through_incidence`` (the sine) or more
+steeply, and its endpoint's cell was made occupied at least ``through_held`` updates after the
+crossed one, or not at all: what the map held there has moved away from the laser, by a few
+centimetres or more (``through_readings``). As with receding readings, a lone one is noise (at
+least ``recede_least`` of the five beams around it must go through), and the map lets go of the
+crossed surface and of the cells around the endpoint that are younger than it.
+
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
@@ -52,6 +68,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from grounding.surfaces import surface_of
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
@@ -90,6 +107,18 @@ class MotionConfig:
             five beams around it (itself included) do (a lone one is noise, or a wall's edge).
         keep_tracked_out: readings within a live tracker's circle (grown by ``hold_margin``)
             are never integrated into the map as hits (``within_circles``).
+        through_margin: m; a reading went through the map's surface when its beam crossed a
+            long-held cell's surface more than this short of its endpoint ...
+        through_reach: m; ... and less than this (0 turns the test off; ``through_readings``);
+        through_incidence: ... at an angle whose sine is at least this (a grazing beam runs
+            along a wall's cells);
+        through_held: ... a cell held occupied for at least this many map updates, and the
+            endpoint's cell made occupied at least this many updates after it (or not at all).
+        through_reflection: a long-held cell that beams have since worn below occupied counts
+            as a surface left behind when it recently reflected at most this share of the beams
+            that observed it (a thin leg keeps reflecting) ...
+        through_reflected: ... and its (forgetting) count of reflected beams is still at least
+            this (a surface stood there, not a stray reading; see ``GridConfig``).
     """
 
     scans: int = 10
@@ -108,6 +137,12 @@ class MotionConfig:
     recede_gap: float = 0.06
     recede_least: int = 3
     keep_tracked_out: bool = True
+    through_margin: float = 0.06
+    through_reach: float = 0.3
+    through_incidence: float = 0.5
+    through_held: int = 60
+    through_reflection: float = 0.5
+    through_reflected: float = 3.0
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -127,6 +162,15 @@ class MotionConfig:
                 "recede_reach, recede_margin, recede_ticks and recede_hold must be >= 0, actual "
                 f"values: {self.recede_reach}, {self.recede_margin}, {self.recede_ticks}, "
                 f"{self.recede_hold}"
+            )
+        if not (self.through_margin >= 0 and self.through_reach >= 0 and self.through_held >= 0):
+            raise ConfigurationError(
+                "through_margin, through_reach and through_held must be >= 0, actual values: "
+                f"{self.through_margin}, {self.through_reach}, {self.through_held}"
+            )
+        if not 0.0 <= self.through_incidence <= 1.0:
+            raise ConfigurationError(
+                f"through_incidence must be in [0, 1], actual value: {self.through_incidence}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
             raise ConfigurationError(
@@ -393,6 +437,150 @@ def receding_readings(
     )
 
 
+@numba.njit(cache=True)
+def _through(x, y, points, ranges, range_max, skip, view, since, reflect, now, held, near, far,
+             steep, lost_reflection, reflected, least):  # fmt: skip
+    log_odds = view.log_odds
+    moments = view.moments
+    xmin = view.xmin
+    ymin = view.ymin
+    res = view.res
+    n = ranges.shape[0]
+    nx, ny = log_odds.shape
+    found = np.zeros(n, dtype=np.bool_)
+    crossed = np.full((n, 2), np.nan)
+    crossed_since = np.zeros(n, dtype=np.int64)
+    step = 0.5 * res
+    for b in range(n):
+        r = ranges[b]
+        if skip[b] or not (0.0 < r < range_max) or r <= near:
+            continue
+        ie = int(math.floor((points[b, 0] - xmin) / res))
+        je = int(math.floor((points[b, 1] - ymin) / res))
+        end_since = 0
+        if 0 <= ie < nx and 0 <= je < ny:
+            end_since = since[ie, je]
+        ux = (points[b, 0] - x) / r
+        uy = (points[b, 1] - y) / r
+        s = max(r - far, 0.0)
+        pi = -1
+        pj = -1
+        while s <= r - near:
+            i = int(math.floor((x + s * ux - xmin) / res))
+            j = int(math.floor((y + s * uy - ymin) / res))
+            s += step
+            if i == pi and j == pj:
+                continue
+            pi = i
+            pj = j
+            if not (0 <= i < nx and 0 <= j < ny):
+                continue
+            if since[i, j] <= 0 or now - since[i, j] < held:
+                continue
+            if end_since > 0 and end_since < since[i, j] + held:
+                continue  # the surface behind is about as old: a thick wall, not a move
+            if log_odds[i, j] <= view.occ_thr:
+                # held long, lost since (beams wore it down, not yet to the vacated mark): the
+                # surface has left it, unless its 3 x 3 keeps reflecting (a thin leg)
+                cx = xmin + (i + 0.5) * res
+                cy = ymin + (j + 0.5) * res
+                sc = (cx - x) * ux + (cy - y) * uy
+                if sc > r - near or sc < r - far:
+                    continue
+                # it reflected many beams once (a surface stood there, not a stray reading),
+                # and the beams that observe it now mostly pass (a thin leg keeps reflecting)
+                if (
+                    reflect[i, j, 0] < reflected
+                    or reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
+                ):
+                    continue
+                found[b] = True
+                crossed[b, 0] = cx
+                crossed[b, 1] = cy
+                crossed_since[b] = since[i, j]
+                break
+            if moments[i, j, 0] <= 0.0:
+                continue
+            mu, mv, nxx, nyy = surface_of(view, i, j)
+            if math.isnan(mu) or (nxx == 0.0 and nyy == 0.0):
+                continue  # no line here (a corner, a leg)
+            dot = ux * nxx + uy * nyy
+            if abs(dot) < steep:
+                continue  # grazing
+            # the line through the cell's own endpoints, along the patch's normal
+            cx = xmin + i * res + moments[i, j, 1] / moments[i, j, 0]
+            cy = ymin + j * res + moments[i, j, 2] / moments[i, j, 0]
+            sx = ((cx - x) * nxx + (cy - y) * nyy) / dot
+            if sx < 0.0 or sx > r - near or sx < r - far:
+                continue
+            qx = x + sx * ux
+            qy = y + sx * uy
+            if math.hypot(qx - cx, qy - cy) > 1.5 * res:
+                continue
+            found[b] = True
+            crossed[b, 0] = qx
+            crossed[b, 1] = qy
+            crossed_since[b] = since[i, j]
+            break
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        if found[b]:
+            count = 0
+            for q in range(max(b - 2, 0), min(b + 3, n)):
+                count += found[q]
+            out[b] = count >= least
+    return out, crossed, crossed_since
+
+
+def through_readings(
+    pose: Pose,
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    grid: object,
+    config: MotionConfig | None = None,
+    skip: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which readings went through a surface the map has long held (see the module's docstring).
+
+    Args:
+        pose: the laser's pose in the map frame.
+        points: the readings' endpoints in the map frame, (n, 2), m.
+        ranges: float64[n], m.
+        range_max: the no-return reading, m.
+        grid: the map (``OccupancyGrid``: its surface patches, ``occupied_since``, ``n_updates``).
+        config: ``through_*`` and ``recede_least``.
+        skip: readings already known dynamic, not asked again.
+
+    Returns:
+        bool[n], the readings that went through; (n, 2) where each crossed the surface (NaN for
+        the others), m; int64[n] the update since which the crossed cell was held occupied.
+    """
+    c = config if config is not None else MotionConfig()
+    n = ranges.shape[0]
+    if c.through_reach <= c.through_margin:
+        return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
+    return _through(
+        float(pose[0]),
+        float(pose[1]),
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+        grid.surface_view(),  # type: ignore[attr-defined]
+        grid.occupied_since,  # type: ignore[attr-defined]
+        grid.reflections,  # type: ignore[attr-defined]
+        int(grid.n_updates),  # type: ignore[attr-defined]
+        int(c.through_held),
+        float(c.through_margin),
+        float(c.through_reach),
+        float(c.through_incidence),
+        float(c.through_reflection),
+        float(c.through_reflected),
+        int(c.recede_least),
+    )
+
+
 def within_circles(points: np.ndarray, circles: np.ndarray) -> np.ndarray:
     """Which points (n, 2) lie within one of the circles ((k, 3) ``cx, cy, r``): bool[n]."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
@@ -440,6 +628,8 @@ class RecentScans:
         self.last_receding = np.zeros(0, dtype=np.bool_)
         """The readings the last scan found receding (``receding_readings``; set by
         ``grounding.snapshots.find_snapshots``)."""
+        self.last_through: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        """What ``through_readings`` found in the last scan (set by ``find_snapshots``)."""
 
     def moving(
         self,

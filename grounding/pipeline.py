@@ -308,6 +308,16 @@ class Perception:
                 endpoints(tick.pose, tick.ranges[receding], self._bearings[receding]),
                 held_since=self.grid.n_updates - self.config.motion.recede_hold,
             )
+        through = self.recent.last_through
+        if through is not None and through[0].shape == tick.ranges.shape and through[0].any():
+            # the beams went through a surface the map long held: it moved away; the map lets
+            # go of it, and of the cells around the endpoints made occupied after it
+            went, crossed, since = through
+            self.grid.release(crossed[went])
+            points = endpoints(tick.pose, tick.ranges[went], self._bearings[went])
+            for held in np.unique(since[went]):
+                self.grid.release(points[since[went] == held], held_since=int(held) + 1)
+            self.recent.last_through = None
         self.recent.push(tick.pose, tick.ranges, tick.range_max)
 
     def finish(self, t: float | None = None) -> tuple[Tracker, ...]:

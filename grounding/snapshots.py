@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from grounding.motion import RecentScans, held_readings, receding_readings
+from grounding.motion import RecentScans, held_readings, receding_readings, through_readings
 from grounding.static_map import ClearView, StaticMap
 from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import Snapshot
@@ -351,7 +351,8 @@ def find_snapshots(
 
     A reading is dynamic when it violates the static map (``dynamic_readings``), or, given the
     ``recent`` scans, when it lies in space one of them saw clear, or just behind a place the map
-    held occupied and lately saw clear (``grounding.motion.receding_readings``), or within one of the ``held``
+    held occupied and lately saw clear (``grounding.motion.receding_readings``), or beyond a surface
+    the map has long held (``grounding.motion.through_readings``), or within one of the ``held``
     circles ((k, 3) ``cx, cy, r``: where live trackers' objects were; ``grounding.motion``).
     Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     """
@@ -364,6 +365,10 @@ def find_snapshots(
                 pose, points, ranges, range_max, grid, recent.config, skip=dynamic
             )
             dynamic |= recent.last_receding
+            recent.last_through = through_readings(
+                pose, points, ranges, range_max, grid, recent.config, skip=dynamic
+            )
+            dynamic |= recent.last_through[0]
         if held is not None and len(held):
             dynamic |= held_readings(points, ranges, range_max, held, grid, recent.config)
     if not dynamic.any():

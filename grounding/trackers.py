@@ -40,14 +40,28 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   centimetres (at 8 cm, three readings of a pillar's face seen edge-on from 0.7 m, worn clear
   by grazing beams, started a tracker in ``pillars``).
 
+Trackers that move together rigidly are one object (``join_*``): a chair's four 2 cm legs, 0.38 m
+apart, give four snapshots, each too far from the next to be one cluster or one tracker's
+fragment, but they move together. Two trackers seen this tick whose displacements over the
+ticks both were seen among the last ``join_window`` agree within ``join_tolerance``, each having
+moved at least ``join_motion``, and whose snapshots together fit a circle of ``join_radius``, are
+joined: the younger ends (``EndReason.MERGE``) and the older continues with the union snapshot
+and the union's size, so from then on the fragments rule above keeps the legs one tracker (and a
+leg seen with one reading, too few to start a tracker, continues it). A tracker's displacement
+per tick is the median of its fragments' (each matched to the nearest fragment of its last
+tick), so a joined tracker's moves are not confused by legs entering and leaving view. The
+paper's tracker follows one object, whose support and shape are all its readings: a chair is one
+tracker with four legs' support, not four trackers.
+
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -67,6 +81,12 @@ class TrackerConfig:
             (0: a tick out of view counts like any unseen tick).
         wide_birth_points: ... or this many, when its circle's radius is at least
             ``wide_birth_radius`` (m): a far object (see the module's docstring).
+        join_radius: m; two trackers that move together are joined only when their snapshots
+            fit a circle this big (a chair's legs: 0.29 m; 0 turns joining off).
+        join_window: the last this many ticks over which their displacements are compared.
+        join_motion: m; each must have moved at least this over the ticks compared (objects at
+            rest say nothing of being one).
+        join_tolerance: m; their displacements over those ticks agree within this.
     """
 
     margin: float = 0.15
@@ -75,6 +95,10 @@ class TrackerConfig:
     out_of_view_ticks: int = 600
     wide_birth_points: int = 3
     wide_birth_radius: float = 0.1
+    join_radius: float = 0.35
+    join_window: int = 10
+    join_motion: float = 0.05
+    join_tolerance: float = 0.03
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
@@ -94,6 +118,13 @@ class TrackerConfig:
                 "wide_birth_points must be >= 1 and wide_birth_radius >= 0, actual values: "
                 f"{self.wide_birth_points}, {self.wide_birth_radius}"
             )
+        if not (self.join_radius >= 0 and self.join_motion >= 0 and self.join_tolerance >= 0):
+            raise ConfigurationError(
+                "join_radius, join_motion and join_tolerance must be >= 0, actual values: "
+                f"{self.join_radius}, {self.join_motion}, {self.join_tolerance}"
+            )
+        if self.join_window < 2:
+            raise ConfigurationError(f"join_window must be >= 2, actual value: {self.join_window}")
 
 
 @dataclass(frozen=True)
@@ -125,6 +156,8 @@ class _Track:
     missed: int = 0  # unseen ticks in a row with its place in view
     size: float = 0.0  # the largest radius of its snapshots: a lower bound of the object's
     away: int = 0  # unseen ticks since it was last seen with its place out of view
+    parts: tuple[tuple[float, float], ...] = ()  # its last snapshot's fragments' centres
+    steps: deque[tuple[float, float, float]] = field(default_factory=deque)  # (t, dx, dy)
 
 
 class Trackers:
@@ -194,9 +227,12 @@ class Trackers:
             claimants[k].remove(i)
         return claims, claimants
 
-    def _fuse(self, ids: list[int], snapshots: tuple[Snapshot, ...]) -> tuple[Snapshot, ...] | None:
+    def _fuse(
+        self, ids: list[int], snapshots: tuple[Snapshot, ...]
+    ) -> tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None:
         """Join the fragments of one object: snapshots that only one tracker claims and that
-        together still fit its size (grown by the margin). None when there is nothing to join."""
+        together still fit its size (grown by the margin). None when there is nothing to join;
+        else the snapshots and, by ``id`` of each joined one, its fragments."""
         claims, claimants = self._claims_of(ids, snapshots)
         groups = []
         for i in ids:
@@ -206,13 +242,14 @@ class Trackers:
             track = self._live[i]
             fused = fuse_snapshots([snapshots[k] for k in mine])
             if fused.radius <= track.size + self.config.margin * (1 + track.missed):
-                groups.append((set(mine), fused))
+                groups.append((mine, fused))
         if not groups:
             return None
-        consumed = set().union(*(g for g, _ in groups))
+        consumed = set().union(*(set(g) for g, _ in groups))
         out = [s for k, s in enumerate(snapshots) if k not in consumed]
         out += [fused for _, fused in groups]
-        return tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1))
+        parts = {id(fused): [snapshots[k] for k in g] for g, fused in groups}
+        return tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1)), parts
 
     def update(
         self,
@@ -236,9 +273,10 @@ class Trackers:
         ids = list(self._live)
         fused = self._fuse(ids, snapshots)
         joined: set[int] = set()  # the ids of the joined snapshots
+        fragments: dict[int, list[Snapshot]] = {}
         if fused is not None:
-            joined = {id(s) for s in fused} - {id(s) for s in snapshots}
-            snapshots = fused
+            snapshots, fragments = fused
+            joined = set(fragments)
         claims, claimants = self._claims_of(ids, snapshots)
 
         ended: list[Tracker] = []
@@ -255,6 +293,7 @@ class Trackers:
             elif len(mine) == 1:
                 assigned[mine[0]] = i
                 track.last = snapshots[mine[0]]
+                self._step(track, t, fragments.get(id(track.last), [track.last]))
                 track.missed = track.away = 0
                 if id(track.last) not in joined:
                     # joined fragments fit the size give or take the margin: letting them grow
@@ -283,10 +322,89 @@ class Trackers:
                 started.append(tracker)
             tagged = _tagged(snapshot, tid)
             if tid is not None:
-                self._live[tid].last = tagged
+                track = self._live[tid]
+                track.last = tagged
+                if not track.parts:  # just born
+                    track.parts = tuple(p.center for p in fragments.get(id(snapshot), [snapshot]))
             out.append(tagged)
+        if self.config.join_radius > 0:
+            out = self._join(t, out, ended)
         seen = tuple(sorted(s.tracker for s in out if s.tracker is not None))
         return TrackerUpdate(tuple(out), self.alive, seen, tuple(ended), tuple(started))
+
+    def _step(self, track: _Track, t: float, parts: list[Snapshot]) -> None:
+        """Record a tracker's displacement since its last snapshot: the median of its fragments'
+        moves, each to the nearest fragment of its last snapshot within the claim reach."""
+        now = tuple(p.center for p in parts)
+        reach = self.config.margin * (1 + track.missed)
+        moves = []
+        for x, y in now:
+            if not track.parts:
+                break
+            px, py = min(track.parts, key=lambda q: (q[0] - x) ** 2 + (q[1] - y) ** 2)
+            if math.hypot(x - px, y - py) <= reach:
+                moves.append((x - px, y - py))
+        track.parts = now
+        if moves:
+            track.steps.append(
+                (
+                    t,
+                    float(np.median([m[0] for m in moves])),
+                    float(np.median([m[1] for m in moves])),
+                )
+            )
+            while len(track.steps) > self.config.join_window:
+                track.steps.popleft()
+
+    def _together(self, a: _Track, b: _Track) -> bool:
+        """Whether two trackers moved together over the ticks both were seen of their last steps."""
+        c = self.config
+        sa = {t: (dx, dy) for t, dx, dy in a.steps}
+        common = [(sa[t], (dx, dy)) for t, dx, dy in b.steps if t in sa]
+        if len(common) < c.join_window // 2:
+            return False
+        ax = sum(p[0][0] for p in common)
+        ay = sum(p[0][1] for p in common)
+        bx = sum(p[1][0] for p in common)
+        by = sum(p[1][1] for p in common)
+        return (
+            min(math.hypot(ax, ay), math.hypot(bx, by)) >= c.join_motion
+            and math.hypot(ax - bx, ay - by) <= c.join_tolerance
+        )
+
+    def _join(self, t: float, out: list[Snapshot], ended: list[Tracker]) -> list[Snapshot]:
+        """Join the trackers seen this tick that move together (see the module's docstring):
+        the younger ends (``EndReason.MERGE``), the older takes the union snapshot."""
+        limit = 2.0 * self.config.join_radius
+        while True:
+            seen = sorted((s.tracker, k) for k, s in enumerate(out) if s.tracker is not None)
+            pair = None
+            for n, (ia, ka) in enumerate(seen):
+                for ib, kb in seen[n + 1 :]:
+                    sa, sb = out[ka], out[kb]
+                    if math.dist(sa.center, sb.center) > limit:
+                        continue
+                    a, b = self._live[ia], self._live[ib]
+                    if not self._together(a, b):
+                        continue
+                    union = fuse_snapshots([sa, sb])
+                    if union.radius <= self.config.join_radius:
+                        pair = (ia, ka, ib, kb, union)
+                        break
+                if pair is not None:
+                    break
+            if pair is None:
+                return out
+            ia, ka, ib, kb, union = pair
+            older, younger = self._live[ia], self._live[ib]
+            ended.append(self._end(younger, EndReason.MERGE))
+            del self._live[ib]
+            union = _tagged(union, ia)
+            older.last = union
+            older.size = max(older.size, younger.size, union.radius)
+            older.parts = older.parts + younger.parts
+            out = [s for k, s in enumerate(out) if k not in (ka, kb)] + [union]
+            out.sort(key=lambda s: s.support[0] if s.support else -1)
 
     def _may_start(self, snapshot: Snapshot) -> bool:
         """Whether a snapshot no tracker took has the readings to start one."""
