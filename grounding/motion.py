@@ -31,21 +31,23 @@ whatever the map holds around them (but a reading on a cell the map has held occ
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 
-A push shorter than the map's clearing margin (a beam clears its ray only up to ``hit_margin``
-plus a grazing term short of its endpoint: 12.5 cm at normal incidence) never wears the cells the
-object left down to clear, so they are never vacated. A reading *went through* the map's surface
-when its beam crossed the surface patch of a cell held occupied for at least ``through_held``
-updates (the line through that cell's own endpoints, along the patch's normal), or such a cell
-that beams have worn below occupied since (the beams that see an object pushed at close range
-wear its old face down, but the new face beside it keeps it from the vacated mark) and that
-reflected many beams once and now lets most pass (``through_reflection``), more than
-``through_margin`` (well above the sensor's noise and a pose error) and less than
-``through_reach`` short of its endpoint, meeting it at ``through_incidence`` (the sine) or more
-steeply, and its endpoint's cell was made occupied at least ``through_held`` updates after the
-crossed one, or not at all: what the map held there has moved away from the laser, by a few
-centimetres or more (``through_readings``). As with receding readings, a lone one is noise (at
-least ``recede_least`` of the five beams around it must go through), and the map lets go of the
-crossed surface and of the cells around the endpoint that are younger than it.
+A push shorter than the map's clearing margin (a static beam clears its ray only up to
+``hit_margin`` plus a grazing term short of its endpoint: 12.5 cm at normal incidence) is not seen
+by that: the beams that watch the push at close range wear the object's old face below occupied,
+but the new face a cell or two behind keeps reflecting, so the old cells never pass the vacated
+mark's quiet 3 x 3, and once the face stands still the beams stop short of them. A reading *went
+through* a surface the map held (``through_readings``) when its beam crossed, more than
+``through_margin`` (the cell's centre; well above the sensor's noise and a pose error) and less
+than ``through_reach`` short of its endpoint, a cell that was made occupied at least
+``through_held`` updates ago and is not occupied now, that reflected many beams once
+(``through_reflected``: a surface stood there, not a stray reading) and now lets most of them pass
+(``through_reflection``: a thin leg keeps reflecting), and its endpoint's cell was made occupied at
+least ``through_held`` updates after the crossed one, or not at all (not the back of a thick
+wall). What the map held there moved away from the laser, by a few centimetres or more. As with
+receding readings, a lone one is noise (at least ``recede_least`` of the five beams around it must
+go through), and the map lets go of the crossed cells and of the cells around the endpoint made
+occupied after them. (Crossing the line of a cell still occupied, the same rule made 0.55 % of
+loop5's readings dynamic, against 0.21 %.)
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
@@ -68,7 +70,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from grounding.surfaces import surface_of
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
@@ -107,18 +108,16 @@ class MotionConfig:
             five beams around it (itself included) do (a lone one is noise, or a wall's edge).
         keep_tracked_out: readings within a live tracker's circle (grown by ``hold_margin``)
             are never integrated into the map as hits (``within_circles``).
-        through_margin: m; a reading went through the map's surface when its beam crossed a
-            long-held cell's surface more than this short of its endpoint ...
+        through_margin: m; a reading went through a surface the map held when its beam
+            crossed a cell the map held occupied and has lost since, more than this short of
+            its endpoint (the cell's centre) ...
         through_reach: m; ... and less than this (0 turns the test off; ``through_readings``);
-        through_incidence: ... at an angle whose sine is at least this (a grazing beam runs
-            along a wall's cells);
-        through_held: ... a cell held occupied for at least this many map updates, and the
-            endpoint's cell made occupied at least this many updates after it (or not at all).
-        through_reflection: a long-held cell that beams have since worn below occupied counts
-            as a surface left behind when it recently reflected at most this share of the beams
-            that observed it (a thin leg keeps reflecting) ...
-        through_reflected: ... and its (forgetting) count of reflected beams is still at least
-            this (a surface stood there, not a stray reading; see ``GridConfig``).
+        through_held: ... a cell made occupied at least this many map updates ago, with the
+            endpoint's cell made occupied at least this many updates after it (or not at all);
+        through_reflection: ... that recently reflected at most this share of the beams that
+            observed it (a thin leg keeps reflecting) ...
+        through_reflected: ... and whose (forgetting) count of reflected beams is still at
+            least this (a surface stood there, not a stray reading; ``GridConfig``).
     """
 
     scans: int = 10
@@ -139,7 +138,6 @@ class MotionConfig:
     keep_tracked_out: bool = True
     through_margin: float = 0.06
     through_reach: float = 0.3
-    through_incidence: float = 0.5
     through_held: int = 60
     through_reflection: float = 0.5
     through_reflected: float = 3.0
@@ -168,9 +166,10 @@ class MotionConfig:
                 "through_margin, through_reach and through_held must be >= 0, actual values: "
                 f"{self.through_margin}, {self.through_reach}, {self.through_held}"
             )
-        if not 0.0 <= self.through_incidence <= 1.0:
+        if not (0.0 <= self.through_reflection <= 1.0 and self.through_reflected >= 0):
             raise ConfigurationError(
-                f"through_incidence must be in [0, 1], actual value: {self.through_incidence}"
+                "through_reflection must be in [0, 1] and through_reflected >= 0, actual values: "
+                f"{self.through_reflection}, {self.through_reflected}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
             raise ConfigurationError(
@@ -438,13 +437,8 @@ def receding_readings(
 
 
 @numba.njit(cache=True)
-def _through(x, y, points, ranges, range_max, skip, view, since, reflect, now, held, near, far,
-             steep, lost_reflection, reflected, least):  # fmt: skip
-    log_odds = view.log_odds
-    moments = view.moments
-    xmin = view.xmin
-    ymin = view.ymin
-    res = view.res
+def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, now, held, occ_thr,
+             xmin, ymin, res, near, far, lost_reflection, reflected, least):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = log_odds.shape
     found = np.zeros(n, dtype=np.bool_)
@@ -473,53 +467,27 @@ def _through(x, y, points, ranges, range_max, skip, view, since, reflect, now, h
                 continue
             pi = i
             pj = j
-            if not (0 <= i < nx and 0 <= j < ny):
+            if not (0 <= i < nx and 0 <= j < ny) or log_odds[i, j] > occ_thr:
                 continue
             if since[i, j] <= 0 or now - since[i, j] < held:
-                continue
+                continue  # never held occupied, or not for long
             if end_since > 0 and end_since < since[i, j] + held:
                 continue  # the surface behind is about as old: a thick wall, not a move
-            if log_odds[i, j] <= view.occ_thr:
-                # held long, lost since (beams wore it down, not yet to the vacated mark): the
-                # surface has left it, unless its 3 x 3 keeps reflecting (a thin leg)
-                cx = xmin + (i + 0.5) * res
-                cy = ymin + (j + 0.5) * res
-                sc = (cx - x) * ux + (cy - y) * uy
-                if sc > r - near or sc < r - far:
-                    continue
-                # it reflected many beams once (a surface stood there, not a stray reading),
-                # and the beams that observe it now mostly pass (a thin leg keeps reflecting)
-                if (
-                    reflect[i, j, 0] < reflected
-                    or reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
-                ):
-                    continue
-                found[b] = True
-                crossed[b, 0] = cx
-                crossed[b, 1] = cy
-                crossed_since[b] = since[i, j]
-                break
-            if moments[i, j, 0] <= 0.0:
+            # it reflected many beams once (a surface stood there, not a stray reading), and
+            # the beams that observe it now mostly pass (a thin leg keeps reflecting)
+            if (
+                reflect[i, j, 0] < reflected
+                or reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
+            ):
                 continue
-            mu, mv, nxx, nyy = surface_of(view, i, j)
-            if math.isnan(mu) or (nxx == 0.0 and nyy == 0.0):
-                continue  # no line here (a corner, a leg)
-            dot = ux * nxx + uy * nyy
-            if abs(dot) < steep:
-                continue  # grazing
-            # the line through the cell's own endpoints, along the patch's normal
-            cx = xmin + i * res + moments[i, j, 1] / moments[i, j, 0]
-            cy = ymin + j * res + moments[i, j, 2] / moments[i, j, 0]
-            sx = ((cx - x) * nxx + (cy - y) * nyy) / dot
-            if sx < 0.0 or sx > r - near or sx < r - far:
-                continue
-            qx = x + sx * ux
-            qy = y + sx * uy
-            if math.hypot(qx - cx, qy - cy) > 1.5 * res:
+            cx = xmin + (i + 0.5) * res
+            cy = ymin + (j + 0.5) * res
+            sc = (cx - x) * ux + (cy - y) * uy
+            if sc > r - near or sc < r - far:
                 continue
             found[b] = True
-            crossed[b, 0] = qx
-            crossed[b, 1] = qy
+            crossed[b, 0] = cx
+            crossed[b, 1] = cy
             crossed_since[b] = since[i, j]
             break
     out = np.zeros(n, dtype=np.bool_)
@@ -548,7 +516,8 @@ def through_readings(
         points: the readings' endpoints in the map frame, (n, 2), m.
         ranges: float64[n], m.
         range_max: the no-return reading, m.
-        grid: the map (``OccupancyGrid``: its surface patches, ``occupied_since``, ``n_updates``).
+        grid: the map (``OccupancyGrid``: its log-odds, ``occupied_since``, ``reflections``,
+            ``n_updates``).
         config: ``through_*`` and ``recede_least``.
         skip: readings already known dynamic, not asked again.
 
@@ -560,6 +529,7 @@ def through_readings(
     n = ranges.shape[0]
     if c.through_reach <= c.through_margin:
         return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _through(
         float(pose[0]),
         float(pose[1]),
@@ -567,14 +537,17 @@ def through_readings(
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
         np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
-        grid.surface_view(),  # type: ignore[attr-defined]
+        grid.log_odds,  # type: ignore[attr-defined]
         grid.occupied_since,  # type: ignore[attr-defined]
         grid.reflections,  # type: ignore[attr-defined]
         int(grid.n_updates),  # type: ignore[attr-defined]
         int(c.through_held),
+        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+        float(xmin),
+        float(ymin),
+        float(grid.resolution),  # type: ignore[attr-defined]
         float(c.through_margin),
         float(c.through_reach),
-        float(c.through_incidence),
         float(c.through_reflection),
         float(c.through_reflected),
         int(c.recede_least),

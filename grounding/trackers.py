@@ -47,7 +47,8 @@ ticks both were seen among the last ``join_window`` agree within ``join_toleranc
 moved at least ``join_motion``, and whose snapshots together fit a circle of ``join_radius``, are
 joined: the younger ends (``EndReason.MERGE``) and the older continues with the union snapshot
 and the union's size, so from then on the fragments rule above keeps the legs one tracker (and a
-leg seen with one reading, too few to start a tracker, continues it). A tracker's displacement
+leg seen with one reading, too few to start a tracker, continues it; its grace is
+``joined_grace_ticks``: beams pass between the legs). A tracker's displacement
 per tick is the median of its fragments' (each matched to the nearest fragment of its last
 tick), so a joined tracker's moves are not confused by legs entering and leaving view. The
 paper's tracker follows one object, whose support and shape are all its readings: a chair is one
@@ -87,6 +88,9 @@ class TrackerConfig:
         join_motion: m; each must have moved at least this over the ticks compared (objects at
             rest say nothing of being one).
         join_tolerance: m; their displacements over those ticks agree within this.
+        joined_grace_ticks: the grace of a joined tracker: an object of parts with gaps
+            between them (a chair's legs, 4 cm, between beams 5 cm apart at 3 m) is seen
+            through them, so a tick in view without a reading on it is weaker evidence.
     """
 
     margin: float = 0.15
@@ -99,6 +103,7 @@ class TrackerConfig:
     join_window: int = 10
     join_motion: float = 0.05
     join_tolerance: float = 0.03
+    joined_grace_ticks: int = 5
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
@@ -122,6 +127,10 @@ class TrackerConfig:
             raise ConfigurationError(
                 "join_radius, join_motion and join_tolerance must be >= 0, actual values: "
                 f"{self.join_radius}, {self.join_motion}, {self.join_tolerance}"
+            )
+        if self.joined_grace_ticks < 0:
+            raise ConfigurationError(
+                f"joined_grace_ticks must be >= 0, actual value: {self.joined_grace_ticks}"
             )
         if self.join_window < 2:
             raise ConfigurationError(f"join_window must be >= 2, actual value: {self.join_window}")
@@ -158,6 +167,7 @@ class _Track:
     away: int = 0  # unseen ticks since it was last seen with its place out of view
     parts: tuple[tuple[float, float], ...] = ()  # its last snapshot's fragments' centres
     steps: deque[tuple[float, float, float]] = field(default_factory=deque)  # (t, dx, dy)
+    joined: bool = False  # others that moved with it joined it: an object of parts
 
 
 class Trackers:
@@ -306,7 +316,8 @@ class Trackers:
                     del self._live[i]
             else:
                 track.missed += 1
-                if track.missed > self.config.grace_ticks:
+                grace = self.config.joined_grace_ticks if track.joined else self.config.grace_ticks
+                if track.missed > grace:
                     ended.append(self._end(track, EndReason.NO_SUCCESSOR))
                     del self._live[i]
 
@@ -403,6 +414,7 @@ class Trackers:
             older.last = union
             older.size = max(older.size, younger.size, union.radius)
             older.parts = older.parts + younger.parts
+            older.joined = True
             out = [s for k, s in enumerate(out) if k not in (ka, kb)] + [union]
             out.sort(key=lambda s: s.support[0] if s.support else -1)
 
