@@ -23,13 +23,37 @@ SECONDS = 180.0
 # the experimenter may put an object on (``push`` needs such cells up to ~3.5 m), so the map marks
 # them and the leg's readings are dynamic once it is seen (32 such trackers under the old map
 # rule, 13 with the new map but trackers born from 2 readings; a leg gives 1 to 3).
+#
+# Seed 1's robot pushes the recycle bin 0.107 m at t = 68 s (its faces 4 and 10 cm): the beams that
+# watch the push wear the old face's cells below occupied, but the new face a cell or two behind
+# keeps them from the vacated mark, so until grounding.motion's through readings it was never
+# tracked (recall 0); it is now, and its readings are rightly dynamic: the share below counts the
+# readings on what has not moved (walls, furniture, objects at their start pose).
 @pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 1)])
 def test_objects_at_rest_get_few_trackers(seed: int, most: int) -> None:
-    run = run_perception("clutter", SECONDS, seed=seed)
+    at_rest = [0, 0]  # dynamic, returned readings on what has not moved
+    start: dict[str, tuple[float, ...]] = {}
+
+    def count(_k, percepts, truth) -> None:  # noqa: ANN001 - the tick's Percepts and truth
+        if not start:
+            start.update({n: tuple(o.pose) for n, o in truth.objects.items()})
+        still = {
+            n
+            for n, o in truth.objects.items()
+            if max(abs(a - b) for a, b in zip(o.pose, start[n], strict=True)) < 0.02
+        }
+        for b, name in enumerate(truth.beam_object):
+            if percepts.ranges[b] < 8.0 and (name is None or name in still):
+                at_rest[0] += bool(percepts.dynamic[b])
+                at_rest[1] += 1
+
+    run = run_perception("clutter", SECONDS, seed=seed, on_tick=count)
     score = run.score
     assert score.ticks >= round(SECONDS / 0.1)
     assert score.spurious_trackers <= most, run.scorer.static_detections
-    assert run.dynamic_share < 0.01
+    assert at_rest[0] < 0.01 * at_rest[1]
+    if seed == 1:
+        assert score.moved_pairs > 300 and score.moved_recall > 0.95  # the bin pushed 0.1 m
 
 
 def test_the_scorer_counts_trackers_on_objects_at_rest_as_spurious() -> None:

@@ -7,6 +7,7 @@ import math
 import pytest
 
 from grounding.trackers import TrackerConfig, Trackers
+from kb.errors import ConfigurationError
 from kb.ontology import EndReason, Snapshot
 
 
@@ -213,3 +214,69 @@ def test_place_in_view() -> None:
     assert not place_in_view(ahead, pose, hidden, bearings, 8.0)
     with pytest.raises(Exception, match="out_of_view_ticks"):
         TrackerConfig(out_of_view_ticks=-1)
+
+
+LEGS = ((0.0, 0.0), (0.38, 0.0), (0.0, 0.38), (0.38, 0.38))
+
+
+def legs(t: float, dx: float, seen=LEGS) -> tuple[Snapshot, ...]:
+    """A chair's legs at time t, moved dx along x: four small snapshots 0.38 m apart."""
+    return tuple(
+        Snapshot(
+            t=t,
+            support=tuple(range(20 * k, 20 * k + 4)),
+            center=(2.0 + x + dx, 1.0 + y),
+            radius=0.015,
+            points=((2.0 + x + dx - 0.015, 1.0 + y), (2.0 + x + dx + 0.015, 1.0 + y)),
+        )
+        for k, (x, y) in enumerate(LEGS)
+        if (x, y) in seen
+    )
+
+
+def test_trackers_that_move_together_rigidly_are_joined_into_one() -> None:
+    # a chair pushed 2 cm a tick: four legs, four trackers at first, one once they have moved
+    # together over the join window; the oldest keeps its id, the others end as merged
+    trackers = Trackers()
+    ended = []
+    for k in range(15):
+        out = trackers.update(0.1 * k, legs(0.1 * k, 0.02 * k))
+        ended += out.ended
+    assert [t.id for t in trackers.alive] == [1]
+    assert sorted(t.id for t in ended) == [2, 3, 4]
+    assert {t.end_reason for t in ended} == {EndReason.MERGE}
+    assert len(out.snapshots) == 1 and len(out.snapshots[0].support) == 16
+    # one leg in view (one reading, too few to start a tracker) continues the chair's tracker
+    one = legs(1.5, 0.3, seen=LEGS[1:2])
+    one = (Snapshot(1.5, (20,), one[0].center, 0.0, (one[0].center,)),)
+    out = trackers.update(1.5, one)
+    assert [s.tracker for s in out.snapshots] == [1]
+    # beams pass between the legs: a few ticks in view with nothing on it are its grace
+    for k in range(5):
+        assert trackers.update(1.6 + 0.1 * k, ()).ended == ()
+    assert [t.id for t in trackers.update(2.1, ()).ended] == [1]
+
+
+def test_trackers_at_rest_or_moving_apart_are_not_joined() -> None:
+    still = Trackers()
+    for k in range(15):
+        still.update(0.1 * k, legs(0.1 * k, 0.0))
+    assert len(still.alive) == 4  # at rest: nothing says the four are one
+    apart = Trackers()
+    for k in range(15):  # two objects 0.38 m apart, each moving 2 cm a tick, one along x, one y
+        a, b = legs(0.1 * k, 0.0, seen=LEGS[:2])
+        a = Snapshot(a.t, a.support, (a.center[0] + 0.02 * k, a.center[1]), a.radius)
+        b = Snapshot(b.t, b.support, (b.center[0], b.center[1] + 0.02 * k), b.radius)
+        apart.update(0.1 * k, (a, b))
+    assert len(apart.alive) == 2
+    off = Trackers(TrackerConfig(join_radius=0.0))
+    for k in range(15):
+        off.update(0.1 * k, legs(0.1 * k, 0.02 * k))
+    assert len(off.alive) == 4
+
+
+def test_join_rules() -> None:
+    with pytest.raises(ConfigurationError, match="join_window"):
+        TrackerConfig(join_window=1)
+    with pytest.raises(ConfigurationError, match="join_radius"):
+        TrackerConfig(join_radius=-0.1)
