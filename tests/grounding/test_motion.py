@@ -153,3 +153,41 @@ def test_the_receding_settings_refuse_nonsense() -> None:
         from grounding.occupancy import GridConfig
 
         GridConfig(vacated_reflection=2.0)
+
+
+def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> None:
+    # clutter, seed 1: a bin pushed 0.1 m. The beams that watched the push wore its old face
+    # below occupied, but not to the vacated mark, and the new face lies within the static
+    # beams' clearing margin behind it: nothing else says the bin moved.
+    from grounding.motion import receding_readings, through_readings
+    from grounding.occupancy import GridConfig
+
+    pose = Pose(0.0, 0.0, 0.0)
+    grid = OccupancyGrid(GridConfig(dynamic_margin=0.02), center=(1.0, 0.0))
+    for _ in range(150):
+        grid.update(pose, wall_ranges(pose, 1.0), BEARINGS, RANGE_MAX)
+    config = MotionConfig()
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    pushed = wall_ranges(pose, 1.1)
+    points = endpoints(pose, pushed, BEARINGS)
+    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, config)
+    assert not went.any(), "the old face still stands in the map"
+    watched = np.zeros(BEARINGS.shape, dtype=bool)  # the push watched: beams wear the old face
+    for _ in range(7):
+        grid.update(pose, pushed, BEARINGS, RANGE_MAX, watched)
+    face = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+    assert not grid.occupied()[face[0], face[1]] and not grid.vacated.any()
+    assert not receding_readings(pose, points, pushed, RANGE_MAX, grid, config).any()
+    went, crossed, since = through_readings(pose, points, pushed, RANGE_MAX, grid, config)
+    assert went[ahead].all()
+    assert np.all(np.abs(crossed[went, 0] - 1.025) < 0.03) and np.all(since[went] == 1)
+    # a face that stayed put, and a wall 1 m behind the place left, went through nothing
+    for x in (1.0, 2.1):
+        ranges = wall_ranges(pose, x)
+        p = endpoints(pose, ranges, BEARINGS)
+        assert not through_readings(pose, p, ranges, RANGE_MAX, grid, config)[0].any()
+    # off: through_reach 0
+    off = MotionConfig(through_reach=0.0)
+    assert not through_readings(pose, points, pushed, RANGE_MAX, grid, off)[0].any()
+    with pytest.raises(ConfigurationError, match="through_reflection"):
+        MotionConfig(through_reflection=1.5)
