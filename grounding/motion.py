@@ -38,15 +38,21 @@ but the new face a cell or two behind keeps reflecting, so the old cells never p
 mark's quiet 3 x 3, and once the face stands still the beams stop short of them. A reading *went
 through* a surface the map held (``through_readings``) when its beam crossed, more than
 ``through_margin`` (the cell's centre; well above the sensor's noise and a pose error) and less
-than ``through_reach`` short of its endpoint, a cell that was made occupied at least
+than ``through_reach`` short of its endpoint, and more than ``through_offset`` in front of the
+surface this scan sees there (the line through the neighbouring endpoints: a beam grazing a wall
+seen a few centimetres off, as a long corridor's localization leaves it, runs through the wall's
+old cells far short of its endpoint; 3 cm, as the bin's face that its 0.1 m push moved 4 cm
+along its normal), its range at most ``through_range``, a cell that was made occupied at least
 ``through_held`` updates ago and is not occupied now, that reflected many beams once
 (``through_reflected``: a surface stood there, not a stray reading) and now lets most of them pass
 (``through_reflection``: a thin leg keeps reflecting), and its endpoint's cell was made occupied at
 least ``through_held`` updates after the crossed one, or not at all (not the back of a thick
-wall). What the map held there moved away from the laser, by a few centimetres or more. As with
-receding readings, a lone one is noise (at least ``recede_least`` of the five beams around it must
-go through), and the map lets go of the crossed cells and of the cells around the endpoint made
-occupied after them. (Crossing the line of a cell still occupied, the same rule made 0.55 % of
+wall). What the map held there moved away from the laser, by a few centimetres or more. Only
+runs of ``through_least`` consecutive such beams count (a face; three readings on a filing
+cabinet behind where a pushed can had stood did, in ``random(4)``), and only while the pose is
+certain (``through_sigma``: pushing into a wall with its wheels slipping, ``random(3)``'s robot
+saw the wall 5 cm off, its covariance twice the usual). The map lets go of the crossed cells and
+of the cells around the endpoint made occupied after them. (Crossing the line of a cell still occupied, the same rule made 0.55 % of
 loop5's readings dynamic, against 0.21 %.)
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
@@ -111,7 +117,15 @@ class MotionConfig:
         through_margin: m; a reading went through a surface the map held when its beam
             crossed a cell the map held occupied and has lost since, more than this short of
             its endpoint (the cell's centre) ...
-        through_reach: m; ... and less than this (0 turns the test off; ``through_readings``);
+        through_reach: m; ... and less than this (0 turns the test off; ``through_readings``),
+        through_offset: m; ... and more than this in front of the surface this scan sees at the
+            endpoint (the line through the neighbouring endpoints);
+        through_range: m; only readings up to this range are asked (farther, a heading error
+            moves a surface by more than the margins);
+        through_least: ... in runs of at least this many consecutive beams (a face);
+        through_sigma: m; ... and only while the pose estimate's position deviation (the root
+            of its covariance's trace) is at most this (``find_snapshots``' ``pose_sigma``): a
+            robot pushing into a wall, its wheels slipping, sees the wall a few centimetres off.
         through_held: ... a cell made occupied at least this many map updates ago, with the
             endpoint's cell made occupied at least this many updates after it (or not at all);
         through_reflection: ... that recently reflected at most this share of the beams that
@@ -138,6 +152,10 @@ class MotionConfig:
     keep_tracked_out: bool = True
     through_margin: float = 0.06
     through_reach: float = 0.3
+    through_offset: float = 0.03
+    through_range: float = 2.0
+    through_least: int = 5
+    through_sigma: float = 0.015
     through_held: int = 60
     through_reflection: float = 0.5
     through_reflected: float = 3.0
@@ -161,10 +179,12 @@ class MotionConfig:
                 f"values: {self.recede_reach}, {self.recede_margin}, {self.recede_ticks}, "
                 f"{self.recede_hold}"
             )
-        if not (self.through_margin >= 0 and self.through_reach >= 0 and self.through_held >= 0):
+        through = (self.through_margin, self.through_reach, self.through_offset,
+                   self.through_range, self.through_held, self.through_sigma)  # fmt: skip
+        if not all(v >= 0 for v in through):
             raise ConfigurationError(
-                "through_margin, through_reach and through_held must be >= 0, actual values: "
-                f"{self.through_margin}, {self.through_reach}, {self.through_held}"
+                "through_margin, through_reach, through_offset, through_range, through_held and "
+                f"through_sigma must be >= 0, actual values: {through}"
             )
         if not (0.0 <= self.through_reflection <= 1.0 and self.through_reflected >= 0):
             raise ConfigurationError(
@@ -438,7 +458,8 @@ def receding_readings(
 
 @numba.njit(cache=True)
 def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, now, held, occ_thr,
-             xmin, ymin, res, near, far, lost_reflection, reflected, least):  # fmt: skip
+             xmin, ymin, res, near, far, offset, reach, lost_reflection, reflected,
+             least):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = log_odds.shape
     found = np.zeros(n, dtype=np.bool_)
@@ -447,8 +468,22 @@ def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, no
     step = 0.5 * res
     for b in range(n):
         r = ranges[b]
-        if skip[b] or not (0.0 < r < range_max) or r <= near:
+        if skip[b] or not (0.0 < r < range_max) or r <= near or r > reach:
             continue
+        # this scan's surface at the endpoint, through its neighbours' endpoints
+        lo = b - 1 if b > 0 and 0.0 < ranges[b - 1] < range_max else b
+        hi = b + 1 if b + 1 < n and 0.0 < ranges[b + 1] < range_max else b
+        if lo != b and math.hypot(points[lo, 0] - points[b, 0], points[lo, 1] - points[b, 1]) > far:
+            lo = b
+        if hi != b and math.hypot(points[hi, 0] - points[b, 0], points[hi, 1] - points[b, 1]) > far:
+            hi = b
+        tx = points[hi, 0] - points[lo, 0]
+        ty = points[hi, 1] - points[lo, 1]
+        tn = math.hypot(tx, ty)
+        if tn == 0.0:
+            continue  # no surface to measure against
+        nxx = -ty / tn
+        nyy = tx / tn
         ie = int(math.floor((points[b, 0] - xmin) / res))
         je = int(math.floor((points[b, 1] - ymin) / res))
         end_since = 0
@@ -485,18 +520,26 @@ def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, no
             sc = (cx - x) * ux + (cy - y) * uy
             if sc > r - near or sc < r - far:
                 continue
+            if abs((cx - points[b, 0]) * nxx + (cy - points[b, 1]) * nyy) < offset:
+                continue  # within the margin of the surface seen now (a beam grazing a wall)
             found[b] = True
             crossed[b, 0] = cx
             crossed[b, 1] = cy
             crossed_since[b] = since[i, j]
             break
+    # a face, not noise nor a wall's edge: runs of at least ``least`` consecutive beams
     out = np.zeros(n, dtype=np.bool_)
-    for b in range(n):
-        if found[b]:
-            count = 0
-            for q in range(max(b - 2, 0), min(b + 3, n)):
-                count += found[q]
-            out[b] = count >= least
+    b = 0
+    while b < n:
+        if not found[b]:
+            b += 1
+            continue
+        e = b
+        while e + 1 < n and found[e + 1]:
+            e += 1
+        if e - b + 1 >= least:
+            out[b : e + 1] = True
+        b = e + 1
     return out, crossed, crossed_since
 
 
@@ -518,7 +561,7 @@ def through_readings(
         range_max: the no-return reading, m.
         grid: the map (``OccupancyGrid``: its log-odds, ``occupied_since``, ``reflections``,
             ``n_updates``).
-        config: ``through_*`` and ``recede_least``.
+        config: ``through_*``.
         skip: readings already known dynamic, not asked again.
 
     Returns:
@@ -548,9 +591,11 @@ def through_readings(
         float(grid.resolution),  # type: ignore[attr-defined]
         float(c.through_margin),
         float(c.through_reach),
+        float(c.through_offset),
+        float(c.through_range),
         float(c.through_reflection),
         float(c.through_reflected),
-        int(c.recede_least),
+        int(c.through_least),
     )
 
 

@@ -224,6 +224,7 @@ class Perception:
             self._snapshot_config,
             self.recent,
             tick.held,
+            float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0))),
         )
 
     def _held_circles(self) -> np.ndarray:

@@ -346,13 +346,16 @@ def find_snapshots(
     config: SnapshotConfig = SnapshotConfig(),  # noqa: B008
     recent: RecentScans | None = None,
     held: np.ndarray | None = None,
+    pose_sigma: float = 0.0,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
 
     A reading is dynamic when it violates the static map (``dynamic_readings``), or, given the
     ``recent`` scans, when it lies in space one of them saw clear, or just behind a place the map
     held occupied and lately saw clear (``grounding.motion.receding_readings``), or beyond a surface
-    the map has long held (``grounding.motion.through_readings``), or within one of the ``held``
+    the map has long held (``grounding.motion.through_readings``, asked while ``pose_sigma``, the
+    pose estimate's position deviation in m, is at most ``MotionConfig.through_sigma``), or
+    within one of the ``held``
     circles ((k, 3) ``cx, cy, r``: where live trackers' objects were; ``grounding.motion``).
     Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     """
@@ -365,10 +368,12 @@ def find_snapshots(
                 pose, points, ranges, range_max, grid, recent.config, skip=dynamic
             )
             dynamic |= recent.last_receding
-            recent.last_through = through_readings(
-                pose, points, ranges, range_max, grid, recent.config, skip=dynamic
-            )
-            dynamic |= recent.last_through[0]
+            recent.last_through = None
+            if pose_sigma <= recent.config.through_sigma:
+                recent.last_through = through_readings(
+                    pose, points, ranges, range_max, grid, recent.config, skip=dynamic
+                )
+                dynamic |= recent.last_through[0]
         if held is not None and len(held):
             dynamic |= held_readings(points, ranges, range_max, held, grid, recent.config)
     if not dynamic.any():
