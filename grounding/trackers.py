@@ -357,13 +357,7 @@ class Trackers:
                 moves.append((x - px, y - py))
         track.parts = now
         if moves:
-            track.steps.append(
-                (
-                    t,
-                    float(np.median([m[0] for m in moves])),
-                    float(np.median([m[1] for m in moves])),
-                )
-            )
+            track.steps.append((t, _median([m[0] for m in moves]), _median([m[1] for m in moves])))
             while len(track.steps) > self.config.join_window:
                 track.steps.popleft()
 
@@ -464,6 +458,14 @@ def fuse_snapshots(parts: list[Snapshot]) -> Snapshot:
         radius=r,
         points=tuple(p for _, p in keyed) if keyed else (),
     )
+
+
+def _median(values: list[float]) -> float:
+    """The median of a few values (numpy's costs microseconds a call; this runs per tracker
+    per tick)."""
+    v = sorted(values)
+    mid = len(v) // 2
+    return float(v[mid]) if len(v) % 2 else 0.5 * (v[mid - 1] + v[mid])
 
 
 def _tagged(snapshot: Snapshot, tracker: int | None) -> Snapshot:
