@@ -44,7 +44,8 @@ class SnapshotConfig:
             at less than this incidence (deg; 0 turns the test off) is *grazing* (a face seen
             edge-on: its readings spread along the beams, each consecutive pair further by
             nearly their spacing), and is dynamic only when every cell of the 3 x 3 around its
-            cell is ever-clear: a face never seen head-on was never mapped, the beams grazing
+            cell has been seen (ever-clear, or crossed often enough that its log-odds fell to
+            ``_UNSEEN``): a face never seen head-on was never mapped, the beams grazing
             past it cleared the floor in front of it, and a few millimetres of pose error put
             its readings on that floor (a pillar's face seen from 0.7 m; a box there from the
             start seen along its side).
@@ -111,7 +112,8 @@ def dynamic_readings(
 
     A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
     and no cell within ``config.margin_cells`` of it is occupied; a grazing reading also needs
-    every cell of its 3 x 3 ever-clear (``SnapshotConfig.grazing_deg``). With a
+    no cell of its 3 x 3 never seen (``SnapshotConfig.grazing_deg``: on the compiled path, not
+    ever-clear with log-odds above ``_UNSEEN``; through the two queries, not ever-clear). With a
     map that offers a ``clear_view`` (``grounding.occupancy.OccupancyGrid``) this runs in one
     compiled pass over the beams; any other map is asked through ``ever_clear_at`` and
     ``occupied_at``.
@@ -154,12 +156,18 @@ def dynamic_readings(
             for dx in (-c, 0.0, c):
                 for dy in (-c, 0.0, c):
                     unclear |= ~np.asarray(grid.ever_clear_at(near + (dx, dy)), dtype=bool)
+            # (the protocol has no log-odds: every cell not ever-clear counts as never seen)
             keep = np.ones(candidates.size, dtype=bool)
             keep[np.flatnonzero(grazing)[unclear]] = False
             candidates = candidates[keep]
     out = np.zeros(ranges.shape[0], dtype=bool)
     out[candidates] = True
     return out
+
+
+_UNSEEN = -1.0
+"""Log-odds above which a cell that is not ever-clear counts as never seen, for the grazing test
+(a pushed object's old face, seen clear many times since, does not: its beams crossed it)."""
 
 
 @numba.njit(cache=True)
@@ -215,8 +223,10 @@ def _dynamic(
             # a face seen edge-on may stand just beyond its cell: the floor must be clear round it
             for ii in range(i - 1, i + 2):
                 for jj in range(j - 1, j + 2):
-                    if ii < 0 or jj < 0 or ii >= nx or jj >= ny or not ever_clear[ii, jj]:
+                    if ii < 0 or jj < 0 or ii >= nx or jj >= ny:
                         blocked = True
+                    elif not ever_clear[ii, jj] and log_odds[ii, jj] > _UNSEEN:
+                        blocked = True  # a cell the beams hardly ever crossed: never mapped
         out[b] = not blocked
     return out
 

@@ -18,7 +18,7 @@ from ontogeny.experience import Experience
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
 WORLD_DIGEST = "284a3d7d322b4d402c5633cedd9e33b2ee4e304efca75b620ecc2e1ff4a6ae85"
-LOG_DIGEST = "cfe05a24c9b8a4f99a37623041daf2305b0774fb453c47aa970260dc0f88159a"
+LOG_DIGEST = "72816fe061f94eb92d6a6207ffb9e929209276a7f7ed55e6957fcac043077213"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:

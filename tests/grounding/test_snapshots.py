@@ -251,7 +251,9 @@ def test_compiled_dynamic_test_agrees_with_the_protocol_queries() -> None:
     for _ in range(20):
         ranges = np.where(rng.random(181) < 0.1, 8.0, rng.uniform(0.1, 3.0, 181))
         pts = endpoints(pose, ranges, BEARINGS)
-        fast = dynamic_readings(pts, ranges, 8.0, grid)
-        slow = dynamic_readings(pts, ranges, 8.0, ProtocolOnly(grid))
+        # (the grazing test reads log-odds, which the two queries do not offer)
+        plain = SnapshotConfig(grazing_deg=0.0)
+        fast = dynamic_readings(pts, ranges, 8.0, grid, plain)
+        slow = dynamic_readings(pts, ranges, 8.0, ProtocolOnly(grid), plain)
         assert np.array_equal(fast, slow)
         assert 0 < fast.sum() < 181
