@@ -588,8 +588,10 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     )
 
 
-def cross_cost(a: ShapeModel, b: ShapeModel, transform: Pose) -> float:
-    """mu(A u T(B)) at one transform T (no search), by the compiled cost; A and B as given."""
+def cross_terms(a: ShapeModel, b: ShapeModel, transform: Pose) -> tuple[float, int]:
+    """The cross terms of mu(A u T(B)) at one transform T (no search), by the compiled cost:
+    the sum of squared error vectors of A's readings against T(B)'s views and T(B)'s readings
+    against A's views, and the number of those reading-view pairs; A and B as given."""
     wa, va, ga = _packed(a)
     wb, _, gb = _packed(b)
     vb = np.empty((b.n_views, 4))
@@ -598,6 +600,12 @@ def cross_cost(a: ShapeModel, b: ShapeModel, transform: Pose) -> float:
         wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges, t, a.angle_min,
         a.angle_increment, np.inf, vb,
     )  # fmt: skip
+    return float(total), a.points.shape[0] * b.n_views + b.points.shape[0] * a.n_views
+
+
+def cross_cost(a: ShapeModel, b: ShapeModel, transform: Pose) -> float:
+    """mu(A u T(B)) at one transform T (no search), by the compiled cost; A and B as given."""
+    total, _ = cross_terms(a, b, transform)
     return (a.sum_sq + b.sum_sq + total) / _pairs(a, b)
 
 

@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from grounding.object_pose import object_pose, view_shape
+from grounding.shape_search import cross_terms
 from grounding.shapes import ShapeConfig, ShapeModel, error_vectors, pack
 from kb.errors import ShapeError
 from kb.ontology import PerceptGoal
@@ -91,6 +92,14 @@ def match_cost(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> float:
     the view) are what says whether this view is of that shape (m^2 per reading and view pair,
     as mu and d are normalised).
     """
+    a = shape.thinned(ShapeConfig().distance_points)
+    total, pairs = cross_terms(a, view, in_object)  # compiled (``match_cost_reference``)
+    return total / max(1, pairs)
+
+
+def match_cost_reference(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> float:
+    """``match_cost`` from the error vectors themselves (``grounding.shapes.error_vectors``), as
+    it was computed before the compiled cross cost; kept to test that against."""
     moved = view.with_poses(np.array([in_object.compose(Pose(*view.poses[0]))], dtype=np.float64))
     a = shape.thinned(ShapeConfig().distance_points)
     there = error_vectors(a, moved)

@@ -367,8 +367,7 @@ class World:
             for name, th in self._things.items()
         }
         owners = self._geometry.owner_of(self._hit)
-        names = self._owner_names
-        beam_object = tuple(names[o] if o >= 0 else None for o in owners.tolist())
+        beam_object = tuple(self._owner_lookup[owners].tolist())
         return Truth(self.t, Pose(pose.x, pose.y, wrap_angle(pose.theta)), objects, beam_object)
 
     @property
@@ -458,6 +457,8 @@ class World:
             )
         )
         self._owner_names: list[str | None] = [None] + [th.name for th in present]
+        # The same names as an object array with None last, so that owner -1 (no hit) reads None.
+        self._owner_lookup = np.array(self._owner_names + [None], dtype=object)
         # One Geometry per layout, its arrays rewritten in place each tick: a per-tick Geometry
         # would cost more than the physics substeps do.
         n_static = len(self._static_segments)

@@ -296,14 +296,14 @@ class Recognizer:
         n = len(ranges)
         for snapshot in percepts.snapshots:
             tracker = snapshot.tracker
-            support = tuple(int(i) for i in snapshot.support)
             if tracker is None or tracker in self.objects.matched:
-                continue
-            if len(support) < MIN_SUPPORT or support[0] < 1 or support[-1] > n - 2:
                 continue
             if self.tries.get(tracker, 0) >= MATCH_TRIES:
                 continue
             if self.ticks - self.tried_at.get(tracker, -MATCH_EVERY) < MATCH_EVERY:
+                continue
+            support = tuple(int(i) for i in snapshot.support)
+            if len(support) < MIN_SUPPORT or support[0] < 1 or support[-1] > n - 2:
                 continue
             self.tries[tracker] = self.tries.get(tracker, 0) + 1
             self.tried_at[tracker] = self.ticks

@@ -128,3 +128,25 @@ def test_match_cost_separates_the_bin_from_the_crate(heading):
             costs[name].append(per[4][0])
     assert costs["bin"] and costs["crate"]
     assert max(costs["bin"]) < b.bound < min(costs["crate"])
+
+
+@pytest.mark.parametrize("kind", ["recycle-bin", "crate", "box-small"])
+def test_match_cost_is_the_error_vectors_cross_mean(kind):
+    """The compiled match cost equals the mean of the cross error vectors computed one by one
+    (``match_cost_reference``), at Eq 14's argmin and off it, for views that match and do not."""
+    from grounding.object_pose import view_shape
+    from grounding.shape_search import shape_distance
+    from planner.binding import match_cost, match_cost_reference
+
+    shape = bin_shape()
+    views = circle_views(kind, Pose(0.5, -0.3, 0.7), n_views=6, radius=1.5, rng=5)
+    checked = 0
+    for v in views:
+        view = view_shape(v.support, v.ranges)
+        argmin = shape_distance(shape, view).transform
+        for dx, dth in ((0.0, 0.0), (0.04, 0.0), (-0.03, 0.3), (0.2, -1.0)):
+            at = Pose(argmin.x + dx, argmin.y - dx, argmin.theta + dth)
+            fast, slow = match_cost(shape, view, at), match_cost_reference(shape, view, at)
+            assert fast == pytest.approx(slow, rel=1e-9, abs=1e-15)
+            checked += slow > 0.0
+    assert checked >= 12  # the offsets cost something: the comparison is not all zeros
