@@ -132,6 +132,8 @@ def weak_direction(information: np.ndarray, min_information: float) -> np.ndarra
     position once the heading is whatever fits best.
     """
     h = np.asarray(information, dtype=np.float64)
+    if _surely_constrained(h, min_information):
+        return None
     hxy = h[:2, :2]
     if h[2, 2] > 1e-12:
         hxy = hxy - np.outer(h[:2, 2], h[2, :2]) / h[2, 2]
@@ -139,6 +141,29 @@ def weak_direction(information: np.ndarray, min_information: float) -> np.ndarra
     if values[0] >= min_information:
         return None
     return vectors[:, 0]
+
+
+SURE_MARGIN = 1e-9
+"""The share of the larger eigenvalue by which the closed form's smaller one must clear
+``min_information`` for ``weak_direction`` to skip ``numpy.linalg.eigh`` (its rounding is some
+1e-16 of the larger one: LAPACK's value clears the bound too, so the answer is the same)."""
+
+
+def _surely_constrained(h: np.ndarray, min_information: float) -> bool:
+    """Whether the position information's smaller eigenvalue (heading's coupling out, as in
+    ``weak_direction``) is at least ``min_information`` by more than rounding could move it: the
+    2 x 2 closed form in plain floats, which costs a small share of ``numpy.linalg.eigh``."""
+    a, off, c = float(h[0, 0]), float(h[1, 0]), float(h[1, 1])  # eigh reads the lower triangle
+    hh = float(h[2, 2])
+    if hh > 1e-12:
+        a -= float(h[0, 2]) * float(h[2, 0]) / hh
+        off -= float(h[1, 2]) * float(h[2, 0]) / hh
+        c -= float(h[1, 2]) * float(h[2, 1]) / hh
+    mean = 0.5 * (a + c)
+    spread = math.hypot(0.5 * (a - c), off)
+    if not (math.isfinite(mean) and math.isfinite(spread)):
+        return False
+    return mean - spread >= min_information + SURE_MARGIN * (abs(mean) + spread)
 
 
 def covariance(information: np.ndarray, w_xy: float, w_theta: float) -> np.ndarray:

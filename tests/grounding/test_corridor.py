@@ -189,3 +189,34 @@ def test_the_config_refuses_a_negative_turn_translation():
         LocalizerConfig(drift_share=-1.0)
     with pytest.raises(ConfigurationError, match="blocked_min must be positive"):
         LocalizerConfig(blocked_min=0.0)
+
+
+def test_the_weak_direction_shortcut_gives_eighs_answer():
+    """``weak_direction`` skips eigh only where eigh's smaller eigenvalue clears the bound too:
+    random information matrices (some near the bound, some coupled to the heading) give the
+    same answer as eigh on the Schur complement, and the shortcut is taken for most."""
+    from grounding.constraint import _surely_constrained
+
+    rng = np.random.default_rng(4)
+    skipped = 0
+    for k in range(2000):
+        j = rng.normal(size=(3, 3)) * rng.uniform(10.0, 300.0, size=3)
+        info = j.T @ j
+        if k % 2:  # a smaller eigenvalue near the bound
+            hxy = info[:2, :2] - np.outer(info[:2, 2], info[2, :2]) / info[2, 2]
+            values, vectors = np.linalg.eigh(hxy)
+            u = vectors[:, 0]
+            info[:2, :2] += (2000.0 - values[0] + rng.normal(0.0, 1e-9 * values[1])) * np.outer(
+                u, u
+            )
+        hxy = info[:2, :2] - np.outer(info[:2, 2], info[2, :2]) / info[2, 2]
+        values, vectors = np.linalg.eigh(hxy)
+        expected = None if values[0] >= 2000.0 else vectors[:, 0]
+        got = weak_direction(info, 2000.0)
+        if expected is None:
+            assert got is None
+        else:
+            assert got is not None and np.array_equal(got, expected)
+        skipped += _surely_constrained(info, 2000.0)
+        assert not _surely_constrained(info, 2000.0) or values[0] >= 2000.0
+    assert skipped > 500
