@@ -17,9 +17,8 @@ import math
 import numba
 import numpy as np
 
-from grounding.matching import GaussNewton, ScanPoints, point_to_line
+from grounding.matching import GaussNewton, ScanPoints, point_to_line_patch
 from grounding.static_map import SurfaceView
-from grounding.surfaces import surface_near
 
 __all__ = ["covariance", "scan_information", "weak_direction"]
 
@@ -70,13 +69,13 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
     gate2 = gate * gate
     h = np.zeros((3, 3))
     for m in range(pts.x.shape[0]):
-        ok, w, nx_, ny_, j2, _ = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
+        ok, w, nx_, ny_, j2, _, pnx, pny = point_to_line_patch(
+            sv, pts, m, x, y, c, s, gate2, inv_r2, k2
+        )
         if not ok:
             continue
         if lines_only:
-            qx = x + c * pts.x[m] - s * pts.y[m]
-            qy = y + s * pts.x[m] + c * pts.y[m]
-            _, _, _, pnx, pny = surface_near(sv, qx, qy, gate2)
+            # the patch's own normal (the one point_to_line looked up for this reading)
             if pnx == 0.0 and pny == 0.0 and pts.nx[m] == 0.0 and pts.ny[m] == 0.0:
                 # a point-like patch without the scan's own line: the match takes the
                 # direction from the patch to the point as the normal, which says only where

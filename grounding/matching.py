@@ -27,6 +27,7 @@ __all__ = [
     "correlative_search",
     "field_match",
     "point_to_line",
+    "point_to_line_patch",
     "scan_points",
     "surface_match",
 ]
@@ -332,14 +333,24 @@ def field_match(fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton):
 
 @numba.njit(cache=True, inline="always")
 def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2):
+    """Scan point ``m``'s point-to-line term at the pose (x, y, heading of cosine c, sine s):
+    ``point_to_line_patch`` without the patch's own normal."""
+    ok, w, nx_, ny_, j2, r, _, _ = point_to_line_patch(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
+    return ok, w, nx_, ny_, j2, r
+
+
+@numba.njit(cache=True, inline="always")
+def point_to_line_patch(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2):
     """Scan point ``m``'s point-to-line term at the pose (x, y, heading of cosine c, sine s).
 
     The point is rotated and moved into the map, the surface near it looked up (within the
     squared gate ``gate2``); a point-like patch takes the scan's own surface normal, and failing
-    that the direction from the patch to the point. Returns (ok, w, nx, ny, j2, r): not ok when
-    no surface is near or the point sits on a point-like patch; else the Cauchy weight (range
-    precision ``inv_r2``, squared scale ``k2``), the unit normal, the heading's Jacobian entry
-    and the signed distance to the line.
+    that the direction from the patch to the point. Returns (ok, w, nx, ny, j2, r, pnx, pny):
+    not ok when no surface is near or the point sits on a point-like patch; else the Cauchy
+    weight (range precision ``inv_r2``, squared scale ``k2``), the unit normal, the heading's
+    Jacobian entry
+    and the signed distance to the line; last, the patch's own normal as the map holds it
+    ((0, 0): a point-like patch), so that a caller need not look the patch up again.
     """
     rx = c * pts.x[m] - s * pts.y[m]
     ry = s * pts.x[m] + c * pts.y[m]
@@ -347,7 +358,8 @@ def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2
     qy = y + ry
     found, mx, my, nx_, ny_ = surface_near(sv, qx, qy, gate2)
     if not found:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    pnx, pny = nx_, ny_
     if nx_ == 0.0 and ny_ == 0.0 and (pts.nx[m] != 0.0 or pts.ny[m] != 0.0):
         # a point-like patch (sparse endpoints: a far wall seen at a grazing angle):
         # the scan's own surface through this reading gives the line, so the match
@@ -357,12 +369,12 @@ def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2
     if nx_ == 0.0 and ny_ == 0.0:
         dd = math.hypot(qx - mx, qy - my)
         if dd < 1e-9:
-            return False, 0.0, 0.0, 0.0, 0.0, 0.0
+            return False, 0.0, 0.0, 0.0, 0.0, 0.0, pnx, pny
         nx_ = (qx - mx) / dd
         ny_ = (qy - my) / dd
     r = nx_ * (qx - mx) + ny_ * (qy - my)
     w = pts.w[m] * inv_r2 / (1.0 + r * r / k2)
-    return True, w, nx_, ny_, -nx_ * ry + ny_ * rx, r
+    return True, w, nx_, ny_, -nx_ * ry + ny_ * rx, r, pnx, pny
 
 
 @numba.njit(cache=True)
