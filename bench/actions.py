@@ -6,7 +6,9 @@
    by a warm-up trial first, as a worker does once).
 2. The baseline, measured back to back with it: each trial is run a second time right after
    its first run, by the baseline, on the same core, so that the machine's load slows both
-   alike; ``baseline_collect_realtime_factor`` is its figure and ``speedup`` ours over it.
+   alike; ``baseline_collect_realtime_factor`` is its figure and ``speedup`` ours over it
+   (``speedup_trial_quartiles``: the quartiles of the trials' own ratios, the spread the load
+   leaves).
    ``--baseline snapshot-centre`` (the default) runs the trial with loc(tau) from the snapshot
    circle's centre (no shape matching); ``--baseline-checkout DIR`` runs the same Eq 14 trial
    with another checkout's code (e.g. a ``git worktree`` of main) in a child process pinned to
@@ -128,6 +130,7 @@ def main() -> None:
     specs = specs_for(args.seed, args.minutes, TRIAL_SECONDS, 0.25)
     results = []
     base_simulated = base_cpu = 0.0
+    pairs: list[float] = []  # each trial's baseline CPU over ours (the same simulated length)
     wall = time.perf_counter()
     for spec in specs:
         results.append(run_trial(spec))
@@ -140,6 +143,7 @@ def main() -> None:
             continue
         base_simulated += simulated
         base_cpu += cpu
+        pairs.append(cpu / results[-1].cpu_s)
     wall = time.perf_counter() - wall
     if checkout is not None:
         checkout.close()
@@ -165,6 +169,9 @@ def main() -> None:
             "baseline": baseline,
             "baseline_collect_realtime_factor": round(base_factor, 1),
             "speedup": round(factor / base_factor, 3),
+            "speedup_trial_quartiles": [round(q, 3) for q in statistics.quantiles(pairs, n=4)]
+            if len(pairs) > 1
+            else None,
         }
     else:
         figures["collect_wall_realtime_factor"] = round(simulated / wall, 1)
