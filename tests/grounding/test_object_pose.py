@@ -111,3 +111,30 @@ def test_with_a_period_poses_are_found_only_on_its_ticks(box) -> None:
         if poses.update(t, robot, (snapshot,), np.array(view.ranges))
     ]
     assert found == [2.0, 3.0, 3.0000000001]
+
+
+def test_the_warm_start_finds_the_full_searchs_pose(box) -> None:
+    """A tick of ``ObjectPoses`` starts from the last tick's pose (no multi-start search): over
+    ticks 1 s apart, the robot 0.3 m and 11 degrees of its circle further each time, the warm
+    start's d is within 20 % of the full search's over every start, its loc within 2 cm of the
+    full search's (one side of a long box leaves a shallow basin along it: both lie within
+    2 cm of the object's frame, the warm start no farther than the full search plus 5 mm;
+    the headings within 2 degrees)."""
+    truth, shape = box
+    poses = ObjectPoses(period=1.0)
+    poses.match(4, 1, shape, shape.origin)
+    views = circle_views("box-long", truth, n_views=6, radius=1.5, rng=11, sweep=1.2)
+    for k, view in enumerate(views):
+        robot = Pose(view.loc[0], view.loc[1], view.head)
+        ranges = np.array(view.ranges)
+        snapshot = Snapshot(float(k), view.support, (truth.x, truth.y), 0.4, tracker=4)
+        warm = poses.update(float(k), robot, (snapshot,), ranges)
+        full, _, d = object_pose(shape, robot, view.support, ranges)
+        loc = next(p.value for p in warm if p.name == "loc")
+        head = next(p.value for p in warm if p.name == "head")
+        assert poses.distances[4] <= 1.2 * d
+        assert math.dist(loc, full[:2]) < 0.02
+        origin = shape.origin[:2]
+        assert math.dist(loc, origin) < min(0.02, math.dist(full[:2], origin) + 0.005)
+        turn = (head - full.theta) % math.pi  # a box: up to a half turn
+        assert min(turn, math.pi - turn) < math.radians(2)
