@@ -366,8 +366,7 @@ class World:
             )
             for name, th in self._things.items()
         }
-        owners = self._geometry.owner_of(self._hit)
-        beam_object = tuple(self._owner_lookup[owners].tolist())
+        beam_object = tuple(self._hit_names[self._hit].tolist())  # hit -1 reads the last: None
         return Truth(self.t, Pose(pose.x, pose.y, wrap_angle(pose.theta)), objects, beam_object)
 
     @property
@@ -457,8 +456,10 @@ class World:
             )
         )
         self._owner_names: list[str | None] = [None] + [th.name for th in present]
-        # The same names as an object array with None last, so that owner -1 (no hit) reads None.
-        self._owner_lookup = np.array(self._owner_names + [None], dtype=object)
+        # Each primitive's owner's name (None: the room), then None for hit -1 (no hit).
+        self._hit_names = np.array(
+            [self._owner_names[o] for o in self._owners.tolist()] + [None], dtype=object
+        )
         # One Geometry per layout, its arrays rewritten in place each tick: a per-tick Geometry
         # would cost more than the physics substeps do.
         n_static = len(self._static_segments)
