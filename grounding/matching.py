@@ -348,9 +348,8 @@ def point_to_line_patch(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, 
     that the direction from the patch to the point. Returns (ok, w, nx, ny, j2, r, pnx, pny):
     not ok when no surface is near or the point sits on a point-like patch; else the Cauchy
     weight (range precision ``inv_r2``, squared scale ``k2``), the unit normal, the heading's
-    Jacobian entry
-    and the signed distance to the line; last, the patch's own normal as the map holds it
-    ((0, 0): a point-like patch), so that a caller need not look the patch up again.
+    Jacobian entry and the signed distance to the line; last, the patch's own normal as the map
+    holds it ((0, 0): a point-like patch), so that a caller need not look the patch up again.
     """
     rx = c * pts.x[m] - s * pts.y[m]
     ry = s * pts.x[m] + c * pts.y[m]
