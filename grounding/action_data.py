@@ -81,6 +81,9 @@ class TickLog:
         obs_loc: float64 (N, 2), loc(tau) (Eq 14's, else ``LOC_SOURCE``), m.
         loc_source: what loc(tau) is.
         obs_eq14: bool (N,), whether each observation's loc(tau) is Eq 14's (empty: none is).
+        unobserved: float64 (K, 2), the part of each tick's pose motion that only odometry
+            gave (``grounding.pipeline.Percepts.unobserved``; empty: none, as for a stored run,
+            whose knowledge base does not hold it).
     """
 
     t: np.ndarray
@@ -94,9 +97,16 @@ class TickLog:
     obs_loc: np.ndarray
     loc_source: str = LOC_SOURCE
     obs_eq14: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    unobserved: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def blind(self) -> np.ndarray:
+        """float64 (K, 2): each tick's pose motion that only odometry gave (zeros: none known)."""
+        if len(self.unobserved) == len(self.t):
+            return np.asarray(self.unobserved, dtype=np.float64).reshape(-1, 2)
+        return np.zeros((len(self.t), 2))
 
     def eq14(self) -> np.ndarray:
         """bool (N,): whether each observation's loc(tau) is Eq 14's."""
@@ -124,6 +134,7 @@ class TickRecorder:
         self._t: list[float] = []
         self._u: list[tuple[float, float]] = []
         self._pose: list[tuple[float, float, float]] = []
+        self._blind: list[tuple[float, float]] = []
         self._obs: list[tuple[int, int, float, float, float, float, float]] = []
         self._eq14 = 0
 
@@ -140,6 +151,8 @@ class TickRecorder:
         self._u.append((float(command.drive), float(command.turn)))  # type: ignore[attr-defined]
         pose = percepts.pose  # type: ignore[attr-defined]
         self._pose.append((float(pose[0]), float(pose[1]), float(pose[2])))
+        blind = getattr(percepts, "unobserved", (0.0, 0.0))
+        self._blind.append((float(blind[0]), float(blind[1])))
         centres = {
             s.tracker: s.center
             for s in percepts.snapshots  # type: ignore[attr-defined]
@@ -186,6 +199,7 @@ class TickRecorder:
             if self.centre_fallback
             else EQ14,
             obs_eq14=obs[:, 6] > 0.5,
+            unobserved=np.array(self._blind, dtype=np.float64).reshape(-1, 2),
         )
 
 
@@ -299,9 +313,18 @@ class Steps:
     """What the samples' loc(tau) at z_t is (``loc_source_of`` over the samples)."""
     loc_eq14: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """bool (n,): whether each sample's loc(tau) is Eq 14's (empty: none is)."""
+    unobserved: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """float64 (n, 2): the part of the robot's motion over each sample's step that only
+    odometry gave (``TickLog.unobserved`` summed over the step's ticks; empty: none known)."""
 
     def __len__(self) -> int:
         return len(self.t0)
+
+    def blind(self) -> np.ndarray:
+        """float64 (n, 2): each sample's step motion that only odometry gave (zeros: none known)."""
+        if len(self.unobserved) == len(self):
+            return np.asarray(self.unobserved, dtype=np.float64).reshape(-1, 2)
+        return np.zeros((len(self), 2))
 
     def eq14(self) -> np.ndarray:
         """bool (n,): whether each sample's loc(tau) is Eq 14's."""
@@ -331,10 +354,14 @@ class Steps:
         arrays = {
             f.name: getattr(self, f.name)[mask]
             for f in fields(self)
-            if f.name not in ("steps", "loc_source", "loc_eq14")
+            if f.name not in ("steps", "loc_source", "loc_eq14", "unobserved")
         }
         return Steps(
-            **arrays, steps=self.steps, loc_source=self.loc_source, loc_eq14=self.eq14()[mask]
+            **arrays,
+            steps=self.steps,
+            loc_source=self.loc_source,
+            loc_eq14=self.eq14()[mask],
+            unobserved=self.blind()[mask],
         )
 
     @staticmethod
@@ -345,13 +372,14 @@ class Steps:
         arrays = {
             f.name: np.concatenate([getattr(p, f.name) for p in parts])
             for f in fields(Steps)
-            if f.name not in ("steps", "loc_source", "loc_eq14")
+            if f.name not in ("steps", "loc_source", "loc_eq14", "unobserved")
         }
         return Steps(
             **arrays,
             steps=sum(p.steps for p in parts),
             loc_source=_joined(p.loc_source for p in parts),
             loc_eq14=np.concatenate([p.eq14() for p in parts]),
+            unobserved=np.concatenate([p.blind() for p in parts]).reshape(-1, 2),
         )
 
 
@@ -409,6 +437,8 @@ def steps_from_log(log: TickLog, hold: float = DEFAULT_HOLD, group: int = 0) -> 
     eq14 = log.eq14()
     # loc(tau) at the end only from the same source as at the start (module docstring)
     same_source = ok & (eq14[safe] == eq14[i0]) if len(eq14) else ok
+    # the odometry-only motion over each step: the ticks a + 1 .. b
+    blind = np.vstack((np.zeros((1, 2)), np.cumsum(log.blind(), axis=0)))
 
     def end(values: np.ndarray, where: np.ndarray = ok) -> np.ndarray:
         if values.ndim == 1:
@@ -433,6 +463,7 @@ def steps_from_log(log: TickLog, hold: float = DEFAULT_HOLD, group: int = 0) -> 
         steps=len(bounds),
         loc_source=_sample_source(log, eq14, i0),
         loc_eq14=eq14[i0] if len(eq14) else np.zeros(0, dtype=bool),
+        unobserved=(blind[b + 1] - blind[a + 1]).reshape(-1, 2),
     )
 
 

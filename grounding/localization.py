@@ -243,6 +243,11 @@ class Localizer:
         self.blocked = 0.0
         """How blocked across ``weak_direction`` the robot was at the last update (0: not; 1:
         a wall refused all of odometry's motion across it; ``motion_along``)."""
+        self.unobserved = (0.0, 0.0)
+        """The part of the last update's motion (map frame, m) that only odometry gave: its
+        motion along ``weak_direction`` (the scan said nothing there), all of it when the scan
+        was not matched; (0, 0) when the scan pinned the pose. A robot stalled against what it
+        pushes, its far view hidden by it, advances here while its wheels slip."""
         self.drift = 0.0
         """The variance odometry's drift adds along ``weak_direction`` since the scan last
         constrained the pose (m^2; in ``covariance``, 0 once the scan pins it again)."""
@@ -294,6 +299,7 @@ class Localizer:
             self.pose = self.pose.compose(delta)
         self._last_odometry = odometry
         self.prediction = self.pose
+        self.unobserved = (self.pose.x - last.x, self.pose.y - last.y)
         self.matched = self.searched = False
         points, nfar = scan_points(
             ranges,
@@ -342,6 +348,8 @@ class Localizer:
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None
         self.blocked = 0.0
+        if self.matched:
+            self.unobserved = (0.0, 0.0)
         if weak is not None:
             ux, uy = float(weak[0]), float(weak[1])
             self.weak_direction = (ux, uy)
@@ -357,6 +365,7 @@ class Localizer:
             if backing:
                 leaned = self._clear_of_walls(grid, leaned, last)
             self.pose = leaned
+            self.unobserved = (moved * ux, moved * uy)
             self.drift += (cfg.drift_share * moved) ** 2
         elif self.matched:
             self.drift = 0.0

@@ -93,6 +93,8 @@ class Percepts:
             concepts (Eq 14), when ``Perception.objects`` is set.
         dynamic: bool[n], the readings classified dynamic.
         ranges: float64[n], the cleaned ranges, m.
+        unobserved: the part of the pose's motion this tick (map frame, m) that only odometry
+            gave (``Localizer.unobserved``): the scan said nothing along it.
     """
 
     t: float
@@ -103,6 +105,7 @@ class Percepts:
     percepts: tuple[Percept, ...]
     dynamic: np.ndarray
     ranges: np.ndarray
+    unobserved: tuple[float, float] = (0.0, 0.0)
 
     def of(self, tracker: int | None) -> dict[str, object]:
         """This tick's percepts of one subject (a tracker id, or None for the robot) by name."""
@@ -194,6 +197,7 @@ class Perception:
             percepts=tuple(tick.percepts),
             dynamic=tick.dynamic,
             ranges=tick.ranges,
+            unobserved=self.localizer.unobserved,
         )
 
     # -- the stages, one method each, named ``_stage_<name>`` for each name of ``STAGES`` ---------

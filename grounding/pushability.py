@@ -25,6 +25,15 @@ heavy object stalls the robot: its loc stays put, unless the robot's pose estima
 the wheels slip (Eq 14's loc is the pose estimate composed with the object's pose relative to
 the robot, so it follows that error).
 
+An episode is judged only where the scan saw the robot's motion (``judged``). Where the object
+the robot presses against hides the far wall and the side walls run along the push, the scan
+says nothing along it, and the localizer keeps odometry's motion there (its ``unobserved``
+motion, summed over the episode: ``Steps.blind``). A stalled robot whose wheels slip and a robot
+pushing a light box then look alike: the same scan, the same odometry. The rule is applied twice,
+to what was perceived and with the unobserved motion taken back out (the robot stalled: loc(tau)
+and loc(rho) both less that motion); when the two disagree the episode cannot tell, and is
+left out of the counts (``unjudged``) rather than counted as moved by the wheels' word.
+
 Grouped by the concept of each episode's tracker, moved / episodes is the action's reliability
 on that concept. The grouping key is the caller's: a concept id once shape concepts exist (Eq 10),
 a label told by the experimenter before (the evaluation keys it by the object's kind, from the
@@ -69,6 +78,10 @@ class PushEpisodes:
     with_robot: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """bool: the robot advanced and the object at least ``WITH_ROBOT`` as far."""
     rule: str = "with-robot"
+    judged: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    """bool: the rule gives the same answer with and without the unobserved motion (module doc)."""
+    unobserved_along: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """The robot's motion along the heading over the episode that only odometry gave, m."""
 
     def __len__(self) -> int:
         return len(self.first)
@@ -117,6 +130,8 @@ def push_episodes(
     first: list[int] = []
     last: list[int] = []
     count: list[int] = []
+    blind_steps = steps.blind()
+    blind: list[np.ndarray] = []
     for chain in chains:
         while len(chain) > 1 and not np.isfinite(steps.loc0[chain[0]]).all():
             chain.pop(0)  # loc(tau) not perceived at the start: the episode starts a step later
@@ -129,6 +144,7 @@ def push_episodes(
         first.append(chain[0])
         last.append(chain[-1])
         count.append(len(chain))
+        blind.append(blind_steps[chain].sum(axis=0))
     a = np.array(first, dtype=np.int64)
     b = np.array(last, dtype=np.int64)
     theta = steps.pose0[a, 2]
@@ -137,14 +153,39 @@ def push_episodes(
     rob = np.einsum("ij,ij->i", steps.pose1[b, :2] - steps.pose0[a, :2], heading)
     along_robot = (rob > action.description.epsilon) & (obj >= with_robot * rob)
     delta = steps.loc1[b] - steps.loc0[a]
+    effect = _effect(delta, heading, action)
+    # the robot stalled while odometry alone said it moved: loc(rho) and Eq 14's loc(tau) both
+    # less the unobserved motion
+    unseen = np.array(blind, dtype=np.float64).reshape(-1, 2)
+    unseen_along = np.einsum("ij,ij->i", unseen, heading)
+    stalled_effect = _effect(delta - unseen, heading, action)
+    rob_s, obj_s = rob - unseen_along, obj - unseen_along
+    stalled_along = (rob_s > action.description.epsilon) & (obj_s >= with_robot * rob_s)
+    moved = effect if rule == "effect" else along_robot
+    judged = effect == stalled_effect if rule == "effect" else along_robot == stalled_along
+    return PushEpisodes(
+        a,
+        b,
+        np.array(count, dtype=np.int64),
+        obj,
+        rob,
+        moved,
+        effect,
+        along_robot,
+        rule,
+        judged,
+        unseen_along,
+    )
+
+
+def _effect(delta: np.ndarray, heading: np.ndarray, action: Action) -> np.ndarray:
+    """bool: the push's q_b held over each displacement ``delta`` of loc(tau): longer than
+    epsilon and within epsilon' of the ``heading``."""
+    obj = np.einsum("ij,ij->i", delta, heading)
     norm = np.linalg.norm(delta, axis=1)
     cosine = obj / np.where(norm > 0, norm, 1.0)
     slack = action.description.epsilon_prime or 0.0
-    effect = (norm > action.description.epsilon) & (cosine > 1.0 - slack)
-    moved = effect if rule == "effect" else along_robot
-    return PushEpisodes(
-        a, b, np.array(count, dtype=np.int64), obj, rob, moved, effect, along_robot, rule
-    )
+    return (norm > action.description.epsilon) & (cosine > 1.0 - slack)
 
 
 def push_records(
@@ -155,7 +196,8 @@ def push_records(
     source: str = "robot",
     hold: float = DEFAULT_HOLD,
 ) -> tuple[Pushability, ...]:
-    """The push action's episodes and the moved ones per key (None keys are left out).
+    """The push action's episodes and the moved ones per key (None keys, and episodes that
+    cannot tell, ``PushEpisodes.judged``, are left out).
 
     Args:
         steps: the babbling samples.
@@ -175,9 +217,11 @@ def push_records(
         )
     episodes = push_episodes(steps, action, hold=hold)
     counts: dict[Hashable, list[int]] = {}
-    for i, moved in zip(episodes.first.tolist(), episodes.moved.tolist(), strict=True):
+    for i, moved, judged in zip(
+        episodes.first.tolist(), episodes.moved.tolist(), episodes.judged.tolist(), strict=True
+    ):
         key = keys[i]
-        if key is None:
+        if key is None or not judged:
             continue
         c = counts.setdefault(key, [0, 0])
         c[0] += 1

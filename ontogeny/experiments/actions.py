@@ -230,8 +230,8 @@ class SeedResult:
     learn_s: float = 0.0
     """Seconds from the tick records to the actions and push records (one core)."""
     true_moves: dict[str, list[int]] = field(default_factory=dict)
-    """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule] (truth
-    keys the kind; see ``_true_moves`` and ``grounding.pushability``)."""
+    """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule, pushes
+    left unjudged] (truth keys the kind; see ``_true_moves`` and ``grounding.pushability``)."""
     by_concept: tuple[Pushability, ...] = ()
     """The push records keyed by the concept the robot matched each tracker to (Eq 14's
     recognition; source ``robot``), empty without Eq 14."""
@@ -344,9 +344,11 @@ def _recognized(results: Sequence[TrialResult]) -> dict[str, list[int]]:
 def _true_moves(
     steps: Steps, push: LearnedAction, results: Sequence[TrialResult], config: LearningConfig
 ) -> dict[str, list[int]]:
-    """Per kind, [push episodes, truly moved]: the object's true centroid moved more than
-    epsilon along the robot's heading over the episode (evaluation only: it reads the
-    simulator's truth), beside what the robot perceived (``grounding.pushability``)."""
+    """Per kind, [push episodes, truly moved, moved by the effect rule, by the with-robot rule,
+    unjudged]: the object's true centroid moved more than epsilon along the robot's heading over
+    the episode (evaluation only: it reads the simulator's truth), beside what the robot
+    perceived (``grounding.pushability``), over the episodes it judged; the last counts those it
+    could not (``PushEpisodes.judged``)."""
     episodes = push_episodes(steps, push.action, hold=config.hold)
     ticks = round(config.hold / TICK)
     out: dict[str, list[int]] = {}
@@ -359,7 +361,10 @@ def _true_moves(
             continue
         theta = steps.pose0[a, 2]
         along = float((xy[k1] - xy[k0]) @ np.array([math.cos(theta), math.sin(theta)]))
-        total = out.setdefault(trial.kind, [0, 0, 0, 0])
+        total = out.setdefault(trial.kind, [0, 0, 0, 0, 0])
+        if not episodes.judged[j]:
+            total[4] += 1
+            continue
         total[0] += 1
         total[1] += int(along > push.action.description.epsilon)
         total[2] += int(episodes.effect[j])
@@ -377,7 +382,7 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             total[0] += record.pushes
             total[1] += record.moved
         for kind, row in result.true_moves.items():
-            total = true.setdefault(kind, [0, 0, 0, 0])
+            total = true.setdefault(kind, [0, 0, 0, 0, 0])
             for i, v in enumerate(row):
                 total[i] += v
     return [
@@ -395,6 +400,7 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "with_robot_share": round(true[label][3] / true[label][0], 4)
             if true.get(label, [0])[0]
             else None,
+            "unjudged": true.get(label, [0] * 5)[4],
             "pushable_truth": label not in HEAVY_KINDS,
         }
         for label, (pushes, moved) in sorted(totals.items())
@@ -527,7 +533,9 @@ def summary(
         "the heading: used with Eq 14's loc), or 'with-robot', the robot advanced more than "
         "epsilon along its heading and the object at least 3/4 as far (used with the snapshot "
         "centre); effect_share and with_robot_share give both; true_moved_share: the object's "
-        "true centroid moved more than epsilon along the heading",
+        "true centroid moved more than epsilon along the heading; unjudged: episodes left out "
+        "of pushes because the rule's answer hangs on robot motion the scan did not see (only "
+        "odometry gave it, the far view hidden by the object: grounding.pushability)",
         "paper": list(FIGURE_5),
     }
 
