@@ -11,7 +11,14 @@ object frame. The heading is that of the concept's frame, so a symmetric shape's
 heading is known only up to its symmetry.
 
 ``ObjectPoses`` keeps the match of each tracker across ticks; a tracker that ends hands its match
-to a new tracker born within ``follow`` of its last loc (the same object, a new tracker).
+to a new tracker born within ``follow`` of its last loc (the same object, a new tracker). A later
+tick is refined from two starts, the object where it was and the object carried with the robot
+(the robot where it was in the object frame: what a push does); the carried one is kept when its
+d is clearly the smaller (``carried_share``: a straight face seen while driving along it fits
+both alike, and the object is then taken to have stayed). A
+one-view match is consistent with the view anywhere the view's readings fall inside the shape,
+so from the first start alone a pushed object was often left where it was (d 1e-4, below
+``reseed_above``), and its loc did not move.
 """
 
 from __future__ import annotations
@@ -114,6 +121,7 @@ class _Followed:
     concept: int
     seed: Pose | None = None
     loc: tuple[float, float] | None = None
+    in_object: Pose | None = None
 
 
 @dataclass
@@ -130,11 +138,14 @@ class ObjectPoses:
             tick then starts from the robot's pose in the object frame found ``period`` ago,
             and searches every start when that is off by more than ``reseed_above``); 0: every
             tick.
+        carried_share: the match from the carried start (the object moved with the robot) is
+            kept when its d is below this share of the match from where the object was.
     """
 
     follow: float = 0.5
     reseed_above: float = 1e-3
     period: float = 0.0
+    carried_share: float = 0.5
     config: ShapeConfig = field(default_factory=ShapeConfig)
     matched: dict[int, _Followed] = field(default_factory=dict)
     distances: dict[int, float] = field(default_factory=dict)
@@ -180,11 +191,19 @@ class ObjectPoses:
             pose, in_object, d = object_pose(
                 followed.shape, robot, snapshot.support, ranges, followed.seed, self.config
             )
+            if followed.in_object is not None:  # or the object went with the robot
+                carried = robot.compose(followed.in_object.inverse())
+                other = object_pose(
+                    followed.shape, robot, snapshot.support, ranges, carried, self.config
+                )
+                if other[2] < self.carried_share * d:
+                    pose, in_object, d = other
             if followed.seed is not None and d > self.reseed_above:
                 pose, in_object, d = object_pose(
                     followed.shape, robot, snapshot.support, ranges, None, self.config
                 )
             followed.seed = pose
+            followed.in_object = in_object
             followed.loc = (pose.x, pose.y)
             self.distances[tracker] = d
             percepts.append(Percept(tracker, t, "loc", (float(pose.x), float(pose.y))))

@@ -111,3 +111,27 @@ def test_with_a_period_poses_are_found_only_on_its_ticks(box) -> None:
         if poses.update(t, robot, (snapshot,), np.array(view.ranges))
     ]
     assert found == [2.0, 3.0, 3.0000000001]
+
+
+@pytest.mark.parametrize("kind", ["box-medium", "l-shape"])
+def test_an_object_pushed_along_with_the_robot_is_followed(kind) -> None:
+    truth = Pose(2.0, 1.0, 0.3)
+    shape = consistent_shape(circle_views(kind, truth, n_views=16, rng=0))
+    # the robot against the object; then both 0.2 m on along the robot's heading, so the second
+    # view is the first's (the same relative pose) from a robot 0.2 m ahead
+    (view,) = circle_views(kind, truth, n_views=1, radius=0.45, rng=3, start=2.5)
+    robot = Pose(view.loc[0], view.loc[1], view.head)
+    ahead = robot.compose(Pose(0.2, 0.0, 0.0))
+    ranges = np.array(view.ranges)
+    snapshot = Snapshot(view.t, view.support, (truth.x, truth.y), 0.4, tracker=1)
+    moved = {}
+    for share in (0.5, 0.0):  # 0: the carried start never wins (the match before it)
+        poses = ObjectPoses(carried_share=share)
+        poses.match(1, 1, shape, shape.origin)
+        first = poses.update(0.0, robot, (snapshot,), ranges)[0].value
+        second = poses.update(0.1, ahead, (snapshot,), ranges)[0].value
+        moved[share] = math.dist(first, second)
+    assert moved[0.5] == pytest.approx(0.2, abs=0.02)
+    # from where it was alone the match stays near the old frame (d about 1e-4, too small to
+    # search again): the object seemed to move a quarter or half as far as it did
+    assert moved[0.0] < 0.1
