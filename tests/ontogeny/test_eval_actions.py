@@ -81,6 +81,9 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
         "III_dist_bound_in_0.2_0.3",
     }
     assert "episodes" in result["pushability_unit"]
+    # episodes whose answer hangs on motion only odometry saw are counted apart
+    assert "unjudged" in result["pushability_unit"]
+    assert all(row["unjudged"] >= 0 for row in result["pushability"])
     assert result["pushability_rule"] == "with-robot"  # the stand-in's rule
     assert "snapshot circle" in result["loc_source_note"]
     assert Path(result["png"]).is_file()
