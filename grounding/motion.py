@@ -31,6 +31,30 @@ whatever the map holds around them (but a reading on a cell the map has held occ
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 
+A push shorter than the map's clearing margin (a static beam clears its ray only up to
+``hit_margin`` plus a grazing term short of its endpoint: 12.5 cm at normal incidence) is not seen
+by that: the beams that watch the push at close range wear the object's old face below occupied,
+but the new face a cell or two behind keeps reflecting, so the old cells never pass the vacated
+mark's quiet 3 x 3, and once the face stands still the beams stop short of them. A reading *went
+through* a surface the map held (``through_readings``) when its beam crossed, more than
+``through_margin`` (the cell's centre; well above the sensor's noise and a pose error) and less
+than ``through_reach`` short of its endpoint, and more than ``through_offset`` in front of the
+surface this scan sees there (the line through the neighbouring endpoints: a beam grazing a wall
+seen a few centimetres off, as a long corridor's localization leaves it, runs through the wall's
+old cells far short of its endpoint; 3 cm, as the bin's face that its 0.1 m push moved 4 cm
+along its normal), its range at most ``through_range``, a cell that was made occupied at least
+``through_held`` updates ago and is not occupied now, that reflected many beams once
+(``through_reflected``: a surface stood there, not a stray reading) and now lets most of them pass
+(``through_reflection``: a thin leg keeps reflecting), and its endpoint's cell was made occupied at
+least ``through_held`` updates after the crossed one, or not at all (not the back of a thick
+wall). What the map held there moved away from the laser, by a few centimetres or more. Only
+runs of ``through_least`` consecutive such beams count (a face; three readings on a filing
+cabinet behind where a pushed can had stood did, in ``random(4)``), and only while the pose is
+certain (``through_sigma``: pushing into a wall with its wheels slipping, ``random(3)``'s robot
+saw the wall 5 cm off, its covariance twice the usual). The map lets go of the crossed cells and
+of the cells around the endpoint made occupied after them. (Crossing the line of a cell still occupied, the same rule made 0.55 % of
+loop5's readings dynamic, against 0.21 %.)
+
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
@@ -90,6 +114,24 @@ class MotionConfig:
             five beams around it (itself included) do (a lone one is noise, or a wall's edge).
         keep_tracked_out: readings within a live tracker's circle (grown by ``hold_margin``)
             are never integrated into the map as hits (``within_circles``).
+        through_margin: m; a reading went through a surface the map held when its beam
+            crossed a cell the map held occupied and has lost since, more than this short of
+            its endpoint (the cell's centre) ...
+        through_reach: m; ... and less than this (0 turns the test off; ``through_readings``),
+        through_offset: m; ... and more than this in front of the surface this scan sees at the
+            endpoint (the line through the neighbouring endpoints);
+        through_range: m; only readings up to this range are asked (farther, a heading error
+            moves a surface by more than the margins);
+        through_least: ... in runs of at least this many consecutive beams (a face);
+        through_sigma: m; ... and only while the pose estimate's position deviation (the root
+            of its covariance's trace) is at most this (``find_snapshots``' ``pose_sigma``): a
+            robot pushing into a wall, its wheels slipping, sees the wall a few centimetres off.
+        through_held: ... a cell made occupied at least this many map updates ago, with the
+            endpoint's cell made occupied at least this many updates after it (or not at all);
+        through_reflection: ... that recently reflected at most this share of the beams that
+            observed it (a thin leg keeps reflecting) ...
+        through_reflected: ... and whose (forgetting) count of reflected beams is still at
+            least this (a surface stood there, not a stray reading; ``GridConfig``).
     """
 
     scans: int = 10
@@ -108,6 +150,15 @@ class MotionConfig:
     recede_gap: float = 0.06
     recede_least: int = 3
     keep_tracked_out: bool = True
+    through_margin: float = 0.06
+    through_reach: float = 0.3
+    through_offset: float = 0.03
+    through_range: float = 2.0
+    through_least: int = 5
+    through_sigma: float = 0.015
+    through_held: int = 60
+    through_reflection: float = 0.5
+    through_reflected: float = 3.0
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -127,6 +178,18 @@ class MotionConfig:
                 "recede_reach, recede_margin, recede_ticks and recede_hold must be >= 0, actual "
                 f"values: {self.recede_reach}, {self.recede_margin}, {self.recede_ticks}, "
                 f"{self.recede_hold}"
+            )
+        through = (self.through_margin, self.through_reach, self.through_offset,
+                   self.through_range, self.through_held, self.through_sigma)  # fmt: skip
+        if not all(v >= 0 for v in through):
+            raise ConfigurationError(
+                "through_margin, through_reach, through_offset, through_range, through_held and "
+                f"through_sigma must be >= 0, actual values: {through}"
+            )
+        if not (0.0 <= self.through_reflection <= 1.0 and self.through_reflected >= 0):
+            raise ConfigurationError(
+                "through_reflection must be in [0, 1] and through_reflected >= 0, actual values: "
+                f"{self.through_reflection}, {self.through_reflected}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
             raise ConfigurationError(
@@ -393,6 +456,149 @@ def receding_readings(
     )
 
 
+@numba.njit(cache=True)
+def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, now, held, occ_thr,
+             xmin, ymin, res, near, far, offset, reach, lost_reflection, reflected,
+             least):  # fmt: skip
+    n = ranges.shape[0]
+    nx, ny = log_odds.shape
+    found = np.zeros(n, dtype=np.bool_)
+    crossed = np.full((n, 2), np.nan)
+    crossed_since = np.zeros(n, dtype=np.int64)
+    step = 0.5 * res
+    for b in range(n):
+        r = ranges[b]
+        if skip[b] or not (0.0 < r < range_max) or r <= near or r > reach:
+            continue
+        # this scan's surface at the endpoint, through its neighbours' endpoints
+        lo = b - 1 if b > 0 and 0.0 < ranges[b - 1] < range_max else b
+        hi = b + 1 if b + 1 < n and 0.0 < ranges[b + 1] < range_max else b
+        if lo != b and math.hypot(points[lo, 0] - points[b, 0], points[lo, 1] - points[b, 1]) > far:
+            lo = b
+        if hi != b and math.hypot(points[hi, 0] - points[b, 0], points[hi, 1] - points[b, 1]) > far:
+            hi = b
+        tx = points[hi, 0] - points[lo, 0]
+        ty = points[hi, 1] - points[lo, 1]
+        tn = math.hypot(tx, ty)
+        if tn == 0.0:
+            continue  # no surface to measure against
+        nxx = -ty / tn
+        nyy = tx / tn
+        ie = int(math.floor((points[b, 0] - xmin) / res))
+        je = int(math.floor((points[b, 1] - ymin) / res))
+        end_since = 0
+        if 0 <= ie < nx and 0 <= je < ny:
+            end_since = since[ie, je]
+        ux = (points[b, 0] - x) / r
+        uy = (points[b, 1] - y) / r
+        s = max(r - far, 0.0)
+        pi = -1
+        pj = -1
+        while s <= r - near:
+            i = int(math.floor((x + s * ux - xmin) / res))
+            j = int(math.floor((y + s * uy - ymin) / res))
+            s += step
+            if i == pi and j == pj:
+                continue
+            pi = i
+            pj = j
+            if not (0 <= i < nx and 0 <= j < ny) or log_odds[i, j] > occ_thr:
+                continue
+            if since[i, j] <= 0 or now - since[i, j] < held:
+                continue  # never held occupied, or not for long
+            if end_since > 0 and end_since < since[i, j] + held:
+                continue  # the surface behind is about as old: a thick wall, not a move
+            # it reflected many beams once (a surface stood there, not a stray reading), and
+            # the beams that observe it now mostly pass (a thin leg keeps reflecting)
+            if (
+                reflect[i, j, 0] < reflected
+                or reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
+            ):
+                continue
+            cx = xmin + (i + 0.5) * res
+            cy = ymin + (j + 0.5) * res
+            sc = (cx - x) * ux + (cy - y) * uy
+            if sc > r - near or sc < r - far:
+                continue
+            if abs((cx - points[b, 0]) * nxx + (cy - points[b, 1]) * nyy) < offset:
+                continue  # within the margin of the surface seen now (a beam grazing a wall)
+            found[b] = True
+            crossed[b, 0] = cx
+            crossed[b, 1] = cy
+            crossed_since[b] = since[i, j]
+            break
+    # a face, not noise nor a wall's edge: runs of at least ``least`` consecutive beams
+    out = np.zeros(n, dtype=np.bool_)
+    b = 0
+    while b < n:
+        if not found[b]:
+            b += 1
+            continue
+        e = b
+        while e + 1 < n and found[e + 1]:
+            e += 1
+        if e - b + 1 >= least:
+            out[b : e + 1] = True
+        b = e + 1
+    return out, crossed, crossed_since
+
+
+def through_readings(
+    pose: Pose,
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    grid: object,
+    config: MotionConfig | None = None,
+    skip: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which readings went through a surface the map has long held (see the module's docstring).
+
+    Args:
+        pose: the laser's pose in the map frame.
+        points: the readings' endpoints in the map frame, (n, 2), m.
+        ranges: float64[n], m.
+        range_max: the no-return reading, m.
+        grid: the map (``OccupancyGrid``: its log-odds, ``occupied_since``, ``reflections``,
+            ``n_updates``).
+        config: ``through_*``.
+        skip: readings already known dynamic, not asked again.
+
+    Returns:
+        bool[n], the readings that went through; (n, 2) where each crossed the surface (NaN for
+        the others), m; int64[n] the update since which the crossed cell was held occupied.
+    """
+    c = config if config is not None else MotionConfig()
+    n = ranges.shape[0]
+    if c.through_reach <= c.through_margin:
+        return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return _through(
+        float(pose[0]),
+        float(pose[1]),
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+        grid.log_odds,  # type: ignore[attr-defined]
+        grid.occupied_since,  # type: ignore[attr-defined]
+        grid.reflections,  # type: ignore[attr-defined]
+        int(grid.n_updates),  # type: ignore[attr-defined]
+        int(c.through_held),
+        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+        float(xmin),
+        float(ymin),
+        float(grid.resolution),  # type: ignore[attr-defined]
+        float(c.through_margin),
+        float(c.through_reach),
+        float(c.through_offset),
+        float(c.through_range),
+        float(c.through_reflection),
+        float(c.through_reflected),
+        int(c.through_least),
+    )
+
+
 def within_circles(points: np.ndarray, circles: np.ndarray) -> np.ndarray:
     """Which points (n, 2) lie within one of the circles ((k, 3) ``cx, cy, r``): bool[n]."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
@@ -440,6 +646,8 @@ class RecentScans:
         self.last_receding = np.zeros(0, dtype=np.bool_)
         """The readings the last scan found receding (``receding_readings``; set by
         ``grounding.snapshots.find_snapshots``)."""
+        self.last_through: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        """What ``through_readings`` found in the last scan (set by ``find_snapshots``)."""
 
     def moving(
         self,
