@@ -91,6 +91,7 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
         "pushable (truth)",
         "push episodes",
         "moved share (perceived)",
+        "95 % interval (Wilson)",
         "truly moved > eps (truth)",
     ):
         push.add_column(column)
@@ -104,6 +105,9 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
             "yes" if row["pushable_truth"] else "no",
             str(row["pushes"]),
             pct(row["moved_share"]),
+            "-"
+            if row.get("moved_share_ci95") is None
+            else "{:.0f}-{:.0f} %".format(*(100 * v for v in row["moved_share_ci95"])),
             pct(row.get("true_moved_share")),
         )
     console.print(push)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest
 
 from grounding.action_data import EQ14, Steps, steps_from_log, steps_from_logs, tick_log_from_kb
 from grounding.actions import (
@@ -372,6 +373,15 @@ def _true_moves(
     return out
 
 
+def moved_share_ci95(moved: int, pushes: int) -> list[float] | None:
+    """The Wilson score 95 % interval of a moved share (``scipy.stats.binomtest``): with a few
+    episodes a kind's share says little, and the interval says how little (None with none)."""
+    if pushes <= 0:
+        return None
+    interval = binomtest(moved, pushes).proportion_ci(confidence_level=0.95, method="wilson")
+    return [round(float(interval.low), 4), round(float(interval.high), 4)]
+
+
 def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     """The push records of every seed, summed per kind, with whether the kind is pushable."""
     totals: dict[str, list[int]] = {}
@@ -391,6 +401,7 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "pushes": pushes,
             "moved": moved,
             "moved_share": round(moved / pushes, 4) if pushes else None,
+            "moved_share_ci95": moved_share_ci95(moved, pushes),
             "true_moved_share": round(true[label][1] / true[label][0], 4)
             if true.get(label, [0])[0]
             else None,
@@ -421,6 +432,7 @@ def pooled_by_concept(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "pushes": pushes,
             "moved": moved,
             "moved_share": round(moved / pushes, 4) if pushes else None,
+            "moved_share_ci95": moved_share_ci95(moved, pushes),
             "pushable_truth": label not in HEAVY_KINDS,
         }
         for label, (pushes, moved) in sorted(totals.items())

@@ -84,6 +84,9 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
     # episodes whose answer hangs on motion only odometry saw are counted apart
     assert "unjudged" in result["pushability_unit"]
     assert all(row["unjudged"] >= 0 for row in result["pushability"])
+    for row in result["pushability"]:  # each share carries its Wilson interval
+        low, high = row["moved_share_ci95"]
+        assert low <= row["moved_share"] <= high
     assert result["pushability_rule"] == "with-robot"  # the stand-in's rule
     assert "snapshot circle" in result["loc_source_note"]
     assert Path(result["png"]).is_file()
@@ -146,3 +149,13 @@ def test_a_trackers_concept_is_its_shapes_nearest_membership(tmp_path: Path):
         c_near, c_far = kb.assert_concepts([Concept("shape", near), Concept("shape", far)])
         kb.assert_memberships([Membership(near, c_far, 0.05), Membership(far, c_near, 0.01)])
         assert tracker_concepts(kb, run) == {tracker: c_near}
+
+
+def test_moved_share_interval_is_wilson_and_narrows_with_episodes() -> None:
+    from ontogeny.experiments.actions import moved_share_ci95
+
+    assert moved_share_ci95(0, 0) is None
+    few, many = moved_share_ci95(1, 3), moved_share_ci95(100, 300)
+    assert few == pytest.approx([0.0615, 0.7923], abs=1e-4)  # Wilson, z = 1.96
+    assert many[0] > few[0] and many[1] < few[1]
+    assert moved_share_ci95(0, 18)[0] == 0.0 and moved_share_ci95(0, 18)[1] < 0.2
