@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest
 
 from grounding.action_data import EQ14, Steps, steps_from_log, steps_from_logs, tick_log_from_kb
 from grounding.actions import (
@@ -230,8 +231,8 @@ class SeedResult:
     learn_s: float = 0.0
     """Seconds from the tick records to the actions and push records (one core)."""
     true_moves: dict[str, list[int]] = field(default_factory=dict)
-    """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule] (truth
-    keys the kind; see ``_true_moves`` and ``grounding.pushability``)."""
+    """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule, pushes
+    left unjudged] (truth keys the kind; see ``_true_moves`` and ``grounding.pushability``)."""
     by_concept: tuple[Pushability, ...] = ()
     """The push records keyed by the concept the robot matched each tracker to (Eq 14's
     recognition; source ``robot``), empty without Eq 14."""
@@ -344,9 +345,11 @@ def _recognized(results: Sequence[TrialResult]) -> dict[str, list[int]]:
 def _true_moves(
     steps: Steps, push: LearnedAction, results: Sequence[TrialResult], config: LearningConfig
 ) -> dict[str, list[int]]:
-    """Per kind, [push episodes, truly moved]: the object's true centroid moved more than
-    epsilon along the robot's heading over the episode (evaluation only: it reads the
-    simulator's truth), beside what the robot perceived (``grounding.pushability``)."""
+    """Per kind, [push episodes, truly moved, moved by the effect rule, by the with-robot rule,
+    unjudged]: the object's true centroid moved more than epsilon along the robot's heading over
+    the episode (evaluation only: it reads the simulator's truth), beside what the robot
+    perceived (``grounding.pushability``), over the episodes it judged; the last counts those it
+    could not (``PushEpisodes.judged``)."""
     episodes = push_episodes(steps, push.action, hold=config.hold)
     ticks = round(config.hold / TICK)
     out: dict[str, list[int]] = {}
@@ -359,12 +362,24 @@ def _true_moves(
             continue
         theta = steps.pose0[a, 2]
         along = float((xy[k1] - xy[k0]) @ np.array([math.cos(theta), math.sin(theta)]))
-        total = out.setdefault(trial.kind, [0, 0, 0, 0])
+        total = out.setdefault(trial.kind, [0, 0, 0, 0, 0])
+        if not episodes.judged[j]:
+            total[4] += 1
+            continue
         total[0] += 1
         total[1] += int(along > push.action.description.epsilon)
         total[2] += int(episodes.effect[j])
         total[3] += int(episodes.with_robot[j])
     return out
+
+
+def moved_share_ci95(moved: int, pushes: int) -> list[float] | None:
+    """The Wilson score 95 % interval of a moved share (``scipy.stats.binomtest``): with a few
+    episodes a kind's share says little, and the interval says how little (None with none)."""
+    if pushes <= 0:
+        return None
+    interval = binomtest(moved, pushes).proportion_ci(confidence_level=0.95, method="wilson")
+    return [round(float(interval.low), 4), round(float(interval.high), 4)]
 
 
 def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
@@ -377,7 +392,7 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             total[0] += record.pushes
             total[1] += record.moved
         for kind, row in result.true_moves.items():
-            total = true.setdefault(kind, [0, 0, 0, 0])
+            total = true.setdefault(kind, [0, 0, 0, 0, 0])
             for i, v in enumerate(row):
                 total[i] += v
     return [
@@ -386,6 +401,7 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "pushes": pushes,
             "moved": moved,
             "moved_share": round(moved / pushes, 4) if pushes else None,
+            "moved_share_ci95": moved_share_ci95(moved, pushes),
             "true_moved_share": round(true[label][1] / true[label][0], 4)
             if true.get(label, [0])[0]
             else None,
@@ -395,6 +411,7 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "with_robot_share": round(true[label][3] / true[label][0], 4)
             if true.get(label, [0])[0]
             else None,
+            "unjudged": true.get(label, [0] * 5)[4],
             "pushable_truth": label not in HEAVY_KINDS,
         }
         for label, (pushes, moved) in sorted(totals.items())
@@ -415,6 +432,7 @@ def pooled_by_concept(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             "pushes": pushes,
             "moved": moved,
             "moved_share": round(moved / pushes, 4) if pushes else None,
+            "moved_share_ci95": moved_share_ci95(moved, pushes),
             "pushable_truth": label not in HEAVY_KINDS,
         }
         for label, (pushes, moved) in sorted(totals.items())
@@ -527,7 +545,9 @@ def summary(
         "the heading: used with Eq 14's loc), or 'with-robot', the robot advanced more than "
         "epsilon along its heading and the object at least 3/4 as far (used with the snapshot "
         "centre); effect_share and with_robot_share give both; true_moved_share: the object's "
-        "true centroid moved more than epsilon along the heading",
+        "true centroid moved more than epsilon along the heading; unjudged: episodes left out "
+        "of pushes because the rule's answer hangs on robot motion the scan did not see (only "
+        "odometry gave it, the far view hidden by the object: grounding.pushability)",
         "paper": list(FIGURE_5),
     }
 

@@ -111,3 +111,54 @@ def test_with_a_period_poses_are_found_only_on_its_ticks(box) -> None:
         if poses.update(t, robot, (snapshot,), np.array(view.ranges))
     ]
     assert found == [2.0, 3.0, 3.0000000001]
+
+
+def test_the_warm_start_finds_the_full_searchs_pose(box) -> None:
+    """A tick of ``ObjectPoses`` starts from the last tick's pose (no multi-start search): over
+    ticks 1 s apart, the robot 0.3 m and 11 degrees of its circle further each time, the warm
+    start's d is within 20 % of the full search's over every start, its loc within 2 cm of the
+    full search's (one side of a long box leaves a shallow basin along it: both lie within
+    2 cm of the object's frame, the warm start no farther than the full search plus 5 mm;
+    the headings within 2 degrees)."""
+    truth, shape = box
+    poses = ObjectPoses(period=1.0)
+    poses.match(4, 1, shape, shape.origin)
+    views = circle_views("box-long", truth, n_views=6, radius=1.5, rng=11, sweep=1.2)
+    for k, view in enumerate(views):
+        robot = Pose(view.loc[0], view.loc[1], view.head)
+        ranges = np.array(view.ranges)
+        snapshot = Snapshot(float(k), view.support, (truth.x, truth.y), 0.4, tracker=4)
+        warm = poses.update(float(k), robot, (snapshot,), ranges)
+        full, _, d = object_pose(shape, robot, view.support, ranges)
+        loc = next(p.value for p in warm if p.name == "loc")
+        head = next(p.value for p in warm if p.name == "head")
+        assert poses.distances[4] <= 1.2 * d
+        assert math.dist(loc, full[:2]) < 0.02
+        origin = shape.origin[:2]
+        assert math.dist(loc, origin) < min(0.02, math.dist(full[:2], origin) + 0.005)
+        turn = (head - full.theta) % math.pi  # a box: up to a half turn
+        assert min(turn, math.pi - turn) < math.radians(2)
+
+
+@pytest.mark.parametrize("kind", ["box-medium", "l-shape"])
+def test_an_object_pushed_along_with_the_robot_is_followed(kind) -> None:
+    truth = Pose(2.0, 1.0, 0.3)
+    shape = consistent_shape(circle_views(kind, truth, n_views=16, rng=0))
+    # the robot against the object; then both 0.2 m on along the robot's heading, so the second
+    # view is the first's (the same relative pose) from a robot 0.2 m ahead
+    (view,) = circle_views(kind, truth, n_views=1, radius=0.45, rng=3, start=2.5)
+    robot = Pose(view.loc[0], view.loc[1], view.head)
+    ahead = robot.compose(Pose(0.2, 0.0, 0.0))
+    ranges = np.array(view.ranges)
+    snapshot = Snapshot(view.t, view.support, (truth.x, truth.y), 0.4, tracker=1)
+    moved = {}
+    for share in (0.5, 0.0):  # 0: the carried start never wins (the match before it)
+        poses = ObjectPoses(carried_share=share)
+        poses.match(1, 1, shape, shape.origin)
+        first = poses.update(0.0, robot, (snapshot,), ranges)[0].value
+        second = poses.update(0.1, ahead, (snapshot,), ranges)[0].value
+        moved[share] = math.dist(first, second)
+    assert moved[0.5] == pytest.approx(0.2, abs=0.02)
+    # from where it was alone the match stays near the old frame (d about 1e-4, too small to
+    # search again): the object seemed to move a quarter or half as far as it did
+    assert moved[0.0] < 0.1
