@@ -17,11 +17,11 @@ import math
 import numba
 import numpy as np
 
-from grounding.matching import GaussNewton, ScanPoints, point_to_line
+from grounding.matching import GaussNewton, ScanPoints, least_spread, point_to_line
 from grounding.static_map import SurfaceView
-from grounding.surfaces import surface_near
+from grounding.surfaces import patch_spread, surface_near
 
-__all__ = ["covariance", "scan_information", "weak_direction"]
+__all__ = ["covariance", "scan_constraint", "scan_information", "weak_direction"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -62,20 +62,24 @@ reading to count towards the information."""
 
 
 @numba.njit(cache=True)
-def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
+def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only, ux, uy):
     c = math.cos(th)
     s = math.sin(th)
     k2 = scale * scale
     inv_r2 = 1.0 / (range_sigma * range_sigma)
     gate2 = gate * gate
     h = np.zeros((3, 3))
+    along = 0.0  # the information along (ux, uy)
+    spread = 0.0  # ... times the matched patch's spread
+    qx = qy = 0.0
+    floor = least_spread(sv, pts, x, y, th, gate2, ux, uy)
     for m in range(pts.x.shape[0]):
-        ok, w, nx_, ny_, j2, _ = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
+        ok, w, nx_, ny_, j2, _ = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2, floor)
         if not ok:
             continue
+        qx = x + c * pts.x[m] - s * pts.y[m]
+        qy = y + s * pts.x[m] + c * pts.y[m]
         if lines_only:
-            qx = x + c * pts.x[m] - s * pts.y[m]
-            qy = y + s * pts.x[m] + c * pts.y[m]
             _, _, _, pnx, pny = surface_near(sv, qx, qy, gate2)
             if pnx == 0.0 and pny == 0.0 and pts.nx[m] == 0.0 and pts.ny[m] == 0.0:
                 # a point-like patch without the scan's own line: the match takes the
@@ -95,7 +99,11 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only):
         for a in range(3):
             for b in range(3):
                 h[a, b] += w * j[a] * j[b]
-    return h
+        if ux != 0.0 or uy != 0.0:
+            wu = w * (nx_ * ux + ny_ * uy) ** 2
+            along += wu
+            spread += wu * patch_spread(sv, qx, qy)
+    return h, (spread / along if along > 0.0 else 0.0)
 
 
 def scan_information(
@@ -119,9 +127,31 @@ def scan_information(
     (``MIN_AGREEMENT``): a patch fitted to a beam or two's endpoints seen at a grazing angle from
     one place follows the beams, and its tilted normal would pin the robot along the wall.
     """
-    return _information(
-        sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate, lines_only
-    )
+    return scan_constraint(sv, pts, x, y, theta, gn, lines_only)[0]
+
+
+def scan_constraint(
+    sv: SurfaceView,
+    pts: ScanPoints,
+    x: float,
+    y: float,
+    theta: float,
+    gn: GaussNewton,
+    lines_only: bool = True,
+    along: tuple[float, float] | None = None,
+) -> tuple[np.ndarray, float]:
+    """``scan_information`` and, along the unit direction ``along`` (map frame), how well the
+    map knows the surfaces that constrain it: the information-weighted mean of the matched
+    patches' spread (``grounding.surfaces.patch_spread``, m^2; 0 without ``along``). Matched to
+    surfaces mapped from a pose that had drifted along ``along`` by a variance V, the pose is
+    known along it no better than V: the surfaces were put where the drifted pose saw them.
+    """
+    ux, uy = (0.0, 0.0) if along is None else (float(along[0]), float(along[1]))
+    h, spread = _information(
+        sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate,
+        lines_only, ux, uy,
+    )  # fmt: skip
+    return h, float(spread)
 
 
 def weak_direction(information: np.ndarray, min_information: float) -> np.ndarray | None:

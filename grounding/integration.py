@@ -39,7 +39,7 @@ class GridCells(NamedTuple):
         log_odds: float32 (nx, ny).
         ever_clear: bool (nx, ny), the paper's mark.
         hit_stamp: int32 (nx, ny), the last update whose static endpoint fell in each cell.
-        moments: float32 (nx, ny, 6), the static endpoints' moments (``grounding.surfaces``).
+        moments: float32 (nx, ny, 7), the static endpoints' moments (``grounding.surfaces``).
         surface_dirty: bool (nx, ny), the surface patches to refit.
         reflect: float32 (nx, ny, 4), see ``OccupancyGrid.reflections``.
         xmin: x of the lower-left corner of cell (0, 0), m.
@@ -92,6 +92,7 @@ class UpdateRules(NamedTuple):
     vacated_reflection: float
     vacated_after: float
     sweep_bins: int
+    pinned_var: float
 
     @classmethod
     def of(cls, c: GridConfig) -> UpdateRules:
@@ -104,7 +105,7 @@ class UpdateRules(NamedTuple):
             float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
             float(c.l_free_no_return), float(c.no_return_range), float(c.no_return_margin),
             float(c.vacated_reflection), float(c.vacated_after),
-            int(c.sweep_bins),
+            int(c.sweep_bins), float(c.pinned_sigma) ** 2,
         )  # fmt: skip
 
 
@@ -119,6 +120,10 @@ class PosedScan(NamedTuple):
         bearings: float64[n], rad about the heading.
         range_max: readings at or above it are no-returns, m.
         static: bool[n], False for readings classified dynamic.
+        weak_x: the unit direction (map frame) along which the pose is known less well, x.
+        weak_y: ... its y.
+        weak_var: the pose's variance along it beyond a pinned estimate's, m^2 (0: none; see
+            ``GridConfig.pinned_sigma``).
     """
 
     x: float
@@ -128,6 +133,9 @@ class PosedScan(NamedTuple):
     bearings: np.ndarray
     range_max: float
     static: np.ndarray
+    weak_x: float = 0.0
+    weak_y: float = 0.0
+    weak_var: float = 0.0
 
 
 @numba.njit(cache=True)
@@ -200,6 +208,44 @@ def _free_margins(ex, ey, ok, dx, dy, rules, res, max_gap):
         s = abs(dx[b] * ty - dy[b] * tx) / tn
         m = hit_margin + grazing_cells * res / max(s, 1e-6)
         out[b] = m if m < max_margin else max_margin
+    return out
+
+
+@numba.njit(cache=True)
+def _endpoint_weights(ex, ey, ok, dx, dy, ux, uy, var, pinned_var, max_gap, normal_var):
+    """Each static endpoint's weight in its cell's moments: ``pinned_var / (pinned_var + var
+    (n . u)^2)``, ``n`` the normal of the surface through its neighbours' endpoints (the beam's
+    direction without close neighbours), ``u`` the direction the pose is known less well along
+    by ``var``: the endpoint's place along the surface's normal is that uncertain (a side wall
+    seen while the pose drifts along it keeps full weight; an end wall seen then counts little,
+    so the map keeps where it saw it from a pose it knew). ``normal_var`` receives ``var (n .
+    u)^2``, the pose's variance along the normal."""
+    n = ex.shape[0]
+    out = np.ones(n)
+    normal_var[:] = 0.0
+    if var <= 0.0:
+        return out
+    for b in range(n):
+        if not ok[b]:
+            continue
+        nx_ = dx[b]
+        ny_ = dy[b]
+        lo = b - 1 if b > 0 and ok[b - 1] else b
+        hi = b + 1 if b + 1 < n and ok[b + 1] else b
+        if lo != b and math.hypot(ex[lo] - ex[b], ey[lo] - ey[b]) > max_gap:
+            lo = b
+        if hi != b and math.hypot(ex[hi] - ex[b], ey[hi] - ey[b]) > max_gap:
+            hi = b
+        if lo != hi:
+            tx = ex[hi] - ex[lo]
+            ty = ey[hi] - ey[lo]
+            tn = math.hypot(tx, ty)
+            if tn > 0.0:
+                nx_ = -ty / tn
+                ny_ = tx / tn
+        c = nx_ * ux + ny_ * uy
+        normal_var[b] = var * c * c
+        out[b] = pinned_var / (pinned_var + normal_var[b])
     return out
 
 
@@ -329,7 +375,7 @@ def clear_ray(
                 cells.vacated[i, j] = stamp
             if before > rules.occ_thr and after <= rules.occ_thr:
                 # the surface is gone: forget where it was
-                for q in range(6):
+                for q in range(moments.shape[2]):
                     moments[i, j, q] = 0.0
                 flag_around(cells.surface_dirty, i, j)
                 if nflip < cap:
@@ -399,6 +445,11 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
     for b in range(n):
         orient[b] = (heading + bearings[b]) % math.pi
     margins = _free_margins(ex, ey, hit_ok, dx, dy, rules, res, 0.3)
+    normal_var = np.empty(n)
+    weights = _endpoint_weights(
+        ex, ey, hit_ok, dx, dy, scan.weak_x, scan.weak_y, scan.weak_var, rules.pinned_var, 0.3,
+        normal_var,
+    )  # fmt: skip
     for b in range(n):
         if hit_ok[b]:
             ie = int(math.floor((ex[b] - xmin) / res))
@@ -409,7 +460,9 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
                 # where in the cell the surface lies, for sub-cell matching
                 u = ex[b] - (xmin + ie * res)
                 v = ey[b] - (ymin + je * res)
-                add_endpoint(cells.moments, ie, je, u, v, rules.max_count)
+                add_endpoint(
+                    cells.moments, ie, je, u, v, rules.max_count, weights[b], normal_var[b]
+                )
                 # the cell reflected: its (forgetting) share of reflected beams rises
                 reflect[ie, je, 0] = decay * reflect[ie, je, 0] + 1.0
                 reflect[ie, je, 1] = decay * reflect[ie, je, 1] + 1.0

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grounding.constraint import covariance, scan_information, weak_direction
+from grounding.constraint import covariance, scan_constraint, weak_direction
 from grounding.matching import (
     GaussNewton,
     Prior,
@@ -244,8 +244,14 @@ class Localizer:
         """How blocked across ``weak_direction`` the robot was at the last update (0: not; 1:
         a wall refused all of odometry's motion across it; ``motion_along``)."""
         self.drift = 0.0
-        """The variance odometry's drift adds along ``weak_direction`` since the scan last
-        constrained the pose (m^2; in ``covariance``, 0 once the scan pins it again)."""
+        """The variance odometry's drift adds along ``drift_direction`` since the scan last
+        constrained the pose (m^2; in ``covariance``). Once the scan pins the pose again, the
+        variance of the map's surfaces that pinned it (``grounding.constraint.scan_constraint``):
+        0 where they were mapped from a pinned pose, the drift they were seen with where they
+        were mapped while it drifted (an end wall first seen then)."""
+        self.drift_direction: tuple[float, float] | None = None
+        """The direction ``drift`` lies along (the last ``weak_direction``); None once the scan
+        pinned the pose to surfaces mapped from a pinned pose."""
         self.information = np.zeros((3, 3))
         """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
         self.covariance = np.zeros((3, 3))
@@ -335,9 +341,10 @@ class Localizer:
             cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
         )
         pose = self.pose
-        info = scan_information(
-            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only
-        )
+        info, spread = scan_constraint(
+            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only,
+            self.drift_direction,
+        )  # fmt: skip
         self.information = info
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None
@@ -358,11 +365,16 @@ class Localizer:
                 leaned = self._clear_of_walls(grid, leaned, last)
             self.pose = leaned
             self.drift += (cfg.drift_share * moved) ** 2
+            self.drift_direction = self.weak_direction
         elif self.matched:
-            self.drift = 0.0
+            # pinned, along the drift's direction only as well as the map's surfaces that pin
+            # it are known there: those mapped while the pose drifted moved with it
+            self.drift = min(self.drift, spread) if self.drift_direction is not None else 0.0
+            if self.drift <= 0.0:
+                self.drift, self.drift_direction = 0.0, None
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
-        if self.weak_direction is not None:
-            u = np.array(self.weak_direction)
+        if self.drift_direction is not None:
+            u = np.array(self.drift_direction)
             self.covariance[:2, :2] += self.drift * np.outer(u, u)
 
     def _clear_of_walls(self, grid: StaticMap, leaned: Pose, last: Pose) -> Pose:
@@ -397,10 +409,13 @@ class Localizer:
             cfg.robust_scale, cfg.range_sigma, cfg.iterations, cfg.tolerance, cfg.inlier_dist
         )
         n = points.x.size
+        drift = self.drift_direction if self.drift_direction is not None else (0.0, 0.0)
         if cfg.refine_iterations > 0:
             # the usual case: odometry was nearly right, and the sub-cell refinement alone
             # settles the pose from the prediction
-            x, y, th, used = surface_match(sv, points, prior.x, prior.y, prior.theta, prior, refine)
+            x, y, th, used = surface_match(
+                sv, points, prior.x, prior.y, prior.theta, prior, refine, *drift
+            )
             if used >= max(cfg.min_points, cfg.quick_share * n):
                 self.matched = True
                 self.inlier_share = used / n
@@ -422,7 +437,7 @@ class Localizer:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
         if cfg.refine_iterations > 0:
             xr, yr, thr, used = surface_match(
-                sv, points, x, y, th, prior._replace(x=x, y=y, theta=th), refine
+                sv, points, x, y, th, prior._replace(x=x, y=y, theta=th), refine, *drift
             )
             if used >= cfg.min_points:
                 x, y, th = xr, yr, thr

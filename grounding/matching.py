@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from grounding.static_map import FieldView, SurfaceView
-from grounding.surfaces import surface_near
+from grounding.surfaces import patch_spread, surface_near
 
 __all__ = [
     "GaussNewton",
@@ -331,7 +331,9 @@ def field_match(fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton):
 
 
 @numba.njit(cache=True, inline="always")
-def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2):
+def point_to_line(
+    sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2, floor=-1.0
+):
     """Scan point ``m``'s point-to-line term at the pose (x, y, heading of cosine c, sine s).
 
     The point is rotated and moved into the map, the surface near it looked up (within the
@@ -362,16 +364,57 @@ def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2
         ny_ = (qy - my) / dd
     r = nx_ * (qx - mx) + ny_ * (qy - my)
     w = pts.w[m] * inv_r2 / (1.0 + r * r / k2)
+    if floor >= 0.0:
+        # a patch mapped from poses that drifted along its normal is known only that well,
+        # against the best-known patch the scan meets (``least_spread``)
+        w *= (sv.pinned_var + floor) / (sv.pinned_var + patch_spread(sv, qx, qy))
     return True, w, nx_, ny_, -nx_ * ry + ny_ * rx, r
 
 
 @numba.njit(cache=True)
-def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, gn: GaussNewton):
+def least_spread(sv: SurfaceView, pts: ScanPoints, x, y, th, gate2, ux, uy):
+    """The least spread (``grounding.surfaces.patch_spread``, m^2) of the map's line patches
+    the scan's readings meet at the pose (x, y, th), within the squared gate, that face the
+    direction (ux, uy) (the pose's drift direction; within 45 degrees); -1 when there is no
+    direction, 0 when no such patch is met (no weighting by spread then)."""
+    if ux == 0.0 and uy == 0.0:
+        return -1.0
+    c = math.cos(th)
+    s = math.sin(th)
+    least = 1e300
+    for m in range(pts.x.shape[0]):
+        qx = x + c * pts.x[m] - s * pts.y[m]
+        qy = y + s * pts.x[m] + c * pts.y[m]
+        found, _, _, pnx, pny = surface_near(sv, qx, qy, gate2)
+        if found and abs(pnx * ux + pny * uy) >= FACING:
+            least = min(least, patch_spread(sv, qx, qy))
+    return least if least < 1e300 else -1.0
+
+
+FACING = math.cos(math.pi / 4)
+"""|cos| between a patch's normal and a direction for the patch to face it (``least_spread``)."""
+
+
+@numba.njit(cache=True)
+def surface_match(
+    sv: SurfaceView,
+    pts: ScanPoints,
+    x0,
+    y0,
+    th0,
+    prior: Prior,
+    gn: GaussNewton,
+    drift_x=0.0,
+    drift_y=0.0,
+):
     """Gauss-Newton point-to-line (or point-to-point) on the map's sub-cell surfaces.
 
     Starts at (x0, y0, th0), the prior on its prediction. Points of weight below 1 pin the pose
     only across the push direction, as in ``field_match``; a point farther than ``gn.gate`` from
-    its cell's patch is left out. Returns (x, y, theta, matched points).
+    its cell's patch is left out. Along the pose's drift direction (``drift_x``, ``drift_y``;
+    none by default), a patch mapped while the pose drifted counts less than the best-known
+    patch facing that direction (``least_spread``): an end wall seen again after the pose drifted
+    is found where it was first mapped. Returns (x, y, theta, matched points).
     """
     x = x0
     y = y0
@@ -381,13 +424,16 @@ def surface_match(sv: SurfaceView, pts: ScanPoints, x0, y0, th0, prior: Prior, g
     gate2 = gn.gate * gn.gate
     used = 0
     acc = np.zeros(9)
+    floor = least_spread(sv, pts, x, y, th, gate2, drift_x, drift_y)
     for _ in range(gn.iterations):
         c = math.cos(th)
         s = math.sin(th)
         acc[:] = 0.0
         used = 0
         for m in range(pts.x.shape[0]):
-            ok, w, nx_, ny_, j2, r = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2)
+            ok, w, nx_, ny_, j2, r = point_to_line(
+                sv, pts, m, x, y, c, s, gate2, inv_r2, k2, floor
+            )
             if not ok:
                 continue
             _accumulate(acc, w, nx_, ny_, j2, r, pts.w[m] < 1.0, prior.push_x, prior.push_y)

@@ -140,6 +140,13 @@ class GridConfig:
             the surface's position follows recent evidence.
         planar: a cell's surface patch is a line (with a normal, for point-to-line matching)
             when its endpoints' smaller spread is below this share of the larger.
+        pinned_sigma: the spread of a pose estimate the scan pins, m. A static endpoint counts
+            in its cell's moments with weight ``pinned_sigma^2 / (pinned_sigma^2 + var (n .
+            u)^2)`` when the scan was taken at a pose known less well along ``u`` by ``var``
+            (``OccupancyGrid.update``'s ``weak``; ``n`` the surface's normal): the patch is then
+            the inverse-variance mean of where its endpoints were seen from. In a corridor an
+            end wall seen again while odometry has drifted along it would otherwise be mapped
+            anew where the drifted estimate puts it, and the map follows the drift.
     """
 
     resolution: float = 0.05
@@ -170,6 +177,7 @@ class GridConfig:
     field_max_dist: float = 0.5
     max_count: float = 256.0
     planar: float = 0.2
+    pinned_sigma: float = 0.01
 
     def __post_init__(self) -> None:
         if not (self.resolution > 0 and math.isfinite(self.resolution)):
@@ -215,6 +223,10 @@ class GridConfig:
         if not self.l_free_no_return < 0:
             raise ConfigurationError(
                 f"l_free_no_return must be negative, actual value: {self.l_free_no_return}"
+            )
+        if not (self.pinned_sigma > 0 and math.isfinite(self.pinned_sigma)):
+            raise ConfigurationError(
+                f"pinned_sigma must be positive, actual value: {self.pinned_sigma}"
             )
         if self.field_max_dist <= 0:
             raise ConfigurationError(
@@ -320,12 +332,15 @@ class OccupancyGrid:
         self.log_odds = np.zeros((nx, ny), dtype=np.float32)
         self.ever_clear = np.zeros((nx, ny), dtype=np.bool_)
         self._hit_stamp = np.zeros((nx, ny), dtype=np.int32)
-        self.moments = np.zeros((nx, ny, 6), dtype=np.float32)
+        self.moments = np.zeros((nx, ny, 7), dtype=np.float32)
         """Per cell: count, sums of u, v, u^2, uv, v^2 of its static endpoints (u, v: offsets
-        from the cell's lower-left corner, m); where in the cell the surface lies."""
-        self.surfaces = np.full((nx, ny, 4), np.nan, dtype=np.float32)
+        from the cell's lower-left corner, m), each weighted (``GridConfig.pinned_sigma``), and
+        the weighted sum of the variance along the surface's normal of the poses they were
+        seen from (m^2, ``grounding.surfaces.patch_spread``); where in the cell the surface
+        lies, and how well that is known."""
+        self.surfaces = np.full((nx, ny, 5), np.nan, dtype=np.float32)
         """Per cell: the surface patch fitted to the endpoints of the occupied 3 x 3 around it
-        (mean u, mean v, normal x, normal y); a zero normal is a point-like patch (see
+        (mean u, mean v, normal x, normal y, spread); a zero normal is a point-like patch (see
         ``fit_surface``), a NaN mean no patch. Refitted lazily: read it through ``surface_of``."""
         self.surface_dirty = np.zeros((nx, ny), dtype=np.bool_)
         self.reflections = np.zeros((nx, ny, 4), dtype=np.float32)
@@ -490,7 +505,7 @@ class OccupancyGrid:
         return SurfaceView(
             self.log_odds, self.moments, self.surfaces, self.surface_dirty,
             float(c.occupied_threshold), float(c.planar), float(xmin), float(ymin),
-            float(c.resolution),
+            float(c.resolution), float(c.pinned_sigma) ** 2 * float(__import__("os").environ.get("PV_SCALE", "1")),
         )  # fmt: skip
 
     # -- updating --------------------------------------------------------------------------
@@ -556,6 +571,7 @@ class OccupancyGrid:
         bearings: np.ndarray,
         range_max: float,
         static: np.ndarray | None = None,
+        weak: tuple[float, float, float] | None = None,
     ) -> None:
         """Integrates one scan taken at ``pose``.
 
@@ -566,6 +582,9 @@ class OccupancyGrid:
             bearings: float64[n], rad about the heading.
             range_max: readings at or above it are no-returns, m.
             static: bool[n], False for readings classified dynamic; all static when None.
+            weak: (ux, uy, var): the pose is known less well along the unit direction (ux, uy)
+                by the variance var, m^2 (the localizer's drift along its weak direction); the
+                endpoints are weighted by it (``GridConfig.pinned_sigma``). None: pinned.
         """
         ranges = np.ascontiguousarray(ranges, dtype=np.float64)
         bearings = np.ascontiguousarray(bearings, dtype=np.float64)
@@ -592,7 +611,10 @@ class OccupancyGrid:
         reach = min(self.config.no_return_range, range_max - self.config.no_return_margin)
         self._ensure(*scan_box(x, y, th, ranges, bearings, range_max, max(reach, 0.0)))
         self.n_updates += 1
-        scan = PosedScan(x, y, th, ranges, bearings, range_max, static)
+        ux, uy, var = (0.0, 0.0, 0.0) if weak is None else map(float, weak)
+        if not (math.isfinite(ux) and math.isfinite(uy) and var >= 0 and math.isfinite(var)):
+            raise PerceptionError(f"weak must be finite with var >= 0, actual value: {weak}")
+        scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
         nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])

@@ -293,7 +293,11 @@ class Perception:
             if len(circles):
                 points = endpoints(tick.pose, tick.ranges, self._bearings)
                 static &= ~within_circles(points, circles)
-        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static)
+        # along a direction the scan did not pin, the pose is odometry's, drifted: endpoints
+        # seen then count less in the map's patches (``GridConfig.pinned_sigma``)
+        u = self.localizer.drift_direction
+        weak = None if u is None else (u[0], u[1], self.localizer.drift)
+        self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static, weak)
         moving = self.recent.last_moving
         if moving.shape == tick.ranges.shape and moving.any():
             # the recent scans saw these spots clear before something moved in: the map keeps

@@ -54,14 +54,18 @@ class SurfaceView(NamedTuple):
 
     Args:
         log_odds: float32 (nx, ny), the occupancy log-odds.
-        moments: float32 (nx, ny, 6), each cell's static endpoint moments.
-        surfaces: float32 (nx, ny, 4), the cached patches (refitted lazily).
+        moments: float32 (nx, ny, 7), each cell's static endpoint moments (``grounding.surfaces``).
+        surfaces: float32 (nx, ny, 5), the cached patches (refitted lazily): mean u, mean v,
+            normal x, normal y, spread (``grounding.surfaces.patch_spread``).
         dirty: bool (nx, ny), the patches to refit before use.
         occ_thr: a cell is occupied when its log-odds exceeds this.
         planar: a patch is a line when its endpoints' smaller spread is below this share.
         xmin: x of the lower-left corner of cell (0, 0), m.
         ymin: y of that corner, m.
         res: the cell side, m.
+        pinned_var: the variance of a pose estimate the scan pins, m^2
+            (``GridConfig.pinned_sigma`` squared): a patch mapped from poses that drifted by
+            ``spread`` counts ``pinned_var / (pinned_var + spread)`` in the match.
     """
 
     log_odds: np.ndarray
@@ -73,6 +77,7 @@ class SurfaceView(NamedTuple):
     xmin: float
     ymin: float
     res: float
+    pinned_var: float = 1e-4
 
 
 class StaticMap(Protocol):

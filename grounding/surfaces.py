@@ -1,6 +1,7 @@
 """Surface patches: the map's sub-cell model of where, inside its cells, the static surface lies.
 
-Each cell keeps the moments of the static endpoints that fell in it; a cell's patch is the mean and,
+Each cell keeps the moments of the static endpoints that fell in it (weighted by how well the pose
+they were seen from was known, with the weighted sum of that pose's variance as a seventh); a cell's patch is the mean and,
 along a wall, the normal of the endpoints of the occupied 3 x 3 around it. The localizer matches
 readings to these lines (``grounding.matching``), not to cell centres, and ``predict_scan`` ends
 its rays on them.
@@ -15,7 +16,14 @@ import numpy as np
 
 from grounding.static_map import SurfaceView
 
-__all__ = ["add_endpoint", "fit_surface", "flag_around", "surface_near", "surface_of"]
+__all__ = [
+    "add_endpoint",
+    "fit_surface",
+    "flag_around",
+    "patch_spread",
+    "surface_near",
+    "surface_of",
+]
 
 
 @numba.njit(cache=True, inline="always")
@@ -27,22 +35,25 @@ def flag_around(flags, ci, cj):
 
 
 @numba.njit(cache=True, inline="always")
-def add_endpoint(moments, i, j, u, v, max_count):
+def add_endpoint(moments, i, j, u, v, max_count, weight=1.0, var=0.0):
     """Adds a static endpoint at (u, v) from cell (i, j)'s lower-left corner to its moments.
 
     The moments are halved first when their count has reached ``max_count``, so the patch follows
-    recent evidence.
+    recent evidence. ``weight`` (at most 1) is the endpoint's share of a count: an endpoint seen
+    from a pose known less well along the surface's normal (by ``var``, m^2) says less of where
+    the surface is; the seventh moment sums ``weight * var`` (``patch_spread``).
     """
     mo = moments[i, j]
     if mo[0] >= max_count:
-        for q in range(6):
+        for q in range(mo.shape[0]):
             mo[q] *= 0.5
-    mo[0] += 1.0
-    mo[1] += u
-    mo[2] += v
-    mo[3] += u * u
-    mo[4] += u * v
-    mo[5] += v * v
+    mo[6] += weight * var
+    mo[0] += weight
+    mo[1] += weight * u
+    mo[2] += weight * v
+    mo[3] += weight * u * u
+    mo[4] += weight * u * v
+    mo[5] += weight * v * v
 
 
 @numba.njit(cache=True)
@@ -110,8 +121,38 @@ def surface_of(view: SurfaceView, i, j):
         surfaces[i, j, 1] = mv
         surfaces[i, j, 2] = nxx
         surfaces[i, j, 3] = nyy
+        surfaces[i, j, 4] = _pooled_spread(view.log_odds, view.moments, view.occ_thr, i, j)
         view.dirty[i, j] = False
     return surfaces[i, j, 0], surfaces[i, j, 1], surfaces[i, j, 2], surfaces[i, j, 3]
+
+
+@numba.njit(cache=True)
+def _pooled_spread(log_odds, moments, occ_thr, bi, bj):
+    """The weighted mean of the 7th moment over the occupied 3 x 3 around (bi, bj)."""
+    n = 0.0
+    v = 0.0
+    for i in range(max(bi - 1, 0), min(bi + 2, log_odds.shape[0])):
+        for j in range(max(bj - 1, 0), min(bj + 2, log_odds.shape[1])):
+            if log_odds[i, j] > occ_thr and moments[i, j, 0] > 0.0:
+                n += moments[i, j, 0]
+                v += moments[i, j, 6]
+    return v / n if n > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
+def patch_spread(view: SurfaceView, qx, qy):
+    """How well the map knows where its surface near a point lies: the weighted mean, over the
+    endpoints of the occupied 3 x 3 around the point's cell, of the variance along the surface's
+    normal of the pose each was seen from (m^2; 0 where every endpoint was seen from a pose the
+    scan pinned, or outside the map). Taken as one error shared by all (the drift of one pose
+    estimate), it bounds the variance of the patch's place."""
+    i = int(math.floor((qx - view.xmin) / view.res))
+    j = int(math.floor((qy - view.ymin) / view.res))
+    if i < 0 or j < 0 or i >= view.log_odds.shape[0] or j >= view.log_odds.shape[1]:
+        return 0.0
+    surface_of(view, i, j)
+    v = view.surfaces[i, j, 4]
+    return 0.0 if math.isnan(v) else float(v)
 
 
 @numba.njit(cache=True)

@@ -131,7 +131,7 @@ def reference_update(
             i, j = math.floor((ends[b][0] - xmin) / res), math.floor((ends[b][1] - ymin) / res)
             hit_cells.add((i, j))
             u, v = ends[b][0] - (xmin + i * res), ends[b][1] - (ymin + j * res)
-            moments[i, j] += (1.0, u, v, u * u, u * v, v * v)
+            moments[i, j] += (1.0, u, v, u * u, u * v, v * v, 0.0)  # pinned: weight 1
             bump(i, j, cfg.l_occ)
     reach = min(cfg.no_return_range, range_max - cfg.no_return_margin)
     for b in range(n):
@@ -192,7 +192,7 @@ def test_numba_update_agrees_with_plain_python():
     grid = OccupancyGrid(cfg)
     lo = np.zeros(grid.shape, dtype=np.float32)
     ever = np.zeros(grid.shape, dtype=bool)
-    moments = np.zeros((*grid.shape, 6))
+    moments = np.zeros((*grid.shape, 7))
     reflect = np.zeros((*grid.shape, 4))
     box = np.array([[3.2, 2.0, 0.3]])
     for k in range(40):
