@@ -370,7 +370,8 @@ class Localizer:
             # pinned, along the drift's direction only as well as the map's surfaces that pin
             # it are known there: those mapped while the pose drifted moved with it
             self.drift = min(self.drift, spread) if self.drift_direction is not None else 0.0
-            if self.drift <= 0.0:
+            res = grid.field_view().res
+            if self.drift <= res * res / 12.0:  # below what the map's cells resolve: pinned
                 self.drift, self.drift_direction = 0.0, None
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
         if self.drift_direction is not None:

@@ -505,7 +505,7 @@ class OccupancyGrid:
         return SurfaceView(
             self.log_odds, self.moments, self.surfaces, self.surface_dirty,
             float(c.occupied_threshold), float(c.planar), float(xmin), float(ymin),
-            float(c.resolution), float(c.pinned_sigma) ** 2 * float(__import__("os").environ.get("PV_SCALE", "1")),
+            float(c.resolution), float(c.pinned_sigma) ** 2,
         )  # fmt: skip
 
     # -- updating --------------------------------------------------------------------------
