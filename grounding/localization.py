@@ -29,6 +29,16 @@ robot's motion is odometry's, with two corrections of its model: a turn in place
 translation (``turn_translation``), and a robot touching a wall that refuses its motion across
 slides along it slower than its wheels turn (``motion_along``; ``blocked`` says how much).
 
+What the map holds along the weak direction was itself mapped from the estimate: an end wall first
+seen while odometry had drifted along the corridor lies where the drifted estimate put it. So the
+map weights each endpoint by the drift it was seen with and keeps that drift as the surface's
+spread (``GridConfig.pinned_sigma``, ``grounding.surfaces.patch_spread``); the match prefers the
+best-known surfaces facing the drift's direction (``grounding.matching.least_spread``), so an end
+wall seen again is found where a better-known pose first mapped it, not mapped anew where the
+drifted one puts it; and once the scan pins the pose again, ``drift`` is the spread of the surfaces
+that pinned it (``grounding.constraint.scan_constraint``), not 0. Below a map cell's resolution
+(``res^2 / 12``) it counts as none.
+
 Only the sensor stream is used: scans, odometry and the map built from them. The matchers are in
 ``grounding.matching``; poses compose by ``sim.sensors.Pose``'s SE(2) algebra.
 """

@@ -331,9 +331,7 @@ def field_match(fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton):
 
 
 @numba.njit(cache=True, inline="always")
-def point_to_line(
-    sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2, floor=-1.0
-):
+def point_to_line(sv: SurfaceView, pts: ScanPoints, m, x, y, c, s, gate2, inv_r2, k2, floor=-1.0):
     """Scan point ``m``'s point-to-line term at the pose (x, y, heading of cosine c, sine s).
 
     The point is rotated and moved into the map, the surface near it looked up (within the
@@ -341,7 +339,9 @@ def point_to_line(
     that the direction from the patch to the point. Returns (ok, w, nx, ny, j2, r): not ok when
     no surface is near or the point sits on a point-like patch; else the Cauchy weight (range
     precision ``inv_r2``, squared scale ``k2``), the unit normal, the heading's Jacobian entry
-    and the signed distance to the line.
+    and the signed distance to the line. With ``floor`` >= 0 (``least_spread``), the weight is
+    also scaled by ``(pinned_var + floor) / (pinned_var + spread)``, the patch's spread against
+    the best-known patch's: a surface mapped while the pose drifted counts less.
     """
     rx = c * pts.x[m] - s * pts.y[m]
     ry = s * pts.x[m] + c * pts.y[m]
@@ -431,9 +431,7 @@ def surface_match(
         acc[:] = 0.0
         used = 0
         for m in range(pts.x.shape[0]):
-            ok, w, nx_, ny_, j2, r = point_to_line(
-                sv, pts, m, x, y, c, s, gate2, inv_r2, k2, floor
-            )
+            ok, w, nx_, ny_, j2, r = point_to_line(sv, pts, m, x, y, c, s, gate2, inv_r2, k2, floor)
             if not ok:
                 continue
             _accumulate(acc, w, nx_, ny_, j2, r, pts.w[m] < 1.0, prior.push_x, prior.push_y)

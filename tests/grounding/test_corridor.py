@@ -10,7 +10,7 @@ import pytest
 from grounding.constraint import covariance, weak_direction
 from grounding.localization import LocalizerConfig
 from grounding.pipeline import PerceptionConfig
-from kb.errors import ConfigurationError
+from kb.errors import ConfigurationError, PerceptionError
 from ontogeny.experience import Experience
 from ontogeny.experiments.perception import run_perception
 
@@ -189,3 +189,128 @@ def test_the_config_refuses_a_negative_turn_translation():
         LocalizerConfig(drift_share=-1.0)
     with pytest.raises(ConfigurationError, match="blocked_min must be positive"):
         LocalizerConfig(blocked_min=0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Surfaces mapped while the pose drifted: weighted by the drift, their spread kept, and the
+# match's preference for the best-known ones (the corridor's end walls)
+
+WALL_BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))
+
+
+def wall_ranges(distance, bearings=WALL_BEARINGS):
+    """A wall x = 0 seen from ``distance`` in front of it, facing it (heading pi)."""
+    c = np.cos(np.pi + bearings)
+    return np.where(c < -0.2, -distance / np.minimum(c, -1e-9), 8.0).clip(max=8.0)
+
+
+def wall_patch_x(grid, y=0.0):
+    from grounding.surfaces import patch_spread, surface_near
+
+    sv = grid.surface_view()
+    found, mx, _, _, _ = surface_near(sv, 0.02, y, 0.1)
+    assert found
+    return mx, patch_spread(sv, 0.02, y)
+
+
+@pytest.mark.parametrize("weighted", [True, False])
+def test_a_wall_seen_again_from_a_drifted_pose_stays_where_a_pinned_pose_mapped_it(weighted):
+    from grounding.occupancy import OccupancyGrid
+    from sim.sensors import Pose
+
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(10):  # pinned: the pose is known
+        grid.update(Pose(1.0, 0.0, np.pi), wall_ranges(1.0), WALL_BEARINGS, 8.0)
+    # odometry drifted 4 cm along x, where the scan could not pin it (drift sigma 3 cm)
+    weak = (1.0, 0.0, 0.03**2) if weighted else None
+    for _ in range(30):
+        grid.update(Pose(1.04, 0.0, np.pi), wall_ranges(1.0), WALL_BEARINGS, 8.0, None, weak)
+    x, spread = wall_patch_x(grid)
+    if weighted:
+        # 10 endpoints at weight 1 against 30 at 0.1: the wall stays within a centimetre
+        assert abs(x) < 0.012
+        assert 0.1 * 0.03**2 < spread < 0.5 * 0.03**2
+    else:
+        assert x > 0.025  # the map follows the drift
+        assert spread == 0.0
+
+
+def test_a_wall_mapped_only_from_a_drifted_pose_has_that_spread():
+    from grounding.occupancy import OccupancyGrid
+    from sim.sensors import Pose
+
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(10):
+        grid.update(
+            Pose(1.0, 0.0, np.pi), wall_ranges(1.0), WALL_BEARINGS, 8.0, None, (1.0, 0.0, 4e-4)
+        )
+    x, spread = wall_patch_x(grid)
+    assert abs(x) < 0.01  # alone, where it was seen
+    assert spread == pytest.approx(4e-4, rel=0.05)  # the wall's normal is along the drift
+    # a side wall (normal across the drift) keeps full weight and no spread
+    side = OccupancyGrid(center=(0.0, 1.0))
+    for _ in range(10):
+        side.update(
+            Pose(0.0, 1.0, -np.pi / 2), wall_ranges(1.0), WALL_BEARINGS, 8.0, None, (1.0, 0.0, 4e-4)
+        )
+    from grounding.surfaces import patch_spread
+
+    assert patch_spread(side.surface_view(), 0.0, 0.01) < 1e-6
+    with pytest.raises(PerceptionError, match="weak must be finite"):
+        side.update(Pose(0.0, 1.0, 0.0), wall_ranges(1.0), WALL_BEARINGS, 8.0, None, (1, 0, -1))
+
+
+def test_the_match_follows_the_best_known_part_of_a_wall_along_the_drift():
+    from grounding.matching import GaussNewton, Prior, ScanPoints, surface_match
+    from grounding.occupancy import OccupancyGrid
+    from sim.sensors import Pose
+
+    # a wall x = 0: its lower half mapped from a known pose, its upper half first seen from a
+    # pose odometry had drifted 5 cm along x (mapped 5 cm off, with that drift's spread)
+    lower = WALL_BEARINGS > 0.0  # facing -x, positive bearings look to -y
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(10):
+        grid.update(
+            Pose(1.0, 0.0, np.pi), np.where(lower, wall_ranges(1.0), 8.0), WALL_BEARINGS, 8.0
+        )
+        grid.update(
+            Pose(1.05, 0.0, np.pi), np.where(lower, 8.0, wall_ranges(1.0)), WALL_BEARINGS, 8.0,
+            None, (1.0, 0.0, 0.04**2),
+        )  # fmt: skip
+    ranges = wall_ranges(1.0)
+    ok = ranges < 8.0
+    px, py = ranges[ok] * np.cos(WALL_BEARINGS[ok]), ranges[ok] * np.sin(WALL_BEARINGS[ok])
+    points = ScanPoints(px, py, np.ones(px.size), np.zeros(px.size), np.zeros(px.size))
+    gn = GaussNewton(scale=0.02, range_sigma=0.03, iterations=10, tolerance=1e-5, gate=0.1)
+    start = (1.03, 0.0, np.pi)
+    prior = Prior(*start, w_xy=100.0, w_theta=100.0, push_x=0.0, push_y=0.0)
+    drifted = surface_match(grid.surface_view(), points, *start, prior, gn, 1.0, 0.0)
+    plain = surface_match(grid.surface_view(), points, *start, prior, gn)
+    assert abs(drifted[0] - 1.0) < 0.01  # the known half wins
+    assert abs(plain[0] - 1.0) > 1.5 * abs(drifted[0] - 1.0)  # without it, between the two
+
+
+def test_a_wall_first_seen_while_the_pose_drifted_does_not_make_the_estimate_certain():
+    from grounding.pipeline import Perception
+    from sim.sensors import MotorCommand
+    from sim.world import World
+
+    # in the corridor, facing east: drive 1.6 m (odometry drifts along x, the side walls say
+    # nothing of it), then turn in place to face the west end wall, never seen before
+    world = World("corridor", seed=0)
+    frame = world.reset(seed=0)
+    perception = Perception(world.truth().robot)
+    localizer = perception.localizer
+    drift = []
+    for k in range(170):
+        perception.update(frame)
+        drift.append(localizer.drift)
+        turn = MotorCommand(0.0, 0.4 if k < 160 else 0.0)  # about pi, then still
+        frame = world.step(MotorCommand(0.2, 0.0) if k < 80 else turn)
+    assert math.cos(world.truth().robot.theta) < -0.9  # facing west
+    assert localizer.weak_direction is None  # the end wall pins the pose now ...
+    # ... but it was mapped where the drifted estimate put it: the estimate is known along x
+    # no better than when it first saw it (the drift is the wall's spread, not 0)
+    assert localizer.drift > 0.5 * drift[79] > 0
+    assert localizer.covariance[0, 0] > 0.5 * drift[79]
+    assert localizer.drift_direction is not None and abs(localizer.drift_direction[0]) > 0.95

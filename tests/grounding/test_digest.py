@@ -18,7 +18,7 @@ from ontogeny.experience import Experience
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
 WORLD_DIGEST = "284a3d7d322b4d402c5633cedd9e33b2ee4e304efca75b620ecc2e1ff4a6ae85"
-LOG_DIGEST = "f4569ff0b5232e968d6d5e8d59a3317e908e1f55ed41a392f7f0e986e3d82636"
+LOG_DIGEST = "26708abdf015d8d5290e811d00006494167ab2a30393405e349ed59d6603c051"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:
