@@ -29,6 +29,16 @@ robot's motion is odometry's, with two corrections of its model: a turn in place
 translation (``turn_translation``), and a robot touching a wall that refuses its motion across
 slides along it slower than its wheels turn (``motion_along``; ``blocked`` says how much).
 
+What the map holds along the weak direction was itself mapped from the estimate: an end wall first
+seen while odometry had drifted along the corridor lies where the drifted estimate put it. So the
+map weights each endpoint by the drift it was seen with and keeps that drift as the surface's
+spread (``GridConfig.pinned_sigma``, ``grounding.surfaces.patch_spread``); the match prefers the
+best-known surfaces facing the drift's direction (``grounding.matching.least_spread``), so an end
+wall seen again is found where a better-known pose first mapped it, not mapped anew where the
+drifted one puts it; and once the scan pins the pose again, ``drift`` is the spread of the surfaces
+that pinned it (``grounding.constraint.scan_constraint``), not 0. Below a map cell's resolution
+(``res^2 / 12``) it counts as none.
+
 Only the sensor stream is used: scans, odometry and the map built from them. The matchers are in
 ``grounding.matching``; poses compose by ``sim.sensors.Pose``'s SE(2) algebra.
 """
@@ -40,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grounding.constraint import covariance, scan_information, weak_direction
+from grounding.constraint import covariance, scan_constraint, weak_direction
 from grounding.matching import (
     GaussNewton,
     Prior,
@@ -249,8 +259,14 @@ class Localizer:
         was not matched; (0, 0) when the scan pinned the pose. A robot stalled against what it
         pushes, its far view hidden by it, advances here while its wheels slip."""
         self.drift = 0.0
-        """The variance odometry's drift adds along ``weak_direction`` since the scan last
-        constrained the pose (m^2; in ``covariance``, 0 once the scan pins it again)."""
+        """The variance odometry's drift adds along ``drift_direction`` since the scan last
+        constrained the pose (m^2; in ``covariance``). Once the scan pins the pose again, the
+        variance of the map's surfaces that pinned it (``grounding.constraint.scan_constraint``):
+        0 where they were mapped from a pinned pose, the drift they were seen with where they
+        were mapped while it drifted (an end wall first seen then)."""
+        self.drift_direction: tuple[float, float] | None = None
+        """The direction ``drift`` lies along (the last ``weak_direction``); None once the scan
+        pinned the pose to surfaces mapped from a pinned pose."""
         self.information = np.zeros((3, 3))
         """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
         self.covariance = np.zeros((3, 3))
@@ -341,9 +357,10 @@ class Localizer:
             cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
         )
         pose = self.pose
-        info = scan_information(
-            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only
-        )
+        info, spread = scan_constraint(
+            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only,
+            self.drift_direction,
+        )  # fmt: skip
         self.information = info
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None
@@ -367,11 +384,17 @@ class Localizer:
             self.pose = leaned
             self.unobserved = (moved * ux, moved * uy)
             self.drift += (cfg.drift_share * moved) ** 2
+            self.drift_direction = self.weak_direction
         elif self.matched:
-            self.drift = 0.0
+            # pinned, along the drift's direction only as well as the map's surfaces that pin
+            # it are known there: those mapped while the pose drifted moved with it
+            self.drift = min(self.drift, spread) if self.drift_direction is not None else 0.0
+            res = grid.field_view().res
+            if self.drift <= res * res / 12.0:  # below what the map's cells resolve: pinned
+                self.drift, self.drift_direction = 0.0, None
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
-        if self.weak_direction is not None:
-            u = np.array(self.weak_direction)
+        if self.drift_direction is not None:
+            u = np.array(self.drift_direction)
             self.covariance[:2, :2] += self.drift * np.outer(u, u)
 
     def _clear_of_walls(self, grid: StaticMap, leaned: Pose, last: Pose) -> Pose:
@@ -406,10 +429,13 @@ class Localizer:
             cfg.robust_scale, cfg.range_sigma, cfg.iterations, cfg.tolerance, cfg.inlier_dist
         )
         n = points.x.size
+        drift = self.drift_direction if self.drift_direction is not None else (0.0, 0.0)
         if cfg.refine_iterations > 0:
             # the usual case: odometry was nearly right, and the sub-cell refinement alone
             # settles the pose from the prediction
-            x, y, th, used = surface_match(sv, points, prior.x, prior.y, prior.theta, prior, refine)
+            x, y, th, used = surface_match(
+                sv, points, prior.x, prior.y, prior.theta, prior, refine, *drift
+            )
             if used >= max(cfg.min_points, cfg.quick_share * n):
                 self.matched = True
                 self.inlier_share = used / n
@@ -431,7 +457,7 @@ class Localizer:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
         if cfg.refine_iterations > 0:
             xr, yr, thr, used = surface_match(
-                sv, points, x, y, th, prior._replace(x=x, y=y, theta=th), refine
+                sv, points, x, y, th, prior._replace(x=x, y=y, theta=th), refine, *drift
             )
             if used >= cfg.min_points:
                 x, y, th = xr, yr, thr
