@@ -19,6 +19,7 @@ import numpy as np
 
 from grounding.pipeline import Perception
 from grounding.scan import ScanSpec
+from grounding.unseen_floor import near_trackers
 from sim.sensors import LaserScan, Odometry, Pose, SensorFrame
 
 WARM_UP_SCANS = 24
@@ -84,6 +85,14 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     before = loaded_kernels()
     perception = Perception(Pose(0.0, 0.0, 0.0))
     ConsistencyMeter(perception.grid)  # what ``perceive`` measures on a recording, in its map stage
-    for frame in warm_up_frames(spec or ScanSpec()):
+    frames = warm_up_frames(spec or ScanSpec())
+    for frame in frames:
         perception.update(frame)
+    # a tracker out of view (its object turned away from or hidden) is first met only far into
+    # a run: reach its kernel on the last frame directly
+    scan = frames[-1].scan
+    ranges = np.asarray(scan.ranges, dtype=np.float64)
+    bearings = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
+    points = np.column_stack((ranges * np.cos(bearings), ranges * np.sin(bearings)))
+    near_trackers(points, ranges, scan.range_max, np.array([[0.0, 0.0, 1.0]]), perception.grid)
     return loaded_kernels() - before

@@ -71,3 +71,29 @@ def test_a_run_after_the_warm_up_loads_nothing_more() -> None:
     assert result["loaded"] >= 10  # every kernel of the pipeline, loaded by the warm-up
     assert result["trackers"] >= 1  # the run reached snapshots, trackers and percepts
     assert result["after"] == 0
+
+
+def test_the_warm_up_reaches_the_kernels_a_run_meets_late() -> None:
+    # a tracker out of view is first met far into a run (its object turned away from or
+    # hidden): the warm-up loads its kernel too, so a timed run after it loads none
+    script = textwrap.dedent(
+        """
+        import json
+        import numpy as np
+        from grounding.jit import loaded_kernels, warm_up
+        from grounding.pipeline import Perception
+        from grounding.unseen_floor import near_trackers
+        from sim.sensors import Pose
+        warm_up()
+        before = loaded_kernels()
+        grid = Perception(Pose(0.0, 0.0, 0.0)).grid
+        ranges = np.full(5, 2.0)
+        points = np.column_stack((ranges, np.linspace(-0.2, 0.2, 5)))
+        near_trackers(points, ranges, 8.0, np.array([[2.0, 0.0, 0.5]]), grid)
+        print(json.dumps({"after": loaded_kernels() - before}))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, check=True
+    )
+    assert json.loads(done.stdout)["after"] == 0
