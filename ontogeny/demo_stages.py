@@ -38,8 +38,11 @@ CONCEPT_OCCASIONS = 2
 """Occasions per kind: two of a kind give the same-kind pairs eta is calibrated on."""
 CONCEPT_SECONDS = 90.0
 """Simulated seconds an inspection may take at most (the experiment's is 150)."""
-ACTION_MINUTES = 8.0
-"""Simulated minutes of babbling trials the demo learns actions from (the eval's is 30)."""
+ACTION_MINUTES = 12.0
+"""Simulated minutes of babbling trials the demo learns actions from (the eval's is 30). With 8,
+seed 0's trials showed the push (loc dir) fewer than the 20 times an action needs, so on a fresh
+knowledge base the demo's goal had no push to plan with; 12 finds all five of Figure 5's actions on
+seeds 0-3 (34-57 push samples)."""
 GOAL_SCENARIO = "push"
 GOAL_TEXT = "place recycle-bin at center"
 

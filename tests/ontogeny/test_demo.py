@@ -89,3 +89,17 @@ def test_the_concept_binder_refuses_a_label_whose_shape_is_not_in_view(demo) -> 
     assert len(binder.candidates(bin_goal, percepts)) == 1, binder.why
     assert binder.candidates(crate_goal, percepts) == (), binder.last
     assert "matches concept" in binder.why and binder.last, "refused by the shape match"
+
+
+def test_the_demos_default_babbling_learns_the_push(tmp_path: Path) -> None:
+    # the goal stage plans with what this stage learned: on a fresh knowledge base, without a
+    # learned push, "place recycle-bin at center" has nothing to move the bin with
+    from ontogeny.demo_stages import ACTION_MINUTES, learn_actions
+
+    url = f"sqlite:///{tmp_path / 'kb.db'}"
+    with KnowledgeBase.open(url) as kb:
+        found = learn_actions(
+            kb, tmp_path, seed=0, minutes=ACTION_MINUTES, console=Console(file=io.StringIO())
+        )
+    assert found["push_found"], found["dropped"]
+    assert all(found["found"].values()), found["found"]
