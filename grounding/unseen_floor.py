@@ -103,20 +103,8 @@ def beside_dynamic(
     dynamic = np.ascontiguousarray(dynamic, dtype=np.bool_)
     if not dynamic.any():
         return np.zeros(n, dtype=np.bool_)
-    xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _beside(
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(ranges, dtype=np.float64),
-        float(range_max),
-        dynamic,
-        grid.log_odds,  # type: ignore[attr-defined]
-        grid.ever_clear,  # type: ignore[attr-defined]
-        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
-        float(xmin),
-        float(ymin),
-        float(grid.resolution),  # type: ignore[attr-defined]
-        float(gap),
-        float(reach),
+        *_readings(points, ranges, range_max), dynamic, *_floor(grid), float(gap), float(reach)
     )
 
 
@@ -157,12 +145,23 @@ def near_trackers(
     circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
     if not len(circles):
         return np.zeros(n, dtype=np.bool_)
-    xmin, ymin = grid.origin  # type: ignore[attr-defined]
-    return _near(
+    return _near(*_readings(points, ranges, range_max), circles, *_floor(grid))
+
+
+def _readings(points: np.ndarray, ranges: np.ndarray, range_max: float) -> tuple:
+    """The kernels' first arguments: the endpoints (n, 2) and ranges, contiguous, and range_max."""
+    return (
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
-        circles,
+    )
+
+
+def _floor(grid: object) -> tuple:
+    """What the kernels read of the map: log-odds, ever-clear, the occupied threshold, the
+    origin and the resolution."""
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    return (
         grid.log_odds,  # type: ignore[attr-defined]
         grid.ever_clear,  # type: ignore[attr-defined]
         float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
