@@ -382,6 +382,16 @@ def moved_share_ci95(moved: int, pushes: int) -> list[float] | None:
     return [round(float(interval.low), 4), round(float(interval.high), 4)]
 
 
+def _moved_row(pushes: int, moved: int) -> dict[str, Any]:
+    """A pushability row's counts, its moved share and the share's interval."""
+    return {
+        "pushes": pushes,
+        "moved": moved,
+        "moved_share": round(moved / pushes, 4) if pushes else None,
+        "moved_share_ci95": moved_share_ci95(moved, pushes),
+    }
+
+
 def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     """The push records of every seed, summed per kind, with whether the kind is pushable."""
     totals: dict[str, list[int]] = {}
@@ -395,22 +405,18 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             total = true.setdefault(kind, [0, 0, 0, 0, 0])
             for i, v in enumerate(row):
                 total[i] += v
+
+    def true_share(label: str, k: int) -> float | None:
+        row = true.get(label, [0] * 5)
+        return round(row[k] / row[0], 4) if row[0] else None
+
     return [
         {
             "label": label,
-            "pushes": pushes,
-            "moved": moved,
-            "moved_share": round(moved / pushes, 4) if pushes else None,
-            "moved_share_ci95": moved_share_ci95(moved, pushes),
-            "true_moved_share": round(true[label][1] / true[label][0], 4)
-            if true.get(label, [0])[0]
-            else None,
-            "effect_share": round(true[label][2] / true[label][0], 4)
-            if true.get(label, [0])[0]
-            else None,
-            "with_robot_share": round(true[label][3] / true[label][0], 4)
-            if true.get(label, [0])[0]
-            else None,
+            **_moved_row(pushes, moved),
+            "true_moved_share": true_share(label, 1),
+            "effect_share": true_share(label, 2),
+            "with_robot_share": true_share(label, 3),
             "unjudged": true.get(label, [0] * 5)[4],
             "pushable_truth": label not in HEAVY_KINDS,
         }
@@ -427,14 +433,7 @@ def pooled_by_concept(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
             total[0] += record.pushes
             total[1] += record.moved
     return [
-        {
-            "concept": label,
-            "pushes": pushes,
-            "moved": moved,
-            "moved_share": round(moved / pushes, 4) if pushes else None,
-            "moved_share_ci95": moved_share_ci95(moved, pushes),
-            "pushable_truth": label not in HEAVY_KINDS,
-        }
+        {"concept": label, **_moved_row(pushes, moved), "pushable_truth": label not in HEAVY_KINDS}
         for label, (pushes, moved) in sorted(totals.items())
     ]
 
