@@ -138,7 +138,7 @@ class PosedScan(NamedTuple):
     weak_var: float = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _bump(log_odds, surface_dirty, i, j, delta, rules, flips, nflip):
     """Adds ``delta`` to one hit cell, clamps, records an occupied-state flip.
 
@@ -280,7 +280,7 @@ def ray_start(gx0, gy0, ddx, ddy, gl):
     return i, j, step_i, step_j, t_max_x, t_max_y, t_dx, t_dy, n_steps
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def clear_ray(
     cells, rules, gx0, gy0, ddx, ddy, length, orient, dense2, stamp, flips, nflip, l_free, guarded
 ):

@@ -176,7 +176,7 @@ def scan_points(
     return ScanPoints(px, py, pw, pnx, pny), int(nfar)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _field_at(fv, qx, qy):
     """Bilinear distance at a point (cell-centre samples) and its gradient; dmax, 0, 0 outside."""
     field = fv.field

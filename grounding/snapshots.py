@@ -170,7 +170,7 @@ _UNSEEN = -1.0
 (a pushed object's old face, seen clear many times since, does not: its beams crossed it)."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _grazing(points, ranges, range_max, b, cos_max):
     """Whether beam ``b`` meets its surface edge-on: each returned neighbour on the same surface
     (within 0.3 m) lies further along the beam by nearly their spacing (``|dr| > cos_max |dp|``,

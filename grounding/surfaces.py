@@ -103,7 +103,7 @@ def fit_surface(log_odds, moments, occ_thr, res, bi, bj, planar):
     return n, mu, mv, 0.0, 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def surface_of(view: SurfaceView, i, j):
     """Cell (i, j)'s surface patch (mean u, mean v, normal x, normal y), refitted if flagged.
 
@@ -126,7 +126,7 @@ def surface_of(view: SurfaceView, i, j):
     return surfaces[i, j, 0], surfaces[i, j, 1], surfaces[i, j, 2], surfaces[i, j, 3]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _pooled_spread(log_odds, moments, occ_thr, bi, bj):
     """The weighted mean of the 7th moment over the occupied 3 x 3 around (bi, bj)."""
     n = 0.0
@@ -139,7 +139,7 @@ def _pooled_spread(log_odds, moments, occ_thr, bi, bj):
     return v / n if n > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def patch_spread(view: SurfaceView, qx, qy):
     """How well the map knows where its surface near a point lies: the weighted mean, over the
     endpoints of the occupied 3 x 3 around the point's cell, of the variance along the surface's
@@ -155,7 +155,7 @@ def patch_spread(view: SurfaceView, qx, qy):
     return 0.0 if math.isnan(v) else float(v)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def surface_near(view: SurfaceView, qx, qy, gate2):
     """The map's surface patch at a point: (found, mean x, mean y, normal x, normal y).
 

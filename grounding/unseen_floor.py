@@ -30,7 +30,7 @@ import numpy as np
 __all__ = ["beside_dynamic", "near_trackers"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _unknown(x, y, log_odds, ever_clear, threshold, xmin, ymin, res):
     """Whether (x, y) lies on a cell neither ever-clear nor by an occupied cell (its 3 x 3)."""
     nx, ny = log_odds.shape
