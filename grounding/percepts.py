@@ -81,7 +81,7 @@ centred fit's: the centred line is the less noisy one (0.45 vs 0.77 noise deviat
 readings), a face's line wins only where the centred one bends over a corner."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _line_at(r: np.ndarray, lo: int, hi: int, i: int) -> tuple[float, float]:
     """Least-squares line through r[lo..hi] (inclusive): (its value at i, residual variance)."""
     m = hi - lo + 1

@@ -311,10 +311,12 @@ class Perception:
 
     def _stage_map(self, tick: _Tick) -> None:
         static = ~tick.dynamic
+        # the readings' endpoints, computed once for every rule below (a subset's endpoints
+        # are these rows: the same arithmetic per beam)
+        points = endpoints(tick.pose, tick.ranges, self._bearings)
         if self.config.keep_beside_out:
             # an object partly on floor never seen clear: the rest of its face is no wall, and
             # nor is unknown floor where a live tracker's object may show another side
-            points = endpoints(tick.pose, tick.ranges, self._bearings)
             if tick.dynamic.any():
                 static &= ~beside_dynamic(
                     points, tick.ranges, tick.range_max, tick.dynamic, self.grid
@@ -327,7 +329,6 @@ class Perception:
             # circle (or a snapshot tracked now), dynamic or not, are not integrated as hits
             circles = self._tracked_circles(tick)
             if len(circles):
-                points = endpoints(tick.pose, tick.ranges, self._bearings)
                 static &= ~within_circles(points, circles)
         # along a direction the scan did not pin, the pose is odometry's, drifted: endpoints
         # seen then count less in the map's patches (``GridConfig.pinned_sigma``)
@@ -338,14 +339,12 @@ class Perception:
         if moving.shape == tick.ranges.shape and moving.any():
             # the recent scans saw these spots clear before something moved in: the map keeps
             # that, so the object stays dynamic once its tracker has ended
-            self.grid.mark_ever_clear(
-                endpoints(tick.pose, tick.ranges[moving], self._bearings[moving])
-            )
+            self.grid.mark_ever_clear(points[moving])
         receding = self.recent.last_receding
         if receding.shape == tick.ranges.shape and receding.any():
             # what the map held there moved: it lets go, and the object stays dynamic
             self.grid.release(
-                endpoints(tick.pose, tick.ranges[receding], self._bearings[receding]),
+                points[receding],
                 held_since=self.grid.n_updates - self.config.motion.recede_hold,
             )
         through = self.recent.last_through
@@ -354,9 +353,9 @@ class Perception:
             # go of it, and of the cells around the endpoints made occupied after it
             went, crossed, since = through
             self.grid.release(crossed[went])
-            points = endpoints(tick.pose, tick.ranges[went], self._bearings[went])
+            gone = points[went]
             for held in np.unique(since[went]):
-                self.grid.release(points[since[went] == held], held_since=int(held) + 1)
+                self.grid.release(gone[since[went] == held], held_since=int(held) + 1)
             self.recent.last_through = None
         self.recent.push(tick.pose, tick.ranges, tick.range_max)
 

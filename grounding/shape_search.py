@@ -67,7 +67,7 @@ class Match:
 # --- the compiled search ----------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _local(
     qx: float,
     qy: float,
@@ -156,7 +156,7 @@ def _local(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _moved_views(poses: np.ndarray, t: np.ndarray, out: np.ndarray) -> None:
     """(x, y, cos, sin) of each view pose after T = (x, y, theta): rows of ``out`` (V, 4)."""
     c, s = math.cos(t[2]), math.sin(t[2])
@@ -222,7 +222,7 @@ def _cost(
     return total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _accumulate(
     ex: float,
     ey: float,
@@ -311,7 +311,7 @@ def _cost_jacobian(
     return total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _solve3(m: np.ndarray, b: np.ndarray, out: np.ndarray) -> bool:
     """Solve the 3 x 3 system m x = b into ``out`` by Cramer's rule; False when singular."""
     det = (
@@ -386,7 +386,7 @@ def _levenberg_marquardt(
     return cost, t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _insert(best_cost, best_t, cost, t):  # pragma: no cover - compiled
     """Put (cost, t) into the ascending list ``best_cost`` (ties: the earlier stays first)."""
     at = best_cost.shape[0] - 1

@@ -117,7 +117,7 @@ ESCAPE_BEAMS = 3
 """How many beams to either side the interior rule looks for a way out of the space b saw empty."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _pair(
     wx: float,
     wy: float,

@@ -141,7 +141,7 @@ def _circle_t(dx, dy, fx, fy, c):
     return c / (-b + math.sqrt(disc))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _beam_span(phi_lo, span, angle0, increment, n, out):
     """Writes into ``out`` the index ranges of the beams (at ``angle0 + i * increment``) whose
     direction may fall in the arc ``[phi_lo, phi_lo + span]``: two ranges, for the arc and for
