@@ -35,5 +35,7 @@ bench: $(BIN)/ontogeny
 	$(BIN)/python bench/bench_kb.py
 	$(BIN)/python bench/bench_replay.py
 
+# numba's cache (*.nbi, *.nbc) does not see a change in a function another one calls or inlines
 clean:
 	rm -rf $(VENV) out ontogeny.db ontogeny.db-* .pytest_cache .ruff_cache
+	find . -path ./$(VENV) -prune -o \( -name '*.nbi' -o -name '*.nbc' \) -print | xargs rm -f
