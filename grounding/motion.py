@@ -76,6 +76,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from grounding.surfaces import surface_of
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
@@ -99,6 +100,11 @@ class MotionConfig:
             dynamic (``held_readings``; a negative value turns it off).
         hold_untracked: hold the last tick's snapshots that started no tracker too (off: in
             clutter, a stray reading's neighbourhood grew into phantom trackers).
+        hold_surface: m; a held reading by an occupied map cell is held all the same when it
+            lies more than this off the map's surface there (the cell's patch: a tracked object
+            pushed against a wall, its readings beside the wall's cells, stays its tracker's);
+            a negative value holds none by an occupied cell (any occupied cell within
+            ``margin_cells`` makes a reading static).
         recede_reach: m; a reading is receding when its beam crossed a lately vacated map cell
             less than this short of its endpoint (0 turns the test off) ...
         recede_margin: m; ... and more than this short of it;
@@ -143,6 +149,7 @@ class MotionConfig:
     max_reflection: float = 0.1
     hold_margin: float = 0.25
     hold_untracked: bool = False
+    hold_surface: float = 0.03
     recede_reach: float = 0.4
     recede_margin: float = 0.1
     recede_ticks: int = 30
@@ -280,8 +287,40 @@ def _moving(
 
 
 @numba.njit(cache=True)
-def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection, threshold,
-          xmin, ymin, res, margin_cells):  # fmt: skip
+def _off_the_surface(x, y, view, reflect, max_reflection, margin_cells, tol):
+    """Whether the point (x, y), by an occupied cell of the map, lies more than ``tol`` off the
+    map's surface there (the patch of its cell, ``grounding.surfaces``: along its normal, or
+    from its mean when it has none); a point by no occupied cell must also lie by no cell that
+    keeps reflecting (a thin leg, as ``_near_the_map``)."""
+    log_odds = view.log_odds
+    nx, ny = log_odds.shape
+    i = int(math.floor((x - view.xmin) / view.res))
+    j = int(math.floor((y - view.ymin) / view.res))
+    if i < 0 or j < 0 or i >= nx or j >= ny:
+        return True
+    near = False
+    for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
+        for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
+            if log_odds[ii, jj] > view.occ_thr:
+                near = True
+    if not near:
+        for ii in range(max(0, i - 1), min(nx, i + 2)):
+            for jj in range(max(0, j - 1), min(ny, j + 2)):
+                if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
+                    return False
+        return True
+    mu, mv, nxx, nyy = surface_of(view, i, j)
+    if math.isnan(mu):
+        return False  # occupied cells around, but not of its cell's patch: the map's
+    dx = x - (view.xmin + i * view.res + mu)
+    dy = y - (view.ymin + j * view.res + mv)
+    if nxx != 0.0 or nyy != 0.0:
+        return abs(dx * nxx + dy * nyy) > tol
+    return math.hypot(dx, dy) > tol
+
+
+@numba.njit(cache=True)
+def _held(points, ranges, range_max, circles, view, reflect, max_reflection, margin_cells, tol):
     n = ranges.shape[0]
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
@@ -296,8 +335,13 @@ def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection,
                 break
         if not inside:
             continue
-        out[b] = not _near_the_map(points[b, 0], points[b, 1], log_odds, reflect,
-                                   max_reflection, threshold, xmin, ymin, res, margin_cells)  # fmt: skip
+        if tol < 0.0:
+            out[b] = not _near_the_map(points[b, 0], points[b, 1], view.log_odds, reflect,
+                                       max_reflection, view.occ_thr, view.xmin, view.ymin,
+                                       view.res, margin_cells)  # fmt: skip
+        else:
+            out[b] = _off_the_surface(points[b, 0], points[b, 1], view, reflect, max_reflection,
+                                      margin_cells, tol)  # fmt: skip
     return out
 
 
@@ -329,7 +373,11 @@ def held_readings(
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
         np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
-        *_map_test(grid, c),
+        grid.surface_view(),  # type: ignore[attr-defined]
+        grid.reflections,  # type: ignore[attr-defined]
+        float(c.max_reflection),
+        int(c.margin_cells),
+        float(c.hold_surface),
     )
 
 
