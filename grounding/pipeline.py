@@ -12,6 +12,7 @@ stream, so it runs the same on the simulator and on a recorded log.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -286,7 +287,13 @@ class Perception:
         def in_view(snapshot: Snapshot) -> bool:  # a tracker unseen there is evidence it left
             return place_in_view(snapshot, pose, ranges, bearings, range_max)
 
-        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view)
+        increment = float(bearings[1] - bearings[0]) if len(bearings) > 1 else 0.0
+
+        def spacing(snapshot: Snapshot) -> float:  # neighbouring beams' distance at it, m
+            (cx, cy), (x, y) = snapshot.center, (pose[0], pose[1])
+            return increment * math.hypot(cx - x, cy - y)
+
+        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view, spacing)
         self._last_snapshots = tick.tracked.snapshots
 
     def _stage_percepts(self, tick: _Tick) -> None:

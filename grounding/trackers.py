@@ -38,7 +38,12 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   ``wide_birth_radius`` (10 cm): beams lie far apart at range (13 cm at 7.5 m), so an object
   that far gives three readings spread over 25 cm, while a 2 cm leg's lie within a few
   centimetres (at 8 cm, three readings of a pillar's face seen edge-on from 0.7 m, worn clear
-  by grazing beams, started a tracker in ``pillars``).
+  by grazing beams, started a tracker in ``pillars``). Farther still, where neighbouring beams lie
+  at least ``far_birth_spacing`` apart at the snapshot (``update``'s ``spacing``), the extent asked
+  follows the beams' spacing: ``wide_birth_points`` readings start a tracker when their circle's
+  radius is at least ``far_birth_share`` of the spacing per gap between them (half the span of
+  readings one beam apart). A 15 cm bucket 5.2 m off gives three readings one beam (9 cm) apart,
+  a circle of 9 cm, short of the 10 cm; a 2 cm leg there gives one.
 
 Trackers that move together rigidly are one object (``join_*``): a chair's four 2 cm legs, 0.38 m
 apart, give four snapshots, each too far from the next to be one cluster or one tracker's
@@ -82,6 +87,11 @@ class TrackerConfig:
             (0: a tick out of view counts like any unseen tick).
         wide_birth_points: ... or this many, when its circle's radius is at least
             ``wide_birth_radius`` (m): a far object (see the module's docstring).
+        far_birth_spacing: m; ... or, where neighbouring beams lie at least this far apart at
+            the snapshot (the laser's increment times its range; 7 cm: 4 m for 1-degree beams),
+            ...
+        far_birth_share: ... whose circle's radius is at least this share of that spacing per
+            gap between its readings (0 turns the far rule off).
         join_radius: m; two trackers that move together are joined only when their snapshots
             fit a circle this big (a chair's legs: 0.29 m; 0 turns joining off).
         join_window: the last this many ticks over which their displacements are compared.
@@ -99,6 +109,8 @@ class TrackerConfig:
     out_of_view_ticks: int = 600
     wide_birth_points: int = 3
     wide_birth_radius: float = 0.1
+    far_birth_spacing: float = 0.07
+    far_birth_share: float = 0.75
     join_radius: float = 0.35
     join_window: int = 10
     join_motion: float = 0.05
@@ -131,6 +143,11 @@ class TrackerConfig:
         if self.joined_grace_ticks < 0:
             raise ConfigurationError(
                 f"joined_grace_ticks must be >= 0, actual value: {self.joined_grace_ticks}"
+            )
+        if not (self.far_birth_spacing > 0 and self.far_birth_share >= 0):
+            raise ConfigurationError(
+                "far_birth_spacing must be positive and far_birth_share >= 0, actual values: "
+                f"{self.far_birth_spacing}, {self.far_birth_share}"
             )
         if self.join_window < 2:
             raise ConfigurationError(f"join_window must be >= 2, actual value: {self.join_window}")
@@ -275,6 +292,7 @@ class Trackers:
         t: float,
         snapshots: tuple[Snapshot, ...],
         in_view: Callable[[Snapshot], bool] | None = None,
+        spacing: Callable[[Snapshot], float] | None = None,
     ) -> TrackerUpdate:
         """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
 
@@ -286,6 +304,9 @@ class Trackers:
             snapshots: its snapshots.
             in_view: whether this scan's beams reach the place of a tracker's last snapshot
                 (called with it for the trackers claiming nothing); None: every place is.
+            spacing: the distance between neighbouring beams at a snapshot, m (the laser's
+                increment times the snapshot's range: ``far_birth_spacing``); None: the far
+                rule is off.
         """
         if not snapshots and not self._live:
             return _NOTHING
@@ -334,7 +355,7 @@ class Trackers:
         out: list[Snapshot] = []
         for k, snapshot in enumerate(snapshots):
             tid = assigned.get(k)
-            if tid is None and self._may_start(snapshot):
+            if tid is None and self._may_start(snapshot, spacing):
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
@@ -421,13 +442,22 @@ class Trackers:
             out = [s for k, s in enumerate(out) if k not in (ka, kb)] + [union]
             out.sort(key=lambda s: s.support[0] if s.support else -1)
 
-    def _may_start(self, snapshot: Snapshot) -> bool:
+    def _may_start(
+        self, snapshot: Snapshot, spacing: Callable[[Snapshot], float] | None = None
+    ) -> bool:
         """Whether a snapshot no tracker took has the readings to start one."""
         n = len(snapshot.support)
         c = self.config
-        return n >= c.min_birth_points or (
-            n >= c.wide_birth_points and snapshot.radius >= c.wide_birth_radius
-        )
+        if n >= c.min_birth_points:
+            return True
+        if n < c.wide_birth_points:
+            return False
+        if snapshot.radius >= c.wide_birth_radius:
+            return True
+        if spacing is None or c.far_birth_share <= 0 or n < 2:
+            return False
+        s = spacing(snapshot)
+        return s >= c.far_birth_spacing and snapshot.radius >= c.far_birth_share * s * (n - 1) / 2
 
     def finish(self, t: float) -> tuple[Tracker, ...]:
         """End every live tracker with ``EndReason.END_OF_RUN`` at time ``t``; return them."""
