@@ -56,7 +56,13 @@ of the cells around the endpoint made occupied after them. (Crossing the line of
 loop5's readings dynamic, against 0.21 %.)
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
-circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
+circle (grown by ``hold_margin``) dynamic, unless they lie on the map: by no occupied cell and no
+reflecting one (as above), or, by an occupied cell, within ``hold_surface`` of the map's surface
+there (its patch's line, or the nearest occupied cell's endpoints' mean). A tracked object pushed
+against a wall has readings beside the wall's cells; the tracker predicts its object there, and
+those readings stay its tracker's unless they lie on the wall itself (``corridor``, seed 1: the
+bin pushed against the north wall was untracked for 32 s, its face absorbed beside the wall).
+An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
 map's dense range) would otherwise join the static map once it stands still: its readings would
 be static from the next second on, and its tracker would end.
@@ -289,9 +295,10 @@ def _moving(
 @numba.njit(cache=True)
 def _off_the_surface(x, y, view, reflect, max_reflection, margin_cells, tol):
     """Whether the point (x, y), by an occupied cell of the map, lies more than ``tol`` off the
-    map's surface there (the patch of its cell, ``grounding.surfaces``: along its normal, or
-    from its mean when it has none); a point by no occupied cell must also lie by no cell that
-    keeps reflecting (a thin leg, as ``_near_the_map``)."""
+    map's surface there (the patch of its cell, ``grounding.surfaces``: along its normal; or,
+    where the patch is no line, from the mean of each occupied cell's endpoints); a point by no
+    occupied cell must also lie by no cell that keeps reflecting (a thin leg, as
+    ``_near_the_map``)."""
     log_odds = view.log_odds
     nx, ny = log_odds.shape
     i = int(math.floor((x - view.xmin) / view.res))
@@ -312,11 +319,21 @@ def _off_the_surface(x, y, view, reflect, max_reflection, margin_cells, tol):
     mu, mv, nxx, nyy = surface_of(view, i, j)
     if math.isnan(mu):
         return False  # occupied cells around, but not of its cell's patch: the map's
-    dx = x - (view.xmin + i * view.res + mu)
-    dy = y - (view.ymin + j * view.res + mv)
-    if nxx != 0.0 or nyy != 0.0:
+    if nxx != 0.0 or nyy != 0.0:  # a line: how far off it, along its normal
+        dx = x - (view.xmin + i * view.res + mu)
+        dy = y - (view.ymin + j * view.res + mv)
         return abs(dx * nxx + dy * nyy) > tol
-    return math.hypot(dx, dy) > tol
+    # no line (a corner, a curved face): how far from the nearest occupied cell's endpoints
+    moments = view.moments
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            c = moments[ii, jj, 0]
+            if c > 0.0 and log_odds[ii, jj] > view.occ_thr:
+                dx = x - (view.xmin + ii * view.res + moments[ii, jj, 1] / c)
+                dy = y - (view.ymin + jj * view.res + moments[ii, jj, 2] / c)
+                if dx * dx + dy * dy <= tol * tol:
+                    return False
+    return True
 
 
 @numba.njit(cache=True)
