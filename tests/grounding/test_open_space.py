@@ -122,8 +122,10 @@ def test_a_stationary_object_watched_for_long_stays_dynamic(keep):
     # back with its held circle and keeps part of the can dynamic, 90 % recall)
     # (and without keeping the rest of a dynamic face and unknown floor near a tracker out of
     # view out of the map, grounding.unseen_floor, which alone brings it to 89 %)
+    # (nor, since a held reading beside an occupied cell stays held unless it lies on the map's
+    # surface there, does the cascade start: the negative case keeps the old held test too)
     config = PerceptionConfig(
-        motion=MotionConfig(keep_tracked_out=keep),
+        motion=MotionConfig(keep_tracked_out=keep, hold_surface=0.03 if keep else -1.0),
         trackers=TrackerConfig() if keep else TrackerConfig(out_of_view_ticks=0),
         keep_beside_out=keep,
     )
