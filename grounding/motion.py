@@ -56,14 +56,13 @@ of the cells around the endpoint made occupied after them. (Crossing the line of
 loop5's readings dynamic, against 0.21 %.)
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
-circle (grown by ``hold_margin``) dynamic, unless they lie on the map: by no occupied cell and no
-reflecting one (as above), or, by an occupied cell, within ``hold_surface`` of the map's surface
-there (its patch's line, or the nearest occupied cell's endpoints' mean). A tracked object pushed
-against a wall has readings beside the wall's cells; the tracker predicts its object there, and
-those readings stay its tracker's unless they lie on the wall itself (``corridor``, seed 1: the
-bin pushed against the north wall was untracked for 32 s, its face absorbed beside the wall).
-An object the recent scans
-caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
+circle (grown by ``hold_margin``) dynamic, unless they lie on the map: by an occupied cell,
+within ``hold_surface`` of the map's surface there (its patch's line, or the nearest occupied
+cell's endpoints' mean), or, by none, by a cell that keeps reflecting (as above). A tracked
+object pushed against a wall has readings beside the wall's cells; the tracker predicts its
+object there, and those readings stay its tracker's unless they lie on the wall itself
+(``corridor``, seed 1: the bin pushed against the north wall was untracked for 32 s, its face
+absorbed beside the wall). An object the recent scans caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
 map's dense range) would otherwise join the static map once it stands still: its readings would
 be static from the next second on, and its tracker would end.
 
