@@ -62,9 +62,10 @@ cell's endpoints' mean), or, by none, by a cell that keeps reflecting (as above)
 object pushed against a wall has readings beside the wall's cells; the tracker predicts its
 object there, and those readings stay its tracker's unless they lie on the wall itself
 (``corridor``, seed 1: the bin pushed against the north wall was untracked for 32 s, its face
-absorbed beside the wall). An object the recent scans caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
-map's dense range) would otherwise join the static map once it stands still: its readings would
-be static from the next second on, and its tracker would end.
+absorbed beside the wall). An object the recent scans caught arriving where the map has not yet
+seen clear with high confidence (far off, beyond the map's dense range) would otherwise join the
+static map once it stands still: its readings would be static from the next second on, and its
+tracker would end.
 
 Nor does what is tracked enter the map (``keep_tracked_out``, applied by the pipeline): the readings
 within a live tracker's circle that are not dynamic (by an occupied cell, or in cells never seen
