@@ -30,6 +30,16 @@ whatever the map holds around them (but a reading on a cell the map has held occ
 ``recede_hold``, is never receding: the wall the object was pushed against), and the map lets go of their cells (``OccupancyGrid.release``),
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
+An object moved while out of view (pushed by the robot's side or back, ``random(3)``, ``clutter``)
+left its place long before it is seen again: a reading recedes past a place vacated within
+``recede_unseen_ticks`` updates when the map held nothing where it ends (no cell of its 3 x 3
+occupied) at the time the place was vacated: nothing else tells it from furniture never seen, but
+the map saw what stood just in front of it go, and the cells its first readings made occupied
+since are the object's own (a wall there was held before). Only within ``recede_unseen_reach``
+(0.3 m, as ``through_reach``) of the place: a push the robot gives an object it does not see moves
+it a few tens of centimetres, and farther behind, what the beam meets is as likely something the
+object hid (``random(3)``, seed 2: the recycle bin's face, first seen 0.32-0.42 m behind a place
+vacated in front of it, made a spurious tracker at 0.4 m).
 
 A push shorter than the map's clearing margin (a static beam clears its ray only up to
 ``hit_margin`` plus a grazing term short of its endpoint: 12.5 cm at normal incidence) is not seen
@@ -103,6 +113,9 @@ class MotionConfig:
             less than this short of its endpoint (0 turns the test off) ...
         recede_margin: m; ... and more than this short of it;
         recede_ticks: ... vacated within this many map updates;
+        recede_unseen_ticks: ... or within this many, when the map held nothing around the
+            reading's endpoint then (its object was moved out of view; 0: only ``recede_ticks``)
+            and the place lies at most ``recede_unseen_reach`` (m) short of the endpoint;
         recede_hold: but never when its endpoint's cell has been held occupied for more than
             this many map updates (a wall behind the place a pushed object left: the object's
             face recedes into cells its own readings made occupied a moment ago), and the map
@@ -146,6 +159,8 @@ class MotionConfig:
     recede_reach: float = 0.4
     recede_margin: float = 0.1
     recede_ticks: int = 30
+    recede_unseen_ticks: int = 600
+    recede_unseen_reach: float = 0.3
     recede_hold: int = 100
     recede_gap: float = 0.06
     recede_least: int = 3
@@ -173,11 +188,14 @@ class MotionConfig:
             and self.recede_margin >= 0
             and self.recede_ticks >= 0
             and self.recede_hold >= 0
+            and self.recede_unseen_ticks >= 0
+            and self.recede_unseen_reach >= 0
         ):
             raise ConfigurationError(
-                "recede_reach, recede_margin, recede_ticks and recede_hold must be >= 0, actual "
-                f"values: {self.recede_reach}, {self.recede_margin}, {self.recede_ticks}, "
-                f"{self.recede_hold}"
+                "recede_reach, recede_margin, recede_ticks, recede_hold, recede_unseen_ticks and "
+                f"recede_unseen_reach must be >= 0, actual values: {self.recede_reach}, "
+                f"{self.recede_margin}, {self.recede_ticks}, {self.recede_hold}, "
+                f"{self.recede_unseen_ticks}, {self.recede_unseen_reach}"
             )
         through = (self.through_margin, self.through_reach, self.through_offset,
                    self.through_range, self.through_held, self.through_sigma)  # fmt: skip
@@ -333,9 +351,25 @@ def held_readings(
     )
 
 
+@numba.njit(cache=True, inline="always")
+def _unmapped_since(i, j, log_odds, since, occ_thr, stamp):
+    """Whether the map held nothing at cell (i, j) when update ``stamp`` came: inside the grid,
+    and every occupied cell of its 3 x 3 made occupied after it (the object seen again there
+    since, integrated before it was known to be the one that left)."""
+    nx, ny = log_odds.shape
+    if i < 0 or j < 0 or i >= nx or j >= ny:
+        return False
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            if log_odds[ii, jj] > occ_thr and since[ii, jj] <= stamp:
+                return False
+    return True
+
+
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
-              ymin, res, near, far, gap, least):  # fmt: skip
+              ymin, res, near, far, gap, least, log_odds, occ_thr, unseen_ticks,
+              unseen_far):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = vacated.shape
     out = np.zeros(n, dtype=np.bool_)
@@ -354,7 +388,15 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
         while s <= r - near:
             i = int(math.floor((x + s * ux - xmin) / res))
             j = int(math.floor((y + s * uy - ymin) / res))
-            if 0 <= i < nx and 0 <= j < ny and vacated[i, j] > 0 and now - vacated[i, j] < ticks:
+            if not (0 <= i < nx and 0 <= j < ny) or vacated[i, j] <= 0:
+                s += step
+                continue
+            age = now - vacated[i, j]
+            if age < ticks or (
+                age < unseen_ticks
+                and r - s <= unseen_far
+                and _unmapped_since(ie, je, log_odds, since, occ_thr, vacated[i, j])
+            ):  # lately; or long ago, near, with the map knowing nothing where the reading ends
                 # the place left must lie clear of this scan's surface around the beam: a wall
                 # seen a cell off (a pose error) leaves a vacated row right beside itself
                 cx = xmin + (i + 0.5) * res
@@ -425,8 +467,9 @@ def receding_readings(
         points: the readings' endpoints in the map frame, (n, 2), m.
         ranges: float64[n], m.
         range_max: the no-return reading, m.
-        grid: the map (``OccupancyGrid``: its ``vacated`` stamps and ``n_updates``).
-        config: ``recede_reach``, ``recede_margin``, ``recede_ticks``.
+        grid: the map (``OccupancyGrid``: its ``vacated`` stamps and ``n_updates``; its log-odds
+            and ever-clear mark tell floor never seen).
+        config: ``recede_reach``, ``recede_margin``, ``recede_ticks``, ``recede_unseen_ticks``.
         skip: readings already known dynamic, not asked again.
     """
     c = config if config is not None else MotionConfig()
@@ -453,6 +496,10 @@ def receding_readings(
         float(c.recede_reach),
         float(c.recede_gap),
         int(c.recede_least),
+        grid.log_odds,  # type: ignore[attr-defined]
+        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
+        int(c.recede_unseen_ticks),
+        float(c.recede_unseen_reach),
     )
 
 

@@ -191,3 +191,52 @@ def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> 
     assert not through_readings(pose, points, pushed, RANGE_MAX, grid, off)[0].any()
     with pytest.raises(ConfigurationError, match="through_reflection"):
         MotionConfig(through_reflection=1.5)
+
+
+def test_an_object_moved_out_of_view_recedes_past_the_place_it_left_long_before() -> None:
+    # random(3) seed 2, clutter seed 2: an object in the map from the start, pushed out of view
+    # by the robot's side; its old face is seen clear (vacated) long before the robot sees the
+    # object again, 0.25 m behind it, on floor the map never saw. ``recede_ticks`` after the
+    # vacating, only ``recede_unseen_ticks`` still says that what stood there has moved.
+    from grounding.motion import receding_readings
+
+    pose = Pose(0.0, 0.0, 0.0)
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(150):
+        grid.update(pose, wall_ranges(pose, 1.0), BEARINGS, RANGE_MAX)
+    # the object leaves; beams that end 0.2 m behind its old face (dynamic: not mapped) wear
+    # the face clear, and the floor beyond them stays unknown
+    beyond = wall_ranges(pose, 1.2)
+    for _ in range(20):
+        grid.update(pose, beyond, BEARINGS, RANGE_MAX, np.zeros(BEARINGS.shape, dtype=bool))
+    face = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+    assert grid.vacated[face[0], face[1]] > 0
+    away = Pose(0.0, 0.0, math.pi)  # the robot looks the other way for a long while
+    for _ in range(200):
+        grid.update(away, np.full(BEARINGS.shape, RANGE_MAX), BEARINGS, RANGE_MAX)
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    pushed = wall_ranges(pose, 1.26)  # seen again, 0.25 m behind the place it left
+    points = endpoints(pose, pushed, BEARINGS)
+    receding = receding_readings(pose, points, pushed, RANGE_MAX, grid, MotionConfig())
+    assert receding[ahead].all()
+    assert not receding_readings(
+        pose, points, pushed, RANGE_MAX, grid, MotionConfig(recede_unseen_ticks=0)
+    ).any(), "recede_ticks alone: too long ago"
+    # where the map held something next to the endpoints before the place was vacated (a wall
+    # a cell behind them, seen from the far side), nothing recedes
+    walled = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(150):
+        walled.update(pose, wall_ranges(pose, 1.0), BEARINGS, RANGE_MAX)
+        walled.update(Pose(2.5, 0.0, math.pi), wall_ranges(pose, 1.18), BEARINGS, RANGE_MAX)
+    for _ in range(20):
+        walled.update(pose, beyond, BEARINGS, RANGE_MAX, np.zeros(BEARINGS.shape, dtype=bool))
+    for _ in range(200):
+        walled.update(away, np.full(BEARINGS.shape, RANGE_MAX), BEARINGS, RANGE_MAX)
+    cell = walled.world_to_cell(np.array([[1.32, 0.0], [1.26, 0.0]]))
+    assert walled.occupied()[cell[0, 0], cell[0, 1]], "the wall behind is mapped"
+    assert not walled.occupied()[cell[1, 0], cell[1, 1]]
+    assert not receding_readings(pose, points, pushed, RANGE_MAX, walled, MotionConfig())[
+        ahead
+    ].any()
+    with pytest.raises(ConfigurationError, match="recede_unseen_ticks"):
+        MotionConfig(recede_unseen_ticks=-1)
