@@ -424,7 +424,8 @@ def find_snapshots(
 
     A reading is dynamic when it violates the static map (``dynamic_readings``), or, given the
     ``recent`` scans, when it lies in space one of them saw clear, or just behind a place the map
-    held occupied and lately saw clear (``grounding.motion.receding_readings``), or beyond a surface
+    held occupied and lately saw clear (or, on floor it knew nothing of then, long ago: an object
+    moved out of view; ``grounding.motion.receding_readings``), or beyond a surface
     the map has long held (``grounding.motion.through_readings``, asked while ``pose_sigma``, the
     pose estimate's position deviation in m, is at most ``MotionConfig.through_sigma``), or
     within one of the ``held``
