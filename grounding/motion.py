@@ -113,8 +113,10 @@ class MotionConfig:
             less than this short of its endpoint (0 turns the test off) ...
         recede_margin: m; ... and more than this short of it;
         recede_ticks: ... vacated within this many map updates;
-        recede_unseen_ticks: ... or within this many, when the map held nothing around the
-            reading's endpoint then (its object was moved out of view; 0: only ``recede_ticks``)
+        recede_unseen_ticks: ... or within this many (as long as a tracker out of view waits
+            for its object, ``TrackerConfig.out_of_view_ticks``), when the map held nothing
+            around the reading's endpoint then (its object was moved out of view; 0: only
+            ``recede_ticks``)
             and the place lies at most ``recede_unseen_reach`` (m) short of the endpoint;
         recede_hold: but never when its endpoint's cell has been held occupied for more than
             this many map updates (a wall behind the place a pushed object left: the object's
