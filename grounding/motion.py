@@ -30,16 +30,10 @@ whatever the map holds around them (but a reading on a cell the map has held occ
 ``recede_hold``, is never receding: the wall the object was pushed against), and the map lets go of their cells (``OccupancyGrid.release``),
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
-An object moved while out of view (pushed by the robot's side or back, ``random(3)``, ``clutter``)
-left its place long before it is seen again: a reading recedes past a place vacated within
-``recede_unseen_ticks`` updates when the map held nothing where it ends (no cell of its 3 x 3
-occupied) at the time the place was vacated: nothing else tells it from furniture never seen, but
-the map saw what stood just in front of it go, and the cells its first readings made occupied
-since are the object's own (a wall there was held before). Only within ``recede_unseen_reach``
-(0.3 m, as ``through_reach``) of the place: a push the robot gives an object it does not see moves
-it a few tens of centimetres, and farther behind, what the beam meets is as likely something the
-object hid (``random(3)``, seed 2: the recycle bin's face, first seen 0.32-0.42 m behind a place
-vacated in front of it, made a spurious tracker at 0.4 m).
+An object moved while out of view left its place long before it is seen again: past a place
+vacated within ``recede_unseen_ticks`` updates and ``recede_unseen_reach`` short of the endpoint,
+a reading recedes when the map held nothing around its endpoint then
+(``grounding.unseen_floor.unmapped_since``).
 
 A push shorter than the map's clearing margin (a static beam clears its ray only up to
 ``hit_margin`` plus a grazing term short of its endpoint: 12.5 cm at normal incidence) is not seen
@@ -93,6 +87,7 @@ import numba
 import numpy as np
 
 from grounding.surfaces import surface_of
+from grounding.unseen_floor import unmapped_since
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
@@ -125,11 +120,8 @@ class MotionConfig:
             less than this short of its endpoint (0 turns the test off) ...
         recede_margin: m; ... and more than this short of it;
         recede_ticks: ... vacated within this many map updates;
-        recede_unseen_ticks: ... or within this many (as long as a tracker out of view waits
-            for its object, ``TrackerConfig.out_of_view_ticks``), when the map held nothing
-            around the reading's endpoint then (its object was moved out of view; 0: only
-            ``recede_ticks``)
-            and the place lies at most ``recede_unseen_reach`` (m) short of the endpoint;
+        recede_unseen_ticks: ... or this many (a tracker's ``out_of_view_ticks``; 0: off), within
+            ``recede_unseen_reach`` (m), where the map held nothing by the endpoint then;
         recede_hold: but never when its endpoint's cell has been held occupied for more than
             this many map updates (a wall behind the place a pushed object left: the object's
             face recedes into cells its own readings made occupied a moment ago), and the map
@@ -418,21 +410,6 @@ def held_readings(
     )
 
 
-@numba.njit(cache=True, inline="always")
-def _unmapped_since(i, j, log_odds, since, occ_thr, stamp):
-    """Whether the map held nothing at cell (i, j) when update ``stamp`` came: inside the grid,
-    and every occupied cell of its 3 x 3 made occupied after it (the object seen again there
-    since, integrated before it was known to be the one that left)."""
-    nx, ny = log_odds.shape
-    if i < 0 or j < 0 or i >= nx or j >= ny:
-        return False
-    for ii in range(max(0, i - 1), min(nx, i + 2)):
-        for jj in range(max(0, j - 1), min(ny, j + 2)):
-            if log_odds[ii, jj] > occ_thr and since[ii, jj] <= stamp:
-                return False
-    return True
-
-
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
               ymin, res, near, far, gap, least, log_odds, occ_thr, unseen_ticks,
@@ -462,7 +439,7 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
             if age < ticks or (
                 age < unseen_ticks
                 and r - s <= unseen_far
-                and _unmapped_since(ie, je, log_odds, since, occ_thr, vacated[i, j])
+                and unmapped_since(ie, je, log_odds, since, occ_thr, vacated[i, j])
             ):  # lately; or long ago, near, with the map knowing nothing where the reading ends
                 # the place left must lie clear of this scan's surface around the beam: a wall
                 # seen a cell off (a pose error) leaves a vacated row right beside itself

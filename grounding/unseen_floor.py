@@ -18,6 +18,17 @@ its last circle grown by twice its size, the most its object can extend beyond t
 and ``hold_margin``): a tracked object out of view is seen next from another side, and that side
 often stands on floor never seen clear (``pillars``: a can tracked from one side, its far side in
 a pillar's shadow from where the robot first stood, was absorbed while its tracker waited).
+
+An object the map held, moved while out of view (pushed by the robot's side or back: ``random(3)``,
+``clutter``), left its place long before it is seen again on floor the map knew nothing of: its
+old face was vacated then (``OccupancyGrid.vacated``), and the cells its first readings make
+occupied are its own. ``unmapped_since`` asks whether the map held nothing around an endpoint when
+a place was vacated; ``grounding.motion.receding_readings`` then lets a reading recede past a place
+vacated long ago, within ``MotionConfig.recede_unseen_reach`` (0.3 m, as ``through_reach``): a
+push the robot gives an object it does not see moves it a few tens of centimetres, and farther
+behind, what the beam meets is as likely something the object hid (``random(3)``, seed 2: the
+recycle bin's face, first seen 0.32-0.42 m behind a place vacated in front of it, made a spurious
+tracker at 0.4 m).
 """
 
 from __future__ import annotations
@@ -27,7 +38,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["beside_dynamic", "near_trackers"]
+__all__ = ["beside_dynamic", "near_trackers", "unmapped_since"]
 
 
 @numba.njit(cache=True)
@@ -41,6 +52,21 @@ def _unknown(x, y, log_odds, ever_clear, threshold, xmin, ymin, res):
     for ii in range(max(0, i - 1), min(nx, i + 2)):
         for jj in range(max(0, j - 1), min(ny, j + 2)):
             if log_odds[ii, jj] > threshold:
+                return False
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def unmapped_since(i, j, log_odds, since, occ_thr, stamp):
+    """Whether the map held nothing at cell (i, j) when update ``stamp`` came (compiled, for the
+    kernels): inside the grid, and every occupied cell of its 3 x 3 made occupied after it
+    (``since``: ``OccupancyGrid.occupied_since``)."""
+    nx, ny = log_odds.shape
+    if i < 0 or j < 0 or i >= nx or j >= ny:
+        return False
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            if log_odds[ii, jj] > occ_thr and since[ii, jj] <= stamp:
                 return False
     return True
 
