@@ -691,39 +691,13 @@ def through_readings(
 
 
 def within_circles(points: np.ndarray, circles: np.ndarray) -> np.ndarray:
-    """Which points (n, 2) lie within one of the circles ((k, 3) ``cx, cy, r``): bool[n].
-
-    A point is within a circle when ``dx * dx + dy * dy <= r * r`` (``within_circles_reference``
-    is the rule in numpy; the compiled loop computes the same sums, without the (n, k) arrays).
-    """
-    pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
-    c = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
-    if len(c) == 0 or len(pts) == 0:
-        return np.zeros(len(pts), dtype=np.bool_)
-    return _within_circles(pts, c)
-
-
-def within_circles_reference(points: np.ndarray, circles: np.ndarray) -> np.ndarray:
-    """``within_circles`` in numpy: the rule it computes, kept for its test."""
+    """Which points (n, 2) lie within one of the circles ((k, 3) ``cx, cy, r``): bool[n]."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     c = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
     if len(c) == 0 or len(pts) == 0:
         return np.zeros(len(pts), dtype=np.bool_)
     d2 = ((pts[:, None, :] - c[None, :, :2]) ** 2).sum(axis=2)
     return np.asarray((d2 <= c[None, :, 2] ** 2).any(axis=1))
-
-
-@numba.njit(cache=True)
-def _within_circles(pts, circles):
-    out = np.zeros(pts.shape[0], dtype=np.bool_)
-    for b in range(pts.shape[0]):
-        for k in range(circles.shape[0]):
-            dx = pts[b, 0] - circles[k, 0]
-            dy = pts[b, 1] - circles[k, 1]
-            if dx * dx + dy * dy <= circles[k, 2] * circles[k, 2]:
-                out[b] = True
-                break
-    return out
 
 
 def _map_test(grid: object, c: object) -> tuple:
