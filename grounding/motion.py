@@ -27,7 +27,11 @@ A box present from the start, pushed by the robot, is the case: its near face re
 of its own that were never seen clear, so it never moves into space seen clear; without this its
 readings stay static and the map keeps it, pushed along cell by cell. Receding readings are dynamic
 whatever the map holds around them (but a reading on a cell the map has held occupied for long,
-``recede_hold``, is never receding: the wall the object was pushed against), and the map lets go of their cells (``OccupancyGrid.release``),
+``recede_hold``, is never receding: the wall the object was pushed against; nor one on a cell the
+map held occupied already while it held the place left, ``GridConfig.vacated_after`` updates before
+that was vacated: a surface that stood behind it all along, which early in a run, before any cell
+is held for ``recede_hold``, let the wall behind a round bin's worn edge cell recede in
+``random(4)``), and the map lets go of their cells (``OccupancyGrid.release``),
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 
@@ -335,7 +339,7 @@ def held_readings(
 
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
-              ymin, res, near, far, gap, least):  # fmt: skip
+              ymin, res, near, far, gap, least, held_before):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = vacated.shape
     out = np.zeros(n, dtype=np.bool_)
@@ -346,7 +350,10 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
             continue
         ie = int(math.floor((points[b, 0] - xmin) / res))
         je = int(math.floor((points[b, 1] - ymin) / res))
-        if 0 <= ie < nx and 0 <= je < ny and since[ie, je] > 0 and now - since[ie, je] > hold:
+        end_since = 0
+        if 0 <= ie < nx and 0 <= je < ny:
+            end_since = since[ie, je]
+        if end_since > 0 and now - end_since > hold:
             continue  # held occupied for long: a wall behind the place the object left
         ux = (points[b, 0] - x) / r
         uy = (points[b, 1] - y) / r
@@ -354,7 +361,17 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
         while s <= r - near:
             i = int(math.floor((x + s * ux - xmin) / res))
             j = int(math.floor((y + s * uy - ymin) / res))
-            if 0 <= i < nx and 0 <= j < ny and vacated[i, j] > 0 and now - vacated[i, j] < ticks:
+            if (
+                0 <= i < nx
+                and 0 <= j < ny
+                and vacated[i, j] > 0
+                and now - vacated[i, j] < ticks
+                and not (0 < end_since <= vacated[i, j] - held_before)
+            ):
+                # (an endpoint's cell held occupied already while the place left was, at least
+                # ``held_before`` updates before it was vacated, is a surface that stood behind
+                # it all along, not the object that left: early in a run, when no cell is held
+                # for ``hold`` yet, a wall behind a round bin's worn edge cell receded)
                 # the place left must lie clear of this scan's surface around the beam: a wall
                 # seen a cell off (a pose error) leaves a vacated row right beside itself
                 cx = xmin + (i + 0.5) * res
@@ -453,6 +470,7 @@ def receding_readings(
         float(c.recede_reach),
         float(c.recede_gap),
         int(c.recede_least),
+        int(grid.config.vacated_after),  # type: ignore[attr-defined]
     )
 
 

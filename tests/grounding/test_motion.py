@@ -146,6 +146,37 @@ def test_a_face_the_map_held_that_recedes_is_vacated_and_the_readings_behind_it_
     assert grid.ever_clear[cells[:, 0], cells[:, 1]].all()
 
 
+def test_a_surface_held_while_the_place_left_was_does_not_recede_early_in_a_run() -> None:
+    # random(4), seed 0, at t = 9.5 s: a round bin's edge cell, worn by grazing beams, was
+    # vacated; the beams past it onto the east wall behind, held since the first scan but not
+    # yet for recede_hold (no cell is that early), receded, the map let go of the wall, and a
+    # tracker sat on it for 84 s (a spurious tracker)
+    from grounding.motion import receding_readings
+
+    pose = Pose(0.0, 0.0, 0.0)
+    config = MotionConfig()
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    wall, face = wall_ranges(pose, 1.3), wall_ranges(pose, 1.0)
+    points = endpoints(pose, wall, BEARINGS)
+
+    def run(wall_first: bool) -> np.ndarray:
+        grid = OccupancyGrid(center=(1.0, 0.0))
+        for _ in range(3 if wall_first else 0):
+            grid.update(pose, wall, BEARINGS, RANGE_MAX)
+        for _ in range(65):  # a face in front, held longer than vacated_after
+            grid.update(pose, face, BEARINGS, RANGE_MAX)
+        for _ in range(20):  # gone: the beams reach the wall
+            grid.update(pose, wall, BEARINGS, RANGE_MAX)
+        cell = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+        assert grid.vacated[cell[0], cell[1]] > 0
+        assert grid.n_updates < config.recede_hold
+        return receding_readings(pose, points, wall, RANGE_MAX, grid, config)
+
+    assert not run(wall_first=True).any(), "the wall stood behind the face all along"
+    # first seen where the face was, after it went: the object that left
+    assert run(wall_first=False)[ahead].all()
+
+
 def test_the_receding_settings_refuse_nonsense() -> None:
     with pytest.raises(ConfigurationError, match="recede_reach"):
         MotionConfig(recede_reach=-1.0)
