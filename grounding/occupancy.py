@@ -25,8 +25,10 @@ mark asks for more than low log-odds:
   around it clear.
 
 From one spot, a cell crossed beside a thin leg between two beams is no different from clear
-floor, and the experimenter may put an object on floor seen so: nearer than ``dense_range`` a leg
-can still turn ever-clear when the robot stands still at the start.
+floor, and the experimenter may put an object on floor seen so. ``dense_range`` (2.25 m) is where
+1-degree beams lie closer than a chair leg (4 cm) is thick, so nearer no leg hides between two;
+farther, floor seen from one spot is marked clear only by the recent scans' witness
+(``grounding.motion``: an object put where beams had just passed) or once swept.
 
 Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 [ymin + j*res, ymin + (j+1)*res)``; arrays are indexed ``[i, j]`` (x first), so draw them with
@@ -105,7 +107,11 @@ class GridConfig:
             two of them, or a face seen edge-on, may hide in a cell they cross.
             0 turns it off.
         dense_range: see ``min_spread``, m. Nearer, one line suffices (so a robot standing still
-            still sees the space around it clear).
+            still sees the space around it clear): there the beams (1 degree apart) lie closer
+            than a chair leg is thick (4 cm, at 2.3 m), so no leg hides between two of them.
+            At 4 m a leg 3.2 m from a robot standing still at the start hid so, its cells
+            turned ever-clear and, seen from 0.7 m later on, it became a tracker (``clutter``,
+            seed 1).
         sweep_bins: ... or, beyond ``dense_range``, once passing beams crossed each of this many
             strips across the cell (perpendicular offset from its centre; at most 30, 0 turns
             it off): a robot that turns sweeps its beams across the far floor, and a thin leg
@@ -159,7 +165,7 @@ class GridConfig:
     max_reflection: float = 0.05
     reflection_memory: float = 20.0
     min_spread: float = 0.1
-    dense_range: float = 4.0
+    dense_range: float = 2.25
     sweep_bins: int = 4
     hit_margin: float = 0.05
     grazing_cells: float = 1.5

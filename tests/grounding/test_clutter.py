@@ -3,7 +3,7 @@
 Chair legs (2 cm in 5 cm cells) and edge-on faces once wore their cells down to ever-clear; their
 readings then turned dynamic for good (13 trackers in 300 s for seed 0, 64 for seed 1). The
 scorer counts a tracker on an object at rest since the start as spurious, like one on a wall.
-The goal is under 1 per 10,000 scans, as in ``empty-room``; seed 1 does not reach it (below).
+The goal is under 1 per 10,000 scans, as in ``empty-room``.
 """
 
 from __future__ import annotations
@@ -18,18 +18,20 @@ from ontogeny.experiments.perception import run_perception
 SECONDS = 180.0
 
 
-# Seed 1 keeps one: the robot stands still from t = 0 and one leg, 3.2 m away, falls between two
-# beams whose rays clear its cells; seen from one spot that is no different from the clear floor
-# the experimenter may put an object on (``push`` needs such cells up to ~3.5 m), so the map marks
-# them and the leg's readings are dynamic once it is seen (32 such trackers under the old map
-# rule, 13 with the new map but trackers born from 2 readings; a leg gives 1 to 3).
+# Seed 1 kept one until the map's dense_range came down from 4 m to 2.25 m: the robot stands still
+# from t = 0 and one leg, 3.2 m away, falls between two beams whose rays clear its cells; within
+# 4 m one line sufficed, so the map marked them and, seen from 0.7 m at t = 162 s, the leg's
+# readings were dynamic and it became a tracker (32 such trackers under the old map rule, 13 with
+# the new map but trackers born from 2 readings; a leg gives 1 to 3). Beyond 2.25 m beams lie
+# farther apart than a leg is thick, and floor seen along one line is not enough (``push``'s bin,
+# put 2.9 m away, is still found: the recent scans saw its floor clear).
 #
 # Seed 1's robot pushes the recycle bin 0.107 m at t = 68 s (its faces 4 and 10 cm): the beams that
 # watch the push wear the old face's cells below occupied, but the new face a cell or two behind
 # keeps them from the vacated mark, so until grounding.motion's through readings it was never
 # tracked (recall 0); it is now, and its readings are rightly dynamic: the share below counts the
 # readings on what has not moved (walls, furniture, objects at their start pose).
-@pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 1)])
+@pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 0)])
 def test_objects_at_rest_get_few_trackers(seed: int, most: int) -> None:
     at_rest = [0, 0]  # dynamic, returned readings on what has not moved
     start: dict[str, tuple[float, ...]] = {}

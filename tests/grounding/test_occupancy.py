@@ -448,15 +448,18 @@ def test_unusable_readings_are_no_returns():
     np.testing.assert_array_equal(grid.log_odds, before)
 
 
-def test_a_far_thin_post_between_two_beams_never_turns_ever_clear():
+@pytest.mark.parametrize("distance", [4.5, 3.2])
+def test_a_far_thin_post_between_two_beams_never_turns_ever_clear(distance: float):
     # At 4.5 m, beams lie 7.9 cm apart: a 2 cm post half way between two is missed while the two
     # beams cross the cells it stands in. A robot standing still casts those rays again and again
     # (one line only: beyond dense_range that is not enough); then it moves and sees the post
-    # from everywhere: none of its readings may be dynamic.
+    # from everywhere: none of its readings may be dynamic. At 3.2 m (5.6 cm apart) a chair leg
+    # in ``clutter``, seed 1, was so missed from the start pose, within the old dense_range of
+    # 4 m; seen from 0.7 m at t = 162 s its readings were dynamic and a tracker sat on it.
     from grounding.snapshots import SnapshotConfig, dynamic_readings, endpoints
 
     a = math.radians(0.5)
-    post = np.array([[1.0 + 4.5 * math.cos(a), 2.0 + 4.5 * math.sin(a), 0.02]])
+    post = np.array([[1.0 + distance * math.cos(a), 2.0 + distance * math.sin(a), 0.02]])
     rng = np.random.default_rng(1)
     grid = OccupancyGrid(center=(3.0, 2.0))
     still = Pose(1.0, 2.0, 0.0)
