@@ -59,6 +59,16 @@ saw the wall 5 cm off, its covariance twice the usual). The map lets go of the c
 of the cells around the endpoint made occupied after them. (Crossing the line of a cell still occupied, the same rule made 0.55 % of
 loop5's readings dynamic, against 0.21 %.)
 
+A push of a few centimetres leaves the old face's cells occupied for good: the beams on the new
+face stop within their clearing margin of them, so nothing wears them down, and the rule above
+never fires (a box pushed 4.6 or 6.6 cm was never tracked). So a still-occupied cell counts too
+when the face behind it is new to the map (``through_fresh``: its cell made occupied within the
+last second, or holding under a quarter of the crossed cell's endpoints: the stray hits of noise
+behind a face), measured not by the cell's centre but by where its endpoints lay (their mean, on
+the beam within half a cell, more than ``through_offset`` in front of the reading). The crossed
+cell's age is what ties it to time: held at least ``through_held`` updates, with a face behind it
+that the map has only just seen. loop5's dynamic share stays 0.21 %.
+
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
 caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
@@ -136,6 +146,12 @@ class MotionConfig:
             observed it (a thin leg keeps reflecting) ...
         through_reflected: ... and whose (forgetting) count of reflected beams is still at
             least this (a surface stood there, not a stray reading; ``GridConfig``).
+        through_fresh: a reading may go through a long-held surface the map still holds
+            when its endpoint's cell is new to the map: made occupied at most this many updates
+            ago, or holding under a quarter of the endpoints the crossed cell holds (a few
+            stray hits behind a face); the crossed cell's endpoints' mean must then lie on the
+            beam (within half a cell) more than ``through_offset`` in front of the reading
+            (0 turns this off: only surfaces the map has lost count).
     """
 
     scans: int = 10
@@ -163,6 +179,7 @@ class MotionConfig:
     through_held: int = 60
     through_reflection: float = 0.5
     through_reflected: float = 3.0
+    through_fresh: int = 10
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -194,6 +211,10 @@ class MotionConfig:
             raise ConfigurationError(
                 "through_reflection must be in [0, 1] and through_reflected >= 0, actual values: "
                 f"{self.through_reflection}, {self.through_reflected}"
+            )
+        if self.through_fresh < 0:
+            raise ConfigurationError(
+                f"through_fresh must be >= 0, actual value: {self.through_fresh}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
             raise ConfigurationError(
@@ -477,7 +498,7 @@ def receding_readings(
 @numba.njit(cache=True)
 def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, now, held, occ_thr,
              xmin, ymin, res, near, far, offset, reach, lost_reflection, reflected,
-             least):  # fmt: skip
+             least, moments, fresh):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = log_odds.shape
     found = np.zeros(n, dtype=np.bool_)
@@ -509,10 +530,18 @@ def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, no
             end_since = since[ie, je]
         ux = (points[b, 0] - x) / r
         uy = (points[b, 1] - y) / r
+        # a face the map made occupied just now behind a surface it has long held: that surface
+        # may still be occupied (a push shorter than the static beams' clearing margin leaves its
+        # old cells untouched), and is then asked where its endpoints lay, not by its cell
+        young = fresh > 0 and end_since > 0 and now - end_since <= fresh
+        end_weight = 0.0
+        if 0 <= ie < nx and 0 <= je < ny:
+            end_weight = moments[ie, je, 0]
         s = max(r - far, 0.0)
+        stop = r - min(near, offset) if fresh > 0 else r - near
         pi = -1
         pj = -1
-        while s <= r - near:
+        while s <= stop:
             i = int(math.floor((x + s * ux - xmin) / res))
             j = int(math.floor((y + s * uy - ymin) / res))
             s += step
@@ -520,24 +549,41 @@ def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, no
                 continue
             pi = i
             pj = j
-            if not (0 <= i < nx and 0 <= j < ny) or log_odds[i, j] > occ_thr:
+            if not (0 <= i < nx and 0 <= j < ny):
+                continue
+            held_now = log_odds[i, j] > occ_thr
+            if held_now and fresh <= 0:
                 continue
             if since[i, j] <= 0 or now - since[i, j] < held:
                 continue  # never held occupied, or not for long
-            if end_since > 0 and end_since < since[i, j] + held:
+            if not held_now and end_since > 0 and end_since < since[i, j] + held:
                 continue  # the surface behind is about as old: a thick wall, not a move
             # it reflected many beams once (a surface stood there, not a stray reading), and
-            # the beams that observe it now mostly pass (a thin leg keeps reflecting)
-            if (
-                reflect[i, j, 0] < reflected
-                or reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
+            # the beams that observe it now mostly pass (a thin leg keeps reflecting; a cell
+            # still held has not been crossed since: the beams stop short of it)
+            if reflect[i, j, 0] < reflected or (
+                not held_now and reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
             ):
                 continue
-            cx = xmin + (i + 0.5) * res
-            cy = ymin + (j + 0.5) * res
-            sc = (cx - x) * ux + (cy - y) * uy
-            if sc > r - near or sc < r - far:
-                continue
+            if held_now:
+                w = moments[i, j, 0]
+                if w <= 0.0 or not (young or 4.0 * end_weight < w):
+                    continue  # the surface behind is not new: as often seen as this one
+                # where its endpoints lay: the beam must pass through them (within half a
+                # cell), and they more than ``offset`` in front of this endpoint along it
+                cx = xmin + i * res + moments[i, j, 1] / w
+                cy = ymin + j * res + moments[i, j, 2] / w
+                sc = (cx - x) * ux + (cy - y) * uy
+                if abs((cx - x) * uy - (cy - y) * ux) > 0.5 * res:
+                    continue
+                if sc > r - offset or sc < r - far:
+                    continue
+            else:
+                cx = xmin + (i + 0.5) * res
+                cy = ymin + (j + 0.5) * res
+                sc = (cx - x) * ux + (cy - y) * uy
+                if sc > r - near or sc < r - far:
+                    continue
             if abs((cx - points[b, 0]) * nxx + (cy - points[b, 1]) * nyy) < offset:
                 continue  # within the margin of the surface seen now (a beam grazing a wall)
             found[b] = True
@@ -614,6 +660,8 @@ def through_readings(
         float(c.through_reflection),
         float(c.through_reflected),
         int(c.through_least),
+        grid.moments,  # type: ignore[attr-defined]
+        int(c.through_fresh),
     )
 
 

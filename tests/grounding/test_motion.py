@@ -186,6 +186,35 @@ def test_the_receding_settings_refuse_nonsense() -> None:
         GridConfig(vacated_reflection=2.0)
 
 
+def test_a_face_pushed_a_few_centimetres_goes_through_its_old_face_still_held() -> None:
+    # a box pushed 4.6 cm (tests/grounding/test_pushed_away.py's scene, a shorter push) was
+    # never tracked: the beams on its new face stop within the clearing margin of the old one,
+    # whose cells stay occupied for good, so the old rule (a surface the map has lost) never fired
+    from grounding.motion import through_readings
+
+    pose = Pose(0.0, 0.0, 0.0)
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(150):
+        grid.update(pose, wall_ranges(pose, 1.01), BEARINGS, RANGE_MAX)
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    pushed = wall_ranges(pose, 1.06)
+    points = endpoints(pose, pushed, BEARINGS)
+    grid.update(pose, pushed, BEARINGS, RANGE_MAX)  # the new face, seen once
+    face = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+    assert grid.occupied()[face[0], face[1]], "the old face is still held"
+    old = MotionConfig(through_fresh=0)
+    assert not through_readings(pose, points, pushed, RANGE_MAX, grid, old)[0].any()
+    went, crossed, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, MotionConfig())
+    assert went[ahead].all()
+    assert np.all(np.abs(crossed[went, 0] - 1.01) < 0.01), "where the old face's endpoints lay"
+    # the same face, seen so for as long as the old one was: no longer new, not a push
+    for _ in range(150):
+        grid.update(pose, pushed, BEARINGS, RANGE_MAX)
+    assert not through_readings(pose, points, pushed, RANGE_MAX, grid, MotionConfig())[0].any()
+    with pytest.raises(ConfigurationError, match="through_fresh"):
+        MotionConfig(through_fresh=-1)
+
+
 def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> None:
     # clutter, seed 1: a bin pushed 0.1 m. The beams that watched the push wore its old face
     # below occupied, but not to the vacated mark, and the new face lies within the static
