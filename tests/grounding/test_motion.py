@@ -230,8 +230,13 @@ def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> 
     ahead = np.abs(BEARINGS) < math.radians(20)
     pushed = wall_ranges(pose, 1.1)
     points = endpoints(pose, pushed, BEARINGS)
-    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, config)
+    lost_only = MotionConfig(through_fresh=0)
+    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, lost_only)
     assert not went.any(), "the old face still stands in the map"
+    # ... but the face behind it is new to the map: seen at once (``through_fresh``; the old
+    # face's endpoints lie on a cell boundary, x = 1.0, and a few beams' cell holds none)
+    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, config)
+    assert went[ahead].mean() > 0.9
     watched = np.zeros(BEARINGS.shape, dtype=bool)  # the push watched: beams wear the old face
     for _ in range(7):
         grid.update(pose, pushed, BEARINGS, RANGE_MAX, watched)
