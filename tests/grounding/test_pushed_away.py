@@ -67,3 +67,26 @@ def test_a_box_in_the_map_from_the_start_pushed_half_a_metre_is_tracked_while_it
     assert len(after_tracked) > 20 and all(after_tracked), "at rest after the push, still tracked"
     assert score.moved_recall >= 0.9
     assert score.spurious_trackers == 0
+
+
+@pytest.mark.slow
+def test_a_box_pushed_a_few_centimetres_is_tracked_once_the_pose_is_certain_again():
+    # pushed 4.6 cm: its old face's cells stay occupied (the beams on the new face stop within
+    # their clearing margin), so only a face new to the map behind a surface still held says it
+    # moved (grounding.motion's through_fresh); before, it was never tracked (0 of 39 ticks)
+    scenario = scenario_from_dict(SCENE, "short push test")
+    experience = Experience.in_world(scenario, seed=0, driver=PushThenBackOff(push=2.1))
+    start = experience.world.truth().objects["box"].pose
+    after = []
+    for _frame, percepts, truth in experience.run(20.0):
+        box = truth.objects["box"].pose
+        if percepts.t > 16.0:
+            after.append(
+                any(
+                    s.tracker is not None and math.dist(s.center, box[:2]) < 0.25
+                    for s in percepts.snapshots
+                )
+            )
+    moved = math.dist(start[:2], box[:2])
+    assert 0.03 < moved < 0.08, moved
+    assert len(after) > 30 and all(after)
