@@ -33,7 +33,7 @@ def test_a_no_return_clears_its_ray_up_to_the_range_weakly():
     assert grid.log_odds[cell(grid, 7.3, 0.0)] == 0  # and no farther
     for _ in range(20):
         grid.update(HERE, nothing, BEARINGS, RANGE_MAX)
-    assert grid.ever_clear_at(np.array([[3.0, 0.0], [3.0, 2.0]])).all()  # within dense range
+    assert grid.ever_clear_at(np.array([[2.0, 0.0], [1.2, 1.6]])).all()  # within dense range
 
 
 def test_no_return_range_zero_turns_it_off():

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from grounding.occupancy import OccupancyGrid
+from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.pipeline import Percepts
 from kb.ontology import Percept, Snapshot, Tracker
 from ontogeny.experiments.perception import ClearBefore, PerceptionScorer
@@ -24,6 +24,9 @@ N = 181
 BEARINGS = ANGLE_MIN + ANGLE_INCREMENT * np.arange(N)
 ROBOT = Pose(0.0, 0.0, 0.0)
 ITS_BEAMS = range(87, 94)  # straight ahead
+MAP = GridConfig(dense_range=4.0)
+"""These scans are seen from one still spot: the map marks floor out to 4 m clear along one line
+(the default, 2.25 m, asks more of floor beyond: these tests are about the scorer)."""
 
 
 def tick(
@@ -65,7 +68,7 @@ def with_can(ranges: np.ndarray, at: float) -> np.ndarray:
 
 def run(scorer: PerceptionScorer, ticks: list[tuple[Percepts, Truth]]) -> OccupancyGrid:
     """Each tick: the map integrates the scan, then the scorer records it (as in a run)."""
-    grid = OccupancyGrid(center=(0.0, 0.0))
+    grid = OccupancyGrid(MAP, center=(0.0, 0.0))
     for percepts, truth in ticks:
         grid.update(ROBOT, percepts.ranges, BEARINGS, 8.0)
         scorer.record(percepts, truth, BEARINGS, 8.0, grid)
@@ -73,7 +76,7 @@ def run(scorer: PerceptionScorer, ticks: list[tuple[Percepts, Truth]]) -> Occupa
 
 
 def test_clear_before_is_a_copy_of_the_mark():
-    grid = OccupancyGrid(center=(0.0, 0.0))
+    grid = OccupancyGrid(MAP, center=(0.0, 0.0))
     for _ in range(10):
         grid.update(ROBOT, ring(2.0), BEARINGS, 8.0)
     before = ClearBefore.of(grid)
