@@ -34,6 +34,10 @@ is held for ``recede_hold``, let the wall behind a round bin's worn edge cell re
 ``random(4)``), and the map lets go of their cells (``OccupancyGrid.release``),
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
+An object moved while out of view left its place long before it is seen again: past a place
+vacated within ``recede_unseen_ticks`` updates and ``recede_unseen_reach`` short of the endpoint,
+a reading recedes when the map held nothing around its endpoint then
+(``grounding.unseen_floor.unmapped_since``).
 
 A push shorter than the map's clearing margin (a static beam clears its ray only up to
 ``hit_margin`` plus a grazing term short of its endpoint: 12.5 cm at normal incidence) is not seen
@@ -97,6 +101,8 @@ import numba
 import numpy as np
 
 from grounding.surfaces import surface_of
+from grounding.through import through_readings  # noqa: F401  (re-exported)
+from grounding.unseen_floor import unmapped_since
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
@@ -129,6 +135,8 @@ class MotionConfig:
             less than this short of its endpoint (0 turns the test off) ...
         recede_margin: m; ... and more than this short of it;
         recede_ticks: ... vacated within this many map updates;
+        recede_unseen_ticks: ... or this many (a tracker's ``out_of_view_ticks``; 0: off), within
+            ``recede_unseen_reach`` (m), where the map held nothing by the endpoint then;
         recede_hold: but never when its endpoint's cell has been held occupied for more than
             this many map updates (a wall behind the place a pushed object left: the object's
             face recedes into cells its own readings made occupied a moment ago), and the map
@@ -179,6 +187,8 @@ class MotionConfig:
     recede_reach: float = 0.4
     recede_margin: float = 0.1
     recede_ticks: int = 30
+    recede_unseen_ticks: int = 600
+    recede_unseen_reach: float = 0.3
     recede_hold: int = 100
     recede_gap: float = 0.06
     recede_least: int = 3
@@ -207,11 +217,14 @@ class MotionConfig:
             and self.recede_margin >= 0
             and self.recede_ticks >= 0
             and self.recede_hold >= 0
+            and self.recede_unseen_ticks >= 0
+            and self.recede_unseen_reach >= 0
         ):
             raise ConfigurationError(
-                "recede_reach, recede_margin, recede_ticks and recede_hold must be >= 0, actual "
-                f"values: {self.recede_reach}, {self.recede_margin}, {self.recede_ticks}, "
-                f"{self.recede_hold}"
+                "recede_reach, recede_margin, recede_ticks, recede_hold, recede_unseen_ticks and "
+                f"recede_unseen_reach must be >= 0, actual values: {self.recede_reach}, "
+                f"{self.recede_margin}, {self.recede_ticks}, {self.recede_hold}, "
+                f"{self.recede_unseen_ticks}, {self.recede_unseen_reach}"
             )
         through = (self.through_margin, self.through_reach, self.through_offset,
                    self.through_range, self.through_held, self.through_sigma)  # fmt: skip
@@ -425,7 +438,8 @@ def held_readings(
 
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
-              ymin, res, near, far, gap, least, held_before):  # fmt: skip
+              ymin, res, near, far, gap, least, log_odds, occ_thr, unseen_ticks,
+              unseen_far, held_before):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = vacated.shape
     out = np.zeros(n, dtype=np.bool_)
@@ -447,17 +461,20 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
         while s <= r - near:
             i = int(math.floor((x + s * ux - xmin) / res))
             j = int(math.floor((y + s * uy - ymin) / res))
-            if (
-                0 <= i < nx
-                and 0 <= j < ny
-                and vacated[i, j] > 0
-                and now - vacated[i, j] < ticks
-                and not (0 < end_since <= vacated[i, j] - held_before)
-            ):
-                # (an endpoint's cell held occupied already while the place left was, at least
-                # ``held_before`` updates before it was vacated, is a surface that stood behind
-                # it all along, not the object that left: early in a run, when no cell is held
-                # for ``hold`` yet, a wall behind a round bin's worn edge cell receded)
+            if not (0 <= i < nx and 0 <= j < ny) or vacated[i, j] <= 0:
+                s += step
+                continue
+            if 0 < end_since <= vacated[i, j] - held_before:
+                # held while the place left was: a surface behind it all along (early in a
+                # run no cell is held for ``hold`` yet: random(4)'s wall behind a worn bin edge)
+                s += step
+                continue
+            age = now - vacated[i, j]
+            if age < ticks or (
+                age < unseen_ticks
+                and r - s <= unseen_far
+                and unmapped_since(ie, je, log_odds, since, occ_thr, vacated[i, j])
+            ):  # lately; or long ago, near, with the map knowing nothing where the reading ends
                 # the place left must lie clear of this scan's surface around the beam: a wall
                 # seen a cell off (a pose error) leaves a vacated row right beside itself
                 cx = xmin + (i + 0.5) * res
@@ -528,8 +545,9 @@ def receding_readings(
         points: the readings' endpoints in the map frame, (n, 2), m.
         ranges: float64[n], m.
         range_max: the no-return reading, m.
-        grid: the map (``OccupancyGrid``: its ``vacated`` stamps and ``n_updates``).
-        config: ``recede_reach``, ``recede_margin``, ``recede_ticks``.
+        grid: the map (``OccupancyGrid``: its ``vacated`` stamps and ``n_updates``; its log-odds
+            and ever-clear mark tell floor never seen).
+        config: ``recede_reach``, ``recede_margin``, ``recede_ticks``, ``recede_unseen_ticks``.
         skip: readings already known dynamic, not asked again.
     """
     c = config if config is not None else MotionConfig()
@@ -556,177 +574,11 @@ def receding_readings(
         float(c.recede_reach),
         float(c.recede_gap),
         int(c.recede_least),
-        int(grid.config.vacated_after),  # type: ignore[attr-defined]
-    )
-
-
-@numba.njit(cache=True)
-def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, now, held, occ_thr,
-             xmin, ymin, res, near, far, offset, reach, lost_reflection, reflected,
-             least, moments, fresh):  # fmt: skip
-    n = ranges.shape[0]
-    nx, ny = log_odds.shape
-    found = np.zeros(n, dtype=np.bool_)
-    crossed = np.full((n, 2), np.nan)
-    crossed_since = np.zeros(n, dtype=np.int64)
-    step = 0.5 * res
-    for b in range(n):
-        r = ranges[b]
-        if skip[b] or not (0.0 < r < range_max) or r <= near or r > reach:
-            continue
-        # this scan's surface at the endpoint, through its neighbours' endpoints
-        lo = b - 1 if b > 0 and 0.0 < ranges[b - 1] < range_max else b
-        hi = b + 1 if b + 1 < n and 0.0 < ranges[b + 1] < range_max else b
-        if lo != b and math.hypot(points[lo, 0] - points[b, 0], points[lo, 1] - points[b, 1]) > far:
-            lo = b
-        if hi != b and math.hypot(points[hi, 0] - points[b, 0], points[hi, 1] - points[b, 1]) > far:
-            hi = b
-        tx = points[hi, 0] - points[lo, 0]
-        ty = points[hi, 1] - points[lo, 1]
-        tn = math.hypot(tx, ty)
-        if tn == 0.0:
-            continue  # no surface to measure against
-        nxx = -ty / tn
-        nyy = tx / tn
-        ie = int(math.floor((points[b, 0] - xmin) / res))
-        je = int(math.floor((points[b, 1] - ymin) / res))
-        end_since = 0
-        if 0 <= ie < nx and 0 <= je < ny:
-            end_since = since[ie, je]
-        ux = (points[b, 0] - x) / r
-        uy = (points[b, 1] - y) / r
-        # a face the map made occupied just now behind a surface it has long held: that surface
-        # may still be occupied (a push shorter than the static beams' clearing margin leaves its
-        # old cells untouched), and is then asked where its endpoints lay, not by its cell
-        young = fresh > 0 and end_since > 0 and now - end_since <= fresh
-        end_weight = 0.0
-        if 0 <= ie < nx and 0 <= je < ny:
-            end_weight = moments[ie, je, 0]
-        s = max(r - far, 0.0)
-        stop = r - min(near, offset) if fresh > 0 else r - near
-        pi = -1
-        pj = -1
-        while s <= stop:
-            i = int(math.floor((x + s * ux - xmin) / res))
-            j = int(math.floor((y + s * uy - ymin) / res))
-            s += step
-            if i == pi and j == pj:
-                continue
-            pi = i
-            pj = j
-            if not (0 <= i < nx and 0 <= j < ny):
-                continue
-            held_now = log_odds[i, j] > occ_thr
-            if held_now and fresh <= 0:
-                continue
-            if since[i, j] <= 0 or now - since[i, j] < held:
-                continue  # never held occupied, or not for long
-            if not held_now and end_since > 0 and end_since < since[i, j] + held:
-                continue  # the surface behind is about as old: a thick wall, not a move
-            # it reflected many beams once (a surface stood there, not a stray reading), and
-            # the beams that observe it now mostly pass (a thin leg keeps reflecting; a cell
-            # still held has not been crossed since: the beams stop short of it)
-            if reflect[i, j, 0] < reflected or (
-                not held_now and reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
-            ):
-                continue
-            if held_now:
-                w = moments[i, j, 0]
-                if w <= 0.0 or not (young or 4.0 * end_weight < w):
-                    continue  # the surface behind is not new: as often seen as this one
-                # where its endpoints lay: the beam must pass through them (within half a
-                # cell), and they more than ``offset`` in front of this endpoint along it
-                cx = xmin + i * res + moments[i, j, 1] / w
-                cy = ymin + j * res + moments[i, j, 2] / w
-                sc = (cx - x) * ux + (cy - y) * uy
-                if abs((cx - x) * uy - (cy - y) * ux) > 0.5 * res:
-                    continue
-                if sc > r - offset or sc < r - far:
-                    continue
-            else:
-                cx = xmin + (i + 0.5) * res
-                cy = ymin + (j + 0.5) * res
-                sc = (cx - x) * ux + (cy - y) * uy
-                if sc > r - near or sc < r - far:
-                    continue
-            if abs((cx - points[b, 0]) * nxx + (cy - points[b, 1]) * nyy) < offset:
-                continue  # within the margin of the surface seen now (a beam grazing a wall)
-            found[b] = True
-            crossed[b, 0] = cx
-            crossed[b, 1] = cy
-            crossed_since[b] = since[i, j]
-            break
-    # a face, not noise nor a wall's edge: runs of at least ``least`` consecutive beams
-    out = np.zeros(n, dtype=np.bool_)
-    b = 0
-    while b < n:
-        if not found[b]:
-            b += 1
-            continue
-        e = b
-        while e + 1 < n and found[e + 1]:
-            e += 1
-        if e - b + 1 >= least:
-            out[b : e + 1] = True
-        b = e + 1
-    return out, crossed, crossed_since
-
-
-def through_readings(
-    pose: Pose,
-    points: np.ndarray,
-    ranges: np.ndarray,
-    range_max: float,
-    grid: object,
-    config: MotionConfig | None = None,
-    skip: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Which readings went through a surface the map has long held (see the module's docstring).
-
-    Args:
-        pose: the laser's pose in the map frame.
-        points: the readings' endpoints in the map frame, (n, 2), m.
-        ranges: float64[n], m.
-        range_max: the no-return reading, m.
-        grid: the map (``OccupancyGrid``: its log-odds, ``occupied_since``, ``reflections``,
-            ``n_updates``).
-        config: ``through_*``.
-        skip: readings already known dynamic, not asked again.
-
-    Returns:
-        bool[n], the readings that went through; (n, 2) where each crossed the surface (NaN for
-        the others), m; int64[n] the update since which the crossed cell was held occupied.
-    """
-    c = config if config is not None else MotionConfig()
-    n = ranges.shape[0]
-    if c.through_reach <= c.through_margin:
-        return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
-    xmin, ymin = grid.origin  # type: ignore[attr-defined]
-    return _through(
-        float(pose[0]),
-        float(pose[1]),
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(ranges, dtype=np.float64),
-        float(range_max),
-        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
         grid.log_odds,  # type: ignore[attr-defined]
-        grid.occupied_since,  # type: ignore[attr-defined]
-        grid.reflections,  # type: ignore[attr-defined]
-        int(grid.n_updates),  # type: ignore[attr-defined]
-        int(c.through_held),
         float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
-        float(xmin),
-        float(ymin),
-        float(grid.resolution),  # type: ignore[attr-defined]
-        float(c.through_margin),
-        float(c.through_reach),
-        float(c.through_offset),
-        float(c.through_range),
-        float(c.through_reflection),
-        float(c.through_reflected),
-        int(c.through_least),
-        grid.moments,  # type: ignore[attr-defined]
-        int(c.through_fresh),
+        int(c.recede_unseen_ticks),
+        float(c.recede_unseen_reach),
+        int(grid.config.vacated_after),  # type: ignore[attr-defined]
     )
 
 
