@@ -27,7 +27,11 @@ A box present from the start, pushed by the robot, is the case: its near face re
 of its own that were never seen clear, so it never moves into space seen clear; without this its
 readings stay static and the map keeps it, pushed along cell by cell. Receding readings are dynamic
 whatever the map holds around them (but a reading on a cell the map has held occupied for long,
-``recede_hold``, is never receding: the wall the object was pushed against), and the map lets go of their cells (``OccupancyGrid.release``),
+``recede_hold``, is never receding: the wall the object was pushed against; nor one on a cell the
+map held occupied already while it held the place left, ``GridConfig.vacated_after`` updates before
+that was vacated: a surface that stood behind it all along, which early in a run, before any cell
+is held for ``recede_hold``, let the wall behind a round bin's worn edge cell recede in
+``random(4)``), and the map lets go of their cells (``OccupancyGrid.release``),
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
 An object moved while out of view left its place long before it is seen again: past a place
@@ -59,6 +63,16 @@ saw the wall 5 cm off, its covariance twice the usual). The map lets go of the c
 of the cells around the endpoint made occupied after them. (Crossing the line of a cell still occupied, the same rule made 0.55 % of
 loop5's readings dynamic, against 0.21 %.)
 
+A push of a few centimetres leaves the old face's cells occupied for good: the beams on the new
+face stop within their clearing margin of them, so nothing wears them down, and the rule above
+never fires (a box pushed 4.6 or 6.6 cm was never tracked). So a still-occupied cell counts too
+when the face behind it is new to the map (``through_fresh``: its cell made occupied within the
+last second, or holding under a quarter of the crossed cell's endpoints: the stray hits of noise
+behind a face), measured not by the cell's centre but by where its endpoints lay (their mean, on
+the beam within half a cell, more than ``through_offset`` in front of the reading). The crossed
+cell's age is what ties it to time: held at least ``through_held`` updates, with a face behind it
+that the map has only just seen. loop5's dynamic share stays 0.21 %.
+
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
 circle (grown by ``hold_margin``) dynamic, unless they lie on the map: by an occupied cell,
 within ``hold_surface`` of the map's surface there (its patch's line, or the nearest occupied
@@ -87,6 +101,7 @@ import numba
 import numpy as np
 
 from grounding.surfaces import surface_of
+from grounding.through import through_readings  # noqa: F401  (re-exported)
 from grounding.unseen_floor import unmapped_since
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
@@ -151,6 +166,12 @@ class MotionConfig:
             observed it (a thin leg keeps reflecting) ...
         through_reflected: ... and whose (forgetting) count of reflected beams is still at
             least this (a surface stood there, not a stray reading; ``GridConfig``).
+        through_fresh: a reading may go through a long-held surface the map still holds
+            when its endpoint's cell is new to the map: made occupied at most this many updates
+            ago, or holding under a quarter of the endpoints the crossed cell holds (a few
+            stray hits behind a face); the crossed cell's endpoints' mean must then lie on the
+            beam (within half a cell) more than ``through_offset`` in front of the reading
+            (0 turns this off: only surfaces the map has lost count).
     """
 
     scans: int = 10
@@ -181,6 +202,7 @@ class MotionConfig:
     through_held: int = 60
     through_reflection: float = 0.5
     through_reflected: float = 3.0
+    through_fresh: int = 10
 
     def __post_init__(self) -> None:
         if self.scans < 0:
@@ -215,6 +237,10 @@ class MotionConfig:
             raise ConfigurationError(
                 "through_reflection must be in [0, 1] and through_reflected >= 0, actual values: "
                 f"{self.through_reflection}, {self.through_reflected}"
+            )
+        if self.through_fresh < 0:
+            raise ConfigurationError(
+                f"through_fresh must be >= 0, actual value: {self.through_fresh}"
             )
         if self.neighbours < 0 or self.margin_cells < 0:
             raise ConfigurationError(
@@ -413,7 +439,7 @@ def held_readings(
 @numba.njit(cache=True)
 def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks, hold, xmin,
               ymin, res, near, far, gap, least, log_odds, occ_thr, unseen_ticks,
-              unseen_far):  # fmt: skip
+              unseen_far, held_before):  # fmt: skip
     n = ranges.shape[0]
     nx, ny = vacated.shape
     out = np.zeros(n, dtype=np.bool_)
@@ -424,7 +450,10 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
             continue
         ie = int(math.floor((points[b, 0] - xmin) / res))
         je = int(math.floor((points[b, 1] - ymin) / res))
-        if 0 <= ie < nx and 0 <= je < ny and since[ie, je] > 0 and now - since[ie, je] > hold:
+        end_since = 0
+        if 0 <= ie < nx and 0 <= je < ny:
+            end_since = since[ie, je]
+        if end_since > 0 and now - end_since > hold:
             continue  # held occupied for long: a wall behind the place the object left
         ux = (points[b, 0] - x) / r
         uy = (points[b, 1] - y) / r
@@ -433,6 +462,11 @@ def _receding(x, y, points, ranges, range_max, skip, vacated, since, now, ticks,
             i = int(math.floor((x + s * ux - xmin) / res))
             j = int(math.floor((y + s * uy - ymin) / res))
             if not (0 <= i < nx and 0 <= j < ny) or vacated[i, j] <= 0:
+                s += step
+                continue
+            if 0 < end_since <= vacated[i, j] - held_before:
+                # held while the place left was: a surface behind it all along (early in a
+                # run no cell is held for ``hold`` yet: random(4)'s wall behind a worn bin edge)
                 s += step
                 continue
             age = now - vacated[i, j]
@@ -544,149 +578,7 @@ def receding_readings(
         float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
         int(c.recede_unseen_ticks),
         float(c.recede_unseen_reach),
-    )
-
-
-@numba.njit(cache=True)
-def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, now, held, occ_thr,
-             xmin, ymin, res, near, far, offset, reach, lost_reflection, reflected,
-             least):  # fmt: skip
-    n = ranges.shape[0]
-    nx, ny = log_odds.shape
-    found = np.zeros(n, dtype=np.bool_)
-    crossed = np.full((n, 2), np.nan)
-    crossed_since = np.zeros(n, dtype=np.int64)
-    step = 0.5 * res
-    for b in range(n):
-        r = ranges[b]
-        if skip[b] or not (0.0 < r < range_max) or r <= near or r > reach:
-            continue
-        # this scan's surface at the endpoint, through its neighbours' endpoints
-        lo = b - 1 if b > 0 and 0.0 < ranges[b - 1] < range_max else b
-        hi = b + 1 if b + 1 < n and 0.0 < ranges[b + 1] < range_max else b
-        if lo != b and math.hypot(points[lo, 0] - points[b, 0], points[lo, 1] - points[b, 1]) > far:
-            lo = b
-        if hi != b and math.hypot(points[hi, 0] - points[b, 0], points[hi, 1] - points[b, 1]) > far:
-            hi = b
-        tx = points[hi, 0] - points[lo, 0]
-        ty = points[hi, 1] - points[lo, 1]
-        tn = math.hypot(tx, ty)
-        if tn == 0.0:
-            continue  # no surface to measure against
-        nxx = -ty / tn
-        nyy = tx / tn
-        ie = int(math.floor((points[b, 0] - xmin) / res))
-        je = int(math.floor((points[b, 1] - ymin) / res))
-        end_since = 0
-        if 0 <= ie < nx and 0 <= je < ny:
-            end_since = since[ie, je]
-        ux = (points[b, 0] - x) / r
-        uy = (points[b, 1] - y) / r
-        s = max(r - far, 0.0)
-        pi = -1
-        pj = -1
-        while s <= r - near:
-            i = int(math.floor((x + s * ux - xmin) / res))
-            j = int(math.floor((y + s * uy - ymin) / res))
-            s += step
-            if i == pi and j == pj:
-                continue
-            pi = i
-            pj = j
-            if not (0 <= i < nx and 0 <= j < ny) or log_odds[i, j] > occ_thr:
-                continue
-            if since[i, j] <= 0 or now - since[i, j] < held:
-                continue  # never held occupied, or not for long
-            if end_since > 0 and end_since < since[i, j] + held:
-                continue  # the surface behind is about as old: a thick wall, not a move
-            # it reflected many beams once (a surface stood there, not a stray reading), and
-            # the beams that observe it now mostly pass (a thin leg keeps reflecting)
-            if (
-                reflect[i, j, 0] < reflected
-                or reflect[i, j, 0] > lost_reflection * reflect[i, j, 1]
-            ):
-                continue
-            cx = xmin + (i + 0.5) * res
-            cy = ymin + (j + 0.5) * res
-            sc = (cx - x) * ux + (cy - y) * uy
-            if sc > r - near or sc < r - far:
-                continue
-            if abs((cx - points[b, 0]) * nxx + (cy - points[b, 1]) * nyy) < offset:
-                continue  # within the margin of the surface seen now (a beam grazing a wall)
-            found[b] = True
-            crossed[b, 0] = cx
-            crossed[b, 1] = cy
-            crossed_since[b] = since[i, j]
-            break
-    # a face, not noise nor a wall's edge: runs of at least ``least`` consecutive beams
-    out = np.zeros(n, dtype=np.bool_)
-    b = 0
-    while b < n:
-        if not found[b]:
-            b += 1
-            continue
-        e = b
-        while e + 1 < n and found[e + 1]:
-            e += 1
-        if e - b + 1 >= least:
-            out[b : e + 1] = True
-        b = e + 1
-    return out, crossed, crossed_since
-
-
-def through_readings(
-    pose: Pose,
-    points: np.ndarray,
-    ranges: np.ndarray,
-    range_max: float,
-    grid: object,
-    config: MotionConfig | None = None,
-    skip: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Which readings went through a surface the map has long held (see the module's docstring).
-
-    Args:
-        pose: the laser's pose in the map frame.
-        points: the readings' endpoints in the map frame, (n, 2), m.
-        ranges: float64[n], m.
-        range_max: the no-return reading, m.
-        grid: the map (``OccupancyGrid``: its log-odds, ``occupied_since``, ``reflections``,
-            ``n_updates``).
-        config: ``through_*``.
-        skip: readings already known dynamic, not asked again.
-
-    Returns:
-        bool[n], the readings that went through; (n, 2) where each crossed the surface (NaN for
-        the others), m; int64[n] the update since which the crossed cell was held occupied.
-    """
-    c = config if config is not None else MotionConfig()
-    n = ranges.shape[0]
-    if c.through_reach <= c.through_margin:
-        return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
-    xmin, ymin = grid.origin  # type: ignore[attr-defined]
-    return _through(
-        float(pose[0]),
-        float(pose[1]),
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(ranges, dtype=np.float64),
-        float(range_max),
-        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
-        grid.log_odds,  # type: ignore[attr-defined]
-        grid.occupied_since,  # type: ignore[attr-defined]
-        grid.reflections,  # type: ignore[attr-defined]
-        int(grid.n_updates),  # type: ignore[attr-defined]
-        int(c.through_held),
-        float(grid.config.occupied_threshold),  # type: ignore[attr-defined]
-        float(xmin),
-        float(ymin),
-        float(grid.resolution),  # type: ignore[attr-defined]
-        float(c.through_margin),
-        float(c.through_reach),
-        float(c.through_offset),
-        float(c.through_range),
-        float(c.through_reflection),
-        float(c.through_reflected),
-        int(c.through_least),
+        int(grid.config.vacated_after),  # type: ignore[attr-defined]
     )
 
 

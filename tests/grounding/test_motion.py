@@ -146,6 +146,37 @@ def test_a_face_the_map_held_that_recedes_is_vacated_and_the_readings_behind_it_
     assert grid.ever_clear[cells[:, 0], cells[:, 1]].all()
 
 
+def test_a_surface_held_while_the_place_left_was_does_not_recede_early_in_a_run() -> None:
+    # random(4), seed 0, at t = 9.5 s: a round bin's edge cell, worn by grazing beams, was
+    # vacated; the beams past it onto the east wall behind, held since the first scan but not
+    # yet for recede_hold (no cell is that early), receded, the map let go of the wall, and a
+    # tracker sat on it for 84 s (a spurious tracker)
+    from grounding.motion import receding_readings
+
+    pose = Pose(0.0, 0.0, 0.0)
+    config = MotionConfig()
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    wall, face = wall_ranges(pose, 1.3), wall_ranges(pose, 1.0)
+    points = endpoints(pose, wall, BEARINGS)
+
+    def run(wall_first: bool) -> np.ndarray:
+        grid = OccupancyGrid(center=(1.0, 0.0))
+        for _ in range(3 if wall_first else 0):
+            grid.update(pose, wall, BEARINGS, RANGE_MAX)
+        for _ in range(65):  # a face in front, held longer than vacated_after
+            grid.update(pose, face, BEARINGS, RANGE_MAX)
+        for _ in range(20):  # gone: the beams reach the wall
+            grid.update(pose, wall, BEARINGS, RANGE_MAX)
+        cell = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+        assert grid.vacated[cell[0], cell[1]] > 0
+        assert grid.n_updates < config.recede_hold
+        return receding_readings(pose, points, wall, RANGE_MAX, grid, config)
+
+    assert not run(wall_first=True).any(), "the wall stood behind the face all along"
+    # first seen where the face was, after it went: the object that left
+    assert run(wall_first=False)[ahead].all()
+
+
 def test_the_receding_settings_refuse_nonsense() -> None:
     with pytest.raises(ConfigurationError, match="recede_reach"):
         MotionConfig(recede_reach=-1.0)
@@ -153,6 +184,35 @@ def test_the_receding_settings_refuse_nonsense() -> None:
         from grounding.occupancy import GridConfig
 
         GridConfig(vacated_reflection=2.0)
+
+
+def test_a_face_pushed_a_few_centimetres_goes_through_its_old_face_still_held() -> None:
+    # a box pushed 4.6 cm (tests/grounding/test_pushed_away.py's scene, a shorter push) was
+    # never tracked: the beams on its new face stop within the clearing margin of the old one,
+    # whose cells stay occupied for good, so the old rule (a surface the map has lost) never fired
+    from grounding.motion import through_readings
+
+    pose = Pose(0.0, 0.0, 0.0)
+    grid = OccupancyGrid(center=(1.0, 0.0))
+    for _ in range(150):
+        grid.update(pose, wall_ranges(pose, 1.01), BEARINGS, RANGE_MAX)
+    ahead = np.abs(BEARINGS) < math.radians(20)
+    pushed = wall_ranges(pose, 1.06)
+    points = endpoints(pose, pushed, BEARINGS)
+    grid.update(pose, pushed, BEARINGS, RANGE_MAX)  # the new face, seen once
+    face = grid.world_to_cell(np.array([[1.01, 0.0]]))[0]
+    assert grid.occupied()[face[0], face[1]], "the old face is still held"
+    old = MotionConfig(through_fresh=0)
+    assert not through_readings(pose, points, pushed, RANGE_MAX, grid, old)[0].any()
+    went, crossed, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, MotionConfig())
+    assert went[ahead].all()
+    assert np.all(np.abs(crossed[went, 0] - 1.01) < 0.01), "where the old face's endpoints lay"
+    # the same face, seen so for as long as the old one was: no longer new, not a push
+    for _ in range(150):
+        grid.update(pose, pushed, BEARINGS, RANGE_MAX)
+    assert not through_readings(pose, points, pushed, RANGE_MAX, grid, MotionConfig())[0].any()
+    with pytest.raises(ConfigurationError, match="through_fresh"):
+        MotionConfig(through_fresh=-1)
 
 
 def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> None:
@@ -170,8 +230,13 @@ def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> 
     ahead = np.abs(BEARINGS) < math.radians(20)
     pushed = wall_ranges(pose, 1.1)
     points = endpoints(pose, pushed, BEARINGS)
-    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, config)
+    lost_only = MotionConfig(through_fresh=0)
+    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, lost_only)
     assert not went.any(), "the old face still stands in the map"
+    # ... but the face behind it is new to the map: seen at once (``through_fresh``; the old
+    # face's endpoints lie on a cell boundary, x = 1.0, and a few beams' cell holds none)
+    went, _, _ = through_readings(pose, points, pushed, RANGE_MAX, grid, config)
+    assert went[ahead].mean() > 0.9
     watched = np.zeros(BEARINGS.shape, dtype=bool)  # the push watched: beams wear the old face
     for _ in range(7):
         grid.update(pose, pushed, BEARINGS, RANGE_MAX, watched)
