@@ -19,6 +19,12 @@ both alike, and the object is then taken to have stayed). A
 one-view match is consistent with the view anywhere the view's readings fall inside the shape,
 so from the first start alone a pushed object was often left where it was (d 1e-4, below
 ``reseed_above``), and its loc did not move.
+
+A tracker re-matched to another concept (``match`` again, a different concept: more of the object
+was seen) changes loc(tau)'s frame: the new shape's centre and axes, not the old one's. Its first
+pose in the new frame is found (it seeds the next) but not given as a percept: loc(tau) and
+head(tau) are not perceived on that tick, so no delta over a babble step, live or read back from
+the knowledge base, spans the two frames (a jump of the frame is not a push).
 """
 
 from __future__ import annotations
@@ -122,6 +128,8 @@ class _Followed:
     seed: Pose | None = None
     loc: tuple[float, float] | None = None
     in_object: Pose | None = None
+    switched: bool = False
+    """The concept changed since loc(tau) was last given: the next pose is not a percept."""
 
 
 @dataclass
@@ -156,10 +164,13 @@ class ObjectPoses:
         """Say that ``tracker``'s shape matches ``concept`` (whose shape is ``shape``).
 
         ``where``: the object's frame in the map when known (its shape was just learned there:
-        ``shape.origin``), the first tick's seed; None searches every start.
+        ``shape.origin``), the first tick's seed; None searches every start. A tracker already
+        followed as another concept switches frames: its next pose is not given (module doc).
         """
         loc = None if where is None else (where.x, where.y)
-        self.matched[tracker] = _Followed(shape, concept, where, loc)
+        before = self.matched.get(tracker)
+        switched = before is not None and (before.concept != concept or before.switched)
+        self.matched[tracker] = _Followed(shape, concept, where, loc, switched=switched)
 
     def update(
         self, t: float, robot: Pose, snapshots: tuple[Snapshot, ...], ranges: np.ndarray
@@ -206,6 +217,9 @@ class ObjectPoses:
             followed.in_object = in_object
             followed.loc = (pose.x, pose.y)
             self.distances[tracker] = d
+            if followed.switched:  # the first pose in a new concept's frame (module doc)
+                followed.switched = False
+                continue
             percepts.append(Percept(tracker, t, "loc", (float(pose.x), float(pose.y))))
             percepts.append(Percept(tracker, t, "head", float(pose.theta)))
         return percepts

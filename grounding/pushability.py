@@ -2,8 +2,9 @@
 
 Beyond the paper. A *push step* is a babbling sample in which the learned push action
 (loc(tau) dir[head(rho)]) applies: its context holds at z_t and u_t is its control law's command m.
-Consecutive push steps on one tracker (each starting where the last ended) make one *push
-episode*, and the episode, not the 1 s step, is one try: a step can end before the robot reaches
+Consecutive push steps on one tracker (each starting where the last ended, with loc(tau)
+perceived where they join: across a tick without it, as on a re-match to another concept, whose
+frame is not the old one's, the two ends are not in one frame) make one *push episode*, and the episode, not the 1 s step, is one try: a step can end before the robot reaches
 the object, and a heavy object is told by stalling the robot, which shows over the whole push.
 
 An episode *moved* the object when, by what the robot perceives over it (from its first step's
@@ -123,6 +124,8 @@ def push_episodes(
                 steps.group[i] == steps.group[j]
                 and steps.tracker[i] == steps.tracker[j]
                 and abs(steps.t0[i] - steps.t0[j] - hold) < 1e-6
+                and np.isfinite(steps.loc1[j]).all()
+                and np.isfinite(steps.loc0[i]).all()
             ):
                 chains[-1].append(i)
                 continue

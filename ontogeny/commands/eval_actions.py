@@ -14,7 +14,7 @@ from rich.table import Table
 from grounding.action_data import EQ14
 from kb.errors import UnknownNameError
 from kb.store import DEFAULT_URL, KnowledgeBase
-from ontogeny.experiments.action_trials import LOC_SOURCES
+from ontogeny.experiments.action_trials import LOC_SOURCES, PUSH_TRIALS, push_specs
 from ontogeny.experiments.actions import (
     FIGURE_5,
     TRIAL_SECONDS,
@@ -193,6 +193,13 @@ def register(eval_app: typer.Typer) -> None:
                 "snapshot-centre (the snapshot circle's centre, the stand-in)."
             ),
         ] = EQ14,
+        push_trials: Annotated[
+            int,
+            typer.Option(
+                help="Push trials per kind per seed (the object against the robot, which drives "
+                "ahead): judged for pushability, not learned from; 0: none."
+            ),
+        ] = PUSH_TRIALS,
     ) -> None:
         """Babble in many configurations, learn actions per seed, print them beside Figure 5."""
         if runs is not None:
@@ -215,12 +222,17 @@ def register(eval_app: typer.Typer) -> None:
             raise OptionError(
                 f"--loc-source must be one of {', '.join(LOC_SOURCES)}, actual value: {loc_source!r}"
             )
+        if not 0 <= push_trials <= 100:
+            raise OptionError(f"--push-trials must be from 0 to 100, actual value: {push_trials}")
         if workers is not None and workers < 1:
             raise OptionError(f"--workers must be a positive number, actual value: {workers}")
         folder = out_dir(out)
         n_workers = workers or default_workers()
         seed_list = list(range(first_seed, first_seed + seeds))
-        total = sum(len(specs_for(s, minutes, trial_seconds, 0.0)) for s in seed_list)
+        total = sum(
+            len(specs_for(s, minutes, trial_seconds, 0.0)) + len(push_specs(s, push_trials))
+            for s in seed_list
+        )
         with (
             KnowledgeBase.open(db) as kb,
             Progress(
@@ -241,6 +253,7 @@ def register(eval_app: typer.Typer) -> None:
                 workers=n_workers,
                 on_trial=lambda _r: progress.advance(task),
                 loc_source=loc_source,
+                push_trials=push_trials,
             )
             result = summary(
                 results,
@@ -254,6 +267,7 @@ def register(eval_app: typer.Typer) -> None:
                 "trial_seconds": trial_seconds,
                 "seeds": seed_list,
                 "loc_source": loc_source,
+                "push_trials": push_trials,
             }
             result["kb"] = [store(kb, r, params) for r in results]
             result["db"] = db

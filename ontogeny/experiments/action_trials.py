@@ -18,10 +18,10 @@ worker first learns one shape per kind the experimenter brings, once, from one i
 occasion each (``ontogeny.experiments.occasions``: the robot circles the object and makes its
 shape from its own views; seeded by ``SHAPE_SEED`` alone, so the shapes do not depend on the run's
 seed or the number of workers), each shape one concept, labelled with its kind as the
-experimenter names what the robot saw. In a trial, a tracker seen with at least ``MIN_SUPPORT``
-readings away from the scan's ends is matched by Eq 14 against every concept's shape
-(``Recognizer``: the match cost of ``planner.binding.match_cost``); its best concept, when that
-cost is at most ``planner.binding.MATCH_BOUND``, is followed by
+experimenter names what the robot saw. In a trial, every tracker's views are matched by Eq 14
+against every concept's shape, their match costs accumulated per concept, and the tracker is
+followed (and re-matched as more of it is seen) as its concept of least accumulated cost, when
+that is at most ``planner.binding.MATCH_BOUND`` (``ontogeny.experiments.recognition``), by
 ``grounding.object_pose.ObjectPoses`` on the loop's perception, so the recorded loc(tau) is Eq
 14's. ``loc_source="snapshot-centre"`` keeps the stand-in (the snapshot circle's centre).
 
@@ -42,7 +42,6 @@ import numpy as np
 import pymunk
 
 from grounding.action_data import (
-    DEFAULT_HOLD,
     EQ14,
     LOC_SOURCE,
     ActionDataError,
@@ -51,10 +50,15 @@ from grounding.action_data import (
 )
 from grounding.babbling import Babbler
 from grounding.loop import ClosedLoop
-from grounding.object_pose import ObjectPoses, view_shape
 from grounding.pipeline import Perception, Percepts
-from grounding.shapes import ShapeModel, shape_distance
+from grounding.shapes import ShapeModel
 from kb.errors import ShapeError
+from ontogeny.experiments.recognition import (  # noqa: F401 - re-exported
+    MATCH_EVERY,
+    MATCH_TRIES,
+    MIN_SUPPORT,
+    Recognizer,
+)
 from sim.objects import CATALOGUE
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, scenario_from_dict
@@ -108,13 +112,15 @@ LOC_SOURCES = (EQ14, LOC_SOURCE)
 """Where loc(tau) comes from in the trials: Eq 14 (the default) or the snapshot circle's centre."""
 SHAPE_SEED = 7_331
 """The inspection occasions' seed (one occasion per kind, ``learn_kind_shapes``)."""
-MIN_SUPPORT = 5
-"""Readings a tracker's view needs before it is matched to a concept."""
-MATCH_TRIES = 5
-"""A tracker is matched at most this many times (views ``MATCH_EVERY`` ticks apart) before it
-is taken for no concept (a phantom, a wall's edge)."""
-MATCH_EVERY = 5
-"""Ticks between a tracker's match tries."""
+PUSH_COMMAND = MotorCommand(0.2, 0.0)
+"""What the robot does in a push trial from ``BABBLE_FROM`` on: drive ahead, one of the babbled
+commands (Figure 5's push law)."""
+PUSH_SECONDS = 5.0
+"""Simulated seconds of a push trial: 1 s looking, 1 s seeing the object, 3 s (3 steps) ahead."""
+PUSH_TRIALS = 3
+"""Push trials per kind per seed (``push_specs``)."""
+PUSH_INDEX = 100_000
+"""Push trials' indices start here (their generators differ from every babbling trial's)."""
 
 
 @dataclass(frozen=True)
@@ -126,6 +132,11 @@ class TrialSpec:
     seconds: float
     heavy_share: float = HEAVY_SHARE
     loc_source: str = EQ14
+    kind: str | None = None
+    """The kind the experimenter brings (None: drawn, a heavy one in ``heavy_share``)."""
+    push: bool = False
+    """A push trial (``push_specs``): the object always against the robot's front, within
+    ``BEARING`` of ahead, and the robot drives ahead (``PUSH_COMMAND``) instead of babbling."""
 
 
 @dataclass(frozen=True)
@@ -146,9 +157,12 @@ class TrialResult:
     simulated_s: float = 0.0
     cpu_s: float = 0.0
     tracker_concept: dict[int, str] = field(default_factory=dict)
-    """The concept (its label) the robot matched each tracker to (Eq 14 ran on it); others none."""
+    """The concept (its label) the robot followed each tracker as at the trial's end (Eq 14 ran
+    on it); others none."""
     robot_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     """float (K, 2): the robot's true position at each tick (evaluation only)."""
+    switches: int = 0
+    """How many times a tracker was re-matched to another concept as more of it was seen."""
     shapes_cpu_s: float = 0.0
     """CPU seconds this process spent learning the kinds' shapes before this trial (the first
     trial of each worker; not in ``cpu_s``)."""
@@ -166,6 +180,7 @@ def trial_scenario(spec: TrialSpec) -> Scenario:
     heavy = rng.random() < spec.heavy_share
     kinds = HEAVY_KINDS if heavy else PUSHABLE_KINDS
     kind = kinds[int(rng.integers(len(kinds)))]
+    kind = spec.kind or kind  # drawn all the same: the generator's sequence does not change
     radius = CATALOGUE[kind].radius
     for _ in range(200):
         robot = Pose(
@@ -173,9 +188,9 @@ def trial_scenario(spec: TrialSpec) -> Scenario:
             float(rng.uniform(WALL_CLEARANCE, height - WALL_CLEARANCE)),
             float(rng.uniform(-math.pi, math.pi)),
         )
-        gap = (0.0, TOUCH_GAP) if rng.random() < TOUCH_SHARE else GAP
+        gap = (0.0, TOUCH_GAP) if rng.random() < TOUCH_SHARE or spec.push else GAP
         clearance = float(rng.uniform(*gap))
-        spread = WIDE_BEARING if rng.random() < WIDE_SHARE else BEARING
+        spread = WIDE_BEARING if rng.random() < WIDE_SHARE and not spec.push else BEARING
         bearing = float(rng.uniform(-spread, spread))
         theta = float(rng.uniform(-math.pi, math.pi))
         x, y = _in_front(kind, robot, bearing, theta, clearance)
@@ -220,6 +235,34 @@ def _in_front(
     return robot.x + reach * math.cos(heading), robot.y + reach * math.sin(heading)
 
 
+def push_specs(seed: int, per_kind: int = PUSH_TRIALS, loc_source: str = EQ14) -> list[TrialSpec]:
+    """A seed's push trials: ``per_kind`` of every kind the experimenter brings.
+
+    Babbling reaches a push seldom (about one push episode in ten trials with the object against
+    the robot), so a kind's pushability rested on a few episodes (the l-shape's on 3, a 6-79 %
+    interval). In a push trial the experimenter puts the object against the robot's front and
+    the robot drives ahead for 3 steps; its samples are not learned from (the actions come from
+    babbling alone), only judged by the learned push action (``grounding.pushability``: its
+    context and control law must hold, as for a babbled push).
+    """
+    return [
+        TrialSpec(seed, PUSH_INDEX + i, PUSH_SECONDS, loc_source=loc_source, kind=kind, push=True)
+        for i, kind in enumerate(
+            kind for kind in PUSHABLE_KINDS + HEAVY_KINDS for _ in range(per_kind)
+        )
+    ]
+
+
+class LookThenPush:
+    """A driver: hold still until ``start`` s, then drive ahead (``PUSH_COMMAND``)."""
+
+    def __init__(self, start: float) -> None:
+        self.start = start
+
+    def command(self, percepts: Percepts) -> MotorCommand:
+        return STOP if percepts.t < self.start - 1e-9 else PUSH_COMMAND
+
+
 class LookThenBabble:
     """A driver: hold still until ``start`` s, then babble (periods stay aligned to ``hold``)."""
 
@@ -252,75 +295,6 @@ def learn_kind_shapes(seed: int = SHAPE_SEED) -> dict[str, ShapeModel]:
     return shapes
 
 
-class Recognizer:
-    """Matches the trackers seen to the concepts' shapes and has the matched ones followed by
-    Eq 14 (``grounding.object_pose.ObjectPoses`` set on the perception).
-
-    A tracker not yet followed, seen with at least ``MIN_SUPPORT`` readings and both bounding
-    rays inside the scan, is matched against every concept (Eq 14's argmin, then
-    ``planner.binding.match_cost``); it is followed as its best concept when that cost is at
-    most ``bound``, else tried again ``MATCH_EVERY`` ticks later, at most ``MATCH_TRIES`` times.
-    It reads percepts and the pose estimate only, never the simulator.
-
-    Args:
-        shapes: each concept's shape, by its label.
-        perception: the loop's perception (its ``objects`` is set).
-        bound: the largest match cost, m^2 (``planner.binding.MATCH_BOUND``).
-    """
-
-    def __init__(
-        self, shapes: dict[str, ShapeModel], perception: Perception, bound: float | None = None
-    ) -> None:
-        from planner.binding import MATCH_BOUND
-
-        self.labels = sorted(shapes)
-        self.shapes = {i: shapes[name] for i, name in enumerate(self.labels)}
-        self.bound = MATCH_BOUND if bound is None else bound
-        self.objects = ObjectPoses(period=DEFAULT_HOLD)
-        perception.objects = self.objects
-        self.tries: dict[int, int] = {}
-        self.tried_at: dict[int, int] = {}
-        self.concept: dict[int, str] = {}
-        """The label of the concept each followed tracker was matched to (or inherited)."""
-        self.ticks = 0
-
-    def observe(self, percepts: Percepts) -> None:
-        """Match this tick's unfollowed trackers (the match takes effect from the next tick)."""
-        from planner.binding import match_cost
-
-        self.ticks += 1
-        for tracker, followed in self.objects.matched.items():
-            self.concept.setdefault(tracker, self.labels[followed.concept])
-        robot = Pose(*map(float, percepts.pose))
-        ranges = np.asarray(percepts.ranges, dtype=np.float64)
-        n = len(ranges)
-        for snapshot in percepts.snapshots:
-            tracker = snapshot.tracker
-            if tracker is None or tracker in self.objects.matched:
-                continue
-            if self.tries.get(tracker, 0) >= MATCH_TRIES:
-                continue
-            if self.ticks - self.tried_at.get(tracker, -MATCH_EVERY) < MATCH_EVERY:
-                continue
-            support = tuple(int(i) for i in snapshot.support)
-            if len(support) < MIN_SUPPORT or support[0] < 1 or support[-1] > n - 2:
-                continue
-            self.tries[tracker] = self.tries.get(tracker, 0) + 1
-            self.tried_at[tracker] = self.ticks
-            view = view_shape(support, ranges)
-            best: tuple[float, int, Pose] | None = None
-            for concept, shape in self.shapes.items():
-                in_object = shape_distance(shape, view).transform  # Eq 14's argmin
-                where = robot.compose(in_object.inverse())
-                cost = match_cost(shape, view, in_object)
-                if best is None or cost < best[0]:
-                    best = (cost, concept, where)
-            if best is not None and best[0] <= self.bound:
-                _, concept, where = best
-                self.objects.match(tracker, concept, self.shapes[concept], where)
-                self.concept[tracker] = self.labels[concept]
-
-
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial (in any process): babble, perceive, record every tick."""
     if spec.loc_source not in LOC_SOURCES:
@@ -338,7 +312,11 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     world = World(scenario, seed=world_seed)
     perception = Perception(scenario.robot)
     recognizer = Recognizer(shapes, perception) if spec.loc_source == EQ14 else None
-    driver = LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
+    driver = (
+        LookThenPush(BABBLE_FROM)
+        if spec.push
+        else LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
+    )
     recorder = TickRecorder(centre_fallback=spec.loc_source != EQ14)
     votes: dict[int, Counter[str]] = {}
     object_xy: list[tuple[float, float]] = []
@@ -373,4 +351,5 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         tracker_concept=dict(recognizer.concept) if recognizer is not None else {},
         robot_xy=np.array(robot_xy, dtype=np.float64).reshape(-1, 2),
         shapes_cpu_s=shapes_cpu,
+        switches=len(recognizer.switches) if recognizer is not None else 0,
     )

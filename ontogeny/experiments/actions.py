@@ -41,8 +41,10 @@ from kb.pushability import Pushability
 from ontogeny.experiments.action_trials import (
     HEAVY_KINDS,
     HEAVY_SHARE,
+    PUSH_TRIALS,
     TrialResult,
     TrialSpec,
+    push_specs,
     run_trial,
 )
 from sim.sensors import TICK
@@ -240,6 +242,11 @@ class SeedResult:
     """CPU seconds the workers spent learning the kinds' shapes (once per worker process)."""
     recognized: dict[str, list[int]] = field(default_factory=dict)
     """Per kind (truth), [trackers on it, matched to a concept, matched to its own kind's]."""
+    push_trials: int = 0
+    """Push trials (``action_trials.push_specs``), judged for pushability, not learned from."""
+    push_simulated_s: float = 0.0
+    switches: int = 0
+    """Re-matches of a tracker to another concept (``ontogeny.experiments.recognition``)."""
 
 
 def specs_for(
@@ -274,55 +281,61 @@ def collect(
 
 
 def learn_seed(
-    seed: int, results: Sequence[TrialResult], config: LearningConfig | None = None
+    seed: int,
+    results: Sequence[TrialResult],
+    config: LearningConfig | None = None,
+    push_results: Sequence[TrialResult] = (),
 ) -> SeedResult:
-    """Learn one seed's actions from its trials and measure the push action per object kind.
+    """Learn one seed's actions from its babbling trials and measure the push action per object
+    kind over the push episodes of those trials and of its push trials (``push_results``: not
+    learned from, ``ontogeny.experiments.action_trials.push_specs``).
 
     ``learn_s`` times all of it after collection: cutting the steps, learning, pushability.
     """
     clock = time.perf_counter()
-    parts = [
-        steps_from_log(r.log, (config or LearningConfig()).hold, i) for i, r in enumerate(results)
-    ]
-    steps = Steps.concat(parts)
+    hold = (config or LearningConfig()).hold
+    every = list(results) + list(push_results)
+    parts = [steps_from_log(r.log, hold, i) for i, r in enumerate(every)]
+    steps = Steps.concat(parts[: len(results)])
+    tried = Steps.concat(parts)  # the babbled samples first, then the push trials'
     kinds: list[str | None] = []
     concepts: list[str | None] = []
-    for group, tracker in zip(steps.group.tolist(), steps.tracker.tolist(), strict=True):
-        kind = results[group].tracker_kind.get(tracker, "none")
+    for group, tracker in zip(tried.group.tolist(), tried.tracker.tolist(), strict=True):
+        kind = every[group].tracker_kind.get(tracker, "none")
         kinds.append(None if kind == "none" else kind)
-        concepts.append(results[group].tracker_concept.get(tracker))
+        concepts.append(every[group].tracker_concept.get(tracker))
     learning = learn_actions(steps, config)
     push = learning.find("loc", Behaviour.DIR)
-    hold = (config or LearningConfig()).hold
     records = (
-        push_records(steps, push.action, kinds, source="truth", hold=hold)
+        push_records(tried, push.action, kinds, source="truth", hold=hold)
         if push is not None
         else ()
     )
     by_concept = (
-        push_records(steps, push.action, concepts, source="robot", hold=hold)
+        push_records(tried, push.action, concepts, source="robot", hold=hold)
         if push is not None and any(c is not None for c in concepts)
         else ()
     )
     learn_s = time.perf_counter() - clock
-    truth = (
-        _true_moves(steps, push, results, config or LearningConfig()) if push is not None else {}
-    )
+    truth = _true_moves(tried, push, every, config or LearningConfig()) if push is not None else {}
     return SeedResult(
         seed,
         learning,
         steps,
-        kinds,
+        kinds[: len(steps)],
         records,
         len(results),
         sum(r.simulated_s for r in results),
-        sum(r.cpu_s for r in results),
+        sum(r.cpu_s for r in every),
         expected_found(learning),
         learn_s,
         truth,
         by_concept,
-        sum(r.shapes_cpu_s for r in results),
+        sum(r.shapes_cpu_s for r in every),
         _recognized(results),
+        push_trials=len(push_results),
+        push_simulated_s=sum(r.simulated_s for r in push_results),
+        switches=sum(r.switches for r in every),
     )
 
 
@@ -469,7 +482,7 @@ def summary(
     first = seeds[0]
     names = [name for name, *_ in EXPECTED]
     stable = [all(s.found[name] for s in seeds) for name in names]
-    simulated = sum(s.simulated_s for s in seeds)
+    simulated = sum(s.simulated_s + s.push_simulated_s for s in seeds)
     collect_s = sum(s.collect_s for s in seeds)
     learn = [s.learn_s for s in seeds]
     return {
@@ -507,6 +520,11 @@ def summary(
         "simulated_minutes": round(first.simulated_s / 60.0, 3),
         "simulated_minutes_total": round(simulated / 60.0, 3),
         "trials_per_seed": first.trials,
+        "push_trials_per_seed": first.push_trials,
+        "push_trials_note": "push trials (per kind, the object against the robot's front, the "
+        "robot driving ahead 3 s: action_trials.push_specs) are judged for pushability only, "
+        "not learned from; simulated_minutes is babbling alone, collect_* cover both",
+        "concept_switches": sum(s.switches for s in seeds),
         "trial_seconds": trial_seconds,
         "heavy_share": HEAVY_SHARE,
         "learn_s": round(max(learn), 3),
@@ -595,24 +613,28 @@ def run_actions_experiment(
     config: LearningConfig | None = None,
     on_trial: Callable[[TrialResult], None] | None = None,
     loc_source: str = EQ14,
+    push_trials: int = PUSH_TRIALS,
 ) -> tuple[list[SeedResult], float]:
     """Collect every seed's trials (all seeds' trials in one pool) and learn each seed.
 
     ``loc_source``: ``eq14`` (loc(tau) by shape matching) or ``snapshot-centre`` (the stand-in).
+    ``push_trials``: push trials per kind per seed (``action_trials.push_specs``; 0: none).
     Returns the seeds' results and the collection's wall-clock seconds.
     """
     specs = [
         s
         for seed in seeds
         for s in specs_for(seed, minutes, trial_seconds, heavy_share, loc_source)
+        + push_specs(seed, push_trials, loc_source)
     ]
     clock = time.perf_counter()
     results = collect(specs, workers=workers, on_trial=on_trial)
     wall = time.perf_counter() - clock
     by_seed: dict[int, list[TrialResult]] = {seed: [] for seed in seeds}
+    pushes: dict[int, list[TrialResult]] = {seed: [] for seed in seeds}
     for result in results:
-        by_seed[result.spec.seed].append(result)
-    return [learn_seed(seed, by_seed[seed], config) for seed in seeds], wall
+        (pushes if result.spec.push else by_seed)[result.spec.seed].append(result)
+    return [learn_seed(seed, by_seed[seed], config, pushes[seed]) for seed in seeds], wall
 
 
 def delta_samples(result: SeedResult) -> dict[str, np.ndarray]:
