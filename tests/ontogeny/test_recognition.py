@@ -74,9 +74,14 @@ def test_an_l_seen_arm_first_is_rematched_as_the_l_once_its_other_arm_is_seen(
     assert evidence.cost(ell) + recognizer.bound < evidence.cost(box)
 
 
-def test_a_concept_switch_gives_no_loc_delta_sample() -> None:
+def test_a_concept_switch_gives_no_loc_delta_sample(tmp_path) -> None:
     """Re-matched to a concept whose frame is 10 cm off the old one, a static object's loc(tau)
-    jumps 10 cm: no babble step's delta may span the jump (it would read as a push)."""
+    jumps 10 cm: no babble step's delta may span the jump (it would read as a push), live or
+    from the run stored in the knowledge base."""
+    from grounding.action_data import tick_log_from_kb
+    from kb.ontology import FrameRecord, Run, Tracker
+    from kb.store import KnowledgeBase
+
     shape = consistent_shape(circle_views("box-long", TRUTH, n_views=16, rng=0))
     poses = shape.poses.copy()
     poses[:, 0] -= 0.1  # the same outline, its frame's origin 10 cm along its x axis
@@ -90,6 +95,7 @@ def test_a_concept_switch_gives_no_loc_delta_sample() -> None:
     recorder = TickRecorder(centre_fallback=False)
     drive = MotorCommand(0.2, 0.0)
     locs = {}
+    stream: dict[str, list] = {"snapshots": [], "percepts": [], "frames": []}
     for k in range(41):
         t = round(0.1 * k, 9)
         if k == 15:  # more of it seen: re-matched to the other concept
@@ -101,12 +107,23 @@ def test_a_concept_switch_gives_no_loc_delta_sample() -> None:
             if p.name == "loc":
                 locs[t] = p.value
         tick = SimpleNamespace(pose=robot, snapshots=(snapshot,), percepts=tuple(percepts))
-        recorder.add(t, drive if k else MotorCommand(), tick)
+        command = drive if k else MotorCommand()
+        recorder.add(t, command, tick)
+        stream["snapshots"].append(snapshot)
+        stream["percepts"] += percepts
+        stream["frames"].append(
+            FrameRecord(t, tuple(robot), tuple(robot), command.drive, command.turn, b"")
+        )
     # loc(tau) at 0 and 1 s in the old frame, none at 2 s (the switch), at 3 and 4 s in the new
     assert sorted(locs) == [0.0, 1.0, 3.0, 4.0]
     assert math.dist(locs[1.0], locs[3.0]) == pytest.approx(0.1, abs=0.01)
-    steps = steps_from_log(recorder.log())
-    delta = steps.delta("loc")
-    perceived = np.isfinite(delta).all(axis=1)
-    assert steps.t0[perceived].tolist() == [0.0, 3.0]  # 1 -> 2 and 2 -> 3 s are no samples
-    assert np.hypot(*delta[perceived].T).max() < 0.01
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
+        run = kb.begin_run(Run("test"))
+        kb.record_batch(run, trackers=[Tracker(4, 0.0)], **stream)
+        stored = tick_log_from_kb(kb, run)
+    for log in (recorder.log(), stored):
+        steps = steps_from_log(log)
+        delta = steps.delta("loc")
+        perceived = np.isfinite(delta).all(axis=1)
+        assert steps.t0[perceived].tolist() == [0.0, 3.0]  # 1 -> 2 and 2 -> 3 s: no samples
+        assert np.hypot(*delta[perceived].T).max() < 0.01
