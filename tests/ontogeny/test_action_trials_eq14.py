@@ -63,3 +63,33 @@ def test_the_stand_in_has_no_eq14_and_a_bad_source_is_a_clear_error():
     assert result.tracker_concept == {}
     with pytest.raises(ActionDataError, match="loc\\(tau\\) comes from one of"):
         run_trial(TrialSpec(0, 1, 3.0, loc_source="centroid"))
+
+
+def test_push_trials_bring_every_kind_against_the_robot_which_drives_ahead():
+    from ontogeny.experiments.action_trials import (
+        BABBLE_FROM,
+        HEAVY_KINDS,
+        PUSH_COMMAND,
+        PUSHABLE_KINDS,
+        push_specs,
+    )
+
+    specs = push_specs(3, 2, loc_source=LOC_SOURCE)
+    assert [s.kind for s in specs] == [k for k in PUSHABLE_KINDS + HEAVY_KINDS for _ in range(2)]
+    assert all(s.push and s.seed == 3 for s in specs)
+    assert len({s.index for s in specs}) == len(specs)
+    for spec in specs[:4]:
+        assert trial_scenario(spec).objects[0].kind == spec.kind
+    # a babbling trial is drawn as before: its kind and placement do not depend on the new fields
+    plain = trial_scenario(TrialSpec(0, 5, 8.0))
+    assert trial_scenario(TrialSpec(0, 5, 8.0, kind=None, push=False)) == plain
+    result = run_trial(specs[0])
+    log = result.log
+    ahead = log.t > BABBLE_FROM + 1e-6
+    assert np.all(log.drive[ahead] == PUSH_COMMAND.drive) and np.all(log.turn[ahead] == 0.0)
+    assert np.all(log.drive[~ahead][1:] == 0.0)
+    # the recycle bin was against the robot's front: driving ahead pushed it (truth: evaluation)
+    xy = result.object_xy
+    start = int(round(BABBLE_FROM / TICK))
+    assert specs[0].kind == "recycle-bin"
+    assert math.dist(xy[start], xy[-1]) > 0.3
