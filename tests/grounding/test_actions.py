@@ -226,6 +226,30 @@ def test_consecutive_push_steps_are_one_episode_judged_against_the_robots_own_mo
     assert [(r.subject, r.pushes, r.moved) for r in records] == [("crate", 1, 0)]
 
 
+def test_a_push_episode_does_not_join_steps_across_a_tick_without_loc():
+    """A crate, stalled, re-matched to another concept in its second step: loc(tau) is not
+    perceived at 2 s (``grounding.object_pose``), and is 0.3 m further on in the new frame from
+    then on. Joined across 2 s, the first step's start and the last step's end would differ by
+    the frames' offset, a push; split there, neither episode moved."""
+    from dataclasses import replace
+
+    from grounding.pushability import push_episodes
+    from kb.ontology import Action, Context, ControlLaw
+
+    push = Action(
+        Description("loc", Behaviour.DIR, 0.1, direction="head", epsilon_prime=0.3),
+        Context(),
+        ControlLaw(0.2, 0.0),
+    )
+    steps = _chain(heavy=True, steps_n=4)
+    loc0 = np.column_stack((np.array([0.4, 0.4, np.nan, 0.7]), np.zeros(4)))
+    loc1 = np.column_stack((np.array([0.4, np.nan, 0.7, 0.7]), np.zeros(4)))
+    steps = replace(steps, loc0=loc0, loc1=loc1)
+    episodes = push_episodes(steps, push)
+    assert episodes.first.tolist() == [0, 3] and episodes.last.tolist() == [0, 3]
+    assert episodes.moved.tolist() == [False, False]
+
+
 def test_the_stopping_test_adds_a_small_real_window_and_no_bound_on_noise():
     """An angle window that buys only a little U is kept when the samples it excludes really
     show the behaviour less often; a percept unrelated to the labels gets no bound."""
