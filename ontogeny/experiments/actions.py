@@ -4,7 +4,11 @@ Per seed, ``minutes`` of simulated babbling cut into trials (``ontogeny.experime
 each a new configuration, the object placed near the robot), run over worker processes; the
 actions are learned from that seed's samples alone (``grounding.actions``), checked against the
 five the paper's Figure 5 implies (its three, and the mirrors it does not list), stored in the
-knowledge base, and the push action's reliability is measured per object kind (pushability).
+knowledge base, and the push action's reliability is measured per object kind (pushability),
+over the push episodes of the babbling trials and of ``PUSH_TRIALS`` push trials per kind
+(``action_trials.push_specs``: the object against the robot, which drives ahead; judged by the
+learned push action's context and control law, never learned from), so that every kind has
+enough episodes to say something (babbling alone gave the l-shape 3).
 
 loc(tau) in the trials is Eq 14's by default (``ontogeny.experiments.action_trials``: each worker
 learns one shape per kind once, trackers are matched to them by shape); ``loc_source`` in the
