@@ -46,13 +46,17 @@ MIN_SUPPORT = 5
 """Readings a tracker's view needs before it is matched to the concepts."""
 MATCH_TRIES = 5
 """Views a tracker gets to come within the bound of some concept before it is taken for none."""
-MATCH_EVERY = 5
-"""Ticks between a tracker's views."""
+MATCH_EVERY = 10
+"""Ticks between a tracker's views (1 s). On the l-shape trials of seeds 0 and 1 (34 trackers on
+an L): every 5 ticks with ``PRUNE_VIEWS`` 4, 11 recognised as the L in 6.7 CPU s; every 10 with
+2, 10 in 6.1 s; every 5 with 2, 8 in 6.3 s (the recognizer matching once: 4 of the 19 on seed 0)."""
 SWITCH_VIEWS = 1.0
 """A followed tracker is re-matched when another concept's accumulated cost is below its own by
 more than this many times the bound (views it explains and the followed concept does not)."""
-PRUNE_VIEWS = 4.0
-"""A concept this many times the bound behind the least accumulated cost is no longer tried."""
+PRUNE_VIEWS = 3.0
+"""A concept more than this many times the bound behind the least accumulated cost is no longer
+tried (the full search of a concept that explains nothing is most of recognition's cost; with 2,
+an L seen arm-first for three views, its search missing each, is dropped before its inside shows)."""
 
 
 @dataclass
