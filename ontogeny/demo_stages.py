@@ -174,7 +174,11 @@ def learn_actions(
     with _progress(console) as bar:
         task = bar.add_task("babbling trials", total=total)
         (result,), wall = run_actions_experiment(
-            [seed], minutes=minutes, workers=workers, on_trial=lambda _r: bar.advance(task)
+            [seed],
+            minutes=minutes,
+            workers=workers,
+            on_trial=lambda _r: bar.advance(task),
+            push_trials=0,  # the demo's babbling alone, as its progress bar counts
         )
     ids = store(kb, result, {"minutes": minutes, "workers": workers, "source": "demo"})
     picture = save_deltas(

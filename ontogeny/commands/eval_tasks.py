@@ -49,7 +49,11 @@ def learn_for_tasks(seed: int, minutes: float, workers: int) -> tuple[list, dict
     ) as progress:  # fmt: skip
         bar = progress.add_task("babble", total=total)
         (result,), _wall = run_actions_experiment(
-            [seed], minutes=minutes, workers=workers, on_trial=lambda _r: progress.advance(bar)
+            [seed],
+            minutes=minutes,
+            workers=workers,
+            on_trial=lambda _r: progress.advance(bar),
+            push_trials=0,  # the actions alone: push trials are judged, never learned from
         )
     found = expected_found(result.learning)
     if result.learning.find("loc", Behaviour.DIR) is None:
