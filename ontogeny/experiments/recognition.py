@@ -39,7 +39,7 @@ from grounding.action_data import DEFAULT_HOLD
 from grounding.object_pose import ObjectPoses, view_shape
 from grounding.pipeline import Perception, Percepts
 from grounding.shape_search import refine_match
-from grounding.shapes import ShapeModel, shape_distance
+from grounding.shapes import ShapeConfig, ShapeModel, shape_distance
 from sim.sensors import Pose
 
 MIN_SUPPORT = 5
@@ -50,6 +50,9 @@ MATCH_EVERY = 10
 """Ticks between a tracker's views (1 s). On the l-shape trials of seeds 0 and 1 (34 trackers on
 an L): every 5 ticks with ``PRUNE_VIEWS`` 4, 11 recognised as the L in 6.7 CPU s; every 10 with
 2, 10 in 6.1 s; every 5 with 2, 8 in 6.3 s (the recognizer matching once: 4 of the 19 on seed 0)."""
+SEARCH = ShapeConfig(nudge=0.1, nudged=6)
+"""The full search's settings: the offset nudged 10 cm, not 3, around 6 of the best headings, not
+3 (one view of an L, 48 views around it: its alignment found on 29, not 22)."""
 SWITCH_VIEWS = 1.0
 """A followed tracker is re-matched when another concept's accumulated cost is below its own by
 more than this many times the bound (views it explains and the followed concept does not)."""
@@ -155,7 +158,7 @@ class Recognizer:
                 in_object = refine_match(shape, view, last.relative(robot)).transform
                 best = (match_cost(shape, view, in_object), in_object)
             if best is None or best[0] > self.bound:
-                in_object = shape_distance(shape, view).transform  # Eq 14's argmin, every start
+                in_object = shape_distance(shape, view, SEARCH).transform  # every start
                 cost = match_cost(shape, view, in_object)
                 if best is None or cost < best[0]:
                     best = (cost, in_object)
