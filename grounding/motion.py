@@ -56,10 +56,16 @@ of the cells around the endpoint made occupied after them. (Crossing the line of
 loop5's readings dynamic, against 0.21 %.)
 
 What is tracked stays dynamic: ``held_readings`` holds the readings within a live tracker's last
-circle (grown by ``hold_margin``) dynamic, under the same map tests. An object the recent scans
-caught arriving where the map has not yet seen clear with high confidence (far off, beyond the
-map's dense range) would otherwise join the static map once it stands still: its readings would
-be static from the next second on, and its tracker would end.
+circle (grown by ``hold_margin``) dynamic, unless they lie on the map: by an occupied cell,
+within ``hold_surface`` of the map's surface there (its patch's line, or the nearest occupied
+cell's endpoints' mean), or, by none, by a cell that keeps reflecting (as above). A tracked
+object pushed against a wall has readings beside the wall's cells; the tracker predicts its
+object there, and those readings stay its tracker's unless they lie on the wall itself
+(``corridor``, seed 1: the bin pushed against the north wall was untracked for 32 s, its face
+absorbed beside the wall). An object the recent scans caught arriving where the map has not yet
+seen clear with high confidence (far off, beyond the map's dense range) would otherwise join the
+static map once it stands still: its readings would be static from the next second on, and its
+tracker would end.
 
 Nor does what is tracked enter the map (``keep_tracked_out``, applied by the pipeline): the readings
 within a live tracker's circle that are not dynamic (by an occupied cell, or in cells never seen
@@ -76,6 +82,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from grounding.surfaces import surface_of
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
 
@@ -99,6 +106,11 @@ class MotionConfig:
             dynamic (``held_readings``; a negative value turns it off).
         hold_untracked: hold the last tick's snapshots that started no tracker too (off: in
             clutter, a stray reading's neighbourhood grew into phantom trackers).
+        hold_surface: m; a held reading by an occupied map cell is held all the same when it
+            lies more than this off the map's surface there (the cell's patch: a tracked object
+            pushed against a wall, its readings beside the wall's cells, stays its tracker's);
+            a negative value holds none by an occupied cell (any occupied cell within
+            ``margin_cells`` makes a reading static).
         recede_reach: m; a reading is receding when its beam crossed a lately vacated map cell
             less than this short of its endpoint (0 turns the test off) ...
         recede_margin: m; ... and more than this short of it;
@@ -143,6 +155,7 @@ class MotionConfig:
     max_reflection: float = 0.1
     hold_margin: float = 0.25
     hold_untracked: bool = False
+    hold_surface: float = 0.03
     recede_reach: float = 0.4
     recede_margin: float = 0.1
     recede_ticks: int = 30
@@ -280,8 +293,51 @@ def _moving(
 
 
 @numba.njit(cache=True)
-def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection, threshold,
-          xmin, ymin, res, margin_cells):  # fmt: skip
+def _off_the_surface(x, y, view, reflect, max_reflection, margin_cells, tol):
+    """Whether the point (x, y), by an occupied cell of the map, lies more than ``tol`` off the
+    map's surface there (the patch of its cell, ``grounding.surfaces``: along its normal; or,
+    where the patch is no line, from the mean of each occupied cell's endpoints); a point by no
+    occupied cell must also lie by no cell that keeps reflecting (a thin leg, as
+    ``_near_the_map``)."""
+    log_odds = view.log_odds
+    nx, ny = log_odds.shape
+    i = int(math.floor((x - view.xmin) / view.res))
+    j = int(math.floor((y - view.ymin) / view.res))
+    if i < 0 or j < 0 or i >= nx or j >= ny:
+        return True
+    near = False
+    for ii in range(max(0, i - margin_cells), min(nx, i + margin_cells + 1)):
+        for jj in range(max(0, j - margin_cells), min(ny, j + margin_cells + 1)):
+            if log_odds[ii, jj] > view.occ_thr:
+                near = True
+    if not near:
+        for ii in range(max(0, i - 1), min(nx, i + 2)):
+            for jj in range(max(0, j - 1), min(ny, j + 2)):
+                if reflect[ii, jj, 0] > max_reflection * reflect[ii, jj, 1]:
+                    return False
+        return True
+    mu, mv, nxx, nyy = surface_of(view, i, j)
+    if math.isnan(mu):
+        return False  # occupied cells around, but not of its cell's patch: the map's
+    if nxx != 0.0 or nyy != 0.0:  # a line: how far off it, along its normal
+        dx = x - (view.xmin + i * view.res + mu)
+        dy = y - (view.ymin + j * view.res + mv)
+        return abs(dx * nxx + dy * nyy) > tol
+    # no line (a corner, a curved face): how far from the nearest occupied cell's endpoints
+    moments = view.moments
+    for ii in range(max(0, i - 1), min(nx, i + 2)):
+        for jj in range(max(0, j - 1), min(ny, j + 2)):
+            c = moments[ii, jj, 0]
+            if c > 0.0 and log_odds[ii, jj] > view.occ_thr:
+                dx = x - (view.xmin + ii * view.res + moments[ii, jj, 1] / c)
+                dy = y - (view.ymin + jj * view.res + moments[ii, jj, 2] / c)
+                if dx * dx + dy * dy <= tol * tol:
+                    return False
+    return True
+
+
+@numba.njit(cache=True)
+def _held(points, ranges, range_max, circles, view, reflect, max_reflection, margin_cells, tol):
     n = ranges.shape[0]
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
@@ -296,8 +352,13 @@ def _held(points, ranges, range_max, circles, log_odds, reflect, max_reflection,
                 break
         if not inside:
             continue
-        out[b] = not _near_the_map(points[b, 0], points[b, 1], log_odds, reflect,
-                                   max_reflection, threshold, xmin, ymin, res, margin_cells)  # fmt: skip
+        if tol < 0.0:
+            out[b] = not _near_the_map(points[b, 0], points[b, 1], view.log_odds, reflect,
+                                       max_reflection, view.occ_thr, view.xmin, view.ymin,
+                                       view.res, margin_cells)  # fmt: skip
+        else:
+            out[b] = _off_the_surface(points[b, 0], points[b, 1], view, reflect, max_reflection,
+                                      margin_cells, tol)  # fmt: skip
     return out
 
 
@@ -329,7 +390,11 @@ def held_readings(
         np.ascontiguousarray(ranges, dtype=np.float64),
         float(range_max),
         np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
-        *_map_test(grid, c),
+        grid.surface_view(),  # type: ignore[attr-defined]
+        grid.reflections,  # type: ignore[attr-defined]
+        float(c.max_reflection),
+        int(c.margin_cells),
+        float(c.hold_surface),
     )
 
 
