@@ -267,3 +267,18 @@ def test_a_syntax_error_shows_its_line_with_a_caret() -> None:
         parse("face bin\n\tplace recycle-bin at\nface x")
     assert caught.value.context == "\tplace recycle-bin at\n\t                    ^"
     assert isinstance(caught.value, SyntaxError)
+
+
+@pytest.mark.parametrize(
+    "text", ["approach the the", "face the THE", "define place the at (1, 2)", "face the tracker"]
+)
+def test_the_tracker_and_concept_are_never_a_name(text: str) -> None:
+    # Found by test_properties: 'approach the the' parsed as a label 'the' and printed back as
+    # 'approach the', which does not parse.
+    with pytest.raises(GoalSyntaxError):
+        parse(text)
+
+
+def test_names_that_start_with_a_reserved_word_are_names() -> None:
+    assert str(parse("face the-bin")) == "face the-bin"
+    assert str(parse("place theory at tracker-dock")) == "place theory at tracker-dock"
