@@ -24,7 +24,7 @@ import math
 import os
 import statistics
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
@@ -251,6 +251,8 @@ class SeedResult:
     push_simulated_s: float = 0.0
     switches: int = 0
     """Re-matches of a tracker to another concept (``ontogeny.experiments.recognition``)."""
+    babbled: tuple[Pushability, ...] = ()
+    """The push records of the babbling trials alone, keyed by kind (no push trial's episodes)."""
 
 
 def specs_for(
@@ -320,6 +322,11 @@ def learn_seed(
         if push is not None and any(c is not None for c in concepts)
         else ()
     )
+    babbled = (
+        push_records(steps, push.action, kinds[: len(steps)], source="truth", hold=hold)
+        if push is not None
+        else ()
+    )
     learn_s = time.perf_counter() - clock
     truth = _true_moves(tried, push, every, config or LearningConfig()) if push is not None else {}
     return SeedResult(
@@ -340,6 +347,7 @@ def learn_seed(
         push_trials=len(push_results),
         push_simulated_s=sum(r.simulated_s for r in push_results),
         switches=sum(r.switches for r in every),
+        babbled=babbled,
     )
 
 
@@ -411,13 +419,9 @@ def _moved_row(pushes: int, moved: int) -> dict[str, Any]:
 
 def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     """The push records of every seed, summed per kind, with whether the kind is pushable."""
-    totals: dict[str, list[int]] = {}
+    totals = _pooled_records(r for result in seeds for r in result.pushability)
     true: dict[str, list[int]] = {}
     for result in seeds:
-        for record in result.pushability:
-            total = totals.setdefault(str(record.subject), [0, 0])
-            total[0] += record.pushes
-            total[1] += record.moved
         for kind, row in result.true_moves.items():
             total = true.setdefault(kind, [0, 0, 0, 0, 0])
             for i, v in enumerate(row):
@@ -441,16 +445,31 @@ def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     ]
 
 
+def _pooled_records(records: Iterable[Pushability]) -> dict[str, list[int]]:
+    """Push records summed per subject: {label: [pushes, moved]}."""
+    totals: dict[str, list[int]] = {}
+    for record in records:
+        total = totals.setdefault(str(record.subject), [0, 0])
+        total[0] += record.pushes
+        total[1] += record.moved
+    return totals
+
+
 def pooled_by_concept(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
     """The push records keyed by the robot's own concepts (their labels), summed over seeds."""
-    totals: dict[str, list[int]] = {}
-    for result in seeds:
-        for record in result.by_concept:
-            total = totals.setdefault(str(record.subject), [0, 0])
-            total[0] += record.pushes
-            total[1] += record.moved
+    totals = _pooled_records(r for result in seeds for r in result.by_concept)
     return [
         {"concept": label, **_moved_row(pushes, moved), "pushable_truth": label not in HEAVY_KINDS}
+        for label, (pushes, moved) in sorted(totals.items())
+    ]
+
+
+def pooled_babbled(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
+    """The babbling trials' push records alone, keyed by kind, summed over seeds: the share
+    ``pushability`` gives without the push trials (which are pushed on the object's axis)."""
+    totals = _pooled_records(r for result in seeds for r in result.babbled)
+    return [
+        {"label": label, **_moved_row(pushes, moved), "pushable_truth": label not in HEAVY_KINDS}
         for label, (pushes, moved) in sorted(totals.items())
     ]
 
@@ -557,6 +576,7 @@ def summary(
         },
         "pushability": pooled_pushability(seeds),
         "pushability_by_concept": pooled_by_concept(seeds),
+        "pushability_babbling_only": pooled_babbled(seeds),
         "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
         "until shape concepts exist",
         "pushability_rule": "effect" if first.steps.loc_source == EQ14 else "with-robot",

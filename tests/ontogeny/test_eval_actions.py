@@ -88,6 +88,12 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
         low, high = row["moved_share_ci95"]
         assert low <= row["moved_share"] <= high
     assert result["pushability_rule"] == "with-robot"  # the stand-in's rule
+    # the babbling trials' episodes alone: a part of the pooled ones (4 minutes with the stand-in
+    # learn no push, so both are empty here: test_babbling_only_pushability_leaves_out_push_trials)
+    assert result["push_trials_per_seed"] > 0
+    pooled = {row["label"]: row["pushes"] for row in result["pushability"]}
+    babbled = {row["label"]: row["pushes"] for row in result["pushability_babbling_only"]}
+    assert all(n <= pooled[label] for label, n in babbled.items())
     assert "snapshot circle" in result["loc_source_note"]
     assert Path(result["png"]).is_file()
     with KnowledgeBase.open(url, create=False) as kb:
@@ -159,3 +165,23 @@ def test_moved_share_interval_is_wilson_and_narrows_with_episodes() -> None:
     assert few == pytest.approx([0.0615, 0.7923], abs=1e-4)  # Wilson, z = 1.96
     assert many[0] > few[0] and many[1] < few[1]
     assert moved_share_ci95(0, 18)[0] == 0.0 and moved_share_ci95(0, 18)[1] < 0.2
+
+
+def test_babbling_only_pushability_leaves_out_push_trials() -> None:
+    from types import SimpleNamespace
+
+    from kb.pushability import Pushability
+    from ontogeny.experiments.actions import pooled_babbled
+
+    seeds = [
+        SimpleNamespace(  # pushability pools babbled and push-trial episodes; babbled is a part
+            pushability=(Pushability("crate", 10, 1, "truth"), Pushability("bin", 8, 8, "truth")),
+            babbled=(Pushability("crate", 2, 1, "truth"),),
+        ),
+        SimpleNamespace(pushability=(), babbled=(Pushability("crate", 3, 0, "truth"),)),
+    ]
+    rows = pooled_babbled(seeds)  # type: ignore[arg-type]
+    assert [(r["label"], r["pushes"], r["moved"], r["pushable_truth"]) for r in rows] == [
+        ("crate", 5, 1, False)
+    ]
+    assert rows[0]["moved_share"] == 0.2 and rows[0]["moved_share_ci95"][0] < 0.2
