@@ -101,7 +101,7 @@ import numba
 import numpy as np
 
 from grounding.surfaces import surface_of
-from grounding.through import through_readings  # noqa: F401  (re-exported)
+from grounding.through import ray_arguments, through_readings  # noqa: F401  (re-exported)
 from grounding.unseen_floor import unmapped_since
 from kb.errors import ConfigurationError
 from sim.sensors import Pose
@@ -556,12 +556,7 @@ def receding_readings(
         return np.zeros(n, dtype=np.bool_)
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _receding(
-        float(pose[0]),
-        float(pose[1]),
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(ranges, dtype=np.float64),
-        float(range_max),
-        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+        *ray_arguments(pose, points, ranges, range_max, skip),
         grid.vacated,  # type: ignore[attr-defined]
         grid.occupied_since,  # type: ignore[attr-defined]
         int(grid.n_updates),  # type: ignore[attr-defined]

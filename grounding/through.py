@@ -130,6 +130,22 @@ def _through(x, y, points, ranges, range_max, skip, log_odds, since, reflect, no
     return out, crossed, crossed_since
 
 
+def ray_arguments(
+    pose: Pose, points: np.ndarray, ranges: np.ndarray, range_max: float, skip: np.ndarray | None
+) -> tuple[float, float, np.ndarray, np.ndarray, float, np.ndarray]:
+    """The laser's x, y and its readings as the ray rules' kernels take them (contiguous float64;
+    ``skip`` all False when None): the leading arguments of ``_through`` and ``motion._receding``."""
+    n = ranges.shape[0]
+    return (
+        float(pose[0]),
+        float(pose[1]),
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        float(range_max),
+        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+    )
+
+
 def through_readings(
     pose: Pose,
     points: np.ndarray,
@@ -165,12 +181,7 @@ def through_readings(
         return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _through(
-        float(pose[0]),
-        float(pose[1]),
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(ranges, dtype=np.float64),
-        float(range_max),
-        np.zeros(n, dtype=np.bool_) if skip is None else np.ascontiguousarray(skip),
+        *ray_arguments(pose, points, ranges, range_max, skip),
         grid.log_odds,  # type: ignore[attr-defined]
         grid.occupied_since,  # type: ignore[attr-defined]
         grid.reflections,  # type: ignore[attr-defined]
