@@ -583,8 +583,22 @@ def within_circles(points: np.ndarray, circles: np.ndarray) -> np.ndarray:
     c = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
     if len(c) == 0 or len(pts) == 0:
         return np.zeros(len(pts), dtype=np.bool_)
-    d2 = ((pts[:, None, :] - c[None, :, :2]) ** 2).sum(axis=2)
-    return np.asarray((d2 <= c[None, :, 2] ** 2).any(axis=1))
+    return _within(np.ascontiguousarray(pts), np.ascontiguousarray(c))
+
+
+@numba.njit(cache=True)
+def _within(points, circles):
+    """``within_circles``' loop: dx^2 + dy^2 <= r^2, the same arithmetic as numpy's."""
+    n = points.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        for c in range(circles.shape[0]):
+            dx = points[b, 0] - circles[c, 0]
+            dy = points[b, 1] - circles[c, 1]
+            if dx * dx + dy * dy <= circles[c, 2] * circles[c, 2]:
+                out[b] = True
+                break
+    return out
 
 
 def _map_test(grid: object, c: object) -> tuple:

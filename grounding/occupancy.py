@@ -253,10 +253,17 @@ class GridConfig:
 
 @numba.njit(cache=True)
 def _stamp_occupied(field, cells, n, res, max_dist):
-    """Lowers the truncated distance field around newly occupied cells (exact, by brute force)."""
+    """Lowers the truncated distance field around newly occupied cells (exact, by brute force:
+    each offset's distance, ``sqrt(di^2 + dj^2) * res``, computed once per call)."""
     nx = field.shape[0]
     ny = field.shape[1]
     rad = int(math.ceil(max_dist / res))
+    if n == 0:
+        return
+    table = np.empty((2 * rad + 1, 2 * rad + 1))
+    for di in range(-rad, rad + 1):
+        for dj in range(-rad, rad + 1):
+            table[di + rad, dj + rad] = math.sqrt(di * di + dj * dj) * res
     for k in range(n):
         ci = cells[k, 0]
         cj = cells[k, 1]
@@ -268,9 +275,36 @@ def _stamp_occupied(field, cells, n, res, max_dist):
                 j = cj + dj
                 if j < 0 or j >= ny:
                     continue
-                d = math.sqrt(di * di + dj * dj) * res
+                d = table[di + rad, dj + rad]
                 if d < field[i, j]:
                     field[i, j] = d if d < max_dist else max_dist
+
+
+@numba.njit(cache=True)
+def _flipped(field, log_odds, flips, occ_thr, res, max_dist):
+    """Applies one update's flips (int64 (k, 2) cells) to the distance field: the cells now
+    occupied lower it (``_stamp_occupied``, in the flips' order); returns the box (i0, i1, j0,
+    j1) of the cells now free, whose field needs a redo (i1 = 0 when there is none).
+    ``occ_thr`` is float32, like the log-odds."""
+    k = flips.shape[0]
+    added = np.empty((k, 2), dtype=np.int64)
+    n = 0
+    i0 = j0 = np.iinfo(np.int64).max
+    i1 = j1 = 0
+    for q in range(k):
+        i = flips[q, 0]
+        j = flips[q, 1]
+        if log_odds[i, j] > occ_thr:
+            added[n, 0] = i
+            added[n, 1] = j
+            n += 1
+        else:
+            i0 = min(i0, i)
+            i1 = max(i1, i + 1)
+            j0 = min(j0, j)
+            j1 = max(j1, j + 1)
+    _stamp_occupied(field, added, n, res, max_dist)
+    return i0, i1, j0, j1
 
 
 @numba.njit(cache=True)
@@ -629,20 +663,17 @@ class OccupancyGrid:
             self._apply_flips(self._flips[:nflip])
 
     def _apply_flips(self, flips: np.ndarray) -> None:
-        occ = self.log_odds[flips[:, 0], flips[:, 1]] > self.config.occupied_threshold
-        added = np.ascontiguousarray(flips[occ])
-        if len(added):
-            _stamp_occupied(
-                self._field, added, len(added), self.config.resolution, self.config.field_max_dist
-            )
-        removed = flips[~occ]
-        if len(removed):
-            box = (
-                int(removed[:, 0].min()),
-                int(removed[:, 0].max()) + 1,
-                int(removed[:, 1].min()),
-                int(removed[:, 1].max()) + 1,
-            )
+        c = self.config
+        i0, i1, j0, j1 = _flipped(
+            self._field,
+            self.log_odds,
+            flips,
+            np.float32(c.occupied_threshold),
+            float(c.resolution),
+            float(c.field_max_dist),
+        )  # fmt: skip (the threshold in float32, as numpy compares the float32 log-odds)
+        if i1 > 0:
+            box = (int(i0), int(i1), int(j0), int(j1))
             if self._stale is not None:
                 a, b, cc, d = self._stale
                 box = (min(a, box[0]), max(b, box[1]), min(cc, box[2]), max(d, box[3]))

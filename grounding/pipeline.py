@@ -51,6 +51,8 @@ class _Tick:
     ranges: np.ndarray = field(init=False)
     range_max: float = field(init=False)
     pose: Pose = field(init=False)
+    points: np.ndarray = field(init=False)
+    """The readings' endpoints at ``pose`` (``grounding.snapshots.endpoints``), for every rule."""
     snapshots: tuple[Snapshot, ...] = field(init=False)
     held: np.ndarray = field(init=False)
     dynamic: np.ndarray = field(init=False)
@@ -223,6 +225,7 @@ class Perception:
 
     def _stage_snapshots(self, tick: _Tick) -> None:
         tick.held = self._held_circles()
+        tick.points = endpoints(tick.pose, tick.ranges, self._bearings)
         tick.snapshots, tick.dynamic = find_snapshots(
             tick.frame.t,
             tick.pose,
@@ -234,6 +237,7 @@ class Perception:
             self.recent,
             tick.held,
             float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0))),
+            tick.points,
         )
 
     def _held_circles(self) -> np.ndarray:
@@ -318,9 +322,9 @@ class Perception:
 
     def _stage_map(self, tick: _Tick) -> None:
         static = ~tick.dynamic
-        # the readings' endpoints, computed once for every rule below (a subset's endpoints
+        # the readings' endpoints, computed once per tick for every rule (a subset's endpoints
         # are these rows: the same arithmetic per beam)
-        points = endpoints(tick.pose, tick.ranges, self._bearings)
+        points = tick.points
         if self.config.keep_beside_out:
             # an object partly on floor never seen clear: the rest of its face is no wall, and
             # nor is unknown floor where a live tracker's object may show another side

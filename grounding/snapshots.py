@@ -419,6 +419,7 @@ def find_snapshots(
     recent: RecentScans | None = None,
     held: np.ndarray | None = None,
     pose_sigma: float = 0.0,
+    points: np.ndarray | None = None,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
 
@@ -430,9 +431,11 @@ def find_snapshots(
     pose estimate's position deviation in m, is at most ``MotionConfig.through_sigma``), or
     within one of the ``held``
     circles ((k, 3) ``cx, cy, r``: where live trackers' objects were; ``grounding.motion``).
-    Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
+    Snapshots are ordered by their first beam; their ``tracker`` is not set yet. ``points``
+    are the readings' endpoints (``endpoints(pose, ranges, bearings)``) when the caller has them.
     """
-    points = endpoints(pose, ranges, bearings)
+    if points is None:
+        points = endpoints(pose, ranges, bearings)
     dynamic = dynamic_readings(points, ranges, range_max, grid, config)
     if recent is not None:
         dynamic |= recent.moving(points, ranges, bearings, range_max, grid, skip=dynamic)
