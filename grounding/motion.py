@@ -554,6 +554,8 @@ def receding_readings(
     n = ranges.shape[0]
     if c.recede_reach <= c.recede_margin or c.recede_ticks <= 0:
         return np.zeros(n, dtype=np.bool_)
+    if not grid.may_be_vacated:  # type: ignore[attr-defined]
+        return np.zeros(n, dtype=np.bool_)  # no cell vacated yet: nothing recedes
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _receding(
         *ray_arguments(pose, points, ranges, range_max, skip),

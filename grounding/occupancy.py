@@ -493,6 +493,13 @@ class OccupancyGrid:
             self.surface_dirty[dirty[:, 0], dirty[:, 1]] = True
             self._apply_flips(np.ascontiguousarray(flipped, dtype=np.int64))
 
+    @property
+    def may_be_vacated(self) -> bool:
+        """Whether some cell may be vacated (``vacated``): a cell is vacated only by an update
+        ``vacated_after`` or more after the one (at least the first) that made it occupied, so
+        within the first ``vacated_after`` updates none is."""
+        return self.n_updates > self.config.vacated_after
+
     def ever_clear_at(self, xy: np.ndarray) -> np.ndarray:
         """Whether each point's cell was ever believed clear (bool[k]); outside the grid: False."""
         return self._lookup(self.ever_clear, xy)

@@ -177,7 +177,10 @@ def through_readings(
         config = MotionConfig()
     c = config
     n = ranges.shape[0]
-    if c.through_reach <= c.through_margin:
+    # a crossed cell must have been made occupied (at an update's stamp, >= 1) at least
+    # ``through_held`` updates ago: within the first ``through_held`` updates none was
+    young = int(grid.n_updates) <= c.through_held  # type: ignore[attr-defined]
+    if c.through_reach <= c.through_margin or young:
         return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _through(
