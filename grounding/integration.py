@@ -361,6 +361,7 @@ def clear_ray(
             if (
                 after < rules.clear_thr
                 and reflect[i, j, 2] < 0.0
+                and not ever_clear[i, j]  # (marked already: its 3 x 3 need not be asked)
                 and _quiet(reflect, i, j, max_reflection)
             ):
                 ever_clear[i, j] = True
