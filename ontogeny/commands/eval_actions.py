@@ -111,6 +111,8 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
             pct(row.get("true_moved_share")),
         )
     console.print(push)
+    if result.get("pushability_note"):
+        console.print(result["pushability_note"])
     console.print(
         f"{result['simulated_minutes']:g} simulated minutes per seed in {result['trials_per_seed']} "
         f"trials; collection {result['collect_realtime_factor']}x real time per core; learning "

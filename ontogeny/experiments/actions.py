@@ -575,6 +575,7 @@ def summary(
             for kind, (n, m, k) in sorted(_sum_recognized(seeds).items())
         },
         "pushability": pooled_pushability(seeds),
+        "pushability_note": pushability_note(seeds),
         "pushability_by_concept": pooled_by_concept(seeds),
         "pushability_babbling_only": pooled_babbled(seeds),
         "pushability_key": "the object's kind, told by the experimenter (simulator truth), "
@@ -591,6 +592,20 @@ def summary(
         "odometry gave it, the far view hidden by the object: grounding.pushability)",
         "paper": list(FIGURE_5),
     }
+
+
+def pushability_note(seeds: Sequence[SeedResult]) -> str:
+    """Why some seeds add nothing to ``pushability``: an episode is judged by the learned push
+    action's context and control law, so a seed that learned no push judges none. Empty when
+    every seed learned one."""
+    missing = [s.seed for s in seeds if s.learning.find("loc", Behaviour.DIR) is None]
+    if not missing:
+        return ""
+    which = "every seed" if len(missing) == len(seeds) else f"seeds {missing}"
+    return (
+        f"no push action (loc(tau) dir[head(rho)]) was learned on {which}, so their push "
+        "episodes, babbled and push trials alike, could not be judged and are not counted"
+    )
 
 
 def _sum_recognized(seeds: Sequence[SeedResult]) -> dict[str, list[int]]:

@@ -83,17 +83,14 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
     assert "episodes" in result["pushability_unit"]
     # episodes whose answer hangs on motion only odometry saw are counted apart
     assert "unjudged" in result["pushability_unit"]
-    assert all(row["unjudged"] >= 0 for row in result["pushability"])
-    for row in result["pushability"]:  # each share carries its Wilson interval
-        low, high = row["moved_share_ci95"]
-        assert low <= row["moved_share"] <= high
     assert result["pushability_rule"] == "with-robot"  # the stand-in's rule
-    # the babbling trials' episodes alone: a part of the pooled ones (4 minutes with the stand-in
-    # learn no push, so both are empty here: test_babbling_only_pushability_leaves_out_push_trials)
+    # 4 minutes with the stand-in learn no push, so no episode can be judged and the result says
+    # so (the pooling itself: test_babbling_only_pushability_leaves_out_push_trials)
     assert result["push_trials_per_seed"] > 0
-    pooled = {row["label"]: row["pushes"] for row in result["pushability"]}
-    babbled = {row["label"]: row["pushes"] for row in result["pushability_babbling_only"]}
-    assert all(n <= pooled[label] for label, n in babbled.items())
+    assert not any(a["percept"] == "loc" for a in result["actions"])
+    assert result["pushability"] == [] and result["pushability_babbling_only"] == []
+    assert "no push action" in result["pushability_note"]
+    assert "every seed" in result["pushability_note"]
     assert "snapshot circle" in result["loc_source_note"]
     assert Path(result["png"]).is_file()
     with KnowledgeBase.open(url, create=False) as kb:
@@ -185,3 +182,17 @@ def test_babbling_only_pushability_leaves_out_push_trials() -> None:
         ("crate", 5, 1, False)
     ]
     assert rows[0]["moved_share"] == 0.2 and rows[0]["moved_share_ci95"][0] < 0.2
+
+
+def test_pushability_note_names_the_seeds_that_learned_no_push() -> None:
+    from types import SimpleNamespace
+
+    from ontogeny.experiments.actions import pushability_note
+
+    def seed(n: int, push: object | None) -> SimpleNamespace:
+        return SimpleNamespace(seed=n, learning=SimpleNamespace(find=lambda *_: push))
+
+    assert pushability_note([seed(0, object()), seed(1, object())]) == ""
+    note = pushability_note([seed(0, object()), seed(3, None)])  # type: ignore[list-item]
+    assert "seeds [3]" in note and "no push action" in note
+    assert "every seed" in pushability_note([seed(2, None)])  # type: ignore[list-item]
