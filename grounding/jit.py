@@ -17,8 +17,10 @@ import sys
 
 import numpy as np
 
+from grounding.motion import receding_readings
 from grounding.pipeline import Perception
 from grounding.scan import ScanSpec
+from grounding.through import through_readings
 from grounding.unseen_floor import near_trackers
 from sim.sensors import LaserScan, Odometry, Pose, SensorFrame
 
@@ -95,4 +97,9 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     bearings = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
     points = np.column_stack((ranges * np.cos(bearings), ranges * np.sin(bearings)))
     near_trackers(points, ranges, scan.range_max, np.array([[0.0, 0.0, 1.0]]), perception.grid)
+    # the receding and through rules are skipped while the map is young (no cell can qualify
+    # within the first ``vacated_after`` / ``through_held`` updates): reach them directly too
+    pose, grid, motion = Pose(0.0, 0.0, 0.0), perception.grid, perception.config.motion
+    receding_readings(pose, points, ranges, scan.range_max, grid, motion, ask_young=True)
+    through_readings(pose, points, ranges, scan.range_max, grid, motion, ask_young=True)
     return loaded_kernels() - before

@@ -537,6 +537,7 @@ def receding_readings(
     grid: object,
     config: MotionConfig | None = None,
     skip: np.ndarray | None = None,
+    ask_young: bool = False,
 ) -> np.ndarray:
     """Which readings lie just behind a place the map held occupied and lately saw clear: bool[n].
 
@@ -549,12 +550,14 @@ def receding_readings(
             and ever-clear mark tell floor never seen).
         config: ``recede_reach``, ``recede_margin``, ``recede_ticks``, ``recede_unseen_ticks``.
         skip: readings already known dynamic, not asked again.
+        ask_young: run the kernel even while no cell can be vacated yet (the answer is the
+            same; ``grounding.jit.warm_up`` loads the kernel so).
     """
     c = config if config is not None else MotionConfig()
     n = ranges.shape[0]
     if c.recede_reach <= c.recede_margin or c.recede_ticks <= 0:
         return np.zeros(n, dtype=np.bool_)
-    if not grid.may_be_vacated:  # type: ignore[attr-defined]
+    if not (ask_young or grid.may_be_vacated):  # type: ignore[attr-defined]
         return np.zeros(n, dtype=np.bool_)  # no cell vacated yet: nothing recedes
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
     return _receding(

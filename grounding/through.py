@@ -154,6 +154,7 @@ def through_readings(
     grid: object,
     config: MotionConfig | None = None,
     skip: np.ndarray | None = None,
+    ask_young: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Which readings went through a surface the map has long held (see the module's docstring).
 
@@ -166,6 +167,8 @@ def through_readings(
             ``n_updates``).
         config: ``through_*``.
         skip: readings already known dynamic, not asked again.
+        ask_young: run the kernel even within the first ``through_held`` updates, when no cell
+            can qualify (the answer is the same; ``grounding.jit.warm_up`` loads the kernel so).
 
     Returns:
         bool[n], the readings that went through; (n, 2) where each crossed the surface (NaN for
@@ -179,7 +182,7 @@ def through_readings(
     n = ranges.shape[0]
     # a crossed cell must have been made occupied (at an update's stamp, >= 1) at least
     # ``through_held`` updates ago: within the first ``through_held`` updates none was
-    young = int(grid.n_updates) <= c.through_held  # type: ignore[attr-defined]
+    young = int(grid.n_updates) <= c.through_held and not ask_young  # type: ignore[attr-defined]
     if c.through_reach <= c.through_margin or young:
         return np.zeros(n, dtype=np.bool_), np.full((n, 2), np.nan), np.zeros(n, dtype=np.int64)
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
