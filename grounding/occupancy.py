@@ -69,6 +69,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 
+from grounding.footprint import clear_footprint
 from grounding.integration import GridCells, PosedScan, UpdateRules, integrate_scan, scan_box
 from grounding.static_map import ClearView, FieldView, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
@@ -136,6 +137,13 @@ class GridConfig:
             before (an object that stood there; not a cell a pose error filled a moment). 60,
             not 50: with the corridor's localization rules, 50 let loop5's pose errors vacate
             cells (1.2 % of its readings dynamic; 0.21 % from 55 up).
+        footprint_margin: the robot's body clears the cells under it (``grounding.footprint``):
+            those whose centres lie within its radius (``LocalizerConfig.body_radius``) less
+            this, m (a cell's half diagonal, 3.5 cm, and 4.5 cm of pose error: a wall the robot
+            touches keeps its cells), ...
+        footprint_sigmas: ... and less this many times the pose estimate's position deviation
+            (the footprint shrinks where the pose is uncertain; a margin of at least the body's
+            radius turns footprint clearing off).
         initial_size: (width, height) of the first grid, m, centred on ``center``.
         grow_margin: extra room added around what a scan needs when the grid grows, m.
         extent: a fixed (xmin, xmax, ymin, ymax), m; growth is off when set.
@@ -176,6 +184,8 @@ class GridConfig:
     l_free_no_return: float = -0.2
     vacated_reflection: float = 0.25
     vacated_after: int = 60
+    footprint_margin: float = 0.08
+    footprint_sigmas: float = 2.0
     initial_size: tuple[float, float] = (16.0, 16.0)
     grow_margin: float = 4.0
     extent: tuple[float, float, float, float] | None = None
@@ -229,6 +239,11 @@ class GridConfig:
         if not self.l_free_no_return < 0:
             raise ConfigurationError(
                 f"l_free_no_return must be negative, actual value: {self.l_free_no_return}"
+            )
+        if not (self.footprint_margin >= 0 and self.footprint_sigmas >= 0):
+            raise ConfigurationError(
+                "footprint_margin and footprint_sigmas must be >= 0, actual values: "
+                f"{self.footprint_margin}, {self.footprint_sigmas}"
             )
         if not (self.pinned_sigma > 0 and math.isfinite(self.pinned_sigma)):
             raise ConfigurationError(
@@ -622,6 +637,21 @@ class OccupancyGrid:
             raise PerceptionError(f"weak must be finite with var >= 0, actual value: {weak}")
         scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
         nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)
+        if nflip > self._flips.shape[0]:
+            self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
+            self.surface_dirty[:] = True
+        elif nflip:
+            self._apply_flips(self._flips[:nflip])
+
+    def clear_footprint(self, x: float, y: float, radius: float) -> None:
+        """The robot's body stands at (x, y), m: the cells whose centres lie within ``radius``
+        (m) are free (``grounding.footprint``), but those a reading of the last update ended in."""
+        if not radius > 0.0:
+            return
+        nflip = clear_footprint(
+            self.cells(), self._rules, float(x), float(y), float(radius), self.n_updates,
+            self._flips,
+        )  # fmt: skip
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
             self.surface_dirty[:] = True

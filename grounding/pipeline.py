@@ -6,7 +6,8 @@ readings (against the map, and against the last few scans: ``grounding.motion``)
 snapshots (``grounding.snapshots``); associate them with trackers
 (``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
 the map, dynamic readings and those within a live tracker's circle not as obstacles
-(``grounding.occupancy``; ``MotionConfig.keep_tracked_out``). It reads only the sensor
+(``grounding.occupancy``; ``MotionConfig.keep_tracked_out``), and clear the cells under the
+robot's body (``grounding.footprint``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
 """
 
@@ -20,6 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from grounding.footprint import footprint_radius
 from grounding.localization import Localizer, LocalizerConfig
 from grounding.motion import MotionConfig, RecentScans, within_circles
 from grounding.occupancy import GridConfig, OccupancyGrid
@@ -233,8 +235,12 @@ class Perception:
             self._snapshot_config,
             self.recent,
             tick.held,
-            float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0))),
+            self._pose_sigma(),
         )
+
+    def _pose_sigma(self) -> float:
+        """The pose estimate's position deviation, m: the root of its covariance's trace."""
+        return float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0)))
 
     def _held_circles(self) -> np.ndarray:
         """Where the live trackers' objects were last seen (with ``hold_untracked``, also the
@@ -342,6 +348,19 @@ class Perception:
         u = self.localizer.drift_direction
         weak = None if u is None else (u[0], u[1], self.localizer.drift)
         self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static, weak)
+        # the robot's body stands here: the cells under it are free, and what the map held
+        # there has moved (``grounding.footprint``)
+        grid = self.config.grid
+        self.grid.clear_footprint(
+            tick.pose[0],
+            tick.pose[1],
+            footprint_radius(
+                self.config.localizer.body_radius,
+                grid.footprint_margin,
+                grid.footprint_sigmas,
+                self._pose_sigma(),
+            ),
+        )
         moving = self.recent.last_moving
         if moving.shape == tick.ranges.shape and moving.any():
             # the recent scans saw these spots clear before something moved in: the map keeps
