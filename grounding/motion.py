@@ -34,7 +34,9 @@ is held for ``recede_hold``, let the wall behind a round bin's worn edge cell re
 ``random(4)``), and the map lets go of their cells (``OccupancyGrid.release``),
 so the object stays dynamic once it stops. The rest of the object's face (its neighbours in the
 scan, on the same surface, within ``recede_reach``, not on long-held cells) recedes with it.
-An object moved while out of view left its place long before it is seen again: past a place
+An object moved while out of view left its place long before it is seen again (a place no beam
+crossed since is vacated by the robot's body standing in it: ``grounding.footprint``, an object
+the robot backed into): past a place
 vacated within ``recede_unseen_ticks`` updates and ``recede_unseen_reach`` short of the endpoint,
 a reading recedes when the map held nothing around its endpoint then
 (``grounding.unseen_floor.unmapped_since``).

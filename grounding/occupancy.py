@@ -46,7 +46,8 @@ mark, and clear their ray up to ``no_return_range`` (at most ``no_return_margin`
 ``raytrace_range`` with ``inf_is_valid``): so the open floor of a hall whose far walls lie beyond
 range is seen clear, and an object placed there violates the map. The ray stops at the first cell
 with an occupied cell around it (a dropout in front of a wall must not wear the wall down), and
-walls beyond ``no_return_range`` are never touched. Dynamic readings clear their ray up to
+walls beyond ``no_return_range`` are never touched. The cells under the robot's own body are free (``clear_footprint``, ``grounding.footprint``:
+a costmap's footprint clearing). Dynamic readings clear their ray up to
 ``dynamic_margin`` short of the endpoint and never mark it occupied, so an object never enters the
 static map. Static readings mark their endpoint's cell and clear their ray up to a margin short of
 it that grows as the beam meets the surface more obliquely (see ``GridConfig.hit_margin``): a
@@ -377,7 +378,8 @@ class OccupancyGrid:
         last vacated (0: not since)."""
         self.vacated = np.zeros((nx, ny), dtype=np.int32)
         """Per cell: the update (``n_updates``) at which it was last *vacated*: held occupied,
-        then seen clear with high confidence (0: never). The static world's assumption broke
+        then seen clear with high confidence, or stood in by the robot's body
+        (``clear_footprint``) (0: never). The static world's assumption broke
         there: what the map held moved (``grounding.motion.receding_readings``)."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
         self._flips = np.zeros((4096, 2), dtype=np.int64)
