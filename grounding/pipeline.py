@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from grounding.extent import ExtentConfig, released_outline
 from grounding.localization import Localizer, LocalizerConfig
 from grounding.motion import MotionConfig, RecentScans, within_circles
 from grounding.occupancy import GridConfig, OccupancyGrid
@@ -74,6 +75,9 @@ class PerceptionConfig:
     trackers: TrackerConfig = field(default_factory=TrackerConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
     """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
+    extent: ExtentConfig = field(default_factory=ExtentConfig)
+    """A tracker born where the map lately released an object's outline takes its radius as
+    its size (``grounding.extent``; ``ticks=0``: off)."""
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
     keep_beside_out: bool = True
@@ -295,6 +299,15 @@ class Perception:
 
         tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view, spacing)
         self._last_snapshots = tick.tracked.snapshots
+        if tick.tracked.started and self.config.extent.ticks > 0:
+            # a tracker born where the map let go of an object's outline: the object is at
+            # least that big, whatever part of it is in view
+            for tracker in tick.tracked.started:
+                outline = released_outline(
+                    self.trackers.last_snapshot(tracker.id), self.grid, self.config.extent
+                )
+                if outline > 0:
+                    self.trackers.grow(tracker.id, outline)
 
     def _stage_percepts(self, tick: _Tick) -> None:
         t = tick.frame.t

@@ -29,8 +29,11 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   beyond range or behind something nearer is *out of view*: nothing says its object has gone, so
   it stays alive, unseen, for up to ``out_of_view_ticks`` such ticks (counted from the last time
   it was seen), and an object that comes back into view where it was keeps its tracker
-  (re-identification by its last place and its size). Its claim reach does not widen while out of
-  view, and it gives way to a tracker seen on the last tick that claims the same snapshot;
+  (re-identification by its last place and its size). It comes back seen from any side: the part
+  last seen and the part seen next both lie on the object, within its size R of the object's
+  centre, so their centres lie up to ``2 R - r`` apart (r: the last snapshot's radius), and that
+  replaces R in its claim reach. Its margin does not widen while out of view, and it gives way
+  to a tracker seen on the last tick that claims the same snapshot;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
@@ -58,6 +61,11 @@ per tick is the median of its fragments' (each matched to the nearest fragment o
 tick), so a joined tracker's moves are not confused by legs entering and leaving view. The
 paper's tracker follows one object, whose support and shape are all its readings: a chair is one
 tracker with four legs' support, not four trackers.
+
+A tracker's size can also be raised from outside (``grow``): the pipeline gives a tracker born
+where the map lately released an object's old outline that outline's radius
+(``grounding.extent``), so a tracker that has seen only a corner of a wide box claims the rest of
+it when it comes back into view.
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -214,9 +222,19 @@ class Trackers:
         object's), m."""
         return self._live[tracker_id].size
 
+    def grow(self, tracker_id: int, radius: float) -> None:
+        """Raise a live tracker's size to at least ``radius`` (m): a lower bound of its
+        object's extent known otherwise (the outline the map released where its object was
+        found: ``grounding.extent``). Its claims, its fragments' fit and its reach follow."""
+        track = self._live[tracker_id]
+        track.size = max(track.size, float(radius))
+
     def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
         (ax, ay), (bx, by) = track.last.center, snapshot.center
-        reach = max(track.size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        size = track.size
+        if track.away:  # back into view, seen from another side: anywhere on the object
+            size = max(size, 2.0 * size - track.last.radius)
+        reach = max(size, snapshot.radius) + self.config.margin * (1 + track.missed)
         return math.hypot(ax - bx, ay - by) <= reach
 
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
