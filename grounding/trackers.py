@@ -548,7 +548,9 @@ def place_in_view(
     edge of the field cuts it: the object may lie just beyond the edge, as a robot turning away
     sweeps the edge over it), or beyond ``range_max``, or when every beam towards it reads more
     than ``slack`` short of the circle's near side (something nearer hides it). A laser inside
-    the circle sees it.
+    the circle sees it. A no-return towards it whose two neighbours both read short of the near
+    side is a dropout, not a beam through what hides it (``random(2)``, seed 2: one no-return
+    through the wide box that hid the small one ended the small box's tracker).
 
     Args:
         snapshot: the snapshot (a tracker's last), in the map frame.
@@ -578,4 +580,14 @@ def place_in_view(
         if abs(float(bearings[k]) - bearing) > step:
             return False
         lo, hi = k, k + 1
-    return bool(np.any(ranges[lo:hi] >= d - r - slack))
+    near = d - r - slack
+    reach = ranges[lo:hi] >= near
+    if not reach.any():
+        return False
+    if bool(np.any(reach & (ranges[lo:hi] < range_max))):
+        return True
+    # only no-returns reach it: one between two readings short of the place is a dropout (what
+    # a no-return also is: ``GridConfig.l_free_no_return``), not a view through what hides it
+    padded = np.concatenate(((range_max,), ranges, (range_max,)))
+    sides = (padded[lo:hi] >= near) | (padded[lo + 2 : hi + 2] >= near)
+    return bool(np.any(reach & sides))

@@ -212,6 +212,14 @@ def test_place_in_view() -> None:
     hidden = clear.copy()
     hidden[80:101] = 1.0  # something at 1 m hides the place at 2 m
     assert not place_in_view(ahead, pose, hidden, bearings, 8.0)
+    corner = Snapshot(t=0.0, support=(1,), center=(2.0, 0.0), radius=0.0)
+    dropout = hidden.copy()
+    dropout[90] = 8.0  # one no-return amid the readings at 1 m: a dropout, not a view through
+    assert not place_in_view(corner, pose, dropout, bearings, 8.0)
+    assert not place_in_view(ahead, pose, dropout, bearings, 8.0)
+    gap = dropout.copy()
+    gap[91] = 8.0  # two side by side: a gap the beams see through
+    assert place_in_view(corner, pose, gap, bearings, 8.0)
     with pytest.raises(Exception, match="out_of_view_ticks"):
         TrackerConfig(out_of_view_ticks=-1)
 
