@@ -4,7 +4,8 @@ Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
 localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
 readings (against the map, and against the last few scans: ``grounding.motion``) and their
 snapshots (``grounding.snapshots``); associate them with trackers
-(``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
+(``grounding.trackers``; a tracker born where the map lately released an object's outline takes
+that outline's radius as its size: ``grounding.extent``); compute the percepts (``grounding.percepts``); integrate the scan into
 the map, dynamic readings and those within a live tracker's circle not as obstacles
 (``grounding.occupancy``; ``MotionConfig.keep_tracked_out``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.

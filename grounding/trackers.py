@@ -32,7 +32,8 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   (re-identification by its last place and its size). It comes back seen from any side: the part
   last seen and the part seen next both lie on the object, within its size R of the object's
   centre, so their centres lie up to ``2 R - r`` apart (r: the last snapshot's radius), and that
-  replaces R in its claim reach. Its margin does not widen while out of view, and it gives way
+  replaces R in its claim reach (a claim by that span alone gives way to another tracker's
+  claim within its size R). Its margin does not widen while out of view, and it gives way
   to a tracker seen on the last tick that claims the same snapshot;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
@@ -229,10 +230,11 @@ class Trackers:
         track = self._live[tracker_id]
         track.size = max(track.size, float(radius))
 
-    def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
+    def _claims(self, track: _Track, snapshot: Snapshot, span: bool = True) -> bool:
+        """Whether a tracker claims a snapshot; out of view, by its object's span (``span``)."""
         (ax, ay), (bx, by) = track.last.center, snapshot.center
         size = track.size
-        if track.away:  # back into view, seen from another side: anywhere on the object
+        if span and track.away:  # back into view, seen from another side: anywhere on it
             size = max(size, 2.0 * size - track.last.radius)
         reach = max(size, snapshot.radius) + self.config.margin * (1 + track.missed)
         return math.hypot(ax - bx, ay - by) <= reach
@@ -275,6 +277,18 @@ class Trackers:
             if len(who) > 1
             for i in who
             if self._live[i].away and any(not self._live[j].away for j in who)
+        ]
+        # A claim by an out-of-view tracker's span alone gives way to another tracker's
+        # claim within its size (the two arms of an L tracked apart, both out of view: the
+        # arm that comes back is the nearer one's).
+        dropped += [
+            (i, k)
+            for k, who in claimants.items()
+            if len(who) > 1
+            for i in who
+            if self._live[i].away
+            and not self._claims(self._live[i], snapshots[k], span=False)
+            and any(self._claims(self._live[j], snapshots[k], span=False) for j in who if j != i)
         ]
         for i, k in set(dropped):
             claims[i].remove(k)
