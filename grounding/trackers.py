@@ -33,7 +33,8 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   last seen and the part seen next both lie on the object, within its size R of the object's
   centre, so their centres lie up to ``2 R - r`` apart (r: the last snapshot's radius), and that
   replaces R in its claim reach (a claim by that span alone gives way to another tracker's
-  claim within its size R). Its margin does not widen while out of view, and it gives way
+  claim within its size R, and of several such claims on one snapshot only the nearest
+  stands). Its margin does not widen while out of view, and it gives way
   to a tracker seen on the last tick that claims the same snapshot;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
@@ -279,17 +280,20 @@ class Trackers:
             if self._live[i].away and any(not self._live[j].away for j in who)
         ]
         # A claim by an out-of-view tracker's span alone gives way to another tracker's
-        # claim within its size (the two arms of an L tracked apart, both out of view: the
-        # arm that comes back is the nearer one's).
-        dropped += [
-            (i, k)
-            for k, who in claimants.items()
-            if len(who) > 1
-            for i in who
-            if self._live[i].away
-            and not self._claims(self._live[i], snapshots[k], span=False)
-            and any(self._claims(self._live[j], snapshots[k], span=False) for j in who if j != i)
-        ]
+        # claim within its size, and of several such claims only the nearest stands (the
+        # two arms of an L tracked apart, both out of view: a reading between them is not two
+        # objects merging).
+        for k, who in claimants.items():
+            if len(who) < 2:
+                continue
+            by_span = [
+                i
+                for i in who
+                if self._live[i].away and not self._claims(self._live[i], snapshots[k], False)
+            ]
+            if by_span and len(by_span) == len(who):
+                by_span.remove(min(by_span, key=lambda i: d(i, k)))
+            dropped += [(i, k) for i in by_span]
         for i, k in set(dropped):
             claims[i].remove(k)
             claimants[k].remove(i)

@@ -91,3 +91,18 @@ def test_random2_seed2_the_wide_box_pushed_away_keeps_one_tracker() -> None:
     assert run.scorer is not None
     assert run.scorer.object_trackers["box-wide"] == [2]
     assert run.score is not None and run.score.duplicate_trackers == 0
+
+
+def test_span_claims_of_two_trackers_out_of_view_do_not_merge_them() -> None:
+    """Two trackers on parts of one object (an L's arms), both out of view: a reading between
+    them, within both spans but neither size, continues the nearer; it is no merge."""
+    trackers = Trackers()
+    trackers.update(0.0, (snap(0.0, 1.0, 1.0, r=0.15), snap(0.0, 1.6, 1.0, r=0.15)))
+    trackers.update(0.1, (snap(0.1, 1.0, 1.0, r=0.0), snap(0.1, 1.6, 1.0, r=0.0)))
+    for k in range(2, 10):
+        trackers.update(0.1 * k, (), in_view=lambda s: False)
+    between = snap(1.0, 1.25, 1.2, r=0.0, n=1)  # 0.32 and 0.39 m off: beyond 0.15 + 0.15
+    out = trackers.update(1.0, (between,), in_view=lambda s: False)
+    assert not out.ended
+    assert [s.tracker for s in out.snapshots] == [1]
+    assert sorted(t.id for t in out.alive) == [1, 2]
