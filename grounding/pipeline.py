@@ -4,8 +4,9 @@ Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
 localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
 readings (against the map, and against the last few scans: ``grounding.motion``) and their
 snapshots (``grounding.snapshots``); associate them with trackers
-(``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
-the map, dynamic readings and those within a live tracker's circle not as obstacles
+(``grounding.trackers``; a tracker born where the map lately released an object's outline takes
+that outline's radius as its size: ``grounding.extent``); compute the percepts
+(``grounding.percepts``); integrate the scan into the map, dynamic readings and those within a live tracker's circle not as obstacles
 (``grounding.occupancy``; ``MotionConfig.keep_tracked_out``), and clear the cells under the
 robot's body (``grounding.footprint``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
@@ -21,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from grounding.extent import ExtentConfig, released_outline
 from grounding.footprint import footprint_radius
 from grounding.localization import Localizer, LocalizerConfig
 from grounding.motion import MotionConfig, RecentScans, within_circles
@@ -76,6 +78,9 @@ class PerceptionConfig:
     trackers: TrackerConfig = field(default_factory=TrackerConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
     """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
+    extent: ExtentConfig = field(default_factory=ExtentConfig)
+    """A tracker born where the map lately released an object's outline takes its radius as
+    its size (``grounding.extent``; ``ticks=0``: off)."""
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
     keep_beside_out: bool = True
@@ -301,6 +306,15 @@ class Perception:
 
         tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view, spacing)
         self._last_snapshots = tick.tracked.snapshots
+        if tick.tracked.started and self.config.extent.ticks > 0:
+            # a tracker born where the map let go of an object's outline: the object is at
+            # least that big, whatever part of it is in view
+            for tracker in tick.tracked.started:
+                outline = released_outline(
+                    self.trackers.last_snapshot(tracker.id), self.grid, self.config.extent
+                )
+                if outline > 0:
+                    self.trackers.grow(tracker.id, outline)
 
     def _stage_percepts(self, tick: _Tick) -> None:
         t = tick.frame.t

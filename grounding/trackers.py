@@ -29,8 +29,13 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   beyond range or behind something nearer is *out of view*: nothing says its object has gone, so
   it stays alive, unseen, for up to ``out_of_view_ticks`` such ticks (counted from the last time
   it was seen), and an object that comes back into view where it was keeps its tracker
-  (re-identification by its last place and its size). Its claim reach does not widen while out of
-  view, and it gives way to a tracker seen on the last tick that claims the same snapshot;
+  (re-identification by its last place and its size). It comes back seen from any side: the part
+  last seen and the part seen next both lie on the object, within its size R of the object's
+  centre, so their centres lie up to ``2 R - r`` apart (r: the last snapshot's radius), and that
+  replaces R in its claim reach (a claim by that span alone gives way to another tracker's
+  claim within its size R, and of several such claims on one snapshot only the nearest
+  stands). Its margin does not widen while out of view, and it gives way
+  to a tracker seen on the last tick that claims the same snapshot;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
@@ -58,6 +63,11 @@ per tick is the median of its fragments' (each matched to the nearest fragment o
 tick), so a joined tracker's moves are not confused by legs entering and leaving view. The
 paper's tracker follows one object, whose support and shape are all its readings: a chair is one
 tracker with four legs' support, not four trackers.
+
+A tracker's size can also be raised from outside (``grow``): the pipeline gives a tracker born
+where the map lately released an object's old outline that outline's radius
+(``grounding.extent``), so a tracker that has seen only a corner of a wide box claims the rest of
+it when it comes back into view.
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -214,9 +224,20 @@ class Trackers:
         object's), m."""
         return self._live[tracker_id].size
 
-    def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
+    def grow(self, tracker_id: int, radius: float) -> None:
+        """Raise a live tracker's size to at least ``radius`` (m): a lower bound of its
+        object's extent known otherwise (the outline the map released where its object was
+        found: ``grounding.extent``). Its claims, its fragments' fit and its reach follow."""
+        track = self._live[tracker_id]
+        track.size = max(track.size, float(radius))
+
+    def _claims(self, track: _Track, snapshot: Snapshot, span: bool = True) -> bool:
+        """Whether a tracker claims a snapshot; out of view, by its object's span (``span``)."""
         (ax, ay), (bx, by) = track.last.center, snapshot.center
-        reach = max(track.size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        size = track.size
+        if span and track.away:  # back into view, seen from another side: anywhere on it
+            size = max(size, 2.0 * size - track.last.radius)
+        reach = max(size, snapshot.radius) + self.config.margin * (1 + track.missed)
         return math.hypot(ax - bx, ay - by) <= reach
 
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
@@ -258,6 +279,21 @@ class Trackers:
             for i in who
             if self._live[i].away and any(not self._live[j].away for j in who)
         ]
+        # A claim by an out-of-view tracker's span alone gives way to another tracker's
+        # claim within its size, and of several such claims only the nearest stands (the
+        # two arms of an L tracked apart, both out of view: a reading between them is not two
+        # objects merging).
+        for k, who in claimants.items():
+            if len(who) < 2:
+                continue
+            by_span = [
+                i
+                for i in who
+                if self._live[i].away and not self._claims(self._live[i], snapshots[k], False)
+            ]
+            if by_span and len(by_span) == len(who):
+                by_span.remove(min(by_span, key=lambda i: d(i, k)))
+            dropped += [(i, k) for i in by_span]
         for i, k in set(dropped):
             claims[i].remove(k)
             claimants[k].remove(i)
@@ -530,7 +566,9 @@ def place_in_view(
     edge of the field cuts it: the object may lie just beyond the edge, as a robot turning away
     sweeps the edge over it), or beyond ``range_max``, or when every beam towards it reads more
     than ``slack`` short of the circle's near side (something nearer hides it). A laser inside
-    the circle sees it.
+    the circle sees it. A no-return towards it whose two neighbours both read short of the near
+    side is a dropout, not a beam through what hides it (``random(2)``, seed 2: one no-return
+    through the wide box that hid the small one ended the small box's tracker).
 
     Args:
         snapshot: the snapshot (a tracker's last), in the map frame.
@@ -560,4 +598,14 @@ def place_in_view(
         if abs(float(bearings[k]) - bearing) > step:
             return False
         lo, hi = k, k + 1
-    return bool(np.any(ranges[lo:hi] >= d - r - slack))
+    near = d - r - slack
+    reach = ranges[lo:hi] >= near
+    if not reach.any():
+        return False
+    if bool(np.any(reach & (ranges[lo:hi] < range_max))):
+        return True
+    # only no-returns reach it: one between two readings short of the place is a dropout (what
+    # a no-return also is: ``GridConfig.l_free_no_return``), not a view through what hides it
+    padded = np.concatenate(((range_max,), ranges, (range_max,)))
+    sides = (padded[lo:hi] >= near) | (padded[lo + 2 : hi + 2] >= near)
+    return bool(np.any(reach & sides))
