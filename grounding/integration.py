@@ -80,7 +80,7 @@ class UpdateRules(NamedTuple):
     decay: float
     max_reflection: float
     min_spread: float
-    dense_range: float
+    dense_spacing: float
     hit_margin: float
     grazing_cells: float
     max_margin: float
@@ -101,7 +101,7 @@ class UpdateRules(NamedTuple):
             float(c.l_occ), float(c.l_free), float(c.l_min), float(c.l_max),
             float(c.occupied_threshold), float(c.clear_threshold),
             1.0 - 1.0 / c.reflection_memory, float(c.max_reflection), float(c.min_spread),
-            float(c.dense_range), float(c.hit_margin), float(c.grazing_cells),
+            float(c.dense_spacing), float(c.hit_margin), float(c.grazing_cells),
             float(c.max_margin), float(c.dynamic_margin), float(c.max_count),
             float(c.l_free_no_return), float(c.no_return_range), float(c.no_return_margin),
             float(c.vacated_reflection), float(c.vacated_after),
@@ -440,7 +440,10 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
         ex[b] = ox + dx[b] * r
         ey[b] = oy + dy[b] * r
         hit_ok[b] = valid[b] and static[b]
-    dense2 = (rules.dense_range / res) ** 2
+    # within dense_range, where neighbouring beams lie at most dense_spacing apart
+    increment = abs(bearings[n - 1] - bearings[0]) / (n - 1) if n > 1 else 0.0
+    dense = rules.dense_spacing / increment if increment > 0.0 else 0.0
+    dense2 = (dense / res) ** 2
     orient = np.empty(n)
     for b in range(n):
         orient[b] = (heading + bearings[b]) % math.pi

@@ -25,8 +25,9 @@ mark asks for more than low log-odds:
   around it clear.
 
 From one spot, a cell crossed beside a thin leg between two beams is no different from clear
-floor, and the experimenter may put an object on floor seen so. ``dense_range`` (2.25 m) is where
-1-degree beams lie closer than a chair leg (4 cm) is thick, so nearer no leg hides between two;
+floor, and the experimenter may put an object on floor seen so. ``dense_range`` is where the
+laser's neighbouring beams lie ``dense_spacing`` apart (3.9 cm, a little under a chair leg's 4 cm:
+2.25 m for 1-degree beams, 4.5 m for half-degree ones), so nearer no leg hides between two;
 farther, floor seen from one spot is marked clear only by the recent scans' witness
 (``grounding.motion``: an object put where beams had just passed) or once swept.
 
@@ -106,12 +107,13 @@ class GridConfig:
             there the beams lie far apart (7 cm at 4 m for 1-degree beams), and a leg between
             two of them, or a face seen edge-on, may hide in a cell they cross.
             0 turns it off.
-        dense_range: see ``min_spread``, m. Nearer, one line suffices (so a robot standing still
-            still sees the space around it clear): there the beams (1 degree apart) lie closer
-            than a chair leg is thick (4 cm, at 2.3 m), so no leg hides between two of them.
-            At 4 m a leg 3.2 m from a robot standing still at the start hid so, its cells
-            turned ever-clear and, seen from 0.7 m later on, it became a tracker (``clutter``,
-            seed 1).
+        dense_spacing: m; within ``dense_range``, the range at which the laser's neighbouring
+            beams lie this far apart (``dense_range``: this over the angle between them), one
+            line suffices (so a robot standing still sees the space around it clear): there no
+            chair leg (4 cm) hides between two beams. The default, 3.93 cm, is where 1-degree
+            beams lie at 2.25 m (the range measured before it was derived from the laser). At
+            4 m a leg 3.2 m from a robot standing still at the start hid so, its cells turned
+            ever-clear and, seen from 0.7 m later on, it became a tracker (``clutter``, seed 1).
         sweep_bins: ... or, beyond ``dense_range``, once passing beams crossed each of this many
             strips across the cell (perpendicular offset from its centre; at most 30, 0 turns
             it off): a robot that turns sweeps its beams across the far floor, and a thin leg
@@ -165,7 +167,7 @@ class GridConfig:
     max_reflection: float = 0.05
     reflection_memory: float = 20.0
     min_spread: float = 0.1
-    dense_range: float = 2.25
+    dense_spacing: float = 2.25 * math.pi / 180.0
     sweep_bins: int = 4
     hit_margin: float = 0.05
     grazing_cells: float = 1.5
@@ -212,6 +214,10 @@ class GridConfig:
             raise ConfigurationError(
                 f"reflection_memory must be >= 1, actual value: {self.reflection_memory}"
             )
+        if not (self.dense_spacing >= 0 and math.isfinite(self.dense_spacing)):
+            raise ConfigurationError(
+                f"dense_spacing must be >= 0 and finite, actual value: {self.dense_spacing}"
+            )
         if not 0 <= self.sweep_bins <= 30:
             raise ConfigurationError(
                 f"sweep_bins must be in [0, 30], actual value: {self.sweep_bins}"
@@ -246,6 +252,12 @@ class GridConfig:
                     f"actual value: {self.extent}"
                 )
 
+
+    def dense_range(self, increment: float) -> float:
+        """The range within which beams ``increment`` rad apart lie at most ``dense_spacing``
+        apart, m (0 for a laser of one beam, ``increment`` 0: no neighbour to lie between)."""
+        increment = abs(float(increment))
+        return self.dense_spacing / increment if increment > 0 else 0.0
 
 # ---------------------------------------------------------------------------------------------
 # Hot loops of the likelihood field and the point queries

@@ -11,6 +11,7 @@ from scipy import ndimage
 from grounding.consistency import ConsistencyMeter, scan_consistency
 from grounding.occupancy import GridConfig, OccupancyGrid
 from grounding.surfaces import fit_surface
+from kb.errors import ConfigurationError
 from sim.lidar import cast_rays
 from sim.sensors import Pose
 
@@ -106,7 +107,9 @@ def reference_update(
             return
         reflect[i, j, 0] *= decay
         reflect[i, j, 1] = decay * reflect[i, j, 1] + 1.0
-        if math.dist((x, y), (xmin + (i + 0.5) * res, ymin + (j + 0.5) * res)) <= cfg.dense_range:
+        if math.dist((x, y), (xmin + (i + 0.5) * res, ymin + (j + 0.5) * res)) <= cfg.dense_range(
+            BEARINGS[1] - BEARINGS[0]
+        ):
             reflect[i, j, 2] = -1.0
         elif reflect[i, j, 2] >= 0:
             if reflect[i, j, 2] == 0:
@@ -494,3 +497,22 @@ def test_an_object_taken_away_leaves_ever_clear_space_in_time():
         ranges, _ = room_scan(pose, NO_CIRCLES, rng)
         grid.update(pose, ranges, BEARINGS, 8.0)
     assert grid.ever_clear_at(surface).all()
+
+
+def test_dense_range_follows_the_lasers_beam_spacing():
+    # the range within which neighbouring beams lie at most dense_spacing apart: 2.25 m for the
+    # default 1-degree laser (the value it had as a constant), twice that for half-degree beams
+    cfg = GridConfig()
+    assert cfg.dense_range(math.pi / 180) == 2.25
+    assert cfg.dense_range(math.pi / 360) == pytest.approx(4.5)
+    assert cfg.dense_range(0.0) == 0.0
+    with pytest.raises(ConfigurationError, match="dense_spacing"):
+        GridConfig(dense_spacing=-1.0)
+    # a robot standing still sees floor 3 m ahead along one line only: beyond a 1-degree laser's
+    # dense range that is not enough to mark it ever-clear, within a half-degree laser's it is
+    for beams, marked in ((181, False), (361, True)):
+        bearings = np.linspace(-math.pi / 2, math.pi / 2, beams)
+        grid = OccupancyGrid(GridConfig(extent=(-1.0, 5.0, -3.0, 3.0)))
+        for _ in range(20):
+            grid.update(Pose(0.0, 0.013, 0.0), np.full(beams, 3.6), bearings, 8.0)
+        assert bool(grid.ever_clear_at(np.array([[3.0, 0.013]]))[0]) is marked

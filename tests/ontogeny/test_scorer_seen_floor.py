@@ -24,7 +24,7 @@ N = 181
 BEARINGS = ANGLE_MIN + ANGLE_INCREMENT * np.arange(N)
 ROBOT = Pose(0.0, 0.0, 0.0)
 ITS_BEAMS = range(87, 94)  # straight ahead
-MAP = GridConfig(dense_range=4.0)
+MAP = GridConfig(dense_spacing=4.0 * ANGLE_INCREMENT)
 """These scans are seen from one still spot: the map marks floor out to 4 m clear along one line
 (the default, 2.25 m, asks more of floor beyond: these tests are about the scorer)."""
 
