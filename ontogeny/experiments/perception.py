@@ -41,9 +41,13 @@ The figures (``PerceptionScore``):
   ``reid_after_occlusion_share`` / ``reid_after_return_share`` are the shares of gaps after which
   its tracker is the one before (``reid_occlusions``, ``reid_returns``: how many gaps);
 - matching by distance (``MATCH``, 0.5 m, centre to true centre, greedy nearest first, one
-  snapshot per object): ``match_recall`` over the pairs of ``detection_recall``,
-  ``match_precision`` over tracked snapshots; ``people_recall`` and ``people_precision`` for the
-  scenario's walkers (precision over the tracked snapshots not on another object);
+  snapshot per object, over the objects that moved at all: placed, or strayed ``MOVED`` from
+  where they were at the start): ``match_recall`` over the pairs of ``detection_recall``,
+  ``match_precision`` over tracked snapshots (a snapshot on an object nudged by less than
+  ``MOVED_AWAY`` is no false match: the object is no longer the static world, the spurious
+  trackers' rule, though it need not be detected yet); ``people_recall`` and
+  ``people_precision`` for the scenario's walkers (precision over the tracked snapshots not on
+  another object);
 - percept accuracy, on the (object, tick) pairs that have a tracker: ``angle_vs_beams_*``
   compares the angle percept (a bearing in degrees, 90 ahead: on the default laser the mean
   support index, Eq 6) with the mean bearing of the beams truth says hit the object (segmentation
@@ -386,18 +390,25 @@ class PerceptionScorer:
             if p.subject is not None:
                 values[p.subject][p.name] = p.value
 
-        # Matching by distance (the walking-people figures): each object that counts and each
-        # tracked snapshot pair up greedily, nearest first, within MATCH; a second snapshot on
-        # one object stays unmatched.
+        # Matching by distance (the walking-people figures): each object that has moved at all
+        # and each tracked snapshot pair up greedily, nearest first, within MATCH; a second
+        # snapshot on one object stays unmatched. Recall is over the objects that count (placed,
+        # or moved away); a snapshot matched to one that moved less (a nudge of a few cm, more
+        # than MOVED: no longer the static world) is no false match either.
         counted = {
             name: obj
             for name, obj in truth.objects.items()
             if obj.present and (name not in self._first or name in self._moved_away)
         }
+        movers = {
+            name: obj
+            for name, obj in truth.objects.items()
+            if obj.present and name not in self._at_rest
+        }
         pairs = sorted(
             (math.dist(s.center, (o.pose[0], o.pose[1])), si, name)
             for si, s in enumerate(tracked)
-            for name, o in counted.items()
+            for name, o in movers.items()
         )
         snap_of: dict[str, int] = {}
         used: set[int] = set()

@@ -129,3 +129,24 @@ def test_the_bearing_error_is_against_the_true_visible_centre():
         # the old key keeps its meaning (beam indices), under both names
         assert score.angle_err_median_deg == score.angle_vs_beams_err_median_deg
         assert math.isclose(score.angle_vs_beams_err_median_deg, angle_offset)
+
+
+def test_a_tracker_on_an_object_nudged_a_few_centimetres_is_no_false_match():
+    # random(3), seed 0: a triangle there from the start pushed 6-7 cm is tracked; it need not be
+    # detected yet (it moved less than MOVED_AWAY), but it moved (more than MOVED): a snapshot on
+    # it is no false match, while one on an object at rest still is
+    scorer = PerceptionScorer()
+    start = {"can": (3.0, 0.0), "bin": (3.0, 1.5)}
+    on_bin = range(112, 118)
+    for k in range(3):  # both at rest, a tracker on neither
+        scorer.record(percepts(k / 10, []), truth(k / 10, start, {"can": ITS_BEAMS, "bin": on_bin}))
+    nudged = {"can": (3.06, 0.0), "bin": (3.0, 1.5)}
+    for k in range(3, 8):  # the can pushed 6 cm and tracked; a tracker on the bin at rest too
+        snaps = [(1, ITS_BEAMS, (3.0, 0.0)), (2, on_bin, (3.0, 1.5))]
+        scorer.record(
+            percepts(k / 10, snaps), truth(k / 10, nudged, {"can": ITS_BEAMS, "bin": on_bin})
+        )
+    score = scorer.score()
+    assert score.detection_pairs == 0  # nothing to detect yet
+    assert score.match_precision == pytest.approx(0.5)  # the can's snapshots match, the bin's not
+    assert score.spurious_trackers == 1  # the bin's tracker: a false detection of the static world
