@@ -252,12 +252,12 @@ class GridConfig:
                     f"actual value: {self.extent}"
                 )
 
-
     def dense_range(self, increment: float) -> float:
         """The range within which beams ``increment`` rad apart lie at most ``dense_spacing``
         apart, m (0 for a laser of one beam, ``increment`` 0: no neighbour to lie between)."""
         increment = abs(float(increment))
         return self.dense_spacing / increment if increment > 0 else 0.0
+
 
 # ---------------------------------------------------------------------------------------------
 # Hot loops of the likelihood field and the point queries

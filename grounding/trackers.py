@@ -43,7 +43,11 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   follows the beams' spacing: ``wide_birth_points`` readings start a tracker when their circle's
   radius is at least ``far_birth_share`` of the spacing per gap between them (half the span of
   readings one beam apart). A 15 cm bucket 5.2 m off gives three readings one beam (9 cm) apart,
-  a circle of 9 cm, short of the 10 cm; a 2 cm leg there gives one.
+  a circle of 9 cm, short of the 10 cm; a 2 cm leg there gives one. The spacing from which this
+  holds is a chair leg's thickness (``GridConfig.dense_spacing``, the map's dense range: 2.25 m
+  for 1-degree beams), not 7 cm (4 m): a long box 3.5 m off, half hidden by a pillar, showed three
+  readings a beam (6 cm) apart, a circle of 8 cm, and went untracked for 12 ticks (``pillars``,
+  seed 1).
 
 Trackers that move together rigidly are one object (``join_*``): a chair's four 2 cm legs, 0.38 m
 apart, give four snapshots, each too far from the next to be one cluster or one tracker's
@@ -88,8 +92,10 @@ class TrackerConfig:
         wide_birth_points: ... or this many, when its circle's radius is at least
             ``wide_birth_radius`` (m): a far object (see the module's docstring).
         far_birth_spacing: m; ... or, where neighbouring beams lie at least this far apart at
-            the snapshot (the laser's increment times its range; 7 cm: 4 m for 1-degree beams),
-            ...
+            the snapshot (the laser's increment times its range), ...: 3.93 cm, under a chair
+            leg's 4 cm, as ``GridConfig.dense_spacing`` (2.25 m for 1-degree beams, the map's
+            dense range): beams farther apart than a leg is thick put at most one reading on
+            a leg, so three readings a beam apart there are a face;
         far_birth_share: ... whose circle's radius is at least this share of that spacing per
             gap between its readings (0 turns the far rule off).
         join_radius: m; two trackers that move together are joined only when their snapshots
@@ -109,7 +115,7 @@ class TrackerConfig:
     out_of_view_ticks: int = 600
     wide_birth_points: int = 3
     wide_birth_radius: float = 0.1
-    far_birth_spacing: float = 0.07
+    far_birth_spacing: float = 2.25 * math.pi / 180.0
     far_birth_share: float = 0.75
     join_radius: float = 0.35
     join_window: int = 10
