@@ -148,6 +148,9 @@ class MotionConfig:
             five beams around it (itself included) do (a lone one is noise, or a wall's edge).
         keep_tracked_out: readings within a live tracker's circle (grown by ``hold_margin``)
             are never integrated into the map as hits (``within_circles``).
+        other_side_least: readings on floor the map knows nothing of within the reach of a live
+            tracker out of view, in runs of at least this many beams, are dynamic: its object
+            seen from another side (``grounding.unseen_floor.other_side``; 0 turns it off).
         through_margin: m; a reading went through a surface the map held when its beam
             crossed a cell the map held occupied and has lost since, more than this short of
             its endpoint (the cell's centre) ...
@@ -193,6 +196,7 @@ class MotionConfig:
     recede_gap: float = 0.06
     recede_least: int = 3
     keep_tracked_out: bool = True
+    other_side_least: int = 2
     through_margin: float = 0.06
     through_reach: float = 0.3
     through_offset: float = 0.03

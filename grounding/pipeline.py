@@ -27,7 +27,7 @@ from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
-from grounding.unseen_floor import beside_dynamic, near_trackers
+from grounding.unseen_floor import beside_dynamic, near_trackers, other_side
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
@@ -53,6 +53,7 @@ class _Tick:
     pose: Pose = field(init=False)
     snapshots: tuple[Snapshot, ...] = field(init=False)
     held: np.ndarray = field(init=False)
+    other_side: np.ndarray | None = field(init=False)
     dynamic: np.ndarray = field(init=False)
     tracked: TrackerUpdate = field(init=False)
     percepts: list[Percept] = field(init=False)
@@ -223,6 +224,15 @@ class Perception:
 
     def _stage_snapshots(self, tick: _Tick) -> None:
         tick.held = self._held_circles()
+        tick.other_side = None
+        least = self.config.motion.other_side_least
+        if least > 0 and self.trackers.alive:
+            reach = self._reach_circles()
+            if len(reach):
+                # an object out of view seen from another side, on floor the map knows nothing of
+                points = endpoints(tick.pose, tick.ranges, self._bearings)
+                side = other_side(points, tick.ranges, tick.range_max, reach, self.grid, least)
+                tick.other_side = side if side.any() else None
         tick.snapshots, tick.dynamic = find_snapshots(
             tick.frame.t,
             tick.pose,
@@ -234,6 +244,7 @@ class Perception:
             self.recent,
             tick.held,
             float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0))),
+            tick.other_side,
         )
 
     def _held_circles(self) -> np.ndarray:
@@ -293,7 +304,16 @@ class Perception:
             (cx, cy), (x, y) = snapshot.center, (pose[0], pose[1])
             return increment * math.hypot(cx - x, cy - y)
 
-        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view, spacing)
+        side = tick.other_side
+        seen_from_another_side = None
+        if side is not None:
+
+            def seen_from_another_side(snapshot: Snapshot) -> bool:  # only an object's other side
+                return bool(side[list(snapshot.support)].all())
+
+        tick.tracked = self.trackers.update(
+            tick.frame.t, tick.snapshots, in_view, spacing, seen_from_another_side
+        )
         self._last_snapshots = tick.tracked.snapshots
 
     def _stage_percepts(self, tick: _Tick) -> None:

@@ -419,6 +419,7 @@ def find_snapshots(
     recent: RecentScans | None = None,
     held: np.ndarray | None = None,
     pose_sigma: float = 0.0,
+    also: np.ndarray | None = None,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
 
@@ -429,8 +430,9 @@ def find_snapshots(
     the map has long held (``grounding.motion.through_readings``, asked while ``pose_sigma``, the
     pose estimate's position deviation in m, is at most ``MotionConfig.through_sigma``), or
     within one of the ``held``
-    circles ((k, 3) ``cx, cy, r``: where live trackers' objects were; ``grounding.motion``).
-    Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
+    circles ((k, 3) ``cx, cy, r``: where live trackers' objects were; ``grounding.motion``),
+    or marked in ``also`` (bool[n], found dynamic by the caller: ``grounding.unseen_floor.
+    other_side``). Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     """
     points = endpoints(pose, ranges, bearings)
     dynamic = dynamic_readings(points, ranges, range_max, grid, config)
@@ -449,6 +451,8 @@ def find_snapshots(
                 dynamic |= recent.last_through[0]
         if held is not None and len(held):
             dynamic |= held_readings(points, ranges, range_max, held, grid, recent.config)
+    if also is not None:
+        dynamic |= also
     if not dynamic.any():
         return (), dynamic
     increment = float(bearings[1] - bearings[0]) if bearings.size > 1 else math.pi / 180

@@ -220,9 +220,12 @@ class Trackers:
         object's), m."""
         return self._live[tracker_id].size
 
-    def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
+    def _claims(self, track: _Track, snapshot: Snapshot, other_side: bool = False) -> bool:
         (ax, ay), (bx, by) = track.last.center, snapshot.center
         reach = max(track.size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        if other_side and track.away:
+            # its object seen from another side: up to twice its size beyond the part last seen
+            reach = max(reach, track.last.radius + 2.0 * track.size + self.config.margin)
         return math.hypot(ax - bx, ay - by) <= reach
 
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
@@ -231,10 +234,15 @@ class Trackers:
         return done
 
     def _claims_of(
-        self, ids: list[int], snapshots: tuple[Snapshot, ...]
+        self,
+        ids: list[int],
+        snapshots: tuple[Snapshot, ...],
+        other_side: Callable[[Snapshot], bool] | None = None,
     ) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
+        sides = [other_side is not None and other_side(s) for s in snapshots]
         claims = {
-            i: [k for k, s in enumerate(snapshots) if self._claims(self._live[i], s)] for i in ids
+            i: [k for k, s in enumerate(snapshots) if self._claims(self._live[i], s, sides[k])]
+            for i in ids
         }
         claimants: dict[int, list[int]] = {k: [] for k in range(len(snapshots))}
         for i in ids:
@@ -270,12 +278,15 @@ class Trackers:
         return claims, claimants
 
     def _fuse(
-        self, ids: list[int], snapshots: tuple[Snapshot, ...]
+        self,
+        ids: list[int],
+        snapshots: tuple[Snapshot, ...],
+        other_side: Callable[[Snapshot], bool] | None = None,
     ) -> tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None:
         """Join the fragments of one object: snapshots that only one tracker claims and that
         together still fit its size (grown by the margin). None when there is nothing to join;
         else the snapshots and, by ``id`` of each joined one, its fragments."""
-        claims, claimants = self._claims_of(ids, snapshots)
+        claims, claimants = self._claims_of(ids, snapshots, other_side)
         groups = []
         for i in ids:
             mine = claims[i]
@@ -299,6 +310,7 @@ class Trackers:
         snapshots: tuple[Snapshot, ...],
         in_view: Callable[[Snapshot], bool] | None = None,
         spacing: Callable[[Snapshot], float] | None = None,
+        other_side: Callable[[Snapshot], bool] | None = None,
     ) -> TrackerUpdate:
         """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
 
@@ -313,17 +325,21 @@ class Trackers:
             spacing: the distance between neighbouring beams at a snapshot, m (the laser's
                 increment times the snapshot's range: ``far_birth_spacing``); None: the far
                 rule is off.
+            other_side: whether a snapshot's readings are dynamic only as the other side of an
+                object out of view (``grounding.unseen_floor.other_side``): a tracker out of
+                view claims it up to its last circle grown by twice its size, and it starts
+                no tracker; None: no snapshot is.
         """
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)
-        fused = self._fuse(ids, snapshots)
+        fused = self._fuse(ids, snapshots, other_side)
         joined: set[int] = set()  # the ids of the joined snapshots
         fragments: dict[int, list[Snapshot]] = {}
         if fused is not None:
             snapshots, fragments = fused
             joined = set(fragments)
-        claims, claimants = self._claims_of(ids, snapshots)
+        claims, claimants = self._claims_of(ids, snapshots, other_side)
 
         ended: list[Tracker] = []
         assigned: dict[int, int] = {}  # snapshot index -> tracker id
@@ -361,7 +377,11 @@ class Trackers:
         out: list[Snapshot] = []
         for k, snapshot in enumerate(snapshots):
             tid = assigned.get(k)
-            if tid is None and self._may_start(snapshot, spacing):
+            if (
+                tid is None
+                and self._may_start(snapshot, spacing)
+                and not (other_side is not None and other_side(snapshot))
+            ):
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)

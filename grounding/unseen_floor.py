@@ -19,6 +19,15 @@ and ``hold_margin``): a tracked object out of view is seen next from another sid
 often stands on floor never seen clear (``pillars``: a can tracked from one side, its far side in
 a pillar's shadow from where the robot first stood, was absorbed while its tracker waited).
 
+And what is kept out there is, while its tracker waits out of view, that object's other side: the
+readings on unknown floor within its reach, in a run of at least ``least`` beams (a face, not a
+stray), are dynamic (``other_side``), so the tracker can claim them (``grounding.trackers``: up
+to twice its size beyond the part last seen) instead of the object going untracked until a
+reading lands on floor seen clear (``pillars``, seed 1: a can seen at first from below, on floor
+seen clear, was then seen from above, its face in a pillar's shadow, for 23 ticks untracked).
+They start no tracker of their own: on floor the map knows nothing of, a face not claimed by the
+tracker whose reach made it dynamic is as likely furniture never seen before.
+
 An object the map held, moved while out of view (pushed by the robot's side or back: ``random(3)``,
 ``clutter``), left its place long before it is seen again on floor the map knew nothing of: its
 old face was vacated then (``OccupancyGrid.vacated``), and the cells its first readings make
@@ -38,7 +47,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["beside_dynamic", "near_trackers", "unmapped_since"]
+__all__ = ["beside_dynamic", "near_trackers", "other_side", "unmapped_since"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -172,6 +181,32 @@ def near_trackers(
     if not len(circles):
         return np.zeros(n, dtype=np.bool_)
     return _near(*_readings(points, ranges, range_max), circles, *_floor(grid))
+
+
+def other_side(
+    points: np.ndarray,
+    ranges: np.ndarray,
+    range_max: float,
+    circles: np.ndarray,
+    grid: object,
+    least: int = 2,
+) -> np.ndarray:
+    """Which readings are a tracked object's other side: on floor the map knows nothing of,
+    within one of the circles (``near_trackers``), in runs of at least ``least`` consecutive
+    beams (0 or less: none). bool[n]."""
+    n = len(ranges)
+    if least <= 0:
+        return np.zeros(n, dtype=np.bool_)
+    near = near_trackers(points, ranges, range_max, circles, grid)
+    if least == 1 or not near.any():
+        return near
+    # runs of consecutive True: keep those at least ``least`` long
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], near.view(np.int8), [0]))))
+    out = np.zeros(n, dtype=np.bool_)
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):
+        if stop - start >= least:
+            out[start:stop] = True
+    return out
 
 
 def _readings(points: np.ndarray, ranges: np.ndarray, range_max: float) -> tuple:

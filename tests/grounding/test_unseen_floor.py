@@ -122,3 +122,46 @@ def test_unknown_floor_within_a_live_trackers_reach_is_kept_out_of_the_map():
     # unknown floor within reach; clear floor (the map's own test decides there); out of reach
     assert near_trackers(pts, ranges, 8.0, reach, grid).tolist() == [True, False, False]
     assert not near_trackers(pts, ranges, 8.0, np.zeros((0, 3)), grid).any()
+
+
+def test_a_tracked_objects_other_side_on_unknown_floor_is_dynamic():
+    from grounding.unseen_floor import other_side
+
+    grid = _floor_clear_up_to_an_unknown_face()  # clear for x < 2 m, unknown beyond
+    reach = np.array([[1.9, 0.6, 0.5]])  # a tracker out of view, last seen at (1.9, 0.6)
+    # a face of three readings on unknown floor within reach, a lone one, one on clear floor
+    face = [(2.3, 0.55), (2.3, 0.6), (2.3, 0.65), (1.5, 0.6), (2.35, 0.8), (1.5, 0.3)]
+    pts, ranges = _readings((0.0, 0.6), face)
+    assert other_side(pts, ranges, 8.0, reach, grid).tolist() == [True] * 3 + [False] * 3
+    assert other_side(pts, ranges, 8.0, reach, grid, least=4).sum() == 0
+    assert other_side(pts, ranges, 8.0, reach, grid, least=0).sum() == 0
+    assert not other_side(pts, ranges, 8.0, np.zeros((0, 3)), grid).any()
+
+
+def test_a_tracker_out_of_view_claims_its_objects_other_side():
+    # pillars, seed 1: a can (0.5 m) tracked from below, its last snapshot one reading at its
+    # lower-left edge, then out of view; seen again from above, its face 0.4 m from that reading
+    # stands in a pillar's shadow, on floor the map knows nothing of
+    trackers = Trackers()
+    (tid,) = trackers.update(0.0, (at(0.0, d=2.0, r=0.18),)).seen
+    last = Snapshot(t=0.1, support=(5,), center=(2.0, 0.0), radius=0.0)
+    assert trackers.update(0.1, (last,)).seen == (tid,)
+    trackers.update(0.2, (), lambda s: False)  # out of view: alive, away
+    assert trackers.out_of_view(tid)
+    far_side = Snapshot(t=0.3, support=(20, 21, 22, 23), center=(2.1, 0.39), radius=0.07)
+
+    def seen_from_another_side(snapshot: Snapshot) -> bool:
+        return snapshot.support == far_side.support
+
+    # without the rule the tracker does not reach it (0.40 m > 0.18 + 0.15) and a new one starts
+    plain = Trackers()
+    plain.update(0.0, (at(0.0, d=2.0, r=0.18),))
+    plain.update(0.1, (last,))
+    plain.update(0.2, (), lambda s: False)
+    assert plain.update(0.3, (far_side,)).started
+    out = trackers.update(0.3, (far_side,), other_side=seen_from_another_side)
+    assert out.seen == (tid,) and not out.started
+    # an object's other side no tracker claims starts none: it may be furniture never seen
+    alone = Trackers()
+    out = alone.update(0.0, (far_side,), other_side=seen_from_another_side)
+    assert not out.started and out.snapshots[0].tracker is None
