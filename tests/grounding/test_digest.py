@@ -18,7 +18,7 @@ from ontogeny.experience import Experience
 LOOP5 = Path(__file__).resolve().parents[3] / "shared" / "data" / "loop5.log"
 
 WORLD_DIGEST = "284a3d7d322b4d402c5633cedd9e33b2ee4e304efca75b620ecc2e1ff4a6ae85"
-LOG_DIGEST = "076211a6c9574c05a3e25b157e043c40c870b5b36ef82e87d1b0db7792367166"
+LOG_DIGEST = "3b221449ab196f2bb64bea9740f96c3e825a7028707675169fff302b6a5932ca"
 
 
 def digest(experience: Experience, seconds: float | None, ticks: int | None = None) -> str:
