@@ -97,6 +97,24 @@ def test_three_readings_a_beam_apart_far_off_start_a_tracker():
     assert not Trackers().update(0.0, (_snap(0.2, n=2),), spacing=spacing).started
 
 
+def test_far_birth_holds_from_where_beams_lie_a_chair_leg_apart():
+    # pillars, seed 1: a long box 3.5 m off, half hidden by a pillar, showed three readings a
+    # beam (6.1 cm) apart, an 8 cm circle, short of the 10 cm rule: beams farther apart than a
+    # chair leg is thick (the map's dense range, 2.25 m for 1-degree beams) put at most one
+    # reading on a leg, so three a beam apart are a face
+    from grounding.occupancy import GridConfig
+
+    increment = math.radians(1.0)
+
+    def spacing(snapshot: Snapshot) -> float:  # the laser at the origin
+        return increment * math.hypot(*snapshot.center)
+
+    assert TrackerConfig().far_birth_spacing == GridConfig().dense_spacing
+    assert Trackers().update(0.0, (_snap(0.08, x=3.5),), spacing=spacing).started
+    # within the dense range (3.5 cm apart at 2 m) the 10 cm rule still holds
+    assert not Trackers().update(0.0, (_snap(0.05, x=2.0),), spacing=spacing).started
+
+
 def test_the_far_birth_settings_are_checked():
     with pytest.raises(ConfigurationError, match="far_birth_spacing"):
         TrackerConfig(far_birth_spacing=0.0)
