@@ -139,21 +139,22 @@ def test_a_tracked_objects_other_side_on_unknown_floor_is_dynamic():
 
 
 def test_a_tracker_out_of_view_claims_its_objects_other_side():
-    # pillars, seed 1: a can (0.5 m) tracked from below, its last snapshot one reading at its
-    # lower-left edge, then out of view; seen again from above, its face 0.4 m from that reading
-    # stands in a pillar's shadow, on floor the map knows nothing of
+    # pillars, seed 1: a can tracked from below, its last snapshot at its lower-left edge, then
+    # out of view; seen again from above, its face 0.58 m from that snapshot's centre stands in
+    # a pillar's shadow, on floor the map knows nothing of
     trackers = Trackers()
     (tid,) = trackers.update(0.0, (at(0.0, d=2.0, r=0.18),)).seen
-    last = Snapshot(t=0.1, support=(5,), center=(2.0, 0.0), radius=0.0)
+    last = Snapshot(t=0.1, support=(4, 5, 6), center=(2.0, 0.0), radius=0.15)
     assert trackers.update(0.1, (last,)).seen == (tid,)
     trackers.update(0.2, (), lambda s: False)  # out of view: alive, away
     assert trackers.out_of_view(tid)
-    far_side = Snapshot(t=0.3, support=(20, 21, 22, 23), center=(2.1, 0.39), radius=0.07)
+    far_side = Snapshot(t=0.3, support=(20, 21, 22, 23), center=(2.1, 0.571), radius=0.07)
 
     def seen_from_another_side(snapshot: Snapshot) -> bool:
         return snapshot.support == far_side.support
 
-    # without the rule the tracker does not reach it (0.40 m > 0.18 + 0.15) and a new one starts
+    # without the rule the tracker does not reach it, not even by its object's span (0.58 m >
+    # max(0.18, 2 * 0.18 - 0.15) + 2 * 0.15: grounding.extent) and a new one starts
     plain = Trackers()
     plain.update(0.0, (at(0.0, d=2.0, r=0.18),))
     plain.update(0.1, (last,))
