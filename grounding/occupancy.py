@@ -25,8 +25,9 @@ mark asks for more than low log-odds:
   around it clear.
 
 From one spot, a cell crossed beside a thin leg between two beams is no different from clear
-floor, and the experimenter may put an object on floor seen so. ``dense_range`` (2.25 m) is where
-1-degree beams lie closer than a chair leg (4 cm) is thick, so nearer no leg hides between two;
+floor, and the experimenter may put an object on floor seen so. ``dense_range`` is where the
+laser's neighbouring beams lie ``dense_spacing`` apart (3.9 cm, a little under a chair leg's 4 cm:
+2.25 m for 1-degree beams, 4.5 m for half-degree ones), so nearer no leg hides between two;
 farther, floor seen from one spot is marked clear only by the recent scans' witness
 (``grounding.motion``: an object put where beams had just passed) or once swept.
 
@@ -46,7 +47,8 @@ mark, and clear their ray up to ``no_return_range`` (at most ``no_return_margin`
 ``raytrace_range`` with ``inf_is_valid``): so the open floor of a hall whose far walls lie beyond
 range is seen clear, and an object placed there violates the map. The ray stops at the first cell
 with an occupied cell around it (a dropout in front of a wall must not wear the wall down), and
-walls beyond ``no_return_range`` are never touched. Dynamic readings clear their ray up to
+walls beyond ``no_return_range`` are never touched. The cells under the robot's own body are free (``clear_footprint``, ``grounding.footprint``:
+a costmap's footprint clearing). Dynamic readings clear their ray up to
 ``dynamic_margin`` short of the endpoint and never mark it occupied, so an object never enters the
 static map. Static readings mark their endpoint's cell and clear their ray up to a margin short of
 it that grows as the beam meets the surface more obliquely (see ``GridConfig.hit_margin``): a
@@ -69,6 +71,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 
+from grounding.footprint import clear_footprint
 from grounding.integration import GridCells, PosedScan, UpdateRules, integrate_scan, scan_box
 from grounding.static_map import ClearView, FieldView, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
@@ -106,12 +109,13 @@ class GridConfig:
             there the beams lie far apart (7 cm at 4 m for 1-degree beams), and a leg between
             two of them, or a face seen edge-on, may hide in a cell they cross.
             0 turns it off.
-        dense_range: see ``min_spread``, m. Nearer, one line suffices (so a robot standing still
-            still sees the space around it clear): there the beams (1 degree apart) lie closer
-            than a chair leg is thick (4 cm, at 2.3 m), so no leg hides between two of them.
-            At 4 m a leg 3.2 m from a robot standing still at the start hid so, its cells
-            turned ever-clear and, seen from 0.7 m later on, it became a tracker (``clutter``,
-            seed 1).
+        dense_spacing: m; within ``dense_range``, the range at which the laser's neighbouring
+            beams lie this far apart (``dense_range``: this over the angle between them), one
+            line suffices (so a robot standing still sees the space around it clear): there no
+            chair leg (4 cm) hides between two beams. The default, 3.93 cm, is where 1-degree
+            beams lie at 2.25 m (the range measured before it was derived from the laser). At
+            4 m a leg 3.2 m from a robot standing still at the start hid so, its cells turned
+            ever-clear and, seen from 0.7 m later on, it became a tracker (``clutter``, seed 1).
         sweep_bins: ... or, beyond ``dense_range``, once passing beams crossed each of this many
             strips across the cell (perpendicular offset from its centre; at most 30, 0 turns
             it off): a robot that turns sweeps its beams across the far floor, and a thin leg
@@ -136,6 +140,13 @@ class GridConfig:
             before (an object that stood there; not a cell a pose error filled a moment). 60,
             not 50: with the corridor's localization rules, 50 let loop5's pose errors vacate
             cells (1.2 % of its readings dynamic; 0.21 % from 55 up).
+        footprint_margin: the robot's body clears the cells under it (``grounding.footprint``):
+            those whose centres lie within its radius (``LocalizerConfig.body_radius``) less
+            this, m (a cell's half diagonal, 3.5 cm, and 4.5 cm of pose error: a wall the robot
+            touches keeps its cells), ...
+        footprint_sigmas: ... and less this many times the pose estimate's position deviation
+            (the footprint shrinks where the pose is uncertain; a margin of at least the body's
+            radius turns footprint clearing off).
         initial_size: (width, height) of the first grid, m, centred on ``center``.
         grow_margin: extra room added around what a scan needs when the grid grows, m.
         extent: a fixed (xmin, xmax, ymin, ymax), m; growth is off when set.
@@ -165,7 +176,7 @@ class GridConfig:
     max_reflection: float = 0.05
     reflection_memory: float = 20.0
     min_spread: float = 0.1
-    dense_range: float = 2.25
+    dense_spacing: float = 2.25 * math.pi / 180.0
     sweep_bins: int = 4
     hit_margin: float = 0.05
     grazing_cells: float = 1.5
@@ -176,6 +187,8 @@ class GridConfig:
     l_free_no_return: float = -0.2
     vacated_reflection: float = 0.25
     vacated_after: int = 60
+    footprint_margin: float = 0.08
+    footprint_sigmas: float = 2.0
     initial_size: tuple[float, float] = (16.0, 16.0)
     grow_margin: float = 4.0
     extent: tuple[float, float, float, float] | None = None
@@ -212,6 +225,10 @@ class GridConfig:
             raise ConfigurationError(
                 f"reflection_memory must be >= 1, actual value: {self.reflection_memory}"
             )
+        if not (self.dense_spacing >= 0 and math.isfinite(self.dense_spacing)):
+            raise ConfigurationError(
+                f"dense_spacing must be >= 0 and finite, actual value: {self.dense_spacing}"
+            )
         if not 0 <= self.sweep_bins <= 30:
             raise ConfigurationError(
                 f"sweep_bins must be in [0, 30], actual value: {self.sweep_bins}"
@@ -230,6 +247,11 @@ class GridConfig:
             raise ConfigurationError(
                 f"l_free_no_return must be negative, actual value: {self.l_free_no_return}"
             )
+        if not (self.footprint_margin >= 0 and self.footprint_sigmas >= 0):
+            raise ConfigurationError(
+                "footprint_margin and footprint_sigmas must be >= 0, actual values: "
+                f"{self.footprint_margin}, {self.footprint_sigmas}"
+            )
         if not (self.pinned_sigma > 0 and math.isfinite(self.pinned_sigma)):
             raise ConfigurationError(
                 f"pinned_sigma must be positive, actual value: {self.pinned_sigma}"
@@ -245,6 +267,12 @@ class GridConfig:
                     f"extent must be (xmin, xmax, ymin, ymax) with xmax > xmin and ymax > ymin, "
                     f"actual value: {self.extent}"
                 )
+
+    def dense_range(self, increment: float) -> float:
+        """The range within which beams ``increment`` rad apart lie at most ``dense_spacing``
+        apart, m (0 for a laser of one beam, ``increment`` 0: no neighbour to lie between)."""
+        increment = abs(float(increment))
+        return self.dense_spacing / increment if increment > 0 else 0.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -396,7 +424,8 @@ class OccupancyGrid:
         last vacated (0: not since)."""
         self.vacated = np.zeros((nx, ny), dtype=np.int32)
         """Per cell: the update (``n_updates``) at which it was last *vacated*: held occupied,
-        then seen clear with high confidence (0: never). The static world's assumption broke
+        then seen clear with high confidence, or stood in by the robot's body
+        (``clear_footprint``) (0: never). The static world's assumption broke
         there: what the map held moved (``grounding.motion.receding_readings``)."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
         self._flips = np.zeros((4096, 2), dtype=np.int64)
@@ -663,6 +692,21 @@ class OccupancyGrid:
             raise PerceptionError(f"weak must be finite with var >= 0, actual value: {weak}")
         scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
         nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)
+        if nflip > self._flips.shape[0]:
+            self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
+            self.surface_dirty[:] = True
+        elif nflip:
+            self._apply_flips(self._flips[:nflip])
+
+    def clear_footprint(self, x: float, y: float, radius: float) -> None:
+        """The robot's body stands at (x, y), m: the cells whose centres lie within ``radius``
+        (m) are free (``grounding.footprint``), but those a reading of the last update ended in."""
+        if not radius > 0.0:
+            return
+        nflip = clear_footprint(
+            self.cells(), self._rules, float(x), float(y), float(radius), self.n_updates,
+            self._flips,
+        )  # fmt: skip
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
             self.surface_dirty[:] = True

@@ -29,8 +29,13 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   beyond range or behind something nearer is *out of view*: nothing says its object has gone, so
   it stays alive, unseen, for up to ``out_of_view_ticks`` such ticks (counted from the last time
   it was seen), and an object that comes back into view where it was keeps its tracker
-  (re-identification by its last place and its size). Its claim reach does not widen while out of
-  view, and it gives way to a tracker seen on the last tick that claims the same snapshot;
+  (re-identification by its last place and its size). It comes back seen from any side: the part
+  last seen and the part seen next both lie on the object, within its size R of the object's
+  centre, so their centres lie up to ``2 R - r`` apart (r: the last snapshot's radius), and that
+  replaces R in its claim reach (a claim by that span alone gives way to another tracker's
+  claim within its size R, and of several such claims on one snapshot only the nearest
+  stands). Its margin does not widen while out of view, and it gives way
+  to a tracker seen on the last tick that claims the same snapshot;
 - a snapshot that no continuing tracker took starts a new tracker when it has at least
   ``min_birth_points`` readings (default 4: stray readings, and the 1 to 3 readings a thin chair
   leg gives when the map wrongly believes its cell clear, do not make objects; a tracker, once
@@ -43,7 +48,11 @@ a nearer snapshot and the snapshot a nearer tracker (centre distances). Then, pe
   follows the beams' spacing: ``wide_birth_points`` readings start a tracker when their circle's
   radius is at least ``far_birth_share`` of the spacing per gap between them (half the span of
   readings one beam apart). A 15 cm bucket 5.2 m off gives three readings one beam (9 cm) apart,
-  a circle of 9 cm, short of the 10 cm; a 2 cm leg there gives one.
+  a circle of 9 cm, short of the 10 cm; a 2 cm leg there gives one. The spacing from which this
+  holds is a chair leg's thickness (``GridConfig.dense_spacing``, the map's dense range: 2.25 m
+  for 1-degree beams), not 7 cm (4 m): a long box 3.5 m off, half hidden by a pillar, showed three
+  readings a beam (6 cm) apart, a circle of 8 cm, and went untracked for 12 ticks (``pillars``,
+  seed 1).
 
 Trackers that move together rigidly are one object (``join_*``): a chair's four 2 cm legs, 0.38 m
 apart, give four snapshots, each too far from the next to be one cluster or one tracker's
@@ -58,6 +67,11 @@ per tick is the median of its fragments' (each matched to the nearest fragment o
 tick), so a joined tracker's moves are not confused by legs entering and leaving view. The
 paper's tracker follows one object, whose support and shape are all its readings: a chair is one
 tracker with four legs' support, not four trackers.
+
+A tracker's size can also be raised from outside (``grow``): the pipeline gives a tracker born
+where the map lately released an object's old outline that outline's radius
+(``grounding.extent``), so a tracker that has seen only a corner of a wide box claims the rest of
+it when it comes back into view.
 
 Ids are 1, 2, ... in order of birth, per ``Trackers`` instance (one per run).
 """
@@ -88,8 +102,10 @@ class TrackerConfig:
         wide_birth_points: ... or this many, when its circle's radius is at least
             ``wide_birth_radius`` (m): a far object (see the module's docstring).
         far_birth_spacing: m; ... or, where neighbouring beams lie at least this far apart at
-            the snapshot (the laser's increment times its range; 7 cm: 4 m for 1-degree beams),
-            ...
+            the snapshot (the laser's increment times its range), ...: 3.93 cm, under a chair
+            leg's 4 cm, as ``GridConfig.dense_spacing`` (2.25 m for 1-degree beams, the map's
+            dense range): beams farther apart than a leg is thick put at most one reading on
+            a leg, so three readings a beam apart there are a face;
         far_birth_share: ... whose circle's radius is at least this share of that spacing per
             gap between its readings (0 turns the far rule off).
         join_radius: m; two trackers that move together are joined only when their snapshots
@@ -109,7 +125,7 @@ class TrackerConfig:
     out_of_view_ticks: int = 600
     wide_birth_points: int = 3
     wide_birth_radius: float = 0.1
-    far_birth_spacing: float = 0.07
+    far_birth_spacing: float = 2.25 * math.pi / 180.0
     far_birth_share: float = 0.75
     join_radius: float = 0.35
     join_window: int = 10
@@ -214,9 +230,27 @@ class Trackers:
         object's), m."""
         return self._live[tracker_id].size
 
-    def _claims(self, track: _Track, snapshot: Snapshot) -> bool:
+    def grow(self, tracker_id: int, radius: float) -> None:
+        """Raise a live tracker's size to at least ``radius`` (m): a lower bound of its
+        object's extent known otherwise (the outline the map released where its object was
+        found: ``grounding.extent``). Its claims, its fragments' fit and its reach follow."""
+        track = self._live[tracker_id]
+        track.size = max(track.size, float(radius))
+
+    def _claims(
+        self, track: _Track, snapshot: Snapshot, span: bool = True, other_side: bool = False
+    ) -> bool:
+        """Whether a tracker claims a snapshot; out of view, by its object's span (``span``),
+        and up to twice its size beyond the part last seen for readings that are dynamic only
+        as its object's other side (``other_side``: ``grounding.unseen_floor.other_side``)."""
         (ax, ay), (bx, by) = track.last.center, snapshot.center
-        reach = max(track.size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        size = track.size
+        if span and track.away:  # back into view, seen from another side: anywhere on it
+            size = max(size, 2.0 * size - track.last.radius)
+        reach = max(size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        if other_side and track.away:
+            # its object seen from another side: up to twice its size beyond the part last seen
+            reach = max(reach, track.last.radius + 2.0 * track.size + self.config.margin)
         return math.hypot(ax - bx, ay - by) <= reach
 
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
@@ -225,10 +259,19 @@ class Trackers:
         return done
 
     def _claims_of(
-        self, ids: list[int], snapshots: tuple[Snapshot, ...]
+        self,
+        ids: list[int],
+        snapshots: tuple[Snapshot, ...],
+        other_side: Callable[[Snapshot], bool] | None = None,
     ) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
+        sides = [other_side is not None and other_side(s) for s in snapshots]
         claims = {
-            i: [k for k, s in enumerate(snapshots) if self._claims(self._live[i], s)] for i in ids
+            i: [
+                k
+                for k, s in enumerate(snapshots)
+                if self._claims(self._live[i], s, other_side=sides[k])
+            ]
+            for i in ids
         }
         claimants: dict[int, list[int]] = {k: [] for k in range(len(snapshots))}
         for i in ids:
@@ -258,18 +301,37 @@ class Trackers:
             for i in who
             if self._live[i].away and any(not self._live[j].away for j in who)
         ]
+        # A claim by an out-of-view tracker's span alone gives way to another tracker's
+        # claim within its size, and of several such claims only the nearest stands (the
+        # two arms of an L tracked apart, both out of view: a reading between them is not two
+        # objects merging).
+        for k, who in claimants.items():
+            if len(who) < 2:
+                continue
+            by_span = [
+                i
+                for i in who
+                if self._live[i].away
+                and not self._claims(self._live[i], snapshots[k], False, sides[k])
+            ]
+            if by_span and len(by_span) == len(who):
+                by_span.remove(min(by_span, key=lambda i: d(i, k)))
+            dropped += [(i, k) for i in by_span]
         for i, k in set(dropped):
             claims[i].remove(k)
             claimants[k].remove(i)
         return claims, claimants
 
     def _fuse(
-        self, ids: list[int], snapshots: tuple[Snapshot, ...]
+        self,
+        ids: list[int],
+        snapshots: tuple[Snapshot, ...],
+        other_side: Callable[[Snapshot], bool] | None = None,
     ) -> tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None:
         """Join the fragments of one object: snapshots that only one tracker claims and that
         together still fit its size (grown by the margin). None when there is nothing to join;
         else the snapshots and, by ``id`` of each joined one, its fragments."""
-        claims, claimants = self._claims_of(ids, snapshots)
+        claims, claimants = self._claims_of(ids, snapshots, other_side)
         groups = []
         for i in ids:
             mine = claims[i]
@@ -293,6 +355,7 @@ class Trackers:
         snapshots: tuple[Snapshot, ...],
         in_view: Callable[[Snapshot], bool] | None = None,
         spacing: Callable[[Snapshot], float] | None = None,
+        other_side: Callable[[Snapshot], bool] | None = None,
     ) -> TrackerUpdate:
         """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
 
@@ -307,17 +370,21 @@ class Trackers:
             spacing: the distance between neighbouring beams at a snapshot, m (the laser's
                 increment times the snapshot's range: ``far_birth_spacing``); None: the far
                 rule is off.
+            other_side: whether a snapshot's readings are dynamic only as the other side of an
+                object out of view (``grounding.unseen_floor.other_side``): a tracker out of
+                view claims it up to its last circle grown by twice its size, and it starts
+                no tracker; None: no snapshot is.
         """
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)
-        fused = self._fuse(ids, snapshots)
+        fused = self._fuse(ids, snapshots, other_side)
         joined: set[int] = set()  # the ids of the joined snapshots
         fragments: dict[int, list[Snapshot]] = {}
         if fused is not None:
             snapshots, fragments = fused
             joined = set(fragments)
-        claims, claimants = self._claims_of(ids, snapshots)
+        claims, claimants = self._claims_of(ids, snapshots, other_side)
 
         ended: list[Tracker] = []
         assigned: dict[int, int] = {}  # snapshot index -> tracker id
@@ -355,7 +422,11 @@ class Trackers:
         out: list[Snapshot] = []
         for k, snapshot in enumerate(snapshots):
             tid = assigned.get(k)
-            if tid is None and self._may_start(snapshot, spacing):
+            if (
+                tid is None
+                and self._may_start(snapshot, spacing)
+                and not (other_side is not None and other_side(snapshot))
+            ):
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
@@ -530,7 +601,9 @@ def place_in_view(
     edge of the field cuts it: the object may lie just beyond the edge, as a robot turning away
     sweeps the edge over it), or beyond ``range_max``, or when every beam towards it reads more
     than ``slack`` short of the circle's near side (something nearer hides it). A laser inside
-    the circle sees it.
+    the circle sees it. A no-return towards it whose two neighbours both read short of the near
+    side is a dropout, not a beam through what hides it (``random(2)``, seed 2: one no-return
+    through the wide box that hid the small one ended the small box's tracker).
 
     Args:
         snapshot: the snapshot (a tracker's last), in the map frame.
@@ -560,4 +633,14 @@ def place_in_view(
         if abs(float(bearings[k]) - bearing) > step:
             return False
         lo, hi = k, k + 1
-    return bool(np.any(ranges[lo:hi] >= d - r - slack))
+    near = d - r - slack
+    reach = ranges[lo:hi] >= near
+    if not reach.any():
+        return False
+    if bool(np.any(reach & (ranges[lo:hi] < range_max))):
+        return True
+    # only no-returns reach it: one between two readings short of the place is a dropout (what
+    # a no-return also is: ``GridConfig.l_free_no_return``), not a view through what hides it
+    padded = np.concatenate(((range_max,), ranges, (range_max,)))
+    sides = (padded[lo:hi] >= near) | (padded[lo + 2 : hi + 2] >= near)
+    return bool(np.any(reach & sides))
