@@ -17,7 +17,14 @@ import math
 import numba
 import numpy as np
 
-from grounding.matching import GaussNewton, ScanPoints, least_spread, point_to_line_patch
+from grounding.borrowed import borrowed_surfaces
+from grounding.matching import (
+    GaussNewton,
+    ScanPoints,
+    borrowed_points,
+    least_spread,
+    point_to_line_patch,
+)
 from grounding.static_map import SurfaceView
 from grounding.surfaces import patch_spread
 
@@ -63,6 +70,8 @@ reading to count towards the information."""
 
 @numba.njit(cache=True)
 def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only, ux, uy):
+    sv = borrowed_surfaces(sv)
+    pts = borrowed_points(pts)
     c = math.cos(th)
     s = math.sin(th)
     k2 = scale * scale

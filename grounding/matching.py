@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from grounding.borrowed import borrowed, borrowed_field, borrowed_surfaces
 from grounding.static_map import FieldView, SurfaceView
 from grounding.surfaces import patch_spread, surface_near
 
@@ -24,6 +25,7 @@ __all__ = [
     "GaussNewton",
     "Prior",
     "ScanPoints",
+    "borrowed_points",
     "correlative_search",
     "field_match",
     "point_to_line",
@@ -177,6 +179,14 @@ def scan_points(
 
 
 @numba.njit(cache=True, inline="always")
+def borrowed_points(pts: ScanPoints) -> ScanPoints:  # pragma: no cover - compiled
+    """The scan points with their arrays borrowed (``grounding.borrowed``)."""
+    return ScanPoints(
+        borrowed(pts.x), borrowed(pts.y), borrowed(pts.w), borrowed(pts.nx), borrowed(pts.ny)
+    )
+
+
+@numba.njit(cache=True, inline="always")
 def _field_at(fv, qx, qy):
     """Bilinear distance at a point (cell-centre samples) and its gradient; dmax, 0, 0 outside."""
     field = fv.field
@@ -202,6 +212,8 @@ def _field_at(fv, qx, qy):
 @numba.njit(cache=True)
 def _cost(fv, pts, x, y, th, scale):
     """Sum of Cauchy losses of the points at a pose, and how many lie near the map."""
+    fv = borrowed_field(fv)
+    pts = borrowed_points(pts)
     px = pts.x
     py = pts.y
     pw = pts.w
@@ -282,6 +294,8 @@ def field_match(fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton):
     Returns (x, y, theta, near, inliers): the refined pose, how many points lie where the field
     is informative (closer than ``dmax`` to the map), and how many within ``gn.gate``.
     """
+    fv = borrowed_field(fv)
+    pts = borrowed_points(pts)
     px = pts.x
     py = pts.y
     pw = pts.w
@@ -395,6 +409,8 @@ def least_spread(sv: SurfaceView, pts: ScanPoints, x, y, th, gate2, ux, uy):
     direction, 0 when no such patch is met (no weighting by spread then)."""
     if ux == 0.0 and uy == 0.0:
         return -1.0
+    sv = borrowed_surfaces(sv)
+    pts = borrowed_points(pts)
     c = math.cos(th)
     s = math.sin(th)
     least = 1e300
@@ -432,6 +448,8 @@ def surface_match(
     patch facing that direction (``least_spread``): an end wall seen again after the pose drifted
     is found where it was first mapped. Returns (x, y, theta, matched points).
     """
+    sv = borrowed_surfaces(sv)
+    pts = borrowed_points(pts)
     x = x0
     y = y0
     th = th0
@@ -469,6 +487,8 @@ def surface_match(
 def correlative_search(fv: FieldView, pts: ScanPoints, x0, y0, th0, hxy, hth, steps, scale):
     """The pose of least Cauchy cost (``scale``, m) on a (2 steps + 1)^3 grid around
     (x0, y0, th0), ``hxy`` m and ``hth`` rad to either side; ties go to the pose nearest it."""
+    fv = borrowed_field(fv)
+    pts = borrowed_points(pts)
     best = 1e300
     bx = x0
     by = y0

@@ -34,6 +34,7 @@ import numba
 import numpy as np
 from scipy.optimize import least_squares
 
+from grounding.borrowed import borrowed
 from grounding.shapes import ESCAPE_BEAMS, ShapeConfig, ShapeModel, _errors, _subset
 from sim.sensors import Pose, wrap_angle
 
@@ -192,6 +193,19 @@ def _cost(
         t: T = (x, y, theta), B's frame into A's.
         vb: (Vb, 4) scratch for T(B)'s views.
     """
+    wa, va, geometry_a, ranges_a = (
+        borrowed(wa),
+        borrowed(va),
+        borrowed(geometry_a),
+        borrowed(ranges_a),
+    )
+    wb, pb, geometry_b, ranges_b = (
+        borrowed(wb),
+        borrowed(pb),
+        borrowed(geometry_b),
+        borrowed(ranges_b),
+    )
+    t, vb = borrowed(t), borrowed(vb)
     _moved_views(pb, t, vb)
     c, s = math.cos(t[2]), math.sin(t[2])
     na, nb = wa.shape[0], wb.shape[0]
@@ -267,6 +281,19 @@ def _cost_jacobian(
 ) -> float:
     """``_cost`` in full, with the Gauss-Newton normal equations J^T J (``hess``) and J^T e
     (``grad``) of the error vectors with respect to T, overwritten."""
+    wa, va, geometry_a, ranges_a = (
+        borrowed(wa),
+        borrowed(va),
+        borrowed(geometry_a),
+        borrowed(ranges_a),
+    )
+    wb, pb, geometry_b, ranges_b = (
+        borrowed(wb),
+        borrowed(pb),
+        borrowed(geometry_b),
+        borrowed(ranges_b),
+    )
+    t, vb, hess, grad = borrowed(t), borrowed(vb), borrowed(hess), borrowed(grad)
     _moved_views(pb, t, vb)
     c, s = math.cos(t[2]), math.sin(t[2])
     hess[:, :] = 0.0
