@@ -208,5 +208,30 @@ def _surely_constrained(h: np.ndarray, min_information: float) -> bool:
 
 
 def covariance(information: np.ndarray, w_xy: float, w_theta: float) -> np.ndarray:
-    """The estimate's covariance, ``(H + prior)^-1``: float64 (3, 3), m^2 and rad^2."""
-    return np.linalg.inv(np.asarray(information) + np.diag((w_xy, w_xy, w_theta)))
+    """The estimate's covariance, ``(H + prior)^-1``: float64 (3, 3), m^2 and rad^2.
+
+    By the symmetric 3 x 3 adjugate over the determinant, compiled (``_inverse3``): LAPACK's
+    inverse through ``numpy.linalg.inv`` cost 50-75 us a tick with its code cold in the cache,
+    this under 10. The two agree to rounding (a few units in the last place; the matrix is
+    positive definite and well conditioned, the prior's weights on its diagonal), not bit for bit.
+    """
+    return _inverse3(np.asarray(information, dtype=np.float64), float(w_xy), float(w_theta))
+
+
+@numba.njit(cache=True)
+def _inverse3(h, w_xy, w_theta):  # pragma: no cover - compiled
+    """(H + diag(w_xy, w_xy, w_theta))^-1 from H's upper triangle (H is symmetric)."""
+    a, b, c = h[0, 0] + w_xy, h[0, 1], h[0, 2]
+    d, e, f = h[1, 1] + w_xy, h[1, 2], h[2, 2] + w_theta
+    m00 = d * f - e * e
+    m01 = c * e - b * f
+    m02 = b * e - c * d
+    det = a * m00 + b * m01 + c * m02
+    out = np.empty((3, 3))
+    out[0, 0] = m00 / det
+    out[0, 1] = out[1, 0] = m01 / det
+    out[0, 2] = out[2, 0] = m02 / det
+    out[1, 1] = (a * f - c * c) / det
+    out[1, 2] = out[2, 1] = (b * c - a * e) / det
+    out[2, 2] = (a * d - b * b) / det
+    return out

@@ -117,6 +117,12 @@ class Percepts:
         return {p.name: p.value for p in self.percepts if p.subject == tracker}
 
 
+def _position_sigma(covariance: np.ndarray) -> float:
+    """The pose's position deviation, m: the root of the covariance's x-y trace (in plain floats,
+    which round as ``numpy.trace`` and ``numpy.sqrt`` do: one sum, one correctly rounded root)."""
+    return math.sqrt(max(float(covariance[0, 0]) + float(covariance[1, 1]), 0.0))
+
+
 class Perception:
     """The grounding pipeline of one run.
 
@@ -233,7 +239,7 @@ class Perception:
             self._snapshot_config,
             self.recent,
             tick.held,
-            float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0))),
+            _position_sigma(self.localizer.covariance),
         )
 
     def _held_circles(self) -> np.ndarray:

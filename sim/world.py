@@ -369,6 +369,23 @@ class World:
         beam_object = tuple(self._hit_names[self._hit].tolist())  # hit -1 reads the last: None
         return Truth(self.t, Pose(pose.x, pose.y, wrap_angle(pose.theta)), objects, beam_object)
 
+    def object_truth(self, name: str) -> ObjectTruth:
+        """``truth().objects[name]`` alone (evaluation only): for a caller that reads one object
+        every tick, without building the rest of ``truth()``.
+
+        Raises:
+            KeyError: the scenario has no object of that name.
+        """
+        th = self._things[name]
+        return ObjectTruth(
+            name, th.kind.name, th.pose(), th.present, th.kind.radius, isinstance(th, _Walker)
+        )
+
+    def beam_objects(self) -> np.ndarray:
+        """``truth().beam_object`` as an object array (evaluation only): for each beam of the
+        last scan, the name of the object it hit, or None (a fresh array each call)."""
+        return self._hit_names[self._hit]
+
     @property
     def geometry(self) -> Geometry:
         """What the laser saw on the last sweep (walls, furniture, present objects).

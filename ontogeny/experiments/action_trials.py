@@ -328,12 +328,12 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         recorder.add(frame.t, frame.command, percepts)
         if recognizer is not None:
             recognizer.observe(percepts)
-        truth = world.truth()
-        thing = truth.objects["object"]
+        thing = world.object_truth("object")  # truth, for evaluation only
         object_xy.append((thing.pose.x, thing.pose.y) if thing.present else (math.nan, math.nan))
-        robot_xy.append((truth.robot.x, truth.robot.y))
+        robot = world.robot.pose
+        robot_xy.append((robot.x, robot.y))
         if percepts.snapshots:
-            beams = truth.beam_object
+            beams = world.beam_objects()
             for snapshot in percepts.snapshots:
                 if snapshot.tracker is None:
                     continue
