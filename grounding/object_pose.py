@@ -99,6 +99,7 @@ def object_pose(
     ranges: np.ndarray,
     seed: Pose | None = None,
     config: ShapeConfig | None = None,
+    view: ShapeModel | None = None,
 ) -> tuple[Pose, Pose, float]:
     """Eq 14 for one tick: (the object's frame in the map, the robot in the object frame, d).
 
@@ -110,8 +111,10 @@ def object_pose(
         seed: last tick's estimate of the object's frame in the map (None: search every
             start); the search starts from the robot's pose in that frame (the object has not
             moved since, to first order).
+        view: ``view_shape(support, ranges)`` when the caller has it already (the same tick's
+            view matched from several seeds is built once).
     """
-    view = view_shape(support, ranges)
+    view = view_shape(support, ranges) if view is None else view
     match = (
         shape_distance(shape, view, config)
         if seed is None
@@ -199,19 +202,20 @@ class ObjectPoses:
                 continue
             if snapshot.support[0] < 1 or snapshot.support[-1] > n - 2:
                 continue
+            view = view_shape(snapshot.support, ranges)  # one view, matched from each seed
             pose, in_object, d = object_pose(
-                followed.shape, robot, snapshot.support, ranges, followed.seed, self.config
+                followed.shape, robot, snapshot.support, ranges, followed.seed, self.config, view
             )
             if followed.in_object is not None:  # or the object went with the robot
                 carried = robot.compose(followed.in_object.inverse())
                 other = object_pose(
-                    followed.shape, robot, snapshot.support, ranges, carried, self.config
+                    followed.shape, robot, snapshot.support, ranges, carried, self.config, view
                 )
                 if other[2] < self.carried_share * d:
                     pose, in_object, d = other
             if followed.seed is not None and d > self.reseed_above:
                 pose, in_object, d = object_pose(
-                    followed.shape, robot, snapshot.support, ranges, None, self.config
+                    followed.shape, robot, snapshot.support, ranges, None, self.config, view
                 )
             followed.seed = pose
             followed.in_object = in_object

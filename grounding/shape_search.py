@@ -39,6 +39,9 @@ from grounding.shapes import ESCAPE_BEAMS, ShapeConfig, ShapeModel, _errors, _su
 from sim.sensors import Pose, wrap_angle
 
 _IDENTITY = np.zeros(3)
+_DEFAULT_CONFIG = ShapeConfig()
+"""The settings when none are given (frozen: one instance serves every call; building one costs
+7 us, which refining a matched object on every tick paid twice)."""
 _NFEV = 12
 """Residual evaluations per least-squares refinement of the baselines (``shape_distance_baseline``,
 ``refine_match_baseline``)."""
@@ -590,7 +593,7 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     among the best) and the ``config.refine`` best refined by the compiled Levenberg-Marquardt
     over (lambda, gamma) (module doc).
     """
-    config = config or ShapeConfig()
+    config = config or _DEFAULT_CONFIG
     a = a.thinned(config.distance_points)
     b = b.thinned(config.distance_points)
     a0, b0 = a.thinned(config.start_points), b.thinned(config.start_points)
@@ -675,7 +678,7 @@ def shape_distance_baseline(
     """``shape_distance`` as it was before the compiled search: every start ranked in full, the
     best refined by ``scipy.optimize.least_squares`` (LM, finite differences). Kept as the
     baseline the fast path is tested and benchmarked against."""
-    config = config or ShapeConfig()
+    config = config or _DEFAULT_CONFIG
     a = a.thinned(config.distance_points)
     b = b.thinned(config.distance_points)
     pa, pb = a.points.shape[0], b.points.shape[0]
@@ -746,7 +749,7 @@ def refine_match(
     (no multi-start), A on ``config.distance_points`` readings per view, B as given: for
     following a matched object tick by tick (Eq 14), seeded by the last tick's T. The same
     minimum as ``refine_match_baseline`` (scipy, finite differences) at a tenth of its time."""
-    config = config or ShapeConfig()
+    config = config or _DEFAULT_CONFIG
     a = a.thinned(config.distance_points)
     wa, va, ga = _packed(a)
     wb, _, gb = _packed(b)
@@ -765,7 +768,7 @@ def refine_match_baseline(
 ) -> Match:
     """``refine_match`` by ``scipy.optimize.least_squares`` with a finite-difference Jacobian
     (the optimiser it replaced; kept to check it against)."""
-    config = config or ShapeConfig()
+    config = config or _DEFAULT_CONFIG
     a = a.thinned(config.distance_points)
     pa, pb = a.points.shape[0], b.points.shape[0]
     pairs = a.pairs + b.pairs + pa * b.n_views + pb * a.n_views

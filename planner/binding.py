@@ -73,6 +73,8 @@ class NearestInView:
         return tuple(t for _, t in seen)
 
 
+_DISTANCE_POINTS = ShapeConfig().distance_points
+"""Readings per view of the shape ``match_cost`` compares a view with (the shape distance's)."""
 MATCH_BOUND = 2e-4
 """m^2: the largest match cost (``match_cost``) a live view may have to a concept's prototype and
 still be bound to it (about 1.4 cm root mean square per reading). Measured on the push room with
@@ -92,7 +94,7 @@ def match_cost(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> float:
     the view) are what says whether this view is of that shape (m^2 per reading and view pair,
     as mu and d are normalised).
     """
-    a = shape.thinned(ShapeConfig().distance_points)
+    a = shape.thinned(_DISTANCE_POINTS)
     total, pairs = cross_terms(a, view, in_object)  # compiled (``match_cost_reference``)
     return total / max(1, pairs)
 
@@ -101,7 +103,7 @@ def match_cost_reference(shape: ShapeModel, view: ShapeModel, in_object: Pose) -
     """``match_cost`` from the error vectors themselves (``grounding.shapes.error_vectors``), as
     it was computed before the compiled cross cost; kept to test that against."""
     moved = view.with_poses(np.array([in_object.compose(Pose(*view.poses[0]))], dtype=np.float64))
-    a = shape.thinned(ShapeConfig().distance_points)
+    a = shape.thinned(_DISTANCE_POINTS)
     there = error_vectors(a, moved)
     back = error_vectors(moved, a)
     pairs = there.shape[0] * there.shape[1] + back.shape[0] * back.shape[1]
