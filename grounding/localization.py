@@ -230,6 +230,15 @@ class Localizer:
 
     def __init__(self, initial_pose: Pose, config: LocalizerConfig | None = None) -> None:
         self.config = config if config is not None else LocalizerConfig()
+        cfg = self.config
+        self._refine = GaussNewton(
+            cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
+        )
+        """The sub-cell refinement's settings (the config is frozen: built once, not per tick)."""
+        self._coarse = GaussNewton(
+            cfg.robust_scale, cfg.range_sigma, cfg.iterations, cfg.tolerance, cfg.inlier_dist
+        )
+        """The likelihood-field match's settings."""
         self.pose = Pose(float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2]))
         self._last_odometry: Odometry | None = None
         self.prediction = self.pose
@@ -353,9 +362,7 @@ class Localizer:
         refused its motion across (``motion_along``); record the information, the weak direction and
         the covariance."""
         cfg = self.config
-        gn = GaussNewton(
-            cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
-        )
+        gn = self._refine
         pose = self.pose
         info, spread = scan_constraint(
             grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only,
@@ -422,12 +429,7 @@ class Localizer:
         cfg = self.config
         fv = grid.field_view()
         sv = grid.surface_view()
-        refine = GaussNewton(
-            cfg.refine_scale, cfg.range_sigma, cfg.refine_iterations, cfg.tolerance, cfg.refine_gate
-        )
-        coarse = GaussNewton(
-            cfg.robust_scale, cfg.range_sigma, cfg.iterations, cfg.tolerance, cfg.inlier_dist
-        )
+        refine, coarse = self._refine, self._coarse
         n = points.x.size
         drift = self.drift_direction if self.drift_direction is not None else (0.0, 0.0)
         if cfg.refine_iterations > 0:
