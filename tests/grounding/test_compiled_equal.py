@@ -1,11 +1,12 @@
 """The compiled kernels made faster give the same bits: the whole pipeline, with its inlined
-per-point and per-cell helpers, against a babbling trial's tick record pinned on main before
-them (``test_digest`` pins a longer run's percept series).
+per-point and per-cell helpers and its borrowed arrays, against babbling trials' tick records
+pinned on main before them (``test_digest`` pins a longer run's percept series).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 TRIAL_DIGEST = "13618f132fd1e3031480ac47462399c01d24da93d668ab0c6ea3e3229e363910"
 """One babbling trial's tick record (seed 3, trial 1, 4 s, loc(tau) from the snapshot circle),
@@ -26,3 +27,36 @@ def test_inlined_helpers_keep_a_trial_bit_identical():
         h.update(np.asarray(getattr(result.log, name), dtype=np.float64).round(9).tobytes())
     assert (len(result.log), len(result.log.obs_tick)) == (41, 31)
     assert h.hexdigest() == TRIAL_DIGEST
+
+
+EQ14_DIGEST = "5998a9fa0cd74832f7af0f3f9ce88fd24ba1326a3dc4ba6e3759c20f487304f4"
+"""One babbling trial's tick record with loc(tau) by Eq 14 (seed 0, trial 0, 6 s, the shapes of
+two kinds), and the concept each tracker was followed as, recorded on main before the kernels
+borrowed their arrays (813ae15)."""
+
+
+@pytest.mark.slow
+def test_borrowed_arrays_keep_an_eq14_trial_bit_identical(monkeypatch: pytest.MonkeyPatch):
+    """The scan matchers, the information, the shape search and the covariance made faster
+    (``grounding.borrowed``, the 3 x 3 adjugate) give an Eq 14 trial's record bit for bit as
+    main did before them: poses, percepts, Eq 14's locs and the trackers' concepts."""
+    import hashlib
+
+    from ontogeny.experiments import action_trials
+    from ontogeny.experiments.action_trials import TrialSpec, run_trial
+    from ontogeny.experiments.occasions import run_occasion
+    from planner.binding import centred
+
+    shapes = {}
+    for kind in ("box-medium", "crate"):
+        occasion = run_occasion(kind, 0, action_trials.SHAPE_SEED, pose_seconds=0.0)
+        shapes[kind] = centred(occasion.shape.in_object_frame())
+    monkeypatch.setattr(action_trials, "learn_kind_shapes", lambda: shapes)
+    result = run_trial(TrialSpec(0, 0, 6.0))
+    h = hashlib.sha256()
+    for name in ("t", "pose", "obs_angle", "obs_dist", "obs_loc", "obs_tracker", "drive", "turn"):
+        h.update(np.asarray(getattr(result.log, name), dtype=np.float64).round(9).tobytes())
+    h.update(repr(sorted(result.tracker_concept.items())).encode())
+    assert (len(result.log), int(result.log.eq14().sum())) == (61, 5)
+    assert result.tracker_concept == {1: "box-medium"}
+    assert h.hexdigest() == EQ14_DIGEST
