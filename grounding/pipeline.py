@@ -4,9 +4,11 @@ Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
 localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
 readings (against the map, and against the last few scans: ``grounding.motion``) and their
 snapshots (``grounding.snapshots``); associate them with trackers
-(``grounding.trackers``); compute the percepts (``grounding.percepts``); integrate the scan into
-the map, dynamic readings and those within a live tracker's circle not as obstacles
-(``grounding.occupancy``; ``MotionConfig.keep_tracked_out``). It reads only the sensor
+(``grounding.trackers``; a tracker born where the map lately released an object's outline takes
+that outline's radius as its size: ``grounding.extent``); compute the percepts
+(``grounding.percepts``); integrate the scan into the map, dynamic readings and those within a live tracker's circle not as obstacles
+(``grounding.occupancy``; ``MotionConfig.keep_tracked_out``), and clear the cells under the
+robot's body (``grounding.footprint``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
 """
 
@@ -20,6 +22,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from grounding.extent import ExtentConfig, released_outline
+from grounding.footprint import footprint_radius
 from grounding.localization import Localizer, LocalizerConfig
 from grounding.motion import MotionConfig, RecentScans, within_circles
 from grounding.occupancy import GridConfig, OccupancyGrid
@@ -27,7 +31,7 @@ from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
 from grounding.scan import ScanSpec, clean_scan
 from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
-from grounding.unseen_floor import beside_dynamic, near_trackers
+from grounding.unseen_floor import beside_dynamic, near_trackers, other_side
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
@@ -53,6 +57,7 @@ class _Tick:
     pose: Pose = field(init=False)
     snapshots: tuple[Snapshot, ...] = field(init=False)
     held: np.ndarray = field(init=False)
+    other_side: np.ndarray | None = field(init=False)
     dynamic: np.ndarray = field(init=False)
     tracked: TrackerUpdate = field(init=False)
     percepts: list[Percept] = field(init=False)
@@ -74,6 +79,9 @@ class PerceptionConfig:
     trackers: TrackerConfig = field(default_factory=TrackerConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
     """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
+    extent: ExtentConfig = field(default_factory=ExtentConfig)
+    """A tracker born where the map lately released an object's outline takes its radius as
+    its size (``grounding.extent``; ``ticks=0``: off)."""
     dist_window: int = DIST_WINDOW
     """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
     keep_beside_out: bool = True
@@ -229,6 +237,15 @@ class Perception:
 
     def _stage_snapshots(self, tick: _Tick) -> None:
         tick.held = self._held_circles()
+        tick.other_side = None
+        least = self.config.motion.other_side_least
+        if least > 0 and self.trackers.alive:
+            reach = self._reach_circles()
+            if len(reach):
+                # an object out of view seen from another side, on floor the map knows nothing of
+                points = endpoints(tick.pose, tick.ranges, self._bearings)
+                side = other_side(points, tick.ranges, tick.range_max, reach, self.grid, least)
+                tick.other_side = side if side.any() else None
         tick.snapshots, tick.dynamic = find_snapshots(
             tick.frame.t,
             tick.pose,
@@ -239,8 +256,13 @@ class Perception:
             self._snapshot_config,
             self.recent,
             tick.held,
-            _position_sigma(self.localizer.covariance),
+            self._pose_sigma(),
+            tick.other_side,
         )
+
+    def _pose_sigma(self) -> float:
+        """The pose estimate's position deviation, m: the root of its covariance's trace."""
+        return _position_sigma(self.localizer.covariance)
 
     def _held_circles(self) -> np.ndarray:
         """Where the live trackers' objects were last seen (with ``hold_untracked``, also the
@@ -299,8 +321,26 @@ class Perception:
             (cx, cy), (x, y) = snapshot.center, (pose[0], pose[1])
             return increment * math.hypot(cx - x, cy - y)
 
-        tick.tracked = self.trackers.update(tick.frame.t, tick.snapshots, in_view, spacing)
+        side = tick.other_side
+        seen_from_another_side = None
+        if side is not None:
+
+            def seen_from_another_side(snapshot: Snapshot) -> bool:  # only an object's other side
+                return bool(side[list(snapshot.support)].all())
+
+        tick.tracked = self.trackers.update(
+            tick.frame.t, tick.snapshots, in_view, spacing, seen_from_another_side
+        )
         self._last_snapshots = tick.tracked.snapshots
+        if tick.tracked.started and self.config.extent.ticks > 0:
+            # a tracker born where the map let go of an object's outline: the object is at
+            # least that big, whatever part of it is in view
+            for tracker in tick.tracked.started:
+                outline = released_outline(
+                    self.trackers.last_snapshot(tracker.id), self.grid, self.config.extent
+                )
+                if outline > 0:
+                    self.trackers.grow(tracker.id, outline)
 
     def _stage_percepts(self, tick: _Tick) -> None:
         t = tick.frame.t
@@ -348,6 +388,19 @@ class Perception:
         u = self.localizer.drift_direction
         weak = None if u is None else (u[0], u[1], self.localizer.drift)
         self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static, weak)
+        # the robot's body stands here: the cells under it are free, and what the map held
+        # there has moved (``grounding.footprint``)
+        grid = self.config.grid
+        self.grid.clear_footprint(
+            tick.pose[0],
+            tick.pose[1],
+            footprint_radius(
+                self.config.localizer.body_radius,
+                grid.footprint_margin,
+                grid.footprint_sigmas,
+                self._pose_sigma(),
+            ),
+        )
         moving = self.recent.last_moving
         if moving.shape == tick.ranges.shape and moving.any():
             # the recent scans saw these spots clear before something moved in: the map keeps
