@@ -127,6 +127,12 @@ class Percepts:
         return {p.name: p.value for p in self.percepts if p.subject == tracker}
 
 
+def _position_sigma(covariance: np.ndarray) -> float:
+    """The pose's position deviation, m: the root of the covariance's x-y trace (in plain floats,
+    which round as ``numpy.trace`` and ``numpy.sqrt`` do: one sum, one correctly rounded root)."""
+    return math.sqrt(max(float(covariance[0, 0]) + float(covariance[1, 1]), 0.0))
+
+
 class Perception:
     """The grounding pipeline of one run.
 
@@ -259,7 +265,7 @@ class Perception:
 
     def _pose_sigma(self) -> float:
         """The pose estimate's position deviation, m: the root of its covariance's trace."""
-        return float(np.sqrt(max(np.trace(self.localizer.covariance[:2, :2]), 0.0)))
+        return _position_sigma(self.localizer.covariance)
 
     def _held_circles(self) -> np.ndarray:
         """Where the live trackers' objects were last seen (with ``hold_untracked``, also the
