@@ -557,6 +557,10 @@ def summary(
         "collect_wall_s": round(wall_s, 2),
         "collect_wall_realtime_factor": round(simulated / wall_s, 1) if wall_s else None,
         "workers": workers,
+        "collect_realtime_factor_note": "simulated seconds per CPU second of the trials' "
+        "processes (babbling and push trials, shapes excluded); with workers > 1 the processes "
+        "share the machine's caches and memory, and on a 2-core machine each runs about 30 % "
+        "slower than one alone: --workers 1 measures one core by itself",
         "loc_source": first.learning.loc_source,
         "loc_source_note": _loc_note(seeds),
         "loc_eq14_share": round(
