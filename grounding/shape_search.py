@@ -171,6 +171,12 @@ def _moved_views(poses: np.ndarray, t: np.ndarray, out: np.ndarray) -> None:
         out[j, 3] = math.sin(t[2] + poses[j, 2])
 
 
+@numba.njit(cache=True, inline="always")
+def _borrowed_shape(w, v, geometry, ranges):  # pragma: no cover - compiled
+    """A shape's readings, views, wedges and scans borrowed (``grounding.borrowed``)."""
+    return borrowed(w), borrowed(v), borrowed(geometry), borrowed(ranges)
+
+
 @numba.njit(cache=True)
 def _cost(
     wa: np.ndarray,
@@ -196,18 +202,8 @@ def _cost(
         t: T = (x, y, theta), B's frame into A's.
         vb: (Vb, 4) scratch for T(B)'s views.
     """
-    wa, va, geometry_a, ranges_a = (
-        borrowed(wa),
-        borrowed(va),
-        borrowed(geometry_a),
-        borrowed(ranges_a),
-    )
-    wb, pb, geometry_b, ranges_b = (
-        borrowed(wb),
-        borrowed(pb),
-        borrowed(geometry_b),
-        borrowed(ranges_b),
-    )
+    wa, va, geometry_a, ranges_a = _borrowed_shape(wa, va, geometry_a, ranges_a)
+    wb, pb, geometry_b, ranges_b = _borrowed_shape(wb, pb, geometry_b, ranges_b)
     t, vb = borrowed(t), borrowed(vb)
     _moved_views(pb, t, vb)
     c, s = math.cos(t[2]), math.sin(t[2])
@@ -284,18 +280,8 @@ def _cost_jacobian(
 ) -> float:
     """``_cost`` in full, with the Gauss-Newton normal equations J^T J (``hess``) and J^T e
     (``grad``) of the error vectors with respect to T, overwritten."""
-    wa, va, geometry_a, ranges_a = (
-        borrowed(wa),
-        borrowed(va),
-        borrowed(geometry_a),
-        borrowed(ranges_a),
-    )
-    wb, pb, geometry_b, ranges_b = (
-        borrowed(wb),
-        borrowed(pb),
-        borrowed(geometry_b),
-        borrowed(ranges_b),
-    )
+    wa, va, geometry_a, ranges_a = _borrowed_shape(wa, va, geometry_a, ranges_a)
+    wb, pb, geometry_b, ranges_b = _borrowed_shape(wb, pb, geometry_b, ranges_b)
     t, vb, hess, grad = borrowed(t), borrowed(vb), borrowed(hess), borrowed(grad)
     _moved_views(pb, t, vb)
     c, s = math.cos(t[2]), math.sin(t[2])
