@@ -87,7 +87,9 @@ def _local(
 
     ``geometry[j]`` holds view j's bounding rays as unit vectors (right, left), the unit vector
     halfway between them and the cosine of the half-angle, so that a reading outside the wedge
-    costs no trigonometry (``_pair`` tests the same wedge by angles). Returns
+    costs no trigonometry (``_pair`` tests the same wedge by angles), and the farthest range a
+    beam inside the wedge can reach (``_geometry``): a reading inside the wedge at least that
+    far is behind the view's readings whatever its beam, and costs no ``atan2``. Returns
     (ex, ey, de_x/dq_x, de_x/dq_y, de_y/dq_x, de_y/dq_y); the derivative is that of the piece
     of the rule q lies on (the pieces' seams are not smoothed).
     """
@@ -103,6 +105,8 @@ def _local(
             # e = (u u^T - I) q
             return along * ux - qx, along * uy - qy, ux * ux - 1.0, ux * uy, uy * ux, uy * uy - 1.0
         return -qx, -qy, -1.0, 0.0, 0.0, -1.0
+    if rq >= geometry[j, 7]:  # behind every reach its beam can have: as ``rq >= reach`` below
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     phi = math.atan2(qy, qx)
     n = ranges.shape[1]
     beam = int(math.floor((phi - angle_min) / increment + 0.5))
@@ -530,16 +534,34 @@ def _packed(model: ShapeModel) -> tuple[np.ndarray, np.ndarray]:
         model._thin[key] = (
             np.ascontiguousarray(world[order]),
             np.ascontiguousarray(views),
-            _geometry(model.bounds),
+            _geometry(model.bounds, model.ranges, model.angle_min, model.angle_increment),
         )
     return model._thin[key]
 
 
-def _geometry(bounds: np.ndarray) -> np.ndarray:
+def _geometry(
+    bounds: np.ndarray, ranges: np.ndarray, angle_min: float, increment: float
+) -> np.ndarray:
     """Each view's wedge for ``_local``: its bounding rays (right, left) as unit vectors, the
-    unit vector halfway between them, the cosine of the half-angle: (V, 7)."""
+    unit vector halfway between them, the cosine of the half-angle, and its far range: (V, 8).
+
+    The far range bounds ``_local``'s reach (the least range of a reading's beam and its two
+    neighbours) for every reading inside the wedge. Such a reading's bearing lies between the
+    bounding rays (to far less than half a beam), so its beam b is between the rays' beams lo and
+    hi, and b's neighbourhood holds the beam of lo + 1 .. hi - 1 nearest b: the reach is at most
+    the largest range of those beams. Infinite (no bound) when a range there is not a number or
+    the wedge holds no beam strictly inside.
+    """
     right, left = bounds[:, 0], bounds[:, 1]
     mid, half = (left + right) / 2, (left - right) / 2
+    far = np.full(bounds.shape[0], np.inf)
+    n = ranges.shape[1]
+    for j in range(bounds.shape[0]):
+        lo = math.floor((right[j] - angle_min) / increment + 0.5 - 1e-6)
+        hi = math.floor((left[j] - angle_min) / increment + 0.5 + 1e-6)
+        inside = ranges[j, max(lo + 1, 0) : hi]
+        if lo + 1 >= 0 and hi - 1 <= n - 1 and inside.size and not np.isnan(inside).any():
+            far[j] = inside.max()
     return np.ascontiguousarray(
         np.column_stack(
             (
@@ -550,6 +572,7 @@ def _geometry(bounds: np.ndarray) -> np.ndarray:
                 np.cos(mid),
                 np.sin(mid),
                 np.cos(half),
+                far,
             )
         )
     )

@@ -37,7 +37,7 @@ def _model(kind: str, k: int, occasion: int, views: int = 12):
 
 def test_local_error_is_the_kernels_and_its_derivative_the_pieces() -> None:
     model = pack(circle_views("chair", Pose(0.5, -0.2, 0.3), n_views=6, rng=2))
-    geometry = _geometry(model.bounds)
+    geometry = _geometry(model.bounds, model.ranges, model.angle_min, model.angle_increment)
     rng = np.random.default_rng(5)
     checked = 0
     for j in range(model.n_views):
