@@ -55,12 +55,13 @@ from grounding.matching import (
     GaussNewton,
     Prior,
     ScanPoints,
+    beam_trig,
     correlative_search,
     field_match,
     scan_points,
     surface_match,
 )
-from grounding.static_map import FieldView, StaticMap
+from grounding.static_map import FieldView, StaticMap, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import Odometry, Pose, wrap_angle
 
@@ -278,6 +279,9 @@ class Localizer:
         pinned the pose to surfaces mapped from a pinned pose."""
         self.information = np.zeros((3, 3))
         """The last matched scan's information matrix (x, y per m^2; heading per rad^2)."""
+        self._trig_of: np.ndarray | None = None
+        self._trig = (np.zeros(0), np.zeros(0))
+        """``grounding.matching.beam_trig`` of the bearings last matched (``_trig_of``)."""
         self.covariance = np.zeros((3, 3))
         """The last estimate's covariance: the inverse of ``information`` plus the prior's
         weights, plus ``drift`` along ``weak_direction`` (m^2, rad^2); wide along it."""
@@ -312,20 +316,30 @@ class Localizer:
                 f"({odometry.x}, {odometry.y}, {odometry.theta}) at t={odometry.t}"
             )
         last = self.pose
-        delta = Pose.identity()
-        if self._last_odometry is not None:
-            delta = self._last_odometry.pose.relative(odometry.pose)
-            turn = abs(wrap_angle(delta.theta))
-            self.turned_in_place = (
-                math.hypot(delta.x, delta.y) < self.config.turn_translation * turn
-            )
+        delta = _IDENTITY
+        before = self._last_odometry
+        if before is not None:
+            # before.pose.relative(odometry.pose), then the pose composed with it, written out
+            dx, dy = odometry.x - before.x, odometry.y - before.y
+            c, s = math.cos(before.theta), math.sin(before.theta)
+            rx, ry = c * dx + s * dy, -s * dx + c * dy
+            rth = wrap_angle(odometry.theta - before.theta)
+            turn = abs(wrap_angle(rth))
+            self.turned_in_place = math.hypot(rx, ry) < self.config.turn_translation * turn
             if self.turned_in_place:
-                delta = Pose(0.0, 0.0, delta.theta)
-            self.pose = self.pose.compose(delta)
+                rx = ry = 0.0
+            delta = Pose(rx, ry, rth)
+            c, s = math.cos(last.theta), math.sin(last.theta)
+            self.pose = Pose(
+                last.x + c * rx - s * ry, last.y + s * rx + c * ry, wrap_angle(last.theta + rth)
+            )
         self._last_odometry = odometry
         self.prediction = self.pose
         self.unobserved = (self.pose.x - last.x, self.pose.y - last.y)
         self.matched = self.searched = False
+        if bearings is not self._trig_of:  # a laser's bearings, the same array every tick
+            self._trig = beam_trig(np.asarray(bearings, dtype=np.float64))
+            self._trig_of = bearings
         points, nfar = scan_points(
             ranges,
             bearings,
@@ -333,6 +347,7 @@ class Localizer:
             self.config.near_range,
             self.config.near_weight,
             self.config.min_far_points,
+            self._trig,
         )
         self.near_fallback = nfar < self.config.min_far_points
         if points.x.size < max(1, self.config.min_points):
@@ -348,13 +363,23 @@ class Localizer:
         if delta.x >= cfg.push_min:
             a = last.theta + math.atan2(delta.y, delta.x)
             self.push = (math.cos(a), math.sin(a))
-        prior = Prior(*self.pose, w_xy, w_th, *self.push)
-        self.pose = self._match(grid, points, prior)
-        self._lean_on_odometry(grid, points, prior, last, delta.x < -cfg.push_min)
+        pose = self.pose
+        prior = Prior(pose.x, pose.y, pose.theta, w_xy, w_th, *self.push)
+        # the map's views, once a tick (the map does not change while the scan is matched)
+        fv, sv = grid.field_view(), grid.surface_view()
+        self.pose = self._match(fv, sv, points, prior)
+        self._lean_on_odometry(grid, fv, sv, points, prior, last, delta.x < -cfg.push_min)
         return self.pose
 
     def _lean_on_odometry(
-        self, grid: StaticMap, points: ScanPoints, prior: Prior, last: Pose, backing: bool
+        self,
+        grid: StaticMap,
+        fv: FieldView,
+        sv: SurfaceView,
+        points: ScanPoints,
+        prior: Prior,
+        last: Pose,
+        backing: bool,
     ) -> None:
         """Keep odometry's motion along a direction the scan hardly constrains (not into a
         mapped wall when ``backing``: reversing, towards what the laser cannot see; ahead, what
@@ -365,9 +390,8 @@ class Localizer:
         gn = self._refine
         pose = self.pose
         info, spread = scan_constraint(
-            grid.surface_view(), points, pose.x, pose.y, pose.theta, gn, cfg.lines_only,
-            self.drift_direction,
-        )  # fmt: skip
+            sv, points, pose.x, pose.y, pose.theta, gn, cfg.lines_only, self.drift_direction
+        )
         self.information = info
         weak = weak_direction(info, cfg.min_information) if self.matched else None
         self.weak_direction = None
@@ -377,7 +401,6 @@ class Localizer:
         if weak is not None:
             ux, uy = float(weak[0]), float(weak[1])
             self.weak_direction = (ux, uy)
-            fv = grid.field_view()
             # touching what the map holds: a wall may hold the robot back
             touching = _clearance(fv, pose.x, pose.y) <= cfg.body_radius + fv.res
             moved, self.blocked = motion_along(
@@ -396,7 +419,7 @@ class Localizer:
             # pinned, along the drift's direction only as well as the map's surfaces that pin
             # it are known there: those mapped while the pose drifted moved with it
             self.drift = min(self.drift, spread) if self.drift_direction is not None else 0.0
-            res = grid.field_view().res
+            res = fv.res
             if self.drift <= res * res / 12.0:  # below what the map's cells resolve: pinned
                 self.drift, self.drift_direction = 0.0, None
         self.covariance = covariance(info, prior.w_xy, prior.w_theta)
@@ -425,10 +448,8 @@ class Localizer:
                 return Pose(x, y, leaned.theta)
         return Pose(last.x, last.y, leaned.theta)
 
-    def _match(self, grid: StaticMap, points: ScanPoints, prior: Prior) -> Pose:
+    def _match(self, fv: FieldView, sv: SurfaceView, points: ScanPoints, prior: Prior) -> Pose:
         cfg = self.config
-        fv = grid.field_view()
-        sv = grid.surface_view()
         refine, coarse = self._refine, self._coarse
         n = points.x.size
         drift = self.drift_direction if self.drift_direction is not None else (0.0, 0.0)
@@ -466,6 +487,9 @@ class Localizer:
         self.matched = True
         self.inlier_share = inliers / n
         return Pose(float(x), float(y), wrap_angle(float(th)))
+
+
+_IDENTITY = Pose.identity()
 
 
 def _clearance(fv: FieldView, x: float, y: float) -> float:

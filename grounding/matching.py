@@ -23,6 +23,7 @@ from grounding.surfaces import patch_spread, surface_near
 
 __all__ = [
     "GaussNewton",
+    "beam_trig",
     "Prior",
     "ScanPoints",
     "borrowed_points",
@@ -99,7 +100,19 @@ cell); nearer, where the map's patches are dense, the map's own geometry is matc
 
 
 @numba.njit(cache=True)
-def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
+def beam_trig(bearings):  # pragma: no cover - compiled
+    """Each bearing's cosine and sine (float64[n] each), as the compiled code computes them."""
+    n = bearings.shape[0]
+    cos_b = np.empty(n)
+    sin_b = np.empty(n)
+    for b in range(n):
+        cos_b[b] = math.cos(bearings[b])
+        sin_b[b] = math.sin(bearings[b])
+    return cos_b, sin_b
+
+
+@numba.njit(cache=True)
+def _points(ranges, cos_b, sin_b, range_max, near_range, near_weight, min_far):
     nfar = 0
     nall = 0
     for b in range(ranges.shape[0]):
@@ -124,8 +137,8 @@ def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
         w = 1.0 if (fallback or r >= near_range) else near_weight
         if w <= 0.0:
             continue
-        px[k] = r * math.cos(bearings[b])
-        py[k] = r * math.sin(bearings[b])
+        px[k] = r * cos_b[b]
+        py[k] = r * sin_b[b]
         pw[k] = w
         # the surface through the neighbouring readings: its normal, when both neighbours lie
         # on it (collinear, no depth jump), for a far reading (SPARSE_RANGE)
@@ -133,10 +146,10 @@ def _points(ranges, bearings, range_max, near_range, near_weight, min_far):
             ra = ranges[b - 1]
             rb = ranges[b + 1]
             if 0.0 < ra < range_max and 0.0 < rb < range_max:
-                ax = ra * math.cos(bearings[b - 1])
-                ay = ra * math.sin(bearings[b - 1])
-                bx = rb * math.cos(bearings[b + 1])
-                by = rb * math.sin(bearings[b + 1])
+                ax = ra * cos_b[b - 1]
+                ay = ra * sin_b[b - 1]
+                bx = rb * cos_b[b + 1]
+                by = rb * sin_b[b + 1]
                 gap = 1.5
                 if (
                     math.hypot(ax - px[k], ay - py[k]) < gap
@@ -160,16 +173,22 @@ def scan_points(
     near_range: float,
     near_weight: float,
     min_far: int,
+    trig: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[ScanPoints, int]:
     """The readings the match uses, in the robot's frame, and each one's weight.
 
     Far readings (at ``near_range`` or more) weigh 1 and near ones ``near_weight``; near
     readings of weight 0 are left out. With fewer than ``min_far`` far readings, every reading
     is used at weight 1 (nothing else is left to match). Returns the points and the far count.
+    ``trig`` is ``beam_trig(bearings)`` when the caller keeps it (a laser's bearings do not
+    change from scan to scan).
     """
+    if trig is None:
+        trig = beam_trig(np.asarray(bearings, dtype=np.float64))
     px, py, pw, pnx, pny, nfar = _points(
         np.asarray(ranges, dtype=np.float64),
-        np.asarray(bearings, dtype=np.float64),
+        trig[0],
+        trig[1],
         float(range_max),
         float(near_range),
         float(near_weight),

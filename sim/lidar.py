@@ -527,11 +527,23 @@ class Lidar:
             ``(scan, hit)``: the LaserScan, and int64[n_beams] the primitive each beam saw
             (``-1`` wherever the scan reads ``range_max``).
         """
+        return self.sweep(t, float(pose.x), float(pose.y), float(pose.theta), geometry, rng)
+
+    def sweep(
+        self,
+        t: float,
+        x: float,
+        y: float,
+        theta: float,
+        geometry: Geometry,
+        rng: np.random.Generator,
+    ) -> tuple[LaserScan, np.ndarray]:
+        """``scan`` from the pose (x, y, theta), each a float."""
         cfg = self.config
         ranges, hit = _scan(
-            float(pose.x),
-            float(pose.y),
-            float(pose.theta),
+            x,
+            y,
+            theta,
             self._bearings,
             self._cos,
             self._sin,
@@ -545,12 +557,7 @@ class Lidar:
             cfg.range_min,
             cfg.range_max,
         )
-        laser_scan = LaserScan(
-            t,
-            ranges,
-            angle_min=cfg.angle_min,
-            angle_increment=cfg.angle_increment,
-            range_min=cfg.range_min,
-            range_max=cfg.range_max,
+        laser_scan = LaserScan.trusted(  # float32, 1-D, n_beams; the config checked the rest
+            t, ranges, cfg.angle_min, cfg.angle_increment, cfg.range_min, cfg.range_max
         )
         return laser_scan, hit

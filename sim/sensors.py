@@ -141,6 +141,32 @@ class LaserScan:
         ranges.flags.writeable = False
         object.__setattr__(self, "ranges", ranges)
 
+    @classmethod
+    def trusted(
+        cls,
+        t: float,
+        ranges: np.ndarray,
+        angle_min: float,
+        angle_increment: float,
+        range_min: float,
+        range_max: float,
+    ) -> LaserScan:
+        """A scan whose ranges a sensor model made: a non-empty 1-D float32 array, and a
+        config that has already checked ``range_max > range_min >= 0``; held as given (made
+        read-only), without the constructor's checks, which cost more than the sweep's
+        Python does."""
+        ranges.flags.writeable = False
+        scan = object.__new__(cls)
+        scan.__dict__.update(
+            t=t,
+            ranges=ranges,
+            angle_min=angle_min,
+            angle_increment=angle_increment,
+            range_min=range_min,
+            range_max=range_max,
+        )
+        return scan
+
     @property
     def n(self) -> int:
         """The number of beams."""

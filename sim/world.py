@@ -27,6 +27,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _chipmunk
 
 from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
 from sim.objects import ObjectKind
@@ -238,6 +239,20 @@ class _Walker(_Thing):
         body.angular_velocity = wrap_angle(heading - body.angle) / TICK if step else 0.0
 
 
+def _plain(space: pymunk.Space) -> bool:
+    """Whether ``space`` has nothing pending that ``pymunk.Space.step`` does besides chipmunk's
+    step: no body to check, no shape removed since the last step, nothing to add or remove
+    after the step, no post-step callback, not threaded."""
+    return not (
+        space._bodies_to_check
+        or space._removed_shapes
+        or space._add_later
+        or space._remove_later
+        or space._post_step_callbacks
+        or space.threaded
+    )
+
+
 class World:
     """The simulator, a ``Body``: ``reset`` it, then ``step`` it one tick at a time.
 
@@ -339,9 +354,19 @@ class World:
             bodies = frozenset(w.body for w in self._walkers)
             for walker in self._walkers:
                 walker.before_tick(t, self.space, bodies)
-        step = self.space.step
-        for _ in range(SUBSTEPS):
-            step(DT)
+        space = self.space
+        if _plain(space):
+            # pymunk's Space.step is chipmunk's cpSpaceStep wrapped in bookkeeping for bodies
+            # just added, shapes removed, and additions, removals and callbacks left for after
+            # a step: with none of them pending, chipmunk's own step is the same step (the
+            # same floats) without some 2 us of Python a substep
+            handle = space._space
+            for _ in range(SUBSTEPS):
+                _chipmunk.cpSpaceStep(handle, DT)
+        else:
+            step = space.step
+            for _ in range(SUBSTEPS):
+                step(DT)
         self._tick = tick
         self.t = t
         self._command = command
@@ -380,6 +405,25 @@ class World:
         return ObjectTruth(
             name, th.kind.name, th.pose(), th.present, th.kind.radius, isinstance(th, _Walker)
         )
+
+    def object_position(self, name: str) -> tuple[float, float] | None:
+        """Where the object's centroid really is, ``truth().objects[name].pose``'s x and y, or
+        None while it is absent (evaluation only): for a caller that reads it every tick.
+
+        Raises:
+            KeyError: the scenario has no object of that name.
+        """
+        th = self._things[name]
+        if not th.present:
+            return None
+        position = th.body.position
+        return position[0], position[1]
+
+    def beam_owners(self) -> np.ndarray:
+        """For each beam of the last scan, what it hit (evaluation only): 0 nothing or the room
+        (walls, furniture), 1 + i the i-th present object (``beam_objects`` names them), as an
+        int64 array (a fresh array each call)."""
+        return self._hit_owners[self._hit]
 
     def beam_objects(self) -> np.ndarray:
         """``truth().beam_object`` as an object array (evaluation only): for each beam of the
@@ -477,6 +521,7 @@ class World:
         self._hit_names = np.array(
             [self._owner_names[o] for o in self._owners.tolist()] + [None], dtype=object
         )
+        self._hit_owners = np.append(self._owners, 0)  # the same, by owner (0: none, the room)
         # One Geometry per layout, its arrays rewritten in place each tick: a per-tick Geometry
         # would cost more than the physics substeps do.
         n_static = len(self._static_segments)
@@ -508,6 +553,6 @@ class World:
         poses = self._reader.read()
         if self._present:
             self._move_primitives(poses)
-        pose = Pose(poses[0, 0], poses[0, 1], poses[0, 2])
-        scan, self._hit = self.lidar.scan(self.t, pose, self._geometry, self._rng)
+        x, y, theta = poses[0].tolist()
+        scan, self._hit = self.lidar.sweep(self.t, x, y, theta, self._geometry, self._rng)
         return SensorFrame(self.t, scan, self.wheels.reading(self.t), self._command)

@@ -295,6 +295,17 @@ def learn_kind_shapes(seed: int = SHAPE_SEED) -> dict[str, ShapeModel]:
     return shapes
 
 
+def _hits_object(owners: list[int], support: tuple[int, ...]) -> bool:
+    """Whether what most of the support's beams hit is an object (``World.beam_owners``: > 0),
+    a tie going to what the first of them hit (as ``Counter.most_common`` breaks it)."""
+    hits = [owners[i] for i in support]
+    if max(hits) > 1:  # two objects or more among them: count each
+        return Counter(hits).most_common(1)[0][0] > 0
+    on = len(hits) - hits.count(0)
+    off = len(hits) - on
+    return on > off or (on == off and hits[0] > 0)
+
+
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial (in any process): babble, perceive, record every tick."""
     if spec.loc_source not in LOC_SOURCES:
@@ -324,21 +335,27 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     kind = scenario.objects[0].kind
     ticks = round(spec.seconds / TICK)
     loop = ClosedLoop(world, perception, world.frame)
+    absent = (math.nan, math.nan)
+    robot_body = world.robot.body
     for frame, percepts in loop.run(driver, ticks + 1):
         recorder.add(frame.t, frame.command, percepts)
         if recognizer is not None:
             recognizer.observe(percepts)
-        thing = world.object_truth("object")  # truth, for evaluation only
-        object_xy.append((thing.pose.x, thing.pose.y) if thing.present else (math.nan, math.nan))
-        robot = world.robot.pose
-        robot_xy.append((robot.x, robot.y))
+        # truth, for evaluation only
+        object_xy.append(world.object_position("object") or absent)
+        robot_xy.append(robot_body.position)
         if percepts.snapshots:
-            beams = world.beam_objects()
+            owners: list[int] | None = None
             for snapshot in percepts.snapshots:
                 if snapshot.tracker is None:
                     continue
-                hit = Counter(beams[i] for i in snapshot.support).most_common(1)[0][0]
-                votes.setdefault(snapshot.tracker, Counter())[kind if hit else "none"] += 1
+                if owners is None:
+                    owners = world.beam_owners().tolist()
+                label = kind if _hits_object(owners, snapshot.support) else "none"
+                tally = votes.get(snapshot.tracker)
+                if tally is None:
+                    tally = votes[snapshot.tracker] = Counter()
+                tally[label] += 1
     tracker_kind = {tracker: c.most_common(1)[0][0] for tracker, c in votes.items()}
     return TrialResult(
         spec,
