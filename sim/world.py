@@ -239,6 +239,11 @@ class _Walker(_Thing):
         body.angular_velocity = wrap_angle(heading - body.angle) / TICK if step else 0.0
 
 
+_STATIC_SEGMENTS: dict[tuple[tuple[tuple[float, float], ...], ...], np.ndarray] = {}
+"""The last room's walls and furniture as laser segments (read-only), by their polygons: the
+static bodies sit at the origin, so their polygons alone give the segments."""
+
+
 def _plain(space: pymunk.Space) -> bool:
     """Whether ``space`` has nothing pending that ``pymunk.Space.step`` does besides chipmunk's
     step: no body to check, no shape removed since the last step, nothing to add or remove
@@ -307,13 +312,20 @@ class World:
         space.sleep_time_threshold = SLEEP_TIME
         space.idle_speed_threshold = IDLE_SPEED
         static = space.static_body
-        walls = [pymunk.Poly(static, poly) for poly in wall_polygons(sc.width, sc.height)]
-        walls += [pymunk.Poly(static, piece.polygon()) for piece in sc.furniture]
+        polygons = wall_polygons(sc.width, sc.height)
+        polygons += tuple(piece.polygon() for piece in sc.furniture)
+        walls = [pymunk.Poly(static, poly) for poly in polygons]
         for wall in walls:
             wall.friction = WALL_FRICTION
             wall.elasticity = 0.0
         space.add(*walls)
-        self._static_segments = np.ascontiguousarray(shape_geometry(walls).segments)
+        segments = _STATIC_SEGMENTS.get(polygons)
+        if segments is None:  # the same room as the last world's: the same segments
+            segments = np.ascontiguousarray(shape_geometry(walls).segments)
+            segments.flags.writeable = False
+            _STATIC_SEGMENTS.clear()
+            _STATIC_SEGMENTS[polygons] = segments
+        self._static_segments = segments
 
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)

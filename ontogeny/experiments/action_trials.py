@@ -224,15 +224,25 @@ def _in_front(
     the robot so that its outline is ``clearance`` m from the robot's disc."""
     heading = robot.theta + bearing
     reach = ROBOT_RADIUS + CATALOGUE[kind].radius + clearance
+    body, shapes = _probe(kind)
     for _ in range(4):  # the outline's distance along the ray, refined
         x = robot.x + reach * math.cos(heading)
         y = robot.y + reach * math.sin(heading)
-        _, shapes = CATALOGUE[kind].build(Pose(x, y, theta), pymunk.Body.KINEMATIC)
+        body.position = (x, y)  # as ``build`` puts a new body: position, then angle
+        body.angle = theta
         for shape in shapes:
             shape.cache_bb()
         nearest = min(s.point_query((robot.x, robot.y)).distance for s in shapes)
         reach -= nearest - ROBOT_RADIUS - clearance
     return robot.x + reach * math.cos(heading), robot.y + reach * math.sin(heading)
+
+
+@cache
+def _probe(kind: str) -> tuple[pymunk.Body, tuple[pymunk.Shape, ...]]:
+    """A kinematic body of ``kind`` and its shapes, in no space, that ``_in_front`` moves to
+    each spot it tries: one per kind and process instead of four new ones a try (a kinematic
+    body's centre of gravity stays at its origin, so its pose alone places its shapes)."""
+    return CATALOGUE[kind].build(Pose(0.0, 0.0, 0.0), pymunk.Body.KINEMATIC)
 
 
 def push_specs(seed: int, per_kind: int = PUSH_TRIALS, loc_source: str = EQ14) -> list[TrialSpec]:
