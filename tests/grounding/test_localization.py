@@ -266,6 +266,27 @@ def test_the_same_seed_gives_the_same_estimates_bit_for_bit():
         np.testing.assert_array_equal(a, b)
 
 
+def test_scan_points_from_kept_trig_are_the_points_from_the_bearings():
+    """The localizer keeps its bearings' cosines and sines (``beam_trig``): the same points,
+    weights and normals, bit for bit, as computing them from the bearings, far readings (with
+    their neighbours' line) and near ones alike."""
+    from grounding.matching import beam_trig, scan_points
+
+    rng = np.random.default_rng(4)
+    bearings = -math.pi / 2 + math.pi / 180 * np.arange(181)
+    ranges = np.where(rng.random(181) < 0.1, 8.0, 3.5 / np.maximum(np.cos(bearings), 0.45))
+    ranges[:20] = rng.uniform(0.3, 0.6, 20)  # near readings
+    cos_b, sin_b = beam_trig(bearings)
+    assert np.array_equal(cos_b, [math.cos(b) for b in bearings])
+    assert np.array_equal(sin_b, [math.sin(b) for b in bearings])
+    kept, nfar = scan_points(ranges, bearings, 8.0, 0.7, 0.1, 20, (cos_b, sin_b))
+    fresh, nfar2 = scan_points(ranges, bearings, 8.0, 0.7, 0.1, 20)
+    assert nfar == nfar2 > 100
+    assert (kept.nx != 0).sum() > 50  # far readings on a line carry its normal
+    for a, b in zip(kept, fresh, strict=True):
+        assert np.array_equal(a, b)
+
+
 # ---------------------------------------------------------------------------------------------
 # Against the simulator's truth
 

@@ -76,3 +76,13 @@ def test_a_class_with_reset_and_step_is_a_body():
 
     assert isinstance(Still(), Body)
     assert Still().reset().command.is_stop
+
+
+def test_a_trusted_scan_is_the_checked_one_and_read_only():
+    ranges = np.linspace(0.5, 7.5, N_BEAMS).astype(np.float32)
+    scan = LaserScan.trusted(0.3, ranges.copy(), -math.pi / 2, math.pi / 180, 0.02, 8.0)
+    assert scan == LaserScan(0.3, ranges) and scan.n == N_BEAMS and scan.t == 0.3
+    with pytest.raises(ValueError):
+        scan.ranges[0] = 5.0
+    with pytest.raises(AttributeError):  # frozen, as the checked one
+        scan.t = 1.0  # type: ignore[misc]

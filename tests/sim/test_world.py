@@ -12,7 +12,7 @@ from sim.objects import CATALOGUE
 from sim.odometry import OdometryNoise
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import scenario_from_dict
-from sim.sensors import MAX_DRIVE, MAX_TURN, TICK, Body, MotorCommand
+from sim.sensors import MAX_DRIVE, MAX_TURN, STOP, TICK, Body, MotorCommand
 from sim.world import DT, World
 
 EXACT = LidarConfig(noise_sigma=0.0, dropout_prob=0.0)
@@ -316,3 +316,57 @@ def test_random_scenarios_run_and_keep_everything_in_the_room() -> None:
         assert ROBOT_RADIUS - 0.01 < truth.robot.y < h - ROBOT_RADIUS + 0.01
         for obj in truth.objects.values():
             assert 0.0 < obj.pose.x < w and 0.0 < obj.pose.y < h
+
+
+def test_chipmunks_own_step_gives_the_frames_pymunks_step_does(monkeypatch) -> None:
+    """With nothing pending the world steps chipmunk directly: the same frames, bit for bit, as
+    through ``pymunk.Space.step`` (pushing a box, so contacts and sleeping are in play)."""
+    import sim.world as world_module
+
+    commands = [MotorCommand(0.3, 0.0)] * 40 + [MotorCommand(0.0, 0.8)] * 10 + [STOP] * 20
+
+    box = {"name": "box", "kind": "box-small", "x": 1.6, "y": 2.0, "theta": 0.2, "present": True}
+
+    def frames() -> tuple[list, tuple[float, float] | None]:
+        world = World(room_with(box), seed=3)
+        return [world.step(c) for c in commands], world.object_position("box")
+
+    direct, pushed_to = frames()
+    assert pushed_to is not None and pushed_to[0] > 1.8  # pushed: contacts were solved
+    monkeypatch.setattr(world_module, "_plain", lambda space: False)
+    through_pymunk, _ = frames()
+    for a, b in zip(direct, through_pymunk, strict=True):
+        assert a.scan == b.scan and a.odometry == b.odometry
+
+
+def test_object_position_and_beam_owners_agree_with_the_truth() -> None:
+    world = World("clutter", lidar=EXACT, seed=0)
+    world.step(MotorCommand(0.0, 0.3))
+    truth = world.truth()
+    for name, thing in truth.objects.items():
+        where = world.object_position(name)
+        if thing.present:
+            assert where == (thing.pose.x, thing.pose.y)
+        else:
+            assert where is None
+    owners = world.beam_owners()
+    names = world.beam_objects()
+    assert owners.dtype == np.int64 and owners.shape == (181,)
+    assert ((owners > 0) == (names != None)).all()  # noqa: E711 - an object array
+    by_owner = {int(o): n for o, n in zip(owners, truth.beam_object, strict=True)}
+    assert by_owner.get(0) is None and len(set(by_owner.values())) == len(by_owner)
+    with pytest.raises(KeyError):
+        world.object_position("no such object")
+
+
+def test_worlds_of_the_same_room_share_its_static_segments_and_others_do_not() -> None:
+    a = World(room_with(), seed=0)
+    b = World(room_with(robot={"x": 2.0, "y": 1.5, "theta": 1.0}), seed=1)
+    assert np.array_equal(a._static_segments, b._static_segments)
+    data = {"room": {"width": 5.0, "height": 4.0}, "robot": {"x": 1.0, "y": 2.0, "theta": 0.0}}
+    c = World(scenario_from_dict(data, "test"), seed=0)
+    assert c._static_segments[:, [0, 2]].max() > 4.99  # the 5 m room's right wall
+    assert not np.array_equal(a._static_segments, c._static_segments)
+    for world in (b, c):  # kept (b) or made anew (c): the walls' own segments, in their order
+        walls = shape_geometry([s for s in world.space.shapes if s.body is world.space.static_body])
+        assert np.array_equal(walls.segments, world._static_segments)
