@@ -117,6 +117,17 @@ def _information(sv, pts, x, y, th, scale, range_sigma, gate, lines_only, ux, uy
     return h, (spread / along if along > 0.0 else 0.0)
 
 
+@numba.njit(cache=True)
+def _information_tuples(
+    sv, pts, x, y, th, scale, range_sigma, gate, lines_only, ux, uy
+):  # pragma: no cover - compiled
+    """``_information`` with its named tuples as plain ones (``grounding.matching``'s
+    ``match_surfaces`` says why)."""
+    return _information(
+        SurfaceView(*sv), ScanPoints(*pts), x, y, th, scale, range_sigma, gate, lines_only, ux, uy
+    )
+
+
 def scan_information(
     sv: SurfaceView,
     pts: ScanPoints,
@@ -158,9 +169,9 @@ def scan_constraint(
     known along it no better than V: the surfaces were put where the drifted pose saw them.
     """
     ux, uy = (0.0, 0.0) if along is None else (float(along[0]), float(along[1]))
-    h, spread = _information(
-        sv, pts, float(x), float(y), float(theta), gn.scale, gn.range_sigma, gn.gate,
-        lines_only, ux, uy,
+    h, spread = _information_tuples(
+        tuple(sv), tuple(pts), float(x), float(y), float(theta), gn.scale, gn.range_sigma,
+        gn.gate, lines_only, ux, uy,
     )  # fmt: skip
     return h, float(spread)
 

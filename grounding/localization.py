@@ -57,9 +57,9 @@ from grounding.matching import (
     ScanPoints,
     beam_trig,
     correlative_search,
-    field_match,
+    match_field,
+    match_surfaces,
     scan_points,
-    surface_match,
 )
 from grounding.static_map import FieldView, StaticMap, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
@@ -456,14 +456,14 @@ class Localizer:
         if cfg.refine_iterations > 0:
             # the usual case: odometry was nearly right, and the sub-cell refinement alone
             # settles the pose from the prediction
-            x, y, th, used = surface_match(
+            x, y, th, used = match_surfaces(
                 sv, points, prior.x, prior.y, prior.theta, prior, refine, *drift
             )
             if used >= max(cfg.min_points, cfg.quick_share * n):
                 self.matched = True
                 self.inlier_share = used / n
                 return Pose(float(x), float(y), wrap_angle(float(th)))
-        x, y, th, near, inliers = field_match(fv, points, prior, coarse)
+        x, y, th, near, inliers = match_field(fv, points, prior, coarse)
         if near < cfg.min_points:
             return Pose(prior.x, prior.y, prior.theta)
         if inliers < cfg.good_fit * near and cfg.search_steps > 0:
@@ -474,12 +474,12 @@ class Localizer:
             # the search's winner is a new seed, and the prior moves with it, so that the
             # refinement may settle in the new basin
             seeded = prior._replace(x=sx, y=sy, theta=sth)
-            x2, y2, th2, near2, inliers2 = field_match(fv, points, seeded, coarse)
+            x2, y2, th2, near2, inliers2 = match_field(fv, points, seeded, coarse)
             self.searched = True
             if near2 >= cfg.min_points and inliers2 * near > inliers * near2:
                 x, y, th, near, inliers = x2, y2, th2, near2, inliers2
         if cfg.refine_iterations > 0:
-            xr, yr, thr, used = surface_match(
+            xr, yr, thr, used = match_surfaces(
                 sv, points, x, y, th, prior._replace(x=x, y=y, theta=th), refine, *drift
             )
             if used >= cfg.min_points:

@@ -29,6 +29,8 @@ __all__ = [
     "borrowed_points",
     "correlative_search",
     "field_match",
+    "match_field",
+    "match_surfaces",
     "point_to_line",
     "point_to_line_patch",
     "scan_points",
@@ -500,6 +502,45 @@ def surface_match(
         if math.sqrt(dx * dx + dy * dy + dth * dth) < gn.tolerance:
             break
     return x, y, th, used
+
+
+@numba.njit(cache=True)
+def _surface_match_tuples(sv, pts, x0, y0, th0, prior, gn, drift_x, drift_y):  # pragma: no cover
+    return surface_match(
+        SurfaceView(*sv), ScanPoints(*pts), x0, y0, th0, Prior(*prior), GaussNewton(*gn),
+        drift_x, drift_y,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _field_match_tuples(fv, pts, prior, gn):  # pragma: no cover - compiled
+    return field_match(FieldView(*fv), ScanPoints(*pts), Prior(*prior), GaussNewton(*gn))
+
+
+def match_surfaces(
+    sv: SurfaceView,
+    pts: ScanPoints,
+    x0: float,
+    y0: float,
+    th0: float,
+    prior: Prior,
+    gn: GaussNewton,
+    drift_x: float = 0.0,
+    drift_y: float = 0.0,
+) -> tuple[float, float, float, int]:
+    """``surface_match``, called with its named tuples as plain ones (the same compiled match,
+    the same bits): numba's dispatcher types a plain tuple's fields in C, a named tuple's in
+    Python, which cost some 8 us a call with the surface view's ten fields."""
+    return _surface_match_tuples(
+        tuple(sv), tuple(pts), x0, y0, th0, tuple(prior), tuple(gn), drift_x, drift_y
+    )
+
+
+def match_field(
+    fv: FieldView, pts: ScanPoints, prior: Prior, gn: GaussNewton
+) -> tuple[float, float, float, int, int]:
+    """``field_match`` called with plain tuples (``match_surfaces`` says why)."""
+    return _field_match_tuples(tuple(fv), tuple(pts), tuple(prior), tuple(gn))
 
 
 @numba.njit(cache=True)
