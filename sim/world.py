@@ -247,15 +247,19 @@ static bodies sit at the origin, so their polygons alone give the segments."""
 def _plain(space: pymunk.Space) -> bool:
     """Whether ``space`` has nothing pending that ``pymunk.Space.step`` does besides chipmunk's
     step: no body to check, no shape removed since the last step, nothing to add or remove
-    after the step, no post-step callback, not threaded."""
-    return not (
-        space._bodies_to_check
-        or space._removed_shapes
-        or space._add_later
-        or space._remove_later
-        or space._post_step_callbacks
-        or space.threaded
-    )
+    after the step, no post-step callback, not threaded (False with a pymunk whose insides
+    differ from 7.x's: its own step then)."""
+    try:
+        return not (
+            space._bodies_to_check
+            or space._removed_shapes
+            or space._add_later
+            or space._remove_later
+            or space._post_step_callbacks
+            or space.threaded
+        )
+    except AttributeError:
+        return False
 
 
 class World:
