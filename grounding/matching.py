@@ -530,7 +530,7 @@ def match_surfaces(
 ) -> tuple[float, float, float, int]:
     """``surface_match``, called with its named tuples as plain ones (the same compiled match,
     the same bits): numba's dispatcher types a plain tuple's fields in C, a named tuple's in
-    Python, which cost some 8 us a call with the surface view's ten fields."""
+    Python, some 5 us more a call with the surface view's ten fields."""
     return _surface_match_tuples(
         tuple(sv), tuple(pts), x0, y0, th0, tuple(prior), tuple(gn), drift_x, drift_y
     )

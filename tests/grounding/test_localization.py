@@ -287,6 +287,32 @@ def test_scan_points_from_kept_trig_are_the_points_from_the_bearings():
         assert np.array_equal(a, b)
 
 
+def test_the_matches_through_plain_tuples_are_the_matches_bit_for_bit():
+    """``match_surfaces``, ``match_field`` and the information pass their named tuples as plain
+    ones to the same compiled code: the same poses, counts and matrices, drift and push too."""
+    from grounding.constraint import _information, scan_constraint
+    from grounding.matching import match_field, match_surfaces, scan_points
+
+    grid = mapped_room()
+    rng = np.random.default_rng(8)
+    for k in range(6):
+        truth = Pose(2.0 + 0.4 * k, 1.2 + 0.25 * k, -1.0 + 0.4 * k)
+        pts, _ = scan_points(scan_at(truth, rng)[0], BEARINGS, 8.0, 0.7, 0.1, 20)
+        push = (0.6, 0.8) if k % 2 else (0.0, 0.0)
+        prior = Prior(truth.x + 0.03, truth.y - 0.02, truth.theta + 0.02, 400.0, 100.0, *push)
+        gn = GaussNewton(0.02, 0.03, 5, 3e-4, 0.1)
+        drift = (0.0, 1.0) if k % 3 == 0 else (0.0, 0.0)
+        sv, fv = grid.surface_view(), grid.field_view()
+        start = (prior.x, prior.y, prior.theta)
+        assert match_surfaces(sv, pts, *start, prior, gn, *drift) == surface_match(
+            sv, pts, *start, prior, gn, *drift
+        )
+        assert match_field(fv, pts, prior, gn) == field_match(fv, pts, prior, gn)
+        h, spread = scan_constraint(sv, pts, *start, gn, True, drift if k % 3 == 0 else None)
+        h2, spread2 = _information(sv, pts, *start, 0.02, 0.03, 0.1, True, *drift)
+        assert np.array_equal(h, h2) and spread == spread2
+
+
 # ---------------------------------------------------------------------------------------------
 # Against the simulator's truth
 
