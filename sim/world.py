@@ -27,6 +27,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _chipmunk
 
 from sim.lidar import Geometry, Lidar, LidarConfig, shape_geometry
 from sim.objects import ObjectKind
@@ -238,6 +239,29 @@ class _Walker(_Thing):
         body.angular_velocity = wrap_angle(heading - body.angle) / TICK if step else 0.0
 
 
+_STATIC_SEGMENTS: dict[tuple[tuple[tuple[float, float], ...], ...], np.ndarray] = {}
+"""The last room's walls and furniture as laser segments (read-only), by their polygons: the
+static bodies sit at the origin, so their polygons alone give the segments."""
+
+
+def _plain(space: pymunk.Space) -> bool:
+    """Whether ``space`` has nothing pending that ``pymunk.Space.step`` does besides chipmunk's
+    step: no body to check, no shape removed since the last step, nothing to add or remove
+    after the step, no post-step callback, not threaded (False with a pymunk whose insides
+    differ from 7.x's: its own step then)."""
+    try:
+        return not (
+            space._bodies_to_check
+            or space._removed_shapes
+            or space._add_later
+            or space._remove_later
+            or space._post_step_callbacks
+            or space.threaded
+        )
+    except AttributeError:
+        return False
+
+
 class World:
     """The simulator, a ``Body``: ``reset`` it, then ``step`` it one tick at a time.
 
@@ -292,13 +316,20 @@ class World:
         space.sleep_time_threshold = SLEEP_TIME
         space.idle_speed_threshold = IDLE_SPEED
         static = space.static_body
-        walls = [pymunk.Poly(static, poly) for poly in wall_polygons(sc.width, sc.height)]
-        walls += [pymunk.Poly(static, piece.polygon()) for piece in sc.furniture]
+        polygons = wall_polygons(sc.width, sc.height)
+        polygons += tuple(piece.polygon() for piece in sc.furniture)
+        walls = [pymunk.Poly(static, poly) for poly in polygons]
         for wall in walls:
             wall.friction = WALL_FRICTION
             wall.elasticity = 0.0
         space.add(*walls)
-        self._static_segments = np.ascontiguousarray(shape_geometry(walls).segments)
+        segments = _STATIC_SEGMENTS.get(polygons)
+        if segments is None:  # the same room as the last world's: the same segments
+            segments = np.ascontiguousarray(shape_geometry(walls).segments)
+            segments.flags.writeable = False
+            _STATIC_SEGMENTS.clear()
+            _STATIC_SEGMENTS[polygons] = segments
+        self._static_segments = segments
 
         self.robot = Robot(space, sc.robot)
         self.wheels = WheelOdometry(sc.robot, self.odometry_noise)
@@ -339,9 +370,19 @@ class World:
             bodies = frozenset(w.body for w in self._walkers)
             for walker in self._walkers:
                 walker.before_tick(t, self.space, bodies)
-        step = self.space.step
-        for _ in range(SUBSTEPS):
-            step(DT)
+        space = self.space
+        if _plain(space):
+            # pymunk's Space.step is chipmunk's cpSpaceStep wrapped in bookkeeping for bodies
+            # just added, shapes removed, and additions, removals and callbacks left for after
+            # a step: with none of them pending, chipmunk's own step is the same step (the
+            # same floats) without some 2 us of Python a substep
+            handle = space._space
+            for _ in range(SUBSTEPS):
+                _chipmunk.cpSpaceStep(handle, DT)
+        else:
+            step = space.step
+            for _ in range(SUBSTEPS):
+                step(DT)
         self._tick = tick
         self.t = t
         self._command = command
@@ -380,6 +421,25 @@ class World:
         return ObjectTruth(
             name, th.kind.name, th.pose(), th.present, th.kind.radius, isinstance(th, _Walker)
         )
+
+    def object_position(self, name: str) -> tuple[float, float] | None:
+        """Where the object's centroid really is, ``truth().objects[name].pose``'s x and y, or
+        None while it is absent (evaluation only): for a caller that reads it every tick.
+
+        Raises:
+            KeyError: the scenario has no object of that name.
+        """
+        th = self._things[name]
+        if not th.present:
+            return None
+        position = th.body.position
+        return position[0], position[1]
+
+    def beam_owners(self) -> np.ndarray:
+        """For each beam of the last scan, what it hit (evaluation only): 0 nothing or the room
+        (walls, furniture), 1 + i the i-th present object (``beam_objects`` names them), as an
+        int64 array (a fresh array each call)."""
+        return self._hit_owners[self._hit]
 
     def beam_objects(self) -> np.ndarray:
         """``truth().beam_object`` as an object array (evaluation only): for each beam of the
@@ -477,6 +537,7 @@ class World:
         self._hit_names = np.array(
             [self._owner_names[o] for o in self._owners.tolist()] + [None], dtype=object
         )
+        self._hit_owners = np.append(self._owners, 0)  # the same, by owner (0: none, the room)
         # One Geometry per layout, its arrays rewritten in place each tick: a per-tick Geometry
         # would cost more than the physics substeps do.
         n_static = len(self._static_segments)
@@ -508,6 +569,6 @@ class World:
         poses = self._reader.read()
         if self._present:
             self._move_primitives(poses)
-        pose = Pose(poses[0, 0], poses[0, 1], poses[0, 2])
-        scan, self._hit = self.lidar.scan(self.t, pose, self._geometry, self._rng)
+        x, y, theta = poses[0].tolist()
+        scan, self._hit = self.lidar.sweep(self.t, x, y, theta, self._geometry, self._rng)
         return SensorFrame(self.t, scan, self.wheels.reading(self.t), self._command)

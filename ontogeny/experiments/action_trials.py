@@ -224,15 +224,25 @@ def _in_front(
     the robot so that its outline is ``clearance`` m from the robot's disc."""
     heading = robot.theta + bearing
     reach = ROBOT_RADIUS + CATALOGUE[kind].radius + clearance
+    body, shapes = _probe(kind)
     for _ in range(4):  # the outline's distance along the ray, refined
         x = robot.x + reach * math.cos(heading)
         y = robot.y + reach * math.sin(heading)
-        _, shapes = CATALOGUE[kind].build(Pose(x, y, theta), pymunk.Body.KINEMATIC)
+        body.position = (x, y)  # as ``build`` puts a new body: position, then angle
+        body.angle = theta
         for shape in shapes:
             shape.cache_bb()
         nearest = min(s.point_query((robot.x, robot.y)).distance for s in shapes)
         reach -= nearest - ROBOT_RADIUS - clearance
     return robot.x + reach * math.cos(heading), robot.y + reach * math.sin(heading)
+
+
+@cache
+def _probe(kind: str) -> tuple[pymunk.Body, tuple[pymunk.Shape, ...]]:
+    """A kinematic body of ``kind`` and its shapes, in no space, that ``_in_front`` moves to
+    each spot it tries: one per kind and process instead of four new ones a try (a kinematic
+    body's centre of gravity stays at its origin, so its pose alone places its shapes)."""
+    return CATALOGUE[kind].build(Pose(0.0, 0.0, 0.0), pymunk.Body.KINEMATIC)
 
 
 def push_specs(seed: int, per_kind: int = PUSH_TRIALS, loc_source: str = EQ14) -> list[TrialSpec]:
@@ -295,6 +305,17 @@ def learn_kind_shapes(seed: int = SHAPE_SEED) -> dict[str, ShapeModel]:
     return shapes
 
 
+def _hits_object(owners: list[int], support: tuple[int, ...]) -> bool:
+    """Whether what most of the support's beams hit is an object (``World.beam_owners``: > 0),
+    a tie going to what the first of them hit (as ``Counter.most_common`` breaks it)."""
+    hits = [owners[i] for i in support]
+    if max(hits) > 1:  # two objects or more among them: count each
+        return Counter(hits).most_common(1)[0][0] > 0
+    on = len(hits) - hits.count(0)
+    off = len(hits) - on
+    return on > off or (on == off and hits[0] > 0)
+
+
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial (in any process): babble, perceive, record every tick."""
     if spec.loc_source not in LOC_SOURCES:
@@ -324,21 +345,27 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     kind = scenario.objects[0].kind
     ticks = round(spec.seconds / TICK)
     loop = ClosedLoop(world, perception, world.frame)
+    absent = (math.nan, math.nan)
+    robot_body = world.robot.body
     for frame, percepts in loop.run(driver, ticks + 1):
         recorder.add(frame.t, frame.command, percepts)
         if recognizer is not None:
             recognizer.observe(percepts)
-        thing = world.object_truth("object")  # truth, for evaluation only
-        object_xy.append((thing.pose.x, thing.pose.y) if thing.present else (math.nan, math.nan))
-        robot = world.robot.pose
-        robot_xy.append((robot.x, robot.y))
+        # truth, for evaluation only
+        object_xy.append(world.object_position("object") or absent)
+        robot_xy.append(robot_body.position)
         if percepts.snapshots:
-            beams = world.beam_objects()
+            owners: list[int] | None = None
             for snapshot in percepts.snapshots:
                 if snapshot.tracker is None:
                     continue
-                hit = Counter(beams[i] for i in snapshot.support).most_common(1)[0][0]
-                votes.setdefault(snapshot.tracker, Counter())[kind if hit else "none"] += 1
+                if owners is None:
+                    owners = world.beam_owners().tolist()
+                label = kind if _hits_object(owners, snapshot.support) else "none"
+                tally = votes.get(snapshot.tracker)
+                if tally is None:
+                    tally = votes[snapshot.tracker] = Counter()
+                tally[label] += 1
     tracker_kind = {tracker: c.most_common(1)[0][0] for tracker, c in votes.items()}
     return TrialResult(
         spec,
