@@ -5,7 +5,10 @@ and the cells it crosses cleared, marked ever-clear when the rules of ``groundin
 and stamped *vacated* when a cell once held occupied is so seen clear (an object the map held there
 has moved: ``grounding.motion.receding_readings``).
 The kernels take the grid through named structures (``GridCells``, ``UpdateRules``, ``PosedScan``),
-so that a swapped argument cannot go unnoticed.
+so that a swapped argument cannot go unnoticed. Handing numba a named tuple costs microseconds
+per call (it is typed field by field in Python), so the grid calls them through its kept plain
+tuple of cells and its rules as one float64 array (``pack_rules``), which ``unpack_cells`` and
+``unpack_rules`` name again inside the compiled code, where that costs nothing.
 """
 
 from __future__ import annotations
@@ -27,8 +30,11 @@ __all__ = [
     "UpdateRules",
     "clear_ray",
     "integrate_scan",
+    "pack_rules",
     "ray_start",
     "scan_box",
+    "unpack_cells",
+    "unpack_rules",
 ]
 
 
@@ -107,6 +113,27 @@ class UpdateRules(NamedTuple):
             float(c.vacated_reflection), float(c.vacated_after),
             int(c.sweep_bins), float(c.pinned_sigma) ** 2,
         )  # fmt: skip
+
+
+def pack_rules(rules: UpdateRules) -> np.ndarray:
+    """The rules as float64[22] in ``UpdateRules``' field order (``unpack_rules`` names them)."""
+    return np.array(rules, dtype=np.float64)
+
+
+@numba.njit(cache=True, inline="always")
+def unpack_rules(a) -> UpdateRules:  # pragma: no cover - compiled
+    """The ``UpdateRules`` of ``pack_rules``' array (in compiled code; every value as it was:
+    the floats are the same float64, ``sweep_bins`` a whole number)."""
+    return UpdateRules(
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13],
+        a[14], a[15], a[16], a[17], a[18], a[19], int(a[20]), a[21],
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def unpack_cells(t) -> GridCells:  # pragma: no cover - compiled
+    """The ``GridCells`` of a plain tuple of its fields in order (in compiled code)."""
+    return GridCells(t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8], t[9], t[10])
 
 
 class PosedScan(NamedTuple):

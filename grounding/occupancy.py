@@ -72,7 +72,16 @@ import numpy as np
 from scipy import ndimage
 
 from grounding.footprint import clear_footprint
-from grounding.integration import GridCells, PosedScan, UpdateRules, integrate_scan, scan_box
+from grounding.integration import (
+    GridCells,
+    PosedScan,
+    UpdateRules,
+    integrate_scan,
+    pack_rules,
+    scan_box,
+    unpack_cells,
+    unpack_rules,
+)
 from grounding.static_map import ClearView, FieldView, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import Pose
@@ -335,6 +344,81 @@ def _flipped(field, log_odds, flips, occ_thr, res, max_dist):
     return i0, i1, j0, j1
 
 
+@numba.njit(cache=True, inline="always")
+def _flips_to_field(field, log_odds, flips, nflip, occ_thr, res, max_dist, box):
+    """Applies the first ``nflip`` flips to the field (``_flipped``) when all were recorded;
+    ``box`` (int64[4]) receives the cells now free, (i0, i1, j0, j1), ``box[1]`` 0 for none."""
+    box[1] = 0
+    if 0 < nflip <= flips.shape[0]:
+        i0, i1, j0, j1 = _flipped(
+            field, log_odds, flips[:nflip], np.float32(occ_thr), res, max_dist
+        )
+        box[0] = i0
+        box[1] = i1
+        box[2] = j0
+        box[3] = j1
+
+
+@numba.njit(cache=True)
+def _update_cells(
+    packed,
+    field,
+    extent,
+    max_dist,
+    rules_a,
+    x,
+    y,
+    th,
+    ranges,
+    bearings,
+    range_max,
+    static,
+    ux,
+    uy,
+    var,
+    stamp,
+    flips,
+    grow,
+    reach_box,
+    box,
+):
+    """One scan's integration as ``OccupancyGrid.update`` makes it, in one compiled call.
+
+    ``packed`` is the grid's plain tuple of ``GridCells``' fields, ``extent`` its (xmin, xmax,
+    ymin, ymax), ``max_dist`` the field's truncation, ``rules_a`` its ``pack_rules``. With
+    ``grow`` and a scan reaching outside the extent nothing is written: ``reach_box``
+    (float64[4]) receives ``scan_box``'s box and -1 is returned (the grid grows, then calls
+    again). Else the scan is integrated (``integrate_scan``), the recorded flips are applied to
+    ``field`` (``box``: see ``_flips_to_field``) and the flip count is returned.
+    """
+    rules = unpack_rules(rules_a)
+    if grow:
+        reach = max(min(rules.no_return_range, range_max - rules.no_return_margin), 0.0)
+        xlo, xhi, ylo, yhi = scan_box(x, y, th, ranges, bearings, range_max, reach)
+        if not (xlo >= extent[0] and xhi < extent[1] and ylo >= extent[2] and yhi < extent[3]):
+            reach_box[0] = xlo
+            reach_box[1] = xhi
+            reach_box[2] = ylo
+            reach_box[3] = yhi
+            return -1
+    cells = unpack_cells(packed)
+    scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
+    nflip = integrate_scan(cells, rules, scan, stamp, flips)
+    _flips_to_field(field, cells.log_odds, flips, nflip, rules.occ_thr, cells.res, max_dist, box)
+    return nflip
+
+
+@numba.njit(cache=True)
+def _footprint_cells(packed, field, max_dist, rules_a, x, y, radius, stamp, flips, box):
+    """``clear_footprint`` as ``OccupancyGrid.clear_footprint`` makes it, in one compiled call,
+    its flips applied to ``field`` as ``_update_cells`` does (``box``)."""
+    rules = unpack_rules(rules_a)
+    cells = unpack_cells(packed)
+    nflip = clear_footprint(cells, rules, x, y, radius, stamp, flips)
+    _flips_to_field(field, cells.log_odds, flips, nflip, rules.occ_thr, cells.res, max_dist, box)
+    return nflip
+
+
 @numba.njit(cache=True)
 def _near_occupied(xy, log_odds, occ_thr, xmin, ymin, res, cells):
     """Per point: is a cell within ``cells`` (Chebyshev) of its cell occupied? Only the blocks
@@ -432,6 +516,10 @@ class OccupancyGrid:
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
         self.n_updates = 0
         self._rules = UpdateRules.of(self.config)
+        self._rules_a = pack_rules(self._rules)
+        self._reach_box = np.zeros(4)  # a scan's box, when the grid must grow for it
+        self._box = np.zeros(4, dtype=np.int64)  # the cells an update freed (the field's redo)
+        self._pack()
         self.observers: list[ScanObserver] = []
         """Called with each scan just before it is integrated, in order (``ScanObserver``)."""
 
@@ -545,6 +633,14 @@ class OccupancyGrid:
             xy, self.log_odds, self.config.occupied_threshold, xmin, ymin, self.resolution, cells
         )
 
+    def _pack(self) -> None:
+        """Keeps what the compiled updates take, as plain arrays and tuples (numba types a named
+        tuple's fields one by one in Python at every call): the cells, the extent, the field's
+        truncation. The arrays are replaced only when the grid grows (``_ensure``), which calls it."""
+        self._packed = tuple(self.cells())
+        self._extent_a = np.array(self.extent, dtype=np.float64)
+        self._max_dist = float(self.config.field_max_dist)
+
     def cells(self) -> GridCells:
         """The per-cell arrays as ``integrate_scan`` writes them (valid until the grid grows)."""
         xmin, ymin = self.origin
@@ -639,6 +735,7 @@ class OccupancyGrid:
             a, b, c, d = self._stale
             self._stale = (a + di, b + di, c + dj, d + dj)
         self._i0, self._j0 = i0, j0
+        self._pack()
 
     def update(
         self,
@@ -682,36 +779,55 @@ class OccupancyGrid:
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
             raise PerceptionError(f"pose must be finite, actual value: {tuple(pose)}")
         range_max = float(range_max)
-        for observer in self.observers:
-            observer.before_update(pose, ranges, bearings, range_max, static)
-        reach = min(self.config.no_return_range, range_max - self.config.no_return_margin)
-        self._ensure(*scan_box(x, y, th, ranges, bearings, range_max, max(reach, 0.0)))
-        self.n_updates += 1
         ux, uy, var = (0.0, 0.0, 0.0) if weak is None else map(float, weak)
         if not (math.isfinite(ux) and math.isfinite(uy) and var >= 0 and math.isfinite(var)):
             raise PerceptionError(f"weak must be finite with var >= 0, actual value: {weak}")
-        scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
-        nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)
-        if nflip > self._flips.shape[0]:
-            self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
-            self.surface_dirty[:] = True
-        elif nflip:
-            self._apply_flips(self._flips[:nflip])
+        for observer in self.observers:
+            observer.before_update(pose, ranges, bearings, range_max, static)
+        # one compiled call: grow first when the scan reaches outside (``scan_box``), then
+        # integrate (``integrate_scan``) and apply the flips to the field (``_flipped``)
+        stamp = self.n_updates + 1
+        grow = self.config.extent is None
+        for _ in range(2):
+            nflip = _update_cells(
+                self._packed, self._field, self._extent_a, self._max_dist, self._rules_a,
+                x, y, th, ranges, bearings, range_max, static, ux, uy, var, stamp, self._flips,
+                grow, self._reach_box, self._box,
+            )  # fmt: skip
+            if nflip >= 0:
+                break
+            self._ensure(*self._reach_box.tolist())
+            grow = False
+        self.n_updates = stamp
+        self._flipped_to_stale(nflip)
 
     def clear_footprint(self, x: float, y: float, radius: float) -> None:
         """The robot's body stands at (x, y), m: the cells whose centres lie within ``radius``
         (m) are free (``grounding.footprint``), but those a reading of the last update ended in."""
         if not radius > 0.0:
             return
-        nflip = clear_footprint(
-            self.cells(), self._rules, float(x), float(y), float(radius), self.n_updates,
-            self._flips,
+        nflip = _footprint_cells(
+            self._packed, self._field, self._max_dist, self._rules_a, float(x), float(y),
+            float(radius), self.n_updates, self._flips, self._box,
         )  # fmt: skip
+        self._flipped_to_stale(nflip)
+
+    def _flipped_to_stale(self, nflip: int) -> None:
+        """After a compiled update's ``nflip`` flips (the field lowered already): the box of the
+        cells it freed (``_box``) joins the field's stale box; more flips than ``_flips`` holds
+        make the whole field stale and every patch dirty."""
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
             self.surface_dirty[:] = True
-        elif nflip:
-            self._apply_flips(self._flips[:nflip])
+        elif nflip and self._box[1] > 0:
+            self._add_stale(*self._box.tolist())
+
+    def _add_stale(self, i0: int, i1: int, j0: int, j1: int) -> None:
+        box = (i0, i1, j0, j1)
+        if self._stale is not None:
+            a, b, c, d = self._stale
+            box = (min(a, i0), max(b, i1), min(c, j0), max(d, j1))
+        self._stale = box
 
     def _apply_flips(self, flips: np.ndarray) -> None:
         c = self.config
@@ -724,11 +840,7 @@ class OccupancyGrid:
             float(c.field_max_dist),
         )  # fmt: skip (the threshold in float32, as numpy compares the float32 log-odds)
         if i1 > 0:
-            box = (int(i0), int(i1), int(j0), int(j1))
-            if self._stale is not None:
-                a, b, cc, d = self._stale
-                box = (min(a, box[0]), max(b, box[1]), min(cc, box[2]), max(d, box[3]))
-            self._stale = box
+            self._add_stale(int(i0), int(i1), int(j0), int(j1))
 
     # -- the likelihood field ----------------------------------------------------------------
 
