@@ -636,10 +636,12 @@ class OccupancyGrid:
     def _pack(self) -> None:
         """Keeps what the compiled updates take, as plain arrays and tuples (numba types a named
         tuple's fields one by one in Python at every call): the cells, the extent, the field's
-        truncation. The arrays are replaced only when the grid grows (``_ensure``), which calls it."""
+        truncation; and the views the other stages read (``_views``). The arrays are replaced
+        only when the grid grows (``_ensure``), which calls it."""
         self._packed = tuple(self.cells())
         self._extent_a = np.array(self.extent, dtype=np.float64)
         self._max_dist = float(self.config.field_max_dist)
+        self._clear_view, self._field_view, self._surface_view = self._views()
 
     def cells(self) -> GridCells:
         """The per-cell arrays as ``integrate_scan`` writes them (valid until the grid grows)."""
@@ -652,33 +654,36 @@ class OccupancyGrid:
 
     def clear_view(self) -> ClearView:
         """The ever-clear mark and occupancy for the snapshots' compiled test (until it grows)."""
-        xmin, ymin = self.origin
-        return ClearView(
-            self.ever_clear, self.log_odds, float(self.config.occupied_threshold),
-            float(xmin), float(ymin), float(self.config.resolution),
-        )  # fmt: skip
+        return self._clear_view
 
     def field_view(self) -> FieldView:
         """The likelihood field for the matchers (``StaticMap``; valid until the next update)."""
-        field = self.likelihood_field()
-        xmin, ymin = self.origin
-        return FieldView(
-            field,
-            float(xmin),
-            float(ymin),
-            float(self.resolution),
-            float(self.config.field_max_dist),
-        )
+        self.likelihood_field()  # brought up to date in place
+        return self._field_view
 
     def surface_view(self) -> SurfaceView:
         """The surface patches for the matchers (``StaticMap``; valid until the next update)."""
+        return self._surface_view
+
+    def _views(self) -> tuple[ClearView, FieldView, SurfaceView]:
+        """The views of ``clear_view``, ``field_view`` and ``surface_view``, built anew when the
+        grid grows (their arrays change in place otherwise)."""
         xmin, ymin = self.origin
         c = self.config
-        return SurfaceView(
+        clear = ClearView(
+            self.ever_clear, self.log_odds, float(c.occupied_threshold),
+            float(xmin), float(ymin), float(c.resolution),
+        )  # fmt: skip
+        field = FieldView(
+            self._field, float(xmin), float(ymin), float(self.resolution),
+            float(c.field_max_dist),
+        )  # fmt: skip
+        surface = SurfaceView(
             self.log_odds, self.moments, self.surfaces, self.surface_dirty,
             float(c.occupied_threshold), float(c.planar), float(xmin), float(ymin),
             float(c.resolution), float(c.pinned_sigma) ** 2,
         )  # fmt: skip
+        return clear, field, surface
 
     # -- updating --------------------------------------------------------------------------
 
