@@ -310,7 +310,9 @@ class Perception:
         ]
         if not now:
             return tick.held
-        return np.vstack((tick.held.reshape(-1, 3), np.array(now, dtype=np.float64)))
+        if not len(tick.held):
+            return np.array(now, dtype=np.float64)
+        return np.concatenate((tick.held.reshape(-1, 3), np.array(now, dtype=np.float64)))
 
     def _stage_trackers(self, tick: _Tick) -> None:
         pose, ranges, bearings, range_max = tick.pose, tick.ranges, self._bearings, tick.range_max
