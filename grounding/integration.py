@@ -28,7 +28,10 @@ __all__ = [
     "GridCells",
     "PosedScan",
     "UpdateRules",
+    "beam_geometry",
+    "beams_box",
     "clear_ray",
+    "integrate_beams",
     "integrate_scan",
     "pack_rules",
     "ray_start",
@@ -419,6 +422,60 @@ def clear_ray(
     return nflip
 
 
+@numba.njit(cache=True, inline="always")
+def beam_geometry(scan: PosedScan):  # pragma: no cover - compiled
+    """Each beam's unit direction (dx, dy) in the map frame, its endpoint (ex, ey), whether it
+    returned (``valid``: 0 < range < range_max) and whether it returned as a static reading
+    (``hit_ok``): float64[n] x 4, bool[n] x 2."""
+    ox = scan.x
+    oy = scan.y
+    heading = scan.heading
+    ranges = scan.ranges
+    bearings = scan.bearings
+    static = scan.static
+    n = ranges.shape[0]
+    dx = np.empty(n)
+    dy = np.empty(n)
+    ex = np.empty(n)
+    ey = np.empty(n)
+    valid = np.zeros(n, dtype=np.bool_)
+    hit_ok = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        a = heading + bearings[b]
+        dx[b] = math.cos(a)
+        dy[b] = math.sin(a)
+        r = ranges[b]
+        valid[b] = r < scan.range_max and r > 0.0
+        ex[b] = ox + dx[b] * r
+        ey[b] = oy + dy[b] * r
+        hit_ok[b] = valid[b] and static[b]
+    return dx, dy, ex, ey, valid, hit_ok
+
+
+@numba.njit(cache=True, inline="always")
+def beams_box(x, y, dx, dy, ex, ey, valid, range_max, reach):  # pragma: no cover - compiled
+    """``scan_box`` from ``beam_geometry``'s arrays, the same values (``x + r cos`` is ``x +
+    cos r``): the box holding the laser at (x, y), every return's endpoint and, for ``reach``
+    > 0, every no-return's ray up to ``reach``."""
+    xlo = xhi = x
+    ylo = yhi = y
+    far = reach > 0.0 and reach < range_max
+    for b in range(dx.shape[0]):
+        if valid[b]:
+            px = ex[b]
+            py = ey[b]
+        elif far:
+            px = x + dx[b] * reach
+            py = y + dy[b] * reach
+        else:
+            continue
+        xlo = min(xlo, px)
+        xhi = max(xhi, px)
+        ylo = min(ylo, py)
+        yhi = max(yhi, py)
+    return xlo, xhi, ylo, yhi
+
+
 @numba.njit(cache=True)
 def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp, flips):
     """Integrates one scan into the grid in place (Amanatides-Woo traversal); returns the flip count.
@@ -435,6 +492,13 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
     capacity means some were not recorded. The surface patches near every hit cell and every
     flipped cell are flagged in ``surface_dirty`` for refitting.
     """
+    return integrate_beams(cells, rules, scan, stamp, flips, beam_geometry(scan))
+
+
+@numba.njit(cache=True, inline="always")
+def integrate_beams(cells, rules, scan, stamp, flips, geometry):  # pragma: no cover - compiled
+    """``integrate_scan`` with the scan's ``beam_geometry`` computed already."""
+    dx, dy, ex, ey, valid, hit_ok = geometry
     log_odds = cells.log_odds
     reflect = cells.reflect
     xmin = cells.xmin
@@ -453,21 +517,6 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
     nflip = 0
     gx0 = (ox - xmin) / res
     gy0 = (oy - ymin) / res
-    dx = np.empty(n)
-    dy = np.empty(n)
-    ex = np.empty(n)
-    ey = np.empty(n)
-    valid = np.zeros(n, dtype=np.bool_)
-    hit_ok = np.zeros(n, dtype=np.bool_)
-    for b in range(n):
-        a = heading + bearings[b]
-        dx[b] = math.cos(a)
-        dy[b] = math.sin(a)
-        r = ranges[b]
-        valid[b] = r < scan.range_max and r > 0.0
-        ex[b] = ox + dx[b] * r
-        ey[b] = oy + dy[b] * r
-        hit_ok[b] = valid[b] and static[b]
     # within dense_range, where neighbouring beams lie at most dense_spacing apart
     increment = abs(bearings[n - 1] - bearings[0]) / (n - 1) if n > 1 else 0.0
     dense = rules.dense_spacing / increment if increment > 0.0 else 0.0

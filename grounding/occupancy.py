@@ -76,9 +76,10 @@ from grounding.integration import (
     GridCells,
     PosedScan,
     UpdateRules,
-    integrate_scan,
+    beam_geometry,
+    beams_box,
+    integrate_beams,
     pack_rules,
-    scan_box,
     unpack_cells,
     unpack_rules,
 )
@@ -387,14 +388,17 @@ def _update_cells(
     ``packed`` is the grid's plain tuple of ``GridCells``' fields, ``extent`` its (xmin, xmax,
     ymin, ymax), ``max_dist`` the field's truncation, ``rules_a`` its ``pack_rules``. With
     ``grow`` and a scan reaching outside the extent nothing is written: ``reach_box``
-    (float64[4]) receives ``scan_box``'s box and -1 is returned (the grid grows, then calls
+    (float64[4]) receives the scan's box (``scan_box``'s, ``beams_box``) and -1 is returned (the grid grows, then calls
     again). Else the scan is integrated (``integrate_scan``), the recorded flips are applied to
     ``field`` (``box``: see ``_flips_to_field``) and the flip count is returned.
     """
     rules = unpack_rules(rules_a)
+    scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
+    geometry = beam_geometry(scan)
     if grow:
         reach = max(min(rules.no_return_range, range_max - rules.no_return_margin), 0.0)
-        xlo, xhi, ylo, yhi = scan_box(x, y, th, ranges, bearings, range_max, reach)
+        dx, dy, ex, ey, valid, _ = geometry
+        xlo, xhi, ylo, yhi = beams_box(x, y, dx, dy, ex, ey, valid, range_max, reach)
         if not (xlo >= extent[0] and xhi < extent[1] and ylo >= extent[2] and yhi < extent[3]):
             reach_box[0] = xlo
             reach_box[1] = xhi
@@ -402,8 +406,7 @@ def _update_cells(
             reach_box[3] = yhi
             return -1
     cells = unpack_cells(packed)
-    scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
-    nflip = integrate_scan(cells, rules, scan, stamp, flips)
+    nflip = integrate_beams(cells, rules, scan, stamp, flips, geometry)
     _flips_to_field(field, cells.log_odds, flips, nflip, rules.occ_thr, cells.res, max_dist, box)
     return nflip
 
@@ -789,7 +792,7 @@ class OccupancyGrid:
             raise PerceptionError(f"weak must be finite with var >= 0, actual value: {weak}")
         for observer in self.observers:
             observer.before_update(pose, ranges, bearings, range_max, static)
-        # one compiled call: grow first when the scan reaches outside (``scan_box``), then
+        # one compiled call: grow first when the scan reaches outside (``beams_box``), then
         # integrate (``integrate_scan``) and apply the flips to the field (``_flipped``)
         stamp = self.n_updates + 1
         grow = self.config.extent is None
