@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from grounding.map_update import _stamp_occupied
 from grounding.motion import MotionConfig, _receding, receding_readings
-from grounding.occupancy import OccupancyGrid, _stamp_occupied
+from grounding.occupancy import OccupancyGrid
 from grounding.snapshots import endpoints
 from grounding.through import _through, ray_arguments, through_readings
 from sim.sensors import RANGE_MAX, Pose
