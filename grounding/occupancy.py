@@ -396,8 +396,7 @@ class OccupancyGrid:
     @property
     def origin(self) -> tuple[float, float]:
         """(xmin, ymin), the lower-left corner of cell (0, 0), m."""
-        res = self.config.resolution
-        return self._i0 * res, self._j0 * res
+        return self._origin
 
     @property
     def extent(self) -> tuple[float, float, float, float]:
@@ -496,8 +495,10 @@ class OccupancyGrid:
     def _pack(self) -> None:
         """Keeps what the compiled updates take, as plain arrays and tuples (numba types a named
         tuple's fields one by one in Python at every call): the cells, the extent, the field's
-        truncation; and the views the other stages read (``_views``). The arrays are replaced
-        only when the grid grows (``_ensure``), which calls it."""
+        truncation; and the origin and the views the other stages read (``_views``). The arrays
+        are replaced only when the grid grows (``_ensure``), which calls it."""
+        res = self.config.resolution
+        self._origin = (self._i0 * res, self._j0 * res)
         self._packed = tuple(self.cells())
         self._extent_a = np.array(self.extent, dtype=np.float64)
         self._max_dist = float(self.config.field_max_dist)
