@@ -5,7 +5,10 @@ and the cells it crosses cleared, marked ever-clear when the rules of ``groundin
 and stamped *vacated* when a cell once held occupied is so seen clear (an object the map held there
 has moved: ``grounding.motion.receding_readings``).
 The kernels take the grid through named structures (``GridCells``, ``UpdateRules``, ``PosedScan``),
-so that a swapped argument cannot go unnoticed.
+so that a swapped argument cannot go unnoticed. Handing numba a named tuple costs microseconds
+per call (it is typed field by field in Python), so the grid calls them through its kept plain
+tuple of cells and its rules as one float64 array (``pack_rules``), which ``unpack_cells`` and
+``unpack_rules`` name again inside the compiled code, where that costs nothing.
 """
 
 from __future__ import annotations
@@ -25,10 +28,16 @@ __all__ = [
     "GridCells",
     "PosedScan",
     "UpdateRules",
+    "beam_geometry",
+    "beams_box",
     "clear_ray",
+    "integrate_beams",
     "integrate_scan",
+    "pack_rules",
     "ray_start",
     "scan_box",
+    "unpack_cells",
+    "unpack_rules",
 ]
 
 
@@ -107,6 +116,27 @@ class UpdateRules(NamedTuple):
             float(c.vacated_reflection), float(c.vacated_after),
             int(c.sweep_bins), float(c.pinned_sigma) ** 2,
         )  # fmt: skip
+
+
+def pack_rules(rules: UpdateRules) -> np.ndarray:
+    """The rules as float64[22] in ``UpdateRules``' field order (``unpack_rules`` names them)."""
+    return np.array(rules, dtype=np.float64)
+
+
+@numba.njit(cache=True, inline="always")
+def unpack_rules(a) -> UpdateRules:  # pragma: no cover - compiled
+    """The ``UpdateRules`` of ``pack_rules``' array (in compiled code; every value as it was:
+    the floats are the same float64, ``sweep_bins`` a whole number)."""
+    return UpdateRules(
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13],
+        a[14], a[15], a[16], a[17], a[18], a[19], int(a[20]), a[21],
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def unpack_cells(t) -> GridCells:  # pragma: no cover - compiled
+    """The ``GridCells`` of a plain tuple of its fields in order (in compiled code)."""
+    return GridCells(t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8], t[9], t[10])
 
 
 class PosedScan(NamedTuple):
@@ -392,6 +422,60 @@ def clear_ray(
     return nflip
 
 
+@numba.njit(cache=True, inline="always")
+def beam_geometry(scan: PosedScan):  # pragma: no cover - compiled
+    """Each beam's unit direction (dx, dy) in the map frame, its endpoint (ex, ey), whether it
+    returned (``valid``: 0 < range < range_max) and whether it returned as a static reading
+    (``hit_ok``): float64[n] x 4, bool[n] x 2."""
+    ox = scan.x
+    oy = scan.y
+    heading = scan.heading
+    ranges = scan.ranges
+    bearings = scan.bearings
+    static = scan.static
+    n = ranges.shape[0]
+    dx = np.empty(n)
+    dy = np.empty(n)
+    ex = np.empty(n)
+    ey = np.empty(n)
+    valid = np.zeros(n, dtype=np.bool_)
+    hit_ok = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        a = heading + bearings[b]
+        dx[b] = math.cos(a)
+        dy[b] = math.sin(a)
+        r = ranges[b]
+        valid[b] = r < scan.range_max and r > 0.0
+        ex[b] = ox + dx[b] * r
+        ey[b] = oy + dy[b] * r
+        hit_ok[b] = valid[b] and static[b]
+    return dx, dy, ex, ey, valid, hit_ok
+
+
+@numba.njit(cache=True, inline="always")
+def beams_box(x, y, dx, dy, ex, ey, valid, range_max, reach):  # pragma: no cover - compiled
+    """``scan_box`` from ``beam_geometry``'s arrays, the same values (``x + r cos`` is ``x +
+    cos r``): the box holding the laser at (x, y), every return's endpoint and, for ``reach``
+    > 0, every no-return's ray up to ``reach``."""
+    xlo = xhi = x
+    ylo = yhi = y
+    far = reach > 0.0 and reach < range_max
+    for b in range(dx.shape[0]):
+        if valid[b]:
+            px = ex[b]
+            py = ey[b]
+        elif far:
+            px = x + dx[b] * reach
+            py = y + dy[b] * reach
+        else:
+            continue
+        xlo = min(xlo, px)
+        xhi = max(xhi, px)
+        ylo = min(ylo, py)
+        yhi = max(yhi, py)
+    return xlo, xhi, ylo, yhi
+
+
 @numba.njit(cache=True)
 def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp, flips):
     """Integrates one scan into the grid in place (Amanatides-Woo traversal); returns the flip count.
@@ -408,6 +492,13 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
     capacity means some were not recorded. The surface patches near every hit cell and every
     flipped cell are flagged in ``surface_dirty`` for refitting.
     """
+    return integrate_beams(cells, rules, scan, stamp, flips, beam_geometry(scan))
+
+
+@numba.njit(cache=True, inline="always")
+def integrate_beams(cells, rules, scan, stamp, flips, geometry):  # pragma: no cover - compiled
+    """``integrate_scan`` with the scan's ``beam_geometry`` computed already."""
+    dx, dy, ex, ey, valid, hit_ok = geometry
     log_odds = cells.log_odds
     reflect = cells.reflect
     xmin = cells.xmin
@@ -426,21 +517,6 @@ def integrate_scan(cells: GridCells, rules: UpdateRules, scan: PosedScan, stamp,
     nflip = 0
     gx0 = (ox - xmin) / res
     gy0 = (oy - ymin) / res
-    dx = np.empty(n)
-    dy = np.empty(n)
-    ex = np.empty(n)
-    ey = np.empty(n)
-    valid = np.zeros(n, dtype=np.bool_)
-    hit_ok = np.zeros(n, dtype=np.bool_)
-    for b in range(n):
-        a = heading + bearings[b]
-        dx[b] = math.cos(a)
-        dy[b] = math.sin(a)
-        r = ranges[b]
-        valid[b] = r < scan.range_max and r > 0.0
-        ex[b] = ox + dx[b] * r
-        ey[b] = oy + dy[b] * r
-        hit_ok[b] = valid[b] and static[b]
     # within dense_range, where neighbouring beams lie at most dense_spacing apart
     increment = abs(bearings[n - 1] - bearings[0]) / (n - 1) if n > 1 else 0.0
     dense = rules.dense_spacing / increment if increment > 0.0 else 0.0

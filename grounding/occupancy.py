@@ -71,8 +71,8 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-from grounding.footprint import clear_footprint
-from grounding.integration import GridCells, PosedScan, UpdateRules, integrate_scan, scan_box
+from grounding.integration import GridCells, UpdateRules, pack_rules
+from grounding.map_update import apply_flips, footprint_cells, update_cells
 from grounding.static_map import ClearView, FieldView, SurfaceView
 from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import Pose
@@ -276,63 +276,7 @@ class GridConfig:
 
 
 # ---------------------------------------------------------------------------------------------
-# Hot loops of the likelihood field and the point queries
-
-
-@numba.njit(cache=True)
-def _stamp_occupied(field, cells, n, res, max_dist):
-    """Lowers the truncated distance field around newly occupied cells (exact, by brute force:
-    each offset's distance, ``sqrt(di^2 + dj^2) * res``, computed once per call)."""
-    nx = field.shape[0]
-    ny = field.shape[1]
-    rad = int(math.ceil(max_dist / res))
-    if n == 0:
-        return
-    table = np.empty((2 * rad + 1, 2 * rad + 1))
-    for di in range(-rad, rad + 1):
-        for dj in range(-rad, rad + 1):
-            table[di + rad, dj + rad] = math.sqrt(di * di + dj * dj) * res
-    for k in range(n):
-        ci = cells[k, 0]
-        cj = cells[k, 1]
-        for di in range(-rad, rad + 1):
-            i = ci + di
-            if i < 0 or i >= nx:
-                continue
-            for dj in range(-rad, rad + 1):
-                j = cj + dj
-                if j < 0 or j >= ny:
-                    continue
-                d = table[di + rad, dj + rad]
-                if d < field[i, j]:
-                    field[i, j] = d if d < max_dist else max_dist
-
-
-@numba.njit(cache=True)
-def _flipped(field, log_odds, flips, occ_thr, res, max_dist):
-    """Applies one update's flips (int64 (k, 2) cells) to the distance field: the cells now
-    occupied lower it (``_stamp_occupied``, in the flips' order); returns the box (i0, i1, j0,
-    j1) of the cells now free, whose field needs a redo (i1 = 0 when there is none).
-    ``occ_thr`` is float32, like the log-odds."""
-    k = flips.shape[0]
-    added = np.empty((k, 2), dtype=np.int64)
-    n = 0
-    i0 = j0 = np.iinfo(np.int64).max
-    i1 = j1 = 0
-    for q in range(k):
-        i = flips[q, 0]
-        j = flips[q, 1]
-        if log_odds[i, j] > occ_thr:
-            added[n, 0] = i
-            added[n, 1] = j
-            n += 1
-        else:
-            i0 = min(i0, i)
-            i1 = max(i1, i + 1)
-            j0 = min(j0, j)
-            j1 = max(j1, j + 1)
-    _stamp_occupied(field, added, n, res, max_dist)
-    return i0, i1, j0, j1
+# Hot loops of the point queries (the updates' and the field's: ``grounding.map_update``)
 
 
 @numba.njit(cache=True)
@@ -432,6 +376,10 @@ class OccupancyGrid:
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
         self.n_updates = 0
         self._rules = UpdateRules.of(self.config)
+        self._rules_a = pack_rules(self._rules)
+        self._reach_box = np.zeros(4)  # a scan's box, when the grid must grow for it
+        self._box = np.zeros(4, dtype=np.int64)  # the cells an update freed (the field's redo)
+        self._pack()
         self.observers: list[ScanObserver] = []
         """Called with each scan just before it is integrated, in order (``ScanObserver``)."""
 
@@ -448,8 +396,7 @@ class OccupancyGrid:
     @property
     def origin(self) -> tuple[float, float]:
         """(xmin, ymin), the lower-left corner of cell (0, 0), m."""
-        res = self.config.resolution
-        return self._i0 * res, self._j0 * res
+        return self._origin
 
     @property
     def extent(self) -> tuple[float, float, float, float]:
@@ -545,6 +492,18 @@ class OccupancyGrid:
             xy, self.log_odds, self.config.occupied_threshold, xmin, ymin, self.resolution, cells
         )
 
+    def _pack(self) -> None:
+        """Keeps what the compiled updates take, as plain arrays and tuples (numba types a named
+        tuple's fields one by one in Python at every call): the cells, the extent, the field's
+        truncation; and the origin and the views the other stages read (``_views``). The arrays
+        are replaced only when the grid grows (``_ensure``), which calls it."""
+        res = self.config.resolution
+        self._origin = (self._i0 * res, self._j0 * res)
+        self._packed = tuple(self.cells())
+        self._extent_a = np.array(self.extent, dtype=np.float64)
+        self._max_dist = float(self.config.field_max_dist)
+        self._clear_view, self._field_view, self._surface_view = self._views()
+
     def cells(self) -> GridCells:
         """The per-cell arrays as ``integrate_scan`` writes them (valid until the grid grows)."""
         xmin, ymin = self.origin
@@ -556,33 +515,36 @@ class OccupancyGrid:
 
     def clear_view(self) -> ClearView:
         """The ever-clear mark and occupancy for the snapshots' compiled test (until it grows)."""
-        xmin, ymin = self.origin
-        return ClearView(
-            self.ever_clear, self.log_odds, float(self.config.occupied_threshold),
-            float(xmin), float(ymin), float(self.config.resolution),
-        )  # fmt: skip
+        return self._clear_view
 
     def field_view(self) -> FieldView:
         """The likelihood field for the matchers (``StaticMap``; valid until the next update)."""
-        field = self.likelihood_field()
-        xmin, ymin = self.origin
-        return FieldView(
-            field,
-            float(xmin),
-            float(ymin),
-            float(self.resolution),
-            float(self.config.field_max_dist),
-        )
+        self.likelihood_field()  # brought up to date in place
+        return self._field_view
 
     def surface_view(self) -> SurfaceView:
         """The surface patches for the matchers (``StaticMap``; valid until the next update)."""
+        return self._surface_view
+
+    def _views(self) -> tuple[ClearView, FieldView, SurfaceView]:
+        """The views of ``clear_view``, ``field_view`` and ``surface_view``, built anew when the
+        grid grows (their arrays change in place otherwise)."""
         xmin, ymin = self.origin
         c = self.config
-        return SurfaceView(
+        clear = ClearView(
+            self.ever_clear, self.log_odds, float(c.occupied_threshold),
+            float(xmin), float(ymin), float(c.resolution),
+        )  # fmt: skip
+        field = FieldView(
+            self._field, float(xmin), float(ymin), float(self.resolution),
+            float(c.field_max_dist),
+        )  # fmt: skip
+        surface = SurfaceView(
             self.log_odds, self.moments, self.surfaces, self.surface_dirty,
             float(c.occupied_threshold), float(c.planar), float(xmin), float(ymin),
             float(c.resolution), float(c.pinned_sigma) ** 2,
         )  # fmt: skip
+        return clear, field, surface
 
     # -- updating --------------------------------------------------------------------------
 
@@ -639,6 +601,7 @@ class OccupancyGrid:
             a, b, c, d = self._stale
             self._stale = (a + di, b + di, c + dj, d + dj)
         self._i0, self._j0 = i0, j0
+        self._pack()
 
     def update(
         self,
@@ -682,40 +645,59 @@ class OccupancyGrid:
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
             raise PerceptionError(f"pose must be finite, actual value: {tuple(pose)}")
         range_max = float(range_max)
-        for observer in self.observers:
-            observer.before_update(pose, ranges, bearings, range_max, static)
-        reach = min(self.config.no_return_range, range_max - self.config.no_return_margin)
-        self._ensure(*scan_box(x, y, th, ranges, bearings, range_max, max(reach, 0.0)))
-        self.n_updates += 1
         ux, uy, var = (0.0, 0.0, 0.0) if weak is None else map(float, weak)
         if not (math.isfinite(ux) and math.isfinite(uy) and var >= 0 and math.isfinite(var)):
             raise PerceptionError(f"weak must be finite with var >= 0, actual value: {weak}")
-        scan = PosedScan(x, y, th, ranges, bearings, range_max, static, ux, uy, var)
-        nflip = integrate_scan(self.cells(), self._rules, scan, self.n_updates, self._flips)
-        if nflip > self._flips.shape[0]:
-            self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
-            self.surface_dirty[:] = True
-        elif nflip:
-            self._apply_flips(self._flips[:nflip])
+        for observer in self.observers:
+            observer.before_update(pose, ranges, bearings, range_max, static)
+        # one compiled call: grow first when the scan reaches outside (``beams_box``), then
+        # integrate (``integrate_scan``) and apply the flips to the field (``apply_flips``)
+        stamp = self.n_updates + 1
+        grow = self.config.extent is None
+        for _ in range(2):
+            nflip = update_cells(
+                self._packed, self._field, self._extent_a, self._max_dist, self._rules_a,
+                x, y, th, ranges, bearings, range_max, static, ux, uy, var, stamp, self._flips,
+                grow, self._reach_box, self._box,
+            )  # fmt: skip
+            if nflip >= 0:
+                break
+            self._ensure(*self._reach_box.tolist())
+            grow = False
+        self.n_updates = stamp
+        self._flipped_to_stale(nflip)
 
     def clear_footprint(self, x: float, y: float, radius: float) -> None:
         """The robot's body stands at (x, y), m: the cells whose centres lie within ``radius``
         (m) are free (``grounding.footprint``), but those a reading of the last update ended in."""
         if not radius > 0.0:
             return
-        nflip = clear_footprint(
-            self.cells(), self._rules, float(x), float(y), float(radius), self.n_updates,
-            self._flips,
+        nflip = footprint_cells(
+            self._packed, self._field, self._max_dist, self._rules_a, float(x), float(y),
+            float(radius), self.n_updates, self._flips, self._box,
         )  # fmt: skip
+        self._flipped_to_stale(nflip)
+
+    def _flipped_to_stale(self, nflip: int) -> None:
+        """After a compiled update's ``nflip`` flips (the field lowered already): the box of the
+        cells it freed (``_box``) joins the field's stale box; more flips than ``_flips`` holds
+        make the whole field stale and every patch dirty."""
         if nflip > self._flips.shape[0]:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
             self.surface_dirty[:] = True
-        elif nflip:
-            self._apply_flips(self._flips[:nflip])
+        elif nflip and self._box[1] > 0:
+            self._add_stale(*self._box.tolist())
+
+    def _add_stale(self, i0: int, i1: int, j0: int, j1: int) -> None:
+        box = (i0, i1, j0, j1)
+        if self._stale is not None:
+            a, b, c, d = self._stale
+            box = (min(a, i0), max(b, i1), min(c, j0), max(d, j1))
+        self._stale = box
 
     def _apply_flips(self, flips: np.ndarray) -> None:
         c = self.config
-        i0, i1, j0, j1 = _flipped(
+        i0, i1, j0, j1 = apply_flips(
             self._field,
             self.log_odds,
             flips,
@@ -724,11 +706,7 @@ class OccupancyGrid:
             float(c.field_max_dist),
         )  # fmt: skip (the threshold in float32, as numpy compares the float32 log-odds)
         if i1 > 0:
-            box = (int(i0), int(i1), int(j0), int(j1))
-            if self._stale is not None:
-                a, b, cc, d = self._stale
-                box = (min(a, box[0]), max(b, box[1]), min(cc, box[2]), max(d, box[3]))
-            self._stale = box
+            self._add_stale(int(i0), int(i1), int(j0), int(j1))
 
     # -- the likelihood field ----------------------------------------------------------------
 
