@@ -695,6 +695,23 @@ class RecentScans:
         )
         return self.last_moving
 
+    def moving_arguments(
+        self, n: int, bearings: np.ndarray, range_max: float
+    ) -> tuple[float, np.ndarray, np.ndarray, int, float, float] | None:
+        """What ``moving``'s kernel takes of the kept scans for a scan of ``n`` readings (its
+        range_max, the kept poses and ranges, their count, the first bearing and the
+        increment), or None when ``moving`` would find none (no scan kept, another layout)."""
+        if self._count == 0 or self._ranges is None or self._ranges.shape[1] != n or n < 2:
+            return None
+        return (
+            float(min(range_max, self._range_max)),
+            self._poses,
+            self._ranges,
+            self._count,
+            float(bearings[0]),
+            float(bearings[1] - bearings[0]),
+        )
+
     def push(self, pose: Pose, ranges: np.ndarray, range_max: float) -> None:
         """Keep one scan taken at ``pose`` (the oldest kept one is dropped)."""
         size = self.config.scans

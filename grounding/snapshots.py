@@ -18,8 +18,17 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from grounding.motion import RecentScans, held_readings, receding_readings, through_readings
-from grounding.static_map import ClearView, StaticMap
+from grounding.motion import (
+    RecentScans,
+    _held,
+    _moving,
+    _receding,
+    held_readings,
+    receding_readings,
+    through_readings,
+)
+from grounding.static_map import ClearView, StaticMap, SurfaceView
+from grounding.through import _through
 from kb.errors import ConfigurationError, PerceptionError
 from kb.ontology import Snapshot
 from sim.sensors import Pose
@@ -436,9 +445,19 @@ def find_snapshots(
     other_side``). Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     ``points`` are the readings' endpoints (``endpoints(pose, ranges, bearings)``) when the
     caller has them.
+
+    With the recent scans and a map that offers the motion rules' stamps
+    (``grounding.occupancy.OccupancyGrid``), the rules, the clustering and the circles run in
+    one compiled pass (``_snapshot_pass``: the same kernels in the same order, so the same bits).
     """
     if points is None:
         points = endpoints(pose, ranges, bearings)
+    increment = float(bearings[1] - bearings[0]) if bearings.size > 1 else math.pi / 180
+    if recent is not None and hasattr(grid, "vacated") and hasattr(grid, "clear_view"):
+        return _fused(
+            t, pose, points, ranges, bearings, range_max, grid, config, recent, held,
+            pose_sigma, also, increment,
+        )  # fmt: skip
     dynamic = dynamic_readings(points, ranges, range_max, grid, config)
     if recent is not None:
         dynamic |= recent.moving(points, ranges, bearings, range_max, grid, skip=dynamic)
@@ -459,7 +478,6 @@ def find_snapshots(
         dynamic |= also
     if not dynamic.any():
         return (), dynamic
-    increment = float(bearings[1] - bearings[0]) if bearings.size > 1 else math.pi / 180
     snapshots = []
     for support in cluster(points, ranges, dynamic, config, increment):
         if support.size < config.min_points:
@@ -476,3 +494,187 @@ def find_snapshots(
             )
         )
     return tuple(snapshots), dynamic
+
+
+_NO_MASK = np.zeros(0, dtype=np.bool_)
+_NO_CIRCLES = np.zeros((0, 3))
+_NO_PAST = np.zeros((0, 0))
+
+
+def _fused(
+    t: float,
+    pose: Pose,
+    points: np.ndarray,
+    ranges: np.ndarray,
+    bearings: np.ndarray,
+    range_max: float,
+    grid: object,
+    config: SnapshotConfig,
+    recent: RecentScans,
+    held: np.ndarray | None,
+    pose_sigma: float,
+    also: np.ndarray | None,
+    increment: float,
+) -> tuple[tuple[Snapshot, ...], np.ndarray]:
+    """``find_snapshots`` on an ``OccupancyGrid`` with the recent scans: one compiled pass."""
+    m = recent.config
+    g = grid.config  # type: ignore[attr-defined]
+    n = ranges.shape[0]
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    ranges = np.ascontiguousarray(ranges, dtype=np.float64)
+    range_max = float(range_max)
+    xmin, ymin = grid.origin  # type: ignore[attr-defined]
+    now = int(grid.n_updates)  # type: ignore[attr-defined]
+    past = recent.moving_arguments(n, bearings, range_max)
+    ask_receding = (
+        m.recede_reach > m.recede_margin
+        and m.recede_ticks > 0
+        and grid.may_be_vacated  # type: ignore[attr-defined]
+    )
+    through_asked = pose_sigma <= m.through_sigma
+    ask_through = (
+        through_asked and m.through_reach > m.through_margin and now > m.through_held
+    )
+    circles = _NO_CIRCLES
+    if held is not None and len(held):
+        circles = np.ascontiguousarray(held, dtype=np.float64).reshape(-1, 3)
+    dynamic, moving, receding, went, crossed, since, order, starts, circle = _snapshot_pass(
+        points, ranges, range_max,
+        grid.ever_clear, grid.log_odds, float(g.occupied_threshold),  # type: ignore[attr-defined]
+        float(xmin), float(ymin), float(g.resolution),
+        int(config.margin_cells),
+        math.cos(math.radians(config.grazing_deg)) if config.grazing_deg > 0 else 2.0,
+        past is not None,
+        *(past if past is not None else (range_max, _NO_PAST, _NO_PAST, 0, 0.0, 0.0)),
+        float(m.margin), float(m.range_margin), int(m.neighbours), float(m.no_return_range),
+        grid.reflections, float(m.max_reflection), int(m.margin_cells),  # type: ignore[attr-defined]
+        ask_receding, float(pose[0]), float(pose[1]),
+        grid.vacated, grid.occupied_since, now,  # type: ignore[attr-defined]
+        int(m.recede_ticks), int(m.recede_hold), float(m.recede_margin), float(m.recede_reach),
+        float(m.recede_gap), int(m.recede_least), int(m.recede_unseen_ticks),
+        float(m.recede_unseen_reach), int(g.vacated_after),
+        ask_through, int(m.through_held), float(m.through_margin), float(m.through_reach),
+        float(m.through_offset), float(m.through_range), float(m.through_reflection),
+        float(m.through_reflected), int(m.through_least), grid.moments,  # type: ignore[attr-defined]
+        int(m.through_fresh),
+        circles, grid.surfaces, grid.surface_dirty,  # type: ignore[attr-defined]
+        float(g.planar), float(g.pinned_sigma) ** 2, float(m.hold_surface),
+        _NO_MASK if also is None else np.ascontiguousarray(also, dtype=np.bool_),
+        float(config.gap), float(config.gap_beams * increment), float(config.adjacent_gap),
+        float(config.merge), int(config.min_points),
+    )  # fmt: skip
+    recent.last_moving = moving
+    recent.last_receding = receding
+    recent.last_through = (went, crossed, since) if through_asked else None
+    if not len(starts):
+        return (), dynamic
+    beams = order.tolist()
+    ends = points[order].tolist()
+    snapshots = []
+    lo = 0
+    for hi, (cx, cy, r) in zip(starts.tolist(), circle.tolist(), strict=True):
+        snapshots.append(
+            Snapshot(t, tuple(beams[lo:hi]), (cx, cy), r, tuple(map(tuple, ends[lo:hi])))
+        )
+        lo = hi
+    return tuple(snapshots), dynamic
+
+
+@numba.njit(cache=True)
+def _snapshot_pass(points, ranges, range_max, ever_clear, log_odds, occ_thr, xmin, ymin, res,
+                   margin, cos_max,
+                   ask_moving, moving_max, past_poses, past_ranges, count, angle_min,
+                   increment, mv_margin, range_margin, neighbours, no_return_range, reflect,
+                   max_reflection, mv_margin_cells,
+                   ask_receding, x, y, vacated, since, now, r_ticks, r_hold, r_near, r_far,
+                   r_gap, r_least, r_unseen_ticks, r_unseen_far, held_before,
+                   ask_through, t_held, t_near, t_far, t_offset, t_reach, t_lost, t_reflected,
+                   t_least, moments, t_fresh,
+                   circles, surfaces, dirty, planar, pinned_var, hold_surface,
+                   also, gap, spread, adjacent, merge, min_points):  # fmt: skip
+    """The dynamic-reading rules of ``find_snapshots`` in its order (each skipping what the ones
+    before found), then the clusters and their circles: the beams of the kept clusters in
+    cluster order (``order``), each cluster's end in it (``starts``) and its circle."""
+    n = ranges.shape[0]
+    dynamic = _dynamic(points, ranges, range_max, ClearView(ever_clear, log_odds, occ_thr,
+                       xmin, ymin, res), margin, cos_max)  # fmt: skip
+    if ask_moving:
+        moving = _moving(points, ranges, moving_max, dynamic, past_poses, past_ranges, count,
+                         angle_min, increment, mv_margin, range_margin, neighbours,
+                         no_return_range, log_odds, reflect, max_reflection, occ_thr, xmin,
+                         ymin, res, mv_margin_cells)  # fmt: skip
+        for b in range(n):
+            dynamic[b] = dynamic[b] | moving[b]
+    else:
+        moving = np.zeros(n, dtype=np.bool_)
+    if ask_receding:
+        receding = _receding(x, y, points, ranges, range_max, dynamic, vacated, since, now,
+                             r_ticks, r_hold, xmin, ymin, res, r_near, r_far, r_gap, r_least,
+                             log_odds, occ_thr, r_unseen_ticks, r_unseen_far,
+                             held_before)  # fmt: skip
+        for b in range(n):
+            dynamic[b] = dynamic[b] | receding[b]
+    else:
+        receding = np.zeros(n, dtype=np.bool_)
+    if ask_through:
+        went, crossed, crossed_since = _through(x, y, points, ranges, range_max, dynamic,
+                                                log_odds, since, reflect, now, t_held, occ_thr,
+                                                xmin, ymin, res, t_near, t_far, t_offset,
+                                                t_reach, t_lost, t_reflected, t_least, moments,
+                                                t_fresh)  # fmt: skip
+        for b in range(n):
+            dynamic[b] = dynamic[b] | went[b]
+    else:
+        went = np.zeros(n, dtype=np.bool_)
+        crossed = np.full((n, 2), np.nan)
+        crossed_since = np.zeros(n, dtype=np.int64)
+    if circles.shape[0] > 0:
+        view = SurfaceView(log_odds, moments, surfaces, dirty, occ_thr, planar, xmin, ymin, res,
+                           pinned_var)  # fmt: skip
+        kept = _held(points, ranges, range_max, circles, view, reflect, max_reflection,
+                     mv_margin_cells, hold_surface)  # fmt: skip
+        for b in range(n):
+            dynamic[b] = dynamic[b] | kept[b]
+    if also.shape[0] == n:
+        for b in range(n):
+            dynamic[b] = dynamic[b] | also[b]
+    # the clusters (``cluster``), each kept one's beams ascending, and its enclosing circle
+    labels = _cluster(points, ranges, dynamic, gap, spread, adjacent, merge)
+    k = 0
+    for b in range(n):
+        if labels[b] + 1 > k:
+            k = labels[b] + 1
+    sizes = np.zeros(k, dtype=np.int64)
+    for b in range(n):
+        if labels[b] >= 0:
+            sizes[labels[b]] += 1
+    kept_clusters = 0
+    total = 0
+    for c in range(k):
+        if sizes[c] >= min_points:
+            kept_clusters += 1
+            total += sizes[c]
+    order = np.empty(total, dtype=np.int64)
+    starts = np.empty(kept_clusters, dtype=np.int64)
+    circle = np.empty((kept_clusters, 3))
+    at = 0
+    q = 0
+    for c in range(k):
+        if sizes[c] < min_points:
+            continue
+        pts = np.empty((sizes[c], 2))
+        e = 0
+        for b in range(n):
+            if labels[b] == c:
+                order[at + e] = b
+                pts[e, 0] = points[b, 0]
+                pts[e, 1] = points[b, 1]
+                e += 1
+        cx, cy, r = _min_enclosing_circle(pts)
+        circle[q, 0] = cx
+        circle[q, 1] = cy
+        circle[q, 2] = r
+        at += e
+        starts[q] = at
+        q += 1
+    return dynamic, moving, receding, went, crossed, crossed_since, order, starts, circle
