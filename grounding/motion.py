@@ -651,6 +651,9 @@ class RecentScans:
         ``grounding.snapshots.find_snapshots``)."""
         self.last_through: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         """What ``through_readings`` found in the last scan (set by ``find_snapshots``)."""
+        self.pass_constants: tuple[tuple[object, object], tuple] | None = None
+        """``find_snapshots``' compiled pass's settings, with the snapshot and map settings
+        they were read from (``grounding.snapshots._pass_constants``)."""
 
     def moving(
         self,

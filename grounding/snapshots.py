@@ -19,6 +19,7 @@ import numba
 import numpy as np
 
 from grounding.motion import (
+    MotionConfig,
     RecentScans,
     _held,
     _moving,
@@ -501,6 +502,26 @@ _NO_CIRCLES = np.zeros((0, 3))
 _NO_PAST = np.zeros((0, 0))
 
 
+def _pass_constants(config: SnapshotConfig, motion: MotionConfig, grid: object) -> tuple:
+    """The settings ``_snapshot_pass`` takes after its per-tick arguments, in its order."""
+    m, g = motion, grid.config  # type: ignore[attr-defined]
+    return (
+        float(g.occupied_threshold), float(g.resolution), int(config.margin_cells),
+        math.cos(math.radians(config.grazing_deg)) if config.grazing_deg > 0 else 2.0,
+        float(m.margin), float(m.range_margin), int(m.neighbours), float(m.no_return_range),
+        float(m.max_reflection), int(m.margin_cells),
+        int(m.recede_ticks), int(m.recede_hold), float(m.recede_margin), float(m.recede_reach),
+        float(m.recede_gap), int(m.recede_least), int(m.recede_unseen_ticks),
+        float(m.recede_unseen_reach), int(g.vacated_after),
+        int(m.through_held), float(m.through_margin), float(m.through_reach),
+        float(m.through_offset), float(m.through_range), float(m.through_reflection),
+        float(m.through_reflected), int(m.through_least), int(m.through_fresh),
+        float(g.planar), float(g.pinned_sigma) ** 2, float(m.hold_surface),
+        float(config.gap), float(config.adjacent_gap), float(config.merge),
+        int(config.min_points),
+    )  # fmt: skip
+
+
 def _fused(
     t: float,
     pose: Pose,
@@ -518,7 +539,11 @@ def _fused(
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """``find_snapshots`` on an ``OccupancyGrid`` with the recent scans: one compiled pass."""
     m = recent.config
-    g = grid.config  # type: ignore[attr-defined]
+    settings = (config, grid.config)  # type: ignore[attr-defined]
+    cached = recent.pass_constants
+    if cached is None or cached[0][0] is not config or cached[0][1] is not settings[1]:
+        cached = recent.pass_constants = (settings, _pass_constants(config, m, grid))
+    constants = cached[1]
     n = ranges.shape[0]
     points = np.ascontiguousarray(points, dtype=np.float64)
     ranges = np.ascontiguousarray(ranges, dtype=np.float64)
@@ -532,36 +557,21 @@ def _fused(
         and grid.may_be_vacated  # type: ignore[attr-defined]
     )
     through_asked = pose_sigma <= m.through_sigma
-    ask_through = (
-        through_asked and m.through_reach > m.through_margin and now > m.through_held
-    )
+    ask_through = through_asked and m.through_reach > m.through_margin and now > m.through_held
     circles = _NO_CIRCLES
     if held is not None and len(held):
         circles = np.ascontiguousarray(held, dtype=np.float64).reshape(-1, 3)
     dynamic, moving, receding, went, crossed, since, order, starts, circle = _snapshot_pass(
-        points, ranges, range_max,
-        grid.ever_clear, grid.log_odds, float(g.occupied_threshold),  # type: ignore[attr-defined]
-        float(xmin), float(ymin), float(g.resolution),
-        int(config.margin_cells),
-        math.cos(math.radians(config.grazing_deg)) if config.grazing_deg > 0 else 2.0,
+        points, ranges, range_max, float(xmin), float(ymin), now,
+        grid.ever_clear, grid.log_odds, grid.reflections,  # type: ignore[attr-defined]
+        grid.vacated, grid.occupied_since, grid.moments,  # type: ignore[attr-defined]
+        grid.surfaces, grid.surface_dirty,  # type: ignore[attr-defined]
         past is not None,
         *(past if past is not None else (range_max, _NO_PAST, _NO_PAST, 0, 0.0, 0.0)),
-        float(m.margin), float(m.range_margin), int(m.neighbours), float(m.no_return_range),
-        grid.reflections, float(m.max_reflection), int(m.margin_cells),  # type: ignore[attr-defined]
-        ask_receding, float(pose[0]), float(pose[1]),
-        grid.vacated, grid.occupied_since, now,  # type: ignore[attr-defined]
-        int(m.recede_ticks), int(m.recede_hold), float(m.recede_margin), float(m.recede_reach),
-        float(m.recede_gap), int(m.recede_least), int(m.recede_unseen_ticks),
-        float(m.recede_unseen_reach), int(g.vacated_after),
-        ask_through, int(m.through_held), float(m.through_margin), float(m.through_reach),
-        float(m.through_offset), float(m.through_range), float(m.through_reflection),
-        float(m.through_reflected), int(m.through_least), grid.moments,  # type: ignore[attr-defined]
-        int(m.through_fresh),
-        circles, grid.surfaces, grid.surface_dirty,  # type: ignore[attr-defined]
-        float(g.planar), float(g.pinned_sigma) ** 2, float(m.hold_surface),
+        ask_receding, float(pose[0]), float(pose[1]), ask_through, circles,
         _NO_MASK if also is None else np.ascontiguousarray(also, dtype=np.bool_),
-        float(config.gap), float(config.gap_beams * increment), float(config.adjacent_gap),
-        float(config.merge), int(config.min_points),
+        float(config.gap_beams * increment),
+        *constants,
     )  # fmt: skip
     recent.last_moving = moving
     recent.last_receding = receding
@@ -581,17 +591,19 @@ def _fused(
 
 
 @numba.njit(cache=True)
-def _snapshot_pass(points, ranges, range_max, ever_clear, log_odds, occ_thr, xmin, ymin, res,
-                   margin, cos_max,
-                   ask_moving, moving_max, past_poses, past_ranges, count, angle_min,
-                   increment, mv_margin, range_margin, neighbours, no_return_range, reflect,
-                   max_reflection, mv_margin_cells,
-                   ask_receding, x, y, vacated, since, now, r_ticks, r_hold, r_near, r_far,
-                   r_gap, r_least, r_unseen_ticks, r_unseen_far, held_before,
-                   ask_through, t_held, t_near, t_far, t_offset, t_reach, t_lost, t_reflected,
-                   t_least, moments, t_fresh,
-                   circles, surfaces, dirty, planar, pinned_var, hold_surface,
-                   also, gap, spread, adjacent, merge, min_points):  # fmt: skip
+def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
+                   ever_clear, log_odds, reflect, vacated, since, moments, surfaces, dirty,
+                   ask_moving, moving_max, past_poses, past_ranges, count, angle_min, increment,
+                   ask_receding, x, y, ask_through, circles, also, spread,
+                   occ_thr, res, margin, cos_max,
+                   mv_margin, range_margin, neighbours, no_return_range, max_reflection,
+                   mv_margin_cells,
+                   r_ticks, r_hold, r_near, r_far, r_gap, r_least, r_unseen_ticks, r_unseen_far,
+                   held_before,
+                   t_held, t_near, t_far, t_offset, t_reach, t_lost, t_reflected, t_least,
+                   t_fresh,
+                   planar, pinned_var, hold_surface,
+                   gap, adjacent, merge, min_points):  # fmt: skip
     """The dynamic-reading rules of ``find_snapshots`` in its order (each skipping what the ones
     before found), then the clusters and their circles: the beams of the kept clusters in
     cluster order (``order``), each cluster's end in it (``starts``) and its circle."""
