@@ -327,10 +327,14 @@ class Trackers:
         ids: list[int],
         snapshots: tuple[Snapshot, ...],
         other_side: Callable[[Snapshot], bool] | None = None,
-    ) -> tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None:
+    ) -> tuple[
+        tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None,
+        tuple[dict[int, list[int]], dict[int, list[int]]] | None,
+    ]:
         """Join the fragments of one object: snapshots that only one tracker claims and that
-        together still fit its size (grown by the margin). None when there is nothing to join;
-        else the snapshots and, by ``id`` of each joined one, its fragments."""
+        together still fit its size (grown by the margin). When there is nothing to join, None
+        and the claims (``_claims_of``: the snapshots are unchanged, and so are they); else
+        the snapshots and, by ``id`` of each joined one, its fragments, and None."""
         claims, claimants = self._claims_of(ids, snapshots, other_side)
         groups = []
         for i in ids:
@@ -342,12 +346,12 @@ class Trackers:
             if fused.radius <= track.size + self.config.margin * (1 + track.missed):
                 groups.append((mine, fused))
         if not groups:
-            return None
+            return None, (claims, claimants)
         consumed = set().union(*(set(g) for g, _ in groups))
         out = [s for k, s in enumerate(snapshots) if k not in consumed]
         out += [fused for _, fused in groups]
         parts = {id(fused): [snapshots[k] for k in g] for g, fused in groups}
-        return tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1)), parts
+        return (tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1)), parts), None
 
     def update(
         self,
@@ -378,13 +382,15 @@ class Trackers:
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)
-        fused = self._fuse(ids, snapshots, other_side)
+        fused, unchanged = self._fuse(ids, snapshots, other_side)
         joined: set[int] = set()  # the ids of the joined snapshots
         fragments: dict[int, list[Snapshot]] = {}
         if fused is not None:
             snapshots, fragments = fused
             joined = set(fragments)
-        claims, claimants = self._claims_of(ids, snapshots, other_side)
+            claims, claimants = self._claims_of(ids, snapshots, other_side)
+        else:
+            claims, claimants = unchanged
 
         ended: list[Tracker] = []
         assigned: dict[int, int] = {}  # snapshot index -> tracker id
