@@ -455,15 +455,22 @@ class Trackers:
         moves, each to the nearest fragment of its last snapshot within the claim reach."""
         now = tuple(p.center for p in parts)
         reach = self.config.margin * (1 + track.missed)
+        before = track.parts
         moves = []
         for x, y in now:
-            if not track.parts:
+            if not before:
                 break
-            px, py = min(track.parts, key=lambda q: (q[0] - x) ** 2 + (q[1] - y) ** 2)
+            if len(before) == 1:  # the nearest of one (``min`` without its key calls)
+                px, py = before[0]
+            else:
+                px, py = min(before, key=lambda q: (q[0] - x) ** 2 + (q[1] - y) ** 2)
             if math.hypot(x - px, y - py) <= reach:
                 moves.append((x - px, y - py))
         track.parts = now
-        if moves:
+        if len(moves) == 1:
+            (dx, dy), = moves
+            track.steps.append((t, float(dx), float(dy)))
+        elif moves:
             track.steps.append((t, _median([m[0] for m in moves]), _median([m[1] for m in moves])))
             while len(track.steps) > self.config.join_window:
                 track.steps.popleft()
@@ -585,12 +592,21 @@ def _median(values: list[float]) -> float:
 
 
 def _tagged(snapshot: Snapshot, tracker: int | None) -> Snapshot:
-    # dataclasses.replace costs several microseconds a call; this is on the per-tick path.
+    """The snapshot with its ``tracker`` set: a copy of its fields, not built and checked anew
+    (it was checked when it was made; ``dataclasses.replace`` costs several microseconds a call,
+    and this is on the per-tick path)."""
     if snapshot.tracker == tracker:
         return snapshot
-    return Snapshot(
-        snapshot.t, snapshot.support, snapshot.center, snapshot.radius, snapshot.points, tracker
-    )
+    tagged = object.__new__(Snapshot)
+    fields = getattr(tagged, "__dict__", None)
+    if fields is None:  # a Snapshot with slots: build it
+        return Snapshot(
+            snapshot.t, snapshot.support, snapshot.center, snapshot.radius, snapshot.points,
+            tracker,
+        )  # fmt: skip
+    fields.update(snapshot.__dict__)
+    fields["tracker"] = tracker
+    return tagged
 
 
 def place_in_view(
