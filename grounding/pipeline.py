@@ -242,7 +242,7 @@ class Perception:
         tick.points = points = endpoints(tick.pose, tick.ranges, self._bearings)
         tick.other_side = None
         least = self.config.motion.other_side_least
-        if least > 0 and self.trackers.alive:
+        if least > 0 and self.trackers.any_alive():
             reach = self._reach_circles()
             if len(reach):
                 # an object out of view seen from another side, on floor the map knows nothing of
@@ -274,7 +274,7 @@ class Perception:
         grow = self.config.motion.hold_margin
         if grow < 0:
             return _NO_CIRCLES
-        last = [self.trackers.last_snapshot(t.id) for t in self.trackers.alive]
+        last = self.trackers.last_snapshots()
         if self.config.motion.hold_untracked:
             last += [s for s in self._last_snapshots if s.tracker is None]
         if not last:
@@ -290,14 +290,13 @@ class Perception:
         their readings already, and unknown floor kept unmapped around a tracker on something
         static (a chair leg) would keep it alive."""
         grow = max(self.config.motion.hold_margin, 0.0)
-        away = [t for t in self.trackers.alive if self.trackers.out_of_view(t.id)]
+        away = self.trackers.out_of_view_snapshots()
         if not away:
             return _NO_CIRCLES
-        out = []
-        for t in away:
-            s = self.trackers.last_snapshot(t.id)
-            out.append((s.center[0], s.center[1], s.radius + 2 * self.trackers.size(t.id) + grow))
-        return np.array(out, dtype=np.float64)
+        return np.array(
+            [(s.center[0], s.center[1], s.radius + 2 * size + grow) for s, size in away],
+            dtype=np.float64,
+        )
 
     def _tracked_circles(self, tick: _Tick) -> np.ndarray:
         """The held circles of this tick and this tick's tracked snapshots' circles, grown by

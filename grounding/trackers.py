@@ -217,6 +217,19 @@ class Trackers:
     def alive(self) -> tuple[Tracker, ...]:
         return tuple(track.tracker for track in self._live.values())
 
+    def any_alive(self) -> bool:
+        """Whether a tracker is alive (``alive`` without building it)."""
+        return bool(self._live)
+
+    def last_snapshots(self) -> list[Snapshot]:
+        """The live trackers' most recent snapshots, in the order of ``alive``."""
+        return [track.last for track in self._live.values()]
+
+    def out_of_view_snapshots(self) -> list[tuple[Snapshot, float]]:
+        """The most recent snapshot and the size of each live tracker that went unseen last
+        tick with its place out of view (``out_of_view``), in the order of ``alive``."""
+        return [(track.last, track.size) for track in self._live.values() if track.away > 0]
+
     def last_snapshot(self, tracker_id: int) -> Snapshot:
         """The most recent snapshot of a live tracker."""
         return self._live[tracker_id].last
