@@ -561,7 +561,7 @@ def _fused(
     circles = _NO_CIRCLES
     if held is not None and len(held):
         circles = np.ascontiguousarray(held, dtype=np.float64).reshape(-1, 3)
-    dynamic, moving, receding, went, crossed, since, order, starts, circle = _snapshot_pass(
+    dynamic, moving, receding, went, crossed, since, order, ends, starts, circle = _snapshot_pass(
         points, ranges, range_max, float(xmin), float(ymin), now,
         grid.ever_clear, grid.log_odds, grid.reflections,  # type: ignore[attr-defined]
         grid.vacated, grid.occupied_since, grid.moments,  # type: ignore[attr-defined]
@@ -579,12 +579,12 @@ def _fused(
     if not len(starts):
         return (), dynamic
     beams = order.tolist()
-    ends = points[order].tolist()
+    xy = ends.tolist()
     snapshots = []
     lo = 0
     for hi, (cx, cy, r) in zip(starts.tolist(), circle.tolist(), strict=True):
         snapshots.append(
-            Snapshot(t, tuple(beams[lo:hi]), (cx, cy), r, tuple(map(tuple, ends[lo:hi])))
+            Snapshot(t, tuple(beams[lo:hi]), (cx, cy), r, tuple(map(tuple, xy[lo:hi])))
         )
         lo = hi
     return tuple(snapshots), dynamic
@@ -606,7 +606,8 @@ def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
                    gap, adjacent, merge, min_points):  # fmt: skip
     """The dynamic-reading rules of ``find_snapshots`` in its order (each skipping what the ones
     before found), then the clusters and their circles: the beams of the kept clusters in
-    cluster order (``order``), each cluster's end in it (``starts``) and its circle."""
+    cluster order (``order``) and their endpoints, each cluster's end in it (``starts``) and
+    its circle."""
     n = ranges.shape[0]
     dynamic = _dynamic(points, ranges, range_max, ClearView(ever_clear, log_odds, occ_thr,
                        xmin, ymin, res), margin, cos_max)  # fmt: skip
@@ -667,6 +668,7 @@ def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
             kept_clusters += 1
             total += sizes[c]
     order = np.empty(total, dtype=np.int64)
+    ends = np.empty((total, 2))
     starts = np.empty(kept_clusters, dtype=np.int64)
     circle = np.empty((kept_clusters, 3))
     at = 0
@@ -682,6 +684,7 @@ def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
                 pts[e, 0] = points[b, 0]
                 pts[e, 1] = points[b, 1]
                 e += 1
+        ends[at : at + e] = pts
         cx, cy, r = _min_enclosing_circle(pts)
         circle[q, 0] = cx
         circle[q, 1] = cy
@@ -689,4 +692,4 @@ def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
         at += e
         starts[q] = at
         q += 1
-    return dynamic, moving, receding, went, crossed, crossed_since, order, starts, circle
+    return dynamic, moving, receding, went, crossed, crossed_since, order, ends, starts, circle
