@@ -290,6 +290,8 @@ class Trackers:
         for i in ids:
             for k in claims[i]:
                 claimants[k].append(i)
+        if all(len(who) < 2 for who in claimants.values()):
+            return claims, claimants  # no snapshot claimed twice: none of the rules below drops
 
         # A cross claim is explained away: tracker i's claim on snapshot k is dropped when i
         # has a nearer snapshot and k a nearer tracker (two objects side by side, each circle
