@@ -483,7 +483,7 @@ class Trackers:
                 moves.append((x - px, y - py))
         track.parts = now
         if len(moves) == 1:
-            (dx, dy), = moves
+            ((dx, dy),) = moves
             track.steps.append((t, float(dx), float(dy)))
         elif moves:
             track.steps.append((t, _median([m[0] for m in moves]), _median([m[1] for m in moves])))
