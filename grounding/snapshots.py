@@ -551,9 +551,8 @@ def _fused(
     xmin, ymin = grid.origin  # type: ignore[attr-defined]
     now = int(grid.n_updates)  # type: ignore[attr-defined]
     past = recent.moving_arguments(n, bearings, range_max)
-    ask_receding = (
-        m.recede_reach > m.recede_margin and m.recede_ticks > 0 and grid.may_be_vacated  # type: ignore[attr-defined]
-    )
+    vacated = grid.may_be_vacated  # type: ignore[attr-defined]
+    ask_receding = m.recede_reach > m.recede_margin and m.recede_ticks > 0 and vacated
     through_asked = pose_sigma <= m.through_sigma
     ask_through = through_asked and m.through_reach > m.through_margin and now > m.through_held
     circles = _NO_CIRCLES
