@@ -482,11 +482,13 @@ class Trackers:
             if math.hypot(x - px, y - py) <= reach:
                 moves.append((x - px, y - py))
         track.parts = now
-        if len(moves) == 1:
-            ((dx, dy),) = moves
-            track.steps.append((t, float(dx), float(dy)))
-        elif moves:
-            track.steps.append((t, _median([m[0] for m in moves]), _median([m[1] for m in moves])))
+        if moves:
+            if len(moves) == 1:  # its median (``_median`` of one value)
+                ((dx, dy),) = moves
+                track.steps.append((t, float(dx), float(dy)))
+            else:
+                xs, ys = [m[0] for m in moves], [m[1] for m in moves]
+                track.steps.append((t, _median(xs), _median(ys)))
             while len(track.steps) > self.config.join_window:
                 track.steps.popleft()
 
