@@ -20,6 +20,7 @@ import numpy as np
 from grounding.motion import receding_readings
 from grounding.pipeline import Perception
 from grounding.scan import ScanSpec
+from grounding.snapshots import min_enclosing_circle
 from grounding.through import through_readings
 from grounding.unseen_floor import near_trackers
 from sim.sensors import LaserScan, Odometry, Pose, SensorFrame
@@ -97,6 +98,9 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     bearings = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
     points = np.column_stack((ranges * np.cos(bearings), ranges * np.sin(bearings)))
     near_trackers(points, ranges, scan.range_max, np.array([[0.0, 0.0, 1.0]]), perception.grid)
+    # the snapshots' circles are drawn inside their compiled pass: a tracker's fragments
+    # joined (``grounding.trackers.fuse_snapshots``) ask for one directly
+    min_enclosing_circle(points[:3])
     # the receding and through rules are skipped while the map is young (no cell can qualify
     # within the first ``vacated_after`` / ``through_held`` updates): reach them directly too
     pose, grid, motion = Pose(0.0, 0.0, 0.0), perception.grid, perception.config.motion
