@@ -266,6 +266,53 @@ def test_the_same_seed_gives_the_same_estimates_bit_for_bit():
         np.testing.assert_array_equal(a, b)
 
 
+def test_scan_points_from_kept_trig_are_the_points_from_the_bearings():
+    """The localizer keeps its bearings' cosines and sines (``beam_trig``): the same points,
+    weights and normals, bit for bit, as computing them from the bearings, far readings (with
+    their neighbours' line) and near ones alike."""
+    from grounding.matching import beam_trig, scan_points
+
+    rng = np.random.default_rng(4)
+    bearings = -math.pi / 2 + math.pi / 180 * np.arange(181)
+    ranges = np.where(rng.random(181) < 0.1, 8.0, 3.5 / np.maximum(np.cos(bearings), 0.45))
+    ranges[:20] = rng.uniform(0.3, 0.6, 20)  # near readings
+    cos_b, sin_b = beam_trig(bearings)
+    assert np.array_equal(cos_b, [math.cos(b) for b in bearings])
+    assert np.array_equal(sin_b, [math.sin(b) for b in bearings])
+    kept, nfar = scan_points(ranges, bearings, 8.0, 0.7, 0.1, 20, (cos_b, sin_b))
+    fresh, nfar2 = scan_points(ranges, bearings, 8.0, 0.7, 0.1, 20)
+    assert nfar == nfar2 > 100
+    assert (kept.nx != 0).sum() > 50  # far readings on a line carry its normal
+    for a, b in zip(kept, fresh, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_the_matches_through_plain_tuples_are_the_matches_bit_for_bit():
+    """``match_surfaces``, ``match_field`` and the information pass their named tuples as plain
+    ones to the same compiled code: the same poses, counts and matrices, drift and push too."""
+    from grounding.constraint import _information, scan_constraint
+    from grounding.matching import match_field, match_surfaces, scan_points
+
+    grid = mapped_room()
+    rng = np.random.default_rng(8)
+    for k in range(6):
+        truth = Pose(2.0 + 0.4 * k, 1.2 + 0.25 * k, -1.0 + 0.4 * k)
+        pts, _ = scan_points(scan_at(truth, rng)[0], BEARINGS, 8.0, 0.7, 0.1, 20)
+        push = (0.6, 0.8) if k % 2 else (0.0, 0.0)
+        prior = Prior(truth.x + 0.03, truth.y - 0.02, truth.theta + 0.02, 400.0, 100.0, *push)
+        gn = GaussNewton(0.02, 0.03, 5, 3e-4, 0.1)
+        drift = (0.0, 1.0) if k % 3 == 0 else (0.0, 0.0)
+        sv, fv = grid.surface_view(), grid.field_view()
+        start = (prior.x, prior.y, prior.theta)
+        assert match_surfaces(sv, pts, *start, prior, gn, *drift) == surface_match(
+            sv, pts, *start, prior, gn, *drift
+        )
+        assert match_field(fv, pts, prior, gn) == field_match(fv, pts, prior, gn)
+        h, spread = scan_constraint(sv, pts, *start, gn, True, drift if k % 3 == 0 else None)
+        h2, spread2 = _information(sv, pts, *start, 0.02, 0.03, 0.1, True, *drift)
+        assert np.array_equal(h, h2) and spread == spread2
+
+
 # ---------------------------------------------------------------------------------------------
 # Against the simulator's truth
 
