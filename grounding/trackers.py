@@ -217,6 +217,19 @@ class Trackers:
     def alive(self) -> tuple[Tracker, ...]:
         return tuple(track.tracker for track in self._live.values())
 
+    def any_alive(self) -> bool:
+        """Whether a tracker is alive (``alive`` without building it)."""
+        return bool(self._live)
+
+    def last_snapshots(self) -> list[Snapshot]:
+        """The live trackers' most recent snapshots, in the order of ``alive``."""
+        return [track.last for track in self._live.values()]
+
+    def out_of_view_snapshots(self) -> list[tuple[Snapshot, float]]:
+        """The most recent snapshot and the size of each live tracker that went unseen last
+        tick with its place out of view (``out_of_view``), in the order of ``alive``."""
+        return [(track.last, track.size) for track in self._live.values() if track.away > 0]
+
     def last_snapshot(self, tracker_id: int) -> Snapshot:
         """The most recent snapshot of a live tracker."""
         return self._live[tracker_id].last
@@ -277,6 +290,8 @@ class Trackers:
         for i in ids:
             for k in claims[i]:
                 claimants[k].append(i)
+        if all(len(who) < 2 for who in claimants.values()):
+            return claims, claimants  # no snapshot claimed twice: none of the rules below drops
 
         # A cross claim is explained away: tracker i's claim on snapshot k is dropped when i
         # has a nearer snapshot and k a nearer tracker (two objects side by side, each circle
@@ -327,10 +342,14 @@ class Trackers:
         ids: list[int],
         snapshots: tuple[Snapshot, ...],
         other_side: Callable[[Snapshot], bool] | None = None,
-    ) -> tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None:
+    ) -> tuple[
+        tuple[tuple[Snapshot, ...], dict[int, list[Snapshot]]] | None,
+        tuple[dict[int, list[int]], dict[int, list[int]]] | None,
+    ]:
         """Join the fragments of one object: snapshots that only one tracker claims and that
-        together still fit its size (grown by the margin). None when there is nothing to join;
-        else the snapshots and, by ``id`` of each joined one, its fragments."""
+        together still fit its size (grown by the margin). When there is nothing to join, None
+        and the claims (``_claims_of``: the snapshots are unchanged, and so are they); else
+        the snapshots and, by ``id`` of each joined one, its fragments, and None."""
         claims, claimants = self._claims_of(ids, snapshots, other_side)
         groups = []
         for i in ids:
@@ -342,12 +361,12 @@ class Trackers:
             if fused.radius <= track.size + self.config.margin * (1 + track.missed):
                 groups.append((mine, fused))
         if not groups:
-            return None
+            return None, (claims, claimants)
         consumed = set().union(*(set(g) for g, _ in groups))
         out = [s for k, s in enumerate(snapshots) if k not in consumed]
         out += [fused for _, fused in groups]
         parts = {id(fused): [snapshots[k] for k in g] for g, fused in groups}
-        return tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1)), parts
+        return (tuple(sorted(out, key=lambda s: s.support[0] if s.support else -1)), parts), None
 
     def update(
         self,
@@ -378,13 +397,15 @@ class Trackers:
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)
-        fused = self._fuse(ids, snapshots, other_side)
+        fused, unchanged = self._fuse(ids, snapshots, other_side)
         joined: set[int] = set()  # the ids of the joined snapshots
         fragments: dict[int, list[Snapshot]] = {}
         if fused is not None:
             snapshots, fragments = fused
             joined = set(fragments)
-        claims, claimants = self._claims_of(ids, snapshots, other_side)
+            claims, claimants = self._claims_of(ids, snapshots, other_side)
+        else:
+            claims, claimants = unchanged
 
         ended: list[Tracker] = []
         assigned: dict[int, int] = {}  # snapshot index -> tracker id
@@ -449,16 +470,25 @@ class Trackers:
         moves, each to the nearest fragment of its last snapshot within the claim reach."""
         now = tuple(p.center for p in parts)
         reach = self.config.margin * (1 + track.missed)
+        before = track.parts
         moves = []
         for x, y in now:
-            if not track.parts:
+            if not before:
                 break
-            px, py = min(track.parts, key=lambda q: (q[0] - x) ** 2 + (q[1] - y) ** 2)
+            if len(before) == 1:  # the nearest of one (``min`` without its key calls)
+                px, py = before[0]
+            else:
+                px, py = min(before, key=lambda q: (q[0] - x) ** 2 + (q[1] - y) ** 2)
             if math.hypot(x - px, y - py) <= reach:
                 moves.append((x - px, y - py))
         track.parts = now
         if moves:
-            track.steps.append((t, _median([m[0] for m in moves]), _median([m[1] for m in moves])))
+            if len(moves) == 1:  # its median (``_median`` of one value)
+                ((dx, dy),) = moves
+                track.steps.append((t, float(dx), float(dy)))
+            else:
+                xs, ys = [m[0] for m in moves], [m[1] for m in moves]
+                track.steps.append((t, _median(xs), _median(ys)))
             while len(track.steps) > self.config.join_window:
                 track.steps.popleft()
 
@@ -579,12 +609,21 @@ def _median(values: list[float]) -> float:
 
 
 def _tagged(snapshot: Snapshot, tracker: int | None) -> Snapshot:
-    # dataclasses.replace costs several microseconds a call; this is on the per-tick path.
+    """The snapshot with its ``tracker`` set: a copy of its fields, not built and checked anew
+    (it was checked when it was made; ``dataclasses.replace`` costs several microseconds a call,
+    and this is on the per-tick path)."""
     if snapshot.tracker == tracker:
         return snapshot
-    return Snapshot(
-        snapshot.t, snapshot.support, snapshot.center, snapshot.radius, snapshot.points, tracker
-    )
+    tagged = object.__new__(Snapshot)
+    fields = getattr(tagged, "__dict__", None)
+    if fields is None:  # a Snapshot with slots: build it
+        return Snapshot(
+            snapshot.t, snapshot.support, snapshot.center, snapshot.radius, snapshot.points,
+            tracker,
+        )  # fmt: skip
+    fields.update(snapshot.__dict__)
+    fields["tracker"] = tracker
+    return tagged
 
 
 def place_in_view(
