@@ -549,8 +549,7 @@ def _geometry(
     neighbours) for every reading inside the wedge. Such a reading's bearing lies between the
     bounding rays (to far less than half a beam), so its beam b is between the rays' beams lo and
     hi, and b's neighbourhood holds the beam of lo + 1 .. hi - 1 nearest b: the reach is at most
-    the largest range of those beams. Infinite (no bound) when a range there is not a number or
-    the wedge holds no beam strictly inside.
+    their largest range (infinite, no bound, when one is NaN or no beam is strictly inside).
     """
     right, left = bounds[:, 0], bounds[:, 1]
     mid, half = (left + right) / 2, (left - right) / 2
