@@ -60,3 +60,33 @@ def test_borrowed_arrays_keep_an_eq14_trial_bit_identical(monkeypatch: pytest.Mo
     assert (len(result.log), int(result.log.eq14().sum())) == (61, 5)
     assert result.tracker_concept == {1: "box-medium"}
     assert h.hexdigest() == EQ14_DIGEST
+
+
+def test_the_stepwise_snapshot_rules_give_the_fused_pass_record(monkeypatch: pytest.MonkeyPatch):
+    """``find_snapshots`` on a map without ``clear_view`` takes the rules one kernel call at a
+    time, not ``_snapshot_pass``: forced onto that path with the same map, the pinned trial's
+    record is the same bit for bit, so the two paths cannot drift apart."""
+    import builtins
+    import hashlib
+
+    from grounding import snapshots
+    from ontogeny.experiments.action_trials import TrialSpec, run_trial
+
+    fused = []
+    real_fused = snapshots._fused
+
+    def counted(*args):
+        fused.append(1)
+        return real_fused(*args)
+
+    def no_clear_view(obj: object, name: str) -> bool:
+        return name != "clear_view" and builtins.hasattr(obj, name)
+
+    monkeypatch.setattr(snapshots, "_fused", counted)
+    monkeypatch.setattr(snapshots, "hasattr", no_clear_view, raising=False)
+    result = run_trial(TrialSpec(3, 1, 4.0, 0.0, "snapshot-centre"))
+    assert not fused  # every tick took the stepwise rules
+    h = hashlib.sha256()
+    for name in ("t", "pose", "obs_angle", "obs_dist", "obs_loc", "obs_tracker", "drive", "turn"):
+        h.update(np.asarray(getattr(result.log, name), dtype=np.float64).round(9).tobytes())
+    assert h.hexdigest() == TRIAL_DIGEST
