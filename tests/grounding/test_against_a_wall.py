@@ -20,17 +20,7 @@ from kb.errors import ConfigurationError
 from kb.ontology import Snapshot
 from ontogeny.experiments.perception import run_perception
 from sim.sensors import Pose
-
-
-def _wall_at_x0() -> OccupancyGrid:
-    """A map of a wall along x = 0, seen five times from (1, 0) facing it."""
-    bearings = np.radians(np.arange(-90.0, 90.5, 1.0))
-    grid = OccupancyGrid(center=(1.0, 0.0))
-    a = np.pi + bearings
-    ranges = np.where(np.cos(a) < -0.2, -1.0 / np.minimum(np.cos(a), -1e-9), 8.0)
-    for _ in range(5):
-        grid.update(Pose(1.0, 0.0, np.pi), np.minimum(ranges, 8.0), bearings, 8.0)
-    return grid
+from tests.grounding.mapped_wall import wall_at_x0
 
 
 def _readings(laser: tuple[float, float], points: np.ndarray) -> np.ndarray:
@@ -38,7 +28,7 @@ def _readings(laser: tuple[float, float], points: np.ndarray) -> np.ndarray:
 
 
 def test_readings_of_a_tracked_object_beside_a_wall_are_held_and_the_walls_are_not():
-    grid = _wall_at_x0()
+    grid = wall_at_x0()
     # an object's face 7 cm in front of the wall (beside the wall's cells), and the wall itself
     face = np.column_stack((np.full(9, 0.07), np.linspace(-0.1, 0.1, 9)))
     wall = np.column_stack((np.full(5, 0.003), np.linspace(-0.2, 0.2, 5)))

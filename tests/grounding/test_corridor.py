@@ -59,16 +59,10 @@ def test_leaning_on_odometry_keeps_the_corridor_error_down(seed):
 
 def test_leaning_on_odometry_never_drives_the_estimate_into_a_mapped_wall():
     from grounding.localization import Localizer
-    from grounding.occupancy import OccupancyGrid
     from sim.sensors import Pose
+    from tests.grounding.mapped_wall import wall_at_x0
 
-    # a wall at x = 0 seen from x = 1, facing it
-    bearings = np.radians(np.arange(-90.0, 90.5, 1.0))
-    grid = OccupancyGrid(center=(1.0, 0.0))
-    a = np.pi + bearings
-    ranges = np.where(np.cos(a) < -0.2, -1.0 / np.minimum(np.cos(a), -1e-9), 8.0)
-    for _ in range(5):
-        grid.update(Pose(1.0, 0.0, np.pi), np.minimum(ranges, 8.0), bearings, 8.0)
+    grid = wall_at_x0()  # a wall at x = 0 seen from x = 1, facing it
     localizer = Localizer(Pose(0.3, 0.0, 0.0))
     # odometry says the robot backed 25 cm, through the wall's footprint margin
     got = localizer._clear_of_walls(grid, Pose(0.05, 0.0, 0.0), Pose(0.3, 0.0, 0.0))

@@ -20,18 +20,7 @@ from kb.errors import ConfigurationError
 from ontogeny.experience import Experience
 from sim.scenario import scenario_from_dict
 from sim.sensors import STOP, MotorCommand, Pose
-
-BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))
-
-
-def _wall_at_x0(updates: int) -> OccupancyGrid:
-    """A map of a wall along x = 0, seen ``updates`` times from (1, 0) facing it."""
-    grid = OccupancyGrid(center=(1.0, 0.0))
-    a = np.pi + BEARINGS
-    ranges = np.where(np.cos(a) < -0.2, -1.0 / np.minimum(np.cos(a), -1e-9), 8.0)
-    for _ in range(updates):
-        grid.update(Pose(1.0, 0.0, np.pi), np.minimum(ranges, 8.0), BEARINGS, 8.0)
-    return grid
+from tests.grounding.mapped_wall import BEARINGS, wall_at_x0
 
 
 def _look_away(grid: OccupancyGrid) -> None:
@@ -40,7 +29,7 @@ def _look_away(grid: OccupancyGrid) -> None:
 
 
 def test_the_cells_under_the_body_are_cleared_and_a_long_held_one_is_vacated():
-    grid = _wall_at_x0(70)  # held longer than GridConfig.vacated_after
+    grid = wall_at_x0(70)  # held longer than GridConfig.vacated_after
     wall = grid.world_to_cell(np.array([[0.01, 0.0]]))[0]
     assert grid.log_odds[wall[0], wall[1]] > 0 and grid.occupied_since[wall[0], wall[1]] > 0
     field_before = grid.likelihood_field()[wall[0], wall[1]]
@@ -59,13 +48,13 @@ def test_the_cells_under_the_body_are_cleared_and_a_long_held_one_is_vacated():
 
 
 def test_a_cell_held_briefly_is_cleared_but_not_vacated_and_a_cell_hit_now_is_kept():
-    grid = _wall_at_x0(5)  # held for fewer updates than vacated_after: no evidence of a move
+    grid = wall_at_x0(5)  # held for fewer updates than vacated_after: no evidence of a move
     wall = grid.world_to_cell(np.array([[0.01, 0.0]]))[0]
     _look_away(grid)
     grid.clear_footprint(0.0, 0.0, 0.12)
     assert grid.log_odds[wall[0], wall[1]] == grid.config.l_min
     assert grid.vacated[wall[0], wall[1]] == 0
-    grid = _wall_at_x0(5)  # the last update's readings ended on the wall: it is there
+    grid = wall_at_x0(5)  # the last update's readings ended on the wall: it is there
     before = grid.log_odds[wall[0], wall[1]]
     grid.clear_footprint(0.0, 0.0, 0.12)
     assert grid.log_odds[wall[0], wall[1]] == before
@@ -75,7 +64,7 @@ def test_a_cell_held_briefly_is_cleared_but_not_vacated_and_a_cell_hit_now_is_ke
 def test_a_wall_the_body_touches_keeps_its_cells():
     # the robot's disc touching the wall (its centre body_radius from it, the pose off by 2 cm
     # towards it): the footprint's margin keeps every wall cell
-    grid = _wall_at_x0(70)
+    grid = wall_at_x0(70)
     occupied = grid.occupied().copy()
     radius = footprint_radius(0.2, GridConfig().footprint_margin, 2.0, 0.006)
     for y in np.linspace(-0.5, 0.5, 11):
