@@ -38,7 +38,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from grounding.action_data import LOC_SOURCE  # noqa: E402
+from grounding.actions.action_data import LOC_SOURCE  # noqa: E402
 from ontogeny.experiments.action_trials import TrialSpec, run_trial  # noqa: E402
 from ontogeny.experiments.actions import (  # noqa: E402
     TRIAL_SECONDS,

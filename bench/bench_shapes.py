@@ -29,12 +29,8 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from grounding.shapes import (  # noqa: E402
-    consistent_shape,
-    pack,
-    shape_distance,
-    shape_distance_baseline,
-)
+from grounding.shapes.shape import consistent_shape, pack  # noqa: E402
+from grounding.shapes.shape_search import shape_distance, shape_distance_baseline  # noqa: E402
 from ontogeny.experiments.synthetic_views import circle_views  # noqa: E402
 from sim.objects import CATALOGUE  # noqa: E402
 from sim.sensors import Pose  # noqa: E402

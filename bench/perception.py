@@ -5,14 +5,14 @@ On one core:
 - pipeline speed: ``--ticks`` frames of babbling in ``recycle-bin`` are recorded first, then fed to a
   fresh ``grounding.pipeline.Perception`` (the simulator's cost excluded); scans per second of the
   whole pipeline and of each stage (clean, localize, snapshots, trackers, percepts, map); then
-  ``grounding.scan_prediction.predict_scan`` on the final map (time per scan, agreement);
+  ``grounding.map.scan_prediction.predict_scan`` on the final map (time per scan, agreement);
 - the closed loop: ``sim.world.World`` plus ``Perception``, laser at 10 Hz: simulated seconds per
   wall second (the real-time factor);
 - accuracy against the simulator's truth (``ontogeny.experiments.perception``, the TRACKING
   engineer's scorer): a ``--seconds`` babbling run in ``recycle-bin`` (localization, detection,
   identity, percepts) and one in ``empty-room`` (spurious trackers per 10,000 scans);
 - real data: the pipeline on ``../shared/data/loop5.log`` through ``sim.replay.Replay``, with
-  ``grounding.consistency.ConsistencyMeter``: the map's consistency (static endpoints within one cell
+  ``grounding.map.consistency.ConsistencyMeter``: the map's consistency (static endpoints within one cell
   of a cell the map held occupied before that scan, scans 2..N) and the share of dynamic readings;
   ``loop5_scans_per_s`` is the pipeline's alone, the meter's time per scan is ``loop5_meter_us``.
 
@@ -48,9 +48,9 @@ from pathlib import Path  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from grounding.babbling import Babbler  # noqa: E402
-from grounding.consistency import ConsistencyMeter  # noqa: E402
+from grounding.actions.babbling import Babbler  # noqa: E402
 from grounding.jit import loaded_kernels, warm_up  # noqa: E402
+from grounding.map.consistency import ConsistencyMeter  # noqa: E402
 from grounding.pipeline import STAGES, Perception  # noqa: E402
 from grounding.scan import ScanSpec  # noqa: E402
 from sim.replay import Replay  # noqa: E402
@@ -108,7 +108,7 @@ def scan_prediction(perception: Perception, frames, poses) -> dict[str, float]:
     (objects are not in the static map, so their beams count as misses)."""
     import numpy as np
 
-    from grounding.scan_prediction import predict_scan
+    from grounding.map.scan_prediction import predict_scan
 
     picks = list(range(0, len(frames), 10))
     bearings = frames[0].scan.bearings()

@@ -17,12 +17,12 @@ import sys
 
 import numpy as np
 
-from grounding.motion import receding_readings
+from grounding.objects.motion import receding_readings
+from grounding.objects.snapshots import min_enclosing_circle
+from grounding.objects.through import through_readings
+from grounding.objects.unseen_floor import near_trackers
 from grounding.pipeline import Perception
 from grounding.scan import ScanSpec
-from grounding.snapshots import min_enclosing_circle
-from grounding.through import through_readings
-from grounding.unseen_floor import near_trackers
 from sim.sensors import LaserScan, Odometry, Pose, SensorFrame
 
 WARM_UP_SCANS = 24
@@ -83,7 +83,7 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     Args:
         spec: the laser's layout (None: the default laser).
     """
-    from grounding.consistency import ConsistencyMeter
+    from grounding.map.consistency import ConsistencyMeter
 
     before = loaded_kernels()
     perception = Perception(Pose(0.0, 0.0, 0.0))
@@ -99,7 +99,7 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     points = np.column_stack((ranges * np.cos(bearings), ranges * np.sin(bearings)))
     near_trackers(points, ranges, scan.range_max, np.array([[0.0, 0.0, 1.0]]), perception.grid)
     # the snapshots' circles are drawn inside their compiled pass: a tracker's fragments
-    # joined (``grounding.trackers.fuse_snapshots``) ask for one directly
+    # joined (``grounding.objects.trackers.fuse_snapshots``) ask for one directly
     min_enclosing_circle(points[:3])
     # the receding and through rules are skipped while the map is young (no cell can qualify
     # within the first ``vacated_after`` / ``through_held`` updates): reach them directly too

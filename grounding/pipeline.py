@@ -1,14 +1,14 @@
 """The perception pipeline: one sensor frame in, the tick's pose, snapshots, trackers and percepts out.
 
 Per tick, in this order (DESIGN.md's loop): clean the scan (``grounding.scan``);
-localize against the map, seeded by odometry (``grounding.localization``); find the dynamic
-readings (against the map, and against the last few scans: ``grounding.motion``) and their
-snapshots (``grounding.snapshots``); associate them with trackers
-(``grounding.trackers``; a tracker born where the map lately released an object's outline takes
-that outline's radius as its size: ``grounding.extent``); compute the percepts
-(``grounding.percepts``); integrate the scan into the map, dynamic readings and those within a live tracker's circle not as obstacles
-(``grounding.occupancy``; ``MotionConfig.keep_tracked_out``), and clear the cells under the
-robot's body (``grounding.footprint``). It reads only the sensor
+localize against the map, seeded by odometry (``grounding.localization.localizer``); find the dynamic
+readings (against the map, and against the last few scans: ``grounding.objects.motion``) and their
+snapshots (``grounding.objects.snapshots``); associate them with trackers
+(``grounding.objects.trackers``; a tracker born where the map lately released an object's outline takes
+that outline's radius as its size: ``grounding.objects.extent``); compute the percepts
+(``grounding.objects.percepts``); integrate the scan into the map, dynamic readings and those within a live tracker's circle not as obstacles
+(``grounding.map.occupancy``; ``MotionConfig.keep_tracked_out``), and clear the cells under the
+robot's body (``grounding.map.footprint``). It reads only the sensor
 stream, so it runs the same on the simulator and on a recorded log.
 """
 
@@ -22,23 +22,23 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from grounding.extent import ExtentConfig, released_outline
-from grounding.footprint import footprint_radius
-from grounding.localization import Localizer, LocalizerConfig
-from grounding.motion import MotionConfig, RecentScans, within_circles
-from grounding.occupancy import GridConfig, OccupancyGrid
-from grounding.percepts import DIST_WINDOW, robot_percepts, tracker_percepts
+from grounding.localization.localizer import Localizer, LocalizerConfig
+from grounding.map.footprint import footprint_radius
+from grounding.map.occupancy import GridConfig, OccupancyGrid
+from grounding.objects.extent import ExtentConfig, released_outline
+from grounding.objects.motion import MotionConfig, RecentScans, within_circles
+from grounding.objects.percepts import DIST_WINDOW, Percepts, robot_percepts, tracker_percepts
+from grounding.objects.snapshots import SnapshotConfig, endpoints, find_snapshots
+from grounding.objects.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
+from grounding.objects.unseen_floor import beside_dynamic, near_trackers, other_side
 from grounding.scan import ScanSpec, clean_scan
-from grounding.snapshots import SnapshotConfig, endpoints, find_snapshots
-from grounding.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
-from grounding.unseen_floor import beside_dynamic, near_trackers, other_side
 from kb.ontology import Percept, Snapshot, Tracker
 from sim.sensors import RANGE_MAX, Pose, SensorFrame
 
 _NO_CIRCLES = np.zeros((0, 3))
 
 if TYPE_CHECKING:
-    from grounding.object_pose import ObjectPoses
+    from grounding.shapes.object_pose import ObjectPoses
 
 STAGES = ("clean", "localize", "snapshots", "trackers", "percepts", "map")
 """The pipeline's stages, in order; the keys of ``Perception.timings``. A stage ``name`` is the
@@ -56,7 +56,7 @@ class _Tick:
     range_max: float = field(init=False)
     pose: Pose = field(init=False)
     points: np.ndarray = field(init=False)
-    """The readings' endpoints at ``pose`` (``grounding.snapshots.endpoints``), for every rule."""
+    """The readings' endpoints at ``pose`` (``grounding.objects.snapshots.endpoints``), for every rule."""
     snapshots: tuple[Snapshot, ...] = field(init=False)
     held: np.ndarray = field(init=False)
     other_side: np.ndarray | None = field(init=False)
@@ -83,48 +83,12 @@ class PerceptionConfig:
     """Readings in space one of the last few scans saw clear are dynamic too (``scans=0``: off)."""
     extent: ExtentConfig = field(default_factory=ExtentConfig)
     """A tracker born where the map lately released an object's outline takes its radius as
-    its size (``grounding.extent``; ``ticks=0``: off)."""
+    its size (``grounding.objects.extent``; ``ticks=0``: off)."""
     dist_window: int = DIST_WINDOW
-    """Support beams averaged before dist's minimum (``grounding.percepts``; 1 = Eq 7 exactly)."""
+    """Support beams averaged before dist's minimum (``grounding.objects.percepts``; 1 = Eq 7 exactly)."""
     keep_beside_out: bool = True
     """Readings on floor the map knows nothing of that continue a dynamic reading's surface, or
-    lie within a live tracker's reach, are not integrated as hits (``grounding.unseen_floor``)."""
-
-
-@dataclass(frozen=True, eq=False)
-class Percepts:
-    """What perception made of one tick: plain data for the knowledge base and the learners.
-
-    Args:
-        t: time of the frame, s.
-        pose: the robot's pose estimate (x, y, theta) in the map frame.
-        snapshots: this tick's snapshots, each with ``tracker`` set (None when it started none).
-        trackers: the trackers alive after this tick, by id (a tracker within its grace of one
-            unseen tick is alive but has no snapshot and no percepts this tick).
-        ended: the trackers that ended at this tick, with ``end_reason`` (``ended`` is the time
-            each was last seen).
-        percepts: loc and head of the robot (subject None), then supp, angle, dist per tracker
-            seen this tick, by tracker id; then loc and head of the trackers matched to
-            concepts (Eq 14), when ``Perception.objects`` is set.
-        dynamic: bool[n], the readings classified dynamic.
-        ranges: float64[n], the cleaned ranges, m.
-        unobserved: the part of the pose's motion this tick (map frame, m) that only odometry
-            gave (``Localizer.unobserved``): the scan said nothing along it.
-    """
-
-    t: float
-    pose: Pose
-    snapshots: tuple[Snapshot, ...]
-    trackers: tuple[Tracker, ...]
-    ended: tuple[Tracker, ...]
-    percepts: tuple[Percept, ...]
-    dynamic: np.ndarray
-    ranges: np.ndarray
-    unobserved: tuple[float, float] = (0.0, 0.0)
-
-    def of(self, tracker: int | None) -> dict[str, object]:
-        """This tick's percepts of one subject (a tracker id, or None for the robot) by name."""
-        return {p.name: p.value for p in self.percepts if p.subject == tracker}
+    lie within a live tracker's reach, are not integrated as hits (``grounding.objects.unseen_floor``)."""
 
 
 def _position_sigma(covariance: np.ndarray) -> float:
@@ -270,7 +234,7 @@ class Perception:
     def _held_circles(self) -> np.ndarray:
         """Where the live trackers' objects were last seen (with ``hold_untracked``, also the
         last tick's snapshots that started no tracker), each circle grown by the motion
-        settings' ``hold_margin``: (k, 3) ``cx, cy, r`` (``grounding.motion.held_readings``)."""
+        settings' ``hold_margin``: (k, 3) ``cx, cy, r`` (``grounding.objects.motion.held_readings``)."""
         grow = self.config.motion.hold_margin
         if grow < 0:
             return _NO_CIRCLES
@@ -286,7 +250,7 @@ class Perception:
     def _reach_circles(self) -> np.ndarray:
         """Where each live tracker out of view may have its object: its last circle grown by
         twice its size and ``hold_margin`` ((k, 3) ``cx, cy, r``;
-        ``grounding.unseen_floor.near_trackers``). Not the trackers in view: their circles hold
+        ``grounding.objects.unseen_floor.near_trackers``). Not the trackers in view: their circles hold
         their readings already, and unknown floor kept unmapped around a tracker on something
         static (a chair leg) would keep it alive."""
         grow = max(self.config.motion.hold_margin, 0.0)
@@ -393,7 +357,7 @@ class Perception:
         weak = None if u is None else (u[0], u[1], self.localizer.drift)
         self.grid.update(tick.pose, tick.ranges, self._bearings, tick.range_max, static, weak)
         # the robot's body stands here: the cells under it are free, and what the map held
-        # there has moved (``grounding.footprint``)
+        # there has moved (``grounding.map.footprint``)
         grid = self.config.grid
         self.grid.clear_footprint(
             tick.pose[0],

@@ -18,7 +18,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from grounding.concepts import ETA_PAPER
+from grounding.shapes.concepts import ETA_PAPER
 from kb.ontology import Behaviour
 from kb.store import KnowledgeBase
 from ontogeny.experiments.classify import (

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from grounding.babbling import Babbler
+from grounding.actions.babbling import Babbler
 from grounding.loop import ClosedLoop, Driver, Hold
 from grounding.pipeline import Perception, PerceptionConfig, Percepts
 from ontogeny.recording import Recording

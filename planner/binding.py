@@ -2,7 +2,7 @@
 
 A goal's label names a concept (``kb.ontology.Label``); the right tracker is one whose view matches
 that concept's prototype shape (issue 9): ``ConceptBinder``, which also has the bound tracker's
-loc(tau) and head(tau) come from Eq 14 (``grounding.object_pose.ObjectPoses``). ``NearestInView``
+loc(tau) and head(tau) come from Eq 14 (``grounding.shapes.object_pose.ObjectPoses``). ``NearestInView``
 is the explicit stand-in (``--nearest``): a label or concept binds to the nearest tracker in view
 and the trace says so. A goal on ``tracker N`` binds to tracker N when it is in view. A ``Binder``
 is any object with ``how`` and ``candidates``; one with ``bound_to(goal, tracker, perception)`` is
@@ -17,9 +17,9 @@ from typing import Protocol
 
 import numpy as np
 
-from grounding.object_pose import object_pose, view_shape
-from grounding.shape_search import cross_terms
-from grounding.shapes import ShapeConfig, ShapeModel, error_vectors, pack
+from grounding.shapes.match import MATCH_BOUND, match_cost, match_cost_reference  # noqa: F401  (re-exported)
+from grounding.shapes.object_pose import object_pose, view_shape
+from grounding.shapes.shape import ShapeModel, pack
 from kb.errors import ShapeError
 from kb.ontology import PerceptGoal
 from kb.rules import ref_id
@@ -73,48 +73,11 @@ class NearestInView:
         return tuple(t for _, t in seen)
 
 
-_DISTANCE_POINTS = ShapeConfig().distance_points
-"""Readings per view of the shape ``match_cost`` compares a view with (the shape distance's)."""
-MATCH_BOUND = 2e-4
-"""m^2: the largest match cost (``match_cost``) a live view may have to a concept's prototype and
-still be bound to it (about 1.4 cm root mean square per reading). Measured on the push room with
-a recycle bin (at four headings) and a crate 1.5 m ahead, the bin's prototype learned by the
-robot's own inspection: the bin's live views cost 6e-7 to 8.4e-5, the crate's 2.0e-3 to 3.7e-3;
-on views cast from the catalogue's outlines (1 to 3 m), a bin's at most 5e-5, a crate's at least
-3.1e-4. A box of about the bin's size (box-medium, box-small) can match one view as well: one view
-does not tell them apart."""
-
-
-def match_cost(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> float:
-    """The mean squared error vector between one view and a shape over the cross pairs only.
-
-    ``in_object``: the view's pose in the shape's frame (Eq 14's argmin). d (Eq 13) averages
-    over the prototype's own view pairs too, which a single view's few readings barely move; the
-    cross pairs (the view's readings against the shape's views and the shape's readings against
-    the view) are what says whether this view is of that shape (m^2 per reading and view pair,
-    as mu and d are normalised).
-    """
-    a = shape.thinned(_DISTANCE_POINTS)
-    total, pairs = cross_terms(a, view, in_object)  # compiled (``match_cost_reference``)
-    return total / max(1, pairs)
-
-
-def match_cost_reference(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> float:
-    """``match_cost`` from the error vectors themselves (``grounding.shapes.error_vectors``), as
-    it was computed before the compiled cross cost; kept to test that against."""
-    moved = view.with_poses(np.array([in_object.compose(Pose(*view.poses[0]))], dtype=np.float64))
-    a = shape.thinned(_DISTANCE_POINTS)
-    there = error_vectors(a, moved)
-    back = error_vectors(moved, a)
-    pairs = there.shape[0] * there.shape[1] + back.shape[0] * back.shape[1]
-    return float((np.sum(there**2) + np.sum(back**2)) / max(1, pairs))
-
-
 def centred(shape: ShapeModel) -> ShapeModel:
     """The shape in the frame whose origin is its readings' smallest enclosing circle's centre
     (axes unchanged): the object's middle however densely each side was seen, so that Eq 14's
     loc(tau) is the object's centre, not its readings' mean."""
-    from grounding.snapshots import min_enclosing_circle
+    from grounding.objects.snapshots import min_enclosing_circle
 
     cx, cy, _ = min_enclosing_circle(shape.world_points())
     poses = shape.poses.copy()
@@ -130,12 +93,12 @@ class ConceptBinder:
 
     A label names a concept (``kb.ontology.Label``); the concept's prototype is a shape. Each
     tracker seen this tick with a view away from the scan's ends (both bounding rays exist) and
-    at least ``min_support`` readings is matched by Eq 14 (``grounding.object_pose.object_pose``:
+    at least ``min_support`` readings is matched by Eq 14 (``grounding.shapes.object_pose.object_pose``:
     the view, as a one-view shape, moved onto each labelled concept's prototype); it is a
     candidate for the goal's concept when (1) its match cost (``match_cost``) to that concept is
     at most ``bound`` and (2) that concept is its best match among the labelled concepts (a crate
     with a concept of its own is the crate's). Candidates come best match first. Once bound
-    (``bound``), the tracker's Eq 14 pose is followed by ``grounding.object_pose.ObjectPoses``
+    (``bound``), the tracker's Eq 14 pose is followed by ``grounding.shapes.object_pose.ObjectPoses``
     set on the loop's perception, so loc(tau) and head(tau) are Eq 14's.
 
     It reads only percepts and the robot's pose estimate, never the simulator's truth.
@@ -278,7 +241,7 @@ class ConceptBinder:
         """Follow the bound tracker by Eq 14: ``ObjectPoses`` on the loop's perception, matched to
         the goal's concept, seeded with this tick's match (a tracker already followed for that
         concept hands its estimate on)."""
-        from grounding.object_pose import ObjectPoses
+        from grounding.shapes.object_pose import ObjectPoses
 
         wanted = self.labels.get(str(goal.subject)) if goal.subject_kind == "label" else None
         if wanted is None and goal.subject_kind == "concept":

@@ -1,6 +1,6 @@
 """Navigation: A* over the map's free space inflated by the robot's radius, and a driver that follows the path.
 
-The free space is the occupancy grid's (``grounding.occupancy.OccupancyGrid``), pooled to coarser
+The free space is the occupancy grid's (``grounding.map.occupancy.OccupancyGrid``), pooled to coarser
 cells, with every occupied cell and every object to avoid grown by the robot's radius and a
 clearance; cells never observed count as free (the laser has seen most of a room by then),
 anything off the map as blocked. The path is networkx's A* over the 8-connected free cells,

@@ -64,7 +64,7 @@ class DiscPredictor:
 
 @dataclass(frozen=True)
 class MapPredictor:
-    """The map's scan prediction (``grounding.scan_prediction.predict_scan``) with the object cast in.
+    """The map's scan prediction (``grounding.map.scan_prediction.predict_scan``) with the object cast in.
 
     The scan a pose would read on the map is predicted twice, without and with the object's
     shape at loc(tau); the beams the object cuts shorter are its support, and angle and dist
@@ -72,7 +72,7 @@ class MapPredictor:
     None. The object's shape is a disc of its size until shapes are learned online (issue 9).
 
     Args:
-        static_map: the map (``grounding.occupancy.OccupancyGrid``).
+        static_map: the map (``grounding.map.occupancy.OccupancyGrid``).
         bearings: the laser's beam bearings about the heading, rad (``LaserScan.bearings()``).
         range_max: the laser's no-return reading, m.
     """
@@ -82,7 +82,7 @@ class MapPredictor:
     range_max: float
 
     def predict(self, pose: Pose, loc: Point, size: float) -> dict[str, float] | None:
-        from grounding.scan_prediction import Shapes, predict_scan
+        from grounding.map.scan_prediction import Shapes, predict_scan
 
         ranges = predict_scan(self.static_map, pose, self.bearings, self.range_max)  # type: ignore[arg-type]
         disc = Shapes.of(circles=np.array([[loc[0], loc[1], max(size, 0.01)]]))

@@ -3,7 +3,7 @@
 The planner reasons on a ``Situation`` only, so backchaining and pose simulation are testable on
 hand-made situations without a simulator. ``Observer`` makes one from each tick's percepts.
 
-loc(tau) is Eq 14's object pose when perception gives it (``grounding.object_pose``, for a tracker
+loc(tau) is Eq 14's object pose when perception gives it (``grounding.shapes.object_pose``, for a tracker
 matched to a concept); otherwise a stand-in: the
 readings of a snapshot lie on the near side of the object, so their centroid lies short of the
 object's centre along the line of sight, by about 2/pi of the radius for a disc seen from afar and

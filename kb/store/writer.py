@@ -3,13 +3,26 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 from kb.errors import KnowledgeBaseError
 from kb.ontology import FrameRecord, Percept, Snapshot, Tracker
 
-if TYPE_CHECKING:
-    from kb.store import KnowledgeBase
+
+class BatchSink(Protocol):
+    """The part of ``kb.store.KnowledgeBase`` a writer uses: a batch's assertion, a run's end."""
+
+    def record_batch(
+        self,
+        run_id: int,
+        *,
+        trackers: Iterable[Tracker] = (),
+        snapshots: Iterable[Snapshot] = (),
+        percepts: Iterable[Percept] = (),
+        frames: Iterable[FrameRecord] = (),
+    ) -> int: ...
+
+    def end_run(self, run_id: int) -> None: ...
 
 
 class PerceptsLike(Protocol):
@@ -41,7 +54,7 @@ class RunWriter:
     (3, 25)
     """
 
-    def __init__(self, kb: KnowledgeBase, run_id: int, *, every: int = 100) -> None:
+    def __init__(self, kb: BatchSink, run_id: int, *, every: int = 100) -> None:
         if every < 1:
             raise KnowledgeBaseError(
                 f"a writer's batch size (ticks) must be positive, actual value: {every}"

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from grounding.action_data import EQ14
+from grounding.actions.action_data import EQ14
 from kb.errors import UnknownNameError
 from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.experiments.action_trials import LOC_SOURCES, PUSH_TRIALS, push_specs

@@ -1,6 +1,6 @@
 """``ontogeny perceive``: babble the robot, run the perception pipeline, summarise and draw it.
 
-On a scenario the robot is driven by motor babbling (``grounding.babbling.Babbler``) and the
+On a scenario the robot is driven by motor babbling (``grounding.actions.babbling.Babbler``) and the
 run is scored against the simulator's truth (``ontogeny.experiments.perception``); on a recorded
 text log (``--log``, with ``--fov`` and ``--range-max`` for what the format does not say) or a ROS
 bag (``--bag``, ``--scan-topic``, ``--odom-topic``, ``--laser-mount``) the same pipeline runs over

@@ -13,7 +13,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from grounding.babbling import Babbler
+from grounding.actions.babbling import Babbler
 from ontogeny.options import (
     ScenarioOption,
     SeedOption,
@@ -27,7 +27,7 @@ from sim.world import Truth, World
 
 
 def random_walk(seed: int, ticks: int) -> list[MotorCommand]:
-    """The paper's motor babbling (``grounding.babbling.Babbler``), seeded, for ``ticks`` ticks."""
+    """The paper's motor babbling (``grounding.actions.babbling.Babbler``), seeded, for ``ticks`` ticks."""
     babbler = Babbler(seed)
     return [babbler.at(k * TICK) for k in range(ticks)]
 

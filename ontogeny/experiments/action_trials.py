@@ -21,11 +21,11 @@ seed or the number of workers), each shape one concept, labelled with its kind a
 experimenter names what the robot saw. In a trial, every tracker's views are matched by Eq 14
 against every concept's shape, their match costs accumulated per concept, and the tracker is
 followed (and re-matched as more of it is seen) as its concept of least accumulated cost, when
-that is at most ``planner.binding.MATCH_BOUND`` (``ontogeny.experiments.recognition``), by
-``grounding.object_pose.ObjectPoses`` on the loop's perception, so the recorded loc(tau) is Eq
+that is at most ``planner.binding.MATCH_BOUND`` (``grounding.shapes.recognition``), by
+``grounding.shapes.object_pose.ObjectPoses`` on the loop's perception, so the recorded loc(tau) is Eq
 14's. ``loc_source="snapshot-centre"`` keeps the stand-in (the snapshot circle's centre).
 
-A trial runs in a worker process and returns its tick record (``grounding.action_data.TickLog``),
+A trial runs in a worker process and returns its tick record (``grounding.actions.action_data.TickLog``),
 the concept the robot matched each tracker to and, from the simulator's truth (evaluation only),
 the kind of object each tracker was on.
 """
@@ -41,24 +41,19 @@ from functools import cache
 import numpy as np
 import pymunk
 
-from grounding.action_data import (
+from grounding.actions.action_data import (
     EQ14,
     LOC_SOURCE,
     ActionDataError,
     TickLog,
     TickRecorder,
 )
-from grounding.babbling import Babbler
+from grounding.actions.babbling import Babbler
 from grounding.loop import ClosedLoop
 from grounding.pipeline import Perception, Percepts
-from grounding.shapes import ShapeModel
+from grounding.shapes.recognition import Recognizer
+from grounding.shapes.shape import ShapeModel
 from kb.errors import ShapeError
-from ontogeny.experiments.recognition import (  # noqa: F401 - re-exported
-    MATCH_EVERY,
-    MATCH_TRIES,
-    MIN_SUPPORT,
-    Recognizer,
-)
 from sim.objects import CATALOGUE
 from sim.robot import ROBOT_RADIUS
 from sim.scenario import Scenario, scenario_from_dict
@@ -252,7 +247,7 @@ def push_specs(seed: int, per_kind: int = PUSH_TRIALS, loc_source: str = EQ14) -
     the robot), so a kind's pushability rested on a few episodes (the l-shape's on 3, a 6-79 %
     interval). In a push trial the experimenter puts the object against the robot's front and
     the robot drives ahead for 3 steps; its samples are not learned from (the actions come from
-    babbling alone), only judged by the learned push action (``grounding.pushability``: its
+    babbling alone), only judged by the learned push action (``grounding.actions.pushability``: its
     context and control law must hold, as for a babbled push).
     """
     return [

@@ -2,7 +2,7 @@
 
 Per seed, ``minutes`` of simulated babbling cut into trials (``ontogeny.experiments.action_trials``:
 each a new configuration, the object placed near the robot), run over worker processes; the
-actions are learned from that seed's samples alone (``grounding.actions``), checked against the
+actions are learned from that seed's samples alone (``grounding.actions.learning``), checked against the
 five the paper's Figure 5 implies (its three, and the mirrors it does not list), stored in the
 knowledge base, and the push action's reliability is measured per object kind (pushability),
 over the push episodes of the babbling trials and of ``PUSH_TRIALS`` push trials per kind
@@ -32,14 +32,20 @@ from typing import Any
 import numpy as np
 from scipy.stats import binomtest
 
-from grounding.action_data import EQ14, Steps, steps_from_log, steps_from_logs, tick_log_from_kb
-from grounding.actions import (
+from grounding.actions.action_data import (
+    EQ14,
+    Steps,
+    steps_from_log,
+    steps_from_logs,
+    tick_log_from_kb,
+)
+from grounding.actions.learning import (
     ActionLearning,
     LearnedAction,
     LearningConfig,
     learn_actions,
 )
-from grounding.pushability import push_episodes, push_records
+from grounding.actions.pushability import push_episodes, push_records
 from kb.ontology import Behaviour, Run
 from kb.pushability import Pushability
 from ontogeny.experiments.action_trials import (
@@ -238,7 +244,7 @@ class SeedResult:
     """Seconds from the tick records to the actions and push records (one core)."""
     true_moves: dict[str, list[int]] = field(default_factory=dict)
     """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule, pushes
-    left unjudged] (truth keys the kind; see ``_true_moves`` and ``grounding.pushability``)."""
+    left unjudged] (truth keys the kind; see ``_true_moves`` and ``grounding.actions.pushability``)."""
     by_concept: tuple[Pushability, ...] = ()
     """The push records keyed by the concept the robot matched each tracker to (Eq 14's
     recognition; source ``robot``), empty without Eq 14."""
@@ -250,7 +256,7 @@ class SeedResult:
     """Push trials (``action_trials.push_specs``), judged for pushability, not learned from."""
     push_simulated_s: float = 0.0
     switches: int = 0
-    """Re-matches of a tracker to another concept (``ontogeny.experiments.recognition``)."""
+    """Re-matches of a tracker to another concept (``grounding.shapes.recognition``)."""
     babbled: tuple[Pushability, ...] = ()
     """The push records of the babbling trials alone, keyed by kind (no push trial's episodes)."""
 
@@ -373,7 +379,7 @@ def _true_moves(
     """Per kind, [push episodes, truly moved, moved by the effect rule, by the with-robot rule,
     unjudged]: the object's true centroid moved more than epsilon along the robot's heading over
     the episode (evaluation only: it reads the simulator's truth), beside what the robot
-    perceived (``grounding.pushability``), over the episodes it judged; the last counts those it
+    perceived (``grounding.actions.pushability``), over the episodes it judged; the last counts those it
     could not (``PushEpisodes.judged``)."""
     episodes = push_episodes(steps, push.action, hold=config.hold)
     ticks = round(config.hold / TICK)
@@ -593,7 +599,7 @@ def summary(
         "centre); effect_share and with_robot_share give both; true_moved_share: the object's "
         "true centroid moved more than epsilon along the heading; unjudged: episodes left out "
         "of pushes because the rule's answer hangs on robot motion the scan did not see (only "
-        "odometry gave it, the far view hidden by the object: grounding.pushability)",
+        "odometry gave it, the far view hidden by the object: grounding.actions.pushability)",
         "paper": list(FIGURE_5),
     }
 

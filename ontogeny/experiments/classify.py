@@ -10,7 +10,7 @@ distances d (Eq 13):
 - the curve: instance-based learning as the paper does, 5-fold stratified cross validation
   (``sklearn.model_selection.StratifiedKFold``) for each seed: from the training folds take k
   occasions per kind (k = 1 .. the least per kind), present them in a seeded random order to the
-  concept learner (Eq 10, ``grounding.concepts``), label each concept with its defining example's
+  concept learner (Eq 10, ``grounding.shapes.concepts``), label each concept with its defining example's
   kind, and classify each test shape by its nearest concept's label;
 - novelty: for each kind, concepts are formed from all the other kinds' shapes; the share of its
   shapes farther than eta from every prototype (they would start new concepts) is
@@ -31,8 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from grounding.concepts import ETA_PAPER, ConceptLearner
-from grounding.shapes import ShapeModel, shape_distance
+from grounding.shapes.concepts import ETA_PAPER, ConceptLearner
+from grounding.shapes.shape import ShapeModel
+from grounding.shapes.shape_search import shape_distance
 from kb.store import KnowledgeBase
 from ontogeny.experiments.occasions import Occasion, run_occasion
 from sim.objects import CATALOGUE
@@ -346,8 +347,8 @@ def store_concepts(
     from the simulator's truth (source ``truth``): each concept is named for its prototype's kind
     (``kind-2``, ... for a kind's later concepts). Returns the run's id and the counts.
     """
-    from grounding.concepts import memberships, to_records
-    from grounding.shapes import distance
+    from grounding.shapes.concepts import memberships, to_records
+    from grounding.shapes.shape_search import distance
     from kb.ontology import Label, Run, Tracker
 
     made = [o for o in occasions if o.shape is not None]

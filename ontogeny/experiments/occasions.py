@@ -3,8 +3,8 @@
 The experimenter (this module, which may read the simulator) builds a room with one object of a
 kind at a random position and heading, placed at ``PLACE_AT`` s after the robot has seen the floor
 clear, sweeping its beams to and fro (an object present from the start would be part of the static
-map, not a tracker). The robot then holds still, babbles, and runs the pre-wired inspection (``grounding.inspection``); the
-shape is made from the views *it* kept, with its own pose estimates (``grounding.shapes``). The
+map, not a tracker). The robot then holds still, babbles, and runs the pre-wired inspection (``grounding.shapes.inspection``); the
+shape is made from the views *it* kept, with its own pose estimates (``grounding.shapes.shape``). The
 truth is read only to record where the object really was, for scoring.
 """
 
@@ -16,12 +16,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from grounding.babbling import Babbler
-from grounding.inspection import Inspection
+from grounding.actions.babbling import Babbler
 from grounding.loop import ClosedLoop, Hold
+from grounding.objects.snapshots import SnapshotConfig
 from grounding.pipeline import Perception, PerceptionConfig
-from grounding.shapes import ShapeConfig, ShapeModel, consistent_shape
-from grounding.snapshots import SnapshotConfig
+from grounding.shapes.inspection import Inspection
+from grounding.shapes.shape import ShapeConfig, ShapeModel, consistent_shape
 from kb.errors import ShapeError
 from sim.objects import CATALOGUE
 from sim.scenario import Scenario, scenario_from_dict
@@ -185,7 +185,7 @@ def _score_object_pose(
     The model's frame sits at ``shape.origin`` in the map; where that frame truly is follows the
     object's true pose by a fixed offset, measured once here from the truth (evaluation only).
     """
-    from grounding.object_pose import ObjectPoses
+    from grounding.shapes.object_pose import ObjectPoses
 
     objects = ObjectPoses()
     objects.match(tracker, 0, shape, shape.origin)

@@ -21,7 +21,7 @@ The figures (``PerceptionScore``):
   objects; ``unseen_floor_pairs``, how many pairs of ``detection_recall`` it leaves out. The map
   is the robot's own (the run's grid is passed to ``record``; ``ClearBefore`` keeps its
   ever-clear mark and occupied cells as they were at the tick before the placement, and the
-  test is ``grounding.snapshots.dynamic_readings``'), so a map that marks less floor clear
+  test is ``grounding.objects.snapshots.dynamic_readings``'), so a map that marks less floor clear
   leaves more out: read ``unseen_floor_pairs`` beside it;
 - placements: an object that appears (absent or not present, then present) with at least
   ``min_beams`` beams on it; its latency is the ticks until it has a tracker;
@@ -236,7 +236,7 @@ class ClearBefore(NamedTuple):
 
     def violations(self, xy: np.ndarray, margin_cells: int = 1) -> int:
         """How many of the points (k, 2) violate this map: their cell ever-clear and no cell
-        within ``margin_cells`` occupied (``grounding.snapshots.dynamic_readings``' test)."""
+        within ``margin_cells`` occupied (``grounding.objects.snapshots.dynamic_readings``' test)."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         i = np.floor((xy[:, 0] - self.xmin) / self.resolution).astype(np.int64)
         j = np.floor((xy[:, 1] - self.ymin) / self.resolution).astype(np.int64)
@@ -703,7 +703,7 @@ class PerceptionRun:
     returned_readings: int = 0
     consistency: float | None = None
     """The share of static readings within one cell of an occupied cell of the map as it was
-    before their scan (``grounding.consistency.ConsistencyMeter``), when measured."""
+    before their scan (``grounding.map.consistency.ConsistencyMeter``), when measured."""
 
     @property
     def ticks(self) -> int:
@@ -774,7 +774,7 @@ def run_perception(
     perception = experience.perception
     meter = None
     if measure_consistency:
-        from grounding.consistency import ConsistencyMeter
+        from grounding.map.consistency import ConsistencyMeter
 
         meter = ConsistencyMeter(perception.grid)
     scorer = None

@@ -144,7 +144,7 @@ def bin_concept(seed: int = 0) -> tuple[dict[int, Any], dict[str, int]]:
     Raises:
         ShapeError: the occasion made no shape.
     """
-    from grounding.concepts import ETA_PAPER
+    from grounding.shapes.concepts import ETA_PAPER
     from kb.errors import ShapeError
     from kb.store import KnowledgeBase
     from ontogeny.experiments.classify import store_concepts

@@ -33,7 +33,7 @@ def save_deltas(
 
     Args:
         deltas: by percept (angle, dist, loc), the samples (delta, or ||delta|| for loc).
-        thresholds: ``grounding.actions.Threshold`` records (percept, behaviour, epsilon, rule,
+        thresholds: ``grounding.actions.learning.Threshold`` records (percept, behaviour, epsilon, rule,
             grid, density).
         path: the PNG to write.
         title: the figure's title.

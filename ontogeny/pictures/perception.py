@@ -92,7 +92,7 @@ def save_map(
 
     Args:
         path: the PNG to write.
-        grid: a ``grounding.occupancy.OccupancyGrid``.
+        grid: a ``grounding.map.occupancy.OccupancyGrid``.
         estimated: (T, 2+) the estimated poses, m.
         true: (T, 2+) the true poses, m, or None (a recorded log).
         title: the picture's title.

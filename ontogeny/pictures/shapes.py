@@ -19,7 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
-from grounding.shapes import ShapeModel
+from grounding.shapes.shape import ShapeModel
 from sim.objects import CATALOGUE
 from sim.sensors import Pose
 

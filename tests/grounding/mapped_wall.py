@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from grounding.occupancy import OccupancyGrid
+from grounding.map.occupancy import OccupancyGrid
 from sim.sensors import Pose
 
 BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from grounding.action_data import (
+from grounding.actions.action_data import (
     LOC_SOURCE,
     ActionDataError,
     TickLog,

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.action_data import Steps
-from grounding.actions import (
+from grounding.actions.action_data import Steps
+from grounding.actions.contexts import search_context
+from grounding.actions.learning import (
     ActionLearningError,
     label,
     learn_actions,
     parzen_threshold,
 )
-from grounding.contexts import search_context
-from grounding.pushability import push_records
+from grounding.actions.pushability import push_records
 from kb.ontology import Behaviour, Description
 
 DRIVES = np.array([-0.2, 0.0, 0.2])
@@ -206,7 +206,7 @@ def _chain(heavy: bool, steps_n: int = 3) -> Steps:
 
 
 def test_consecutive_push_steps_are_one_episode_judged_against_the_robots_own_motion():
-    from grounding.pushability import push_episodes
+    from grounding.actions.pushability import push_episodes
     from kb.ontology import Action, Context, ControlLaw
 
     push = Action(
@@ -228,12 +228,12 @@ def test_consecutive_push_steps_are_one_episode_judged_against_the_robots_own_mo
 
 def test_a_push_episode_does_not_join_steps_across_a_tick_without_loc():
     """A crate, stalled, re-matched to another concept in its second step: loc(tau) is not
-    perceived at 2 s (``grounding.object_pose``), and is 0.3 m further on in the new frame from
+    perceived at 2 s (``grounding.shapes.object_pose``), and is 0.3 m further on in the new frame from
     then on. Joined across 2 s, the first step's start and the last step's end would differ by
     the frames' offset, a push; split there, neither episode moved."""
     from dataclasses import replace
 
-    from grounding.pushability import push_episodes
+    from grounding.actions.pushability import push_episodes
     from kb.ontology import Action, Context, ControlLaw
 
     push = Action(

@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from grounding.motion import MotionConfig, held_readings
-from grounding.occupancy import OccupancyGrid
-from grounding.trackers import TrackerConfig, Trackers
+from grounding.map.occupancy import OccupancyGrid
+from grounding.objects.motion import MotionConfig, held_readings
+from grounding.objects.trackers import TrackerConfig, Trackers
 from kb.errors import ConfigurationError
 from kb.ontology import Snapshot
 from ontogeny.experiments.perception import run_perception
@@ -92,7 +92,7 @@ def test_far_birth_holds_from_where_beams_lie_a_chair_leg_apart():
     # beam (6.1 cm) apart, an 8 cm circle, short of the 10 cm rule: beams farther apart than a
     # chair leg is thick (the map's dense range, 2.25 m for 1-degree beams) put at most one
     # reading on a leg, so three a beam apart are a face
-    from grounding.occupancy import GridConfig
+    from grounding.map.occupancy import GridConfig
 
     increment = math.radians(1.0)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.babbling import DRIVES, TURNS, Babbler
+from grounding.actions.babbling import DRIVES, TURNS, Babbler
 from sim.sensors import TICK
 
 

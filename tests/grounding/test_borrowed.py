@@ -5,8 +5,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from grounding.borrowed import borrowed, borrowed_field, borrowed_surfaces
-from grounding.static_map import FieldView, SurfaceView
+from grounding.localization.borrowed import borrowed, borrowed_field, borrowed_surfaces
+from grounding.map.static_map import FieldView, SurfaceView
 
 
 @numba.njit

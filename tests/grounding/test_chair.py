@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
+from grounding.objects.trackers import TrackerConfig
 from grounding.pipeline import PerceptionConfig
-from grounding.trackers import TrackerConfig
 from ontogeny.experiments.perception import run_perception
 
 SECONDS = 60.0

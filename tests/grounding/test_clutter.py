@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import pytest
 
-from grounding.occupancy import GridConfig
+from grounding.map.occupancy import GridConfig
+from grounding.objects.trackers import TrackerConfig
 from grounding.pipeline import PerceptionConfig
-from grounding.trackers import TrackerConfig
 from ontogeny.experiments.perception import run_perception
 
 SECONDS = 180.0
@@ -28,7 +28,7 @@ SECONDS = 180.0
 #
 # Seed 1's robot pushes the recycle bin 0.107 m at t = 68 s (its faces 4 and 10 cm): the beams that
 # watch the push wear the old face's cells below occupied, but the new face a cell or two behind
-# keeps them from the vacated mark, so until grounding.motion's through readings it was never
+# keeps them from the vacated mark, so until grounding.objects.motion's through readings it was never
 # tracked (recall 0); it is now, and its readings are rightly dynamic: the share below counts the
 # readings on what has not moved (walls, furniture, objects at their start pose).
 @pytest.mark.parametrize(("seed", "most"), [(0, 0), (1, 0)])

@@ -38,7 +38,7 @@ borrowed their arrays (813ae15)."""
 @pytest.mark.slow
 def test_borrowed_arrays_keep_an_eq14_trial_bit_identical(monkeypatch: pytest.MonkeyPatch):
     """The scan matchers, the information, the shape search and the covariance made faster
-    (``grounding.borrowed``, the 3 x 3 adjugate) give an Eq 14 trial's record bit for bit as
+    (``grounding.localization.borrowed``, the 3 x 3 adjugate) give an Eq 14 trial's record bit for bit as
     main did before them: poses, percepts, Eq 14's locs and the trackers' concepts."""
     import hashlib
 
@@ -69,7 +69,7 @@ def test_the_stepwise_snapshot_rules_give_the_fused_pass_record(monkeypatch: pyt
     import builtins
     import hashlib
 
-    from grounding import snapshots
+    from grounding.objects import snapshots
     from ontogeny.experiments.action_trials import TrialSpec, run_trial
 
     fused = []

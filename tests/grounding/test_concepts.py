@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.concepts import (
+from grounding.shapes.concepts import (
     ConceptLearner,
     form_concepts,
     is_stable,
     memberships,
     to_records,
 )
-from grounding.shapes import consistent_shape
+from grounding.shapes.shape import consistent_shape
 from kb.errors import ShapeError
 from ontogeny.experiments.synthetic_views import circle_views
 from sim.sensors import Pose

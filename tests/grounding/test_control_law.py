@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from grounding.control_law import ControlLawDriver, ControlLawError, percept_of
+from grounding.actions.control_law import ControlLawDriver, ControlLawError, percept_of
 from grounding.loop import Hold
 from kb.ontology import Action, Behaviour, Context, ControlLaw, Description
 from ontogeny.experience import Experience

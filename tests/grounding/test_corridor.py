@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from grounding.constraint import covariance, weak_direction
-from grounding.localization import LocalizerConfig
+from grounding.localization.constraint import covariance, weak_direction
+from grounding.localization.localizer import LocalizerConfig
 from grounding.pipeline import PerceptionConfig
 from kb.errors import ConfigurationError, PerceptionError
 from ontogeny.experience import Experience
@@ -58,7 +58,7 @@ def test_leaning_on_odometry_keeps_the_corridor_error_down(seed):
 
 
 def test_leaning_on_odometry_never_drives_the_estimate_into_a_mapped_wall():
-    from grounding.localization import Localizer
+    from grounding.localization.localizer import Localizer
     from sim.sensors import Pose
     from tests.grounding.mapped_wall import wall_at_x0
 
@@ -158,8 +158,8 @@ def test_turning_in_place_in_the_corridor_does_not_walk_the_estimate_along_it(se
 
 
 def test_motion_along_the_weak_direction_when_blocked():
-    from grounding.localization import motion_along
-    from grounding.matching import Prior
+    from grounding.localization.localizer import motion_along
+    from grounding.localization.matching import Prior
     from sim.sensors import Pose
 
     last = Pose(1.0, 0.3, -math.pi / 4)
@@ -189,7 +189,7 @@ def test_the_weak_direction_shortcut_gives_eighs_answer():
     """``weak_direction`` skips eigh only where eigh's smaller eigenvalue clears the bound too:
     random information matrices (some near the bound, some coupled to the heading) give the
     same answer as eigh on the Schur complement, and the shortcut is taken for most."""
-    from grounding.constraint import _surely_constrained
+    from grounding.localization.constraint import _surely_constrained
 
     rng = np.random.default_rng(4)
     skipped = 0
@@ -230,7 +230,7 @@ def wall_ranges(distance, bearings=WALL_BEARINGS):
 
 
 def wall_patch_x(grid, y=0.0):
-    from grounding.surfaces import patch_spread, surface_near
+    from grounding.map.surfaces import patch_spread, surface_near
 
     sv = grid.surface_view()
     found, mx, _, _, _ = surface_near(sv, 0.02, y, 0.1)
@@ -240,7 +240,7 @@ def wall_patch_x(grid, y=0.0):
 
 @pytest.mark.parametrize("weighted", [True, False])
 def test_a_wall_seen_again_from_a_drifted_pose_stays_where_a_pinned_pose_mapped_it(weighted):
-    from grounding.occupancy import OccupancyGrid
+    from grounding.map.occupancy import OccupancyGrid
     from sim.sensors import Pose
 
     grid = OccupancyGrid(center=(1.0, 0.0))
@@ -261,7 +261,7 @@ def test_a_wall_seen_again_from_a_drifted_pose_stays_where_a_pinned_pose_mapped_
 
 
 def test_a_wall_mapped_only_from_a_drifted_pose_has_that_spread():
-    from grounding.occupancy import OccupancyGrid
+    from grounding.map.occupancy import OccupancyGrid
     from sim.sensors import Pose
 
     grid = OccupancyGrid(center=(1.0, 0.0))
@@ -278,7 +278,7 @@ def test_a_wall_mapped_only_from_a_drifted_pose_has_that_spread():
         side.update(
             Pose(0.0, 1.0, -np.pi / 2), wall_ranges(1.0), WALL_BEARINGS, 8.0, None, (1.0, 0.0, 4e-4)
         )
-    from grounding.surfaces import patch_spread
+    from grounding.map.surfaces import patch_spread
 
     assert patch_spread(side.surface_view(), 0.0, 0.01) < 1e-6
     with pytest.raises(PerceptionError, match="weak must be finite"):
@@ -286,8 +286,8 @@ def test_a_wall_mapped_only_from_a_drifted_pose_has_that_spread():
 
 
 def test_the_match_follows_the_best_known_part_of_a_wall_along_the_drift():
-    from grounding.matching import GaussNewton, Prior, ScanPoints, surface_match
-    from grounding.occupancy import OccupancyGrid
+    from grounding.localization.matching import GaussNewton, Prior, ScanPoints, surface_match
+    from grounding.map.occupancy import OccupancyGrid
     from sim.sensors import Pose
 
     # a wall x = 0: its lower half mapped from a known pose, its upper half first seen from a

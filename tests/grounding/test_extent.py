@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from grounding.extent import ExtentConfig, released_outline
-from grounding.occupancy import GridConfig, OccupancyGrid
-from grounding.trackers import Trackers
+from grounding.map.occupancy import GridConfig, OccupancyGrid
+from grounding.objects.extent import ExtentConfig, released_outline
+from grounding.objects.trackers import Trackers
 from kb.errors import ConfigurationError
 from kb.ontology import Snapshot
 

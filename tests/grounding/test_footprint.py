@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from grounding.footprint import footprint_radius
-from grounding.occupancy import GridConfig, OccupancyGrid
+from grounding.map.footprint import footprint_radius
+from grounding.map.occupancy import GridConfig, OccupancyGrid
 from grounding.pipeline import PerceptionConfig
 from kb.errors import ConfigurationError
 from ontogeny.experience import Experience

@@ -35,7 +35,7 @@ def test_loaded_kernels_counts_new_specialisations() -> None:
     warm_up()
     before = loaded_kernels()
     assert before > 0
-    from grounding.snapshots import min_enclosing_circle
+    from grounding.objects.snapshots import min_enclosing_circle
 
     min_enclosing_circle(np.zeros((3, 2)))  # already loaded by the warm-up
     assert loaded_kernels() == before
@@ -82,7 +82,7 @@ def test_the_warm_up_reaches_the_kernels_a_run_meets_late() -> None:
         import numpy as np
         from grounding.jit import loaded_kernels, warm_up
         from grounding.pipeline import Perception
-        from grounding.unseen_floor import near_trackers
+        from grounding.objects.unseen_floor import near_trackers
         from sim.sensors import Pose
         warm_up()
         before = loaded_kernels()

@@ -7,10 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from grounding.localization import Localizer, LocalizerConfig
-from grounding.matching import GaussNewton, Prior, ScanPoints, field_match, surface_match
-from grounding.occupancy import OccupancyGrid
-from grounding.static_map import FieldView
+from grounding.localization.localizer import Localizer, LocalizerConfig
+from grounding.localization.matching import (
+    GaussNewton,
+    Prior,
+    ScanPoints,
+    field_match,
+    surface_match,
+)
+from grounding.map.occupancy import OccupancyGrid
+from grounding.map.static_map import FieldView
 from kb.errors import PerceptionError
 from sim.lidar import cast_rays
 from sim.sensors import MotorCommand, Odometry, Pose
@@ -256,7 +262,7 @@ def test_bad_configuration_is_a_clear_error():
 
 
 def test_the_same_seed_gives_the_same_estimates_bit_for_bit():
-    from grounding.babbling import Babbler
+    from grounding.actions.babbling import Babbler
 
     runs = []
     for _ in range(2):
@@ -270,7 +276,7 @@ def test_scan_points_from_kept_trig_are_the_points_from_the_bearings():
     """The localizer keeps its bearings' cosines and sines (``beam_trig``): the same points,
     weights and normals, bit for bit, as computing them from the bearings, far readings (with
     their neighbours' line) and near ones alike."""
-    from grounding.matching import beam_trig, scan_points
+    from grounding.localization.matching import beam_trig, scan_points
 
     rng = np.random.default_rng(4)
     bearings = -math.pi / 2 + math.pi / 180 * np.arange(181)
@@ -290,8 +296,8 @@ def test_scan_points_from_kept_trig_are_the_points_from_the_bearings():
 def test_the_matches_through_plain_tuples_are_the_matches_bit_for_bit():
     """``match_surfaces``, ``match_field`` and the information pass their named tuples as plain
     ones to the same compiled code: the same poses, counts and matrices, drift and push too."""
-    from grounding.constraint import _information, scan_constraint
-    from grounding.matching import match_field, match_surfaces, scan_points
+    from grounding.localization.constraint import _information, scan_constraint
+    from grounding.localization.matching import match_field, match_surfaces, scan_points
 
     grid = mapped_room()
     rng = np.random.default_rng(8)
@@ -343,7 +349,7 @@ def run_world(scenario, commands, ticks, seed=0):
 
 @pytest.mark.slow
 def test_ten_minutes_of_babbling_in_recycle_bin_meet_the_goals():
-    from grounding.babbling import Babbler
+    from grounding.actions.babbling import Babbler
 
     babbler = Babbler(0)
     est, head, odo = run_world("recycle-bin", lambda w, k, f: babbler.at(f.t), 6000)

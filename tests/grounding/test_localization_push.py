@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from grounding.localization import Localizer, LocalizerConfig
+from grounding.localization.localizer import Localizer, LocalizerConfig
 from grounding.pipeline import Perception
 from sim.scenario import scenario_from_dict
 from sim.sensors import MotorCommand, Odometry, Pose
@@ -81,7 +81,7 @@ def face_scan(distance: float, walls: float = 2.0):
 
 
 def test_near_readings_of_what_the_robot_pushes_do_not_hold_the_estimate():
-    from grounding.occupancy import OccupancyGrid
+    from grounding.map.occupancy import OccupancyGrid
 
     bearings, ranges = face_scan(0.3)
     grid = OccupancyGrid(center=(0.0, 0.0))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from grounding.babbling import Babbler
+from grounding.actions.babbling import Babbler
 from grounding.loop import ClosedLoop, Driver, Hold
 from grounding.pipeline import Perception, Percepts
 from sim.scenario import load_scenario

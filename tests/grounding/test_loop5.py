@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.consistency import ConsistencyMeter
+from grounding.map.consistency import ConsistencyMeter
 from grounding.pipeline import Perception
 from sim.replay import Replay
 
@@ -47,7 +47,7 @@ def test_the_map_is_consistent_and_almost_nothing_is_dynamic(loop5_run):
 def test_scan_matching_is_what_keeps_the_map_consistent(loop5_run, loop5_path):
     # the same log with the pose from odometry alone: the map smears, its scans disagree, and
     # walls seen again land in space once seen clear (dynamic)
-    from grounding.localization import LocalizerConfig
+    from grounding.localization.localizer import LocalizerConfig
     from grounding.pipeline import PerceptionConfig
 
     _, _, matched, _, _ = loop5_run

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from grounding.map_update import _stamp_occupied
-from grounding.motion import MotionConfig, _receding, receding_readings
-from grounding.occupancy import OccupancyGrid
-from grounding.snapshots import endpoints
-from grounding.through import _through, ray_arguments, through_readings
+from grounding.map.map_update import _stamp_occupied
+from grounding.map.occupancy import OccupancyGrid
+from grounding.objects.motion import MotionConfig, _receding, receding_readings
+from grounding.objects.snapshots import endpoints
+from grounding.objects.through import _through, ray_arguments, through_readings
 from sim.sensors import RANGE_MAX, Pose
 
 BEARINGS = np.radians(np.arange(-90.0, 90.5, 1.0))

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from grounding.loop import Hold
-from grounding.motion import MotionConfig, RecentScans
-from grounding.occupancy import OccupancyGrid
+from grounding.map.occupancy import OccupancyGrid
+from grounding.objects.motion import MotionConfig, RecentScans
+from grounding.objects.snapshots import endpoints
 from grounding.pipeline import PerceptionConfig
-from grounding.snapshots import endpoints
 from kb.errors import ConfigurationError
 from ontogeny.experiments.perception import run_perception
 from sim.scenario import scenario_from_dict
@@ -112,7 +112,7 @@ def test_babbling_in_an_empty_room_finds_nothing_moving():
 
 
 def test_a_face_the_map_held_that_recedes_is_vacated_and_the_readings_behind_it_recede() -> None:
-    from grounding.motion import receding_readings
+    from grounding.objects.motion import receding_readings
 
     pose = Pose(0.0, 0.0, 0.0)
     grid = OccupancyGrid(center=(1.0, 0.0))
@@ -151,7 +151,7 @@ def test_a_surface_held_while_the_place_left_was_does_not_recede_early_in_a_run(
     # vacated; the beams past it onto the east wall behind, held since the first scan but not
     # yet for recede_hold (no cell is that early), receded, the map let go of the wall, and a
     # tracker sat on it for 84 s (a spurious tracker)
-    from grounding.motion import receding_readings
+    from grounding.objects.motion import receding_readings
 
     pose = Pose(0.0, 0.0, 0.0)
     config = MotionConfig()
@@ -181,7 +181,7 @@ def test_the_receding_settings_refuse_nonsense() -> None:
     with pytest.raises(ConfigurationError, match="recede_reach"):
         MotionConfig(recede_reach=-1.0)
     with pytest.raises(ConfigurationError, match="vacated_reflection"):
-        from grounding.occupancy import GridConfig
+        from grounding.map.occupancy import GridConfig
 
         GridConfig(vacated_reflection=2.0)
 
@@ -190,7 +190,7 @@ def test_a_face_pushed_a_few_centimetres_goes_through_its_old_face_still_held() 
     # a box pushed 4.6 cm (tests/grounding/test_pushed_away.py's scene, a shorter push) was
     # never tracked: the beams on its new face stop within the clearing margin of the old one,
     # whose cells stay occupied for good, so the old rule (a surface the map has lost) never fired
-    from grounding.motion import through_readings
+    from grounding.objects.motion import through_readings
 
     pose = Pose(0.0, 0.0, 0.0)
     grid = OccupancyGrid(center=(1.0, 0.0))
@@ -219,8 +219,8 @@ def test_readings_that_went_through_a_face_the_map_held_and_lost_are_found() -> 
     # clutter, seed 1: a bin pushed 0.1 m. The beams that watched the push wore its old face
     # below occupied, but not to the vacated mark, and the new face lies within the static
     # beams' clearing margin behind it: nothing else says the bin moved.
-    from grounding.motion import receding_readings, through_readings
-    from grounding.occupancy import GridConfig
+    from grounding.map.occupancy import GridConfig
+    from grounding.objects.motion import receding_readings, through_readings
 
     pose = Pose(0.0, 0.0, 0.0)
     grid = OccupancyGrid(GridConfig(dynamic_margin=0.02), center=(1.0, 0.0))
@@ -263,7 +263,7 @@ def test_an_object_moved_out_of_view_recedes_past_the_place_it_left_long_before(
     # by the robot's side; its old face is seen clear (vacated) long before the robot sees the
     # object again, 0.25 m behind it, on floor the map never saw. ``recede_ticks`` after the
     # vacating, only ``recede_unseen_ticks`` still says that what stood there has moved.
-    from grounding.motion import receding_readings
+    from grounding.objects.motion import receding_readings
 
     pose = Pose(0.0, 0.0, 0.0)
     grid = OccupancyGrid(center=(1.0, 0.0))

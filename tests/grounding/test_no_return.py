@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grounding.motion import MotionConfig
-from grounding.occupancy import GridConfig, OccupancyGrid
+from grounding.map.occupancy import GridConfig, OccupancyGrid
+from grounding.objects.motion import MotionConfig
 from grounding.pipeline import PerceptionConfig
 from kb.errors import ConfigurationError
 from ontogeny.experiments.perception import run_perception

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from grounding.object_pose import ObjectPoses, object_pose
-from grounding.shapes import consistent_shape
+from grounding.shapes.object_pose import ObjectPoses, object_pose
+from grounding.shapes.shape import consistent_shape
 from kb.ontology import Snapshot
 from ontogeny.experiments.synthetic_views import circle_views
 from sim.sensors import Pose
@@ -70,7 +70,7 @@ def test_object_percepts_go_into_the_kb(box, tmp_path) -> None:
 
 
 def test_view_shape_is_packs_one_view_shape(box) -> None:
-    from grounding.object_pose import view_shape, view_shape_packed
+    from grounding.shapes.object_pose import view_shape, view_shape_packed
 
     truth, _ = box
     for view in circle_views("box-long", truth, n_views=3, radius=1.2, rng=3):
@@ -84,8 +84,8 @@ def test_view_shape_is_packs_one_view_shape(box) -> None:
 def test_the_compiled_refinement_finds_the_object_at_least_as_well_as_the_baseline(box) -> None:
     """From a seed 5 cm and 3 degrees off, the compiled Levenberg-Marquardt reaches the object's
     frame within 2 cm; the scipy baseline (12 evaluations) stops short of it at times."""
-    from grounding.object_pose import view_shape
-    from grounding.shape_search import refine_match, refine_match_baseline
+    from grounding.shapes.object_pose import view_shape
+    from grounding.shapes.shape_search import refine_match, refine_match_baseline
 
     truth, shape = box
     for view in circle_views("box-long", truth, n_views=4, radius=1.5, rng=9, start=0.2):

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from grounding.consistency import ConsistencyMeter, scan_consistency
-from grounding.occupancy import GridConfig, OccupancyGrid
-from grounding.surfaces import fit_surface
+from grounding.map.consistency import ConsistencyMeter, scan_consistency
+from grounding.map.occupancy import GridConfig, OccupancyGrid
+from grounding.map.surfaces import fit_surface
 from kb.errors import ConfigurationError
 from sim.lidar import cast_rays
 from sim.sensors import Pose
@@ -418,7 +418,7 @@ def test_observers_see_each_scan_before_it_is_integrated_and_the_update_is_not_p
 def test_a_swapped_structure_fails_loudly():
     from numba.core.errors import TypingError
 
-    from grounding.integration import PosedScan, UpdateRules, integrate_scan
+    from grounding.map.integration import PosedScan, UpdateRules, integrate_scan
 
     grid = OccupancyGrid()
     scan = PosedScan(0.0, 0.0, 0.0, np.ones(3), np.zeros(3), 8.0, np.ones(3, np.bool_))
@@ -459,7 +459,7 @@ def test_a_far_thin_post_between_two_beams_never_turns_ever_clear(distance: floa
     # from everywhere: none of its readings may be dynamic. At 3.2 m (5.6 cm apart) a chair leg
     # in ``clutter``, seed 1, was so missed from the start pose, within the old dense_range of
     # 4 m; seen from 0.7 m at t = 162 s its readings were dynamic and a tracker sat on it.
-    from grounding.snapshots import SnapshotConfig, dynamic_readings, endpoints
+    from grounding.objects.snapshots import SnapshotConfig, dynamic_readings, endpoints
 
     a = math.radians(0.5)
     post = np.array([[1.0 + distance * math.cos(a), 2.0 + distance * math.sin(a), 0.02]])

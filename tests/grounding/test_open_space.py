@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from grounding.loop import Hold
-from grounding.motion import MotionConfig, within_circles
-from grounding.occupancy import GridConfig, OccupancyGrid
+from grounding.map.occupancy import GridConfig, OccupancyGrid
+from grounding.objects.motion import MotionConfig, within_circles
+from grounding.objects.snapshots import endpoints
+from grounding.objects.trackers import TrackerConfig, Trackers
 from grounding.pipeline import PerceptionConfig
-from grounding.snapshots import endpoints
-from grounding.trackers import TrackerConfig, Trackers
 from kb.errors import ConfigurationError
 from kb.ontology import Snapshot
 from ontogeny.experiments.perception import run_perception
@@ -121,7 +121,7 @@ def test_a_stationary_object_watched_for_long_stays_dynamic(keep):
     # (without it, trackers out of view end as they used to: kept alive, the can's tracker comes
     # back with its held circle and keeps part of the can dynamic, 90 % recall)
     # (and without keeping the rest of a dynamic face and unknown floor near a tracker out of
-    # view out of the map, grounding.unseen_floor, which alone brings it to 89 %)
+    # view out of the map, grounding.objects.unseen_floor, which alone brings it to 89 %)
     # (nor, since a held reading beside an occupied cell stays held unless it lies on the map's
     # surface there, does the cascade start: the negative case keeps the old held test too)
     config = PerceptionConfig(

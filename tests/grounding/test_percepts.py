@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from grounding.percepts import angle_of, dist_of, robot_percepts, tracker_percepts
+from grounding.objects.percepts import angle_of, dist_of, robot_percepts, tracker_percepts
 from kb.ontology import ROBOT
 from sim.sensors import Pose
 

@@ -73,7 +73,7 @@ def test_a_box_in_the_map_from_the_start_pushed_half_a_metre_is_tracked_while_it
 def test_a_box_pushed_a_few_centimetres_is_tracked_once_the_pose_is_certain_again():
     # pushed 4.6 cm: its old face's cells stay occupied (the beams on the new face stop within
     # their clearing margin), so only a face new to the map behind a surface still held says it
-    # moved (grounding.motion's through_fresh); before, it was never tracked (0 of 39 ticks)
+    # moved (grounding.objects.motion's through_fresh); before, it was never tracked (0 of 39 ticks)
     scenario = scenario_from_dict(SCENE, "short push test")
     experience = Experience.in_world(scenario, seed=0, driver=PushThenBackOff(push=2.1))
     start = experience.world.truth().objects["box"].pose

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from grounding.occupancy import OccupancyGrid
-from grounding.scan_prediction import Shapes, predict_scan
+from grounding.map.occupancy import OccupancyGrid
+from grounding.map.scan_prediction import Shapes, predict_scan
 from kb.errors import PerceptionError
 from sim.lidar import cast_rays
 from sim.sensors import Pose
@@ -95,7 +95,7 @@ def test_bad_input_is_a_clear_error():
 
 
 def test_on_a_learned_map_most_beams_agree_with_the_simulators_scan():
-    from grounding.babbling import Babbler
+    from grounding.actions.babbling import Babbler
     from grounding.pipeline import Perception
     from sim.world import World
 

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from grounding.shape_search import (
+from grounding.shapes.shape import _pair, consistent_shape, pack
+from grounding.shapes.shape_search import (
     _cost,
     _cost_jacobian,
     _geometry,
@@ -18,7 +19,6 @@ from grounding.shape_search import (
     shape_distance,
     shape_distance_baseline,
 )
-from grounding.shapes import _pair, consistent_shape, pack
 from ontogeny.experiments.synthetic_views import circle_views
 from sim.sensors import Pose
 

@@ -7,15 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from grounding.shapes import (
+from grounding.shapes.shape import (
     ShapeModel,
     consistent_shape,
     error_vector_reference,
     error_vectors,
     inconsistency,
     pack,
-    shape_distance,
 )
+from grounding.shapes.shape_search import shape_distance
 from kb.errors import ShapeError
 from kb.ontology import SituatedView
 from ontogeny.experiments.synthetic_views import circle_views

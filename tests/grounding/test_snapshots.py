@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from grounding.snapshots import (
+from grounding.objects.snapshots import (
     SnapshotConfig,
     cluster,
     dynamic_readings,
@@ -240,7 +240,7 @@ class ProtocolOnly:
 
 
 def test_compiled_dynamic_test_agrees_with_the_protocol_queries() -> None:
-    from grounding.occupancy import OccupancyGrid
+    from grounding.map.occupancy import OccupancyGrid
 
     grid = OccupancyGrid(center=(0.0, 0.0))
     rng = np.random.default_rng(5)

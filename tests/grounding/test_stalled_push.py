@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from grounding.action_data import Steps, TickRecorder, steps_from_log
+from grounding.actions.action_data import Steps, TickRecorder, steps_from_log
+from grounding.actions.pushability import push_episodes, push_records
 from grounding.pipeline import Perception
-from grounding.pushability import push_episodes, push_records
 from kb.ontology import Action, Behaviour, Context, ControlLaw, Description
 from sim.scenario import scenario_from_dict
 from sim.sensors import STOP, MotorCommand

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from grounding.trackers import TrackerConfig, Trackers
+from grounding.objects.trackers import TrackerConfig, Trackers
 from kb.errors import ConfigurationError
 from kb.ontology import EndReason, Snapshot
 
@@ -198,7 +198,7 @@ def test_a_tracker_out_of_view_gives_way_to_one_seen_last_tick() -> None:
 def test_place_in_view() -> None:
     import numpy as np
 
-    from grounding.trackers import place_in_view
+    from grounding.objects.trackers import place_in_view
 
     bearings = np.radians(np.arange(-90.0, 90.5, 1.0))
     clear = np.full(bearings.shape, 8.0)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from grounding.trackers import Trackers, place_in_view
+from grounding.objects.trackers import Trackers, place_in_view
 from kb.ontology import Snapshot
 from sim.sensors import Pose
 
@@ -52,7 +52,7 @@ def test_a_tracker_at_the_field_edge_survives_unseen_and_is_re_identified():
 def _floor_clear_up_to_an_unknown_face():
     """A map whose floor x < 2 m is ever-clear and whose cells from x = 2 m (a cell edge, where
     a face stands that was never mapped) are unknown."""
-    from grounding.occupancy import OccupancyGrid
+    from grounding.map.occupancy import OccupancyGrid
 
     grid = OccupancyGrid(center=(0.0, 0.0))
     xs, ys = np.meshgrid(np.arange(1.0, 2.0, 0.025), np.arange(0.0, 1.5, 0.025))
@@ -66,7 +66,7 @@ def _readings(laser: tuple[float, float], points: list[tuple[float, float]]):
 
 
 def test_a_face_seen_edge_on_just_inside_clear_floor_is_not_dynamic():
-    from grounding.snapshots import SnapshotConfig, dynamic_readings
+    from grounding.objects.snapshots import SnapshotConfig, dynamic_readings
     from tests.grounding.test_snapshots import ProtocolOnly
 
     grid = _floor_clear_up_to_an_unknown_face()
@@ -84,7 +84,7 @@ def test_a_face_seen_edge_on_just_inside_clear_floor_is_not_dynamic():
 
 
 def test_the_rest_of_a_dynamic_face_on_unknown_floor_is_kept_out_of_the_map():
-    from grounding.unseen_floor import beside_dynamic
+    from grounding.objects.unseen_floor import beside_dynamic
 
     grid = _floor_clear_up_to_an_unknown_face()  # clear for x < 2 m, unknown beyond
     # a face across x = 2 m seen head-on from (0, 0.6): 2 cm apart, the first four on clear
@@ -104,7 +104,7 @@ def test_the_rest_of_a_dynamic_face_on_unknown_floor_is_kept_out_of_the_map():
 
 
 def test_a_lone_dynamic_reading_keeps_nothing_out():
-    from grounding.unseen_floor import beside_dynamic
+    from grounding.objects.unseen_floor import beside_dynamic
 
     grid = _floor_clear_up_to_an_unknown_face()
     face = [(1.97, 0.56)] + [(2.02 + 0.01 * k, 0.58 + 0.02 * k) for k in range(5)]
@@ -114,7 +114,7 @@ def test_a_lone_dynamic_reading_keeps_nothing_out():
 
 
 def test_unknown_floor_within_a_live_trackers_reach_is_kept_out_of_the_map():
-    from grounding.unseen_floor import near_trackers
+    from grounding.objects.unseen_floor import near_trackers
 
     grid = _floor_clear_up_to_an_unknown_face()
     reach = np.array([[1.9, 0.6, 0.5]])  # a tracker last seen at (1.9, 0.6), size 0.12
@@ -125,7 +125,7 @@ def test_unknown_floor_within_a_live_trackers_reach_is_kept_out_of_the_map():
 
 
 def test_a_tracked_objects_other_side_on_unknown_floor_is_dynamic():
-    from grounding.unseen_floor import other_side
+    from grounding.objects.unseen_floor import other_side
 
     grid = _floor_clear_up_to_an_unknown_face()  # clear for x < 2 m, unknown beyond
     reach = np.array([[1.9, 0.6, 0.5]])  # a tracker out of view, last seen at (1.9, 0.6)
@@ -154,7 +154,7 @@ def test_a_tracker_out_of_view_claims_its_objects_other_side():
         return snapshot.support == far_side.support
 
     # without the rule the tracker does not reach it, not even by its object's span (0.58 m >
-    # max(0.18, 2 * 0.18 - 0.15) + 2 * 0.15: grounding.extent) and a new one starts
+    # max(0.18, 2 * 0.18 - 0.15) + 2 * 0.15: grounding.objects.extent) and a new one starts
     plain = Trackers()
     plain.update(0.0, (at(0.0, d=2.0, r=0.18),))
     plain.update(0.1, (last,))

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from grounding.views import ViewConfig, ViewSelector
+from grounding.shapes.views import ViewConfig, ViewSelector
 from kb.ontology import Snapshot
 from sim.sensors import Pose
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from grounding.action_data import EQ14, LOC_SOURCE, ActionDataError, steps_from_log
+from grounding.actions.action_data import EQ14, LOC_SOURCE, ActionDataError, steps_from_log
 from ontogeny.experiments import action_trials
 from ontogeny.experiments.action_trials import TrialSpec, run_trial, trial_scenario
 from sim.sensors import TICK

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from grounding.babbling import DRIVES, TURNS
+from grounding.actions.babbling import DRIVES, TURNS
 from ontogeny.cli import main
 from ontogeny.commands.simulate import random_walk
 

@@ -126,7 +126,7 @@ def test_approach_stops_within_a_metre_as_the_truth_confirms(capsys, tmp_path):
     )
     assert (
         0.95 <= dist <= 1.02
-    )  # dist is within 2 cm of the truth on 98% of ticks (grounding.percepts)
+    )  # dist is within 2 cm of the truth on 98% of ticks (grounding.objects.percepts)
 
 
 def test_a_kb_without_actions_names_the_command_that_learns_them(capsys, tmp_path):
@@ -287,7 +287,7 @@ def _kb_with_a_bin_concept(tmp_path: Path) -> str:
     """A KB holding the recycle bin's shape (20 cast views) as a concept labelled recycle-bin."""
     from dataclasses import replace
 
-    from grounding.shapes import consistent_shape
+    from grounding.shapes.shape import consistent_shape
     from kb.ontology import Concept, Label, Run, Tracker
     from kb.store import KnowledgeBase
     from ontogeny.experiments.synthetic_views import circle_views

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from grounding.occupancy import GridConfig, OccupancyGrid
+from grounding.map.occupancy import GridConfig, OccupancyGrid
 from grounding.pipeline import Percepts
 from kb.ontology import Percept, Snapshot, Tracker
 from ontogeny.experiments.perception import ClearBefore, PerceptionScorer

@@ -7,7 +7,7 @@ from functools import cache
 
 import pytest
 
-from grounding.shapes import ShapeModel, consistent_shape
+from grounding.shapes.shape import ShapeModel, consistent_shape
 from kb.ontology import PerceptGoal
 from ontogeny.experiments.synthetic_views import circle_views
 from ontogeny.planning import run_goal
@@ -134,8 +134,8 @@ def test_match_cost_separates_the_bin_from_the_crate(heading):
 def test_match_cost_is_the_error_vectors_cross_mean(kind):
     """The compiled match cost equals the mean of the cross error vectors computed one by one
     (``match_cost_reference``), at Eq 14's argmin and off it, for views that match and do not."""
-    from grounding.object_pose import view_shape
-    from grounding.shape_search import shape_distance
+    from grounding.shapes.object_pose import view_shape
+    from grounding.shapes.shape_search import shape_distance
     from planner.binding import match_cost, match_cost_reference
 
     shape = bin_shape()

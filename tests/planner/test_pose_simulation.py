@@ -81,7 +81,7 @@ def test_a_scalar_context_is_simulated_around_the_object():
 
 
 def test_the_map_predictor_sees_the_object_where_the_map_does_not_hide_it():
-    from grounding.occupancy import GridConfig, OccupancyGrid
+    from grounding.map.occupancy import GridConfig, OccupancyGrid
     from planner.pose_simulation import MapPredictor
     from sim.sensors import LaserScan
 

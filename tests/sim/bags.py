@@ -32,7 +32,7 @@ def world_frames(
     seconds: float, lidar: LidarConfig = WIDE, scenario: str = "recycle-bin", seed: int = 0
 ) -> list[SensorFrame]:
     """Frames of babbling in the simulator with the given laser."""
-    from grounding.babbling import Babbler
+    from grounding.actions.babbling import Babbler
 
     world = World(scenario, lidar=lidar, seed=seed)
     frame = world.frame
