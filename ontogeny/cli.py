@@ -8,6 +8,8 @@ traceback.
 from __future__ import annotations
 
 import sys
+from importlib.metadata import PackageNotFoundError, version
+from typing import Annotated
 
 import typer
 
@@ -23,8 +25,32 @@ app = typer.Typer(
 )
 
 
+def package_version() -> str:
+    """The installed package's version, from its metadata (``pyproject.toml``'s ``version``)."""
+    try:
+        return version("ontogeny")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown"
+
+
+def _print_version(asked: bool) -> None:
+    if asked:
+        print(f"ontogeny {package_version()}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    show_version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_print_version,
+            is_eager=True,
+            help="Print the version and exit.",
+        ),
+    ] = False,
+) -> None:
     """A robot learns a grounded object ontology from its own experience, then plans with it."""
 
 

@@ -240,12 +240,15 @@ def register(app: typer.Typer) -> None:
         seed: SeedOption = 0,
         db: Annotated[
             str | None,
-            typer.Option(help="The knowledge base (any SQLAlchemy URL) [default: OUT/demo.db]."),
+            typer.Option(help="The knowledge base (any SQLAlchemy URL) \\[default: OUT/demo.db]."),
         ] = None,
         minutes: Annotated[
             float, typer.Option(help="Simulated minutes of babbling trials for actions (stage 3).")
         ] = ACTION_MINUTES,
         workers: Annotated[int, typer.Option(help="Processes for stages 2 and 3.")] = 2,
     ) -> None:
-        """The whole job: perceive, learn concepts and actions, label, plan a goal, trace, pictures."""
+        """The whole job, end to end, on the default scenario.
+
+        Perceive, learn concepts and actions, label, plan a goal, trace, show it in SQL.
+        """
         run_demo(out, seconds, seed, Console(), db, minutes=minutes, workers=workers)

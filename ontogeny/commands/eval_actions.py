@@ -203,7 +203,10 @@ def register(eval_app: typer.Typer) -> None:
             ),
         ] = PUSH_TRIALS,
     ) -> None:
-        """Babble in many configurations, learn actions per seed, print them beside Figure 5."""
+        """Learn actions from babbling, per seed: Figure 5.
+
+        Babble in many configurations, learn actions per seed, print them beside Figure 5.
+        """
         if runs is not None:
             _from_runs(runs, db, as_json)
             return

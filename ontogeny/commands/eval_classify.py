@@ -29,7 +29,7 @@ def register(eval_app: typer.Typer) -> None:
         seeds: Annotated[int, typer.Option(help="Cross-validation seeds (0 .. N-1).")] = 3,
         seed: Annotated[int, typer.Option(help="Seeds the occasions' worlds.")] = 0,
         kinds: Annotated[
-            str | None, typer.Option(help="Comma-separated catalogue kinds [default: all].")
+            str | None, typer.Option(help="Comma-separated catalogue kinds \\[default: all].")
         ] = None,
         workers: Annotated[int, typer.Option(help="Processes for the trials.")] = 2,
         quick: Annotated[
@@ -45,7 +45,10 @@ def register(eval_app: typer.Typer) -> None:
             ),
         ] = None,
     ) -> None:
-        """Shapes of every kind on several occasions, concepts (Eq 10), instance-based CV (Figure 6)."""
+        """Shape concepts of every kind, cross-validated: Figure 6.
+
+        Shapes of every kind on several occasions, concepts (Eq 10), instance-based CV.
+        """
         check_seed(seed)
         chosen = (
             tuple(sorted(CATALOGUE))

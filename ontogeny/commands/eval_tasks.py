@@ -88,7 +88,7 @@ def register(eval_app: typer.Typer) -> None:
         ] = None,
         seed: SeedOption = 0,
         workers: Annotated[
-            int, typer.Option(help="Worker processes [default: the machine's cores].")
+            int, typer.Option(help="Worker processes \\[default: the machine's cores].")
         ] = 0,
         nearest: Annotated[
             bool,
@@ -114,7 +114,9 @@ def register(eval_app: typer.Typer) -> None:
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
         ] = False,
     ) -> None:
-        """Face, approach and push from about Figure 7's start, the bin at a new heading each trial;
+        """Face, approach and push trials: Table 1.
+
+        Face, approach and push from about Figure 7's start, the bin at a new heading each trial;
         error against the simulator's truth (with the robot's own percept error), time; Table 1 beside.
 
         The planner runs with Figure 5's hand-made actions (--actions paper) or with the actions the

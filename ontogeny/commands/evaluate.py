@@ -13,7 +13,7 @@ def register_group(app: typer.Typer, evaluations: Sequence[Callable[[typer.Typer
         return
     eval_app = typer.Typer(
         name="eval",
-        help="Reproduce the paper's experiments, printed beside the paper's figures.",
+        help="Reproduce the paper's Figures 5 and 6 and Table 1.",
         no_args_is_help=True,
     )
     for register in evaluations:

@@ -57,7 +57,11 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option(help="Draw the plan like Figure 7 into --out.")
         ] = True,
     ) -> None:
-        """Compile TEXT against the KB's labels, bind, plan, execute in the simulator, print the trace, store it."""
+        """Bind, plan and act out a goal in the simulator; the trace.
+
+        Compile TEXT against the KB's labels, bind, plan, execute in the simulator, print the
+        trace, store it.
+        """
         check_seed(seed)
         sc = load_scenario(scenario)
         if picture:

@@ -54,7 +54,7 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option("--csv", help="Print the rows as CSV with a header.")
         ] = False,
     ) -> None:
-        """Run a read-only SQL query on the knowledge base and print the rows."""
+        """Run a read-only SQL query on the knowledge base."""
         if as_json and as_csv:
             raise KnowledgeBaseError("choose one output format: --json or --csv, not both")
         with KnowledgeBase.open(db, create=False) as kb:
@@ -75,14 +75,14 @@ def register(app: typer.Typer) -> None:
                 table.add_row(*(_shown(v) for v in row))
             Console().print(table)
 
-    kb_app = typer.Typer(help="The knowledge base itself.", no_args_is_help=True)
+    kb_app = typer.Typer(help="The knowledge base itself: kb info.", no_args_is_help=True)
 
     @kb_app.command()
     def info(
         db: DbOption = DEFAULT_URL,
         as_json: Annotated[bool, typer.Option("--json", help="Print as one JSON object.")] = False,
     ) -> None:
-        """Print the schema version and the number of rows of every table."""
+        """Print the schema version and each table's row count."""
         with KnowledgeBase.open(db, create=False) as kb:
             version, counts, url = kb.schema_version, kb.counts(), kb.url
         if as_json:

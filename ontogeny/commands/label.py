@@ -22,7 +22,10 @@ def register(app: typer.Typer) -> None:
         name: Annotated[str, typer.Argument(help="The name to give it, e.g. recycle-bin.")],
         db: DbOption = DEFAULT_URL,
     ) -> None:
-        """Name a concept (the experimenter's label; a name given again moves to this concept)."""
+        """Name a concept (a name given again moves to it).
+
+        The label is the experimenter's; the KB records its source.
+        """
         try:
             concept_id = int(concept)
         except ValueError:

@@ -36,7 +36,7 @@ def register(app: typer.Typer) -> None:
         scenario: ScenarioOption = "recycle-bin",
         seconds: Annotated[
             float | None,
-            typer.Option(help="Seconds of experience [default: 60; a log: all of it]."),
+            typer.Option(help="Seconds of experience \\[default: 60; a log: all of it]."),
         ] = None,
         seed: SeedOption = 0,
         log: LogOption = None,
@@ -56,7 +56,10 @@ def register(app: typer.Typer) -> None:
         ] = False,
         every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
     ) -> None:
-        """Babble in a scenario (or replay a log or a ROS bag), perceive, and record the run in the KB."""
+        """Perceive a run (or a log or bag) and record it in the KB.
+
+        Babble in a scenario (or replay a log or a ROS bag), perceive, and record the run.
+        """
         check_seconds(seconds)
         check_seed(seed)
         if every < 1:

@@ -75,7 +75,10 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option("--json", help="Print only the goals, as a JSON list.")
         ] = False,
     ) -> None:
-        """Parse goal sentences; print the syntax tree and the compiled percept goals."""
+        """Parse goal sentences: syntax tree and percept goals.
+
+        Print the syntax tree and the compiled percept goals of each sentence.
+        """
         from dsl import compile_sentences, format_tree, parse
 
         if (text is None) == (file is None):

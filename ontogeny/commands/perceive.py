@@ -329,7 +329,10 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option("--json", help="Print the summary as one JSON object.")
         ] = False,
     ) -> None:
-        """Babble the robot, map, localize, track; print a summary and write PNGs."""
+        """Babble, map, localize and track; a summary and PNGs.
+
+        The same pipeline replays a recorded log (--log) or a ROS bag (--bag).
+        """
         recording = recording_of(
             log,
             bag,

@@ -50,7 +50,10 @@ def register(app: typer.Typer) -> None:
             typer.Option(help=f"Turn at this constant rate, rad/s (clipped to +-{MAX_TURN:g})."),
         ] = None,
     ) -> None:
-        """Run a scenario: the robot babbles (or drives constantly), then a PNG and a summary."""
+        """Run a scenario; write a PNG and print a summary.
+
+        The robot babbles, or drives and turns at constant rates (--drive, --turn).
+        """
         check_seconds(seconds)
         check_seed(seed)
         check_finite(drive, "--drive")

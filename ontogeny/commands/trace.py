@@ -31,7 +31,10 @@ def register(app: typer.Typer) -> None:
             Path | None, typer.Option(help="Also draw it like Figure 7: a PNG in this folder.")
         ] = None,
     ) -> None:
-        """Print the explanation trace of plan PLAN_ID: why each action, each check, each replan."""
+        """Print a plan's explanation trace (tree, JSON or PNG).
+
+        The trace of plan PLAN_ID: why each action, each check, each replan.
+        """
         if plan_id < 1:
             raise OptionError(f"PLAN_ID must be a positive plan id, actual value: {plan_id}")
         with KnowledgeBase.open(db, create=False) as kb:
