@@ -1,4 +1,4 @@
-"""Percept goals -> plans -> control: backchaining, pose simulation, navigation, execution, traces."""
+"""Percept goals -> plans -> control: backchaining, pose simulation, navigation, execution with named skills, traces."""
 
 from planner.backchain import Aim, Check, Choice, aim_of, backchain
 from planner.binding import Binder, ConceptBinder, NearestInView
@@ -15,10 +15,12 @@ from planner.pose_simulation import (
     simulate_poses,
 )
 from planner.situation import Observer, Situation
+from planner.skills import SKILLS, Segment, Skill
 from planner.trace import Trace, as_json, tree
 
 __all__ = [
     "PAPER_ACTIONS",
+    "SKILLS",
     "Aim",
     "Binder",
     "Budget",
@@ -38,8 +40,10 @@ __all__ = [
     "PathFollower",
     "Predictor",
     "Result",
+    "Segment",
     "Simulation",
     "Situation",
+    "Skill",
     "Trace",
     "aim_of",
     "as_json",

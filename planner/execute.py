@@ -1,12 +1,14 @@
-"""Execution: bind, backchain, simulate poses, navigate, and drive the chosen control law, replanning when a context breaks.
+"""Execution: bind, backchain, and run the skill for the chosen action, replanning when a context breaks.
 
-Each tick the chosen action's control law drives the closed loop (``grounding.loop.ClosedLoop``):
-its constant output m scaled by s = min(1, |E[f] - g| / epsilon) (Eq 21-22), where E[f] predicts
-the percept one latency ahead from its last change. The action's context is monitored every tick;
-when it breaks (the object slid off the bumper) the segment ends and the planner decides again
-from what it perceives now (a reactive plan), a bounded number of times within a bounded time.
-When several preconditions fail at once the planner simulates poses (``planner.pose_simulation``),
-goes to a reachable one (``planner.navigate``) and docks until the context holds, then acts.
+The executor keeps the goal, the attempt and its bounds, and the explanation trace; the ways of
+acting are skills (``planner.skills``), each named in the trace step it writes. A leaf action of
+the backchained plan runs as the skill for it (face for angle, approach for dist, push for a
+``loc dir`` action): its control law drives the closed loop (``grounding.loop.ClosedLoop``),
+scaled by Eq 21-22, its context monitored every tick; when it breaks (the object slid off the
+bumper) the segment ends and the planner decides again from what it perceives now (a reactive
+plan), a bounded number of times within a bounded time. When several preconditions fail at once
+the planner simulates poses and goes to a reachable one (``planner.reposition``: back out,
+drive to a standoff, dock) until the context holds, then acts. A lost object is searched for.
 
 The result is a typed record, never None: an ``Outcome`` (succeeded, failed, timed-out,
 unreachable, unbound, each mapped onto the stored ``kb.ontology.PlanStatus``), the reason naming
@@ -16,22 +18,23 @@ the constraint, action or value, the failing step, and the explanation trace (``
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from grounding.loop import ClosedLoop, Tick
-from kb.ontology import Action, Behaviour, PerceptGoal, Point
-from planner.backchain import Aim, Check, Choice, aim_of, backchain, checks_of, push_line
+from kb.ontology import Action, Behaviour, PerceptGoal
+from planner.backchain import Choice, backchain
 from planner.binding import Binder, NearestInView
-from planner.navigate import Laws, _s
+from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop
 from planner.pose_simulation import Predictor
-from planner.reposition import Repositioning
-from planner.situation import Observer, Situation, centring_error
-from planner.trace import Trace
+from planner.reposition import go_to_context
+from planner.situation import Observer, Situation
+from planner.skills import Approach, Face, Push, Search
+from planner.skills.base import LOST
+from planner.trace import Trace, fmt, percepts_record
 from sim.sensors import STOP, TICK, MotorCommand
 
 
@@ -45,24 +48,6 @@ class _Relay:
         return self.next
 
 
-LATENCY = TICK
-"""s: a percept is one tick old when the command it leads to starts."""
-DEBOUNCE = 2
-"""Ticks a constraint must fail running before its context counts as broken (noise at a bound)."""
-STALL_WINDOW = 2.0
-"""s over which an action that shows less than a quarter of its effect is stalled."""
-BLOCKED = 0.01
-"""m/s: driving, the static readings change at least this fast (median), or the robot is blocked."""
-BIAS_TRAVEL = 0.08
-"""m a push must move the object before its bias off the heading is measured."""
-LOST = 1.0
-"""s out of view before a segment ends for it."""
-CENTRE_GAIN = 3.0
-"""Gain on the object's angle off ahead when pushing (radians of error per radian)."""
-BREAK_DEGREES = 24.0
-"""deg: a push whose line passes the goal at this angle from the object has lost it..."""
-LINE_MISS = 2.0
-"""... or, near the goal, whose line passes this many done bands from it."""
 REBIND = 0.3
 """m beyond the object's size: a new tracker this near where it was last is the same object."""
 RECORD_EVERY = 5
@@ -70,7 +55,7 @@ RECORD_EVERY = 5
 
 
 @dataclass
-class Executor(Repositioning):
+class Executor:
     """Achieves percept goals on a closed loop with a set of actions.
 
     Args:
@@ -148,12 +133,13 @@ class Executor(Repositioning):
         s = self.observer.observe(tick.percepts, tick.percepts.snapshots)
         if hasattr(self, "trace"):
             self.trace.add(
-                "bind", f"rebind: tau{tracker} is seen where the object was last, {_fmt(last)}",
+                "bind", f"rebind: tau{tracker} is seen where the object was last, {fmt(last)}",
                 parent=self.root, t_start=s.t, data={"tracker": tracker},
             )  # fmt: skip
         return s
 
-    def _now(self) -> Situation:
+    def now(self) -> Situation:
+        """The situation at the last tick (the first call perceives the first frame)."""
         if self.situation is None or self.loop.percepts is None:
             return self.step()
         return self.situation
@@ -162,7 +148,7 @@ class Executor(Repositioning):
 
     def achieve(self, goal: PerceptGoal, text: str | None = None) -> Result:
         """Bind, plan and act until ``goal`` holds or a bound is hit; return the record."""
-        s = self._now()
+        s = self.now()
         self.goal: PerceptGoal | None = goal
         self.t0 = s.t
         self.path = []
@@ -180,12 +166,12 @@ class Executor(Repositioning):
             outcome, reason, failing = self._attempt(goal)
         except Stop as stop:
             outcome, reason, failing = stop.outcome, stop.reason, stop.step
-        s = self._now()
+        s = self.now()
         self.trace.update(self.root, t_end=s.t)
         self.trace.add(
             "outcome", f"{outcome}: {reason}", parent=self.root, t_start=s.t,
             data={"outcome": str(outcome), "failing_step": failing, "seconds": round(s.t - self.t0, 3),
-                  "replans": self.replans, **self._percepts(s)},
+                  "replans": self.replans, **percepts_record(s)},
         )  # fmt: skip
         plan = self.trace.plan(outcome.plan_status, f"{outcome}: {reason}")
         return Result(
@@ -214,13 +200,13 @@ class Executor(Repositioning):
         self._bind(goal)
         last_end = ""
         while True:
-            s = self._now()
+            s = self.now()
             if s.t - self.t0 > self.budget.seconds:
                 value = s.value(goal.percept)
                 if value is not None and goal.satisfied(value):
                     return (
                         Outcome.SUCCEEDED,
-                        f"{goal.percept}(tau{s.tracker}) = {_fmt(value)}: {goal} holds (at the time bound, short of its centre)",
+                        f"{goal.percept}(tau{s.tracker}) = {fmt(value)}: {goal} holds (at the time bound, short of its centre)",
                         None,
                     )
                 return (
@@ -230,7 +216,7 @@ class Executor(Repositioning):
                 )
             if not s.in_view:
                 self._reacquire(goal)
-                s = self._now()
+                s = self.now()
             choice = backchain(goal, s, self.actions)
             value = s.value(goal.percept)
             closest = last_end in ("passed", "closest", "done")
@@ -243,7 +229,7 @@ class Executor(Repositioning):
             if choice.satisfied or (holds and (polished or (closest and last_end == "done"))):
                 return (
                     Outcome.SUCCEEDED,
-                    f"{goal.percept}(tau{s.tracker}) = {_fmt(value)}: {goal} holds",
+                    f"{goal.percept}(tau{s.tracker}) = {fmt(value)}: {goal} holds",
                     None,
                 )
             decide = self._decide_step(choice, s)
@@ -260,10 +246,11 @@ class Executor(Repositioning):
                     step = self.trace.add("fail", refused, parent=decide, t_start=s.t)
                     return Outcome.FAILED, refused, step
             if leaf.simulate:
-                self._simulate_and_go(leaf, decide)
+                go_to_context(self, leaf, decide)
                 last_end = ""
                 continue
-            end, segment = self._act(leaf, decide)
+            ran = skill_for(leaf).run(self, decide)
+            end, segment = ran.end, ran.step
             last_end = end if leaf.depth == 0 else ""
             if end == "stalled":
                 self.stalls += 1
@@ -278,7 +265,7 @@ class Executor(Repositioning):
 
     def _replan(self, cause: str, segment: int) -> None:
         self.replans += 1
-        s = self._now()
+        s = self.now()
         self.trace.add(
             "replan",
             f"replan {self.replans}: {cause}",
@@ -296,7 +283,7 @@ class Executor(Repositioning):
     # --- binding ----------------------------------------------------------------------------
 
     def _bind(self, goal: PerceptGoal) -> None:
-        s = self._now()
+        s = self.now()
         unknown = getattr(self.binder, "unknown", None)
         why = unknown(goal) if unknown is not None else ""
         if why:  # no tracker can ever be it: no looking around
@@ -304,7 +291,7 @@ class Executor(Repositioning):
             raise Stop(Outcome.UNBOUND, f"{_subject(goal)} cannot be bound: {why}", step)
         found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
         if not found:
-            found = self._look(goal)
+            found = Search(goal).run(self, self.root).found
         if not found:
             why = getattr(self.binder, "why", "")
             step = self.trace.add(
@@ -324,7 +311,7 @@ class Executor(Repositioning):
         s = self.situation = self.observer.observe(tick, tick.snapshots)  # this tick, bound
         self.trace.add(
             "bind", f"{_subject(goal)} -> tau{tracker} ({self.binder.how})", parent=self.root, t_start=s.t,
-            data={"tracker": tracker, "candidates": list(found), **self._percepts(s)},
+            data={"tracker": tracker, "candidates": list(found), **percepts_record(s)},
         )  # fmt: skip
 
     def _bound(self, goal: PerceptGoal, tracker: int) -> None:
@@ -336,28 +323,9 @@ class Executor(Repositioning):
         if faces is not None:
             self.observer.faces = tuple(faces(goal))
 
-    def _look(self, goal: PerceptGoal) -> tuple[int, ...]:
-        """Turn in place (bounded) until a candidate comes into view."""
-        s = self._now()
-        assert self.laws is not None
-        start = s.t
-        step = self.trace.add(
-            "look", "turn in place to look for the object", parent=self.root, t_start=s.t
-        )
-        turned = 0.0
-        while s.t - start < self.budget.look and turned < 2 * math.pi + 0.5:
-            s = self.step(MotorCommand(0.0, self.laws.turn))
-            turned += self.laws.turn * TICK
-            found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
-            if found:
-                self.trace.update(step, t_end=s.t, found=list(found))
-                return found
-        self.trace.update(step, t_end=s.t, found=[])
-        return ()
-
     def _reacquire(self, goal: PerceptGoal) -> None:
         """The bound tracker is out of view: wait a moment, then rebind near where it was."""
-        s = self._now()
+        s = self.now()
         lost_at = s.t
         for _ in range(int(LOST / TICK)):
             s = self.step()
@@ -366,7 +334,7 @@ class Executor(Repositioning):
         last = self.observer.loc
         found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
         if not found:
-            found = self._look(goal)
+            found = Search(goal).run(self, self.root).found
         if not found:
             raise Stop(
                 Outcome.UNBOUND,
@@ -380,20 +348,12 @@ class Executor(Repositioning):
         s = self.step()
         self.trace.add(
             "bind",
-            f"rebind: tau{found[0]} (tau{s.tracker} was last at {_fmt(old_loc)})",
+            f"rebind: tau{found[0]} (tau{s.tracker} was last at {fmt(old_loc)})",
             parent=self.root,
             t_start=s.t,
         )
 
     # --- trace helpers ----------------------------------------------------------------------
-
-    def _percepts(self, s: Situation) -> dict[str, object]:
-        return {
-            "pose": [round(v, 4) for v in s.pose],
-            "angle": _r(s.percepts.get("angle")),
-            "dist": _r(s.percepts.get("dist")),
-            "loc": None if s.loc is None else [round(v, 4) for v in s.loc],
-        }
 
     def _decide_step(self, choice: Choice, s: Situation) -> int:
         step = self.trace.add(
@@ -401,7 +361,7 @@ class Executor(Repositioning):
             choice.difference or str(choice.goal),
             parent=self.root,
             t_start=s.t,
-            data=self._percepts(s),
+            data=percepts_record(s),
         )
         self._choice_steps(choice, step, s)
         return step
@@ -417,7 +377,7 @@ class Executor(Repositioning):
             for c in choice.checks:
                 self.trace.add(
                     "check",
-                    f"{c.what}: observed {_fmt(c.value)}",
+                    f"{c.what}: observed {fmt(c.value)}",
                     parent=node,
                     data={"holds": c.holds, "value": c.value},
                 )
@@ -426,7 +386,7 @@ class Executor(Repositioning):
         for sub in choice.subgoals:
             node = self.trace.add(
                 "subgoal",
-                f"{sub.goal} (now {_fmt(sub.value)})",
+                f"{sub.goal} (now {fmt(sub.value)})",
                 parent=parent,
                 data={"satisfied": sub.satisfied},
             )
@@ -441,225 +401,6 @@ class Executor(Repositioning):
                 data={"holds": False},
             )
 
-    # --- acting -----------------------------------------------------------------------------
-
-    def _act(self, leaf: Choice, parent: int) -> tuple[str, int]:
-        """Run the leaf's action until its aim, a broken context, no effect, or the segment bound."""
-        action, goal = leaf.action, leaf.goal
-        assert action is not None
-        aim = leaf.aim or aim_of(goal, action.description.epsilon)
-        s = self._now()
-        start = s.t
-        before = self._percepts(s)
-        step = self.trace.add("segment", f"run '{action.description}'", parent=parent, t_start=s.t)
-        history: deque[tuple[float, float | Point | None, float]] = deque(
-            maxlen=int(STALL_WINDOW / TICK) + 1
-        )
-        failing: dict[str, int] = {}
-        start_loc = s.loc
-        headings: list[float] = []
-        last_seen = s.t
-        best = math.inf
-        end, why = "timeout", f"the segment bound {self.budget.segment:g} s"
-        target = goal.target if isinstance(goal.target, tuple) else None
-        previous: float | Point | None = None
-        scale_sum, ticks = 0.0, 0
-        while s.t - start < self.budget.segment:
-            if s.t - self.t0 > self.budget.seconds:
-                end, why = "timeout", f"the goal's bound {self.budget.seconds:g} s"
-                break
-            value = s.value(goal.percept)
-            if not s.in_view:
-                if s.t - last_seen > LOST:
-                    end, why = "lost", f"tau{s.tracker} out of view for {LOST:g} s"
-                    break
-            else:
-                last_seen = s.t
-                ahead = self._predict(value, previous)
-                if aim.done(goal, value) or (aim.bound is None and aim.done(goal, ahead)):
-                    # A within-goal is done when the percept one latency ahead is in its band:
-                    # the command now would only carry it past the centre.
-                    end, why = "done", f"{goal.percept} = {_fmt(value)}: {goal} holds"
-                    break
-                broken = self._broken(action, s, target, aim, failing)
-                if broken:
-                    end, why = "broke", broken
-                    break
-                remaining = self._remaining(action, aim, s, value)
-                if remaining <= 0.0:
-                    end, why = (
-                        "passed",
-                        f"{goal.percept} = {_fmt(value)} passed the aim {_fmt(aim.target)}",
-                    )
-                    break
-                if goal.percept == "loc" and value is not None:
-                    error = goal.error(value) + (
-                        aim.remaining(value) if goal.satisfied(value) else 0.0
-                    )
-                    if goal.satisfied(value) and error > best + 0.01:
-                        end, why = (
-                            "closest",
-                            f"loc = {_fmt(value)}: past its closest approach to {_fmt(aim.target)}",
-                        )
-                        break
-                    best = min(best, error)
-                stalled = self._stalled(action, history, s, value)
-                if stalled:
-                    end, why = "stalled", stalled
-                    break
-            predicted = self._predict(value, previous)
-            remaining = self._remaining(action, aim, s, predicted) if s.in_view else 0.0
-            scale = _s(remaining, action.description.epsilon) if s.in_view else 0.0
-            tick = self.tick.percepts  # type: ignore[union-attr]
-            history.append((s.t, value, scale, tick.ranges, tick.dynamic))
-            previous = value
-            m = action.control_law
-            headings.append(s.pose.theta)
-            scale_sum += scale
-            ticks += 1
-            s = self.step(
-                MotorCommand(scale * m.drive, scale * m.turn + self._steer(action, s, target))
-            )
-        bias = self._learn_bias(action, start_loc, s, headings)
-        self.trace.update(
-            step, summary=f"run '{action.description}': {end}", t_end=s.t, end=end, why=why,
-            **({"bias_deg": round(math.degrees(bias), 2)} if bias is not None else {}),
-            before=before, after=self._percepts(s), mean_scale=round(scale_sum / max(ticks, 1), 3),
-        )  # fmt: skip
-        self.trace.add(end, why, parent=step, t_start=s.t) if end in (
-            "broke",
-            "stalled",
-            "lost",
-        ) else None
-        return end, step
-
-    def _learn_bias(
-        self, action: Action, start: Point | None, s: Situation, headings: Sequence[float]
-    ) -> float | None:
-        """After a push that moved the object, how far off the heading it went (rad), averaged
-        with what was seen before and kept within the description's cone (epsilon')."""
-        if (
-            action.description.behaviour is not Behaviour.DIR
-            or start is None
-            or s.loc is None
-            or not headings
-        ):
-            return None
-        dx, dy = s.loc[0] - start[0], s.loc[1] - start[1]
-        if math.hypot(dx, dy) < BIAS_TRAVEL:
-            return None
-        heading = math.atan2(sum(math.sin(h) for h in headings), sum(math.cos(h) for h in headings))
-        seen = math.remainder(math.atan2(dy, dx) - heading, 2 * math.pi)
-        cone = math.acos(1.0 - (action.description.epsilon_prime or 0.0))
-        old = self.observer.bias
-        bias = seen if old == 0.0 else 0.5 * (old + seen)
-        self.observer.bias = max(-cone, min(cone, bias))
-        return self.observer.bias
-
-    def _steer(self, action: Action, s: Situation, target: Point | None) -> float:
-        """While pushing, the turn law scaled (Eq 21) by the object's angle off straight ahead,
-        added to the push law: turning towards the object keeps it on the bumper, pushed stably
-        (without it a box slides off within a second). The line to the goal is monitored, not
-        steered: a box pushed on a face slides along it, so the robot repositions instead."""
-        if action.description.behaviour is not Behaviour.DIR or target is None:
-            return 0.0
-        assert self.laws is not None
-        error = centring_error(s)
-        if error is None:
-            return 0.0
-        error *= CENTRE_GAIN
-        return math.copysign(self.laws.turn * min(1.0, abs(error) / self.laws.turn_epsilon), error)
-
-    def _predict(
-        self, value: float | Point | None, previous: float | Point | None
-    ) -> float | Point | None:
-        """E[f]: the percept one latency ahead, from its change over the last tick."""
-        if value is None or previous is None:
-            return value
-        k = LATENCY / TICK
-        if isinstance(value, tuple):
-            return (
-                value[0] + k * (value[0] - previous[0]),
-                value[1] + k * (value[1] - previous[1]),
-            )  # type: ignore[index]
-        return value + k * (value - previous)  # type: ignore[operator]
-
-    def _remaining(
-        self, action: Action, aim: Aim, s: Situation, value: float | Point | None
-    ) -> float:
-        """How much of the action's effect is still wanted (<= 0: past the aim)."""
-        if value is None:
-            return 0.0
-        if isinstance(value, tuple):
-            hx, hy = math.cos(s.pose.theta), math.sin(s.pose.theta)
-            return (aim.target[0] - value[0]) * hx + (aim.target[1] - value[1]) * hy  # type: ignore[index]
-        r = aim.remaining(value)
-        return r if action.description.behaviour is Behaviour.UP else -r
-
-    def _broken(
-        self, action: Action, s: Situation, target: Point | None, aim: Aim, failing: dict[str, int]
-    ) -> str:
-        """The first constraint of the context that failed ``DEBOUNCE`` ticks running, or ''."""
-        for c in checks_of(action, s, None, aim.band):
-            if c.holds:
-                failing.pop(c.what, None)
-                continue
-            failing[c.what] = failing.get(c.what, 0) + 1
-            if failing[c.what] >= DEBOUNCE:
-                return f"context broke: {c.what} (observed {_fmt(c.value)})"
-        if target is not None and s.loc is not None:
-            miss, _ = push_line((s.pose.x, s.pose.y, _way(s)), s.loc, target)
-            far = math.dist(s.loc, target)
-            if (
-                miss > max(LINE_MISS * aim.band, far * math.sin(math.radians(BREAK_DEGREES)))
-                and far > aim.band
-            ):
-                failing["line"] = failing.get("line", 0) + 1
-                if failing["line"] >= DEBOUNCE:
-                    return f"the line along the heading passes {miss:.3f} m from {_fmt(target)}, {far:.2f} m ahead"
-            else:
-                failing.pop("line", None)
-        return ""
-
-    def _stalled(
-        self, action: Action, history: deque, s: Situation, value: float | Point | None
-    ) -> str:
-        """Less than a quarter of the description's effect over ``STALL_WINDOW`` at full output."""
-        if len(history) < history.maxlen or value is None:
-            return ""
-        t0, v0, _, ranges0, dynamic0 = history[0]
-        if v0 is None or min(h[2] for h in history) < 0.5:
-            return ""
-        if action.control_law.drive != 0.0:
-            # Driving, the static world must move past the laser; if it does not, the robot is
-            # blocked (against an object that does not move), whatever its wheels report.
-            now = self.tick.percepts  # type: ignore[union-attr]
-            static = ~(np.asarray(dynamic0) | np.asarray(now.dynamic))
-            if len(now.ranges) == len(ranges0) and static.sum() > 10:
-                moved = float(
-                    np.median(np.abs(np.asarray(now.ranges)[static] - np.asarray(ranges0)[static]))
-                )
-                if moved < BLOCKED * (s.t - t0):
-                    return (
-                        f"the laser's static readings moved {moved:.3f} m in {s.t - t0:.1f} s while driving at "
-                        f"{action.control_law.drive:g} m/s: the robot is blocked, the object does not move"
-                    )
-        eps = action.description.epsilon
-        change = math.dist(v0, value) if isinstance(value, tuple) else abs(float(value) - float(v0))  # type: ignore[arg-type]
-        if change < 0.25 * eps * (s.t - t0):
-            return (
-                f"{action.description.percept}(tau) changed {change:.3g} in {s.t - t0:.1f} s at full output, "
-                f"expected > {eps:g} per s"
-            )
-        return ""
-
-
-def _way(s: Situation) -> float:
-    """rad: where a push moves the object now: along the line from the robot's centre through
-    loc(tau) (the bumper is a disc, so its contact normal passes through the centre)."""
-    assert s.loc is not None
-    return math.atan2(s.loc[1] - s.pose.y, s.loc[0] - s.pose.x)
-
 
 def _subject(goal: PerceptGoal) -> str:
     return {
@@ -669,20 +410,17 @@ def _subject(goal: PerceptGoal) -> str:
     }[goal.subject_kind]
 
 
-def _r(value: float | None) -> float | None:
-    return None if value is None else round(float(value), 4)
-
-
-def _fmt(value: object) -> str:
-    if value is None:
-        return "not perceived"
-    if isinstance(value, tuple | list):
-        return "(" + ", ".join(f"{float(v):.3g}" for v in value) + ")"
-    if isinstance(value, float):
-        return f"{value:.3g}"
-    return str(value)
-
-
-def checks_summary(checks: Sequence[Check]) -> str:
-    """Preconditions in one line: ``dist <= 0.22 ✓ (0.2), angle >= 77 ✗ (70)``."""
-    return ", ".join(f"{c.what} {'✓' if c.holds else '✗'} ({_fmt(c.value)})" for c in checks)
+def skill_for(leaf: Choice) -> Face | Approach | Push:
+    """The skill that runs a leaf's action: push for a ``loc dir`` action (or any goal on loc),
+    face for an action on angle, approach for one on dist (or any other scalar percept)."""
+    action, goal = leaf.action, leaf.goal
+    assert action is not None
+    if (
+        action.description.behaviour is Behaviour.DIR
+        or goal.percept == "loc"
+        or isinstance(goal.target, tuple)
+    ):
+        return Push(leaf)
+    if action.description.percept == "angle":
+        return Face(leaf)
+    return Approach(leaf)

@@ -3,21 +3,25 @@
 A trace is a ``kb.ontology.Plan`` whose ``PlanStep``s form a tree by ``parent``: the goal; each
 decision with the action chosen and why (the difference it reduces, its U); each precondition
 with the value observed then, satisfied or not; the subgoals; the poses simulated and the one
-chosen with its predicted percepts; the execution segments (start and end time, the percept
-before and after); each replan and its cause; the outcome. ``Trace`` builds one step by step (a
-step's data may be filled in until the trace is frozen); ``tree`` prints it as ``rich`` does a
-tree (each node one line, the value that decided it beside), ``as_json`` gives it as plain data.
+chosen with its predicted percepts; the execution segments (the skill that ran, in their data's
+``skill``, start and end time, the percept before and after); each replan and its cause; the
+outcome. ``Trace`` builds one step by step (a step's data may be filled in until the trace is
+frozen); ``tree`` prints it as ``rich`` does a tree (each node one line, the value that decided it
+beside), ``as_json`` gives it as plain data. ``fmt`` and ``percepts_record`` are how a value and a
+situation's percepts are written into a step.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from rich.tree import Tree
 
 from kb.ontology import Plan, PlanStatus, PlanStep
+from planner.backchain import Check
+from planner.situation import Situation
 
 KINDS = (
     "goal", "bind", "look", "decide", "action", "check", "subgoal", "simulate", "pose",
@@ -165,3 +169,33 @@ def as_json(plan: Plan) -> dict[str, Any]:
             for i, s in enumerate(plan.steps)
         ],
     }
+
+
+def fmt(value: object) -> str:
+    """A percept's value as a trace writes it: three significant figures, a point as (x, y)."""
+    if value is None:
+        return "not perceived"
+    if isinstance(value, tuple | list):
+        return "(" + ", ".join(f"{float(v):.3g}" for v in value) + ")"
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def _r(value: float | None) -> float | None:
+    return None if value is None else round(float(value), 4)
+
+
+def percepts_record(s: Situation) -> dict[str, object]:
+    """What a step records of a situation: the robot's pose, angle, dist and loc(tau)."""
+    return {
+        "pose": [round(v, 4) for v in s.pose],
+        "angle": _r(s.percepts.get("angle")),
+        "dist": _r(s.percepts.get("dist")),
+        "loc": None if s.loc is None else [round(v, 4) for v in s.loc],
+    }
+
+
+def checks_summary(checks: Sequence[Check]) -> str:
+    """Preconditions in one line: ``dist <= 0.22 ✓ (0.2), angle >= 77 ✗ (70)``."""
+    return ", ".join(f"{c.what} {'✓' if c.holds else '✗'} ({fmt(c.value)})" for c in checks)

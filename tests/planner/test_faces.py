@@ -10,8 +10,8 @@ import pytest
 from planner.faces import face_normals, push_heading
 from planner.paper_actions import PUSH
 from planner.pose_simulation import simulate_poses
-from planner.reposition import dock_error
 from planner.situation import Situation
+from planner.skills.dock import dock_error
 from sim.sensors import Pose
 
 
