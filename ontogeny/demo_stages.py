@@ -168,7 +168,7 @@ def learn_actions(
         specs_for,
         store,
     )
-    from ontogeny.pictures.actions import save_deltas
+    from ontogeny.pictures.actions import deltas_record, save_deltas
 
     total = len(specs_for(seed, minutes, TRIAL_SECONDS, 0.0))
     with _progress(console) as bar:
@@ -180,7 +180,9 @@ def learn_actions(
             on_trial=lambda _r: bar.advance(task),
             push_trials=0,  # the demo's babbling alone, as its progress bar counts
         )
-    ids = store(kb, result, {"minutes": minutes, "workers": workers, "source": "demo"})
+    params = {"minutes": minutes, "workers": workers, "source": "demo"}
+    params |= deltas_record(delta_samples(result), result.learning.thresholds)
+    ids = store(kb, result, params)
     picture = save_deltas(
         delta_samples(result),
         result.learning.thresholds,

@@ -23,6 +23,7 @@ from ontogeny.commands import (
     learn,
     parse,
     perceive,
+    serve,
     simulate,
     trace,
 )
@@ -43,5 +44,6 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     demo.register,
     goal.register,
     trace.register,
+    serve.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),
 )

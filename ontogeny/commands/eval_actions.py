@@ -27,7 +27,7 @@ from ontogeny.experiments.actions import (
     summary,
 )
 from ontogeny.options import DbOption, OptionError, OutOption, check_seed, out_dir
-from ontogeny.pictures.actions import save_deltas
+from ontogeny.pictures.actions import deltas_record, save_deltas
 
 MAX_SEEDS = 1000
 MAX_MINUTES = 24 * 60.0
@@ -274,7 +274,10 @@ def register(eval_app: typer.Typer) -> None:
                 "loc_source": loc_source,
                 "push_trials": push_trials,
             }
-            result["kb"] = [store(kb, r, params) for r in results]
+            result["kb"] = [
+                store(kb, r, params | deltas_record(delta_samples(r), r.learning.thresholds))
+                for r in results
+            ]
             result["db"] = db
         png = save_deltas(
             delta_samples(results[0]),

@@ -72,3 +72,31 @@ def save_deltas(
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path)
     return path
+
+
+MAX_STORED_DELTAS = 20_000
+"""Samples per percept a run's params keep at most (evenly thinned beyond it)."""
+
+
+def deltas_record(deltas: Mapping[str, np.ndarray], thresholds: Sequence[object]) -> dict:
+    """The deltas and thresholds as a run's params keep them (JSON), so the picture can be drawn
+    again from the knowledge base alone (``ontogeny serve``'s action pages)."""
+    kept: dict[str, list[float]] = {}
+    for name, values in deltas.items():
+        v = np.asarray(values, dtype=np.float64)
+        v = v[np.isfinite(v)]
+        if len(v) > MAX_STORED_DELTAS:
+            v = v[np.round(np.linspace(0, len(v) - 1, MAX_STORED_DELTAS)).astype(int)]
+        kept[name] = [round(float(x), 5) for x in v]
+    return {
+        "deltas": kept,
+        "thresholds": [
+            {
+                "percept": t.percept,  # type: ignore[attr-defined]
+                "behaviour": str(t.behaviour),  # type: ignore[attr-defined]
+                "epsilon": float(t.epsilon),  # type: ignore[attr-defined]
+                "rule": str(t.rule),  # type: ignore[attr-defined]
+            }
+            for t in thresholds
+        ],
+    }

@@ -34,11 +34,13 @@ def save_shapes(
     shapes: Mapping[str, Sequence[ShapeModel | None]],
     path: Path,
     truths: Mapping[str, Sequence[Pose]] | None = None,
+    title: str | None = None,
 ) -> Path:
     """Figure 4: for each kind, its first learned shape model (readings in the object frame).
 
     With ``truths`` (each shape's object's true pose in the map, evaluation only) the kind's true
-    outline is drawn where it really lay, in the shape's frame (``ShapeModel.origin``).
+    outline is drawn where it really lay, in the shape's frame (``ShapeModel.origin``). ``title``
+    replaces the figure's title (which speaks of the true outlines).
     """
     kinds = list(shapes)
     cols = min(5, len(kinds))
@@ -75,8 +77,9 @@ def save_shapes(
         ax.set_aspect("equal")
         ax.tick_params(labelsize=6)
     fig.suptitle(
-        "Learned shape models (readings in the object frame after the optimisation); dotted: the "
-        "kind's true outline where it lay (from the simulator's truth, for reference)",
+        title
+        or "Learned shape models (readings in the object frame after the optimisation); dotted: "
+        "the kind's true outline where it lay (from the simulator's truth, for reference)",
         fontsize=9,
     )
     fig.tight_layout()
