@@ -294,6 +294,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--suite-seeds", type=int, default=3, help="seeds per suite scene")
     parser.add_argument("--workers", type=int, default=None, help="suite processes")
     parser.add_argument("--scenes", nargs="*", default=None, help="suite scenes (default all)")
+    parser.add_argument("--executor", default="process", help="suite trials on: process or ray")
+    parser.add_argument("--address", default=None, help="a Ray cluster for --executor ray")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--no-suite", action="store_true", help="skip the scene suite")
     group.add_argument("--only-suite", action="store_true", help="only the scene suite")
@@ -302,7 +304,10 @@ def main(argv: list[str] | None = None) -> int:
     suite_result = None
     if not args.no_suite:
         # before pinning: the suite's processes use every core this process may
-        suite_result = suite(args.suite_seconds, args.suite_seeds, args.workers, args.scenes)
+        from ontogeny.executors import using
+
+        with using(args.executor, args.address):
+            suite_result = suite(args.suite_seconds, args.suite_seeds, args.workers, args.scenes)
     _pin()
     if not args.only_suite:
         out.update(pipeline_speed(args.ticks, args.seed))

@@ -7,6 +7,7 @@ traceback.
 
 from __future__ import annotations
 
+import contextvars
 import sys
 from importlib.metadata import PackageNotFoundError, version
 from typing import Annotated
@@ -68,7 +69,8 @@ def user_errors() -> tuple[type[BaseException], ...]:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return (and, as a script, exit with) its status."""
     try:
-        app(args=argv, prog_name="ontogeny")  # standalone: usage errors print and exit 2 themselves
+        # A context of its own per run, so a command's choices (ontogeny.executors) end with it.
+        contextvars.copy_context().run(app, args=argv, prog_name="ontogeny")
     except SystemExit as done:
         return done.code if isinstance(done.code, int) else (0 if done.code is None else 1)
     except user_errors() as error:

@@ -124,3 +124,20 @@ LaserMountOption = Annotated[
         show_default=False,
     ),
 ]
+ExecutorOption = Annotated[
+    str,
+    typer.Option(
+        "--executor",
+        help="Where the trials run: process (a pool on this machine) or ray (pip install "
+        "'ontogeny[cluster]'); the same trials and seeds either way.",
+    ),
+]
+AddressOption = Annotated[
+    str | None,
+    typer.Option(
+        "--address",
+        help="An existing Ray cluster (e.g. ray://head:10001 or auto) for --executor ray "
+        "(default: a local Ray of --workers CPUs).",
+        show_default=False,
+    ),
+]

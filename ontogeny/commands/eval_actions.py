@@ -14,6 +14,7 @@ from rich.table import Table
 from grounding.actions.action_data import EQ14
 from kb.errors import UnknownNameError
 from kb.store import DEFAULT_URL, KnowledgeBase
+from ontogeny.executors import choose
 from ontogeny.experiments.action_trials import LOC_SOURCES, PUSH_TRIALS, push_specs
 from ontogeny.experiments.actions import (
     FIGURE_5,
@@ -26,7 +27,15 @@ from ontogeny.experiments.actions import (
     store,
     summary,
 )
-from ontogeny.options import DbOption, OptionError, OutOption, check_seed, out_dir
+from ontogeny.options import (
+    AddressOption,
+    DbOption,
+    ExecutorOption,
+    OptionError,
+    OutOption,
+    check_seed,
+    out_dir,
+)
 from ontogeny.pictures.actions import deltas_record, save_deltas
 
 MAX_SEEDS = 1000
@@ -181,6 +190,8 @@ def register(eval_app: typer.Typer) -> None:
         db: DbOption = DEFAULT_URL,
         out: OutOption = Path("out"),
         as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+        executor: ExecutorOption = "process",
+        address: AddressOption = None,
         runs: Annotated[
             str | None,
             typer.Option(
@@ -207,6 +218,7 @@ def register(eval_app: typer.Typer) -> None:
 
         Babble in many configurations, learn actions per seed, print them beside Figure 5.
         """
+        choose(executor, address)
         if runs is not None:
             _from_runs(runs, db, as_json)
             return

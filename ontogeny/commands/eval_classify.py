@@ -11,8 +11,16 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from ontogeny.executors import choose
 from ontogeny.experiments.classify import ClassifyConfig, run_classify, store_concepts
-from ontogeny.options import OptionError, OutOption, check_seed, out_dir
+from ontogeny.options import (
+    AddressOption,
+    ExecutorOption,
+    OptionError,
+    OutOption,
+    check_seed,
+    out_dir,
+)
 from sim.objects import CATALOGUE
 
 QUICK_KINDS = ("box-small", "cylinder", "recycle-bin")
@@ -37,6 +45,8 @@ def register(eval_app: typer.Typer) -> None:
         ] = False,
         as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
         out: OutOption = Path("out"),
+        executor: ExecutorOption = "process",
+        address: AddressOption = None,
         db: Annotated[
             str | None,
             typer.Option(
@@ -49,6 +59,7 @@ def register(eval_app: typer.Typer) -> None:
 
         Shapes of every kind on several occasions, concepts (Eq 10), instance-based CV.
         """
+        choose(executor, address)
         check_seed(seed)
         chosen = (
             tuple(sorted(CATALOGUE))

@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from ontogeny.executors import choose
 from ontogeny.experiments.tasks import (
     BINDING_NAMES,
     PAPER,
@@ -21,7 +22,15 @@ from ontogeny.experiments.tasks import (
     run_tasks,
     summarise,
 )
-from ontogeny.options import OptionError, OutOption, SeedOption, check_seed, out_dir
+from ontogeny.options import (
+    AddressOption,
+    ExecutorOption,
+    OptionError,
+    OutOption,
+    SeedOption,
+    check_seed,
+    out_dir,
+)
 
 ACTION_CHOICES = ("paper", "learned")
 """What ``--actions`` may say: Figure 5's hand-made set, or actions learned first from babbling."""
@@ -110,6 +119,8 @@ def register(eval_app: typer.Typer) -> None:
             float, typer.Option(help="Simulated minutes of babbling for --actions learned.")
         ] = 30.0,
         out: OutOption = Path("out"),
+        executor: ExecutorOption = "process",
+        address: AddressOption = None,
         as_json: Annotated[
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
         ] = False,
@@ -124,6 +135,7 @@ def register(eval_app: typer.Typer) -> None:
         its concept's shape, learned once per worker from an inspection occasion and labelled from
         the simulator's truth (or, with --nearest, to the nearest tracker in view): the output says so.
         """
+        choose(executor, address)
         check_seed(seed)
         if not 1 <= trials <= 10_000:
             raise OptionError(

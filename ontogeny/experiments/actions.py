@@ -25,7 +25,6 @@ import os
 import statistics
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +47,7 @@ from grounding.actions.learning import (
 from grounding.actions.pushability import push_episodes, push_records
 from kb.ontology import Behaviour, Run
 from kb.pushability import Pushability
+from ontogeny.executors import trial_pool
 from ontogeny.experiments.action_trials import (
     HEAVY_KINDS,
     HEAVY_SHARE,
@@ -284,7 +284,7 @@ def collect(
             if on_trial:
                 on_trial(result)
         return results
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with trial_pool(workers) as pool:
         for result in pool.map(run_trial, specs, chunksize=4):
             results.append(result)
             if on_trial:

@@ -26,7 +26,6 @@ import os
 import statistics
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +34,7 @@ from grounding.shapes.concepts import ETA_PAPER, ConceptLearner
 from grounding.shapes.shape import ShapeModel
 from grounding.shapes.shape_search import shape_distance
 from kb.store import KnowledgeBase
+from ontogeny.executors import trial_pool
 from ontogeny.experiments.occasions import Occasion, run_occasion
 from sim.objects import CATALOGUE
 
@@ -97,7 +97,7 @@ def run_occasions(config: ClassifyConfig, progress: Progress | None = None) -> l
         for k in range(config.occasions)
     ]
     out: list[Occasion] = []
-    with ProcessPoolExecutor(max_workers=config.workers) as pool:
+    with trial_pool(config.workers) as pool:
         for done, result in enumerate(pool.map(_occasion, jobs), start=1):
             out.append(result)
             if progress:
@@ -114,7 +114,7 @@ def distance_matrix(
     matrix = np.zeros((n, n))
     times: list[float] = []
     jobs = [(i, list(shapes[i:])) for i in range(n - 1)]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with trial_pool(workers) as pool:
         for done, (i, row, took) in enumerate(pool.map(_row, jobs), start=1):
             matrix[i, i + 1 :] = row
             matrix[i + 1 :, i] = row

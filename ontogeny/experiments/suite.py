@@ -12,10 +12,11 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from ontogeny.executors import trial_pool
 from sim.scenario import SCENARIO_NAMES
 
 SUITE_SCENES: tuple[str, ...] = (
@@ -133,7 +134,7 @@ def run_suite(
             if on_done is not None:
                 on_done(len(results), len(trials), results[-1])
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with trial_pool(workers) as pool:
             futures = [pool.submit(run_trial, trial) for trial in trials]
             for future in as_completed(futures):
                 results.append(future.result())

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from kb.ontology import Action, PerceptGoal
+from ontogeny.executors import trial_pool
 from planner import Budget
 from sim.objects import CATALOGUE
 from sim.scenario import Scenario, scenario_from_dict
@@ -330,7 +331,7 @@ def run_tasks(
             if progress:
                 progress(done[-1])
         return done
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with trial_pool(workers) as pool:
         futures = [pool.submit(run_trial, *job) for job in jobs]
         for future in as_completed(futures):
             done.append(future.result())

@@ -35,6 +35,10 @@ class Site:
         self.path = path
         self.lock = threading.Lock()
         self.pictures: dict[tuple[str, int], tuple[float, bytes | None]] = {}
+        # The pages' libraries (matplotlib, the planner's trace) load now, not at a first visit.
+        import ontogeny.pictures.actions
+        import ontogeny.pictures.plan
+        import ontogeny.pictures.shapes  # noqa: F401
 
     async def call(self, fn: Callable[..., Any], *args: Any) -> Any:
         def locked() -> Any:
