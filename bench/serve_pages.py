@@ -104,7 +104,9 @@ def main(argv: list[str] | None = None) -> int:
                                    ("action", pages["action"]), ("front", pages["front"])):  # fmt: skip
                     page.goto(base + path)
                     page.wait_for_load_state("networkidle")
-                    page.screenshot(path=str(args.screenshots / f"serve-{name}.png"), full_page=True)
+                    page.screenshot(
+                        path=str(args.screenshots / f"serve-{name}.png"), full_page=True
+                    )
                 page.goto(base + "/-/ontogeny/sql?sql=DELETE+FROM+plans")
                 page.screenshot(path=str(args.screenshots / "serve-sql-refused.png"))
     worst = max(p["max_s"] for p in out["pages"].values())  # type: ignore[union-attr]

@@ -86,7 +86,11 @@ def build(url: str) -> Any:
         "description": "Read-only. Plans, concepts and actions: /-/ontogeny; SQL: /-/ontogeny/sql",
         "databases": {DATABASE: {"tables": tables}},
     }
-    settings = {"default_allow_sql": False, "sql_time_limit_ms": 3000, "max_returned_rows": 1000}
+    # Counts and facet suggestions on a table of millions of percepts stop at the time limits.
+    settings = {
+        "default_allow_sql": False, "sql_time_limit_ms": 1000, "facet_time_limit_ms": 200,
+        "suggest_facets": False, "max_returned_rows": 1000,
+    }  # fmt: skip
     ds = Datasette(metadata=metadata, settings=settings, template_dir=str(TEMPLATES), cors=False)
     # Named "kb" in the URLs whatever the file is called; mutable: a run may still be writing.
     ds.add_database(Database(ds, path=str(path), is_mutable=True), name=DATABASE)
