@@ -17,6 +17,7 @@ from ontogeny.commands import (
     eval_classify,
     eval_tasks,
     evaluate,
+    export,
     goal,
     kb_cmds,
     label,
@@ -43,5 +44,6 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     demo.register,
     goal.register,
     trace.register,
+    export.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),
 )
