@@ -17,6 +17,7 @@ from ontogeny.commands import (
     eval_classify,
     eval_tasks,
     evaluate,
+    export,
     goal,
     kb_cmds,
     label,
@@ -45,5 +46,6 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     goal.register,
     trace.register,
     serve.register,
+    export.register,
     partial(evaluate.register_group, evaluations=EVALUATIONS),
 )
