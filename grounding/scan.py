@@ -6,18 +6,20 @@ angle_increment`` about the heading, and readings mean something between ``range
 270 degrees); a perceiver takes its layout from the first scan (or its config), and a later scan
 of another layout is one ``PerceptionError`` naming both.
 
-The cleaning rule (a recorded log or a real sensor may send anything):
+The cleaning rule follows ROS's REP 117 (a recorded log or a real sensor may send anything):
 
-- NaN and +/-inf are "no return": the beam reads ``range_max``;
-- a negative or zero reading, or one below ``range_min``, is "no return" too (the sensor saw
-  nothing it can measure; some drivers report a missing return as 0 with ``range_min`` 0), so
-  it reads ``range_max``;
-- a reading above ``range_max`` is saturated to ``range_max``; so is one within float32 rounding
-  of it (scans hold float32: 8.183 reads 8.1829996, which must still mean "no return").
+- +inf is "no return within range": the beam reads ``range_max``, and so does a reading above
+  ``range_max`` or within float32 rounding of it (scans hold float32: 8.183 reads 8.1829996,
+  which must still mean "no return");
+- NaN (an erroneous reading), -inf and any reading below ``range_min`` or at most 0 (too close
+  to measure; some drivers send 0 for a beam that saw nothing it can measure) are *invalid*: the
+  beam reads ``INVALID`` (0.0), which no return can read.
 
-Every later stage treats a reading equal to ``range_max`` as "nothing there": it is never an
-obstacle and never dynamic, and the map neither clears nor marks cells along it (a no-return
-says nothing about how far the beam went).
+Every later stage treats a reading equal to ``range_max`` as "nothing there within range": it
+is never an obstacle and never dynamic, and the map clears space along it (weakly, up to
+``GridConfig.no_return_range``) but never marks it. An invalid reading tells nothing about free
+space: it neither clears nor marks, and it is never a return (``is_return``: ``0 < r <
+range_max``).
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ _ANGLE_TOLERANCE = 1e-6
 """Radians: two fields of view within this are the same (logs print angles with few digits)."""
 _RANGE_TOLERANCE = 1e-6
 """Relative: two range limits within this are the same (float32 messages round them)."""
+INVALID = 0.0
+"""The cleaned reading of an invalid beam (NaN, -inf, at most 0, below ``range_min``), m."""
 
 
 @dataclass(frozen=True)
@@ -164,8 +168,8 @@ class ScanSpec:
 def clean_ranges(ranges: np.ndarray, range_min: float, range_max: float) -> np.ndarray:
     """Apply the module's cleaning rule to raw ranges; return a new float64 array.
 
-    >>> clean_ranges(np.array([np.nan, -1.0, 0.01, 1.5, 9.0, np.inf]), 0.02, 8.0).tolist()
-    [8.0, 8.0, 8.0, 1.5, 8.0, 8.0]
+    >>> clean_ranges(np.array([np.nan, -1.0, 0.01, 1.5, 9.0, np.inf, -np.inf]), 0.02, 8.0).tolist()
+    [0.0, 0.0, 0.0, 1.5, 8.0, 8.0, 0.0]
     """
     return _clean(np.ascontiguousarray(ranges), float(range_min), float(range_max), _FLOAT32_EPS)
 
@@ -176,8 +180,12 @@ def _clean(ranges: np.ndarray, range_min: float, range_max: float, eps: float) -
     saturated = range_max * (1.0 - eps)
     for i in range(ranges.shape[0]):
         r = float(ranges[i])
-        # NaN fails every comparison, so it lands in the no-return branch.
-        out[i] = r if (range_min <= r < saturated and r > 0.0) else range_max
+        if r >= saturated:  # +inf, beyond or at range_max: no return within range
+            out[i] = range_max
+        elif range_min <= r and r > 0.0:  # a return
+            out[i] = r
+        else:  # NaN (fails every comparison), -inf, <= 0, below range_min: invalid
+            out[i] = INVALID
     return out
 
 

@@ -425,7 +425,7 @@ def clear_ray(
 @numba.njit(cache=True, inline="always")
 def beam_geometry(scan: PosedScan):  # pragma: no cover - compiled
     """Each beam's unit direction (dx, dy) in the map frame, its endpoint (ex, ey), whether it
-    returned (``valid``: 0 < range < range_max) and whether it returned as a static reading
+    returned (``valid``: 0 < range < range_max; NaN is not) and whether it returned as a static reading
     (``hit_ok``): float64[n] x 4, bool[n] x 2."""
     ox = scan.x
     oy = scan.y
@@ -453,10 +453,11 @@ def beam_geometry(scan: PosedScan):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def beams_box(x, y, dx, dy, ex, ey, valid, range_max, reach):  # pragma: no cover - compiled
+def beams_box(x, y, dx, dy, ex, ey, valid, ranges, range_max, reach):  # pragma: no cover
     """``scan_box`` from ``beam_geometry``'s arrays, the same values (``x + r cos`` is ``x +
     cos r``): the box holding the laser at (x, y), every return's endpoint and, for ``reach``
-    > 0, every no-return's ray up to ``reach``."""
+    > 0, every no-return's (a reading at or above ``range_max``) ray up to ``reach``; an
+    invalid reading (NaN, at most 0) reaches nowhere."""
     xlo = xhi = x
     ylo = yhi = y
     far = reach > 0.0 and reach < range_max
@@ -464,7 +465,7 @@ def beams_box(x, y, dx, dy, ex, ey, valid, range_max, reach):  # pragma: no cove
         if valid[b]:
             px = ex[b]
             py = ey[b]
-        elif far:
+        elif far and ranges[b] >= range_max:
             px = x + dx[b] * reach
             py = y + dy[b] * reach
         else:
@@ -554,9 +555,11 @@ def integrate_beams(cells, rules, scan, stamp, flips, geometry):  # pragma: no c
     reach = min(rules.no_return_range, scan.range_max - rules.no_return_margin)
     for b in range(n):
         if not valid[b]:
-            # a no-return: nothing within range_max along it, weaker evidence of free space
-            # up to ``reach`` (a costmap's raytrace range with inf_is_valid)
-            if reach > 0.0 and not (ranges[b] > 0.0 and ranges[b] < scan.range_max):
+            # a no-return (at or above range_max, +inf): nothing within range_max along it,
+            # weaker evidence of free space up to ``reach`` (a costmap's raytrace range with
+            # inf_is_valid). An invalid reading (NaN, -inf, at most 0: REP 117's erroneous or
+            # too-close ones) tells nothing of free space: it neither clears nor marks.
+            if reach > 0.0 and ranges[b] >= scan.range_max:
                 nflip = clear_ray(
                     cells, rules, gx0, gy0, dx[b], dy[b], reach, orient[b], dense2, stamp,
                     flips, nflip, rules.l_free_no_return, True,
@@ -575,12 +578,12 @@ def integrate_beams(cells, rules, scan, stamp, flips, geometry):  # pragma: no c
 @numba.njit(cache=True)
 def scan_box(x, y, th, ranges, bearings, range_max, reach=0.0):
     """The box (xlo, xhi, ylo, yhi) holding the laser, every endpoint with a return and, for
-    ``reach`` > 0, every no-return's ray up to ``reach``."""
+    ``reach`` > 0, every no-return's (at or above ``range_max``) ray up to ``reach``."""
     xlo = xhi = x
     ylo = yhi = y
     for b in range(ranges.shape[0]):
         r = ranges[b]
-        if not (r < range_max and r > 0.0) and reach > 0.0:
+        if r >= range_max and reach > 0.0:  # a no-return's ray (an invalid reading: none)
             r = reach
         if r < range_max and r > 0.0:
             ex = x + r * math.cos(th + bearings[b])

@@ -136,7 +136,7 @@ def update_cells(
     if grow:
         reach = max(min(rules.no_return_range, range_max - rules.no_return_margin), 0.0)
         dx, dy, ex, ey, valid, _ = geometry
-        xlo, xhi, ylo, yhi = beams_box(x, y, dx, dy, ex, ey, valid, range_max, reach)
+        xlo, xhi, ylo, yhi = beams_box(x, y, dx, dy, ex, ey, valid, ranges, range_max, reach)
         if not (xlo >= extent[0] and xhi < extent[1] and ylo >= extent[2] and yhi < extent[3]):
             reach_box[0] = xlo
             reach_box[1] = xhi

@@ -41,7 +41,7 @@ Extent and memory: by default the grid starts as ``initial_size`` metres around 
 arrays are listed in ``OccupancyGrid`` (README: the memory of the sim's room and of loop5).
 ``max_cells`` bounds it. A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
-Beams that read ``range_max`` or more are no-returns: nothing within range along them. They never
+Beams that read ``range_max`` or more (+inf too) are no-returns: nothing within range along them. They never
 mark, and clear their ray up to ``no_return_range`` (at most ``no_return_margin`` short of
 ``range_max``) by ``l_free_no_return``, weaker evidence than a return's (as ROS costmaps'
 ``raytrace_range`` with ``inf_is_valid``): so the open floor of a hall whose far walls lie beyond
@@ -423,8 +423,9 @@ class OccupancyGrid:
 
         Args:
             pose: the laser's pose in the map frame (the localizer's estimate).
-            ranges: float64[n], m; a reading that is not finite, <= 0 or >= ``range_max`` is a
-                no-return.
+            ranges: float64[n], m; a reading at or above ``range_max`` (+inf too) is a
+                no-return (it clears, weakly); NaN, -inf or one at most 0 is invalid (neither
+                clears nor marks: ``grounding.scan``).
             bearings: float64[n], rad about the heading.
             range_max: readings at or above it are no-returns, m.
             static: bool[n], False for readings classified dynamic; all static when None.

@@ -120,7 +120,7 @@ def dynamic_readings(
 ) -> np.ndarray:
     """Which readings violate the static map: bool[n].
 
-    A reading is dynamic when it returned (range < range_max), its endpoint's cell is ever clear,
+    A reading is dynamic when it returned (0 < range < range_max), its endpoint's cell is ever clear,
     and no cell within ``config.margin_cells`` of it is occupied; a grazing reading also needs
     no cell of its 3 x 3 never seen (``SnapshotConfig.grazing_deg``: on the compiled path, not
     ever-clear with log-odds above ``_UNSEEN``; through the two queries, not ever-clear). With a
@@ -138,7 +138,7 @@ def dynamic_readings(
             int(config.margin_cells),
             math.cos(math.radians(config.grazing_deg)) if config.grazing_deg > 0 else 2.0,
         )
-    dynamic = ranges < range_max
+    dynamic = (ranges > 0.0) & (ranges < range_max)
     candidates = np.flatnonzero(dynamic)
     if candidates.size:
         clear = grid.ever_clear_at(points[candidates])
@@ -218,7 +218,7 @@ def _dynamic(
     nx, ny = ever_clear.shape
     out = np.zeros(n, dtype=np.bool_)
     for b in range(n):
-        if not ranges[b] < range_max:
+        if not (0.0 < ranges[b] < range_max):
             continue
         i = int(math.floor((points[b, 0] - xmin) / res))
         j = int(math.floor((points[b, 1] - ymin) / res))

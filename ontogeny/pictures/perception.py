@@ -132,7 +132,7 @@ def save_frame(
     """
     ranges = np.asarray(percepts.ranges)
     dynamic = np.asarray(percepts.dynamic)
-    hit = ranges < range_max
+    hit = (ranges > 0.0) & (ranges < range_max)  # returns (an invalid beam reads 0)
     fig = Figure(figsize=(12.0, 5.5))
     a = fig.add_subplot(1, 2, 1)
     # (a) The robot's own view: x ahead, y to its left.

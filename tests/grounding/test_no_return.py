@@ -87,3 +87,53 @@ def test_walls_beyond_range_stay_static(hall_runs):
     on, _ = hall_runs
     assert on.score.spurious_trackers == 0
     assert on.dynamic_share < 0.05  # the placed objects' readings, and nothing of the walls
+
+
+@pytest.mark.parametrize(
+    ("reading", "clears"),
+    [
+        (np.inf, True),  # REP 117: no return within range
+        (float(RANGE_MAX), True),  # at range_max: the same
+        (np.nan, False),  # an erroneous reading
+        (-np.inf, False),  # too close to measure
+        (0.0, False),  # a driver's "no reading", or the robot's own body
+        (-1.0, False),
+    ],
+)
+def test_rep117_a_reading_clears_only_when_it_is_a_no_return(reading: float, clears: bool):
+    # The grid sees the raw reading: +inf and range_max clear their ray (weakly), NaN, -inf
+    # and readings at most 0 neither clear nor mark.
+    grid = OccupancyGrid(center=(0.0, 0.0))
+    grid.update(HERE, np.full(BEARINGS.size, reading), BEARINGS, RANGE_MAX)
+    ahead = grid.log_odds[cell(grid, 3.0, 0.0)]
+    if clears:
+        assert ahead == pytest.approx(grid.config.l_free_no_return)
+    else:
+        assert not grid.log_odds.any()
+        assert not grid.ever_clear.any()
+
+
+@pytest.mark.parametrize("raw", [np.nan, -np.inf, 0.0, 0.01])
+def test_rep117_an_invalid_reading_after_cleaning_leaves_the_map_alone(raw: float):
+    # The perceiver's path: the cleaned scan (0.01 m is below the laser's range_min).
+    from grounding.scan import clean_ranges
+    from sim.sensors import RANGE_MIN
+
+    clean = clean_ranges(np.full(BEARINGS.size, raw), RANGE_MIN, RANGE_MAX)
+    grid = OccupancyGrid(center=(0.0, 0.0))
+    grid.update(HERE, clean, BEARINGS, RANGE_MAX)
+    assert not grid.log_odds.any()
+
+
+def test_rep117_an_invalid_beam_is_neither_a_return_nor_dynamic():
+    from grounding.objects.snapshots import dynamic_readings, endpoints
+
+    grid = OccupancyGrid(center=(0.0, 0.0))
+    for _ in range(30):  # open floor all round, seen clear
+        grid.update(HERE, np.full(BEARINGS.size, 2.5), BEARINGS, RANGE_MAX)
+    ranges = np.full(BEARINGS.size, 1.0)  # something inside the clear floor ...
+    ranges[:90] = 0.0  # ... and half the beams invalid (the laser's own position)
+    points = endpoints(HERE, ranges, BEARINGS)
+    dynamic = dynamic_readings(points, ranges, RANGE_MAX, grid)
+    assert dynamic[100:170].all()
+    assert not dynamic[:90].any()

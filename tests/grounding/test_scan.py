@@ -1,4 +1,4 @@
-"""The scan cleaning rule and the layout check."""
+"""The scan cleaning rule (REP 117's range semantics) and the layout check."""
 
 from __future__ import annotations
 
@@ -7,16 +7,19 @@ import math
 import numpy as np
 import pytest
 
-from grounding.scan import ScanSpec, clean_ranges, clean_scan
+from grounding.scan import INVALID, ScanSpec, clean_ranges, clean_scan
 from kb.errors import ConfigurationError, PerceptionError
 from sim.sensors import LaserScan
 
 
 def test_cleaning_rule_maps_each_kind_of_bad_reading() -> None:
+    # REP 117: +inf and readings at or beyond range_max are "no return" (range_max); NaN,
+    # -inf, readings at most 0 and below range_min are invalid (INVALID, 0.0).
     raw = np.array([np.nan, np.inf, -np.inf, -0.5, 0.0, 0.01, 0.02, 1.25, 8.0, 8.2, 1e9])
     out = clean_ranges(raw, 0.02, 8.0)
     assert out.dtype == np.float64
-    assert out.tolist() == [8.0, 8.0, 8.0, 8.0, 8.0, 8.0, 0.02, 1.25, 8.0, 8.0, 8.0]
+    assert INVALID == 0.0
+    assert out.tolist() == [0.0, 8.0, 0.0, 0.0, 0.0, 0.0, 0.02, 1.25, 8.0, 8.0, 8.0]
     assert np.isnan(raw[0])  # the input is left alone
 
 
@@ -25,7 +28,7 @@ def test_clean_scan_uses_the_layouts_limits() -> None:
     spec = ScanSpec.of(scan)
     assert (spec.n_beams, spec.range_min, spec.range_max) == (3, 0.1, 8.183)
     out = clean_scan(scan, spec)
-    assert out.tolist() == pytest.approx([8.183, 8.1, 3.0])
+    assert out.tolist() == pytest.approx([INVALID, 8.1, 3.0])
 
 
 def test_range_max_rounded_to_float32_is_still_no_return() -> None:
@@ -37,10 +40,11 @@ def test_range_max_rounded_to_float32_is_still_no_return() -> None:
     assert (out < 8.183).tolist() == [False, False, True, True]
 
 
-def test_a_zero_reading_is_no_return_even_where_range_min_is_zero() -> None:
-    # Drivers that report a missing return as 0 often say range_min = 0 as well.
-    out = clean_ranges(np.array([0.0, -0.0, 1e-3, 2.0]), 0.0, 12.0)
-    assert out.tolist() == [12.0, 12.0, 1e-3, 2.0]
+def test_a_zero_reading_is_invalid_even_where_range_min_is_zero() -> None:
+    # Drivers that send 0 for a beam they could not measure often say range_min = 0 as well:
+    # the 0 says nothing about free space (a beam on the robot's own frame reads it too).
+    out = clean_ranges(np.array([0.0, -0.0, 1e-3, 2.0, np.inf]), 0.0, 12.0)
+    assert out.tolist() == [INVALID, INVALID, 1e-3, 2.0, 12.0]
 
 
 def test_default_spec_accepts_the_default_scan() -> None:
