@@ -196,3 +196,124 @@ def clean_scan(scan: LaserScan, spec: ScanSpec) -> np.ndarray:
     """
     spec.check(scan)
     return clean_ranges(scan.ranges, spec.range_min, spec.range_max)
+
+
+@dataclass(frozen=True)
+class SelfMaskConfig:
+    """Which beams see the robot's own body, and are masked (read ``INVALID``) for good.
+
+    As ROS's ``laser_filters`` do, two ways, each optional:
+
+    - ``footprint``: a box ``(xmin, ymin, xmax, ymax)`` in the laser's frame (m, x along the
+      laser's heading, y to its left; a ``LaserScanBoxFilter``): a reading whose endpoint lies
+      inside it is the robot's own body, on every scan;
+    - ``learn_s`` > 0: in the run's first ``learn_s`` seconds, a beam whose reading stays within
+      ``tolerance`` (m, plus ``tolerance_share`` of the range) of where it began, below
+      ``body_range``, while the robot travels ``min_travel`` and turns ``min_turn`` (by its
+      odometry) is masked from then on: the world moves past a robot that moves, its own body
+      does not. Both the travel and the turn are needed: driving along a wall holds a side beam
+      still, turning in front of it does not. A beam that reads invalid (0) all along is masked
+      the same way (it changes nothing: it neither clears nor marks).
+
+    Raises:
+        ConfigurationError: a box that is not finite with xmin < xmax and ymin < ymax, or a
+            negative setting.
+    """
+
+    footprint: tuple[float, float, float, float] | None = None
+    learn_s: float = 30.0
+    tolerance: float = 0.02
+    tolerance_share: float = 0.01
+    body_range: float = 1.5
+    min_travel: float = 0.3
+    min_turn: float = math.radians(20.0)
+
+    def __post_init__(self) -> None:
+        box = self.footprint
+        if box is not None:
+            if len(box) != 4 or not all(math.isfinite(float(v)) for v in box):
+                raise ConfigurationError(
+                    f"a footprint box must be four finite numbers xmin,ymin,xmax,ymax (m), "
+                    f"actual value: {box!r}"
+                )
+            if not (box[0] < box[2] and box[1] < box[3]):
+                raise ConfigurationError(
+                    f"a footprint box needs xmin < xmax and ymin < ymax, actual value: {box!r}"
+                )
+        for name in ("learn_s", "tolerance", "tolerance_share", "body_range", "min_travel",
+                     "min_turn"):  # fmt: skip
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigurationError(
+                    f"SelfMaskConfig.{name} must be finite and >= 0, actual value: {value}"
+                )
+
+
+class SelfMask:
+    """The beams that see the robot's own body (``SelfMaskConfig``), applied to cleaned scans.
+
+    ``apply`` sets the masked beams of a cleaned scan to ``INVALID`` in place and returns it;
+    ``masked`` is the bool mask found so far (learned beams, and the footprint's on the last
+    scan), ``learned`` the beams learned from the run's first seconds.
+    """
+
+    def __init__(self, config: SelfMaskConfig, spec: ScanSpec) -> None:  # noqa: D107
+        self.config = config
+        self.spec = spec
+        n = spec.n_beams
+        self.learned = np.zeros(n, dtype=bool)
+        self.masked = np.zeros(n, dtype=bool)
+        self._cos = np.cos(spec.bearings())
+        self._sin = np.sin(spec.bearings())
+        self._start_t: float | None = None
+        self._ref = np.full(n, np.nan)  # each beam's reading when its still run began
+        self._travel = np.zeros(n)  # path length and turn since then, m and rad
+        self._turn = np.zeros(n)
+        self._last: tuple[float, float, float] | None = None
+        self._last_t = 0.0
+
+    @property
+    def learning(self) -> bool:
+        """Whether beams are still being learned (within ``learn_s`` of the first scan)."""
+        return self.config.learn_s > 0 and (
+            self._start_t is None or self._last_t - self._start_t <= self.config.learn_s
+        )
+
+    def apply(self, t: float, odometry: tuple[float, float, float], ranges: np.ndarray):
+        """Mask a cleaned scan taken at ``t`` with the robot at ``odometry`` (x, y, theta)."""
+        c = self.config
+        if self._start_t is None:
+            self._start_t = t
+        self._last_t = t
+        if self.learning:
+            self._learn(odometry, ranges)
+        mask = self.learned
+        box = c.footprint
+        if box is not None:
+            lx = ranges * self._cos
+            ly = ranges * self._sin
+            inside = (ranges > 0) & (lx >= box[0]) & (lx <= box[2])
+            inside &= (ly >= box[1]) & (ly <= box[3])
+            mask = mask | inside
+        self.masked = mask
+        if mask.any():
+            ranges[mask] = INVALID
+        return ranges
+
+    def _learn(self, odometry: tuple[float, float, float], ranges: np.ndarray) -> None:
+        c = self.config
+        x, y, th = (float(v) for v in odometry)
+        if self._last is not None:
+            step = math.hypot(x - self._last[0], y - self._last[1])
+            turn = abs((th - self._last[2] + math.pi) % (2 * math.pi) - math.pi)
+            self._travel += step
+            self._turn += turn
+        self._last = (x, y, th)
+        near = ranges < c.body_range  # invalid (0) included
+        still = near & (np.abs(ranges - self._ref) <= c.tolerance + c.tolerance_share * ranges)
+        restart = ~still  # NaN reference (the first scan) restarts too
+        self._ref[restart] = ranges[restart]
+        self._travel[restart] = 0.0
+        self._turn[restart] = 0.0
+        self._ref[~near] = np.nan
+        self.learned |= still & (self._travel >= c.min_travel) & (self._turn >= c.min_turn)
