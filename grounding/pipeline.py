@@ -31,9 +31,10 @@ from grounding.objects.percepts import DIST_WINDOW, Percepts, robot_percepts, tr
 from grounding.objects.snapshots import SnapshotConfig, endpoints, find_snapshots
 from grounding.objects.trackers import TrackerConfig, Trackers, TrackerUpdate, place_in_view
 from grounding.objects.unseen_floor import beside_dynamic, near_trackers, other_side
-from grounding.scan import ScanSpec, clean_scan
+from grounding.scan import ScanSpec, SelfMask, SelfMaskConfig, clean_scan
+from kb.errors import ConfigurationError
 from kb.ontology import Percept, Snapshot, Tracker
-from sim.sensors import RANGE_MAX, Pose, SensorFrame
+from sim.sensors import RANGE_MAX, Odometry, Pose, SensorFrame
 
 _NO_CIRCLES = np.zeros((0, 3))
 
@@ -89,6 +90,23 @@ class PerceptionConfig:
     keep_beside_out: bool = True
     """Readings on floor the map knows nothing of that continue a dynamic reading's surface, or
     lie within a live tracker's reach, are not integrated as hits (``grounding.objects.unseen_floor``)."""
+    self_mask: SelfMaskConfig = field(default_factory=SelfMaskConfig)
+    """The beams that see the robot's own body are masked (``grounding.scan.SelfMask``)."""
+    motion_prior: str = "odometry"
+    """What predicts each pose before the scan is matched: ``"odometry"`` (the frames'), or
+    ``"constant-velocity"`` (a recording without odometry: the last matched motion repeats, as
+    Hector SLAM does, and the frames' odometry is not read)."""
+
+    def __post_init__(self) -> None:
+        if self.motion_prior not in MOTION_PRIORS:
+            raise ConfigurationError(
+                f"motion_prior must be one of {', '.join(MOTION_PRIORS)}, actual value: "
+                f"{self.motion_prior!r}"
+            )
+
+
+MOTION_PRIORS = ("odometry", "constant-velocity")
+"""``PerceptionConfig.motion_prior``'s values."""
 
 
 def _position_sigma(covariance: np.ndarray) -> float:
@@ -127,6 +145,11 @@ class Perception:
         """The laser's layout: the config's, else the first scan's (None until then); every
         scan must have it."""
         self._bearings = self.spec.bearings() if self.spec is not None else None
+        self.self_mask: SelfMask | None = None
+        """The beams found to see the robot's own body (set at the first scan)."""
+        self._cv: list[tuple[float, Pose]] = []
+        """The last two (t, pose) estimates, for the constant-velocity prior."""
+        self._cv_odometry: Odometry | None = None
         self._stages: list[tuple[str, Callable[[_Tick], None]]] = [
             (name, getattr(self, f"_stage_{name}")) for name in self.stages
         ]
@@ -194,12 +217,48 @@ class Perception:
             self._bearings = spec.bearings()
         tick.ranges = clean_scan(tick.frame.scan, spec)
         tick.range_max = spec.range_max
+        if self.self_mask is None:
+            self.self_mask = SelfMask(self.config.self_mask, spec)
+        o = tick.frame.odometry
+        if self.config.motion_prior == "odometry":
+            self.self_mask.apply(tick.frame.t, (o.x, o.y, o.theta), tick.ranges)
+        else:  # no odometry: the robot's motion is what the estimates say
+            p = self.localizer.pose
+            self.self_mask.apply(tick.frame.t, (p.x, p.y, p.theta), tick.ranges)
 
     def _stage_localize(self, tick: _Tick) -> None:
+        odometry = tick.frame.odometry
+        if self.config.motion_prior == "constant-velocity":
+            odometry = self._constant_velocity(tick.frame.t)
         pose = self.localizer.update(
-            tick.frame.odometry, tick.ranges, self._bearings, tick.range_max, self.grid
+            odometry, tick.ranges, self._bearings, tick.range_max, self.grid
         )
         tick.pose = Pose(*map(float, pose))
+        if self.config.motion_prior == "constant-velocity":
+            self._cv = [*self._cv[-1:], (tick.frame.t, tick.pose)]
+
+    def _constant_velocity(self, t: float) -> Odometry:
+        """An odometry that repeats the last matched motion (scaled to this frame's interval):
+        the localizer's prediction is then the constant-velocity one."""
+        last = self._cv_odometry
+        if last is None:
+            p = self.initial_pose
+            self._cv_odometry = Odometry(t, p.x, p.y, p.theta)
+            return self._cv_odometry
+        rx = ry = rth = 0.0
+        if len(self._cv) == 2:
+            (t0, a), (t1, b) = self._cv
+            scale = (t - t1) / (t1 - t0) if t1 > t0 else 0.0
+            c, s = math.cos(a.theta), math.sin(a.theta)
+            dx, dy = b.x - a.x, b.y - a.y
+            rx = scale * (c * dx + s * dy)
+            ry = scale * (-s * dx + c * dy)
+            rth = scale * math.remainder(b.theta - a.theta, 2 * math.pi)
+        c, s = math.cos(last.theta), math.sin(last.theta)
+        self._cv_odometry = Odometry(
+            t, last.x + c * rx - s * ry, last.y + s * rx + c * ry, last.theta + rth
+        )
+        return self._cv_odometry
 
     def _stage_snapshots(self, tick: _Tick) -> None:
         tick.held = self._held_circles()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -116,6 +116,15 @@ class Experience:
         replay = recording.body()
         first = replay.reset()
         odometry = first.odometry
+        if recording.footprint is not None:
+            config = config or PerceptionConfig()
+            config = replace(
+                config, self_mask=replace(config.self_mask, footprint=recording.footprint)
+            )
+        contents = getattr(replay, "contents", None)
+        if contents is not None and not contents.has_odometry:
+            # a laser-only bag: scan matching alone, each pose predicted by the last motion
+            config = replace(config or PerceptionConfig(), motion_prior="constant-velocity")
         perception = Perception(Pose(odometry.x, odometry.y, odometry.theta), config)
         source = str(recording.path)
         return cls(replay, perception, Hold(STOP), source, None, first)  # a log obeys nobody

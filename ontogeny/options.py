@@ -124,3 +124,12 @@ LaserMountOption = Annotated[
         show_default=False,
     ),
 ]
+FootprintOption = Annotated[
+    str | None,
+    typer.Option(
+        help="The robot's body as the laser sees it, a box xmin,ymin,xmax,ymax in the "
+        "laser's frame (m): readings inside it are masked (default: beams learned from the "
+        "run's first seconds).",
+        show_default=False,
+    ),
+]

@@ -42,6 +42,9 @@ class Recording:
     scan_topic: str | None = None
     odom_topic: str = DEFAULT_ODOM_TOPIC
     mount: Pose | None = None
+    footprint: tuple[float, float, float, float] | None = None
+    """The robot's body in the laser's frame, a box (xmin, ymin, xmax, ymax), m: readings in it
+    are masked (``grounding.scan.SelfMaskConfig.footprint``)."""
 
     def body(self) -> Replay:
         """The recording as a ``Body`` (``sim.replay.Replay`` or ``sim.bag.BagReplay``)."""
@@ -76,6 +79,28 @@ def parse_mount(text: str, option: str = "--laser-mount") -> Pose:
     return Pose(*values)
 
 
+def parse_box(text: str, option: str = "--footprint") -> tuple[float, float, float, float]:
+    """``"xmin,ymin,xmax,ymax"`` (m) as a box.
+
+    >>> parse_box("-0.2,-0.3,0.1,0.3")
+    (-0.2, -0.3, 0.1, 0.3)
+    """
+    try:
+        values = [float(p) for p in text.split(",")]
+    except ValueError:
+        values = []
+    if (
+        len(values) != 4
+        or not all(math.isfinite(v) for v in values)
+        or not (values[0] < values[2] and values[1] < values[3])
+    ):
+        raise OptionError(
+            f"{option} must be four finite numbers xmin,ymin,xmax,ymax (m) with xmin < xmax "
+            f"and ymin < ymax, actual value: {text!r}"
+        )
+    return (values[0], values[1], values[2], values[3])
+
+
 def recording_of(
     log: Path | None = None,
     bag: Path | None = None,
@@ -85,6 +110,7 @@ def recording_of(
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     laser_mount: str | None = None,
+    footprint: str | None = None,
 ) -> Recording | None:
     """The recording the command-line options name, or None for a run in the simulator.
 
@@ -122,8 +148,11 @@ def recording_of(
         raise OptionError(
             f"--range-max must be a positive number of metres, actual value: {range_max:g}"
         )
+    if footprint is not None and log is None and bag is None:
+        raise OptionError("--footprint applies to a recording (--log or --bag), and none is given")
+    box = parse_box(footprint) if footprint is not None else None
     if log is not None:
-        return Recording(log, "log", fov, range_max)
+        return Recording(log, "log", fov, range_max, footprint=box)
     if bag is not None:
         return Recording(
             bag,
@@ -132,5 +161,6 @@ def recording_of(
             scan_topic=scan_topic,
             odom_topic=odom_topic or DEFAULT_ODOM_TOPIC,
             mount=parse_mount(laser_mount) if laser_mount is not None else None,
+            footprint=box,
         )
     return None

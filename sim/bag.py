@@ -11,7 +11,9 @@ SQLite or MCAP storage):
 - the odometry: ``nav_msgs/Odometry`` on ``odom_topic`` (default ``/odom``), else the ``tf``
   transforms to the robot's base frame (the parent of the laser's frame in ``tf_static``),
   interpolated to each scan's time; scans before the first or after the last odometry are left
-  out;
+  out. A bag with neither (a laser-only recording) still plays: its frames' odometry stands
+  still at the mount, and ``BagContents.has_odometry`` says so (the perceiver then predicts
+  each pose from its own last motion: ``grounding.pipeline.PerceptionConfig.motion_prior``);
 - the laser's mount on the base: the ``mount`` given, else the ``tf_static`` chain from the
   base to the scans' ``frame_id`` (or, in an old ROS 1 bag, the one fixed transform to it on
   ``tf``), else none (the laser at the base's origin). A laser mounted upside down in
@@ -22,7 +24,8 @@ SQLite or MCAP storage):
 
 Frame ``k`` is at ``t`` = its scan's time minus the first kept scan's. Ranges are kept as
 recorded (inf, NaN and all): cleaning them is the perceiver's job. A bag that cannot be read,
-lacks the named topic or has no odometry is a ``LogFormatError``; a scan whose layout
+lacks the named topic (an odometry topic given by name included) or has no scans is a
+``LogFormatError``; a scan whose layout
 contradicts its data or the topic's first scan is a ``LayoutError``; each names what was wrong.
 """
 
@@ -57,13 +60,22 @@ class BagContents:
     frames: tuple[SensorFrame, ...]
     scan_topic: str
     odometry: str
-    """``/odom`` (the topic) or ``tf: odom -> base_link``."""
+    """``/odom`` (the topic), ``tf: odom -> base_link`` or ``NO_ODOMETRY``."""
     mount: Pose
     mount_source: str
     """``given``, ``tf: base_link -> laser`` (from ``tf_static``, or a fixed transform on ``tf``)
     or ``none found (identity)``."""
     dropped: int
     """Scans left out: before the first or after the last odometry."""
+
+    @property
+    def has_odometry(self) -> bool:
+        """Whether the frames' odometry is the robot's (else it stands still at the mount)."""
+        return self.odometry != NO_ODOMETRY
+
+
+NO_ODOMETRY = "none (scan matching alone)"
+"""``BagContents.odometry`` of a bag with neither an odometry topic nor a tf to the base."""
 
 
 def _stamp(header: Any, recorded_ns: int) -> int:
@@ -229,7 +241,7 @@ def read_bag(
         range_max: the reading of a beam with no return, m, instead of the messages' own.
 
     Raises:
-        LogFormatError: the bag cannot be read, lacks the topic, or has no odometry.
+        LogFormatError: the bag cannot be read, lacks the topic, or has no scans.
         LayoutError: a scan's layout contradicts its data or the topic's first scan.
     """
     path = Path(path)
@@ -319,13 +331,15 @@ def read_bag(
         chain = moving.get(base, [])
         if not chain and base == laser and len(moving) == 1:
             base, chain = next(iter(moving.items()))  # no tf_static: the one frame tf moves
-        if not chain:
-            raise LogFormatError(
-                f"{path}: no odometry: the bag has no {odom_topic!r} ({ODOMETRY}) topic and its "
-                f"tf has no transform to the robot's base frame {base!r}"
-            )
-        odometry = f"tf: {chain[0][1]} -> {base}"
-        samples = sorted((t, p.x, p.y, p.theta) for t, _parent, p in chain)
+        if chain:
+            odometry = f"tf: {chain[0][1]} -> {base}"
+            samples = sorted((t, p.x, p.y, p.theta) for t, _parent, p in chain)
+        else:
+            # a laser-only recording: the frames' odometry stands still (the perceiver is
+            # told, BagContents.has_odometry, and predicts the motion from its own estimates)
+            odometry = NO_ODOMETRY
+            first, last = min(ns for ns, _ in scans), max(ns for ns, _ in scans)
+            samples = [(first, 0.0, 0.0, 0.0), (last, 0.0, 0.0, 0.0)]
     if not samples:
         raise LogFormatError(f"{path}: the odometry topic {odom_topic!r} holds no messages")
     frames, dropped = _frames(scans, samples, mount, flipped)
@@ -401,7 +415,7 @@ class BagReplay(Replay):
         range_max: the reading of a beam with no return, m, instead of the messages' own.
 
     Raises:
-        LogFormatError: the bag cannot be read, lacks the topic, or has no odometry.
+        LogFormatError: the bag cannot be read, lacks the topic, or has no scans.
         LayoutError: a scan's layout contradicts its data or the topic's first scan.
     """
 

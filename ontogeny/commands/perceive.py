@@ -26,6 +26,7 @@ from rich.table import Table
 
 from ontogeny.options import (
     BagOption,
+    FootprintOption,
     FovOption,
     LaserMountOption,
     LogOption,
@@ -194,11 +195,17 @@ def perceive_run(
         "dist_range_m": _spread(dists),
         "dynamic_share": run.dynamic_share,
         "map_consistency": run.consistency,
+        # What predicted each pose: the odometry, or (a recording without any) the last
+        # matched motion, scan matching alone.
+        "motion_prior": perception.config.motion_prior,
         # A log's map frame is its first odometry pose, so the two share a frame.
         "odometry_vs_estimate_final_m": (
             float(math.dist(run.odometry[-1, :2], run.estimated[-1, :2]))
-            if recording is not None
+            if recording is not None and perception.config.motion_prior == "odometry"
             else None
+        ),
+        "self_masked_beams": (
+            int(perception.self_mask.masked.sum()) if perception.self_mask is not None else 0
         ),
         "pictures": [str(map_png), str(frame_png)],
     }
@@ -245,6 +252,12 @@ def print_summary(summary: dict[str, Any], console: Console | None = None) -> No
                 else ""
             ),
         )
+    if summary.get("motion_prior") == "constant-velocity":
+        table.add_row(
+            "pose", "no odometry: scan matching alone, each pose predicted by the last motion"
+        )
+    if summary.get("self_masked_beams"):
+        table.add_row("self-masked", f"{summary['self_masked_beams']} beams see the robot's body")
     rate = summary["pipeline_scans_per_s"]
     table.add_row(
         "pipeline",
@@ -324,6 +337,7 @@ def register(app: typer.Typer) -> None:
         scan_topic: ScanTopicOption = None,
         odom_topic: OdomTopicOption = None,
         laser_mount: LaserMountOption = None,
+        footprint: FootprintOption = None,
         out: OutOption = Path("out"),
         as_json: Annotated[
             bool, typer.Option("--json", help="Print the summary as one JSON object.")
@@ -341,6 +355,7 @@ def register(app: typer.Typer) -> None:
             scan_topic=scan_topic,
             odom_topic=odom_topic,
             laser_mount=laser_mount,
+            footprint=footprint,
         )
         summary = perceive_run(
             scenario, seconds, seed, None, out, progress=not as_json, recording=recording

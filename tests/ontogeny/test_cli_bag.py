@@ -206,3 +206,68 @@ def test_the_real_log_as_a_bag_perceives_as_the_log(loop5_path: Path, tmp_path: 
         assert len(poses) == 200
     assert math.dist(ends[0][:2], ends[1][:2]) < 0.01
     assert abs(ends[0][2] - ends[1][2]) < 0.01
+
+
+def test_a_bag_without_odometry_runs_on_scan_matching_alone(
+    frames, ros2_bag: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # A laser-only bag: no /odom, no tf. It runs, says so, and the constant-velocity prior with
+    # scan matching follows the robot (the frames' own odometry is the simulator's, near truth).
+    bag = write_bag(tmp_path / "blind", frames, ros=1, odometry="none")
+    assert main(["perceive", "--bag", str(bag), "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["bag"]["odometry"] == "none (scan matching alone)"
+    assert summary["motion_prior"] == "constant-velocity"
+    assert summary["odometry_vs_estimate_final_m"] is None
+    run = Experience.from_recording(Recording(bag, "bag"))
+    assert run.perception.config.motion_prior == "constant-velocity"
+    estimates = [run.perception.update(f).pose for f in run.body.frames]
+    # against the same frames run with their odometry (the simulator's localizes within cm),
+    # in the laser's first pose's frame (a laser-only bag's map frame)
+    seeing = Experience.from_recording(Recording(ros2_bag, "bag"))
+    with_odometry = [seeing.perception.update(f).pose for f in seeing.body.frames]
+    first, last = with_odometry[0], with_odometry[-1]
+    path = [first.relative(p) for p in with_odometry]
+    driven = sum(math.dist((a.x, a.y), (b.x, b.y)) for a, b in zip(path, path[1:], strict=False))
+    assert driven > 0.25 and max(abs(p.theta) for p in path) > 0.3  # it moved and turned ...
+    end = first.relative(last)
+    assert math.dist((estimates[-1].x, estimates[-1].y), (end.x, end.y)) < 0.05  # ... and
+    assert abs(math.remainder(estimates[-1].theta - end.theta, math.tau)) < math.radians(2)
+
+
+@pytest.mark.parametrize(
+    ("write", "message"),
+    [
+        (lambda p, f: write_bag(p / "empty", []), "the topic '/scan' holds no messages"),
+        (
+            lambda p, f: write_bag(p / "scans", f[:3]),
+            "--laser-mount must be three finite numbers x,y,theta (m, m, rad), "
+            "actual value: 'nan,0,0'",
+        ),
+    ],
+)
+def test_a_bag_with_no_scans_or_a_bad_mount_exits_2(
+    frames, tmp_path: Path, capsys: pytest.CaptureFixture[str], write, message: str
+) -> None:
+    bag = write(tmp_path, frames)
+    args = ["perceive", "--bag", str(bag), "--out", str(tmp_path)]
+    if "mount" in message:
+        args += ["--laser-mount", "nan,0,0"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err and err.count("\n") == 1
+
+
+def test_a_footprint_masks_the_readings_inside_it(
+    ros2_bag: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # A box around the laser as large as the room: every return is "the robot's body".
+    args = ["perceive", "--bag", str(ros2_bag), "--out", str(tmp_path), "--json"]
+    assert main([*args, "--footprint", "-20,-20,20,20"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["self_masked_beams"] > 700 and summary["trackers"] == 0
+    assert main([*args, "--footprint", "1,0,0,1"]) == 2
+    assert capsys.readouterr().err == (
+        "error: --footprint must be four finite numbers xmin,ymin,xmax,ymax (m) with "
+        "xmin < xmax and ymin < ymax, actual value: '1,0,0,1'\n"
+    )

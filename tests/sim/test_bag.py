@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.bag import BagReplay, read_bag
+from sim.bag import NO_ODOMETRY, BagReplay, read_bag
 from sim.errors import LayoutError, LogFormatError
 from sim.lidar import LidarConfig
 from sim.sensors import STOP, Body, Pose
@@ -144,12 +144,24 @@ def test_a_bag_without_the_named_topic_is_one_error(tmp_path: Path, frames) -> N
         read_bag(path, scan_topic="/odom")
 
 
-def test_a_bag_without_odometry_is_one_error(tmp_path: Path, frames) -> None:
+def test_a_bag_without_odometry_plays_its_scans_and_says_so(tmp_path: Path, frames) -> None:
+    # A laser-only recording: every scan is a frame, the odometry stands still, and the
+    # contents say there is none (the perceiver then matches scans alone).
     path = write_bag(tmp_path / "blind", frames[:3], odometry="none")
-    with pytest.raises(LogFormatError, match="no odometry: the bag has no '/odom'"):
-        read_bag(path)
+    contents = read_bag(path)
+    assert contents.odometry == NO_ODOMETRY and not contents.has_odometry
+    assert len(contents.frames) == 3 and contents.dropped == 0
+    assert {(f.odometry.x, f.odometry.y, f.odometry.theta) for f in contents.frames} == {(0, 0, 0)}
+    assert read_bag(write_bag(tmp_path / "seeing", frames[:3])).has_odometry
+    # an odometry topic asked for by name must be there
     with pytest.raises(LogFormatError, match="odometry topic '/wheels' must hold .*no such topic"):
         read_bag(path, odom_topic="/wheels")
+
+
+def test_a_bag_with_no_scans_is_one_error(tmp_path: Path, frames) -> None:
+    path = write_bag(tmp_path / "empty", [])
+    with pytest.raises(LogFormatError, match="the topic '/scan' holds no messages"):
+        read_bag(path)
 
 
 def test_a_layout_that_contradicts_the_data_is_one_error(tmp_path: Path, frames) -> None:
