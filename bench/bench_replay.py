@@ -3,7 +3,11 @@
 Each case is a recording replayed by the command line in a child process pinned to one core
 (``python -m ontogeny.cli perceive ... --json``), as a user runs it:
 
-- ``loop5``: the real DP-SLAM log (181 beams over 180 degrees, 551 scans), when ../shared is there;
+- real recordings, when ../shared/data is there (each case skipped, and said so, where it is
+  not): ``loop5``, the DP-SLAM log (181 beams over 180 degrees, 551 scans); ``aces`` and
+  ``csail``, the CARMEN logs (``FLASER`` lines: 180 beams, no-returns at 50 m, 440 scans; 361
+  beams, no-returns at 81.91 m, 406 scans); ``people_bag``, the leg_tracker ROS 1 bag (245
+  beams, 7,170 scans, no odometry: scan matching alone);
 - ``log181``, ``bag181``: ``--scans`` scans of babbling in ``recycle-bin`` (the bin placed at
   10 s) with the simulator's laser (181 beams over 180 degrees, 8 m), as a DP-SLAM text log and
   as a ROS 2 bag;
@@ -22,7 +26,11 @@ Figures per case, over ``--repeat`` runs (min / median / max):
   pipeline, the map-consistency meter) per CPU second of its process: on a machine shared with
   other work, the figure least slowed by it;
 - ``command_scans_per_s``: scans per wall second of the whole command, process start, imports,
-  reading the recording, warm-up and pictures included.
+  reading the recording, warm-up and pictures included;
+- ``stage_us_per_scan``: each stage's time per scan (``Perception.timings``: clean, localize,
+  snapshots, trackers, percepts, map), the median run's;
+- and, for the real recordings, ``dynamic_share``, ``map_consistency``, ``trackers`` and
+  ``odometry_vs_estimate_final_m`` (None without odometry).
 
 The headline keys ``replay_181_scans_per_s`` and ``replay_768_scans_per_s`` are the slowest case's
 best pipeline figure for each beam count (goals: >= 1,000 and >= 500);
@@ -54,7 +62,15 @@ sys.path.insert(0, str(ROOT))
 from sim.lidar import LidarConfig  # noqa: E402
 from tests.sim.bags import WIDE, world_frames, write_bag  # noqa: E402
 
-LOOP5 = ROOT.parent / "shared" / "data" / "loop5.log"
+DATA = ROOT.parent / "shared" / "data"
+LOOP5 = DATA / "loop5.log"
+REAL: dict[str, tuple[int, str, list[str]]] = {
+    "loop5": (181, "loop5.log", ["--log"]),
+    "aces": (180, "aces-corrected.log", ["--range-max", "50", "--log"]),
+    "csail": (361, "csail-corrected.log", ["--range-max", "81.91", "--log"]),
+    "people_bag": (245, "person_following_outdoor_1.bag", ["--bag"]),
+}
+"""The real recordings: beam count, file in ../shared/data, options before its path."""
 
 
 def _pin() -> None:
@@ -73,14 +89,23 @@ def write_dpslam(path: Path, frames) -> Path:  # noqa: ANN001 - SensorFrames
     return path
 
 
-def recordings(folder: Path, scans: int) -> dict[str, tuple[int, list[str]]]:
-    """Each case: its beam count and the command-line arguments naming its recording."""
+def recordings(
+    folder: Path, scans: int, wanted: list[str] | None = None
+) -> dict[str, tuple[int, list[str]]]:
+    """Each case (of ``wanted``, None: all): its beam count and the command-line arguments
+    naming its recording."""
     seconds = (scans - 1) * 0.1
     narrow = world_frames(seconds, LidarConfig())
     wide = world_frames(seconds, WIDE)
     cases: dict[str, tuple[int, list[str]]] = {}
-    if LOOP5.is_file():
-        cases["loop5"] = (181, ["--log", str(LOOP5)])
+    for name, (beams, file, options) in REAL.items():
+        if (DATA / file).is_file():
+            cases[name] = (beams, [*options, str(DATA / file)])
+        else:
+            print(f"skipped {name}: {DATA / file} is not there", file=sys.stderr)
+    simulated = ("log181", "bag181", "log768", "bag768_ros1", "bag768_ros2")
+    if wanted is not None and not set(wanted) & set(simulated):
+        return cases
     cases["log181"] = (181, ["--log", str(write_dpslam(folder / "narrow.log", narrow))])
     cases["bag181"] = (181, ["--bag", str(write_bag(folder / "narrow2", narrow, ros=2))])
     wide_log = write_dpslam(folder / "wide.log", wide)
@@ -106,6 +131,11 @@ def run_case(args: list[str], out: Path) -> dict[str, float | bool]:
         "run_cpu_scans_per_s": summary["run_cpu_scans_per_s"],
         "pipeline_cpu_scans_per_s": summary["pipeline_cpu_scans_per_s"],
         "includes_compilation": summary["includes_compilation"],
+        "stage_us_per_scan": summary["stage_us_per_scan"],
+        "dynamic_share": summary["dynamic_share"],
+        "map_consistency": summary["map_consistency"],
+        "trackers": summary["trackers"],
+        "odometry_vs_estimate_final_m": summary["odometry_vs_estimate_final_m"],
     }
 
 
@@ -118,13 +148,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--scans", type=int, default=3000, help="scans per simulated recording")
     parser.add_argument("--repeat", type=int, default=3, help="runs per case")
+    parser.add_argument("--cases", nargs="*", default=None, help="only these cases")
     args = parser.parse_args(argv)
     _pin()
     out: dict[str, object] = {"scans_per_recording": args.scans, "repeat": args.repeat}
     cases: dict[str, dict[str, object]] = {}
     with tempfile.TemporaryDirectory(prefix="bench-replay-") as tmp:
         folder = Path(tmp)
-        for name, (beams, case_args) in recordings(folder, args.scans).items():
+        for name, (beams, case_args) in recordings(folder, args.scans, args.cases).items():
+            if args.cases is not None and name not in args.cases:
+                continue
             runs = [run_case(case_args, folder / "out") for _ in range(args.repeat)]
             cases[name] = {
                 "beams": beams,
@@ -134,9 +167,20 @@ def main(argv: list[str] | None = None) -> int:
                 "run_cpu_scans_per_s": _spread([r["run_cpu_scans_per_s"] for r in runs]),
                 "pipeline_cpu_scans_per_s": _spread([r["pipeline_cpu_scans_per_s"] for r in runs]),
                 "includes_compilation": any(r["includes_compilation"] for r in runs),
+                **{
+                    k: sorted(runs, key=lambda r: r["pipeline_scans_per_s"])[len(runs) // 2][k]
+                    for k in (
+                        "stage_us_per_scan",
+                        "dynamic_share",
+                        "map_consistency",
+                        "trackers",
+                        "odometry_vs_estimate_final_m",
+                    )
+                },
             }
     for beams in (181, 768):
         best = [c["pipeline_scans_per_s"]["max"] for c in cases.values() if c["beams"] == beams]
+        # (the real recordings of other beam counts are reported per case below)
         out[f"replay_{beams}_scans_per_s"] = min(best) if best else None
         cpu = [c["pipeline_cpu_scans_per_s"]["max"] for c in cases.values() if c["beams"] == beams]
         out[f"replay_{beams}_cpu_scans_per_s"] = min(cpu) if cpu else None
@@ -171,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{u['min']:,.0f} / {u['median']:,.0f} / {u['max']:,.0f}; whole command "
                 f"{w['min']:,.0f} / {w['median']:,.0f} / {w['max']:,.0f}"
             )
+            stages = ", ".join(f"{k} {v:.0f}" for k, v in c["stage_us_per_scan"].items())
+            print(f"  {'':<12} stages (us/scan, median run): {stages}")
     return 0
 
 
