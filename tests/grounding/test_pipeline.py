@@ -91,7 +91,7 @@ def test_bad_readings_are_cleaned_not_fatal() -> None:
     ranges = np.array(raw.scan.ranges, dtype=np.float64)
     ranges[[3, 50, 100, 150]] = [np.nan, np.inf, -2.0, 40.0]
     out = perception.update(SensorFrame(raw.t, LaserScan(raw.t, ranges), raw.odometry))
-    assert out.ranges[[3, 50, 100, 150]].tolist() == [8.0, 8.0, 8.0, 8.0]
+    assert out.ranges[[3, 50, 100, 150]].tolist() == [0.0, 8.0, 0.0, 8.0]  # REP 117
     assert not out.dynamic.any()
 
 
