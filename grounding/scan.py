@@ -212,8 +212,9 @@ class SelfMaskConfig:
       ``body_range``, while the robot travels ``min_travel`` and turns ``min_turn`` (by its
       odometry) is masked from then on: the world moves past a robot that moves, its own body
       does not. Both the travel and the turn are needed: driving along a wall holds a side beam
-      still, turning in front of it does not. A beam that reads invalid (0) all along is masked
-      the same way (it changes nothing: it neither clears nor marks).
+      still, turning in front of it does not. Only returns count: a beam invalid all along (a
+      NaN at the sky) is not masked, it may return later (and an invalid reading neither
+      clears nor marks anyway).
 
     Raises:
         ConfigurationError: a box that is not finite with xmin < xmax and ymin < ymax, or a
@@ -309,7 +310,8 @@ class SelfMask:
             self._travel += step
             self._turn += turn
         self._last = (x, y, th)
-        near = ranges < c.body_range  # invalid (0) included
+        near = (ranges > 0.0) & (ranges < c.body_range)  # returns only: an invalid beam
+        # (a NaN outdoors, the sky) may read again later, and is left alone
         still = near & (np.abs(ranges - self._ref) <= c.tolerance + c.tolerance_share * ranges)
         restart = ~still  # NaN reference (the first scan) restarts too
         self._ref[restart] = ranges[restart]

@@ -91,3 +91,14 @@ def test_a_footprint_box_masks_readings_inside_it_on_every_scan() -> None:
 def test_a_bad_footprint_is_one_error(box) -> None:  # noqa: ANN001
     with pytest.raises(ConfigurationError, match="footprint box"):
         SelfMaskConfig(footprint=box)
+
+
+def test_a_beam_invalid_all_along_is_not_masked() -> None:
+    # Outdoors a beam at the sky reads NaN (INVALID once cleaned) while the robot moves: it is
+    # no body, and when it returns later its reading counts.
+    mask = SelfMask(SelfMaskConfig(), SPEC)
+    for k in range(40):
+        r = room_scan(0.02 * k, 0.0, math.radians(1.0) * k)
+        r[100:110] = INVALID
+        mask.apply(0.1 * k, (0.02 * k, 0.0, math.radians(1.0) * k), r)
+    assert mask.learned[BODY].all() and not mask.learned[100:110].any()
