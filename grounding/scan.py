@@ -207,7 +207,9 @@ class SelfMaskConfig:
     - ``footprint``: a box ``(xmin, ymin, xmax, ymax)`` in the laser's frame (m, x along the
       laser's heading, y to its left; a ``LaserScanBoxFilter``): a reading whose endpoint lies
       inside it is the robot's own body, on every scan;
-    - ``learn_s`` > 0: in the run's first ``learn_s`` seconds, a beam whose reading stays within
+    - ``learn_s`` > 0 (off by default: in the simulator it masked beams it should not, a
+      dev-seed recall fell from 100 to 98.6 %, and a simulated bag's run changed): in the
+      run's first ``learn_s`` seconds, a beam whose reading stays within
       ``tolerance`` (m, plus ``tolerance_share`` of the range) of where it began, below
       ``body_range``, while the robot travels ``min_travel`` and turns ``min_turn`` (by its
       odometry) is masked from then on: the world moves past a robot that moves, its own body
@@ -222,7 +224,7 @@ class SelfMaskConfig:
     """
 
     footprint: tuple[float, float, float, float] | None = None
-    learn_s: float = 30.0
+    learn_s: float = 0.0
     tolerance: float = 0.02
     tolerance_share: float = 0.01
     body_range: float = 1.5

@@ -116,7 +116,7 @@ class Experience:
         replay = recording.body()
         first = replay.reset()
         odometry = first.odometry
-        if recording.footprint is not None:
+        if recording.footprint is not None:  # the robot's body, masked
             config = config or PerceptionConfig()
             config = replace(
                 config, self_mask=replace(config.self_mask, footprint=recording.footprint)

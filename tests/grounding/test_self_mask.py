@@ -35,7 +35,7 @@ def drive(mask: SelfMask, poses) -> np.ndarray:  # noqa: ANN001
 
 
 def test_beams_on_the_body_are_learned_while_the_robot_moves_and_turns() -> None:
-    mask = SelfMask(SelfMaskConfig(), SPEC)
+    mask = SelfMask(SelfMaskConfig(learn_s=30.0), SPEC)
     poses = [(0.02 * k, 0.0, math.radians(1.0) * k) for k in range(40)]  # 0.8 m, 39 degrees
     last = drive(mask, poses)
     assert mask.learned[BODY].all()
@@ -48,7 +48,7 @@ def test_beams_on_the_body_are_learned_while_the_robot_moves_and_turns() -> None
 
 def test_driving_straight_along_a_wall_masks_nothing() -> None:
     # Beside a wall 1 m away, the side beam reads 1 m all along: without a turn it stays.
-    mask = SelfMask(SelfMaskConfig(), SPEC)
+    mask = SelfMask(SelfMaskConfig(learn_s=30.0), SPEC)
     for k in range(60):
         r = room_scan(0.02 * k, 4.0, 0.0)
         r[BODY] = 2.0 + 0.1 * k  # no body in view this time
@@ -57,7 +57,7 @@ def test_driving_straight_along_a_wall_masks_nothing() -> None:
 
 
 def test_a_robot_that_stands_still_learns_nothing() -> None:
-    mask = SelfMask(SelfMaskConfig(), SPEC)
+    mask = SelfMask(SelfMaskConfig(learn_s=30.0), SPEC)
     drive(mask, [(0.0, 0.0, 0.0)] * 50)
     assert not mask.learned.any()
 
@@ -96,9 +96,15 @@ def test_a_bad_footprint_is_one_error(box) -> None:  # noqa: ANN001
 def test_a_beam_invalid_all_along_is_not_masked() -> None:
     # Outdoors a beam at the sky reads NaN (INVALID once cleaned) while the robot moves: it is
     # no body, and when it returns later its reading counts.
-    mask = SelfMask(SelfMaskConfig(), SPEC)
+    mask = SelfMask(SelfMaskConfig(learn_s=30.0), SPEC)
     for k in range(40):
         r = room_scan(0.02 * k, 0.0, math.radians(1.0) * k)
         r[100:110] = INVALID
         mask.apply(0.1 * k, (0.02 * k, 0.0, math.radians(1.0) * k), r)
     assert mask.learned[BODY].all() and not mask.learned[100:110].any()
+
+
+def test_learning_is_off_by_default() -> None:
+    mask = SelfMask(SelfMaskConfig(), SPEC)
+    drive(mask, [(0.02 * k, 0.0, math.radians(1.0) * k) for k in range(40)])
+    assert not mask.learned.any()
