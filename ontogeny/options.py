@@ -145,8 +145,7 @@ FootprintOption = Annotated[
     str | None,
     typer.Option(
         help="The robot's body as the laser sees it, a box xmin,ymin,xmax,ymax in the "
-        "laser's frame (m): readings inside it are masked (default: beams learned from the "
-        "run's first seconds).",
+        "laser's frame (m): readings inside it are masked (default: none masked).",
         show_default=False,
     ),
 ]
