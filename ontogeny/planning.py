@@ -52,6 +52,9 @@ class GoalRun:
         actions: which actions the planner had (``learned (N)`` or the hand-made set's name).
         truth: where the bound object and the robot really were at the end (evaluation only).
         truth_path: (t, robot x, y, theta, object x, y) every few ticks, from the simulator.
+        step_truths: where the robot and every object really were when each percept goal's
+            attempt ended, in order (evaluation only): ``{"t", "robot": [x, y, theta],
+            "objects": {name: [x, y, theta, present]}}``.
     """
 
     text: str
@@ -60,6 +63,7 @@ class GoalRun:
     actions: str
     truth: dict[str, Any] = field(default_factory=dict)
     truth_path: tuple[tuple[float, ...], ...] = ()
+    step_truths: tuple[dict[str, Any], ...] = ()
 
     @property
     def last(self) -> Result:
@@ -302,6 +306,7 @@ def run_goal(
     goal_id = kb.assert_goal(text, compiled) if kb is not None else None
     results: list[Result] = []
     plan_ids: list[int | None] = []
+    step_truths: list[dict[str, Any]] = []
     for goal in compiled:
         result = executor.achieve(goal, f"{text} :: {goal}" if len(compiled) > 1 else text)
         steps = result.plan.steps
@@ -310,6 +315,7 @@ def run_goal(
         result = replace(result, plan=replace(result.plan, steps=(first, *steps[1:])))
         plan_ids.append(kb.assert_plan(result.plan, goal_id=goal_id) if kb is not None else None)
         results.append(result)
+        step_truths.append(_truth_now(world))
         if str(result.outcome) != "succeeded":
             break
     truth = world.truth()
@@ -322,4 +328,20 @@ def run_goal(
         "object": focus,
         "object_theta": None if focus is None else round(truth.objects[focus].pose.theta, 4),
     }
-    return GoalRun(text, tuple(results), tuple(plan_ids), described, final, truth_log.path(focus))
+    return GoalRun(
+        text, tuple(results), tuple(plan_ids), described, final, truth_log.path(focus),
+        tuple(step_truths),
+    )  # fmt: skip
+
+
+def _truth_now(world: World) -> dict[str, Any]:
+    """The robot's and every object's true pose now (evaluation only)."""
+    truth = world.truth()
+    return {
+        "t": round(truth.t, 3),
+        "robot": [round(v, 4) for v in truth.robot],
+        "objects": {
+            name: [round(o.pose.x, 4), round(o.pose.y, 4), round(o.pose.theta, 4), o.present]
+            for name, o in truth.objects.items()
+        },
+    }

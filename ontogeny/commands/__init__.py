@@ -1,7 +1,7 @@
 """The command line's commands, one module each; each module's ``register`` adds its commands.
 
 ``EVALUATIONS`` lists the modules of the ``eval`` group (``ontogeny eval classify | actions |
-tasks``): each has ``register(eval_app)`` adding its one command to the group.
+tasks | goals``): each has ``register(eval_app)`` adding its one command to the group.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from ontogeny.commands import (
     demo,
     eval_actions,
     eval_classify,
+    eval_goals,
     eval_tasks,
     evaluate,
     goal,
@@ -31,6 +32,7 @@ EVALUATIONS: tuple[Callable[[typer.Typer], None], ...] = (
     eval_classify.register,
     eval_actions.register,
     eval_tasks.register,
+    eval_goals.register,
 )
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
