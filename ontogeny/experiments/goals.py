@@ -38,6 +38,7 @@ plans do not contend for one file.
 from __future__ import annotations
 
 import math
+import os
 import re
 import sqlite3
 import statistics
@@ -259,13 +260,13 @@ def describe_kb(url: str) -> dict[str, Any]:
 
 
 @cache
-def _worker_url(url: str) -> str:
-    """This process's copy of a SQLite KB (the runs' plans go there); other URLs as given."""
+def _worker_url(url: str, scratch: str) -> str:
+    """This process's copy of a SQLite KB in ``scratch`` (the runs' plans go there); other URLs
+    as given."""
     if not url.startswith("sqlite:///") or url == "sqlite://":
         return url
     source = url.removeprefix("sqlite:///")
-    folder = Path(tempfile.mkdtemp(prefix="ontogeny-goals-"))
-    target = folder / "kb.db"
+    target = Path(scratch) / f"kb-{os.getpid()}.db"
     with sqlite3.connect(source) as src, sqlite3.connect(target) as dst:
         src.backup(dst)
     return f"sqlite:///{target}"
@@ -303,9 +304,12 @@ def judge_step(
 
 
 def run_one(
-    spec: GoalSpec, seed: int, url: str, slack: float = 0.0, scale: float = 1.0
+    spec: GoalSpec, seed: int, url: str, slack: float = 0.0, scale: float = 1.0, scratch: str = ""
 ) -> dict[str, Any]:
-    """One goal on one seed: planned as ``ontogeny goal`` plans it, judged by the truth."""
+    """One goal on one seed: planned as ``ontogeny goal`` plans it, judged by the truth.
+
+    ``scratch``: a folder for this process's copy of a SQLite KB (default: the system's temp).
+    """
     from kb.store import KnowledgeBase
     from ontogeny.planning import compile_against, run_goal
     from planner import Budget
@@ -317,7 +321,7 @@ def run_one(
         "category": spec.category, "expected": spec.expected, "seed": seed,
         "start": list(spec.start), "cause": spec.cause,
     }  # fmt: skip
-    with KnowledgeBase.open(_worker_url(url)) as kb:
+    with KnowledgeBase.open(_worker_url(url, scratch or tempfile.gettempdir())) as kb:
         try:
             goals = compile_against(kb, spec.sentence, scenario, hand_made=False)
         except OntogenyError as error:
@@ -403,22 +407,23 @@ def run_suite(
 ) -> list[dict[str, Any]]:
     """Every goal of ``suite`` on every seed over ``workers`` processes (1: in this process);
     rows in (goal, seed) order whatever the workers."""
-    jobs = [(spec, seed, url, slack, scale) for spec in suite.goals for seed in seeds]
-    # Pushes first: the pool's last minutes are then not one long push alone.
-    jobs.sort(key=lambda j: "place" not in j[0].sentence and "push" not in j[0].sentence)
     rows: list[dict[str, Any]] = []
-    if workers <= 1:
-        for job in jobs:
-            rows.append(run_one(*job))
-            if progress:
-                progress(rows[-1])
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(run_one, *job) for job in jobs]
-            for future in as_completed(futures):
-                rows.append(future.result())
+    with tempfile.TemporaryDirectory(prefix="ontogeny-goals-") as scratch:
+        jobs = [(spec, seed, url, slack, scale, scratch) for spec in suite.goals for seed in seeds]
+        # Pushes first: the pool's last minutes are then not one long push alone.
+        jobs.sort(key=lambda j: "place" not in j[0].sentence and "push" not in j[0].sentence)
+        if workers <= 1:
+            for job in jobs:
+                rows.append(run_one(*job))
                 if progress:
                     progress(rows[-1])
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = [pool.submit(run_one, *job) for job in jobs]
+                for future in as_completed(futures):
+                    rows.append(future.result())
+                    if progress:
+                        progress(rows[-1])
     rows.sort(key=lambda r: (r["goal"], r["seed"]))
     return rows
 
