@@ -13,10 +13,33 @@ from rich.table import Table
 
 from ontogeny.experiments.classify import ClassifyConfig, run_classify, store_concepts
 from ontogeny.options import OptionError, OutOption, check_seed, out_dir
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, ObjectKind
 
 QUICK_KINDS = ("box-small", "cylinder", "recycle-bin")
 """``--quick``: three kinds, two occasions each, two folds, one seed (a smoke run of ~20 s)."""
+
+
+def own_kinds_of(scenario: Path | None, kinds_file: Path | None) -> tuple[ObjectKind, ...]:
+    """The kinds of ``--scenario`` and ``--kinds-file`` (none when neither is given).
+
+    Raises:
+        ScenarioError: a file missing, not TOML, breaking a kind's rule, or defining no kind.
+        OptionError: the two files define a kind of the same name.
+    """
+    from ontogeny.experiments.kinds_file import load_kinds
+
+    own: list[ObjectKind] = []
+    for path, as_scenario in ((scenario, True), (kinds_file, False)):
+        if path is None:
+            continue
+        for kind in load_kinds(path, scenario=as_scenario):
+            if any(k.name == kind.name for k in own):
+                raise OptionError(
+                    f"--scenario and --kinds-file must name their kinds apart, actual value: "
+                    f"{kind.name!r} in both"
+                )
+            own.append(kind)
+    return tuple(own)
 
 
 def register(eval_app: typer.Typer) -> None:
@@ -29,8 +52,24 @@ def register(eval_app: typer.Typer) -> None:
         seeds: Annotated[int, typer.Option(help="Cross-validation seeds (0 .. N-1).")] = 3,
         seed: Annotated[int, typer.Option(help="Seeds the occasions' worlds.")] = 0,
         kinds: Annotated[
-            str | None, typer.Option(help="Comma-separated catalogue kinds \\[default: all].")
+            str | None,
+            typer.Option(help="Comma-separated kinds (catalogue or file) \\[default: all]."),
         ] = None,
+        scenario: Annotated[
+            Path | None,
+            typer.Option(help="Also classify the [[kinds]] this scenario file defines."),
+        ] = None,
+        kinds_file: Annotated[
+            Path | None,
+            typer.Option(help="Also classify the kinds of a file of [[kinds]] only."),
+        ] = None,
+        with_catalogue: Annotated[
+            bool,
+            typer.Option(
+                "--with-catalogue/--alone",
+                help="The file's kinds beside the catalogue's, or alone.",
+            ),
+        ] = True,
         workers: Annotated[int, typer.Option(help="Processes for the trials.")] = 2,
         quick: Annotated[
             bool, typer.Option(help="A small run: 3 kinds x 2 occasions, 2 folds, 1 seed.")
@@ -50,19 +89,24 @@ def register(eval_app: typer.Typer) -> None:
         Shapes of every kind on several occasions, concepts (Eq 10), instance-based CV.
         """
         check_seed(seed)
+        own = own_kinds_of(scenario, kinds_file)
+        known = {**(CATALOGUE if with_catalogue or not own else {}), **{k.name: k for k in own}}
         chosen = (
-            tuple(sorted(CATALOGUE))
+            tuple(sorted(k for k in known if k in CATALOGUE)) + tuple(k.name for k in own)
             if kinds is None
             else tuple(k.strip() for k in kinds.split(",") if k.strip())
         )
-        unknown = [k for k in chosen if k not in CATALOGUE]
+        unknown = [k for k in chosen if k not in known]
         if unknown:
             raise OptionError(
-                f"--kinds must name catalogue kinds, actual value: {unknown[0]!r}; known kinds: "
-                f"{', '.join(sorted(CATALOGUE))}"
+                f"--kinds must name catalogue kinds or the file's, actual value: "
+                f"{unknown[0]!r}; known kinds: {', '.join(sorted(known))}"
             )
         if quick:
             chosen, occasions, folds, seeds = QUICK_KINDS, 2, 2, 1
+            if own:  # the file's first kinds, beside one of the catalogue's
+                chosen = tuple(k.name for k in own[:3])
+                chosen += (QUICK_KINDS[0],) if with_catalogue or len(chosen) < 2 else ()
         if len(chosen) < 2:
             raise OptionError(f"--kinds must name at least 2 kinds, actual count: {len(chosen)}")
         for option, value, least in (
@@ -85,6 +129,7 @@ def register(eval_app: typer.Typer) -> None:
             seeds=tuple(range(seeds)),
             seed=seed,
             workers=workers,
+            own_kinds=own,
         )
         console = Console(stderr=True)
         bar = Progress(
@@ -121,7 +166,12 @@ def register(eval_app: typer.Typer) -> None:
                 truths[o.kind].append(o.truth)
         pictures = {
             "figure6": str(save_curve(result, folder / "classify_figure6.png")),
-            "figure4": str(save_shapes(by_kind, folder / "classify_figure4_shapes.png", truths)),
+            "figure4": str(
+                save_shapes(
+                    by_kind, folder / "classify_figure4_shapes.png", truths,
+                    {k: config.spec(k) for k in chosen},
+                )
+            ),
             "distances": str(
                 save_distances(
                     roc["same"], roc["different"], float(result["eta"]),  # type: ignore[arg-type]

@@ -35,8 +35,9 @@ from grounding.shapes.concepts import ETA_PAPER, ConceptLearner
 from grounding.shapes.shape import ShapeModel
 from grounding.shapes.shape_search import shape_distance
 from kb.store import KnowledgeBase
+from ontogeny.experiments.kinds_file import kind_spec
 from ontogeny.experiments.occasions import Occasion, run_occasion
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, ObjectKind
 
 Progress = Callable[[str, int, int], None]
 """progress(stage, done, total)."""
@@ -54,6 +55,8 @@ class ClassifyConfig:
         seed: seeds the occasions' worlds.
         workers: processes.
         max_seconds: simulated seconds an occasion may take at most.
+        own_kinds: kinds of the researcher's own (a scenario or kinds file's), by which the
+            names in ``kinds`` that are not the catalogue's are found.
     """
 
     kinds: tuple[str, ...] = field(default_factory=lambda: tuple(sorted(CATALOGUE)))
@@ -63,6 +66,11 @@ class ClassifyConfig:
     seed: int = 0
     workers: int = 2
     max_seconds: float = 150.0
+    own_kinds: tuple[ObjectKind, ...] = ()
+
+    def spec(self, kind: str) -> ObjectKind:
+        """The kind itself: the researcher's own of that name, else the catalogue's."""
+        return kind_spec(kind, {k.name: k for k in self.own_kinds})
 
 
 def occasion_seed(seed: int, kind_index: int, occasion: int) -> int:
@@ -70,9 +78,9 @@ def occasion_seed(seed: int, kind_index: int, occasion: int) -> int:
     return seed * 1_000_003 + kind_index * 1_000 + occasion
 
 
-def _occasion(args: tuple[str, int, int, float]) -> Occasion:
-    kind, occasion, seed, max_seconds = args
-    return run_occasion(kind, occasion, seed, max_seconds=max_seconds)
+def _occasion(args: tuple[str, int, int, float, ObjectKind | None]) -> Occasion:
+    kind, occasion, seed, max_seconds, spec = args
+    return run_occasion(kind, occasion, seed, max_seconds=max_seconds, spec=spec)
 
 
 def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], list[float]]:
@@ -92,7 +100,7 @@ def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], l
 def run_occasions(config: ClassifyConfig, progress: Progress | None = None) -> list[Occasion]:
     """Every occasion of every kind, over ``config.workers`` processes, in a fixed order."""
     jobs = [
-        (kind, k, occasion_seed(config.seed, i, k), config.max_seconds)
+        (kind, k, occasion_seed(config.seed, i, k), config.max_seconds, config.spec(kind))
         for i, kind in enumerate(config.kinds)
         for k in range(config.occasions)
     ]

@@ -23,7 +23,9 @@ from grounding.pipeline import Perception, PerceptionConfig
 from grounding.shapes.inspection import Inspection
 from grounding.shapes.shape import ShapeConfig, ShapeModel, consistent_shape
 from kb.errors import ShapeError
-from sim.objects import CATALOGUE
+from ontogeny.experiments.kinds_file import kind_spec, kind_table
+from ontogeny.experiments.kinds_file import symmetry_order as outline_symmetry
+from sim.objects import CATALOGUE, ObjectKind
 from sim.scenario import Scenario, scenario_from_dict
 from sim.sensors import STOP, TICK, MotorCommand, Pose
 from sim.world import World
@@ -66,8 +68,13 @@ class Occasion:
     """rad, likewise head(tau), modulo the kind's symmetry (empty for a round kind)."""
 
 
-def occasion_scenario(kind: str, seed: int) -> tuple[Scenario, Pose]:
-    """The room of one occasion: the object's random pose and the robot ``START`` from it, facing it."""
+def occasion_scenario(
+    kind: str, seed: int, spec: ObjectKind | None = None
+) -> tuple[Scenario, Pose]:
+    """The room of one occasion: the object's random pose and the robot ``START`` from it, facing it.
+
+    ``spec``: the kind itself when it is not the catalogue's (a scenario file's own kind).
+    """
     rng = np.random.default_rng(seed)
     ox, oy = (float(v) for v in rng.uniform(3.2, 4.8, size=2))
     heading = float(rng.uniform(-math.pi, math.pi))
@@ -82,6 +89,8 @@ def occasion_scenario(kind: str, seed: int) -> tuple[Scenario, Pose]:
         ],
         "events": [{"t": PLACE_AT, "action": "place", "object": "object"}],
     }
+    if spec is not None and spec.name not in CATALOGUE:
+        data["kinds"] = [kind_table(spec)]
     return scenario_from_dict(data, f"classify({kind}, {seed})"), Pose(ox, oy, heading)
 
 
@@ -93,10 +102,12 @@ def run_occasion(
     max_seconds: float = MAX_SECONDS,
     shape_config: ShapeConfig | None = None,
     pose_seconds: float = POSE_SECONDS,
+    spec: ObjectKind | None = None,
 ) -> Occasion:
-    """Run one occasion (module doc) and return its shape."""
+    """Run one occasion (module doc) and return its shape; ``spec``: the kind itself when it is
+    not the catalogue's."""
     start = time.perf_counter()
-    scenario, truth = occasion_scenario(kind, seed)
+    scenario, truth = occasion_scenario(kind, seed, spec)
     world = World(scenario, seed=seed)
     perception = Perception(scenario.robot, replace(PERCEPTION))
     loop = ClosedLoop(world, perception, first=world.frame)
@@ -134,7 +145,7 @@ def run_occasion(
     head_errors: list[float] = []
     if shape is not None and pose_seconds > 0:
         loc_errors, head_errors = _score_object_pose(
-            loop, world, perception, shape, tracker, kind, seed, pose_seconds
+            loop, world, perception, shape, tracker, spec or kind, seed, pose_seconds
         )
     return Occasion(
         kind,
@@ -152,22 +163,10 @@ def run_occasion(
     )
 
 
-def symmetry_order(kind: str) -> int:
-    """How many times the kind's outline maps onto itself in a turn (0: round, any angle)."""
-    spec = CATALOGUE[kind]
-    points = [np.array(p, dtype=np.float64) for p in spec.polygons]
-    for cx, cy, r in spec.circles:
-        a = np.linspace(0, 2 * math.pi, 360, endpoint=False)
-        points.append(np.column_stack((cx + r * np.cos(a), cy + r * np.sin(a))))
-    outline = np.concatenate(points)
-    if not spec.polygons and all(math.hypot(cx, cy) < 1e-9 for cx, cy, _ in spec.circles):
-        return 0
-    for order in (12, 6, 4, 3, 2):
-        turned = Pose(0.0, 0.0, 2 * math.pi / order).to_world(outline)
-        gaps = np.min(np.linalg.norm(turned[:, None, :] - outline[None, :, :], axis=2), axis=1)
-        if gaps.max() < 1e-6:
-            return order
-    return 1
+def symmetry_order(kind: str | ObjectKind) -> int:
+    """How many times the kind's outline maps onto itself in a turn (0: round, any angle),
+    computed from the outline itself (``ontogeny.experiments.kinds_file.symmetry_order``)."""
+    return outline_symmetry(kind_spec(kind))
 
 
 def _score_object_pose(
@@ -176,7 +175,7 @@ def _score_object_pose(
     perception: Perception,
     shape: ShapeModel,
     tracker: int,
-    kind: str,
+    kind: str | ObjectKind,
     seed: int,
     seconds: float,
 ) -> tuple[list[float], list[float]]:

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
 from grounding.shapes.shape import ShapeModel
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, ObjectKind
 from sim.sensors import Pose
 
 
@@ -34,6 +34,7 @@ def save_shapes(
     shapes: Mapping[str, Sequence[ShapeModel | None]],
     path: Path,
     truths: Mapping[str, Sequence[Pose]] | None = None,
+    specs: Mapping[str, ObjectKind] | None = None,
 ) -> Path:
     """Figure 4: for each kind, its first learned shape model (readings in the object frame).
 
@@ -47,7 +48,7 @@ def save_shapes(
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"]
     for index, kind in enumerate(kinds):
         ax = fig.add_subplot(rows, cols, index + 1)
-        spec = CATALOGUE.get(kind)
+        spec = (specs or {}).get(kind) or CATALOGUE.get(kind)
         limit = (spec.radius if spec else 0.4) + 0.15
         for k, shape in enumerate(shapes[kind][:1]):
             if shape is None:
