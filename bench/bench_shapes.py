@@ -7,6 +7,14 @@ excluded), a consistent shape on each. Prints the medians and quartiles, and bes
 same pairs timed by the previous optimiser (``shape_distance_baseline``: the ranking in full and
 scipy's least squares by finite differences) with how far the two minima differ.
 
+With ``--near`` the shapes also include near neighbours of catalogue kinds (a cylinder and a
+recycle bin 5, 10, 15 and 25 % larger, an octagon and a dodecagon beside the trash can,
+``ontogeny.experiments.near_neighbours``). The search as the classification experiment runs it
+(``shape_distance(..., beyond=far_cutoff)``: far pairs given up on after the first pass) is
+timed beside the whole search, in the same run, and every pair is checked: a pair searched whole
+has the same d, a pair given up on is truly beyond the cutoff; and the least share of its best
+start's cost that a refined cost came to (``near_ratio_min``: ``FAR_RATIO`` must stay below it).
+
     python bench/bench_shapes.py            # figures as text
     python bench/bench_shapes.py --json     # one JSON object
 """
@@ -30,7 +38,13 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from grounding.shapes.shape import consistent_shape, pack  # noqa: E402
-from grounding.shapes.shape_search import shape_distance, shape_distance_baseline  # noqa: E402
+from grounding.shapes.shape_search import (  # noqa: E402
+    FAR_RATIO,
+    search_stages,
+    shape_distance,
+    shape_distance_baseline,
+)
+from ontogeny.experiments.classify import far_cutoff  # noqa: E402
 from ontogeny.experiments.synthetic_views import circle_views  # noqa: E402
 from sim.objects import CATALOGUE  # noqa: E402
 from sim.sensors import Pose  # noqa: E402
@@ -41,11 +55,18 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--views", type=int, default=20, help="views per shape")
     parser.add_argument("--pairs", type=int, default=120, help="pairs timed at most")
+    parser.add_argument("--near", action="store_true", help="add near neighbours of kinds")
+    parser.add_argument("--no-baseline", action="store_true", help="skip the scipy baseline")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {0})
     raw = []
-    for k, kind in enumerate(sorted(CATALOGUE)):
+    kinds: list = sorted(CATALOGUE)
+    if args.near:
+        from ontogeny.experiments.near_neighbours import near_kinds
+
+        kinds += list(near_kinds())
+    for k, kind in enumerate(kinds):
         for occasion in range(2):
             pose = Pose(float(occasion), float(k), 0.7 * k + occasion)
             raw.append(
@@ -67,20 +88,50 @@ def main() -> None:
     pairs = [(i, j) for i in range(len(shapes)) for j in range(i + 1, len(shapes))]
     rng = np.random.default_rng(0)
     chosen = [pairs[p] for p in rng.permutation(len(pairs))[: args.pairs]]
-    times, old_times, ratios = [], [], []
+    times, old_times, ratios, fast_times, exact_times = [], [], [], [], []
+    given_up = wrong = 0
+    least = []
     for i, j in chosen:
         start = time.perf_counter()
-        new = shape_distance(shapes[i], shapes[j]).distance
+        whole = shape_distance(shapes[i], shapes[j])
+        new = whole.distance
         times.append(time.perf_counter() - start)
+        cutoff = far_cutoff(shapes[i], shapes[j])
+        start = time.perf_counter()
+        fast = shape_distance(shapes[i], shapes[j], beyond=cutoff)
+        fast_times.append(time.perf_counter() - start)
+        if fast.exact:
+            exact_times.append(fast_times[-1])
+            wrong += fast.distance != new
+        else:
+            given_up += 1
+            wrong += not (new > cutoff and fast.distance > cutoff)
+        stages = search_stages(shapes[i], shapes[j])
+        least.append(stages.refined / min(stages.rough, stages.coarse))
+        if args.no_baseline:
+            continue
         start = time.perf_counter()
         old = shape_distance_baseline(shapes[i], shapes[j]).distance
         old_times.append(time.perf_counter() - start)
         ratios.append(new / old)
+    if args.no_baseline:
+        old_times, ratios = times, [1.0]
     q = np.quantile(np.array(times) * 1e3, [0.25, 0.5, 0.75])
     qo = np.quantile(np.array(old_times) * 1e3, [0.25, 0.5, 0.75])
     qr = np.quantile(np.array(ratios), [0.0, 0.5, 0.9, 1.0])
+    qf = np.quantile(np.array(fast_times) * 1e3, [0.25, 0.5, 0.75])
     result = {
         "views_per_shape": args.views,
+        "near_neighbours": args.near,
+        "shape_distance_experiment_ms_median": float(qf[1]),
+        "shape_distance_experiment_ms_quartiles": [float(qf[0]), float(qf[2])],
+        "shape_distance_searched_whole_ms_median": 1e3 * float(np.median(exact_times))
+        if exact_times
+        else None,
+        "pairs_given_up": given_up,
+        "pairs_decided_differently": wrong,
+        "near_ratio_min": float(min(least)),
+        "far_ratio": FAR_RATIO,
         "pairs": len(times),
         "shape_distance_ms_median": float(q[1]),
         "shape_distance_ms_quartiles": [float(q[0]), float(q[2])],
@@ -90,7 +141,7 @@ def main() -> None:
         "d_over_baseline_d_min_median_p90_max": [float(x) for x in qr],
         "consistent_shape_ms_median": 1e3 * statistics.median(fit_times),
         "shapes": len(shapes),
-        "command": "python bench/bench_shapes.py --json",
+        "command": "python bench/bench_shapes.py --json" + (" --near" if args.near else ""),
     }
     if args.json:
         print(json.dumps(result, indent=1))
@@ -102,6 +153,12 @@ def main() -> None:
             f"speedup {result['speedup_median']:.1f}x; d / baseline d: min {qr[0]:.3f}, median "
             f"{qr[1]:.3f}, 90 % {qr[2]:.3f}, max {qr[3]:.3f}; a consistent shape: median "
             f"{result['consistent_shape_ms_median']:.0f} ms"
+        )
+        print(
+            f"as the experiment runs it (far pairs given up on after the first pass): median "
+            f"{qf[1]:.2f} ms (quartiles {qf[0]:.2f}..{qf[2]:.2f}); {given_up} of {len(times)} "
+            f"pairs given up on, {wrong} decided differently; least refined / first-pass cost "
+            f"{result['near_ratio_min']:.2f} (FAR_RATIO {FAR_RATIO})"
         )
 
 

@@ -66,6 +66,10 @@ class Match:
 
     distance: float
     transform: Pose
+    exact: bool = True
+    """False when the search gave up on a far pair (``shape_distance``'s ``beyond``):
+    ``distance`` is then an estimate of d from its best start (``FAR_RATIO`` of that start's
+    cross cost), above ``beyond``, as d is."""
 
 
 # --- the compiled search ----------------------------------------------------------------------
@@ -423,12 +427,16 @@ def _search(
     rough_a, rough_va, rough_ga, rough_ra, rough_b, rough_pb, rough_gb, rough_rb,
     coarse_a, coarse_b, wa, va, geometry_a, ranges_a, wb, pb, geometry_b, ranges_b, ca, cb,
     n_starts, rough, nudged, nudge, refine, polish, angle_min, increment, iterations,
-    polish_iterations, ftol, xtol,
+    polish_iterations, ftol, xtol, give_up_rough, give_up_coarse,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """The whole multi-start search (module doc): (best cross sum of squares, T).
+    """The whole multi-start search (module doc): (best cross sum of squares, T, the stage it
+    ended at, the best rough and the best coarse sum of squares).
 
     ``rough_*``: every other view with its ``coarse`` readings; ``coarse_*``: every view with
     ``start_points`` readings; ``wa``, ``wb``: every view with ``distance_points`` readings.
+    The search gives up (stage 1 or 2; 0 when it went the whole way) as soon as the best rough
+    sum of squares exceeds ``give_up_rough``, or the best coarse one ``give_up_coarse``
+    (``shape_distance``'s ``beyond``); it then returns that stage's best.
     """
     vb = np.empty((pb.shape[0], 4))
     t = np.empty(3)
@@ -453,6 +461,8 @@ def _search(
         )  # fmt: skip
         if cost < limit:
             _insert(rough_cost, rough_t, cost, t)
+    if n_rough < n_starts and rough_cost[0] > give_up_rough:
+        return rough_cost[0], rough_t[0].copy(), 1, rough_cost[0], np.inf
     # 2. Those again on every view, then lambda nudged around the ``nudged`` best.
     keep = max(refine, nudged, 1)
     best_cost = np.full(keep, np.inf)
@@ -481,6 +491,9 @@ def _search(
         )  # fmt: skip
         if cost < limit:
             _insert(best_cost, best_t, cost, t)
+    first = rough_cost[0] if n_rough < n_starts else np.inf
+    if best_cost[0] > give_up_coarse:
+        return best_cost[0], best_t[0].copy(), 2, first, best_cost[0]
     # 3. The ``refine`` best refined on the coarse readings, the ``polish`` best of those on
     # the fine ones.
     n_refine = min(max(1, refine), keep)
@@ -506,7 +519,7 @@ def _search(
         )  # fmt: skip
         if cost < final_cost:
             final_cost, final_t = cost, found
-    return final_cost, final_t
+    return final_cost, final_t, 0, first, best_cost[0]
 
 
 # --- the Python side --------------------------------------------------------------------------
@@ -591,17 +604,34 @@ def _pairs(a: ShapeModel, b: ShapeModel) -> int:
     return a.pairs + b.pairs + a.points.shape[0] * b.n_views + b.points.shape[0] * a.n_views
 
 
-def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> Match:
-    """d(A, B) = min over rigid transforms T of mu(A u T(B)) (Eq 13), normalised as mu is.
+FAR_RATIO = 0.2
+"""The least a pair's refined cross cost per reading-view pair may be, as a share of its best
+start's before refinement (rough or coarse, ``_search``'s stages 1 and 2). On the fixtures
+``bench/bench_shapes.py`` measures it on (the catalogue's kinds and their near neighbours, 20
+views, 1 cm noise, every pair) the least share was 0.31 (1 % of pairs below 0.38, the median
+0.79; ``near_ratio_min`` in its output): 0.2 leaves a margin. ``shape_distance``'s ``beyond``
+gives up on a pair once even this share of its best start's cost puts d above ``beyond``."""
 
-    Multi-start over the heading gamma (``config.starts`` evenly spaced), the offset lambda of
-    each seeded so that the readings' centres (``grounding.shapes.shape._seed_centre``) coincide, and
-    around the ``config.nudged`` best of them lambda nudged by ``config.nudge``; the starts are
-    ranked on ``config.start_points`` readings per view (dropping a start as soon as it cannot be
-    among the best) and the ``config.refine`` best refined by the compiled Levenberg-Marquardt
-    over (lambda, gamma) (module doc).
-    """
-    config = config or _DEFAULT_CONFIG
+
+@dataclass(frozen=True)
+class SearchStages:
+    """What ``_search`` found at each stage, per reading-view pair (m^2), for calibrating
+    ``FAR_RATIO``: the best rough start's, the best coarse start's and the refined cross cost;
+    and the stage it ended at (0: the whole way)."""
+
+    rough: float
+    coarse: float
+    refined: float
+    stage: int
+
+
+def _run_search(
+    a: ShapeModel,
+    b: ShapeModel,
+    config: ShapeConfig,
+    beyond: float | None,
+    ratio: float = FAR_RATIO,
+) -> tuple[Match, SearchStages]:
     a = a.thinned(config.distance_points)
     b = b.thinned(config.distance_points)
     a0, b0 = a.thinned(config.start_points), b.thinned(config.start_points)
@@ -612,18 +642,65 @@ def shape_distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = No
     rough_b, _, rough_gb = _packed(rb)
     wa, va, ga = _packed(a)
     wb, _, gb = _packed(b)
-    total, t = _search(
+    pairs = _pairs(a, b)
+    own = a.sum_sq + b.sum_sq
+    cross_pairs = pairs - a.pairs - b.pairs
+    rough_pairs = rough_a.shape[0] * rb.n_views + rough_b.shape[0] * ra.n_views
+    coarse_pairs = coarse_a.shape[0] * b.n_views + coarse_b.shape[0] * a.n_views
+    give_up_rough = give_up_coarse = np.inf
+    if beyond is not None:
+        # d >= (own + ratio * (stage cost per pair) * cross_pairs) / pairs > beyond
+        per_pair = max(0.0, beyond * pairs - own) / (ratio * cross_pairs)
+        give_up_rough, give_up_coarse = per_pair * rough_pairs, per_pair * coarse_pairs
+    total, t, stage, rough, coarse = _search(
         rough_a, rough_va, rough_ga, ra.ranges, rough_b, rb.poses, rough_gb, rb.ranges,
         coarse_a, coarse_b, wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges,
         a.centroid, b.centroid, config.starts, config.rough, config.nudged, float(config.nudge),
         config.refine, config.polish, a.angle_min, a.angle_increment, LM_ITERATIONS,
-        POLISH_ITERATIONS, LM_FTOL, LM_XTOL,
+        POLISH_ITERATIONS, LM_FTOL, LM_XTOL, give_up_rough, give_up_coarse,
     )  # fmt: skip
-    pairs = _pairs(a, b)
-    return Match(
-        (a.sum_sq + b.sum_sq + total) / pairs,
-        Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2]))),
+    stages = SearchStages(
+        float(rough / rough_pairs),
+        float(coarse / coarse_pairs),
+        float(total / cross_pairs) if stage == 0 else math.nan,
+        int(stage),
     )
+    transform = Pose(float(t[0]), float(t[1]), wrap_angle(float(t[2])))
+    if stage == 0:
+        return Match((own + total) / pairs, transform), stages
+    per_pair = stages.rough if stage == 1 else stages.coarse
+    bound = (own + ratio * per_pair * cross_pairs) / pairs
+    return Match(bound, transform, exact=False), stages
+
+
+def shape_distance(
+    a: ShapeModel,
+    b: ShapeModel,
+    config: ShapeConfig | None = None,
+    *,
+    beyond: float | None = None,
+) -> Match:
+    """d(A, B) = min over rigid transforms T of mu(A u T(B)) (Eq 13), normalised as mu is.
+
+    Multi-start over the heading gamma (``config.starts`` evenly spaced), the offset lambda of
+    each seeded so that the readings' centres (``grounding.shapes.shape._seed_centre``) coincide, and
+    around the ``config.nudged`` best of them lambda nudged by ``config.nudge``; the starts are
+    ranked on ``config.start_points`` readings per view (dropping a start as soon as it cannot be
+    among the best) and the ``config.refine`` best refined by the compiled Levenberg-Marquardt
+    over (lambda, gamma) (module doc).
+
+    ``beyond`` (m^2): a cheaper first pass for pairs that are surely far. Once the best start's
+    cost (after the rough ranking, or after the coarse one) puts d above ``beyond`` even at
+    ``FAR_RATIO`` of it, the search stops there and returns that estimate (``Match.exact``
+    False, ``distance`` > ``beyond``); every pair it does not give up on is searched exactly as
+    without ``beyond``, to the same d and T.
+    """
+    return _run_search(a, b, config or _DEFAULT_CONFIG, beyond)[0]
+
+
+def search_stages(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> SearchStages:
+    """The costs per reading-view pair at each stage of the whole search (``SearchStages``)."""
+    return _run_search(a, b, config or _DEFAULT_CONFIG, None)[1]
 
 
 def cross_terms(a: ShapeModel, b: ShapeModel, transform: Pose) -> tuple[float, int]:

@@ -83,6 +83,19 @@ def _occasion(args: tuple[str, int, int, float, ObjectKind | None]) -> Occasion:
     return run_occasion(kind, occasion, seed, max_seconds=max_seconds, spec=spec)
 
 
+FAR_FLOOR = 1e-4
+"""m^2: d is computed exactly up to at least this (6 times the eta calibrated on the catalogue,
+1.6e-5); a pair surely farther gets a bound above it (``shape_distance``'s ``beyond``)."""
+FAR_TIMES_MU = 10.0
+"""... and up to this many times the larger of the two shapes' own inconsistency mu (noisier
+sensing, larger d of one kind: the exact range follows)."""
+
+
+def far_cutoff(a: ShapeModel, b: ShapeModel) -> float:
+    """The d above which the pair needs no exact value: far beyond any concept's threshold."""
+    return max(FAR_FLOOR, FAR_TIMES_MU * max(a.mu, b.mu))
+
+
 def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], list[float]]:
     i, shapes = args
     me = shapes[0]
@@ -92,7 +105,7 @@ def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], l
             distances.append(math.inf)
             continue
         start = time.perf_counter()
-        distances.append(shape_distance(me, other).distance)
+        distances.append(shape_distance(me, other, beyond=far_cutoff(me, other)).distance)
         times.append(time.perf_counter() - start)
     return i, distances, times
 

@@ -132,3 +132,26 @@ def test_fast_search_finds_the_baselines_minimum() -> None:
     # Different kinds: the same minimum within 30 % (half of them within 2 %), never far lower
     # than a real minimum would allow.
     assert max(different) < 1.3 and np.median(different) < 1.02
+
+
+def test_giving_up_on_far_pairs_keeps_every_decided_pair_exact() -> None:
+    """``beyond``: a pair searched whole has the very d it had without it; a pair given up on is
+    truly farther than ``beyond``, and so is its estimate."""
+    kinds = ("cylinder", "hexagon", "box-small", "chair")
+    shapes = [_model(kind, k, occasion) for k, kind in enumerate(kinds) for occasion in (0, 1)]
+    beyond = 1e-4
+    exact = bounded = 0
+    for i in range(len(shapes)):
+        for j in range(i + 1, len(shapes)):
+            full = shape_distance(shapes[i], shapes[j])
+            fast = shape_distance(shapes[i], shapes[j], beyond=beyond)
+            if fast.exact:
+                exact += 1
+                assert fast.distance == full.distance and fast.transform == full.transform
+            else:
+                bounded += 1
+                assert fast.distance > beyond and full.distance > beyond
+    # Both happen: the near pairs (one kind, cylinder and hexagon) are searched whole.
+    assert exact >= len(kinds) and bounded >= 6
+    same = shape_distance(shapes[0], shapes[1], beyond=beyond)
+    assert same.exact
