@@ -1,0 +1,74 @@
+"""Near neighbours: the kinds and their scenario file, the inconsistency ratio, and a membership
+test that tells apart two kinds whose d is no larger than one kind's own spread."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ontogeny.experiments.kinds_file import load_kinds
+from ontogeny.experiments.near_neighbours import (
+    SCENE,
+    RatioRule,
+    calibrate_rho,
+    inconsistency_ratio,
+    learning_curve,
+    near_list,
+    novelty,
+    pair_rocs,
+    scenario_text,
+)
+from sim.objects import CATALOGUE
+
+
+def test_the_scenario_file_holds_the_near_neighbours() -> None:
+    assert SCENE.read_text(encoding="utf-8") == scenario_text()
+    kinds = {k.name: k for k in load_kinds(SCENE)}
+    near = {n.kind.name: n for n in near_list()}
+    assert set(kinds) == set(near)
+    assert kinds["cylinder-110"].circles[0][2] == CATALOGUE["cylinder"].circles[0][2] * 1.1
+    assert near["octagon"].difference == 1 - math.cos(math.pi / 8)
+    assert sorted({n.difference for n in near.values() if n.base == "cylinder"}) == [
+        0.05, 0.1, 0.15, 0.25
+    ]  # fmt: skip
+
+
+def test_the_ratio_is_one_when_the_cross_part_errs_as_each_shape_does() -> None:
+    # Two shapes of 10 views x 6 readings, own mean 1e-6 each; a cross part of mean 1e-6 -> 1.
+    own = (1e-6 * 540, 540, 60, 10)
+    pairs = 540 + 540 + 600 + 600
+    assert math.isclose(inconsistency_ratio((1e-6 * 1080 + 1e-6 * 1200) / pairs, own, own), 1.0)
+    assert math.isclose(inconsistency_ratio((1e-6 * 1080 + 3e-6 * 1200) / pairs, own, own), 3.0)
+
+
+def _near_pair() -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Kinds a, b (near neighbours) and c: d of a to b is within a's own spread, the ratio not."""
+    labels = ["a"] * 5 + ["b"] * 5 + ["c"] * 5
+    rng = np.random.default_rng(1)
+    y = np.array(labels)
+    same = y[:, None] == y[None, :]
+    d = np.where(same, rng.uniform(2e-6, 6e-6, (15, 15)), 1e-3)
+    ab = (y[:, None] != y[None, :]) & np.isin(y, ["a", "b"])[:, None] & np.isin(y, ["a", "b"])
+    d[ab] = rng.uniform(5e-6, 7e-6, ab.sum())
+    r = np.where(same, rng.uniform(1.0, 1.3, (15, 15)), 50.0)
+    r[ab] = rng.uniform(1.6, 2.5, ab.sum())
+    d, r = (d + d.T) / 2, (r + r.T) / 2
+    np.fill_diagonal(d, 0.0)
+    np.fill_diagonal(r, 0.0)
+    return d, r, labels
+
+
+def test_the_ratio_rule_tells_near_neighbours_apart_where_eta_merges_them() -> None:
+    d, r, labels = _near_pair()
+    eta = 1.6e-5
+    merged, _ = learning_curve(d, r, labels, RatioRule(eta), folds=5, seeds=(0,))
+    assert merged[0]["accuracy_mean"] < 0.9  # a and b share a concept
+    rho = calibrate_rho(d, r, labels)
+    assert 1.2 <= rho <= 1.6
+    apart, per_kind = learning_curve(d, r, labels, RatioRule(eta, rho), folds=5, seeds=(0,))
+    assert apart[0]["accuracy_mean"] == 1.0 and set(per_kind) == {"a", "b", "c"}
+    assert novelty(d, r, labels, RatioRule(eta, rho))[0] == 1.0
+    assert novelty(d, r, labels, RatioRule(eta))[0] < 0.7  # a held out joins b, and b a
+    (ab,) = [p for p in pair_rocs(d, r, labels) if p["pair"] == ["a", "b"]]
+    assert ab["auc_ratio"] == 1.0 and ab["auc_ratio"] >= ab["auc_d"]
