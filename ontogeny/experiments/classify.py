@@ -349,9 +349,42 @@ def run_classify(
             "chance": 1.0 / len(config.kinds),
         },
     }
+    result.update(ratio_rule_result(matrix, shapes, labels, eta, config))
     result["_roc"] = {"same": roc["same"], "different": roc["different"]}
     result["wall_s"] = time.perf_counter() - start
     return result, occasions, matrix
+
+
+def ratio_rule_result(
+    matrix: np.ndarray,
+    shapes: Sequence[ShapeModel | None],
+    labels: Sequence[str],
+    eta: float,
+    config: ClassifyConfig,
+) -> dict[str, object]:
+    """The membership test that adapts to the shapes' own inconsistency
+    (``ontogeny.experiments.near_neighbours``): rho calibrated on this matrix's pairs, the
+    curve and novelty under it, and the ROC of d and of the ratio per pair of nearest kinds."""
+    from ontogeny.experiments.near_neighbours import (
+        ETA_LOOSE_TIMES,
+        RatioRule,
+        calibrate_rho,
+        pair_rocs,
+        ratio_matrix,
+    )
+    from ontogeny.experiments.near_neighbours import learning_curve as ratio_curve
+    from ontogeny.experiments.near_neighbours import novelty as ratio_novelty
+
+    ratios = ratio_matrix(matrix, shapes)
+    rho = calibrate_rho(matrix, ratios, labels)
+    rule = RatioRule(ETA_LOOSE_TIMES * eta, rho)
+    curve, _ = ratio_curve(matrix, ratios, labels, rule, config.folds, config.seeds)
+    return {
+        "ratio_rule_rho": rho,
+        "curve_ratio_rule": curve,
+        "novel_kind_new_concept_share_ratio_rule": ratio_novelty(matrix, ratios, labels, rule)[0],
+        "nearest_pair_rocs": pair_rocs(matrix, ratios, labels),
+    }
 
 
 def store_concepts(
