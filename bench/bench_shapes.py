@@ -65,7 +65,7 @@ def main() -> None:
     if args.near:
         from ontogeny.experiments.near_neighbours import near_kinds
 
-        kinds += list(near_kinds())
+        kinds += list(near_kinds().values())
     for k, kind in enumerate(kinds):
         for occasion in range(2):
             pose = Pose(float(occasion), float(k), 0.7 * k + occasion)
