@@ -196,10 +196,22 @@ def pushability_of(kb: KnowledgeBase | None) -> Callable[[PerceptGoal], str] | N
     without a KB (the executor then finds out by pushing: a blocked push is a stall)."""
     if kb is None:
         return None
+    from kb.pushability import Pushability
+
     records = {r.subject: r for r in kb.pushability()}
+    concept_of = {lab.name: lab.concept for lab in kb.labels()}
 
     def refuse(goal: PerceptGoal) -> str:
         record = records.get(goal.subject)
+        if record is None and isinstance(goal.subject, str) and goal.subject in concept_of:
+            # a label names a concept the robot keyed its own pushes by
+            concept = concept_of[goal.subject]
+            concept = concept if isinstance(concept, int) else getattr(concept, "id", None)
+            robot = records.get(concept)
+            if robot is not None:
+                record = Pushability(
+                    f"{goal.subject} (concept {concept})", robot.pushes, robot.moved, robot.source
+                )
         return (record.refusal() or "") if record is not None else ""
 
     return refuse

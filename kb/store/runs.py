@@ -45,6 +45,16 @@ class Runs(Engines):
             if done.rowcount == 0:
                 raise UnknownNameError(f"no run {run_id} in the knowledge base")
 
+    def note_run(self, run_id: int, params: Mapping[str, Any]) -> None:
+        """Add ``params`` to a run's params (what is known only once it has run: the
+        experimenter's notes, say); a key given again is replaced."""
+        with self._writing("the run's notes") as conn:
+            old = conn.execute(select(RunRow.params).where(RunRow.id == run_id)).first()
+            if old is None:
+                raise UnknownNameError(f"no run {run_id} in the knowledge base")
+            merged = {**(old[0] or {}), **_json(dict(params), "a run's notes")}
+            conn.execute(update(RunRow.__table__).where(RunRow.id == run_id).values(params=merged))
+
     def runs(self) -> tuple[Run, ...]:
         """Every run, in order."""
         with self._engine.connect() as conn:

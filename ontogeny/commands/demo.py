@@ -1,230 +1,166 @@
-"""``ontogeny demo``: the whole job, end to end, on the built-in default scenario (issue 11).
+"""``ontogeny demo``: the user's own path, end to end, on the built-in default scenario.
 
-1. perceive + learn: the robot babbles in the ``recycle-bin`` room (the experimenter puts a
-   recycle bin in its view at t = 10 s); the run is perceived, scored and recorded in the KB.
-2. concepts: in a fresh room each, the robot circles two recycle bins and two crates, makes
-   their shapes, forms shape concepts (Eq 10, eta calibrated on them); the experimenter labels
-   them from the simulator's truth (source ``truth``).
-3. actions: babbling trials over processes; the actions learned (Figure 5) into the KB.
-4. goal: ``place recycle-bin at center`` compiled against the KB's labels, bound to the tracker
-   whose view matches the labelled concept's shape (``planner.ConceptBinder``, Eq 14), planned and
-   executed in the ``push`` scenario; the trace printed and stored, a Figure-7-like picture.
-5. ask: v_concepts, v_actions and v_plan_trace in SQL; the commands to try next.
+It runs the commands a user runs, printing each one it stands for, so the README's quick start
+and the demo are the same steps:
+
+1. ``ontogeny learn --scenario recycle-bin --minutes M``: the robot's development in the room
+   (``ontogeny.development``: map, babble, inspect the bin the experimenter puts down, its
+   shape and concept, play at it, the actions, its pushability, the place center);
+2. ``ontogeny label --from-truth``: the experimenter names the concepts from the simulator's
+   truth (source ``truth``);
+3. ``ontogeny goal "place recycle-bin at center" --scenario recycle-bin``: compiled against the
+   labels, bound by the concept's shape (Eq 14), planned with the learned actions, executed,
+   the trace printed and stored, a Figure-7-like picture;
+4. the knowledge base in SQL: v_concepts, v_actions, v_plan_trace.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
 
-from dsl import format_tree, parse
+from kb.ontology import Label
 from kb.store import KnowledgeBase
 from ontogeny.commands.goal import print_plans
-from ontogeny.commands.perceive import perceive_run, print_summary
-from ontogeny.demo_stages import (
-    ACTION_MINUTES,
-    CONCEPT_KINDS,
-    CONCEPT_SECONDS,
-    GOAL_SCENARIO,
-    GOAL_TEXT,
-    SQL_ACTIONS,
-    SQL_CONCEPTS,
-    SQL_TRACE,
-    achieve_goal,
-    learn_actions,
-    learn_concepts,
-    show_sql,
-)
+from ontogeny.demo_stages import SQL_ACTIONS, SQL_CONCEPTS, SQL_TRACE, show_sql
+from ontogeny.development import Development, print_learned, truth_labels
 from ontogeny.experience import Experience
-from ontogeny.learning import learn_run
-from ontogeny.options import OptionError, SeedOption, check_seconds, check_seed, out_dir
-from ontogeny.pictures.world import save_world
+from ontogeny.options import OptionError, SeedOption, check_seed, out_dir
 
 SCENARIO = "recycle-bin"
+MINUTES = 8.0
+"""Simulated minutes of the demo's development (``ontogeny learn``'s default is 20)."""
+GOAL_TEXT = "place recycle-bin at center"
 ROOM_CENTRE = (3.0, 2.0)
-"""The true centre of the 6 x 4 m rooms of ``recycle-bin`` and ``push`` (the truth, for the report)."""
-FIRST_DIST_SERIES = """
-SELECT p.t, round(p.value, 3) AS dist
-FROM percepts AS p JOIN trackers AS k ON k.id = p.tracker_id
-WHERE p.run_id = :run AND k.number = (SELECT min(number) FROM trackers WHERE run_id = :run)
-  AND p.name = 'dist'
-ORDER BY p.t
-"""
+"""The true centre of the 6 x 4 m ``recycle-bin`` room (the truth, for the report)."""
+
+
+def commands(url: str, out: Path, minutes: float, seed: int) -> list[str]:
+    """The commands the demo stands for, in order (the README's quick start)."""
+    return [
+        f"ontogeny learn --scenario {SCENARIO} --minutes {minutes:g} --seed {seed} --db {url} "
+        f"--out {out}",
+        f"ontogeny label --from-truth --db {url}",
+        f'ontogeny goal "{GOAL_TEXT}" --scenario {SCENARIO} --seed {seed} --db {url} --out {out}',
+    ]
 
 
 def run_demo(
     out: Path,
-    seconds: float,
     seed: int,
     console: Console,
     db: str | None = None,
     *,
-    kinds: Sequence[str] = CONCEPT_KINDS,
-    minutes: float = ACTION_MINUTES,
-    workers: int = 2,
-    inspect_seconds: float = CONCEPT_SECONDS,
+    minutes: float = MINUTES,
     goal_seconds: float | None = None,
-) -> dict[str, object]:
-    """Run the demo: pictures into ``out``, what it learns into the knowledge base ``db`` (default
-    ``out/demo.db``; an existing one keeps what it holds); return what it found.
+) -> dict[str, Any]:
+    """Run the demo: pictures into ``out``, the ontology into ``db`` (default ``out/demo.db``;
+    an existing one keeps what it holds and adds to it); return what it found.
 
     Args:
         out: the pictures' folder.
-        seconds: seconds of babbling in stage 1.
-        seed: seeds every stage.
-        console: where the stages print.
+        seed: seeds every step.
+        console: where the steps print.
         db: the knowledge base's URL.
-        kinds: the objects inspected for concepts (stage 2; the recycle bin must be one).
-        minutes: simulated minutes of babbling trials for actions (stage 3).
-        workers: processes for stages 2 and 3.
-        inspect_seconds: the longest one inspection may take, simulated s.
+        minutes: simulated minutes of the development.
         goal_seconds: the planner's bound on the goal, simulated s (default the planner's).
     """
-    check_seconds(seconds)
+    from ontogeny.pictures.plan import draw_plan
+    from ontogeny.planning import run_goal
+    from planner import Budget
+    from sim.scenario import load_scenario
+
     check_seed(seed)
-    if "recycle-bin" not in kinds:
-        raise OptionError(f"the demo's kinds must include recycle-bin, actual value: {list(kinds)}")
-    if minutes <= 0 or not math.isfinite(minutes):
+    if not (math.isfinite(minutes) and minutes > 0):
         raise OptionError(f"--minutes must be a positive number, actual value: {minutes}")
-    if workers < 1:
-        raise OptionError(f"--workers must be at least 1, actual value: {workers}")
     out_dir(out)
     url = db or f"sqlite:///{out / 'demo.db'}"
     clock = time.perf_counter()
-    found: dict[str, object] = {}
-
+    found: dict[str, Any] = {"commands": commands(url, out, minutes, seed)}
     stage_s: dict[str, float] = {}
     found["stage_s"] = stage_s
 
-    def done(stage: str, line: str) -> None:
-        stage_s[f"{len(stage_s) + 1}"] = round(
-            time.perf_counter() - clock - sum(stage_s.values()), 2
-        )
-        console.print(
-            f"[bold green]{stage}[/] {line} [dim]({time.perf_counter() - clock:.0f} s)[/]"
-        )
+    def step(k: int, title: str) -> None:
+        console.rule(f"[bold]{k}. {title}[/]")
+        if k <= 3:
+            console.print(f"$ {found['commands'][k - 1]}", style="bold cyan", highlight=False)
 
-    console.rule(
-        f"[bold]1. perceive + learn[/]: {seconds:g} s of motor babbling in '{SCENARIO}' (seed {seed})"
-    )
-    summary = perceive_run(SCENARIO, seconds, seed, None, out, progress=False)
-    print_summary(summary, console)
-    experience = Experience.in_world(SCENARIO, seed=seed)
+    def done(k: int) -> None:
+        stage_s[str(k)] = round(time.perf_counter() - clock - sum(stage_s.values()), 2)
+
     with KnowledgeBase.open(url) as kb:
-        learned = learn_run(kb, experience, seconds, console=console)
-        world = experience.world
-        assert world is not None  # a scenario run has a simulator
-        picture = save_world(
-            out / "demo-world.png", world.truth(), world.scenario, world.frame.scan
-        )
-        columns, rows = kb.query(FIRST_DIST_SERIES, {"run": learned["run"]})
-        found["perceive"], found["learn"], found["rows"] = summary, learned, rows
-        done(
-            "found:",
-            f"run {learned['run']}: {learned['ticks']} ticks, {learned['trackers']} trackers, "
-            f"{learned['percept_rows']} percept rows -> {url}; the world: {picture}",
-        )
-
-        console.rule(f"[bold]2. concepts[/]: inspect {', '.join(kinds)}; shapes, concepts, labels")
-        console.print(
-            f"the robot circles each of {', '.join(kinds)} (a fresh room each time), makes its "
-            "shape (Eq 9-12) and forms shape concepts (Eq 10); the experimenter names them"
-        )
-        concepts, binder = learn_concepts(
-            kb, out, seed=seed, kinds=kinds, workers=workers, max_seconds=inspect_seconds,
-            console=console,
+        step(1, "learn: the robot's development in its world")
+        experience = Experience.in_world(SCENARIO, seed=seed)
+        development = Development(
+            kb, experience, minutes, SCENARIO,
+            say=lambda line: console.print(line, highlight=False),
         )  # fmt: skip
-        found["concepts"] = concepts
-        console.print(
-            f"shape distances d (Eq 13): {concepts['distances']}; eta {concepts['eta']:.3g} "
-            f"({concepts['eta_rule']}); "
-            f"labels from the simulator's truth (source 'truth', the experimenter's word)"
-        )
-        if concepts["failed"]:
-            console.print(f"no shape made for: {concepts['failed']}")
-        done(
-            "found:",
-            f"{concepts['shapes']} shapes, {concepts['concepts']} concepts, labelled "
-            + ", ".join(f"{n} = concept {c}" for n, c in concepts["labels"].items())
-            + f" (source truth); picture {concepts['picture']}",
-        )
+        learned = development.run()
+        print_learned(console, kb, learned, out, url)
+        found["learned"] = learned
+        done(1)
 
-        console.rule(f"[bold]3. actions[/]: learned from {minutes:g} simulated minutes of babbling")
-        console.print(
-            f"babbling trials over {workers} processes, each a new configuration with an object "
-            "near the robot; the actions learned, in the paper's notation (Figure 5):"
-        )
-        actions = learn_actions(
-            kb, out, seed=seed, minutes=minutes, workers=workers, console=console
-        )
-        found["actions"] = actions
-        for k, text in enumerate(actions["actions"], start=1):
-            lines = str(text).splitlines()
-            console.print(f"  {k}. " + "\n     ".join(lines), highlight=False)
-        for line in actions["dropped"]:
-            console.print(f"  [dim]dropped: {line}[/]")
-        got = [name for name, ok in actions["found"].items() if ok]
-        done(
-            "found:",
-            f"{len(actions['actions'])} actions ({len(got)} of Figure 5's {len(actions['found'])} "
-            f"expected: {', '.join(got) or 'none'}) from {actions['trials']} trials; "
-            f"picture {actions['picture']}",
-        )
+        step(2, "label: the experimenter names the concepts from the truth")
+        named, missing = truth_labels(kb)
+        kb.assert_labels([Label(n, c, "truth") for c, n, _ in named])
+        for c, n, why in named:
+            console.print(f"concept {c} is labelled {n!r} (source: truth; {why})")
+        for line in missing:
+            console.print(f"not labelled: {line}")
+        found["labels"] = {n: c for c, n, _ in named}
+        done(2)
 
-        console.rule(f"[bold]4. goal[/]: \"{GOAL_TEXT}\" in the '{GOAL_SCENARIO}' scenario")
-        if "recycle-bin" not in getattr(binder, "labels", {}):
-            console.print(
-                "no concept is labelled recycle-bin (its inspection made no shape): the goal's "
-                "name cannot be bound"
-            )
-        console.print(format_tree(parse(GOAL_TEXT)))
-        goal, run = achieve_goal(kb, out, binder, seed=seed, seconds=goal_seconds)
-        found["goal"] = goal
+        step(3, f'goal: "{GOAL_TEXT}"')
+        scenario = load_scenario(SCENARIO)
+        budget = Budget() if goal_seconds is None else Budget(seconds=goal_seconds)
+        run = run_goal(GOAL_TEXT, scenario=scenario, seed=seed, kb=kb, budget=budget)
         print_plans(console, run)
-        console.print(
-            f"binding: {goal['binding']} ({type(binder).__name__}, the binder `ontogeny goal` "
-            "chooses on this KB)",
-            highlight=False,
-        )
-        target = goal["goal_xy"]
+        goal = run.summary()
+        pictures = [
+            str(draw_plan(r.plan, out / f"plan-{pid}.png", scenario=scenario, truth_path=run.truth_path))
+            for pid, r in zip(run.plan_ids, run.results, strict=True)
+        ]  # fmt: skip
+        goal["pictures"] = pictures
+        bind = next((s for s in run.last.plan.steps if s.kind == "bind"), None)
+        goal["binding"] = bind.summary if bind is not None else None
+        found["goal"] = goal
         truth = goal.get("truth") or {}
-        if target is not None and truth.get("object_xy") is not None:
+        center = next((p.point for p in kb.places() if p.name == "center"), None)
+        if center is not None and truth.get("object_xy") is not None:
             x, y = truth["object_xy"]
             console.print(
-                f"center = ({target[0]:.2f}, {target[1]:.2f}): the place 'center' the robot learned "
-                f"in stage 1 (its map's free space); the simulator's truth (evaluation only): the "
-                f"bin's centre ended at ({x:.2f}, {y:.2f}), {math.dist((x, y), target):.3f} m from "
-                f"it and {math.dist((x, y), ROOM_CENTRE):.3f} m from the room's true centre "
-                f"{ROOM_CENTRE}",
+                f"center = ({center[0]:.2f}, {center[1]:.2f}), the place the robot learned; the "
+                f"simulator's truth (evaluation only): the bin ended at ({x:.2f}, {y:.2f}), "
+                f"{math.dist((x, y), center):.3f} m from it and "
+                f"{math.dist((x, y), ROOM_CENTRE):.3f} m from the room's true centre",
                 highlight=False,
             )
-        done(
-            "found:",
-            f"{goal['status']}: {goal['reason']} ({goal['sim_s']:.1f} simulated s, "
-            f"{goal['replans']} replans); plan {goal['plan_id']}; picture {goal['pictures'][-1]}",
+        console.print(
+            f"{goal['status']}: {goal['reason']} ({goal['sim_s']:.1f} simulated s); plan "
+            f"{goal['plan_id']}; picture {pictures[-1] if pictures else 'none'}",
+            highlight=False,
         )
+        done(3)
 
-        console.rule("[bold]5. ask[/]: the knowledge base in SQL")
+        step(4, "ask: the knowledge base in SQL")
         show_sql(kb, console, SQL_CONCEPTS, {})
-        show_sql(kb, console, SQL_ACTIONS, {"run": actions["run"]})
+        show_sql(kb, console, SQL_ACTIONS, {"run": learned.get("play_run") or 0})
         found["trace_rows"] = show_sql(kb, console, SQL_TRACE, {"plan": goal["plan_id"]}, limit=15)
-    stage_s["5"] = round(time.perf_counter() - clock - sum(stage_s.values()), 2)
+        done(4)
     console.rule("done")
     console.print(
         f"{time.perf_counter() - clock:.0f} s; pictures in {out}/, knowledge base {url}: try\n"
         f'  ontogeny sql --db {url} "SELECT * FROM v_concepts"\n'
-        f'  ontogeny sql --db {url} "SELECT * FROM v_actions"\n'
         f"  ontogeny trace {goal['plan_id']} --db {url}\n"
-        f'  ontogeny goal "face recycle-bin" --db {url}'
+        f'  ontogeny goal "face recycle-bin" --scenario {SCENARIO} --db {url}',
+        highlight=False,
     )
-    found["goals"] = [str(r.plan.goal) for r in run.results]
-    found["binder"] = binder
+    found["wall_s"] = round(time.perf_counter() - clock, 1)
     return found
 
 
@@ -236,19 +172,18 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path, typer.Option(help="Folder for the pictures and the KB.")] = Path(
             "out"
         ),
-        seconds: Annotated[float, typer.Option(help="Seconds of babbling in stage 1.")] = 30.0,
         seed: SeedOption = 0,
         db: Annotated[
             str | None,
             typer.Option(help="The knowledge base (any SQLAlchemy URL) \\[default: OUT/demo.db]."),
         ] = None,
         minutes: Annotated[
-            float, typer.Option(help="Simulated minutes of babbling trials for actions (stage 3).")
-        ] = ACTION_MINUTES,
-        workers: Annotated[int, typer.Option(help="Processes for stages 2 and 3.")] = 2,
+            float, typer.Option(help="Simulated minutes of the robot's development.")
+        ] = MINUTES,
     ) -> None:
-        """The whole job, end to end, on the default scenario.
+        """The user's path, end to end, on the default scenario.
 
-        Perceive, learn concepts and actions, label, plan a goal, trace, show it in SQL.
+        Runs `learn`, `label --from-truth` and `goal`, printing each command it stands for,
+        then shows the knowledge base in SQL.
         """
-        run_demo(out, seconds, seed, Console(), db, minutes=minutes, workers=workers)
+        run_demo(out, seed, Console(), db, minutes=minutes)

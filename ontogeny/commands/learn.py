@@ -1,13 +1,22 @@
-"""``ontogeny learn``: the robot babbles, perceives, and asserts what it perceived into the KB."""
+"""``ontogeny learn``: the robot's development in a world (``ontogeny.development``), or a recording's run.
+
+``--minutes M`` (the default, 20): every phase, each committed on its own. ``--seconds S`` keeps the
+earlier behaviour scripts use: babble ``S`` seconds and record the run's trackers, snapshots,
+percepts and motor commands only. A recording (``--log``, ``--bag``) is recorded the same way, and
+what it cannot give is said.
+"""
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
 
 from kb.store import DEFAULT_URL, KnowledgeBase
+from ontogeny.development import Development, print_learned
 from ontogeny.experience import Experience
 from ontogeny.learning import learn_run
 from ontogeny.options import (
@@ -18,14 +27,23 @@ from ontogeny.options import (
     LogOption,
     OdomTopicOption,
     OptionError,
+    OutOption,
     RangeMaxOption,
     ScanTopicOption,
     ScenarioOption,
     SeedOption,
     check_seconds,
     check_seed,
+    out_dir,
 )
 from ontogeny.recording import recording_of
+
+DEFAULT_MINUTES = 20.0
+RECORDING_CANNOT = (
+    "from a recording the robot cannot act, so it did not inspect objects (no shapes, no "
+    "concepts), and its motor commands are not recorded (no actions, no pushability): only "
+    "trackers, snapshots, percepts and the place center were learned"
+)
 
 
 def register(app: typer.Typer) -> None:
@@ -34,9 +52,16 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def learn(
         scenario: ScenarioOption = "recycle-bin",
+        minutes: Annotated[
+            float | None,
+            typer.Option(help="Simulated minutes of development \\[default: 20]."),
+        ] = None,
         seconds: Annotated[
             float | None,
-            typer.Option(help="Seconds of experience \\[default: 60; a log: all of it]."),
+            typer.Option(
+                help="Record S seconds of babbling only (trackers, percepts, commands; a log: "
+                "all of it), the earlier behaviour."
+            ),
         ] = None,
         seed: SeedOption = 0,
         log: LogOption = None,
@@ -55,13 +80,27 @@ def register(app: typer.Typer) -> None:
             ),
         ] = False,
         every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
+        out: OutOption = Path("out"),
     ) -> None:
-        """Perceive a run (or a log or bag) and record it in the KB.
+        """The robot's development in a world, into the KB.
 
-        Babble in a scenario (or replay a log or a ROS bag), perceive, and record the run.
+        Map the room, babble, inspect each new object and learn its shape, form concepts
+        (joining the KB's), learn actions from every babbling run, pushability per concept,
+        places; each phase committed on its own. --seconds only records a run; --log/--bag
+        replay a recording.
         """
         check_seconds(seconds)
         check_seed(seed)
+        if minutes is not None and not (math.isfinite(minutes) and 0 < minutes <= 24 * 60):
+            raise OptionError(
+                f"--minutes must be a positive number of minutes up to 1440, actual value: "
+                f"{minutes:g}"
+            )
+        if minutes is not None and seconds is not None:
+            raise OptionError(
+                f"--minutes (a development) and --seconds (a recorded run only) exclude each "
+                f"other, actual values: {minutes:g} and {seconds:g}"
+            )
         if every < 1:
             raise OptionError(f"--every must be a positive number of ticks, actual value: {every}")
         recording = recording_of(
@@ -75,6 +114,16 @@ def register(app: typer.Typer) -> None:
         )
         experience = Experience.of(scenario, seed=seed, recording=recording)
         console = Console()
+        if recording is None and seconds is None:
+            out_dir(out)
+            with KnowledgeBase.open(db) as kb:
+                development = Development(
+                    kb, experience, minutes or DEFAULT_MINUTES, scenario,
+                    say=lambda line: console.print(line, highlight=False), every=every,
+                )  # fmt: skip
+                learned = development.run()
+                print_learned(console, kb, learned, out, db)
+            return
         with KnowledgeBase.open(db) as kb:
             summary = learn_run(kb, experience, seconds, frames=frames, every=every)
         console.print(
@@ -84,3 +133,5 @@ def register(app: typer.Typer) -> None:
         )
         if summary["center"] is not None:
             console.print(f"place center = {summary['center']} (centroid of the ever-clear cells)")
+        if recording is not None:
+            console.print(f"not learned: {RECORDING_CANNOT}")

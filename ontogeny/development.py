@@ -1,0 +1,733 @@
+"""The robot's development in one world: map, babble and inspect, concepts, actions, pushability, places.
+
+``ontogeny learn --scenario S`` runs this: the paper's robot learning everything it knows from its
+own experience in the user's world, each phase committed to the knowledge base on its own, so that
+a run killed part way leaves every phase before it intact.
+
+1. **map + explore** (run ``phase = explore``): the robot turns once on the spot (the static map),
+   then babbles; when a tracker appears away from every object it knows, it circles it (the
+   pre-wired inspection skill, ``grounding.shapes.inspection``) and makes its shape from the views
+   it kept (``grounding.shapes.shape.consistent_shape``). The run, its shapes and the place
+   ``center`` (the centroid of the floor ever seen clear) are committed.
+2. **concepts** (Eq 10, ``grounding.shapes.concepts.ConceptLearner``): the new shapes, one at a
+   time, against the KB's concepts first (their prototypes packed from the stored views), so a
+   second run's shape joins the concept of its kind instead of starting another; the new concepts
+   and every membership are committed.
+3. **play** (run ``phase = babble``): the robot goes to each object it knows in turn (the same
+   pre-wired spatial skill: drive to a point near it, turn to it, sometimes creep into contact)
+   and babbles there; trackers are matched to the concepts' shapes (``grounding.shapes.recognition``)
+   so loc(tau) is Eq 14's. Babbling alone, far from objects, seldom reaches one.
+4. **actions** (Eq 15-22, ``grounding.actions.learning``): learned again from every babbling run
+   the KB holds (``tick_log_from_kb``), this one's and earlier ones'; committed.
+5. **pushability** (run ``phase = push``): the robot goes to each object and gives the learned push
+   action's command in short tries; every push episode of this run and of the play run is judged
+   by the push action (``grounding.actions.pushability``) and counted per the robot's own concept
+   of the tracker; committed. The push tries are not learned from (as in ``eval actions``).
+
+Grounding never reads the simulator. The experimenter's notes (which object each inspected
+tracker truly was, from the simulator's beams) are kept in the explore run's params under
+``truth``, for ``ontogeny label --from-truth`` and evaluation only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from grounding.actions.action_data import steps_from_log, steps_from_logs, tick_log_from_kb
+from grounding.actions.babbling import DRIVES, TURNS, Babbler
+from grounding.actions.learning import ActionLearningError, LearningConfig, learn_actions
+from grounding.actions.pushability import push_records
+from grounding.loop import Hold
+from grounding.pipeline import Percepts
+from grounding.shapes.concepts import ConceptLearner, memberships
+from grounding.shapes.inspection import Inspection
+from grounding.shapes.recognition import Recognizer
+from grounding.shapes.shape import ShapeModel, consistent_shape, pack
+from grounding.shapes.shape_search import distance
+from kb.errors import OntogenyError, ShapeError
+from kb.ontology import Behaviour, Concept, Place, Run
+from kb.store import KnowledgeBase
+from ontogeny.experience import Experience, free_space_center
+from ontogeny.learning import _layout, frame_record
+from sim.sensors import STOP, TICK, MotorCommand, wrap_angle
+
+ETA_LEARN = 1.7e-5
+"""Eq 10's eta for a KB without concepts, m^2: ``eval classify``'s calibrated threshold (Youden's J
+over 14 kinds x 5 occasions, docs/results.md); the paper's 0.02 puts most kinds in one concept
+on this project's normalisation of d. A KB's existing concepts keep their own eta."""
+MAP_TURN = 0.8
+"""rad/s: the turn on the spot that maps the room before anything else (one full turn)."""
+INSPECT_SECONDS = 150.0
+"""s an inspection may take at most (as ``eval classify``'s occasions)."""
+EXPLORE_SHARE = 0.4
+"""The explore phase's share of the minutes at most."""
+QUIET_SECONDS = 30.0
+"""s of exploring without a new object after which the explore phase ends."""
+PUSH_SHARE = 0.25
+"""The push phase's share of the minutes."""
+KNOWN = 0.6
+"""m beyond an object's size within which a snapshot is of that object (object permanence)."""
+MIN_NEW_SUPPORT = 6
+"""Readings a new tracker's snapshot needs before the robot goes to inspect it."""
+VISIT_SECONDS = 25.0
+"""s a visit may spend getting to its object before it is given up."""
+VISITS_IN_A_ROW = 3
+"""Visits to one object before the robot goes on to the next (going between objects is the
+cost: babbling at one object from three sides takes a third of the travel)."""
+"""s a visit may spend getting to its object before it is given up."""
+BABBLE_STEPS = 6
+"""Babble steps at each object in the play phase."""
+PUSH_TRIES = 3
+"""Push tries per visit in the push phase (each 2 s of the push's command, then 1 s still)."""
+TOUCH_SHARE = 0.7
+"""The share of play visits that creep into contact before babbling (pushing needs contact)."""
+TOUCH_DIST = 0.215
+"""m: the dist percept at which the robot stops creeping (touching: about 0.2)."""
+
+Say = Callable[[str], None]
+
+
+class DevelopmentError(OntogenyError, ValueError):
+    """Raised when a development cannot be run as asked (a recording for the simulator's phases)."""
+
+
+@dataclass
+class Known:
+    """An object the robot knows: where it last saw it (map frame), how big, and what it is."""
+
+    centre: tuple[float, float]
+    size: float
+    tracker: int
+    shape: ShapeModel | None = None
+    concept: int | None = None
+    error: str = ""
+
+
+def _go(pose: Any, target: tuple[float, float], reach: float = 0.08) -> MotorCommand | None:
+    """Turn to ``target`` and drive there (None once within ``reach``)."""
+    gap = math.hypot(target[0] - pose.x, target[1] - pose.y)
+    if gap < reach:
+        return None
+    error = wrap_angle(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta)
+    if abs(error) > math.radians(20.0):
+        return MotorCommand(0.0, _clip(1.5 * error, 0.8))
+    return MotorCommand(min(0.3, 1.5 * gap + 0.05), _clip(1.5 * error, 0.8))
+
+
+def _face(pose: Any, target: tuple[float, float], offset: float = 0.0) -> MotorCommand | None:
+    """Turn so that ``target`` lies ``offset`` rad to the left of ahead (None once within 4 deg)."""
+    error = wrap_angle(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.theta - offset)
+    if abs(error) < math.radians(4.0):
+        return None
+    return MotorCommand(0.0, _clip(1.5 * error, 0.8))
+
+
+def _clip(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+class Visits:
+    """A driver: go to the known objects in turn and do a few 1 s steps at each (play or push).
+
+    At each visit: go to a point near the object on the side the robot comes from, turn to it
+    (``offset`` off straight ahead), creep into contact when ``touch``, then give the visit's
+    steps (``step(k)``: the command held for step k, None when the visit is done), each held for
+    exactly 1 s (a babble step). In a touching visit the robot turns back to the object and
+    creeps into contact again before each step that would not start touching it (pushing needs
+    contact, which babbling loses in a step or two). The objects' centres follow what the robot
+    sees (``Development.track``), never the simulator.
+    """
+
+    def __init__(
+        self,
+        known: list[Known],
+        rng: np.random.Generator,
+        plan: Callable[[Known, np.random.Generator], tuple[float, float, bool, Any]],
+        dist_of: Callable[[Known], float | None],
+    ) -> None:
+        self.known = [k for k in known if k.concept is not None] or list(known)
+        self.rng = rng
+        self.plan = plan
+        self.dist_of = dist_of
+        self.order: list[int] = []
+        self.visits = 0
+        self.steps = 0
+        self._start()
+
+    def _start(self) -> None:
+        if not self.order:
+            self.order = [
+                int(k)
+                for k in self.rng.permutation(len(self.known))
+                for _ in range(VISITS_IN_A_ROW)
+            ]
+        self.target = self.known[self.order.pop()]
+        self.gap, self.offset, self.touch, self.step = self.plan(self.target, self.rng)
+        self.state = "go"
+        self.began: float | None = None
+        self.stand: tuple[float, float] | None = None
+        self.k = 0
+        self.held: MotorCommand | None = None
+        self.held_ticks = 0
+        self.visits += 1
+
+    def command(self, percepts: Percepts) -> MotorCommand:
+        pose = percepts.pose
+        t = percepts.t
+        if self.began is None:
+            self.began = t
+        cx, cy = self.target.centre
+        if self.stand is None:
+            away = math.atan2(pose.y - cy, pose.x - cx)
+            r = self.target.size + 0.2 + max(self.gap, 0.12)
+            self.stand = (cx + r * math.cos(away), cy + r * math.sin(away))
+        if self.state == "step":
+            if self.held_ticks < round(1.0 / TICK):
+                self.held_ticks += 1
+                return self.held  # type: ignore[return-value]
+            self.k += 1
+            self.state = "next"
+        if self.state in ("go", "face", "creep") and t - self.began > VISIT_SECONDS:
+            self._start()
+            return STOP
+        if self.state == "go":
+            near = math.dist((pose.x, pose.y), (cx, cy)) < self.target.size + 0.3
+            move = None if near else _go(pose, self.stand)
+            if move is not None:
+                return move
+            self.state = "face"
+        if self.state == "next":
+            d = self.dist_of(self.target)
+            far = d is None or d > TOUCH_DIST + 0.04
+            self.state = "face" if self.touch and far else "ready"
+            self.began = t
+        if self.state == "face":
+            move = _face(pose, (cx, cy), self.offset)
+            if move is not None:
+                return move
+            self.state = "creep" if self.touch else "ready"
+        if self.state == "creep":
+            d = self.dist_of(self.target)
+            if d is not None and d > TOUCH_DIST:
+                return MotorCommand(0.1, 0.0)
+            self.state = "ready"
+        command = self.step(self.k)
+        if command is None:
+            self._start()
+            return STOP
+        self.steps += 1
+        self.state, self.held, self.held_ticks = "step", command, 1
+        return command
+
+
+@dataclass
+class Development:
+    """One development (module doc) of ``experience`` into ``kb``; ``run()`` goes phase by phase."""
+
+    kb: KnowledgeBase
+    experience: Experience
+    minutes: float
+    scenario_ref: str
+    say: Say = print
+    every: int = 100
+    known: list[Known] = field(default_factory=list)
+    summary: dict[str, Any] = field(default_factory=dict)
+    recognizer: Recognizer | None = None
+    _dist: dict[int, float] = field(default_factory=dict)
+    _owner: dict[int, int] = field(default_factory=dict)
+    """tracker -> index into ``known`` (the object the robot takes it for)."""
+
+    def __post_init__(self) -> None:
+        self.total = round(self.minutes * 60.0 / TICK)
+        self.ticks = 0
+        self.rng = np.random.default_rng(self.experience.seed)
+
+    # -- the loop, recorded -------------------------------------------------------------------
+
+    def _begin(self, phase: str, extra: dict[str, Any] | None = None) -> int:
+        first = self.experience.first.scan
+        params = {
+            "phase": phase,
+            "scenario": self.scenario_ref,
+            "minutes": self.minutes,
+            "frames": False,
+            "babbling": phase in ("explore", "babble"),
+            "n_beams": first.n,
+            "laser": _layout(first),
+            **(extra or {}),
+        }
+        return self.kb.begin_run(Run(self.experience.source, self.experience.seed, params))
+
+    def _ticks(self, driver: Any, n: int, writer: Any) -> Iterator[tuple[Any, Percepts]]:
+        """Run the loop ``n`` ticks with ``driver``, each tick recorded and tracked."""
+        loop = self.experience.loop
+        for frame, percepts in loop.run(driver, max(0, min(n, self.total - self.ticks))):
+            writer.add_tick(percepts, frame=frame_record(frame, percepts, scan=False))
+            self.ticks += 1
+            self.track(percepts)
+            yield frame, percepts
+
+    def track(self, percepts: Percepts) -> None:
+        """Follow the known objects in this tick's snapshots (object permanence, by position)."""
+        if self.recognizer is not None:
+            self.recognizer.observe(percepts)
+        dists = {p.subject: p.value for p in percepts.percepts if p.name == "dist"}
+        for snapshot in percepts.snapshots:
+            tracker = snapshot.tracker
+            if tracker is None:
+                continue
+            owner = self._owner.get(tracker)
+            if owner is None and self.known:
+                near = min(
+                    range(len(self.known)),
+                    key=lambda k: math.dist(snapshot.center, self.known[k].centre),
+                )
+                if (
+                    math.dist(snapshot.center, self.known[near].centre)
+                    <= self.known[near].size + KNOWN
+                ):
+                    owner = self._owner[tracker] = near
+            if owner is not None:
+                self.known[owner].centre = tuple(snapshot.center)  # type: ignore[assignment]
+                if tracker in dists:
+                    self._dist[owner] = float(dists[tracker])  # type: ignore[arg-type]
+
+    def _dist_of(self, known: Known) -> float | None:
+        return self._dist.get(self.known.index(known))
+
+    def _close(self, writer: Any, run_id: int) -> None:
+        last = self.experience.finish(self.ticks * TICK)
+        if last is not None:
+            writer.add_tick(last)
+        writer.close(end_run=True)
+
+    # -- the phases ---------------------------------------------------------------------------
+
+    def run(self) -> dict[str, Any]:
+        """Every phase in order; the summary of what was learned."""
+        clock = time.perf_counter()
+        self.explore()
+        self.concepts()
+        self.play()
+        self.actions()
+        self.pushability()
+        self.summary["scenario"] = self.scenario_ref
+        self.summary["simulated_s"] = round(self.ticks * TICK, 1)
+        self.summary["wall_s"] = round(time.perf_counter() - clock, 1)
+        return self.summary
+
+    def explore(self) -> None:
+        """Phase 1: map the room, babble, inspect every new object, make its shape."""
+        world = self.experience.world
+        run_id = self._begin("explore")
+        budget = round(EXPLORE_SHARE * self.total)
+        babbler = Babbler(int(self.rng.integers(2**31)))
+        truth: dict[int, Counter[str]] = {}
+        self.say("map: one turn on the spot")
+        with self.kb.writer(run_id, every=self.every) as writer:
+            turn = Hold(MotorCommand(0.0, MAP_TURN))
+            for _ in self._ticks(turn, round(2 * math.pi / MAP_TURN / TICK), writer):
+                pass
+            self.say("babble: until something the map does not explain appears")
+            last_new = self.ticks
+            while self.ticks < budget and self.ticks - last_new < QUIET_SECONDS / TICK:
+                fresh = None
+                for _frame, percepts in self._ticks(babbler, 1, writer):
+                    fresh = self._new_object(percepts)
+                if fresh is None:
+                    if self.ticks >= self.total:
+                        break
+                    continue
+                self.say(
+                    f"inspect: tracker {fresh.tracker} at ({fresh.center[0]:.2f}, "
+                    f"{fresh.center[1]:.2f}): circling it"
+                )
+                inspection = Inspection(target=fresh.tracker, trackers=[fresh.tracker])
+                start = self.ticks
+                for _frame, percepts in self._ticks(
+                    inspection, round(INSPECT_SECONDS / TICK), writer
+                ):
+                    inspection.observe(percepts)
+                    if world is not None:  # the experimenter's notes: which object it was
+                        self._note_truth(world, percepts, inspection, truth)
+                    if inspection.done:
+                        break
+                known = self._made(inspection)
+                self.known.append(known)
+                last_new = self.ticks
+                made = f"shape of {known.shape.n_views} views" if known.shape else known.error
+                self.say(
+                    f"  {made} ({(self.ticks - start) * TICK:.0f} s, "
+                    f"{len(inspection.views.views)} views kept)"
+                )
+            self._close(writer, run_id)
+        center = free_space_center(self.experience.perception)
+        if center is not None:
+            self.kb.assert_places([Place("center", *center)])
+        shaped = [k for k in self.known if k.shape is not None]
+        ids = self.kb.assert_shapes(run_id, [k.shape.to_shape() for k in shaped]) if shaped else ()
+        self._shape_ids = dict(zip([id(k) for k in shaped], ids, strict=True))
+        kinds = {
+            str(k.tracker): truth[k.tracker].most_common(1)[0][0]
+            for k in shaped
+            if truth.get(k.tracker)
+        }
+        if world is not None:
+            self.kb.note_run(run_id, {"truth": {"tracker_kinds": kinds, "source": "simulator"}})
+        self.summary.update(
+            explore_run=run_id,
+            objects=len(self.known),
+            shapes=[int(i) for i in ids],
+            shape_failures=[k.error for k in self.known if k.shape is None],
+            center=center,
+        )
+        self.say(
+            f"explore: {len(self.known)} objects, {len(ids)} shapes, place center = {center} "
+            f"(run {run_id}, committed)"
+        )
+
+    def _new_object(self, percepts: Percepts) -> Any:
+        for snapshot in percepts.snapshots:
+            if snapshot.tracker is None or len(snapshot.support) < MIN_NEW_SUPPORT:
+                continue
+            if snapshot.tracker in self._owner:
+                continue
+            return snapshot
+        return None
+
+    def _note_truth(
+        self, world: Any, percepts: Percepts, inspection: Inspection, truth: dict
+    ) -> None:
+        mine = [s for s in percepts.snapshots if s.tracker == inspection.target]
+        if not mine:
+            return
+        names = world.beam_objects()
+        hit = Counter(names[i] for i in mine[0].support if names[i] is not None)
+        if hit:
+            name = hit.most_common(1)[0][0]
+            kind = next(o.kind for o in self.experience.scenario.objects if o.name == name)
+            truth.setdefault(inspection.trackers[0], Counter())[kind] += 1
+
+    def _made(self, inspection: Inspection) -> Known:
+        first = inspection.trackers[0]
+        centre = inspection.views.centre or (math.nan, math.nan)
+        for tracker in inspection.trackers:
+            self._owner[tracker] = len(self.known)
+        known = Known(centre, inspection.size, first)
+        try:
+            known.shape = consistent_shape(inspection.views.of_tracker(first))
+        except ShapeError as failure:
+            known.error = str(failure)
+        return known
+
+    def concepts(self) -> None:
+        """Phase 2: Eq 10 over the new shapes, against the KB's concepts first."""
+        old = [c for c in self.kb.concepts() if c.percept == "shape"]
+        stored = {s.id: s for s in self.kb.shapes()}
+        shapes: list[ShapeModel] = []
+        learner_concepts = []
+        eta = old[0].eta if old else ETA_LEARN
+        for c in old:
+            prototype = stored.get(c.prototype if isinstance(c.prototype, int) else c.prototype.id)
+            if prototype is None:
+                continue
+            shapes.append(pack(prototype.views))
+            learner_concepts.append(c)
+        learner = ConceptLearner(eta, lambda i, j: distance(shapes[i], shapes[j]))
+        from grounding.shapes.concepts import ShapeConcept
+
+        for k in range(len(shapes)):
+            learner.concepts.append(ShapeConcept(k, learner_concepts[k].eta, []))
+        first_new = len(shapes)
+        new_known = [k for k in self.known if k.shape is not None]
+        for k in new_known:
+            shapes.append(k.shape)  # type: ignore[arg-type]
+        placed = [learner.add(i) for i in range(first_new, len(shapes))]
+        shape_ids = [self._shape_ids[id(k)] for k in new_known]
+        fresh = [c for c in learner.concepts[len(learner_concepts) :]]
+        records = [Concept("shape", shape_ids[c.prototype - first_new], eta) for c in fresh]
+        new_ids = list(self.kb.assert_concepts(records)) if records else []
+        concept_ids = [c.id for c in learner_concepts] + new_ids
+        groups = [
+            [(shape_ids[i - first_new], float(d)) for i, d in c.members if i >= first_new]
+            for c in learner.concepts
+        ]
+        self.kb.assert_memberships(memberships(concept_ids, groups))
+        joined = []
+        for k, (index, d, is_new) in zip(new_known, placed, strict=True):
+            k.concept = int(concept_ids[index])
+            joined.append({"shape": shape_ids[new_known.index(k)], "concept": k.concept,
+                           "new": is_new, "distance": d})  # fmt: skip
+        self.summary.update(
+            eta=eta, new_concepts=new_ids, memberships=joined, concepts_before=len(old)
+        )
+        self.say(
+            f"concepts (Eq 10, eta {eta:g}): {len(new_ids)} new "
+            f"({', '.join(str(i) for i in new_ids) or 'none'}), "
+            f"{sum(not j['new'] for j in joined)} shapes joined existing ones (committed)"
+        )
+
+    def _shapes_for_recognition(self) -> dict[str, ShapeModel]:
+        from planner.binding import centred
+
+        wanted = {
+            c.id: (c.prototype if isinstance(c.prototype, int) else c.prototype.id)
+            for c in self.kb.concepts()
+            if c.percept == "shape"
+        }
+        stored = {s.id: s for s in self.kb.shapes()}
+        shapes = {}
+        for cid, sid in wanted.items():
+            try:
+                shapes[str(cid)] = centred(pack(stored[sid].views).in_object_frame())
+            except (ShapeError, KeyError):
+                continue
+        return shapes
+
+    def _recognize(self) -> None:
+        shapes = self._shapes_for_recognition()
+        self.recognizer = Recognizer(shapes, self.experience.perception) if shapes else None
+
+    def _concept_of(self, tracker: int) -> int | None:
+        if self.recognizer is not None and tracker in self.recognizer.concept:
+            return int(self.recognizer.concept[tracker])
+        owner = self._owner.get(tracker)
+        return self.known[owner].concept if owner is not None else None
+
+    def play(self) -> None:
+        """Phase 3: babble near each known object in turn (loc(tau) by Eq 14)."""
+        self._play_run = None
+        if not self.known:
+            self.say("play: no object to play with (nothing appeared while exploring)")
+            return
+        self._recognize()
+        run_id = self._begin("babble")
+        self._play_run = run_id
+        babbler = Babbler(int(self.rng.integers(2**31)))
+
+        def plan(known: Known, rng: np.random.Generator) -> tuple[float, float, bool, Any]:
+            touch = bool(rng.random() < TOUCH_SHARE)
+            gap = 0.0 if touch else float(rng.uniform(0.05, 1.0))
+            wide = rng.random() < 0.25
+            offset = float(rng.uniform(-1.4, 1.4) if wide else rng.uniform(-0.44, 0.44))
+
+            def step(k: int) -> MotorCommand | None:
+                return babbler.at(float(k)) if k < BABBLE_STEPS else None
+
+            return gap, offset, touch, step
+
+        budget = self.total - round(PUSH_SHARE * self.total)
+        driver = Visits(self.known, self.rng, plan, self._dist_of)
+        self.say(f"play: babbling at each object in turn for {(budget - self.ticks) * TICK:.0f} s")
+        with self.kb.writer(run_id, every=self.every) as writer:
+            for _ in self._ticks(driver, budget - self.ticks, writer):
+                pass
+            self._close(writer, run_id)
+        self.summary["play_run"] = run_id
+        self.summary["play_visits"] = driver.visits
+        recognized = len(self.recognizer.concept) if self.recognizer else 0
+        self.summary["play_recognized_trackers"] = recognized
+        self.say(
+            f"  {driver.visits} visits, {driver.steps} babble steps, {recognized} trackers "
+            f"recognised as a concept (run {run_id}, committed)"
+        )
+
+    def actions(self) -> None:
+        """Phase 4: the actions, from every babbling run of the KB."""
+        runs = [
+            r.id
+            for r in self.kb.runs()
+            if r.params.get("phase") == "babble" and r.id is not None and self._has_frames(r.id)
+        ]
+        self.summary["action_runs"] = runs
+        if not runs:
+            self.say("actions: no babbling run in the KB to learn from")
+            self.summary["actions"] = []
+            return
+        config = LearningConfig()
+        logs = [tick_log_from_kb(self.kb, run) for run in runs]
+        steps = steps_from_logs(logs, config.hold)
+        # a babble step is one the babbler could have drawn: the pre-wired skills' commands
+        # (going to an object, turning to it, creeping into contact) are not babbling
+        babbled = np.isin(steps.u[:, 0], DRIVES) & np.isin(steps.u[:, 1], TURNS)
+        steps = steps.take(babbled)
+        try:
+            learning = learn_actions(steps, config)
+        except ActionLearningError as failure:
+            self.say(f"actions: none learned ({failure})")
+            self.summary["actions"] = []
+            return
+        ids = self.kb.assert_actions([a.action for a in learning.actions], run_id=runs[-1])
+        self._learning = learning
+        self._action_ids = ids
+        self.summary["actions"] = [str(a.action) for a in learning.actions]
+        self.summary["action_ids"] = list(ids)
+        self.summary["dropped"] = [
+            f"{d.percept} {d.behaviour}: {d.reason}" for d in learning.dropped
+        ]
+        self.say(
+            f"actions: {len(ids)} learned from {len(runs)} babbling runs, {learning.steps} steps "
+            f"(committed)"
+        )
+
+    def _has_frames(self, run_id: int) -> bool:
+        ((n,),) = self.kb.query("SELECT count(*) FROM frames WHERE run_id = :r", {"r": run_id})[1]
+        return n > 0
+
+    def pushability(self) -> None:
+        """Phase 5: push tries at each object; every push episode judged per concept."""
+        learning = getattr(self, "_learning", None)
+        push = learning.find("loc", Behaviour.DIR) if learning is not None else None
+        self.summary["pushability"] = []
+        if push is None or not self.known:
+            self.say("pushability: no push action learned, nothing to judge")
+            return
+        law = push.action.control_law
+        command = MotorCommand(law.drive, law.turn)
+
+        def plan(known: Known, rng: np.random.Generator) -> tuple[float, float, bool, Any]:
+            def step(k: int) -> MotorCommand | None:
+                if k >= 3 * PUSH_TRIES:
+                    return None
+                return command if k % 3 < 2 else STOP
+
+            return 0.0, 0.0, True, step
+
+        run_id = self._begin("push", {"babbling": False})
+        driver = Visits(self.known, self.rng, plan, self._dist_of)
+        self.say(f"push: {PUSH_TRIES} tries of the push action per visit")
+        with self.kb.writer(run_id, every=self.every) as writer:
+            for _ in self._ticks(driver, self.total - self.ticks, writer):
+                pass
+            self._close(writer, run_id)
+        # the robot's own pushes: this run's tries, keyed by its concept of each tracker
+        steps = steps_from_log(tick_log_from_kb(self.kb, run_id))
+        keys = [self._concept_of(int(t)) for t in steps.tracker.tolist()]
+        records = push_records(steps, push.action, keys, source="robot")
+        push_id = self._action_ids[list(learning.actions).index(push)]
+        self.kb.assert_pushability(records, run_id=run_id, action_id=push_id)
+        self.summary["push_run"] = run_id
+        self.summary["pushability"] = [
+            {"concept": r.subject, "pushes": r.pushes, "moved": r.moved} for r in records
+        ]
+        self.say(
+            "pushability: "
+            + (
+                ", ".join(f"concept {r.subject} moved {r.moved} of {r.pushes}" for r in records)
+                or "no push episode judged"
+            )
+            + f" (run {run_id}, committed)"
+        )
+
+
+def print_learned(
+    console: Any, kb: KnowledgeBase, learned: dict[str, Any], out: Any, db: str
+) -> None:
+    """What one development learned, the picture of its new concepts' shapes, and what to do next."""
+    from ontogeny.pictures.shapes import save_shapes
+
+    concepts = {c.id: c for c in kb.concepts()}
+    stored = {s.id: s for s in kb.shapes()}
+    new = learned.get("new_concepts", [])
+    console.rule("learned")
+    console.print(
+        f"{learned.get('simulated_s', 0):.0f} simulated s in {learned.get('wall_s', 0):.0f} s; "
+        f"knowledge base {db}"
+    )
+    if new:
+        shapes = {}
+        for cid in new:
+            prototype = stored[concepts[cid].prototype]  # type: ignore[index]
+            shapes[f"concept {cid}"] = [pack(prototype.views).in_object_frame()]
+        picture = save_shapes(shapes, out / "learn-concepts.png")
+        console.print(
+            f"new concepts: {', '.join(str(c) for c in new)} (their shapes: {picture})",
+            highlight=False,
+        )
+    joined = [m for m in learned.get("memberships", []) if not m["new"]]
+    for m in joined:
+        console.print(f"shape {m['shape']} joined concept {m['concept']} (d = {m['distance']:.2g})")
+    if not new and not joined:
+        console.print("no concept: no object's shape was made")
+    actions = learned.get("actions", [])
+    console.print(f"actions ({len(actions)}, from runs {learned.get('action_runs', [])}):")
+    for k, text in enumerate(actions, start=1):
+        console.print(f"  {k}. " + "\n     ".join(str(text).splitlines()), highlight=False)
+    for line in learned.get("dropped", []):
+        console.print(f"  [dim]not learned: {line}[/]", highlight=False)
+    rows = learned.get("pushability", [])
+    if rows:
+        console.print("pushability (the push action's tries per concept, this run):")
+        for row in rows:
+            record = next((r for r in kb.pushability() if r.subject == row["concept"]), None)
+            said = (record.refusal() if record else None) or "pushable"
+            console.print(
+                f"  concept {row['concept']}: moved {row['moved']} of {row['pushes']} "
+                f"(all runs: {said})",
+                highlight=False,
+            )
+    first = new[0] if new else (joined[0]["concept"] if joined else "ID")
+    console.print(
+        "next:\n"
+        f"  ontogeny label {first} NAME --db {db}      # name a concept (or: ontogeny label "
+        f"--from-truth --db {db})\n"
+        f'  ontogeny goal "place NAME at center" --db {db} --scenario '
+        f"{learned.get('scenario', 'SCENARIO')}",
+        highlight=False,
+    )
+
+
+def truth_labels(kb: KnowledgeBase) -> tuple[list[tuple[int, str, str]], list[str]]:
+    """The experimenter's names for the KB's shape concepts from the simulator's truth.
+
+    Each concept is named for the true kind of most of its member shapes' tracked objects (the
+    notes ``learn`` kept of each inspected tracker, in the scenario its run records); a kind's
+    second concept is ``kind-2``, and so on. Returns (concept, name, why) per named concept and
+    the reasons the others could not be named.
+    """
+    kind_of: dict[int, str] = {}
+    scenario_of: dict[int, str] = {}
+    for run in kb.runs():
+        notes = (run.params.get("truth") or {}).get("tracker_kinds") or {}
+        if run.id is None:
+            continue
+        for shape in kb.shapes(run.id):
+            if shape.id is None:
+                continue
+            scenario_of[shape.id] = str(run.params.get("scenario") or run.source)
+            if str(shape.tracker) in notes:
+                kind_of[shape.id] = str(notes[str(shape.tracker)])
+    named: list[tuple[int, str, str]] = []
+    missing: list[str] = []
+    used: Counter[str] = Counter()
+    for concept in sorted((c for c in kb.concepts() if c.percept == "shape"), key=lambda c: c.id):
+        members = [
+            m.shape if isinstance(m.shape, int) else m.shape.id for m in kb.memberships(concept.id)
+        ]
+        kinds = Counter(kind_of[s] for s in members if s in kind_of)
+        if not kinds:
+            where = sorted({scenario_of.get(s, "?") for s in members})
+            missing.append(
+                f"concept {concept.id}: none of its {len(members)} shapes has a recorded true "
+                f"kind (learned in {', '.join(where)}: a recording, or not by `ontogeny learn`)"
+            )
+            continue
+        kind, votes = kinds.most_common(1)[0]
+        used[kind] += 1
+        name = kind if used[kind] == 1 else f"{kind}-{used[kind]}"
+        scenes = ", ".join(sorted({scenario_of[s] for s in members if s in kind_of}))
+        named.append(
+            (
+                int(concept.id),
+                name,
+                f"{votes} of {len(members)} shapes were of a {kind} in {scenes}",
+            )  # type: ignore[arg-type]
+        )
+    return named, missing
