@@ -151,8 +151,10 @@ class Visits:
         rng: np.random.Generator,
         plan: Callable[[Known, np.random.Generator], tuple[float, float, bool, Any]],
         dist_of: Callable[[Known], float | None],
+        touch_dist: float = TOUCH_DIST,
     ) -> None:
         self.known = [k for k in known if k.concept is not None] or list(known)
+        self.touch_dist = touch_dist
         self.rng = rng
         self.plan = plan
         self.dist_of = dist_of
@@ -205,7 +207,7 @@ class Visits:
             self.state = "face"
         if self.state == "next":
             d = self.dist_of(self.target)
-            far = d is None or d > TOUCH_DIST + 0.04
+            far = d is None or d > self.touch_dist + 0.04
             self.state = "face" if self.touch and far else "ready"
             self.began = t
         if self.state == "face":
@@ -215,7 +217,7 @@ class Visits:
             self.state = "creep" if self.touch else "ready"
         if self.state == "creep":
             d = self.dist_of(self.target)
-            if d is not None and d > TOUCH_DIST:
+            if d is not None and d > self.touch_dist:
                 return MotorCommand(0.1, 0.0)
             self.state = "ready"
         command = self.step(self.k)
@@ -496,10 +498,14 @@ class Development:
         self.recognizer = Recognizer(shapes, self.experience.perception) if shapes else None
 
     def _concept_of(self, tracker: int) -> int | None:
+        """The robot's concept of a tracker: that of the object it took the tracker for (by where
+        it was: the inspected object's concept), else the recognizer's."""
+        owner = self._owner.get(tracker)
+        if owner is not None and self.known[owner].concept is not None:
+            return self.known[owner].concept
         if self.recognizer is not None and tracker in self.recognizer.concept:
             return int(self.recognizer.concept[tracker])
-        owner = self._owner.get(tracker)
-        return self.known[owner].concept if owner is not None else None
+        return None
 
     def play(self) -> None:
         """Phase 3: babble near each known object in turn (loc(tau) by Eq 14)."""
@@ -525,7 +531,9 @@ class Development:
 
         budget = self.total - round(PUSH_SHARE * self.total)
         driver = Visits(self.known, self.rng, plan, self._dist_of)
-        self.say(f"play: babbling at each object in turn for {(budget - self.ticks) * TICK:.0f} s")
+        self.say(
+            f"play: babbling at each object in turn for {max(0, budget - self.ticks) * TICK:.0f} s"
+        )
         with self.kb.writer(run_id, every=self.every) as writer:
             for _ in self._ticks(driver, budget - self.ticks, writer):
                 pass
@@ -601,7 +609,12 @@ class Development:
             return 0.0, 0.0, True, step
 
         run_id = self._begin("push", {"babbling": False})
-        driver = Visits(self.known, self.rng, plan, self._dist_of)
+        # creep until the push's own context holds (its dist bound), as the planner would
+        bounds = [
+            c.value for c in push.action.context.constraints if c.percept == "dist" and c.op == "<="
+        ]
+        touch = min([TOUCH_DIST, *(b - 0.005 for b in bounds)])
+        driver = Visits(self.known, self.rng, plan, self._dist_of, touch_dist=touch)
         self.say(f"push: {PUSH_TRIES} tries of the push action per visit")
         with self.kb.writer(run_id, every=self.every) as writer:
             for _ in self._ticks(driver, self.total - self.ticks, writer):

@@ -71,7 +71,7 @@ def run_demo(
         goal_seconds: the planner's bound on the goal, simulated s (default the planner's).
     """
     from ontogeny.pictures.plan import draw_plan
-    from ontogeny.planning import run_goal
+    from ontogeny.planning import NothingLearnedError, run_goal
     from planner import Budget
     from sim.scenario import load_scenario
 
@@ -118,7 +118,15 @@ def run_demo(
         step(3, f'goal: "{GOAL_TEXT}"')
         scenario = load_scenario(SCENARIO)
         budget = Budget() if goal_seconds is None else Budget(seconds=goal_seconds)
-        run = run_goal(GOAL_TEXT, scenario=scenario, seed=seed, kb=kb, budget=budget)
+        try:
+            run = run_goal(GOAL_TEXT, scenario=scenario, seed=seed, kb=kb, budget=budget)
+        except NothingLearnedError as refused:
+            console.print(f"not planned: {refused}", highlight=False)
+            found["goal"] = {"status": "not planned", "reason": str(refused), "plan_id": None}
+            done(3)
+            console.rule("done")
+            found["wall_s"] = round(time.perf_counter() - clock, 1)
+            return found
         print_plans(console, run)
         goal = run.summary()
         pictures = [
