@@ -152,9 +152,11 @@ class Visits:
         plan: Callable[[Known, np.random.Generator], tuple[float, float, bool, Any]],
         dist_of: Callable[[Known], float | None],
         touch_dist: float = TOUCH_DIST,
+        towards: tuple[float, float] | None = None,
     ) -> None:
         self.known = [k for k in known if k.concept is not None] or list(known)
         self.touch_dist = touch_dist
+        self.towards = towards
         self.rng = rng
         self.plan = plan
         self.dist_of = dist_of
@@ -186,10 +188,14 @@ class Visits:
         if self.began is None:
             self.began = t
         cx, cy = self.target.centre
+        r = self.target.size + 0.2 + max(self.gap, 0.12)
         if self.stand is None:
-            away = math.atan2(pose.y - cy, pose.x - cx)
-            r = self.target.size + 0.2 + max(self.gap, 0.12)
+            if self.towards is not None:  # stand where pushing moves it towards open floor
+                away = math.atan2(cy - self.towards[1], cx - self.towards[0])
+            else:  # the side the robot comes from
+                away = math.atan2(pose.y - cy, pose.x - cx)
             self.stand = (cx + r * math.cos(away), cy + r * math.sin(away))
+            self.side = away
         if self.state == "step":
             if self.held_ticks < round(1.0 / TICK):
                 self.held_ticks += 1
@@ -201,7 +207,14 @@ class Visits:
             return STOP
         if self.state == "go":
             near = math.dist((pose.x, pose.y), (cx, cy)) < self.target.size + 0.3
-            move = None if near else _go(pose, self.stand)
+            here = math.atan2(pose.y - cy, pose.x - cx)
+            turn = wrap_angle(self.side - here)
+            target = self.stand
+            if abs(turn) > math.radians(50.0):  # round the object, not through it
+                ahead = here + math.copysign(math.radians(45.0), turn)
+                target = (cx + (r + 0.3) * math.cos(ahead), cy + (r + 0.3) * math.sin(ahead))
+                near = False
+            move = None if near else _go(pose, target, 0.08 if target is self.stand else 0.2)
             if move is not None:
                 return move
             self.state = "face"
@@ -614,7 +627,8 @@ class Development:
             c.value for c in push.action.context.constraints if c.percept == "dist" and c.op == "<="
         ]
         touch = min([TOUCH_DIST, *(b - 0.005 for b in bounds)])
-        driver = Visits(self.known, self.rng, plan, self._dist_of, touch_dist=touch)
+        center = self.summary.get("center")
+        driver = Visits(self.known, self.rng, plan, self._dist_of, touch_dist=touch, towards=center)
         self.say(f"push: {PUSH_TRIES} tries of the push action per visit")
         with self.kb.writer(run_id, every=self.every) as writer:
             for _ in self._ticks(driver, self.total - self.ticks, writer):
