@@ -36,6 +36,22 @@ class OptionError(OntogenyError, ValueError):
     """Raised when a command-line option's value breaks its rule."""
 
 
+MAX_MINUTES = 1440.0
+"""The longest development a command takes, simulated minutes (a day)."""
+
+
+def check_minutes(value: float | None, option: str = "--minutes") -> float | None:
+    """Simulated minutes: None (the command's default) or finite, positive and at most MAX_MINUTES."""
+    if value is None:
+        return None
+    if not math.isfinite(value) or value <= 0 or value > MAX_MINUTES:
+        raise OptionError(
+            f"{option} must be a positive number of minutes up to {MAX_MINUTES:g}, "
+            f"actual value: {value:g}"
+        )
+    return value
+
+
 def check_seconds(value: float | None, option: str = "--seconds") -> float | None:
     """A duration: None (the command's default) or finite, positive and at most MAX_SECONDS."""
     if value is None:

@@ -30,7 +30,7 @@ from ontogeny.commands.goal import print_plans
 from ontogeny.demo_stages import SQL_ACTIONS, SQL_CONCEPTS, SQL_TRACE, show_sql
 from ontogeny.development import Development, print_learned, truth_labels
 from ontogeny.experience import Experience
-from ontogeny.options import OptionError, SeedOption, check_seed, out_dir
+from ontogeny.options import SeedOption, check_minutes, check_seed, out_dir
 
 SCENARIO = "recycle-bin"
 MINUTES = 8.0
@@ -76,8 +76,7 @@ def run_demo(
     from sim.scenario import load_scenario
 
     check_seed(seed)
-    if not (math.isfinite(minutes) and minutes > 0):
-        raise OptionError(f"--minutes must be a positive number, actual value: {minutes}")
+    check_minutes(minutes)
     out_dir(out)
     url = db or f"sqlite:///{out / 'demo.db'}"
     clock = time.perf_counter()

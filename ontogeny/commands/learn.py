@@ -8,7 +8,6 @@ what it cannot give is said.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated
 
@@ -32,6 +31,7 @@ from ontogeny.options import (
     ScanTopicOption,
     ScenarioOption,
     SeedOption,
+    check_minutes,
     check_seconds,
     check_seed,
     out_dir,
@@ -91,11 +91,7 @@ def register(app: typer.Typer) -> None:
         """
         check_seconds(seconds)
         check_seed(seed)
-        if minutes is not None and not (math.isfinite(minutes) and 0 < minutes <= 24 * 60):
-            raise OptionError(
-                f"--minutes must be a positive number of minutes up to 1440, actual value: "
-                f"{minutes:g}"
-            )
+        check_minutes(minutes)
         if minutes is not None and seconds is not None:
             raise OptionError(
                 f"--minutes (a development) and --seconds (a recorded run only) exclude each "

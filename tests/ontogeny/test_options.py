@@ -32,6 +32,11 @@ COMMANDS = ("sim", "perceive", "learn", "demo")
 )
 def test_bad_numbers_are_refused_before_any_work(command, option, message, tmp_path: Path, capsys):
     db = tmp_path / "kb.db"
+    if command == "demo" and option[0] == "--seconds":  # the demo's length is its --minutes
+        option = ["--minutes", option[1]]
+        message = message.replace("--seconds", "--minutes").replace(
+            "seconds up to 1e+06", "minutes up to 1440"
+        )
     extra = ["--db", f"sqlite:///{db}"] if command in ("learn", "demo") else []
     out = [] if command == "learn" else ["--out", str(tmp_path / "out")]
     assert main([command, *option, *extra, *out]) == 2
@@ -44,7 +49,8 @@ def test_bad_numbers_are_refused_before_any_work(command, option, message, tmp_p
 def test_an_out_that_is_a_file_is_refused(command, tmp_path: Path, capsys):
     afile = tmp_path / "afile"
     afile.write_text("keep me")
-    assert main([command, "--seconds", "1", "--out", str(afile)]) == 2
+    length = ["--minutes", "1"] if command == "demo" else ["--seconds", "1"]
+    assert main([command, *length, "--out", str(afile)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(
         f"error: --out must name a folder that can be made or written, actual value: '{afile}'"
