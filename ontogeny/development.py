@@ -35,15 +35,23 @@ import math
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
 
-from grounding.actions.action_data import steps_from_log, steps_from_logs, tick_log_from_kb
+from grounding.actions.action_data import (
+    Steps,
+    steps_from_log,
+    steps_from_logs,
+    tick_log_from_kb,
+)
 from grounding.actions.babbling import DRIVES, TURNS, Babbler
 from grounding.actions.learning import ActionLearningError, LearningConfig, learn_actions
-from grounding.actions.pushability import push_records
+from grounding.actions.pushability import push_episodes
 from grounding.loop import Hold
 from grounding.pipeline import Percepts
 from grounding.shapes.concepts import ConceptLearner, memberships
@@ -53,8 +61,17 @@ from grounding.shapes.shape import ShapeModel, consistent_shape, pack
 from grounding.shapes.shape_search import distance
 from kb.errors import OntogenyError, ShapeError
 from kb.ontology import Behaviour, Concept, Place, Run
+from kb.pushability import MIN_PUSHES, Pushability
 from kb.store import KnowledgeBase
 from ontogeny.experience import Experience, free_space_center
+from ontogeny.experiments.action_trials import (
+    PUSH_INDEX,
+    PUSH_SECONDS,
+    TrialResult,
+    TrialSpec,
+    run_trial,
+)
+from ontogeny.experiments.actions import TRIAL_SECONDS, default_workers
 from ontogeny.learning import _layout, frame_record
 from sim.sensors import STOP, TICK, MotorCommand, wrap_angle
 
@@ -70,8 +87,15 @@ EXPLORE_SHARE = 0.4
 """The explore phase's share of the minutes at most."""
 QUIET_SECONDS = 30.0
 """s of exploring without a new object after which the explore phase ends."""
-PUSH_SHARE = 0.25
-"""The push phase's share of the minutes."""
+PLAY_SHARE = 0.15
+"""The play phase's share of the minutes left after exploring."""
+WORLD_PUSH_SHARE = 0.05
+"""The push phase's share (in the world) of the minutes left after exploring."""
+PUSH_TRIALS_PER_KIND = 14
+"""The experimenter's push trials per kind the robot has met (each one push episode: 10 judged
+episodes make a pushability record count, ``kb.pushability.MIN_PUSHES``)."""
+PUSH_TRIAL_SHARE = 0.3
+"""The push trials' share of the minutes left after exploring, at most."""
 KNOWN = 0.6
 """m beyond an object's size within which a snapshot is of that object (object permanence)."""
 MIN_NEW_SUPPORT = 6
@@ -81,7 +105,6 @@ VISIT_SECONDS = 25.0
 VISITS_IN_A_ROW = 3
 """Visits to one object before the robot goes on to the next (going between objects is the
 cost: babbling at one object from three sides takes a third of the travel)."""
-"""s a visit may spend getting to its object before it is given up."""
 BABBLE_STEPS = 6
 """Babble steps at each object in the play phase."""
 PUSH_TRIES = 3
@@ -255,6 +278,10 @@ class Development:
     known: list[Known] = field(default_factory=list)
     summary: dict[str, Any] = field(default_factory=dict)
     recognizer: Recognizer | None = None
+    workers: int = field(default_factory=default_workers)
+    """Processes the experimenter's trials run over (the results do not depend on it)."""
+    progress: Callable[[str, int, int], None] | None = None
+    """Called with (what, done, total) as the trials go."""
     _dist: dict[int, float] = field(default_factory=dict)
     _owner: dict[int, int] = field(default_factory=dict)
     """tracker -> index into ``known`` (the object the robot takes it for)."""
@@ -331,6 +358,7 @@ class Development:
         self.explore()
         self.concepts()
         self.play()
+        self.trials()
         self.actions()
         self.pushability()
         self.summary["scenario"] = self.scenario_ref
@@ -394,6 +422,7 @@ class Development:
             for k in shaped
             if truth.get(k.tracker)
         }
+        self._truth_kinds = {int(t): k for t, k in kinds.items()}
         if world is not None:
             self.kb.note_run(run_id, {"truth": {"tracker_kinds": kinds, "source": "simulator"}})
         self.summary.update(
@@ -542,7 +571,8 @@ class Development:
 
             return gap, offset, touch, step
 
-        budget = self.total - round(PUSH_SHARE * self.total)
+        self._plan_shares()
+        budget = self.ticks + self._play_ticks
         driver = Visits(self.known, self.rng, plan, self._dist_of)
         self.say(
             f"play: babbling at each object in turn for {max(0, budget - self.ticks) * TICK:.0f} s"
@@ -558,6 +588,133 @@ class Development:
         self.say(
             f"  {driver.visits} visits, {driver.steps} babble steps, {recognized} trackers "
             f"recognised as a concept (run {run_id}, committed)"
+        )
+
+    def _plan_shares(self) -> None:
+        """Split the minutes left after exploring: play, the experimenter's babbling trials,
+        the push trials, the push phase in the world."""
+        if hasattr(self, "_play_ticks"):
+            return
+        left = max(0, self.total - self.ticks)
+        kinds = max(1, len(set(self._met_kinds().values())))
+        self._play_ticks = round(PLAY_SHARE * left)
+        self._world_push_ticks = round(WORLD_PUSH_SHARE * left)
+        per_trial = round(PUSH_SECONDS / TICK) + 1
+        pushes = min(kinds * PUSH_TRIALS_PER_KIND, round(PUSH_TRIAL_SHARE * left) // per_trial)
+        self._push_trials = pushes
+        self._trial_ticks = max(
+            0, left - self._play_ticks - self._world_push_ticks - pushes * per_trial
+        )
+
+    def _met_kinds(self) -> dict[int, str]:
+        """The experimenter's notes: the kind of each object the robot inspected (the robot's
+        concept -> kind), from the simulator (the experimenter's, never the robot's)."""
+        notes = getattr(self, "_truth_kinds", {})
+        return {
+            int(k.concept): notes[k.tracker]
+            for k in self.known
+            if k.concept is not None and k.tracker in notes
+        }
+
+    def _trial_specs(self, n: int, push: tuple[float, float] | None) -> list[TrialSpec]:
+        """``n`` trials with the kinds the robot has met in turn, in the scenario's room; their
+        indices go on from the KB's earlier trials (a second learn gets new trials)."""
+        kinds = sorted(set(self._met_kinds().values()))
+        if not kinds or n <= 0:
+            return []
+        scenario = self.experience.scenario
+        room = (float(scenario.width), float(scenario.height))
+        phase = "push-trial" if push is not None else "babble"
+        base = sum(
+            1 for r in self.kb.runs() if r.params.get("phase") == phase and "trial" in r.params
+        )
+        offset = PUSH_INDEX if push is not None else 0
+        return [
+            TrialSpec(
+                self.experience.seed,
+                offset + base + k,
+                PUSH_SECONDS if push is not None else TRIAL_SECONDS,
+                kind=kinds[(base + k) % len(kinds)],
+                push=push is not None,
+                room=room,
+                push_command=push,
+            )  # fmt: skip
+            for k in range(n)
+        ]
+
+    def _run_trials(self, specs: list[TrialSpec], what: str) -> list[tuple[int, TrialResult]]:
+        """Run ``specs`` over the workers (results in the specs' order whatever their number),
+        store each as a run of its own, return (run id, result) per trial."""
+        shapes = self._shapes_for_recognition()
+        stored: list[tuple[int, TrialResult]] = []
+        if not specs or not shapes:
+            return stored
+        phase = "push-trial" if specs[0].push else "babble"
+        work = partial(run_trial, shapes=shapes, record=True)
+        self._progress(what, 0, len(specs))
+
+        def keep(result: TrialResult) -> None:
+            run_id = self._begin(
+                phase,
+                {
+                    "trial": result.spec.index,
+                    "babbling": not result.spec.push,
+                    "experimenter": "between trials the experimenter puts an object the robot "
+                    "has met in front of it (the robot never reads where)",
+                    "tracker_concepts": {str(t): int(c) for t, c in result.tracker_concept.items()},
+                    "truth": {"kind": result.kind,
+                              "tracker_kinds": {str(t): k for t, k in result.tracker_kind.items()}},
+                },
+            )  # fmt: skip
+            with self.kb.writer(run_id, every=10_000) as writer:
+                for trackers, ended, snapshots, percepts, frame in result.ticks:
+                    writer.add(
+                        frame.t, trackers=trackers, ended=ended, snapshots=snapshots,
+                        percepts=percepts, frame=frame,
+                    )  # fmt: skip
+                writer.close(end_run=True)
+            self.ticks += round(result.simulated_s / TICK)
+            stored.append((run_id, replace(result, ticks=())))
+            self._progress(what, len(stored), len(specs))
+
+        if self.workers <= 1:
+            for spec in specs:
+                keep(work(spec))
+        else:
+            with ProcessPoolExecutor(max_workers=self.workers) as pool:
+                for result in pool.map(work, specs, chunksize=2):
+                    keep(result)
+        return stored
+
+    def _progress(self, what: str, done: int, total: int) -> None:
+        if self.progress is not None:
+            self.progress(what, done, total)
+
+    def trials(self) -> None:
+        """Phase 3b: the experimenter's babbling trials (module doc)."""
+        self._plan_shares()
+        n = self._trial_ticks // (round(TRIAL_SECONDS / TICK) + 1)
+        specs = self._trial_specs(n, None)
+        self.summary["trial_runs"] = []
+        if not specs:
+            self.say("trials: no object the robot has a concept of, no trials")
+            return
+        kinds = Counter(s.kind for s in specs)
+        self.say(
+            f"trials: {len(specs)} babbling trials of {TRIAL_SECONDS:g} s over {self.workers} "
+            f"processes; between trials the experimenter (not the robot) puts an object the robot "
+            f"has met in front of it ({', '.join(f'{k} x{n}' for k, n in sorted(kinds.items()))}),"
+            f" as the paper's experimenter changed the scene; the robot never reads where"
+        )
+        clock = time.perf_counter()
+        stored = self._run_trials(specs, "babbling trials")
+        self._trial_results = stored
+        self.summary["trial_runs"] = [r for r, _ in stored]
+        recognised = sum(bool(t.tracker_concept) for _, t in stored)
+        self.say(
+            f"  {len(stored)} trials ({sum(t.simulated_s for _, t in stored):.0f} simulated s, "
+            f"{time.perf_counter() - clock:.0f} s wall), the object recognised as a concept in "
+            f"{recognised}; each stored as a babbling run (committed)"
         )
 
     def actions(self) -> None:
@@ -585,7 +742,13 @@ class Development:
             self.say(f"actions: none learned ({failure})")
             self.summary["actions"] = []
             return
-        ids = self.kb.assert_actions([a.action for a in learning.actions], run_id=runs[-1])
+        # the learning's own run: the planner plans with the newest learning's actions alone
+        learned_in = self._begin(
+            "actions", {"babbling": False, "learned_from": runs, "steps": learning.steps}
+        )
+        ids = self.kb.assert_actions([a.action for a in learning.actions], run_id=learned_in)
+        self.kb.end_run(learned_in)
+        self.summary["actions_run"] = learned_in
         self._learning = learning
         self._action_ids = ids
         self.summary["actions"] = [str(a.action) for a in learning.actions]
@@ -594,8 +757,9 @@ class Development:
             f"{d.percept} {d.behaviour}: {d.reason}" for d in learning.dropped
         ]
         self.say(
-            f"actions: {len(ids)} learned from {len(runs)} babbling runs, {learning.steps} steps "
-            f"(committed)"
+            f"actions: {len(ids)} learned from {len(runs)} babbling runs ({_runs(runs)}), "
+            f"{learning.steps} steps (run {learned_in}, committed; the planner plans with the "
+            f"newest learning's actions)"
         )
 
     def _has_frames(self, run_id: int) -> bool:
@@ -603,7 +767,15 @@ class Development:
         return n > 0
 
     def pushability(self) -> None:
-        """Phase 5: push tries at each object; every push episode judged per concept."""
+        """Phase 5: the robot's own pushes, judged by the learned push action, per concept.
+
+        The experimenter's push trials (the object put against the robot's front, the robot
+        giving the push action's command: one episode each), then push tries in the world; every
+        push episode of this development (play, babbling trials, push trials, push phase) is
+        judged (``grounding.actions.pushability``) and counted per the robot's own concept of
+        its tracker. Episodes that cannot tell (``judged`` False) or whose tracker the robot
+        took for no concept are counted apart, not in the record.
+        """
         learning = getattr(self, "_learning", None)
         push = learning.find("loc", Behaviour.DIR) if learning is not None else None
         self.summary["pushability"] = []
@@ -611,6 +783,73 @@ class Development:
             self.say("pushability: no push action learned, nothing to judge")
             return
         law = push.action.control_law
+        self._plan_shares()
+        specs = self._trial_specs(self._push_trials, (law.drive, law.turn))
+        if specs:
+            self.say(
+                f"push trials: {len(specs)} of {PUSH_SECONDS:g} s (the experimenter puts an "
+                f"object the robot has met against its front; the robot gives the push "
+                f"action's command, drive {law.drive:g} m/s, turn {law.turn:g} rad/s)"
+            )
+        pushed = self._run_trials(specs, "push trials")
+        run_id = self._push_in_world(push, law)
+        # every push episode of this development, keyed by the robot's concept of its tracker
+        parts: list[tuple[Steps, list[int | None]]] = []
+        for rid in [self.summary.get("play_run"), run_id]:
+            if rid is None:
+                continue
+            steps = steps_from_log(tick_log_from_kb(self.kb, rid))
+            parts.append((steps, [self._concept_of(int(t)) for t in steps.tracker.tolist()]))
+        for _rid, result in [*getattr(self, "_trial_results", []), *pushed]:
+            steps = steps_from_log(result.log)
+            concept = {int(t): int(c) for t, c in result.tracker_concept.items()}
+            parts.append((steps, [concept.get(int(t)) for t in steps.tracker.tolist()]))
+        tally: dict[int | None, list[int]] = {}
+        for steps, keys in parts:
+            if not len(steps):
+                continue
+            episodes = push_episodes(steps, push.action)
+            for i, moved, judged in zip(
+                episodes.first.tolist(), episodes.moved.tolist(), episodes.judged.tolist(),
+                strict=True,
+            ):  # fmt: skip
+                row = tally.setdefault(keys[i], [0, 0, 0])  # episodes, judged, moved
+                row[0] += 1
+                row[1] += int(judged)
+                row[2] += int(judged and moved)
+        records = tuple(
+            Pushability(int(c), row[1], row[2], "robot")
+            for c, row in sorted((c, r) for c, r in tally.items() if c is not None)
+        )
+        push_id = self._action_ids[list(learning.actions).index(push)]
+        self.kb.assert_pushability(records, run_id=run_id, action_id=push_id)
+        unkeyed = tally.get(None, [0, 0, 0])
+        self.summary["push_run"] = run_id
+        self.summary["push_trial_runs"] = [r for r, _ in pushed]
+        self.summary["pushability"] = [
+            {"concept": c, "episodes": row[0], "pushes": row[1], "moved": row[2],
+             "unjudged": row[0] - row[1]}
+            for c, row in sorted((c, r) for c, r in tally.items() if c is not None)
+        ]  # fmt: skip
+        self.summary["push_episodes_without_concept"] = unkeyed[0]
+        self.say(
+            "pushability (the robot's own push episodes, per its concept): "
+            + (
+                ", ".join(
+                    f"concept {r['concept']} moved {r['moved']} of {r['pushes']} judged "
+                    f"({r['unjudged']} unjudged)"
+                    for r in self.summary["pushability"]
+                )
+                or "no push episode on a tracker the robot took for a concept"
+            )
+            + f"; {unkeyed[0]} episodes on trackers of no concept (committed)"
+        )
+
+    def _push_in_world(self, push: Any, law: Any) -> int | None:
+        """Push tries at each object in the world (a run of its own); its id."""
+        left = min(self._world_push_ticks, self.total - self.ticks)
+        if left <= 0:
+            return None
         command = MotorCommand(law.drive, law.turn)
 
         def plan(known: Known, rng: np.random.Generator) -> tuple[float, float, bool, Any]:
@@ -629,29 +868,23 @@ class Development:
         touch = min([TOUCH_DIST, *(b - 0.005 for b in bounds)])
         center = self.summary.get("center")
         driver = Visits(self.known, self.rng, plan, self._dist_of, touch_dist=touch, towards=center)
-        self.say(f"push: {PUSH_TRIES} tries of the push action per visit")
+        self.say(f"push: {PUSH_TRIES} tries of the push action per visit, {left * TICK:.0f} s")
         with self.kb.writer(run_id, every=self.every) as writer:
-            for _ in self._ticks(driver, self.total - self.ticks, writer):
+            for _ in self._ticks(driver, left, writer):
                 pass
             self._close(writer, run_id)
-        # the robot's own pushes: this run's tries, keyed by its concept of each tracker
-        steps = steps_from_log(tick_log_from_kb(self.kb, run_id))
-        keys = [self._concept_of(int(t)) for t in steps.tracker.tolist()]
-        records = push_records(steps, push.action, keys, source="robot")
-        push_id = self._action_ids[list(learning.actions).index(push)]
-        self.kb.assert_pushability(records, run_id=run_id, action_id=push_id)
-        self.summary["push_run"] = run_id
-        self.summary["pushability"] = [
-            {"concept": r.subject, "pushes": r.pushes, "moved": r.moved} for r in records
-        ]
-        self.say(
-            "pushability: "
-            + (
-                ", ".join(f"concept {r.subject} moved {r.moved} of {r.pushes}" for r in records)
-                or "no push episode judged"
-            )
-            + f" (run {run_id}, committed)"
-        )
+        return run_id
+
+
+def _runs(ids: list[int]) -> str:
+    """Run ids, consecutive ones as a range: ``2, 5-67``."""
+    parts: list[str] = []
+    for i in sorted(ids):
+        if parts and parts[-1][1] == i - 1:
+            parts[-1][1] = i
+        else:
+            parts.append([i, i])  # type: ignore[arg-type]
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in parts) or "none"
 
 
 def print_learned(
@@ -684,20 +917,25 @@ def print_learned(
     if not new and not joined:
         console.print("no concept: no object's shape was made")
     actions = learned.get("actions", [])
-    console.print(f"actions ({len(actions)}, from runs {learned.get('action_runs', [])}):")
+    console.print(
+        f"actions ({len(actions)}, from babbling runs {_runs(learned.get('action_runs', []))}):"
+    )
     for k, text in enumerate(actions, start=1):
         console.print(f"  {k}. " + "\n     ".join(str(text).splitlines()), highlight=False)
     for line in learned.get("dropped", []):
         console.print(f"  [dim]not learned: {line}[/]", highlight=False)
     rows = learned.get("pushability", [])
     if rows:
-        console.print("pushability (the push action's tries per concept, this run):")
+        console.print("pushability (the robot's own push episodes per concept, this learn):")
         for row in rows:
             record = next((r for r in kb.pushability() if r.subject == row["concept"]), None)
-            said = (record.refusal() if record else None) or "pushable"
+            if record is None or record.pushes < MIN_PUSHES:
+                said = f"undecided: fewer than {MIN_PUSHES} judged pushes"
+            else:
+                said = record.refusal() or "pushable"
             console.print(
-                f"  concept {row['concept']}: moved {row['moved']} of {row['pushes']} "
-                f"(all runs: {said})",
+                f"  concept {row['concept']}: moved {row['moved']} of {row['pushes']} judged "
+                f"episodes, {row['unjudged']} unjudged (all learns: {said})",
                 highlight=False,
             )
     first = new[0] if new else (joined[0]["concept"] if joined else "ID")
@@ -758,3 +996,26 @@ def truth_labels(kb: KnowledgeBase) -> tuple[list[tuple[int, str, str]], list[st
             )  # type: ignore[arg-type]
         )
     return named, missing
+
+
+@contextmanager
+def console_progress(console: Any) -> Iterator[Callable[[str, int, int], None]]:
+    """A ``Development.progress`` that shows a bar per trial batch on ``console``."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    ) as bar:
+        tasks: dict[str, Any] = {}
+
+        def show(what: str, done: int, total: int) -> None:
+            if what not in tasks:
+                tasks[what] = bar.add_task(what, total=total)
+            bar.update(tasks[what], completed=done)
+
+        yield show

@@ -29,6 +29,13 @@ ScenarioOption = Annotated[
     ),
 ]
 SeedOption = Annotated[int, typer.Option(help="Seeds the world's noise and the babbling.")]
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        help="Processes for the experimenter's trials (the results do not depend on it) "
+        "\\[default: the cores, at most 2]."
+    ),
+]
 DEFAULT_DB = DEFAULT_URL
 
 
@@ -49,6 +56,13 @@ def check_minutes(value: float | None, option: str = "--minutes") -> float | Non
             f"{option} must be a positive number of minutes up to {MAX_MINUTES:g}, "
             f"actual value: {value:g}"
         )
+    return value
+
+
+def check_workers(value: int | None, option: str = "--workers") -> int | None:
+    """Worker processes: None (the default) or a positive whole number."""
+    if value is not None and value < 1:
+        raise OptionError(f"{option} must be a positive number of processes, actual value: {value}")
     return value
 
 

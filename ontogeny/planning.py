@@ -116,14 +116,18 @@ def choose_actions(
                 f"--actions must be one of {sorted(ACTION_SETS)}, actual value: {named!r}"
             )
         return ACTION_SETS[named], f"{named}: {ACTION_SET_NAMES[named]}"
-    learned = kb.actions() if kb is not None else ()
+    run_id, learned = kb.latest_learning() if kb is not None else (None, ())
     if not learned:
         raise NothingLearnedError(
             "the knowledge base holds no learned actions, which planning needs: run "
             f"`{LEARN_ACTIONS}` to learn them (or pass --actions paper to plan with Figure 5's "
             "hand-made actions, labelled so)"
         )
-    return learned, f"learned ({len(learned)} actions from the knowledge base)"
+    older = len(kb.actions()) - len(learned) if kb is not None else 0
+    return learned, (
+        f"learned ({len(learned)} actions of the newest learning, run {run_id}, from the "
+        f"knowledge base" + (f"; {older} older actions not used" if older else "") + ")"
+    )
 
 
 def compile_against(
@@ -202,16 +206,17 @@ def pushability_of(kb: KnowledgeBase | None) -> Callable[[PerceptGoal], str] | N
     concept_of = {lab.name: lab.concept for lab in kb.labels()}
 
     def refuse(goal: PerceptGoal) -> str:
-        record = records.get(goal.subject)
-        if record is None and isinstance(goal.subject, str) and goal.subject in concept_of:
-            # a label names a concept the robot keyed its own pushes by
+        if isinstance(goal.subject, str) and goal.subject in concept_of:
+            # the robot's own record first: its pushes, keyed by the concept the label names
             concept = concept_of[goal.subject]
             concept = concept if isinstance(concept, int) else getattr(concept, "id", None)
             robot = records.get(concept)
             if robot is not None:
-                record = Pushability(
+                said = Pushability(
                     f"{goal.subject} (concept {concept})", robot.pushes, robot.moved, robot.source
-                )
+                ).refusal()
+                return f"{said} (the robot's own pushes, by its concept)" if said else ""
+        record = records.get(goal.subject)
         return (record.refusal() or "") if record is not None else ""
 
     return refuse

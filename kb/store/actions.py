@@ -90,8 +90,23 @@ class Actions(Engines):
         }
         return row, constraints
 
-    def actions(self, percept: str | None = None) -> tuple[Action, ...]:
-        """Stored actions by id, or those whose description is on ``percept``."""
+    def latest_learning(self) -> tuple[int | None, tuple[Action, ...]]:
+        """The newest learning's actions: those stored with the run of the newest action (a
+        learning stores its actions in one batch with its run), and that run's id (None: the
+        newest action has no run, and then the actions without one). Empty without actions."""
+        with self._engine.connect() as conn:
+            row = conn.execute(
+                select(ActionRow.run_id).order_by(ActionRow.id.desc()).limit(1)
+            ).first()
+        if row is None:
+            return None, ()
+        return row[0], self.actions(run_id=row[0])
+
+    def actions(
+        self, percept: str | None = None, *, run_id: int | None | bool = False
+    ) -> tuple[Action, ...]:
+        """Stored actions by id, or those whose description is on ``percept``; with ``run_id``
+        (an id, or None: those without a run) only the actions stored with that run."""
         a, c = ActionRow, ConstraintRow
         query = select(
             a.id,
@@ -108,13 +123,17 @@ class Actions(Engines):
         ).order_by(a.id)
         if percept is not None:
             query = query.where(a.percept == percept)
+        if run_id is None:
+            query = query.where(a.run_id.is_(None))
+        elif run_id is not False:
+            query = query.where(a.run_id == run_id)
         with self._engine.connect() as conn:
             rows = conn.execute(query).all()
             contexts: dict[int, list[Constraint]] = {row[0]: [] for row in rows}
             constraint_query = select(c.action_id, c.percept, c.op, c.value).order_by(
                 c.action_id, c.position
             )
-            if percept is not None:
+            if percept is not None or run_id is not False:
                 constraint_query = constraint_query.where(c.action_id.in_(list(contexts)))
             for action_id, p, op, value in conn.execute(constraint_query):
                 contexts[action_id].append(Constraint(p, op, value))

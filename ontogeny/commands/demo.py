@@ -8,7 +8,8 @@ and the demo are the same steps:
    shape and concept, play at it, the actions, its pushability, the place center);
 2. ``ontogeny label --from-truth``: the experimenter names the concepts from the simulator's
    truth (source ``truth``);
-3. ``ontogeny goal "place recycle-bin at center" --scenario recycle-bin``: compiled against the
+3. ``ontogeny goal "place recycle-bin at center" --scenario push``: in the same 6 x 4 m room
+   with the bin put down elsewhere (the paper's Table 1 start, ``GOAL_SCENARIO``), compiled against the
    labels, bound by the concept's shape (Eq 14), planned with the learned actions, executed,
    the trace printed and stored, a Figure-7-like picture;
 4. the knowledge base in SQL: v_concepts, v_actions, v_plan_trace.
@@ -28,14 +29,28 @@ from kb.ontology import Label
 from kb.store import KnowledgeBase
 from ontogeny.commands.goal import print_plans
 from ontogeny.demo_stages import SQL_ACTIONS, SQL_CONCEPTS, SQL_TRACE, show_sql
-from ontogeny.development import Development, print_learned, truth_labels
+from ontogeny.development import Development, console_progress, print_learned, truth_labels
 from ontogeny.experience import Experience
-from ontogeny.options import SeedOption, check_minutes, check_seed, out_dir
+from ontogeny.experiments.actions import default_workers
+from ontogeny.options import (
+    SeedOption,
+    WorkersOption,
+    check_minutes,
+    check_seed,
+    check_workers,
+    out_dir,
+)
 
 SCENARIO = "recycle-bin"
-MINUTES = 8.0
+MINUTES = 15.0
 """Simulated minutes of the demo's development (``ontogeny learn``'s default is 20)."""
 GOAL_TEXT = "place recycle-bin at center"
+GOAL_SCENARIO = "push"
+"""Where the goal is given: the learning room (6 x 4 m, so the learned place center holds) with
+the bin at the paper's Table 1 start. In ``recycle-bin`` itself the bin stands on the line from
+the robot to center, and the push runs along the side walls with the bin hiding the far wall:
+the planner's stall check (the static readings' motion) then sees no motion and stops the
+approach as blocked, with the hand-made actions too."""
 ROOM_CENTRE = (3.0, 2.0)
 """The true centre of the 6 x 4 m ``recycle-bin`` room (the truth, for the report)."""
 
@@ -46,7 +61,8 @@ def commands(url: str, out: Path, minutes: float, seed: int) -> list[str]:
         f"ontogeny learn --scenario {SCENARIO} --minutes {minutes:g} --seed {seed} --db {url} "
         f"--out {out}",
         f"ontogeny label --from-truth --db {url}",
-        f'ontogeny goal "{GOAL_TEXT}" --scenario {SCENARIO} --seed {seed} --db {url} --out {out}',
+        f'ontogeny goal "{GOAL_TEXT}" --scenario {GOAL_SCENARIO} --seed {seed} --db {url} '
+        f"--out {out}",
     ]
 
 
@@ -58,6 +74,7 @@ def run_demo(
     *,
     minutes: float = MINUTES,
     goal_seconds: float | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Run the demo: pictures into ``out``, the ontology into ``db`` (default ``out/demo.db``;
     an existing one keeps what it holds and adds to it); return what it found.
@@ -69,6 +86,7 @@ def run_demo(
         db: the knowledge base's URL.
         minutes: simulated minutes of the development.
         goal_seconds: the planner's bound on the goal, simulated s (default the planner's).
+        workers: processes for the experimenter's trials (default: up to 2 cores).
     """
     from ontogeny.pictures.plan import draw_plan
     from ontogeny.planning import NothingLearnedError, run_goal
@@ -95,11 +113,13 @@ def run_demo(
     with KnowledgeBase.open(url) as kb:
         step(1, "learn: the robot's development in its world")
         experience = Experience.in_world(SCENARIO, seed=seed)
-        development = Development(
-            kb, experience, minutes, SCENARIO,
-            say=lambda line: console.print(line, highlight=False),
-        )  # fmt: skip
-        learned = development.run()
+        with console_progress(console) as progress:
+            development = Development(
+                kb, experience, minutes, SCENARIO,
+                say=lambda line: console.print(line, highlight=False),
+                workers=workers or default_workers(), progress=progress,
+            )  # fmt: skip
+            learned = development.run()
         print_learned(console, kb, learned, out, url)
         found["learned"] = learned
         done(1)
@@ -115,7 +135,7 @@ def run_demo(
         done(2)
 
         step(3, f'goal: "{GOAL_TEXT}"')
-        scenario = load_scenario(SCENARIO)
+        scenario = load_scenario(GOAL_SCENARIO)
         budget = Budget() if goal_seconds is None else Budget(seconds=goal_seconds)
         try:
             run = run_goal(GOAL_TEXT, scenario=scenario, seed=seed, kb=kb, budget=budget)
@@ -156,7 +176,7 @@ def run_demo(
 
         step(4, "ask: the knowledge base in SQL")
         show_sql(kb, console, SQL_CONCEPTS, {})
-        show_sql(kb, console, SQL_ACTIONS, {"run": learned.get("play_run") or 0})
+        show_sql(kb, console, SQL_ACTIONS, {"run": learned.get("actions_run") or 0})
         found["trace_rows"] = show_sql(kb, console, SQL_TRACE, {"plan": goal["plan_id"]}, limit=15)
         done(4)
     console.rule("done")
@@ -164,7 +184,7 @@ def run_demo(
         f"{time.perf_counter() - clock:.0f} s; pictures in {out}/, knowledge base {url}: try\n"
         f'  ontogeny sql --db {url} "SELECT * FROM v_concepts"\n'
         f"  ontogeny trace {goal['plan_id']} --db {url}\n"
-        f'  ontogeny goal "face recycle-bin" --scenario {SCENARIO} --db {url}',
+        f'  ontogeny goal "face recycle-bin" --scenario {GOAL_SCENARIO} --db {url}',
         highlight=False,
     )
     found["wall_s"] = round(time.perf_counter() - clock, 1)
@@ -187,10 +207,12 @@ def register(app: typer.Typer) -> None:
         minutes: Annotated[
             float, typer.Option(help="Simulated minutes of the robot's development.")
         ] = MINUTES,
+        workers: WorkersOption = None,
     ) -> None:
         """The user's path, end to end, on the default scenario.
 
         Runs `learn`, `label --from-truth` and `goal`, printing each command it stands for,
         then shows the knowledge base in SQL.
         """
-        run_demo(out, seed, Console(), db, minutes=minutes)
+        check_workers(workers)
+        run_demo(out, seed, Console(), db, minutes=minutes, workers=workers)

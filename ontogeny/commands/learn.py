@@ -15,8 +15,9 @@ import typer
 from rich.console import Console
 
 from kb.store import DEFAULT_URL, KnowledgeBase
-from ontogeny.development import Development, print_learned
+from ontogeny.development import Development, console_progress, print_learned
 from ontogeny.experience import Experience
+from ontogeny.experiments.actions import default_workers
 from ontogeny.learning import learn_run
 from ontogeny.options import (
     BagOption,
@@ -31,9 +32,11 @@ from ontogeny.options import (
     ScanTopicOption,
     ScenarioOption,
     SeedOption,
+    WorkersOption,
     check_minutes,
     check_seconds,
     check_seed,
+    check_workers,
     out_dir,
 )
 from ontogeny.recording import recording_of
@@ -80,6 +83,7 @@ def register(app: typer.Typer) -> None:
             ),
         ] = False,
         every: Annotated[int, typer.Option(help="Ticks per committed batch.")] = 100,
+        workers: WorkersOption = None,
         out: OutOption = Path("out"),
     ) -> None:
         """The robot's development in a world, into the KB.
@@ -92,6 +96,7 @@ def register(app: typer.Typer) -> None:
         check_seconds(seconds)
         check_seed(seed)
         check_minutes(minutes)
+        check_workers(workers)
         if minutes is not None and seconds is not None:
             raise OptionError(
                 f"--minutes (a development) and --seconds (a recorded run only) exclude each "
@@ -112,10 +117,11 @@ def register(app: typer.Typer) -> None:
         console = Console()
         if recording is None and seconds is None:
             out_dir(out)
-            with KnowledgeBase.open(db) as kb:
+            with KnowledgeBase.open(db) as kb, console_progress(console) as progress:
                 development = Development(
                     kb, experience, minutes or DEFAULT_MINUTES, scenario,
                     say=lambda line: console.print(line, highlight=False), every=every,
+                    workers=workers or default_workers(), progress=progress,
                 )  # fmt: skip
                 learned = development.run()
                 print_learned(console, kb, learned, out, db)

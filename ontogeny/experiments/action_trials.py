@@ -132,6 +132,11 @@ class TrialSpec:
     push: bool = False
     """A push trial (``push_specs``): the object always against the robot's front, within
     ``BEARING`` of ahead, and the robot drives ahead (``PUSH_COMMAND``) instead of babbling."""
+    room: tuple[float, float] = ROOM
+    """The empty room's width and height, m (``ontogeny learn``: the scenario's own room)."""
+    push_command: tuple[float, float] | None = None
+    """(drive, turn) a push trial gives (None: ``PUSH_COMMAND``; ``ontogeny learn``: its
+    learned push action's control law)."""
 
 
 @dataclass(frozen=True)
@@ -151,6 +156,9 @@ class TrialResult:
     """float (K, 2): the object's true centroid at each tick (NaN before it is placed)."""
     simulated_s: float = 0.0
     cpu_s: float = 0.0
+    ticks: tuple = ()
+    """With ``record``: every tick's (trackers, ended, snapshots, percepts, frame record), as a
+    ``kb.store.RunWriter`` takes them (``ontogeny learn`` stores each trial as a run)."""
     tracker_concept: dict[int, str] = field(default_factory=dict)
     """The concept (its label) the robot followed each tracker as at the trial's end (Eq 14 ran
     on it); others none."""
@@ -171,7 +179,7 @@ def trial_rng(spec: TrialSpec) -> np.random.Generator:
 def trial_scenario(spec: TrialSpec) -> Scenario:
     """The trial's configuration: robot pose, object kind, and where the experimenter puts it."""
     rng = trial_rng(spec)
-    width, height = ROOM
+    width, height = spec.room
     heavy = rng.random() < spec.heavy_share
     kinds = HEAVY_KINDS if heavy else PUSHABLE_KINDS
     kind = kinds[int(rng.integers(len(kinds)))]
@@ -259,13 +267,14 @@ def push_specs(seed: int, per_kind: int = PUSH_TRIALS, loc_source: str = EQ14) -
 
 
 class LookThenPush:
-    """A driver: hold still until ``start`` s, then drive ahead (``PUSH_COMMAND``)."""
+    """A driver: hold still until ``start`` s, then drive ahead (``push``: ``PUSH_COMMAND``)."""
 
-    def __init__(self, start: float) -> None:
+    def __init__(self, start: float, push: MotorCommand = PUSH_COMMAND) -> None:
         self.start = start
+        self.push = push
 
     def command(self, percepts: Percepts) -> MotorCommand:
-        return STOP if percepts.t < self.start - 1e-9 else PUSH_COMMAND
+        return STOP if percepts.t < self.start - 1e-9 else self.push
 
 
 class LookThenBabble:
@@ -311,14 +320,23 @@ def _hits_object(owners: list[int], support: tuple[int, ...]) -> bool:
     return on > off or (on == off and hits[0] > 0)
 
 
-def run_trial(spec: TrialSpec) -> TrialResult:
-    """Run one trial (in any process): babble, perceive, record every tick."""
+def run_trial(
+    spec: TrialSpec, shapes: dict[str, ShapeModel] | None = None, record: bool = False
+) -> TrialResult:
+    """Run one trial (in any process): babble, perceive, record every tick.
+
+    Args:
+        spec: the trial.
+        shapes: the concepts' shapes the robot recognises trackers by, by label (None: one per
+            kind, ``learn_kind_shapes``; ``ontogeny learn``: the robot's own concepts, by id).
+        record: also return every tick as the knowledge base stores it (``TrialResult.ticks``).
+    """
     if spec.loc_source not in LOC_SOURCES:
         raise ActionDataError(
             f"loc(tau) comes from one of {', '.join(LOC_SOURCES)}, actual: {spec.loc_source!r}"
         )
     shapes_cpu = 0.0
-    if spec.loc_source == EQ14:
+    if spec.loc_source == EQ14 and shapes is None:
         clock = time.process_time()
         shapes = learn_kind_shapes()  # once per process: later calls cost nothing
         shapes_cpu = time.process_time() - clock
@@ -328,8 +346,9 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     world = World(scenario, seed=world_seed)
     perception = Perception(scenario.robot)
     recognizer = Recognizer(shapes, perception) if spec.loc_source == EQ14 else None
+    push = PUSH_COMMAND if spec.push_command is None else MotorCommand(*spec.push_command)
     driver = (
-        LookThenPush(BABBLE_FROM)
+        LookThenPush(BABBLE_FROM, push)
         if spec.push
         else LookThenBabble(Babbler(world_seed + 1), BABBLE_FROM)
     )
@@ -342,8 +361,21 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     loop = ClosedLoop(world, perception, world.frame)
     absent = (math.nan, math.nan)
     robot_body = world.robot.body
+    kept: list[tuple] = []
+    if record:
+        from ontogeny.learning import frame_record
     for frame, percepts in loop.run(driver, ticks + 1):
         recorder.add(frame.t, frame.command, percepts)
+        if record:
+            kept.append(
+                (
+                    tuple(percepts.trackers),
+                    tuple(percepts.ended),
+                    tuple(percepts.snapshots),
+                    tuple(percepts.percepts),
+                    frame_record(frame, percepts, scan=False),
+                )
+            )
         if recognizer is not None:
             recognizer.observe(percepts)
         # truth, for evaluation only
@@ -370,6 +402,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         np.array(object_xy, dtype=np.float64).reshape(-1, 2),
         simulated_s=ticks * TICK,
         cpu_s=time.process_time() - clock,
+        ticks=tuple(kept),
         tracker_concept=dict(recognizer.concept) if recognizer is not None else {},
         robot_xy=np.array(robot_xy, dtype=np.float64).reshape(-1, 2),
         shapes_cpu_s=shapes_cpu,

@@ -1,4 +1,4 @@
-"""``ontogeny demo``, end to end on a short development: the user's path, command by command."""
+"""``ontogeny demo``, end to end (its default development): the user's path, command by command."""
 
 from __future__ import annotations
 
@@ -21,18 +21,16 @@ def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, str, Path, str
     url = f"sqlite:///{folder / 'kb.db'}"
     assert main(["learn", "--scenario", "empty-room", "--seconds", "1", "--db", url]) == 0
     text = io.StringIO()
-    found = run_demo(
-        folder / "out", 0, Console(file=text, width=200), url, minutes=2.5, goal_seconds=30.0
-    )
+    found = run_demo(folder / "out", 0, Console(file=text, width=200), url)
     return found, url, folder / "out", text.getvalue()
 
 
 def test_the_demo_prints_the_commands_it_stands_for(demo) -> None:
     found, url, out, text = demo
     learn, label, goal = found["commands"]
-    assert learn.startswith("ontogeny learn --scenario recycle-bin --minutes 2.5")
+    assert learn.startswith("ontogeny learn --scenario recycle-bin --minutes 15")
     assert label == f"ontogeny label --from-truth --db {url}"
-    assert goal.startswith('ontogeny goal "place recycle-bin at center" --scenario recycle-bin')
+    assert goal.startswith('ontogeny goal "place recycle-bin at center" --scenario push')
     for command in found["commands"]:
         assert f"$ {command}" in text
     assert list(found["stage_s"])[:3] == ["1", "2", "3"]
@@ -53,15 +51,32 @@ def test_the_demo_learns_a_concept_and_labels_it_from_the_truth(demo) -> None:
     assert "ontogeny label" in text and "ontogeny goal" in text, "it says what to do next"
 
 
-def test_the_demo_gives_the_goal_to_what_it_learned(demo) -> None:
+def test_the_demo_learns_the_five_actions_with_the_experimenters_trials(demo) -> None:
+    found, url, out, text = demo
+    learned = found["learned"]
+    described = sorted(a.splitlines()[0].split(",")[0] for a in learned["actions"])
+    assert described == [
+        "Description: angle(tau) down",
+        "Description: angle(tau) up",
+        "Description: dist(tau) down",
+        "Description: dist(tau) up",
+        "Description: loc(tau) dir",
+    ], learned["actions"]
+    assert learned["trial_runs"] and set(learned["trial_runs"]) <= set(learned["action_runs"])
+    assert "the experimenter (not the robot) puts an object" in text
+    (row,) = learned["pushability"]  # the bin: the robot's own pushes, judged
+    assert row["pushes"] >= 10 and row["moved"] > row["pushes"] / 2, row
+
+
+def test_the_demo_places_the_bin_at_center_by_truth(demo) -> None:
     found, url, out, text = demo
     goal = found["goal"]
+    assert goal["status"] == "succeeded", goal
     with KnowledgeBase.open(url, create=False) as kb:
-        if not kb.actions():  # a development this short may learn no action: said so
-            assert goal["status"] == "not planned" and "no learned actions" in goal["reason"]
-            return
+        center = kb.place("center")
         plan = kb.plan(goal["plan_id"])
-        assert str(plan.status) == goal["plan_status"]
         assert any(s.kind == "bind" for s in plan.steps)
-    assert goal["status"] == "succeeded" or goal["reason"], goal
+        assert "newest learning" in plan.steps[0].data["actions"]
+    x, y = goal["truth"]["object_xy"]
+    assert ((x - center.x) ** 2 + (y - center.y) ** 2) ** 0.5 <= 0.15, (x, y)
     assert Path(goal["pictures"][-1]).exists()
