@@ -134,3 +134,48 @@ def test_a_second_run_joins_its_shape_to_the_existing_concept(
         development.concepts()
         assert len(development.summary["new_concepts"]) == 1
         assert len(kb.concepts()) == 2
+
+
+def _action(percept: str, drive: float) -> object:
+    from kb.ontology import Action, Behaviour, Context, ControlLaw, Description
+
+    return Action(
+        Description(percept, Behaviour.UP, 0.1), Context(()), ControlLaw(drive, 0.0), 0.9, 0.9, 0.9
+    )
+
+
+def test_the_planner_plans_with_the_newest_learning_alone(tmp_path: Path) -> None:
+    from ontogeny.planning import choose_actions
+
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
+        old_run = kb.begin_run(Run("recycle-bin", 0, {"phase": "actions"}))
+        kb.assert_actions([_action("dist", -0.2), _action("angle", 0.0)], run_id=old_run)
+        new_run = kb.begin_run(Run("recycle-bin", 0, {"phase": "actions"}))
+        (newest,) = kb.assert_actions([_action("dist", 0.2)], run_id=new_run)
+        chosen, described = choose_actions(kb, None)
+        assert [a.id for a in chosen] == [newest]
+        assert f"newest learning, run {new_run}" in described
+        assert "2 older actions not used" in described
+        assert kb.latest_learning() == (new_run, tuple(chosen))
+
+
+def test_the_refusal_names_the_robots_own_record_of_the_labelled_concept(
+    explored: str, tmp_path: Path
+) -> None:
+    from types import SimpleNamespace
+
+    from kb.ontology import Label
+    from kb.pushability import Pushability
+    from ontogeny.planning import pushability_of
+
+    url = f"sqlite:///{tmp_path / 'copy.db'}"
+    Path(url[10:]).write_bytes(Path(explored[10:]).read_bytes())
+    with KnowledgeBase.open(url, create=False) as kb:
+        (concept,) = kb.concepts()
+        kb.assert_labels([Label("crate", concept.id, "truth")])
+        # a truth-keyed record under the label says pushable; the robot's own says not
+        kb.assert_pushability([Pushability("crate", 20, 15, "truth")])
+        kb.assert_pushability([Pushability(concept.id, 12, 1, "robot")])
+        reason = pushability_of(kb)(SimpleNamespace(subject="crate"))
+    assert f"'crate (concept {concept.id})' is not pushable" in reason
+    assert "1 of 12 tries" in reason and "the robot's own pushes" in reason
