@@ -17,12 +17,25 @@ a run killed part way leaves every phase before it intact.
    pre-wired spatial skill: drive to a point near it, turn to it, sometimes creep into contact)
    and babbles there; trackers are matched to the concepts' shapes (``grounding.shapes.recognition``)
    so loc(tau) is Eq 14's. Babbling alone, far from objects, seldom reaches one.
+   **trials** (runs ``phase = babble``, ``trial`` N): the paper's experimenter "changed the
+   environment between trials"; here, between babbling trials, the experimenter (not the robot)
+   puts an object of a kind the robot has met (the experimenter's notes of what it inspected)
+   in front of it in an empty room of the scenario's size, and the robot babbles
+   (``ontogeny.experiments.action_trials``, as in ``eval actions``). The robot recognises the
+   object by its own concepts' shapes (Eq 14) and never reads where it was put. Babbling alone
+   seldom reaches contact: about one drive-ahead step in nine starts touching in the play
+   phase, too few pushes for the push action. The trials run over ``workers`` processes, in the
+   specs' order whatever their number (seeded by the run's seed and the trial's index); each is
+   stored as a babbling run of its own.
 4. **actions** (Eq 15-22, ``grounding.actions.learning``): learned again from every babbling run
-   the KB holds (``tick_log_from_kb``), this one's and earlier ones'; committed.
-5. **pushability** (run ``phase = push``): the robot goes to each object and gives the learned push
-   action's command in short tries; every push episode of this run and of the play run is judged
-   by the push action (``grounding.actions.pushability``) and counted per the robot's own concept
-   of the tracker; committed. The push tries are not learned from (as in ``eval actions``).
+   the KB holds (``tick_log_from_kb``), this development's and earlier ones'; committed with a
+   run of their own (``phase = actions``): the planner plans with the newest learning's actions
+   (``kb.store.Actions.latest_learning``).
+5. **pushability**: the experimenter's push trials (the object put against the robot's front,
+   the robot gives the learned push action's command), then push tries in the world (run
+   ``phase = push``); every push episode of this development is judged by the push action
+   (``grounding.actions.pushability``) and counted per the robot's own concept of its tracker,
+   judged and unjudged episodes apart; committed. Push trials are not learned from.
 
 Grounding never reads the simulator. The experimenter's notes (which object each inspected
 tracker truly was, from the simulator's beams) are kept in the explore run's params under
