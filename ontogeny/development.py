@@ -934,7 +934,9 @@ def print_learned(
         f"actions ({len(actions)}, from babbling runs {_runs(learned.get('action_runs', []))}):"
     )
     for k, text in enumerate(actions, start=1):
-        console.print(f"  {k}. " + "\n     ".join(str(text).splitlines()), highlight=False)
+        console.print(
+            f"  {k}. " + "\n     ".join(str(text).splitlines()), highlight=False, markup=False
+        )
     for line in learned.get("dropped", []):
         console.print(f"  [dim]not learned: {line}[/]", highlight=False)
     rows = learned.get("pushability", [])

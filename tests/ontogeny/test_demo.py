@@ -60,7 +60,7 @@ def test_the_demo_learns_the_five_actions_with_the_experimenters_trials(demo) ->
         "Description: angle(tau) up",
         "Description: dist(tau) down",
         "Description: dist(tau) up",
-        "Description: loc(tau) dir",
+        "Description: loc(tau) dir[head(rho)]",
     ], learned["actions"]
     assert learned["trial_runs"] and set(learned["trial_runs"]) <= set(learned["action_runs"])
     assert "the experimenter (not the robot) puts an object" in text
