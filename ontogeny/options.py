@@ -29,11 +29,41 @@ ScenarioOption = Annotated[
     ),
 ]
 SeedOption = Annotated[int, typer.Option(help="Seeds the world's noise and the babbling.")]
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        help="Processes for the experimenter's trials (the results do not depend on it) "
+        "\\[default: the cores, at most 2]."
+    ),
+]
 DEFAULT_DB = DEFAULT_URL
 
 
 class OptionError(OntogenyError, ValueError):
     """Raised when a command-line option's value breaks its rule."""
+
+
+MAX_MINUTES = 1440.0
+"""The longest development a command takes, simulated minutes (a day)."""
+
+
+def check_minutes(value: float | None, option: str = "--minutes") -> float | None:
+    """Simulated minutes: None (the command's default) or finite, positive and at most MAX_MINUTES."""
+    if value is None:
+        return None
+    if not math.isfinite(value) or value <= 0 or value > MAX_MINUTES:
+        raise OptionError(
+            f"{option} must be a positive number of minutes up to {MAX_MINUTES:g}, "
+            f"actual value: {value:g}"
+        )
+    return value
+
+
+def check_workers(value: int | None, option: str = "--workers") -> int | None:
+    """Worker processes: None (the default) or a positive whole number."""
+    if value is not None and value < 1:
+        raise OptionError(f"{option} must be a positive number of processes, actual value: {value}")
+    return value
 
 
 def check_seconds(value: float | None, option: str = "--seconds") -> float | None:
