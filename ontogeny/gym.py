@@ -47,6 +47,7 @@ from grounding.actions.control_law import percept_of
 from grounding.loop import ClosedLoop, Hold
 from grounding.objects.percepts import Percepts
 from grounding.pipeline import Perception
+from kb.errors import ConfigurationError
 from kb.ontology import PerceptGoal
 from sim.objects import CATALOGUE
 from sim.scenario import Scenario, load_scenario
@@ -93,9 +94,11 @@ class OntogenyEnv(gymnasium.Env):
         max_steps: int | None = None,
     ) -> None:
         if task not in ENV_IDS:
-            raise ValueError(f"task must be one of {sorted(ENV_IDS)}, actual value: {task!r}")
+            raise ConfigurationError(
+                f"task must be one of {sorted(ENV_IDS)}, actual value: {task!r}"
+            )
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(
+            raise ConfigurationError(
                 f"render_mode must be None or 'rgb_array', actual value: {render_mode!r}"
             )
         self.task = task

@@ -20,6 +20,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from kb.errors import ConfigurationError
+
 Point = tuple[float, float]
 Frame = tuple[Sequence[tuple[int, Point]], Sequence[tuple[int, Point]]]
 """One frame: the truth's (id, (x, y)) and the hypotheses' (id, (x, y)), in one frame of
@@ -51,7 +53,9 @@ class MotScore:
 def clear_mot(frames: Iterable[Frame], gate: float = 0.5) -> MotScore:
     """Score ``frames`` (truth and hypotheses per frame) by CLEAR MOT, matching within ``gate`` m."""
     if not (math.isfinite(gate) and gate > 0):
-        raise ValueError(f"the matching gate must be a positive distance, actual value: {gate}")
+        raise ConfigurationError(
+            f"the matching gate must be a positive distance, actual value: {gate}"
+        )
     last: dict[int, int] = {}  # truth id -> the hypothesis id it was last matched to
     n_frames = n_truth = n_hyp = n_match = n_switch = 0
     dist_sum = 0.0
