@@ -16,6 +16,7 @@ from dsl import Names, compile_goals
 from grounding.loop import Hold, Tick
 from kb.errors import OntogenyError
 from kb.ontology import Action, PerceptGoal
+from kb.pushability import Pushability
 from kb.store import KnowledgeBase
 from ontogeny.experience import Experience
 from planner import PAPER_ACTIONS, Binder, Budget, ConceptBinder, Executor, NearestInView, Result
@@ -33,6 +34,8 @@ LEARN_ACTIONS = "ontogeny eval actions --db URL"
 """The command that learns actions into a knowledge base (from babbling; or ``--runs`` of ``learn``)."""
 LEARN_CONCEPTS = "ontogeny learn"
 """The command that records the experience concepts are learned from."""
+ROBOT_SOURCE = "robot"
+"""The pushability records the planner reads: the robot's own, keyed by its concepts."""
 SETTLE = 1.0
 """s the robot watches after the scenario's last event before the goal is given."""
 
@@ -191,16 +194,37 @@ def choose_binder(kb: KnowledgeBase | None, nearest: bool = False) -> Binder:
 
 
 def pushability_of(kb: KnowledgeBase | None) -> Callable[[PerceptGoal], str] | None:
-    """Why a goal's object will not move when pushed, from the KB's pushability records (the
-    learned push action's tries and successes per concept or label, ``kb.pushability``); None
-    without a KB (the executor then finds out by pushing: a blocked push is a stall)."""
+    """Why a goal's object will not move when pushed, from what the robot learned about its own
+    concepts: the pushability records of source ``robot`` (the learned push action's tries and
+    successes per concept, ``kb.pushability``), summed over the concepts the goal's label names
+    (a record keyed by a concept id the label names, or by the label where the robot's concept
+    is known by its label alone). A record keyed by the experimenter's kinds (source ``truth``)
+    is evaluation only and never read here. None without a KB (the executor then finds out by
+    pushing: a blocked push is a stall)."""
     if kb is None:
         return None
-    records = {r.subject: r for r in kb.pushability()}
+    own = [r for r in kb.pushability() if r.source == ROBOT_SOURCE]
+    named: dict[str, set[int]] = {}
+    for label in kb.labels():
+        concept = label.concept if isinstance(label.concept, int) else label.concept.id
+        if concept is not None:
+            named.setdefault(label.name, set()).add(concept)
 
     def refuse(goal: PerceptGoal) -> str:
-        record = records.get(goal.subject)
-        return (record.refusal() or "") if record is not None else ""
+        if goal.subject_kind == "label":
+            ids = named.get(str(goal.subject), set())
+            mine = [r for r in own if r.subject in ids or r.subject == goal.subject]
+        else:
+            mine = [r for r in own if isinstance(r.subject, int) and r.subject == goal.subject]
+        if not mine:
+            return ""
+        record = Pushability(
+            goal.subject,
+            sum(r.pushes for r in mine),
+            sum(r.moved for r in mine),
+            ROBOT_SOURCE,
+        )
+        return record.refusal() or ""
 
     return refuse
 

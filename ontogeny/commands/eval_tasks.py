@@ -17,9 +17,11 @@ from ontogeny.experiments.tasks import (
     PAPER,
     TASKS,
     UNITS,
+    check_split,
     draw_tasks,
     run_tasks,
     summarise,
+    world_seed,
 )
 from ontogeny.options import OptionError, OutOption, SeedOption, check_seed, out_dir
 
@@ -70,6 +72,14 @@ def learn_for_tasks(seed: int, minutes: float, workers: int) -> tuple[list, dict
     }
 
 
+SUCCESS_RULE = (
+    "success: the planner said succeeded and the simulator's truth meets the goal's own bound "
+    "(face: true bearing within 90 +- 10; approach: true outline distance <= 1.0 m; push: true "
+    "centre within 0.15 m of (3, 2)); a success the truth does not bear out is a false success, "
+    "counted as a failure"
+)
+
+
 def _fmt(value: object, digits: int = 3) -> str:
     return (
         "-" if value is None else f"{value:.{digits}g}" if isinstance(value, float) else str(value)
@@ -109,6 +119,20 @@ def register(eval_app: typer.Typer) -> None:
         learn_minutes: Annotated[
             float, typer.Option(help="Simulated minutes of babbling for --actions learned.")
         ] = 30.0,
+        split: Annotated[
+            str,
+            typer.Option(
+                help="test: start poses drawn anew per trial, never tuned on; dev: Figure 7's "
+                "start, which the planner was tuned on."
+            ),
+        ] = "test",
+        approach_slack: Annotated[
+            float,
+            typer.Option(
+                help="m the approach's true distance may exceed the goal's and still count "
+                "(0: none, as the goal states; printed when on)."
+            ),
+        ] = 0.0,
         out: OutOption = Path("out"),
         as_json: Annotated[
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
@@ -123,8 +147,16 @@ def register(eval_app: typer.Typer) -> None:
         robot first learns from babbling (--actions learned, as `eval actions` does); the bin is bound by
         its concept's shape, learned once per worker from an inspection occasion and labelled from
         the simulator's truth (or, with --nearest, to the nearest tracker in view): the output says so.
+
+        A trial succeeds only when the planner says so and the truth meets the goal's own bound;
+        a success the truth does not bear out is counted as a failure (false_successes).
         """
         check_seed(seed)
+        check_split(split)
+        if not (0.0 <= approach_slack <= 1.0):
+            raise OptionError(
+                f"--approach-slack must be from 0 to 1 m, actual value: {approach_slack}"
+            )
         if not 1 <= trials <= 10_000:
             raise OptionError(
                 f"--trials must be a whole number from 1 to 10000, actual value: {trials}"
@@ -164,7 +196,7 @@ def register(eval_app: typer.Typer) -> None:
             binding = "nearest" if nearest else "concept"
             rows = run_tasks(
                 trials, tasks=chosen, seed=seed, workers=workers, progress=tick, binding=binding,
-                actions=planned_with,
+                actions=planned_with, split=split, approach_slack=approach_slack,
             )  # fmt: skip
         summary = summarise(rows)
         picture = draw_tasks(rows, summary, out / "eval-tasks.png")
@@ -174,27 +206,41 @@ def register(eval_app: typer.Typer) -> None:
             else "paper: Figure 5's actions, hand-made (not learned)"
         )
         actions = f"{described}; binding: {BINDING_NAMES[binding]}"
+        slack = (
+            f"approach slack ON: a true distance up to {approach_slack:g} m beyond the goal's "
+            "counts as success (--approach-slack)"
+            if approach_slack
+            else ""
+        )
+        seeds = sorted(world_seed(split, i, seed) for i in range(trials))
+        false_successes = sum(s["false_successes"] for s in summary.values())
         if as_json:
             typer.echo(json.dumps({"tasks": summary, "paper": {t: PAPER[t] for t in chosen},
                                    "actions": actions, "binding": binding, "picture": str(picture), "seed": seed,
+                                   "split": split, "seeds": seeds, "false_successes": false_successes,
+                                   "approach_slack_m": approach_slack, "approach_slack": slack, "success_rule": SUCCESS_RULE,
                                    **({"learned_actions": learned["actions"], "learn_minutes": learn_minutes,
                                        "learn_found": learned["found"]} if learned else {})}))  # fmt: skip
             return
         table = Table(
-            title=f"Table 1, reproduced: {trials} trials per task (seed {seed}); actions: {actions}"
+            title=f"Table 1, reproduced: {trials} trials per task, {split} split (seed {seed}); "
+            f"actions: {actions}"
         )
-        for column in ("task", "successes", "error (truth)", "percept error", "time (s)", "time median",
+        for column in ("task", "successes", "false successes", "error (truth)", "percept error", "time (s)", "time median",
                        "paper: error", "paper: time"):  # fmt: skip
             table.add_column(column)
         for t, s in summary.items():
             p = PAPER[t]
             u = UNITS[t]
             table.add_row(
-                t, f"{s['successes']}/{s['trials']}", f"{_fmt(s['error_mean'])} {u} (sd {_fmt(s['error_sd'])})",
+                t, f"{s['successes']}/{s['trials']}", str(s["false_successes"]), f"{_fmt(s['error_mean'])} {u} (sd {_fmt(s['error_sd'])})",
                 f"{_fmt(s['percept_error_mean'])} {u}", f"{s['time_mean']:.1f} (sd {s['time_sd']:.1f})",
                 f"{s['time_median']:.1f}", f"{p['error_mean']} {u} (sd {p['error_sd']})",
                 f"{p['time_mean']} (sd {p['time_sd']})",
             )  # fmt: skip
         console = Console()
         console.print(table)
+        console.print(SUCCESS_RULE)
+        if slack:
+            console.print(slack, style="bold yellow")
         console.print(f"picture: {picture}")

@@ -13,7 +13,17 @@ Error and time as Table 1 defines them: the final distance from the goal value (
 centre's distance from (3, 2), m) and the time from the goal to the planner's end. The error is
 measured against the simulator's truth, as the paper's experimenter verified it; the robot's own
 percept error (its percept's distance from the goal value) is beside it. A trial succeeds when
-the planner says so and the truth agrees. Trials run in worker processes, one seed each.
+the planner says so and the simulator's truth meets the goal's own bound (``judge``: face, the true
+bearing within the stated band; approach, the true outline distance <= the stated distance; push,
+the true centre within the stated tolerance), with no slack unless ``approach_slack`` is given (a
+named option, off by default, printed when on). A trial the planner called succeeded that the
+truth does not bear out is a *false success*, counted as a failure and reported
+(``false_successes``). Trials run in worker processes, one seed each.
+
+Splits (``SPLITS``): ``dev`` is the start above, the one every planning rule was tuned on; ``test``
+places the bin and the robot anew each trial in the same room (``test_scenario_for``: from a
+generator of its own, never used while tuning), with world seeds and the bin's inspection occasion
+from a range disjoint from dev's.
 
 Binding (``binding="concept"``, the default): each worker first learns the recycle bin's concept
 once, as the robot would, from one inspection occasion (``ontogeny.experiments.occasions``: the
@@ -38,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from kb.ontology import Action, PerceptGoal
+from ontogeny.options import OptionError
 from planner import Budget
 from sim.objects import CATALOGUE
 from sim.scenario import Scenario, scenario_from_dict
@@ -75,6 +86,121 @@ TEXT = {
     "approach": "approach recycle-bin",
     "push": "place recycle-bin at (3, 2)",
 }
+
+
+SPLITS = ("dev", "test")
+"""dev: Figure 7's start (tuned on); test: start poses drawn anew per trial (never tuned on)."""
+TEST_STREAM = 0x7E57
+"""Mixed into the test split's generator seed: its draws share nothing with dev's."""
+TEST_SEED_BASE = 1_000_000_000
+"""Added to a test trial's world seed and to the test split's inspection occasion seed."""
+ROOM = (6.0, 4.0)
+MARGIN = 0.8
+"""m: the bin's centre and the robot's at least this far from every wall in the test split."""
+
+
+def world_seed(split: str, trial: int, seed: int) -> int:
+    """The seed of a trial's world (noise, pose simulation): disjoint ranges per split."""
+    return seed * 1000 + trial + (TEST_SEED_BASE if split == "test" else 0)
+
+
+def split_scenario(split: str, task: str, trial: int, seed: int) -> Scenario:
+    """The trial's scenario in ``split`` (``scenario_for`` on dev, ``test_scenario_for`` on test).
+
+    Raises:
+        OptionError: an unknown split.
+    """
+    check_split(split)
+    return (
+        scenario_for(task, trial, seed) if split == "dev" else test_scenario_for(task, trial, seed)
+    )
+
+
+def check_split(split: str) -> str:
+    """The split's name, checked.
+
+    Raises:
+        OptionError: not one of ``SPLITS``.
+    """
+    if split not in SPLITS:
+        raise OptionError(f"--split must be one of {', '.join(SPLITS)}, actual value: {split!r}")
+    return split
+
+
+def test_scenario_for(task: str, trial: int, seed: int) -> Scenario:
+    """A test trial: the bin and the robot placed anew in the 6 x 4 m room, the bin in view.
+
+    From the generator ``[seed, trial, task, TEST_STREAM]`` (none of dev's draws): the bin's centre
+    anywhere at least ``MARGIN`` from the walls, at any heading; the robot at least ``MARGIN``
+    from the walls too, its laser 1.8 to 3.2 m from the bin's outline. The bin's bearing from the
+    robot: face, 20 to 80 degrees to either side; approach, within 30 degrees of ahead; push,
+    within 70 degrees. Push: the bin's centre 1.2 to 2.4 m from (3, 2).
+    """
+    rng = np.random.default_rng([seed, trial, TASKS.index(task), TEST_STREAM])
+    width, height = ROOM
+    for _ in range(1000):
+        bx = float(rng.uniform(MARGIN, width - MARGIN))
+        by = float(rng.uniform(MARGIN, height - MARGIN))
+        heading = float(rng.uniform(-math.pi, math.pi))
+        away = float(rng.uniform(1.8, 3.2))
+        direction = float(rng.uniform(-math.pi, math.pi))  # from the bin to the robot
+        if task == "face":
+            off = math.radians(float(rng.uniform(20.0, 80.0))) * float(rng.choice([-1.0, 1.0]))
+        elif task == "approach":
+            off = math.radians(float(rng.uniform(-30.0, 30.0)))
+        else:
+            off = math.radians(float(rng.uniform(-70.0, 70.0)))
+        if task == "push" and not 1.2 <= math.dist((bx, by), GOAL_XY) <= 2.4:
+            continue
+        bin_pose = Pose(bx, by, heading)
+        reach = CATALOGUE["recycle-bin"].radius + away
+        rx, ry = bx + reach * math.cos(direction), by + reach * math.sin(direction)
+        if not (MARGIN <= rx <= width - MARGIN and MARGIN <= ry <= height - MARGIN):
+            continue
+        if outline_distance("recycle-bin", bin_pose, (rx, ry)) < 1.5:
+            continue
+        robot = Pose(rx, ry, direction + math.pi - off)  # the bin ``off`` to the robot's left
+        break
+    else:  # pragma: no cover - the room has room
+        raise RuntimeError(f"no test start for {task} trial {trial} seed {seed}")
+    data = {
+        "description": f"Table 1's {task} task, test trial {trial}: the bin at ({bx:.2f}, {by:.2f}), the robot at ({robot.x:.2f}, {robot.y:.2f})",
+        "room": {"width": width, "height": height},
+        "robot": {"x": robot.x, "y": robot.y, "theta": robot.theta},
+        "objects": [{"name": "recycle-bin", "kind": "recycle-bin", "x": bx, "y": by, "theta": heading, "present": False}],
+        "events": [{"t": 3.0, "action": "place", "object": "recycle-bin"}],
+    }  # fmt: skip
+    return scenario_from_dict(
+        data, f"<table 1 test {task} {trial}>", name=f"table1-test-{task}-{trial}"
+    )
+
+
+def judge(
+    task: str, truth_value: float, outcome: str, approach_slack: float = 0.0
+) -> dict[str, bool]:
+    """Whether a trial succeeded as its goal states, against the truth.
+
+    ``truth_value`` is the goal's percept by the simulator's truth (face: the bin's true bearing,
+    90 ahead, degrees; approach: the true distance from the laser to the bin's outline, m; push:
+    the true centre's distance from (3, 2), m); it must meet the goal's own bound
+    (``PerceptGoal.satisfied``), plus ``approach_slack`` m on the approach's distance when given.
+    Returns ``holds`` (the truth meets the goal), ``success`` (the planner said succeeded and the
+    truth holds) and ``false_success`` (the planner said succeeded, the truth disagrees).
+
+    >>> judge("approach", 1.01, "succeeded")["false_success"]
+    True
+    """
+    goal = goal_of(task)
+    if math.isnan(truth_value):
+        holds = False
+    elif task == "push":
+        holds = truth_value <= goal.tolerance
+    elif task == "approach":
+        holds = goal.satisfied(truth_value - approach_slack)
+    else:
+        holds = goal.satisfied(truth_value)
+    said = outcome == "succeeded"
+    return {"holds": holds, "success": said and holds, "false_success": said and not holds}
 
 
 def scenario_for(task: str, trial: int, seed: int) -> Scenario:
@@ -137,7 +263,7 @@ OCCASION_SEED = 7_331
 
 
 @cache
-def bin_concept(seed: int = 0) -> tuple[dict[int, Any], dict[str, int]]:
+def bin_concept(seed: int = 0, split: str = "dev") -> tuple[dict[int, Any], dict[str, int]]:
     """The recycle bin's concept, learned once per process (module doc): (shapes, labels) for a
     ``planner.ConceptBinder``, read back from the in-memory KB it was stored in.
 
@@ -151,7 +277,8 @@ def bin_concept(seed: int = 0) -> tuple[dict[int, Any], dict[str, int]]:
     from ontogeny.experiments.occasions import run_occasion
     from planner import ConceptBinder
 
-    occasion = run_occasion("recycle-bin", 0, OCCASION_SEED + seed, pose_seconds=0.0)
+    base = TEST_SEED_BASE if split == "test" else 0
+    occasion = run_occasion("recycle-bin", 0, base + OCCASION_SEED + seed, pose_seconds=0.0)
     if occasion.shape is None:
         raise ShapeError(f"the recycle bin's inspection occasion made no shape: {occasion.error}")
     with KnowledgeBase.open("sqlite://") as kb:
@@ -166,21 +293,25 @@ def run_trial(
     seed: int = 0,
     binding: str = "concept",
     actions: str | Sequence[Action] = "paper",
+    split: str = "dev",
+    approach_slack: float = 0.0,
 ) -> dict[str, Any]:
     """One trial: the planner in a fresh world; its outcome and the errors against the truth.
 
     ``actions``: a hand-made set's name (``paper``: Figure 5's) or the learned actions to plan with.
+    ``split``: ``dev`` or ``test`` (module doc). ``approach_slack``: m the approach's true distance
+    may exceed the goal's and still count (0: none, as the goal states).
     """
     from ontogeny.planning import run_goal  # in the worker
     from planner import ConceptBinder, NearestInView
 
-    scenario = scenario_for(task, trial, seed)
+    scenario = split_scenario(split, task, trial, seed)
     goal = goal_of(task)
-    binder = ConceptBinder(*bin_concept(seed)) if binding == "concept" else NearestInView()
+    binder = ConceptBinder(*bin_concept(seed, split)) if binding == "concept" else NearestInView()
     run = run_goal(
         TEXT[task],
         scenario=scenario,
-        seed=seed * 1000 + trial,
+        seed=world_seed(split, trial, seed),
         actions=actions,
         budget=BUDGETS[task],
         goals=[goal],
@@ -199,7 +330,6 @@ def run_trial(
         error = abs(truth_value - 90.0)
         percept = s.percepts.get("angle")
         percept_error = abs(percept - 90.0) if percept is not None else math.nan
-        holds = error < 10.0
     elif task == "approach":
         truth_value = (
             outline_distance("recycle-bin", _object_pose(run), (robot.x, robot.y))
@@ -209,18 +339,21 @@ def run_trial(
         error = abs(truth_value - 1.0)
         percept = s.percepts.get("dist")
         percept_error = abs(percept - 1.0) if percept is not None else math.nan
-        holds = truth_value <= 1.0 + 0.02  # dist reads within 2 cm of the truth on 98% of ticks
     else:
         truth_value = math.dist(xy, GOAL_XY) if xy else math.nan
         error = truth_value
         percept_error = math.dist(s.loc, GOAL_XY) if s.loc is not None else math.nan
-        holds = truth_value < 0.15
+    verdict = judge(task, truth_value, str(result.outcome), approach_slack)
     return {
         "task": task,
         "trial": trial,
+        "split": split,
+        "seed": world_seed(split, trial, seed),
         "outcome": str(result.outcome),
         "reason": result.reason,
-        "success": str(result.outcome) == "succeeded" and bool(holds),
+        "success": verdict["success"],
+        "false_success": verdict["false_success"],
+        "truth_value": truth_value,
         "error": error,
         "percept_error": percept_error,
         "time": result.seconds,
@@ -282,6 +415,7 @@ def summarise(trials: Iterable[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         out[task] = {
             "trials": len(rows),
             "successes": sum(r["success"] for r in rows),
+            "false_successes": sum(r.get("false_success", False) for r in rows),
             "error_mean": statistics.fmean(errors) if errors else None,
             "error_sd": _sd(errors) if errors else None,
             "time_mean": statistics.fmean(times),
@@ -315,12 +449,20 @@ def run_tasks(
     progress: Callable[[dict[str, Any]], None] | None = None,
     binding: str = "concept",
     actions: str | Sequence[Action] = "paper",
+    split: str = "dev",
+    approach_slack: float = 0.0,
 ) -> list[dict[str, Any]]:
     """Every trial of every task, over ``workers`` processes (1: in this process).
 
     ``actions``: ``paper`` (Figure 5's, hand-made) or the learned actions every trial plans with.
+    ``split`` and ``approach_slack``: as ``run_trial`` takes them.
     """
-    jobs = [(task, i, seed, binding, actions) for task in tasks for i in range(trials)]
+    check_split(split)
+    jobs = [
+        (task, i, seed, binding, actions, split, approach_slack)
+        for task in tasks
+        for i in range(trials)
+    ]
     # The longest first, so the pool's last minutes are not one push alone.
     jobs.sort(key=lambda j: TASKS.index(j[0]), reverse=True)
     done: list[dict[str, Any]] = []
@@ -363,10 +505,13 @@ def draw_tasks(
                 ax.plot(
                     [x, x + 0.4 * math.cos(th)], [y, y + 0.4 * math.sin(th)], color=colour, lw=0.8
                 )
-        ax.add_patch(_bin_outline())
+                if r.get("split", "dev") == "test":  # each trial its own start
+                    ax.plot(p[0, 1], p[0, 2], marker="o", mfc="none", color="black", ms=4)
+        if all(r.get("split", "dev") == "dev" for r in rows):
+            ax.add_patch(_bin_outline())
+            ax.plot(ROBOT.x, ROBOT.y, marker="o", mfc="none", color="black")
         if task == "push":
             ax.plot(*GOAL_XY, marker="x", color="red", ms=12, mew=2.5)
-        ax.plot(ROBOT.x, ROBOT.y, marker="o", mfc="none", color="black")
         ax.set_xlim(-0.1, 6.1)
         ax.set_ylim(-0.1, 4.1)
         ax.set_aspect("equal")

@@ -38,6 +38,8 @@ def test_two_trials_of_face_and_approach_succeed_and_report_table_1s_shape(capsy
             "--workers",
             "2",
             "--nearest",
+            "--split",
+            "dev",
             "--json",
             "--out",
             str(tmp_path),
@@ -51,7 +53,9 @@ def test_two_trials_of_face_and_approach_succeed_and_report_table_1s_shape(capsy
     for task in ("face", "approach"):
         s = data["tasks"][task]
         assert keys <= set(s) and keys <= set(data["paper"][task])
-        assert (s["trials"], s["successes"]) == (2, 2)
+        assert s["trials"] == 2 and s["successes"] + s["false_successes"] <= 2
+    assert data["tasks"]["face"]["successes"] == 2
+    assert data["split"] == "dev" and data["seeds"] == [0, 1] and "false_successes" in data
     assert data["tasks"]["face"]["error_mean"] < 7.4 / 2  # degrees, against the truth
     assert data["tasks"]["approach"]["error_mean"] < 0.04 / 2  # m
     assert (tmp_path / "eval-tasks.png").is_file()
@@ -133,3 +137,65 @@ def test_a_face_trial_plans_with_the_actions_it_is_given():
     drives = [a for a in PAPER_ACTIONS if a.description.percept != "angle"]
     row = run_trial("face", 0, binding="nearest", actions=drives)
     assert not row["success"] and "turn-in-place" in row["reason"]
+
+
+def test_a_trial_at_1_01_m_for_within_1_0_is_a_failure_and_a_false_success():
+    from ontogeny.experiments.tasks import judge, summarise
+
+    verdict = judge("approach", 1.01, "succeeded")
+    assert verdict == {"holds": False, "success": False, "false_success": True}
+    assert judge("approach", 1.0, "succeeded")["success"]
+    assert judge("approach", 1.01, "succeeded", approach_slack=0.02)["success"]  # named slack only
+    assert not judge("face", 90.0 + 10.2, "succeeded")["success"]  # outside the stated band
+    assert judge("face", 90.0 - 9.9, "succeeded")["success"]
+    assert not judge("push", 0.151, "succeeded")["success"]
+    assert judge("push", 0.149, "succeeded")["success"]
+    assert judge("approach", 0.9, "failed") == {
+        "holds": True,
+        "success": False,
+        "false_success": False,
+    }
+    rows = [
+        {"task": "approach", "trial": 0, "outcome": "succeeded", "reason": "", "error": 0.01,
+         "percept_error": 0.0, "time": 9.0, **judge("approach", 1.01, "succeeded")},
+        {"task": "approach", "trial": 1, "outcome": "succeeded", "reason": "", "error": 0.01,
+         "percept_error": 0.0, "time": 9.0, **judge("approach", 0.99, "succeeded")},
+    ]  # fmt: skip
+    s = summarise(rows)["approach"]
+    assert (s["successes"], s["false_successes"]) == (1, 1)
+    assert [f["trial"] for f in s["failures"]] == [0]
+
+
+def test_the_test_split_places_bin_and_robot_anew_from_its_own_generator():
+    from ontogeny.experiments.tasks import (
+        TASKS,
+        outline_distance,
+        split_scenario,
+        test_scenario_for,
+        world_seed,
+    )
+
+    for task in TASKS:
+        starts = set()
+        for i in range(6):
+            dev, test = split_scenario("dev", task, i, 0), split_scenario("test", task, i, 0)
+            assert test == test_scenario_for(task, i, 0)
+            r, b = test.robot, test.objects[0].pose
+            assert (r.x, r.y) != (dev.robot.x, dev.robot.y)
+            assert (
+                0.8 <= r.x <= 5.2 and 0.8 <= r.y <= 3.2 and 0.8 <= b.x <= 5.2 and 0.8 <= b.y <= 3.2
+            )
+            bearing = math.atan2(b.y - r.y, b.x - r.x) - r.theta
+            assert abs(math.remainder(bearing, math.tau)) < math.radians(80.0 + 1e-6)  # in view
+            assert outline_distance("recycle-bin", b, (r.x, r.y)) >= 1.5
+            starts.add((round(r.x, 3), round(b.x, 3)))
+        assert len(starts) == 6
+    dev_seeds = {world_seed("dev", i, s) for i in range(100) for s in range(100)}
+    test_seeds = {world_seed("test", i, s) for i in range(100) for s in range(100)}
+    assert not dev_seeds & test_seeds
+
+
+def test_an_unknown_split_is_one_clear_error(capsys, tmp_path):
+    code = main(["eval", "tasks", "--trials", "1", "--split", "train", "--out", str(tmp_path)])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--split must be one of dev, test, actual value: 'train'" in err

@@ -189,7 +189,20 @@ def test_an_unpushable_crate_fails_within_30_s_with_the_reason(capsys, tmp_path)
     assert summary["truth"]["object_xy"] == pytest.approx([2.4, 2.0], abs=0.01)  # it did not move
 
 
-def test_a_concept_learned_unpushable_is_refused_before_any_push(tmp_path):
+def _crate_concept_kb(kb, *records):
+    """A KB whose one shape concept is labelled ``crate`` (its id returned), with ``records``."""
+    from kb.ontology import Concept, Label, Run, Shape, Tracker
+
+    run = kb.begin_run(Run("test", 0))
+    kb.assert_trackers(run, [Tracker(1, 0.0)])
+    (shape,) = kb.assert_shapes(run, [Shape(1, (), 0.0)])
+    (concept,) = kb.assert_concepts([Concept("shape", shape)])
+    kb.assert_labels([Label("crate", concept, "truth")])
+    kb.assert_pushability([r(concept) for r in records])
+    return concept
+
+
+def test_the_planner_refuses_place_crate_at_center_from_the_robots_own_record_alone(tmp_path):
     from kb.pushability import Pushability
     from kb.store import KnowledgeBase
     from ontogeny.planning import run_goal
@@ -198,16 +211,45 @@ def test_a_concept_learned_unpushable_is_refused_before_any_push(tmp_path):
     scenario = tmp_path / "crate.toml"
     scenario.write_text(CRATE)
     with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
-        kb.assert_pushability([Pushability("crate", pushes=31, moved=2, source="truth")])
+        # only the robot's record, keyed by its own concept: the crate's concept did not move
+        _crate_concept_kb(kb, lambda c: Pushability(c, pushes=10, moved=0, source="robot"))
+        assert {r.source for r in kb.pushability()} == {"robot"}
         run = run_goal(
-            "place crate at (4.5, 2)", scenario=load_scenario(str(scenario)), kb=kb, actions="paper"
+            "place crate at center",
+            scenario=load_scenario(str(scenario)),
+            kb=kb,
+            actions="paper",
+            nearest=True,
         )
     assert str(run.last.outcome) == "failed"
-    assert run.last.reason == Pushability("crate", 31, 2).refusal()
+    assert run.last.reason == Pushability("crate", 10, 0).refusal()
     assert run.last.reason.startswith(
-        "'crate' is not pushable: the push action moved it in 2 of 31 tries"
+        "'crate' is not pushable: the push action moved it in 0 of 10"
     )
     assert run.last.seconds < 1.0
+
+
+def test_the_experimenters_kind_keyed_record_is_never_read_by_the_planner(tmp_path):
+    from kb.ontology import PerceptGoal
+    from kb.pushability import Pushability
+    from kb.store import KnowledgeBase
+    from ontogeny.planning import pushability_of
+
+    goal = PerceptGoal("crate", "label", "loc", "within", (3.0, 2.0), 0.15)
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'truth.db'}") as kb:
+        kb.assert_pushability([Pushability("crate", pushes=31, moved=2, source="truth")])
+        assert pushability_of(kb)(goal) == ""  # evaluation only: the planner does not refuse
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'both.db'}") as kb:
+        _crate_concept_kb(
+            kb,
+            lambda c: Pushability(c, pushes=10, moved=5, source="robot"),
+            lambda c: Pushability("crate", pushes=31, moved=0, source="truth"),
+        )
+        assert pushability_of(kb)(goal) == ""  # the robot's own record: it moved 5 of 10 times
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'label.db'}") as kb:
+        # the robot's concept known by its label (eval actions keys its concepts so)
+        kb.assert_pushability([Pushability("crate", pushes=12, moved=1, source="robot")])
+        assert pushability_of(kb)(goal).startswith("'crate' is not pushable")
 
 
 @pytest.mark.slow
