@@ -85,32 +85,54 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
             f"{100 * windows['III_angle_window_containing_90']:.0f} %; III's dist bound in "
             f"[0.2, 0.3] m: {100 * windows['III_dist_bound_in_0.2_0.3']:.0f} %"
         )
-    push = Table(title=f"Pushability over push episodes (keyed by {result['pushability_key']})")
+    push = Table(
+        title=f"Pushability over every push episode (keyed by {result['pushability_key']})"
+    )
     for column in (
         "kind",
         "pushable (truth)",
-        "push episodes",
-        "moved share (perceived)",
-        "95 % interval (Wilson)",
-        "truly moved > eps (truth)",
+        "episodes",
+        "judged",
+        "unjudged (perceived moved)",
+        "moved, judged only (95 % Wilson)",
+        "moved, all episodes (95 % Wilson)",
+        "truly moved > eps, all episodes",
+        "target (all episodes)",
     ):
         push.add_column(column)
 
     def pct(value: float | None) -> str:
         return "-" if value is None else f"{100 * value:.0f} %"
 
+    def ci(value: list[float] | None) -> str:
+        return "-" if value is None else "{:.0f}-{:.0f} %".format(*(100 * v for v in value))
+
     for row in result["pushability"]:
+        met = row.get("target_met")
         push.add_row(
             row["label"],
             "yes" if row["pushable_truth"] else "no",
+            str(row.get("episodes", row["pushes"])),
             str(row["pushes"]),
-            pct(row["moved_share"]),
-            "-"
-            if row.get("moved_share_ci95") is None
-            else "{:.0f}-{:.0f} %".format(*(100 * v for v in row["moved_share_ci95"])),
+            f"{row.get('unjudged', 0)} ({row.get('unjudged_moved', 0)})",
+            f"{pct(row['moved_share'])} ({ci(row.get('moved_share_ci95'))})",
+            f"{pct(row.get('moved_share_all'))} ({ci(row.get('moved_share_all_ci95'))})",
             pct(row.get("true_moved_share")),
+            "-" if met is None else ("met" if met else "NOT met"),
         )
     console.print(push)
+    targets = result.get("pushability_targets")
+    if targets:
+        console.print(
+            f"pushability targets over {targets['over']}: heavy <= "
+            f"{100 * targets['heavy_at_most']:.0f} %, pushable >= "
+            f"{100 * targets['pushable_at_least']:.0f} %: "
+            + (
+                "met"
+                if targets["met"]
+                else f"NOT met ({', '.join(targets['failing']) or 'none judged'})"
+            )
+        )
     if result.get("pushability_note"):
         console.print(result["pushability_note"])
     console.print(

@@ -46,7 +46,7 @@ from grounding.actions.learning import (
     learn_actions,
 )
 from grounding.actions.pushability import push_episodes, push_records
-from kb.ontology import Behaviour, Run
+from kb.ontology import Action, Behaviour, Run
 from kb.pushability import Pushability
 from ontogeny.experiments.action_trials import (
     HEAVY_KINDS,
@@ -243,8 +243,8 @@ class SeedResult:
     learn_s: float = 0.0
     """Seconds from the tick records to the actions and push records (one core)."""
     true_moves: dict[str, list[int]] = field(default_factory=dict)
-    """Per kind, [pushes, truly moved, moved by the effect rule, by the with-robot rule, pushes
-    left unjudged] (truth keys the kind; see ``_true_moves`` and ``grounding.actions.pushability``)."""
+    """Per kind, every push episode's counts as ``EPISODE_COUNTS`` lays them out (judged and
+    unjudged; truth keys the kind; see ``_true_moves`` and ``grounding.actions.pushability``)."""
     by_concept: tuple[Pushability, ...] = ()
     """The push records keyed by the concept the robot matched each tracker to (Eq 14's
     recognition; source ``robot``), empty without Eq 14."""
@@ -334,7 +334,11 @@ def learn_seed(
         else ()
     )
     learn_s = time.perf_counter() - clock
-    truth = _true_moves(tried, push, every, config or LearningConfig()) if push is not None else {}
+    truth = (
+        _true_moves(tried, push.action, every, config or LearningConfig(), kinds)
+        if push is not None
+        else {}
+    )
     return SeedResult(
         seed,
         learning,
@@ -373,34 +377,65 @@ def _recognized(results: Sequence[TrialResult]) -> dict[str, list[int]]:
     return out
 
 
+EPISODE_COUNTS = (
+    "judged",
+    "true_moved_judged",
+    "effect_judged",
+    "with_robot_judged",
+    "unjudged",
+    "unjudged_moved",
+    "true_moved_unjudged",
+    "moved_judged",
+)
+"""The layout of ``SeedResult.true_moves``' rows: per kind, push episodes the robot judged, of them
+truly moved, moved by the effect rule, by the with-robot rule; episodes left unjudged, of them
+perceived as moved (the chosen rule on what was perceived), truly moved; judged and moved."""
+
+
 def _true_moves(
-    steps: Steps, push: LearnedAction, results: Sequence[TrialResult], config: LearningConfig
+    steps: Steps,
+    push: Action,
+    results: Sequence[Any],
+    config: LearningConfig,
+    kinds: Sequence[str | None] | None = None,
 ) -> dict[str, list[int]]:
-    """Per kind, [push episodes, truly moved, moved by the effect rule, by the with-robot rule,
-    unjudged]: the object's true centroid moved more than epsilon along the robot's heading over
-    the episode (evaluation only: it reads the simulator's truth), beside what the robot
-    perceived (``grounding.actions.pushability``), over the episodes it judged; the last counts those it
-    could not (``PushEpisodes.judged``)."""
-    episodes = push_episodes(steps, push.action, hold=config.hold)
+    """Every push episode counted per kind (``EPISODE_COUNTS``), judged or not: the object truly
+    moved when its true centroid moved more than epsilon along the robot's heading over the
+    episode (evaluation only: it reads the simulator's truth), beside what the robot perceived
+    (``grounding.actions.pushability``); an episode the robot left unjudged
+    (``PushEpisodes.judged``) is counted too, with what it perceived and what truly happened.
+
+    ``results[g]`` is the trial of sample group g (its ``kind`` and true ``object_xy`` per tick);
+    ``kinds``: one per sample, the kind of the tracker's object (None: a phantom, left out, as
+    ``push_records`` leaves it out); None: each trial's kind.
+    """
+    episodes = push_episodes(steps, push, hold=config.hold)
     ticks = round(config.hold / TICK)
     out: dict[str, list[int]] = {}
     for j, (a, b) in enumerate(zip(episodes.first.tolist(), episodes.last.tolist(), strict=True)):
         trial = results[int(steps.group[a])]
+        kind = trial.kind if kinds is None else kinds[a]
+        if kind is None:
+            continue
         k0 = int(round(steps.t0[a] / TICK))
         k1 = int(round(steps.t0[b] / TICK)) + ticks
         xy = trial.object_xy
-        if k1 >= len(xy):
-            continue
+        k1 = min(k1, len(xy) - 1)
         theta = steps.pose0[a, 2]
         along = float((xy[k1] - xy[k0]) @ np.array([math.cos(theta), math.sin(theta)]))
-        total = out.setdefault(trial.kind, [0, 0, 0, 0, 0])
+        truly = int(along > push.description.epsilon)
+        total = out.setdefault(kind, [0] * len(EPISODE_COUNTS))
+        moved = int(episodes.moved[j])
         if not episodes.judged[j]:
             total[4] += 1
+            total[5] += moved
+            total[6] += truly
             continue
         total[0] += 1
-        total[1] += int(along > push.action.description.epsilon)
+        total[1] += truly
         total[2] += int(episodes.effect[j])
         total[3] += int(episodes.with_robot[j])
+        total[7] += moved
     return out
 
 
@@ -423,32 +458,80 @@ def _moved_row(pushes: int, moved: int) -> dict[str, Any]:
     }
 
 
+TARGETS = {"heavy": ("<=", 0.10), "pushable": (">=", 0.80)}
+"""The pushability targets, judged over every episode (unjudged ones as the robot perceived them):
+a heavy kind's moved share at most 10 %, a pushable kind's at least 80 %."""
+
+
 def pooled_pushability(seeds: Sequence[SeedResult]) -> list[dict[str, Any]]:
-    """The push records of every seed, summed per kind, with whether the kind is pushable."""
+    """The push episodes of every seed, summed per kind, judged and unjudged, with the shares
+    with and without the unjudged, the truth over every episode and the kind's target.
+
+    ``pushes``, ``moved`` and ``moved_share`` are over the judged episodes (the robot's records);
+    ``episodes``, ``moved_all`` and ``moved_share_all`` over every episode, an unjudged one as the
+    robot perceived it; ``true_moved_share`` over every episode (``true_moved_share_judged`` over
+    the judged); ``target_met`` judges ``moved_share_all``.
+    """
     totals = _pooled_records(r for result in seeds for r in result.pushability)
     true: dict[str, list[int]] = {}
     for result in seeds:
         for kind, row in result.true_moves.items():
-            total = true.setdefault(kind, [0, 0, 0, 0, 0])
+            total = true.setdefault(kind, [0] * len(EPISODE_COUNTS))
             for i, v in enumerate(row):
                 total[i] += v
+    zero = [0] * len(EPISODE_COUNTS)
 
-    def true_share(label: str, k: int) -> float | None:
-        row = true.get(label, [0] * 5)
-        return round(row[k] / row[0], 4) if row[0] else None
+    def share(k: int, n: int) -> float | None:
+        return round(k / n, 4) if n else None
 
-    return [
-        {
-            "label": label,
-            **_moved_row(pushes, moved),
-            "true_moved_share": true_share(label, 1),
-            "effect_share": true_share(label, 2),
-            "with_robot_share": true_share(label, 3),
-            "unjudged": true.get(label, [0] * 5)[4],
-            "pushable_truth": label not in HEAVY_KINDS,
-        }
-        for label, (pushes, moved) in sorted(totals.items())
-    ]
+    rows = []
+    for label in sorted(set(totals) | set(true)):
+        pushes, moved = totals.get(label, [0, 0])
+        c = dict(zip(EPISODE_COUNTS, true.get(label, zero), strict=True))
+        episodes = pushes + c["unjudged"]
+        moved_all = moved + c["unjudged_moved"]
+        heavy = label in HEAVY_KINDS
+        op, bound = TARGETS["heavy" if heavy else "pushable"]
+        share_all = share(moved_all, episodes)
+        rows.append(
+            {
+                "label": label,
+                **_moved_row(pushes, moved),
+                "judged": pushes,
+                "moved_share_judged": share(moved, pushes),
+                "episodes": episodes,
+                "unjudged": c["unjudged"],
+                "unjudged_moved": c["unjudged_moved"],
+                "moved_all": moved_all,
+                "moved_share_all": share_all,
+                "moved_share_all_ci95": moved_share_ci95(moved_all, episodes),
+                "true_moved_share": share(
+                    c["true_moved_judged"] + c["true_moved_unjudged"], c["judged"] + c["unjudged"]
+                ),
+                "true_moved_share_judged": share(c["true_moved_judged"], c["judged"]),
+                "true_moved_share_unjudged": share(c["true_moved_unjudged"], c["unjudged"]),
+                "effect_share": share(c["effect_judged"], c["judged"]),
+                "with_robot_share": share(c["with_robot_judged"], c["judged"]),
+                "pushable_truth": not heavy,
+                "target": f"moved_share_all {op} {bound:g}",
+                "target_met": None
+                if share_all is None
+                else (share_all <= bound if op == "<=" else share_all >= bound),
+            }
+        )
+    return rows
+
+
+def pushability_targets(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Whether every kind meets its target over all its episodes (``TARGETS``), and which not."""
+    failing = [r["label"] for r in rows if r["target_met"] is False]
+    return {
+        "over": "every push episode, judged or not (an unjudged one as the robot perceived it)",
+        "heavy_at_most": TARGETS["heavy"][1],
+        "pushable_at_least": TARGETS["pushable"][1],
+        "met": not failing and any(r["target_met"] for r in rows),
+        "failing": failing,
+    }
 
 
 def _pooled_records(records: Iterable[Pushability]) -> dict[str, list[int]]:
@@ -584,7 +667,8 @@ def summary(
             kind: {"trackers": n, "matched": m, "own_kind": k}
             for kind, (n, m, k) in sorted(_sum_recognized(seeds).items())
         },
-        "pushability": pooled_pushability(seeds),
+        "pushability": (pushability := pooled_pushability(seeds)),
+        "pushability_targets": pushability_targets(pushability),
         "pushability_note": pushability_note(seeds),
         "pushability_by_concept": pooled_by_concept(seeds),
         "pushability_babbling_only": pooled_babbled(seeds),
@@ -596,10 +680,14 @@ def summary(
         "the push's q_b over the episode (loc(tau) moved more than epsilon, within epsilon' of "
         "the heading: used with Eq 14's loc), or 'with-robot', the robot advanced more than "
         "epsilon along its heading and the object at least 3/4 as far (used with the snapshot "
-        "centre); effect_share and with_robot_share give both; true_moved_share: the object's "
-        "true centroid moved more than epsilon along the heading; unjudged: episodes left out "
-        "of pushes because the rule's answer hangs on robot motion the scan did not see (only "
-        "odometry gave it, the far view hidden by the object: grounding.actions.pushability)",
+        "centre); effect_share and with_robot_share give both (over the judged); unjudged: "
+        "episodes left out of pushes because the rule's answer hangs on robot motion the scan "
+        "did not see (only odometry gave it, the far view hidden by the object: "
+        "grounding.actions.pushability), unjudged_moved of them perceived as moved; episodes, "
+        "moved_all, moved_share_all: every episode, an unjudged one as perceived; "
+        "true_moved_share: the object's true centroid moved more than epsilon along the heading, "
+        "over every episode (true_moved_share_judged: over the judged); target_met judges "
+        "moved_share_all (heavy <= 10 %, pushable >= 80 %)",
         "paper": list(FIGURE_5),
     }
 

@@ -196,3 +196,37 @@ def test_pushability_note_names_the_seeds_that_learned_no_push() -> None:
     note = pushability_note([seed(0, object()), seed(3, None)])  # type: ignore[list-item]
     assert "seeds [3]" in note and "no push action" in note
     assert "every seed" in pushability_note([seed(2, None)])  # type: ignore[list-item]
+
+
+def test_an_unjudged_episode_appears_in_the_pushability_report() -> None:
+    """A crate push the robot could not judge (its advance seen by odometry alone, perceived as
+    moved) is counted in the report: in the episodes, the all-episode share, the truth column and
+    the kind's target, though the judged share leaves it out."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from grounding.actions.action_data import Steps
+    from grounding.actions.learning import LearningConfig
+    from grounding.actions.pushability import push_records
+    from ontogeny.experiments.actions import _true_moves, pooled_pushability, pushability_targets
+    from tests.grounding.test_stalled_push import PUSH, _pushed
+
+    blind = _pushed(0.2, 0.2, 0.2)  # perceived moving, only odometry saw it: unjudged
+    stalled = _pushed(0.0, 0.0, 0.0)  # the scan saw the robot stall: judged, not moved
+    stalled = Steps(**{**stalled.__dict__, "group": np.ones(3, dtype=np.int64)})
+    steps = Steps.concat([blind, stalled])
+    still = np.full((100, 2), 2.0)  # the crate's true centroid never moved
+    trials = [SimpleNamespace(kind="crate", object_xy=still)] * 2
+    kinds = ["crate"] * len(steps)
+    seed = SimpleNamespace(
+        pushability=push_records(steps, PUSH, kinds, source="truth"),
+        true_moves=_true_moves(steps, PUSH, trials, LearningConfig(), kinds),
+    )
+    (row,) = pooled_pushability([seed])  # type: ignore[list-item]
+    assert (row["label"], row["episodes"], row["judged"], row["unjudged"]) == ("crate", 2, 1, 1)
+    assert row["unjudged_moved"] == 1 and row["moved_share"] == 0.0  # judged only: 0 of 1
+    assert row["moved_share_all"] == 0.5  # with the unjudged one, as perceived
+    assert row["true_moved_share"] == 0.0 and row["true_moved_share_unjudged"] == 0.0
+    assert row["target_met"] is False  # heavy <= 10 %, over every episode
+    assert pushability_targets([row])["failing"] == ["crate"]
