@@ -31,6 +31,8 @@ from ontogeny.pictures.actions import save_deltas
 
 MAX_SEEDS = 1000
 MAX_MINUTES = 24 * 60.0
+SPLIT_SEEDS = {"dev": (0, 999), "test": (1000, 2**62)}
+"""The babbling seeds of each split: dev's were tuned on; test's never were."""
 
 
 def _context_text(context: list[dict[str, Any]]) -> str:
@@ -189,7 +191,16 @@ def register(eval_app: typer.Typer) -> None:
         seeds: Annotated[
             int, typer.Option(help="How many seeds (first-seed, first-seed + 1, ...).")
         ] = 5,
-        first_seed: Annotated[int, typer.Option(help="The first seed.")] = 0,
+        first_seed: Annotated[
+            int | None,
+            typer.Option(help="The first seed \\[default: the split's first: dev 0, test 1000]."),
+        ] = None,
+        split: Annotated[
+            str,
+            typer.Option(
+                help="test: babbling seeds from 1000, never tuned on; dev: seeds 0-999, tuned on."
+            ),
+        ] = "test",
         minutes: Annotated[
             float, typer.Option(help="Simulated minutes of babbling per seed.")
         ] = 30.0,
@@ -234,7 +245,18 @@ def register(eval_app: typer.Typer) -> None:
             return
         if not 1 <= seeds <= MAX_SEEDS:
             raise OptionError(f"--seeds must be from 1 to {MAX_SEEDS}, actual value: {seeds}")
+        if split not in SPLIT_SEEDS:
+            raise OptionError(
+                f"--split must be one of {', '.join(SPLIT_SEEDS)}, actual value: {split!r}"
+            )
+        low, high = SPLIT_SEEDS[split]
+        first_seed = low if first_seed is None else first_seed
         check_seed(first_seed, "--first-seed")
+        if not (low <= first_seed and first_seed + seeds - 1 <= high):
+            raise OptionError(
+                f"the {split} split's seeds are {low} to {high}, actual value: seeds {first_seed} "
+                f"to {first_seed + seeds - 1} (--first-seed, --seeds)"
+            )
         check_seed(first_seed + seeds - 1, "--first-seed + --seeds - 1")
         if not (0 < minutes <= MAX_MINUTES):
             raise OptionError(
@@ -295,7 +317,9 @@ def register(eval_app: typer.Typer) -> None:
                 "seeds": seed_list,
                 "loc_source": loc_source,
                 "push_trials": push_trials,
+                "split": split,
             }
+            result["split"] = split
             result["kb"] = [store(kb, r, params) for r in results]
             result["db"] = db
         png = save_deltas(

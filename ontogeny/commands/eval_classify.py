@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ontogeny.experiments.classify import ClassifyConfig, run_classify, store_concepts
+from ontogeny.experiments.classify import SPLITS, ClassifyConfig, run_classify, store_concepts
 from ontogeny.options import OptionError, OutOption, check_seed, out_dir
 from sim.objects import CATALOGUE
 
@@ -28,6 +28,13 @@ def register(eval_app: typer.Typer) -> None:
         folds: Annotated[int, typer.Option(help="Stratified cross-validation folds.")] = 5,
         seeds: Annotated[int, typer.Option(help="Cross-validation seeds (0 .. N-1).")] = 3,
         seed: Annotated[int, typer.Option(help="Seeds the occasions' worlds.")] = 0,
+        split: Annotated[
+            str,
+            typer.Option(
+                help="test: occasions from world seeds never tuned on; dev: the seeds the "
+                "shape rules were tuned on."
+            ),
+        ] = "test",
         kinds: Annotated[
             str | None, typer.Option(help="Comma-separated catalogue kinds \\[default: all].")
         ] = None,
@@ -50,6 +57,14 @@ def register(eval_app: typer.Typer) -> None:
         Shapes of every kind on several occasions, concepts (Eq 10), instance-based CV.
         """
         check_seed(seed)
+        if split not in SPLITS:
+            raise OptionError(
+                f"--split must be one of {', '.join(SPLITS)}, actual value: {split!r}"
+            )
+        if seed >= 1 << 20:
+            raise OptionError(
+                f"--seed must be below 2**20 (so the splits' occasions stay apart), actual value: {seed}"
+            )
         chosen = (
             tuple(sorted(CATALOGUE))
             if kinds is None
@@ -85,6 +100,7 @@ def register(eval_app: typer.Typer) -> None:
             seeds=tuple(range(seeds)),
             seed=seed,
             workers=workers,
+            split=split,
         )
         console = Console(stderr=True)
         bar = Progress(
@@ -157,8 +173,9 @@ def _print(console: Console, result: dict) -> None:
     console.print(table)
     console.print(
         f"chance 1/{len(result['kinds'])} = {100 / len(result['kinds']):.1f}%; "
-        f"same-vs-different AUC {result['same_vs_different_auc']:.4f}; eta {result['eta']:.3g} "
-        f"(calibrated; the paper's 0.02 puts {100 * result['eta_paper_rates']['different_within']:.0f}% "
+        f"{result['split']} split; same-vs-different AUC {result['same_vs_different_auc']:.4f}; "
+        f"eta calibrated on the training folds alone (median {result['eta_train_median']:.3g}; "
+        f"over every occasion {result['eta']:.3g}, for --db only; the paper's 0.02 puts {100 * result['eta_paper_rates']['different_within']:.0f}% "
         f"of different-kind pairs within it); novel kinds start new concepts in "
         f"{100 * result['novel_kind_new_concept_share']:.1f}%; d(A, B) median "
         f"{result['shape_distance_ms_median']:.1f} ms; {result['wall_s']:.0f} s"

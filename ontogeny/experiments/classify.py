@@ -5,16 +5,23 @@ world and map each, the shape from the robot's own views). Then, on the matrix o
 distances d (Eq 13):
 
 - ``same_vs_different_auc``: the ROC of -d for pairs of one kind against pairs of two kinds;
-  ``eta`` is calibrated on it (the threshold of largest TPR - FPR, Youden's J) and the paper's
-  0.02 is reported beside, with the rates it gives;
+  ``eta`` is calibrated on it over every occasion (the threshold of largest TPR - FPR, Youden's
+  J: it is the threshold ``--db`` stores concepts with and the distances picture marks, never
+  the one a score is measured with) and the paper's 0.02 is reported beside, with its rates;
 - the curve: instance-based learning as the paper does, 5-fold stratified cross validation
-  (``sklearn.model_selection.StratifiedKFold``) for each seed: from the training folds take k
+  (``sklearn.model_selection.StratifiedKFold``) for each seed: eta is calibrated on the training
+  folds alone (``calibrate_eta``: the same rule on the training occasions' pairs; the test fold's
+  distances are never read for it, ``eta_by_fold``), then from the training folds take k
   occasions per kind (k = 1 .. the least per kind), present them in a seeded random order to the
   concept learner (Eq 10, ``grounding.shapes.concepts``), label each concept with its defining example's
   kind, and classify each test shape by its nearest concept's label;
-- novelty: for each kind, concepts are formed from all the other kinds' shapes; the share of its
-  shapes farther than eta from every prototype (they would start new concepts) is
-  ``novel_kind_new_concept_share``.
+- novelty: for each kind, concepts are formed from all the other kinds' shapes, with eta
+  calibrated on those kinds' pairs alone; the share of its shapes farther than eta from every
+  prototype (they would start new concepts) is ``novel_kind_new_concept_share``.
+
+Splits (``SPLITS``): ``dev`` occasions have the world seeds ``occasion_seed`` gives (the ones the
+shape rules were tuned on); ``test`` occasions the same plus ``TEST_OCCASION_BASE``, a range no dev
+occasion reaches.
 
 Trials (occasions, rows of the distance matrix) run over processes.
 """
@@ -40,6 +47,10 @@ from sim.objects import CATALOGUE
 
 Progress = Callable[[str, int, int], None]
 """progress(stage, done, total)."""
+SPLITS = ("dev", "test")
+TEST_OCCASION_BASE = 1 << 40
+"""Added to a test occasion's world seed: dev's seeds (``occasion_seed`` of seeds below 2**20)
+stay below it."""
 
 
 @dataclass(frozen=True)
@@ -63,11 +74,23 @@ class ClassifyConfig:
     seed: int = 0
     workers: int = 2
     max_seconds: float = 150.0
+    split: str = "dev"
+    """``dev`` or ``test``: which range the occasions' world seeds come from (module doc)."""
 
 
-def occasion_seed(seed: int, kind_index: int, occasion: int) -> int:
-    """The world seed of one occasion."""
-    return seed * 1_000_003 + kind_index * 1_000 + occasion
+def occasion_seed(seed: int, kind_index: int, occasion: int, split: str = "dev") -> int:
+    """The world seed of one occasion (the test split's from a range of its own)."""
+    base = TEST_OCCASION_BASE if split == "test" else 0
+    return base + seed * 1_000_003 + kind_index * 1_000 + occasion
+
+
+def occasion_jobs(config: ClassifyConfig) -> list[tuple[str, int, int, float]]:
+    """(kind, occasion, world seed, max seconds) of every occasion, in a fixed order."""
+    return [
+        (kind, k, occasion_seed(config.seed, i, k, config.split), config.max_seconds)
+        for i, kind in enumerate(config.kinds)
+        for k in range(config.occasions)
+    ]
 
 
 def _occasion(args: tuple[str, int, int, float]) -> Occasion:
@@ -91,11 +114,7 @@ def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], l
 
 def run_occasions(config: ClassifyConfig, progress: Progress | None = None) -> list[Occasion]:
     """Every occasion of every kind, over ``config.workers`` processes, in a fixed order."""
-    jobs = [
-        (kind, k, occasion_seed(config.seed, i, k), config.max_seconds)
-        for i, kind in enumerate(config.kinds)
-        for k in range(config.occasions)
-    ]
+    jobs = occasion_jobs(config)
     out: list[Occasion] = []
     with ProcessPoolExecutor(max_workers=config.workers) as pool:
         for done, result in enumerate(pool.map(_occasion, jobs), start=1):
@@ -172,6 +191,22 @@ def same_vs_different(matrix: np.ndarray, labels: Sequence[str]) -> dict[str, ob
     }
 
 
+def calibrate_eta(matrix: np.ndarray, labels: Sequence[str], among: Sequence[int]) -> float:
+    """eta calibrated on the occasions ``among`` alone (``same_vs_different`` on their pairs);
+    no other occasion's distance is read. With no two of one kind among them (one example per
+    kind), half the least distance between two of them that made shapes: the loosest eta that
+    still keeps them apart."""
+    idx = np.asarray(among, dtype=np.int64)
+    sub = matrix[np.ix_(idx, idx)]
+    names = [labels[i] for i in idx.tolist()]
+    made = [i for i in range(len(idx)) if np.isfinite(sub[i, i])]
+    kinds = [names[i] for i in made]
+    if len(set(kinds)) < len(kinds) and len(set(kinds)) > 1:
+        return float(same_vs_different(sub, names)["eta"])
+    apart = [sub[i, j] for i in made for j in made if i < j and np.isfinite(sub[i, j])]
+    return float(min(apart) / 2) if apart else ETA_PAPER
+
+
 def _classify(
     matrix: np.ndarray,
     labels: Sequence[str],
@@ -194,9 +229,14 @@ def _classify(
 
 
 def confusions(
-    matrix: np.ndarray, labels: Sequence[str], eta: float, folds: int, seeds: Sequence[int]
+    matrix: np.ndarray,
+    labels: Sequence[str],
+    eta: float | None,
+    folds: int,
+    seeds: Sequence[int],
 ) -> dict[str, int]:
-    """The mistakes at one training example per kind, over seeds x folds: "true -> said": count."""
+    """The mistakes at one training example per kind, over seeds x folds: "true -> said": count
+    (``eta`` None: calibrated on each training fold alone)."""
     from collections import Counter
 
     from sklearn.model_selection import StratifiedKFold
@@ -209,14 +249,23 @@ def confusions(
             rng = np.random.default_rng([seed, fold])
             by_kind = {kind: rng.permutation(train[y[train] == kind]) for kind in sorted(set(y))}
             order = rng.permutation(np.concatenate([v[:1] for v in by_kind.values()]))
-            _classify(matrix, labels, order, test, eta, mistakes)
+            fold_eta = calibrate_eta(matrix, labels, train) if eta is None else eta
+            _classify(matrix, labels, order, test, fold_eta, mistakes)
     return {f"{a} -> {b}": n for (a, b), n in Counter(mistakes).most_common()}
 
 
 def learning_curve(
-    matrix: np.ndarray, labels: Sequence[str], eta: float, folds: int, seeds: Sequence[int]
+    matrix: np.ndarray,
+    labels: Sequence[str],
+    eta: float | None,
+    folds: int,
+    seeds: Sequence[int],
+    etas: list[dict[str, float]] | None = None,
 ) -> list[dict[str, float]]:
-    """Accuracy against training examples per kind (module doc), mean and sd over seeds x folds."""
+    """Accuracy against training examples per kind (module doc), mean and sd over seeds x folds.
+
+    ``eta`` None: calibrated on each training fold alone (``calibrate_eta``), each fold's
+    appended to ``etas`` as {seed, fold, eta} when given."""
     from sklearn.model_selection import StratifiedKFold
 
     y = np.array(labels)
@@ -227,10 +276,13 @@ def learning_curve(
             rng = np.random.default_rng([seed, fold])
             by_kind = {kind: rng.permutation(train[y[train] == kind]) for kind in sorted(set(y))}
             most = min(len(v) for v in by_kind.values())
+            fold_eta = calibrate_eta(matrix, labels, train) if eta is None else eta
+            if etas is not None:
+                etas.append({"seed": seed, "fold": fold, "eta": fold_eta})
             for k in range(1, most + 1):
                 chosen = np.concatenate([v[:k] for v in by_kind.values()])
                 order = rng.permutation(chosen)
-                scores.setdefault(k, []).append(_classify(matrix, labels, order, test, eta))
+                scores.setdefault(k, []).append(_classify(matrix, labels, order, test, fold_eta))
     return [
         {
             "examples_per_kind": k,
@@ -243,18 +295,20 @@ def learning_curve(
 
 
 def novelty(
-    matrix: np.ndarray, labels: Sequence[str], eta: float
+    matrix: np.ndarray, labels: Sequence[str], eta: float | None
 ) -> tuple[float, dict[str, float]]:
-    """The share of shapes of a held-out kind that start a new concept (overall and per kind)."""
+    """The share of shapes of a held-out kind that start a new concept (overall and per kind);
+    ``eta`` None: calibrated on the other kinds' occasions alone, for each kind held out."""
     per_kind: dict[str, float] = {}
     new = total = 0
     for kind in sorted(set(labels)):
         known = [i for i, label in enumerate(labels) if label != kind]
-        learner = ConceptLearner(eta, lambda i, j: float(matrix[i, j]))
+        kind_eta = calibrate_eta(matrix, labels, known) if eta is None else eta
+        learner = ConceptLearner(kind_eta, lambda i, j: float(matrix[i, j]))
         for index in known:
             learner.add(index)
         mine = [i for i, label in enumerate(labels) if label == kind]
-        fresh = sum(learner.nearest(i)[1] > eta for i in mine)
+        fresh = sum(learner.nearest(i)[1] > kind_eta for i in mine)
         per_kind[kind] = fresh / len(mine)
         new += fresh
         total += len(mine)
@@ -276,10 +330,13 @@ def run_classify(
     matrix, times = distance_matrix(shapes, config.workers, progress)
     roc = same_vs_different(matrix, labels)
     eta = float(roc["eta"])
-    curve = learning_curve(matrix, labels, eta, config.folds, config.seeds)
-    share, per_kind = novelty(matrix, labels, eta)
+    fold_etas: list[dict[str, float]] = []
+    curve = learning_curve(matrix, labels, None, config.folds, config.seeds, fold_etas)
+    share, per_kind = novelty(matrix, labels, None)
     paper_curve = learning_curve(matrix, labels, ETA_PAPER, config.folds, config.seeds)
     result: dict[str, object] = {
+        "split": config.split,
+        "occasion_seeds": [seed for _, _, seed, _ in occasion_jobs(config)],
         "kinds": list(config.kinds),
         "occasions_per_kind": config.occasions,
         "folds": config.folds,
@@ -289,6 +346,11 @@ def run_classify(
         "novel_kind_new_concept_share_by_kind": per_kind,
         "same_vs_different_auc": roc["auc"],
         "eta": eta,
+        "eta_note": "eta is calibrated on every occasion's pairs for --db and the distances "
+        "picture only; the curve, the confusions and novelty use an eta calibrated on the "
+        "training occasions alone (eta_by_fold; novelty: the other kinds' occasions)",
+        "eta_by_fold": fold_etas,
+        "eta_train_median": statistics.median(e["eta"] for e in fold_etas),
         "eta_paper": ETA_PAPER,
         "eta_rates": roc["at_eta"],
         "eta_paper_rates": roc["at_paper_eta"],
@@ -302,7 +364,7 @@ def run_classify(
         ],
         "views_median": statistics.median(o.views for o in occasions),
         "occasion_sim_s_median": statistics.median(o.seconds for o in occasions),
-        "confusions_at_one_example": confusions(matrix, labels, eta, config.folds, config.seeds),
+        "confusions_at_one_example": confusions(matrix, labels, None, config.folds, config.seeds),
         "object_loc_err_median_m": _median([e for o in occasions for e in o.loc_errors]),
         "object_head_err_median_deg": _median(
             [math.degrees(e) for o in occasions for e in o.head_errors]

@@ -12,7 +12,15 @@ from sqlalchemy import text
 
 from kb.store import KnowledgeBase
 from ontogeny.cli import main
-from ontogeny.experiments.classify import learning_curve, novelty, same_vs_different
+from ontogeny.experiments.classify import (
+    TEST_OCCASION_BASE,
+    ClassifyConfig,
+    calibrate_eta,
+    learning_curve,
+    novelty,
+    occasion_jobs,
+    same_vs_different,
+)
 
 KINDS = ["a"] * 5 + ["b"] * 5 + ["c"] * 5
 
@@ -59,10 +67,11 @@ def test_eval_classify_quick_json_and_label(
     for key in (
         "kinds", "occasions_per_kind", "folds", "seeds", "curve", "novel_kind_new_concept_share",
         "same_vs_different_auc", "eta", "shape_distance_ms_median", "object_loc_err_median_m",
-        "object_head_err_median_deg", "wall_s",
+        "object_head_err_median_deg", "wall_s", "split", "occasion_seeds", "eta_by_fold",
     ):  # fmt: skip
         assert key in result
     assert set(result["curve"][0]) >= {"examples_per_kind", "accuracy_mean", "accuracy_sd", "n"}
+    assert result["split"] == "test" and min(result["occasion_seeds"]) >= TEST_OCCASION_BASE
     assert result["shapes_missing"] == []
     # Three kinds the robot tells apart from one example each.
     assert result["curve"][0]["accuracy_mean"] >= 0.99
@@ -92,3 +101,44 @@ def test_eval_classify_quick_json_and_label(
 def test_eval_classify_refuses_unknown_kinds(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["eval", "classify", "--kinds", "box-small,bn"]) == 2
     assert "unknown" not in capsys.readouterr().out
+
+
+def test_eta_is_calibrated_on_the_training_folds_alone() -> None:
+    """The curve's eta for a fold reads only the training occasions' distances: changing the
+    test fold's distances cannot move it, while an eta over every pair would move."""
+    from sklearn.model_selection import StratifiedKFold
+
+    d = _matrix(noise=2e-4, seed=3)
+    y = np.array(KINDS)
+    train, test = next(StratifiedKFold(5, shuffle=True, random_state=0).split(np.zeros(15), y))
+    etas: list[dict[str, float]] = []
+    learning_curve(d, KINDS, None, folds=5, seeds=(0,), etas=etas)
+    assert len(etas) == 5 and etas[0]["eta"] == calibrate_eta(d, KINDS, train)
+    # the test fold's pairs made huge (same kind) and tiny (different kinds)
+    e = d.copy()
+    for i in test:
+        for j in range(15):
+            if i != j:
+                e[i, j] = e[j, i] = 5e-3 if y[i] == y[j] else 1e-7
+    again: list[dict[str, float]] = []
+    learning_curve(e, KINDS, None, folds=5, seeds=(0,), etas=again)
+    assert again[0]["eta"] == etas[0]["eta"]
+    assert same_vs_different(e, KINDS)["eta"] != same_vs_different(d, KINDS)["eta"]
+    # one example per kind: no same-kind pair, so the loosest eta that keeps them apart
+    one = [0, 5, 10]
+    assert calibrate_eta(d, KINDS, one) == pytest.approx(
+        d[np.ix_(one, one)][np.triu_indices(3, 1)].min() / 2
+    )
+
+
+def test_the_test_splits_occasions_come_from_a_range_of_their_own() -> None:
+    dev = {s for _, _, s, _ in occasion_jobs(ClassifyConfig(seed=7, split="dev"))}
+    test = {s for _, _, s, _ in occasion_jobs(ClassifyConfig(seed=7, split="test"))}
+    biggest_dev = max(s for _, _, s, _ in occasion_jobs(ClassifyConfig(seed=(1 << 20) - 1)))
+    assert len(test) == len(dev) == 14 * 5 and not dev & test
+    assert biggest_dev < TEST_OCCASION_BASE <= min(test)
+
+
+def test_eval_classify_refuses_an_unknown_split(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "classify", "--split", "train"]) == 2
+    assert "--split must be one of dev, test, actual value: 'train'" in capsys.readouterr().err

@@ -48,6 +48,8 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
             "actions",
             "--seeds",
             "1",
+            "--split",
+            "dev",
             "--minutes",
             "4",
             "--workers",
@@ -64,7 +66,7 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert set(result) >= KEYS
-    assert result["seeds"] == [0]
+    assert result["seeds"] == [0] and result["split"] == "dev"
     assert result["simulated_minutes"] == pytest.approx(4.0, abs=0.2)
     assert result["actions"] and all(set(a) >= ACTION_KEYS for a in result["actions"])
     assert all({"drive", "turn"} == set(a["control"]) for a in result["actions"])
@@ -108,6 +110,9 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
         (["--workers", "0"], "--workers must be a positive number"),
         (["--runs", "x,2"], "--runs must be run ids separated by commas"),
         (["--loc-source", "centroid"], "--loc-source must be one of eq14, snapshot-centre"),
+        (["--split", "train"], "--split must be one of dev, test, actual value: 'train'"),
+        (["--first-seed", "3"], "the test split's seeds are 1000 to"),
+        (["--split", "dev", "--first-seed", "998"], "the dev split's seeds are 0 to 999"),
     ],
 )
 def test_bad_options_are_one_line_and_exit_2(
