@@ -21,6 +21,9 @@ On one core:
   walking people, the L-shaped room, the pillars) and ``random(1..4)``, each over
   ``--suite-seeds`` seeds, fanned out over ``--workers`` processes; per scene, each figure as
   min / median / max over the seeds, and whether issue 12's targets hold on the worst seed.
+  ``--split test`` (the default) runs the held-out split instead: seeds 100-109 of every
+  built-in scene and the rooms random(100) to random(129) (``ontogeny.experiments.suite``);
+  ``--split dev`` the scenes and seeds the rules were tuned on.
 
 Every timed part runs after a warm-up (``grounding.jit.warm_up`` for the part's laser, and a few
 simulator ticks), so no figure includes numba's compilation or the loading of its cache; the
@@ -31,6 +34,7 @@ summary's ``includes_compilation`` says whether any timed part still compiled or
     python bench/perception.py --json     # one JSON object
     python bench/perception.py --figures out/   # also the loop5 map as a PNG
     python bench/perception.py --only-suite --suite-seconds 120   # the suite alone, shorter
+    python bench/perception.py --only-suite --split dev --json    # the dev split's suite
 """
 
 from __future__ import annotations
@@ -227,14 +231,22 @@ def _loop5_figure(perception: Perception, path, out: Path) -> None:
     plt.close(fig)
 
 
-def suite(seconds: float, seeds: int, workers: int | None, scenes: list[str] | None):
-    """The scene suite, with progress on stderr (stdout stays one JSON object)."""
+def suite(
+    seconds: float, seeds: int | None, workers: int | None, scenes: list[str] | None, split: str
+):
+    """The scene suite of ``split``, with progress on stderr (stdout stays one JSON object).
+
+    ``seeds``: dev, seeds 0 .. N-1 (default 3); test, the first N of 100-109 (default all 10)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from ontogeny.experiments.suite import SUITE_SCENES, run_suite
+    from ontogeny.experiments.suite import DEV_SEEDS, TEST_SEEDS, run_suite, split_trials
 
-    names = scenes or list(SUITE_SCENES)
+    if split == "dev":
+        chosen = list(range(seeds)) if seeds is not None else list(DEV_SEEDS)
+    else:
+        chosen = list(TEST_SEEDS[: seeds if seeds is not None else len(TEST_SEEDS)])
+    trials = split_trials(split, chosen, scenes)
     with Progress(
         TextColumn("suite"),
         BarColumn(),
@@ -243,14 +255,14 @@ def suite(seconds: float, seeds: int, workers: int | None, scenes: list[str] | N
         TimeElapsedColumn(),
         console=Console(stderr=True),
     ) as progress:
-        task = progress.add_task("", total=len(names) * seeds)
+        task = progress.add_task("", total=len(trials))
 
         def done(k: int, total: int, result: dict) -> None:
             progress.update(
                 task, completed=k, description=f"{result['scene']} seed {result['seed']}"
             )
 
-        return run_suite(names, list(range(seeds)), seconds, workers, done)
+        return run_suite(seconds=seconds, workers=workers, on_done=done, runs=trials, split=split)
 
 
 def _print_suite(result: dict) -> None:
@@ -268,7 +280,10 @@ def _print_suite(result: dict) -> None:
         ("bearing_err_median_deg", "bear-med", "{:.2f}"),
         ("loc_err_max_m", "loc-max", "{:.3f}"),
     )
-    print(f"\nsuite: {result['seconds']:g} s per run, seeds {result['seeds']}; min / median / max")
+    print(
+        f"\nsuite, {result['split']} split: {result['seconds']:g} s per run, seeds "
+        f"{result['seeds']}; min / median / max"
+    )
     print(f"{'scene':<12}" + "".join(f"  {label:>22}" for _, label, _ in shown))
     for scene, entry in result["scenes"].items():
         cells = []
@@ -291,7 +306,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--figures", type=Path, default=None, help="write PNGs here")
     parser.add_argument("--suite-seconds", type=float, default=300.0, help="suite runs, s")
-    parser.add_argument("--suite-seeds", type=int, default=3, help="seeds per suite scene")
+    parser.add_argument(
+        "--suite-seeds",
+        type=int,
+        default=None,
+        help="seeds per built-in suite scene (dev: 0..N-1, default 3; test: the first N of "
+        "100-109, default 10; test's random(100..129) run seed 100)",
+    )
+    parser.add_argument(
+        "--split",
+        choices=("dev", "test"),
+        default="test",
+        help="test: seeds 100-109 of every built-in scene and random(100..129), never tuned on; "
+        "dev: the suite's scenes on seeds 0..N-1, tuned on",
+    )
     parser.add_argument("--workers", type=int, default=None, help="suite processes")
     parser.add_argument("--scenes", nargs="*", default=None, help="suite scenes (default all)")
     group = parser.add_mutually_exclusive_group()
@@ -302,7 +330,9 @@ def main(argv: list[str] | None = None) -> int:
     suite_result = None
     if not args.no_suite:
         # before pinning: the suite's processes use every core this process may
-        suite_result = suite(args.suite_seconds, args.suite_seeds, args.workers, args.scenes)
+        suite_result = suite(
+            args.suite_seconds, args.suite_seeds, args.workers, args.scenes, args.split
+        )
     _pin()
     if not args.only_suite:
         out.update(pipeline_speed(args.ticks, args.seed))

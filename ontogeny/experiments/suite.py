@@ -5,6 +5,11 @@ simulator's truth (``ontogeny.experiments.perception``); per scene, each figure 
 min / median / max over its seeds. ``SUITE_SCENES`` is the default set: every built-in scenario
 (the default room's four, custom-kind, the hall, the corridor, the walking people, the
 L-shaped room, the pillars) and four ``random(k)`` rooms.
+
+Splits (``SPLITS``, ``split_trials``): ``dev`` is ``SUITE_SCENES`` on seeds 0, 1, 2 (where the
+perception rules were tuned); ``test`` is every built-in scene on seeds 100-109 (``TEST_SEEDS``)
+plus the rooms ``random(100)`` to ``random(129)`` (``TEST_RANDOM``), each on seed 100, never looked
+at while tuning.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from kb.errors import OntogenyError
 from sim.scenario import SCENARIO_NAMES
 
 SUITE_SCENES: tuple[str, ...] = (
@@ -26,6 +32,14 @@ SUITE_SCENES: tuple[str, ...] = (
     "random(4)",
 )
 """The suite's scenes, by ``sim.scenario.load_scenario`` name: every built-in one and four random ones."""
+
+SPLITS = ("dev", "test")
+DEV_SEEDS: tuple[int, ...] = (0, 1, 2)
+TEST_SEEDS: tuple[int, ...] = tuple(range(100, 110))
+"""The test split's seeds of every built-in scene."""
+TEST_RANDOM: tuple[str, ...] = tuple(f"random({k})" for k in range(100, 130))
+"""The test split's random rooms, each on seed ``TEST_SEEDS[0]``."""
+
 
 FIGURES: tuple[str, ...] = (
     "detection_recall",
@@ -76,6 +90,46 @@ class Trial:
     seconds: float
 
 
+class SuiteError(OntogenyError, ValueError):
+    """Raised when a suite is asked for a split, seed or scene it does not have."""
+
+
+def split_trials(
+    split: str, seeds: Sequence[int] | None = None, scenes: Sequence[str] | None = None
+) -> list[Trial]:
+    """The (scene, seed) runs of a split, ``seconds`` left 0 for the caller to set.
+
+    ``seeds`` and ``scenes`` narrow the split (a documented subset): dev's seeds default to
+    ``DEV_SEEDS``; test's built-in scenes to ``TEST_SEEDS``, its random rooms to one seed each.
+
+    Raises:
+        SuiteError: an unknown split, or a seed or scene outside the split.
+    """
+    if split not in SPLITS:
+        raise SuiteError(f"a split is one of {', '.join(SPLITS)}, actual value: {split!r}")
+    if split == "dev":
+        chosen = tuple(scenes) if scenes else SUITE_SCENES
+        return [Trial(scene, seed, 0.0) for scene in chosen for seed in (seeds or DEV_SEEDS)]
+    bad = [s for s in (seeds or ()) if s not in TEST_SEEDS]
+    if bad:
+        raise SuiteError(
+            f"the test split's seeds are {TEST_SEEDS[0]}-{TEST_SEEDS[-1]}, actual value: {bad[0]}"
+        )
+    allowed = (*SCENARIO_NAMES, *TEST_RANDOM)
+    wrong = [s for s in (scenes or ()) if s not in allowed]
+    if wrong:
+        raise SuiteError(
+            f"the test split's scenes are the built-in ones and random(100)-random(129), "
+            f"actual value: {wrong[0]!r}"
+        )
+    chosen = tuple(scenes) if scenes else allowed
+    trials = []
+    for scene in chosen:
+        own = (seeds or TEST_SEEDS) if scene in SCENARIO_NAMES else (seeds or TEST_SEEDS)[:1]
+        trials += [Trial(scene, seed, 0.0) for seed in own]
+    return trials
+
+
 def run_trial(trial: Trial) -> dict[str, Any]:
     """One trial's figures (a process of the pool runs this)."""
     from ontogeny.experiments.perception import run_perception
@@ -105,10 +159,13 @@ def _meets(summary: dict[str, float | None], rule: tuple[str, float]) -> bool | 
 
 def run_suite(
     scenes: Sequence[str] = SUITE_SCENES,
-    seeds: Sequence[int] = (0, 1, 2),
+    seeds: Sequence[int] = DEV_SEEDS,
     seconds: float = 300.0,
     workers: int | None = None,
     on_done: Callable[[int, int, dict[str, Any]], None] | None = None,
+    *,
+    runs: Sequence[Trial] | None = None,
+    split: str = "dev",
 ) -> dict[str, Any]:
     """Run every (scene, seed) over a pool of processes and summarise each scene.
 
@@ -118,12 +175,20 @@ def run_suite(
         seconds: simulated seconds per run.
         workers: processes (default: the CPUs this process may use).
         on_done: called as each trial finishes with (done, total, its figures): progress.
+        runs: the (scene, seed) runs instead of ``scenes`` x ``seeds`` (``split_trials``).
+        split: the split the runs belong to, as the result names it.
 
     Returns:
-        ``{"seconds", "seeds", "scenes": {scene: {"runs": [...], "figures": {figure:
-        {"min", "median", "max"}}, "targets": {figure: met or None}}}, "targets_met": {...}}``.
+        ``{"split", "seconds", "seeds", "scenes": {scene: {"seeds", "runs": [...], "figures":
+        {figure: {"min", "median", "max"}}, "targets": {figure: met or None}}}, "targets_met":
+        {...}}``; ``seeds`` every seed run, each scene's its own.
     """
-    trials = [Trial(scene, seed, seconds) for scene in scenes for seed in seeds]
+    trials = (
+        [Trial(t.scene, t.seed, seconds) for t in runs]
+        if runs is not None
+        else [Trial(scene, seed, seconds) for scene in scenes for seed in seeds]
+    )
+    scenes = list(dict.fromkeys(t.scene for t in trials))
     if workers is None:
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
     results: list[dict[str, Any]] = []
@@ -139,13 +204,19 @@ def run_suite(
                 results.append(future.result())
                 if on_done is not None:
                     on_done(len(results), len(trials), results[-1])
-    out: dict[str, Any] = {"seconds": seconds, "seeds": list(seeds), "scenes": {}}
+    out: dict[str, Any] = {
+        "split": split,
+        "seconds": seconds,
+        "seeds": sorted({t.seed for t in trials}),
+        "scenes": {},
+    }
     met: dict[str, bool | None] = {}
     for scene in scenes:
         runs = sorted((r for r in results if r["scene"] == scene), key=lambda r: r["seed"])
         figures = {f: summarise([r.get(f) for r in runs]) for f in FIGURES}
         targets = {f: _meets(figures[f], rule) for f, rule in TARGETS.items()}
         out["scenes"][scene] = {
+            "seeds": [r["seed"] for r in runs],
             "runs": [{k: r[k] for k in ("seed", "ticks", *FIGURES)} for r in runs],
             "figures": figures,
             "targets": targets,
