@@ -514,6 +514,8 @@ class Action:
     recall: float = 0.0
     repeatability: float = 0.0
     id: int | None = None
+    hand_made: bool = False
+    """Written by hand, not learned: its figures were never measured and U prints as ``n/a``."""
 
     def __post_init__(self) -> None:
         for name in ("precision", "recall", "repeatability"):
@@ -523,6 +525,16 @@ class Action:
     def utility(self) -> float:
         """U = (precision * recall * repeatability) ** (1/3)."""
         return (self.precision * self.recall * self.repeatability) ** (1.0 / 3.0)
+
+    @property
+    def utility_text(self) -> str:
+        """U as printed: ``n/a`` for a hand-made action (nothing was measured), else two decimals.
+
+        >>> Action(Description("angle", Behaviour.UP, 12.0), Context(), ControlLaw(0.0, -0.4),
+        ...        hand_made=True).utility_text
+        'n/a'
+        """
+        return "n/a" if self.hand_made else f"{self.utility:.2f}"
 
     def __str__(self) -> str:
         return f"Description: {self.description}\nContext: {self.context}\nControl law: {self.control_law}"

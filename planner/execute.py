@@ -410,9 +410,9 @@ class Executor(Repositioning):
         if choice.action is not None:
             a = choice.action
             node = self.trace.add(
-                "action", f"{a.description}; {a.control_law}; U = {a.utility:.2f}", parent=parent,
+                "action", f"{a.description}; {a.control_law}; U = {a.utility_text}", parent=parent,
                 data={"action": a.id, "description": str(a.description), "control_law": str(a.control_law),
-                      "utility": round(a.utility, 4), "reduces": choice.difference, "alternatives": choice.alternatives},
+                      "utility": None if a.hand_made else round(a.utility, 4), "reduces": choice.difference, "alternatives": choice.alternatives},
             )  # fmt: skip
             for c in choice.checks:
                 self.trace.add(

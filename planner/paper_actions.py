@@ -3,22 +3,20 @@
 These are the paper's learned actions copied from its Figure 5, not learned here. They let the
 planner be built and tested without a simulator (as pyperplan's searches are tested on hand-made
 tasks), and let ``ontogeny goal --actions paper`` run before actions are learned, labelled so.
-The paper gives no precision, recall or repeatability for them: ``HAND_MADE_FIGURE`` stands in.
+The paper gives no precision, recall or repeatability for them, so none is invented: they are
+``hand_made`` and their U prints as ``n/a`` (their figures are 0, equal for all, so no hand-made
+action is preferred to another by U).
 """
 
 from __future__ import annotations
 
 from kb.ontology import Action, Behaviour, Constraint, Context, ControlLaw, Description
 
-HAND_MADE_FIGURE = 0.9
-"""The precision, recall and repeatability given to every hand-made action (the paper prints none)."""
-
 
 def _action(
     description: Description, context: tuple[Constraint, ...], drive: float, turn: float
 ) -> Action:
-    f = HAND_MADE_FIGURE
-    return Action(description, Context(context), ControlLaw(drive, turn), f, f, f)
+    return Action(description, Context(context), ControlLaw(drive, turn), hand_made=True)
 
 
 AHEAD = (Constraint("angle", ">=", 69.0), Constraint("angle", "<=", 132.0))

@@ -77,6 +77,10 @@ def test_face_turns_to_the_bin_as_the_truth_confirms(capsys, tmp_path):
         and kinds[-1] == "outcome"
         and {"bind", "decide", "action", "segment"} <= set(kinds)
     )
+    # Figure 5's actions are hand-made: no U was measured, and none is shown
+    actions = [s for s in summary["steps"] if s["kind"] == "action"]
+    assert all(s["summary"].endswith("U = n/a") for s in actions), actions[0]["summary"]
+    assert all(s["data"]["utility"] is None for s in actions)
     assert Path(summary["pictures"][0]).is_file()
 
 
