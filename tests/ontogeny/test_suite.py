@@ -34,3 +34,34 @@ def test_a_small_suite_over_two_processes():
     assert people["min"] <= people["median"] <= people["max"]
     assert result["scenes"]["recycle-bin"]["figures"]["people_recall"]["median"] is None
     assert set(result["targets_met"]) >= {"loc_err_max_m", "spurious_trackers_per_10k_scans"}
+
+
+def test_the_test_split_is_seeds_100_to_109_of_every_built_in_scene_and_30_random_rooms():
+    import pytest
+
+    from ontogeny.experiments.suite import SuiteError, split_trials
+    from sim.scenario import SCENARIO_NAMES
+
+    test = split_trials("test")
+    built_in = {(t.scene, t.seed) for t in test if t.scene in SCENARIO_NAMES}
+    assert built_in == {(s, k) for s in SCENARIO_NAMES for k in range(100, 110)}
+    randoms = [(t.scene, t.seed) for t in test if t.scene not in SCENARIO_NAMES]
+    assert randoms == [(f"random({k})", 100) for k in range(100, 130)]
+    dev = split_trials("dev")
+    assert {(t.scene, t.seed) for t in dev} == {(s, k) for s in SUITE_SCENES for k in (0, 1, 2)}
+    assert not {t.scene for t in dev if t.scene.startswith("random(")} & {s for s, _ in randoms}
+    assert not {t.seed for t in dev} & {t.seed for t in test}
+    with pytest.raises(SuiteError, match="the test split's seeds are 100-109, actual value: 2"):
+        split_trials("test", [2])
+    with pytest.raises(SuiteError, match="actual value: 'random\\(1\\)'"):
+        split_trials("test", None, ["random(1)"])
+
+
+def test_a_small_test_split_run_names_its_split_and_seeds():
+    from ontogeny.experiments.suite import split_trials
+
+    runs = split_trials("test", [100, 101], ["recycle-bin", "random(100)"])
+    result = run_suite(seconds=3.0, workers=1, runs=runs, split="test")
+    assert result["split"] == "test" and result["seeds"] == [100, 101]
+    assert result["scenes"]["recycle-bin"]["seeds"] == [100, 101]
+    assert result["scenes"]["random(100)"]["seeds"] == [100]
