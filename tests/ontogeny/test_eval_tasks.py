@@ -76,11 +76,11 @@ def test_a_trial_binds_the_bin_by_the_concept_learned_from_an_inspection_occasio
     """The worker learns the bin's concept once (one inspection occasion), then binds by it."""
     from ontogeny.experiments.tasks import bin_concept
 
-    shapes, labels = bin_concept(0)
+    shapes, labels = bin_concept(0, "dev")  # as run_trial asks for it on the dev split
     assert list(labels) == ["recycle-bin"] and set(labels.values()) == set(shapes)
     (shape,) = shapes.values()
     assert shape.n_views >= 10  # the robot's own views, around the bin
-    row = run_trial("face", 1)
+    row = run_trial("face", 1, split="dev")
     assert row["success"] and row["error"] < 7.4 / 2, row["reason"]
     assert "matches the labelled concept's shape" in row["bind"]
     assert bin_concept.cache_info().hits >= 1  # learned once in this process
