@@ -40,6 +40,8 @@ from ontogeny.pictures.actions import deltas_record, save_deltas
 
 MAX_SEEDS = 1000
 MAX_MINUTES = 24 * 60.0
+SPLIT_SEEDS = {"dev": (0, 999), "test": (1000, 2**62)}
+"""The babbling seeds of each split: dev's were tuned on; test's never were."""
 
 
 def _context_text(context: list[dict[str, Any]]) -> str:
@@ -94,32 +96,54 @@ def print_figure(result: dict[str, Any], console: Console | None = None) -> None
             f"{100 * windows['III_angle_window_containing_90']:.0f} %; III's dist bound in "
             f"[0.2, 0.3] m: {100 * windows['III_dist_bound_in_0.2_0.3']:.0f} %"
         )
-    push = Table(title=f"Pushability over push episodes (keyed by {result['pushability_key']})")
+    push = Table(
+        title=f"Pushability over every push episode (keyed by {result['pushability_key']})"
+    )
     for column in (
         "kind",
         "pushable (truth)",
-        "push episodes",
-        "moved share (perceived)",
-        "95 % interval (Wilson)",
-        "truly moved > eps (truth)",
+        "episodes",
+        "judged",
+        "unjudged (perceived moved)",
+        "moved, judged only (95 % Wilson)",
+        "moved, all episodes (95 % Wilson)",
+        "truly moved > eps, all episodes",
+        "target (all episodes)",
     ):
         push.add_column(column)
 
     def pct(value: float | None) -> str:
         return "-" if value is None else f"{100 * value:.0f} %"
 
+    def ci(value: list[float] | None) -> str:
+        return "-" if value is None else "{:.0f}-{:.0f} %".format(*(100 * v for v in value))
+
     for row in result["pushability"]:
+        met = row.get("target_met")
         push.add_row(
             row["label"],
             "yes" if row["pushable_truth"] else "no",
+            str(row.get("episodes", row["pushes"])),
             str(row["pushes"]),
-            pct(row["moved_share"]),
-            "-"
-            if row.get("moved_share_ci95") is None
-            else "{:.0f}-{:.0f} %".format(*(100 * v for v in row["moved_share_ci95"])),
+            f"{row.get('unjudged', 0)} ({row.get('unjudged_moved', 0)})",
+            f"{pct(row['moved_share'])} ({ci(row.get('moved_share_ci95'))})",
+            f"{pct(row.get('moved_share_all'))} ({ci(row.get('moved_share_all_ci95'))})",
             pct(row.get("true_moved_share")),
+            "-" if met is None else ("met" if met else "NOT met"),
         )
     console.print(push)
+    targets = result.get("pushability_targets")
+    if targets:
+        console.print(
+            f"pushability targets over {targets['over']}: heavy <= "
+            f"{100 * targets['heavy_at_most']:.0f} %, pushable >= "
+            f"{100 * targets['pushable_at_least']:.0f} %: "
+            + (
+                "met"
+                if targets["met"]
+                else f"NOT met ({', '.join(targets['failing']) or 'none judged'})"
+            )
+        )
     if result.get("pushability_note"):
         console.print(result["pushability_note"])
     console.print(
@@ -176,7 +200,16 @@ def register(eval_app: typer.Typer) -> None:
         seeds: Annotated[
             int, typer.Option(help="How many seeds (first-seed, first-seed + 1, ...).")
         ] = 5,
-        first_seed: Annotated[int, typer.Option(help="The first seed.")] = 0,
+        first_seed: Annotated[
+            int | None,
+            typer.Option(help="The first seed \\[default: the split's first: dev 0, test 1000]."),
+        ] = None,
+        split: Annotated[
+            str,
+            typer.Option(
+                help="test: babbling seeds from 1000, never tuned on; dev: seeds 0-999, tuned on."
+            ),
+        ] = "test",
         minutes: Annotated[
             float, typer.Option(help="Simulated minutes of babbling per seed.")
         ] = 30.0,
@@ -224,7 +257,18 @@ def register(eval_app: typer.Typer) -> None:
             return
         if not 1 <= seeds <= MAX_SEEDS:
             raise OptionError(f"--seeds must be from 1 to {MAX_SEEDS}, actual value: {seeds}")
+        if split not in SPLIT_SEEDS:
+            raise OptionError(
+                f"--split must be one of {', '.join(SPLIT_SEEDS)}, actual value: {split!r}"
+            )
+        low, high = SPLIT_SEEDS[split]
+        first_seed = low if first_seed is None else first_seed
         check_seed(first_seed, "--first-seed")
+        if not (low <= first_seed and first_seed + seeds - 1 <= high):
+            raise OptionError(
+                f"the {split} split's seeds are {low} to {high}, actual value: seeds {first_seed} "
+                f"to {first_seed + seeds - 1} (--first-seed, --seeds)"
+            )
         check_seed(first_seed + seeds - 1, "--first-seed + --seeds - 1")
         if not (0 < minutes <= MAX_MINUTES):
             raise OptionError(
@@ -285,7 +329,9 @@ def register(eval_app: typer.Typer) -> None:
                 "seeds": seed_list,
                 "loc_source": loc_source,
                 "push_trials": push_trials,
+                "split": split,
             }
+            result["split"] = split
             result["kb"] = [
                 store(kb, r, params | deltas_record(delta_samples(r), r.learning.thresholds))
                 for r in results

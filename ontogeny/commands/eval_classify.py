@@ -12,7 +12,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ontogeny.executors import choose
-from ontogeny.experiments.classify import ClassifyConfig, run_classify, store_concepts
+from ontogeny.experiments.classify import SPLITS, ClassifyConfig, run_classify, store_concepts
 from ontogeny.options import (
     AddressOption,
     ExecutorOption,
@@ -59,6 +59,13 @@ def register(eval_app: typer.Typer) -> None:
         folds: Annotated[int, typer.Option(help="Stratified cross-validation folds.")] = 5,
         seeds: Annotated[int, typer.Option(help="Cross-validation seeds (0 .. N-1).")] = 3,
         seed: Annotated[int, typer.Option(help="Seeds the occasions' worlds.")] = 0,
+        split: Annotated[
+            str,
+            typer.Option(
+                help="test: occasions from world seeds never tuned on; dev: the seeds the "
+                "shape rules were tuned on."
+            ),
+        ] = "test",
         kinds: Annotated[
             str | None,
             typer.Option(help="Comma-separated kinds (catalogue or file) \\[default: all]."),
@@ -102,6 +109,14 @@ def register(eval_app: typer.Typer) -> None:
         check_seed(seed)
         own = own_kinds_of(scenario, kinds_file)
         known = {**(CATALOGUE if with_catalogue or not own else {}), **{k.name: k for k in own}}
+        if split not in SPLITS:
+            raise OptionError(
+                f"--split must be one of {', '.join(SPLITS)}, actual value: {split!r}"
+            )
+        if seed >= 1 << 20:
+            raise OptionError(
+                f"--seed must be below 2**20 (so the splits' occasions stay apart), actual value: {seed}"
+            )
         chosen = (
             tuple(sorted(k for k in known if k in CATALOGUE)) + tuple(k.name for k in own)
             if kinds is None
@@ -141,6 +156,7 @@ def register(eval_app: typer.Typer) -> None:
             seed=seed,
             workers=workers,
             own_kinds=own,
+            split=split,
         )
         console = Console(stderr=True)
         bar = Progress(
@@ -218,8 +234,9 @@ def _print(console: Console, result: dict) -> None:
     console.print(table)
     console.print(
         f"chance 1/{len(result['kinds'])} = {100 / len(result['kinds']):.1f}%; "
-        f"same-vs-different AUC {result['same_vs_different_auc']:.4f}; eta {result['eta']:.3g} "
-        f"(calibrated; the paper's 0.02 puts {100 * result['eta_paper_rates']['different_within']:.0f}% "
+        f"{result['split']} split; same-vs-different AUC {result['same_vs_different_auc']:.4f}; "
+        f"eta calibrated on the training folds alone (median {result['eta_train_median']:.3g}; "
+        f"over every occasion {result['eta']:.3g}, for --db only; the paper's 0.02 puts {100 * result['eta_paper_rates']['different_within']:.0f}% "
         f"of different-kind pairs within it); novel kinds start new concepts in "
         f"{100 * result['novel_kind_new_concept_share']:.1f}%; d(A, B) median "
         f"{result['shape_distance_ms_median']:.1f} ms; {result['wall_s']:.0f} s"

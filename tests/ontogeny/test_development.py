@@ -177,5 +177,5 @@ def test_the_refusal_names_the_robots_own_record_of_the_labelled_concept(
         kb.assert_pushability([Pushability("crate", 20, 15, "truth")])
         kb.assert_pushability([Pushability(concept.id, 12, 1, "robot")])
         reason = pushability_of(kb)(SimpleNamespace(subject="crate"))
-    assert f"'crate (concept {concept.id})' is not pushable" in reason
+    assert "'crate' is not pushable" in reason and f"by its concept {concept.id}" in reason
     assert "1 of 12 tries" in reason and "the robot's own pushes" in reason

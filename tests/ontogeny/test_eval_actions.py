@@ -48,6 +48,8 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
             "actions",
             "--seeds",
             "1",
+            "--split",
+            "dev",
             "--minutes",
             "4",
             "--workers",
@@ -64,7 +66,7 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert set(result) >= KEYS
-    assert result["seeds"] == [0]
+    assert result["seeds"] == [0] and result["split"] == "dev"
     assert result["simulated_minutes"] == pytest.approx(4.0, abs=0.2)
     assert result["actions"] and all(set(a) >= ACTION_KEYS for a in result["actions"])
     assert all({"drive", "turn"} == set(a["control"]) for a in result["actions"])
@@ -108,6 +110,9 @@ def test_a_small_experiment_learns_the_turning_actions_and_stores_them(
         (["--workers", "0"], "--workers must be a positive number"),
         (["--runs", "x,2"], "--runs must be run ids separated by commas"),
         (["--loc-source", "centroid"], "--loc-source must be one of eq14, snapshot-centre"),
+        (["--split", "train"], "--split must be one of dev, test, actual value: 'train'"),
+        (["--first-seed", "3"], "the test split's seeds are 1000 to"),
+        (["--split", "dev", "--first-seed", "998"], "the dev split's seeds are 0 to 999"),
     ],
 )
 def test_bad_options_are_one_line_and_exit_2(
@@ -196,3 +201,37 @@ def test_pushability_note_names_the_seeds_that_learned_no_push() -> None:
     note = pushability_note([seed(0, object()), seed(3, None)])  # type: ignore[list-item]
     assert "seeds [3]" in note and "no push action" in note
     assert "every seed" in pushability_note([seed(2, None)])  # type: ignore[list-item]
+
+
+def test_an_unjudged_episode_appears_in_the_pushability_report() -> None:
+    """A crate push the robot could not judge (its advance seen by odometry alone, perceived as
+    moved) is counted in the report: in the episodes, the all-episode share, the truth column and
+    the kind's target, though the judged share leaves it out."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from grounding.actions.action_data import Steps
+    from grounding.actions.learning import LearningConfig
+    from grounding.actions.pushability import push_records
+    from ontogeny.experiments.actions import _true_moves, pooled_pushability, pushability_targets
+    from tests.grounding.test_stalled_push import PUSH, _pushed
+
+    blind = _pushed(0.2, 0.2, 0.2)  # perceived moving, only odometry saw it: unjudged
+    stalled = _pushed(0.0, 0.0, 0.0)  # the scan saw the robot stall: judged, not moved
+    stalled = Steps(**{**stalled.__dict__, "group": np.ones(3, dtype=np.int64)})
+    steps = Steps.concat([blind, stalled])
+    still = np.full((100, 2), 2.0)  # the crate's true centroid never moved
+    trials = [SimpleNamespace(kind="crate", object_xy=still)] * 2
+    kinds = ["crate"] * len(steps)
+    seed = SimpleNamespace(
+        pushability=push_records(steps, PUSH, kinds, source="truth"),
+        true_moves=_true_moves(steps, PUSH, trials, LearningConfig(), kinds),
+    )
+    (row,) = pooled_pushability([seed])  # type: ignore[list-item]
+    assert (row["label"], row["episodes"], row["judged"], row["unjudged"]) == ("crate", 2, 1, 1)
+    assert row["unjudged_moved"] == 1 and row["moved_share"] == 0.0  # judged only: 0 of 1
+    assert row["moved_share_all"] == 0.5  # with the unjudged one, as perceived
+    assert row["true_moved_share"] == 0.0 and row["true_moved_share_unjudged"] == 0.0
+    assert row["target_met"] is False  # heavy <= 10 %, over every episode
+    assert pushability_targets([row])["failing"] == ["crate"]
