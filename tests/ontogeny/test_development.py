@@ -176,6 +176,6 @@ def test_the_refusal_names_the_robots_own_record_of_the_labelled_concept(
         # a truth-keyed record under the label says pushable; the robot's own says not
         kb.assert_pushability([Pushability("crate", 20, 15, "truth")])
         kb.assert_pushability([Pushability(concept.id, 12, 1, "robot")])
-        reason = pushability_of(kb)(SimpleNamespace(subject="crate"))
+        reason = pushability_of(kb)(SimpleNamespace(subject="crate", subject_kind="label"))
     assert "'crate' is not pushable" in reason and f"by its concept {concept.id}" in reason
     assert "1 of 12 tries" in reason and "the robot's own pushes" in reason

@@ -226,7 +226,8 @@ def test_the_planner_refuses_place_crate_at_center_from_the_robots_own_record_al
             nearest=True,
         )
     assert str(run.last.outcome) == "failed"
-    assert run.last.reason == Pushability("crate", 10, 0).refusal()
+    assert run.last.reason.startswith(Pushability("crate", 10, 0).refusal())
+    assert "the robot's own pushes, by its concept" in run.last.reason
     assert run.last.reason.startswith(
         "'crate' is not pushable: the push action moved it in 0 of 10"
     )
