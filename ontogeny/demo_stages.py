@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -253,7 +254,7 @@ def show_sql(
     kb: KnowledgeBase, console: Console, sql: str, params: dict[str, Any], limit: int = 12
 ) -> int:
     """Print ``sql`` and its rows (the first ``limit``) as a table; return the row count."""
-    console.print(sql, style="dim")
+    console.print(escape(sql), style="dim")
     columns, rows = kb.query(sql, params)
     shown = rows[:limit]
     table = Table(
@@ -261,6 +262,6 @@ def show_sql(
         caption=f"{len(rows)} rows" + (f", first {limit} shown" if len(rows) > limit else ""),
     )
     for row in shown:
-        table.add_row(*(str(v) for v in row))
+        table.add_row(*(escape(str(v)) for v in row))  # dir[head(rho)] is text, not markup
     console.print(table)
     return len(rows)

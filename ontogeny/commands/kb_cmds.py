@@ -10,6 +10,7 @@ import sys
 from typing import Annotated, Any
 
 import typer
+from rich.markup import escape
 
 from kb.errors import KnowledgeBaseError
 from kb.store import DEFAULT_URL, KnowledgeBase
@@ -72,7 +73,7 @@ def register(app: typer.Typer) -> None:
 
             table = Table(*columns, caption=f"{len(rows)} row{'s' if len(rows) != 1 else ''}")
             for row in rows:
-                table.add_row(*(_shown(v) for v in row))
+                table.add_row(*(escape(_shown(v)) for v in row))  # dir[head(rho)] is text
             Console().print(table)
 
     kb_app = typer.Typer(help="The knowledge base itself: kb info.", no_args_is_help=True)

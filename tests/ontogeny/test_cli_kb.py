@@ -33,6 +33,13 @@ def db(tmp_path: Path) -> str:
 SERIES = "SELECT t, value FROM v_percepts WHERE tracker = 1 AND name = 'dist' ORDER BY t"
 
 
+def test_sql_prints_square_brackets_as_text(db: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """A cell such as the push's description, ``dir[head(rho)]``, is text, not rich markup."""
+    assert main(["sql", "SELECT 'loc(tau) dir[head(rho)]' AS d, '[bold]x' AS e", "--db", db]) == 0
+    out = capsys.readouterr().out
+    assert "dir[head(rho)]" in out and "[bold]x" in out
+
+
 def test_sql_prints_a_table(db: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sql", SERIES, "--db", db]) == 0
     out = capsys.readouterr().out
