@@ -159,7 +159,7 @@ ExecutorOption = Annotated[
     typer.Option(
         "--executor",
         help="Where the trials run: process (a pool on this machine) or ray (pip install "
-        "'ontogeny[cluster]'); the same trials and seeds either way.",
+        "'ontogeny\\[cluster]'); the same trials and seeds either way.",
     ),
 ]
 AddressOption = Annotated[

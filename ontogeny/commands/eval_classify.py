@@ -72,11 +72,11 @@ def register(eval_app: typer.Typer) -> None:
         ] = None,
         scenario: Annotated[
             Path | None,
-            typer.Option(help="Also classify the [[kinds]] this scenario file defines."),
+            typer.Option(help="Also classify the \\[\\[kinds]] tables this scenario file defines."),
         ] = None,
         kinds_file: Annotated[
             Path | None,
-            typer.Option(help="Also classify the kinds of a file of [[kinds]] only."),
+            typer.Option(help="Also classify the kinds of a file of \\[\\[kinds]] tables only."),
         ] = None,
         with_catalogue: Annotated[
             bool,

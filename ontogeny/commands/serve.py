@@ -26,7 +26,7 @@ def register(app: typer.Typer) -> None:
 
         Tables and views (filter, facet, JSON), each plan's trace tree and Figure 7 drawing,
         each concept's shape, each action's deltas and context, and a read-only SQL box. SQLite
-        knowledge bases only (datasette's); needs the web extra (pip install 'ontogeny[web]').
+        knowledge bases only (datasette's); needs the web extra (pip install 'ontogeny\\[web]').
         """
         if not 0 <= port <= 65535:
             raise OptionError(f"--port must be from 0 to 65535, actual value: {port}")

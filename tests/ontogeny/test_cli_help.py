@@ -97,3 +97,18 @@ def test_every_linked_page_and_picture_exists():
             if "://" in target:
                 continue
             assert (page.parent / target).exists(), f"{page.name} links to missing {target}"
+
+
+@pytest.mark.parametrize(
+    ("argv", "shown"),
+    [
+        (["eval", "tasks", "--help"], "ontogeny[cluster]"),
+        (["eval", "classify", "--help"], "[[kinds]]"),
+        (["serve", "--help"], "ontogeny[web]"),
+    ],
+)
+def test_square_brackets_in_help_are_shown_not_read_as_markup(argv, shown, capsys, monkeypatch):
+    """rich reads ``[word]`` as markup and drops it unless escaped: the extras' names survive."""
+    monkeypatch.setenv("COLUMNS", "200")
+    assert main(argv) == 0
+    assert shown in capsys.readouterr().out
