@@ -4,7 +4,7 @@ Each registered environment (``ontogeny.gym``) is reset with a seed and stepped 
 by a seeded random policy (the action space's sample); a truncated or terminated episode is reset
 with the next seed. Every step runs the simulator for a tick and the whole perception pipeline
 (map, localization, trackers, percepts) on its frame, builds the observation and the ``info``
-with the simulator's truth. After a warm-up (numba's kernels loaded, a few steps), the figures are
+with the simulator's truth. After a warm-up (numba's kernels loaded, 200 steps), the figures are
 steps per wall second and per CPU second of this process (``time.process_time``): on a machine
 shared with other work the CPU figure is the one to compare; numba is held to one thread.
 
@@ -31,23 +31,35 @@ TARGET = 1000.0
 """Steps per second the environments aim at, with perception, on one core."""
 
 
-def measure(env_id: str, steps: int, seed: int = 0) -> dict[str, float | int | str]:
-    """Steps per wall and per CPU second of one environment under a random policy."""
+def measure(
+    env_id: str, steps: int, seed: int = 0, warmup: int = 200
+) -> dict[str, float | int | str]:
+    """Steps per wall and per CPU second of one environment under a random policy.
+
+    The policy's actions are drawn (seeded) before the clock starts: the figures are the
+    environment's, not Gymnasium's sampler's. Resets are timed apart, so the figures come both
+    with them (``steps_per_s``, ``steps_per_cpu_s``) and without (``..._no_resets``).
+    """
     env = gymnasium.make(env_id)
     env.action_space.seed(seed)
     env.reset(seed=seed)
-    for _ in range(20):  # warm-up
+    for _ in range(warmup):  # numba's kernels loaded, every stage's paths run once
         env.step(env.action_space.sample())
+    actions = [env.action_space.sample() for _ in range(steps)]
     episode = seed
     env.reset(seed=episode)
     resets = 0
+    reset_wall = reset_cpu = 0.0
     wall, cpu = time.perf_counter(), time.process_time()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             episode += 1
             resets += 1
+            w, c = time.perf_counter(), time.process_time()
             env.reset(seed=episode)
+            reset_wall += time.perf_counter() - w
+            reset_cpu += time.process_time() - c
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     env.close()
     return {
@@ -58,6 +70,9 @@ def measure(env_id: str, steps: int, seed: int = 0) -> dict[str, float | int | s
         "cpu_s": round(cpu, 3),
         "steps_per_s": round(steps / wall, 1),
         "steps_per_cpu_s": round(steps / cpu, 1),
+        "steps_per_s_no_resets": round(steps / (wall - reset_wall), 1),
+        "steps_per_cpu_s_no_resets": round(steps / (cpu - reset_cpu), 1),
+        "reset_cpu_ms": round(1000 * reset_cpu / resets, 1) if resets else None,
     }
 
 
@@ -86,6 +101,11 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['env']:24s} {r['steps_per_s']:8.1f} steps/s wall, {r['steps_per_cpu_s']:8.1f} "
             f"per CPU s ({r['steps']} steps, {r['resets']} resets)"
         )
+    print(
+        "without resets: "
+        + ", ".join(f"{r['env']} {r['steps_per_cpu_s_no_resets']:.0f}" for r in rows)
+        + " per CPU s"
+    )
     print(
         f"target {TARGET:g} steps/s with perception on one core: "
         f"{'met' if summary['meets_target_per_cpu_s'] else 'NOT met'} per CPU second "

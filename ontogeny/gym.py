@@ -3,7 +3,8 @@
 Importing this module registers ``Ontogeny/Babble-v0`` (the recycle-bin room, no task: reward 0)
 and one environment per Table 1 task, ``Ontogeny/Face-v0``, ``Ontogeny/Approach-v0`` and
 ``Ontogeny/Push-v0`` (the push room from Figure 7's start, the bin at a heading drawn from the
-reset's seed, as ``ontogeny eval tasks`` sets each trial up).
+reset's seed, as ``ontogeny eval tasks`` sets each trial up, except that the experimenter places
+the bin at ``PLACE_AT`` = 1 s instead of 3 s: a reset replays 2 s of perception, not 4).
 
 >>> import gymnasium as gym
 >>> import ontogeny.gym  # registers the environments
@@ -36,6 +37,7 @@ true outlines, the robot and its scan as a numpy raster.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -71,6 +73,11 @@ ROW = 5
 ACTION_LOW = np.array([-0.2, -0.4], dtype=np.float32)
 ACTION_HIGH = np.array([0.2, 0.4], dtype=np.float32)
 PIXELS_PER_M = 50
+PLACE_AT = 1.0
+"""When a task's bin is placed, s (``ontogeny eval tasks``: 3 s). Ten scans of the empty room
+suffice: the floor under the bin is marked ever-clear and the bin is tracked from its first
+scans (the reset's object row, the control laws' success, alike for 0.5, 1 and 3 s); the
+episode starts ``planning.SETTLE`` (1 s) later, so a reset costs 20 ticks of perception, not 40."""
 
 
 class OntogenyEnv(gymnasium.Env):
@@ -117,6 +124,10 @@ class OntogenyEnv(gymnasium.Env):
             self.goal: PerceptGoal | None = goal_of(task)
         if task == "babble":
             self.goal = None
+        else:
+            from planner.backchain import aim_of
+
+            self._aim = aim_of(self.goal)
         first = World(self._scenario, seed=0).frame.scan  # the laser's layout
         beams, self._range_max = len(first.ranges), float(first.range_max)
         self.action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
@@ -142,13 +153,15 @@ class OntogenyEnv(gymnasium.Env):
     def _task_scenario(self, seed: int) -> Scenario:
         from ontogeny.experiments.tasks import scenario_for
 
-        return scenario_for(self.task, 0, seed)
+        scenario = scenario_for(self.task, 0, seed)
+        events = tuple(dataclasses.replace(e, t=PLACE_AT) for e in scenario.events)
+        return dataclasses.replace(scenario, events=events)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """A fresh world and a fresh mind; the task's object appears at t = 3 s and the episode
-        starts a second later, as ``ontogeny goal`` gives its goal. The seed draws the world's
+        """A fresh world and a fresh mind; the task's object appears at ``PLACE_AT`` (1 s) and the
+        episode starts a second later, as ``ontogeny goal`` gives its goal. The seed draws the world's
         noise and (for the tasks) the bin's heading."""
         super().reset(seed=seed)
         from ontogeny.planning import settle_time
@@ -159,9 +172,10 @@ class OntogenyEnv(gymnasium.Env):
         self.world = World(self._scenario, seed=world_seed)
         self.loop = ClosedLoop(self.world, Perception(self._scenario.robot), self.world.frame)
         start = settle_time(self._scenario) if self.task != "babble" else 0.0
-        self.percepts = next(self.loop.run(Hold(STOP), 1)).percepts
+        settle = Hold(STOP)
+        self.percepts = next(self.loop.run(settle, 1)).percepts
         while self.percepts.t < start - 1e-9:
-            self.percepts = next(self.loop.run(Hold(STOP), 1)).percepts
+            self.percepts = next(self.loop.run(settle, 1)).percepts
         self.tracker = None
         self._bind()
         self.steps = 0
@@ -180,12 +194,12 @@ class OntogenyEnv(gymnasium.Env):
         self.steps += 1
         reward, terminated = 0.0, False
         if self.goal is not None:
-            error = self.own_error()
-            if error is None:
+            value = self.own_value()
+            if value is None:
                 reward = -1.0
             else:
-                reward = -min(1.0, error / ERROR_SCALE[self.task])
-                terminated = self.done()
+                reward = -min(1.0, self.goal.error(value) / ERROR_SCALE[self.task])
+                terminated = self._aim.done(self.goal, value)
         truncated = not terminated and self.steps >= self.max_steps
         return self._observation(), float(reward), terminated, truncated, self._info()
 
@@ -225,8 +239,8 @@ class OntogenyEnv(gymnasium.Env):
                 out.append((float(dist), snapshot.tracker))  # type: ignore[arg-type]
         return sorted(out)
 
-    def _row(self, tracker: int | None) -> np.ndarray:
-        row = np.zeros(ROW, dtype=np.float32)
+    def _row(self, tracker: int | None, row: np.ndarray) -> np.ndarray:
+        """Fill ``row`` (zeros) with the tracker's row; return it."""
         if tracker is None or self.percepts is None:
             return row
         values = self._by_subject().get(tracker, {})
@@ -258,31 +272,27 @@ class OntogenyEnv(gymnasium.Env):
         """The goal is reached as the planner's executor judges it: it holds by the robot's own
         percept, at the backchainer's aim (``planner.backchain.aim_of``: a ``within`` goal near
         its centre, a bound just past it), not at the edge where the truth may still disagree."""
-        from planner.backchain import aim_of
-
         value = self.own_value()
-        return self.goal is not None and aim_of(self.goal).done(self.goal, value)
+        return self.goal is not None and self._aim.done(self.goal, value)
 
     def _observation(self) -> dict[str, np.ndarray]:
         assert self.loop is not None and self.loop.frame is not None and self.percepts is not None
         frame = self.loop.frame
-        scan = np.asarray(frame.scan.ranges, dtype=np.float32)
-        scan = np.clip(
-            np.nan_to_num(scan, nan=self._range_max, posinf=self._range_max, neginf=0.0),
-            0.0,
-            self._range_max,
-        ).astype(np.float32)
+        # Fresh arrays each step (an agent may keep them), filled in place: no temporaries.
+        scan = np.array(frame.scan.ranges, dtype=np.float32)
+        np.nan_to_num(scan, copy=False, nan=self._range_max, posinf=self._range_max, neginf=0.0)
+        np.clip(scan, 0.0, self._range_max, out=scan)
         o = frame.odometry
         pose = self.percepts.pose
         tracked = np.zeros((MAX_TRACKED, ROW), dtype=np.float32)
         for i, (_, t) in enumerate(self._in_view()[:MAX_TRACKED]):
-            tracked[i] = self._row(t)
+            self._row(t, tracked[i])
         return {
             "scan": scan,
-            "odometry": np.array([o.x, o.y, o.theta], dtype=np.float32),
-            "pose": np.array([pose[0], pose[1], pose[2]], dtype=np.float32),
+            "odometry": np.array((o.x, o.y, o.theta), dtype=np.float32),
+            "pose": np.array(pose[:3], dtype=np.float32),
             "tracked": tracked,
-            "object": self._row(self.tracker),
+            "object": self._row(self.tracker, np.zeros(ROW, dtype=np.float32)),
         }
 
     # --- evaluation only --------------------------------------------------------------------
@@ -290,7 +300,7 @@ class OntogenyEnv(gymnasium.Env):
     def _info(self) -> dict[str, Any]:
         """The simulator's truth (evaluation only) and the robot's own account beside it."""
         assert self.world is not None and self.percepts is not None
-        truth = self.world.truth()
+        truth = self.world.truth()  # once a step: it builds every object's record
         info: dict[str, Any] = {
             "t": float(self.percepts.t),
             "tracker": self.tracker,
@@ -303,16 +313,17 @@ class OntogenyEnv(gymnasium.Env):
         }
         if self.goal is not None:
             info["own_error"] = self.own_error()
-            info["truth_error"] = self.truth_error()
+            info["truth_error"] = self.truth_error(truth)
         return info
 
-    def truth_error(self) -> float | None:
-        """The goal's error against the simulator's truth (Table 1's measures; evaluation only)."""
+    def truth_error(self, truth: Any = None) -> float | None:
+        """The goal's error against the simulator's truth (Table 1's measures; evaluation only);
+        ``truth``: this tick's ``world.truth()`` when the caller has it already."""
         from ontogeny.experiments.tasks import GOAL_XY, outline_distance
         from sim.sensors import Pose
 
         assert self.world is not None and self.goal is not None
-        truth = self.world.truth()
+        truth = self.world.truth() if truth is None else truth
         bin_ = truth.objects.get("recycle-bin")
         if bin_ is None or not bin_.present:
             return None

@@ -10,7 +10,8 @@ gymnasium = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from grounding.actions.control_law import ControlLawDriver  # noqa: E402
-from ontogeny.gym import ENV_IDS, MAX_STEPS  # noqa: E402
+from ontogeny.gym import ENV_IDS, MAX_STEPS, PLACE_AT  # noqa: E402
+from ontogeny.planning import SETTLE  # noqa: E402
 from planner.paper_actions import TURN_LEFT_OF, TURN_RIGHT_OF  # noqa: E402
 
 
@@ -79,4 +80,4 @@ def test_the_learned_control_laws_reach_the_face_goal():
             break
     assert terminated and reward == 0.0
     assert info["own_error"] == 0.0 and info["truth_error"] == 0.0  # |angle - 90| < 10, truly
-    assert info["t"] < 4.0 + 5.0
+    assert info["t"] < PLACE_AT + SETTLE + 5.0  # within 5 s of the goal being given
