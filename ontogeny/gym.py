@@ -52,11 +52,13 @@ from grounding.pipeline import Perception
 from kb.errors import ConfigurationError
 from kb.ontology import PerceptGoal
 from sim.objects import CATALOGUE
+from sim.odometry import wrap_angle
 from sim.scenario import Scenario, load_scenario
-from sim.sensors import STOP, TICK, MotorCommand
-from sim.world import World
+from sim.sensors import STOP, TICK, MotorCommand, Pose
+from sim.world import Truth, World
 
 TASKS = ("face", "approach", "push")
+_UNSET: Any = object()
 ENV_IDS = {
     "babble": "Ontogeny/Babble-v0",
     "face": "Ontogeny/Face-v0",
@@ -72,6 +74,7 @@ ROW = 5
 """A tracker's row: seen (0 or 1), angle (deg), dist (m), loc x, loc y (m)."""
 ACTION_LOW = np.array([-0.2, -0.4], dtype=np.float32)
 ACTION_HIGH = np.array([0.2, 0.4], dtype=np.float32)
+LOW, HIGH = ACTION_LOW.tolist(), ACTION_HIGH.tolist()
 PIXELS_PER_M = 50
 PLACE_AT = 1.0
 """When a task's bin is placed, s (``ontogeny eval tasks``: 3 s). Ten scans of the empty room
@@ -170,6 +173,7 @@ class OntogenyEnv(gymnasium.Env):
         if self.task != "babble":
             self._scenario = self._task_scenario(world_seed)
         self.world = World(self._scenario, seed=world_seed)
+        self._names = tuple(self.world.truth().objects)
         self.loop = ClosedLoop(self.world, Perception(self._scenario.robot), self.world.frame)
         start = settle_time(self._scenario) if self.task != "babble" else 0.0
         settle = Hold(STOP)
@@ -187,12 +191,12 @@ class OntogenyEnv(gymnasium.Env):
         """Hold ``action`` (drive m/s, turn rad/s) for one tick; what the robot senses after it."""
         if self.loop is None:
             raise RuntimeError("step() before reset(): call reset() first")
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), ACTION_LOW, ACTION_HIGH)
-        command = MotorCommand(float(a[0]), float(a[1]))
+        drive, turn = np.asarray(action, dtype=np.float64).reshape(2).tolist()
+        command = MotorCommand(min(max(drive, LOW[0]), HIGH[0]), min(max(turn, LOW[1]), HIGH[1]))
         self.percepts = next(self.loop.run(Hold(command), 1)).percepts
         self._bind()
         self.steps += 1
-        reward, terminated = 0.0, False
+        reward, terminated, value = 0.0, False, None
         if self.goal is not None:
             value = self.own_value()
             if value is None:
@@ -201,7 +205,7 @@ class OntogenyEnv(gymnasium.Env):
                 reward = -min(1.0, self.goal.error(value) / ERROR_SCALE[self.task])
                 terminated = self._aim.done(self.goal, value)
         truncated = not terminated and self.steps >= self.max_steps
-        return self._observation(), float(reward), terminated, truncated, self._info()
+        return self._observation(), float(reward), terminated, truncated, self._info(value)
 
     # --- what the robot senses --------------------------------------------------------------
 
@@ -280,8 +284,8 @@ class OntogenyEnv(gymnasium.Env):
         frame = self.loop.frame
         # Fresh arrays each step (an agent may keep them), filled in place: no temporaries.
         scan = np.array(frame.scan.ranges, dtype=np.float32)
-        np.nan_to_num(scan, copy=False, nan=self._range_max, posinf=self._range_max, neginf=0.0)
-        np.clip(scan, 0.0, self._range_max, out=scan)
+        np.fmin(scan, self._range_max, out=scan)  # NaN and +inf read range_max (fmin skips NaN)
+        np.maximum(scan, 0.0, out=scan)  # -inf and below zero read 0
         o = frame.odometry
         pose = self.percepts.pose
         tracked = np.zeros((MAX_TRACKED, ROW), dtype=np.float32)
@@ -297,10 +301,19 @@ class OntogenyEnv(gymnasium.Env):
 
     # --- evaluation only --------------------------------------------------------------------
 
-    def _info(self) -> dict[str, Any]:
-        """The simulator's truth (evaluation only) and the robot's own account beside it."""
+    def _truth(self) -> Truth:
+        """``world.truth()`` without its beams' owners (``beam_object`` empty), which nothing here
+        reads: the robot's and each object's true pose, read once a step."""
+        assert self.world is not None
+        pose = self.world.robot.pose
+        objects = {name: self.world.object_truth(name) for name in self._names}
+        return Truth(self.world.t, Pose(pose.x, pose.y, wrap_angle(pose.theta)), objects, ())
+
+    def _info(self, value: Any = _UNSET) -> dict[str, Any]:
+        """The simulator's truth (evaluation only) and the robot's own account beside it;
+        ``value``: this tick's ``own_value()`` when the caller has it already."""
         assert self.world is not None and self.percepts is not None
-        truth = self.world.truth()  # once a step: it builds every object's record
+        truth = self._truth()
         info: dict[str, Any] = {
             "t": float(self.percepts.t),
             "tracker": self.tracker,
@@ -312,7 +325,9 @@ class OntogenyEnv(gymnasium.Env):
             },
         }
         if self.goal is not None:
-            info["own_error"] = self.own_error()
+            if value is _UNSET:
+                value = self.own_value()
+            info["own_error"] = None if value is None else self.goal.error(value)
             info["truth_error"] = self.truth_error(truth)
         return info
 
@@ -320,10 +335,9 @@ class OntogenyEnv(gymnasium.Env):
         """The goal's error against the simulator's truth (Table 1's measures; evaluation only);
         ``truth``: this tick's ``world.truth()`` when the caller has it already."""
         from ontogeny.experiments.tasks import GOAL_XY, outline_distance
-        from sim.sensors import Pose
 
         assert self.world is not None and self.goal is not None
-        truth = self.world.truth() if truth is None else truth
+        truth = self._truth() if truth is None else truth
         bin_ = truth.objects.get("recycle-bin")
         if bin_ is None or not bin_.present:
             return None
