@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 from kb.ontology import Action, Behaviour, Constraint, PerceptGoal, Point
+from planner.preconditions import derived
 from planner.situation import Situation
 
 MAX_DEPTH = 4
@@ -226,15 +227,24 @@ def constraint_goal(
 
 
 def checks_of(
-    action: Action, situation: Situation, target: Point | None, band: float
+    action: Action,
+    situation: Situation,
+    target: Point | None,
+    band: float,
+    goal: PerceptGoal | None = None,
+    aim_target: float | None = None,
 ) -> tuple[Check, ...]:
-    """The action's preconditions observed in ``situation``: its context, and for ``dir[head]``
-    the heading precondition towards ``target``."""
+    """The action's preconditions observed in ``situation``: its context (for ``goal``, its angle
+    bounds tightened to where the action reaches ``aim_target``: ``planner.preconditions``), and
+    for ``dir[head]`` the heading precondition towards ``target``."""
     out = []
-    for c in action.context.constraints:
+    for c in derived(action, goal, aim_target, situation.percepts):
         value = situation.value(c.percept)
         v = None if value is None or isinstance(value, tuple) else float(value)
-        out.append(Check(str(c), v, v is not None and c.holds(v), c))
+        what = (
+            str(c) if c in action.context.constraints else f"{c} (where the drive reaches {goal})"
+        )
+        out.append(Check(what, v, v is not None and c.holds(v), c))
     if action.description.behaviour is Behaviour.DIR and target is not None:
         out.append(heading_check(situation, target, band, action))
     return tuple(out)
@@ -307,8 +317,9 @@ def backchain(
         )  # fmt: skip
     target = goal.target if isinstance(goal.target, tuple) else None
     scored = []
+    scalar_aim = None if isinstance(aim.target, tuple) else float(aim.target)
     for action in candidates:
-        checks = checks_of(action, situation, target, aim.band)
+        checks = checks_of(action, situation, target, aim.band, goal, scalar_aim)
         scored.append(
             (sum(not c.holds for c in checks), -action.utility, len(scored), action, checks)
         )
@@ -331,9 +342,8 @@ def backchain(
         return base
     if len(unmet) > 1 or unmet[0].constraint is None:
         return replace(base, simulate=True)
-    sub_goal = constraint_goal(
-        unmet[0].constraint, action.context.constraints, goal.subject, goal.subject_kind
-    )
+    context = tuple(c.constraint for c in checks if c.constraint is not None)
+    sub_goal = constraint_goal(unmet[0].constraint, context, goal.subject, goal.subject_kind)
     sub = backchain(
         sub_goal, situation, actions,
         depth=depth + 1, stack=(*stack, (goal.percept, str(behaviour))), max_depth=max_depth,

@@ -86,7 +86,7 @@ class LawSkill:
                     # the command now would only carry it past the centre.
                     end, why = "done", f"{goal.percept} = {fmt(value)}: {goal} holds"
                     break
-                broken = broken_context(action, s, aim, failing) or self.off_line(
+                broken = broken_context(action, s, aim, failing, goal) or self.off_line(
                     s, target, aim, failing
                 )
                 if broken:
@@ -179,9 +179,14 @@ def remaining(action: Action, aim: Aim, s: Situation, value: float | Point | Non
     return r if action.description.behaviour is Behaviour.UP else -r
 
 
-def broken_context(action: Action, s: Situation, aim: Aim, failing: dict[str, int]) -> str:
-    """The first constraint of the context that failed ``DEBOUNCE`` ticks running, or ''."""
-    for c in checks_of(action, s, None, aim.band):
+def broken_context(
+    action: Action, s: Situation, aim: Aim, failing: dict[str, int], goal: PerceptGoal | None = None
+) -> str:
+    """The first constraint of the context that failed ``DEBOUNCE`` ticks running, or ''; with
+    ``goal``, the context as tightened for it (``planner.preconditions``): the effect is checked
+    while acting, so a drive whose object drifted off the heading ends before it passes it."""
+    scalar = None if isinstance(aim.target, tuple) else float(aim.target)
+    for c in checks_of(action, s, None, aim.band, goal, scalar):
         if c.holds:
             failing.pop(c.what, None)
             continue

@@ -16,7 +16,9 @@ from planner.paper_actions import (
     TURN_LEFT_OF,
     TURN_RIGHT_OF,
 )
+from planner.preconditions import derived
 from planner.situation import Situation
+from planner.skills._law import broken_context
 from sim.sensors import Pose
 
 FACE = PerceptGoal("bin", "label", "angle", "within", 90.0, 10.0)
@@ -52,17 +54,57 @@ def test_a_goal_at_its_aim_needs_nothing():
 
 
 def test_a_failed_context_constraint_becomes_a_subgoal_achieved_first():
-    # The object is off to the left beyond action II's angle <= 132: turn first, then drive.
+    # The object is off to the left beyond action II's angle <= 132 (and beyond where driving
+    # reaches dist 1 from 2.8 m, 90 +- 10.3): turn first, then drive.
     choice = backchain(NEAR, seen(140.0, 2.8), PAPER_ACTIONS)
     assert choice.action is APPROACH
     assert [c.holds for c in choice.checks] == [True, True, False]
-    assert choice.checks[2].what == "angle <= 132" and choice.checks[2].value == 140.0
+    assert choice.checks[2].what.startswith("angle <= 100.3 (where the drive reaches")
+    assert choice.checks[2].value == 140.0
     (sub,) = choice.subgoals
     assert sub.goal.percept == "angle" and sub.goal.relation == "within"
-    assert sub.goal.target == pytest.approx(100.5) and sub.goal.tolerance == pytest.approx(31.5)
+    assert sub.goal.target == pytest.approx(90.0) and sub.goal.tolerance == pytest.approx(10.3)
     assert sub.action is TURN_RIGHT_OF and sub.depth == 1
     assert choice.leaf() is sub
     assert not choice.simulate
+
+
+LEARNED_DRIVE = Action(
+    Description("dist", Behaviour.DOWN, 0.098),
+    Context((Constraint("angle", ">=", 36.0), Constraint("dist", ">=", 0.35))),
+    ControlLaw(0.2, 0.0), 0.9, 0.96, 0.75,
+)  # fmt: skip
+"""A learned ``dist down`` as babbling gives it: its context holds 63 degrees off the heading."""
+
+
+def test_a_learned_context_too_wide_to_reach_the_goal_is_tightened_to_face_first():
+    actions = (TURN_LEFT_OF, TURN_RIGHT_OF, LEARNED_DRIVE)
+    # 63 degrees to the right, 2.5 m: the learned context holds, but a straight drive would pass
+    # the object 2.2 m off: the planner faces it first.
+    choice = backchain(NEAR, seen(27.0, 2.5), actions)
+    assert choice.action is LEARNED_DRIVE
+    unmet = choice.unmet
+    assert len(unmet) == 1 and unmet[0].what.startswith("angle >= 78.5 (where the drive reaches")
+    (sub,) = choice.subgoals
+    assert sub.goal.target == pytest.approx(90.0) and sub.action is TURN_LEFT_OF
+    assert choice.leaf() is sub and not choice.simulate
+    # Nearly ahead the drive runs; nearer, the same lateral miss is a wider window.
+    assert backchain(NEAR, seen(85.0, 2.5), actions).leaf().action is LEARNED_DRIVE
+    assert backchain(NEAR, seen(70.0, 1.2), actions).leaf().action is LEARNED_DRIVE
+    # Without a goal (or for another percept) the learned context is the precondition.
+    assert derived(LEARNED_DRIVE, None, None, {"dist": 2.5}) == LEARNED_DRIVE.context.constraints
+
+
+def test_a_drive_whose_object_drifts_off_the_heading_breaks_while_acting():
+    aim = aim_of(NEAR, LEARNED_DRIVE.description.epsilon)
+    failing: dict[str, int] = {}
+    ahead, drifted = seen(88.0, 2.0), seen(70.0, 2.0)
+    assert broken_context(LEARNED_DRIVE, ahead, aim, failing, NEAR) == ""
+    assert broken_context(LEARNED_DRIVE, drifted, aim, failing, NEAR) == ""  # debounced
+    why = broken_context(LEARNED_DRIVE, drifted, aim, failing, NEAR)
+    assert why.startswith("context broke: angle >= ") and "observed 70" in why
+    # The learned context alone would have driven on.
+    assert broken_context(LEARNED_DRIVE, drifted, aim, {}, None) == ""
 
 
 def test_once_the_subgoal_holds_the_action_itself_is_the_leaf():
