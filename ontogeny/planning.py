@@ -321,5 +321,9 @@ def run_goal(
         else [round(truth.objects[focus].pose.x, 4), round(truth.objects[focus].pose.y, 4)],
         "object": focus,
         "object_theta": None if focus is None else round(truth.objects[focus].pose.theta, 4),
+        "objects": {
+            name: [round(o.pose.x, 4), round(o.pose.y, 4), round(o.pose.theta, 4), o.present]
+            for name, o in truth.objects.items()
+        },
     }
     return GoalRun(text, tuple(results), tuple(plan_ids), described, final, truth_log.path(focus))

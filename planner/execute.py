@@ -290,18 +290,22 @@ class Executor:
             step = self.trace.add("bind", why, parent=self.root, t_start=s.t)
             raise Stop(Outcome.UNBOUND, f"{_subject(goal)} cannot be bound: {why}", step)
         found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
+        searched = None
         if not found:
-            found = Search(goal).run(self, self.root).found
+            searched = Search(goal).run(self, self.root)
+            found = searched.found
         if not found:
             why = getattr(self.binder, "why", "")
+            s = self.now()
             step = self.trace.add(
                 "bind", f"no tracker in view can be {_subject(goal)}" + (f": {why}" if why else ""),
                 parent=self.root, t_start=s.t,
             )  # fmt: skip
             raise Stop(
                 Outcome.UNBOUND,
-                f"no tracker in view could be bound to {_subject(goal)} after looking around for {self.budget.look:g} s"
-                + (f": {why}" if why else ""),
+                f"no tracker could be bound to {_subject(goal)}: "
+                + (searched.why if searched is not None else "none in view")
+                + (f"; {why}" if why else ""),
                 step,
             )
         tracker = found[0]
@@ -333,13 +337,16 @@ class Executor:
                 return
         last = self.observer.loc
         found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
+        searched = None
         if not found:
-            found = Search(goal).run(self, self.root).found
+            searched = Search(goal, last=last).run(self, self.root)
+            found = searched.found
         if not found:
             raise Stop(
                 Outcome.UNBOUND,
-                f"lost sight of tau{s.tracker} at t = {lost_at:.1f} s and found no tracker to rebind to",
-                None,
+                f"lost sight of tau{s.tracker} at t = {lost_at:.1f} s and found no tracker to rebind to"
+                + (f": {searched.why}" if searched is not None else ""),
+                searched.step if searched is not None else None,
             )
         old_size, old_loc = self.observer.size, last
         self._bound(goal, found[0])

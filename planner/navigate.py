@@ -222,6 +222,56 @@ def _shortcut(space: FreeSpace, points: list[Point]) -> list[Point]:
     return out
 
 
+FRONTIER_CELLS = 6
+"""Map cells a frontier must span to be worth a look (a gap of 0.3 m at the map's 5 cm)."""
+HIDING_CELLS = 36
+"""Map cells of floor never observed that could hide an object (0.3 m x 0.3 m at 5 cm): a
+smaller hole in the map is not worth a look."""
+
+
+@dataclass(frozen=True)
+class Frontier:
+    """Where seen free floor meets floor never observed: its middle, its size, and the direction
+    from it into the unknown (rad)."""
+
+    centre: Point
+    cells: int
+    towards: float
+
+
+def frontiers(grid: object, min_cells: int = FRONTIER_CELLS) -> list[Frontier]:
+    """The map's frontiers: cells seen free (log-odds below zero, not occupied) beside floor
+    never observed (log-odds zero, never believed clear, in a region of at least
+    ``HIDING_CELLS``), grouped 8-connected (scipy's ``ndimage.label``), the groups of at least
+    ``min_cells`` cells, largest first."""
+    log_odds = np.asarray(grid.log_odds)  # type: ignore[attr-defined]
+    occupied = np.asarray(grid.occupied(), dtype=bool)  # type: ignore[attr-defined]
+    unknown = (log_odds == 0.0) & ~np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    holes, count = ndimage.label(unknown)
+    sizes = ndimage.sum(unknown, holes, index=np.arange(1, count + 1))
+    unknown = np.isin(holes, 1 + np.flatnonzero(sizes >= HIDING_CELLS))
+    seen_free = (log_odds < 0.0) & ~occupied
+    # Cells beside an occupied cell are the walls' own margins, not a way into the unknown.
+    near_wall = ndimage.binary_dilation(occupied, iterations=2)
+    edge = seen_free & ndimage.binary_dilation(unknown) & ~near_wall
+    labels, n = ndimage.label(edge, structure=np.ones((3, 3), dtype=bool))
+    out = []
+    res = float(grid.resolution)  # type: ignore[attr-defined]
+    ox, oy = grid.origin  # type: ignore[attr-defined]
+    for k in range(1, n + 1):
+        ii, jj = np.nonzero(labels == k)
+        if len(ii) < min_cells:
+            continue
+        cx, cy = ox + (ii.mean() + 0.5) * res, oy + (jj.mean() + 0.5) * res
+        ui, uj = np.nonzero(
+            unknown[max(0, ii.min() - 2) : ii.max() + 3, max(0, jj.min() - 2) : jj.max() + 3]
+        )
+        ux = ox + (ui.mean() + max(0, ii.min() - 2) + 0.5) * res if len(ui) else cx
+        uy = oy + (uj.mean() + max(0, jj.min() - 2) + 0.5) * res if len(uj) else cy
+        out.append(Frontier((float(cx), float(cy)), int(len(ii)), math.atan2(uy - cy, ux - cx)))
+    return sorted(out, key=lambda f: -f.cells)
+
+
 @dataclass(frozen=True)
 class Laws:
     """The learned control laws navigation drives with: a turn in place and a forward drive.

@@ -1,42 +1,169 @@
-"""Look around: turn in place with the learned turn law, a bounded time and at most a full turn, until a tracker that can be the goal's subject comes into view."""
+"""Search: look around in place, then go where the object may be (where it was last seen, the map's frontiers) and look again, until it is found or the room is covered.
+
+A look is a turn in place with the learned turn law, at most a full turn, ended as soon as a
+tracker that can be the goal's subject (the binder's candidates) is in view. When the first look
+finds nothing, the places to look from are, in turn: where the object was last seen (the
+observer's loc(tau), and the perception's trackers gone out of view, nearest first), then the
+map's frontiers (``planner.navigate.frontiers``: seen free floor beside floor never observed,
+largest first), each reached by A* over the free space (``planner.navigate.find_path``) and
+driven with the path follower, the candidates checked at every tick on the way; at each the robot
+looks around again. The room is covered when no frontier of that size is left and every place
+has been looked from (or cannot be reached). The trace step (``look``) lists where it looked
+(``looked``: x, y and why) and how it ended (``found``, ``covered`` or ``bound``).
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
-from kb.ontology import PerceptGoal
+from kb.ontology import PerceptGoal, Point
+from planner.navigate import FreeSpace, PathFollower, find_path, frontiers
 from planner.skills.base import Actor, Segment, begin
 from sim.sensors import TICK, MotorCommand
+
+VISITED = 0.6
+"""m: a place this near one already looked from is not looked from again."""
+PLACES = 12
+"""The most places a search goes to before it calls the room covered."""
+LEG = 30.0
+"""s: the longest the drive to one place may take."""
 
 
 @dataclass(frozen=True)
 class Search:
-    """Looks for the goal's subject (the binder's candidates) for at most ``Budget.look`` s.
+    """Looks for the goal's subject: a look around, then the places it may be (module doc).
 
     Args:
         goal: the goal whose subject is looked for.
+        last: where the object was last seen (m), looked at first; None when never seen.
+        explore: go to other places when the look around finds nothing (False: look only).
     """
 
     goal: PerceptGoal
+    last: Point | None = None
+    explore: bool = True
     name: ClassVar[str] = "search"
 
     def run(self, actor: Actor, parent: int) -> Segment:
         """Traced as a ``look`` step; ``found`` is the candidates when it ends ``found``."""
         s = actor.now()
         assert actor.laws is not None
-        start = s.t
         step = begin(
-            actor, self.name, "turn in place to look for the object", parent, s.t, kind="look"
-        )
-        turned = 0.0
-        while s.t - start < actor.budget.look and turned < 2 * math.pi + 0.5:
-            s = actor.step(MotorCommand(0.0, actor.laws.turn))
-            turned += actor.laws.turn * TICK
-            found = actor.binder.candidates(self.goal, actor.tick.percepts)
+            actor, self.name, "look around for the object, then where it may be", parent, s.t,
+            kind="look",
+        )  # fmt: skip
+        looked: list[dict[str, Any]] = []
+        found = self._look(actor, looked, "here, turning in place")
+        skipped: list[Point] = []
+        while not found and self.explore and len(looked) <= PLACES and self._time_left(actor):
+            place = self._next_place(actor, looked, skipped)
+            if place is None:
+                break
+            (x, y), heading, why = place
+            found = self._go(actor, (x, y), heading)
             if found:
-                actor.trace.update(step, t_end=s.t, found=list(found))
-                return Segment(self.name, "found", step, found=tuple(found))
-        actor.trace.update(step, t_end=s.t, found=[])
-        return Segment(self.name, "not found", step)
+                looked.append(
+                    {"x": round(x, 2), "y": round(y, 2), "why": why + " (found on the way)"}
+                )
+                break
+            if not found and math.dist((actor.now().pose.x, actor.now().pose.y), (x, y)) > VISITED:
+                skipped.append((x, y))
+                continue
+            found = self._look(actor, looked, why)
+        s = actor.now()
+        covered = not found and self._time_left(actor) and len(looked) <= PLACES
+        end = "found" if found else "not found"
+        where = "; ".join(f"({p['x']:.2f}, {p['y']:.2f}) {p['why']}" for p in looked)
+        actor.trace.update(
+            step,
+            summary=f"looked for the object at {len(looked)} place(s): {end}" + (", the room covered" if covered else ""),
+            t_end=s.t, found=list(found), looked=looked, covered=covered,
+            unreachable=[[round(x, 2), round(y, 2)] for x, y in skipped],
+        )  # fmt: skip
+        why = (
+            ""
+            if found
+            else f"looked at {len(looked)} place(s) ({where})"
+            + (", the room covered" if covered else ", the time bound reached")
+        )
+        return Segment(self.name, end, step, why, found=tuple(found))
+
+    # --- the parts ----------------------------------------------------------------------
+
+    def _time_left(self, actor: Actor) -> bool:
+        return actor.now().t - actor.t0 < actor.budget.seconds
+
+    def _found(self, actor: Actor) -> tuple[int, ...]:
+        return tuple(actor.binder.candidates(self.goal, actor.tick.percepts))
+
+    def _look(self, actor: Actor, looked: list[dict[str, Any]], why: str) -> tuple[int, ...]:
+        """Turn in place at most a full turn (and ``Budget.look``), until a candidate is in view."""
+        s = actor.now()
+        looked.append({"x": round(s.pose.x, 2), "y": round(s.pose.y, 2), "why": why})
+        found = self._found(actor)
+        start, turned = s.t, 0.0
+        laws = actor.laws
+        assert laws is not None
+        while not found and turned < 2 * math.pi + 0.3 and s.t - start < actor.budget.look:
+            if not self._time_left(actor):
+                break
+            s = actor.step(MotorCommand(0.0, laws.turn))
+            turned += laws.turn * TICK
+            found = self._found(actor)
+        return found
+
+    def _go(self, actor: Actor, xy: Point, heading: float) -> tuple[int, ...]:
+        """Drive the A* path to ``xy``, ending facing ``heading``; the candidates found on the way."""
+        s = actor.now()
+        grid = actor.loop.perception.grid  # type: ignore[attr-defined]
+        path = find_path(FreeSpace.from_grid(grid), (s.pose.x, s.pose.y), xy)
+        if path is None:
+            return ()
+        laws = actor.laws
+        assert laws is not None
+        follower = PathFollower(path.waypoints, heading, laws)
+        start = s.t
+        while not follower.done and s.t - start < LEG and self._time_left(actor):
+            s = actor.step(follower.command(s.pose))
+            found = self._found(actor)
+            if found:
+                return found
+        return ()
+
+    def _next_place(
+        self, actor: Actor, looked: list[dict[str, Any]], skipped: list[Point]
+    ) -> tuple[Point, float, str] | None:
+        """The next place to look from (module doc), None when the room is covered."""
+        s = actor.now()
+        here = (s.pose.x, s.pose.y)
+        done = [(p["x"], p["y"]) for p in looked] + skipped
+
+        def fresh(xy: Point) -> bool:
+            return all(math.dist(xy, d) > VISITED for d in done)
+
+        seen: list[tuple[float, Point, str]] = []
+        if self.last is not None:
+            seen.append((0.0, self.last, "where the object was last seen"))
+        perception = actor.loop.perception  # type: ignore[attr-defined]
+        for snapshot, _size in perception.trackers.out_of_view_snapshots():
+            seen.append((math.dist(here, snapshot.center), snapshot.center,
+                         f"where tau{snapshot.tracker} was last seen"))  # fmt: skip
+        for _, xy, why in sorted(seen, key=lambda p: p[0]):
+            # Look from a little short of it, facing it: the object itself fills the spot.
+            d = math.dist(here, xy)
+            back = min(d, 0.8)
+            at = (xy[0] - back * (xy[0] - here[0]) / max(d, 1e-9),
+                  xy[1] - back * (xy[1] - here[1]) / max(d, 1e-9))  # fmt: skip
+            if fresh(at):
+                return at, math.atan2(xy[1] - at[1], xy[0] - at[0]), why
+        space = FreeSpace.from_grid(perception.grid)
+        for frontier in frontiers(perception.grid):
+            cell = space.snap(frontier.centre, within=1.0)
+            if cell is None:
+                continue
+            at = space.centre(cell)
+            if fresh(at):
+                return at, frontier.towards, f"a frontier of {frontier.cells} cells"
+        return None
