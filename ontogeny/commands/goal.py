@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
 
+from kb.errors import OntogenyError
 from kb.store import DEFAULT_URL, KnowledgeBase
 from ontogeny.options import DbOption, OutOption, ScenarioOption, SeedOption, check_seed, out_dir
 from ontogeny.pictures.plan import draw_plan
@@ -67,7 +69,21 @@ def register(app: typer.Typer) -> None:
         if picture:
             out_dir(out)
         with KnowledgeBase.open(db) as kb:
-            run = run_goal(text, scenario=sc, seed=seed, kb=kb, actions=actions, nearest=nearest)
+            try:
+                run = run_goal(
+                    text, scenario=sc, seed=seed, kb=kb, actions=actions, nearest=nearest
+                )
+            except OntogenyError as error:
+                if not as_json:
+                    raise
+                # A goal that does not compile (an unknown name, a point outside the room) is
+                # refused: with --json, scripts read that as JSON too (and the status is 2).
+                typer.echo(json.dumps({
+                    "status": "refused", "reason": str(error), "error": type(error).__name__,
+                    "plan_id": None, "steps": [], "sim_s": 0.0, "goal": text,
+                }))  # fmt: skip
+                print(f"error: {error}", file=sys.stderr)
+                raise typer.Exit(2) from None
         summary = run.summary()
         if picture:
             for plan_id, result in zip(run.plan_ids, run.results, strict=True):

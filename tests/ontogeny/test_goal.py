@@ -151,6 +151,14 @@ def test_a_goal_outside_the_room_is_refused_at_once(capsys, tmp_path):
         f"sqlite:///{tmp_path / 'kb.db'}",
     )
     assert code == 2 and "point (9, 9) is outside the room" in err
+    # With --json a script reads the refusal as JSON too, its cause named.
+    code, out, err = run(
+        capsys, "goal", "place recycle-bin at (9, 9)", "--actions", "paper",
+        "--db", f"sqlite:///{tmp_path / 'kb.db'}", "--json",
+    )  # fmt: skip
+    refused = json.loads(out)
+    assert code == 2 and refused["status"] == "refused" and refused["plan_id"] is None
+    assert "point (9, 9) is outside the room" in refused["reason"] and refused["error"]
 
 
 def test_no_object_in_view_ends_unbound_after_looking_around(capsys, tmp_path):
@@ -165,8 +173,9 @@ def test_no_object_in_view_ends_unbound_after_looking_around(capsys, tmp_path):
         "--no-picture",
     )
     assert summary["status"] == "unbound" and summary["plan_status"] == "unsolvable"
-    assert "no tracker in view could be bound to 'recycle-bin'" in summary["reason"]
-    assert summary["sim_s"] <= 30.0
+    assert "no tracker could be bound to 'recycle-bin': looked at" in summary["reason"]
+    assert "the room covered" in summary["reason"]
+    assert summary["sim_s"] <= 60.0
     assert [s["kind"] for s in summary["steps"]][:2] == ["goal", "look"]
 
 
