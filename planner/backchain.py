@@ -67,7 +67,10 @@ class Aim:
         if value is None:
             return False
         if self.bound is not None:
-            return goal.satisfied(value)
+            # At the aim, a margin past the bound: stopping at the bound itself leaves the
+            # truth on either side of it by the percept's noise.
+            past = self.remaining(value)
+            return goal.satisfied(value) and (past >= 0 if self.bound == "<=" else past <= 0)
         return goal.satisfied(value) and abs(self.remaining(value)) <= self.band
 
 

@@ -28,7 +28,7 @@ from kb.ontology import Action, Behaviour, PerceptGoal
 from planner.backchain import Choice, backchain
 from planner.binding import Binder, NearestInView
 from planner.navigate import Laws
-from planner.outcome import Budget, Outcome, Result, Stop
+from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
 from planner.reposition import go_to_context
 from planner.situation import Observer, Situation
@@ -50,6 +50,8 @@ class _Relay:
 
 REBIND = 0.3
 """m beyond the object's size: a new tracker this near where it was last is the same object."""
+CONFIRM = 5
+"""Ticks the robot stands still to confirm a goal from its own percepts before reporting success."""
 RECORD_EVERY = 5
 """Ticks between two rows of ``Result.path``."""
 
@@ -227,11 +229,16 @@ class Executor:
                 self.satisfied_at is not None and s.t - self.satisfied_at >= self.budget.polish
             )
             if choice.satisfied or (holds and (polished or (closest and last_end == "done"))):
-                return (
-                    Outcome.SUCCEEDED,
-                    f"{goal.percept}(tau{s.tracker}) = {fmt(value)}: {goal} holds",
-                    None,
-                )
+                seen = confirm(self.step, goal, CONFIRM)
+                if seen is not None:
+                    return (
+                        Outcome.SUCCEEDED,
+                        f"{goal.percept}(tau{s.tracker}) = {fmt(seen)}: {goal} holds "
+                        f"(confirmed over {CONFIRM} views, stopped)",
+                        None,
+                    )
+                last_end = ""
+                continue
             decide = self._decide_step(choice, s)
             leaf = choice.leaf()
             if leaf.failure is not None and not leaf.simulate:

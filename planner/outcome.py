@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
-from kb.ontology import Plan, PlanStatus
+import numpy as np
+
+from kb.ontology import PerceptGoal, Plan, PlanStatus, Point
 from planner.situation import Situation
 
 
@@ -91,3 +94,26 @@ class Stop(Exception):
     def __init__(self, outcome: Outcome, reason: str, step: int | None) -> None:
         super().__init__(reason)
         self.outcome, self.reason, self.step = outcome, reason, step
+
+
+def confirm(step: Callable[[], Situation], goal: PerceptGoal, ticks: int) -> float | Point | None:
+    """Before success is reported: the goal's percept over ``ticks`` ticks of standing still
+    (``step`` holds the stop command a tick), the median of the views (each coordinate for loc),
+    when the bound object is in view in most of them and the median satisfies the goal; None
+    otherwise (the planner acts again)."""
+    views = []
+    for _ in range(ticks):
+        s = step()
+        value = s.value(goal.percept)
+        if s.in_view and value is not None:
+            views.append(value)
+    if len(views) * 2 <= ticks:
+        return None
+    if isinstance(views[0], tuple):
+        median: float | Point = (
+            float(np.median([v[0] for v in views])),  # type: ignore[index]
+            float(np.median([v[1] for v in views])),  # type: ignore[index]
+        )
+    else:
+        median = float(np.median(views))
+    return median if goal.satisfied(median) else None

@@ -196,7 +196,9 @@ def test_aims_sit_inside_bounds_and_at_centres():
     assert aim_of(FACE).target == 90.0 and aim_of(FACE).band == 2.5
     near = aim_of(NEAR, 0.19)
     assert near.target == pytest.approx(1.0 - 0.25 * 0.19) and near.bound == "<="
-    assert near.done(NEAR, 0.999) and not near.done(NEAR, 1.001)
+    # Done at the aim, a margin past the bound (not at the bound, where noise straddles it).
+    assert near.done(NEAR, 0.95) and not near.done(NEAR, 0.999) and not near.done(NEAR, 1.001)
+    assert aim_of(NEAR).done(NEAR, 0.999)  # no epsilon, no margin: the goal itself
 
 
 def test_a_constraint_with_a_partner_bound_aims_between_them():
@@ -241,3 +243,22 @@ def test_a_loc_goal_is_done_within_a_tighter_share_of_its_tolerance():
     face = aim_of(PerceptGoal("bin", "label", "angle", "within", 90.0, 10.0))
     assert place.band == pytest.approx(0.15 * LOC_PRECISION) and LOC_PRECISION < PRECISION
     assert face.band == pytest.approx(10.0 * PRECISION)
+
+
+def test_success_is_confirmed_over_several_views_standing_still():
+    from planner.outcome import confirm
+
+    def views(*dists: float | None):  # noqa: ANN202
+        it = iter(dists)
+
+        def step() -> Situation:
+            d = next(it)
+            return Situation(0.0, ORIGIN, 1, {} if d is None else {"angle": 90.0, "dist": d})
+
+        return step
+
+    assert confirm(views(0.98, 0.97, 1.02, 0.99, 0.96), NEAR, 5) == pytest.approx(0.98)
+    # One view past the bound by noise does not decide; most past it do, and so does losing
+    # sight of the object in most views.
+    assert confirm(views(0.98, 1.03, 1.02, 1.01, 0.96), NEAR, 5) is None
+    assert confirm(views(0.98, None, None, None, 0.96), NEAR, 5) is None
