@@ -26,7 +26,6 @@ import os
 import statistics
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,8 +34,10 @@ from grounding.shapes.concepts import ETA_PAPER, ConceptLearner
 from grounding.shapes.shape import ShapeModel
 from grounding.shapes.shape_search import shape_distance
 from kb.store import KnowledgeBase
+from ontogeny.executors import trial_pool
+from ontogeny.experiments.kinds_file import kind_spec
 from ontogeny.experiments.occasions import Occasion, run_occasion
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, ObjectKind
 
 Progress = Callable[[str, int, int], None]
 """progress(stage, done, total)."""
@@ -54,6 +55,8 @@ class ClassifyConfig:
         seed: seeds the occasions' worlds.
         workers: processes.
         max_seconds: simulated seconds an occasion may take at most.
+        own_kinds: kinds of the researcher's own (a scenario or kinds file's), by which the
+            names in ``kinds`` that are not the catalogue's are found.
     """
 
     kinds: tuple[str, ...] = field(default_factory=lambda: tuple(sorted(CATALOGUE)))
@@ -63,6 +66,11 @@ class ClassifyConfig:
     seed: int = 0
     workers: int = 2
     max_seconds: float = 150.0
+    own_kinds: tuple[ObjectKind, ...] = ()
+
+    def spec(self, kind: str) -> ObjectKind:
+        """The kind itself: the researcher's own of that name, else the catalogue's."""
+        return kind_spec(kind, {k.name: k for k in self.own_kinds})
 
 
 def occasion_seed(seed: int, kind_index: int, occasion: int) -> int:
@@ -70,9 +78,22 @@ def occasion_seed(seed: int, kind_index: int, occasion: int) -> int:
     return seed * 1_000_003 + kind_index * 1_000 + occasion
 
 
-def _occasion(args: tuple[str, int, int, float]) -> Occasion:
-    kind, occasion, seed, max_seconds = args
-    return run_occasion(kind, occasion, seed, max_seconds=max_seconds)
+def _occasion(args: tuple[str, int, int, float, ObjectKind | None]) -> Occasion:
+    kind, occasion, seed, max_seconds, spec = args
+    return run_occasion(kind, occasion, seed, max_seconds=max_seconds, spec=spec)
+
+
+FAR_FLOOR = 1e-4
+"""m^2: d is computed exactly up to at least this (6 times the eta calibrated on the catalogue,
+1.6e-5); a pair surely farther gets a bound above it (``shape_distance``'s ``beyond``)."""
+FAR_TIMES_MU = 10.0
+"""... and up to this many times the larger of the two shapes' own inconsistency mu (noisier
+sensing, larger d of one kind: the exact range follows)."""
+
+
+def far_cutoff(a: ShapeModel, b: ShapeModel) -> float:
+    """The d above which the pair needs no exact value: far beyond any concept's threshold."""
+    return max(FAR_FLOOR, FAR_TIMES_MU * max(a.mu, b.mu))
 
 
 def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], list[float]]:
@@ -84,7 +105,7 @@ def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], l
             distances.append(math.inf)
             continue
         start = time.perf_counter()
-        distances.append(shape_distance(me, other).distance)
+        distances.append(shape_distance(me, other, beyond=far_cutoff(me, other)).distance)
         times.append(time.perf_counter() - start)
     return i, distances, times
 
@@ -92,12 +113,12 @@ def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], l
 def run_occasions(config: ClassifyConfig, progress: Progress | None = None) -> list[Occasion]:
     """Every occasion of every kind, over ``config.workers`` processes, in a fixed order."""
     jobs = [
-        (kind, k, occasion_seed(config.seed, i, k), config.max_seconds)
+        (kind, k, occasion_seed(config.seed, i, k), config.max_seconds, config.spec(kind))
         for i, kind in enumerate(config.kinds)
         for k in range(config.occasions)
     ]
     out: list[Occasion] = []
-    with ProcessPoolExecutor(max_workers=config.workers) as pool:
+    with trial_pool(config.workers) as pool:
         for done, result in enumerate(pool.map(_occasion, jobs), start=1):
             out.append(result)
             if progress:
@@ -114,7 +135,7 @@ def distance_matrix(
     matrix = np.zeros((n, n))
     times: list[float] = []
     jobs = [(i, list(shapes[i:])) for i in range(n - 1)]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with trial_pool(workers) as pool:
         for done, (i, row, took) in enumerate(pool.map(_row, jobs), start=1):
             matrix[i, i + 1 :] = row
             matrix[i + 1 :, i] = row
@@ -328,9 +349,42 @@ def run_classify(
             "chance": 1.0 / len(config.kinds),
         },
     }
+    result.update(ratio_rule_result(matrix, shapes, labels, eta, config))
     result["_roc"] = {"same": roc["same"], "different": roc["different"]}
     result["wall_s"] = time.perf_counter() - start
     return result, occasions, matrix
+
+
+def ratio_rule_result(
+    matrix: np.ndarray,
+    shapes: Sequence[ShapeModel | None],
+    labels: Sequence[str],
+    eta: float,
+    config: ClassifyConfig,
+) -> dict[str, object]:
+    """The membership test that adapts to the shapes' own inconsistency
+    (``ontogeny.experiments.near_neighbours``): rho calibrated on this matrix's pairs, the
+    curve and novelty under it, and the ROC of d and of the ratio per pair of nearest kinds."""
+    from ontogeny.experiments.near_neighbours import (
+        ETA_LOOSE_TIMES,
+        RatioRule,
+        calibrate_rho,
+        pair_rocs,
+        ratio_matrix,
+    )
+    from ontogeny.experiments.near_neighbours import learning_curve as ratio_curve
+    from ontogeny.experiments.near_neighbours import novelty as ratio_novelty
+
+    ratios = ratio_matrix(matrix, shapes)
+    rho = calibrate_rho(matrix, ratios, labels)
+    rule = RatioRule(ETA_LOOSE_TIMES * eta, rho)
+    curve, _ = ratio_curve(matrix, ratios, labels, rule, config.folds, config.seeds)
+    return {
+        "ratio_rule_rho": rho,
+        "curve_ratio_rule": curve,
+        "novel_kind_new_concept_share_ratio_rule": ratio_novelty(matrix, ratios, labels, rule)[0],
+        "nearest_pair_rocs": pair_rocs(matrix, ratios, labels),
+    }
 
 
 def store_concepts(

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
 from grounding.shapes.shape import ShapeModel
-from sim.objects import CATALOGUE
+from sim.objects import CATALOGUE, ObjectKind
 from sim.sensors import Pose
 
 
@@ -34,11 +34,14 @@ def save_shapes(
     shapes: Mapping[str, Sequence[ShapeModel | None]],
     path: Path,
     truths: Mapping[str, Sequence[Pose]] | None = None,
+    title: str | None = None,
+    specs: Mapping[str, ObjectKind] | None = None,
 ) -> Path:
     """Figure 4: for each kind, its first learned shape model (readings in the object frame).
 
     With ``truths`` (each shape's object's true pose in the map, evaluation only) the kind's true
-    outline is drawn where it really lay, in the shape's frame (``ShapeModel.origin``).
+    outline is drawn where it really lay, in the shape's frame (``ShapeModel.origin``). ``title``
+    replaces the figure's title (which speaks of the true outlines).
     """
     kinds = list(shapes)
     cols = min(5, len(kinds))
@@ -47,7 +50,7 @@ def save_shapes(
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"]
     for index, kind in enumerate(kinds):
         ax = fig.add_subplot(rows, cols, index + 1)
-        spec = CATALOGUE.get(kind)
+        spec = (specs or {}).get(kind) or CATALOGUE.get(kind)
         limit = (spec.radius if spec else 0.4) + 0.15
         for k, shape in enumerate(shapes[kind][:1]):
             if shape is None:
@@ -75,8 +78,9 @@ def save_shapes(
         ax.set_aspect("equal")
         ax.tick_params(labelsize=6)
     fig.suptitle(
-        "Learned shape models (readings in the object frame after the optimisation); dotted: the "
-        "kind's true outline where it lay (from the simulator's truth, for reference)",
+        title
+        or "Learned shape models (readings in the object frame after the optimisation); dotted: "
+        "the kind's true outline where it lay (from the simulator's truth, for reference)",
         fontsize=9,
     )
     fig.tight_layout()
