@@ -11,6 +11,7 @@ told which tracker was bound, and one with ``why`` says why it found none.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Protocol
@@ -21,9 +22,18 @@ from grounding.shapes.match import MATCH_BOUND, match_cost, match_cost_reference
 from grounding.shapes.object_pose import object_pose, view_shape
 from grounding.shapes.shape import ShapeModel, pack
 from kb.errors import ShapeError
-from kb.ontology import PerceptGoal
+from kb.ontology import PerceptGoal, Point
 from kb.rules import ref_id
 from sim.sensors import Pose
+
+MARGIN = 1.5
+"""A tracker binds to a concept only when its accumulated match cost to the next-best labelled
+concept is at least this many times its cost to the best (a look-alike within the margin is in
+doubt, and more views are taken before committing)."""
+VIEWS = 3
+"""Views of a tracker whose match costs are accumulated before it may be bound."""
+KEEP = 15
+"""The most recent views whose match costs are kept per tracker (their median is the accumulated cost)."""
 
 
 class TickLike(Protocol):
@@ -118,6 +128,14 @@ class ConceptBinder:
     """The last call's (match cost, object frame in the map) per tracker seen, per concept."""
     why: str = ""
     """Why the last call found no candidate (for the trace's unbound reason)."""
+    margin: float = MARGIN
+    views: int = VIEWS
+    history: dict[int, dict[int, list[float]]] = field(default_factory=dict)
+    """Match costs of the views seen of each tracker, per concept (the latest ``KEEP``)."""
+    pending: tuple[int, ...] = ()
+    """Trackers in view the last call left in doubt (more views may decide them)."""
+    seen_at: dict[int, Point] = field(default_factory=dict)
+    """Where each tracker's readings were last seen (their snapshot's centre, m)."""
 
     @classmethod
     def from_knowledge_base(cls, kb: object, bound: float = MATCH_BOUND) -> ConceptBinder:
@@ -163,8 +181,11 @@ class ConceptBinder:
             f"and the best of the labelled concepts): {seen or 'no tracker seen'}"
         )
 
-    def matches(self, percepts: object) -> dict[int, dict[int, tuple[float, Pose]]]:
-        """(match cost, object frame in the map) of each tracker seen this tick, per labelled concept."""
+    def matches(
+        self, percepts: object, only: int | None = None
+    ) -> dict[int, dict[int, tuple[float, Pose]]]:
+        """(match cost, object frame in the map) of each tracker seen this tick (or of tracker
+        ``only``), per labelled concept; the costs are added to ``history``."""
         robot = Pose(*map(float, percepts.pose))  # type: ignore[attr-defined]
         ranges = np.asarray(percepts.ranges, dtype=np.float64)  # type: ignore[attr-defined]
         n = len(ranges)
@@ -172,6 +193,8 @@ class ConceptBinder:
         for snapshot in percepts.snapshots:  # type: ignore[attr-defined]
             support = tuple(int(i) for i in snapshot.support)
             if snapshot.tracker is None or len(support) < self.min_support:
+                continue
+            if only is not None and int(snapshot.tracker) != only:
                 continue
             if support[0] < 1 or support[-1] > n - 2:
                 continue
@@ -181,7 +204,82 @@ class ConceptBinder:
                 where, in_object, _ = object_pose(shape, robot, support, ranges)
                 per[cid] = (match_cost(shape, view, in_object), where)
             out[int(snapshot.tracker)] = per
+            self.seen_at[int(snapshot.tracker)] = (
+                float(snapshot.center[0]),
+                float(snapshot.center[1]),
+            )
+            seen = self.history.setdefault(int(snapshot.tracker), {})
+            for cid, (cost, _) in per.items():
+                kept = seen.setdefault(cid, [])
+                kept.append(cost)
+                del kept[:-KEEP]
         return out
+
+    def accumulated(self, tracker: int) -> tuple[dict[int, float], int]:
+        """The median match cost of ``tracker``'s views per concept, and how many views."""
+        seen = self.history.get(tracker, {})
+        if not seen:
+            return {}, 0
+        return {c: float(np.median(v)) for c, v in seen.items()}, min(len(v) for v in seen.values())
+
+    def verdict(self, tracker: int, wanted: int) -> tuple[str, str]:
+        """Whether ``tracker`` is concept ``wanted`` by its accumulated views: ``yes`` (within
+        the bound, the best concept, the next-best ``margin`` times worse, ``views`` views),
+        ``doubt`` (the best, but within the margin or too few views) or ``no``; and why."""
+        cost, n = self.accumulated(tracker)
+        if wanted not in cost:
+            return "doubt", f"tau{tracker} not yet seen"
+        best = min(cost, key=cost.__getitem__)
+        others = [v for c, v in cost.items() if c != wanted]
+        second = min(others) if others else math.inf
+        said = (
+            f"tau{tracker}: c{wanted} {cost[wanted]:.2g}"
+            + (f" against c{best} {cost[best]:.2g}" if best != wanted else f", next {second:.2g}")
+            + f" over {n} views"
+        )
+        if cost[wanted] > self.bound or best != wanted:
+            return "no", said
+        if second < self.margin * cost[wanted]:
+            return "doubt", f"{said} (the next concept within the margin x{self.margin:g})"
+        if n < self.views:
+            return "doubt", f"{said} ({self.views} needed)"
+        return "yes", said
+
+    def unsure(self, goal: PerceptGoal) -> list[tuple[int, Point]]:
+        """Trackers seen that may yet be ``goal``'s concept from another viewpoint (its cost
+        within the bound, not bound with the margin), and where they were seen, the most like
+        the concept (least accumulated cost) first."""
+        wanted = self._wanted(goal)
+        out = []
+        for tracker, at in self.seen_at.items():
+            cost, _ = self.accumulated(tracker)
+            if (
+                wanted in cost
+                and cost[wanted] <= self.bound
+                and self.verdict(tracker, wanted)[0] != "yes"
+            ):
+                out.append((cost[wanted], tracker, at))
+        return [(t, at) for _, t, at in sorted(out)]
+
+    def forget(self, tracker: int) -> None:
+        """Drop ``tracker``'s views (before it is looked at from elsewhere)."""
+        self.history.pop(tracker, None)
+
+    def check(self, goal: PerceptGoal, tracker: int, percepts: object) -> tuple[str, str]:
+        """``verdict`` of ``tracker`` for ``goal``'s concept with this tick's view added (a goal
+        on a tracker id, or without a labelled concept, is always ``yes``)."""
+        wanted = self._wanted(goal)
+        if wanted is None or wanted not in self.shapes:
+            return "yes", ""
+        self.matches(percepts, only=tracker)
+        return self.verdict(tracker, wanted)
+
+    def _wanted(self, goal: PerceptGoal) -> int | None:
+        if goal.subject_kind == "label":
+            return self.labels.get(str(goal.subject))
+        if goal.subject_kind == "concept":
+            return int(goal.subject)
+        return None
 
     def unknown(self, goal: PerceptGoal) -> str:
         """Why no tracker can ever be ``goal``'s subject ('' when one may): its label names no
@@ -213,17 +311,34 @@ class ConceptBinder:
             self.why = self.unknown(goal)
             return ()
         self.last = self.matches(percepts)
-        chosen = []
-        for tracker, per in self.last.items():
-            cost = per[wanted][0]
-            best = min(per, key=lambda c: per[c][0])
-            if cost <= self.bound and best == wanted:
-                chosen.append((cost, tracker))
+        chosen, doubt = [], []
+        for tracker in self.last:
+            verdict, said = self.verdict(tracker, wanted)
+            if verdict == "yes":
+                chosen.append((self.accumulated(tracker)[0][wanted], tracker))
+            elif verdict == "doubt":
+                doubt.append((tracker, said))
+        self.pending = tuple(t for t, _ in doubt if self.accumulated(t)[1] < KEEP)
         if not chosen:
-            self.why = f"no tracker in view matches concept {wanted}'s shape" + (
-                f" ({self.how.split(': ', 1)[1]})" if self.last else " (none in view)"
+            self.why = (
+                f"no tracker in view matches concept {wanted}'s shape"
+                + (f" ({self.how.split(': ', 1)[1]})" if self.last else " (none in view)")
+                + "".join(f"; in doubt: {said}" for _, said in doubt)
             )
         return tuple(t for _, t in sorted(chosen))
+
+    def chose(self, goal: PerceptGoal, found: Sequence[int]) -> str:
+        """The trace's words for a choice among several trackers that match one name."""
+        wanted = self._wanted(goal)
+        if len(found) < 2 or wanted is None:
+            return ""
+        costs = ", ".join(
+            f"tau{t} {self.accumulated(t)[0].get(wanted, math.nan):.2g}" for t in found
+        )
+        return (
+            f"{len(found)} trackers match {goal.subject!r} ({costs}): chose tau{found[0]}, "
+            "the lowest accumulated match cost"
+        )
 
     def faces(self, goal: PerceptGoal) -> tuple[float, ...]:
         """The outward face normals (rad, object frame) of ``goal``'s concept's shape; ()

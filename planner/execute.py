@@ -27,15 +27,16 @@ from grounding.loop import ClosedLoop, Tick
 from kb.ontology import Action, Behaviour, PerceptGoal
 from planner.backchain import Choice, backchain
 from planner.binding import Binder, NearestInView
+from planner.identity import doubt, gather, reacquire, same_shape
 from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
 from planner.reposition import go_to_context
+from planner.route import route_legs
 from planner.situation import Observer, Situation
 from planner.skills import Approach, Face, Push, Search
-from planner.skills.base import LOST
 from planner.trace import Trace, fmt, percepts_record
-from sim.sensors import STOP, TICK, MotorCommand
+from sim.sensors import STOP, MotorCommand
 
 
 class _Relay:
@@ -54,6 +55,9 @@ CONFIRM = 5
 """Ticks the robot stands still to confirm a goal from its own percepts before reporting success."""
 RECORD_EVERY = 5
 """Ticks between two rows of ``Result.path``."""
+WATCH_EVERY, DOUBTS = 10, 2
+"""Ticks between two views of the bound object added to its binder's match history; confirmations
+with the bound object's identity in doubt before the goal fails."""
 
 
 @dataclass
@@ -107,6 +111,8 @@ class Executor:
         s = self.observer.observe(tick.percepts, tick.percepts.snapshots)
         if not s.in_view and s.tracker is not None and self.observer.loc is not None:
             s = self._rebind_near(tick, s)
+        elif s.in_view and self._n % WATCH_EVERY == 0 and getattr(self, "goal", None) is not None:
+            same_shape(self, self.goal, s.tracker)  # adds this view to the binder's history
         self.situation = s
         if self._n % RECORD_EVERY == 0:
             loc = (round(s.loc[0], 4), round(s.loc[1], 4)) if s.loc is not None else (None, None)
@@ -124,6 +130,11 @@ class Executor:
             if snap.tracker is not None and snap.tracker != s.tracker
         ]
         near = [(d, t) for d, t in near if d <= REBIND + self.observer.size]
+        near = [
+            (d, t)
+            for d, t in near
+            if getattr(self, "goal", None) is None or same_shape(self, self.goal, t)
+        ]
         if not near:
             return s
         _, tracker = min(near)
@@ -200,6 +211,14 @@ class Executor:
                 step,
             )
         self._bind(goal)
+        for leg in route_legs(self, goal):
+            outcome = self._pursue(leg, final=False)
+            if outcome[0] is not Outcome.SUCCEEDED:
+                return outcome
+        return self._pursue(goal)
+
+    def _pursue(self, goal: PerceptGoal, final: bool = True) -> tuple[Outcome, str, int | None]:
+        """Plan and act until ``goal`` holds (confirmed when ``final``) or a bound is hit."""
         last_end = ""
         while True:
             s = self.now()
@@ -223,6 +242,12 @@ class Executor:
             value = s.value(goal.percept)
             closest = last_end in ("passed", "closest", "done")
             holds = value is not None and goal.satisfied(value)
+            if holds and not final:
+                return (
+                    Outcome.SUCCEEDED,
+                    f"{goal.percept}(tau{s.tracker}) = {fmt(value)}: {goal} holds",
+                    None,
+                )
             if holds and self.satisfied_at is None:
                 self.satisfied_at = s.t
             polished = (
@@ -230,6 +255,15 @@ class Executor:
             )
             if choice.satisfied or (holds and (polished or (closest and last_end == "done"))):
                 seen = confirm(self.step, goal, CONFIRM)
+                why = doubt(self, goal, self.now().tracker) if seen is not None else ""
+                if why:
+                    self.doubts = getattr(self, "doubts", 0) + 1
+                    step = self.trace.add("bind", why, parent=self.root, t_start=self.now().t)
+                    if self.doubts >= DOUBTS:
+                        return Outcome.FAILED, f"{goal} seemed to hold, but {why}", step
+                    self._bind(goal, again=True)
+                    last_end = ""
+                    continue
                 if seen is not None:
                     return (
                         Outcome.SUCCEEDED,
@@ -289,14 +323,16 @@ class Executor:
 
     # --- binding ----------------------------------------------------------------------------
 
-    def _bind(self, goal: PerceptGoal) -> None:
+    def _bind(self, goal: PerceptGoal, again: bool = False) -> None:
         s = self.now()
         unknown = getattr(self.binder, "unknown", None)
         why = unknown(goal) if unknown is not None else ""
         if why:  # no tracker can ever be it: no looking around
             step = self.trace.add("bind", why, parent=self.root, t_start=s.t)
             raise Stop(Outcome.UNBOUND, f"{_subject(goal)} cannot be bound: {why}", step)
-        found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
+        found = gather(self, goal)
+        if again:  # the bound tracker was in doubt: another, or search
+            found = tuple(t for t in found if t != s.tracker)
         searched = None
         if not found:
             searched = Search(goal).run(self, self.root)
@@ -320,8 +356,11 @@ class Executor:
         self.observer.bind(tracker)
         tick = self.tick.percepts  # type: ignore[union-attr]
         s = self.situation = self.observer.observe(tick, tick.snapshots)  # this tick, bound
+        chose = getattr(self.binder, "chose", None)
+        several = chose(goal, found) if chose is not None else ""
         self.trace.add(
-            "bind", f"{_subject(goal)} -> tau{tracker} ({self.binder.how})", parent=self.root, t_start=s.t,
+            "bind", f"{_subject(goal)} -> tau{tracker} ({self.binder.how})" + (f"; {several}" if several else ""),
+            parent=self.root, t_start=s.t,
             data={"tracker": tracker, "candidates": list(found), **percepts_record(s)},
         )  # fmt: skip
 
@@ -335,37 +374,8 @@ class Executor:
             self.observer.faces = tuple(faces(goal))
 
     def _reacquire(self, goal: PerceptGoal) -> None:
-        """The bound tracker is out of view: wait a moment, then rebind near where it was."""
-        s = self.now()
-        lost_at = s.t
-        for _ in range(int(LOST / TICK)):
-            s = self.step()
-            if s.in_view:
-                return
-        last = self.observer.loc
-        found = self.binder.candidates(goal, self.tick.percepts)  # type: ignore[union-attr]
-        searched = None
-        if not found:
-            searched = Search(goal, last=last).run(self, self.root)
-            found = searched.found
-        if not found:
-            raise Stop(
-                Outcome.UNBOUND,
-                f"lost sight of tau{s.tracker} at t = {lost_at:.1f} s and found no tracker to rebind to"
-                + (f": {searched.why}" if searched is not None else ""),
-                searched.step if searched is not None else None,
-            )
-        old_size, old_loc = self.observer.size, last
-        self._bound(goal, found[0])
-        self.observer.bind(found[0])
-        self.observer.size = old_size  # the same object under a new tracker
-        s = self.step()
-        self.trace.add(
-            "bind",
-            f"rebind: tau{found[0]} (tau{s.tracker} was last at {fmt(old_loc)})",
-            parent=self.root,
-            t_start=s.t,
-        )
+        """The bound tracker is out of view: wait a moment, then rebind (``planner.identity``)."""
+        reacquire(self, goal)
 
     # --- trace helpers ----------------------------------------------------------------------
 

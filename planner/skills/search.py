@@ -29,6 +29,12 @@ PLACES = 12
 """The most places a search goes to before it calls the room covered."""
 LEG = 30.0
 """s: the longest the drive to one place may take."""
+LOOK_AGAIN = 1.0
+"""m from a tracker in doubt to the place it is looked at from again..."""
+OBJECT_CLEAR = 0.3
+"""m kept between that place and any object seen (beyond the robot's radius)."""
+SIDE = math.radians(60.0)
+"""... that far round it from the line of sight it was seen along (another face in view)."""
 
 
 @dataclass(frozen=True)
@@ -55,7 +61,13 @@ class Search:
             kind="look",
         )  # fmt: skip
         looked: list[dict[str, Any]] = []
-        found = self._look(actor, looked, "here, turning in place")
+        unsure = getattr(actor.binder, "unsure", None)
+        # A tracker in view in doubt is looked at from elsewhere first; else look around here.
+        found = (
+            ()
+            if unsure and unsure(self.goal)
+            else self._look(actor, looked, "here, turning in place")
+        )
         skipped: list[Point] = []
         while not found and self.explore and len(looked) <= PLACES and self._time_left(actor):
             place = self._next_place(actor, looked, skipped)
@@ -96,7 +108,9 @@ class Search:
         return actor.now().t - actor.t0 < actor.budget.seconds
 
     def _found(self, actor: Actor) -> tuple[int, ...]:
-        return tuple(actor.binder.candidates(self.goal, actor.tick.percepts))
+        from planner.identity import gather
+
+        return gather(actor, self.goal)
 
     def _look(self, actor: Actor, looked: list[dict[str, Any]], why: str) -> tuple[int, ...]:
         """Turn in place at most a full turn (and ``Budget.look``), until a candidate is in view."""
@@ -143,6 +157,29 @@ class Search:
         def fresh(xy: Point) -> bool:
             return all(math.dist(xy, d) > VISITED for d in done)
 
+        unsure = getattr(actor.binder, "unsure", None)
+        doubtful = unsure(self.goal) if unsure else []
+        if doubtful:  # the viewpoint clear of every object seen, not beside a neighbour
+            seen_at = getattr(actor.binder, "seen_at", {})
+            clear = FreeSpace.from_grid(
+                actor.loop.perception.grid,
+                avoid=[(xy, OBJECT_CLEAR) for xy in seen_at.values()],  # type: ignore[attr-defined]
+            )
+        for tracker, xy in doubtful:
+            # Another viewpoint of a tracker that may be it: beside the line of sight, LOOK_AGAIN away.
+            away = math.atan2(here[1] - xy[1], here[0] - xy[0])
+            for turn in (SIDE, -SIDE):
+                at = (
+                    xy[0] + LOOK_AGAIN * math.cos(away + turn),
+                    xy[1] + LOOK_AGAIN * math.sin(away + turn),
+                )
+                if fresh(at) and clear.is_free(at):
+                    actor.binder.forget(tracker)  # type: ignore[attr-defined]
+                    return (
+                        at,
+                        math.atan2(xy[1] - at[1], xy[0] - at[0]),
+                        f"another view of tau{tracker}, in doubt",
+                    )
         seen: list[tuple[float, Point, str]] = []
         if self.last is not None:
             seen.append((0.0, self.last, "where the object was last seen"))

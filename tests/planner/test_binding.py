@@ -150,3 +150,29 @@ def test_match_cost_is_the_error_vectors_cross_mean(kind):
             assert fast == pytest.approx(slow, rel=1e-9, abs=1e-15)
             checked += slow > 0.0
     assert checked >= 12  # the offsets cost something: the comparison is not all zeros
+
+
+def _costs(binder: ConceptBinder, tracker: int, per_view: list[dict[int, float]]) -> None:
+    for view in per_view:
+        for cid, cost in view.items():
+            binder.history.setdefault(tracker, {}).setdefault(cid, []).append(cost)
+
+
+def test_a_look_alike_within_the_margin_is_in_doubt_and_one_view_never_binds():
+    binder = ConceptBinder({1: bin_shape(), 2: bin_shape()}, {"recycle-bin": 1, "trash-can": 2})
+    # The issue's case: the bin's cost 2.1e-6 against the can's 2.9e-6, the best, but within x1.5.
+    _costs(binder, 7, [{1: 2.1e-6, 2: 2.9e-6}] * 5)
+    verdict, said = binder.verdict(7, 1)
+    assert verdict == "doubt" and "margin" in said, said
+    # A clear match binds only after VIEWS views; the other concept's tracker is "no".
+    _costs(binder, 8, [{1: 1.0e-6, 2: 6.0e-6}] * 2)
+    assert binder.verdict(8, 1)[0] == "doubt"
+    _costs(binder, 8, [{1: 1.2e-6, 2: 5.0e-6}])
+    assert binder.verdict(8, 1)[0] == "yes"
+    assert binder.verdict(8, 2)[0] == "no"
+    # The accumulated cost is the views' median: one bad view does not unbind it.
+    _costs(binder, 8, [{1: 9.0e-6, 2: 1.0e-6}])
+    assert binder.verdict(8, 1)[0] == "yes"
+    assert "2 trackers match 'recycle-bin'" in binder.chose(
+        PerceptGoal("recycle-bin", "label", "angle", "within", 90.0, 10.0), (8, 7)
+    )

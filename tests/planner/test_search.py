@@ -10,6 +10,7 @@ import pytest
 
 from ontogeny.planning import run_goal
 from planner.navigate import frontiers
+from planner.outcome import Budget
 
 SCENES = Path(__file__).resolve().parents[2] / "sim" / "scenarios" / "planner-dev"
 
@@ -49,9 +50,10 @@ def test_an_object_hidden_behind_a_cabinet_is_found_by_going_round_it():
     # Only the bin, behind the cabinet: the look around in place sees no object; the search
     # goes to the map's frontiers beside the cabinet and the nearest-tracker stand-in binds
     # the first tracker it finds there.
+    # A 90 s budget: found within it, and a failure ends early instead of searching for 300 s.
     run = run_goal(
         "face recycle-bin", scenario=str(SCENES / "behind.toml"), seed=0, actions="paper",
-        nearest=True,
+        nearest=True, budget=Budget(seconds=90.0),
     )  # fmt: skip
     result = run.last
     steps = result.plan.steps

@@ -1,0 +1,144 @@
+"""The object's own way to a place goal: refused up front when the target is inside furniture or
+no way exists, else planned over the map grown by the object's size and pushed leg by leg.
+
+``blocked_target`` says why the object cannot stand at the target: the map's occupied cells lie
+within the object's radius of it, or no free floor joins the target to the object over the map
+grown by the object's radius, floor never observed counted free (the inside of a bench or a shelf
+seen only from its front, its gaps to the walls narrower than the object), or the target lies on
+floor never observed that rays from it leave only through occupied cells (``ENCLOSED_RAYS``
+of eight within ``REACH``: a shadow behind a pillar opens onto seen floor). ``object_route`` is networkx's A*
+(``planner.navigate.find_path``) over the free space of the object's centre (every occupied cell
+grown by the object's radius and ``ROUTE_CLEARANCE``, room left for the robot behind it); a route
+with corners is pushed as one place goal per corner (``legs``), each within ``LEG_BAND``, the
+planner repositioning between them, then the goal itself.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from kb.ontology import PerceptGoal, Point
+from planner.navigate import FreeSpace, Path, find_path
+
+ROUTE_CLEARANCE = 0.25
+"""m kept between the pushed object and anything on its way, beyond touching."""
+LEG_BAND = 0.15
+"""m: a corner of the object's route is reached when loc(tau) is this near it."""
+REACH = 1.0
+"""m: a ray from a target on floor never observed that meets occupied cells this near..."""
+ENCLOSED_RAYS = 6
+"""... in at least this many of ``_RAYS`` directions: the target is inside furniture."""
+_RAYS = tuple(k * math.pi / 4 for k in range(8))
+MIN_RADIUS = 0.1
+"""m: the smallest object radius assumed (an object of unknown size)."""
+
+
+def blocked_target(grid: object, target: Point, radius: float, loc: Point | None = None) -> str:
+    """Why an object of ``radius`` (m) cannot stand at ``target`` on the map ('' when it may)."""
+    radius = max(radius, MIN_RADIUS)
+    occupied = np.asarray(grid.occupied(), dtype=bool)  # type: ignore[attr-defined]
+    res = float(grid.resolution)  # type: ignore[attr-defined]
+    ox, oy = grid.origin  # type: ignore[attr-defined]
+    nx_, ny_ = occupied.shape
+    i, j = math.floor((target[0] - ox) / res), math.floor((target[1] - oy) / res)
+    if not (0 <= i < nx_ and 0 <= j < ny_):
+        return f"the target {_fmt(target)} is off the robot's map"
+    ii, jj = np.meshgrid(np.arange(nx_), np.arange(ny_), indexing="ij")
+    near = np.hypot(ox + (ii + 0.5) * res - target[0], oy + (jj + 0.5) * res - target[1]) <= radius
+    hits = int((occupied & near).sum())
+    if hits:
+        return (
+            f"the target {_fmt(target)} is inside furniture or a wall: {hits} of the map's occupied "
+            f"cells lie within the object's radius {radius:.2f} m of it"
+        )
+    unknown = (np.asarray(grid.log_odds) == 0.0) & ~np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    if unknown[i, j]:
+        walled = sum(_meets_occupied(occupied, unknown, i, j, a, REACH / res) for a in _RAYS)
+        if walled >= ENCLOSED_RAYS:
+            return (
+                f"the target {_fmt(target)} is inside furniture: floor never observed, enclosed by the "
+                f"map's occupied cells ({walled} of {len(_RAYS)} rays from it meet one within {REACH:g} m)"
+            )
+    if loc is None:
+        return ""
+    # Floor the object cannot reach from where it is, over the map grown by its radius (floor
+    # never observed counted free): the inside of furniture, its gaps narrower than the object.
+    space = FreeSpace.from_grid(grid, robot_radius=radius, clearance=0.0)
+    start, end = space.snap(loc), space.cell_of(target)
+    if start is None or space.is_free(target) and _connected(space, start, end):
+        return ""
+    return (
+        f"the target {_fmt(target)} is inside furniture: no free floor there joins the object's "
+        f"at {_fmt(loc)} for an object of radius {radius:.2f} m (the map's occupied cells enclose it)"
+    )
+
+
+def _meets_occupied(
+    occupied: np.ndarray, unknown: np.ndarray, i: int, j: int, angle: float, cells: float
+) -> bool:
+    """A ray from cell (i, j) meets an occupied cell through floor never observed only."""
+    for k in range(1, math.ceil(cells) + 1):
+        a, b = round(i + k * math.cos(angle)), round(j + k * math.sin(angle))
+        if not (0 <= a < occupied.shape[0] and 0 <= b < occupied.shape[1]) or occupied[a, b]:
+            return True
+        if not unknown[a, b]:
+            return False
+    return False
+
+
+def _connected(space: FreeSpace, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    regions, _ = ndimage.label(space.free, structure=np.ones((3, 3), dtype=bool))
+    return bool(regions[a] and regions[a] == regions[b])
+
+
+def object_route(grid: object, loc: Point, target: Point, radius: float) -> Path | None:
+    """The object's shortest way from ``loc`` to ``target`` over the map grown by its size (None:
+    there is none)."""
+    space = FreeSpace.from_grid(
+        grid, robot_radius=max(radius, MIN_RADIUS), clearance=ROUTE_CLEARANCE
+    )
+    return find_path(space, loc, target)
+
+
+def legs(goal: PerceptGoal, path: Path) -> list[PerceptGoal]:
+    """One place goal per corner of the route (each within ``LEG_BAND``), the goal itself last."""
+    corners = path.waypoints[1:-1]
+    band = max(goal.tolerance, LEG_BAND)
+    return [replace(goal, target=c, tolerance=band) for c in corners] + [goal]
+
+
+def route_legs(actor: Any, goal: PerceptGoal) -> list[PerceptGoal]:
+    """A place goal's corners on the object's route (``planner.route``), refused up front
+    (``Stop``) when the target is inside furniture or no route exists; [] for other goals."""
+    from planner.outcome import Outcome, Stop
+    from planner.trace import fmt
+
+    s = actor.now()
+    grid = getattr(actor.loop.perception, "grid", None)
+    if goal.percept != "loc" or not isinstance(goal.target, tuple) or s.loc is None or grid is None:
+        return []
+    why = blocked_target(grid, goal.target, actor.observer.size, s.loc)
+    path = None if why else object_route(grid, s.loc, goal.target, actor.observer.size)
+    if path is None:
+        why = why or (
+            f"no way exists for the object from {fmt(s.loc)} to {fmt(goal.target)} over the map "
+            f"grown by its radius {actor.observer.size:.2f} m (an obstacle closes it)"
+        )
+        raise Stop(
+            Outcome.FAILED, why, actor.trace.add("fail", why, parent=actor.root, t_start=s.t)
+        )
+    if len(path.waypoints) > 2:
+        actor.trace.add(
+            "decide", f"the object's route round the obstacles: {' -> '.join(fmt(w) for w in path.waypoints)}",
+            parent=actor.root, t_start=s.t, data={"route": [list(w) for w in path.waypoints]},
+        )  # fmt: skip
+    return legs(goal, path)[:-1]
+
+
+def _fmt(xy: Point) -> str:
+    return f"({xy[0]:.2f}, {xy[1]:.2f})"
