@@ -32,7 +32,7 @@ from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
 from planner.reposition import go_to_context
-from planner.route import route_legs
+from planner.route import blocked_way, route_legs
 from planner.situation import Observer, Situation
 from planner.skills import Approach, Face, Push, Search
 from planner.trace import Trace, fmt, percepts_record
@@ -180,6 +180,9 @@ class Executor:
         except Stop as stop:
             outcome, reason, failing = stop.outcome, stop.reason, stop.step
         s = self.now()
+        if outcome is not Outcome.SUCCEEDED and goal.percept == "loc" and s.loc is not None:
+            way = blocked_way(self.loop.perception.grid, s.loc, goal.target, s.size)  # type: ignore[arg-type]
+            reason = f"{reason}; {way}" if way and "furniture" not in reason else reason
         self.trace.update(self.root, t_end=s.t)
         self.trace.add(
             "outcome", f"{outcome}: {reason}", parent=self.root, t_start=s.t,
@@ -236,7 +239,7 @@ class Executor:
                     None,
                 )
             if not s.in_view:
-                self._reacquire(goal)
+                reacquire(self, goal)  # wait a moment, then rebind or search
                 s = self.now()
             choice = backchain(goal, s, self.actions)
             value = s.value(goal.percept)
@@ -372,10 +375,6 @@ class Executor:
         faces = getattr(self.binder, "faces", None)
         if faces is not None:
             self.observer.faces = tuple(faces(goal))
-
-    def _reacquire(self, goal: PerceptGoal) -> None:
-        """The bound tracker is out of view: wait a moment, then rebind (``planner.identity``)."""
-        reacquire(self, goal)
 
     # --- trace helpers ----------------------------------------------------------------------
 

@@ -96,6 +96,26 @@ def _connected(space: FreeSpace, a: tuple[int, int], b: tuple[int, int]) -> bool
     return bool(regions[a] and regions[a] == regions[b])
 
 
+def blocked_way(grid: object, loc: Point, target: Point, radius: float) -> str:
+    """Where the straight way from ``loc`` to ``target`` runs into the map's occupied cells within
+    the object's radius ('' when it is clear): named in a failed place goal's reason."""
+    occupied = np.asarray(grid.occupied(), dtype=bool)  # type: ignore[attr-defined]
+    res = float(grid.resolution)  # type: ignore[attr-defined]
+    ox, oy = grid.origin  # type: ignore[attr-defined]
+    reach = math.ceil(max(radius, MIN_RADIUS) / res)
+    n = max(2, math.ceil(math.dist(loc, target) / res))
+    for k in range(n + 1):
+        x, y = loc[0] + (target[0] - loc[0]) * k / n, loc[1] + (target[1] - loc[1]) * k / n
+        i, j = math.floor((x - ox) / res), math.floor((y - oy) / res)
+        near = occupied[max(0, i - reach) : i + reach + 1, max(0, j - reach) : j + reach + 1]
+        if near.any() and math.dist((x, y), loc) > 0.0:
+            return (
+                f"the way from {_fmt(loc)} to {_fmt(target)} runs into the map's occupied cells at "
+                f"{_fmt((x, y))}: an obstacle or furniture stands between the object and the target"
+            )
+    return ""
+
+
 def object_route(grid: object, loc: Point, target: Point, radius: float) -> Path | None:
     """The object's shortest way from ``loc`` to ``target`` over the map grown by its size (None:
     there is none)."""

@@ -72,3 +72,13 @@ def test_the_route_goes_round_a_pillar_on_the_straight_line_and_is_pushed_leg_by
     grid.log_odds[80:82, :] = 2.0
     assert object_route(grid, (1.5, 2.0), (4.5, 2.0), 0.18) is None
     assert math.isfinite(path.length)
+
+
+def test_a_failed_push_names_the_furniture_on_its_way():
+    from planner.route import blocked_way
+
+    grid = _Grid()
+    grid.log_odds[92:116, 66] = 2.0  # a bench's front face at y = 3.3
+    why = blocked_way(grid, (5.2, 2.9), (5.2, 3.6), 0.18)
+    assert "obstacle or furniture" in why and "(5.20, 3.1" in why, why
+    assert blocked_way(grid, (2.0, 2.0), (3.0, 2.0), 0.18) == ""
