@@ -104,11 +104,17 @@ def blocked_way(grid: object, loc: Point, target: Point, radius: float) -> str:
     ox, oy = grid.origin  # type: ignore[attr-defined]
     reach = math.ceil(max(radius, MIN_RADIUS) / res)
     n = max(2, math.ceil(math.dist(loc, target) / res))
+    i, j = math.floor((loc[0] - ox) / res), math.floor((loc[1] - oy) / res)
+    if (
+        not (0 <= i < occupied.shape[0] and 0 <= j < occupied.shape[1])
+        or occupied[max(0, i - reach) : i + reach + 1, max(0, j - reach) : j + reach + 1].any()
+    ):
+        return ""  # the object's estimate off the map or in a wall: nothing to say of its way
     for k in range(n + 1):
         x, y = loc[0] + (target[0] - loc[0]) * k / n, loc[1] + (target[1] - loc[1]) * k / n
         i, j = math.floor((x - ox) / res), math.floor((y - oy) / res)
         near = occupied[max(0, i - reach) : i + reach + 1, max(0, j - reach) : j + reach + 1]
-        if near.any() and math.dist((x, y), loc) > 0.0:
+        if near.any():
             return (
                 f"the way from {_fmt(loc)} to {_fmt(target)} runs into the map's occupied cells at "
                 f"{_fmt((x, y))}: an obstacle or furniture stands between the object and the target"

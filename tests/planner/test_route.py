@@ -82,3 +82,6 @@ def test_a_failed_push_names_the_furniture_on_its_way():
     why = blocked_way(grid, (5.2, 2.9), (5.2, 3.6), 0.18)
     assert "obstacle or furniture" in why and "(5.20, 3.1" in why, why
     assert blocked_way(grid, (2.0, 2.0), (3.0, 2.0), 0.18) == ""
+    # An estimate off the map or inside a wall says nothing of the way.
+    assert blocked_way(grid, (-0.1, 3.2), (5.2, 3.6), 0.18) == ""
+    assert blocked_way(grid, (0.05, 2.0), (5.2, 3.6), 0.18) == ""
