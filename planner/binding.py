@@ -12,9 +12,9 @@ told which tracker was bound, and one with ``why`` says why it found none.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -374,3 +374,16 @@ class ConceptBinder:
             previous = objects.matched.pop(old)
             where = where or previous.seed
         objects.match(tracker, wanted, self.shapes[wanted], where)
+
+
+def gather(actor: Any, goal: PerceptGoal, ticks: int = KEEP) -> tuple[int, ...]:
+    """The binder's candidates, standing still up to ``ticks`` ticks while a tracker in view is
+    in doubt (too few views, or a look-alike within the margin) and none is certain."""
+    find: Callable[..., tuple[int, ...]] = actor.binder.candidates  # type: ignore[attr-defined]
+    found = tuple(find(goal, actor.tick.percepts))  # type: ignore[attr-defined]
+    for _ in range(ticks):
+        if found or not getattr(actor.binder, "pending", ()):
+            break
+        actor.step()
+        found = tuple(find(goal, actor.tick.percepts))  # type: ignore[attr-defined]
+    return found

@@ -11,11 +11,10 @@ reported. A binder without them (the nearest-tracker stand-in) is taken at its w
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, Protocol
 
 from kb.ontology import PerceptGoal
-from planner.binding import KEEP
+from planner.binding import gather  # noqa: F401  (re-exported)
 from planner.situation import Situation
 
 
@@ -24,19 +23,6 @@ class _Actor(Protocol):
     tick: object
 
     def step(self) -> Situation: ...
-
-
-def gather(actor: _Actor, goal: PerceptGoal, ticks: int = KEEP) -> tuple[int, ...]:
-    """The binder's candidates, standing still up to ``ticks`` ticks while a tracker in view is
-    in doubt (too few views, or a look-alike within the margin) and none is certain."""
-    find: Callable[..., tuple[int, ...]] = actor.binder.candidates  # type: ignore[attr-defined]
-    found = tuple(find(goal, actor.tick.percepts))  # type: ignore[attr-defined]
-    for _ in range(ticks):
-        if found or not getattr(actor.binder, "pending", ()):
-            break
-        actor.step()
-        found = tuple(find(goal, actor.tick.percepts))  # type: ignore[attr-defined]
-    return found
 
 
 def same_shape(actor: _Actor, goal: PerceptGoal, tracker: int) -> bool:

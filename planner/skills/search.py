@@ -108,7 +108,7 @@ class Search:
         return actor.now().t - actor.t0 < actor.budget.seconds
 
     def _found(self, actor: Actor) -> tuple[int, ...]:
-        from planner.identity import gather
+        from planner.binding import gather
 
         return gather(actor, self.goal)
 

@@ -103,8 +103,9 @@ def test_a_label_whose_object_is_absent_ends_unbound_after_looking():
     result = run.last
     assert str(result.outcome) == "unbound"
     assert "no tracker in view matches concept 4's shape" in result.reason
-    assert "after looking around for 6 s" in result.reason
-    assert result.seconds < 8.0
+    # The search looks around here, then where a tracker was last seen, within the budget.
+    assert "looked at" in result.reason and "here, turning in place" in result.reason
+    assert result.seconds <= 31.0
     assert any(s.kind == "look" for s in result.plan.steps)
 
 
