@@ -57,7 +57,11 @@ def test_two_trials_of_face_and_approach_succeed_and_report_table_1s_shape(capsy
     assert data["tasks"]["face"]["successes"] == 2
     assert data["split"] == "dev" and data["seeds"] == [0, 1] and "false_successes" in data
     assert data["tasks"]["face"]["error_mean"] < 7.4 / 2  # degrees, against the truth
-    assert data["tasks"]["approach"]["error_mean"] < 0.04 / 2  # m
+    # approach: the goal is dist <= 1.0 by the truth, so the planner stops a margin inside the
+    # bound (planner.backchain.MARGIN): both trials hold by the truth, the robot within 5 cm of 1.0
+    assert data["tasks"]["approach"]["successes"] == 2
+    assert data["tasks"]["approach"]["false_successes"] == 0
+    assert data["tasks"]["approach"]["error_mean"] < 0.05  # m
     assert (tmp_path / "eval-tasks.png").is_file()
     assert data["binding"] == "nearest" and "stand-in" in data["actions"]
 
