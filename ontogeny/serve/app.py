@@ -76,7 +76,7 @@ def build(url: str) -> Any:
     KnowledgeBase.open(url, create=False).close()  # the schema version, checked before serving
     old = plugin.SITE.pop("site", None)
     if old is not None:
-        old.kb.close()
+        old.close()
     plugin.SITE["site"] = plugin.Site(url, path)
     if not pm.is_registered(plugin):
         pm.register(plugin, name="ontogeny")

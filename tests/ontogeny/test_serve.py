@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from kb.errors import UnknownNameError
 from kb.store import KnowledgeBase
 from ontogeny.cli import main
 from ontogeny.serve import pages
@@ -72,3 +73,36 @@ def test_the_sql_page_runs_reads_and_refuses_writes(tmp_path: Path):
     assert asyncio.run(get("/kb/v_plan_trace.json")).status_code == 200
     assert asyncio.run(get("/kb.json?sql=SELECT+1")).status_code == 403
     assert path.read_bytes() == before
+
+
+@needs_datasette
+def test_the_pictures_are_drawn_before_they_are_asked_for_and_once(tmp_path: Path):
+    import os
+    import time
+
+    from ontogeny.serve import build as build_app
+    from ontogeny.serve import plugin
+
+    path = tmp_path / "kb.db"
+    ids = build(f"sqlite:///{path}")
+    build_app(f"sqlite:///{path}")
+    painter = plugin.SITE["site"].painter
+    try:
+        deadline = time.monotonic() + 60
+        while painter.drawn < 3 and time.monotonic() < deadline:  # nobody has asked yet
+            time.sleep(0.05)
+        assert painter.drawn == 3
+        for kind in ("plan", "concept", "action"):
+            future = painter.request(kind, ids[kind])
+            assert future.done() and future.result().startswith(b"\x89PNG")
+        assert painter.drawn == 3  # answered from what was drawn, not drawn again
+        stamp = path.stat().st_mtime
+        os.utime(path, (stamp + 5, stamp + 5))  # the file changed: its pictures are stale
+        first, second = painter.request("plan", ids["plan"]), painter.request("plan", ids["plan"])
+        assert first is second
+        assert first.result(timeout=60).startswith(b"\x89PNG")
+        assert painter.drawn == 4
+        with pytest.raises(UnknownNameError, match="no plan 999"):
+            painter.request("plan", 999).result(timeout=60)
+    finally:
+        plugin.SITE.pop("site").close()
