@@ -91,6 +91,12 @@ def build(url: str) -> Any:
         "default_allow_sql": False, "sql_time_limit_ms": 1000, "facet_time_limit_ms": 200,
         "suggest_facets": False, "max_returned_rows": 1000,
     }  # fmt: skip
+    # datasette prints every error answered (a 404, a sort stopped at the time limit) as a rich
+    # traceback with its locals when rich is installed; the page says it, so the console does
+    # not (a 500 still prints its traceback).
+    import datasette.handle_exception
+
+    datasette.handle_exception.rich = None
     ds = Datasette(metadata=metadata, settings=settings, template_dir=str(TEMPLATES), cors=False)
     # Named "kb" in the URLs whatever the file is called; mutable: a run may still be writing.
     ds.add_database(Database(ds, path=str(path), is_mutable=True), name=DATABASE)

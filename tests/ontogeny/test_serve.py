@@ -76,6 +76,18 @@ def test_the_sql_page_runs_reads_and_refuses_writes(tmp_path: Path):
 
 
 @needs_datasette
+def test_an_error_page_prints_no_traceback(tmp_path: Path, capfd: pytest.CaptureFixture[str]):
+    from ontogeny.serve import build as build_app
+
+    build(f"sqlite:///{tmp_path / 'kb.db'}")
+    ds = build_app(f"sqlite:///{tmp_path / 'kb.db'}")
+    capfd.readouterr()
+    assert asyncio.run(ds.client.get("/kb/no_such_table")).status_code == 404
+    out, err = capfd.readouterr()
+    assert "Traceback" not in out + err
+
+
+@needs_datasette
 def test_the_pictures_are_drawn_before_they_are_asked_for_and_once(tmp_path: Path):
     import os
     import time
