@@ -60,7 +60,8 @@ SQL_TRACE = (
 )
 
 
-def _progress(console: Console) -> Progress:
+def progress_bar(console: Console) -> Progress:
+    """A transient bar per stage on ``console``: description, bar, done/total, time."""
     return Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -101,7 +102,7 @@ def learn_concepts(
         kinds=tuple(kinds), occasions=occasions_per_kind, folds=2, seeds=(0,), seed=seed, workers=workers,
         max_seconds=max_seconds,
     )  # fmt: skip
-    with _progress(console) as bar:
+    with progress_bar(console) as bar:
         task = bar.add_task("inspecting", total=len(kinds) * occasions_per_kind)
 
         def tick(stage: str, done: int, total: int) -> None:
@@ -172,7 +173,7 @@ def learn_actions(
     from ontogeny.pictures.actions import deltas_record, save_deltas
 
     total = len(specs_for(seed, minutes, TRIAL_SECONDS, 0.0))
-    with _progress(console) as bar:
+    with progress_bar(console) as bar:
         task = bar.add_task("babbling trials", total=total)
         (result,), wall = run_actions_experiment(
             [seed],

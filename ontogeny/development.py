@@ -1016,16 +1016,9 @@ def truth_labels(kb: KnowledgeBase) -> tuple[list[tuple[int, str, str]], list[st
 @contextmanager
 def console_progress(console: Any) -> Iterator[Callable[[str, int, int], None]]:
     """A ``Development.progress`` that shows a bar per trial batch on ``console``."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from ontogeny.demo_stages import progress_bar
 
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-    ) as bar:
+    with progress_bar(console) as bar:
         tasks: dict[str, Any] = {}
 
         def show(what: str, done: int, total: int) -> None:

@@ -42,6 +42,7 @@ from grounding.shapes.shape import ShapeModel
 from grounding.shapes.shape_search import shape_distance
 from kb.store import KnowledgeBase
 from ontogeny.executors import trial_pool
+from ontogeny.experiments.folds import curve_of, cv_folds
 from ontogeny.experiments.kinds_file import kind_spec
 from ontogeny.experiments.occasions import Occasion, run_occasion
 from sim.objects import CATALOGUE, ObjectKind
@@ -288,32 +289,15 @@ def learning_curve(
 
     ``eta`` None: calibrated on each training fold alone (``calibrate_eta``), each fold's
     appended to ``etas`` as {seed, fold, eta} when given."""
-    from sklearn.model_selection import StratifiedKFold
-
-    y = np.array(labels)
     scores: dict[int, list[float]] = {}
-    for seed in seeds:
-        splitter = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed)
-        for fold, (train, test) in enumerate(splitter.split(np.zeros(len(y)), y)):
-            rng = np.random.default_rng([seed, fold])
-            by_kind = {kind: rng.permutation(train[y[train] == kind]) for kind in sorted(set(y))}
-            most = min(len(v) for v in by_kind.values())
-            fold_eta = calibrate_eta(matrix, labels, train) if eta is None else eta
-            if etas is not None:
-                etas.append({"seed": seed, "fold": fold, "eta": fold_eta})
-            for k in range(1, most + 1):
-                chosen = np.concatenate([v[:k] for v in by_kind.values()])
-                order = rng.permutation(chosen)
-                scores.setdefault(k, []).append(_classify(matrix, labels, order, test, fold_eta))
-    return [
-        {
-            "examples_per_kind": k,
-            "accuracy_mean": float(np.mean(v)),
-            "accuracy_sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
-            "n": len(v),
-        }
-        for k, v in sorted(scores.items())
-    ]
+    for fold in cv_folds(labels, folds, seeds):
+        fold_eta = calibrate_eta(matrix, labels, fold.train) if eta is None else eta
+        if etas is not None:
+            etas.append({"seed": fold.seed, "fold": fold.fold, "eta": fold_eta})
+        for k in range(1, fold.most + 1):
+            order = fold.examples(k)
+            scores.setdefault(k, []).append(_classify(matrix, labels, order, fold.test, fold_eta))
+    return curve_of(scores)
 
 
 def novelty(

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from grounding.shapes.shape import ShapeConfig, ShapeModel, consistent_shape, pack
+from ontogeny.experiments.folds import curve_of, cv_folds
 from ontogeny.experiments.kinds_file import kind_table
 from ontogeny.experiments.synthetic_views import circle_views
 from sim.objects import CATALOGUE, ObjectKind
@@ -289,35 +290,18 @@ def learning_curve(
     """The classification experiment's curve (``ontogeny.experiments.classify.learning_curve``:
     the same folds, order and nearest-prototype labelling) under ``rule``; with the accuracy of
     each kind at one example per kind. ``only``: score only the test shapes of these kinds."""
-    from sklearn.model_selection import StratifiedKFold
-
-    y = np.array(labels)
     scores: dict[int, list[float]] = {}
     per_kind: dict[str, list[bool]] = {}
-    for seed in seeds:
-        splitter = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed)
-        for fold, (train, test) in enumerate(splitter.split(np.zeros(len(y)), y)):
-            rng = np.random.default_rng([seed, fold])
-            by_kind = {kind: rng.permutation(train[y[train] == kind]) for kind in sorted(set(y))}
-            most = min(len(v) for v in by_kind.values())
-            scored = [i for i in test if only is None or labels[i] in only]
-            for k in range(1, most + 1):
-                order = rng.permutation(np.concatenate([v[:k] for v in by_kind.values()]))
-                prototypes = _learn(matrix, ratios, order, rule)
-                hits = [_said(matrix, labels, prototypes, i) == labels[i] for i in scored]
-                scores.setdefault(k, []).append(float(np.mean(hits)))
-                if k == 1:
-                    for i, hit in zip(scored, hits, strict=True):
-                        per_kind.setdefault(labels[i], []).append(hit)
-    curve = [
-        {
-            "examples_per_kind": k,
-            "accuracy_mean": float(np.mean(v)),
-            "accuracy_sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
-            "n": len(v),
-        }
-        for k, v in sorted(scores.items())
-    ]
+    for fold in cv_folds(labels, folds, seeds):
+        scored = [i for i in fold.test if only is None or labels[i] in only]
+        for k in range(1, fold.most + 1):
+            prototypes = _learn(matrix, ratios, fold.examples(k), rule)
+            hits = [_said(matrix, labels, prototypes, i) == labels[i] for i in scored]
+            scores.setdefault(k, []).append(float(np.mean(hits)))
+            if k == 1:
+                for i, hit in zip(scored, hits, strict=True):
+                    per_kind.setdefault(labels[i], []).append(hit)
+    curve = curve_of(scores)
     return curve, {kind: float(np.mean(v)) for kind, v in sorted(per_kind.items())}
 
 
