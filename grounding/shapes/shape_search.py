@@ -698,6 +698,21 @@ def shape_distance(
     return _run_search(a, b, config or _DEFAULT_CONFIG, beyond)[0]
 
 
+def prepare(shape: ShapeModel, config: ShapeConfig | None = None) -> ShapeModel:
+    """``shape`` with what d's search reads of it computed and kept on it: its readings thinned to
+    ``config.distance_points`` and ``config.start_points`` per view, their packings and the rough
+    stage's every other view. d between one shape and many others then computes them once, not
+    once per pair, and a prepared shape sent to another process carries them. d is unchanged
+    (the search would compute the same). Returns ``shape`` itself."""
+    config = config or _DEFAULT_CONFIG
+    a = shape.thinned(config.distance_points)
+    a0 = a.thinned(config.start_points)
+    _packed(a)
+    _packed(a0)
+    _packed(_every_other_view(a0))
+    return shape
+
+
 def search_stages(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> SearchStages:
     """The costs per reading-view pair at each stage of the whole search (``SearchStages``)."""
     return _run_search(a, b, config or _DEFAULT_CONFIG, None)[1]

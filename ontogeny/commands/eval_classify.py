@@ -183,7 +183,11 @@ def register(eval_app: typer.Typer) -> None:
         with bar:
             result, occasion_list, matrix = run_classify(config, progress)
         roc = result.pop("_roc")
+        import time
+
         from ontogeny.pictures.shapes import save_curve, save_distances, save_shapes
+
+        drawn = time.perf_counter()
 
         by_kind: dict[str, list] = {k: [] for k in chosen}
         truths: dict[str, list] = {k: [] for k in chosen}
@@ -207,6 +211,7 @@ def register(eval_app: typer.Typer) -> None:
             ),
         }  # fmt: skip
         result["pictures"] = pictures
+        result["stages"]["pictures"] = {"wall_s": time.perf_counter() - drawn}  # type: ignore[index]
         if db is not None:
             from kb.store import KnowledgeBase
 

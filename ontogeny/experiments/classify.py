@@ -39,7 +39,7 @@ import numpy as np
 
 from grounding.shapes.concepts import ETA_PAPER, ConceptLearner
 from grounding.shapes.shape import ShapeModel
-from grounding.shapes.shape_search import shape_distance
+from grounding.shapes.shape_search import prepare, shape_distance
 from kb.store import KnowledgeBase
 from ontogeny.executors import trial_pool
 from ontogeny.experiments.folds import curve_of, cv_folds
@@ -105,7 +105,10 @@ def occasion_jobs(config: ClassifyConfig) -> list[tuple[str, int, int, float]]:
 
 def _occasion(args: tuple[str, int, int, float, ObjectKind | None]) -> Occasion:
     kind, occasion, seed, max_seconds, spec = args
-    return run_occasion(kind, occasion, seed, max_seconds=max_seconds, spec=spec)
+    result = run_occasion(kind, occasion, seed, max_seconds=max_seconds, spec=spec)
+    if result.shape is not None:  # prepared for d in the worker, in parallel
+        prepare(result.shape)
+    return result
 
 
 FAR_FLOOR = 1e-4
@@ -155,6 +158,9 @@ def distance_matrix(
     n = len(shapes)
     matrix = np.zeros((n, n))
     times: list[float] = []
+    for shape in shapes:  # once per shape here, not once per pair in the workers
+        if shape is not None:
+            prepare(shape)
     jobs = [(i, list(shapes[i:])) for i in range(n - 1)]
     with trial_pool(workers) as pool:
         for done, (i, row, took) in enumerate(pool.map(_row, jobs), start=1):
@@ -321,6 +327,28 @@ def novelty(
     return new / total, per_kind
 
 
+class _StageClock:
+    """Wall and CPU seconds of each stage of a run (CPU: this process's and its finished
+    workers', so a loaded machine's waiting is told from the run's own work)."""
+
+    def __init__(self) -> None:
+        self.stages: dict[str, dict[str, float]] = {}
+        self._wall, self._cpu = time.perf_counter(), _cpu_seconds()
+
+    def lap(self, name: str) -> None:
+        wall, cpu = time.perf_counter(), _cpu_seconds()
+        self.stages[name] = {"wall_s": wall - self._wall, "cpu_s": cpu - self._cpu}
+        self._wall, self._cpu = wall, cpu
+
+
+def _cpu_seconds() -> float:
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def _median(values: Sequence[float]) -> float | None:
     return float(statistics.median(values)) if values else None
 
@@ -330,10 +358,13 @@ def run_classify(
 ) -> tuple[dict[str, object], list[Occasion], np.ndarray]:
     """The whole experiment: the result (the ``--json`` keys), the occasions and the matrix."""
     start = time.perf_counter()
+    clock = _StageClock()
     occasions = run_occasions(config, progress)
+    clock.lap("occasions")
     shapes = [o.shape for o in occasions]
     labels = [o.kind for o in occasions]
     matrix, times = distance_matrix(shapes, config.workers, progress)
+    clock.lap("distances")
     roc = same_vs_different(matrix, labels)
     eta = float(roc["eta"])
     fold_etas: list[dict[str, float]] = []
@@ -397,6 +428,8 @@ def run_classify(
         },
     }
     result.update(ratio_rule_result(matrix, shapes, labels, eta, config))
+    clock.lap("scoring")
+    result["stages"] = clock.stages
     result["_roc"] = {"same": roc["same"], "different": roc["different"]}
     result["wall_s"] = time.perf_counter() - start
     return result, occasions, matrix

@@ -23,9 +23,12 @@ from grounding.pipeline import Perception, PerceptionConfig
 from grounding.shapes.inspection import Inspection
 from grounding.shapes.shape import ShapeConfig, ShapeModel, consistent_shape
 from kb.errors import ShapeError
+from kb.ontology import SituatedView
 from ontogeny.experiments.kinds_file import kind_spec, kind_table
 from ontogeny.experiments.kinds_file import symmetry_order as outline_symmetry
+from sim.lidar import LidarConfig
 from sim.objects import CATALOGUE, ObjectKind
+from sim.odometry import OdometryNoise
 from sim.scenario import Scenario, scenario_from_dict
 from sim.sensors import STOP, TICK, MotorCommand, Pose
 from sim.world import World
@@ -66,6 +69,8 @@ class Occasion:
     """m, per tick of the babbling after learning: loc(tau) (Eq 14) against the truth."""
     head_errors: tuple[float, ...] = ()
     """rad, likewise head(tau), modulo the kind's symmetry (empty for a round kind)."""
+    kept: tuple[SituatedView, ...] = ()
+    """The views the shape was made from (only when asked for: ``run_occasion``'s ``keep_views``)."""
 
 
 def occasion_scenario(
@@ -103,12 +108,16 @@ def run_occasion(
     shape_config: ShapeConfig | None = None,
     pose_seconds: float = POSE_SECONDS,
     spec: ObjectKind | None = None,
+    lidar: LidarConfig | None = None,
+    odometry: OdometryNoise | None = None,
+    keep_views: bool = False,
 ) -> Occasion:
     """Run one occasion (module doc) and return its shape; ``spec``: the kind itself when it is
-    not the catalogue's."""
+    not the catalogue's; ``lidar`` and ``odometry``: the world's laser and odometry noise (the
+    simulator's defaults when None); ``keep_views``: also return the kept views (``Occasion.kept``)."""
     start = time.perf_counter()
     scenario, truth = occasion_scenario(kind, seed, spec)
-    world = World(scenario, seed=seed)
+    world = World(scenario, seed=seed, lidar=lidar, odometry=odometry)
     perception = Perception(scenario.robot, replace(PERCEPTION))
     loop = ClosedLoop(world, perception, first=world.frame)
     inspection = Inspection()
@@ -137,8 +146,9 @@ def run_occasion(
     shape = None
     error = ""
     tracker = inspection.trackers[-1] if inspection.trackers else -1
+    kept = views.of_tracker(tracker)
     try:
-        shape = consistent_shape(views.of_tracker(tracker), shape_config)
+        shape = consistent_shape(kept, shape_config)
     except ShapeError as failure:
         error = str(failure)
     loc_errors: list[float] = []
@@ -160,6 +170,7 @@ def run_occasion(
         error,
         tuple(loc_errors),
         tuple(head_errors),
+        kept if keep_views else (),
     )
 
 

@@ -16,6 +16,7 @@ from grounding.shapes.shape_search import (
     _local,
     _packed,
     cross_cost,
+    prepare,
     shape_distance,
     shape_distance_baseline,
 )
@@ -155,3 +156,17 @@ def test_giving_up_on_far_pairs_keeps_every_decided_pair_exact() -> None:
     assert exact >= len(kinds) and bounded >= 6
     same = shape_distance(shapes[0], shapes[1], beyond=beyond)
     assert same.exact
+
+
+def test_a_prepared_shape_carries_what_d_reads_and_gives_the_same_d() -> None:
+    """``prepare``: d between prepared shapes (sent through a pickle, as to a worker) is d
+    between fresh ones, bit for bit, and the prepared copy needs no thinning of its own."""
+    import pickle
+
+    a, b = _model("box-small", 0, 0), _model("box-medium", 1, 1)
+    fresh = shape_distance(a, b)
+    a2, b2 = (pickle.loads(pickle.dumps(prepare(s))) for s in (_model("box-small", 0, 0),
+                                                               _model("box-medium", 1, 1)))  # fmt: skip
+    assert 6 in b2._thin and "packed" in b2._thin[6]._thin
+    again = shape_distance(a2, b2)
+    assert again.distance == fresh.distance and again.transform == fresh.transform
