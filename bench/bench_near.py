@@ -44,6 +44,7 @@ from ontogeny.experiments.near_neighbours import (  # noqa: E402
     ETA_LOOSE_TIMES,
     RatioRule,
     calibrate_rho,
+    cross_matrix,
     learning_curve,
     near_list,
     novelty,
@@ -71,7 +72,20 @@ def _split(split: str, args: argparse.Namespace, kinds: list) -> tuple:
     else:
         matrix, times = distance_matrix(shapes, args.workers)
         np.savez(cached, matrix=matrix, times=np.array(times))
-    return shapes, labels, matrix, ratio_matrix(matrix, shapes), times
+    return shapes, labels, matrix, ratio_matrix(matrix, shapes), times, cross_matrix(matrix, shapes)
+
+
+def apart_set(near) -> list[str]:
+    """The near neighbours >= 10 % from their base and from every other one kept: taken by size,
+    each kept when >= 10 % larger than the one kept before it (of its base)."""
+    kept: list = []
+    for n in sorted(near, key=lambda n: (n.base, n.difference)):
+        if n.difference < 0.10 - 1e-9:
+            continue
+        before = [o for o in kept if o.base == n.base]
+        if not before or (1 + n.difference) / (1 + before[-1].difference) - 1 >= 0.10 - 1e-9:
+            kept.append(n)
+    return [n.kind.name for n in kept]
 
 
 def main() -> None:
@@ -91,13 +105,25 @@ def main() -> None:
     dev = _split("dev", args, kinds)
     eta = float(same_vs_different(dev[2], dev[1])["eta"])
     rho = calibrate_rho(dev[2], dev[3], dev[1])
-    shapes, labels, matrix, ratios, times = (
+    shapes, labels, matrix, ratios, times, cross = (
         dev if args.split == "dev" else _split(args.split, args, kinds)
     )
-    rules = {"eta": RatioRule(eta), "ratio": RatioRule(ETA_LOOSE_TIMES * eta, rho)}
+    rules = {
+        "eta": RatioRule(eta),
+        "ratio": RatioRule(ETA_LOOSE_TIMES * eta, rho),
+        "ratio_cross": RatioRule(ETA_LOOSE_TIMES * eta, rho, by_cross=True),
+    }
     target_kinds = sorted(CATALOGUE) + [n.kind.name for n in near if n.difference >= 0.10 - 1e-9]
-    keep = [i for i, label in enumerate(labels) if label in target_kinds]
-    sub = (matrix[np.ix_(keep, keep)], ratios[np.ix_(keep, keep)], [labels[i] for i in keep])
+    # The same, but only near neighbours >= 10 % from every other kind of the set too (the 15 %
+    # ones are 4.5 % from the 10 % ones, and are left out).
+    apart_kinds = sorted(CATALOGUE) + apart_set(near)
+
+    def subset(names: list[str]) -> tuple:
+        keep = [i for i, label in enumerate(labels) if label in names]
+        cut = np.ix_(keep, keep)
+        return matrix[cut], ratios[cut], [labels[i] for i in keep], cross[cut]
+
+    sets = {"targets_set": subset(target_kinds), "targets_set_apart": subset(apart_kinds)}
     roc = same_vs_different(matrix, labels)
     result: dict = {
         "split": args.split,
@@ -114,18 +140,17 @@ def main() -> None:
         "rules": {},
     }
     for name, rule in rules.items():
-        curve, per_kind = learning_curve(matrix, ratios, labels, rule)
+        curve, per_kind = learning_curve(matrix, ratios, labels, rule, cross=cross)
         share, _ = novelty(matrix, ratios, labels, rule)
-        t_curve, _ = learning_curve(*sub, rule)
-        t_share, _ = novelty(*sub, rule)
         told = []
         for n in near:
             # The two kinds alone: the share of their test shapes classified right at one
             # example per kind, and the share of the near kind's shapes a concept of the base
             # alone would not admit (novelty).
             two = [i for i, label in enumerate(labels) if label in (n.kind.name, n.base)]
-            pair = (matrix[np.ix_(two, two)], ratios[np.ix_(two, two)], [labels[i] for i in two])
-            pair_curve, _ = learning_curve(*pair, rule)
+            cut = np.ix_(two, two)
+            pair = (matrix[cut], ratios[cut], [labels[i] for i in two])
+            pair_curve, _ = learning_curve(*pair, rule, cross=cross[cut])
             told.append(
                 {
                     "kind": n.kind.name,
@@ -145,15 +170,21 @@ def main() -> None:
             "curve": curve,
             "novel_kind_new_concept_share": share,
             "accuracy_one_example_by_kind": per_kind,
-            "targets_set": {
-                "kinds": len(target_kinds),
-                "curve": t_curve,
-                "novel_kind_new_concept_share": t_share,
-                "same_vs_different_auc": same_vs_different(sub[0], sub[2])["auc"],
-            },
             "told_apart": told,
             "smallest_difference_told_apart": smallest,
         }
+        for key, (m, r, names, c) in sets.items():
+            t_curve, t_per_kind = learning_curve(m, r, names, rule, cross=c)
+            result["rules"][name][key] = {
+                "kinds": len(set(names)),
+                "names": sorted(set(names)),
+                "curve": t_curve,
+                "novel_kind_new_concept_share": novelty(m, r, names, rule)[0],
+                "same_vs_different_auc": same_vs_different(m, names)["auc"],
+                "same_vs_different_auc_ratio": same_vs_different(r, names)["auc"],
+                "same_vs_different_auc_cross": same_vs_different(c, names)["auc"],
+                "accuracy_one_example_by_kind": t_per_kind,
+            }
     result["wall_s"] = time.perf_counter() - start
     result["command"] = "python bench/bench_near.py " + " ".join(sys.argv[1:])
     if args.json:
@@ -164,11 +195,11 @@ def main() -> None:
         print(f"  {p['pair']}: AUC d {p['auc_d']:.3f}, ratio {p['auc_ratio']:.3f}")
     for name, r in result["rules"].items():
         c = r["curve"]
-        t = r["targets_set"]
+        t = r["targets_set_apart"]
         print(
             f"{name}: accuracy {100 * c[0]['accuracy_mean']:.1f} / {100 * c[1]['accuracy_mean']:.1f} % "
             f"(1 / 2 examples), novelty {100 * r['novel_kind_new_concept_share']:.1f} %; on the "
-            f"{t['kinds']} kinds >= 10 %: {100 * t['curve'][0]['accuracy_mean']:.1f} / "
+            f"{t['kinds']} kinds all >= 10 % apart: {100 * t['curve'][0]['accuracy_mean']:.1f} / "
             f"{100 * t['curve'][1]['accuracy_mean']:.1f} %, novelty "
             f"{100 * t['novel_kind_new_concept_share']:.1f} %, AUC {t['same_vs_different_auc']:.4f}; "
             f"smallest told apart: {r['smallest_difference_told_apart']}"

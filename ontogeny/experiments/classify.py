@@ -449,6 +449,7 @@ def ratio_rule_result(
         ETA_LOOSE_TIMES,
         RatioRule,
         calibrate_rho,
+        cross_matrix,
         pair_rocs,
         ratio_matrix,
     )
@@ -459,9 +460,15 @@ def ratio_rule_result(
     rho = calibrate_rho(matrix, ratios, labels)
     rule = RatioRule(ETA_LOOSE_TIMES * eta, rho)
     curve, _ = ratio_curve(matrix, ratios, labels, rule, config.folds, config.seeds)
+    cross = cross_matrix(matrix, shapes)
+    by_cross = RatioRule(rule.eta, rho, by_cross=True)
+    curve_cross, _ = ratio_curve(
+        matrix, ratios, labels, by_cross, config.folds, config.seeds, cross=cross
+    )
     return {
         "ratio_rule_rho": rho,
         "curve_ratio_rule": curve,
+        "curve_ratio_rule_by_cross": curve_cross,
         "novel_kind_new_concept_share_ratio_rule": ratio_novelty(matrix, ratios, labels, rule)[0],
         "nearest_pair_rocs": pair_rocs(matrix, ratios, labels),
     }

@@ -220,6 +220,17 @@ def own_terms(shape: ShapeModel) -> tuple[float, int, int, int]:
     return thin.sum_sq, thin.pairs, thin.points.shape[0], thin.n_views
 
 
+def cross_part(d: float, a: tuple, b: tuple) -> float:
+    """The cross part's mean of d = mu(A u T(B)): A's readings against T(B)'s views and back, per
+    reading-view pair, without either shape's own inconsistency (m^2); ``a``, ``b``: ``own_terms``."""
+    sa, pa, na, va = a
+    sb, pb, nb, vb = b
+    cross_pairs = na * vb + nb * va
+    if not math.isfinite(d):
+        return math.inf
+    return max(0.0, d * (pa + pb + cross_pairs) - sa - sb) / cross_pairs
+
+
 def inconsistency_ratio(d: float, a: tuple, b: tuple) -> float:
     """The cross part's mean of d = mu(A u T(B)) over the two shapes' own means (module doc);
     ``a``, ``b``: ``own_terms`` of the two shapes."""
@@ -233,16 +244,24 @@ def inconsistency_ratio(d: float, a: tuple, b: tuple) -> float:
     return max(0.0, cross) / cross_pairs / max(own, 1e-12)
 
 
-def ratio_matrix(matrix: np.ndarray, shapes: Sequence[ShapeModel | None]) -> np.ndarray:
-    """``inconsistency_ratio`` for every pair of ``matrix`` (inf where a shape is missing)."""
+def ratio_matrix(
+    matrix: np.ndarray, shapes: Sequence[ShapeModel | None], of=inconsistency_ratio
+) -> np.ndarray:
+    """``inconsistency_ratio`` (or ``of``: ``cross_part``) for every pair of ``matrix`` (inf where
+    a shape is missing)."""
     terms = [own_terms(s) if s is not None else None for s in shapes]
     n = len(shapes)
     out = np.full((n, n), np.inf)
     for i in range(n):
         for j in range(n):
             if terms[i] is not None and terms[j] is not None:
-                out[i, j] = 0.0 if i == j else inconsistency_ratio(matrix[i, j], terms[i], terms[j])
+                out[i, j] = 0.0 if i == j else of(matrix[i, j], terms[i], terms[j])
     return out
+
+
+def cross_matrix(matrix: np.ndarray, shapes: Sequence[ShapeModel | None]) -> np.ndarray:
+    """``cross_part`` for every pair of ``matrix`` (inf where a shape is missing)."""
+    return ratio_matrix(matrix, shapes, cross_part)
 
 
 @dataclass(frozen=True)
@@ -252,6 +271,10 @@ class RatioRule:
 
     eta: float
     rho: float = math.inf
+    by_cross: bool = False
+    """Label a shape by the prototype of least cross part (``cross_part``) rather than least d:
+    d adds both shapes' own inconsistency, so a prototype seen noisily (a chair's legs) is far
+    from everything, its own kind's shapes too; the cross part is what the two disagree by."""
 
 
 ETA_LOOSE_TIMES = 4.0
@@ -273,8 +296,16 @@ def _learn(
     return prototypes
 
 
-def _said(matrix: np.ndarray, labels: Sequence[str], prototypes: Sequence[int], index: int) -> str:
-    best = min(prototypes, key=lambda p: matrix[index, p])
+def _said(
+    matrix: np.ndarray,
+    labels: Sequence[str],
+    prototypes: Sequence[int],
+    index: int,
+    by: np.ndarray | None = None,
+) -> str:
+    """The label of the nearest prototype by d (or by ``by``, another matrix of the pairs)."""
+    score = matrix if by is None else by
+    best = min(prototypes, key=lambda p: score[index, p])
     return labels[best] if math.isfinite(matrix[index, best]) else "none"
 
 
@@ -286,17 +317,22 @@ def learning_curve(
     folds: int = 5,
     seeds: Sequence[int] = (0, 1, 2),
     only: Sequence[str] | None = None,
+    cross: np.ndarray | None = None,
 ) -> tuple[list[dict[str, float]], dict[str, float]]:
     """The classification experiment's curve (``ontogeny.experiments.classify.learning_curve``:
     the same folds, order and nearest-prototype labelling) under ``rule``; with the accuracy of
-    each kind at one example per kind. ``only``: score only the test shapes of these kinds."""
+    each kind at one example per kind. ``only``: score only the test shapes of these kinds.
+    ``cross``: ``cross_matrix``, which ``rule.by_cross`` labels by."""
+    if rule.by_cross and cross is None:
+        raise ValueError("a rule labelling by the cross part needs the cross matrix")
+    by = cross if rule.by_cross else None
     scores: dict[int, list[float]] = {}
     per_kind: dict[str, list[bool]] = {}
     for fold in cv_folds(labels, folds, seeds):
         scored = [i for i in fold.test if only is None or labels[i] in only]
         for k in range(1, fold.most + 1):
             prototypes = _learn(matrix, ratios, fold.examples(k), rule)
-            hits = [_said(matrix, labels, prototypes, i) == labels[i] for i in scored]
+            hits = [_said(matrix, labels, prototypes, i, by) == labels[i] for i in scored]
             scores.setdefault(k, []).append(float(np.mean(hits)))
             if k == 1:
                 for i, hit in zip(scored, hits, strict=True):
