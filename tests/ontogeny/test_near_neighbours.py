@@ -12,6 +12,7 @@ from ontogeny.experiments.near_neighbours import (
     SCENE,
     RatioRule,
     calibrate_rho,
+    cross_part,
     inconsistency_ratio,
     learning_curve,
     near_list,
@@ -72,3 +73,25 @@ def test_the_ratio_rule_tells_near_neighbours_apart_where_eta_merges_them() -> N
     assert novelty(d, r, labels, RatioRule(eta))[0] < 0.7  # a held out joins b, and b a
     (ab,) = [p for p in pair_rocs(d, r, labels) if p["pair"] == ["a", "b"]]
     assert ab["auc_ratio"] == 1.0 and ab["auc_ratio"] >= ab["auc_d"]
+
+
+def test_labelling_by_the_cross_part_ignores_a_noisy_prototypes_own_spread() -> None:
+    # Kind a is seen noisily: d of two a's (their own spread in it) exceeds d of an a to a b,
+    # though the cross part, what the two disagree by, is smaller within a than across.
+    labels = ["a"] * 5 + ["b"] * 5
+    y = np.array(labels)
+    same_a = (y[:, None] == "a") & (y[None, :] == "a")
+    same_b = (y[:, None] == "b") & (y[None, :] == "b")
+    d = np.where(same_a, 8e-6, np.where(same_b, 3e-6, 6e-6))
+    cross = np.where(same_a | same_b, 2e-6, 5e-6)
+    r = np.where(same_a | same_b, 1.1, 3.0)
+    for m in (d, cross, r):
+        np.fill_diagonal(m, 0.0)
+    by_d, _ = learning_curve(d, r, labels, RatioRule(1e-3, 1.5), folds=5, seeds=(0,))
+    by_cross, _ = learning_curve(
+        d, r, labels, RatioRule(1e-3, 1.5, by_cross=True), folds=5, seeds=(0,), cross=cross
+    )
+    assert by_d[0]["accuracy_mean"] == 0.5  # every a said to be a b
+    assert by_cross[0]["accuracy_mean"] == 1.0
+    own = (1e-6 * 540, 540, 60, 10)
+    assert math.isclose(cross_part((1e-6 * 1080 + 3e-6 * 1200) / 2280, own, own), 3e-6)
