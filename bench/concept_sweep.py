@@ -19,6 +19,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,7 +95,12 @@ def main() -> None:
         if done == total or done % max(1, total // 20) == 0:
             print(f"{stage}: {done}/{total}", file=sys.stderr, flush=True)
 
-    result = run_sweep(config, progress, Path(args.cache) if args.cache else None)
+    cache = Path(args.cache) if args.cache else None
+    calibration = None
+    if args.split != "dev":  # the ratio rule's eta and rho from the dev sweep's cells
+        dev = run_sweep(replace(config, split="dev"), progress, cache)
+        calibration = [c["ratio_rule"] for c in dev["cells"]]
+    result = run_sweep(config, progress, cache, calibration)
     result["picture"] = str(save_sweep(result, Path(args.out) / "concept_sweep.png"))
     target = [c for c in result["cells"] if c["laser_noise_m"] == TARGET_LASER
               and c["odometry_times"] == 1.0 and c["views"] == max(config.views)]  # fmt: skip

@@ -196,11 +196,17 @@ def _simulate(
 
 
 def run_sweep(
-    config: SweepConfig, progress: Progress | None = None, cache: Path | None = None
+    config: SweepConfig,
+    progress: Progress | None = None,
+    cache: Path | None = None,
+    calibration: Sequence[dict[str, float]] | None = None,
 ) -> dict[str, object]:
     """The whole sweep (module doc): its result, the ``--json`` keys. With ``cache``, the cells'
     shapes and distances are kept there (a pickle named for the settings) and read back on the
-    next call with the same settings, so a rescoring need not simulate again."""
+    next call with the same settings, so a rescoring need not simulate again.
+
+    ``calibration``: per cell, in order, the eta and rho of the ratio rule (the dev sweep's
+    cells' ``ratio_rule``); None: calibrated on this sweep's own cells (for dev)."""
     start = time.perf_counter()
     jobs = [
         (
@@ -231,7 +237,7 @@ def run_sweep(
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(pickle.dumps((cell_shapes, matrices, kept)))
     out_cells = []
-    for (s, v), matrix, made in zip(cells, matrices, cell_shapes, strict=True):
+    for c, ((s, v), matrix, made) in enumerate(zip(cells, matrices, cell_shapes, strict=True)):
         out_cells.append(
             _cell(
                 config,
@@ -241,6 +247,7 @@ def run_sweep(
                 labels,
                 made,
                 kept[s * per_sensing :][:per_sensing],
+                None if calibration is None else calibration[c],
             )
         )
     return {
@@ -271,11 +278,13 @@ def _cell(
     labels: list[str],
     shapes: list[ShapeModel | None],
     kept: list[int],
+    calibration: dict[str, float] | None = None,
 ) -> dict[str, object]:
     curve = learning_curve(matrix, labels, None, config.folds, config.seeds)
     share, _ = novelty(matrix, labels, None)
     made = [s for s in shapes if s is not None]
     auc = same_vs_different(matrix, labels)["auc"] if len(made) > 1 else math.nan
+    ratio = _ratio_rule(config, matrix, labels, shapes, calibration) if len(made) > 1 else None
     return {
         "laser_noise_m": sensing.laser_noise,
         "odometry_times": sensing.odometry_times,
@@ -289,4 +298,41 @@ def _cell(
         "shapes_missing": len(shapes) - len(made),
         "mu_median": float(np.median([s.mu for s in made])) if made else None,
         "curve": curve,
+        "ratio_rule": ratio,
+    }
+
+
+def _ratio_rule(
+    config: SweepConfig,
+    matrix: np.ndarray,
+    labels: list[str],
+    shapes: list[ShapeModel | None],
+    calibration: dict[str, float] | None,
+) -> dict[str, object]:
+    """The cell under the inconsistency-ratio rule (``ontogeny.experiments.near_neighbours``),
+    eta and rho from ``calibration`` (the dev cell's) or calibrated on this cell."""
+    from ontogeny.experiments.near_neighbours import (
+        ETA_LOOSE_TIMES,
+        RatioRule,
+        calibrate_rho,
+        ratio_matrix,
+    )
+    from ontogeny.experiments.near_neighbours import learning_curve as ratio_curve
+    from ontogeny.experiments.near_neighbours import novelty as ratio_novelty
+
+    ratios = ratio_matrix(matrix, shapes)
+    if calibration is None:
+        eta = float(same_vs_different(matrix, labels)["eta"])
+        rho, source = calibrate_rho(matrix, ratios, labels), "this cell"
+    else:
+        eta, rho, source = calibration["eta"], calibration["rho"], "the dev cell"
+    rule = RatioRule(ETA_LOOSE_TIMES * eta, rho)
+    curve, _ = ratio_curve(matrix, ratios, labels, rule, config.folds, config.seeds)
+    return {
+        "eta": eta,
+        "rho": rho,
+        "calibrated_on": source,
+        "accuracy_one_example": curve[0]["accuracy_mean"],
+        "accuracy_two_examples": curve[1]["accuracy_mean"] if len(curve) > 1 else None,
+        "novel_kind_new_concept_share": ratio_novelty(matrix, ratios, labels, rule)[0],
     }
