@@ -232,7 +232,12 @@ def _loop5_figure(perception: Perception, path, out: Path) -> None:
 
 
 def suite(
-    seconds: float, seeds: int | None, workers: int | None, scenes: list[str] | None, split: str
+    seconds: float,
+    seeds: int | None,
+    workers: int | None,
+    scenes: list[str] | None,
+    split: str,
+    overrides: tuple[tuple[str, object], ...] = (),
 ):
     """The scene suite of ``split``, with progress on stderr (stdout stays one JSON object).
 
@@ -262,7 +267,14 @@ def suite(
                 task, completed=k, description=f"{result['scene']} seed {result['seed']}"
             )
 
-        return run_suite(seconds=seconds, workers=workers, on_done=done, runs=trials, split=split)
+        return run_suite(
+            seconds=seconds,
+            workers=workers,
+            on_done=done,
+            runs=trials,
+            split=split,
+            overrides=overrides,
+        )
 
 
 def _print_suite(result: dict) -> None:
@@ -298,6 +310,17 @@ def _print_suite(result: dict) -> None:
     print("targets met on every scene's worst seed:", result["targets_met"])
 
 
+def _setting(text: str) -> tuple[str, object]:
+    """``FIELD=VALUE`` of ``--set``: the dotted field and its JSON value (a bare word: a string)."""
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise SystemExit(f"--set takes FIELD=VALUE, actual value: {text!r}")
+    try:
+        return name, json.loads(value)
+    except json.JSONDecodeError:
+        return name, value
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -322,12 +345,21 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--workers", type=int, default=None, help="suite processes")
     parser.add_argument("--scenes", nargs="*", default=None, help="suite scenes (default all)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="the suite's runs with one PerceptionConfig field changed (dotted, a JSON value): "
+        "--set snapshots.beam.on=true --set motion.scans=0; repeatable (the ablations)",
+    )
     parser.add_argument("--executor", default="process", help="suite trials on: process or ray")
     parser.add_argument("--address", default=None, help="a Ray cluster for --executor ray")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--no-suite", action="store_true", help="skip the scene suite")
     group.add_argument("--only-suite", action="store_true", help="only the scene suite")
     args = parser.parse_args(argv)
+    overrides = tuple(_setting(text) for text in args.set)
     out: dict[str, object] = {}
     suite_result = None
     if not args.no_suite:
@@ -336,7 +368,12 @@ def main(argv: list[str] | None = None) -> int:
 
         with using(args.executor, args.address):
             suite_result = suite(
-                args.suite_seconds, args.suite_seeds, args.workers, args.scenes, args.split
+                args.suite_seconds,
+                args.suite_seeds,
+                args.workers,
+                args.scenes,
+                args.split,
+                overrides,
             )
     _pin()
     if not args.only_suite:

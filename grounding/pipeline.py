@@ -284,6 +284,7 @@ class Perception:
             self._pose_sigma(),
             tick.other_side,
             tick.points,
+            self.localizer.covariance,
         )
 
     def _pose_sigma(self) -> float:

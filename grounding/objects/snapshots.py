@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from grounding.map.beam_model import BeamModelConfig, short_readings
 from grounding.map.static_map import ClearView, StaticMap, SurfaceView
 from grounding.objects.motion import (
     MotionConfig,
@@ -59,6 +60,10 @@ class SnapshotConfig:
             past it cleared the floor in front of it, and a few millimetres of pose error put
             its readings on that floor (a pillar's face seen from 0.7 m; a box there from the
             start seen along its side).
+        beam: the beam model's test (``grounding.map.beam_model``); with ``beam.on`` it
+            replaces the ever-clear, margin and grazing test above: a reading is dynamic when
+            it is much shorter than the map expects from wherever the pose's covariance says
+            the robot may be.
     """
 
     gap: float = 0.1
@@ -69,6 +74,7 @@ class SnapshotConfig:
     cell: float = 0.05
     min_points: int = 1
     grazing_deg: float = 25.0
+    beam: BeamModelConfig = BeamModelConfig()  # noqa: RUF009 (frozen, shared default is safe)
 
     def __post_init__(self) -> None:
         for name in ("gap", "merge", "cell"):
@@ -431,6 +437,7 @@ def find_snapshots(
     pose_sigma: float = 0.0,
     also: np.ndarray | None = None,
     points: np.ndarray | None = None,
+    covariance: np.ndarray | None = None,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """The snapshots of one cleaned scan seen from ``pose``, and the dynamic mask (bool[n]).
 
@@ -445,7 +452,9 @@ def find_snapshots(
     or marked in ``also`` (bool[n], found dynamic by the caller: ``grounding.objects.unseen_floor.
     other_side``). Snapshots are ordered by their first beam; their ``tracker`` is not set yet.
     ``points`` are the readings' endpoints (``endpoints(pose, ranges, bearings)``) when the
-    caller has them.
+    caller has them. With ``config.beam.on`` (and a map with a ``clear_view``) the first test is
+    the beam model's (``grounding.map.beam_model.short_readings``, over the pose's
+    ``covariance``, 3 x 3) instead of ``dynamic_readings``.
 
     With the recent scans and a map that offers the motion rules' stamps
     (``grounding.map.occupancy.OccupancyGrid``), the rules, the clustering and the circles run in
@@ -457,9 +466,14 @@ def find_snapshots(
     if recent is not None and hasattr(grid, "vacated") and hasattr(grid, "clear_view"):
         return _fused(
             t, pose, points, ranges, bearings, range_max, grid, config, recent, held,
-            pose_sigma, also, increment,
+            pose_sigma, also, increment, covariance,
         )  # fmt: skip
-    dynamic = dynamic_readings(points, ranges, range_max, grid, config)
+    if config.beam.on and hasattr(grid, "clear_view"):
+        dynamic = short_readings(
+            grid.clear_view(), pose, ranges, bearings, range_max, covariance, config.beam
+        )
+    else:
+        dynamic = dynamic_readings(points, ranges, range_max, grid, config)
     if recent is not None:
         dynamic |= recent.moving(points, ranges, bearings, range_max, grid, skip=dynamic)
         if hasattr(grid, "vacated"):
@@ -536,6 +550,7 @@ def _fused(
     pose_sigma: float,
     also: np.ndarray | None,
     increment: float,
+    covariance: np.ndarray | None = None,
 ) -> tuple[tuple[Snapshot, ...], np.ndarray]:
     """``find_snapshots`` on an ``OccupancyGrid`` with the recent scans: one compiled pass."""
     m = recent.config
@@ -558,6 +573,12 @@ def _fused(
     circles = _NO_CIRCLES
     if held is not None and len(held):
         circles = np.ascontiguousarray(held, dtype=np.float64).reshape(-1, 3)
+    base = _NO_MASK
+    if config.beam.on:
+        base = short_readings(
+            grid.clear_view(),  # type: ignore[attr-defined]
+            pose, ranges, bearings, range_max, covariance, config.beam,
+        )  # fmt: skip
     dynamic, moving, receding, went, crossed, since, order, ends, starts, circle = _snapshot_pass(
         points, ranges, range_max, float(xmin), float(ymin), now,
         grid.ever_clear, grid.log_odds, grid.reflections,  # type: ignore[attr-defined]
@@ -567,6 +588,7 @@ def _fused(
         *(past if past is not None else (range_max, _NO_PAST, _NO_PAST, 0, 0.0, 0.0)),
         ask_receding, float(pose[0]), float(pose[1]), ask_through, circles,
         _NO_MASK if also is None else np.ascontiguousarray(also, dtype=np.bool_),
+        base,
         float(config.gap_beams * increment),
         *constants,
     )  # fmt: skip
@@ -591,7 +613,7 @@ def _fused(
 def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
                    ever_clear, log_odds, reflect, vacated, since, moments, surfaces, dirty,
                    ask_moving, moving_max, past_poses, past_ranges, count, angle_min, increment,
-                   ask_receding, x, y, ask_through, circles, also, spread,
+                   ask_receding, x, y, ask_through, circles, also, base, spread,
                    occ_thr, res, margin, cos_max,
                    mv_margin, range_margin, neighbours, no_return_range, max_reflection,
                    mv_margin_cells,
@@ -604,10 +626,14 @@ def _snapshot_pass(points, ranges, range_max, xmin, ymin, now,
     """The dynamic-reading rules of ``find_snapshots`` in its order (each skipping what the ones
     before found), then the clusters and their circles: the beams of the kept clusters in
     cluster order (``order``) and their endpoints, each cluster's end in it (``starts``) and
-    its circle."""
+    its circle. ``base`` (bool[n]), when given, is the first test's answer (the beam model's)
+    instead of ``_dynamic``'s."""
     n = ranges.shape[0]
-    dynamic = _dynamic(points, ranges, range_max, ClearView(ever_clear, log_odds, occ_thr,
-                       xmin, ymin, res), margin, cos_max)  # fmt: skip
+    if base.shape[0] == n:
+        dynamic = base.copy()
+    else:
+        dynamic = _dynamic(points, ranges, range_max, ClearView(ever_clear, log_odds, occ_thr,
+                           xmin, ymin, res), margin, cos_max)  # fmt: skip
     if ask_moving:
         moving = _moving(points, ranges, moving_max, dynamic, past_poses, past_ranges, count,
                          angle_min, increment, mv_margin, range_margin, neighbours,

@@ -84,11 +84,41 @@ TARGETS: dict[str, tuple[str, float]] = {
 
 @dataclass(frozen=True)
 class Trial:
-    """One run of the suite: a scene, a seed, how long."""
+    """One run of the suite: a scene, a seed, how long, and settings changed from the defaults
+    (``overrides``: ``("snapshots.beam.on", True)`` pairs, ``configured``)."""
 
     scene: str
     seed: int
     seconds: float
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+
+def configured(overrides: Sequence[tuple[str, Any]]) -> Any:
+    """The default ``PerceptionConfig`` with each dotted field (``"motion.scans"``,
+    ``"snapshots.beam.on"``) set to its value: the suite's ablations.
+
+    Raises:
+        SuiteError: a field the configuration does not have.
+    """
+    from dataclasses import fields, replace
+
+    from grounding.pipeline import PerceptionConfig
+
+    def put(obj: Any, path: list[str], value: Any, whole: str) -> Any:
+        names = {f.name for f in fields(obj)}
+        if path[0] not in names:
+            raise SuiteError(
+                f"a setting is a field of PerceptionConfig, actual value: {whole!r} "
+                f"({type(obj).__name__} has no {path[0]!r})"
+            )
+        if len(path) == 1:
+            return replace(obj, **{path[0]: value})
+        return replace(obj, **{path[0]: put(getattr(obj, path[0]), path[1:], value, whole)})
+
+    config = PerceptionConfig()
+    for name, value in overrides:
+        config = put(config, name.split("."), value, name)
+    return config
 
 
 class SuiteError(OntogenyError, ValueError):
@@ -135,7 +165,8 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     """One trial's figures (a process of the pool runs this)."""
     from ontogeny.experiments.perception import run_perception
 
-    run = run_perception(trial.scene, trial.seconds, seed=trial.seed)
+    config = configured(trial.overrides) if trial.overrides else None
+    run = run_perception(trial.scene, trial.seconds, seed=trial.seed, config=config)
     assert run.score is not None
     return {"scene": trial.scene, "seed": trial.seed, **run.score.as_dict()}
 
@@ -167,6 +198,7 @@ def run_suite(
     *,
     runs: Sequence[Trial] | None = None,
     split: str = "dev",
+    overrides: Sequence[tuple[str, Any]] = (),
 ) -> dict[str, Any]:
     """Run every (scene, seed) over a pool of processes and summarise each scene.
 
@@ -178,16 +210,20 @@ def run_suite(
         on_done: called as each trial finishes with (done, total, its figures): progress.
         runs: the (scene, seed) runs instead of ``scenes`` x ``seeds`` (``split_trials``).
         split: the split the runs belong to, as the result names it.
+        overrides: settings changed in every run (``configured``), as the result names them.
 
     Returns:
         ``{"split", "seconds", "seeds", "scenes": {scene: {"seeds", "runs": [...], "figures":
         {figure: {"min", "median", "max"}}, "targets": {figure: met or None}}}, "targets_met":
         {...}}``; ``seeds`` every seed run, each scene's its own.
     """
+    extra = tuple((str(k), v) for k, v in overrides)
+    if extra:
+        configured(extra)  # a wrong name fails here, before any process starts
     trials = (
-        [Trial(t.scene, t.seed, seconds) for t in runs]
+        [Trial(t.scene, t.seed, seconds, extra) for t in runs]
         if runs is not None
-        else [Trial(scene, seed, seconds) for scene in scenes for seed in seeds]
+        else [Trial(scene, seed, seconds, extra) for scene in scenes for seed in seeds]
     )
     scenes = list(dict.fromkeys(t.scene for t in trials))
     if workers is None:
@@ -209,6 +245,7 @@ def run_suite(
         "split": split,
         "seconds": seconds,
         "seeds": sorted({t.seed for t in trials}),
+        "overrides": {k: v for k, v in extra},
         "scenes": {},
     }
     met: dict[str, bool | None] = {}
