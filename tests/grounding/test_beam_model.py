@@ -176,3 +176,23 @@ def test_config_errors_name_the_rule_and_value() -> None:
         BeamModelConfig(sigma_hit=0.0)
     with pytest.raises(ConfigurationError, match=r"p_dynamic must be in \(0, 1\], actual value: 2"):
         BeamModelConfig(p_dynamic=2)
+
+
+@pytest.mark.slow
+def test_the_pipeline_with_the_beam_model_tracks_a_placed_bin() -> None:
+    # recycle-bin: the bin is put on floor seen clear at 10 s. With the recent scans' witness
+    # off, only the first test can find it: the beam model does (and finds nothing else)
+    from dataclasses import replace
+
+    from grounding.objects.motion import MotionConfig
+    from grounding.pipeline import PerceptionConfig
+    from ontogeny.experiments.perception import run_perception
+
+    base = PerceptionConfig(motion=MotionConfig(scans=0))
+    beam = replace(base, snapshots=SnapshotConfig(beam=ON))
+    run = run_perception("recycle-bin", 20.0, seed=0, config=beam)
+    assert run.score.detection_recall > 0.95
+    assert run.score.spurious_trackers == 0
+    # a model whose hit spreads over metres calls nothing short: the bin goes unseen
+    blind = replace(base, snapshots=SnapshotConfig(beam=BeamModelConfig(on=True, sigma_hit=2.0)))
+    assert run_perception("recycle-bin", 20.0, seed=0, config=blind).score.detection_recall < 0.5

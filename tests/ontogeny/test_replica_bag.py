@@ -14,8 +14,8 @@ import pytest
 from ontogeny.cli import main
 from ontogeny.experience import Experience
 from ontogeny.recording import Recording
+from sim.bag_writer import write_bag
 from sim.replica import corridor_loop
-from tests.sim.bags import write_bag
 
 pytestmark = pytest.mark.slow
 

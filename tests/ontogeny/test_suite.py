@@ -65,3 +65,24 @@ def test_a_small_test_split_run_names_its_split_and_seeds():
     assert result["split"] == "test" and result["seeds"] == [100, 101]
     assert result["scenes"]["recycle-bin"]["seeds"] == [100, 101]
     assert result["scenes"]["random(100)"]["seeds"] == [100]
+
+
+def test_a_suite_run_changes_the_settings_it_is_told_to():
+    import pytest
+
+    from ontogeny.experiments.suite import SuiteError, configured
+
+    config = configured((("snapshots.beam.on", True), ("motion.scans", 0)))
+    assert config.snapshots.beam.on is True and config.motion.scans == 0
+    assert configured(()).snapshots.beam.on is False  # the default: the ever-clear test
+    with pytest.raises(SuiteError, match="a setting is a field of PerceptionConfig, actual value"):
+        configured((("motion.no_such_rule", 1),))
+    # the runs take them: with the recent scans' test off, walking's people are missed more
+    # often (they walk onto floor the map has not seen clear); the result names the change
+    off = run_suite(
+        ["walking"], seeds=[0], seconds=20.0, workers=1, overrides=[("motion.scans", 0)]
+    )
+    on = run_suite(["walking"], seeds=[0], seconds=20.0, workers=1)
+    assert off["overrides"] == {"motion.scans": 0} and on["overrides"] == {}
+    recall = [r["scenes"]["walking"]["runs"][0]["people_recall"] for r in (off, on)]
+    assert recall[0] < recall[1]
