@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from grounding.map.beam_model import short_readings
 from grounding.objects.motion import receding_readings
 from grounding.objects.snapshots import min_enclosing_circle
 from grounding.objects.through import through_readings
@@ -106,4 +107,6 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     pose, grid, motion = Pose(0.0, 0.0, 0.0), perception.grid, perception.config.motion
     receding_readings(pose, points, ranges, scan.range_max, grid, motion, ask_young=True)
     through_readings(pose, points, ranges, scan.range_max, grid, motion, ask_young=True)
+    # the beam model's test (``SnapshotConfig.beam``, off by default), over sigma poses
+    short_readings(grid.clear_view(), pose, ranges, bearings, scan.range_max, np.eye(3) * 1e-6)
     return loaded_kernels() - before
