@@ -117,6 +117,14 @@ class TrackerConfig:
         joined_grace_ticks: the grace of a joined tracker: an object of parts with gaps
             between them (a chair's legs, 4 cm, between beams 5 cm apart at 3 m) is seen
             through them, so a tick in view without a reading on it is weaker evidence.
+        evidence_ticks: birth by evidence over time (0: off): a snapshot too small to start
+            a tracker is a candidate; one seen again within ``margin`` of a candidate of the
+            last tick adds its readings to the candidate's, and a candidate seen on this many
+            consecutive ticks with at least ``evidence_points`` readings in all starts one.
+            Only snapshots that span more than a chair leg is thick (their circle's diameter
+            at least ``far_birth_spacing``) count: a thin leg the map wrongly believes clear
+            gives one to three readings on the same place tick after tick.
+        evidence_points: see ``evidence_ticks``.
     """
 
     margin: float = 0.15
@@ -132,6 +140,8 @@ class TrackerConfig:
     join_motion: float = 0.05
     join_tolerance: float = 0.03
     joined_grace_ticks: int = 5
+    evidence_ticks: int = 0
+    evidence_points: int = 8
 
     def __post_init__(self) -> None:
         if not self.margin >= 0:
@@ -209,6 +219,8 @@ class Trackers:
     def __init__(self, config: TrackerConfig | None = None) -> None:
         self.config = config or TrackerConfig()
         self._live: dict[int, _Track] = {}
+        self._candidates: list[tuple[float, float, float, int, int]] = []
+        """Last tick's snapshots too small to start a tracker (``_by_evidence``)."""
         self._next_id = 1
         self.history: list[Tracker] = []
         """Every tracker that ended, in the order they ended."""
@@ -394,6 +406,7 @@ class Trackers:
                 view claims it up to its last circle grown by twice its size, and it starts
                 no tracker; None: no snapshot is.
         """
+        previous, self._candidates = self._candidates, []
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)
@@ -443,11 +456,11 @@ class Trackers:
         out: list[Snapshot] = []
         for k, snapshot in enumerate(snapshots):
             tid = assigned.get(k)
-            if (
-                tid is None
-                and self._may_start(snapshot, spacing)
-                and not (other_side is not None and other_side(snapshot))
-            ):
+            mine = not (other_side is not None and other_side(snapshot))
+            may = tid is None and mine and self._may_start(snapshot, spacing)
+            if tid is None and mine and not may and self.config.evidence_ticks > 0:
+                may = self._by_evidence(snapshot, previous)
+            if may:
                 tid = self._next_id
                 self._next_id += 1
                 tracker = Tracker(id=tid, started=t)
@@ -542,6 +555,27 @@ class Trackers:
             older.joined = True
             out = [s for k, s in enumerate(out) if k not in (ka, kb)] + [union]
             out.sort(key=lambda s: s.support[0] if s.support else -1)
+
+    def _by_evidence(
+        self, snapshot: Snapshot, previous: list[tuple[float, float, float, int, int]]
+    ) -> bool:
+        """Whether a snapshot too small to start a tracker does so by the evidence of the
+        last ticks (``TrackerConfig.evidence_ticks``; ``previous``: the last tick's
+        candidates); else it is one of this tick's, (cx, cy, r, consecutive ticks, readings
+        in all)."""
+        c = self.config
+        if 2.0 * snapshot.radius < c.far_birth_spacing:
+            return False  # no wider than a leg: no evidence of an object
+        n = len(snapshot.support)
+        cx, cy = snapshot.center
+        ticks, points = 1, n
+        for px, py, pr, pticks, ppoints in previous:
+            if math.hypot(cx - px, cy - py) <= snapshot.radius + pr + c.margin:
+                ticks, points = max(ticks, pticks + 1), max(points, ppoints + n)
+        if ticks >= c.evidence_ticks and points >= c.evidence_points:
+            return True
+        self._candidates.append((cx, cy, snapshot.radius, ticks, points))
+        return False
 
     def _may_start(
         self, snapshot: Snapshot, spacing: Callable[[Snapshot], float] | None = None

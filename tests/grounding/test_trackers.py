@@ -288,3 +288,28 @@ def test_join_rules() -> None:
         TrackerConfig(join_window=1)
     with pytest.raises(ConfigurationError, match="join_radius"):
         TrackerConfig(join_radius=-0.1)
+
+
+def test_birth_by_evidence_over_time() -> None:
+    # two readings a tick at one place, 4 cm apart: too few to start a tracker in one scan;
+    # with the evidence over three ticks (at least 6 readings in all) they start one on the
+    # third tick; 2 cm apart (a chair leg), never
+    def ticks(trackers: Trackers, places: list[float], r: float = 0.02) -> list[int]:
+        return [
+            len(trackers.update(0.1 * k, (snap(0.1 * k, x, 0.0, r, n=2, first=50),)).started)
+            for k, x in enumerate(places)
+        ]
+
+    still = [2.0] * 4
+    assert ticks(Trackers(), still) == [0, 0, 0, 0]
+    evidence = TrackerConfig(evidence_ticks=3, evidence_points=6)
+    assert ticks(Trackers(evidence), still) == [1 if k == 2 else 0 for k in range(4)][:3] + [0]
+    assert ticks(Trackers(evidence), still, r=0.01) == [0, 0, 0, 0]
+    # readings that jump about (a metre a tick) are no one place's evidence
+    assert ticks(Trackers(evidence), [2.0, 3.0, 4.0, 5.0]) == [0, 0, 0, 0]
+    # a tick without them starts the count again
+    gone = Trackers(evidence)
+    gone.update(0.0, (snap(0.0, 2.0, 0.0, 0.02, n=2, first=50),))
+    gone.update(0.1, (snap(0.1, 2.0, 0.0, 0.02, n=2, first=50),))
+    gone.update(0.2, ())
+    assert ticks(gone, [2.0, 2.0]) == [0, 0]
