@@ -69,7 +69,8 @@ from grounding.loop import Hold
 from grounding.pipeline import Percepts
 from grounding.shapes.concepts import ConceptLearner, memberships
 from grounding.shapes.inspection import Inspection
-from grounding.shapes.recognition import Recognizer
+from grounding.shapes.match import MATCH_BOUND
+from grounding.shapes.recognition import KEY_MARGIN, Recognizer, decide, pool
 from grounding.shapes.shape import ShapeModel, consistent_shape, pack
 from grounding.shapes.shape_search import distance
 from kb.errors import OntogenyError, ShapeError
@@ -813,29 +814,49 @@ class Development:
                 continue
             steps = steps_from_log(tick_log_from_kb(self.kb, rid))
             parts.append((steps, [self._concept_of(int(t)) for t in steps.tracker.tolist()]))
-        for _rid, result in [*getattr(self, "_trial_results", []), *pushed]:
-            steps = steps_from_log(result.log)
-            concept = {int(t): int(c) for t, c in result.tracker_concept.items()}
-            parts.append((steps, [concept.get(int(t)) for t in steps.tracker.tolist()]))
         tally: dict[int | None, list[int]] = {}
         for steps, keys in parts:
+            if len(steps):
+                _count(tally, push_episodes(steps, push.action), keys)
+        # a trial's one object (the experimenter put it there) keyed by all its views
+        keying: Counter[str] = Counter()
+        truth: dict[str, list[int]] = {}
+        kinds = self._met_kinds()
+        for _rid, result in [*getattr(self, "_trial_results", []), *pushed]:
+            steps = steps_from_log(result.log)
             if not len(steps):
                 continue
             episodes = push_episodes(steps, push.action)
-            for i, moved, judged in zip(
-                episodes.first.tolist(), episodes.moved.tolist(), episodes.judged.tolist(),
-                strict=True,
-            ):  # fmt: skip
-                row = tally.setdefault(keys[i], [0, 0, 0])  # episodes, judged, moved
-                row[0] += 1
-                row[1] += int(judged)
-                row[2] += int(judged and moved)
+            if not len(episodes):
+                continue
+            pushed_trackers = sorted({int(steps.tracker[i]) for i in episodes.first.tolist()})
+            verdict = decide(
+                pool(result.tracker_views.get(t, {}) for t in pushed_trackers), MATCH_BOUND
+            )
+            key = None if verdict.concept is None else int(verdict.concept)
+            _count(tally, episodes, [key] * len(steps))
+            _count(truth, episodes, [result.kind] * len(steps))  # evaluation only
+            keying["trials"] += 1
+            keying[
+                "undecided"
+                if key is None
+                else "right"
+                if kinds.get(key) == result.kind
+                else "wrong"
+            ] += 1
         records = tuple(
             Pushability(int(c), row[1], row[2], "robot")
             for c, row in sorted((c, r) for c, r in tally.items() if c is not None)
         )
         push_id = self._action_ids[list(learning.actions).index(push)]
         self.kb.assert_pushability(records, run_id=run_id, action_id=push_id)
+        # the experimenter's kinds, kept apart (source truth): evaluation only, never planned on
+        self.kb.assert_pushability(
+            tuple(Pushability(k, row[1], row[2], "truth") for k, row in sorted(truth.items())),
+            run_id=run_id,
+            action_id=push_id,
+        )
+        self.summary["push_trial_keying"] = dict(keying)
         unkeyed = tally.get(None, [0, 0, 0])
         self.summary["push_run"] = run_id
         self.summary["push_trial_runs"] = [r for r, _ in pushed]
@@ -855,8 +876,15 @@ class Development:
                 )
                 or "no push episode on a tracker the robot took for a concept"
             )
-            + f"; {unkeyed[0]} episodes on trackers of no concept (committed)"
+            + f"; {unkeyed[0]} episodes on trackers of no concept or undecided (committed)"
         )
+        if keying["trials"]:
+            self.say(
+                f"  trials with push episodes keyed by all their views: {keying['trials']}, "
+                f"{keying['undecided']} undecided (the next concept within x{KEY_MARGIN:g}); "
+                f"by the experimenter's notes (evaluation only) {keying['right']} keyed right, "
+                f"{keying['wrong']} wrong"
+            )
 
     def _push_in_world(self, push: Any, law: Any) -> int | None:
         """Push tries at each object in the world (a run of its own); its id."""
@@ -887,6 +915,18 @@ class Development:
                 pass
             self._close(writer, run_id)
         return run_id
+
+
+def _count(tally: dict[Any, list[int]], episodes: Any, keys: list[Any]) -> None:
+    """Add the push episodes to ``tally`` (key -> episodes, judged, moved), each under its first
+    sample's key."""
+    for i, moved, judged in zip(
+        episodes.first.tolist(), episodes.moved.tolist(), episodes.judged.tolist(), strict=True
+    ):
+        row = tally.setdefault(keys[i], [0, 0, 0])
+        row[0] += 1
+        row[1] += int(judged)
+        row[2] += int(judged and moved)
 
 
 def _runs(ids: list[int]) -> str:
@@ -943,7 +983,14 @@ def print_learned(
     if rows:
         console.print("pushability (the robot's own push episodes per concept, this learn):")
         for row in rows:
-            record = next((r for r in kb.pushability() if r.subject == row["concept"]), None)
+            record = next(
+                (
+                    r
+                    for r in kb.pushability()
+                    if r.subject == row["concept"] and r.source == "robot"
+                ),
+                None,
+            )
             if record is None or record.pushes < MIN_PUSHES:
                 said = f"undecided: fewer than {MIN_PUSHES} judged pushes"
             else:

@@ -51,7 +51,7 @@ from grounding.actions.action_data import (
 from grounding.actions.babbling import Babbler
 from grounding.loop import ClosedLoop
 from grounding.pipeline import Perception, Percepts
-from grounding.shapes.recognition import Recognizer
+from grounding.shapes.recognition import Recognizer, pooled
 from grounding.shapes.shape import ShapeModel
 from kb.errors import ShapeError
 from sim.objects import CATALOGUE
@@ -169,6 +169,10 @@ class TrialResult:
     shapes_cpu_s: float = 0.0
     """CPU seconds this process spent learning the kinds' shapes before this trial (the first
     trial of each worker; not in ``cpu_s``)."""
+    tracker_views: dict[int, dict[str, list[float]]] = field(default_factory=dict)
+    """Each tracker's match cost on each of its views, per concept (label) still tried on it
+    (``grounding.shapes.recognition.Evidence.views``, the dropped concepts left out): what
+    ``grounding.shapes.recognition.decide`` keys the object by."""
 
 
 def trial_rng(spec: TrialSpec) -> np.random.Generator:
@@ -407,4 +411,14 @@ def run_trial(
         robot_xy=np.array(robot_xy, dtype=np.float64).reshape(-1, 2),
         shapes_cpu_s=shapes_cpu,
         switches=len(recognizer.switches) if recognizer is not None else 0,
+        tracker_views=_views(recognizer),
     )
+
+
+def _views(recognizer: Recognizer | None) -> dict[int, dict[str, list[float]]]:
+    if recognizer is None:
+        return {}
+    return {
+        tracker: {recognizer.labels[c]: list(v) for c, v in pooled([evidence]).items()}
+        for tracker, evidence in recognizer.evidence.items()
+    }

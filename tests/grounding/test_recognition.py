@@ -44,10 +44,23 @@ def _tick(view, t: float) -> SimpleNamespace:
     )
 
 
+def _one_search(shape, view, seed=None, good=None):
+    """A view's match by the full search alone, with the settings it had before the
+    line-of-sight seeds (which missed the L's fit to its own arm)."""
+    from grounding.shapes.match import match_cost
+    from grounding.shapes.shape import ShapeConfig
+    from grounding.shapes.shape_search import shape_distance
+
+    in_object = shape_distance(shape, view, ShapeConfig(nudge=0.1, nudged=6)).transform
+    return match_cost(shape, view, in_object), in_object
+
+
 def test_an_l_seen_arm_first_is_rematched_as_the_l_once_its_other_arm_is_seen(
     shapes, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(recognition, "MATCH_EVERY", 1)  # every tick is a view
+    # a search that misses the L's fit to its arm: the re-match is what puts it right
+    monkeypatch.setattr(recognition, "match_view", _one_search)
     recognizer = Recognizer(shapes, SimpleNamespace())
     # from below the L only its long arm's outer face shows: a long box explains it better
     arm = circle_views("l-shape", TRUTH, n_views=3, radius=0.9, rng=3, start=-1.05, sweep=0.5)
@@ -72,6 +85,90 @@ def test_an_l_seen_arm_first_is_rematched_as_the_l_once_its_other_arm_is_seen(
     assert evidence.explained[box] == len(arm)
     assert evidence.explained[ell] >= len(inside)
     assert evidence.cost(ell) + recognizer.bound < evidence.cost(box)
+
+
+def test_the_l_is_found_on_its_own_arm_and_keyed_with_the_margin(shapes, monkeypatch) -> None:
+    """With the line-of-sight seeds the L's own shape explains its arm's outer face better than
+    the long box does (the full search alone missed it), and the views key the tracker to it."""
+    monkeypatch.setattr(recognition, "MATCH_EVERY", 1)
+    recognizer = Recognizer(shapes, SimpleNamespace())
+    arm = circle_views("l-shape", TRUTH, n_views=3, radius=0.9, rng=3, start=-1.05, sweep=0.5)
+    for k, view in enumerate(arm):
+        recognizer.observe(_tick(view, 0.1 * k))
+    assert recognizer.concept[1] == "l-shape"
+    views = recognizer.evidence[1].views
+    box, ell = recognizer.labels.index("box-long"), recognizer.labels.index("l-shape")
+    assert all(c < recognizer.bound / 4 for c in views[ell])
+    assert all(v > 3 * c for v, c in zip(views[box], views[ell], strict=True))
+    verdict = recognizer.verdict([1])
+    assert verdict.concept == "l-shape" and verdict.views == 3
+
+
+def _face_on(kind: str, gap: float, turn: float, rng: np.random.Generator):
+    """One close view of ``kind`` (at the origin, turned ``turn``) from a robot on the -x axis
+    facing it, its outline ``gap`` m from the robot's disc: (support, ranges)."""
+    from ontogeny.experiments.synthetic_views import kind_primitives
+    from sim.lidar import LidarConfig, cast_rays
+
+    segments, circles = kind_primitives(kind, Pose(0.0, 0.0, turn))
+    config = LidarConfig()
+    for x in np.linspace(-2.5, -0.05, 500):
+        ranges, hit = cast_rays(x, 0.0, 0.0, config.bearings(), segments, circles, 8.0)
+        if ranges[hit >= 0].min() <= 0.2 + gap:
+            break
+    ranges = np.where(hit >= 0, ranges + 0.01 * rng.standard_normal(ranges.size), 8.0)
+    return tuple(int(i) for i in np.flatnonzero(hit >= 0)), ranges
+
+
+@pytest.fixture(scope="module")
+def three():
+    return {
+        kind: centred(
+            consistent_shape(circle_views(kind, TRUTH, n_views=16, rng=0)).in_object_frame()
+        )
+        for kind in ("recycle-bin", "crate", "trash-can")
+    }
+
+
+@pytest.mark.parametrize(("kind", "turn"), [("crate", 0.0), ("recycle-bin", math.pi / 2)])
+def test_a_flat_face_against_the_robot_is_fit_by_its_own_shape(three, kind, turn) -> None:
+    """A crate's 0.55 m face and a bin's 0.38 m face 2 cm from the robot's disc: the full search
+    alone (the old settings) fits neither to its own shape within the bound; ``match_view`` does,
+    better than either other kind."""
+    from grounding.shapes.object_pose import view_shape
+
+    view = view_shape(*_face_on(kind, 0.02, turn, np.random.default_rng(0)))
+    assert _one_search(three[kind], view)[0] > recognition.MATCH_BOUND
+    costs = {k: recognition.match_view(shape, view)[0] for k, shape in three.items()}
+    assert costs[kind] < recognition.GOOD
+    assert min(c for k, c in costs.items() if k != kind) > 3 * costs[kind]
+
+
+def test_keying_takes_every_view_not_the_first_and_is_undecided_within_the_margin() -> None:
+    """A first view that fits the wrong concept best (the tracker born on part of the object) does
+    not key it: the median over its views does; with two concepts explaining the views alike, or
+    too few views, the key is undecided (None), not a guess."""
+    from grounding.shapes.recognition import decide
+
+    first_wrong = {"bin": [9e-5, 2e-6, 3e-6, 1e-6], "crate": [2e-6, 8e-5, 9e-5, 7e-5]}
+    assert min(first_wrong, key=lambda c: first_wrong[c][0]) == "crate"
+    assert decide(first_wrong).concept == "bin"
+    alike = {"bin": [4e-5, 5e-5, 6e-5], "crate": [5e-5, 6e-5, 7e-5], "can": [3e-4] * 3}
+    verdict = decide(alike)
+    assert verdict.concept is None and "margin" in verdict.why
+    assert decide({"bin": [2e-6], "crate": [9e-5]}).concept is None  # one view
+    assert decide({"bin": [3e-4, 4e-4], "crate": [5e-4, 6e-4]}).concept is None  # none explains
+
+
+def test_trackers_of_one_object_pool_their_views_and_a_pruned_concept_drops_out() -> None:
+    from grounding.shapes.recognition import Evidence, decide, pooled
+
+    a = Evidence(views={0: [2e-6], 1: [8e-5]})
+    b = Evidence(views={0: [3e-6, 1e-6], 1: [9e-5, 7e-5], 2: [1e-6, 1e-6]}, pruned={2})
+    views = pooled([a, b])
+    assert sorted(views) == [0, 1] and views[0] == [2e-6, 3e-6, 1e-6]
+    assert decide(views).concept == 0
+    assert decide(pooled([a])).concept is None  # one view alone
 
 
 def test_a_concept_switch_gives_no_loc_delta_sample(tmp_path) -> None:
