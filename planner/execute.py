@@ -213,12 +213,27 @@ class Executor:
                 "the action set has no turn-in-place (angle up/down) and drive (dist down) actions",
                 step,
             )
+        refused = self._refused_up_front(goal)
+        if refused:
+            step = self.trace.add("fail", refused, parent=self.root)
+            return Outcome.FAILED, refused, step
         self._bind(goal)
         for leg in route_legs(self, goal):
             outcome = self._pursue(leg, final=False)
             if outcome[0] is not Outcome.SUCCEEDED:
                 return outcome
         return self._pursue(goal)
+
+    def _refused_up_front(self, goal: PerceptGoal) -> str:
+        """Why the goal is refused before binding ('' if not): only a push (a dir action) changes
+        its percept and the robot's own record says its object does not move when pushed."""
+        if self.pushability is None:
+            return ""
+        movers = [a for a in self.actions if a.description.percept == goal.percept]
+        if not movers or any(a.description.behaviour is not Behaviour.DIR for a in movers):
+            return ""
+        refused = self.pushability(goal)
+        return f"refused before binding: {refused}" if refused else ""
 
     def _pursue(self, goal: PerceptGoal, final: bool = True) -> tuple[Outcome, str, int | None]:
         """Plan and act until ``goal`` holds (confirmed when ``final``) or a bound is hit."""
