@@ -857,6 +857,11 @@ class Development:
             action_id=push_id,
         )
         self.summary["push_trial_keying"] = dict(keying)
+        if keying["trials"] and self.summary.get("actions_run") is not None:
+            self.kb.note_run(
+                self.summary["actions_run"],
+                {"push_trial_keying": {**keying, "right_wrong_by": "truth (evaluation only)"}},
+            )
         unkeyed = tally.get(None, [0, 0, 0])
         self.summary["push_run"] = run_id
         self.summary["push_trial_runs"] = [r for r, _ in pushed]

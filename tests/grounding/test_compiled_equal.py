@@ -29,10 +29,12 @@ def test_inlined_helpers_keep_a_trial_bit_identical():
     assert h.hexdigest() == TRIAL_DIGEST
 
 
-EQ14_DIGEST = "5998a9fa0cd74832f7af0f3f9ce88fd24ba1326a3dc4ba6e3759c20f487304f4"
+EQ14_DIGEST = "970c8749eb6b1d294b56106c7062a5b33500ed2551894d822de0a52882a002a2"
 """One babbling trial's tick record with loc(tau) by Eq 14 (seed 0, trial 0, 6 s, the shapes of
 two kinds), and the concept each tracker was followed as, recorded on main before the kernels
-borrowed their arrays (813ae15)."""
+borrowed their arrays (813ae15: 5998a9fa...), and pinned again when the recognizer's one-view
+match came to search harder (``grounding.shapes.recognition.match_view``; with its former
+search the old digest is reproduced, so the kernels did not change)."""
 
 
 @pytest.mark.slow
