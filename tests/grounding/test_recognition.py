@@ -160,6 +160,41 @@ def test_keying_takes_every_view_not_the_first_and_is_undecided_within_the_margi
     assert decide({"bin": [3e-4, 4e-4], "crate": [5e-4, 6e-4]}).concept is None  # none explains
 
 
+def test_the_recognizers_verdict_is_over_every_view_of_the_object(shapes, monkeypatch) -> None:
+    """Through ``observe``: the first view fits the long box best, so the tracker is first
+    followed as the box; the views after it are the L's, and the verdict over all of them (two
+    trackers of one object pooled) is the L. With the two concepts fitting alike it is
+    undecided, though a concept is followed all the same."""
+    monkeypatch.setattr(recognition, "MATCH_EVERY", 1)
+    script = iter([(2e-6, 9e-5)] + [(8e-5, 1e-6)] * 3 + [(4e-5, 5e-5)] * 3)
+    costs: dict = {}
+
+    def scripted(shape, view, seed=None, good=None):
+        if shape is recognizer.shapes[0]:  # a view's costs are drawn once, the box's first
+            costs["now"] = next(script)
+            return costs["now"][0], Pose(0.0, 0.0, 0.0)
+        return costs["now"][1], Pose(0.0, 0.0, 0.0)
+
+    monkeypatch.setattr(recognition, "match_view", scripted)
+    recognizer = Recognizer(shapes, SimpleNamespace())
+    assert recognizer.labels == ["box-long", "l-shape"]
+    view = circle_views("l-shape", TRUTH, n_views=1, radius=0.9, rng=0)[0]
+    recognizer.observe(_tick(view, 0.0))
+    assert recognizer.concept[1] == "box-long"  # what a key from the first view would say
+    for k in range(3):
+        tick = _tick(view, 0.1 * (k + 1))
+        if k == 2:  # the object's second tracker (born where the first was)
+            tick.snapshots = (replace(tick.snapshots[0], tracker=2),)
+        recognizer.observe(tick)
+    verdict = recognizer.verdict([1, 2])
+    assert verdict.concept == "l-shape" and verdict.views == 4
+    other = Recognizer(shapes, SimpleNamespace())
+    for k in range(3):
+        other.observe(_tick(view, 0.1 * k))
+    assert other.concept[1] in ("box-long", "l-shape")
+    assert other.verdict([1]).concept is None and "margin" in other.verdict([1]).why
+
+
 def test_trackers_of_one_object_pool_their_views_and_a_pruned_concept_drops_out() -> None:
     from grounding.shapes.recognition import Evidence, decide, pooled
 
