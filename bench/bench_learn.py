@@ -104,6 +104,11 @@ def _learned(kb: KnowledgeBase) -> dict:
             for r in rows
         ],
         "push_trial_keying": (learning.params.get("push_trial_keying") if learning else None),
+        "pushability_by_truth": [  # the experimenter's kinds (evaluation only)
+            {"kind": r.subject, "pushes": r.pushes, "moved": r.moved}
+            for r in kb.pushability()
+            if r.source == "truth"
+        ],
     }
 
 

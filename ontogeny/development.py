@@ -819,7 +819,7 @@ class Development:
             if len(steps):
                 _count(tally, push_episodes(steps, push.action), keys)
         # a trial's one object (the experimenter put it there) keyed by all its views
-        keying: Counter[str] = Counter()
+        keying: Counter[str] = Counter(trials=0, right=0, wrong=0, undecided=0)
         truth: dict[str, list[int]] = {}
         kinds = self._met_kinds()
         for _rid, result in [*getattr(self, "_trial_results", []), *pushed]:
