@@ -69,7 +69,6 @@ from grounding.loop import Hold
 from grounding.pipeline import Percepts
 from grounding.shapes.concepts import ConceptLearner, memberships
 from grounding.shapes.inspection import Inspection
-from grounding.shapes.match import MATCH_BOUND
 from grounding.shapes.recognition import KEY_MARGIN, Recognizer, decide, pool
 from grounding.shapes.shape import ShapeModel, consistent_shape, pack
 from grounding.shapes.shape_search import distance
@@ -830,9 +829,7 @@ class Development:
             if not len(episodes):
                 continue
             pushed_trackers = sorted({int(steps.tracker[i]) for i in episodes.first.tolist()})
-            verdict = decide(
-                pool(result.tracker_views.get(t, {}) for t in pushed_trackers), MATCH_BOUND
-            )
+            verdict = decide(pool(result.tracker_views.get(t, {}) for t in pushed_trackers))
             key = None if verdict.concept is None else int(verdict.concept)
             _count(tally, episodes, [key] * len(steps))
             _count(truth, episodes, [result.kind] * len(steps))  # evaluation only

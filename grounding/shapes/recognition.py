@@ -40,7 +40,8 @@ the costs compared are each concept's true best fit, not the luck of its starts.
 **Keying by evidence** (``decide``): which concept an object is, for counting what was done to
 it (the push trials' pushability), is decided over all its views, not taken from whichever
 concept was followed last: the concept of least median view cost (uncapped), when that median is
-within the bound, over at least ``KEY_VIEWS`` views, and the next concept's median at least
+within ``KEY_BOUND`` (tighter than the bound a view is followed by), over at least ``KEY_VIEWS``
+views, and the next concept's median at least
 ``KEY_MARGIN`` times it; otherwise *undecided*: a flat face that a bin's side and a crate's side
 explain alike is left uncounted rather than counted for the wrong concept. Several trackers
 known to be one object (the one object the experimenter placed) pool their views.
@@ -88,9 +89,19 @@ LOS_KEEP = 4
 """The line-of-sight seeds of least cost refined (Levenberg-Marquardt)."""
 K = TypeVar("K")
 
+ON_SURFACE = 0.05
+"""m: the median distance from a view's readings to the shape's nearest readings above which a
+match is no fit (``on_surface``; readings 1 cm noisy, a shape's views a few cm apart)."""
+
 KEY_MARGIN = 3.0
 """The next concept's median view cost must be at least this many times the best one's for an
 object to be keyed to the best (``decide``)."""
+KEY_BOUND = MATCH_BOUND / 10
+"""m^2: the best concept's median view cost must be within this for an object to be keyed to it
+(``decide``): tighter than the bound a view is followed by. On ``look-alikes-dev`` (a box-medium,
+a box-small and a crate, 42 push trials of seed 0) right keys' medians were 3e-7 to 1.3e-5; a
+crate's face sliding along the box-medium's (the crate's own concept, from an inspection cut
+short, lacking that side) 4.5e-5 to 6.1e-5, keyed wrong on 6 trials with the bound alone."""
 KEY_VIEWS = 2
 """Views an object needs before it is keyed to a concept (``decide``)."""
 SWITCH_VIEWS = 1.0
@@ -161,26 +172,39 @@ def match_view(
     from ``seed`` (the view's pose by the last estimate) alone when that fit is within ``good``,
     else the full search, else the line-of-sight seeds as well; the least cost found."""
     best: tuple[float, Pose] | None = None
-    if seed is not None:
-        in_object = refine_match(shape, view, seed).transform
-        best = (match_cost(shape, view, in_object), in_object)
-    if best is None or best[0] > good:
-        in_object = shape_distance(shape, view, SEARCH).transform  # every start
+
+    def consider(in_object: Pose) -> None:
+        nonlocal best
         cost = match_cost(shape, view, in_object)
+        if not on_surface(shape, view, in_object):
+            cost = math.inf  # the view put where no reading of the shape is: no fit at all
         if best is None or cost < best[0]:
             best = (cost, in_object)
-    if best[0] > good:
+
+    if seed is not None:
+        consider(refine_match(shape, view, seed).transform)
+    if best is None or best[0] > good:
+        consider(shape_distance(shape, view, SEARCH).transform)  # every start
+    if best[0] > good:  # type: ignore[index]
         seeds = line_of_sight_seeds(shape, view)
         thin = shape.thinned(SEARCH.distance_points)
         ranked = sorted(
             range(len(seeds)), key=lambda k: cross_terms(thin, view, Pose(*seeds[k]))[0]
         )
         for k in ranked[:LOS_KEEP]:
-            in_object = refine_match(shape, view, Pose(*map(float, seeds[k]))).transform
-            cost = match_cost(shape, view, in_object)
-            if cost < best[0]:
-                best = (cost, in_object)
-    return best
+            consider(refine_match(shape, view, Pose(*map(float, seeds[k]))).transform)
+    return best  # type: ignore[return-value]
+
+
+def on_surface(shape: ShapeModel, view: ShapeModel, in_object: Pose) -> bool:
+    """Whether the view's readings, moved into the shape's frame, lie on the shape's readings:
+    their median distance to the nearest reading of the shape within ``ON_SURFACE``. The match
+    cost counts only the error vectors a pair of views constrains, so a view moved off the
+    shape's outline, where no view of the shape saw anything, can cost nothing."""
+    points = in_object.to_world(view.world_points())
+    outline = shape.world_points()
+    gaps = np.sqrt(((points[:, None, :] - outline[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    return bool(np.median(gaps) <= ON_SURFACE)
 
 
 @dataclass(frozen=True)
@@ -196,7 +220,7 @@ class Verdict:
 
 def decide(
     costs: dict[int | str, Sequence[float]],
-    bound: float = MATCH_BOUND,
+    bound: float = KEY_BOUND,
     margin: float = KEY_MARGIN,
     min_views: int = KEY_VIEWS,
 ) -> Verdict:
@@ -333,7 +357,7 @@ class Recognizer:
         """Which concept (its label) the object seen as ``trackers`` is by all their views, or
         undecided (``decide``; several trackers are taken to be one object)."""
         views = pooled(self.evidence[t] for t in trackers if t in self.evidence)
-        return decide({self.labels[c]: v for c, v in views.items()}, self.bound)
+        return decide({self.labels[c]: v for c, v in views.items()})
 
     def _follow(self, tracker: int, evidence: Evidence, t: float) -> None:
         """Follow ``tracker`` as its concept of least accumulated cost once that explains a view;

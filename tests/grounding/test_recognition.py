@@ -153,11 +153,16 @@ def test_keying_takes_every_view_not_the_first_and_is_undecided_within_the_margi
     first_wrong = {"bin": [9e-5, 2e-6, 3e-6, 1e-6], "crate": [2e-6, 8e-5, 9e-5, 7e-5]}
     assert min(first_wrong, key=lambda c: first_wrong[c][0]) == "crate"
     assert decide(first_wrong).concept == "bin"
-    alike = {"bin": [4e-5, 5e-5, 6e-5], "crate": [5e-5, 6e-5, 7e-5], "can": [3e-4] * 3}
+    alike = {"bin": [4e-6, 5e-6, 6e-6], "crate": [5e-6, 6e-6, 7e-6], "can": [3e-4] * 3}
     verdict = decide(alike)
     assert verdict.concept is None and "margin" in verdict.why
     assert decide({"bin": [2e-6], "crate": [9e-5]}).concept is None  # one view
     assert decide({"bin": [3e-4, 4e-4], "crate": [5e-4, 6e-4]}).concept is None  # none explains
+    # a loose fit (a face sliding along a longer one's) within the bound a view is followed by,
+    # not within the key's
+    loose = decide({"bin": [4e-5, 5e-5, 6e-5], "crate": [3e-4] * 3})
+    assert loose.concept is None and "within the bound" in loose.why
+    assert recognition.KEY_BOUND < 5e-5 < recognition.MATCH_BOUND
 
 
 def test_the_recognizers_verdict_is_over_every_view_of_the_object(shapes, monkeypatch) -> None:
@@ -166,7 +171,7 @@ def test_the_recognizers_verdict_is_over_every_view_of_the_object(shapes, monkey
     trackers of one object pooled) is the L. With the two concepts fitting alike it is
     undecided, though a concept is followed all the same."""
     monkeypatch.setattr(recognition, "MATCH_EVERY", 1)
-    script = iter([(2e-6, 9e-5)] + [(8e-5, 1e-6)] * 3 + [(4e-5, 5e-5)] * 3)
+    script = iter([(2e-6, 9e-5)] + [(8e-5, 1e-6)] * 3 + [(4e-6, 5e-6)] * 3)
     costs: dict = {}
 
     def scripted(shape, view, seed=None, good=None):
@@ -259,3 +264,15 @@ def test_a_concept_switch_gives_no_loc_delta_sample(tmp_path) -> None:
         perceived = np.isfinite(delta).all(axis=1)
         assert steps.t0[perceived].tolist() == [0.0, 3.0]  # 1 -> 2 and 2 -> 3 s: no samples
         assert np.hypot(*delta[perceived].T).max() < 0.01
+
+
+def test_a_view_moved_off_the_shapes_outline_is_no_fit(three) -> None:
+    """A match puts the view's readings on the shape's; moved 0.6 m off (where no view of the
+    shape saw anything) it is no fit, whatever the match cost says."""
+    from grounding.shapes.object_pose import view_shape
+
+    view = view_shape(*_face_on("crate", 0.3, 0.3, np.random.default_rng(1)))
+    cost, in_object = recognition.match_view(three["crate"], view)
+    assert recognition.on_surface(three["crate"], view, in_object)
+    away = Pose(in_object.x + 0.6, in_object.y, in_object.theta)
+    assert not recognition.on_surface(three["crate"], view, away)
