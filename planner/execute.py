@@ -233,7 +233,7 @@ class Executor:
         if not movers or any(a.description.behaviour is not Behaviour.DIR for a in movers):
             return ""
         refused = self.pushability(goal)
-        return f"refused before binding: {refused}" if refused else ""
+        return f"{refused}; refused before binding" if refused else ""
 
     def _pursue(self, goal: PerceptGoal, final: bool = True) -> tuple[Outcome, str, int | None]:
         """Plan and act until ``goal`` holds (confirmed when ``final``) or a bound is hit."""

@@ -243,6 +243,28 @@ def test_the_planner_refuses_place_crate_at_center_from_the_robots_own_record_al
     assert run.last.seconds < 1.0
 
 
+def test_a_place_goal_on_an_unpushable_concept_is_refused_before_binding(tmp_path):
+    """The crate is nowhere in this room: without the up-front refusal the goal would end
+    unbound after searching; with it, the robot's own record refuses it at once."""
+    from kb.pushability import Pushability
+    from kb.store import KnowledgeBase
+    from ontogeny.planning import run_goal
+    from sim.scenario import load_scenario
+
+    with KnowledgeBase.open(f"sqlite:///{tmp_path / 'kb.db'}") as kb:
+        _crate_concept_kb(kb, lambda c: Pushability(c, pushes=12, moved=1, source="robot"))
+        run = run_goal(
+            "place crate at center", scenario=load_scenario("empty-room"), kb=kb,
+            actions="paper", nearest=True,
+        )  # fmt: skip
+    assert str(run.last.outcome) == "failed"
+    assert run.last.reason.startswith(
+        "'crate' is not pushable: the push action moved it in 1 of 12"
+    )
+    assert run.last.reason.endswith("refused before binding")
+    assert run.last.seconds == 0.0
+
+
 def test_the_experimenters_kind_keyed_record_is_never_read_by_the_planner(tmp_path):
     from kb.ontology import PerceptGoal
     from kb.pushability import Pushability
