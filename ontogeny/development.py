@@ -35,7 +35,12 @@ a run killed part way leaves every phase before it intact.
    the robot gives the learned push action's command), then push tries in the world (run
    ``phase = push``); every push episode of this development is judged by the push action
    (``grounding.actions.pushability``) and counted per the robot's own concept of its tracker,
-   judged and unjudged episodes apart; committed. Push trials are not learned from.
+   judged and unjudged episodes apart; committed. Push trials are not learned from. In the
+   world the concept is that of the object the robot took the tracker for (by where it was);
+   in a trial (one object, the experimenter's) it is decided over all the views of the trackers
+   pushed (``grounding.shapes.recognition.decide``: the best concept with a margin over the
+   next, else undecided and not counted), never by the simulator; the experimenter's kinds
+   are counted apart (source ``truth``), for evaluation only.
 
 Grounding never reads the simulator. The experimenter's notes (which object each inspected
 tracker truly was, from the simulator's beams) are kept in the explore run's params under
