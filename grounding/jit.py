@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from grounding.localization.matching import correlative_search, scan_points
 from grounding.objects.motion import receding_readings
 from grounding.objects.snapshots import min_enclosing_circle
 from grounding.objects.through import through_readings
@@ -106,4 +107,16 @@ def warm_up(spec: ScanSpec | None = None) -> int:
     pose, grid, motion = Pose(0.0, 0.0, 0.0), perception.grid, perception.config.motion
     receding_readings(pose, points, ranges, scan.range_max, grid, motion, ask_young=True)
     through_readings(pose, points, ranges, scan.range_max, grid, motion, ask_young=True)
+    # a localizer that finds its match poor searches around the prediction (a real log's
+    # turn, a scan of clutter): reach its search directly, as it calls it
+    cfg = perception.localizer.config
+    pts, _ = scan_points(ranges, bearings, scan.range_max, cfg.near_range, cfg.near_weight, 0)
+    correlative_search(
+        grid.field_view(), pts, 0.0, 0.0, 0.0, cfg.search_xy, cfg.search_theta, 1,
+        cfg.robust_scale,
+    )  # fmt: skip
+    # what the map held and was seen to move is let go of (``OccupancyGrid.release``): the
+    # room's wall, in the throwaway map, is
+    grid.release(points[:1])
+    grid.likelihood_field()  # the field redone near the cells let go of
     return loaded_kernels() - before

@@ -543,6 +543,28 @@ def match_field(
     return _field_match_tuples(tuple(fv), tuple(pts), tuple(prior), tuple(gn))
 
 
+@numba.njit(cache=True, inline="always")
+def _cost_below(fv, pts, x, y, th, scale, tie, best):
+    """``_cost``'s sum at the pose plus ``tie``, or ``best`` once its partial sum reaches
+    ``best`` (every term is >= 0 and rounding is monotone, so the whole sum would too): the
+    search's winner is the same, with most poses given up after a few points."""
+    px = pts.x
+    py = pts.y
+    pw = pts.w
+    c = math.cos(th)
+    s = math.sin(th)
+    total = 0.0
+    k2 = scale * scale
+    for n in range(px.shape[0]):
+        qx = x + c * px[n] - s * py[n]
+        qy = y + s * px[n] + c * py[n]
+        d, _, _ = _field_at(fv, qx, qy)
+        total += pw[n] * 0.5 * k2 * math.log1p(d * d / k2)
+        if (n & 15) == 15 and total + tie >= best:
+            return best
+    return total + tie
+
+
 @numba.njit(cache=True)
 def correlative_search(fv: FieldView, pts: ScanPoints, x0, y0, th0, hxy, hth, steps, scale):
     """The pose of least Cauchy cost (``scale``, m) on a (2 steps + 1)^3 grid around
@@ -559,9 +581,9 @@ def correlative_search(fv: FieldView, pts: ScanPoints, x0, y0, th0, hxy, hth, st
             x = x0 + hxy * b / steps if steps > 0 else x0
             for e in range(-steps, steps + 1):
                 y = y0 + hxy * e / steps if steps > 0 else y0
-                cost, _ = _cost(fv, pts, x, y, th, scale)
                 # ties go to the pose nearest the prediction
-                cost += 1e-9 * (a * a + b * b + e * e)
+                tie = 1e-9 * (a * a + b * b + e * e)
+                cost = _cost_below(fv, pts, x, y, th, scale, tie, best)
                 if cost < best:
                     best = cost
                     bx = x

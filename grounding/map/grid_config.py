@@ -82,7 +82,11 @@ class GridConfig:
         initial_size: (width, height) of the first grid, m, centred on ``center``.
         grow_margin: extra room added around what a scan needs when the grid grows, m.
         extent: a fixed (xmin, xmax, ymin, ymax), m; growth is off when set.
-        max_cells: the grid refuses to grow beyond this many cells.
+        max_cells: the grid never holds more than this many cells. Where growing would pass
+            it, the grid *rolls*: it becomes the largest square within it (158 m at 5 cm, 0.66
+            GB) centred on the scan, keeping what it knew there and dropping the cells beyond
+            (as a ROS costmap's rolling window; ``OccupancyGrid.rolls`` and ``dropped_cells``
+            count it, and ``ontogeny perceive`` says so). A first grid larger is an error.
         field_max_dist: the likelihood field is the distance to the nearest occupied cell,
             truncated at this, m.
         max_count: a cell's endpoint moments are halved when their count reaches this, so
@@ -124,7 +128,7 @@ class GridConfig:
     initial_size: tuple[float, float] = (16.0, 16.0)
     grow_margin: float = 4.0
     extent: tuple[float, float, float, float] | None = None
-    max_cells: int = 40_000_000
+    max_cells: int = 10_000_000
     field_max_dist: float = 0.5
     max_count: float = 256.0
     planar: float = 0.2

@@ -24,7 +24,7 @@ from grounding.map.integration import (
     unpack_rules,
 )
 
-__all__ = ["apply_flips", "footprint_cells", "update_cells"]
+__all__ = ["apply_flips", "field_offsets", "footprint_cells", "refresh_freed", "update_cells"]
 
 
 @numba.njit(cache=True)
@@ -81,6 +81,59 @@ def apply_flips(field, log_odds, flips, occ_thr, res, max_dist):
             j1 = max(j1, j + 1)
     _stamp_occupied(field, added, n, res, max_dist)
     return i0, i1, j0, j1
+
+
+def field_offsets(res: float, max_dist: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cell offsets (int64 (k, 2)) nearer than ``max_dist`` (m), nearest first, and each
+    one's distance (float64[k], m), computed as ``scipy.ndimage.distance_transform_edt`` does
+    (``sqrt((di res)^2 + (dj res)^2)``): ``refresh_freed``'s search order."""
+    rad = int(math.ceil(max_dist / res))
+    di, dj = np.mgrid[-rad : rad + 1, -rad : rad + 1]
+    di, dj = di.ravel().astype(np.float64), dj.ravel().astype(np.float64)
+    dist = np.sqrt((di * res) * (di * res) + (dj * res) * (dj * res))
+    keep = dist < max_dist
+    order = np.argsort(dist[keep], kind="stable")
+    offsets = np.column_stack((di[keep], dj[keep]))[order].astype(np.int64)
+    return np.ascontiguousarray(offsets), np.ascontiguousarray(dist[keep][order])
+
+
+@numba.njit(cache=True)
+def refresh_freed(field, log_odds, freed, occ_thr, offsets, dist, res, max_dist):
+    """Recomputes the truncated distance field near the cells ``freed`` (int64 (k, 2)) that
+    are free now: every cell within ``max_dist`` (Chebyshev, in cells) of one gets its
+    distance to the nearest occupied cell, found by trying ``offsets`` nearest first
+    (``field_offsets``), ``max_dist`` when none is nearer. The same values as a distance
+    transform over the box around them, at the cost of the cells near what was freed only
+    (a long-range laser frees cells metres apart in one scan). ``occ_thr`` is float32."""
+    nx = field.shape[0]
+    ny = field.shape[1]
+    rad = int(math.ceil(max_dist / res))
+    # first mark every cell to redo (-1), so a cell near several freed ones is done once
+    for k in range(freed.shape[0]):
+        ci = freed[k, 0]
+        cj = freed[k, 1]
+        if log_odds[ci, cj] > occ_thr:
+            continue
+        for i in range(max(ci - rad, 0), min(ci + rad + 1, nx)):
+            for j in range(max(cj - rad, 0), min(cj + rad + 1, ny)):
+                field[i, j] = -1.0
+    for k in range(freed.shape[0]):
+        ci = freed[k, 0]
+        cj = freed[k, 1]
+        if log_odds[ci, cj] > occ_thr:
+            continue
+        for i in range(max(ci - rad, 0), min(ci + rad + 1, nx)):
+            for j in range(max(cj - rad, 0), min(cj + rad + 1, ny)):
+                if field[i, j] >= 0.0:
+                    continue
+                d = max_dist
+                for q in range(offsets.shape[0]):
+                    oi = i + offsets[q, 0]
+                    oj = j + offsets[q, 1]
+                    if 0 <= oi < nx and 0 <= oj < ny and log_odds[oi, oj] > occ_thr:
+                        d = dist[q]
+                        break
+                field[i, j] = d
 
 
 @numba.njit(cache=True, inline="always")

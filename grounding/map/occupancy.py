@@ -39,7 +39,8 @@ Frames and indexing: cell ``(i, j)`` covers ``[xmin + i*res, xmin + (i+1)*res) x
 Extent and memory: by default the grid starts as ``initial_size`` metres around ``center`` and grows
 (by ``grow_margin`` beyond what a scan needs) whenever a scan reaches outside it; its per-cell
 arrays are listed in ``OccupancyGrid`` (README: the memory of the sim's room and of loop5).
-``max_cells`` bounds it. A fixed ``extent`` turns growth off; readings beyond it are then ignored.
+``max_cells`` bounds it: past it the grid rolls, keeping a square window around the robot (see
+``GridConfig.max_cells``). A fixed ``extent`` turns growth off; readings beyond it are then ignored.
 
 Beams that read ``range_max`` or more (+inf too) are no-returns: nothing within range along them. They never
 mark, and clear their ray up to ``no_return_range`` (at most ``no_return_margin`` short of
@@ -72,7 +73,13 @@ from scipy import ndimage
 
 from grounding.map.grid_config import GridConfig
 from grounding.map.integration import GridCells, UpdateRules, pack_rules
-from grounding.map.map_update import apply_flips, footprint_cells, update_cells
+from grounding.map.map_update import (
+    apply_flips,
+    field_offsets,
+    footprint_cells,
+    refresh_freed,
+    update_cells,
+)
 from grounding.map.static_map import ClearView, FieldView, SurfaceView
 from kb.errors import PerceptionError
 from sim.sensors import Pose
@@ -179,8 +186,15 @@ class OccupancyGrid:
         (``clear_footprint``) (0: never). The static world's assumption broke
         there: what the map held moved (``grounding.objects.motion.receding_readings``)."""
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
+        self.rolls = 0
+        """How often the grid rolled: it would have grown past ``max_cells``, so it kept the
+        window around the robot and dropped the cells beyond (``GridConfig.max_cells``)."""
+        self.dropped_cells = 0
+        """The known cells (not unknown log-odds, or ever-clear) the rolls dropped."""
         self._flips = np.zeros((4096, 2), dtype=np.int64)
         self._stale: tuple[int, int, int, int] | None = None  # cell box whose field needs a redo
+        self._freed: list[np.ndarray] = []  # cells freed since the field's last redo (k, 2)
+        self._offsets = field_offsets(self.config.resolution, self.config.field_max_dist)
         self.n_updates = 0
         self._rules = UpdateRules.of(self.config)
         self._rules_a = pack_rules(self._rules)
@@ -369,22 +383,61 @@ class OccupancyGrid:
         gxmin, gxmax, gymin, gymax = self.extent
         if xlo >= gxmin and xhi < gxmax and ylo >= gymin and yhi < gymax:
             return
-        res, m = self.config.resolution, self.config.grow_margin
-        i0 = min(self._i0, math.floor((xlo - m) / res)) if xlo < gxmin else self._i0
-        j0 = min(self._j0, math.floor((ylo - m) / res)) if ylo < gymin else self._j0
+        m = self.config.grow_margin
+        i0, i1, j0, j1 = self._grown_box(xlo, xhi, ylo, yhi, m, m)
+        if (i1 - i0) * (j1 - j0) > self.config.max_cells:
+            i0, i1, j0, j1 = self._rolled_box(xlo, xhi, ylo, yhi)
+        self._resize(i0, i1, j0, j1)
+
+    def _grown_box(
+        self, xlo: float, xhi: float, ylo: float, yhi: float, mx: float, my: float
+    ) -> tuple[int, int, int, int]:
+        """The lattice box (i0, i1, j0, j1) of the grid grown to cover the box (m), with
+        ``mx`` and ``my`` m to spare beyond each side that grows."""
+        res = self.config.resolution
+        gxmin, gxmax, gymin, gymax = self.extent
         nx_old, ny_old = self.log_odds.shape
-        i1 = (
-            max(self._i0 + nx_old, math.ceil((xhi + m) / res))
-            if xhi >= gxmax
-            else self._i0 + nx_old
-        )
-        j1 = (
-            max(self._j0 + ny_old, math.ceil((yhi + m) / res))
-            if yhi >= gymax
-            else self._j0 + ny_old
-        )
+        i0 = min(self._i0, math.floor((xlo - mx) / res)) if xlo < gxmin else self._i0
+        j0 = min(self._j0, math.floor((ylo - my) / res)) if ylo < gymin else self._j0
+        i1 = self._i0 + nx_old
+        i1 = max(i1, math.ceil((xhi + mx) / res)) if xhi >= gxmax else i1
+        j1 = self._j0 + ny_old
+        j1 = max(j1, math.ceil((yhi + my) / res)) if yhi >= gymax else j1
+        return i0, i1, j0, j1
+
+    def _rolled_box(self, xlo: float, xhi: float, ylo: float, yhi: float) -> tuple[int, ...]:
+        """The lattice box (i0, i1, j0, j1) of the rolling window: the largest square of at
+        most ``max_cells`` cells, centred on the scan's box (xlo..xhi, ylo..yhi, m); a scan
+        whose box (with ``grow_margin``) does not fit in it is an error."""
+        res, m = self.config.resolution, self.config.grow_margin
+        side = math.isqrt(self.config.max_cells)
+        need_i = math.ceil((xhi + m) / res) - math.floor((xlo - m) / res)
+        need_j = math.ceil((yhi + m) / res) - math.floor((ylo - m) / res)
+        if need_i > side or need_j > side:
+            raise PerceptionError(
+                f"one scan spans {need_i} x {need_j} cells with its margin, more than the "
+                f"occupancy grid's rolling window of max_cells={self.config.max_cells} "
+                f"({side} x {side}) holds"
+            )
+        ci = math.floor((xlo + xhi) / 2 / res)
+        cj = math.floor((ylo + yhi) / 2 / res)
+        return ci - side // 2, ci - side // 2 + side, cj - side // 2, cj - side // 2 + side
+
+    def _resize(self, i0: int, i1: int, j0: int, j1: int) -> None:
+        """The grid covers the lattice box (i0, i1, j0, j1) now: what it held there is kept,
+        the rest is new (unknown); cells outside the box are dropped (a roll: counted in
+        ``rolls`` and ``dropped_cells``)."""
         nx, ny = i1 - i0, j1 - j0
         self._check_size(nx, ny)
+        nx_old, ny_old = self.log_odds.shape
+        # the old cells' range inside the new box, in the old grid's indices
+        a0, a1 = max(i0 - self._i0, 0), min(i1 - self._i0, nx_old)
+        b0, b1 = max(j0 - self._j0, 0), min(j1 - self._j0, ny_old)
+        if (a0, a1, b0, b1) != (0, nx_old, 0, ny_old):
+            known = (self.log_odds != 0) | self.ever_clear
+            kept = int(known[a0:a1, b0:b1].sum()) if a1 > a0 and b1 > b0 else 0
+            self.dropped_cells += int(known.sum()) - kept
+            self.rolls += 1
         di, dj = self._i0 - i0, self._j0 - j0
         for name, fill in (
             ("log_odds", 0.0),
@@ -399,14 +452,24 @@ class OccupancyGrid:
         ):
             old = getattr(self, name)
             new = np.full((nx, ny, *old.shape[2:]), fill, dtype=old.dtype)
-            new[di : di + nx_old, dj : dj + ny_old] = old
+            new[a0 + di : a1 + di, b0 + dj : b1 + dj] = old[a0:a1, b0:b1]
             setattr(self, name, new)
         old = self._field
         self._field = np.full((nx, ny), self.config.field_max_dist, dtype=np.float32)
-        self._field[di : di + nx_old, dj : dj + ny_old] = old
+        self._field[a0 + di : a1 + di, b0 + dj : b1 + dj] = old[a0:a1, b0:b1]
+        if self._freed:
+            freed = np.concatenate(self._freed) + (di, dj)
+            inside = (freed >= 0).all(axis=1) & (freed[:, 0] < nx) & (freed[:, 1] < ny)
+            self._freed = [np.ascontiguousarray(freed[inside])]
         if self._stale is not None:
             a, b, c, d = self._stale
-            self._stale = (a + di, b + di, c + dj, d + dj)
+            a, b = max(a + di, 0), min(b + di, nx)
+            c, d = max(c + dj, 0), min(d + dj, ny)
+            self._stale = (a, b, c, d) if a < b and c < d else None
+        if (a0, a1, b0, b1) != (0, nx_old, 0, ny_old):
+            # the field near the cut saw occupied cells that are gone: recompute it there
+            self._stale = (0, nx, 0, ny)
+            self.surface_dirty[:] = True
         self._i0, self._j0 = i0, j0
         self._pack()
 
@@ -494,14 +557,7 @@ class OccupancyGrid:
             self._stale = (0, self.log_odds.shape[0], 0, self.log_odds.shape[1])
             self.surface_dirty[:] = True
         elif nflip and self._box[1] > 0:
-            self._add_stale(*self._box.tolist())
-
-    def _add_stale(self, i0: int, i1: int, j0: int, j1: int) -> None:
-        box = (i0, i1, j0, j1)
-        if self._stale is not None:
-            a, b, c, d = self._stale
-            box = (min(a, i0), max(b, i1), min(c, j0), max(d, j1))
-        self._stale = box
+            self._freed.append(self._flips[:nflip].copy())
 
     def _apply_flips(self, flips: np.ndarray) -> None:
         c = self.config
@@ -514,7 +570,7 @@ class OccupancyGrid:
             float(c.field_max_dist),
         )  # fmt: skip (the threshold in float32, as numpy compares the float32 log-odds)
         if i1 > 0:
-            self._add_stale(int(i0), int(i1), int(j0), int(j1))
+            self._freed.append(flips)
 
     # -- the likelihood field ----------------------------------------------------------------
 
@@ -528,6 +584,23 @@ class OccupancyGrid:
         if self._stale is not None:
             self._refresh(*self._stale)
             self._stale = None
+            self._freed.clear()
+        elif self._freed:
+            # only near the cells freed (a distance transform over their box costs the box,
+            # which a long-range laser's scattered flips make large)
+            freed = np.concatenate(self._freed) if len(self._freed) > 1 else self._freed[0]
+            self._freed.clear()
+            c = self.config
+            refresh_freed(
+                self._field,
+                self.log_odds,
+                freed,
+                np.float32(c.occupied_threshold),
+                self._offsets[0],
+                self._offsets[1],
+                float(c.resolution),
+                float(c.field_max_dist),
+            )  # fmt: skip (the threshold in float32, as numpy compares the float32 log-odds)
         return self._field
 
     def _refresh(self, i0: int, i1: int, j0: int, j1: int) -> None:

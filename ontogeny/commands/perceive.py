@@ -204,6 +204,11 @@ def perceive_run(
             if recording is not None and perception.config.motion_prior == "odometry"
             else None
         ),
+        # The map's size, and whether it rolled: past GridConfig.max_cells it keeps a square
+        # window around the robot and drops what lies beyond.
+        "map_cells": int(perception.grid.log_odds.size),
+        "map_rolls": int(perception.grid.rolls),
+        "map_dropped_cells": int(perception.grid.dropped_cells),
         "self_masked_beams": (
             int(perception.self_mask.masked.sum()) if perception.self_mask is not None else 0
         ),
@@ -255,6 +260,14 @@ def print_summary(summary: dict[str, Any], console: Console | None = None) -> No
     if summary.get("motion_prior") == "constant-velocity":
         table.add_row(
             "pose", "no odometry: scan matching alone, each pose predicted by the last motion"
+        )
+    if summary.get("map_rolls"):
+        nx = math.isqrt(summary["map_cells"])
+        table.add_row(
+            "map",
+            f"rolled {summary['map_rolls']} times: it keeps the window of about {nx} x {nx} "
+            f"cells around the robot (max_cells); {summary['map_dropped_cells']:,} known cells "
+            "beyond it were dropped",
         )
     if summary.get("self_masked_beams"):
         table.add_row("self-masked", f"{summary['self_masked_beams']} beams see the robot's body")

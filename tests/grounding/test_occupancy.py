@@ -300,6 +300,34 @@ def test_the_grid_grows_keeping_what_it_knew():
     assert grid.occupied_at([[-5.5, 3.0], [-5.0, 3.5]]).all()
 
 
+def test_past_max_cells_the_grid_rolls_keeping_the_window_around_the_robot():
+    # 200 x 200 cells at most (10 m): a first grid of 4 m, then a drive 30 m along a corridor
+    cfg = GridConfig(initial_size=(4.0, 4.0), grow_margin=1.0, max_cells=40_000)
+    grid = OccupancyGrid(cfg, center=(0.0, 0.0))
+    corridor = np.array([[-3, -1.01, 40, -1.01], [-3, 1.01, 40, 1.01], [-3, -2, -3, 2]], float)
+    x = -2.5
+    while x < 30.0:
+        ranges, _ = room_scan(Pose(x, 0.0, 0.0), segments=corridor)
+        grid.update(Pose(x, 0.0, 0.0), np.minimum(ranges, 3.0), BEARINGS, 3.0)
+        assert grid.log_odds.size <= 40_000
+        # what the robot saw lately is kept: the walls beside it and those it passed
+        assert grid.occupied_at([[x + 0.5, -1.01], [x + 0.5, 1.01], [x, 1.01]]).all()
+        assert x < 0.0 or grid.occupied_at([[x - 2.0, 1.01], [x - 2.0, -1.01]]).all()
+        if x == 0.0:
+            assert grid.occupied_at([[-1.0, 1.01]]).all() and grid.rolls == 0
+        x += 0.5
+    assert grid.rolls >= 1 and grid.dropped_cells > 0
+    assert not grid.occupied_at([[-1.0, 1.01]]).any()  # dropped with the far end
+    xmin, xmax, _, _ = grid.extent
+    assert xmin <= x - 4.0 and xmax >= x + 2.0 and xmax - xmin == pytest.approx(10.0)
+    assert abs(xmin / 0.05 - round(xmin / 0.05)) < 1e-9  # still on the global lattice
+    dmax = grid.config.field_max_dist
+    fresh = np.minimum(ndimage.distance_transform_edt(~grid.occupied(), sampling=0.05), dmax)
+    np.testing.assert_allclose(grid.likelihood_field(), fresh, atol=1e-6)
+    with pytest.raises(ValueError, match="one scan spans .* rolling window of max_cells=40000"):
+        grid.update(Pose(x, 0.0, 0.0), np.full(181, 7.0), BEARINGS, 8.0)
+
+
 def test_outside_the_grid_nothing_is_known():
     grid = OccupancyGrid(GridConfig(extent=(0.0, 1.0, 0.0, 1.0)))
     grid.update(Pose(0.5, 0.5, 0.0), np.full(181, 0.3), BEARINGS, 8.0)
