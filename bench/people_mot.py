@@ -61,7 +61,7 @@ def annotations(
     return np.array([r for _, r in scans], dtype=np.int64), truth
 
 
-def run(bag: Path, gate: float, sync: float) -> dict:
+def run(bag: Path, gate: float, sync: float, seconds: float | None = None) -> dict:
     from grounding.jit import loaded_kernels, warm_up
     from grounding.scan import ScanSpec
     from ontogeny.experience import Experience
@@ -86,7 +86,10 @@ def run(bag: Path, gate: float, sync: float) -> dict:
     scored = []
     seen: set[int] = set()
     start = time.perf_counter()
+    t0 = frames[0].t
     for k, frame in enumerate(frames):
+        if seconds is not None and frame.t - t0 > seconds:
+            break
         percepts = perception.update(frame)
         seen.update(int(s.tracker) for s in percepts.snapshots if s.tracker is not None)
         if k not in by_scan:
@@ -104,12 +107,15 @@ def run(bag: Path, gate: float, sync: float) -> dict:
     score = clear_mot(scored, gate)
     return {
         "bag": str(bag),
-        "scans": len(frames),
+        "scans": perception.frames,
+        "seconds": seconds,
         "annotations": len(truth),
         "annotated_scans": len(scored),
         "odometry": contents.odometry,
         "motion_prior": perception.config.motion_prior,
         "trackers": len(seen),
+        "map_cells": int(perception.grid.log_odds.size),
+        "map_rolls": int(perception.grid.rolls),
         "wall_s": wall,
         "includes_compilation": loaded_kernels() > kernels,
         **score.as_dict(),
@@ -122,11 +128,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bag", type=Path, default=BAG, help="the annotated ROS bag")
     parser.add_argument("--gate", type=float, default=0.5, help="matching distance, m")
     parser.add_argument("--sync", type=float, default=0.06, help="annotation to scan, s")
+    parser.add_argument(
+        "--seconds", type=float, default=None, help="replay only the bag's first seconds"
+    )
     args = parser.parse_args(argv)
     if not args.bag.exists():
         print(f"skipped: {args.bag} is not there (the shared data are absent)", file=sys.stderr)
         return 0
-    out = run(args.bag, args.gate, args.sync)
+    out = run(args.bag, args.gate, args.sync, args.seconds)
     if args.json:
         print(json.dumps(out))
     else:

@@ -95,7 +95,8 @@ class PerceptionConfig:
     motion_prior: str = "odometry"
     """What predicts each pose before the scan is matched: ``"odometry"`` (the frames'), or
     ``"constant-velocity"`` (a recording without odometry: the last matched motion repeats, as
-    Hector SLAM does, and the frames' odometry is not read)."""
+    Hector SLAM does, and the frames' odometry is not read; after a scan that did not match
+    at once, none: the pose is predicted unmoved)."""
 
     def __post_init__(self) -> None:
         if self.motion_prior not in MOTION_PRIORS:
@@ -235,7 +236,15 @@ class Perception:
         )
         tick.pose = Pose(*map(float, pose))
         if self.config.motion_prior == "constant-velocity":
-            self._cv = [*self._cv[-1:], (tick.frame.t, tick.pose)]
+            loc = self.localizer
+            if loc.matched and not loc.searched:
+                self._cv = [*self._cv[-1:], (tick.frame.t, tick.pose)]
+            else:
+                # a scan that did not match at once (no match, or a search around a poor fit)
+                # gives no motion to repeat: the next prediction is this pose, unmoved. Else
+                # one bad match's jump repeats, and is matched on, tick after tick (on the
+                # leg_tracker bag the estimate reached 40 m/s within 10 s and the map 310 m)
+                self._cv = [(tick.frame.t, tick.pose)]
 
     def _constant_velocity(self, t: float) -> Odometry:
         """An odometry that repeats the last matched motion (scaled to this frame's interval):

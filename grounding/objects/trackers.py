@@ -266,6 +266,28 @@ class Trackers:
             reach = max(reach, track.last.radius + 2.0 * track.size + self.config.margin)
         return math.hypot(ax - bx, ay - by) <= reach
 
+    def _near_pairs(
+        self, ids: list[int], snapshots: tuple[Snapshot, ...], sides: list[bool]
+    ) -> list[list[int]]:
+        """Per tracker of ``ids``, the snapshots (indices, in order) it may claim: those
+        within its largest reach (``_claims``'s, any span or side) and a margin, found over all
+        pairs at once; ``_claims`` decides on these alone (a long run keeps hundreds of trackers
+        out of view alive, and most pairs are metres apart)."""
+        if not ids or not snapshots:
+            return [[] for _ in ids]
+        m = self.config.margin
+        tracks = [self._live[i] for i in ids]
+        a = np.array([(*t.last.center, t.size, t.last.radius, t.missed) for t in tracks])
+        b = np.array([(*s.center, s.radius) for s in snapshots])
+        size = np.maximum(a[:, 2], 2.0 * a[:, 2] - a[:, 3])  # the span's, if away
+        side = a[:, 3] + 2.0 * a[:, 2] + m
+        reach = np.maximum(size[:, None], b[None, :, 2]) + (m * (1 + a[:, 4]))[:, None]
+        reach = np.maximum(reach, side[:, None])
+        dx = a[:, None, 0] - b[None, :, 0]
+        dy = a[:, None, 1] - b[None, :, 1]
+        close = dx * dx + dy * dy <= (reach * (1 + 1e-9) + 1e-9) ** 2
+        return [np.flatnonzero(row).tolist() for row in close]
+
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
         done = replace(track.tracker, ended=track.last.t, end_reason=reason)
         self.history.append(done)
@@ -278,13 +300,12 @@ class Trackers:
         other_side: Callable[[Snapshot], bool] | None = None,
     ) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
         sides = [other_side is not None and other_side(s) for s in snapshots]
+        near = self._near_pairs(ids, snapshots, sides)
         claims = {
             i: [
-                k
-                for k, s in enumerate(snapshots)
-                if self._claims(self._live[i], s, other_side=sides[k])
+                k for k in near[q] if self._claims(self._live[i], snapshots[k], other_side=sides[k])
             ]
-            for i in ids
+            for q, i in enumerate(ids)
         }
         claimants: dict[int, list[int]] = {k: [] for k in range(len(snapshots))}
         for i in ids:

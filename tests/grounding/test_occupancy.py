@@ -328,6 +328,31 @@ def test_past_max_cells_the_grid_rolls_keeping_the_window_around_the_robot():
         grid.update(Pose(x, 0.0, 0.0), np.full(181, 7.0), BEARINGS, 8.0)
 
 
+def test_the_field_is_redone_near_the_cells_freed_as_a_distance_transform_would():
+    from grounding.map.map_update import field_offsets, refresh_freed
+
+    grid = build_room_map(40)
+    grid.likelihood_field()
+    # two corners of the room let go of, 6 m apart: only the cells near them are redone
+    freed = np.array([[0.0, 0.0], [6.0, 4.0], [3.0, 0.0]])
+    grid.release(freed)
+    assert grid._stale is None and grid._freed  # the redo near the freed cells, not a box
+    dmax = grid.config.field_max_dist
+    fresh = np.minimum(ndimage.distance_transform_edt(~grid.occupied(), sampling=0.05), dmax)
+    np.testing.assert_array_equal(grid.likelihood_field(), fresh.astype(np.float32))
+    # the kernel alone, on a random map, against the plain distance transform
+    rng = np.random.default_rng(5)
+    log_odds = np.where(rng.random((60, 50)) < 0.02, 1.0, -1.0).astype(np.float32)
+    field = np.minimum(ndimage.distance_transform_edt(log_odds <= 0, sampling=0.05), 0.5)
+    field = field.astype(np.float32)
+    cells = np.argwhere(log_odds > 0)[::3]
+    log_odds[cells[:, 0], cells[:, 1]] = -1.0
+    offsets, dist = field_offsets(0.05, 0.5)
+    refresh_freed(field, log_odds, cells, np.float32(0.0), offsets, dist, 0.05, 0.5)
+    fresh = np.minimum(ndimage.distance_transform_edt(log_odds <= 0, sampling=0.05), 0.5)
+    np.testing.assert_array_equal(field, fresh.astype(np.float32))
+
+
 def test_outside_the_grid_nothing_is_known():
     grid = OccupancyGrid(GridConfig(extent=(0.0, 1.0, 0.0, 1.0)))
     grid.update(Pose(0.5, 0.5, 0.0), np.full(181, 0.3), BEARINGS, 8.0)

@@ -136,3 +136,25 @@ def test_a_stage_is_a_method_timed_in_the_loop() -> None:
         perception.update(frame(k, START, [], rng))
     assert perception.calls == 3
     assert tuple(perception.timings) == (*STAGES, "count") and perception.timings["count"] > 0
+
+
+def test_without_odometry_only_a_matched_motion_is_repeated() -> None:
+    # scan matching alone: the robot drives 5 cm a tick along the room; one scan sees nothing
+    # (every beam a no-return), so it matches nothing and gives no motion to repeat
+    rng = np.random.default_rng(1)
+    perception = Perception(START, PerceptionConfig(motion_prior="constant-velocity"))
+    for k in range(12):
+        pose = Pose(START.x + 0.05 * k, START.y, 0.0)
+        perception.update(frame(k, pose, [], rng))
+        assert perception.localizer.matched or k == 0
+    # while matched, each prediction repeats the last step: 5 cm on from the last pose
+    assert perception.localizer.prediction.x == pytest.approx(START.x + 0.05 * 11, abs=0.02)
+    blind = frame(12, Pose(START.x + 0.6, START.y, 0.0), [], rng)
+    blind = SensorFrame(blind.t, LaserScan(blind.t, np.full(181, 8.0)), blind.odometry)
+    after = perception.update(blind).pose
+    assert not perception.localizer.matched
+    assert after.x == pytest.approx(START.x + 0.6, abs=0.02)  # the prediction, matched on
+    perception.update(frame(13, Pose(START.x + 0.65, START.y, 0.0), [], rng))
+    # the unmatched scan's pose is predicted unmoved: its step is not repeated
+    assert perception.localizer.prediction.x == pytest.approx(after.x, abs=1e-9)
+    assert perception.pose.x == pytest.approx(START.x + 0.65, abs=0.02)  # matched again

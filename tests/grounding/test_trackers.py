@@ -288,3 +288,30 @@ def test_join_rules() -> None:
         TrackerConfig(join_window=1)
     with pytest.raises(ConfigurationError, match="join_radius"):
         TrackerConfig(join_radius=-0.1)
+
+
+def test_the_claims_found_over_all_pairs_at_once_are_those_of_every_pair() -> None:
+    # many trackers, some out of view (their span and other side reach farther), many
+    # snapshots: the pairs kept for ``_claims`` hold every claim ``_claims`` makes
+    import numpy as np
+
+    rng = np.random.default_rng(4)
+    trackers = Trackers()
+    places = rng.uniform((0, 0, 0.05), (20, 20, 0.5), (40, 3))
+    trackers.update(0.0, tuple(snap(0.0, x, y, r) for x, y, r in places))
+    for track in list(trackers._live.values())[::3]:
+        track.away, track.missed, track.size = 5, 2, track.size * 1.7
+    ids = list(trackers._live)
+    near_them = places[rng.integers(0, 40, 60), :2] + rng.normal(0, 0.5, (60, 2))
+    shots = tuple(
+        snap(0.1, x, y, r) for (x, y), r in zip(near_them, rng.uniform(0.05, 0.3, 60), strict=True)
+    )
+    sides = [bool(b) for b in rng.random(len(shots)) < 0.3]
+    near = trackers._near_pairs(ids, shots, sides)
+    every = [
+        [k for k, s in enumerate(shots) if trackers._claims(trackers._live[i], s, True, sides[k])]
+        for i in ids
+    ]
+    assert sum(map(len, every)) > 30  # the claims are many ...
+    assert all(set(e) <= set(n) for e, n in zip(every, near, strict=True))  # ... all kept
+    assert sum(map(len, near)) < 0.2 * len(ids) * len(shots)  # ... and most pairs are not
