@@ -9,6 +9,13 @@ seen from; the truth is the ``/ground_truth_people_tracks`` message (``leg_track
 and position in the laser's frame) recorded within ``--sync`` seconds of the scan. Only scans
 with an annotation are scored. Matching within ``--gate`` m (``ontogeny.experiments.mot``).
 
+Two selections of hypotheses are scored: ``every_tracked`` (every tracked snapshot) and
+``min_readings`` (those of at least ``--min-readings`` readings: evidence enough for a person,
+where outdoor clutter at the edge of the range gives trackers of a few readings). Each is scored
+over the whole bag and over its two halves in time: ``dev`` (the first, where
+``--min-readings`` was chosen: the least of recall and precision at its highest) and ``test``
+(the second, never looked at while choosing). The run itself is one replay of the whole bag.
+
     python bench/people_mot.py            # figures as text
     python bench/people_mot.py --json     # one JSON object
 """
@@ -61,7 +68,9 @@ def annotations(
     return np.array([r for _, r in scans], dtype=np.int64), truth
 
 
-def run(bag: Path, gate: float, sync: float, seconds: float | None = None) -> dict:
+def run(
+    bag: Path, gate: float, sync: float, seconds: float | None = None, min_readings: int = 12
+) -> dict:
     from grounding.jit import loaded_kernels, warm_up
     from grounding.scan import ScanSpec
     from ontogeny.experience import Experience
@@ -83,7 +92,7 @@ def run(bag: Path, gate: float, sync: float, seconds: float | None = None) -> di
         k = k if abs(recorded[k] - ns) <= abs(recorded[k - 1] - ns) else k - 1
         if abs(recorded[k] - ns) <= sync * 1e9:
             by_scan.setdefault(k, []).append((tid, (x, y)))
-    scored = []
+    scored: list[tuple[float, list, list]] = []
     seen: set[int] = set()
     start = time.perf_counter()
     t0 = frames[0].t
@@ -101,10 +110,24 @@ def run(bag: Path, gate: float, sync: float, seconds: float | None = None) -> di
             if snap.tracker is None:
                 continue
             dx, dy = snap.center[0] - x, snap.center[1] - y
-            hyps.append((int(snap.tracker), (c * dx + s * dy, -s * dx + c * dy)))
-        scored.append((by_scan[k], hyps))
+            hyps.append((int(snap.tracker), (c * dx + s * dy, -s * dx + c * dy), len(snap.support)))
+        scored.append((frame.t, by_scan[k], hyps))
     wall = time.perf_counter() - start
-    score = clear_mot(scored, gate)
+    t_mid = (frames[0].t + frames[min(perception.frames, len(frames)) - 1].t) / 2
+
+    def score(least: int, part: str) -> dict:
+        chosen = [
+            (truth, [(i, xy) for i, xy, n in hyps if n >= least])
+            for t, truth, hyps in scored
+            if part == "all" or (t < t_mid) == (part == "dev")
+        ]
+        return clear_mot(chosen, gate).as_dict()
+
+    selections = {"every_tracked": 1, "min_readings": min_readings}
+    splits = {
+        name: {part: score(least, part) for part in ("all", "dev", "test")}
+        for name, least in selections.items()
+    }
     return {
         "bag": str(bag),
         "scans": perception.frames,
@@ -118,7 +141,12 @@ def run(bag: Path, gate: float, sync: float, seconds: float | None = None) -> di
         "map_rolls": int(perception.grid.rolls),
         "wall_s": wall,
         "includes_compilation": loaded_kernels() > kernels,
-        **score.as_dict(),
+        "min_readings": min_readings,
+        "split_t_s": t_mid - frames[0].t,
+        # the headline: every tracked snapshot over the whole bag (as before); the
+        # selections and splits below
+        **splits["every_tracked"]["all"],
+        "selections": splits,
     }
 
 
@@ -131,16 +159,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--seconds", type=float, default=None, help="replay only the bag's first seconds"
     )
+    parser.add_argument(
+        "--min-readings", type=int, default=12, help="the min_readings selection's least support"
+    )
     args = parser.parse_args(argv)
     if not args.bag.exists():
         print(f"skipped: {args.bag} is not there (the shared data are absent)", file=sys.stderr)
         return 0
-    out = run(args.bag, args.gate, args.sync, args.seconds)
+    out = run(args.bag, args.gate, args.sync, args.seconds, args.min_readings)
     if args.json:
         print(json.dumps(out))
     else:
         for key, value in out.items():
+            if key == "selections":
+                continue
             print(f"{key:<22} {value:.4f}" if isinstance(value, float) else f"{key:<22} {value}")
+        for name, parts in out["selections"].items():
+            for part, m in parts.items():
+                print(
+                    f"{name:<14} {part:<5} recall {m['recall'] or 0:.3f} precision "
+                    f"{m['precision'] or 0:.3f} MOTA {m['mota'] or 0:.3f} id switches "
+                    f"{m['id_switches']} ({m['frames']} scans)"
+                )
     return 0
 
 

@@ -232,6 +232,36 @@ def test_the_correlative_search_recovers_from_a_large_slip():
     assert pose_error(pose2, truth)[1] > 1.0  # without it the slip is not undone
 
 
+def test_the_correlative_search_is_the_plain_search_over_every_pose():
+    # the compiled search gives up poses early; a plain one scores every pose in full, in the
+    # same order, the first least cost winning: the same pose, bit for bit
+    from grounding.localization.matching import _cost, correlative_search, scan_points
+
+    grid = mapped_room()
+    rng = np.random.default_rng(6)
+    fv = grid.field_view()
+    for truth, guess in [
+        (Pose(2.5, 1.5, 1.0), Pose(2.6, 1.4, 0.8)),
+        (Pose(3.5, 2.5, -2.0), Pose(3.5, 2.5, -2.0)),
+        (Pose(1.8, 1.2, 0.3), Pose(2.0, 1.1, 0.45)),
+    ]:
+        ranges, _ = scan_at(truth, rng)
+        pts, _ = scan_points(ranges, BEARINGS, 8.0, 0.7, 0.1, 20)
+        hxy, hth, steps, scale = 0.3, 0.3, 3, 0.05
+        best, want = 1e300, (guess.x, guess.y, guess.theta)
+        for a in range(-steps, steps + 1):
+            th = guess.theta + hth * a / steps
+            for b in range(-steps, steps + 1):
+                x = guess.x + hxy * b / steps
+                for e in range(-steps, steps + 1):
+                    y = guess.y + hxy * e / steps
+                    cost = _cost(fv, pts, x, y, th, scale)[0] + 1e-9 * (a * a + b * b + e * e)
+                    if cost < best:
+                        best, want = cost, (x, y, th)
+        got = correlative_search(fv, pts, guess.x, guess.y, guess.theta, hxy, hth, steps, scale)
+        assert got == want
+
+
 def test_with_an_empty_map_the_prediction_is_kept():
     grid = OccupancyGrid(center=(3.0, 2.0))
     start = Pose(1.0, 2.0, 0.5)

@@ -219,6 +219,7 @@ def test_a_bag_without_odometry_runs_on_scan_matching_alone(
     assert summary["bag"]["odometry"] == "none (scan matching alone)"
     assert summary["motion_prior"] == "constant-velocity"
     assert summary["odometry_vs_estimate_final_m"] is None
+    assert summary["map_rolls"] == 0 and 0 < summary["map_cells"] <= 10_000_000
     run = Experience.from_recording(Recording(bag, "bag"))
     assert run.perception.config.motion_prior == "constant-velocity"
     estimates = [run.perception.update(f).pose for f in run.body.frames]
