@@ -31,6 +31,7 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -69,7 +70,12 @@ def annotations(
 
 
 def run(
-    bag: Path, gate: float, sync: float, seconds: float | None = None, min_readings: int = 12
+    bag: Path,
+    gate: float,
+    sync: float,
+    seconds: float | None = None,
+    min_readings: int = 12,
+    reach_correction: bool = True,
 ) -> dict:
     from grounding.jit import loaded_kernels, warm_up
     from grounding.scan import ScanSpec
@@ -84,6 +90,8 @@ def run(
     if len(recorded) != len(frames) + contents.dropped:
         raise SystemExit(f"{bag}: {len(recorded)} scans but {len(frames)} frames")
     perception = experience.perception
+    if not reach_correction:
+        perception.config = replace(perception.config, reach_correction=False)
     warm_up(ScanSpec.of(frames[0].scan))
     kernels = loaded_kernels()
     by_scan: dict[int, list[tuple[int, tuple[float, float]]]] = {}
@@ -142,6 +150,7 @@ def run(
         "wall_s": wall,
         "includes_compilation": loaded_kernels() > kernels,
         "min_readings": min_readings,
+        "reach_correction": perception.config.reach_correction,
         "split_t_s": t_mid - frames[0].t,
         # the headline: every tracked snapshot over the whole bag (as before); the
         # selections and splits below
@@ -162,11 +171,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--min-readings", type=int, default=12, help="the min_readings selection's least support"
     )
+    parser.add_argument(
+        "--no-reach-correction",
+        action="store_true",
+        help="trackers do not reach farther by the pose's correction (PerceptionConfig)",
+    )
     args = parser.parse_args(argv)
     if not args.bag.exists():
         print(f"skipped: {args.bag} is not there (the shared data are absent)", file=sys.stderr)
         return 0
-    out = run(args.bag, args.gate, args.sync, args.seconds, args.min_readings)
+    out = run(
+        args.bag, args.gate, args.sync, args.seconds, args.min_readings,
+        not args.no_reach_correction,
+    )  # fmt: skip
     if args.json:
         print(json.dumps(out))
     else:

@@ -98,6 +98,11 @@ class PerceptionConfig:
     Hector SLAM does, and the frames' odometry is not read; after a scan that did not match
     at once, none: the pose is predicted unmoved)."""
 
+    reach_correction: bool = True
+    """With the constant-velocity prior, a tracker claims a snapshot up to the pose
+    estimate's correction this tick farther (its shift, and its turn times the tracker's range:
+    ``Trackers.update``'s ``jump``). With odometry it is not applied (not measured there)."""
+
     def __post_init__(self) -> None:
         if self.motion_prior not in MOTION_PRIORS:
             raise ConfigurationError(
@@ -364,8 +369,17 @@ class Perception:
             def seen_from_another_side(snapshot: Snapshot) -> bool:  # only an object's other side
                 return bool(side[list(snapshot.support)].all())
 
+        jump = None
+        if self.config.motion_prior == "constant-velocity" and self.config.reach_correction:
+            # without odometry the matched pose jumps from its prediction by whole decimetres
+            # and degrees: every object's place in the map moved with it this tick
+            q = self.localizer.prediction
+            jump = (
+                pose[0], pose[1], math.hypot(pose[0] - q.x, pose[1] - q.y),
+                abs(math.remainder(pose[2] - q.theta, math.tau)),
+            )  # fmt: skip
         tick.tracked = self.trackers.update(
-            tick.frame.t, tick.snapshots, in_view, spacing, seen_from_another_side
+            tick.frame.t, tick.snapshots, in_view, spacing, seen_from_another_side, jump
         )
         self._last_snapshots = tick.tracked.snapshots
         if tick.tracked.started and self.config.extent.ticks > 0:

@@ -3,7 +3,9 @@
 A live tracker *claims* a new snapshot (c', r') when ``|c - c'| <= max(R, r') + margin * (1 +
 missed)``, with c its last snapshot's centre and R its *size*, the largest radius any of its
 snapshots had: the new centre lies within the tracker's circle, or the old within the new, give or
-take how far an object moves in a tick (the margin widens with each tick the tracker went unseen).
+take how far an object moves in a tick (the margin widens with each tick the tracker went unseen),
+and, when the caller says the pose estimate was corrected this tick (``update``'s ``jump``), as far
+as that moved the object's place in the map.
 The size, not the last radius, because a snapshot's circle encloses only the part of the object in
 view: when part of it leaves view (the edge of the field of view sweeping over it, a face seen
 end-on as the robot turns beside it) the visible part shrinks and its centre jumps along the
@@ -210,6 +212,7 @@ class Trackers:
         self.config = config or TrackerConfig()
         self._live: dict[int, _Track] = {}
         self._next_id = 1
+        self._jump: tuple[float, float, float, float] | None = None
         self.history: list[Tracker] = []
         """Every tracker that ended, in the order they ended."""
 
@@ -261,6 +264,9 @@ class Trackers:
         if span and track.away:  # back into view, seen from another side: anywhere on it
             size = max(size, 2.0 * size - track.last.radius)
         reach = max(size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        if self._jump is not None:  # the map frame moved under the objects this tick
+            x, y, shift, turn = self._jump
+            reach += shift + turn * math.hypot(ax - x, ay - y)
         if other_side and track.away:
             # its object seen from another side: up to twice its size beyond the part last seen
             reach = max(reach, track.last.radius + 2.0 * track.size + self.config.margin)
@@ -283,6 +289,9 @@ class Trackers:
         side = a[:, 3] + 2.0 * a[:, 2] + m
         reach = np.maximum(size[:, None], b[None, :, 2]) + (m * (1 + a[:, 4]))[:, None]
         reach = np.maximum(reach, side[:, None])
+        if self._jump is not None:
+            x, y, shift, turn = self._jump
+            reach = reach + (shift + turn * np.hypot(a[:, 0] - x, a[:, 1] - y))[:, None]
         dx = a[:, None, 0] - b[None, :, 0]
         dy = a[:, None, 1] - b[None, :, 1]
         close = dx * dx + dy * dy <= (reach * (1 + 1e-9) + 1e-9) ** 2
@@ -396,6 +405,7 @@ class Trackers:
         in_view: Callable[[Snapshot], bool] | None = None,
         spacing: Callable[[Snapshot], float] | None = None,
         other_side: Callable[[Snapshot], bool] | None = None,
+        jump: tuple[float, float, float, float] | None = None,
     ) -> TrackerUpdate:
         """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
 
@@ -414,7 +424,12 @@ class Trackers:
                 object out of view (``grounding.objects.unseen_floor.other_side``): a tracker out of
                 view claims it up to its last circle grown by twice its size, and it starts
                 no tracker; None: no snapshot is.
+            jump: (x, y, shift, turn): the robot at (x, y) and the pose estimate's correction
+                this tick, ``shift`` m and ``turn`` rad: every object's place moved with it, by
+                up to shift + turn x its range, and its tracker reaches that much farther.
+                None: no correction.
         """
+        self._jump = jump
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)

@@ -315,3 +315,14 @@ def test_the_claims_found_over_all_pairs_at_once_are_those_of_every_pair() -> No
     assert sum(map(len, every)) > 30  # the claims are many ...
     assert all(set(e) <= set(n) for e, n in zip(every, near, strict=True))  # ... all kept
     assert sum(map(len, near)) < 0.2 * len(ids) * len(shots)  # ... and most pairs are not
+
+
+def test_a_tracker_reaches_as_far_as_the_pose_correction_moved_its_object() -> None:
+    # the robot at the origin; the pose estimate turned 6 degrees this tick, so an object 3 m
+    # off seems to move 31 cm, beyond the margin: with the correction its tracker claims it
+    shifted = (3.0 * math.cos(0.1), 3.0 * math.sin(0.1))
+    for jump, same in ((None, False), ((0.0, 0.0, 0.0, 0.1), True)):
+        trackers = Trackers()
+        trackers.update(0.0, (snap(0.0, 3.0, 0.0, r=0.1),))
+        out = trackers.update(0.1, (snap(0.1, *shifted, r=0.1),), jump=jump)
+        assert (out.snapshots[0].tracker == 1) is same
