@@ -15,6 +15,8 @@ where outdoor clutter at the edge of the range gives trackers of a few readings)
 over the whole bag and over its two halves in time: ``dev`` (the first, where
 ``--min-readings`` was chosen: the least of recall and precision at its highest) and ``test``
 (the second, never looked at while choosing). The run itself is one replay of the whole bag.
+``--no-reach-correction`` turns off the trackers' reach by the pose's correction
+(``PerceptionConfig.reach_correction``), for its ablation.
 
     python bench/people_mot.py            # figures as text
     python bench/people_mot.py --json     # one JSON object
