@@ -66,10 +66,16 @@ def test_the_compiled_flips_update_matches_numpy_bit_for_bit():
         flips = np.ascontiguousarray(rng.permutation(flips), dtype=np.int64)
         field = np.array(grid.likelihood_field())  # a copy, before either update
         want = _flips_by_numpy(grid, field, flips)
-        grid._stale = None
+        grid._stale, grid._freed = None, []
         grid._apply_flips(flips)
         assert grid._field.tobytes() == field.tobytes()
-        assert grid._stale == want
+        # the cells now free are kept for the field's redo near them (``refresh_freed``)
+        kept = np.concatenate(grid._freed) if grid._freed else np.zeros((0, 2), np.int64)
+        free = kept[grid.log_odds[kept[:, 0], kept[:, 1]] <= grid.config.occupied_threshold]
+        box = None
+        if len(free):
+            box = (free[:, 0].min(), free[:, 0].max() + 1, free[:, 1].min(), free[:, 1].max() + 1)
+        assert box == want
 
 
 def test_through_and_receding_skip_only_while_no_cell_can_qualify():
