@@ -95,7 +95,13 @@ class PerceptionConfig:
     motion_prior: str = "odometry"
     """What predicts each pose before the scan is matched: ``"odometry"`` (the frames'), or
     ``"constant-velocity"`` (a recording without odometry: the last matched motion repeats, as
-    Hector SLAM does, and the frames' odometry is not read)."""
+    Hector SLAM does, and the frames' odometry is not read; after a scan that did not match
+    at once, none: the pose is predicted unmoved)."""
+
+    reach_correction: bool = True
+    """With the constant-velocity prior, a tracker claims a snapshot up to the pose
+    estimate's correction this tick farther (its shift, and its turn times the tracker's range:
+    ``Trackers.update``'s ``jump``). With odometry it is not applied (not measured there)."""
 
     def __post_init__(self) -> None:
         if self.motion_prior not in MOTION_PRIORS:
@@ -235,7 +241,15 @@ class Perception:
         )
         tick.pose = Pose(*map(float, pose))
         if self.config.motion_prior == "constant-velocity":
-            self._cv = [*self._cv[-1:], (tick.frame.t, tick.pose)]
+            loc = self.localizer
+            if loc.matched and not loc.searched:
+                self._cv = [*self._cv[-1:], (tick.frame.t, tick.pose)]
+            else:
+                # a scan that did not match at once (no match, or a search around a poor fit)
+                # gives no motion to repeat: the next prediction is this pose, unmoved. Else
+                # one bad match's jump repeats, and is matched on, tick after tick (on the
+                # leg_tracker bag the estimate reached 40 m/s within 10 s and the map 310 m)
+                self._cv = [(tick.frame.t, tick.pose)]
 
     def _constant_velocity(self, t: float) -> Odometry:
         """An odometry that repeats the last matched motion (scaled to this frame's interval):
@@ -356,8 +370,17 @@ class Perception:
             def seen_from_another_side(snapshot: Snapshot) -> bool:  # only an object's other side
                 return bool(side[list(snapshot.support)].all())
 
+        jump = None
+        if self.config.motion_prior == "constant-velocity" and self.config.reach_correction:
+            # without odometry the matched pose jumps from its prediction by whole decimetres
+            # and degrees: every object's place in the map moved with it this tick
+            q = self.localizer.prediction
+            jump = (
+                pose[0], pose[1], math.hypot(pose[0] - q.x, pose[1] - q.y),
+                abs(math.remainder(pose[2] - q.theta, math.tau)),
+            )  # fmt: skip
         tick.tracked = self.trackers.update(
-            tick.frame.t, tick.snapshots, in_view, spacing, seen_from_another_side
+            tick.frame.t, tick.snapshots, in_view, spacing, seen_from_another_side, jump
         )
         self._last_snapshots = tick.tracked.snapshots
         if tick.tracked.started and self.config.extent.ticks > 0:

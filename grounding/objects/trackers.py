@@ -3,7 +3,9 @@
 A live tracker *claims* a new snapshot (c', r') when ``|c - c'| <= max(R, r') + margin * (1 +
 missed)``, with c its last snapshot's centre and R its *size*, the largest radius any of its
 snapshots had: the new centre lies within the tracker's circle, or the old within the new, give or
-take how far an object moves in a tick (the margin widens with each tick the tracker went unseen).
+take how far an object moves in a tick (the margin widens with each tick the tracker went unseen),
+and, when the caller says the pose estimate was corrected this tick (``update``'s ``jump``), as far
+as that moved the object's place in the map.
 The size, not the last radius, because a snapshot's circle encloses only the part of the object in
 view: when part of it leaves view (the edge of the field of view sweeping over it, a face seen
 end-on as the robot turns beside it) the visible part shrinks and its centre jumps along the
@@ -222,6 +224,7 @@ class Trackers:
         self._candidates: list[tuple[float, float, float, int, int]] = []
         """Last tick's snapshots too small to start a tracker (``_by_evidence``)."""
         self._next_id = 1
+        self._jump: tuple[float, float, float, float] | None = None
         self.history: list[Tracker] = []
         """Every tracker that ended, in the order they ended."""
 
@@ -273,10 +276,38 @@ class Trackers:
         if span and track.away:  # back into view, seen from another side: anywhere on it
             size = max(size, 2.0 * size - track.last.radius)
         reach = max(size, snapshot.radius) + self.config.margin * (1 + track.missed)
+        if self._jump is not None:  # the map frame moved under the objects this tick
+            x, y, shift, turn = self._jump
+            reach += shift + turn * math.hypot(ax - x, ay - y)
         if other_side and track.away:
             # its object seen from another side: up to twice its size beyond the part last seen
             reach = max(reach, track.last.radius + 2.0 * track.size + self.config.margin)
         return math.hypot(ax - bx, ay - by) <= reach
+
+    def _near_pairs(
+        self, ids: list[int], snapshots: tuple[Snapshot, ...], sides: list[bool]
+    ) -> list[list[int]]:
+        """Per tracker of ``ids``, the snapshots (indices, in order) it may claim: those
+        within its largest reach (``_claims``'s, any span or side) and a margin, found over all
+        pairs at once; ``_claims`` decides on these alone (a long run keeps hundreds of trackers
+        out of view alive, and most pairs are metres apart)."""
+        if not ids or not snapshots:
+            return [[] for _ in ids]
+        m = self.config.margin
+        tracks = [self._live[i] for i in ids]
+        a = np.array([(*t.last.center, t.size, t.last.radius, t.missed) for t in tracks])
+        b = np.array([(*s.center, s.radius) for s in snapshots])
+        size = np.maximum(a[:, 2], 2.0 * a[:, 2] - a[:, 3])  # the span's, if away
+        side = a[:, 3] + 2.0 * a[:, 2] + m
+        reach = np.maximum(size[:, None], b[None, :, 2]) + (m * (1 + a[:, 4]))[:, None]
+        reach = np.maximum(reach, side[:, None])
+        if self._jump is not None:
+            x, y, shift, turn = self._jump
+            reach = reach + (shift + turn * np.hypot(a[:, 0] - x, a[:, 1] - y))[:, None]
+        dx = a[:, None, 0] - b[None, :, 0]
+        dy = a[:, None, 1] - b[None, :, 1]
+        close = dx * dx + dy * dy <= (reach * (1 + 1e-9) + 1e-9) ** 2
+        return [np.flatnonzero(row).tolist() for row in close]
 
     def _end(self, track: _Track, reason: EndReason) -> Tracker:
         done = replace(track.tracker, ended=track.last.t, end_reason=reason)
@@ -290,13 +321,12 @@ class Trackers:
         other_side: Callable[[Snapshot], bool] | None = None,
     ) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
         sides = [other_side is not None and other_side(s) for s in snapshots]
+        near = self._near_pairs(ids, snapshots, sides)
         claims = {
             i: [
-                k
-                for k, s in enumerate(snapshots)
-                if self._claims(self._live[i], s, other_side=sides[k])
+                k for k in near[q] if self._claims(self._live[i], snapshots[k], other_side=sides[k])
             ]
-            for i in ids
+            for q, i in enumerate(ids)
         }
         claimants: dict[int, list[int]] = {k: [] for k in range(len(snapshots))}
         for i in ids:
@@ -387,6 +417,7 @@ class Trackers:
         in_view: Callable[[Snapshot], bool] | None = None,
         spacing: Callable[[Snapshot], float] | None = None,
         other_side: Callable[[Snapshot], bool] | None = None,
+        jump: tuple[float, float, float, float] | None = None,
     ) -> TrackerUpdate:
         """Associate this tick's snapshots (taken at time ``t``) with the live trackers.
 
@@ -405,8 +436,13 @@ class Trackers:
                 object out of view (``grounding.objects.unseen_floor.other_side``): a tracker out of
                 view claims it up to its last circle grown by twice its size, and it starts
                 no tracker; None: no snapshot is.
+            jump: (x, y, shift, turn): the robot at (x, y) and the pose estimate's correction
+                this tick, ``shift`` m and ``turn`` rad: every object's place moved with it, by
+                up to shift + turn x its range, and its tracker reaches that much farther.
+                None: no correction.
         """
         previous, self._candidates = self._candidates, []
+        self._jump = jump
         if not snapshots and not self._live:
             return _NOTHING
         ids = list(self._live)
