@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 from kb.ontology import Action, Behaviour, Constraint, PerceptGoal, Point
+from planner.ablation import off
 from planner.preconditions import derived
 from planner.situation import Situation
 
@@ -87,7 +88,7 @@ def aim_of(goal: PerceptGoal, epsilon: float = 0.0) -> Aim:
     if goal.relation == "within":
         share = LOC_PRECISION if goal.percept == "loc" else PRECISION
         return Aim(goal.target, goal.tolerance * share)
-    margin = MARGIN * epsilon
+    margin = (0.0 if off("stop-margin") else MARGIN) * epsilon
     target = float(goal.target)  # type: ignore[arg-type]
     return Aim(target - margin if goal.relation == "<=" else target + margin, margin, goal.relation)
 

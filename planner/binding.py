@@ -24,6 +24,7 @@ from grounding.shapes.shape import ShapeModel, pack
 from kb.errors import ShapeError
 from kb.ontology import PerceptGoal, Point
 from kb.rules import ref_id
+from planner.ablation import off
 from sim.sensors import Pose
 
 MARGIN = 1.5
@@ -239,8 +240,9 @@ class ConceptBinder:
         )
         if cost[wanted] > self.bound or best != wanted:
             return "no", said
-        if second < self.margin * cost[wanted]:
-            return "doubt", f"{said} (the next concept within the margin x{self.margin:g})"
+        margin = 1.0 if off("binding-margin") else self.margin
+        if second < margin * cost[wanted]:
+            return "doubt", f"{said} (the next concept within the margin x{margin:g})"
         if n < self.views:
             return "doubt", f"{said} ({self.views} needed)"
         return "yes", said

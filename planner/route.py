@@ -23,7 +23,8 @@ import numpy as np
 from scipy import ndimage
 
 from kb.ontology import PerceptGoal, Point
-from planner.navigate import FreeSpace, Path, find_path
+from planner.ablation import off
+from planner.navigate import SNAP, FreeSpace, Path, find_path
 
 ROUTE_CLEARANCE = 0.25
 """m kept between the pushed object and anything on its way, beyond touching."""
@@ -39,7 +40,13 @@ MIN_RADIUS = 0.1
 
 
 def blocked_target(grid: object, target: Point, radius: float, loc: Point | None = None) -> str:
-    """Why an object of ``radius`` (m) cannot stand at ``target`` on the map ('' when it may)."""
+    """Why an object of ``radius`` (m) cannot stand at ``target`` on the map ('' when it may).
+
+    The map is looked at as the object would meet it: its occupied cells grown by the object's
+    radius (``_grown``), so a face seen with gaps narrower than the object is a closed outline.
+    """
+    if off("furniture"):
+        return ""
     radius = max(radius, MIN_RADIUS)
     occupied = np.asarray(grid.occupied(), dtype=bool)  # type: ignore[attr-defined]
     res = float(grid.resolution)  # type: ignore[attr-defined]
@@ -56,21 +63,25 @@ def blocked_target(grid: object, target: Point, radius: float, loc: Point | None
             f"the target {_fmt(target)} is inside furniture or a wall: {hits} of the map's occupied "
             f"cells lie within the object's radius {radius:.2f} m of it"
         )
-    unknown = (np.asarray(grid.log_odds) == 0.0) & ~np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
-    if unknown[i, j]:
-        walled = sum(_meets_occupied(occupied, unknown, i, j, a, REACH / res) for a in _RAYS)
+    clear = np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    grown = _grown(occupied, radius / res)
+    if not clear[i, j]:
+        walled = sum(_meets_occupied(grown, clear, i, j, a, REACH / res) for a in _RAYS)
         if walled >= ENCLOSED_RAYS:
             return (
                 f"the target {_fmt(target)} is inside furniture: floor never observed, enclosed by the "
-                f"map's occupied cells ({walled} of {len(_RAYS)} rays from it meet one within {REACH:g} m)"
+                f"map's occupied cells ({walled} of {len(_RAYS)} rays from it meet one, grown by the "
+                f"object's radius {radius:.2f} m, within {REACH:g} m)"
             )
     if loc is None:
         return ""
     # Floor the object cannot reach from where it is, over the map grown by its radius (floor
-    # never observed counted free): the inside of furniture, its gaps narrower than the object.
-    space = FreeSpace.from_grid(grid, robot_radius=radius, clearance=0.0)
-    start, end = space.snap(loc), space.cell_of(target)
-    if start is None or space.is_free(target) and _connected(space, start, end):
+    # never observed counted free, within the floor observed: a wall never seen is no way out
+    # of the room): the inside of furniture, its gaps narrower than the object.
+    free = ~grown & _within_observed(clear)
+    a = math.floor((loc[0] - ox) / res), math.floor((loc[1] - oy) / res)
+    start = _snap(free, a, round(SNAP / res))
+    if start is None or free[i, j] and _joined(free, start, (i, j)):
         return ""
     return (
         f"the target {_fmt(target)} is inside furniture: no free floor there joins the object's "
@@ -78,21 +89,51 @@ def blocked_target(grid: object, target: Point, radius: float, loc: Point | None
     )
 
 
+def _grown(occupied: np.ndarray, cells: float) -> np.ndarray:
+    """The occupied cells grown by ``cells`` (a disc): where an object's centre cannot be."""
+    return ndimage.distance_transform_edt(~occupied) <= cells
+
+
+def _within_observed(clear: np.ndarray) -> np.ndarray:
+    """The cells inside the bounding box of the floor ever observed clear (the room as seen)."""
+    inside = np.zeros_like(clear)
+    xs, ys = np.nonzero(clear)
+    if len(xs):
+        inside[xs.min() : xs.max() + 1, ys.min() : ys.max() + 1] = True
+    return inside
+
+
+def _snap(free: np.ndarray, ij: tuple[int, int], reach: int) -> tuple[int, int] | None:
+    """The free cell nearest ``ij`` within ``reach`` cells (the object's estimate against a wall)."""
+    i, j = ij
+    if not (0 <= i < free.shape[0] and 0 <= j < free.shape[1]):
+        return None
+    if free[i, j]:
+        return ij
+    lo_i, lo_j = max(0, i - reach), max(0, j - reach)
+    window = free[lo_i : i + reach + 1, lo_j : j + reach + 1]
+    cells = np.argwhere(window)
+    if not len(cells):
+        return None
+    best = cells[np.argmin(np.hypot(cells[:, 0] + lo_i - i, cells[:, 1] + lo_j - j))]
+    return int(best[0] + lo_i), int(best[1] + lo_j)
+
+
 def _meets_occupied(
-    occupied: np.ndarray, unknown: np.ndarray, i: int, j: int, angle: float, cells: float
+    grown: np.ndarray, clear: np.ndarray, i: int, j: int, angle: float, cells: float
 ) -> bool:
-    """A ray from cell (i, j) meets an occupied cell through floor never observed only."""
+    """A ray from cell (i, j) meets the grown occupied cells before floor observed clear."""
     for k in range(1, math.ceil(cells) + 1):
         a, b = round(i + k * math.cos(angle)), round(j + k * math.sin(angle))
-        if not (0 <= a < occupied.shape[0] and 0 <= b < occupied.shape[1]) or occupied[a, b]:
+        if not (0 <= a < grown.shape[0] and 0 <= b < grown.shape[1]) or grown[a, b]:
             return True
-        if not unknown[a, b]:
+        if clear[a, b]:
             return False
     return False
 
 
-def _connected(space: FreeSpace, a: tuple[int, int], b: tuple[int, int]) -> bool:
-    regions, _ = ndimage.label(space.free, structure=np.ones((3, 3), dtype=bool))
+def _joined(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    regions, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
     return bool(regions[a] and regions[a] == regions[b])
 
 
@@ -128,6 +169,18 @@ def object_route(grid: object, loc: Point, target: Point, radius: float) -> Path
     space = FreeSpace.from_grid(
         grid, robot_radius=max(radius, MIN_RADIUS), clearance=ROUTE_CLEARANCE
     )
+    # Not out through a wall never seen and round the room's outside: within the floor observed.
+    clear = np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    xs, ys = np.nonzero(clear)
+    if len(xs):
+        res = float(grid.resolution)  # type: ignore[attr-defined]
+        ox, oy = grid.origin  # type: ignore[attr-defined]
+        lo, hi = space.cell_of((ox + xs.min() * res, oy + ys.min() * res)), space.cell_of(
+            (ox + (xs.max() + 1) * res - 1e-9, oy + (ys.max() + 1) * res - 1e-9)
+        )
+        inside = np.zeros_like(space.free)
+        inside[max(0, lo[0]) : hi[0] + 1, max(0, lo[1]) : hi[1] + 1] = True
+        space = FreeSpace(space.free & inside, space.origin, space.cell)
     return find_path(space, loc, target)
 
 

@@ -25,6 +25,8 @@ from ontogeny.experiments.goals import (
     summarise,
 )
 from ontogeny.options import OptionError, OutOption, out_dir
+from planner.ablation import ENV as ABLATE_ENV
+from planner.ablation import parse as parse_ablations
 
 
 def register(eval_app: typer.Typer) -> None:
@@ -68,6 +70,13 @@ def register(eval_app: typer.Typer) -> None:
         ] = 12.0,
         out: OutOption = Path("out"),
         as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
+        ablate: Annotated[
+            str,
+            typer.Option(
+                help="Switch off the planner's stated constants, comma-separated: "
+                "binding-margin, stop-margin, furniture (an ablation; '' for none)."
+            ),
+        ] = "",
     ) -> None:
         """The goal suite: goals in other rooms, judged by the truth.
 
@@ -95,6 +104,8 @@ def register(eval_app: typer.Typer) -> None:
             raise OptionError(
                 f"--learn-minutes must be from 0.5 to 600, actual value: {learn_minutes}"
             )
+        ablated = parse_ablations(ablate)
+        os.environ[ABLATE_ENV] = ",".join(ablated)  # read by this process and its workers
         chosen = load_suite(suite if suite is not None else suite_path(split))
         if len(chosen.seeds) < seeds:
             raise OptionError(
@@ -136,6 +147,7 @@ def register(eval_app: typer.Typer) -> None:
         figures.update({
             "wall_s": round(time.perf_counter() - started, 1), "workers": workers, "slack": slack,
             "time_scale": time_scale, "kb": kb, "picture": str(picture),
+            "ablated": list(ablated),
         })  # fmt: skip
         (out / f"eval-goals-{chosen.split}.json").write_text(
             json.dumps({**figures, "results": rows}, default=str)
@@ -147,6 +159,7 @@ def register(eval_app: typer.Typer) -> None:
         table = Table(
             title=f"goal suite, {chosen.split} split: {figures['goals']} goals x {len(picked)} seeds "
             f"({', '.join(map(str, picked))}); success as stated, slack {slack:g}"
+            + (f"; switched off: {', '.join(ablated)}" if ablated else "")
         )
         for column in ("category", "runs", "correct", "share"):
             table.add_column(column)

@@ -1,0 +1,55 @@
+"""Ablation: the planner's stated constants switched off one at a time, for the evaluation only.
+
+``ONTOGENY_ABLATE`` (a comma-separated list of ``ABLATIONS``' names) switches each off in this
+process and the worker processes it starts; ``ontogeny eval goals --ablate NAME`` sets it. Nothing
+but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every constant on.
+
+- ``binding-margin``: a tracker binds to a concept as soon as that concept is its best match
+  within the bound (``planner.binding.MARGIN`` taken as 1: no margin over the next concept).
+- ``stop-margin``: a one-sided bound is aimed at the bound itself (``planner.backchain.MARGIN``
+  taken as 0), not a quarter of the action's epsilon inside it.
+- ``furniture``: no place goal is refused up front for a target inside furniture
+  (``planner.route.blocked_target`` says nothing); a route that does not exist still is.
+"""
+
+from __future__ import annotations
+
+import os
+
+from kb.errors import OntogenyError
+
+ENV = "ONTOGENY_ABLATE"
+ABLATIONS = {
+    "binding-margin": "bind to the best concept within the bound, no margin over the next",
+    "stop-margin": "aim a one-sided bound at the bound itself",
+    "furniture": "no up-front refusal of a target inside furniture",
+}
+"""The constants that can be switched off, and what switching each off does."""
+
+
+class AblationError(OntogenyError, ValueError):
+    """Raised when an ablation names no constant of ``ABLATIONS``."""
+
+
+def parse(names: str) -> tuple[str, ...]:
+    """The ablations a comma-separated list names (empty: none).
+
+    Raises:
+        AblationError: a name not in ``ABLATIONS``.
+
+    >>> parse("stop-margin, furniture")
+    ('stop-margin', 'furniture')
+    """
+    out = tuple(n.strip() for n in names.split(",") if n.strip())
+    for name in out:
+        if name not in ABLATIONS:
+            raise AblationError(
+                f"an ablation must be one of {', '.join(ABLATIONS)}, actual value: {name!r}"
+            )
+    return out
+
+
+def off(name: str) -> bool:
+    """Whether the constant ``name`` is switched off in this process (``ENV``)."""
+    assert name in ABLATIONS, name
+    return name in parse(os.environ.get(ENV, ""))
