@@ -137,6 +137,8 @@ class ConceptBinder:
     """Trackers in view the last call left in doubt (more views may decide them)."""
     seen_at: dict[int, Point] = field(default_factory=dict)
     """Where each tracker's readings were last seen (their snapshot's centre, m)."""
+    hidden: dict[int, Point] = field(default_factory=dict)
+    """Trackers whose last view was partly hidden behind a nearer object (``occluded``), and where."""
 
     @classmethod
     def from_knowledge_base(cls, kb: object, bound: float = MATCH_BOUND) -> ConceptBinder:
@@ -199,6 +201,15 @@ class ConceptBinder:
                 continue
             if support[0] < 1 or support[-1] > n - 2:
                 continue
+            if occluded(support, ranges):
+                # Part of the object is hidden behind a nearer one: its shape cannot be told
+                # from this view (a round can half behind a bucket matches a long box).
+                self.hidden[int(snapshot.tracker)] = (
+                    float(snapshot.center[0]),
+                    float(snapshot.center[1]),
+                )
+                continue
+            self.hidden.pop(int(snapshot.tracker), None)
             view = view_shape(support, ranges)
             per: dict[int, tuple[float, Pose]] = {}
             for cid, shape in self.shapes.items():
@@ -261,7 +272,13 @@ class ConceptBinder:
                 and self.verdict(tracker, wanted)[0] != "yes"
             ):
                 out.append((cost[wanted], tracker, at))
-        return [(t, at) for _, t, at in sorted(out)]
+        # A tracker seen only partly hidden may be it, whatever its partial views matched.
+        hidden = [
+            (t, at)
+            for t, at in self.hidden.items()
+            if t not in {t for _, t, _ in out} and self.verdict(t, wanted)[0] != "yes"
+        ]
+        return [(t, at) for _, t, at in sorted(out)] + hidden
 
     def forget(self, tracker: int) -> None:
         """Drop ``tracker``'s views (before it is looked at from elsewhere)."""
@@ -376,6 +393,27 @@ class ConceptBinder:
             previous = objects.matched.pop(old)
             where = where or previous.seed
         objects.match(tracker, wanted, self.shapes[wanted], where)
+
+
+OCCLUDED = 0.1
+"""m: a beam beside a view's support that reads this much nearer than the support's end hides
+part of the object (a nearer object stands in front of it)."""
+
+
+def occluded(support: Sequence[int], ranges: np.ndarray, gap: float = OCCLUDED) -> bool:
+    """Whether a view's object is partly hidden: the beam just outside either end of its support
+    reads nearer than that end by more than ``gap`` (a nearer object in front of that edge).
+
+    >>> occluded((3, 4, 5), np.array([5.0, 5.0, 1.0, 2.0, 2.0, 2.0, 5.0]))
+    True
+    >>> occluded((3, 4, 5), np.array([5.0, 5.0, 5.0, 2.0, 2.0, 2.0, 5.0]))
+    False
+    """
+    lo, hi = support[0], support[-1]
+    valid = np.isfinite(ranges)
+    left = lo - 1 >= 0 and valid[lo - 1] and ranges[lo - 1] < ranges[lo] - gap
+    right = hi + 1 < len(ranges) and valid[hi + 1] and ranges[hi + 1] < ranges[hi] - gap
+    return bool(left or right)
 
 
 def gather(actor: Any, goal: PerceptGoal, ticks: int = KEEP) -> tuple[int, ...]:

@@ -32,7 +32,14 @@ from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
 from planner.reposition import go_to_context
-from planner.route import blocked_way, route_legs
+from planner.route import (
+    MIN_RADIUS,
+    ROUTE_CLEARANCE,
+    blocked_target,
+    blocked_way,
+    object_route,
+    route_legs,
+)
 from planner.situation import Observer, Situation
 from planner.skills import Approach, Face, Push, Search
 from planner.trace import Trace, fmt, percepts_record
@@ -55,6 +62,8 @@ CONFIRM = 5
 """Ticks the robot stands still to confirm a goal from its own percepts before reporting success."""
 RECORD_EVERY = 5
 """Ticks between two rows of ``Result.path``."""
+NO_ROUTE = 2
+"""Decisions running with no route for a place goal's object before the goal ends."""
 WATCH_EVERY, DOUBTS = 10, 2
 """Ticks between two views of the bound object added to its binder's match history; confirmations
 with the bound object's identity in doubt before the goal fails."""
@@ -214,6 +223,8 @@ class Executor:
                 step,
             )
         self._bind(goal)
+        self._place = goal if goal.percept == "loc" and isinstance(goal.target, tuple) else None
+        self._no_route = 0
         for leg in route_legs(self, goal):
             outcome = self._pursue(leg, final=False)
             if outcome[0] is not Outcome.SUCCEEDED:
@@ -241,6 +252,7 @@ class Executor:
             if not s.in_view:
                 reacquire(self, goal)  # wait a moment, then rebind or search
                 s = self.now()
+            self._still_possible(s)
             choice = backchain(goal, s, self.actions)
             value = s.value(goal.percept)
             closest = last_end in ("passed", "closest", "done")
@@ -306,6 +318,31 @@ class Executor:
                     ), segment  # fmt: skip
             if end in ("broke", "lost", "stalled", "timeout"):
                 self._replan(self.trace.data(segment).get("why", end), segment)
+
+    def _still_possible(self, s: Situation) -> None:
+        """A place goal found impossible on the map as it is now (the furniture test, or no
+        route for the object, twice running) ends at once with that reason (``Stop``), not after
+        pushing at it: the map grows as the robot moves, so what was open at the start may not be."""
+        goal = getattr(self, "_place", None)
+        grid = getattr(self.loop.perception, "grid", None)
+        if goal is None or grid is None or s.loc is None:
+            return
+        size = self.observer.size
+        if math.dist(s.loc, goal.target) <= 2 * max(size, MIN_RADIUS) + ROUTE_CLEARANCE:
+            return  # the object itself beside the target: its own cells are no furniture
+        why = blocked_target(grid, goal.target, size, s.loc)
+        if not why:
+            self._no_route = (
+                self._no_route + 1 if object_route(grid, s.loc, goal.target, size) is None else 0
+            )
+            if self._no_route >= NO_ROUTE:
+                why = (
+                    f"no way exists for the object from {fmt(s.loc)} to {fmt(goal.target)} over the "
+                    f"map grown by its radius {size:.2f} m, as the robot sees it now"
+                )
+        if why:
+            step = self.trace.add("fail", why, parent=self.root, t_start=s.t)
+            raise Stop(Outcome.FAILED, why, step)
 
     def _replan(self, cause: str, segment: int) -> None:
         self.replans += 1

@@ -63,7 +63,7 @@ def blocked_target(grid: object, target: Point, radius: float, loc: Point | None
             f"the target {_fmt(target)} is inside furniture or a wall: {hits} of the map's occupied "
             f"cells lie within the object's radius {radius:.2f} m of it"
         )
-    clear = np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    clear = observed_clear(grid)
     grown = _grown(occupied, radius / res)
     if not clear[i, j]:
         walled = sum(_meets_occupied(grown, clear, i, j, a, REACH / res) for a in _RAYS)
@@ -87,6 +87,13 @@ def blocked_target(grid: object, target: Point, radius: float, loc: Point | None
         f"the target {_fmt(target)} is inside furniture: no free floor there joins the object's "
         f"at {_fmt(loc)} for an object of radius {radius:.2f} m (the map's occupied cells enclose it)"
     )
+
+
+def observed_clear(grid: object) -> np.ndarray:
+    """The map's cells observed clear: ever clear with high confidence, or believed clear now
+    (floor far from the laser is crossed by few beams and stays below high confidence)."""
+    clear = np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    return clear | (np.asarray(grid.log_odds) < 0.0)  # type: ignore[attr-defined]
 
 
 def _grown(occupied: np.ndarray, cells: float) -> np.ndarray:
@@ -170,13 +177,14 @@ def object_route(grid: object, loc: Point, target: Point, radius: float) -> Path
         grid, robot_radius=max(radius, MIN_RADIUS), clearance=ROUTE_CLEARANCE
     )
     # Not out through a wall never seen and round the room's outside: within the floor observed.
-    clear = np.asarray(grid.ever_clear, dtype=bool)  # type: ignore[attr-defined]
+    clear = observed_clear(grid)
     xs, ys = np.nonzero(clear)
     if len(xs):
         res = float(grid.resolution)  # type: ignore[attr-defined]
         ox, oy = grid.origin  # type: ignore[attr-defined]
-        lo, hi = space.cell_of((ox + xs.min() * res, oy + ys.min() * res)), space.cell_of(
-            (ox + (xs.max() + 1) * res - 1e-9, oy + (ys.max() + 1) * res - 1e-9)
+        lo, hi = (
+            space.cell_of((ox + xs.min() * res, oy + ys.min() * res)),
+            space.cell_of((ox + (xs.max() + 1) * res - 1e-9, oy + (ys.max() + 1) * res - 1e-9)),
         )
         inside = np.zeros_like(space.free)
         inside[max(0, lo[0]) : hi[0] + 1, max(0, lo[1]) : hi[1] + 1] = True

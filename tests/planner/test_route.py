@@ -85,3 +85,68 @@ def test_a_failed_push_names_the_furniture_on_its_way():
     # An estimate off the map or inside a wall says nothing of the way.
     assert blocked_way(grid, (-0.1, 3.2), (5.2, 3.6), 0.18) == ""
     assert blocked_way(grid, (0.05, 2.0), (5.2, 3.6), 0.18) == ""
+
+
+class _Room:
+    """A 6 x 4 m room on a larger 8 x 6 m map at 5 cm: the floor outside never observed, as the
+    robot's map is beyond walls it has not seen."""
+
+    resolution = 0.05
+    origin = (-1.0, -1.0)
+
+    def __init__(self) -> None:
+        lo = np.zeros((160, 120), dtype=np.float32)
+        lo[20:140, 20:100] = -2.0  # the room's floor, seen free
+        lo[20, 20:100] = lo[139, 20:100] = 2.0  # left and right walls
+        lo[20:140, 20] = lo[20:140, 99] = 2.0  # bottom and top walls
+        self.log_odds = lo
+
+    @property
+    def ever_clear(self) -> np.ndarray:
+        return self.log_odds < -1.0
+
+    def occupied(self) -> np.ndarray:
+        return self.log_odds > 0.5
+
+
+def _cell(x: float, y: float) -> tuple[int, int]:
+    return round((x + 1.0) / 0.05), round((y + 1.0) / 0.05)
+
+
+def test_a_bench_whose_front_is_seen_with_gaps_and_a_wall_never_seen_is_still_furniture():
+    grid = _Room()
+    # A bench 1.2 x 0.6 m in the top right corner, 0.15 m from the top wall: its inside and back
+    # never observed, its front face seen with gaps narrower than the object.
+    (i0, j0), (i1, j1) = _cell(4.4, 3.2), _cell(5.6, 3.8)
+    grid.log_odds[i0 : i1 + 1, j0 : j1 + 4] = 0.0
+    grid.log_odds[i0:i1:3, j0] = 2.0  # a dotted front face: one cell seen in three
+    grid.log_odds[i0, j0:j1] = 2.0  # its left side
+    grid.log_odds[i0 : i1 + 1, j0 - 3 : j0] = -0.3  # floor in front, seen by few beams
+    grid.log_odds[20, 30:90] = 0.0  # most of the left wall never seen: the outside opens
+    why = blocked_target(grid, (5.0, 3.5), 0.2, loc=(2.0, 1.5))
+    assert "inside furniture" in why, why
+    # The same target with the bench gone is open floor.
+    grid.log_odds[i0 : i1 + 1, j0 : j1 + 1] = -2.0
+    assert blocked_target(grid, (5.0, 3.5), 0.2, loc=(2.0, 1.5)) == ""
+
+
+def test_the_route_never_leaves_the_floor_observed_through_a_wall_never_seen():
+    grid = _Room()
+    grid.log_odds[20, 30:90] = grid.log_odds[139, 30:90] = 0.0  # left and right walls never seen
+    grid.log_odds[60:64, 20:100] = 2.0  # a wall across the room at x = 2
+    # No way inside the room; none out through the walls never seen and round the outside.
+    assert object_route(grid, (1.0, 1.0), (4.0, 1.0), 0.2) is None
+    grid.log_odds[60:64, 75:99] = -2.0  # an opening at the top
+    path = object_route(grid, (1.0, 1.0), (4.0, 1.0), 0.2)
+    assert path is not None
+    assert all(0.0 <= x <= 6.0 and 0.0 <= y <= 4.0 for x, y in path.waypoints), path.waypoints
+
+
+def test_the_furniture_test_switched_off_refuses_nothing(monkeypatch):
+    from planner.ablation import ENV
+
+    grid = _Grid()
+    grid.log_odds[56:64, 36:44] = 2.0
+    assert "occupied" in blocked_target(grid, (3.0, 2.0), 0.18)
+    monkeypatch.setenv(ENV, "furniture")
+    assert blocked_target(grid, (3.0, 2.0), 0.18) == ""
