@@ -139,6 +139,16 @@ class ConceptBinder:
     """Where each tracker's readings were last seen (their snapshot's centre, m)."""
     hidden: dict[int, Point] = field(default_factory=dict)
     """Trackers whose last view was partly hidden behind a nearer object (``occluded``), and where."""
+    lines: dict[int, list[float]] = field(default_factory=dict)
+    """The lines of sight (rad, from the object to the robot) along which each tracker was bound
+    with the margin (its verdict ``yes``)."""
+    tied: tuple[int, ...] = ()
+    """Trackers the last call found matching the goal's concept together, none yet from two
+    lines of sight (the tie rule, ``candidates``)."""
+    rivals: dict[int, set[int]] = field(default_factory=dict)
+    """Per concept, the trackers found matching it together, not yet refuted (the tie rule)."""
+    two_views: bool = True
+    """Whether a tie among trackers matching one name waits for a second line of sight."""
 
     @classmethod
     def from_knowledge_base(cls, kb: object, bound: float = MATCH_BOUND) -> ConceptBinder:
@@ -272,13 +282,17 @@ class ConceptBinder:
                 and self.verdict(tracker, wanted)[0] != "yes"
             ):
                 out.append((cost[wanted], tracker, at))
+        # Tied trackers first (the most like the concept first), then the rest.
+        tied = [(t, self.seen_at[t]) for t in self.tied if t in self.seen_at]
+        out = [o for o in out if o[1] not in self.tied]
         # A tracker seen only partly hidden may be it, whatever its partial views matched.
         hidden = [
             (t, at)
             for t, at in self.hidden.items()
             if t not in {t for _, t, _ in out} and self.verdict(t, wanted)[0] != "yes"
         ]
-        return [(t, at) for _, t, at in sorted(out)] + hidden
+        hidden = [h for h in hidden if h[0] not in self.tied]
+        return tied + [(t, at) for _, t, at in sorted(out)] + hidden
 
     def forget(self, tracker: int) -> None:
         """Drop ``tracker``'s views (before it is looked at from elsewhere)."""
@@ -338,13 +352,60 @@ class ConceptBinder:
             elif verdict == "doubt":
                 doubt.append((tracker, said))
         self.pending = tuple(t for t, _ in doubt if self.accumulated(t)[1] < KEEP)
+        robot = Pose(*map(float, percepts.pose))  # type: ignore[attr-defined]
+        for _, tracker in chosen:
+            at = self.seen_at[tracker]
+            seen = self.lines.setdefault(tracker, [])
+            seen.append(math.atan2(robot.y - at[1], robot.x - at[0]))
+            del seen[:-KEEP]
+        chosen.sort()
+        if self.two_views:
+            chosen = self._tie_rule(wanted, chosen)
+            if self.tied:
+                return ()
         if not chosen:
             self.why = (
                 f"no tracker in view matches concept {wanted}'s shape"
                 + (f" ({self.how.split(': ', 1)[1]})" if self.last else " (none in view)")
                 + "".join(f"; in doubt: {said}" for _, said in doubt)
             )
-        return tuple(t for _, t in sorted(chosen))
+        return tuple(t for _, t in chosen)
+
+    def _tie_rule(self, wanted: int, chosen: list[tuple[float, int]]) -> list[tuple[float, int]]:
+        """The tie rule: several trackers match one name (a look-alike seen on one face matches
+        as well as the object). They stay rivals until each is refuted (``no``) from elsewhere;
+        while two or more are left, the best that matched is chosen only once it matched along
+        a second line of sight (``seen_twice``); until then ``tied`` holds them, to be looked at
+        from elsewhere (``unsure``), and nothing is chosen."""
+        rivals = self.rivals.setdefault(wanted, set())
+        if len(chosen) > 1:
+            rivals.update(t for _, t in chosen)
+        rivals.difference_update(
+            [t for t in rivals if self.verdict(t, wanted)[0] == "no" or t not in self.seen_at]
+        )
+        self.tied = ()
+        left = rivals | {t for _, t in chosen} if rivals else set()
+        if len(left) < 2 or not chosen or self.seen_twice(chosen[0][1]):
+            return chosen
+        by_cost = sorted(left, key=lambda t: self.accumulated(t)[0].get(wanted, math.inf))
+        self.tied = tuple(by_cost)
+        costs = ", ".join(
+            f"tau{t} {self.accumulated(t)[0].get(wanted, math.nan):.2g}" for t in by_cost
+        )
+        self.why = (
+            f"{len(by_cost)} trackers match concept {wanted}'s shape ({costs}): the best is "
+            f"chosen once it matches from a second line of sight, {math.degrees(TWO_VIEWS):g} "
+            "degrees or more from the first"
+        )
+        return []
+
+    def seen_twice(self, tracker: int) -> bool:
+        """Whether ``tracker`` was bound with the margin along two lines of sight ``TWO_VIEWS``
+        or more apart."""
+        seen = self.lines.get(tracker, [])
+        return any(
+            abs(math.remainder(a - b, 2 * math.pi)) >= TWO_VIEWS for a in seen for b in seen
+        )
 
     def chose(self, goal: PerceptGoal, found: Sequence[int]) -> str:
         """The trace's words for a choice among several trackers that match one name."""
@@ -395,6 +456,8 @@ class ConceptBinder:
         objects.match(tracker, wanted, self.shapes[wanted], where)
 
 
+TWO_VIEWS = math.radians(30.0)
+"""rad: two lines of sight this far apart show another face of an object (the tie rule)."""
 OCCLUDED = 0.1
 """m: a beam beside a view's support that reads this much nearer than the support's end hides
 part of the object (a nearer object stands in front of it)."""

@@ -177,3 +177,81 @@ def test_a_look_alike_within_the_margin_is_in_doubt_and_one_view_never_binds():
     assert "2 trackers match 'recycle-bin'" in binder.chose(
         PerceptGoal("recycle-bin", "label", "angle", "within", 90.0, 10.0), (8, 7)
     )
+
+
+class _Fed(ConceptBinder):
+    """A binder fed each tick's match costs per tracker (no laser), seen where ``at`` says."""
+
+    feed: dict[int, dict[int, float]] = {}
+    at: dict[int, tuple[float, float]] = {}
+
+    def matches(self, percepts, only=None):
+        out = {}
+        for tracker, per in self.feed.items():
+            if only is not None and tracker != only:
+                continue
+            self.seen_at[tracker] = self.at[tracker]
+            for cid, cost in per.items():
+                self.history.setdefault(tracker, {}).setdefault(cid, []).append(cost)
+            out[tracker] = {cid: (cost, None) for cid, cost in per.items()}
+        return out
+
+
+class _Tick:
+    def __init__(self, x: float, y: float) -> None:
+        self.pose = (x, y, 0.0)
+        self.trackers = ()
+
+
+def test_two_trackers_matching_one_name_wait_for_a_second_line_of_sight():
+    small = PerceptGoal("box-small", "label", "angle", "within", 90.0, 10.0)
+    binder = _Fed({1: bin_shape(), 2: bin_shape()}, {"box-small": 1, "recycle-bin": 2})
+    # The test split's false success: the bin seen end-on (tau3) matches the small box better
+    # than the small box itself (tau1) does.
+    binder.at = {3: (3.6, 2.4), 1: (3.0, 0.7)}
+    binder.feed = {3: {1: 2.5e-6, 2: 7.8e-5}, 1: {1: 5.3e-6, 2: 1.8e-4}}
+    for _ in range(3):
+        found = binder.candidates(small, _Tick(1.0, 1.0))
+    assert found == () and binder.tied == (3, 1), binder.tied
+    assert "second line of sight" in binder.why
+    assert [t for t, _ in binder.unsure(small)][:2] == [3, 1]
+    # Looked at from 60 degrees round it, the bin matches the bin: refuted, the small box is chosen.
+    binder.forget(3)
+    binder.feed = {3: {1: 9.0e-5, 2: 3.0e-6}, 1: {1: 5.0e-6, 2: 1.8e-4}}
+    for _ in range(3):
+        found = binder.candidates(small, _Tick(3.0, 3.4))
+    assert found == (1,) and binder.tied == ()
+    # Without the rule the first view commits to the look-alike.
+    plain = _Fed({1: bin_shape(), 2: bin_shape()}, {"box-small": 1, "recycle-bin": 2})
+    plain.two_views = False
+    plain.at, plain.feed = dict(binder.at), {3: {1: 2.5e-6, 2: 7.8e-5}, 1: {1: 5.3e-6, 2: 1.8e-4}}
+    for _ in range(3):
+        found = plain.candidates(small, _Tick(1.0, 1.0))
+    assert found[0] == 3
+
+
+def test_the_best_of_a_tie_seen_along_two_lines_of_sight_is_chosen():
+    small = PerceptGoal("box-small", "label", "angle", "within", 90.0, 10.0)
+    binder = _Fed({1: bin_shape(), 2: bin_shape()}, {"box-small": 1, "recycle-bin": 2})
+    binder.at = {3: (3.0, 1.0), 1: (3.0, 3.0)}
+    binder.feed = {3: {1: 2.0e-6, 2: 8.0e-5}, 1: {1: 5.0e-6, 2: 1.8e-4}}
+    for _ in range(3):
+        assert binder.candidates(small, _Tick(1.0, 1.0)) == ()
+    # From a second line of sight 45 degrees round it, still the best: chosen.
+    assert binder.candidates(small, _Tick(3.0 - 2.0 * math.cos(0.8), 1.0 + 2.0 * math.sin(0.8)))[0] == 3
+
+
+def test_a_view_partly_hidden_behind_a_nearer_object_is_not_matched():
+    import numpy as np
+
+    from planner.binding import occluded
+
+    ranges = np.full(181, 6.0)
+    ranges[80:95] = 2.4  # a can 2.4 m away ...
+    ranges[95:102] = 1.4  # ... its right part behind a bucket 1.4 m away
+    assert occluded(tuple(range(80, 95)), ranges)
+    assert not occluded(tuple(range(95, 102)), ranges)  # the bucket itself is whole
+    ranges[95:102] = 6.0
+    assert not occluded(tuple(range(80, 95)), ranges)
+    ranges[95] = math.inf  # no return beside it: clear, not hiding
+    assert not occluded(tuple(range(80, 95)), ranges)
