@@ -10,6 +10,10 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   taken as 0), not a quarter of the action's epsilon inside it.
 - ``furniture``: no place goal is refused up front for a target inside furniture
   (``planner.route.blocked_target`` says nothing); a route that does not exist still is.
+- ``tie-rule``: of several trackers matching one name the lowest accumulated cost is chosen at
+  once, with no second line of sight (``planner.binding.ConceptBinder.two_views`` False).
+- ``settle``: a place goal that holds within ``planner.execute.SETTLE`` of its tolerance is still
+  pushed towards its centre when that takes a reposition.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ ABLATIONS = {
     "binding-margin": "bind to the best concept within the bound, no margin over the next",
     "stop-margin": "aim a one-sided bound at the bound itself",
     "furniture": "no up-front refusal of a target inside furniture",
+    "tie-rule": "of trackers matching one name, choose the lowest cost at once",
+    "settle": "polish a place goal that holds near its centre, repositioning",
 }
 """The constants that can be switched off, and what switching each off does."""
 

@@ -359,7 +359,7 @@ class ConceptBinder:
             seen.append(math.atan2(robot.y - at[1], robot.x - at[0]))
             del seen[:-KEEP]
         chosen.sort()
-        if self.two_views:
+        if self.two_views and not off("tie-rule"):
             chosen = self._tie_rule(wanted, chosen)
             if self.tied:
                 return ()
@@ -403,9 +403,7 @@ class ConceptBinder:
         """Whether ``tracker`` was bound with the margin along two lines of sight ``TWO_VIEWS``
         or more apart."""
         seen = self.lines.get(tracker, [])
-        return any(
-            abs(math.remainder(a - b, 2 * math.pi)) >= TWO_VIEWS for a in seen for b in seen
-        )
+        return any(abs(math.remainder(a - b, 2 * math.pi)) >= TWO_VIEWS for a in seen for b in seen)
 
     def chose(self, goal: PerceptGoal, found: Sequence[int]) -> str:
         """The trace's words for a choice among several trackers that match one name."""

@@ -25,6 +25,7 @@ import numpy as np
 
 from grounding.loop import ClosedLoop, Tick
 from kb.ontology import Action, Behaviour, PerceptGoal
+from planner.ablation import off
 from planner.backchain import Choice, backchain
 from planner.binding import Binder, NearestInView
 from planner.identity import doubt, gather, reacquire, same_shape
@@ -62,6 +63,9 @@ CONFIRM = 5
 """Ticks the robot stands still to confirm a goal from its own percepts before reporting success."""
 RECORD_EVERY = 5
 """Ticks between two rows of ``Result.path``."""
+SETTLE = 0.5
+"""Of a place goal's tolerance: a goal that holds this near its centre is settled for rather
+than repositioning (going round the object, about 15 s) to push it nearer its centre."""
 NO_ROUTE = 2
 """Decisions running with no route for a place goal's object before the goal ends."""
 WATCH_EVERY, DOUBTS = 10, 2
@@ -268,7 +272,17 @@ class Executor:
             polished = (
                 self.satisfied_at is not None and s.t - self.satisfied_at >= self.budget.polish
             )
-            if choice.satisfied or (holds and (polished or (closest and last_end == "done"))):
+            settle = (
+                holds
+                and goal.percept == "loc"
+                and isinstance(goal.target, tuple)
+                and not off("settle")
+                and choice.leaf().simulate
+                and math.dist(value, goal.target) <= SETTLE * goal.tolerance  # type: ignore[arg-type]
+            )
+            if choice.satisfied or (
+                holds and (polished or settle or (closest and last_end == "done"))
+            ):
                 seen = confirm(self.step, goal, CONFIRM)
                 why = doubt(self, goal, self.now().tracker) if seen is not None else ""
                 if why:

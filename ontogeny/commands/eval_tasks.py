@@ -33,6 +33,8 @@ from ontogeny.options import (
     check_seed,
     out_dir,
 )
+from planner.ablation import ENV as ABLATE_ENV
+from planner.ablation import parse as parse_ablations
 
 ACTION_CHOICES = ("paper", "learned")
 """What ``--actions`` may say: Figure 5's hand-made set, or actions learned first from babbling."""
@@ -148,6 +150,13 @@ def register(eval_app: typer.Typer) -> None:
         as_json: Annotated[
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
         ] = False,
+        ablate: Annotated[
+            str,
+            typer.Option(
+                help="Switch off the planner's stated constants, comma-separated: "
+                "binding-margin, stop-margin, furniture, tie-rule, settle (an ablation)."
+            ),
+        ] = "",
     ) -> None:
         """Face, approach and push trials: Table 1.
 
@@ -163,6 +172,8 @@ def register(eval_app: typer.Typer) -> None:
         a success the truth does not bear out is counted as a failure (false_successes).
         """
         choose(executor, address)
+        ablated = parse_ablations(ablate)
+        os.environ[ABLATE_ENV] = ",".join(ablated)  # read by this process and its workers
         check_seed(seed)
         check_split(split)
         if not (0.0 <= approach_slack <= 1.0):
@@ -231,6 +242,7 @@ def register(eval_app: typer.Typer) -> None:
                                    "actions": actions, "binding": binding, "picture": str(picture), "seed": seed,
                                    "split": split, "seeds": seeds, "false_successes": false_successes,
                                    "approach_slack_m": approach_slack, "approach_slack": slack, "success_rule": SUCCESS_RULE,
+                                   "ablated": list(ablated),
                                    **({"learned_actions": learned["actions"], "learn_minutes": learn_minutes,
                                        "learn_found": learned["found"]} if learned else {})}))  # fmt: skip
             return
