@@ -132,7 +132,10 @@ class Search:
         """Drive the A* path to ``xy``, ending facing ``heading``; the candidates found on the way."""
         s = actor.now()
         grid = actor.loop.perception.grid  # type: ignore[attr-defined]
-        path = find_path(FreeSpace.from_grid(grid), (s.pose.x, s.pose.y), xy)
+        # Round every object seen (the map holds only what never moved): driving through a
+        # bucket to look at a can pushes both.
+        avoid = [(at, OBJECT_CLEAR) for at in _objects_seen(actor)]
+        path = find_path(FreeSpace.from_grid(grid, avoid=avoid), (s.pose.x, s.pose.y), xy)
         if path is None:
             return ()
         laws = actor.laws
@@ -160,10 +163,9 @@ class Search:
         unsure = getattr(actor.binder, "unsure", None)
         doubtful = unsure(self.goal) if unsure else []
         if doubtful:  # the viewpoint clear of every object seen, not beside a neighbour
-            seen_at = getattr(actor.binder, "seen_at", {})
             clear = FreeSpace.from_grid(
-                actor.loop.perception.grid,
-                avoid=[(xy, OBJECT_CLEAR) for xy in seen_at.values()],  # type: ignore[attr-defined]
+                actor.loop.perception.grid,  # type: ignore[attr-defined]
+                avoid=[(xy, OBJECT_CLEAR) for xy in _objects_seen(actor)],
             )
         for tracker, xy in doubtful:
             # Another viewpoint of a tracker that may be it: beside the line of sight, LOOK_AGAIN away.
@@ -204,3 +206,17 @@ class Search:
             if fresh(at):
                 return at, frontier.towards, f"a frontier of {frontier.cells} cells"
         return None
+
+
+def _objects_seen(actor: Actor) -> list[Point]:
+    """Where the objects seen are (m): the binder's record of every tracker it matched or saw
+    partly hidden, and this tick's snapshots."""
+    binder = actor.binder
+    seen = [*getattr(binder, "seen_at", {}).values(), *getattr(binder, "hidden", {}).values()]
+    tick = getattr(actor, "tick", None)
+    if tick is not None:
+        seen += [
+            (float(snap.center[0]), float(snap.center[1]))
+            for snap in getattr(tick.percepts, "snapshots", ())
+        ]
+    return seen
