@@ -272,14 +272,7 @@ class Executor:
             polished = (
                 self.satisfied_at is not None and s.t - self.satisfied_at >= self.budget.polish
             )
-            settle = (
-                holds
-                and goal.percept == "loc"
-                and isinstance(goal.target, tuple)
-                and not off("settle")
-                and choice.leaf().simulate
-                and math.dist(value, goal.target) <= SETTLE * goal.tolerance  # type: ignore[arg-type]
-            )
+            settle = holds and settles(goal, value, choice)
             if choice.satisfied or (
                 holds and (polished or settle or (closest and last_end == "done"))
             ):
@@ -474,6 +467,21 @@ class Executor:
                 parent=parent,
                 data={"holds": False},
             )
+
+
+def settles(goal: PerceptGoal, value: object, choice: Choice) -> bool:
+    """Whether a place goal that holds is settled for as it is: its loc within ``SETTLE`` of its
+    tolerance from the target, and driving it nearer its centre would take a reposition (the
+    choice asks for pose simulation), about 15 s for precision the goal does not ask for."""
+    return (
+        goal.percept == "loc"
+        and isinstance(goal.target, tuple)
+        and isinstance(value, tuple)
+        and not off("settle")
+        and goal.satisfied(value)
+        and choice.leaf().simulate
+        and math.dist(value, goal.target) <= SETTLE * goal.tolerance
+    )
 
 
 def _subject(goal: PerceptGoal) -> str:

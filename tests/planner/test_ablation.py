@@ -110,3 +110,20 @@ def test_a_place_goal_ends_as_soon_as_the_growing_map_closes_its_target():
     # The object itself beside the target: its cells are not furniture.
     near = Situation(10.0, Pose(3.9, 2.0, 0.0), 1, {"dist": 0.2}, (4.3, 2.0), 0.2)
     Executor._still_possible(_actor(grid, (4.5, 2.0)), near)
+
+
+def test_a_place_goal_that_holds_near_its_centre_is_settled_for_rather_than_repositioned(
+    monkeypatch,
+):
+    from planner.backchain import Choice
+    from planner.execute import settles
+
+    place = PerceptGoal("recycle-bin", "label", "loc", "within", (3.0, 2.0), 0.15)
+    reposition = Choice(place, (3.06, 2.0), False, simulate=True)
+    push_on = Choice(place, (3.06, 2.0), False)
+    assert settles(place, (3.06, 2.0), reposition)  # 0.06 m: within half the tolerance
+    assert not settles(place, (3.06, 2.0), push_on)  # a push from here costs nothing: go on
+    assert not settles(place, (3.10, 2.0), reposition)  # 0.10 m: nearer its edge than its centre
+    assert not settles(place, (3.20, 2.0), reposition)  # not holding at all
+    monkeypatch.setenv(ENV, "settle")
+    assert not settles(place, (3.06, 2.0), reposition)
