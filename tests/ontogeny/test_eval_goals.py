@@ -201,3 +201,16 @@ def test_a_tiny_suite_end_to_end_counts_a_refusal_as_correct(tmp_path, capsys):
     assert step["truth"]["holds"] == (abs(step["truth"]["value"] - 90.0) <= 10.0)
     assert face["succeeded"] == (face["said"] == "succeeded" and step["truth"]["holds"])
     assert Path(figures["picture"]).is_file()
+
+
+@pytest.mark.parametrize("command", (["eval", "goals"], ["eval", "tasks"]))
+def test_an_ablation_naming_no_constant_is_refused_in_one_line(command, tmp_path, capsys):
+    from ontogeny.cli import main
+
+    out = tmp_path / "out"
+    assert main([*command, "--ablate", "stop-margin,margin", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "error: an ablation must be one of binding-margin, stop-margin, furniture, tie-rule, "
+        "settle, actual value: 'margin'\n"
+    )

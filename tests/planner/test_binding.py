@@ -238,7 +238,10 @@ def test_the_best_of_a_tie_seen_along_two_lines_of_sight_is_chosen():
     for _ in range(3):
         assert binder.candidates(small, _Tick(1.0, 1.0)) == ()
     # From a second line of sight 45 degrees round it, still the best: chosen.
-    assert binder.candidates(small, _Tick(3.0 - 2.0 * math.cos(0.8), 1.0 + 2.0 * math.sin(0.8)))[0] == 3
+    assert (
+        binder.candidates(small, _Tick(3.0 - 2.0 * math.cos(0.8), 1.0 + 2.0 * math.sin(0.8)))[0]
+        == 3
+    )
 
 
 def test_a_view_partly_hidden_behind_a_nearer_object_is_not_matched():
