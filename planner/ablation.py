@@ -14,6 +14,8 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   once, with no second line of sight (``planner.binding.ConceptBinder.two_views`` False).
 - ``settle``: a place goal that holds within ``planner.execute.SETTLE`` of its tolerance is still
   pushed towards its centre when that takes a reposition.
+- ``hidden``: a view partly hidden behind a nearer object (``planner.binding.occluded``) is
+  matched as any other.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ ABLATIONS = {
     "furniture": "no up-front refusal of a target inside furniture",
     "tie-rule": "of trackers matching one name, choose the lowest cost at once",
     "settle": "polish a place goal that holds near its centre, repositioning",
+    "hidden": "match views partly hidden behind a nearer object as any other",
 }
 """The constants that can be switched off, and what switching each off does."""
 

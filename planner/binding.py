@@ -211,7 +211,7 @@ class ConceptBinder:
                 continue
             if support[0] < 1 or support[-1] > n - 2:
                 continue
-            if occluded(support, ranges):
+            if not off("hidden") and occluded(support, ranges):
                 # Part of the object is hidden behind a nearer one: its shape cannot be told
                 # from this view (a round can half behind a bucket matches a long box).
                 self.hidden[int(snapshot.tracker)] = (

@@ -154,7 +154,7 @@ def register(eval_app: typer.Typer) -> None:
             str,
             typer.Option(
                 help="Switch off the planner's stated constants, comma-separated: "
-                "binding-margin, stop-margin, furniture, tie-rule, settle (an ablation)."
+                "binding-margin, stop-margin, furniture, tie-rule, settle, hidden (an ablation)."
             ),
         ] = "",
     ) -> None:

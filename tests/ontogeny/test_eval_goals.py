@@ -212,5 +212,5 @@ def test_an_ablation_naming_no_constant_is_refused_in_one_line(command, tmp_path
     err = capsys.readouterr().err
     assert err == (
         "error: an ablation must be one of binding-margin, stop-margin, furniture, tie-rule, "
-        "settle, actual value: 'margin'\n"
+        "settle, hidden, actual value: 'margin'\n"
     )
