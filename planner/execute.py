@@ -25,6 +25,7 @@ import numpy as np
 
 from grounding.loop import ClosedLoop, Tick
 from kb.ontology import Action, Behaviour, PerceptGoal
+from planner.ablation import off
 from planner.backchain import Choice, backchain
 from planner.binding import Binder, NearestInView
 from planner.identity import doubt, gather, reacquire, same_shape
@@ -32,7 +33,14 @@ from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
 from planner.reposition import go_to_context
-from planner.route import blocked_way, route_legs
+from planner.route import (
+    MIN_RADIUS,
+    ROUTE_CLEARANCE,
+    blocked_target,
+    blocked_way,
+    object_route,
+    route_legs,
+)
 from planner.situation import Observer, Situation
 from planner.skills import Approach, Face, Push, Search
 from planner.trace import Trace, fmt, percepts_record
@@ -55,6 +63,11 @@ CONFIRM = 5
 """Ticks the robot stands still to confirm a goal from its own percepts before reporting success."""
 RECORD_EVERY = 5
 """Ticks between two rows of ``Result.path``."""
+SETTLE = 0.5
+"""Of a place goal's tolerance: a goal that holds this near its centre is settled for rather
+than repositioning (going round the object, about 15 s) to push it nearer its centre."""
+NO_ROUTE = 2
+"""Decisions running with no route for a place goal's object before the goal ends."""
 WATCH_EVERY, DOUBTS = 10, 2
 """Ticks between two views of the bound object added to its binder's match history; confirmations
 with the bound object's identity in doubt before the goal fails."""
@@ -218,6 +231,8 @@ class Executor:
             step = self.trace.add("fail", refused, parent=self.root)
             return Outcome.FAILED, refused, step
         self._bind(goal)
+        self._place = goal if goal.percept == "loc" and isinstance(goal.target, tuple) else None
+        self._no_route = 0
         for leg in route_legs(self, goal):
             outcome = self._pursue(leg, final=False)
             if outcome[0] is not Outcome.SUCCEEDED:
@@ -256,6 +271,7 @@ class Executor:
             if not s.in_view:
                 reacquire(self, goal)  # wait a moment, then rebind or search
                 s = self.now()
+            self._still_possible(s)
             choice = backchain(goal, s, self.actions)
             value = s.value(goal.percept)
             closest = last_end in ("passed", "closest", "done")
@@ -271,7 +287,10 @@ class Executor:
             polished = (
                 self.satisfied_at is not None and s.t - self.satisfied_at >= self.budget.polish
             )
-            if choice.satisfied or (holds and (polished or (closest and last_end == "done"))):
+            settle = holds and settles(goal, value, choice)
+            if choice.satisfied or (
+                holds and (polished or settle or (closest and last_end == "done"))
+            ):
                 seen = confirm(self.step, goal, CONFIRM)
                 why = doubt(self, goal, self.now().tracker) if seen is not None else ""
                 if why:
@@ -321,6 +340,31 @@ class Executor:
                     ), segment  # fmt: skip
             if end in ("broke", "lost", "stalled", "timeout"):
                 self._replan(self.trace.data(segment).get("why", end), segment)
+
+    def _still_possible(self, s: Situation) -> None:
+        """A place goal found impossible on the map as it is now (the furniture test, or no
+        route for the object, twice running) ends at once with that reason (``Stop``), not after
+        pushing at it: the map grows as the robot moves, so what was open at the start may not be."""
+        goal = getattr(self, "_place", None)
+        grid = getattr(self.loop.perception, "grid", None)
+        if goal is None or grid is None or s.loc is None:
+            return
+        size = self.observer.size
+        if math.dist(s.loc, goal.target) <= 2 * max(size, MIN_RADIUS) + ROUTE_CLEARANCE:
+            return  # the object itself beside the target: its own cells are no furniture
+        why = blocked_target(grid, goal.target, size, s.loc)
+        if not why:
+            self._no_route = (
+                self._no_route + 1 if object_route(grid, s.loc, goal.target, size) is None else 0
+            )
+            if self._no_route >= NO_ROUTE:
+                why = (
+                    f"no way exists for the object from {fmt(s.loc)} to {fmt(goal.target)} over the "
+                    f"map grown by its radius {size:.2f} m, as the robot sees it now"
+                )
+        if why:
+            step = self.trace.add("fail", why, parent=self.root, t_start=s.t)
+            raise Stop(Outcome.FAILED, why, step)
 
     def _replan(self, cause: str, segment: int) -> None:
         self.replans += 1
@@ -438,6 +482,21 @@ class Executor:
                 parent=parent,
                 data={"holds": False},
             )
+
+
+def settles(goal: PerceptGoal, value: object, choice: Choice) -> bool:
+    """Whether a place goal that holds is settled for as it is: its loc within ``SETTLE`` of its
+    tolerance from the target, and driving it nearer its centre would take a reposition (the
+    choice asks for pose simulation), about 15 s for precision the goal does not ask for."""
+    return (
+        goal.percept == "loc"
+        and isinstance(goal.target, tuple)
+        and isinstance(value, tuple)
+        and not off("settle")
+        and goal.satisfied(value)
+        and choice.leaf().simulate
+        and math.dist(value, goal.target) <= SETTLE * goal.tolerance
+    )
 
 
 def _subject(goal: PerceptGoal) -> str:
