@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from grounding.shapes.shape import ShapeConfig, ShapeModel, consistent_shape, pack
+from kb.errors import ConfigurationError
 from ontogeny.experiments.folds import curve_of, cv_folds
 from ontogeny.experiments.kinds_file import kind_table
 from ontogeny.experiments.synthetic_views import circle_views
@@ -324,7 +325,7 @@ def learning_curve(
     each kind at one example per kind. ``only``: score only the test shapes of these kinds.
     ``cross``: ``cross_matrix``, which ``rule.by_cross`` labels by."""
     if rule.by_cross and cross is None:
-        raise ValueError("a rule labelling by the cross part needs the cross matrix")
+        raise ConfigurationError("a rule labelling by the cross part needs the cross matrix")
     by = cross if rule.by_cross else None
     scores: dict[int, list[float]] = {}
     per_kind: dict[str, list[bool]] = {}
