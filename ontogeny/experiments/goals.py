@@ -31,8 +31,8 @@ and its reason names the cause; refused with another reason, it is an unclear re
 The knowledge base is the robot's own learning (``build_kb``): shape concepts from inspecting two
 objects of every kind the suite's scenes hold (``ontogeny.demo_stages.learn_concepts``, labelled
 from the simulator's truth, source ``truth``), actions from babbling (``learn_actions``), or a
-knowledge base the caller names. Each worker plans on its own copy of a SQLite KB, so the runs'
-plans do not contend for one file.
+knowledge base the caller names. Each run plans on its own copy of a SQLite KB, so the runs'
+plans do not contend for one file and no run reads what another recorded.
 """
 
 from __future__ import annotations
@@ -45,10 +45,10 @@ import statistics
 import tempfile
 import time
 import tomllib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -259,17 +259,23 @@ def describe_kb(url: str) -> dict[str, Any]:
         }
 
 
-@cache
-def _worker_url(url: str, scratch: str) -> str:
-    """This process's copy of a SQLite KB in ``scratch`` (the runs' plans go there); other URLs
-    as given."""
+@contextmanager
+def _run_copy(url: str, scratch: str, tag: str) -> Iterator[str]:
+    """A copy of a SQLite KB in ``scratch`` for one run alone (its plan and the robot's records
+    go there, and are gone after it): no run sees another run's records, so each run's verdict
+    depends on its goal and seed only, not on the worker count or the order. Other URLs as
+    given (their runs share the one database)."""
     if not url.startswith("sqlite:///") or url == "sqlite://":
-        return url
+        yield url
+        return
     source = url.removeprefix("sqlite:///")
-    target = Path(scratch) / f"kb-{os.getpid()}.db"
+    target = Path(scratch) / f"kb-{os.getpid()}-{tag}.db"
     with sqlite3.connect(source) as src, sqlite3.connect(target) as dst:
         src.backup(dst)
-    return f"sqlite:///{target}"
+    try:
+        yield f"sqlite:///{target}"
+    finally:
+        target.unlink(missing_ok=True)
 
 
 # --- one run ---
@@ -308,7 +314,7 @@ def run_one(
 ) -> dict[str, Any]:
     """One goal on one seed: planned as ``ontogeny goal`` plans it, judged by the truth.
 
-    ``scratch``: a folder for this process's copy of a SQLite KB (default: the system's temp).
+    ``scratch``: a folder for the run's own copy of a SQLite KB (default: the system's temp).
     """
     from kb.store import KnowledgeBase
     from ontogeny.planning import compile_against, run_goal
@@ -321,7 +327,10 @@ def run_one(
         "category": spec.category, "expected": spec.expected, "seed": seed,
         "start": list(spec.start), "cause": spec.cause,
     }  # fmt: skip
-    with KnowledgeBase.open(_worker_url(url, scratch or tempfile.gettempdir())) as kb:
+    with (
+        _run_copy(url, scratch or tempfile.gettempdir(), f"{spec.index}-{seed}") as run_url,
+        KnowledgeBase.open(run_url) as kb,
+    ):
         try:
             goals = compile_against(kb, spec.sentence, scenario, hand_made=False)
         except OntogenyError as error:

@@ -214,3 +214,31 @@ def test_an_ablation_naming_no_constant_is_refused_in_one_line(command, tmp_path
         "error: an ablation must be one of binding-margin, stop-margin, furniture, tie-rule, "
         "settle, hidden, actual value: 'margin'\n"
     )
+
+
+def test_each_run_plans_on_a_copy_of_its_own_that_no_other_run_reads(tmp_path):
+    # what a run writes (its plan, the robot's records) stays in its copy: the source KB and
+    # the next run's copy do not hold it, and the copy is gone after the run
+    import sqlite3
+
+    from ontogeny.experiments.goals import _run_copy
+
+    source = tmp_path / "kb.db"
+    with sqlite3.connect(source) as db:
+        db.execute("create table records (what text)")
+    url = f"sqlite:///{source}"
+    with _run_copy(url, str(tmp_path), "0-100") as first:
+        path = Path(first.removeprefix("sqlite:///"))
+        assert path != source and path.exists()
+        with sqlite3.connect(path) as db:
+            db.execute("insert into records values ('pushed the crate')")
+    assert not path.exists()
+    with (
+        _run_copy(url, str(tmp_path), "1-100") as second,
+        sqlite3.connect(second.removeprefix("sqlite:///")) as db,
+    ):
+        assert db.execute("select count(*) from records").fetchone() == (0,)
+    with sqlite3.connect(source) as db:
+        assert db.execute("select count(*) from records").fetchone() == (0,)
+    with _run_copy("postgresql://host/kb", str(tmp_path), "0-100") as other:
+        assert other == "postgresql://host/kb"
