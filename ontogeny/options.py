@@ -21,6 +21,16 @@ MAX_SEED = 2**63 - 1
 
 DbOption = Annotated[str, typer.Option("--db", help="The knowledge base: any SQLAlchemy URL.")]
 OutOption = Annotated[Path, typer.Option(help="Folder for the pictures.")]
+ABLATE_HELP_NAMES = "binding-margin, stop-margin, furniture, tie-rule, settle, hidden"
+"""``planner.ablation.ABLATIONS``' names, as the help lists them (written out: importing the
+planner would cost every command its start-up; a test keeps the two the same)."""
+AblateOption = Annotated[
+    str,
+    typer.Option(
+        help="Switch off the planner's stated constants, comma-separated: "
+        f"{ABLATE_HELP_NAMES} (an ablation)."
+    ),
+]
 ScenarioOption = Annotated[
     str,
     typer.Option(

@@ -24,7 +24,7 @@ from ontogeny.experiments.goals import (
     suite_path,
     summarise,
 )
-from ontogeny.options import OptionError, OutOption, out_dir
+from ontogeny.options import AblateOption, OptionError, OutOption, out_dir
 from planner.ablation import ENV as ABLATE_ENV
 from planner.ablation import parse as parse_ablations
 
@@ -70,13 +70,7 @@ def register(eval_app: typer.Typer) -> None:
         ] = 12.0,
         out: OutOption = Path("out"),
         as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
-        ablate: Annotated[
-            str,
-            typer.Option(
-                help="Switch off the planner's stated constants, comma-separated: "
-                "binding-margin, stop-margin, furniture, tie-rule, settle, hidden (an ablation)."
-            ),
-        ] = "",
+        ablate: AblateOption = "",
     ) -> None:
         """The goal suite: goals in other rooms, judged by the truth.
 

@@ -25,6 +25,7 @@ from ontogeny.experiments.tasks import (
     world_seed,
 )
 from ontogeny.options import (
+    AblateOption,
     AddressOption,
     ExecutorOption,
     OptionError,
@@ -150,13 +151,7 @@ def register(eval_app: typer.Typer) -> None:
         as_json: Annotated[
             bool, typer.Option("--json", help="Print tasks and paper as one JSON object.")
         ] = False,
-        ablate: Annotated[
-            str,
-            typer.Option(
-                help="Switch off the planner's stated constants, comma-separated: "
-                "binding-margin, stop-margin, furniture, tie-rule, settle, hidden (an ablation)."
-            ),
-        ] = "",
+        ablate: AblateOption = "",
     ) -> None:
         """Face, approach and push trials: Table 1.
 

@@ -127,3 +127,10 @@ def test_a_place_goal_that_holds_near_its_centre_is_settled_for_rather_than_repo
     assert not settles(place, (3.20, 2.0), reposition)  # not holding at all
     monkeypatch.setenv(ENV, "settle")
     assert not settles(place, (3.06, 2.0), reposition)
+
+
+def test_the_commands_help_lists_every_constant_that_can_be_switched_off() -> None:
+    from ontogeny.options import ABLATE_HELP_NAMES
+    from planner.ablation import ABLATIONS
+
+    assert ABLATE_HELP_NAMES.split(", ") == list(ABLATIONS)
