@@ -130,13 +130,21 @@ def select_pushability(conn: Connection) -> tuple[Pushability, ...]:
     )
 
 
-def pushable(conn: Connection, concept: int | str) -> tuple[int, float | None]:
+def pushable(
+    conn: Connection, concept: int | str, source: str | None = None
+) -> tuple[int, float | None]:
     """(pushes, moved_share) of a concept (its id, or a label: the label's own records and
-    those of the concepts it names); (0, None) when it was never pushed."""
+    those of the concepts it names); (0, None) when it was never pushed. ``source``: only the
+    records of that source (``robot``: the robot's own pushes, keyed by its own recognition;
+    ``truth``: keyed by the experimenter's kinds, for evaluation); None: every source."""
     p = PushabilityRow
     if isinstance(concept, bool) or not isinstance(concept, (int, str)):
         raise KnowledgeBaseError(
             f"pushable() takes a concept id or a label, actual value: {concept!r}"
+        )
+    if source is not None and (not isinstance(source, str) or not source):
+        raise KnowledgeBaseError(
+            f"pushable()'s source must be a non-empty name or None, actual value: {source!r}"
         )
     if isinstance(concept, int):
         names = list(conn.scalars(select(LabelRow.name).where(LabelRow.concept_id == concept)))
@@ -145,6 +153,8 @@ def pushable(conn: Connection, concept: int | str) -> tuple[int, float | None]:
         names = [concept]
         ids = list(conn.scalars(select(LabelRow.concept_id).where(LabelRow.name == concept)))
     query = select(p.pushes, p.moved).where(or_(p.concept_id.in_(ids), p.label.in_(names)))
+    if source is not None:
+        query = query.where(p.source == source)
     pushes = moved = 0
     for n, m in conn.execute(query):
         pushes += n

@@ -27,7 +27,8 @@ class Pushabilities(Engines):
         with self._engine.connect() as conn:
             return select_pushability(conn)
 
-    def pushable(self, concept: int | str) -> tuple[int, float | None]:
-        """(pushes, moved_share) of a concept id or label; (0, None) when never pushed."""
+    def pushable(self, concept: int | str, source: str | None = None) -> tuple[int, float | None]:
+        """(pushes, moved_share) of a concept id or label, of every source or of ``source``
+        alone (``robot``, ``truth``); (0, None) when never pushed."""
         with self._engine.connect() as conn:
-            return pushable(conn, concept)
+            return pushable(conn, concept, source)

@@ -59,6 +59,10 @@ def test_a_concept_is_found_by_its_id_and_by_its_label(kb_url: str):
         kb.assert_pushability([Pushability("crate", 2, 1, "truth")])
         assert kb.pushable(concept) == (10, pytest.approx(0.1))
         assert kb.pushable("crate") == (10, pytest.approx(0.1))
+        # the robot's own pushes apart from the experimenter's truth-keyed record
+        assert kb.pushable("crate", source="robot") == (8, pytest.approx(0.0))
+        assert kb.pushable("crate", source="truth") == (2, pytest.approx(0.5))
+        assert kb.pushable(concept, source="nobody") == (0, None)
 
 
 @pytest.mark.parametrize(
@@ -77,6 +81,8 @@ def test_a_bad_record_is_one_clear_error_and_nothing_is_written(kb_url: str, rec
         assert kb.pushability() == ()
         with pytest.raises(KnowledgeBaseError, match="takes a concept id or a label"):
             kb.pushable(2.5)  # type: ignore[arg-type]
+        with pytest.raises(KnowledgeBaseError, match="source must be a non-empty name"):
+            kb.pushable("crate", source="")
 
 
 def test_a_planner_is_told_why_not_to_push_a_heavy_concept():
