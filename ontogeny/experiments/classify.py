@@ -427,7 +427,7 @@ def run_classify(
             "chance": 1.0 / len(config.kinds),
         },
     }
-    result.update(ratio_rule_result(matrix, shapes, labels, eta, config))
+    result.update(ratio_rule_result(matrix, shapes, labels, config))
     clock.lap("scoring")
     result["stages"] = clock.stages
     result["_roc"] = {"same": roc["same"], "different": roc["different"]}
@@ -439,16 +439,19 @@ def ratio_rule_result(
     matrix: np.ndarray,
     shapes: Sequence[ShapeModel | None],
     labels: Sequence[str],
-    eta: float,
     config: ClassifyConfig,
 ) -> dict[str, object]:
     """The membership test that adapts to the shapes' own inconsistency
-    (``ontogeny.experiments.near_neighbours``): rho calibrated on this matrix's pairs, the
-    curve and novelty under it, and the ROC of d and of the ratio per pair of nearest kinds."""
+    (``ontogeny.experiments.near_neighbours``): the curve and novelty under it, eta and rho
+    calibrated as the main curve's eta is (on each fold's training occasions alone; for
+    novelty on the other kinds' occasions alone), the AUC of d and of the ratio over every
+    pair, and per pair of nearest kinds. ``ratio_rule_rho`` is rho over every occasion, as
+    ``eta`` is (the figures never use it)."""
+    from functools import partial
+
     from ontogeny.experiments.near_neighbours import (
-        ETA_LOOSE_TIMES,
-        RatioRule,
         calibrate_rho,
+        calibrated_rule,
         cross_matrix,
         pair_rocs,
         ratio_matrix,
@@ -458,18 +461,22 @@ def ratio_rule_result(
 
     ratios = ratio_matrix(matrix, shapes)
     rho = calibrate_rho(matrix, ratios, labels)
-    rule = RatioRule(ETA_LOOSE_TIMES * eta, rho)
-    curve, _ = ratio_curve(matrix, ratios, labels, rule, config.folds, config.seeds)
+    eta_of = partial(calibrate_eta, matrix, labels)
+    rule = partial(calibrated_rule, matrix, ratios, labels, eta_of=eta_of)
+    by_cross = partial(calibrated_rule, matrix, ratios, labels, eta_of=eta_of, by_cross=True)
+    rules: list[dict[str, float]] = []
+    curve, _ = ratio_curve(matrix, ratios, labels, rule, config.folds, config.seeds, rules=rules)
     cross = cross_matrix(matrix, shapes)
-    by_cross = RatioRule(rule.eta, rho, by_cross=True)
     curve_cross, _ = ratio_curve(
         matrix, ratios, labels, by_cross, config.folds, config.seeds, cross=cross
     )
     return {
         "ratio_rule_rho": rho,
+        "ratio_rule_by_fold": rules,
         "curve_ratio_rule": curve,
         "curve_ratio_rule_by_cross": curve_cross,
         "novel_kind_new_concept_share_ratio_rule": ratio_novelty(matrix, ratios, labels, rule)[0],
+        "same_vs_different_auc_ratio": same_vs_different(ratios, labels)["auc"],
         "nearest_pair_rocs": pair_rocs(matrix, ratios, labels),
     }
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import pickle
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -278,6 +278,31 @@ class RatioRule:
     from everything, its own kind's shapes too; the cross part is what the two disagree by."""
 
 
+RuleFor = Callable[[Sequence[int]], RatioRule]
+"""A membership rule calibrated on the given occasions alone (``calibrated_rule``)."""
+
+
+def calibrated_rule(
+    matrix: np.ndarray,
+    ratios: np.ndarray,
+    labels: Sequence[str],
+    among: Sequence[int],
+    eta_of: Callable[[Sequence[int]], float],
+    by_cross: bool = False,
+) -> RatioRule:
+    """The ratio rule calibrated on the occasions ``among`` alone: eta by ``eta_of`` (the
+    classification experiment's ``calibrate_eta``), loosened ``ETA_LOOSE_TIMES``, and rho by
+    ``calibrate_rho`` on their pairs; no other occasion's distance is read."""
+    idx = np.asarray(among, dtype=np.int64)
+    cut = np.ix_(idx, idx)
+    rho = calibrate_rho(matrix[cut], ratios[cut], [labels[i] for i in idx.tolist()])
+    return RatioRule(ETA_LOOSE_TIMES * eta_of(among), rho, by_cross)
+
+
+def _rule_for(rule: RatioRule | RuleFor, among: Sequence[int]) -> RatioRule:
+    return rule if isinstance(rule, RatioRule) else rule(among)
+
+
 ETA_LOOSE_TIMES = 4.0
 """With the ratio test, d's own bound is the calibrated eta times this (a loose outer bound: the
 ratio decides near the boundary)."""
@@ -314,25 +339,33 @@ def learning_curve(
     matrix: np.ndarray,
     ratios: np.ndarray,
     labels: Sequence[str],
-    rule: RatioRule,
+    rule: RatioRule | RuleFor,
     folds: int = 5,
     seeds: Sequence[int] = (0, 1, 2),
     only: Sequence[str] | None = None,
     cross: np.ndarray | None = None,
+    rules: list[dict[str, float]] | None = None,
 ) -> tuple[list[dict[str, float]], dict[str, float]]:
     """The classification experiment's curve (``ontogeny.experiments.classify.learning_curve``:
     the same folds, order and nearest-prototype labelling) under ``rule``; with the accuracy of
-    each kind at one example per kind. ``only``: score only the test shapes of these kinds.
-    ``cross``: ``cross_matrix``, which ``rule.by_cross`` labels by."""
-    if rule.by_cross and cross is None:
-        raise ConfigurationError("a rule labelling by the cross part needs the cross matrix")
-    by = cross if rule.by_cross else None
+    each kind at one example per kind. ``rule``: one rule for every fold, or a function that
+    calibrates one on each fold's training occasions alone (``calibrated_rule``; each fold's
+    eta and rho appended to ``rules`` when given). ``only``: score only the test shapes of
+    these kinds. ``cross``: ``cross_matrix``, which ``rule.by_cross`` labels by."""
     scores: dict[int, list[float]] = {}
     per_kind: dict[str, list[bool]] = {}
     for fold in cv_folds(labels, folds, seeds):
+        fold_rule = _rule_for(rule, fold.train)
+        if fold_rule.by_cross and cross is None:
+            raise ConfigurationError("a rule labelling by the cross part needs the cross matrix")
+        by = cross if fold_rule.by_cross else None
+        if rules is not None:
+            rules.append(
+                {"seed": fold.seed, "fold": fold.fold, "eta": fold_rule.eta, "rho": fold_rule.rho}
+            )
         scored = [i for i in fold.test if only is None or labels[i] in only]
         for k in range(1, fold.most + 1):
-            prototypes = _learn(matrix, ratios, fold.examples(k), rule)
+            prototypes = _learn(matrix, ratios, fold.examples(k), fold_rule)
             hits = [_said(matrix, labels, prototypes, i, by) == labels[i] for i in scored]
             scores.setdefault(k, []).append(float(np.mean(hits)))
             if k == 1:
@@ -343,20 +376,22 @@ def learning_curve(
 
 
 def novelty(
-    matrix: np.ndarray, ratios: np.ndarray, labels: Sequence[str], rule: RatioRule
+    matrix: np.ndarray, ratios: np.ndarray, labels: Sequence[str], rule: RatioRule | RuleFor
 ) -> tuple[float, dict[str, float]]:
     """The share of a held-out kind's shapes that ``rule`` admits to no concept of the others'
-    (``ontogeny.experiments.classify.novelty``'s figure under ``rule``)."""
+    (``ontogeny.experiments.classify.novelty``'s figure under ``rule``; a function: the rule
+    calibrated on the other kinds' occasions alone, for each kind held out)."""
     per_kind: dict[str, float] = {}
     new = total = 0
     for kind in sorted(set(labels)):
         known = [i for i, label in enumerate(labels) if label != kind]
-        prototypes = _learn(matrix, ratios, known, rule)
+        kind_rule = _rule_for(rule, known)
+        prototypes = _learn(matrix, ratios, known, kind_rule)
         mine = [i for i, label in enumerate(labels) if label == kind]
         fresh = 0
         for i in mine:
             best = min(prototypes, key=lambda p: matrix[i, p])
-            fresh += not (matrix[i, best] <= rule.eta and ratios[i, best] <= rule.rho)
+            fresh += not (matrix[i, best] <= kind_rule.eta and ratios[i, best] <= kind_rule.rho)
         per_kind[kind] = fresh / len(mine)
         new += fresh
         total += len(mine)
@@ -418,6 +453,8 @@ def calibrate_rho(matrix: np.ndarray, ratios: np.ndarray, labels: Sequence[str])
             if math.isfinite(ratios[i, j]):
                 same.append(labels[i] == labels[j])
                 r.append(ratios[i, j])
+    if len(set(same)) < 2:  # no same-kind or no cross-kind pair: no ratio to calibrate
+        return math.inf
     fpr, tpr, thresholds = roc_curve(np.array(same), -np.array(r))
     best = int(np.argmax(tpr - fpr))
     return float(-thresholds[best])

@@ -12,6 +12,7 @@ from ontogeny.experiments.near_neighbours import (
     SCENE,
     RatioRule,
     calibrate_rho,
+    calibrated_rule,
     cross_part,
     inconsistency_ratio,
     learning_curve,
@@ -95,3 +96,38 @@ def test_labelling_by_the_cross_part_ignores_a_noisy_prototypes_own_spread() -> 
     assert by_cross[0]["accuracy_mean"] == 1.0
     own = (1e-6 * 540, 540, 60, 10)
     assert math.isclose(cross_part((1e-6 * 1080 + 3e-6 * 1200) / 2280, own, own), 3e-6)
+
+
+def test_a_calibrated_rule_reads_only_the_training_occasions() -> None:
+    # The rule is calibrated on each fold's training occasions (for novelty: the other kinds'),
+    # never on the shapes it then scores; with the calibration it reaches the fixed rule's
+    # accuracy on pairs it was not calibrated on.
+    d, r, labels = _near_pair()
+    seen: list[set[int]] = []
+
+    def eta_of(among) -> float:
+        seen.append(set(int(i) for i in among))
+        return 1.6e-5 / 4
+
+    def rule(among) -> RatioRule:
+        return calibrated_rule(d, r, labels, among, eta_of)
+
+    rules: list[dict] = []
+    curve, _ = learning_curve(d, r, labels, rule, folds=5, seeds=(0,), rules=rules)
+    assert curve[0]["accuracy_mean"] == 1.0
+    assert len(rules) == 5 and all(1.2 <= f["rho"] <= 1.7 for f in rules)
+    from ontogeny.experiments.folds import cv_folds
+
+    for fold, among in zip(cv_folds(labels, 5, (0,)), seen, strict=True):
+        assert among == set(fold.train.tolist()) and not among & set(fold.test.tolist())
+    seen.clear()
+    assert novelty(d, r, labels, rule)[0] == 1.0
+    for kind, among in zip(("a", "b", "c"), seen, strict=True):
+        assert not any(labels[i] == kind for i in among)
+
+
+def test_rho_with_no_pair_of_one_kind_is_no_bound() -> None:
+    d, r, labels = _near_pair()
+    one_each = [0, 5, 10]
+    cut = np.ix_(one_each, one_each)
+    assert calibrate_rho(d[cut], r[cut], [labels[i] for i in one_each]) == math.inf
