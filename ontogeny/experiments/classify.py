@@ -283,6 +283,34 @@ def confusions(
     return {f"{a} -> {b}": n for (a, b), n in Counter(mistakes).most_common()}
 
 
+def spread_by_kind(matrix: np.ndarray, labels: Sequence[str]) -> dict[str, dict[str, object]]:
+    """For each kind, what puts its pairs on the wrong side of the ROC: its largest same-kind d,
+    its least d to another kind (and which), and how many of its same-kind pairs are farther
+    than some pair of two kinds (``over_any_across``: those the AUC counts against it)."""
+    n = len(labels)
+    finite = np.where(np.isfinite(matrix), matrix, np.inf)
+    upper = np.triu(np.ones((n, n), dtype=bool), 1)
+    y = np.asarray(labels)
+    across_all = finite[upper & (y[:, None] != y[None, :])]
+    least_across = float(across_all.min()) if across_all.size else math.inf
+    out: dict[str, dict[str, object]] = {}
+    for kind in sorted(set(labels)):
+        mine = y == kind
+        same = finite[upper & mine[:, None] & mine[None, :]]
+        across = finite[np.ix_(mine, ~mine)]
+        if not same.size or not across.size:
+            continue
+        at = np.unravel_index(int(np.argmin(across)), across.shape)
+        out[kind] = {
+            "same_d_max": float(same.max()),
+            "across_d_min": float(across.min()),
+            "nearest_kind": str(y[~mine][at[1]]),
+            "over_any_across": int(np.sum(same > least_across)),
+            "same_pairs": int(same.size),
+        }
+    return out
+
+
 def learning_curve(
     matrix: np.ndarray,
     labels: Sequence[str],
@@ -382,6 +410,7 @@ def run_classify(
         "novel_kind_new_concept_share": share,
         "novel_kind_new_concept_share_by_kind": per_kind,
         "same_vs_different_auc": roc["auc"],
+        "same_vs_different_by_kind": spread_by_kind(matrix, labels),
         "eta": eta,
         "eta_note": "eta is calibrated on every occasion's pairs for --db and the distances "
         "picture only; the curve, the confusions and novelty use an eta calibrated on the "

@@ -131,3 +131,19 @@ def test_rho_with_no_pair_of_one_kind_is_no_bound() -> None:
     one_each = [0, 5, 10]
     cut = np.ix_(one_each, one_each)
     assert calibrate_rho(d[cut], r[cut], [labels[i] for i in one_each]) == math.inf
+
+
+def test_each_kinds_spread_names_what_lowers_the_auc() -> None:
+    from ontogeny.experiments.classify import same_vs_different, spread_by_kind
+
+    d, r, labels = _near_pair()
+    before = spread_by_kind(d, labels)
+    auc = same_vs_different(d, labels)["auc"]
+    d = d.copy()
+    d[10, 11] = d[11, 10] = 2e-3  # two c's misaligned: farther than every pair of two kinds
+    spread = spread_by_kind(d, labels)
+    assert spread["c"]["same_d_max"] == 2e-3
+    assert spread["c"]["over_any_across"] == before["c"]["over_any_across"] + 1
+    assert spread["a"]["nearest_kind"] == "b" and spread["c"]["nearest_kind"] in ("a", "b")
+    assert spread["c"]["same_pairs"] == 10
+    assert same_vs_different(d, labels)["auc"] < auc
