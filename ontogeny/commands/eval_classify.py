@@ -200,7 +200,7 @@ def register(eval_app: typer.Typer) -> None:
             "figure4": str(
                 save_shapes(
                     by_kind, folder / "classify_figure4_shapes.png", truths,
-                    {k: config.spec(k) for k in chosen},
+                    specs={k: config.spec(k) for k in chosen},
                 )
             ),
             "distances": str(

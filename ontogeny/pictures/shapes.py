@@ -34,6 +34,7 @@ def save_shapes(
     shapes: Mapping[str, Sequence[ShapeModel | None]],
     path: Path,
     truths: Mapping[str, Sequence[Pose]] | None = None,
+    *,
     title: str | None = None,
     specs: Mapping[str, ObjectKind] | None = None,
 ) -> Path:

@@ -102,3 +102,28 @@ def test_the_experiment_finds_the_files_kinds_by_name() -> None:
     assert config.spec("plank") is plank
     assert config.spec("crate") is CATALOGUE["crate"]
     assert symmetry_order(config.spec("plank")) == 2
+
+
+def test_figure_4_draws_a_file_kinds_outline_under_the_figures_own_title(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ontogeny.pictures import shapes as pictures
+
+    drawn = {}
+
+    def keep(fig, path):
+        drawn["fig"] = fig
+        return path
+
+    monkeypatch.setattr(pictures, "_save", keep)
+    pentagon = ObjectKind(
+        "pentagon", "five sides", 3.0, 0.4, polygons=(tuple(map(tuple, PENTAGON)),)
+    )
+    pictures.save_shapes(
+        {"pentagon": [None]}, tmp_path / "f.png", None, specs={"pentagon": pentagon}
+    )
+    fig = drawn["fig"]
+    (ax,) = fig.axes
+    outlines = [p for p in ax.patches if len(p.get_xy()) == 6]  # five vertices, closed
+    assert len(outlines) == 1
+    assert fig._suptitle.get_text().startswith("Learned shape models")
