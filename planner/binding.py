@@ -141,7 +141,7 @@ class ConceptBinder:
     """Trackers whose last view was partly hidden behind a nearer object (``occluded``), and where."""
     lines: dict[int, list[float]] = field(default_factory=dict)
     """The lines of sight (rad, from the object to the robot) along which each tracker was bound
-    with the margin (its verdict ``yes``)."""
+    with the margin (its verdict ``yes``), ``LINE_STEP`` or more apart (``saw_along``)."""
     tied: tuple[int, ...] = ()
     """Trackers the last call found matching the goal's concept together, none yet from two
     lines of sight (the tie rule, ``candidates``)."""
@@ -355,9 +355,7 @@ class ConceptBinder:
         robot = Pose(*map(float, percepts.pose))  # type: ignore[attr-defined]
         for _, tracker in chosen:
             at = self.seen_at[tracker]
-            seen = self.lines.setdefault(tracker, [])
-            seen.append(math.atan2(robot.y - at[1], robot.x - at[0]))
-            del seen[:-KEEP]
+            self.saw_along(tracker, math.atan2(robot.y - at[1], robot.x - at[0]))
         chosen.sort()
         if self.two_views and not off("tie-rule"):
             chosen = self._tie_rule(wanted, chosen)
@@ -398,6 +396,14 @@ class ConceptBinder:
             "degrees or more from the first"
         )
         return []
+
+    def saw_along(self, tracker: int, line: float) -> None:
+        """Record that ``tracker`` was bound with the margin along ``line`` (rad, object to
+        robot). Only a line ``LINE_STEP`` or more from every one kept is added, so the first
+        line of sight is never pushed out by the many ticks seen on the drive to a second."""
+        seen = self.lines.setdefault(tracker, [])
+        if all(abs(math.remainder(line - b, 2 * math.pi)) >= LINE_STEP for b in seen):
+            seen.append(line)
 
     def seen_twice(self, tracker: int) -> bool:
         """Whether ``tracker`` was bound with the margin along two lines of sight ``TWO_VIEWS``
@@ -456,6 +462,8 @@ class ConceptBinder:
 
 TWO_VIEWS = math.radians(30.0)
 """rad: two lines of sight this far apart show another face of an object (the tie rule)."""
+LINE_STEP = math.radians(5.0)
+"""rad: lines of sight nearer than this to one kept are not kept again (at most 72 a tracker)."""
 OCCLUDED = 0.1
 """m: a beam beside a view's support that reads this much nearer than the support's end hides
 part of the object (a nearer object stands in front of it)."""

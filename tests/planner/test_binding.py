@@ -244,6 +244,32 @@ def test_the_best_of_a_tie_seen_along_two_lines_of_sight_is_chosen():
     )
 
 
+def test_the_first_line_of_sight_is_kept_through_a_long_drive_to_the_second():
+    # The lab's face box-small: tau1 bound with the margin from the start, tied with tau3; on
+    # the drive to another viewpoint it is bound on every tick (many more ticks than KEEP) along
+    # lines creeping round it; once 30 degrees from the first it must be chosen, on the way.
+    small = PerceptGoal("box-small", "label", "angle", "within", 90.0, 10.0)
+    binder = _Fed({1: bin_shape(), 2: bin_shape()}, {"box-small": 1, "recycle-bin": 2})
+    binder.at = {1: (3.0, 0.7), 3: (3.6, 2.4)}
+    binder.feed = {1: {1: 2.4e-6, 2: 8.0e-5}, 3: {1: 6.6e-6, 2: 1.0e-4}}
+    found = ()
+    for _ in range(3):
+        found = binder.candidates(small, _Tick(1.0, 1.0))
+    assert found == () and binder.tied == (1, 3)
+    start = math.atan2(1.0 - 0.7, 1.0 - 3.0)
+    chosen_at = None
+    for k in range(1, 200):  # 0.25 degrees a tick round the object, 2 m from it
+        line = start - math.radians(0.25 * k)
+        robot = (3.0 + 2.0 * math.cos(line), 0.7 + 2.0 * math.sin(line))
+        found = binder.candidates(small, _Tick(*robot))
+        if found:
+            chosen_at = k
+            break
+    assert found[:1] == (1,), binder.why
+    assert 0.25 * chosen_at == pytest.approx(30.0, abs=5.5)
+    assert len(binder.lines[1]) <= 8
+
+
 def test_a_view_partly_hidden_behind_a_nearer_object_is_not_matched():
     import numpy as np
 
