@@ -16,6 +16,8 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   pushed towards its centre when that takes a reposition.
 - ``hidden``: a view partly hidden behind a nearer object (``planner.binding.occluded``) is
   matched as any other.
+- ``nav-stall``: a drive along a path that gets no nearer its end (``planner.navigate.Progress``)
+  runs on to the segment bound (60 s) rather than ending after ``NAV_STALL`` s.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ ABLATIONS = {
     "tie-rule": "of trackers matching one name, choose the lowest cost at once",
     "settle": "polish a place goal that holds near its centre, repositioning",
     "hidden": "match views partly hidden behind a nearer object as any other",
+    "nav-stall": "a drive along a path that gets no nearer runs on to the segment bound",
 }
 """The constants that can be switched off, and what switching each off does."""
 

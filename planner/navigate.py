@@ -393,6 +393,47 @@ class PathFollower:
         drive = speed * (_s(max(0.0, remaining - self.reach), epsilon) if last else 1.0)
         return MotorCommand(drive, turn)
 
+    def to_go(self, pose: Pose) -> float:
+        """m the robot still has to go: along the path from ``pose`` to its end, then the final
+        turn as the arc its rim (``RIM``) sweeps."""
+        if self.index >= len(self.waypoints):
+            if self.heading is None:
+                return 0.0
+            return RIM * abs(wrap_angle(self.heading - pose.theta))
+        rest = [(pose.x, pose.y), *self.waypoints[self.index :]]
+        turn = 0.0 if self.heading is None else abs(wrap_angle(self.heading - pose.theta))
+        return sum(math.dist(a, b) for a, b in zip(rest, rest[1:], strict=False)) + RIM * min(
+            turn, math.pi
+        )
+
+
+RIM = 0.2
+"""m: the robot's radius, the arc length its rim sweeps per radian of a turn in place."""
+NAV_STALL = 6.0
+"""s: a drive along a path that gets no ``NAV_PROGRESS`` nearer its end for this long is stuck
+(turning to and fro or backing into an object the map does not hold): it ends at once, not at
+the segment bound (60 s), so that a goal that cannot be met ends soon after it is known."""
+NAV_PROGRESS = 0.03
+"""m of ``PathFollower.to_go`` that counts as progress."""
+
+
+@dataclass
+class Progress:
+    """Watches a ``PathFollower``: ``stuck(t, pose)`` is True once ``NAV_STALL`` s passed without
+    ``NAV_PROGRESS`` m of progress (never with ``--ablate nav-stall``)."""
+
+    follower: PathFollower
+    best: float = math.inf
+    since: float | None = None
+
+    def stuck(self, t: float, pose: Pose) -> bool:
+        from planner.ablation import off
+
+        left = self.follower.to_go(pose)
+        if self.since is None or left < self.best - NAV_PROGRESS:
+            self.best, self.since = left, t
+        return t - self.since >= NAV_STALL and not off("nav-stall")
+
 
 S_MIN = 0.1
 """The least share of a law's output near its goal: below it the robot would only creep."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from kb.ontology import Point
-from planner.navigate import PathFollower
+from planner.navigate import NAV_STALL, PathFollower, Progress
 from planner.skills.base import Actor, Segment, begin
 from planner.trace import percepts_record
 
@@ -41,7 +41,8 @@ class Standoff:
     name: ClassVar[str] = "standoff"
 
     def run(self, actor: Actor, parent: int) -> Segment:
-        """Ends ``done`` at the pose, or ``timeout`` (``why`` says where it did not arrive)."""
+        """Ends ``done`` at the pose, ``stalled`` when it gets no nearer (``planner.navigate.Progress``)
+        or ``timeout`` (``why`` says where it did not arrive)."""
         assert actor.laws is not None
         s = actor.now()
         follower = PathFollower(self.waypoints, self.heading, actor.laws, arrive=ARRIVE)
@@ -51,16 +52,23 @@ class Standoff:
         start = s.t
         before = percepts_record(s)
         step = begin(actor, self.name, "navigate with the turn and drive laws", parent, s.t)
+        progress, stuck = Progress(follower), False
         while not follower.done and s.t - start < actor.budget.segment:
             if s.t - actor.t0 > actor.budget.seconds:
                 break
+            if progress.stuck(s.t, s.pose):
+                stuck = True
+                break
             s = actor.step(follower.command(s.pose))
-        end = "done" if follower.done else "timeout"
+        end = "done" if follower.done else "stalled" if stuck else "timeout"
         actor.trace.update(step, t_end=s.t, end=end, before=before, after=percepts_record(s))
         last = self.waypoints[-1]
         why = (
             ""
             if follower.done
+            else f"navigation to ({last[0]:.2f}, {last[1]:.2f}) got no nearer in {NAV_STALL:g} s "
+            f"({progress.best:.2f} m of path and final turn left, {s.t - start:.0f} s in)"
+            if stuck
             else f"navigation to ({last[0]:.2f}, {last[1]:.2f}) did not arrive in {s.t - start:.0f} s"
         )
         return Segment(self.name, end, step, why)

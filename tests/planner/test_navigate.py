@@ -94,3 +94,45 @@ def test_a_staging_point_is_reached_nearer_and_turned_into_without_creeping():
     assert abs(math.remainder(th + 0.6, 2 * math.pi)) < 0.06
     *_, slow = drive(reach=0.02)
     assert fast < slow
+
+
+def _unicycle(follower: PathFollower, progress, wall_y: float | None, ticks: int) -> float | None:
+    """Drive a unicycle with ``follower``; a wall at y = ``wall_y`` (None: none) stops any motion
+    past it. The time ``progress`` first calls it stuck, None if never."""
+    x, y, th = 0.0, 0.0, 0.0
+    for n in range(ticks):
+        t = n * TICK
+        if follower.done:
+            return None
+        if progress.stuck(t, Pose(x, y, th)):
+            return t
+        c = follower.command(Pose(x, y, th))
+        th += c.turn * TICK
+        nx_, ny = x + c.drive * TICK * math.cos(th), y + c.drive * TICK * math.sin(th)
+        if wall_y is None or ny < wall_y:
+            x, y = nx_, ny
+    return None
+
+
+def test_a_drive_that_gets_no_nearer_is_stuck_after_nav_stall_and_a_free_one_never():
+    from planner.navigate import NAV_STALL, Progress
+
+    laws = Laws.from_actions(PAPER_ACTIONS)
+    # The storeroom's case: the standoff lies past an object the map does not hold (here a wall
+    # at y = 0.3 the follower cannot know of); the robot turns and pushes at it to no effect.
+    path = [(0.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+    blocked = PathFollower(path, 0.0, laws)
+    t = _unicycle(blocked, Progress(blocked), 0.3, 600)
+    assert t is not None and NAV_STALL <= t < NAV_STALL + 4.0, t
+    free = PathFollower(path, 0.0, laws)
+    assert _unicycle(free, Progress(free), None, 600) is None and free.done
+
+
+def test_nav_stall_switched_off_runs_on(monkeypatch):
+    from planner.ablation import ENV
+    from planner.navigate import Progress
+
+    monkeypatch.setenv(ENV, "nav-stall")
+    laws = Laws.from_actions(PAPER_ACTIONS)
+    blocked = PathFollower([(0.0, 0.0), (0.0, 1.0), (1.0, 1.0)], 0.0, laws)
+    assert _unicycle(blocked, Progress(blocked), 0.3, 300) is None
