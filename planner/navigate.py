@@ -409,7 +409,7 @@ class PathFollower:
 
 RIM = 0.2
 """m: the robot's radius, the arc length its rim sweeps per radian of a turn in place."""
-NAV_STALL = 6.0
+NAV_STALL = 10.0
 """s: a drive along a path that gets no ``NAV_PROGRESS`` nearer its end for this long is stuck
 (turning to and fro or backing into an object the map does not hold): it ends at once, not at
 the segment bound (60 s), so that a goal that cannot be met ends soon after it is known."""
