@@ -68,6 +68,8 @@ SETTLE = 0.5
 than repositioning (going round the object, about 15 s) to push it nearer its centre."""
 NO_ROUTE = 2
 """Decisions running with no route for a place goal's object before the goal ends."""
+REROUTES = 8
+"""Times the object's route is planned again from where it is, after a corner is reached."""
 WATCH_EVERY, DOUBTS = 10, 2
 """Ticks between two views of the bound object added to its binder's match history; confirmations
 with the bound object's identity in doubt before the goal fails."""
@@ -233,11 +235,28 @@ class Executor:
         self._bind(goal)
         self._place = goal if goal.percept == "loc" and isinstance(goal.target, tuple) else None
         self._no_route = 0
-        for leg in route_legs(self, goal):
-            outcome = self._pursue(leg, final=False)
+        legs, reroutes = route_legs(self, goal), 0
+        while legs:
+            outcome = self._pursue(legs[0], final=False)
             if outcome[0] is not Outcome.SUCCEEDED:
                 return outcome
+            if off("reroute") or reroutes >= REROUTES:
+                legs = legs[1:]
+                continue
+            # A corner counts as reached within its band, and a push drifts sideways: the rest
+            # of the way is planned again from where the object is, with the route's clearance.
+            reroutes += 1
+            legs = self._reroute(goal)
         return self._pursue(goal)
+
+    def _reroute(self, goal: PerceptGoal) -> list[PerceptGoal]:
+        """The object's route to ``goal`` again from where it is now (``route_legs``), less the
+        corners it already stands within the band of."""
+        legs = route_legs(self, goal)
+        loc = self.now().loc
+        while legs and loc is not None and legs[0].satisfied(loc):
+            legs = legs[1:]
+        return legs
 
     def _refused_up_front(self, goal: PerceptGoal) -> str:
         """Why the goal is refused before binding ('' if not): only a push (a dir action) changes
@@ -324,7 +343,13 @@ class Executor:
                     step = self.trace.add("fail", refused, parent=decide, t_start=s.t)
                     return Outcome.FAILED, refused, step
             if leaf.simulate:
-                go_to_context(self, leaf, decide)
+                try:
+                    go_to_context(self, leaf, decide)
+                except Stop as stop:
+                    settled = self._settle_unreachable(goal, final and holds, stop)
+                    if settled is None:
+                        raise
+                    return settled
                 last_end = ""
                 continue
             ran = skill_for(leaf).run(self, decide)
@@ -340,6 +365,26 @@ class Executor:
                     ), segment  # fmt: skip
             if end in ("broke", "lost", "stalled", "timeout"):
                 self._replan(self.trace.data(segment).get("why", end), segment)
+
+    def _settle_unreachable(
+        self, goal: PerceptGoal, holds: bool, stop: Stop
+    ) -> tuple[Outcome, str, int | None] | None:
+        """A goal that holds, whose object no pose can be reached to push nearer the centre
+        from, is settled for as it is: confirmed over ``CONFIRM`` still views with its identity
+        not in doubt, it succeeded (the goal asks for its tolerance, no more); None otherwise
+        (the goal fails as the reposition did). Never with ``--ablate settle-unreachable``."""
+        if not holds or stop.outcome is not Outcome.UNREACHABLE or off("settle-unreachable"):
+            return None
+        seen = confirm(self.step, goal, CONFIRM)
+        if seen is None or doubt(self, goal, self.now().tracker):
+            return None
+        s = self.now()
+        return (
+            Outcome.SUCCEEDED,
+            f"{goal.percept}(tau{s.tracker}) = {fmt(seen)}: {goal} holds (confirmed over "
+            f"{CONFIRM} views, stopped; nearer its centre is out of reach: {stop.reason})",
+            None,
+        )
 
     def _still_possible(self, s: Situation) -> None:
         """A place goal found impossible on the map as it is now (the furniture test, or no
