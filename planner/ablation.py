@@ -18,8 +18,6 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   matched as any other.
 - ``nav-stall``: a drive along a path that gets no nearer its end (``planner.navigate.Progress``)
   runs on to the segment bound (60 s) rather than ending after ``NAV_STALL`` s.
-- ``reroute``: the object's route round obstacles is planned once, at the start, and its
-  corners pushed in turn; not planned again from where the object is after each corner.
 - ``settle-unreachable``: a place goal that holds but whose object no push pose can be reached
   to bring nearer its centre fails as the reposition did, rather than being confirmed as it is.
 """
@@ -39,7 +37,6 @@ ABLATIONS = {
     "settle": "polish a place goal that holds near its centre, repositioning",
     "hidden": "match views partly hidden behind a nearer object as any other",
     "nav-stall": "a drive along a path that gets no nearer runs on to the segment bound",
-    "reroute": "the object's route is planned once, not again from each corner reached",
     "settle-unreachable": "a goal that holds fails when no pose to push it nearer is reachable",
 }
 """The constants that can be switched off, and what switching each off does."""

@@ -68,8 +68,6 @@ SETTLE = 0.5
 than repositioning (going round the object, about 15 s) to push it nearer its centre."""
 NO_ROUTE = 2
 """Decisions running with no route for a place goal's object before the goal ends."""
-REROUTES = 8
-"""Times the object's route is planned again from where it is, after a corner is reached."""
 WATCH_EVERY, DOUBTS = 10, 2
 """Ticks between two views of the bound object added to its binder's match history; confirmations
 with the bound object's identity in doubt before the goal fails."""
@@ -235,28 +233,11 @@ class Executor:
         self._bind(goal)
         self._place = goal if goal.percept == "loc" and isinstance(goal.target, tuple) else None
         self._no_route = 0
-        legs, reroutes = route_legs(self, goal), 0
-        while legs:
-            outcome = self._pursue(legs[0], final=False)
+        for leg in route_legs(self, goal):
+            outcome = self._pursue(leg, final=False)
             if outcome[0] is not Outcome.SUCCEEDED:
                 return outcome
-            if off("reroute") or reroutes >= REROUTES:
-                legs = legs[1:]
-                continue
-            # A corner counts as reached within its band, and a push drifts sideways: the rest
-            # of the way is planned again from where the object is, with the route's clearance.
-            reroutes += 1
-            legs = self._reroute(goal)
         return self._pursue(goal)
-
-    def _reroute(self, goal: PerceptGoal) -> list[PerceptGoal]:
-        """The object's route to ``goal`` again from where it is now (``route_legs``), less the
-        corners it already stands within the band of."""
-        legs = route_legs(self, goal)
-        loc = self.now().loc
-        while legs and loc is not None and legs[0].satisfied(loc):
-            legs = legs[1:]
-        return legs
 
     def _refused_up_front(self, goal: PerceptGoal) -> str:
         """Why the goal is refused before binding ('' if not): only a push (a dir action) changes
