@@ -5,7 +5,7 @@ tracker that can be the goal's subject (the binder's candidates) is in view. Whe
 finds nothing, the places to look from are, in turn: where the object was last seen (the
 observer's loc(tau), and the perception's trackers gone out of view, nearest first), then the
 map's frontiers (``planner.navigate.frontiers``: seen free floor beside floor never observed,
-largest first), each reached by A* over the free space (``planner.navigate.find_path``) and
+largest first), then round where it was last seen (``ROUND``), each reached by A* over the free space (``planner.navigate.find_path``) and
 driven with the path follower, the candidates checked at every tick on the way; at each the robot
 looks around again. The room is covered when no frontier of that size is left and every place
 has been looked from (or cannot be reached). The trace step (``look``) lists where it looked
@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from kb.ontology import PerceptGoal, Point
+from planner.ablation import off
 from planner.navigate import FreeSpace, PathFollower, find_path, frontiers
 from planner.skills.base import Actor, Segment, begin
 from sim.sensors import TICK, MotorCommand
@@ -35,6 +36,9 @@ OBJECT_CLEAR = 0.3
 """m kept between that place and any object seen (beyond the robot's radius)."""
 SIDE = math.radians(60.0)
 """... that far round it from the line of sight it was seen along (another face in view)."""
+ROUND = (1, -1, 2, -2, 3)
+"""Where the object was last seen is looked at from round it, these many ``SIDE``s from the
+robot's side, ``LOOK_AGAIN`` away, when nothing else is left to look from."""
 
 
 @dataclass(frozen=True)
@@ -205,6 +209,26 @@ class Search:
             at = space.centre(cell)
             if fresh(at):
                 return at, frontier.towards, f"a frontier of {frontier.cells} cells"
+        if self.last is not None and not off("look-round"):
+            # Lost beside the robot (against a pillar, behind what it was pushed into): the
+            # place it was last seen is looked at from its other sides before the room counts
+            # as covered.
+            clear = FreeSpace.from_grid(
+                perception.grid, avoid=[(xy, OBJECT_CLEAR) for xy in _objects_seen(actor)]
+            )
+            last = self.last
+            away = math.atan2(here[1] - last[1], here[0] - last[0])
+            for k in ROUND:
+                at = (
+                    last[0] + LOOK_AGAIN * math.cos(away + k * SIDE),
+                    last[1] + LOOK_AGAIN * math.sin(away + k * SIDE),
+                )
+                if fresh(at) and clear.is_free(at):
+                    return (
+                        at,
+                        math.atan2(last[1] - at[1], last[0] - at[0]),
+                        "round where the object was last seen",
+                    )
         return None
 
 

@@ -64,3 +64,47 @@ def test_an_object_hidden_behind_a_cabinet_is_found_by_going_round_it():
     robot, bin_xy = run.truth["robot_pose"], run.truth["objects"]["bin"]
     bearing = math.atan2(bin_xy[1] - robot[1], bin_xy[0] - robot[0]) - robot[2]
     assert abs(math.degrees(math.remainder(bearing, 2 * math.pi))) <= 10.0
+
+
+def test_an_object_lost_beside_the_robot_is_looked_for_from_round_where_it_was_last(monkeypatch):
+    from types import SimpleNamespace
+
+    from kb.ontology import PerceptGoal
+    from planner.ablation import ENV
+    from planner.skills.search import LOOK_AGAIN, Search
+    from sim.sensors import Pose
+
+    monkeypatch.delenv(ENV, raising=False)
+    lo = np.full((120, 80), -4.0, dtype=np.float32)  # a 6 x 4 m room, all of it seen free
+    lo[0, :] = lo[-1, :] = lo[:, 0] = lo[:, -1] = 2.0
+    lo[76:84, 36:44] = 2.0  # a pillar at (4.0, 2.0)
+    grid = _Grid(lo)
+    assert frontiers(grid) == []
+    here = Pose(3.3, 2.0, 0.0)  # the robot where it lost the bin it pushed against the pillar
+    last = (3.62, 2.05)
+    actor = SimpleNamespace(
+        now=lambda: SimpleNamespace(pose=here, t=50.0),
+        binder=SimpleNamespace(seen_at={}, hidden={}),
+        loop=SimpleNamespace(
+            perception=SimpleNamespace(
+                grid=grid, trackers=SimpleNamespace(out_of_view_snapshots=lambda: [])
+            )
+        ),
+        tick=None,
+    )
+    goal = PerceptGoal("recycle-bin", "label", "loc", "within", (5.0, 2.0), 0.25)
+    search = Search(goal, last=last)
+    looked = [{"x": 3.3, "y": 2.0, "why": "here, turning in place"}]
+    place = search._next_place(actor, looked, [])
+    assert place is not None, "the room counted covered with the last place seen from one side"
+    (x, y), heading, why = place
+    assert why == "round where the object was last seen"
+    assert math.dist((x, y), last) == pytest.approx(LOOK_AGAIN, abs=1e-6)
+    assert math.dist((x, y), (here.x, here.y)) > 0.6
+    assert abs(math.remainder(heading - math.atan2(last[1] - y, last[0] - x), 2 * math.pi)) < 1e-6
+    # Looked from there too, the next is another side; switched off, the room is covered.
+    looked.append({"x": x, "y": y, "why": why})
+    other = search._next_place(actor, looked, [])
+    assert other is not None and math.dist(other[0], (x, y)) > 0.6
+    monkeypatch.setenv(ENV, "look-round")
+    assert search._next_place(actor, looked[:1], []) is None
