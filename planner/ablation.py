@@ -16,6 +16,12 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   pushed towards its centre when that takes a reposition.
 - ``hidden``: a view partly hidden behind a nearer object (``planner.binding.occluded``) is
   matched as any other.
+- ``nav-stall``: a drive along a path that gets no nearer its end (``planner.navigate.Progress``)
+  runs on to the segment bound (60 s) rather than ending after ``NAV_STALL`` s.
+- ``look-round``: a search that has nothing else left to look from ends "covered" without
+  looking from round where the object was last seen (``planner.skills.search.ROUND``).
+- ``settle-unreachable``: a place goal that holds but whose object no push pose can be reached
+  to bring nearer its centre fails as the reposition did, rather than being confirmed as it is.
 """
 
 from __future__ import annotations
@@ -32,6 +38,9 @@ ABLATIONS = {
     "tie-rule": "of trackers matching one name, choose the lowest cost at once",
     "settle": "polish a place goal that holds near its centre, repositioning",
     "hidden": "match views partly hidden behind a nearer object as any other",
+    "nav-stall": "a drive along a path that gets no nearer runs on to the segment bound",
+    "look-round": "a search does not look from round where the object was last seen",
+    "settle-unreachable": "a goal that holds fails when no pose to push it nearer is reachable",
 }
 """The constants that can be switched off, and what switching each off does."""
 

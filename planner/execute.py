@@ -324,7 +324,13 @@ class Executor:
                     step = self.trace.add("fail", refused, parent=decide, t_start=s.t)
                     return Outcome.FAILED, refused, step
             if leaf.simulate:
-                go_to_context(self, leaf, decide)
+                try:
+                    go_to_context(self, leaf, decide)
+                except Stop as stop:
+                    settled = self._settle_unreachable(goal, final and holds, stop)
+                    if settled is None:
+                        raise
+                    return settled
                 last_end = ""
                 continue
             ran = skill_for(leaf).run(self, decide)
@@ -340,6 +346,26 @@ class Executor:
                     ), segment  # fmt: skip
             if end in ("broke", "lost", "stalled", "timeout"):
                 self._replan(self.trace.data(segment).get("why", end), segment)
+
+    def _settle_unreachable(
+        self, goal: PerceptGoal, holds: bool, stop: Stop
+    ) -> tuple[Outcome, str, int | None] | None:
+        """A goal that holds, whose object no pose can be reached to push nearer the centre
+        from, is settled for as it is: confirmed over ``CONFIRM`` still views with its identity
+        not in doubt, it succeeded (the goal asks for its tolerance, no more); None otherwise
+        (the goal fails as the reposition did). Never with ``--ablate settle-unreachable``."""
+        if not holds or stop.outcome is not Outcome.UNREACHABLE or off("settle-unreachable"):
+            return None
+        seen = confirm(self.step, goal, CONFIRM)
+        if seen is None or doubt(self, goal, self.now().tracker):
+            return None
+        s = self.now()
+        return (
+            Outcome.SUCCEEDED,
+            f"{goal.percept}(tau{s.tracker}) = {fmt(seen)}: {goal} holds (confirmed over "
+            f"{CONFIRM} views, stopped; nearer its centre is out of reach: {stop.reason})",
+            None,
+        )
 
     def _still_possible(self, s: Situation) -> None:
         """A place goal found impossible on the map as it is now (the furniture test, or no
