@@ -143,6 +143,9 @@ class Perception:
             self.config.grid, center=(self.initial_pose.x, self.initial_pose.y)
         )
         self.localizer = Localizer(self.initial_pose, self.config.localizer)
+        # the motion gate bounds a correction by the wheels' reading; a constant-velocity
+        # prior reads no wheels
+        self.localizer.gate = self.config.motion_prior == "odometry"
         self.trackers = Trackers(self.config.trackers)
         self.recent = RecentScans(self.config.motion)
         self._last_snapshots: tuple[Snapshot, ...] = ()

@@ -135,6 +135,18 @@ class LocalizerConfig:
             that it never made; where the scan says nothing (along a corridor) that would add
             up (a fifth of the error along it while babbling). A robot driving while it turns
             moves ten times farther per tick. 0 turns it off.
+        gate_sigmas: the motion gate (0: off): a match whose correction of the odometry's
+            prediction lies beyond this many deviations (the Mahalanobis distance in x, y and
+            heading; 4 is chi-square's 99.9 % for three degrees of freedom) of the prediction's
+            spread is refused, and the prediction kept (``rejected``). That spread is the last
+            estimate's ``covariance`` plus the odometry prior's own (``prior_sigma_xy`` plus
+            ``motion_share`` of the motion, ``prior_sigma_theta``): the match may move the
+            prediction as far as its prior says odometry errs, not farther. A refusal leaves
+            the covariance as it was: widened by the prior's spread at each refusal, the gate
+            let the same wrong match through two ticks later. Case: random(11) seed 0 (dev), pushing the triangle into a
+            corner with too few far readings (``min_far_points``: all matched at full weight,
+            84 of 181 on the triangle), matched a 21-degree turn in one tick where odometry read
+            2.4 degrees, and stayed 13 cm off for 24 ticks.
     """
 
     near_range: float = 0.7
@@ -164,6 +176,7 @@ class LocalizerConfig:
     turn_translation: float = 0.15
     lines_only: bool = True
     drift_share: float = 0.15
+    gate_sigmas: float = 4.0
 
     def __post_init__(self) -> None:
         if not (self.near_range >= 0 and math.isfinite(self.near_range)):
@@ -201,6 +214,8 @@ class LocalizerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):
                 raise ConfigurationError(f"{name} must be an integer >= 0, actual value: {value!r}")
+        if not (self.gate_sigmas >= 0 and math.isfinite(self.gate_sigmas)):
+            raise ConfigurationError(f"gate_sigmas must be >= 0, actual value: {self.gate_sigmas}")
         if not (self.drift_share >= 0 and math.isfinite(self.drift_share)):
             raise ConfigurationError(f"drift_share must be >= 0, actual value: {self.drift_share}")
         if not (self.turn_translation >= 0 and math.isfinite(self.turn_translation)):
@@ -257,6 +272,14 @@ class Localizer:
         self.weak_direction: tuple[float, float] | None = None
         """The last update's weakly constrained position direction (unit, map frame), along which
         odometry's prediction was kept; None when the scan constrained both (or did not match)."""
+        self.rejected = False
+        """Whether the last update refused the scan's match as beyond the motion gate
+        (``LocalizerConfig.gate_sigmas``) and kept the prediction."""
+        self.rejections = 0
+        """How many updates refused their match (``rejected``)."""
+        self.gate = True
+        """Whether the motion gate applies (the pipeline turns it off without odometry: a
+        constant-velocity prior's motion is no wheel reading a slip could undo)."""
         self.turned_in_place = False
         """Whether the last update took odometry's motion as a turn in place (no translation,
         ``turn_translation``)."""
@@ -368,6 +391,17 @@ class Localizer:
         # the map's views, once a tick (the map does not change while the scan is matched)
         fv, sv = grid.field_view(), grid.surface_view()
         self.pose = self._match(fv, sv, points, prior)
+        self.rejected = False
+        if self.matched and self.gate and cfg.gate_sigmas > 0:
+            spread = self._gate_spread(w_xy, w_th)
+            if _mahalanobis2(self.pose, pose, spread) > cfg.gate_sigmas**2:
+                self.pose = pose
+                self.matched = False
+                self.rejected = True
+                self.rejections += 1
+                self.weak_direction = None
+                self.blocked = 0.0
+                return self.pose
         self._lean_on_odometry(grid, fv, sv, points, prior, last, delta.x < -cfg.push_min)
         return self.pose
 
@@ -426,6 +460,17 @@ class Localizer:
         if self.drift_direction is not None:
             u = np.array(self.drift_direction)
             self.covariance[:2, :2] += self.drift * np.outer(u, u)
+
+    def _gate_spread(self, w_xy: float, w_th: float) -> np.ndarray:
+        """The prediction's spread (``LocalizerConfig.gate_sigmas``): the last estimate's
+        covariance plus the odometry prior's (its weights ``w_xy``, ``w_th``)."""
+        spread = np.array(self.covariance, dtype=np.float64)
+        if not np.all(np.isfinite(spread)):
+            spread = np.zeros((3, 3))
+        spread[0, 0] += 1.0 / w_xy
+        spread[1, 1] += 1.0 / w_xy
+        spread[2, 2] += 1.0 / w_th
+        return spread
 
     def _clear_of_walls(self, grid: StaticMap, leaned: Pose, last: Pose) -> Pose:
         """``leaned``, or the position nearest it on the way back to the ``last`` estimate whose
@@ -490,6 +535,22 @@ class Localizer:
 
 
 _IDENTITY = Pose.identity()
+
+
+def _mahalanobis2(matched: Pose, predicted: Pose, spread: np.ndarray) -> float:
+    """The squared Mahalanobis distance of ``matched`` from ``predicted`` under ``spread``
+    (x, y, heading; inf where ``spread`` is singular)."""
+    d = np.array(
+        [
+            matched.x - predicted.x,
+            matched.y - predicted.y,
+            wrap_angle(matched.theta - predicted.theta),
+        ]
+    )
+    try:
+        return float(d @ np.linalg.solve(spread, d))
+    except np.linalg.LinAlgError:
+        return math.inf
 
 
 def _clearance(fv: FieldView, x: float, y: float) -> float:

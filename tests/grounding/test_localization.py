@@ -217,19 +217,59 @@ def test_an_object_that_is_not_in_the_map_does_not_pull_the_estimate():
     assert err < 0.01 and herr < 0.3
 
 
-def test_the_correlative_search_recovers_from_a_large_slip():
+def _slipped(config=None):
+    """A localizer matched at ``truth`` whose next odometry reads a 17-degree turn the robot
+    never made (its wheels slipped), and that next update's estimate."""
     grid = mapped_room()
     rng = np.random.default_rng(4)
     truth = Pose(2.5, 1.5, 1.0)
-    guess = Pose(2.5, 1.5, 0.7)  # the wheels turned 17 degrees more than the robot
-    loc, pose = localize_once(grid, truth, guess, rng)
-    assert loc.searched
+    loc = Localizer(truth, config)
+    loc.update(Odometry(0.0, 0.0, 0.0, 0.0), scan_at(truth, rng)[0], BEARINGS, 8.0, grid)
+    ranges, _ = scan_at(truth, rng)
+    pose = loc.update(Odometry(0.1, 0.0, 0.0, -0.3), ranges, BEARINGS, 8.0, grid)
+    return loc, pose, truth
+
+
+def test_the_correlative_search_recovers_from_a_large_slip():
+    loc, pose, truth = _slipped()
+    assert loc.searched and not loc.rejected  # a slip may undo all of odometry's turn
     err, herr = pose_error(pose, truth)
     assert err < 0.01 and herr < 0.2
-    rng = np.random.default_rng(4)
-    no_search = LocalizerConfig(search_steps=0)
-    _, pose2 = localize_once(grid, truth, guess, rng, config=no_search)
+    _, pose2, _ = _slipped(LocalizerConfig(search_steps=0))
     assert pose_error(pose2, truth)[1] > 1.0  # without it the slip is not undone
+
+
+def test_a_match_beyond_what_the_odometry_prior_allows_is_refused():
+    # the wheels read no motion, yet the scan fits best 11 degrees turned (a wrong optimum: in
+    # a corner, what the robot pushes matched as walls). The odometry prior's spread is 0.1 rad
+    # a tick: a gate of 1 deviation refuses the turn and keeps the prediction, 4 (the default)
+    # and none match it
+    grid = mapped_room()
+    start = Pose(2.5, 1.5, 1.0)
+    turned = Pose(2.5, 1.5, 1.0 + 0.2)
+    still = Odometry(0.0, 0.0, 0.0, 0.0)
+    got = {}
+    for gate in (1.0, 4.0, 0.0):
+        rng = np.random.default_rng(8)
+        loc = Localizer(start, LocalizerConfig(gate_sigmas=gate))
+        loc.update(still, scan_at(start, rng)[0], BEARINGS, 8.0, grid)
+        assert loc.matched and not loc.rejected
+        pose = loc.update(still, scan_at(turned, rng)[0], BEARINGS, 8.0, grid)
+        got[gate] = (loc, pose)
+    loc, pose = got[1.0]
+    assert loc.rejected and not loc.matched and loc.rejections == 1
+    assert pose == loc.prediction and pose_error(pose, start)[1] < 0.1
+    for gate in (4.0, 0.0):
+        loc, pose = got[gate]
+        assert loc.matched and not loc.rejected and pose_error(pose, turned)[1] < 0.3
+
+
+def test_without_odometry_the_pipeline_turns_the_motion_gate_off():
+    from grounding.pipeline import Perception, PerceptionConfig
+
+    assert Perception(Pose(0.0, 0.0, 0.0)).localizer.gate
+    cv = PerceptionConfig(motion_prior="constant-velocity")
+    assert not Perception(Pose(0.0, 0.0, 0.0), cv).localizer.gate
 
 
 def test_the_correlative_search_is_the_plain_search_over_every_pose():
@@ -283,6 +323,8 @@ def test_bad_configuration_is_a_clear_error():
         LocalizerConfig(near_weight=2)
     with pytest.raises(ValueError, match="iterations must be an integer >= 0, actual value: 1.5"):
         LocalizerConfig(iterations=1.5)
+    with pytest.raises(ValueError, match=r"^gate_sigmas must be >= 0, actual value: -1.0$"):
+        LocalizerConfig(gate_sigmas=-1.0)
     loc = Localizer(Pose(1.0, 2.0, 0.0))
     with pytest.raises(
         PerceptionError,
