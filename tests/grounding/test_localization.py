@@ -242,7 +242,7 @@ def test_the_correlative_search_recovers_from_a_large_slip():
 def test_a_match_beyond_what_the_odometry_prior_allows_is_refused():
     # the wheels read no motion, yet the scan fits best 11 degrees turned (a wrong optimum: in
     # a corner, what the robot pushes matched as walls). The odometry prior's spread is 0.1 rad
-    # a tick: a gate of 1 deviation refuses the turn and keeps the prediction, 4 (the default)
+    # a tick: a gate of 1 deviation refuses the turn and keeps the prediction, 4
     # and none match it
     grid = mapped_room()
     start = Pose(2.5, 1.5, 1.0)
