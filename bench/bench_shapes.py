@@ -10,8 +10,9 @@ scipy's least squares by finite differences) with how far the two minima differ.
 With ``--near`` the shapes also include near neighbours of catalogue kinds (a cylinder and a
 recycle bin 5, 10, 15 and 25 % larger, an octagon and a dodecagon beside the trash can,
 ``ontogeny.experiments.near_neighbours``). The search as the classification experiment runs it
-(``shape_distance(..., beyond=far_cutoff)``: far pairs given up on after the first pass) is
-timed beside the whole search, in the same run, and every pair is checked: a pair searched whole
+(``shape_distance(..., beyond=far_cutoff, thorough=True)``: far pairs given up on after the
+first pass, a poor d or a pair of alike size given up on searched again thoroughly) is timed
+beside the first pass alone and the whole search, in the same run, and every pair is checked: a pair searched whole
 has the same d, a pair given up on is truly beyond the cutoff; and the least share of its best
 start's cost that a refined cost came to (``near_ratio_min``: ``FAR_RATIO`` must stay below it).
 
@@ -89,7 +90,8 @@ def main() -> None:
     rng = np.random.default_rng(0)
     chosen = [pairs[p] for p in rng.permutation(len(pairs))[: args.pairs]]
     times, old_times, ratios, fast_times, exact_times = [], [], [], [], []
-    given_up = wrong = 0
+    first_times: list[float] = []
+    given_up = wrong = lowered = 0
     least = []
     for i, j in chosen:
         start = time.perf_counter()
@@ -99,9 +101,13 @@ def main() -> None:
         cutoff = far_cutoff(shapes[i], shapes[j])
         start = time.perf_counter()
         fast = shape_distance(shapes[i], shapes[j], beyond=cutoff)
+        first_times.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        thorough = shape_distance(shapes[i], shapes[j], beyond=cutoff, thorough=True)
         fast_times.append(time.perf_counter() - start)
+        lowered += thorough.exact and thorough.distance < min(new, fast.distance)
         if fast.exact:
-            exact_times.append(fast_times[-1])
+            exact_times.append(first_times[-1])
             wrong += fast.distance != new
         else:
             given_up += 1
@@ -120,11 +126,15 @@ def main() -> None:
     qo = np.quantile(np.array(old_times) * 1e3, [0.25, 0.5, 0.75])
     qr = np.quantile(np.array(ratios), [0.0, 0.5, 0.9, 1.0])
     qf = np.quantile(np.array(fast_times) * 1e3, [0.25, 0.5, 0.75])
+    q1 = np.quantile(np.array(first_times) * 1e3, [0.25, 0.5, 0.75])
     result = {
         "views_per_shape": args.views,
         "near_neighbours": args.near,
         "shape_distance_experiment_ms_median": float(qf[1]),
         "shape_distance_experiment_ms_quartiles": [float(qf[0]), float(qf[2])],
+        "shape_distance_first_pass_ms_median": float(q1[1]),
+        "shape_distance_first_pass_ms_quartiles": [float(q1[0]), float(q1[2])],
+        "pairs_lowered_by_the_thorough_search": int(lowered),
         "shape_distance_searched_whole_ms_median": 1e3 * float(np.median(exact_times))
         if exact_times
         else None,
@@ -155,8 +165,10 @@ def main() -> None:
             f"{result['consistent_shape_ms_median']:.0f} ms"
         )
         print(
-            f"as the experiment runs it (far pairs given up on after the first pass): median "
-            f"{qf[1]:.2f} ms (quartiles {qf[0]:.2f}..{qf[2]:.2f}); {given_up} of {len(times)} "
+            f"as the experiment runs it (far pairs given up on after the first pass, a poor or "
+            f"given-up pair of alike size searched again thoroughly): median {qf[1]:.2f} ms "
+            f"(quartiles {qf[0]:.2f}..{qf[2]:.2f}), {lowered} pairs lowered; the first pass "
+            f"alone {q1[1]:.2f} ms; {given_up} of {len(times)} "
             f"pairs given up on, {wrong} decided differently; least refined / first-pass cost "
             f"{result['near_ratio_min']:.2f} (FAR_RATIO {FAR_RATIO})"
         )

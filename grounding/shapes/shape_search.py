@@ -613,6 +613,44 @@ views, 1 cm noise, every pair) the least share was 0.31 (1 % of pairs below 0.38
 gives up on a pair once even this share of its best start's cost puts d above ``beyond``."""
 
 
+POOR_TIMES_MU = 3.0
+"""A d searched the whole way that is more than this many times the larger of the two shapes'
+own inconsistency mu is searched again, thoroughly (``THOROUGH``); one object seen on two
+occasions gives d about its mu."""
+THOROUGH = 8
+"""The thorough search refines this many of the best starts and polishes every one of them on
+``distance_points`` readings (the default polishes the best ``ShapeConfig.polish`` by their
+cost on ``start_points`` readings). Case: a chair, four thin legs. The cost of two chair shapes
+rises from 1.5e-5 to 4.6e-3 m^2 a reading 1 cm or 1 degree from their alignment (a beam that
+passed between two legs now meets one), and on two readings per view a wrong alignment can cost
+less than the right one: of the 5 occasions' 10 pairs on each split, 3 (dev) and 1 (test) ended
+at 3e-3 to 5e-3 where polishing 8 starts finds 1e-5, as most of the chair's pairs have."""
+
+
+ALIKE = 0.1
+"""Two shapes whose readings' smallest enclosing circles differ in radius by at most this share
+of the larger may be one kind: ``thorough`` searches such a pair the whole way even when the
+first pass gave up on it. The give-up assumes a pair's refined cost is at least ``FAR_RATIO`` of
+its best start's; for thin parts it can be far less (a chair's pairs: 1e-5 after starts at 1e-2,
+where no start lands within a centimetre of the alignment)."""
+
+
+def _reach(model: ShapeModel) -> float:
+    """The radius of the smallest circle enclosing the model's readings, m; kept."""
+    key = "reach"
+    if key not in model._thin:
+        from grounding.objects.snapshots import min_enclosing_circle
+
+        model._thin[key] = float(min_enclosing_circle(model.world_points())[2])
+    return model._thin[key]
+
+
+def _alike(a: ShapeModel, b: ShapeModel) -> bool:
+    """Whether the two shapes' sizes are within ``ALIKE`` of each other (``_reach``)."""
+    ra, rb = _reach(a), _reach(b)
+    return abs(ra - rb) <= ALIKE * max(ra, rb)
+
+
 @dataclass(frozen=True)
 class SearchStages:
     """What ``_search`` found at each stage, per reading-view pair (m^2), for calibrating
@@ -631,6 +669,7 @@ def _run_search(
     config: ShapeConfig,
     beyond: float | None,
     ratio: float = FAR_RATIO,
+    thorough: bool = False,
 ) -> tuple[Match, SearchStages]:
     a = a.thinned(config.distance_points)
     b = b.thinned(config.distance_points)
@@ -652,13 +691,27 @@ def _run_search(
         # d >= (own + ratio * (stage cost per pair) * cross_pairs) / pairs > beyond
         per_pair = max(0.0, beyond * pairs - own) / (ratio * cross_pairs)
         give_up_rough, give_up_coarse = per_pair * rough_pairs, per_pair * coarse_pairs
-    total, t, stage, rough, coarse = _search(
-        rough_a, rough_va, rough_ga, ra.ranges, rough_b, rb.poses, rough_gb, rb.ranges,
-        coarse_a, coarse_b, wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges,
-        a.centroid, b.centroid, config.starts, config.rough, config.nudged, float(config.nudge),
-        config.refine, config.polish, a.angle_min, a.angle_increment, LM_ITERATIONS,
-        POLISH_ITERATIONS, LM_FTOL, LM_XTOL, give_up_rough, give_up_coarse,
-    )  # fmt: skip
+
+    def search(
+        refine: int, polish: int, give_up: bool = True
+    ) -> tuple[float, np.ndarray, int, float, float]:
+        up_rough, up_coarse = (give_up_rough, give_up_coarse) if give_up else (np.inf, np.inf)
+        return _search(
+            rough_a, rough_va, rough_ga, ra.ranges, rough_b, rb.poses, rough_gb, rb.ranges,
+            coarse_a, coarse_b, wa, va, ga, a.ranges, wb, b.poses, gb, b.ranges,
+            a.centroid, b.centroid, config.starts, config.rough, config.nudged,
+            float(config.nudge), refine, polish, a.angle_min, a.angle_increment, LM_ITERATIONS,
+            POLISH_ITERATIONS, LM_FTOL, LM_XTOL, up_rough, up_coarse,
+        )  # fmt: skip
+
+    total, t, stage, rough, coarse = search(config.refine, config.polish)
+    poor = POOR_TIMES_MU * max(a.mu, b.mu) * pairs - own  # the cross sum of squares of a poor d
+    if thorough and (total > poor if stage == 0 else _alike(a, b)):
+        again, t_again, done, *_ = search(
+            max(config.refine, THOROUGH), max(config.polish, THOROUGH), give_up=False
+        )
+        if done == 0 and (stage != 0 or again < total):
+            total, t, stage = again, t_again, 0
     stages = SearchStages(
         float(rough / rough_pairs),
         float(coarse / coarse_pairs),
@@ -679,6 +732,7 @@ def shape_distance(
     config: ShapeConfig | None = None,
     *,
     beyond: float | None = None,
+    thorough: bool = False,
 ) -> Match:
     """d(A, B) = min over rigid transforms T of mu(A u T(B)) (Eq 13), normalised as mu is.
 
@@ -694,8 +748,13 @@ def shape_distance(
     ``FAR_RATIO`` of it, the search stops there and returns that estimate (``Match.exact``
     False, ``distance`` > ``beyond``); every pair it does not give up on is searched exactly as
     without ``beyond``, to the same d and T.
+
+    ``thorough``: a pair searched the whole way whose d is poor (above ``POOR_TIMES_MU`` times
+    the larger mu) is searched again refining and polishing ``THOROUGH`` starts, and the lower
+    d kept: for d between two shapes (concepts, classification), where a missed alignment
+    makes one kind look like two; not for a view matched tick by tick.
     """
-    return _run_search(a, b, config or _DEFAULT_CONFIG, beyond)[0]
+    return _run_search(a, b, config or _DEFAULT_CONFIG, beyond, thorough=thorough)[0]
 
 
 def prepare(shape: ShapeModel, config: ShapeConfig | None = None) -> ShapeModel:
@@ -888,5 +947,5 @@ def refine_match_baseline(
 
 
 def distance(a: ShapeModel, b: ShapeModel, config: ShapeConfig | None = None) -> float:
-    """d(A, B) (Eq 13): ``shape_distance(a, b).distance``."""
-    return shape_distance(a, b, config).distance
+    """d(A, B) (Eq 13) between two shapes: ``shape_distance(a, b, thorough=True).distance``."""
+    return shape_distance(a, b, config, thorough=True).distance

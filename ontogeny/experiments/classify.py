@@ -133,7 +133,9 @@ def _row(args: tuple[int, list[ShapeModel | None]]) -> tuple[int, list[float], l
             distances.append(math.inf)
             continue
         start = time.perf_counter()
-        distances.append(shape_distance(me, other, beyond=far_cutoff(me, other)).distance)
+        distances.append(
+            shape_distance(me, other, beyond=far_cutoff(me, other), thorough=True).distance
+        )
         times.append(time.perf_counter() - start)
     return i, distances, times
 

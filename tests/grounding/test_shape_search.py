@@ -170,3 +170,40 @@ def test_a_prepared_shape_carries_what_d_reads_and_gives_the_same_d() -> None:
     assert 6 in b2._thin and "packed" in b2._thin[6]._thin
     again = shape_distance(a2, b2)
     assert again.distance == fresh.distance and again.transform == fresh.transform
+
+
+def test_the_thorough_search_aligns_a_chair_pair_the_default_search_misses() -> None:
+    """``thorough``: two synthetic occasions of the chair (four thin legs), whose alignment the
+    default search misses (d 8.5e-3 m^2), are aligned when the poor d is searched again (d about
+    their own mu); a pair the default already aligns keeps its d and T, and the thorough d is
+    never above the default's when both searched the whole way."""
+    from ontogeny.experiments.near_neighbours import synthetic_shape
+    from sim.objects import CATALOGUE
+
+    one, seven = (synthetic_shape(CATALOGUE["chair"], seed) for seed in (1, 7))
+    missed = shape_distance(one, seven)
+    found = shape_distance(one, seven, thorough=True)
+    assert missed.distance > 1e-3
+    assert found.distance < 3 * max(one.mu, seven.mu) and found.distance < 3e-5
+    kinds = ("cylinder", "hexagon", "box-small", "chair")
+    shapes = [_model(kind, k, occasion) for k, kind in enumerate(kinds) for occasion in (0, 1)]
+    for i in range(len(shapes)):
+        for j in range(i + 1, len(shapes)):
+            default = shape_distance(shapes[i], shapes[j])
+            again = shape_distance(shapes[i], shapes[j], thorough=True)
+            assert again.distance <= default.distance
+            if default.distance <= 3 * max(shapes[i].mu, shapes[j].mu):
+                assert again.transform == default.transform
+
+
+def test_the_thorough_search_searches_an_alike_pair_given_up_on_the_whole_way() -> None:
+    """With ``beyond`` and ``thorough``, a pair of alike size (``_alike``) is never left as a
+    bound: the chair pair above is given up on by the first pass and found by the whole search."""
+    from ontogeny.experiments.near_neighbours import synthetic_shape
+    from sim.objects import CATALOGUE
+
+    one, seven = (synthetic_shape(CATALOGUE["chair"], seed) for seed in (1, 7))
+    first = shape_distance(one, seven, beyond=1e-4)
+    whole = shape_distance(one, seven, beyond=1e-4, thorough=True)
+    assert whole.exact and whole.distance < 3e-5
+    assert not first.exact or first.distance > 1e-3
