@@ -274,6 +274,10 @@ class Concept:
     prototype: int | Shape
     eta: float = 0.02
     id: int | None = None
+    rho: float | None = None
+    """The bound on the inconsistency ratio of a member to the prototype (the cross part of d
+    over the two shapes' own inconsistency, ``grounding.shapes.concepts.inconsistency_ratio``);
+    None: Eq 10's eta alone."""
 
     def __post_init__(self) -> None:
         rules.name(self.percept, "a concept's percept")
@@ -281,6 +285,10 @@ class Concept:
         rules.finite(self.eta, "a concept's eta")
         if self.eta <= 0:
             raise RecordError(f"a concept's eta must be positive, actual value: {self.eta}")
+        if self.rho is not None:
+            rules.finite(self.rho, "a concept's rho")
+            if self.rho <= 0:
+                raise RecordError(f"a concept's rho must be positive, actual value: {self.rho}")
 
     @property
     def prototype_id(self) -> int | None:

@@ -41,7 +41,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 from kb.errors import KnowledgeBaseError
 from kb.ontology import OPERATORS, Behaviour, EndReason, PlanStatus
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 """The version of this schema; a knowledge base written with another one is refused, never migrated."""
 
 # INTEGER PRIMARY KEY is SQLite's rowid (free); elsewhere a 64-bit key for the long tables.
@@ -266,6 +266,7 @@ class ConceptRow(Base):
     percept: Mapped[str] = mapped_column(String(32))
     prototype_id: Mapped[int] = mapped_column(ForeignKey("shapes.id"))
     eta: Mapped[float] = mapped_column(Float)
+    rho: Mapped[float | None] = mapped_column(Float, nullable=True)
 
     memberships: Mapped[list[MembershipRow]] = relationship(back_populates="concept")
     labels: Mapped[list[LabelRow]] = relationship(back_populates="concept")
@@ -531,7 +532,7 @@ FROM percepts p LEFT JOIN trackers tr ON tr.id = p.tracker_id""",
         "v_concepts": f"""
 CREATE VIEW v_concepts AS
 SELECT c.id AS concept_id, c.percept, c.prototype_id, h.tracker_id AS prototype_tracker_id,
-       c.eta,
+       c.eta, c.rho,
        (SELECT {labels} FROM labels l WHERE l.concept_id = c.id) AS labels,
        (SELECT {sources} FROM labels l WHERE l.concept_id = c.id) AS label_sources,
        (SELECT COUNT(*) FROM memberships m WHERE m.concept_id = c.id) AS members,

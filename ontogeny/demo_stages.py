@@ -29,6 +29,7 @@ from ontogeny.experiments.classify import (
     same_vs_different,
     store_concepts,
 )
+from ontogeny.experiments.near_neighbours import ETA_LOOSE_TIMES, calibrate_rho, ratio_matrix
 from ontogeny.planning import GoalRun, choose_binder, compile_against, run_goal
 from planner import Binder, Budget, ConceptBinder
 from sim.scenario import load_scenario
@@ -89,7 +90,10 @@ def learn_concepts(
     eta is calibrated as ``eval classify`` does (``same_vs_different``: Youden's J on same-kind
     against different-kind pairs of d), since the paper's 0.02 puts every pair of kinds within
     one concept on this project's normalisation of d; with no same-kind or no different-kind
-    pair (an occasion made no shape) the paper's 0.02 is used, and said so.
+    pair (an occasion made no shape) the paper's 0.02 is used, and said so. The concepts are
+    formed by the ratio rule where rho can be calibrated the same way (``calibrate_rho`` on the
+    pairs' inconsistency ratios): a member's ratio to the prototype within rho, its d within
+    ``ETA_LOOSE_TIMES`` eta.
 
     Returns the stage's summary and the planner's binder of the KB's labelled shape concepts
     (``ontogeny.planning.choose_binder``: ``planner.ConceptBinder``, Eq 14, its prototypes rebuilt
@@ -114,12 +118,17 @@ def learn_concepts(
     matrix, _ = distance_matrix([o.shape for o in occasions], workers=1)
     kinds_made = [o.kind for o in made]
     pairs_of = {(a == b) for i, a in enumerate(kinds_made) for b in kinds_made[i + 1 :]}
+    rho = math.inf
     if pairs_of == {True, False}:
-        calibrated = same_vs_different(matrix, [o.kind for o in occasions])
+        labels_of = [o.kind for o in occasions]
+        calibrated = same_vs_different(matrix, labels_of)
         eta, eta_rule = float(calibrated["eta"]), "calibrated (Youden's J, as eval classify)"
+        rho = calibrate_rho(matrix, ratio_matrix(matrix, [o.shape for o in occasions]), labels_of)
+        if math.isfinite(rho):  # the ratio rule: eta a loose outer bound, the ratio decides
+            eta, eta_rule = ETA_LOOSE_TIMES * eta, f"{eta_rule}, x{ETA_LOOSE_TIMES:g} beside rho"
     else:
         eta, eta_rule = ETA_PAPER, "the paper's (too few shapes to calibrate)"
-    stored = store_concepts(kb, occasions, eta, matrix)
+    stored = store_concepts(kb, occasions, eta, matrix, rho)
     binder = choose_binder(kb)
     labels = dict(binder.labels) if isinstance(binder, ConceptBinder) else {}
     picture = save_shapes(
@@ -146,6 +155,7 @@ def learn_concepts(
         "failed": failed,
         "eta": eta,
         "eta_rule": eta_rule,
+        "rho": rho if math.isfinite(rho) else None,
         "distances": pairs,
         "simulated_s": round(sum(o.seconds for o in occasions), 1),
         "picture": str(picture),

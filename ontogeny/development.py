@@ -496,17 +496,25 @@ class Development:
         shapes: list[ShapeModel] = []
         learner_concepts = []
         eta = old[0].eta if old else ETA_LEARN
+        # a KB whose concepts bound the inconsistency ratio (the ratio rule, calibrated by the
+        # demo or eval classify --db) keeps it for its new concepts; Eq 10 alone otherwise
+        rho = old[0].rho if old and old[0].rho is not None else math.inf
         for c in old:
             prototype = stored.get(c.prototype if isinstance(c.prototype, int) else c.prototype.id)
             if prototype is None:
                 continue
             shapes.append(pack(prototype.views))
             learner_concepts.append(c)
-        learner = ConceptLearner(eta, lambda i, j: distance(shapes[i], shapes[j]))
-        from grounding.shapes.concepts import ShapeConcept
+        from grounding.shapes.concepts import ShapeConcept, ratio_of
 
+        learner = ConceptLearner(
+            eta, lambda i, j: distance(shapes[i], shapes[j]), rho=rho, ratio=ratio_of(shapes)
+        )
         for k in range(len(shapes)):
-            learner.concepts.append(ShapeConcept(k, learner_concepts[k].eta, []))
+            own = learner_concepts[k].rho
+            learner.concepts.append(
+                ShapeConcept(k, learner_concepts[k].eta, [], math.inf if own is None else own)
+            )
         first_new = len(shapes)
         new_known = [k for k in self.known if k.shape is not None]
         for k in new_known:
@@ -514,7 +522,15 @@ class Development:
         placed = [learner.add(i) for i in range(first_new, len(shapes))]
         shape_ids = [self._shape_ids[id(k)] for k in new_known]
         fresh = [c for c in learner.concepts[len(learner_concepts) :]]
-        records = [Concept("shape", shape_ids[c.prototype - first_new], eta) for c in fresh]
+        records = [
+            Concept(
+                "shape",
+                shape_ids[c.prototype - first_new],
+                eta,
+                rho=None if math.isinf(rho) else rho,
+            )
+            for c in fresh
+        ]
         new_ids = list(self.kb.assert_concepts(records)) if records else []
         concept_ids = [c.id for c in learner_concepts] + new_ids
         groups = [

@@ -130,6 +130,7 @@ class Concepts(Runs):
                     "percept": concept.percept,
                     "prototype_id": prototype,
                     "eta": float(concept.eta),
+                    "rho": None if concept.rho is None else float(concept.rho),
                 }
                 if concept.id is not None:
                     row["id"] = concept.id
@@ -145,8 +146,12 @@ class Concepts(Runs):
         """Every concept, by id."""
         c = ConceptRow
         with self._engine.connect() as conn:
-            rows = conn.execute(select(c.percept, c.prototype_id, c.eta, c.id).order_by(c.id))
-            return tuple(Concept(p, proto, eta, id=cid) for p, proto, eta, cid in rows)
+            rows = conn.execute(
+                select(c.percept, c.prototype_id, c.eta, c.id, c.rho).order_by(c.id)
+            )
+            return tuple(
+                Concept(p, proto, eta, id=cid, rho=rho) for p, proto, eta, cid, rho in rows
+            )
 
     def assert_memberships(self, memberships: Iterable[Membership]) -> None:
         """Insert memberships (or update the distance of a known shape-concept pair).

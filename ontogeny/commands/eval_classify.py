@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -214,9 +215,14 @@ def register(eval_app: typer.Typer) -> None:
         result["stages"]["pictures"] = {"wall_s": time.perf_counter() - drawn}  # type: ignore[index]
         if db is not None:
             from kb.store import KnowledgeBase
+            from ontogeny.experiments.near_neighbours import ETA_LOOSE_TIMES
 
+            # the ratio rule, eta and rho over every occasion (the figures' are per fold)
+            rho = float(result["ratio_rule_rho"])  # type: ignore[arg-type]
+            eta = float(result["eta"]) * (ETA_LOOSE_TIMES if math.isfinite(rho) else 1.0)  # type: ignore[arg-type]
             with KnowledgeBase.open(db) as kb:
-                result["kb"] = store_concepts(kb, occasion_list, float(result["eta"]), matrix)  # type: ignore[arg-type]
+                result["kb"] = store_concepts(kb, occasion_list, eta, matrix, rho)  # type: ignore[arg-type]
+                result["kb"].update({"eta": eta, "rho": rho if math.isfinite(rho) else None})  # type: ignore[union-attr]
         if as_json:
             print(json.dumps(result, indent=1, default=float))
             return

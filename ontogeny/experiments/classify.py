@@ -517,21 +517,26 @@ def store_concepts(
     occasions: Sequence[Occasion],
     eta: float,
     matrix: np.ndarray | None = None,
+    rho: float = math.inf,
 ) -> dict[str, object]:
     """Put the experiment's shapes and concepts into ``kb``, labelled from truth.
 
     One run (source ``eval classify``) with one tracker per occasion that made a shape (its
     number: the occasion's position, from 1), the shapes with their views, concepts formed by
-    Eq 10 over the shapes in occasion order, the memberships with their distances, and labels
+    Eq 10 over the shapes in occasion order (the inconsistency ratio within ``rho`` too when it
+    is finite: the ratio rule), the memberships with their distances, and labels
     from the simulator's truth (source ``truth``): each concept is named for its prototype's kind
     (``kind-2``, ... for a kind's later concepts). Returns the run's id and the counts.
     """
-    from grounding.shapes.concepts import memberships, to_records
+    from grounding.shapes.concepts import memberships, ratio_of, to_records
     from grounding.shapes.shape_search import distance
     from kb.ontology import Label, Run, Tracker
 
     made = [o for o in occasions if o.shape is not None]
-    run_id = kb.begin_run(Run("eval classify", None, {"occasions": len(occasions), "eta": eta}))
+    params: dict[str, object] = {"occasions": len(occasions), "eta": eta}
+    if math.isfinite(rho):
+        params["rho"] = rho
+    run_id = kb.begin_run(Run("eval classify", None, params))
     kb.assert_trackers(run_id, [Tracker(k + 1, 0.0, o.seconds) for k, o in enumerate(made)])
     shapes = [
         replace_tracker(o.shape, k + 1)
@@ -541,9 +546,10 @@ def store_concepts(
     if matrix is not None:  # the experiment's distances, by the made shapes' occasion index
         where = [k for k, o in enumerate(occasions) if o.shape is not None]
         made_matrix = matrix[np.ix_(where, where)]
-        learner = ConceptLearner(eta, lambda i, j: float(made_matrix[i, j]))
+        d = lambda i, j: float(made_matrix[i, j])  # noqa: E731
     else:
-        learner = ConceptLearner(eta, lambda i, j: distance(shapes[i], shapes[j]))
+        d = lambda i, j: distance(shapes[i], shapes[j])  # noqa: E731
+    learner = ConceptLearner(eta, d, rho=rho, ratio=ratio_of(shapes))
     for index in range(len(shapes)):
         learner.add(index)
     records, members = to_records(learner.concepts, ids)

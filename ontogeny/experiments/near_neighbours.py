@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from grounding.shapes.concepts import cross_part, inconsistency_ratio, own_terms
 from grounding.shapes.shape import ShapeConfig, ShapeModel, consistent_shape, pack
 from kb.errors import ConfigurationError
 from ontogeny.experiments.folds import curve_of, cv_folds
@@ -211,38 +212,6 @@ def synthetic_shapes(
 
 
 # --- the membership test ----------------------------------------------------------------------
-
-_DISTANCE_POINTS = ShapeConfig().distance_points
-
-
-def own_terms(shape: ShapeModel) -> tuple[float, int, int, int]:
-    """(own sum of squares, own pairs, readings, views) of the shape as d uses it (thinned)."""
-    thin = shape.thinned(_DISTANCE_POINTS)
-    return thin.sum_sq, thin.pairs, thin.points.shape[0], thin.n_views
-
-
-def cross_part(d: float, a: tuple, b: tuple) -> float:
-    """The cross part's mean of d = mu(A u T(B)): A's readings against T(B)'s views and back, per
-    reading-view pair, without either shape's own inconsistency (m^2); ``a``, ``b``: ``own_terms``."""
-    sa, pa, na, va = a
-    sb, pb, nb, vb = b
-    cross_pairs = na * vb + nb * va
-    if not math.isfinite(d):
-        return math.inf
-    return max(0.0, d * (pa + pb + cross_pairs) - sa - sb) / cross_pairs
-
-
-def inconsistency_ratio(d: float, a: tuple, b: tuple) -> float:
-    """The cross part's mean of d = mu(A u T(B)) over the two shapes' own means (module doc);
-    ``a``, ``b``: ``own_terms`` of the two shapes."""
-    sa, pa, na, va = a
-    sb, pb, nb, vb = b
-    cross_pairs = na * vb + nb * va
-    if not math.isfinite(d):
-        return math.inf
-    cross = d * (pa + pb + cross_pairs) - sa - sb
-    own = (sa + sb) / max(1, pa + pb)
-    return max(0.0, cross) / cross_pairs / max(own, 1e-12)
 
 
 def ratio_matrix(

@@ -75,3 +75,31 @@ def test_a_shape_is_stable_in_time() -> None:
     views = circle_views("recycle-bin", n_views=12, rng=0)
     stable, d = is_stable(views, 1e-4)
     assert stable and d < 1e-4
+
+
+def test_the_ratio_rule_tells_near_neighbours_apart_that_one_eta_merges() -> None:
+    """A cylinder 25 % larger and the hexagon (synthetic occasions, 1 cm noise): d across them
+    (1.0-1.5e-5 m^2) is within an eta calibrated on the catalogue, so Eq 10 makes one concept of
+    six shapes; bounding the inconsistency ratio (about 1 within a kind, above 1.9 across) makes
+    two, each of its own kind's three."""
+    import math
+
+    from grounding.shapes.concepts import ConceptLearner, form_concepts, ratio_of
+    from ontogeny.experiments.near_neighbours import scaled, synthetic_shape
+    from sim.objects import CATALOGUE
+
+    big = scaled(CATALOGUE["cylinder"], 1.25, "cylinder-125")
+    shapes = [synthetic_shape(big, s) for s in (0, 1, 2)]
+    shapes += [synthetic_shape(CATALOGUE["hexagon"], s) for s in (10, 11, 12)]
+    merged = form_concepts(shapes, 1.5e-5)
+    assert [[m for m, _ in c.members] for c in merged] == [[0, 1, 2, 3, 4, 5]]
+    apart = form_concepts(shapes, 6e-5, rho=1.9)
+    assert [[m for m, _ in c.members] for c in apart] == [[0, 1, 2], [3, 4, 5]]
+    assert all(c.rho == 1.9 for c in apart)
+    # each concept keeps its own bound: one without rho takes what is within its eta
+    learner = ConceptLearner(6e-5, lambda i, j: 1e-5, rho=1.9, ratio=ratio_of(shapes))
+    learner.add(0)
+    learner.concepts[0].rho = math.inf
+    assert learner.add(3)[2] is False
+    with pytest.raises(ShapeError, match="needs the ratio"):
+        ConceptLearner(6e-5, lambda i, j: 1e-5, rho=1.9)

@@ -11,7 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sqlalchemy import create_engine, text
 
-from kb.errors import KnowledgeBaseError, ReadOnlyError, SchemaVersionError, UnknownNameError
+from kb.errors import (
+    KnowledgeBaseError,
+    ReadOnlyError,
+    RecordError,
+    SchemaVersionError,
+    UnknownNameError,
+)
 from kb.ontology import (
     Action,
     Behaviour,
@@ -735,3 +741,20 @@ def test_any_stream_comes_back_series_by_series(stream: list[Percept]) -> None:
                     key=lambda p: p.t,
                 )
                 assert list(kb.percept_series(run, subject, name).percepts()) == expected
+
+
+def test_a_concepts_rho_is_stored_and_checked(kb: KnowledgeBase) -> None:
+    """The ratio rule's bound goes in and out with its concept (None: Eq 10 alone), and is shown
+    by v_concepts; a rho that is not a positive number is one clear error."""
+    run, shape_ids, plain = _shape_world(kb)
+    (bounded,) = kb.assert_concepts([Concept("shape", shape_ids[1], 6e-5, rho=1.9)])
+    assert kb.concepts() == (
+        Concept("shape", shape_ids[0], 0.02, id=plain),
+        Concept("shape", shape_ids[1], 6e-5, id=bounded, rho=1.9),
+    )
+    _, rows = kb.query("SELECT concept_id, rho FROM v_concepts ORDER BY concept_id")
+    assert rows == [(plain, None), (bounded, 1.9)]
+    with pytest.raises(RecordError, match="a concept's rho must be positive, actual value: 0.0"):
+        Concept("shape", shape_ids[1], 6e-5, rho=0.0)
+    with pytest.raises(RecordError, match="a concept's rho"):
+        Concept("shape", shape_ids[1], 6e-5, rho=math.nan)

@@ -88,6 +88,10 @@ def test_eval_classify_quick_json_and_label(
                 {"c": concept},
             ).one()
         assert row.members >= 1 and "truth" in row.label_sources
+        # The concepts are the ratio rule's: one per kind, each bounding the ratio by rho.
+        concepts = kb.concepts()
+        assert len(concepts) == 3 and result["kb"]["rho"] is not None
+        assert {c.rho for c in concepts} == {result["kb"]["rho"]}
     # The experimenter renames it; an unknown concept is exit 2 naming it.
     assert main(["label", str(concept), "bin", "--db", db]) == 0
     with KnowledgeBase.open(db) as kb:
