@@ -236,6 +236,7 @@ def build_kb(
         "label_source": "truth (the experimenter names the concepts from the simulator's truth)",
         "eta": concepts["eta"],
         "eta_rule": concepts["eta_rule"],
+        "rho": concepts["rho"],
         "failed_inspections": concepts["failed"],
         "actions": actions["actions"],
         "push_found": actions["push_found"],
