@@ -22,6 +22,8 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   looking from round where the object was last seen (``planner.skills.search.ROUND``).
 - ``settle-unreachable``: a place goal that holds but whose object no push pose can be reached
   to bring nearer its centre fails as the reposition did, rather than being confirmed as it is.
+- ``detour``: a push with no pose behind the object that fits fails as the reposition did,
+  rather than going first to a point from which one does (``planner.reposition.detour``).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ ABLATIONS = {
     "nav-stall": "a drive along a path that gets no nearer runs on to the segment bound",
     "look-round": "a search does not look from round where the object was last seen",
     "settle-unreachable": "a goal that holds fails when no pose to push it nearer is reachable",
+    "detour": "a push with no pose behind the object that fits fails, without a detour",
 }
 """The constants that can be switched off, and what switching each off does."""
 

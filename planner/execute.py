@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -32,7 +32,7 @@ from planner.identity import doubt, gather, reacquire, same_shape
 from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
-from planner.reposition import go_to_context
+from planner.reposition import NoPushPose, detour, go_to_context
 from planner.route import (
     MIN_RADIUS,
     ROUTE_CLEARANCE,
@@ -68,6 +68,11 @@ SETTLE = 0.5
 than repositioning (going round the object, about 15 s) to push it nearer its centre."""
 NO_ROUTE = 2
 """Decisions running with no route for a place goal's object before the goal ends."""
+DETOURS = 2
+"""Detours a place goal may take when no pose behind the object fits for its push (``_detour``)..."""
+DETOUR_BAND = 0.1
+"""... each reached when loc(tau) is this near its point, m (a third of the nearest ring: the
+second push's poses were simulated with the object at that point)."""
 WATCH_EVERY, DOUBTS = 10, 2
 """Ticks between two views of the bound object added to its binder's match history; confirmations
 with the bound object's identity in doubt before the goal fails."""
@@ -108,6 +113,7 @@ class Executor:
         self.situation: Situation | None = None
         self.path: list[tuple[float | None, ...]] = []
         self._n = 0
+        self.detours = 0
 
     # --- the loop ---------------------------------------------------------------------------
 
@@ -233,6 +239,7 @@ class Executor:
         self._bind(goal)
         self._place = goal if goal.percept == "loc" and isinstance(goal.target, tuple) else None
         self._no_route = 0
+        self.detours = 0
         for leg in route_legs(self, goal):
             outcome = self._pursue(leg, final=False)
             if outcome[0] is not Outcome.SUCCEEDED:
@@ -328,9 +335,14 @@ class Executor:
                     go_to_context(self, leaf, decide)
                 except Stop as stop:
                     settled = self._settle_unreachable(goal, final and holds, stop)
-                    if settled is None:
+                    if settled is not None:
+                        return settled
+                    leg = self._detour(goal, leaf, stop)
+                    if leg is None:
                         raise
-                    return settled
+                    outcome = self._pursue(leg, final=False)
+                    if outcome[0] is not Outcome.SUCCEEDED:
+                        return outcome
                 last_end = ""
                 continue
             ran = skill_for(leaf).run(self, decide)
@@ -346,6 +358,28 @@ class Executor:
                     ), segment  # fmt: skip
             if end in ("broke", "lost", "stalled", "timeout"):
                 self._replan(self.trace.data(segment).get("why", end), segment)
+
+    def _detour(self, goal: PerceptGoal, leaf: Choice, stop: Stop) -> PerceptGoal | None:
+        """A place goal's push with no pose behind the object that fits (``NoPushPose``) goes
+        by a detour: a leg to a point from which it does (``planner.reposition.detour``), at
+        most ``DETOURS`` times a goal; None otherwise (the goal fails as the reposition did).
+        Never with ``--ablate detour``."""
+        if not isinstance(stop, NoPushPose) or off("detour") or self.detours >= DETOURS:
+            return None
+        s = self.now()
+        point = detour(self, leaf)
+        if point is None:
+            self.trace.add(
+                "decide", f"no detour either: {stop.reason}", parent=self.root, t_start=s.t
+            )
+            return None
+        self.detours += 1
+        self.trace.add(
+            "decide", f"no pose behind the object fits for its push to {fmt(goal.target)}: first to "
+            f"{fmt(point)}, from where one does (detour {self.detours} of at most {DETOURS})",
+            parent=self.root, t_start=s.t, data={"detour": [round(v, 3) for v in point]},
+        )  # fmt: skip
+        return replace(goal, target=point, tolerance=DETOUR_BAND)
 
     def _settle_unreachable(
         self, goal: PerceptGoal, holds: bool, stop: Stop

@@ -38,6 +38,13 @@ from sim.sensors import Pose
 ESCAPES = ((STANDOFF, CLEARANCE), (0.15, CLEARANCE), (0.15, 0.0), (0.05, 0.0))
 """(standoff, clearance) tried in turn when no pose is reachable: in a pocket between the object
 and the walls, a shorter standoff and a free space grown by the robot's radius alone still fit."""
+DETOUR_RINGS = (0.3, 0.45, 0.6)
+"""m: how far from the object a detour's point is sought (``detour``)..."""
+DETOUR_BEARINGS = 16
+"""... at this many bearings on each ring."""
+DETOUR_TRIES = 8
+"""Detour points, the shortest ways, whose two pushes are simulated: of those where both find
+poses, the one where the fewer of them is the most (the most room for both pushes)."""
 FACE_LEAN = 0.0
 """deg: how far a push's heading leans from the goal's direction towards the pushed face's
 normal (``planner.faces.push_heading``; negative: away from it), within the line
@@ -92,6 +99,11 @@ def reach(
     return None
 
 
+class NoPushPose(Stop):
+    """A push's reposition found no pose behind the object, on its line to the target, that
+    fits (or none of them can be reached): the goal may still be met by a detour (``detour``)."""
+
+
 class Repositioner(Actor, Protocol):
     """What repositioning sees of the executor beyond a skill's ``Actor``."""
 
@@ -116,13 +128,7 @@ def go_to_context(actor: Repositioner, leaf: Choice, parent: int) -> None:
     grid = actor.loop.perception.grid
     walls = FreeSpace.from_grid(grid)
     avoid = [(s.loc, s.size)]
-
-    def fits(pose: Pose) -> bool:
-        return (
-            walls.is_free((pose.x, pose.y))
-            and math.dist((pose.x, pose.y), s.loc) >= ROBOT_RADIUS + 0.5 * s.size
-        )
-
+    fits = fits_at(walls, s.loc, s.size)
     way, slant = (
         push_heading(s.loc, target, s.head, s.faces, math.radians(abs(FACE_LEAN)), FACE_LEAN < 0)
         if target is not None
@@ -147,7 +153,7 @@ def go_to_context(actor: Repositioner, leaf: Choice, parent: int) -> None:
                   **({"face_slant_deg": round(math.degrees(slant), 1)} if slant is not None else {})},
         )  # fmt: skip
         if not sim.kept:
-            raise Stop(Outcome.UNREACHABLE, sim.reason, node)
+            raise (NoPushPose if way is not None else Stop)(Outcome.UNREACHABLE, sim.reason, node)
         found = reach(
             sim.kept,
             (s.pose.x, s.pose.y),
@@ -157,7 +163,7 @@ def go_to_context(actor: Repositioner, leaf: Choice, parent: int) -> None:
             break
         s = actor.now()  # backed up out of the pocket: simulate again from here
     if found is None:
-        raise Stop(
+        raise (NoPushPose if way is not None else Stop)(
             Outcome.UNREACHABLE,
             f"none of the best {min(8, len(sim.kept))} of {len(sim.kept)} poses where '{action.context}' would hold can be reached through free space"
             f" (standoffs down to {ESCAPES[-1][0]:g} m, clearance down to {ESCAPES[-1][1]:g} m, after backing up)",
@@ -206,6 +212,68 @@ def go_to_context(actor: Repositioner, leaf: Choice, parent: int) -> None:
         late = actor.now().t - actor.t0 > actor.budget.seconds
         raise Stop(Outcome.TIMED_OUT if late else Outcome.UNREACHABLE, went.why, went.step)
     Dock(action, standoff, way).run(actor, node)
+
+
+def fits_at(walls: FreeSpace, loc: Point, size: float) -> Callable[[Pose], bool]:
+    """Whether the robot fits at a pose: free space of the map, and not inside the object of
+    radius ``size`` at ``loc`` (its centre at least the robot's radius and half the object's away)."""
+
+    def fits(pose: Pose) -> bool:
+        return (
+            walls.is_free((pose.x, pose.y))
+            and math.dist((pose.x, pose.y), loc) >= ROBOT_RADIUS + 0.5 * size
+        )
+
+    return fits
+
+
+def detour(actor: Repositioner, leaf: Choice) -> Point | None:
+    """Where to push the object first when no pose behind it fits for its push to the target
+    (``NoPushPose``): the point C of the shortest way loc -> C -> target, C on rings of
+    ``DETOUR_RINGS`` round the object, such that the object fits at C and its straight way on
+    from C is clear (the map grown by its radius and ``CLEARANCE``), and pose simulation finds
+    poses where ``leaf``'s whole context holds for both pushes (the second with the object at
+    C); the ``DETOUR_TRIES`` shortest such ways are simulated. None when there is no such C."""
+    from planner.route import MIN_RADIUS
+
+    action, goal = leaf.action, leaf.goal
+    assert action is not None
+    s = actor.now()
+    if s.loc is None or not isinstance(goal.target, tuple):
+        return None
+    loc, target, size = s.loc, goal.target, s.size
+    grid = actor.loop.perception.grid
+    walls = FreeSpace.from_grid(grid)
+    way_space = FreeSpace.from_grid(grid, robot_radius=max(size, MIN_RADIUS), clearance=CLEARANCE)
+    points = []
+    for r in DETOUR_RINGS:
+        for k in range(DETOUR_BEARINGS):
+            a = 2.0 * math.pi * k / DETOUR_BEARINGS
+            c = (loc[0] + r * math.cos(a), loc[1] + r * math.sin(a))
+            if way_space.is_free(c) and way_space.line_free(c, target):
+                points.append((r + math.dist(c, target), c))
+    points.sort()
+    band = (leaf.aim or aim_of(goal)).band
+    predictor = actor.predictor or map_predictor(actor)
+    best, best_key = None, None
+    for length, c in points[:DETOUR_TRIES]:
+        first = simulate_poses(
+            action, s.pose, loc, size, target=c, band=0.0, predictor=predictor,
+            fits=fits_at(walls, loc, size), rng=actor.rng,
+            heading=math.atan2(c[1] - loc[1], c[0] - loc[0]),
+        )  # fmt: skip
+        if not first.kept:
+            continue
+        then = simulate_poses(
+            action, first.kept[0].pose, c, size, target=target, band=band, predictor=predictor,
+            fits=fits_at(walls, c, size), rng=actor.rng,
+            heading=math.atan2(target[1] - c[1], target[0] - c[0]),
+        )  # fmt: skip
+        if then.kept:  # the most room for both pushes first, then the shorter way
+            key = (-min(len(first.kept), len(then.kept)), length)
+            if best_key is None or key < best_key:
+                best, best_key = c, key
+    return best
 
 
 def map_predictor(actor: Repositioner) -> MapPredictor:
