@@ -70,7 +70,9 @@ def test_a_push_whose_poses_are_all_in_a_pillar_goes_by_a_point_from_which_one_f
     assert _push_poses(_grid(), point, TARGET, seed).kept
 
 
-def test_the_detour_is_taken_only_for_a_push_with_no_pose_at_most_twice_and_not_ablated(monkeypatch):
+def test_the_detour_is_taken_only_for_a_push_with_no_pose_at_most_twice_and_not_ablated(
+    monkeypatch,
+):
     monkeypatch.delenv(ENV, raising=False)
     actor = _actor(_grid())
     no_pose = NoPushPose(Outcome.UNREACHABLE, "none of 600 simulated poses ...", 3)
