@@ -505,7 +505,7 @@ class Development:
                 continue
             shapes.append(pack(prototype.views))
             learner_concepts.append(c)
-        from grounding.shapes.concepts import ShapeConcept, ratio_of
+        from grounding.shapes.concepts import ShapeConcept, ratio_of, stored_rho
 
         learner = ConceptLearner(
             eta, lambda i, j: distance(shapes[i], shapes[j]), rho=rho, ratio=ratio_of(shapes)
@@ -523,12 +523,7 @@ class Development:
         shape_ids = [self._shape_ids[id(k)] for k in new_known]
         fresh = [c for c in learner.concepts[len(learner_concepts) :]]
         records = [
-            Concept(
-                "shape",
-                shape_ids[c.prototype - first_new],
-                eta,
-                rho=None if math.isinf(rho) else rho,
-            )
+            Concept("shape", shape_ids[c.prototype - first_new], eta, rho=stored_rho(rho))
             for c in fresh
         ]
         new_ids = list(self.kb.assert_concepts(records)) if records else []

@@ -233,7 +233,8 @@ def detour(actor: Repositioner, leaf: Choice) -> Point | None:
     ``DETOUR_RINGS`` round the object, such that the object fits at C and its straight way on
     from C is clear (the map grown by its radius and ``CLEARANCE``), and pose simulation finds
     poses where ``leaf``'s whole context holds for both pushes (the second with the object at
-    C); the ``DETOUR_TRIES`` shortest such ways are simulated. None when there is no such C."""
+    C). Of the ``DETOUR_TRIES`` shortest such ways, the one whose push with the fewer poses
+    has the most; None when there is no such C."""
     from planner.route import MIN_RADIUS
 
     action, goal = leaf.action, leaf.goal

@@ -8,7 +8,9 @@ that distance is at most ``eta``; otherwise it starts a new concept with itself 
 cross part (A's readings against T(B)'s views and back); the ratio is the cross part's mean over
 the two shapes' own means, about 1 for one object seen twice whatever the noise, and above it for
 two near neighbours whose d is no larger than two noisy shapes' of one kind. With ``rho`` a
-shape joins when d <= eta (then a loose outer bound) and the ratio <= rho. Eq 9: a shape is a candidate for a concept only when it is stable in time, i.e.
+shape joins when d <= eta (then a loose outer bound) and the ratio <= rho.
+
+Eq 9: a shape is a candidate for a concept only when it is stable in time, i.e.
 the shape made from its earlier views is within ``eta`` of the shape made from all of them.
 
 The learner works on plain in-memory objects (shapes by their index in the caller's list);
@@ -58,14 +60,8 @@ def cross_part(d: float, a: tuple, b: tuple) -> float:
 def inconsistency_ratio(d: float, a: tuple, b: tuple) -> float:
     """The cross part's mean of d = mu(A u T(B)) over the two shapes' own means (module doc);
     ``a``, ``b``: ``own_terms`` of the two shapes."""
-    sa, pa, na, va = a
-    sb, pb, nb, vb = b
-    cross_pairs = na * vb + nb * va
-    if not math.isfinite(d):
-        return math.inf
-    cross = d * (pa + pb + cross_pairs) - sa - sb
-    own = (sa + sb) / max(1, pa + pb)
-    return max(0.0, cross) / cross_pairs / max(own, 1e-12)
+    own = (a[0] + b[0]) / max(1, a[1] + b[1])
+    return cross_part(d, a, b) / max(own, 1e-12)
 
 
 def ratio_of(shapes: Sequence[ShapeModel]) -> Ratio:
@@ -182,7 +178,7 @@ def to_records(
     members as (stored shape id, distance), to become ``Membership`` records once the concepts
     have ids (``memberships``)."""
     records = [
-        Concept("shape", shape_ids[c.prototype], c.eta, rho=_stored_rho(c.rho)) for c in concepts
+        Concept("shape", shape_ids[c.prototype], c.eta, rho=stored_rho(c.rho)) for c in concepts
     ]
     members = [[(shape_ids[i], float(d)) for i, d in c.members] for c in concepts]
     return records, members
@@ -199,6 +195,6 @@ def memberships(
     ]
 
 
-def _stored_rho(rho: float) -> float | None:
+def stored_rho(rho: float) -> float | None:
     """A concept's rho as the KB stores it (None: no bound)."""
     return float(rho) if math.isfinite(rho) else None
