@@ -24,6 +24,12 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   to bring nearer its centre fails as the reposition did, rather than being confirmed as it is.
 - ``detour``: a push with no pose behind the object that fits fails as the reposition did,
   rather than going first to a point from which one does (``planner.reposition.detour``).
+- ``dwell``: at the place chosen to look at a tracker in doubt from another side, the robot turns
+  a full look round (as anywhere else) rather than standing facing the tracker while its views
+  come in (``planner.skills.search.AGAIN``).
+- ``breadth-first``: the trackers in doubt are looked at again in order of their match cost,
+  both sides of one before the next, rather than every one from a second side before any from
+  a third.
 """
 
 from __future__ import annotations
@@ -44,6 +50,8 @@ ABLATIONS = {
     "look-round": "a search does not look from round where the object was last seen",
     "settle-unreachable": "a goal that holds fails when no pose to push it nearer is reachable",
     "detour": "a push with no pose behind the object that fits fails, without a detour",
+    "dwell": "a tracker in doubt looked at again from its other side gets a full look round",
+    "breadth-first": "a tracker in doubt is looked at from both sides before the next one",
 }
 """The constants that can be switched off, and what switching each off does."""
 

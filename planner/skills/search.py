@@ -36,6 +36,10 @@ OBJECT_CLEAR = 0.3
 """m kept between that place and any object seen (beyond the robot's radius)."""
 SIDE = math.radians(60.0)
 """... that far round it from the line of sight it was seen along (another face in view)."""
+AGAIN = "another view of"
+"""How the trace names a place chosen to look at a tracker in doubt from another side. There
+the robot stands facing it while its new views come in (``planner.binding.gather``) rather than
+turning a full look round: the room round it was looked at already."""
 ROUND = (1, -1, 2, -2, 3)
 """Where the object was last seen is looked at from round it, these many ``SIDE``s from the
 robot's side, ``LOOK_AGAIN`` away, when nothing else is left to look from."""
@@ -73,8 +77,9 @@ class Search:
             else self._look(actor, looked, "here, turning in place")
         )
         skipped: list[Point] = []
+        again: set[int] = set()
         while not found and self.explore and len(looked) <= PLACES and self._time_left(actor):
-            place = self._next_place(actor, looked, skipped)
+            place = self._next_place(actor, looked, skipped, again)
             if place is None:
                 break
             (x, y), heading, why = place
@@ -87,7 +92,13 @@ class Search:
             if not found and math.dist((actor.now().pose.x, actor.now().pose.y), (x, y)) > VISITED:
                 skipped.append((x, y))
                 continue
-            found = self._look(actor, looked, why)
+            if why.startswith(AGAIN) and not off("dwell"):
+                # Facing the tracker in doubt from its other side: its new views decide it;
+                # the rest of the room was looked round already.
+                looked.append({"x": round(x, 2), "y": round(y, 2), "why": why})
+                found = self._found(actor)
+            else:
+                found = self._look(actor, looked, why)
         s = actor.now()
         covered = not found and self._time_left(actor) and len(looked) <= PLACES
         end = "found" if found else "not found"
@@ -154,9 +165,17 @@ class Search:
         return ()
 
     def _next_place(
-        self, actor: Actor, looked: list[dict[str, Any]], skipped: list[Point]
+        self,
+        actor: Actor,
+        looked: list[dict[str, Any]],
+        skipped: list[Point],
+        again: set[int] | None = None,
     ) -> tuple[Point, float, str] | None:
-        """The next place to look from (module doc), None when the room is covered."""
+        """The next place to look from (module doc), None when the room is covered.
+
+        ``again`` holds the trackers in doubt already looked at from another side (added to
+        here): every tracker in doubt gets a second viewpoint before any gets a third."""
+        again = set() if again is None else again
         s = actor.now()
         here = (s.pose.x, s.pose.y)
         done = [(p["x"], p["y"]) for p in looked] + skipped
@@ -171,6 +190,8 @@ class Search:
                 actor.loop.perception.grid,  # type: ignore[attr-defined]
                 avoid=[(xy, OBJECT_CLEAR) for xy in _objects_seen(actor)],
             )
+        if not off("breadth-first"):  # (a stable sort: the most like the concept first still)
+            doubtful = sorted(doubtful, key=lambda d: d[0] in again)
         for tracker, xy in doubtful:
             # Another viewpoint of a tracker that may be it: beside the line of sight, LOOK_AGAIN away.
             away = math.atan2(here[1] - xy[1], here[0] - xy[0])
@@ -181,10 +202,11 @@ class Search:
                 )
                 if fresh(at) and clear.is_free(at):
                     actor.binder.forget(tracker)  # type: ignore[attr-defined]
+                    again.add(tracker)
                     return (
                         at,
                         math.atan2(xy[1] - at[1], xy[0] - at[0]),
-                        f"another view of tau{tracker}, in doubt",
+                        f"{AGAIN} tau{tracker}, in doubt",
                     )
         seen: list[tuple[float, Point, str]] = []
         if self.last is not None:

@@ -108,3 +108,108 @@ def test_an_object_lost_beside_the_robot_is_looked_for_from_round_where_it_was_l
     assert other is not None and math.dist(other[0], (x, y)) > 0.6
     monkeypatch.setenv(ENV, "look-round")
     assert search._next_place(actor, looked[:1], []) is None
+
+
+def _room_actor(binder, here):
+    """A fake actor in a 6 x 4 m room seen free throughout, at ``here``."""
+    from types import SimpleNamespace
+
+    lo = np.full((120, 80), -4.0, dtype=np.float32)
+    lo[0, :] = lo[-1, :] = lo[:, 0] = lo[:, -1] = 2.0
+    return SimpleNamespace(
+        now=lambda: SimpleNamespace(pose=here, t=10.0),
+        binder=binder,
+        loop=SimpleNamespace(
+            perception=SimpleNamespace(
+                grid=_Grid(lo), trackers=SimpleNamespace(out_of_view_snapshots=lambda: [])
+            )
+        ),
+        tick=None,
+        t0=0.0,
+        budget=Budget(seconds=30.0),
+    )
+
+
+class _Doubtful:
+    """A binder stand-in with trackers in doubt: 1 (most like the concept) and 2."""
+
+    def __init__(self) -> None:
+        self.seen_at = {1: (3.0, 1.0), 2: (5.0, 3.0)}
+        self.hidden: dict = {}
+        self.forgotten: list[int] = []
+
+    def unsure(self, goal):
+        return [(1, self.seen_at[1]), (2, self.seen_at[2])]
+
+    def forget(self, tracker):
+        self.forgotten.append(tracker)
+
+
+def test_every_tracker_in_doubt_is_looked_at_again_before_any_a_third_time(monkeypatch):
+    from kb.ontology import PerceptGoal
+    from planner.ablation import ENV
+    from planner.skills.search import AGAIN, Search
+    from sim.sensors import Pose
+
+    monkeypatch.delenv(ENV, raising=False)
+    goal = PerceptGoal("recycle-bin", "label", "angle", "within", 90.0, 10.0)
+    search = Search(goal)
+
+    def places(ablate: str) -> list[str]:
+        monkeypatch.setenv(ENV, ablate)
+        actor = _room_actor(_Doubtful(), Pose(1.0, 2.0, 0.0))
+        looked: list[dict] = []
+        again: set[int] = set()
+        whys = []
+        for _ in range(3):
+            (x, y), _heading, why = search._next_place(actor, looked, [], again)
+            looked.append({"x": x, "y": y, "why": why})
+            whys.append(why)
+        return whys
+
+    assert places("") == [f"{AGAIN} tau1, in doubt", f"{AGAIN} tau2, in doubt",
+                          f"{AGAIN} tau1, in doubt"]  # fmt: skip
+    # Switched off: both sides of the most like the concept before the next.
+    assert places("breadth-first")[:2] == [f"{AGAIN} tau1, in doubt"] * 2
+
+
+def test_a_tracker_in_doubt_is_looked_at_again_standing_facing_it(monkeypatch):
+    from kb.ontology import PerceptGoal
+    from planner.ablation import ENV
+    from planner.skills.search import Search
+    from sim.sensors import Pose
+
+    goal = PerceptGoal("recycle-bin", "label", "angle", "within", 90.0, 10.0)
+    calls: list[str] = []
+
+    def run(ablate: str) -> list[str]:
+        monkeypatch.setenv(ENV, ablate)
+        calls.clear()
+        binder = _Doubtful()
+        actor = _room_actor(binder, Pose(1.0, 2.0, 0.0))
+        actor.trace = type("T", (), {"update": lambda *a, **k: None})()
+        actor.laws = object()
+        monkeypatch.setattr("planner.skills.search.begin", lambda *a, **k: 0)
+        monkeypatch.setattr(Search, "_go", lambda self, actor, xy, heading: ())
+        monkeypatch.setattr(
+            Search, "_look", lambda self, actor, looked, why: calls.append("look") or ()
+        )
+        found = iter([(), (7,)])
+        monkeypatch.setattr(Search, "_found", lambda self, actor: calls.append("dwell") or next(found))
+        # The robot reaches every place at once (_go is a stand-in): move it there.
+        orig = Search._next_place
+
+        def next_place(self, actor, looked, skipped, again=None):
+            place = orig(self, actor, looked, skipped, again)
+            if place is not None:
+                (x, y), _, _ = place
+                actor.now = lambda: type("S", (), {"pose": Pose(x, y, 0.0), "t": 10.0})()
+            return place
+
+        monkeypatch.setattr(Search, "_next_place", next_place)
+        segment = Search(goal).run(actor, 0)
+        assert segment.found == (7,)
+        return list(calls)
+
+    assert run("") == ["dwell", "dwell"]  # two places, no turn round at either
+    assert run("dwell")[:1] == ["look"]
