@@ -30,6 +30,10 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
 - ``breadth-first``: the trackers in doubt are looked at again in order of their match cost,
   both sides of one before the next, rather than every one from a second side before any from
   a third.
+- ``split-heir``: when the bound tracker splits, the part born nearest where the object was is
+  rebound only when its view is not refuted by shape (``planner.identity.same_shape``), as any
+  tracker seen there, rather than taken as the object with the views seen before the split
+  (``planner.identity.split_heirs``).
 """
 
 from __future__ import annotations
@@ -52,6 +56,7 @@ ABLATIONS = {
     "detour": "a push with no pose behind the object that fits fails, without a detour",
     "dwell": "a tracker in doubt looked at again from its other side gets a full look round",
     "breadth-first": "a tracker in doubt is looked at from both sides before the next one",
+    "split-heir": "a bound tracker that splits is rebound only to a part its shape vets",
 }
 """The constants that can be switched off, and what switching each off does."""
 

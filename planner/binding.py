@@ -294,6 +294,17 @@ class ConceptBinder:
         hidden = [h for h in hidden if h[0] not in self.tied]
         return tied + [(t, at) for _, t, at in sorted(out)] + hidden
 
+    def inherit(self, old: int, new: int) -> None:
+        """``new`` is ``old``'s object under a new tracker: it takes over ``old``'s views, the
+        lines of sight it was bound along and its rivals' places (``old``'s are dropped)."""
+        for record in (self.history, self.lines, self.seen_at):
+            if old in record:
+                record[new] = record.pop(old)  # type: ignore[attr-defined]
+        for rivals in self.rivals.values():
+            if old in rivals:
+                rivals.discard(old)
+                rivals.add(new)
+
     def forget(self, tracker: int) -> None:
         """Drop ``tracker``'s views (before it is looked at from elsewhere)."""
         self.history.pop(tracker, None)

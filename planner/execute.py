@@ -28,7 +28,7 @@ from kb.ontology import Action, Behaviour, PerceptGoal
 from planner.ablation import off
 from planner.backchain import Choice, backchain
 from planner.binding import Binder, NearestInView
-from planner.identity import doubt, gather, reacquire, same_shape
+from planner.identity import doubt, gather, reacquire, same_shape, split_heirs
 from planner.navigate import Laws
 from planner.outcome import Budget, Outcome, Result, Stop, confirm
 from planner.pose_simulation import Predictor
@@ -149,10 +149,20 @@ class Executor:
             if snap.tracker is not None and snap.tracker != s.tracker
         ]
         near = [(d, t) for d, t in near if d <= REBIND + self.observer.size]
+        heirs = () if off("split-heir") else split_heirs(tick.percepts, s.tracker)
+        if near and min(near)[1] in heirs:
+            # The bound tracker split this tick (a face beside the object joined its readings,
+            # then parted): the part born nearest where the object was is the object, whatever
+            # one view from contact range matches; it takes over the views seen before.
+            _, tracker = min(near)
+            inherit = getattr(self.binder, "inherit", None)
+            if inherit is not None:
+                inherit(s.tracker, tracker)
+            near = [(0.0, tracker)]
         near = [
             (d, t)
             for d, t in near
-            if getattr(self, "goal", None) is None or same_shape(self, self.goal, t)
+            if getattr(self, "goal", None) is None or t in heirs or same_shape(self, self.goal, t)
         ]
         if not near:
             return s

@@ -35,6 +35,28 @@ def same_shape(actor: _Actor, goal: PerceptGoal, tracker: int) -> bool:
     return verdict != "no"
 
 
+def split_heirs(percepts: object, tracker: int | None) -> tuple[int, ...]:
+    """The trackers born this tick from ``tracker``'s split (it ended this tick with
+    ``EndReason.SPLIT``: several snapshots claimed it), or () when it did not split.
+
+    A tracker ends when its readings part (the paper's "no clear successor"): a static face
+    never seen before, revealed beside a pushed object, joins the object's readings for a tick
+    and then parts from them, and the object goes on under one of the trackers born then."""
+    from kb.ontology import EndReason
+
+    t = percepts.t  # type: ignore[attr-defined]
+    if tracker is None or not any(
+        e.id == tracker and e.end_reason == EndReason.SPLIT
+        for e in percepts.ended  # type: ignore[attr-defined]
+    ):
+        return ()
+    return tuple(
+        tr.id
+        for tr in percepts.trackers  # type: ignore[attr-defined]
+        if abs(tr.started - t) < 1e-9
+    )
+
+
 def doubt(actor: _Actor, goal: PerceptGoal, tracker: int | None) -> str:
     """Why the bound object may not be the goal's ('' when its accumulated views say it is): its
     views this confirmation matched with the margin, or not."""

@@ -195,7 +195,9 @@ def test_a_tracker_in_doubt_is_looked_at_again_standing_facing_it(monkeypatch):
             Search, "_look", lambda self, actor, looked, why: calls.append("look") or ()
         )
         found = iter([(), (7,)])
-        monkeypatch.setattr(Search, "_found", lambda self, actor: calls.append("dwell") or next(found))
+        monkeypatch.setattr(
+            Search, "_found", lambda self, actor: calls.append("dwell") or next(found)
+        )
         # The robot reaches every place at once (_go is a stand-in): move it there.
         orig = Search._next_place
 
