@@ -21,7 +21,7 @@ MAX_SEED = 2**63 - 1
 
 DbOption = Annotated[str, typer.Option("--db", help="The knowledge base: any SQLAlchemy URL.")]
 OutOption = Annotated[Path, typer.Option(help="Folder for the pictures.")]
-ABLATE_HELP_NAMES = "binding-margin, stop-margin, furniture, tie-rule, settle, hidden, nav-stall, look-round, settle-unreachable, detour, dwell, breadth-first, split-heir"
+ABLATE_HELP_NAMES = "binding-margin, stop-margin, furniture, tie-rule, settle, hidden, nav-stall, look-round, settle-unreachable, detour, dwell, breadth-first, split-heir, trim"
 """``planner.ablation.ABLATIONS``' names, as the help lists them (written out: importing the
 planner would cost every command its start-up; a test keeps the two the same)."""
 AblateOption = Annotated[

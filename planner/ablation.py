@@ -34,6 +34,9 @@ but the evaluation sets it: a planner run as ``ontogeny goal`` runs with every c
   rebound only when its view is not refuted by shape (``planner.identity.same_shape``), as any
   tracker seen there, rather than taken as the object with the views seen before the split
   (``planner.identity.split_heirs``).
+- ``trim``: Eq 14 matches the bound object's whole snapshot, the readings at its ends that lie
+  off the concept's outline too (``planner.binding.TRIM``, ``grounding.shapes.object_pose.
+  trim_support``).
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ ABLATIONS = {
     "dwell": "a tracker in doubt looked at again from its other side gets a full look round",
     "breadth-first": "a tracker in doubt is looked at from both sides before the next one",
     "split-heir": "a bound tracker that splits is rebound only to a part its shape vets",
+    "trim": "Eq 14 matches the bound object's whole snapshot, readings off its outline too",
 }
 """The constants that can be switched off, and what switching each off does."""
 

@@ -460,7 +460,7 @@ class ConceptBinder:
             return
         objects = getattr(perception, "objects", None)
         if objects is None:
-            objects = ObjectPoses()
+            objects = ObjectPoses(trim=0.0 if off("trim") else TRIM)
             perception.objects = objects  # type: ignore[attr-defined]
         if tracker in objects.matched:
             return
@@ -471,6 +471,11 @@ class ConceptBinder:
         objects.match(tracker, wanted, self.shapes[wanted], where)
 
 
+TRIM = 0.08
+"""m: the bound object's readings farther than this off its concept's outline, at the ends of its
+snapshot, are left out of Eq 14 (``grounding.shapes.object_pose.trim_support``): a face of
+something static beside it. About four times the laser's noise, and less than the object's
+move in a tick at the push's 0.2 m/s (2 cm) plus its Eq 14 error."""
 TWO_VIEWS = math.radians(30.0)
 """rad: two lines of sight this far apart show another face of an object (the tie rule)."""
 LINE_STEP = math.radians(5.0)

@@ -118,6 +118,41 @@ def object_pose(
     return robot.compose(in_object.inverse()), in_object, match.distance
 
 
+def trim_support(
+    outline: np.ndarray,
+    frames: tuple[Pose, ...],
+    robot: Pose,
+    support: tuple[int, ...],
+    ranges: np.ndarray,
+    tolerance: float,
+    least: int = 5,
+) -> tuple[int, ...]:
+    """The support without the readings at either end that lie off the object's outline.
+
+    ``outline``: the concept's shape's readings in its object frame, (P, 2), m; ``frames``: where
+    the object may be now (the object's frame in the map: last tick's estimate, and the one
+    carried with the robot). A reading is on the outline when it lies within ``tolerance`` m of
+    one of the outline's readings with the object at one of ``frames``. Readings off it are
+    dropped from the support's ends inwards, up to the first on it: a static face never seen
+    before, revealed beside the object, joins its readings in one snapshot, and Eq 14 would
+    slide the shape along it. The support is kept whole when fewer than ``least`` readings would
+    be left (the object moved farther than the tolerance, or the view is not of it).
+    """
+    keep = np.asarray(support, dtype=np.int64)
+    z = np.asarray(ranges, dtype=np.float64)[keep]
+    bearing = robot.theta + ANGLE_MIN + ANGLE_INCREMENT * keep
+    ends = np.column_stack((robot.x + z * np.cos(bearing), robot.y + z * np.sin(bearing)))
+    near = np.zeros(keep.size, dtype=bool)
+    for frame in frames:
+        local = frame.inverse().to_world(ends)  # the readings in the object frame
+        d2 = ((local[:, None, :] - outline[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+        near |= d2 <= tolerance * tolerance
+    on = np.flatnonzero(near)
+    if on.size == 0 or on[-1] - on[0] + 1 < least:
+        return tuple(support)
+    return tuple(int(i) for i in keep[on[0] : on[-1] + 1])
+
+
 @dataclass
 class _Followed:
     shape: ShapeModel
@@ -127,6 +162,15 @@ class _Followed:
     in_object: Pose | None = None
     switched: bool = False
     """The concept changed since loc(tau) was last given: the next pose is not a percept."""
+    _outline: np.ndarray | None = None
+
+    def outline(self) -> np.ndarray:
+        """The shape's readings in its object frame, thinned to at most 400 (``trim_support``)."""
+        if self._outline is None:
+            points = self.shape.world_points()
+            step = max(1, len(points) // 400)
+            self._outline = np.ascontiguousarray(points[::step])
+        return self._outline
 
 
 @dataclass
@@ -145,12 +189,16 @@ class ObjectPoses:
             tick.
         carried_share: the match from the carried start (the object moved with the robot) is
             kept when its d is below this share of the match from where the object was.
+        trim: m; above 0, a followed tracker's support loses the readings at its ends that lie
+            more than this off the shape's outline with the object where it was or carried
+            (``trim_support``) before it is matched; 0: the support as the snapshot has it.
     """
 
     follow: float = 0.5
     reseed_above: float = 1e-3
     period: float = 0.0
     carried_share: float = 0.5
+    trim: float = 0.0
     config: ShapeConfig = field(default_factory=ShapeConfig)
     matched: dict[int, _Followed] = field(default_factory=dict)
     distances: dict[int, float] = field(default_factory=dict)
@@ -194,22 +242,31 @@ class ObjectPoses:
             snapshot = seen.get(tracker)
             if snapshot is None or len(snapshot.support) < 3:
                 continue
-            if snapshot.support[0] < 1 or snapshot.support[-1] > n - 2:
+            support = snapshot.support
+            carried = (
+                None if followed.in_object is None else robot.compose(followed.in_object.inverse())
+            )  # the object went with the robot
+            if self.trim > 0 and followed.seed is not None:
+                # (before the scan's ends are checked: a face beside the object may reach them)
+                frames = (followed.seed,) + (() if carried is None else (carried,))
+                support = trim_support(
+                    followed.outline(), frames, robot, support, ranges, self.trim
+                )
+            if support[0] < 1 or support[-1] > n - 2:
                 continue
-            view = view_shape(snapshot.support, ranges)  # one view, matched from each seed
+            view = view_shape(support, ranges)  # one view, matched from each seed
             pose, in_object, d = object_pose(
-                followed.shape, robot, snapshot.support, ranges, followed.seed, self.config, view
+                followed.shape, robot, support, ranges, followed.seed, self.config, view
             )
-            if followed.in_object is not None:  # or the object went with the robot
-                carried = robot.compose(followed.in_object.inverse())
+            if carried is not None:
                 other = object_pose(
-                    followed.shape, robot, snapshot.support, ranges, carried, self.config, view
+                    followed.shape, robot, support, ranges, carried, self.config, view
                 )
                 if other[2] < self.carried_share * d:
                     pose, in_object, d = other
             if followed.seed is not None and d > self.reseed_above:
                 pose, in_object, d = object_pose(
-                    followed.shape, robot, snapshot.support, ranges, None, self.config, view
+                    followed.shape, robot, support, ranges, None, self.config, view
                 )
             followed.seed = pose
             followed.in_object = in_object

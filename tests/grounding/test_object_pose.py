@@ -162,3 +162,49 @@ def test_an_object_pushed_along_with_the_robot_is_followed(kind) -> None:
     # from where it was alone the match stays near the old frame (d about 1e-4, too small to
     # search again): the object seemed to move a quarter or half as far as it did
     assert moved[0.0] < 0.1
+
+
+def _with_a_face_beside(view, beams: int = 12):
+    """The view with ``beams`` more readings past its support's last end: a static face beside
+    the object, continuing from its last reading at that reading's range, in one snapshot."""
+    ranges = np.array(view.ranges)
+    last = view.support[-1]
+    extra = tuple(range(last + 1, last + 1 + beams))
+    ranges[list(extra)] = ranges[last] + 0.02 * np.arange(1, beams + 1)
+    return tuple(view.support) + extra, ranges
+
+
+def test_a_face_beside_the_object_is_trimmed_off_its_support(box) -> None:
+    from grounding.shapes.object_pose import trim_support
+
+    truth, shape = box
+    view = circle_views("box-long", truth, n_views=1, radius=1.2, rng=11)[0]
+    robot = Pose(view.loc[0], view.loc[1], view.head)
+    support, ranges = _with_a_face_beside(view)
+    outline = shape.world_points()
+    kept = trim_support(outline, (shape.origin,), robot, support, ranges, 0.08)
+    assert kept[0] == view.support[0]
+    assert view.support[-1] <= kept[-1] <= view.support[-1] + 3  # a reading or two by the corner
+    # An object that is not where it was: the support kept whole.
+    away = shape.origin.compose(Pose(1.0, 0.0, 0.0))
+    assert trim_support(outline, (away,), robot, support, ranges, 0.08) == support
+
+
+def test_eq14_with_the_trim_stays_on_the_object_beside_a_face(box) -> None:
+    truth, shape = box
+    views = circle_views("box-long", truth, n_views=4, radius=1.2, rng=13, start=0.2, sweep=0.4)
+    errors = {}
+    for trim in (0.0, 0.08):
+        poses = ObjectPoses(trim=trim)
+        poses.match(4, 1, shape, shape.origin)
+        worst = 0.0
+        for view in views:
+            support, ranges = _with_a_face_beside(view)
+            snapshot = Snapshot(view.t, support, (truth.x, truth.y), 0.5, tracker=4)
+            robot = Pose(view.loc[0], view.loc[1], view.head)
+            percepts = poses.update(view.t, robot, (snapshot,), ranges)
+            loc = next(p.value for p in percepts if p.name == "loc")
+            worst = max(worst, math.dist(loc, shape.origin[:2]))
+        errors[trim] = worst
+    # (what is left: the face's first readings by the corner, within the tolerance)
+    assert errors[0.08] < 0.05 and errors[0.0] > 4 * errors[0.08], errors
