@@ -212,7 +212,8 @@ def test_an_ablation_naming_no_constant_is_refused_in_one_line(command, tmp_path
     err = capsys.readouterr().err
     assert err == (
         "error: an ablation must be one of binding-margin, stop-margin, furniture, tie-rule, "
-        "settle, hidden, nav-stall, look-round, settle-unreachable, detour, actual value: 'margin'\n"
+        "settle, hidden, nav-stall, look-round, settle-unreachable, detour, dwell, breadth-first, "
+        "split-heir, trim, actual value: 'margin'\n"
     )
 
 

@@ -181,6 +181,7 @@ def test_a_tracker_in_doubt_is_looked_at_again_standing_facing_it(monkeypatch):
 
     goal = PerceptGoal("recycle-bin", "label", "angle", "within", 90.0, 10.0)
     calls: list[str] = []
+    orig = Search._next_place
 
     def run(ablate: str) -> list[str]:
         monkeypatch.setenv(ENV, ablate)
@@ -189,17 +190,21 @@ def test_a_tracker_in_doubt_is_looked_at_again_standing_facing_it(monkeypatch):
         actor = _room_actor(binder, Pose(1.0, 2.0, 0.0))
         actor.trace = type("T", (), {"update": lambda *a, **k: None})()
         actor.laws = object()
+        # The second place's views decide it, whether looked from standing or turning.
+        found = iter([(), (7,)])
+
+        def look(self, actor, looked, why):
+            looked.append({"x": actor.now().pose.x, "y": actor.now().pose.y, "why": why})
+            calls.append("look")
+            return next(found)
+
         monkeypatch.setattr("planner.skills.search.begin", lambda *a, **k: 0)
         monkeypatch.setattr(Search, "_go", lambda self, actor, xy, heading: ())
-        monkeypatch.setattr(
-            Search, "_look", lambda self, actor, looked, why: calls.append("look") or ()
-        )
-        found = iter([(), (7,)])
+        monkeypatch.setattr(Search, "_look", look)
         monkeypatch.setattr(
             Search, "_found", lambda self, actor: calls.append("dwell") or next(found)
         )
         # The robot reaches every place at once (_go is a stand-in): move it there.
-        orig = Search._next_place
 
         def next_place(self, actor, looked, skipped, again=None):
             place = orig(self, actor, looked, skipped, again)
@@ -214,4 +219,4 @@ def test_a_tracker_in_doubt_is_looked_at_again_standing_facing_it(monkeypatch):
         return list(calls)
 
     assert run("") == ["dwell", "dwell"]  # two places, no turn round at either
-    assert run("dwell")[:1] == ["look"]
+    assert run("dwell") == ["look", "look"]
