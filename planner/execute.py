@@ -150,23 +150,25 @@ class Executor:
         ]
         near = [(d, t) for d, t in near if d <= REBIND + self.observer.size]
         heirs = () if off("split-heir") else split_heirs(tick.percepts, s.tracker)
+        how = "is seen where the object was last"
         if near and min(near)[1] in heirs:
             # The bound tracker split this tick (a face beside the object joined its readings,
             # then parted): the part born nearest where the object was is the object, whatever
             # one view from contact range matches; it takes over the views seen before.
             _, tracker = min(near)
+            how = f"is the part of tau{s.tracker}'s split born nearest where the object was"
             inherit = getattr(self.binder, "inherit", None)
             if inherit is not None:
                 inherit(s.tracker, tracker)
-            near = [(0.0, tracker)]
-        near = [
-            (d, t)
-            for d, t in near
-            if getattr(self, "goal", None) is None or t in heirs or same_shape(self, self.goal, t)
-        ]
-        if not near:
-            return s
-        _, tracker = min(near)
+        else:
+            near = [
+                (d, t)
+                for d, t in near
+                if getattr(self, "goal", None) is None or same_shape(self, self.goal, t)
+            ]
+            if not near:
+                return s
+            _, tracker = min(near)
         size = self.observer.size
         if getattr(self, "goal", None) is not None:
             self._bound(self.goal, tracker)
@@ -175,7 +177,7 @@ class Executor:
         s = self.observer.observe(tick.percepts, tick.percepts.snapshots)
         if hasattr(self, "trace"):
             self.trace.add(
-                "bind", f"rebind: tau{tracker} is seen where the object was last, {fmt(last)}",
+                "bind", f"rebind: tau{tracker} {how}, {fmt(last)}",
                 parent=self.root, t_start=s.t, data={"tracker": tracker},
             )  # fmt: skip
         return s

@@ -79,9 +79,11 @@ class Search:
         skipped: list[Point] = []
         again: set[int] = set()
         while not found and self.explore and len(looked) <= PLACES and self._time_left(actor):
+            before = len(again)
             place = self._next_place(actor, looked, skipped, again)
             if place is None:
                 break
+            facing = len(again) > before  # a tracker in doubt, looked at from another side
             (x, y), heading, why = place
             found = self._go(actor, (x, y), heading)
             if found:
@@ -92,7 +94,7 @@ class Search:
             if not found and math.dist((actor.now().pose.x, actor.now().pose.y), (x, y)) > VISITED:
                 skipped.append((x, y))
                 continue
-            if why.startswith(AGAIN) and not off("dwell"):
+            if facing and not off("dwell"):
                 # Facing the tracker in doubt from its other side: its new views decide it;
                 # the rest of the room was looked round already.
                 looked.append({"x": round(x, 2), "y": round(y, 2), "why": why})
